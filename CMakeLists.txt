@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.20)
+project(mrac VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the dynamics core is only meaningful optimised.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MRAC_BUILD_TESTS "Build the mrac test suite" ON)
+option(MRAC_BUILD_BENCH "Build the mrac benchmarks (Google Benchmark)" ON)
+option(MRAC_WITH_MUJOCO "Use MuJoCo (tests and benchmarks only) as the independent oracle" ON)
+option(MRAC_NATIVE "Optimise for the build machine (-march=native)" OFF)
+set(MRAC_CORPUS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/corpus" CACHE PATH
+    "Third-party test corpus (mocap clips, robot URDFs); tests that need it skip when absent")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+add_library(mrac_warnings INTERFACE)
+add_library(mrac::warnings ALIAS mrac_warnings)
+target_compile_options(mrac_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+
+add_library(mrac_optimise INTERFACE)
+add_library(mrac::optimise ALIAS mrac_optimise)
+if(MRAC_NATIVE)
+  target_compile_options(mrac_optimise INTERFACE -march=native)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_subdirectory(lib)
+add_subdirectory(formats)
+add_subdirectory(tool)
+
+if(MRAC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MRAC_BUILD_BENCH)
+  add_subdirectory(tests/bench)
+endif()

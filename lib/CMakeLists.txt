@@ -1,0 +1,19 @@
+# lib/: dynamics, IK, filter, force distribution. Eigen only (Ipopt behind one internal file).
+add_library(mrac_core
+  mrac/spatial.cpp
+  mrac/model.cpp
+  mrac/configuration.cpp
+  mrac/kinematics.cpp
+  mrac/jacobian.cpp
+  mrac/com.cpp
+  mrac/rnea.cpp
+  mrac/crba.cpp
+  mrac/aba.cpp
+  mrac/centroidal.cpp
+  mrac/robot.cpp
+  mrac/zmp.cpp
+)
+add_library(mrac::core ALIAS mrac_core)
+target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac::optimise)
+target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")

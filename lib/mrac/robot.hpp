@@ -1,0 +1,81 @@
+// A robot = compiled Model + the robot config (docs/robot-config.md) resolved against it.
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mrac/model.hpp"
+
+namespace mrac {
+
+/// A config that does not fit its model: names the config file, the field and the fault.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Capsule {
+  std::string link;
+  Vec3 p0 = Vec3::Zero(), p1 = Vec3::Zero();  // segment end points in the link frame
+  double radius = 0.0;
+};
+
+struct FootConfig {
+  std::string link, ankle_frame, sole_frame;
+  std::vector<Eigen::Vector2d> sole_polygon;  // in the sole frame, counter-clockwise
+  std::vector<std::string> leg_joints;        // hip → ankle
+};
+
+struct RobotConfig {
+  std::string source;  // the config file (for messages)
+  std::string name;
+  std::string urdf;    // as written in the config (relative to the config file)
+  std::string base_link;
+  std::vector<FrameDescription> extra_frames;
+  FootConfig feet[2];  // 0 = right, 1 = left
+  std::vector<std::pair<std::string, std::string>> task_frames;  // landmark → frame
+  std::vector<std::pair<std::string, double>> standing_posture;  // joint → angle
+  std::vector<Capsule> capsules;
+  std::vector<std::pair<std::string, std::string>> collision_ignore;
+  Vec6 torso_kp = Vec6::Constant(400.0), torso_kv = Vec6::Constant(40.0);
+  double upper_body_kp = 400.0, upper_body_kv = 40.0;
+  std::map<std::string, std::pair<double, double>> upper_body_joint_gains;  // joint → (kp, kv)
+};
+
+enum Side { kRight = 0, kLeft = 1 };
+
+struct ResolvedFoot {
+  int body = -1;         // moving body of the foot link
+  int link_frame = -1;   // frame ids
+  int ankle_frame = -1;
+  int sole_frame = -1;
+  std::vector<int> leg_joints;  // actuated-joint indices, hip → ankle
+};
+
+struct ResolvedCapsule {
+  int frame = -1;  // the link's frame
+  int body = -1;
+  Vec3 p0_B, p1_B;  // end points in the body frame
+  double radius = 0.0;
+};
+
+struct Robot {
+  Model model;
+  RobotConfig config;
+  ResolvedFoot feet[2];
+  std::vector<std::pair<std::string, int>> task_frames;  // landmark → frame id
+  std::vector<ResolvedCapsule> capsules;
+  std::vector<std::pair<int, int>> capsule_pairs;  // pairs checked for self-collision (indices into capsules)
+  VecX standing_q;    // standing posture, soles flat on z = 0, feet centred on the origin
+  VecX ub_kp, ub_kv;  // per actuated joint (legs included; used for the upper body)
+
+  int taskFrame(const std::string& landmark) const;  // -1 when absent
+};
+
+/// Adds the config's extra frames and base link to `desc`, compiles, and resolves every name the
+/// config uses. Throws ModelError for a bad model and ConfigError for a config that does not fit.
+Robot buildRobot(ModelDescription desc, const RobotConfig& config);
+
+}  // namespace mrac

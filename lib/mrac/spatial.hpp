@@ -1,0 +1,190 @@
+// Spatial algebra in Featherstone's convention (docs/notation.md).
+//
+//   motion vector  v = [ω; v]   (angular first), force vector f = [n; f] (moment first)
+//   BXA            maps motion vectors from frame A to frame B:  [E 0; -E·S(r) E]
+//                  with E = B_R_A and r = position of B's origin relative to A, in A coordinates
+//   forces         transform with BXA⁻ᵀ (written X* below)
+//
+// A `Transform` stores (E, r) instead of the 6x6 matrix; the products below are the 6x6 products
+// written out. A `Pose` is the placement of a frame in another frame (Drake's X_WB: R_WB, p_WB).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace mrac {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using VecX = Eigen::VectorXd;
+using MatX = Eigen::MatrixXd;
+using Mat6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Mat3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+
+/// S(p): the skew matrix with S(p) w = p × w.
+inline Mat3 skew(const Vec3& p) {
+  Mat3 s;
+  s << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+  return s;
+}
+
+/// Placement of frame B in frame A: p_A = R * p_B + p.
+struct Pose {
+  Mat3 R = Mat3::Identity();
+  Vec3 p = Vec3::Zero();
+
+  Pose() = default;
+  Pose(const Mat3& R_, const Vec3& p_) : R(R_), p(p_) {}
+  static Pose Identity() { return Pose(); }
+
+  Pose operator*(const Pose& o) const { return Pose(R * o.R, R * o.p + p); }
+  Pose inverse() const { return Pose(R.transpose(), -(R.transpose() * p)); }
+  Vec3 act(const Vec3& x) const { return R * x + p; }
+};
+
+/// Spatial transform BXA stored as (E = B_R_A, r = A_p_B).
+struct Transform {
+  Mat3 E = Mat3::Identity();
+  Vec3 r = Vec3::Zero();
+
+  Transform() = default;
+  Transform(const Mat3& E_, const Vec3& r_) : E(E_), r(r_) {}
+
+  /// The transform from the parent frame A to a frame B placed at `X_AB` in A.
+  static Transform fromPose(const Pose& X_AB) { return Transform(X_AB.R.transpose(), X_AB.p); }
+  /// The placement of B in A.
+  Pose toPose() const { return Pose(E.transpose(), r); }
+
+  /// BXA · v (motion A → B).
+  Vec6 apply(const Vec6& v) const {
+    Vec6 out;
+    const Vec3 w = v.head<3>();
+    out.head<3>() = E * w;
+    out.tail<3>() = E * (v.tail<3>() - r.cross(w));
+    return out;
+  }
+  /// BXA⁻ᵀ · f (force A → B).
+  Vec6 applyForce(const Vec6& f) const {
+    Vec6 out;
+    const Vec3 fl = f.tail<3>();
+    out.head<3>() = E * (f.head<3>() - r.cross(fl));
+    out.tail<3>() = E * fl;
+    return out;
+  }
+  /// BXA⁻¹ · v (motion B → A).
+  Vec6 applyInverse(const Vec6& v) const {
+    Vec6 out;
+    const Vec3 w = E.transpose() * v.head<3>();
+    out.head<3>() = w;
+    out.tail<3>() = E.transpose() * v.tail<3>() + r.cross(w);
+    return out;
+  }
+  /// BXAᵀ · f (force B → A).
+  Vec6 applyTransposeForce(const Vec6& f) const {
+    Vec6 out;
+    const Vec3 fl = E.transpose() * f.tail<3>();
+    out.head<3>() = E.transpose() * f.head<3>() + r.cross(fl);
+    out.tail<3>() = fl;
+    return out;
+  }
+  /// (BXA) (AXC) = BXC.
+  Transform operator*(const Transform& o) const { return Transform(E * o.E, o.r + o.E.transpose() * r); }
+  Transform inverse() const { return Transform(E.transpose(), -(E * r)); }
+
+  /// The 6x6 motion-transform matrix.
+  Mat6 matrix() const {
+    Mat6 X;
+    X.topLeftCorner<3, 3>() = E;
+    X.topRightCorner<3, 3>().setZero();
+    X.bottomLeftCorner<3, 3>() = -E * skew(r);
+    X.bottomRightCorner<3, 3>() = E;
+    return X;
+  }
+};
+
+/// v ×  m (motion cross product).
+inline Vec6 crossMotion(const Vec6& v, const Vec6& m) {
+  Vec6 out;
+  const Vec3 w = v.head<3>(), vl = v.tail<3>();
+  out.head<3>() = w.cross(m.head<3>());
+  out.tail<3>() = w.cross(m.tail<3>()) + vl.cross(m.head<3>());
+  return out;
+}
+/// v ×* f (force cross product).
+inline Vec6 crossForce(const Vec6& v, const Vec6& f) {
+  Vec6 out;
+  const Vec3 w = v.head<3>(), vl = v.tail<3>();
+  out.head<3>() = w.cross(f.head<3>()) + vl.cross(f.tail<3>());
+  out.tail<3>() = w.cross(f.tail<3>());
+  return out;
+}
+
+/// Rigid-body inertia about a frame's origin, in that frame:
+/// mass m, first moment h = m c, rotational inertia Io about the origin.
+struct Inertia {
+  double m = 0.0;
+  Vec3 h = Vec3::Zero();
+  Mat3 Io = Mat3::Zero();
+
+  Inertia() = default;
+  /// From mass, centre of mass c and rotational inertia Ic about the centre of mass.
+  static Inertia fromMassComInertia(double m, const Vec3& c, const Mat3& Ic) {
+    Inertia I;
+    I.m = m;
+    I.h = m * c;
+    I.Io = Ic + m * (skew(c) * skew(c).transpose());
+    return I;
+  }
+  Vec3 com() const { return m > 0 ? Vec3(h / m) : Vec3::Zero(); }
+  Mat3 inertiaAboutCom() const { return m > 0 ? Mat3(Io - skew(h) * skew(h).transpose() / m) : Io; }
+
+  /// I · v (momentum of a body moving with v).
+  Vec6 operator*(const Vec6& v) const {
+    Vec6 out;
+    const Vec3 w = v.head<3>(), vl = v.tail<3>();
+    out.head<3>() = Io * w + h.cross(vl);
+    out.tail<3>() = m * vl - h.cross(w);
+    return out;
+  }
+  Inertia operator+(const Inertia& o) const {
+    Inertia s;
+    s.m = m + o.m;
+    s.h = h + o.h;
+    s.Io = Io + o.Io;
+    return s;
+  }
+  /// The same inertia expressed in frame A, given the placement X_AB of this body's frame B in A.
+  Inertia expressedIn(const Pose& X_AB) const {
+    Inertia out;
+    out.m = m;
+    const Vec3 c_A = X_AB.R * com() + X_AB.p;
+    out.h = m * c_A;
+    out.Io = X_AB.R * inertiaAboutCom() * X_AB.R.transpose() + m * (skew(c_A) * skew(c_A).transpose());
+    return out;
+  }
+  Mat6 matrix() const {
+    Mat6 M;
+    M.topLeftCorner<3, 3>() = Io;
+    M.topRightCorner<3, 3>() = skew(h);
+    M.bottomLeftCorner<3, 3>() = skew(h).transpose();
+    M.bottomRightCorner<3, 3>() = m * Mat3::Identity();
+    return M;
+  }
+};
+
+/// Rotation matrix from a unit quaternion given as (w, x, y, z).
+Mat3 quatToRot(double w, double x, double y, double z);
+/// Rotation matrix from URDF roll-pitch-yaw (fixed axes x, y, z: R = Rz(yaw) Ry(pitch) Rx(roll)).
+Mat3 rpyToRot(const Vec3& rpy);
+/// Exponential of a body twist [ω; v] (the screw motion of duration 1), as a pose.
+Pose exp6(const Vec6& twist);
+/// Logarithm of a pose as the body twist that reaches it in unit time.
+Vec6 log6(const Pose& X);
+/// Rotation vector (axis * angle) of a rotation matrix.
+Vec3 log3(const Mat3& R);
+/// Rotation matrix of a rotation vector.
+Mat3 exp3(const Vec3& w);
+
+}  // namespace mrac

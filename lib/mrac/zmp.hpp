@@ -1,0 +1,29 @@
+// Computed ZMP (paper Algorithm 1, method.md §2).
+//
+//   τ = ID(q, q̇, q̈, 0, 0)            free-space inverse dynamics; f_t = τ.head<6>() (base coordinates)
+//   f_net = 0X_t⁻ᵀ f_t = [n; f]       the net ground wrench the motion needs, about the world origin
+//   p_zmp = (−n_y / f_z, n_x / f_z, 0) ground plane z = 0
+// When f_z <= min_normal_force the motion needs the ground to pull (flight): status, no division.
+#pragma once
+
+#include "mrac/data.hpp"
+
+namespace mrac {
+
+struct ZmpResult {
+  Vec3 p = Vec3::Zero();  // ZMP on the ground plane (z = 0); zero when !supported
+  Vec6 f_net = Vec6::Zero();  // net ground wrench [n; f] about the world origin, world coordinates
+  bool supported = false;     // false: f_z <= min_normal_force (flight or pulling ground)
+};
+
+/// Default threshold on the normal force below which the ZMP is not defined [N].
+constexpr double kMinNormalForce = 1.0;
+
+/// Runs rnea(q, v, a) and Algorithm 1. Writes data like rnea.
+ZmpResult computedZmp(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
+                      const Eigen::Ref<const VecX>& a, double min_normal_force = kMinNormalForce);
+
+/// The ZMP of a net ground wrench about the world origin (ground z = 0).
+ZmpResult zmpOfWrench(const Vec6& f_net, double min_normal_force = kMinNormalForce);
+
+}  // namespace mrac

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages mrac needs that are missing (apt-get; sudo when not root).
+set -euo pipefail
+pkgs=(cmake g++ clang-14 make pkg-config libeigen3-dev liburdfdom-dev libcli11-dev nlohmann-json3-dev
+      coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "mrac: installing ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+add_executable(mrac_bench bench_dynamics.cpp)
+target_link_libraries(mrac_bench PRIVATE mrac::formats mrac::core benchmark::benchmark mrac::optimise)
+target_compile_definitions(mrac_bench PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")

@@ -1,0 +1,96 @@
+// No heap allocation per call once Data is built: malloc itself is interposed and counted while the
+// algorithms run (Eigen allocates through malloc, operator new does too).
+#include <atomic>
+#include <cstdlib>
+#include <random>
+
+#include "mrac/aba.hpp"
+#include "mrac/centroidal.hpp"
+#include "mrac/com.hpp"
+#include "mrac/configuration.hpp"
+#include "mrac/crba.hpp"
+#include "mrac/jacobian.hpp"
+#include "mrac/kinematics.hpp"
+#include "mrac/rnea.hpp"
+#include "mrac/zmp.hpp"
+#include "test_util.hpp"
+
+extern "C" void* __libc_malloc(size_t);
+extern "C" void* __libc_calloc(size_t, size_t);
+extern "C" void* __libc_realloc(void*, size_t);
+extern "C" void* __libc_memalign(size_t, size_t);
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+extern "C" void* malloc(size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(size_t n, size_t s) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_calloc(n, s);
+}
+extern "C" void* realloc(void* p, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_realloc(p, n);
+}
+extern "C" void* memalign(size_t a, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_memalign(a, n);
+}
+extern "C" int posix_memalign(void** p, size_t a, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  *p = __libc_memalign(a, n);
+  return *p ? 0 : 12;
+}
+extern "C" void* aligned_alloc(size_t a, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_memalign(a, n);
+}
+
+using namespace mrac;
+
+TEST(NoAlloc, CounterSeesAllocations) {
+  g_allocations = 0;
+  g_counting = true;
+  VecX* v = new VecX(100);
+  g_counting = false;
+  delete v;
+  EXPECT_GE(g_allocations.load(), 2);  // the counter is live: new VecX allocates twice
+}
+
+TEST(NoAlloc, AlgorithmsDoNotAllocateAfterDataIsBuilt) {
+  const Model m = compileModel(test::randomTree(30, 7));
+  Data d(m);
+  std::mt19937 rng(3);
+  const VecX q = randomConfiguration(m, rng), v = test::randomVector(m.nv, rng), a = test::randomVector(m.nv, rng);
+  std::vector<Vec6> fext(m.nb, Vec6::Zero());
+  fext[5] << 1, 2, 3, 4, 5, 6;
+  const int frame = static_cast<int>(m.frames.size()) - 1;
+  VecX tau = VecX::Zero(m.nv);
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 10; ++k) {
+    forwardKinematics(m, d, q, v, a);
+    updateFramePlacements(m, d);
+    rnea(m, d, q, v, a);
+    rnea(m, d, q, v, a, fext);
+    nonLinearEffects(m, d, q, v);
+    crba(m, d, q);
+    aba(m, d, q, v, tau);
+    aba(m, d, q, v, tau, fext);
+    baseArticulatedInertia(m, d, q);
+    frameJacobian(m, d, frame);
+    frameJdotQdot(m, d, q, v, frame);
+    centerOfMass(m, d, q);
+    comJacobian(m, d, q);
+    centroidalMomentum(m, d, q, v);
+    centroidalMomentumMatrix(m, d, q);
+    computedZmp(m, d, q, v, a);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+}

@@ -1,0 +1,14 @@
+// Subcommand wiring: each subcommand file has setup_<name>(CLI::App&) registering its options and
+// its callback, which calls the library.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace mrac::tool {
+
+/// Exit codes (docs/cli.md).
+enum Exit { kOk = 0, kFailure = 1, kUsage = 2, kBadInput = 3 };
+
+void setup_inspect(CLI::App& app, int& exit_code);
+
+}  // namespace mrac::tool
