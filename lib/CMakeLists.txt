@@ -12,6 +12,7 @@ add_library(mrac_core
   mrac/centroidal.cpp
   mrac/robot.cpp
   mrac/zmp.cpp
+  mrac/mocap/landmarks.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
