@@ -13,8 +13,18 @@ add_library(mrac_core
   mrac/robot.cpp
   mrac/zmp.cpp
   mrac/mocap/landmarks.cpp
+  mrac/filter/support_region.cpp
+  mrac/filter/torso_motion.cpp
+  mrac/filter/synchronisation.cpp
+  mrac/filter/force_distribution.cpp
+  mrac/filter/force_distribution_ipopt.cpp
+  mrac/filter/mrac_filter.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac::optimise)
+# Ipopt only behind lib/mrac/filter/force_distribution_ipopt.cpp (no Ipopt types in any header).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+target_link_libraries(mrac_core PRIVATE PkgConfig::IPOPT)
 target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")

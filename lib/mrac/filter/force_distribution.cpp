@@ -1,0 +1,117 @@
+#include "mrac/filter/force_distribution.hpp"
+
+#include <cmath>
+
+namespace mrac {
+
+const char* distributionStatusName(DistributionStatus s) {
+  switch (s) {
+    case DistributionStatus::Geometric: return "geometric";
+    case DistributionStatus::Optimised: return "optimised";
+    case DistributionStatus::SingleFoot: return "single_foot";
+    case DistributionStatus::GeometricClamped: return "geometric_clamped";
+    case DistributionStatus::OptimiserFailed: return "optimiser_failed";
+    case DistributionStatus::NoContact: return "no_contact";
+  }
+  return "?";
+}
+
+Vec6 FootWrench::wrench_world() const {
+  Vec6 w;
+  w.head<3>() = zmp.cross(force) + Vec3(0, 0, moment_z);
+  w.tail<3>() = force;
+  return w;
+}
+
+double FootWrench::friction_ratio() const {
+  return force.z() > 0 ? std::hypot(force.x(), force.y()) / force.z() : 0.0;
+}
+
+double verticalMomentAbout(const Vec6& f_net, const Vec3& p) {
+  return (f_net.head<3>() - p.cross(Vec3(f_net.tail<3>()))).z();
+}
+
+namespace {
+void footFromEta(const Vec6& f_net, double n_z, const FootContact& c, const Vec3& zmp, double eta, FootWrench& w) {
+  w.eta = eta;
+  w.zmp = zmp;
+  w.force = eta * f_net.tail<3>();
+  w.moment_z = eta * n_z;
+  // (37, 38): ankle moment in the ankle frame.
+  const Mat3 R_AW = c.ankle.R.transpose();
+  w.ankle_moment = R_AW * ((zmp - c.ankle.p).cross(w.force) + Vec3(0, 0, w.moment_z));
+}
+
+// Heading frame of the feet: yaw of the mean sole x axis.
+Mat3 headingFrame(const FootContact feet[2]) {
+  const Vec3 x = feet[0].sole.R.col(0) + feet[1].sole.R.col(0);
+  const double yaw = std::atan2(x.y(), x.x());
+  return Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+}
+}  // namespace
+
+void splitByDistance(const Vec6& f_net, const Vec3& p, const FootContact feet[2], const Vec3 foot_zmp[2],
+                     Distribution& out) {
+  const double n_z = verticalMomentAbout(f_net, p);
+  const double dR = (foot_zmp[0] - p).norm(), dL = (foot_zmp[1] - p).norm();
+  const double etaR = dR + dL > 0 ? dL / (dR + dL) : 0.5;
+  footFromEta(f_net, n_z, feet[0], foot_zmp[0], etaR, out.foot[0]);
+  footFromEta(f_net, n_z, feet[1], foot_zmp[1], 1.0 - etaR, out.foot[1]);
+}
+
+bool feetSideBySide(const FootContact feet[2], double tol, double yaw_tol) {
+  const Mat3 H = headingFrame(feet);
+  const Vec3 d = H.transpose() * (feet[1].ankle.p - feet[0].ankle.p);
+  const double yawR = std::atan2(feet[0].sole.R(1, 0), feet[0].sole.R(0, 0));
+  const double yawL = std::atan2(feet[1].sole.R(1, 0), feet[1].sole.R(0, 0));
+  return std::abs(d.x()) <= tol && std::abs(std::remainder(yawR - yawL, 2 * M_PI)) <= yaw_tol;
+}
+
+void distributeGeometric(const Vec6& f_net, const Vec3& p, const FootContact feet[2], Distribution& out) {
+  out.foot[0] = FootWrench();
+  out.foot[1] = FootWrench();
+  const bool cR = feet[0].in_contact, cL = feet[1].in_contact;
+  if (!cR && !cL) {
+    out.status = DistributionStatus::NoContact;
+    return;
+  }
+  const double n_z = verticalMomentAbout(f_net, p);
+  if (cR != cL) {
+    const int k = cR ? 0 : 1;
+    footFromEta(f_net, n_z, feet[k], p, 1.0, out.foot[k]);
+    out.status = DistributionStatus::SingleFoot;
+    return;
+  }
+  // Work in the heading frame of the feet (x forward), about the net ZMP.
+  const Mat3 H = headingFrame(feet);
+  const Vec3 f_h = H.transpose() * Vec3(f_net.tail<3>());
+  const Vec3 p_h = H.transpose() * p;
+  Vec3 zmp[2];
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 a_h = H.transpose() * feet[k].ankle.p;
+    const Vec3 z_h(p_h.x(), -a_h.z() * f_h.y() / f_h.z() + a_h.y(), 0.0);  // (40, 41)
+    zmp[k] = H * z_h;
+  }
+  // The net ZMP must lie between the foot ZMPs; otherwise the foot under it carries everything.
+  const Vec2 p2 = p.head<2>();
+  const double t = (p2 - zmp[0].head<2>()).dot(zmp[1].head<2>() - zmp[0].head<2>()) /
+                   std::max(1e-12, (zmp[1].head<2>() - zmp[0].head<2>()).squaredNorm());
+  if (t <= 0.0 || t >= 1.0) {
+    const int k = t <= 0.0 ? 0 : 1;
+    footFromEta(f_net, n_z, feet[k], p, 1.0, out.foot[k]);
+    out.status = DistributionStatus::SingleFoot;
+    return;
+  }
+  bool clamped = false;
+  for (int k = 0; k < 2; ++k) {
+    if (!feet[k].sole_polygon.contains(zmp[k].head<2>(), 1e-9)) {
+      const Vec2 c = feet[k].sole_polygon.project(zmp[k].head<2>());
+      zmp[k] = Vec3(c.x(), c.y(), 0.0);
+      clamped = true;
+    }
+  }
+  splitByDistance(f_net, p, feet, zmp, out);
+  out.status = clamped ? DistributionStatus::GeometricClamped : DistributionStatus::Geometric;
+}
+
+}  // namespace mrac

@@ -1,0 +1,62 @@
+// Force distribution between the feet (paper §VI, method.md §5).
+//
+//   f_k = η_k f_net,  n_z,k = η_k n_z  (31, 32),  η_R = d_L / (d_R + d_L), η_L = 1 − η_R (33, 34),
+//   d_k = ‖p_zmp,k − p_zmp‖ (35); n_z is the vertical moment of the net wrench about the ZMP.
+//   Ankle moment, ankle frame:  n_A,k = A_R0 ((p_zmp,k − p_A,k) × f_k + n_z,k e_z)   (37, 38)
+//   Geometric solution, side-by-side feet (40, 41), in the frame of the feet's mean heading:
+//     x_zmp,k = x_zmp,   y_zmp,k = −z_A,k f_y / f_z + y_A,k      (removes the ankle roll torque)
+// Foot ZMPs lie on the ground (z = 0). The three ZMPs are collinear with the net ZMP between the
+// foot ZMPs, so the foot wrenches sum exactly to the net wrench.
+#pragma once
+
+#include "mrac/filter/support_region.hpp"
+
+namespace mrac {
+
+struct FootContact {
+  bool in_contact = true;
+  Pose ankle;          // X_WA: ankle frame in the world
+  Pose sole;           // X_WS: sole frame in the world (z up, sole plane z = 0)
+  ConvexPolygon sole_polygon;  // the sole in world x-y (ground)
+};
+
+struct FootWrench {
+  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (z = 0)
+  Vec3 force = Vec3::Zero();      // f_k, world
+  double moment_z = 0.0;          // n_z,k about the foot ZMP
+  Vec3 ankle_moment = Vec3::Zero();  // n_A,k in the ankle frame (x roll, y pitch)
+  double eta = 0.0;
+  Vec6 wrench_world() const;      // [n; f] about the world origin (rnea's fext convention)
+  double friction_ratio() const;  // ‖f_xy‖ / f_z (0 when f_z <= 0)
+};
+
+enum class DistributionStatus {
+  Geometric = 0,      // eq. 40-41, the foot ZMPs inside their soles
+  Optimised,          // general solution (Ipopt), converged
+  SingleFoot,         // one foot carries everything (single support, or the ZMP under one foot only)
+  GeometricClamped,   // geometric foot ZMPs left a sole: clamped, wrench sum approximate
+  OptimiserFailed,    // Ipopt did not converge: geometric fallback used
+  NoContact,
+};
+const char* distributionStatusName(DistributionStatus s);
+
+struct Distribution {
+  FootWrench foot[2];
+  DistributionStatus status = DistributionStatus::NoContact;
+};
+
+/// The vertical moment of a net wrench (about the world origin) about the point p on the ground.
+double verticalMomentAbout(const Vec6& f_net, const Vec3& p);
+
+/// Foot wrenches from given foot ZMPs via η (31-38). p_zmp must lie between the foot ZMPs.
+void splitByDistance(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], const Vec3 foot_zmp[2],
+                     Distribution& out);
+
+/// True when the feet are side by side: ankles level in the feet's heading frame within `tol` metres
+/// along the heading and the soles' headings within `yaw_tol` radians.
+bool feetSideBySide(const FootContact feet[2], double tol = 0.01, double yaw_tol = 0.05);
+
+/// The geometric solution (40, 41), with single-foot and clamping fallbacks.
+void distributeGeometric(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], Distribution& out);
+
+}  // namespace mrac

@@ -1,0 +1,304 @@
+#include "mrac/filter/mrac_filter.hpp"
+
+#include <cmath>
+
+#include "mrac/aba.hpp"
+#include "mrac/configuration.hpp"
+#include "mrac/crba.hpp"
+#include "mrac/filter/force_distribution_optimal.hpp"
+#include "mrac/filter/synchronisation.hpp"
+#include "mrac/jacobian.hpp"
+#include "mrac/kinematics.hpp"
+#include "mrac/rnea.hpp"
+
+namespace mrac {
+
+const char* filterModeName(FilterMode m) {
+  switch (m) {
+    case FilterMode::Tracking: return "tracking";
+    case FilterMode::Modifying: return "modifying";
+    case FilterMode::Synchronising: return "synchronising";
+  }
+  return "?";
+}
+
+namespace {
+constexpr double kInsideTol = 1e-7;  // [m] a ZMP this close to the shrunk boundary counts as inside
+
+// Eq. 24-25: the net wrench with the ZMP moved to p_m, the same normal force and the same moment
+// about the torso origin p_t. f_net about the world origin; returns the modified wrench, same convention.
+Vec6 modifiedNetWrench(const Vec6& f_net, const Vec3& p, const Vec3& p_m, const Vec3& p_t) {
+  const Vec3 f = f_net.tail<3>();
+  const double n_z = verticalMomentAbout(f_net, p);
+  const Vec3 r = p - p_t, rm = p_m - p_t;
+  const Vec3 b = r.cross(f) + Vec3(0, 0, n_z);
+  Vec3 fm;
+  fm.z() = f.z();
+  fm.y() = (rm.y() * f.z() - b.x()) / rm.z();
+  fm.x() = (b.y() + rm.x() * f.z()) / rm.z();
+  const double n_m = b.z() - rm.x() * fm.y() + rm.y() * fm.x();
+  return wrenchAtWorldOrigin(p_m, fm, Vec3(0, 0, n_m));
+}
+}  // namespace
+
+MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
+    : robot_(robot), model_(robot.model), opt_(options), data_(robot.model), data_ref_(robot.model),
+      q_(neutralConfiguration(robot.model)), v_(VecX::Zero(robot.model.nv)), fext_(robot.model.nb, Vec6::Zero()) {
+  is_leg_.assign(model_.nj, false);
+  for (int s = 0; s < 2; ++s) {
+    for (int j : robot.feet[s].leg_joints) is_leg_[j] = true;
+    const int n = static_cast<int>(robot.feet[s].leg_joints.size());
+    J_[s].setZero(6, model_.nv);
+    Jleg_[s].setZero(6, n);
+    L_[s].setZero(n, 6);
+    l_[s].setZero(n);
+    lu_[s] = Eigen::PartialPivLU<MatX>(6);
+  }
+  out_.q.setZero(model_.nq);
+  out_.v.setZero(model_.nv);
+  out_.a.setZero(model_.nv);
+  out_.tau.setZero(model_.nv);
+  general_ = std::make_unique<GeneralDistributor>(GeneralDistributor::Options());
+  reset(robot.standing_q, VecX::Zero(model_.nv));
+}
+
+MracFilter::~MracFilter() = default;
+
+void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const VecX>& v0) {
+  q_ = q0;
+  v_ = v0;
+  delta_.setZero();
+  delta_dot_.setZero();
+  forwardKinematics(model_, data_, q_);
+  for (int s = 0; s < 2; ++s) foot_target_[s] = framePlacement(model_, data_, robot_.feet[s].sole_frame);
+  supportRegion();
+  general_->resetWarmStart();
+}
+
+void MracFilter::setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v) {
+  q_ = q;
+  v_ = v;
+}
+
+void MracFilter::supportRegion() {
+  Vec2 pts[2 * ConvexPolygon::kMaxVertices];
+  int n = 0;
+  for (int s = 0; s < 2; ++s) {
+    FootContact& f = feet_[s];
+    f.in_contact = opt_.contact[s];
+    f.sole = foot_target_[s];
+    f.ankle = framePlacement(model_, data_, robot_.feet[s].ankle_frame);
+    Vec2 sp[ConvexPolygon::kMaxVertices];
+    int m = 0;
+    for (const auto& v : robot_.config.feet[s].sole_polygon) {
+      if (m >= ConvexPolygon::kMaxVertices) break;
+      sp[m++] = f.sole.act(Vec3(v.x(), v.y(), 0.0)).head<2>();
+    }
+    f.sole_polygon = ConvexPolygon::hull(sp, m);
+    if (f.in_contact)
+      for (int k = 0; k < m && n < 2 * ConvexPolygon::kMaxVertices; ++k) pts[n++] = sp[k];
+  }
+  support_ = ConvexPolygon::hull(pts, n);
+  support_shrunk_ = support_.shrunk(opt_.support_margin);
+}
+
+// Eq. 19-20 with a fixed-foot drift correction: J_leg q̈_leg = a_des − J_base a_base − J̇ q̇, written as
+// q̈_leg = L a_base + l. Needs forwardKinematics(q, v, 0) in data_.
+void MracFilter::legAccelerations(VecX& alpha) {
+  for (int s = 0; s < 2; ++s) {
+    const auto& legs = robot_.feet[s].leg_joints;
+    const VecX ql = L_[s] * alpha.head<6>() + l_[s];
+    for (size_t k = 0; k < legs.size(); ++k) alpha(6 + legs[k]) = ql(static_cast<int>(k));
+  }
+}
+
+const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                                   const Eigen::Ref<const VecX>& a_ref) {
+  const Model& m = model_;
+  const double dt = opt_.dt;
+  FilterStep& o = out_;
+  o.q = q_;
+  o.v = v_;
+
+  // Reference motion ZMP (what the IK asked for).
+  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force);
+  o.reference_distance =
+      o.zmp_reference.supported ? support_shrunk_.signedDistance(o.zmp_reference.p.head<2>()) : INFINITY;
+
+  const TorsoMotion Md = torsoFromBase(basePose(q_ref), v_ref.head<6>(), a_ref.head<6>());
+  const Pose Xc = basePose(q_);
+  const Vec6 vB = v_.head<6>();
+  const TorsoMotion cur = torsoFromBase(Xc, vB, Vec6::Zero());
+
+  // Synchronisation (eq. 30) while Δ ≠ 0.
+  Vec6 u = Vec6::Zero();
+  FilterMode mode = FilterMode::Tracking;
+  if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) {
+    mode = FilterMode::Synchronising;
+    for (int j = 0; j < 6; ++j) {
+      bool done = false;
+      u(j) = bangBang(delta_(j), delta_dot_(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
+      if (done) delta_(j) = delta_dot_(j) = 0.0;
+    }
+    if (delta_.isZero(0.0) && delta_dot_.isZero(0.0)) mode = FilterMode::Tracking;
+  }
+  TorsoMotion Mm;
+  Mm.X = Pose(exp3(delta_.head<3>()) * Md.X.R, Md.X.p + delta_.tail<3>());
+  Mm.xd = Md.xd + delta_dot_;
+
+  // Upper body (21-23).
+  VecX& alpha = o.a;
+  alpha.setZero();
+  for (int j = 0; j < m.nj; ++j) {
+    if (is_leg_[j]) continue;
+    const int iv = 6 + j, iq = 7 + j;
+    alpha(iv) = a_ref(iv) + robot_.ub_kv(j) * (v_ref(iv) - v_(iv)) + robot_.ub_kp(j) * (q_ref(iq) - q_(iq));
+  }
+
+  // Legs: Jacobians and bias at the current state (19-20).
+  forwardKinematics(m, data_, q_, v_, data_.zero_nv);
+  for (int s = 0; s < 2; ++s) {
+    const int sf = robot_.feet[s].sole_frame;
+    frameJacobian(m, data_, sf, J_[s]);
+    const Vec6 bias = frameClassicalAcceleration(m, data_, sf);
+    const Pose Xs = framePlacement(m, data_, sf);
+    const Vec6 a_des = opt_.foot_kp * torsoError(Xs, foot_target_[s]) - opt_.foot_kv * frameVelocity(m, data_, sf);
+    const auto& legs = robot_.feet[s].leg_joints;
+    const int n = static_cast<int>(legs.size());
+    for (int k = 0; k < n; ++k) Jleg_[s].col(k) = J_[s].col(6 + legs[k]);
+    const Eigen::Matrix<double, 6, 6> Jb = J_[s].leftCols<6>();
+    if (n == 6) {
+      lu_[s].compute(Jleg_[s]);
+      L_[s] = -lu_[s].solve(Jb);
+      l_[s] = lu_[s].solve(a_des - bias);
+    } else {
+      const Mat6 A = Jleg_[s] * Jleg_[s].transpose() + opt_.leg_damping * Mat6::Identity();
+      const Eigen::LDLT<Mat6> ldlt(A);
+      L_[s] = -Jleg_[s].transpose() * ldlt.solve(Jb);
+      l_[s] = Jleg_[s].transpose() * ldlt.solve(Vec6(a_des - bias));
+    }
+  }
+
+  // Torso (14-16) on the modified motion.
+  const Vec6 xdd_fb = robot_.config.torso_kv.cwiseProduct(Mm.xd - cur.xd) +
+                      robot_.config.torso_kp.cwiseProduct(torsoError(Xc, Mm.X));
+  alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
+  legAccelerations(alpha);
+
+  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+  if (mode == FilterMode::Synchronising && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
+    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down. f_net is affine
+    // in the scale s, so the ZMP at any s follows from f_net at s = 0 and s = 1 (bisection, no RNEA).
+    const Vec6 f1 = z.f_net;
+    alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
+    legAccelerations(alpha);
+    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+    double lo = 0.0, hi = 1.0;
+    if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
+      for (int it = 0; it < 20; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const ZmpResult zm = zmpOfWrench(z0.f_net + mid * (f1 - z0.f_net), opt_.min_normal_force);
+        (zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0 ? lo : hi) = mid;
+      }
+    }
+    u *= lo;
+    alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
+    legAccelerations(alpha);
+    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+  }
+  o.zmp_commanded = z;
+  o.flight = !z.supported;
+  o.modification_iterations = 0;
+  o.residual_paper = o.residual_exact = 0.0;
+  if (z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
+    mode = FilterMode::Modifying;
+    // World ← base force transform (f_net = T f_t) and, for the exact map, G = T (M_bb + Σ M_b,leg L).
+    const Mat6 T = data_.Xup[0].matrix().transpose();
+    Mat6 G;
+    {
+      crba(m, data_, q_);
+      Mat6 Mb = data_.M.topLeftCorner<6, 6>();
+      for (int s = 0; s < 2; ++s) {
+        const auto& legs = robot_.feet[s].leg_joints;
+        for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, 6 + legs[k]) * L_[s].row(k);
+      }
+      G = T * Mb;
+    }
+    const Mat6 IA = baseArticulatedInertia(m, data_, q_);
+    const Eigen::PartialPivLU<Mat6> Glu(G);
+    const Eigen::LDLT<Mat6> IAldlt(IA);
+    for (int it = 0; it < opt_.max_modification_iterations; ++it) {
+      const Vec3 p_m3 = [&] {
+        const Vec2 pm = support_shrunk_.project(z.p.head<2>());
+        return Vec3(pm.x(), pm.y(), 0.0);
+      }();
+      const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, Xc.p) - z.f_net;  // (24, 25), world
+      const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));      // (26, 27)
+      const Vec6 da_exact = Glu.solve(dF);
+      if (it == 0) {
+        // Residual ZMP error of each mode, one step from the same command.
+        for (int k = 0; k < 2; ++k) {
+          VecX& trial = o.v;  // scratch of size nv (restored below)
+          trial = alpha;
+          trial.head<6>() += k == 0 ? da_paper : da_exact;
+          legAccelerations(trial);
+          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force);
+          (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
+        }
+        o.v = v_;
+      }
+      const Vec6 da = opt_.modification == ModificationMode::Paper ? da_paper : da_exact;
+      alpha.head<6>() += da;
+      legAccelerations(alpha);
+      u.head<3>() += Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
+      u.tail<3>() += Xc.R * da.tail<3>();
+      ++o.modification_iterations;
+      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+      if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
+    }
+  }
+  o.zmp_output = z;
+  o.output_distance = z.supported ? support_shrunk_.signedDistance(z.p.head<2>()) : INFINITY;
+  o.mode = mode;
+
+  // Force distribution (31-41).
+  forwardKinematics(m, data_, q_);
+  for (int s = 0; s < 2; ++s) feet_[s].ankle = framePlacement(m, data_, robot_.feet[s].ankle_frame);
+  if (!z.supported) {
+    o.distribution = Distribution();
+  } else {
+    const bool both = feet_[0].in_contact && feet_[1].in_contact;
+    const bool optimise = both && (opt_.distribution == DistributionMode::Optimised ||
+                                   (opt_.distribution == DistributionMode::Auto && !feetSideBySide(feet_)));
+    if (optimise) {
+      if (!general_->solve(z.f_net, z.p, feet_, o.distribution)) {
+        distributeGeometric(z.f_net, z.p, feet_, o.distribution);
+        o.distribution.status = DistributionStatus::OptimiserFailed;
+      }
+    } else {
+      distributeGeometric(z.f_net, z.p, feet_, o.distribution);
+    }
+  }
+
+  // Torques: τ = ID(q, q̇, α, f_R, f_L).
+  for (auto& f : fext_) f.setZero();
+  for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += o.distribution.foot[s].wrench_world();
+  o.tau = rnea(m, data_, q_, v_, alpha, fext_);
+  o.f_t_norm = o.tau.head<6>().norm();
+
+  o.torso_desired = Md;
+  o.torso_modified = Mm;
+  o.torso_modified.xdd = Md.xdd + u;
+  o.delta = delta_;
+  o.support = support_;
+  o.support_shrunk = support_shrunk_;
+
+  // Integrate Δ (semi-implicit Euler) and the robot state.
+  delta_dot_ += u * dt;
+  delta_ += delta_dot_ * dt;
+  v_ += alpha * dt;
+  integrate(m, q_, v_, dt, q_);
+  return o;
+}
+
+}  // namespace mrac

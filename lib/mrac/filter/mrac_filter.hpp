@@ -1,0 +1,114 @@
+// The MRAC dynamic filter (paper §IV-VI, method.md §2-§5): a time-local streaming filter.
+//
+// Each step takes one control step of reference (the whole-body q, q̇, q̈ from the IK: upper-body
+// joints and the desired torso motion; the reference legs are not used, the legs follow the torso
+// with the feet fixed) and returns one step of balanced output. It never looks ahead.
+//
+//   1. upper body: q̈_UB = q̈_UB,d + K_v ė + K_p e                                   (21-23)
+//   2. torso:      ẍ_t,m = ẍ_t,d + Δ̈;  a_t from ẍ_t = ẍ_t,m + K_v (ẋ_t,m − ẋ_t) + K_p e_t   (14-16)
+//   3. legs:       J_k q̈_k = a_k − J_base,k a_t − J̇_k q̇   (a_k: fixed-foot drift correction)  (19-20)
+//   4. computed ZMP of α (Algorithm 1); outside the shrunk support → acceleration modification:
+//      p_zmp,m = projection, f_net,m from (24, 25), Δf_t (26), Δa_t = I⁻¹ Δf_t (27, paper) or the
+//      exact affine map (legs following), iterated; Δ̈ += E Δa_t (28, 29)
+//   5. otherwise, while Δ ≠ 0: synchronisation Δ̈ = ±ẍ_s (30)
+//   6. force distribution (31-41), torques τ = ID(q, q̇, α, f_R, f_L), f_t residual
+//   7. integrate Δ and the robot state (or take a measured state from outside: setState)
+// Δ = x_t,m − x_t,d is kept as [rotation vector; position] in world coordinates.
+#pragma once
+
+#include <memory>
+
+#include "mrac/data.hpp"
+#include "mrac/filter/force_distribution.hpp"
+#include "mrac/filter/support_region.hpp"
+#include "mrac/filter/torso_motion.hpp"
+#include "mrac/robot.hpp"
+#include "mrac/zmp.hpp"
+
+namespace mrac {
+
+class GeneralDistributor;  // Ipopt-backed general solution (force_distribution_optimal.hpp)
+
+enum class ModificationMode { Paper, Exact };
+enum class DistributionMode { Auto, Geometric, Optimised };
+enum class FilterMode { Tracking = 0, Modifying = 1, Synchronising = 2 };
+const char* filterModeName(FilterMode m);
+
+struct FilterOptions {
+  double dt = 1.0 / 200.0;
+  double support_margin = 0.015;          // inward safety margin of the support region [m]
+  double min_normal_force = kMinNormalForce;  // [N] below: flight status
+  ModificationMode modification = ModificationMode::Exact;
+  int max_modification_iterations = 8;
+  DistributionMode distribution = DistributionMode::Auto;
+  Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²]
+  double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
+  double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
+  double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
+  bool contact[2] = {true, true};         // right, left in contact
+};
+
+struct FilterStep {
+  VecX q, v, a, tau;                // balanced whole-body state, α, torques (nq, nv, nv, nv)
+  double f_t_norm = 0.0;            // ‖f_t‖ residual of the final inverse dynamics [N, N·m]
+  ZmpResult zmp_reference;          // ZMP of the reference motion (as the IK produced it)
+  ZmpResult zmp_commanded;          // ZMP of the RAC command before modification
+  ZmpResult zmp_output;             // ZMP of the output motion
+  double reference_distance = 0.0;  // signed distance of the reference ZMP to the shrunk support (< 0 inside)
+  double output_distance = 0.0;     // same for the output ZMP
+  double residual_paper = 0.0;      // ‖ZMP after one paper step − p_zmp,m‖ when modifying
+  double residual_exact = 0.0;      // ‖ZMP after the exact step − p_zmp,m‖ when modifying
+  int modification_iterations = 0;
+  Distribution distribution;
+  TorsoMotion torso_desired, torso_modified;
+  Vec6 delta = Vec6::Zero();        // Δ = x_t,m − x_t,d [rotation vector; position]
+  FilterMode mode = FilterMode::Tracking;
+  bool flight = false;
+  ConvexPolygon support, support_shrunk;
+};
+
+class MracFilter {
+ public:
+  MracFilter(const Robot& robot, const FilterOptions& options);
+  ~MracFilter();
+
+  /// Starts from a state (the first reference frame); the feet are fixed where they are now.
+  void reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const VecX>& v0);
+  /// Replaces the integrated state by a measured one (closing the loop with a simulator).
+  void setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v);
+  /// One control step. The returned reference stays valid until the next call.
+  const FilterStep& step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                         const Eigen::Ref<const VecX>& a_ref);
+
+  const FilterOptions& options() const { return opt_; }
+  const ConvexPolygon& supportShrunk() const { return support_shrunk_; }
+
+ private:
+  void legAccelerations(VecX& alpha);
+  void supportRegion();
+
+  const Robot& robot_;
+  const Model& model_;
+  FilterOptions opt_;
+  Data data_;
+  Data data_ref_;
+  VecX q_, v_;
+  Vec6 delta_ = Vec6::Zero(), delta_dot_ = Vec6::Zero();
+  Pose foot_target_[2];
+  FootContact feet_[2];
+  ConvexPolygon support_, support_shrunk_;
+  std::vector<bool> is_leg_;
+  // Per-foot leg solve: J_leg q̈_leg = rhs.
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_[2];
+  MatX Jleg_[2];
+  Eigen::Matrix<double, 6, 6> Jbase_[2];
+  Vec6 bias_[2];
+  MatX L_[2];  // q̈_leg = L a_base + l  (for the exact modification map)
+  VecX l_[2];
+  Eigen::PartialPivLU<MatX> lu_[2];
+  std::vector<Vec6> fext_;
+  FilterStep out_;
+  std::unique_ptr<GeneralDistributor> general_;
+};
+
+}  // namespace mrac

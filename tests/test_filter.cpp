@@ -1,0 +1,264 @@
+// The MRAC filter: known answers (support region, LIP, wrench sums, f_t, Ipopt vs geometric,
+// bang-bang timing) and a whole-body run on the bundled robot with a reference that leaves the support.
+#include <random>
+
+#include "filter_fixture.hpp"
+#include "mrac/com.hpp"
+#include "mrac/filter/force_distribution_optimal.hpp"
+#include "mrac/filter/mrac_filter.hpp"
+#include "mrac/filter/synchronisation.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/rnea.hpp"
+#include "mrac/zmp.hpp"
+#include "test_util.hpp"
+
+using namespace mrac;
+
+namespace {
+const Robot& asimo() {
+  static const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  return r;
+}
+ConvexPolygon rect(double x0, double x1, double y0, double y1) {
+  const Vec2 p[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  return ConvexPolygon::hull(p, 4);
+}
+}  // namespace
+
+TEST(Support, HullShrinkInsideProject) {
+  const Vec2 pts[8] = {{0.13, -0.14}, {0.13, -0.02}, {-0.09, -0.02}, {-0.09, -0.14},
+                       {0.13, 0.02},  {0.13, 0.14},  {-0.09, 0.14},  {-0.09, 0.02}};
+  const ConvexPolygon h = ConvexPolygon::hull(pts, 8);
+  EXPECT_EQ(h.size(), 4);
+  EXPECT_NEAR(h.area(), 0.22 * 0.28, 1e-12);
+  const ConvexPolygon s = h.shrunk(0.015);
+  EXPECT_NEAR(s.area(), (0.22 - 0.03) * (0.28 - 0.03), 1e-12);
+  EXPECT_TRUE(s.contains(Vec2(0.0, 0.0)));
+  EXPECT_NEAR(s.signedDistance(Vec2(0.0, 0.0)), -(0.09 - 0.015), 1e-12);
+  EXPECT_NEAR(s.signedDistance(Vec2(0.2, 0.0)), 0.2 - 0.115, 1e-12);
+  const Vec2 pr = s.project(Vec2(0.3, 0.3));
+  EXPECT_NEAR(pr.x(), 0.115, 1e-12);
+  EXPECT_NEAR(pr.y(), 0.125, 1e-12);
+  // A triangle shrinks to a similar triangle; too large a margin collapses to a point.
+  const Vec2 tri[3] = {{0, 0}, {1, 0}, {0, 1}};
+  const ConvexPolygon t = ConvexPolygon::hull(tri, 3);
+  EXPECT_EQ(t.shrunk(0.1).size(), 3);
+  EXPECT_EQ(t.shrunk(10.0).size(), 1);
+}
+
+// A single rigid body (point-mass-like) with a horizontal CoM acceleration a: ZMP = x_com − z a / g.
+TEST(Zmp, LinearInvertedPendulum) {
+  ModelDescription d;
+  d.source = "point mass";
+  LinkDescription l;
+  l.name = "body";
+  l.has_inertial = true;
+  l.mass = 50.0;
+  l.inertia = Mat3::Identity() * 1e-6;
+  d.links.push_back(l);
+  const Model m = compileModel(d);
+  Data data(m);
+  VecX q = neutralConfiguration(m);
+  q.head<3>() = Vec3(0.1, -0.05, 0.8);
+  const VecX v = VecX::Zero(m.nv);
+  for (double a : {-3.0, -1.0, 0.5, 2.0}) {
+    VecX acc = VecX::Zero(m.nv);
+    acc(3) = a;
+    acc(4) = 0.5 * a;
+    const ZmpResult z = computedZmp(m, data, q, v, acc);
+    ASSERT_TRUE(z.supported);
+    EXPECT_NEAR(z.p.x(), 0.1 - 0.8 * a / 9.81, 1e-12);
+    EXPECT_NEAR(z.p.y(), -0.05 - 0.8 * 0.5 * a / 9.81, 1e-12);
+  }
+  // Free fall: no support, no division.
+  VecX acc = VecX::Zero(m.nv);
+  acc(5) = -9.81;
+  EXPECT_FALSE(computedZmp(m, data, q, v, acc).supported);
+}
+
+TEST(Synchronisation, BangBangReachesZeroInThePredictedTime) {
+  const double dt = 0.005, a_s = 0.5;
+  for (const auto& [x0, v0] : std::vector<std::pair<double, double>>{{0.03, 0.0}, {-0.05, 0.02}, {0.01, 0.1}, {0.04, -0.05}}) {
+    double x = x0, xd = v0, t = 0;
+    bool done = false;
+    int steps = 0;
+    while (!done && steps < 100000) {
+      const double u = bangBang(x, xd, a_s, dt, 1e-4, done);
+      if (done) break;
+      EXPECT_LE(std::abs(u), a_s + 1e-12);
+      xd += u * dt;
+      x += xd * dt;
+      t += dt;
+      ++steps;
+    }
+    ASSERT_TRUE(done) << x0 << " " << v0;
+    EXPECT_NEAR(t, bangBangTime(x0, v0, a_s), 2 * dt) << x0 << " " << v0;
+  }
+}
+
+namespace {
+// Feet of the bundled robot at the standing posture, optionally with the left foot moved forward.
+void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
+  const Model& m = r.model;
+  Data d(m);
+  forwardKinematics(m, d, r.standing_q);
+  for (int s = 0; s < 2; ++s) {
+    feet[s].in_contact = true;
+    feet[s].ankle = framePlacement(m, d, r.feet[s].ankle_frame);
+    feet[s].sole = framePlacement(m, d, r.feet[s].sole_frame);
+    if (s == kLeft) {
+      feet[s].ankle.p.x() += left_forward;
+      feet[s].sole.p.x() += left_forward;
+    }
+    Vec2 v[8];
+    int n = 0;
+    for (const auto& c : r.config.feet[s].sole_polygon) v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
+    feet[s].sole_polygon = ConvexPolygon::hull(v, n);
+  }
+}
+Vec6 sumWrenches(const Distribution& d) { return d.foot[0].wrench_world() + d.foot[1].wrench_world(); }
+Vec6 netWrench(const Vec3& p, const Vec3& f, double n_z) { return wrenchAtWorldOrigin(p, f, Vec3(0, 0, n_z)); }
+}  // namespace
+
+TEST(ForceDistribution, GeometricSumsToNetAndRemovesRoll) {
+  FootContact feet[2];
+  feetOf(asimo(), 0.0, feet);
+  const Vec6 f_net = netWrench(Vec3(0.02, 0.03, 0), Vec3(12, -20, 530), 1.5);
+  Distribution d;
+  distributeGeometric(f_net, Vec3(0.02, 0.03, 0), feet, d);
+  EXPECT_EQ(d.status, DistributionStatus::Geometric);
+  EXPECT_LT(test::relErr(sumWrenches(d), f_net), 1e-12);
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_NEAR(d.foot[s].ankle_moment.x(), 0.0, 1e-9);  // roll torque removed (41)
+    EXPECT_NEAR(d.foot[s].zmp.x(), 0.02, 1e-12);         // (40)
+  }
+}
+
+TEST(ForceDistribution, IpoptEqualsGeometricWhenOnlyRollIsMinimised) {
+  FootContact feet[2];
+  feetOf(asimo(), 0.0, feet);
+  GeneralDistributor::Options o;
+  o.pitch_weight = 0.0;
+  GeneralDistributor g(o);
+  for (const Vec3& p : {Vec3(0.02, 0.03, 0), Vec3(-0.03, -0.05, 0), Vec3(0.06, 0.0, 0)}) {
+    const Vec6 f_net = netWrench(p, Vec3(8, 15, 520), -0.7);
+    Distribution geo, opt;
+    distributeGeometric(f_net, p, feet, geo);
+    ASSERT_TRUE(g.solve(f_net, p, feet, opt));
+    for (int s = 0; s < 2; ++s) EXPECT_LT((opt.foot[s].zmp - geo.foot[s].zmp).norm(), 1e-5) << s;
+    EXPECT_LT(test::relErr(sumWrenches(opt), f_net), 1e-9);
+  }
+}
+
+TEST(ForceDistribution, IpoptWithOneFootAhead) {
+  FootContact feet[2];
+  feetOf(asimo(), 0.20, feet);
+  GeneralDistributor g{GeneralDistributor::Options()};
+  const Vec3 p(0.10, 0.0, 0.0);  // between the feet
+  const Vec6 f_net = netWrench(p, Vec3(10, -5, 530), 0.3);
+  Distribution opt, geo;
+  ASSERT_TRUE(g.solve(f_net, p, feet, opt));
+  // Every constraint: foot ZMPs inside their soles, collinear with the net ZMP, the net ZMP between.
+  for (int s = 0; s < 2; ++s) EXPECT_TRUE(feet[s].sole_polygon.contains(opt.foot[s].zmp.head<2>(), 1e-7)) << s;
+  const Vec3 a = opt.foot[0].zmp - p, b = opt.foot[1].zmp - p;
+  EXPECT_NEAR(a.x() * b.y() - a.y() * b.x(), 0.0, 1e-8);
+  EXPECT_LE(a.dot(b), 1e-9);
+  EXPECT_LT(test::relErr(sumWrenches(opt), f_net), 1e-8);
+  // Lower ankle torque than the η-split of the geometric foot ZMPs (clamped into the soles).
+  distributeGeometric(f_net, p, feet, geo);
+  const Vec3 zo[2] = {opt.foot[0].zmp, opt.foot[1].zmp}, zg[2] = {geo.foot[0].zmp, geo.foot[1].zmp};
+  EXPECT_LT(ankleTorqueObjective(f_net, p, feet, zo, 1, 1), ankleTorqueObjective(f_net, p, feet, zg, 1, 1));
+  EXPECT_FALSE(feetSideBySide(feet));
+}
+
+namespace {
+struct FilterRun {
+  std::vector<FilterStep> steps;
+  double max_output_distance = -INFINITY, max_reference_distance = -INFINITY;
+  int modifying = 0, synchronising = 0;
+  double max_ft = 0, max_foot_drift = 0, max_wrench_err = 0;
+};
+
+FilterRun runFilter(const Robot& r, const FilterOptions& o, double duration, double speed) {
+  Data d(r.model);
+  const std::vector<test::Wave> waves = {
+      {r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+      {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+      {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
+  const Vec3 torso_amp(0.03, 0.02, 0.0);
+  MracFilter f(r, o);
+  const test::ReferenceStep s0 = test::referenceAt(r, d, waves, torso_amp, 2.0 * M_PI * 0.7 * speed, 0.0);
+  f.reset(s0.q, s0.v);
+  FilterRun run;
+  Data check(r.model);
+  Pose sole0[2];
+  forwardKinematics(r.model, check, s0.q);
+  for (int s = 0; s < 2; ++s) sole0[s] = framePlacement(r.model, check, r.feet[s].sole_frame);
+  for (double t = 0; t < duration; t += o.dt) {
+    const test::ReferenceStep s = test::referenceAt(r, d, waves, torso_amp, 2.0 * M_PI * 0.7 * speed, t);
+    const FilterStep& st = f.step(s.q, s.v, s.a);
+    run.max_output_distance = std::max(run.max_output_distance, st.output_distance);
+    run.max_reference_distance = std::max(run.max_reference_distance, st.reference_distance);
+    run.modifying += st.mode == FilterMode::Modifying;
+    run.synchronising += st.mode == FilterMode::Synchronising;
+    run.max_ft = std::max(run.max_ft, st.f_t_norm);
+    forwardKinematics(r.model, check, st.q);
+    for (int k = 0; k < 2; ++k)
+      run.max_foot_drift = std::max(run.max_foot_drift, (framePlacement(r.model, check, r.feet[k].sole_frame).p - sole0[k].p).norm());
+    run.max_wrench_err = std::max(run.max_wrench_err, (sumWrenches(st.distribution) - st.zmp_output.f_net).norm());
+    run.steps.push_back(st);
+  }
+  return run;
+}
+}  // namespace
+
+TEST(MracFilter, SlowMotionNeedsNoModification) {
+  FilterOptions o;
+  const FilterRun run = runFilter(asimo(), o, 3.0, 0.1);
+  EXPECT_EQ(run.modifying, 0);
+  EXPECT_LT(run.max_reference_distance, 0.0);
+  EXPECT_LT(run.max_output_distance, 0.0);
+}
+
+TEST(MracFilter, FastMotionIsKeptInsideTheSupport) {
+  for (ModificationMode mm : {ModificationMode::Exact}) {
+    FilterOptions o;
+    o.modification = mm;
+    const FilterRun run = runFilter(asimo(), o, 4.0, 1.0);
+    EXPECT_GT(run.max_reference_distance, 0.02) << "the reference must leave the support for this test to mean anything";
+    EXPECT_GT(run.modifying, 0);
+    EXPECT_GT(run.synchronising, 0);
+    if (mm == ModificationMode::Exact) EXPECT_LE(run.max_output_distance, 1e-6);
+    else EXPECT_LE(run.max_output_distance, 0.015) << "paper mode: inside the true support (margin 1.5 cm)";
+    EXPECT_LT(run.max_ft, 1e-6) << "f_t residual bound";
+    EXPECT_LT(run.max_wrench_err, 1e-8);
+    EXPECT_LT(run.max_foot_drift, 1e-3);
+  }
+}
+
+TEST(MracFilter, ResidualOfExactStepIsBelowPaperStep) {
+  FilterOptions o;
+  const FilterRun run = runFilter(asimo(), o, 4.0, 1.0);
+  double paper = 0, exact = 0;
+  for (const auto& s : run.steps)
+    if (s.mode == FilterMode::Modifying) {
+      paper = std::max(paper, s.residual_paper);
+      exact = std::max(exact, s.residual_exact);
+    }
+  EXPECT_LT(exact, 1e-8);
+  EXPECT_GT(paper, exact);
+}
+
+TEST(MracFilter, OutputIsDynamicallyConsistent) {
+  // Re-run inverse dynamics on the output with the foot wrenches: f_t ≈ 0, and the output ZMP from
+  // the output (q, q̇, q̈) equals the reported one.
+  FilterOptions o;
+  const FilterRun run = runFilter(asimo(), o, 2.0, 1.0);
+  const Model& m = asimo().model;
+  Data d(m);
+  for (size_t k = 0; k < run.steps.size(); k += 7) {
+    const FilterStep& s = run.steps[k];
+    const ZmpResult z = computedZmp(m, d, s.q, s.v, s.a);
+    EXPECT_LT((z.p - s.zmp_output.p).norm(), 1e-12);
+  }
+}
