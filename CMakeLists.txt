@@ -30,6 +30,25 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# MuJoCo: the independent oracle and the benchmark peer, linked into tests and benchmarks only.
+if(MRAC_WITH_MUJOCO AND (MRAC_BUILD_TESTS OR MRAC_BUILD_BENCH))
+  find_package(mujoco QUIET)
+  if(NOT mujoco_FOUND)
+    message(FATAL_ERROR "MuJoCo not found (Debian: libmujoco-dev); configure with -DMRAC_WITH_MUJOCO=OFF to build without it")
+  endif()
+  # Debian's mujocoConfig lists /usr/include/libqhull_r/, which the -dev package does not install:
+  # keep only the include folders that exist, or CMake refuses the imported target.
+  get_target_property(_mrac_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+  set(_mrac_mj_inc_ok "")
+  foreach(_dir IN LISTS _mrac_mj_inc)
+    if(EXISTS "${_dir}")
+      list(APPEND _mrac_mj_inc_ok "${_dir}")
+    endif()
+  endforeach()
+  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mrac_mj_inc_ok}")
+  message(STATUS "mrac: MuJoCo ${mujoco_VERSION} (tests and benchmarks)")
+endif()
+
 add_subdirectory(lib)
 add_subdirectory(formats)
 add_subdirectory(tool)

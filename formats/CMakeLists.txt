@@ -1,10 +1,12 @@
-# formats/: readers and writers (URDF via urdfdom, robot config and JSON via nlohmann-json).
+# formats/: readers and writers (URDF via urdfdom, robot config and JSON via nlohmann-json, MJCF
+# writer for MuJoCo, plain text).
 find_package(urdfdom REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_library(mrac_formats
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp
+  mrac/formats/mjcf_writer.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

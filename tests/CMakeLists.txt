@@ -20,3 +20,8 @@ mrac_add_test(test_dynamics SOURCES test_dynamics.cpp)
 mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
+
+# The MuJoCo oracle (docs/performance.md, tests/mujoco_util.hpp).
+if(MRAC_WITH_MUJOCO)
+  mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
+endif()

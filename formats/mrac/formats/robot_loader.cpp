@@ -162,16 +162,24 @@ std::string robotConfigPath(const std::string& arg) {
   return arg;
 }
 
-Robot loadRobot(const std::string& arg, const std::string& urdf_override) {
+RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_override) {
   const std::string path = robotConfigPath(arg);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the robot config");
   std::ostringstream ss;
   ss << in.rdbuf();
-  const RobotConfig cfg = parseRobotConfig(ss.str(), path);
-  const std::string urdf =
-      urdf_override.empty() ? (fs::path(path).parent_path() / cfg.urdf).lexically_normal().string() : urdf_override;
-  return buildRobot(readUrdf(urdf), cfg);
+  RobotFiles files;
+  files.config = parseRobotConfig(ss.str(), path);
+  const std::string urdf = urdf_override.empty()
+                               ? (fs::path(path).parent_path() / files.config.urdf).lexically_normal().string()
+                               : urdf_override;
+  files.urdf = readUrdf(urdf);
+  return files;
+}
+
+Robot loadRobot(const std::string& arg, const std::string& urdf_override) {
+  RobotFiles files = readRobotFiles(arg, urdf_override);
+  return buildRobot(std::move(files.urdf), files.config);
 }
 
 }  // namespace mrac::formats
