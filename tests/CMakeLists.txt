@@ -25,4 +25,5 @@ mrac_add_test(test_filter SOURCES test_filter.cpp)
 # The MuJoCo oracle (docs/performance.md, tests/mujoco_util.hpp).
 if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
+  mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
 endif()

@@ -1,0 +1,64 @@
+// Independent check of the filter output: recompute the ZMP from the output (q, q̇, q̈) with MuJoCo's
+// inverse dynamics (mj_rne on the MJCF written from the URDF description, not our RNEA) and confirm
+// it is inside the support on every step.
+#include "filter_fixture.hpp"
+#include "mrac/filter/mrac_filter.hpp"
+#include "mrac/formats/mjcf_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mujoco_util.hpp"
+#include "test_util.hpp"
+
+using namespace mrac;
+
+TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
+  const std::string dir = MRAC_MODELS_DIR "/asimo";
+  const Robot r = formats::loadRobot(dir);
+  const formats::RobotFiles files = formats::readRobotFiles(dir, "");
+  test::MjModelPtr mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
+  test::MjDataPtr md(mj_makeData(mm.get()));
+  const test::MjMap map = test::mapModels(r.model, mm.get());
+
+  Data d(r.model);
+  const double speed = 1.0;
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.7, 2 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("waist_yaw"), 0.4, 2 * M_PI * 0.5 * speed, 0.3}};
+  const Vec3 amp(0.03, 0.02, 0.0);
+  FilterOptions o;
+  MracFilter f(r, o);
+  const auto s0 = test::referenceAt(r, d, waves, amp, 2 * M_PI * 0.7 * speed, 0.0);
+  f.reset(s0.q, s0.v);
+  std::vector<mjtNum> rne(mm->nv);
+  int modified = 0, reference_outside = 0;
+  double worst = -INFINITY, worst_true_support = -INFINITY, max_diff = 0;
+  for (double t = 0; t < 4.0; t += o.dt) {
+    const auto s = test::referenceAt(r, d, waves, amp, 2 * M_PI * 0.7 * speed, t);
+    const FilterStep& st = f.step(s.q, s.v, s.a);
+    modified += st.mode == FilterMode::Modifying;
+    reference_outside += st.reference_distance > 0;
+    test::setMujocoState(r.model, map, mm.get(), md.get(), st.q, st.v, st.a);
+    mj_kinematics(mm.get(), md.get());
+    mj_comPos(mm.get(), md.get());
+    mj_comVel(mm.get(), md.get());
+    mj_rne(mm.get(), md.get(), 1, rne.data());
+    // MuJoCo's free-joint generalised force: linear part in world coordinates at the base origin,
+    // angular part in base coordinates. The net ground wrench about the world origin:
+    const VecX tau = test::forceFromMujoco(r.model, map, st.q, rne.data());
+    Vec6 f_t = tau.head<6>();
+    const Pose X = basePose(st.q);
+    const Vec3 force = X.R * f_t.tail<3>();
+    const Vec3 moment = X.R * f_t.head<3>() + X.p.cross(force);
+    Vec6 f_net;
+    f_net << moment, force;
+    const ZmpResult z = zmpOfWrench(f_net);
+    ASSERT_TRUE(z.supported);
+    max_diff = std::max(max_diff, (z.p - st.zmp_output.p).norm());
+    worst = std::max(worst, st.support_shrunk.signedDistance(z.p.head<2>()));
+    worst_true_support = std::max(worst_true_support, st.support.signedDistance(z.p.head<2>()));
+  }
+  EXPECT_GT(reference_outside, 0) << "the reference must leave the support for the test to mean anything";
+  EXPECT_GT(modified, 0);
+  EXPECT_LT(worst_true_support, -0.01) << "MuJoCo's ZMP of the output stays inside the feet's support";
+  EXPECT_LT(worst, 1e-6) << "and inside the support shrunk by the safety margin";
+  EXPECT_LT(max_diff, 1e-9) << "MuJoCo and mrac agree on the output ZMP";
+}
