@@ -262,3 +262,17 @@ TEST(MracFilter, OutputIsDynamicallyConsistent) {
     EXPECT_LT((z.p - s.zmp_output.p).norm(), 1e-12);
   }
 }
+
+TEST(MracFilter, IpoptDistributionOnEveryStep) {
+  FilterOptions o;
+  o.distribution = DistributionMode::Optimised;
+  const FilterRun run = runFilter(asimo(), o, 0.5, 1.0);
+  FootContact feet[2];
+  feetOf(asimo(), 0.0, feet);
+  for (const auto& s : run.steps) {
+    ASSERT_EQ(s.distribution.status, DistributionStatus::Optimised);
+    for (int k = 0; k < 2; ++k) EXPECT_TRUE(feet[k].sole_polygon.contains(s.distribution.foot[k].zmp.head<2>(), 1e-7));
+  }
+  EXPECT_LT(run.max_wrench_err, 1e-8);
+  EXPECT_LT(run.max_ft, 1e-6);
+}

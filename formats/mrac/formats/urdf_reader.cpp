@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <urdf_parser/urdf_parser.h>
@@ -25,19 +26,32 @@ class Capture : public console_bridge::OutputHandler {
 };
 std::mutex g_console_mutex;
 
-// Line of the first `<tag ... name="value"` in the text, 0 when not found.
-int lineOf(const std::string& xml, const std::string& tag, const std::string& name) {
-  const std::string needle = "name=\"" + name + "\"";
-  size_t pos = 0;
-  while ((pos = xml.find("<" + tag, pos)) != std::string::npos) {
-    const size_t end = xml.find('>', pos);
-    if (end == std::string::npos) break;
-    if (xml.substr(pos, end - pos).find(needle) != std::string::npos)
-      return 1 + static_cast<int>(std::count(xml.begin(), xml.begin() + static_cast<long>(pos), '\n'));
-    pos = end;
+// Line of the first `<link name="...">` / `<joint name="...">` of every name, scanned once.
+struct Lines {
+  std::map<std::string, int> link, joint;
+  explicit Lines(const std::string& xml) {
+    int line = 1;
+    for (size_t i = 0; i < xml.size(); ++i) {
+      if (xml[i] == '\n') {
+        ++line;
+        continue;
+      }
+      if (xml[i] != '<') continue;
+      const bool is_link = xml.compare(i, 6, "<link ") == 0, is_joint = xml.compare(i, 7, "<joint ") == 0;
+      if (!is_link && !is_joint) continue;
+      const size_t end = xml.find('>', i);
+      const size_t n = xml.find("name=\"", i);
+      if (end == std::string::npos || n == std::string::npos || n > end) continue;
+      const size_t q = xml.find('"', n + 6);
+      if (q == std::string::npos || q > end) continue;
+      (is_link ? link : joint).emplace(xml.substr(n + 6, q - n - 6), line);
+    }
   }
-  return 0;
-}
+  static int of(const std::map<std::string, int>& m, const std::string& name) {
+    auto it = m.find(name);
+    return it == m.end() ? 0 : it->second;
+  }
+};
 
 Pose toPose(const urdf::Pose& p) {
   double w, x, y, z;
@@ -72,11 +86,12 @@ ModelDescription parseUrdf(const std::string& xml, const std::string& source) {
   std::vector<urdf::LinkSharedPtr> links;
   urdf->getLinks(links);
   // urdfdom keeps links in a map: restore the file order so the compiled body order follows the file.
+  const Lines lines(xml);
   std::sort(links.begin(), links.end(), [&](const urdf::LinkSharedPtr& a, const urdf::LinkSharedPtr& b) {
-    return lineOf(xml, "link", a->name) < lineOf(xml, "link", b->name);
+    return Lines::of(lines.link, a->name) < Lines::of(lines.link, b->name);
   });
   auto where = [&](const std::string& tag, const std::string& name) {
-    const int line = lineOf(xml, tag, name);
+    const int line = Lines::of(tag == "link" ? lines.link : lines.joint, name);
     return line > 0 ? " (line " + std::to_string(line) + ")" : std::string();
   };
   for (const auto& l : links) {
@@ -97,7 +112,7 @@ ModelDescription parseUrdf(const std::string& xml, const std::string& source) {
   std::vector<urdf::JointSharedPtr> joints;
   for (const auto& [name, j] : urdf->joints_) joints.push_back(j);
   std::sort(joints.begin(), joints.end(), [&](const urdf::JointSharedPtr& a, const urdf::JointSharedPtr& b) {
-    return lineOf(xml, "joint", a->name) < lineOf(xml, "joint", b->name);
+    return Lines::of(lines.joint, a->name) < Lines::of(lines.joint, b->name);
   });
   for (const auto& j : joints) {
     JointDescription jd;

@@ -1,5 +1,6 @@
 // Internal: the Ipopt problem of force_distribution_optimal.hpp. The only file that sees Ipopt.
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
 #include <cmath>
 
@@ -51,7 +52,8 @@ struct Problem {
       J += opt.roll_weight * nA.x() * nA.x() + opt.pitch_weight * nA.y() * nA.y();
     }
     const double t = (pR - pL).dot(u_perp);
-    return J + opt.tie_weight * t * t * f.z() * f.z();
+    // Scaled by 1/f_z² (torques become lever arms in metres): well-conditioned for Ipopt's tolerances.
+    return J / (f.z() * f.z()) + opt.tie_weight * t * t;
   }
 };
 
@@ -61,6 +63,7 @@ class Nlp : public Ipopt::TNLP {
   double x0[4] = {0, 0, 0, 0};
   double xs[4] = {0, 0, 0, 0};
   bool ok = false;
+  int iterations = 0;
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
@@ -162,8 +165,9 @@ class Nlp : public Ipopt::TNLP {
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
                          const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                         const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities*) override {
     ok = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+    iterations = ip_data ? ip_data->iter_count() : 0;
     for (int i = 0; i < 4; ++i) xs[i] = x[i];
   }
 };
@@ -176,6 +180,7 @@ struct GeneralDistributor::Impl {
   Ipopt::SmartPtr<Nlp> nlp;
   Problem pb;
   bool warm = false;
+  bool solved_once = false;
   double last[4] = {0, 0, 0, 0};
   int iterations = 0;
 };
@@ -188,9 +193,12 @@ GeneralDistributor::GeneralDistributor(const Options& o) : impl_(std::make_uniqu
   opts->SetStringValue("sb", "yes");
   opts->SetStringValue("hessian_approximation", "limited-memory");
   opts->SetNumericValue("tol", o.tolerance);
-  opts->SetNumericValue("acceptable_tol", 1e-6);
+  opts->SetNumericValue("acceptable_tol", 1e-9);
   opts->SetIntegerValue("max_iter", o.max_iterations);
   opts->SetStringValue("mu_strategy", "adaptive");
+  // MUMPS on a 4-variable problem: skip the graph-partitioning ordering and scaling analysis
+  opts->SetIntegerValue("mumps_pivot_order", 0);
+  opts->SetIntegerValue("mumps_scaling", 0);
   impl_->app->Initialize();
   impl_->nlp = new Nlp();
 }
@@ -221,12 +229,16 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
     }
   }
   nlp.ok = false;
-  const Ipopt::ApplicationReturnStatus st = I.app->OptimizeTNLP(I.nlp);
+  // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects
+  // (and MUMPS' instance, whose set-up dominates the cost of a problem this small).
+  const Ipopt::ApplicationReturnStatus st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
+  I.solved_once = true;
   (void)st;
   if (!nlp.ok) {
     I.warm = false;
     return false;
   }
+  I.iterations = nlp.iterations;
   for (int i = 0; i < 4; ++i) I.last[i] = nlp.xs[i];
   I.warm = true;
   const Vec3 zmp[2] = {Vec3(nlp.xs[0], nlp.xs[1], 0.0), Vec3(nlp.xs[2], nlp.xs[3], 0.0)};

@@ -3,7 +3,7 @@
 //
 // Variables:   foot ZMPs p_R = (x_R, y_R), p_L = (x_L, y_L) on the ground (world)
 // Objective:   Σ_k w_roll n_A,k,x² + w_pitch n_A,k,y²  (squared norms: smooth)
-//              + w_tie ((p_R − p_L) · u_⊥)²,  u_⊥ ⊥ the ankle line: ties broken toward the paper's
+//              (divided by f_z², i.e. lever arms in metres) + w_tie ((p_R − p_L) · u_⊥)²,  u_⊥ ⊥ the ankle line: ties broken toward the paper's
 //              geometric choice (ZMP line parallel to the ankle line); w_tie is tiny
 //              with n_A,k from (31-38), η by distance with d_k = √(‖p_k − p‖² + ε²)
 // Constraints: (p_R − p) × (p_L − p) = 0          collinear (39)
@@ -25,7 +25,7 @@ class GeneralDistributor {
     double roll_weight = 1.0, pitch_weight = 1.0;
     double tie_weight = 1e-6;
     double distance_eps = 1e-6;  // ε of the smoothed distance [m]
-    double tolerance = 1e-9;
+    double tolerance = 1e-12;  // on the scaled objective (lever arms in metres)
     int max_iterations = 200;
   };
   explicit GeneralDistributor(const Options& options);
