@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(mrac VERSION 0.1.0 LANGUAGES CXX)
+project(mrac VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compiler
 
 # Release by default: the dynamics core is only meaningful optimised.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -3,13 +3,18 @@
 find_package(urdfdom REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+find_package(HDF5 REQUIRED COMPONENTS C)
+
 add_library(mrac_formats
+  mrac/formats/sha256.cpp
+  mrac/formats/hdf5_writer.cpp
+  mrac/formats/report_writer.cpp
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp
   mrac/formats/mjcf_writer.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(mrac_formats SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(mrac_formats PUBLIC mrac::core PRIVATE ${urdfdom_LIBRARIES} nlohmann_json::nlohmann_json
+target_include_directories(mrac_formats SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(mrac_formats PUBLIC mrac::core PRIVATE ${urdfdom_LIBRARIES} ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
                       mrac::warnings)

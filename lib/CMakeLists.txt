@@ -19,6 +19,8 @@ add_library(mrac_core
   mrac/filter/force_distribution.cpp
   mrac/filter/force_distribution_ipopt.cpp
   mrac/filter/mrac_filter.cpp
+  mrac/pipeline/clip_result.cpp
+  mrac/pipeline/feasibility.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

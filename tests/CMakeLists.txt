@@ -21,6 +21,10 @@ mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 mrac_add_test(test_filter SOURCES test_filter.cpp)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3 REQUIRED)
+mrac_add_test(test_outputs SOURCES test_outputs.cpp LIBS ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
+target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
 # The MuJoCo oracle (docs/performance.md, tests/mujoco_util.hpp).
 if(MRAC_WITH_MUJOCO)

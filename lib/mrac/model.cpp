@@ -234,6 +234,11 @@ Model compileModel(const ModelDescription& desc) {
       fail(desc, "joint '" + m.joint_name[i] + "' moves link '" + m.body_name[i] + "', which carries no mass");
   }
 
+  for (const auto& jd : desc.joints) {
+    const int j = m.jointIndex(jd.name);
+    if (j >= 0) m.source_joint_order.push_back(j);
+  }
+
   // Extra frames (their parents may be links or frames defined before them).
   for (const auto& fd : desc.frames) {
     if (m.frameId(fd.name) >= 0) fail(desc, "frame '" + fd.name + "' is defined twice");

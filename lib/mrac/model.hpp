@@ -92,6 +92,7 @@ struct Model {
   std::vector<bool> bounded;  // false for continuous joints
 
   std::vector<Frame> frames;  // every URDF link, plus extra frames
+  std::vector<int> source_joint_order;  // actuated-joint indices in the order the description (URDF file) lists them
 
   double total_mass = 0.0;
   Vec3 gravity = Vec3(0, 0, -9.81);

@@ -1,0 +1,274 @@
+#include "mrac/formats/hdf5_writer.hpp"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace mrac::formats {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> positionColumns(const Model& m) {
+  std::vector<std::string> c = {"base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz"};
+  for (int j = 0; j < m.nj; ++j) c.push_back(m.joint_name[m.bodyOfJoint(j)]);
+  return c;
+}
+std::vector<std::string> velocityColumns(const Model& m) {
+  std::vector<std::string> c = {"base_wx", "base_wy", "base_wz", "base_vx", "base_vy", "base_vz"};
+  for (int j = 0; j < m.nj; ++j) c.push_back(m.joint_name[m.bodyOfJoint(j)]);
+  return c;
+}
+
+namespace {
+
+std::string tempName(const std::string& path) {
+  return path + ".tmp-" + std::to_string(::getpid());
+}
+
+class H5 {
+ public:
+  H5(const std::string& path, const std::string& shown) : shown_(shown) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file_ < 0) throw OutputError(shown + ": cannot create the HDF5 file");
+  }
+  ~H5() {
+    for (auto it = groups_.rbegin(); it != groups_.rend(); ++it) H5Gclose(*it);
+    if (file_ >= 0) H5Fclose(file_);
+  }
+  void close() {
+    for (auto it = groups_.rbegin(); it != groups_.rend(); ++it) H5Gclose(*it);
+    groups_.clear();
+    if (H5Fclose(file_) < 0) throw OutputError(shown_ + ": cannot close the HDF5 file (disk full?)");
+    file_ = -1;
+  }
+  hid_t group(const std::string& name) {
+    const hid_t g = H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    check(g, "group " + name);
+    groups_.push_back(g);
+    return g;
+  }
+  hid_t root() const { return file_; }
+
+  void attr(hid_t obj, const std::string& name, const std::string& value) {
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    const hid_t s = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(obj, name.c_str(), t, s, H5P_DEFAULT, H5P_DEFAULT);
+    const char* p = value.c_str();
+    const herr_t e = a < 0 ? -1 : H5Awrite(a, t, &p);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    H5Tclose(t);
+    check(e, "attribute " + name);
+  }
+  void attr(hid_t obj, const std::string& name, double value) {
+    const hid_t s = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t e = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, &value);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    check(e, "attribute " + name);
+  }
+  void strings(hid_t loc, const std::string& name, const std::vector<std::string>& v) {
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    const hsize_t n = v.size();
+    const hid_t s = H5Screate_simple(1, &n, nullptr);
+    const hid_t d = H5Dcreate2(loc, name.c_str(), t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    std::vector<const char*> p;
+    for (const auto& x : v) p.push_back(x.c_str());
+    const herr_t e = d < 0 ? -1 : (n ? H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) : 0);
+    if (d >= 0) H5Dclose(d);
+    H5Sclose(s);
+    H5Tclose(t);
+    check(e, "dataset " + name);
+  }
+  /// A (rows x cols) double dataset, chunked and compressed; cols == 1 writes a 1-D dataset.
+  hid_t table(hid_t loc, const std::string& name, const double* data, hsize_t rows, hsize_t cols, const std::string& units,
+              const std::string& description) {
+    const int rank = cols == 1 ? 1 : 2;
+    const hsize_t dims[2] = {rows, cols};
+    const hid_t s = H5Screate_simple(rank, dims, nullptr);
+    const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+    if (rows > 0) {
+      const hsize_t chunk[2] = {std::min<hsize_t>(rows, 1024), cols};
+      H5Pset_chunk(pl, rank, chunk);
+      H5Pset_shuffle(pl);
+      H5Pset_deflate(pl, 4);
+    }
+    const hid_t d = H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, pl, H5P_DEFAULT);
+    const herr_t e = d < 0 ? -1 : (rows ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) : 0);
+    H5Pclose(pl);
+    H5Sclose(s);
+    check(e, "dataset " + name);
+    if (!units.empty()) attr(d, "units", units);
+    if (!description.empty()) attr(d, "description", description);
+    H5Dclose(d);
+    return 0;
+  }
+  void table(hid_t loc, const std::string& name, const Table& t, const std::string& units, const std::string& description) {
+    table(loc, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
+  }
+  void check(long e, const std::string& what) const {
+    if (e < 0) throw OutputError(shown_ + ": HDF5 could not write " + what + " (disk full or read-only?)");
+  }
+
+ private:
+  std::string shown_;
+  hid_t file_ = -1;
+  std::vector<hid_t> groups_;
+};
+
+std::string joinColumns(const std::vector<std::string>& c) {
+  std::string s;
+  for (size_t i = 0; i < c.size(); ++i) s += (i ? "," : "") + c[i];
+  return s;
+}
+
+void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
+  const Model& m = robot.model;
+  const hid_t root = h.root();
+  h.attr(root, "format", "mrac clip output");
+  h.attr(root, "format_version", 1.0);
+  h.attr(root, "mrac_version", meta.mrac_version);
+  h.attr(root, "robot", meta.robot_name);
+  h.attr(root, "robot_config", meta.robot_config);
+  h.attr(root, "robot_config_sha256", meta.config_sha256);
+  h.attr(root, "urdf", meta.urdf_path);
+  h.attr(root, "urdf_sha256", meta.urdf_sha256);
+  h.attr(root, "clip", meta.clip_path);
+  h.attr(root, "clip_sha256", meta.clip_sha256);
+  h.attr(root, "rate", r.rate);
+  h.attr(root, "quaternion_convention", "w, x, y, z (Hamilton), R_WB of the base link");
+  h.attr(root, "spatial_convention", "Featherstone: angular first; base velocity in base coordinates");
+  h.attr(root, "parameters", meta.parameters_json);
+  h.attr(root, "report", meta.report_json);
+
+  h.table(root, "time", r.time, "s", "time of each control step");
+  h.strings(root, "joint_names", r.joint_names);
+  h.table(root, "q", r.q, "m, -, rad", "generalised positions; columns in attribute 'columns'");
+  h.table(root, "v", r.v, "rad/s, m/s", "generalised velocities (base twist in base coordinates)");
+  h.table(root, "a", r.a, "rad/s^2, m/s^2", "generalised accelerations (base spatial acceleration, base coordinates)");
+  h.table(root, "tau", r.tau, "N m, N", "joint torques; the first six entries are the base residual f_t");
+  {
+    const std::string qc = joinColumns(positionColumns(m)), vc = joinColumns(velocityColumns(m));
+    for (const char* n : {"q"}) {
+      const hid_t d = H5Dopen2(root, n, H5P_DEFAULT);
+      h.attr(d, "columns", qc);
+      H5Dclose(d);
+    }
+    for (const char* n : {"v", "a", "tau"}) {
+      const hid_t d = H5Dopen2(root, n, H5P_DEFAULT);
+      h.attr(d, "columns", vc);
+      H5Dclose(d);
+    }
+  }
+  h.table(root, "com", r.com, "m", "centre of mass, world");
+
+  const hid_t z = h.group("zmp");
+  h.table(z, "reference", r.zmp_reference, "m", "ZMP of the reference motion (Algorithm 1)");
+  h.table(z, "commanded", r.zmp_commanded, "m", "ZMP of the RAC command before modification");
+  h.table(z, "output", r.zmp_output, "m", "ZMP of the output motion");
+  h.table(z, "reference_supported", r.reference_supported, "", "1 when the reference needs a positive normal force");
+  h.table(z, "reference_distance", r.reference_distance, "m", "signed distance to the shrunk support (< 0 inside)");
+  h.table(z, "output_distance", r.output_distance, "m", "signed distance to the shrunk support (< 0 inside)");
+  h.table(z, "net_wrench", r.f_net, "N m, N", "net ground wrench [n; f] about the world origin");
+
+  const hid_t s = h.group("support");
+  h.table(s, "polygon", r.support, "m", "support polygon per step: x0, y0, x1, y1, ... (NaN padded)");
+  h.table(s, "polygon_count", r.support_count, "", "vertices of the support polygon");
+  h.table(s, "shrunk", r.support_shrunk, "m", "support polygon shrunk by the safety margin (NaN padded)");
+  h.table(s, "shrunk_count", r.support_shrunk_count, "", "vertices of the shrunk polygon");
+
+  const hid_t t = h.group("torso");
+  h.table(t, "desired", r.torso_desired, "m, -", "desired torso pose: x y z qw qx qy qz");
+  h.table(t, "modified", r.torso_modified, "m, -", "modified torso pose tracked by the filter");
+  h.table(t, "delta", r.delta, "rad, m", "modified minus desired: rotation vector, position");
+
+  const hid_t f = h.group("feet");
+  const char* side[2] = {"right", "left"};
+  for (int k = 0; k < 2; ++k) {
+    const hid_t g = h.group(std::string("feet/") + side[k]);
+    h.table(g, "force", r.foot_force[k], "N", "foot force, world");
+    h.table(g, "moment_z", r.foot_moment_z[k], "N m", "vertical moment about the foot ZMP");
+    h.table(g, "zmp", r.foot_zmp[k], "m", "foot ZMP, world");
+    h.table(g, "ankle_moment", r.ankle_moment[k], "N m", "ankle moment in the ankle frame (x roll, y pitch)");
+    h.table(g, "eta", r.foot_eta[k], "", "share of the net force");
+  }
+  (void)f;
+
+  const hid_t st = h.group("status");
+  h.table(st, "mode", r.mode, "", "0 tracking, 1 modifying, 2 synchronising");
+  h.table(st, "flight", r.flight, "", "1 when the motion needs the ground to pull");
+  h.table(st, "distribution", r.distribution_status, "",
+          "0 geometric, 1 optimised, 2 single_foot, 3 geometric_clamped, 4 optimiser_failed, 5 no_contact");
+  h.table(st, "modification_iterations", r.modification_iterations, "", "");
+  h.table(st, "residual_paper", r.residual_paper, "m", "ZMP error of one paper step (eq. 27)");
+  h.table(st, "residual_exact", r.residual_exact, "m", "ZMP error of one exact step");
+  h.table(st, "f_t_norm", r.f_t_norm, "N, N m", "torso residual of the final inverse dynamics");
+
+  // Robot-ready trajectory: joint positions and velocities in URDF joint order.
+  const hid_t rt = h.group("robot_trajectory");
+  std::vector<std::string> names;
+  for (int j : m.source_joint_order) names.push_back(m.joint_name[m.bodyOfJoint(j)]);
+  h.strings(rt, "joint_names", names);
+  const int T = r.steps(), nj = static_cast<int>(m.source_joint_order.size());
+  std::vector<double> qj(static_cast<size_t>(T) * nj), vj(static_cast<size_t>(T) * nj);
+  for (int i = 0; i < T; ++i)
+    for (int c = 0; c < nj; ++c) {
+      qj[static_cast<size_t>(i) * nj + c] = r.q(i, 7 + m.source_joint_order[c]);
+      vj[static_cast<size_t>(i) * nj + c] = r.v(i, 6 + m.source_joint_order[c]);
+    }
+  h.table(rt, "q", qj.data(), T, nj, "rad", "joint positions at the control rate, URDF joint order");
+  h.table(rt, "v", vj.data(), T, nj, "rad/s", "joint velocities at the control rate, URDF joint order");
+  h.attr(rt, "rate", r.rate);
+}
+
+}  // namespace
+
+void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
+  const std::string tmp = tempName(path);
+  try {
+    H5 h(tmp, path);
+    writeAll(h, robot, r, meta);
+    h.close();
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw OutputError(path + ": cannot rename the finished output into place: " + ec.message());
+  }
+}
+
+void writeFileAtomic(const std::string& path, const std::string& text) {
+  const std::string tmp = tempName(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw OutputError(path + ": cannot create (read-only folder?)");
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      std::remove(tmp.c_str());
+      throw OutputError(path + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw OutputError(path + ": cannot rename into place: " + ec.message());
+  }
+}
+
+}  // namespace mrac::formats

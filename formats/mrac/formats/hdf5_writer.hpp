@@ -1,0 +1,34 @@
+// HDF5 output of one clip (docs/formats.md): self-describing, chunked and compressed, written to a
+// temporary name and renamed, so a crash never leaves a half-written file.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "mrac/pipeline/clip_result.hpp"
+
+namespace mrac::formats {
+
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct OutputMetadata {
+  std::string mrac_version = MRAC_VERSION;
+  std::string robot_name, robot_config, urdf_path, urdf_sha256, config_sha256;
+  std::string clip_path, clip_sha256;
+  std::string parameters_json;  // the exact parameters of the run
+  std::string report_json;      // the feasibility report (also written as its own file)
+};
+
+void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& result, const OutputMetadata& meta);
+
+/// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
+void writeFileAtomic(const std::string& path, const std::string& text);
+
+/// Column names of q and v (e.g. "base_x", "base_qw", "r_knee"; "base_wx", "base_vx", ...).
+std::vector<std::string> positionColumns(const Model& m);
+std::vector<std::string> velocityColumns(const Model& m);
+
+}  // namespace mrac::formats

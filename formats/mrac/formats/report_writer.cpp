@@ -1,0 +1,87 @@
+#include "mrac/formats/report_writer.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "mrac/formats/hdf5_writer.hpp"
+
+namespace mrac::formats {
+
+using nlohmann::json;
+
+namespace {
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+json table(const Table& t) {
+  json rows = json::array();
+  for (int i = 0; i < t.rows(); ++i) {
+    if (t.cols == 1) {
+      rows.push_back(num(t(i, 0)));
+      continue;
+    }
+    json row = json::array();
+    for (int c = 0; c < t.cols; ++c) row.push_back(num(t(i, c)));
+    rows.push_back(row);
+  }
+  return rows;
+}
+}  // namespace
+
+std::string reportJson(const FeasibilityReport& r, const std::string& clip, const std::string& robot) {
+  json j;
+  j["mrac_version"] = MRAC_VERSION;
+  j["clip"] = clip;
+  j["robot"] = robot;
+  j["verdict"] = verdictName(r.verdict);
+  j["reasons"] = r.reasons;
+  j["steps"] = r.steps;
+  j["duration_s"] = num(r.duration);
+  j["rate_hz"] = num(r.rate);
+  j["support_margin_m"] = num(r.support_margin);
+  j["reference"] = {{"time_outside_s", num(r.reference_time_outside)},
+                    {"time_outside_true_support_s", num(r.reference_time_outside_true)},
+                    {"max_excursion_m", num(r.reference_max_excursion)}};
+  j["filtered"] = {{"min_zmp_margin_m", num(r.output_min_margin)},
+                   {"time_outside_s", num(r.output_time_outside)},
+                   {"modified_time_s", num(r.modified_time)},
+                   {"max_torso_shift_m", num(r.max_torso_shift)},
+                   {"max_torso_rotation_deg", num(r.max_torso_rotation * 180.0 / M_PI)},
+                   {"longest_synchronisation_s", num(r.longest_synchronisation)},
+                   {"flight_time_s", num(r.flight_time)},
+                   {"max_torso_residual", num(r.max_f_t)},
+                   {"max_residual_paper_m", num(r.max_residual_paper)},
+                   {"max_residual_exact_m", num(r.max_residual_exact)}};
+  json joints = json::array();
+  for (const auto& u : r.joints)
+    joints.push_back({{"name", u.name}, {"position", num(u.position)}, {"velocity", num(u.velocity)}, {"torque", num(u.torque)}});
+  j["limit_use"] = {{"peak_position", num(r.peak.position)},
+                    {"peak_velocity", num(r.peak.velocity)},
+                    {"peak_torque", num(r.peak.torque)},
+                    {"peak_torque_joint", r.peak.name},
+                    {"joints", joints}};
+  j["feet"] = {{"right", {{"friction_use", num(r.friction_use[0])}, {"max_yaw_moment_nm", num(r.max_yaw_moment[0])}}},
+               {"left", {{"friction_use", num(r.friction_use[1])}, {"max_yaw_moment_nm", num(r.max_yaw_moment[1])}}}};
+  json dist;
+  for (int k = 0; k < 6; ++k) dist[distributionStatusName(static_cast<DistributionStatus>(k))] = r.distribution_counts[k];
+  j["distribution_steps"] = dist;
+  j["finite"] = r.finite;
+  return j.dump(2) + "\n";
+}
+
+std::string trajectoryJson(const Model& m, const ClipResult& r) {
+  json j;
+  j["rate"] = r.rate;
+  j["q_columns"] = positionColumns(m);
+  j["v_columns"] = velocityColumns(m);
+  j["time"] = table(r.time);
+  j["q"] = table(r.q);
+  j["v"] = table(r.v);
+  j["a"] = table(r.a);
+  j["tau"] = table(r.tau);
+  j["zmp"] = {{"reference", table(r.zmp_reference)}, {"output", table(r.zmp_output)}};
+  j["feet"] = {{"right", {{"force", table(r.foot_force[0])}, {"zmp", table(r.foot_zmp[0])}}},
+               {"left", {{"force", table(r.foot_force[1])}, {"zmp", table(r.foot_zmp[1])}}}};
+  j["mode"] = table(r.mode);
+  return j.dump() + "\n";
+}
+
+}  // namespace mrac::formats

@@ -1,0 +1,16 @@
+// The feasibility report as JSON (always written beside the HDF5) and the trajectory as JSON for
+// small clips (docs/formats.md).
+#pragma once
+
+#include <string>
+
+#include "mrac/pipeline/feasibility.hpp"
+
+namespace mrac::formats {
+
+std::string reportJson(const FeasibilityReport& report, const std::string& clip, const std::string& robot);
+
+/// The trajectory (time, q, v, a, tau, ZMPs, foot wrenches, mode) as JSON; meant for short clips.
+std::string trajectoryJson(const Model& model, const ClipResult& result);
+
+}  // namespace mrac::formats

@@ -1,0 +1,77 @@
+#include "mrac/pipeline/clip_result.hpp"
+
+#include "mrac/com.hpp"
+
+namespace mrac {
+
+namespace {
+Eigen::Matrix<double, 7, 1> poseRow(const Pose& X) {
+  Eigen::Quaterniond q(X.R);
+  q.normalize();
+  if (q.w() < 0) q.coeffs() *= -1.0;
+  Eigen::Matrix<double, 7, 1> r;
+  r << X.p, q.w(), q.x(), q.y(), q.z();
+  return r;
+}
+void appendPolygon(Table& t, Table& count, const ConvexPolygon& p) {
+  const int n = std::min(p.size(), kMaxSupportVertices);
+  for (int k = 0; k < kMaxSupportVertices; ++k) {
+    t.append(k < n ? p.vertex(k).x() : NAN);
+    t.append(k < n ? p.vertex(k).y() : NAN);
+  }
+  count.append(static_cast<double>(n));
+}
+}  // namespace
+
+ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robot_(robot), data_(robot.model) {
+  const Model& m = robot.model;
+  r_.rate = rate;
+  for (int j = 0; j < m.nj; ++j) r_.joint_names.push_back(m.joint_name[m.bodyOfJoint(j)]);
+  r_.q = Table(m.nq);
+  r_.v = Table(m.nv);
+  r_.a = Table(m.nv);
+  r_.tau = Table(m.nv);
+  for (Table* t : {&r_.time, &r_.q, &r_.v, &r_.a, &r_.tau, &r_.com, &r_.zmp_reference, &r_.zmp_commanded,
+                   &r_.zmp_output, &r_.f_net, &r_.torso_desired, &r_.torso_modified, &r_.delta, &r_.support,
+                   &r_.support_shrunk})
+    t->reserve(expected);
+}
+
+void ClipRecorder::record(double t, const FilterStep& s) {
+  ClipResult& r = r_;
+  r.time.append(t);
+  r.q.append(s.q);
+  r.v.append(s.v);
+  r.a.append(s.a);
+  r.tau.append(s.tau);
+  r.com.append(centerOfMass(robot_.model, data_, s.q));
+  r.zmp_reference.append(s.zmp_reference.p);
+  r.zmp_commanded.append(s.zmp_commanded.p);
+  r.zmp_output.append(s.zmp_output.p);
+  r.reference_supported.append(s.zmp_reference.supported ? 1.0 : 0.0);
+  r.reference_distance.append(std::isfinite(s.reference_distance) ? s.reference_distance : NAN);
+  r.output_distance.append(std::isfinite(s.output_distance) ? s.output_distance : NAN);
+  r.f_net.append(s.zmp_output.f_net);
+  r.torso_desired.append(poseRow(s.torso_desired.X));
+  r.torso_modified.append(poseRow(s.torso_modified.X));
+  r.delta.append(s.delta);
+  for (int k = 0; k < 2; ++k) {
+    const FootWrench& w = s.distribution.foot[k];
+    r.foot_force[k].append(w.force);
+    r.foot_moment_z[k].append(w.moment_z);
+    r.foot_zmp[k].append(w.zmp);
+    r.ankle_moment[k].append(w.ankle_moment);
+    r.foot_eta[k].append(w.eta);
+  }
+  r.mode.append(static_cast<double>(static_cast<int>(s.mode)));
+  r.flight.append(s.flight ? 1.0 : 0.0);
+  r.distribution_status.append(static_cast<double>(static_cast<int>(s.distribution.status)));
+  r.modification_iterations.append(static_cast<double>(s.modification_iterations));
+  r.residual_paper.append(s.residual_paper);
+  r.residual_exact.append(s.residual_exact);
+  r.f_t_norm.append(s.f_t_norm);
+  appendPolygon(r.support, r.support_count, s.support);
+  appendPolygon(r.support_shrunk, r.support_shrunk_count, s.support_shrunk);
+}
+
+}  // namespace mrac

@@ -1,0 +1,68 @@
+// The per-step record of one clip through the filter, as plain row-major tables (what the HDF5 and
+// JSON writers and the feasibility report read). Filled by ClipRecorder, one row per control step.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mrac/filter/mrac_filter.hpp"
+
+namespace mrac {
+
+/// A row-major table of doubles with a fixed number of columns.
+struct Table {
+  int cols = 0;
+  std::vector<double> data;
+  Table() = default;
+  explicit Table(int c) : cols(c) {}
+  int rows() const { return cols ? static_cast<int>(data.size() / cols) : 0; }
+  double operator()(int r, int c) const { return data[static_cast<size_t>(r) * cols + c]; }
+  template <typename V>
+  void append(const V& row) {
+    for (int c = 0; c < cols; ++c) data.push_back(row(c));
+  }
+  void append(double x) { data.push_back(x); }
+  void reserve(int rows) { data.reserve(static_cast<size_t>(rows) * cols); }
+};
+
+constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns (x, y pairs), padded
+
+struct ClipResult {
+  double rate = 0.0;
+  std::vector<std::string> joint_names;  // nj, URDF joint order of the compiled model
+  Table time{1};
+  Table q, v, a, tau;                    // nq, nv, nv, nv
+  Table com{3};
+  Table zmp_reference{3}, zmp_commanded{3}, zmp_output{3};
+  Table reference_supported{1}, reference_distance{1}, output_distance{1};
+  Table f_net{6};
+  Table torso_desired{7}, torso_modified{7};  // [p (3), quaternion w x y z]
+  Table delta{6};
+  Table foot_force[2] = {Table(3), Table(3)};
+  Table foot_moment_z[2] = {Table(1), Table(1)};
+  Table foot_zmp[2] = {Table(3), Table(3)};
+  Table ankle_moment[2] = {Table(3), Table(3)};
+  Table foot_eta[2] = {Table(1), Table(1)};
+  Table mode{1}, flight{1}, distribution_status{1}, modification_iterations{1};
+  Table residual_paper{1}, residual_exact{1}, f_t_norm{1};
+  Table support{2 * kMaxSupportVertices}, support_count{1};
+  Table support_shrunk{2 * kMaxSupportVertices}, support_shrunk_count{1};
+
+  int steps() const { return time.rows(); }
+};
+
+/// Appends filter steps to a ClipResult.
+class ClipRecorder {
+ public:
+  ClipRecorder(const Robot& robot, double rate, int expected_steps);
+  void record(double t, const FilterStep& step);
+  ClipResult& result() { return r_; }
+  const ClipResult& result() const { return r_; }
+
+ private:
+  const Robot& robot_;
+  Data data_;
+  ClipResult r_;
+};
+
+}  // namespace mrac

@@ -1,0 +1,144 @@
+#include "mrac/pipeline/feasibility.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace mrac {
+
+const char* verdictName(Verdict v) {
+  switch (v) {
+    case Verdict::FeasibleAsIs: return "feasible_as_is";
+    case Verdict::FeasibleAfterFiltering: return "feasible_after_filtering";
+    case Verdict::Infeasible: return "infeasible";
+  }
+  return "?";
+}
+
+namespace {
+ConvexPolygon polygonAt(const Table& t, const Table& count, int row) {
+  Vec2 v[kMaxSupportVertices];
+  const int n = static_cast<int>(count(row, 0));
+  for (int k = 0; k < n; ++k) v[k] = Vec2(t(row, 2 * k), t(row, 2 * k + 1));
+  return ConvexPolygon::hull(v, n);
+}
+std::string fmt(double x, int prec = 3) {
+  std::ostringstream os;
+  os.precision(prec);
+  os << std::fixed << x;
+  return os.str();
+}
+bool allFinite(const Table& t) {
+  for (double x : t.data)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+}  // namespace
+
+FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
+  const Model& m = robot.model;
+  FeasibilityReport rep;
+  rep.steps = r.steps();
+  rep.rate = r.rate;
+  rep.duration = rep.steps / r.rate;
+  rep.support_margin = margin;
+  const double dt = 1.0 / r.rate;
+  rep.finite = allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
+
+  rep.joints.resize(m.nj);
+  for (int j = 0; j < m.nj; ++j) rep.joints[j].name = m.joint_name[m.bodyOfJoint(j)];
+  rep.output_min_margin = INFINITY;
+  double sync_run = 0;
+  for (int i = 0; i < rep.steps; ++i) {
+    const ConvexPolygon support = polygonAt(r.support, r.support_count, i);
+    const int mode = static_cast<int>(r.mode(i, 0));
+    const bool flight = r.flight(i, 0) > 0.5;
+    // Reference.
+    const double dref = r.reference_distance(i, 0);
+    if (!std::isfinite(dref) || r.reference_supported(i, 0) < 0.5) {
+      rep.reference_time_outside += dt;
+    } else {
+      if (dref > 0) rep.reference_time_outside += dt;
+      rep.reference_max_excursion = std::max(rep.reference_max_excursion, dref);
+      const Vec2 pr(r.zmp_reference(i, 0), r.zmp_reference(i, 1));
+      if (support.signedDistance(pr) > 0) rep.reference_time_outside_true += dt;
+    }
+    // Output.
+    if (flight) {
+      rep.flight_time += dt;
+    } else {
+      const Vec2 po(r.zmp_output(i, 0), r.zmp_output(i, 1));
+      const double d = support.signedDistance(po);
+      rep.output_min_margin = std::min(rep.output_min_margin, -d);
+      if (d > o.zmp_tolerance) rep.output_time_outside += dt;
+    }
+    if (mode == static_cast<int>(FilterMode::Modifying)) rep.modified_time += dt;
+    // Longest run of consecutive synchronising steps.
+    sync_run = mode == static_cast<int>(FilterMode::Synchronising) ? sync_run + dt : 0.0;
+    rep.longest_synchronisation = std::max(rep.longest_synchronisation, sync_run);
+    rep.max_torso_shift = std::max(rep.max_torso_shift, std::hypot(r.delta(i, 3), r.delta(i, 4)));
+    rep.max_torso_rotation = std::max(rep.max_torso_rotation, std::sqrt(r.delta(i, 0) * r.delta(i, 0) + r.delta(i, 1) * r.delta(i, 1) + r.delta(i, 2) * r.delta(i, 2)));
+    rep.max_f_t = std::max(rep.max_f_t, r.f_t_norm(i, 0));
+    rep.max_residual_paper = std::max(rep.max_residual_paper, r.residual_paper(i, 0));
+    rep.max_residual_exact = std::max(rep.max_residual_exact, r.residual_exact(i, 0));
+    const int ds = static_cast<int>(r.distribution_status(i, 0));
+    if (ds >= 0 && ds < 6) ++rep.distribution_counts[ds];
+    for (int k = 0; k < 2; ++k) {
+      const double fz = r.foot_force[k](i, 2);
+      if (fz > 1e-9) {
+        rep.friction_use[k] = std::max(rep.friction_use[k], std::hypot(r.foot_force[k](i, 0), r.foot_force[k](i, 1)) / fz);
+        rep.max_yaw_moment[k] = std::max(rep.max_yaw_moment[k], std::abs(r.foot_moment_z[k](i, 0)));
+      }
+    }
+    for (int j = 0; j < m.nj; ++j) {
+      JointUse& u = rep.joints[j];
+      const double q = r.q(i, 7 + j), v = r.v(i, 6 + j), tau = r.tau(i, 6 + j);
+      if (m.bounded[j] && m.upper[j] > m.lower[j]) {
+        const double mid = 0.5 * (m.upper[j] + m.lower[j]), half = 0.5 * (m.upper[j] - m.lower[j]);
+        u.position = std::max(u.position, std::abs(q - mid) / half);
+      }
+      if (std::isfinite(m.velocity_limit[j])) u.velocity = std::max(u.velocity, std::abs(v) / m.velocity_limit[j]);
+      if (std::isfinite(m.effort_limit[j])) u.torque = std::max(u.torque, std::abs(tau) / m.effort_limit[j]);
+    }
+  }
+  if (rep.steps == 0) rep.output_min_margin = 0;
+  for (const JointUse& u : rep.joints) {
+    rep.peak.position = std::max(rep.peak.position, u.position);
+    rep.peak.velocity = std::max(rep.peak.velocity, u.velocity);
+    if (u.torque > rep.peak.torque) {
+      rep.peak.torque = u.torque;
+      rep.peak.name = u.name;
+    }
+  }
+
+  // Verdict.
+  auto bad = [&](const std::string& why) {
+    rep.verdict = Verdict::Infeasible;
+    rep.reasons.push_back(why);
+  };
+  if (!rep.finite) bad("non-finite values in the output trajectory");
+  if (rep.flight_time > 0) bad("the motion needs the ground to pull for " + fmt(rep.flight_time) + " s (flight)");
+  if (rep.output_time_outside > 0)
+    bad("the filtered ZMP leaves the support for " + fmt(rep.output_time_outside) + " s");
+  for (const JointUse& u : rep.joints) {
+    if (u.position > 1 + 1e-9) bad("joint " + u.name + " exceeds its position limit (" + fmt(100 * u.position, 0) + " % of the range)");
+    if (u.velocity > 1 + 1e-9) bad("joint " + u.name + " exceeds its velocity limit (" + fmt(100 * u.velocity, 0) + " %)");
+    if (u.torque > 1 + 1e-9) bad("joint " + u.name + " needs " + fmt(100 * u.torque, 0) + " % of its torque limit");
+  }
+  for (int k = 0; k < 2; ++k)
+    if (rep.friction_use[k] > o.friction_coefficient)
+      bad(std::string(k == 0 ? "right" : "left") + " foot needs a friction coefficient of " + fmt(rep.friction_use[k], 2) +
+          " (allowed " + fmt(o.friction_coefficient, 2) + ")");
+  if (rep.verdict != Verdict::Infeasible) {
+    if (rep.reference_time_outside > 0 || rep.modified_time > 0) {
+      rep.verdict = Verdict::FeasibleAfterFiltering;
+      rep.reasons.push_back("the reference ZMP leaves the support (shrunk by " + fmt(100 * margin, 1) + " cm) for " +
+                            fmt(rep.reference_time_outside) + " s, by up to " + fmt(100 * rep.reference_max_excursion, 1) +
+                            " cm; the filter moved the torso by up to " + fmt(100 * rep.max_torso_shift, 1) + " cm");
+    } else {
+      rep.reasons.push_back("the reference ZMP stays inside the support with its safety margin");
+    }
+  }
+  return rep;
+}
+
+}  // namespace mrac

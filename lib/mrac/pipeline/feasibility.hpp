@@ -1,0 +1,57 @@
+// The feasibility report of one clip (docs/formats.md): a verdict with its reasons and the numbers
+// behind it, computed from the recorded filter output. Plain data; the JSON/HTML writers are in formats/.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mrac/pipeline/clip_result.hpp"
+
+namespace mrac {
+
+enum class Verdict { FeasibleAsIs = 0, FeasibleAfterFiltering = 1, Infeasible = 2 };
+const char* verdictName(Verdict v);  // "feasible_as_is", "feasible_after_filtering", "infeasible"
+
+struct FeasibilityOptions {
+  double friction_coefficient = 0.7;  // μ the feet may use (friction use above it is infeasible)
+  double zmp_tolerance = 1e-6;        // [m] output ZMP this far outside the true support still counts as inside
+};
+
+struct JointUse {
+  std::string name;
+  double position = 0, velocity = 0, torque = 0;  // peak fraction of the limit (position: of the half range from the centre)
+};
+
+struct FeasibilityReport {
+  Verdict verdict = Verdict::FeasibleAsIs;
+  std::vector<std::string> reasons;
+  int steps = 0;
+  double duration = 0, rate = 0;
+  double support_margin = 0;
+  // Reference motion.
+  double reference_time_outside = 0;    // [s] reference ZMP outside the shrunk support
+  double reference_max_excursion = 0;   // [m] largest distance outside the shrunk support
+  double reference_time_outside_true = 0;  // [s] outside the support itself
+  // Filtered motion.
+  double output_min_margin = 0;         // [m] smallest distance of the output ZMP inside the true support (< 0: outside)
+  double output_time_outside = 0;       // [s] output ZMP outside the true support
+  double modified_time = 0;             // [s] steps in modifying mode
+  double max_torso_shift = 0;           // [m] largest horizontal torso modification
+  double max_torso_rotation = 0;        // [rad]
+  double longest_synchronisation = 0;   // [s]
+  double flight_time = 0;               // [s]
+  double max_f_t = 0;                   // torso residual
+  double max_residual_paper = 0, max_residual_exact = 0;  // [m]
+  // Limits.
+  std::vector<JointUse> joints;
+  JointUse peak;                        // the largest fraction of each kind over all joints (name of the torque peak)
+  double friction_use[2] = {0, 0};      // max tangential / normal force per foot
+  double max_yaw_moment[2] = {0, 0};    // [N m]
+  int distribution_counts[6] = {0, 0, 0, 0, 0, 0};
+  bool finite = true;                   // no NaN/Inf in the trajectories
+};
+
+FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,
+                                    const FeasibilityOptions& options = {});
+
+}  // namespace mrac
