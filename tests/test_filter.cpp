@@ -19,10 +19,6 @@ const Robot& asimo() {
   static const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   return r;
 }
-ConvexPolygon rect(double x0, double x1, double y0, double y1) {
-  const Vec2 p[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-  return ConvexPolygon::hull(p, 4);
-}
 }  // namespace
 
 TEST(Support, HullShrinkInsideProject) {
