@@ -9,6 +9,7 @@ add_library(mrac_formats
   mrac/formats/sha256.cpp
   mrac/formats/hdf5_writer.cpp
   mrac/formats/report_writer.cpp
+  mrac/formats/html_report.cpp
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp
   mrac/formats/mjcf_writer.cpp

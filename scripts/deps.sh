@@ -3,6 +3,8 @@
 set -euo pipefail
 pkgs=(cmake g++ clang-14 make pkg-config libeigen3-dev liburdfdom-dev libcli11-dev nlohmann-json3-dev
       coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
+# --test: also what the test suite needs beyond the build (headless Chromium for the report page test).
+[ "${1:-}" = "--test" ] && pkgs+=(chromium)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -2,5 +2,6 @@
 # Installs what is missing, builds, and runs the whole test suite (ctest).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+bash scripts/deps.sh --test
 bash scripts/build.sh
 cd build && ctest --output-on-failure -j "$(nproc)" --timeout 900

@@ -31,3 +31,11 @@ if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
 endif()
+
+# The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.
+add_test(NAME report_page_renders_in_chromium
+  COMMAND ${CMAKE_COMMAND} -E env MRAC_REPORT_OUT=${CMAKE_CURRENT_BINARY_DIR}/report_page.html
+          $<TARGET_FILE:test_outputs> --gtest_filter=Outputs.HtmlReportHasEveryPlot)
+add_test(NAME report_page_loads_in_chromium
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_report.sh ${CMAKE_CURRENT_BINARY_DIR}/report_page.html)
+set_tests_properties(report_page_loads_in_chromium PROPERTIES DEPENDS report_page_renders_in_chromium SKIP_RETURN_CODE 77)

@@ -9,6 +9,7 @@
 #include "filter_fixture.hpp"
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
@@ -164,4 +165,19 @@ TEST(Outputs, AtomicWriteIntoMissingFolderNamesThePath) {
   } catch (const formats::OutputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_mrac_dir/out.json"), std::string::npos);
   }
+}
+
+TEST(Outputs, HtmlReportHasEveryPlot) {
+  const ClipResult r = runClip(1.0, 3.0);
+  const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
+  ASSERT_EQ(rep.verdict, Verdict::FeasibleAfterFiltering);
+  const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
+  for (const char* s : {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
+                        "torso fore/aft position", "torso lateral position", "foot ZMPs x", "foot forces",
+                        "torque use per joint", "id=\"verdict\">feasible_after_filtering<"})
+    EXPECT_NE(html.find(s), std::string::npos) << s;
+  EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos, true);
+  EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script
+  // Written for the browser test (tests/browser/).
+  if (const char* out = std::getenv("MRAC_REPORT_OUT")) formats::writeFileAtomic(out, html);
 }
