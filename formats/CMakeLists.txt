@@ -5,6 +5,9 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(mrac_formats
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp
+  mrac/formats/bvh_reader.cpp
+  mrac/formats/bvh_writer.cpp
+  mrac/formats/asf_amc_reader.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

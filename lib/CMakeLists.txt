@@ -13,6 +13,8 @@ add_library(mrac_core
   mrac/robot.cpp
   mrac/zmp.cpp
   mrac/mocap/landmarks.cpp
+  mrac/mocap/skeleton_motion.cpp
+  mrac/mocap/skeleton_kinematics.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
