@@ -6,7 +6,7 @@ Bone-tip formulation (as in the CMU mocapPlayer and CalciferZh's AMCParser, unli
 joint offsets): G_root = Rz Ry Rx(root rx ry rz), tip_root = root position; for a bone b with
 parent p: G_b = G_p C_b M_b C_b^T and tip_b = tip_p + length_b * G_b * direction_b, where
 C_b = Rz(az) Ry(ay) Rx(ax) from the axis line and M_b the dof rotations applied in the order listed
-(rx ry rz → Rz Ry Rx). Prints bone tips in file units (CMU: 1/0.45 inch).
+(rx ry rz → Rz Ry Rx); directions are normalised (the file rounds them to 6 digits). Prints bone tips in file units (CMU: 1/0.45 inch).
 
 usage: asf_amc_fk_reference.py FILE.asf FILE.amc FRAME(1-based) BONE [BONE...]
 """
@@ -51,8 +51,10 @@ def read_asf(path):
                 bones[cur['name']] = cur
             elif t[0] == 'name':
                 cur['name'] = t[1]
-            elif t[0] == 'direction':
-                cur['direction'] = [float(x) for x in t[1:4]]
+            elif t[0] == 'direction':  # a unit vector written to 6 digits: normalised, as the C++ reader does
+                d = [float(x) for x in t[1:4]]
+                n = math.sqrt(sum(x * x for x in d))
+                cur['direction'] = [x / n for x in d]
             elif t[0] == 'length':
                 cur['length'] = float(t[1])
             elif t[0] == 'axis':
