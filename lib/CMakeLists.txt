@@ -15,6 +15,7 @@ add_library(mrac_core
   mrac/mocap/landmarks.cpp
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
+  mrac/mocap/retarget.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -36,6 +36,7 @@ struct RobotConfig {
   std::vector<FrameDescription> extra_frames;
   FootConfig feet[2];  // 0 = right, 1 = left
   std::vector<std::pair<std::string, std::string>> task_frames;  // landmark → frame
+  std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → mocap joint (retargeting override)
   std::vector<std::pair<std::string, double>> standing_posture;  // joint → angle
   std::vector<Capsule> capsules;
   std::vector<std::pair<std::string, std::string>> collision_ignore;

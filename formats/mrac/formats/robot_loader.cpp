@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "mrac/formats/urdf_reader.hpp"
+#include "mrac/mocap/landmarks.hpp"
 
 namespace mrac::formats {
 
@@ -102,6 +103,15 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   if (root.contains("task_frames")) {
     if (!root["task_frames"].is_object()) r.fail("task_frames", "expected an object landmark → frame");
     for (const auto& [k, v] : root["task_frames"].items()) c.task_frames.emplace_back(k, r.str(v, "task_frames." + k));
+  }
+  if (root.contains("landmark_map")) {
+    if (!root["landmark_map"].is_object()) r.fail("landmark_map", "expected an object landmark → mocap joint name");
+    for (const auto& [k, v] : root["landmark_map"].items()) {
+      bool known = false;
+      for (int l = 0; l < kLandmarkCount; ++l) known |= (k == landmarkName(static_cast<Landmark>(l)));
+      if (!known) r.fail("landmark_map." + k, "not a landmark (pelvis, chest, head, r_shoulder, r_elbow, r_hand, l_..., r_hip, r_knee, r_ankle, l_...)");
+      c.landmark_map.emplace_back(k, r.str(v, "landmark_map." + k));
+    }
   }
   if (root.contains("standing_posture")) {
     if (!root["standing_posture"].is_object()) r.fail("standing_posture", "expected an object joint → angle");

@@ -1,0 +1,300 @@
+#include "mrac/mocap/retarget.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+
+#include "mrac/data.hpp"
+#include "mrac/kinematics.hpp"
+#include "mrac/mocap/skeleton_kinematics.hpp"
+
+namespace mrac {
+
+namespace {
+
+constexpr int idx(Landmark l) { return static_cast<int>(l); }
+constexpr Landmark kShoulder[2] = {Landmark::RShoulder, Landmark::LShoulder};
+constexpr Landmark kElbow[2] = {Landmark::RElbow, Landmark::LElbow};
+constexpr Landmark kHand[2] = {Landmark::RHand, Landmark::LHand};
+constexpr Landmark kHip[2] = {Landmark::RHip, Landmark::LHip};
+constexpr Landmark kKnee[2] = {Landmark::RKnee, Landmark::LKnee};
+constexpr Landmark kAnkle[2] = {Landmark::RAnkle, Landmark::LAnkle};
+
+bool iequal(const std::string& a, const char* b) {
+  size_t k = 0;
+  for (; k < a.size() && b[k]; ++k)
+    if (std::tolower(static_cast<unsigned char>(a[k])) != std::tolower(static_cast<unsigned char>(b[k]))) return false;
+  return k == a.size() && b[k] == 0;
+}
+
+int findJoint(const SkeletonMotion& m, const std::string& name) {
+  const int exact = m.jointIndex(name);
+  if (exact >= 0) return exact;
+  for (int j = 0; j < m.jointCount(); ++j)
+    if (!m.joints[static_cast<size_t>(j)].end_site && iequal(m.joints[static_cast<size_t>(j)].name, name.c_str())) return j;
+  return -1;
+}
+
+int landmarkIndex(const std::string& name) {
+  for (int l = 0; l < kLandmarkCount; ++l)
+    if (name == landmarkName(static_cast<Landmark>(l))) return l;
+  return -1;
+}
+
+Vec3 unitOr(const Vec3& v, const Vec3& fallback) {
+  const double n = v.norm();
+  return n > 1e-12 ? Vec3(v / n) : fallback;
+}
+
+Vec3 horizontal(const Vec3& v) { return Vec3(v.x(), v.y(), 0.0); }
+
+/// The knee of a two-link chain of lengths l1, l2 from `a` to `b`, bending towards `hint`. Beyond 97 %
+/// of the reach the distance used saturates smoothly (C¹) towards l1 + l2, so that the knee does not
+/// snap onto the line when the ankle target is out of reach (the law of cosines has an infinite slope
+/// at full extension).
+Vec3 twoLink(const Vec3& a, const Vec3& b, double l1, double l2, const Vec3& hint) {
+  const Vec3 d = b - a;
+  const double dist = d.norm();
+  if (dist < 1e-9) return a + l1 * unitOr(hint, Vec3::UnitX());
+  const Vec3 u = d / dist;
+  Vec3 n = hint - hint.dot(u) * u;
+  if (n.norm() < 1e-12) n = u.unitOrthogonal();
+  n.normalize();
+  const double reach = l1 + l2, knee_band = 0.03 * reach, soft_from = reach - knee_band;
+  const double dc = dist > soft_from ? reach - knee_band * std::exp(-(dist - soft_from) / knee_band)
+                                     : std::max(dist, std::abs(l1 - l2) + 1e-9);
+  const double x = (dc * dc + l1 * l1 - l2 * l2) / (2.0 * dc);
+  const double y = std::sqrt(std::max(0.0, l1 * l1 - x * x));
+  return a + x * u + y * n;
+}
+
+}  // namespace
+
+const std::vector<SkeletonNaming>& skeletonNamings() {
+  // Order: pelvis, chest, head, r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand,
+  //        r_hip, r_knee, r_ankle, l_hip, l_knee, l_ankle.
+  static const std::vector<SkeletonNaming> tables = {
+      {"cmu-asf",
+       {"root", "thorax", "head", "rhumerus", "rradius", "rwrist", "lhumerus", "lradius", "lwrist", "rfemur", "rtibia",
+        "rfoot", "lfemur", "ltibia", "lfoot"}},
+      {"cgspeed-daz",
+       {"hip", "chest", "head", "rShldr", "rForeArm", "rHand", "lShldr", "lForeArm", "lHand", "rThigh", "rShin", "rFoot",
+        "lThigh", "lShin", "lFoot"}},
+      {"cgspeed-motionbuilder",
+       {"Hips", "Spine1", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
+        "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
+      {"bandai-namco",
+       {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L", "UpperLeg_R",
+        "LowerLeg_R", "Foot_R", "UpperLeg_L", "LowerLeg_L", "Foot_L"}},
+  };
+  return tables;
+}
+
+RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, const RetargetOptions& opt) {
+  auto fail = [&](const std::string& what) { throw MocapError(m.source, 0, "retargeting: " + what); };
+  if (m.joints.empty() || m.num_frames <= 0) fail("the clip has no frames");
+  if (opt.reference_frame < 0 || opt.reference_frame >= m.num_frames)
+    fail("reference frame " + std::to_string(opt.reference_frame) + " is outside the clip's " +
+         std::to_string(m.num_frames) + " frames");
+  RetargetModel M;
+  M.reference_frame = opt.reference_frame;
+
+  // 1. Names.
+  int best = -1, best_count = -1;
+  const auto& tables = skeletonNamings();
+  for (size_t t = 0; t < tables.size(); ++t) {
+    int count = 0;
+    for (const char* n : tables[t].joints) count += (n && findJoint(m, n) >= 0);
+    if (count > best_count) {
+      best_count = count;
+      best = static_cast<int>(t);
+    }
+  }
+  M.naming = tables[static_cast<size_t>(best)].name;
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    const char* n = tables[static_cast<size_t>(best)].joints[static_cast<size_t>(l)];
+    M.joint[static_cast<size_t>(l)] = n ? findJoint(m, n) : -1;
+  }
+  bool overridden = false;
+  auto applyOverrides = [&](const std::vector<std::pair<std::string, std::string>>& map, const std::string& where) {
+    for (const auto& [lm, jn] : map) {
+      const int l = landmarkIndex(lm);
+      if (l < 0) fail(where + ": '" + lm + "' is not a landmark");
+      const int j = findJoint(m, jn);
+      if (j < 0) fail(where + ": joint '" + jn + "' (for " + lm + ") is not in the skeleton");
+      M.joint[static_cast<size_t>(l)] = j;
+      overridden = true;
+    }
+  };
+  applyOverrides(robot.config.landmark_map, robot.config.source + " landmark_map");
+  applyOverrides(opt.landmark_map, "RetargetOptions::landmark_map");
+  if (overridden) M.naming += "+overrides";
+  std::string missing;
+  for (int l = 0; l < kLandmarkCount; ++l)
+    if (M.joint[static_cast<size_t>(l)] < 0 && l != idx(Landmark::Head))
+      missing += std::string(missing.empty() ? "" : ", ") + landmarkName(static_cast<Landmark>(l));
+  if (!missing.empty())
+    fail("no skeleton joint for " + missing + " (best naming table: " + M.naming +
+         "; give them in the robot config's landmark_map or RetargetOptions::landmark_map)");
+
+  // 2. The robot's standing landmark placements.
+  const Model& rm = robot.model;
+  Data d(rm);
+  forwardKinematics(rm, d, robot.standing_q);
+  for (int l = 0; l <= idx(Landmark::LHand); ++l) {
+    const char* name = landmarkName(static_cast<Landmark>(l));
+    const int f = robot.taskFrame(name);
+    if (f < 0) throw ConfigError(robot.config.source + ": task_frames." + name + ": missing (retargeting needs it)");
+    M.robot_standing[static_cast<size_t>(l)] = framePlacement(rm, d, f);
+  }
+  for (int s = 0; s < 2; ++s) {
+    const auto& legs = robot.feet[s].leg_joints;
+    size_t knee = legs.size() / 2;
+    for (size_t k = 0; k < legs.size(); ++k) {
+      std::string n = rm.joint_name[static_cast<size_t>(rm.bodyOfJoint(legs[k]))];
+      std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      if (n.find("knee") != std::string::npos) {
+        knee = k;
+        break;
+      }
+    }
+    const size_t hip = knee > 0 ? knee - 1 : 0;
+    auto linkPose = [&](int j) {
+      const int body = rm.bodyOfJoint(j);
+      const int f = rm.frameId(rm.body_name[static_cast<size_t>(body)]);
+      return f >= 0 ? framePlacement(rm, d, f) : d.oMi[static_cast<size_t>(body)];
+    };
+    M.robot_standing[static_cast<size_t>(idx(kHip[s]))] = linkPose(legs[hip]);
+    M.robot_standing[static_cast<size_t>(idx(kKnee[s]))] = linkPose(legs[knee]);
+    M.robot_standing[static_cast<size_t>(idx(kAnkle[s]))] = framePlacement(rm, d, robot.feet[s].ankle_frame);
+  }
+  auto P = [&](Landmark l) -> const Vec3& { return M.robot_standing[static_cast<size_t>(idx(l))].p; };
+  auto R0 = [&](Landmark l) -> const Mat3& { return M.robot_standing[static_cast<size_t>(idx(l))].R; };
+
+  // Segment lengths: robot standing, human rest pose.
+  std::vector<Pose> rest;
+  skeletonRestPose(m, rest);
+  auto hp = [&](const std::vector<Pose>& X, Landmark l) -> const Vec3& {
+    return X[static_cast<size_t>(M.joint[static_cast<size_t>(idx(l))])].p;
+  };
+  for (int s = 0; s < 2; ++s) {
+    M.robot_upper_arm[s] = (P(kElbow[s]) - P(kShoulder[s])).norm();
+    M.robot_forearm[s] = (P(kHand[s]) - P(kElbow[s])).norm();
+    M.robot_thigh[s] = (P(kKnee[s]) - P(kHip[s])).norm();
+    M.robot_shank[s] = (P(kAnkle[s]) - P(kKnee[s])).norm();
+    M.human_upper_arm[s] = (hp(rest, kElbow[s]) - hp(rest, kShoulder[s])).norm();
+    M.human_forearm[s] = (hp(rest, kHand[s]) - hp(rest, kElbow[s])).norm();
+    M.human_thigh[s] = (hp(rest, kKnee[s]) - hp(rest, kHip[s])).norm();
+    M.human_shank[s] = (hp(rest, kAnkle[s]) - hp(rest, kKnee[s])).norm();
+    for (double len : {M.human_upper_arm[s], M.human_forearm[s], M.human_thigh[s], M.human_shank[s]})
+      if (!(len > 1e-6)) fail("a limb segment of the skeleton has zero length (check the landmark joints)");
+    for (double len : {M.robot_upper_arm[s], M.robot_forearm[s], M.robot_thigh[s], M.robot_shank[s]})
+      if (!(len > 1e-6)) throw ConfigError(robot.config.source + ": a limb segment between task frames has zero length");
+  }
+  const double human_leg = 0.5 * (M.human_thigh[0] + M.human_shank[0] + M.human_thigh[1] + M.human_shank[1]);
+  const double robot_leg = 0.5 * (M.robot_thigh[0] + M.robot_shank[0] + M.robot_thigh[1] + M.robot_shank[1]);
+  M.leg_scale = robot_leg / human_leg;
+
+  // 3. Normalisation at the reference frame.
+  std::vector<Pose> X;
+  skeletonForwardKinematics(m, M.reference_frame, X);
+  const UpAxis up = opt.up ? *opt.up : m.units.up;
+  const Mat3 A = up == UpAxis::Y ? Mat3(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX())) : Mat3::Identity();
+  Vec3 left = Vec3::Zero();
+  for (const auto& pair : {std::make_pair(Landmark::LHip, Landmark::RHip), std::make_pair(Landmark::LShoulder, Landmark::RShoulder)}) {
+    const Vec3 h = horizontal(A * (hp(X, pair.first) - hp(X, pair.second)));
+    if (h.norm() > 1e-6) left += h.normalized();
+  }
+  if (left.norm() < 1e-6) fail("cannot find the heading at the reference frame: the hip and shoulder lines are vertical");
+  const Vec3 forward = left.cross(Vec3::UnitZ());
+  const Mat3 Rh(Eigen::AngleAxisd(-std::atan2(forward.y(), forward.x()), Vec3::UnitZ()));
+  const Mat3 Rn = Rh * A;
+  double z_min = 1e300;
+  for (int s = 0; s < 2; ++s) {
+    const int ankle = M.joint[static_cast<size_t>(idx(kAnkle[s]))];
+    for (int j = 0; j < m.jointCount(); ++j) {
+      int a = j;
+      while (a > ankle) a = m.joints[static_cast<size_t>(a)].parent;  // parents precede children
+      if (a == ankle) z_min = std::min(z_min, (Rn * X[static_cast<size_t>(j)].p).z());
+    }
+  }
+  const Vec3 centre = 0.5 * Rn * (hp(X, Landmark::RAnkle) + hp(X, Landmark::LAnkle));
+  M.N = Pose(Rn, Vec3(-centre.x(), -centre.y(), -z_min));
+
+  auto H = [&](Landmark l) {
+    const int j = M.joint[static_cast<size_t>(idx(l == Landmark::Head && M.joint[static_cast<size_t>(idx(l))] < 0 ? Landmark::Chest : l))];
+    return M.N * X[static_cast<size_t>(j)];
+  };
+  // Upright: pelvis → chest and ankles → pelvis within 60° of vertical.
+  const Vec3 trunk = H(Landmark::Chest).p - H(Landmark::Pelvis).p;
+  const Vec3 legs = H(Landmark::Pelvis).p - 0.5 * (H(Landmark::RAnkle).p + H(Landmark::LAnkle).p);
+  if (!(trunk.z() > 0.5 * trunk.norm() && legs.z() > 0.5 * legs.norm()))
+    fail(std::string("the skeleton is not upright at the reference frame with ") + (up == UpAxis::Y ? "Y" : "Z") +
+         " up (chest above pelvis above ankles): set the up axis (RetargetOptions::up) or another reference frame");
+  M.human_pelvis_ref = H(Landmark::Pelvis).p;
+  for (int s = 0; s < 2; ++s) M.human_ankle_ref[static_cast<size_t>(s)] = H(kAnkle[s]).p;
+
+  // 4. Orientation offsets and the robot's torso vectors.
+  for (int l = 0; l < kLandmarkCount; ++l)
+    M.C[static_cast<size_t>(l)] = H(static_cast<Landmark>(l)).R.transpose() * M.robot_standing[static_cast<size_t>(l)].R;
+  for (auto& v : M.rigid) v.setZero();
+  M.rigid[static_cast<size_t>(idx(Landmark::Chest))] = R0(Landmark::Chest).transpose() * (P(Landmark::Chest) - P(Landmark::Pelvis));
+  M.rigid[static_cast<size_t>(idx(Landmark::Head))] = R0(Landmark::Head).transpose() * (P(Landmark::Head) - P(Landmark::Chest));
+  for (int s = 0; s < 2; ++s) {
+    M.rigid[static_cast<size_t>(idx(kShoulder[s]))] = R0(Landmark::Chest).transpose() * (P(kShoulder[s]) - P(Landmark::Chest));
+    M.rigid[static_cast<size_t>(idx(kHip[s]))] = R0(Landmark::Pelvis).transpose() * (P(kHip[s]) - P(Landmark::Pelvis));
+  }
+  return M;
+}
+
+void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion& m, int frame, LandmarkFrame& out) {
+  skeletonForwardKinematics(m, frame, D.X);
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    int j = M.joint[static_cast<size_t>(l)];
+    if (j < 0) j = M.joint[static_cast<size_t>(idx(Landmark::Chest))];  // a skeleton without a head joint
+    D.H[static_cast<size_t>(l)] = M.N * D.X[static_cast<size_t>(j)];
+    out.valid[static_cast<size_t>(l)] = M.joint[static_cast<size_t>(l)] >= 0;
+  }
+  auto Hp = [&](Landmark l) -> const Vec3& { return D.H[static_cast<size_t>(idx(l))].p; };
+  auto p = [&](Landmark l) -> Vec3& { return out.p[static_cast<size_t>(idx(l))]; };
+  auto R = [&](Landmark l) -> Mat3& { return out.R[static_cast<size_t>(idx(l))]; };
+  auto P = [&](Landmark l) -> const Vec3& { return M.robot_standing[static_cast<size_t>(idx(l))].p; };
+  auto rigid = [&](Landmark l) -> const Vec3& { return M.rigid[static_cast<size_t>(idx(l))]; };
+
+  for (int l = 0; l < kLandmarkCount; ++l) out.R[static_cast<size_t>(l)] = D.H[static_cast<size_t>(l)].R * M.C[static_cast<size_t>(l)];
+
+  p(Landmark::Pelvis) = P(Landmark::Pelvis) + M.leg_scale * (Hp(Landmark::Pelvis) - M.human_pelvis_ref);
+  p(Landmark::Chest) = p(Landmark::Pelvis) + R(Landmark::Chest) * rigid(Landmark::Chest);
+  p(Landmark::Head) = p(Landmark::Chest) + R(Landmark::Head) * rigid(Landmark::Head);
+  const Vec3 forward = R(Landmark::Pelvis).col(0);
+  for (int s = 0; s < 2; ++s) {
+    p(kShoulder[s]) = p(Landmark::Chest) + R(Landmark::Chest) * rigid(kShoulder[s]);
+    const Vec3 upper = unitOr(Hp(kElbow[s]) - Hp(kShoulder[s]), -Vec3::UnitZ());
+    p(kElbow[s]) = p(kShoulder[s]) + M.robot_upper_arm[static_cast<size_t>(s)] * upper;
+    const Vec3 fore = unitOr(Hp(kHand[s]) - Hp(kElbow[s]), upper);
+    p(kHand[s]) = p(kElbow[s]) + M.robot_forearm[static_cast<size_t>(s)] * fore;
+
+    p(kHip[s]) = p(Landmark::Pelvis) + R(Landmark::Pelvis) * rigid(kHip[s]);
+    p(kAnkle[s]) = P(kAnkle[s]) + M.leg_scale * (Hp(kAnkle[s]) - M.human_ankle_ref[static_cast<size_t>(s)]);
+    // The knee bends like the human's: its offset from the human hip-ankle line, plus a little of the
+    // pelvis' forward direction so that a straight human leg still bends the robot's knee forwards.
+    const Vec3 line = unitOr(Hp(kAnkle[s]) - Hp(kHip[s]), -Vec3::UnitZ());
+    const Vec3 k = Hp(kKnee[s]) - Hp(kHip[s]);
+    const Vec3 bend = (k - k.dot(line) * line) / M.human_thigh[static_cast<size_t>(s)];
+    p(kKnee[s]) = twoLink(p(kHip[s]), p(kAnkle[s]), M.robot_thigh[static_cast<size_t>(s)],
+                          M.robot_shank[static_cast<size_t>(s)], bend + 0.1 * forward);
+  }
+}
+
+LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options) {
+  const RetargetModel model = makeRetargetModel(motion, robot, options);
+  RetargetData data(motion);
+  LandmarkMotion out;
+  out.rate = motion.rate;
+  out.source = motion.source;
+  out.frames.resize(static_cast<size_t>(motion.num_frames));
+  for (int f = 0; f < motion.num_frames; ++f) retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f)]);
+  return out;
+}
+
+}  // namespace mrac

@@ -1,0 +1,91 @@
+// Retargeting: a human SkeletonMotion (metres, source axes, any joint naming) + a Robot →
+// LandmarkMotion (landmarks.hpp: robot world, robot scale). docs/mocap.md states the conventions.
+//
+// Built once per clip and robot (RetargetModel, immutable), then applied frame by frame
+// (retargetFrame: no allocation, needs no other frame):
+//   1. names: each landmark is a skeleton joint, from the built-in naming table that matches the most
+//      joint names (CMU ASF, cgspeed DAZ, cgspeed MotionBuilder, Bandai-Namco), overridden by the robot
+//      config's landmark_map, overridden by RetargetOptions::landmark_map;
+//   2. normalisation, one rigid map N fixed at the reference frame r: source axes → z up (Y up: Rx(+90°)),
+//      heading (facing f = l × z along +x, l = left − right of the hip line plus the shoulder line,
+//      horizontal), ground (lowest foot joint at z = 0), feet centred (ankle midpoint at x = y = 0);
+//      H_l(t) = N · X_W,l(t) is the human landmark placement in that world;
+//   3. scale and robot geometry, with P_l, R°_l the robot's standing landmark placements and
+//      s = (robot thigh + shank) / (human thigh + shank):
+//        pelvis  p = P_pelvis + s (H_pelvis(t) − H_pelvis(r))            (height and sway by leg length)
+//        ankles  p = P_ankle + s (H_ankle(t) − H_ankle(r))
+//        chest   p = p_pelvis + R_chest(t) R°_chestᵀ (P_chest − P_pelvis)  (robot torso, human chest motion)
+//        head    p = p_chest + R_head(t) R°_headᵀ (P_head − P_chest)
+//        shoulders p = p_chest + R_chest(t) R°_chestᵀ (P_shoulder − P_chest); hips likewise on the pelvis
+//        elbows  p = p_shoulder + L_upper_arm · unit(H_elbow(t) − H_shoulder(t))   (robot lengths,
+//        hands   p = p_elbow + L_forearm · unit(H_hand(t) − H_elbow(t))              human directions)
+//        knees   two-link (robot thigh, shank) between hip and ankle, bending towards the human knee;
+//   4. orientations R_l(t) = R_H,l(t) C_l with C_l = R_H,l(r)ᵀ R°_l: the reference pose maps onto the
+//      robot's standing frames (meaningful for pelvis, chest, head and hands).
+// At the reference frame every landmark but the elbows, hands and knees is exactly the robot's standing
+// one. The skeleton must stand upright there (trunk and legs within 60° of vertical).
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mrac/mocap/landmarks.hpp"
+#include "mrac/mocap/skeleton_motion.hpp"
+#include "mrac/robot.hpp"
+
+namespace mrac {
+
+/// A built-in skeleton naming: landmark → joint name (nullptr: the skeleton has no such joint).
+struct SkeletonNaming {
+  const char* name;
+  std::array<const char*, kLandmarkCount> joints;
+};
+/// "cmu-asf", "cgspeed-daz", "cgspeed-motionbuilder", "bandai-namco".
+const std::vector<SkeletonNaming>& skeletonNamings();
+
+struct RetargetOptions {
+  std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → joint, over everything else
+  int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors)
+  std::optional<UpAxis> up;    // overrides motion.units.up
+};
+
+/// Everything fixed for one clip and one robot.
+struct RetargetModel {
+  std::string naming;                      // the table used, "+overrides" when some were overridden
+  std::array<int, kLandmarkCount> joint;   // skeleton joint of each landmark, -1: none (head only)
+  int reference_frame = 0;
+  Pose N;                                  // source coordinates → normalised human world
+  std::array<Pose, kLandmarkCount> robot_standing;  // P_l, R°_l
+  std::array<Mat3, kLandmarkCount> C;      // orientation offsets R_H,l(r)ᵀ R°_l
+  std::array<Vec3, kLandmarkCount> rigid;  // robot torso vectors in their rotating frame (chest, head, shoulders, hips)
+  Vec3 human_pelvis_ref = Vec3::Zero();
+  std::array<Vec3, 2> human_ankle_ref{Vec3::Zero(), Vec3::Zero()};  // [right, left]
+  // Segment lengths (metres), [right, left]; human from the rest pose, robot from its standing posture.
+  std::array<double, 2> human_upper_arm{}, human_forearm{}, human_thigh{}, human_shank{};
+  std::array<double, 2> robot_upper_arm{}, robot_forearm{}, robot_thigh{}, robot_shank{};
+  double leg_scale = 1.0;  // s
+};
+
+/// Per-thread workspace of retargetFrame.
+struct RetargetData {
+  explicit RetargetData(const SkeletonMotion& motion) : X(motion.joints.size()) {}
+  std::vector<Pose> X;  // skeleton FK
+  std::array<Pose, kLandmarkCount> H;  // normalised human landmark placements
+};
+
+/// Throws MocapError (no joint for a landmark, a bad override, a reference frame out of range, a
+/// skeleton that is not upright at the reference frame) or ConfigError (a robot without the task
+/// frames retargeting needs).
+RetargetModel makeRetargetModel(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
+
+/// One frame: writes every field of `out`.
+void retargetFrame(const RetargetModel& model, RetargetData& data, const SkeletonMotion& motion, int frame,
+                   LandmarkFrame& out);
+
+/// The whole clip.
+LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
+
+}  // namespace mrac
