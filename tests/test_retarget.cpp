@@ -47,9 +47,9 @@ struct Clip {
   bool arms_down;       // arms hang at the reference frame
 };
 
-// cgspeed DAZ clips: frame 0 is a T-pose and frames 1-7 swing the arms down at 10-28 m/s (a
-// conversion artefact, docs/mocap.md), so the first 8 frames are dropped; the MotionBuilder clip
-// only has the T-pose frame.
+// cgspeed DAZ clips: frame 0 is a T-pose and frames 1-4 swing the arms down at 12-28 m/s, 5-7 still
+// jitter (a conversion artefact, docs/mocap.md), so the first 8 frames are dropped; the MotionBuilder
+// clip only has the T-pose frame.
 const std::vector<Clip>& clips() {
   static const std::vector<Clip> c = {
       {"mocap/cmu-bvh/13_10.bvh", nullptr, 8, "cgspeed-daz", false, false},
