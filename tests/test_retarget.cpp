@@ -318,7 +318,16 @@ TEST(Retarget, ZUpSourceGivesTheSameLandmarks) {
       worst = std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
                                   (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
   EXPECT_LT(worst, 1e-9);
-  // Read with the wrong up axis, the skeleton is lying down: refused with a hint.
+  EXPECT_EQ(makeRetargetModel(y, asimo()).up_origin, "recorded");
+  // Recorded as Y up (the BVH default) although it is Z up: detected, same landmarks.
+  SkeletonMotion z_as_y = z;
+  z_as_y.units.up = UpAxis::Y;
+  const RetargetModel M = makeRetargetModel(z_as_y, asimo());
+  EXPECT_EQ(M.up, UpAxis::Z);
+  EXPECT_EQ(M.up_origin, "detected");
+  const LandmarkMotion c = retarget(z_as_y, asimo());
+  EXPECT_LT((c.frames[500].p[5] - a.frames[500].p[5]).norm(), 1e-9);
+  // Told the wrong up axis, the skeleton is lying down: refused with a hint.
   RetargetOptions o;
   o.up = UpAxis::Y;
   try {

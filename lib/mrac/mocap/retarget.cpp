@@ -1,6 +1,7 @@
 #include "mrac/mocap/retarget.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cctype>
 #include <cmath>
 
@@ -93,6 +94,12 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
 RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, const RetargetOptions& opt) {
   auto fail = [&](const std::string& what) { throw MocapError(m.source, 0, "retargeting: " + what); };
   if (m.joints.empty() || m.num_frames <= 0) fail("the clip has no frames");
+  if (m.rotations.size() != static_cast<size_t>(m.num_frames) * m.joints.size() ||
+      m.translations.size() != static_cast<size_t>(m.num_frames) * static_cast<size_t>(m.num_tracks))
+    fail("the skeleton motion's arrays do not match its frame and joint counts (validateSkeletonMotion)");
+  for (size_t j = 0; j < m.joints.size(); ++j)
+    if (m.joints[j].parent >= static_cast<int>(j) || (j > 0 && m.joints[j].parent < 0) || m.joints[j].track >= m.num_tracks)
+      fail("joint '" + m.joints[j].name + "' breaks the skeleton's order (validateSkeletonMotion)");
   if (opt.reference_frame < 0 || opt.reference_frame >= m.num_frames)
     fail("reference frame " + std::to_string(opt.reference_frame) + " is outside the clip's " +
          std::to_string(m.num_frames) + " frames");
@@ -195,42 +202,57 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   const double robot_leg = 0.5 * (M.robot_thigh[0] + M.robot_shank[0] + M.robot_thigh[1] + M.robot_shank[1]);
   M.leg_scale = robot_leg / human_leg;
 
-  // 3. Normalisation at the reference frame.
+  // 3. Normalisation at the reference frame, for the stated up axis; with none stated, the recorded
+  //    one, or the other one when only that leaves the skeleton upright.
   std::vector<Pose> X;
   skeletonForwardKinematics(m, M.reference_frame, X);
-  const UpAxis up = opt.up ? *opt.up : m.units.up;
-  const Mat3 A = up == UpAxis::Y ? Mat3(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX())) : Mat3::Identity();
-  Vec3 left = Vec3::Zero();
-  for (const auto& pair : {std::make_pair(Landmark::LHip, Landmark::RHip), std::make_pair(Landmark::LShoulder, Landmark::RShoulder)}) {
-    const Vec3 h = horizontal(A * (hp(X, pair.first) - hp(X, pair.second)));
-    if (h.norm() > 1e-6) left += h.normalized();
-  }
-  if (left.norm() < 1e-6) fail("cannot find the heading at the reference frame: the hip and shoulder lines are vertical");
-  const Vec3 forward = left.cross(Vec3::UnitZ());
-  const Mat3 Rh(Eigen::AngleAxisd(-std::atan2(forward.y(), forward.x()), Vec3::UnitZ()));
-  const Mat3 Rn = Rh * A;
-  double z_min = 1e300;
-  for (int s = 0; s < 2; ++s) {
-    const int ankle = M.joint[static_cast<size_t>(idx(kAnkle[s]))];
-    for (int j = 0; j < m.jointCount(); ++j) {
-      int a = j;
-      while (a > ankle) a = m.joints[static_cast<size_t>(a)].parent;  // parents precede children
-      if (a == ankle) z_min = std::min(z_min, (Rn * X[static_cast<size_t>(j)].p).z());
+  auto normalisation = [&](UpAxis up) {
+    const Mat3 A = up == UpAxis::Y ? Mat3(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX())) : Mat3::Identity();
+    Vec3 left = Vec3::Zero();
+    for (const auto& pair : {std::make_pair(Landmark::LHip, Landmark::RHip), std::make_pair(Landmark::LShoulder, Landmark::RShoulder)}) {
+      const Vec3 h = horizontal(A * (hp(X, pair.first) - hp(X, pair.second)));
+      if (h.norm() > 1e-6) left += h.normalized();
     }
+    if (left.norm() < 1e-6) return std::optional<Pose>();  // hip and shoulder lines vertical: lying down
+    const Vec3 forward = left.cross(Vec3::UnitZ());
+    const Mat3 Rh(Eigen::AngleAxisd(-std::atan2(forward.y(), forward.x()), Vec3::UnitZ()));
+    const Mat3 Rn = Rh * A;
+    double z_min = 1e300;
+    for (int s = 0; s < 2; ++s) {
+      const int ankle = M.joint[static_cast<size_t>(idx(kAnkle[s]))];
+      for (int j = 0; j < m.jointCount(); ++j) {
+        int a = j;
+        while (a > ankle) a = m.joints[static_cast<size_t>(a)].parent;  // parents precede children
+        if (a == ankle) z_min = std::min(z_min, (Rn * X[static_cast<size_t>(j)].p).z());
+      }
+    }
+    const Vec3 centre = 0.5 * Rn * (hp(X, Landmark::RAnkle) + hp(X, Landmark::LAnkle));
+    const Pose N(Rn, Vec3(-centre.x(), -centre.y(), -z_min));
+    // Upright: pelvis → chest and ankles → pelvis within 60° of vertical.
+    const Vec3 trunk = N.R * (hp(X, Landmark::Chest) - hp(X, Landmark::Pelvis));
+    const Vec3 legs = N.R * (hp(X, Landmark::Pelvis) - 0.5 * (hp(X, Landmark::RAnkle) + hp(X, Landmark::LAnkle)));
+    if (!(trunk.z() > 0.5 * trunk.norm() && legs.z() > 0.5 * legs.norm())) return std::optional<Pose>();
+    return std::optional<Pose>(N);
+  };
+  const UpAxis recorded = opt.up ? *opt.up : m.units.up;
+  std::optional<Pose> N = normalisation(recorded);
+  M.up = recorded;
+  M.up_origin = opt.up ? "option" : "recorded";
+  if (!N && !opt.up) {
+    const UpAxis other = recorded == UpAxis::Y ? UpAxis::Z : UpAxis::Y;
+    N = normalisation(other);
+    M.up = other;
+    M.up_origin = "detected";
   }
-  const Vec3 centre = 0.5 * Rn * (hp(X, Landmark::RAnkle) + hp(X, Landmark::LAnkle));
-  M.N = Pose(Rn, Vec3(-centre.x(), -centre.y(), -z_min));
-
+  if (!N)
+    fail(std::string("the skeleton is not upright at the reference frame with ") + (recorded == UpAxis::Y ? "Y" : "Z") +
+         (opt.up ? "" : (recorded == UpAxis::Y ? " or Z" : " or Y")) + " up (chest above pelvis above ankles): set the up axis (RetargetOptions::up) "
+         "or another reference frame");
+  M.N = *N;
   auto H = [&](Landmark l) {
     const int j = M.joint[static_cast<size_t>(idx(l == Landmark::Head && M.joint[static_cast<size_t>(idx(l))] < 0 ? Landmark::Chest : l))];
     return M.N * X[static_cast<size_t>(j)];
   };
-  // Upright: pelvis → chest and ankles → pelvis within 60° of vertical.
-  const Vec3 trunk = H(Landmark::Chest).p - H(Landmark::Pelvis).p;
-  const Vec3 legs = H(Landmark::Pelvis).p - 0.5 * (H(Landmark::RAnkle).p + H(Landmark::LAnkle).p);
-  if (!(trunk.z() > 0.5 * trunk.norm() && legs.z() > 0.5 * legs.norm()))
-    fail(std::string("the skeleton is not upright at the reference frame with ") + (up == UpAxis::Y ? "Y" : "Z") +
-         " up (chest above pelvis above ankles): set the up axis (RetargetOptions::up) or another reference frame");
   M.human_pelvis_ref = H(Landmark::Pelvis).p;
   for (int s = 0; s < 2; ++s) M.human_ankle_ref[static_cast<size_t>(s)] = H(kAnkle[s]).p;
 
@@ -248,6 +270,7 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
 }
 
 void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion& m, int frame, LandmarkFrame& out) {
+  assert(frame >= 0 && frame < m.num_frames && D.X.size() == m.joints.size());
   skeletonForwardKinematics(m, frame, D.X);
   for (int l = 0; l < kLandmarkCount; ++l) {
     int j = M.joint[static_cast<size_t>(l)];

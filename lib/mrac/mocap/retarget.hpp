@@ -6,7 +6,8 @@
 //   1. names: each landmark is a skeleton joint, from the built-in naming table that matches the most
 //      joint names (CMU ASF, cgspeed DAZ, cgspeed MotionBuilder, Bandai-Namco), overridden by the robot
 //      config's landmark_map, overridden by RetargetOptions::landmark_map;
-//   2. normalisation, one rigid map N fixed at the reference frame r: source axes → z up (Y up: Rx(+90°)),
+//   2. normalisation, one rigid map N fixed at the reference frame r: source axes → z up (Y up: Rx(+90°);
+//      the recorded up axis, or the other one if only that leaves the skeleton upright),
 //      heading (facing f = l × z along +x, l = left − right of the hip line plus the shoulder line,
 //      horizontal), ground (lowest foot joint at z = 0), feet centred (ankle midpoint at x = y = 0);
 //      H_l(t) = N · X_W,l(t) is the human landmark placement in that world;
@@ -49,7 +50,8 @@ const std::vector<SkeletonNaming>& skeletonNamings();
 struct RetargetOptions {
   std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → joint, over everything else
   int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors)
-  std::optional<UpAxis> up;    // overrides motion.units.up
+  std::optional<UpAxis> up;    // the source's up axis; unset: motion.units.up, or the other axis when
+                               // only that one leaves the skeleton upright at the reference frame
 };
 
 /// Everything fixed for one clip and one robot.
@@ -57,6 +59,8 @@ struct RetargetModel {
   std::string naming;                      // the table used, "+overrides" when some were overridden
   std::array<int, kLandmarkCount> joint;   // skeleton joint of each landmark, -1: none (head only)
   int reference_frame = 0;
+  UpAxis up = UpAxis::Y;                   // the source's up axis used
+  std::string up_origin;                   // "option", "recorded" (motion.units.up) or "detected"
   Pose N;                                  // source coordinates → normalised human world
   std::array<Pose, kLandmarkCount> robot_standing;  // P_l, R°_l
   std::array<Mat3, kLandmarkCount> C;      // orientation offsets R_H,l(r)ᵀ R°_l
