@@ -19,9 +19,10 @@ using formats::writeBvhString;
 // Reference positions are printed by tests/tools/bvh_fk_reference.py with 9 significant digits
 // (≤ 5e-7 file units of rounding): compare in metres to 1e-8.
 constexpr double kReferenceTol = 1e-8;
-// Rotations after BVH → quaternion → Euler → text → quaternion (a few ulps per trigonometric step).
-constexpr double kRoundTripRad = 1e-12;
-constexpr double kRoundTripM = 1e-12;
+// Rotations after BVH → quaternion → Euler → text → quaternion (a few ulps per trigonometric step;
+// measured ≤ 7e-15 rad and ≤ 8e-15 m on the corpus clips).
+constexpr double kRoundTripRad = 1e-13;
+constexpr double kRoundTripM = 1e-13;
 
 constexpr double kCm = 0.01, kCmu = 0.0254 / 0.45;
 
