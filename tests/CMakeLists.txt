@@ -39,3 +39,7 @@ add_test(NAME report_page_renders_in_chromium
 add_test(NAME report_page_loads_in_chromium
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_report.sh ${CMAKE_CURRENT_BINARY_DIR}/report_page.html)
 set_tests_properties(report_page_loads_in_chromium PROPERTIES DEPENDS report_page_renders_in_chromium SKIP_RETURN_CODE 77)
+mrac_add_test(test_skeleton_motion SOURCES test_skeleton_motion.cpp)
+mrac_add_test(test_bvh SOURCES test_bvh.cpp)
+mrac_add_test(test_asf_amc SOURCES test_asf_amc.cpp)
+mrac_add_test(test_retarget SOURCES test_retarget.cpp)
