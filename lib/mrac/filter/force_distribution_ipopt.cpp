@@ -3,6 +3,7 @@
 #include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
 #include <cmath>
+#include <mutex>
 
 #include "mrac/filter/force_distribution_optimal.hpp"
 
@@ -186,6 +187,8 @@ struct GeneralDistributor::Impl {
 };
 
 GeneralDistributor::GeneralDistributor(const Options& o) : impl_(std::make_unique<Impl>()) {
+  static std::mutex init_mutex;
+  std::lock_guard<std::mutex> lock(init_mutex);
   impl_->opt = o;
   impl_->app = IpoptApplicationFactory();
   auto opts = impl_->app->Options();
@@ -231,6 +234,10 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
   nlp.ok = false;
   // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects
   // (and MUMPS' instance, whose set-up dominates the cost of a problem this small).
+  // Debian's Ipopt uses sequential MUMPS, whose fake-MPI layer keeps global state: one solve at a time
+  // across threads (batch workers).
+  static std::mutex mumps_mutex;
+  std::lock_guard<std::mutex> lock(mumps_mutex);
   const Ipopt::ApplicationReturnStatus st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
   I.solved_once = true;
   (void)st;

@@ -58,7 +58,6 @@ MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
   out_.v.setZero(model_.nv);
   out_.a.setZero(model_.nv);
   out_.tau.setZero(model_.nv);
-  general_ = std::make_unique<GeneralDistributor>(GeneralDistributor::Options());
   reset(robot.standing_q, VecX::Zero(model_.nv));
 }
 
@@ -72,7 +71,7 @@ void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const 
   forwardKinematics(model_, data_, q_);
   for (int s = 0; s < 2; ++s) foot_target_[s] = framePlacement(model_, data_, robot_.feet[s].sole_frame);
   supportRegion();
-  general_->resetWarmStart();
+  if (general_) general_->resetWarmStart();
 }
 
 void MracFilter::setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v) {
@@ -271,6 +270,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const bool optimise = both && (opt_.distribution == DistributionMode::Optimised ||
                                    (opt_.distribution == DistributionMode::Auto && !feetSideBySide(feet_)));
     if (optimise) {
+      if (!general_) general_ = std::make_unique<GeneralDistributor>(GeneralDistributor::Options());  // on first use
       if (!general_->solve(z.f_net, z.p, feet_, o.distribution)) {
         distributeGeometric(z.f_net, z.p, feet_, o.distribution);
         o.distribution.status = DistributionStatus::OptimiserFailed;
