@@ -8,8 +8,10 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(mrac_formats
   mrac/formats/sha256.cpp
   mrac/formats/hdf5_writer.cpp
+  mrac/formats/hdf5_reader.cpp
   mrac/formats/report_writer.cpp
   mrac/formats/html_report.cpp
+  mrac/formats/clip_reader.cpp
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp
   mrac/formats/mjcf_writer.cpp

@@ -8,6 +8,7 @@
 
 #include "filter_fixture.hpp"
 #include "mrac/filter/mrac_filter.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
@@ -116,6 +117,13 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   H5Dclose(dq);
   EXPECT_EQ(q, r.q.data);
   H5Fclose(f);
+  // And through the reader: every table comes back identical.
+  const formats::ClipFile back = formats::readClipOutput(path);
+  EXPECT_EQ(back.result.q.data, r.q.data);
+  EXPECT_EQ(back.result.tau.data, r.tau.data);
+  EXPECT_EQ(back.result.foot_zmp[1].data, r.foot_zmp[1].data);
+  EXPECT_EQ(back.result.support.cols, r.support.cols);
+  EXPECT_EQ(back.attributes.at("robot"), "asimo");
   fs::remove_all(dir);
 }
 

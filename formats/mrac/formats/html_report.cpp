@@ -164,6 +164,12 @@ std::string htmlReport(const Robot& robot, const ClipResult& r, const Feasibilit
   row("friction use right / left", num(rep.friction_use[0], 3) + " / " + num(rep.friction_use[1], 3));
   row("max yaw moment right / left", num(rep.max_yaw_moment[0], 2) + " / " + num(rep.max_yaw_moment[1], 2) + " N m");
   row("torso residual f_t (max)", num(rep.max_f_t, 9));
+  if (rep.ik_available) {
+    row("IK hand error median right / left", num(100 * rep.ik_hand_error_median[0], 2) + " / " + num(100 * rep.ik_hand_error_median[1], 2) + " cm");
+    row("IK hand error 95th percentile right / left", num(100 * rep.ik_hand_error_p95[0], 2) + " / " + num(100 * rep.ik_hand_error_p95[1], 2) + " cm");
+    row("self-collision clearance (min)", num(100 * rep.ik_min_capsule_distance, 2) + " cm (margin " + num(100 * rep.collision_margin, 1) + " cm)");
+    row("IK steps not converged / torso limited", std::to_string(rep.ik_not_converged) + " / " + std::to_string(rep.ik_torso_limited));
+  }
   o << "</table>\n";
 
   o << "<h2>ZMP</h2>\n<div class=\"grid2\">\n";

@@ -64,6 +64,14 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   for (int k = 0; k < 6; ++k) dist[distributionStatusName(static_cast<DistributionStatus>(k))] = r.distribution_counts[k];
   j["distribution_steps"] = dist;
   j["finite"] = r.finite;
+  if (r.ik_available)
+    j["ik"] = {{"hand_error_median_m", {num(r.ik_hand_error_median[0]), num(r.ik_hand_error_median[1])}},
+               {"hand_error_p95_m", {num(r.ik_hand_error_p95[0]), num(r.ik_hand_error_p95[1])}},
+               {"min_self_collision_distance_m", num(r.ik_min_capsule_distance)},
+               {"collision_margin_m", num(r.collision_margin)},
+               {"not_converged_steps", r.ik_not_converged},
+               {"torso_limited_steps", r.ik_torso_limited},
+               {"legs_unreachable_steps", r.ik_legs_unreachable}};
   return j.dump(2) + "\n";
 }
 

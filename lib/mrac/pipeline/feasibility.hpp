@@ -49,6 +49,11 @@ struct FeasibilityReport {
   double max_yaw_moment[2] = {0, 0};    // [N m]
   int distribution_counts[6] = {0, 0, 0, 0, 0, 0};
   bool finite = true;                   // no NaN/Inf in the trajectories
+  // Upstream IK (filled by processMotion; absent when the filter ran on a given trajectory).
+  bool ik_available = false;
+  double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left
+  double ik_min_capsule_distance = 0, collision_margin = 0;               // [m]
+  int ik_not_converged = 0, ik_torso_limited = 0, ik_legs_unreachable = 0;  // samples
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,

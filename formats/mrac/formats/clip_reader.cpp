@@ -1,0 +1,65 @@
+#include "mrac/formats/clip_reader.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "mrac/formats/asf_amc_reader.hpp"
+#include "mrac/formats/bvh_reader.hpp"
+
+namespace mrac::formats {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string lowerExt(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
+}
+}  // namespace
+
+bool isClipFile(const std::string& path) {
+  const std::string e = lowerExt(path);
+  return e == ".bvh" || e == ".amc";
+}
+
+std::string asfFor(const std::string& amc) {
+  const fs::path dir = fs::path(amc).parent_path().empty() ? fs::path(".") : fs::path(amc).parent_path();
+  std::vector<fs::path> asfs;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && lowerExt(e.path().string()) == ".asf") asfs.push_back(e.path());
+  if (asfs.size() == 1) return asfs[0].string();
+  // CMU naming: subject "07" of "07_05-walk.amc" → "07.asf" or "07-*.asf".
+  const std::string stem = fs::path(amc).stem().string();
+  const std::string subject = stem.substr(0, stem.find_first_of("_-"));
+  std::vector<fs::path> match;
+  for (const auto& p : asfs) {
+    const std::string s = p.stem().string();
+    if (s == subject || s.rfind(subject + "-", 0) == 0 || s.rfind(subject + "_", 0) == 0) match.push_back(p);
+  }
+  if (match.size() == 1) return match[0].string();
+  throw std::runtime_error(amc + ": cannot tell which ASF skeleton goes with this AMC clip (" +
+                           std::to_string(asfs.size()) + " .asf files beside it" +
+                           (match.size() > 1 ? ", several for subject " + subject : std::string()) + "): pass --asf");
+}
+
+SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
+  const std::string e = lowerExt(path);
+  if (e == ".bvh") {
+    BvhReadOptions b;
+    b.metres_per_unit = o.metres_per_unit;
+    b.skip_frames = o.skip_frames;
+    return readBvhFile(path, b);
+  }
+  if (e == ".amc") {
+    AsfAmcReadOptions a;
+    a.metres_per_unit = o.metres_per_unit;
+    a.skip_frames = o.skip_frames;
+    a.rate = o.amc_rate;
+    return readAsfAmcFiles(o.asf.empty() ? asfFor(path) : o.asf, path, a);
+  }
+  throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh or .amc)");
+}
+
+}  // namespace mrac::formats

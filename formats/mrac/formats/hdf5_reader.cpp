@@ -1,0 +1,124 @@
+#include "mrac/formats/hdf5_reader.hpp"
+
+#include <hdf5.h>
+
+#include <stdexcept>
+
+namespace mrac::formats {
+
+namespace {
+
+struct File {
+  hid_t id = -1;
+  std::string path;
+  ~File() {
+    if (id >= 0) H5Fclose(id);
+  }
+  [[noreturn]] void fail(const std::string& what) const { throw std::runtime_error(path + ": " + what); }
+
+  Table table(const std::string& name, int expected_cols = -1) const {
+    const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
+    if (d < 0) fail("dataset '" + name + "' is missing (not an mrac output?)");
+    const hid_t s = H5Dget_space(d);
+    hsize_t dims[2] = {0, 1};
+    const int rank = H5Sget_simple_extent_dims(s, dims, nullptr);
+    H5Sclose(s);
+    if (rank < 1 || rank > 2) {
+      H5Dclose(d);
+      fail("dataset '" + name + "' has rank " + std::to_string(rank) + ", expected 1 or 2");
+    }
+    const int cols = rank == 1 ? 1 : static_cast<int>(dims[1]);
+    if (expected_cols >= 0 && cols != expected_cols) {
+      H5Dclose(d);
+      fail("dataset '" + name + "' has " + std::to_string(cols) + " columns, expected " + std::to_string(expected_cols));
+    }
+    Table t(cols);
+    t.data.resize(static_cast<size_t>(dims[0]) * cols);
+    const herr_t e = t.data.empty() ? 0 : H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
+    H5Dclose(d);
+    if (e < 0) fail("cannot read dataset '" + name + "'");
+    return t;
+  }
+};
+
+}  // namespace
+
+ClipFile readClipOutput(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  File f;
+  f.path = path;
+  f.id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f.id < 0) f.fail("cannot open as HDF5");
+  ClipFile out;
+  // String attributes of the root.
+  const hid_t root = H5Gopen2(f.id, "/", H5P_DEFAULT);
+  const int na = root < 0 ? 0 : static_cast<int>(H5Aget_num_attrs(root));
+  for (int i = 0; i < na; ++i) {
+    const hid_t a = H5Aopen_idx(root, static_cast<unsigned>(i));
+    char name[256];
+    H5Aget_name(a, sizeof name, name);
+    const hid_t t = H5Aget_type(a);
+    if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
+      char* v = nullptr;
+      const hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, H5T_VARIABLE);
+      H5Tset_cset(mt, H5Tget_cset(t));
+      if (H5Aread(a, mt, &v) >= 0 && v) {
+        out.attributes[name] = v;
+        H5free_memory(v);
+      }
+      H5Tclose(mt);
+    } else if (H5Tget_class(t) == H5T_FLOAT) {
+      double x = 0;
+      if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) out.attributes[name] = std::to_string(x);
+    }
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  if (root >= 0) H5Gclose(root);
+  if (out.attributes["format"] != "mrac clip output") f.fail("not an mrac clip output (no 'format' attribute)");
+  ClipResult& r = out.result;
+  r.rate = std::stod(out.attributes["rate"]);
+  r.time = f.table("time", 1);
+  r.q = f.table("q");
+  r.v = f.table("v");
+  r.a = f.table("a", r.v.cols);
+  r.tau = f.table("tau", r.v.cols);
+  r.com = f.table("com", 3);
+  r.zmp_reference = f.table("zmp/reference", 3);
+  r.zmp_commanded = f.table("zmp/commanded", 3);
+  r.zmp_output = f.table("zmp/output", 3);
+  r.reference_supported = f.table("zmp/reference_supported", 1);
+  r.reference_distance = f.table("zmp/reference_distance", 1);
+  r.output_distance = f.table("zmp/output_distance", 1);
+  r.f_net = f.table("zmp/net_wrench", 6);
+  r.support = f.table("support/polygon", 2 * kMaxSupportVertices);
+  r.support_count = f.table("support/polygon_count", 1);
+  r.support_shrunk = f.table("support/shrunk", 2 * kMaxSupportVertices);
+  r.support_shrunk_count = f.table("support/shrunk_count", 1);
+  r.torso_desired = f.table("torso/desired", 7);
+  r.torso_modified = f.table("torso/modified", 7);
+  r.delta = f.table("torso/delta", 6);
+  const char* side[2] = {"right", "left"};
+  for (int k = 0; k < 2; ++k) {
+    const std::string g = std::string("feet/") + side[k] + "/";
+    r.foot_force[k] = f.table(g + "force", 3);
+    r.foot_moment_z[k] = f.table(g + "moment_z", 1);
+    r.foot_zmp[k] = f.table(g + "zmp", 3);
+    r.ankle_moment[k] = f.table(g + "ankle_moment", 3);
+    r.foot_eta[k] = f.table(g + "eta", 1);
+  }
+  r.mode = f.table("status/mode", 1);
+  r.flight = f.table("status/flight", 1);
+  r.distribution_status = f.table("status/distribution", 1);
+  r.modification_iterations = f.table("status/modification_iterations", 1);
+  r.residual_paper = f.table("status/residual_paper", 1);
+  r.residual_exact = f.table("status/residual_exact", 1);
+  r.f_t_norm = f.table("status/f_t_norm", 1);
+  const int T = r.time.rows();
+  for (const Table* t : {&r.q, &r.v, &r.zmp_output, &r.mode})
+    if (t->rows() != T) f.fail("datasets have different lengths (truncated file?)");
+  return out;
+}
+
+}  // namespace mrac::formats

@@ -1,0 +1,19 @@
+// Reads back an mrac clip output (hdf5_writer.hpp): the per-step tables and the root attributes.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "mrac/pipeline/clip_result.hpp"
+
+namespace mrac::formats {
+
+struct ClipFile {
+  ClipResult result;
+  std::map<std::string, std::string> attributes;  // string attributes of the root group
+};
+
+/// Throws std::runtime_error naming the file and the missing or malformed dataset.
+ClipFile readClipOutput(const std::string& path);
+
+}  // namespace mrac::formats
