@@ -13,6 +13,14 @@ add_library(mrac_core
   mrac/robot.cpp
   mrac/zmp.cpp
   mrac/mocap/landmarks.cpp
+  mrac/ik/capsule_distance.cpp
+  mrac/ik/collision_constraint.cpp
+  mrac/ik/qp_active_set.cpp
+  mrac/ik/leg_ik.cpp
+  mrac/ik/double_support.cpp
+  mrac/ik/torso_reference.cpp
+  mrac/ik/landmark_resampling.cpp
+  mrac/ik/trajectory_smoothing.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,89 @@
+#include "mrac/ik/landmark_resampling.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "mrac/kinematics.hpp"
+#include "mrac/robot.hpp"
+
+namespace mrac::ik {
+
+namespace {
+Mat3 slerp(const Mat3& A, const Mat3& B, double s) {
+  const Eigen::Quaterniond qa(A), qb(B);
+  return qa.slerp(s, qb).toRotationMatrix();  // Eigen's slerp takes the shortest arc
+}
+double minimumJerk(double x) {
+  x = std::min(1.0, std::max(0.0, x));
+  return x * x * x * (10 - 15 * x + 6 * x * x);
+}
+}  // namespace
+
+LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in)
+    : motion_(motion), start_(start), lead_in_(std::max(0.0, lead_in)) {
+  if (motion.frames.empty()) throw std::invalid_argument(motion.source + ": landmark motion has no frames");
+  if (!(motion.rate > 0)) throw std::invalid_argument(motion.source + ": landmark motion rate must be positive");
+  duration_ = lead_in_ + (motion.frames.size() - 1) / motion.rate;
+}
+
+void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
+  const auto& F = motion_.frames;
+  const int n = static_cast<int>(F.size());
+  const double u = std::min(std::max(tau * motion_.rate, 0.0), static_cast<double>(n - 1));
+  int i = std::min(static_cast<int>(std::floor(u)), std::max(0, n - 2));
+  const double s = n == 1 ? 0.0 : u - i;
+  const int i1 = std::min(i + 1, n - 1);
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    const LandmarkFrame& a = F[i];
+    const LandmarkFrame& b = F[i1];
+    out.valid[l] = a.valid[l] && b.valid[l];
+    if (!out.valid[l]) {
+      out.p[l] = a.p[l];
+      out.R[l] = a.R[l];
+      continue;
+    }
+    const Vec3& P1 = a.p[l];
+    const Vec3& P2 = b.p[l];
+    const Vec3 P0 = (i > 0 && F[i - 1].valid[l]) ? F[i - 1].p[l] : Vec3(2 * P1 - P2);
+    const Vec3 P3 = (i + 2 < n && F[i + 2].valid[l]) ? F[i + 2].p[l] : Vec3(2 * P2 - P1);
+    const double s2 = s * s, s3 = s2 * s;
+    out.p[l] = 0.5 * (2 * P1 + (P2 - P0) * s + (2 * P0 - 5 * P1 + 4 * P2 - P3) * s2 + (3 * P1 - P0 - 3 * P2 + P3) * s3);
+    out.R[l] = slerp(a.R[l], b.R[l], s);
+  }
+}
+
+void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
+  if (t >= lead_in_ || lead_in_ <= 0) {
+    clipAt(t - lead_in_, out);
+    return;
+  }
+  clipAt(0.0, out);
+  const double sg = minimumJerk(t / lead_in_);
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    if (!out.valid[l] || !start_.valid[l]) continue;
+    out.p[l] = (1 - sg) * start_.p[l] + sg * out.p[l];
+    out.R[l] = slerp(start_.R[l], out.R[l], sg);
+  }
+}
+
+LandmarkFrame robotLandmarks(const Robot& robot, const Eigen::Ref<const VecX>& q) {
+  const Model& m = robot.model;
+  Data d(m);
+  forwardKinematics(m, d, q);
+  LandmarkFrame f;
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    f.valid[l] = false;
+    f.p[l].setZero();
+    f.R[l].setIdentity();
+    const int id = robot.taskFrame(landmarkName(static_cast<Landmark>(l)));
+    if (id < 0) continue;
+    const Pose X = framePlacement(m, d, id);
+    f.p[l] = X.p;
+    f.R[l] = X.R;
+    f.valid[l] = true;
+  }
+  return f;
+}
+
+}  // namespace mrac::ik

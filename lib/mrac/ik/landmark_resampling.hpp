@@ -1,0 +1,43 @@
+// Landmark motion at any time: the mocap-rate LandmarkMotion resampled for the control rate.
+//
+//   Clip time τ = t − T_lead; frame coordinate u = τ · rate, segment i = ⌊u⌋, s = u − i.
+//   Positions: uniform Catmull–Rom through the frames (C¹; ends extended linearly, P₋₁ = 2P₀ − P₁):
+//     p(s) = ½ [2P_i + (P_{i+1} − P_{i−1}) s + (2P_{i−1} − 5P_i + 4P_{i+1} − P_{i+2}) s²
+//               + (3P_i − P_{i−1} − 3P_{i+1} + P_{i+2}) s³]
+//   Rotations: slerp between R_i and R_{i+1} (shortest arc).
+//   Validity: valid at t when valid at frames i and i+1 (an invalid neighbour is replaced by the
+//   segment end, so Catmull–Rom degrades to a one-sided tangent).
+//   Lead-in (t < T_lead): from a start frame (the robot's standing landmarks) to frame 0 along the
+//   minimum-jerk profile σ(t/T_lead), σ(x) = 10x³ − 15x⁴ + 6x⁵: p = (1−σ) p_start + σ p₀,
+//   R = slerp(R_start, R₀, σ). After the last frame the last frame is held.
+#pragma once
+
+#include "mrac/mocap/landmarks.hpp"
+#include "mrac/robot.hpp"
+
+namespace mrac::ik {
+
+class LandmarkInterpolator {
+ public:
+  /// `start`: the lead-in's first frame (used only when lead_in > 0). Throws std::invalid_argument
+  /// for an empty motion or a non-positive rate.
+  LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in);
+
+  double leadIn() const { return lead_in_; }
+  /// Lead-in plus the clip: (frames − 1) / rate + T_lead.
+  double duration() const { return duration_; }
+  /// The landmarks at time t (s, 0 = start of the lead-in). No allocation.
+  void at(double t, LandmarkFrame& out) const;
+
+ private:
+  void clipAt(double tau, LandmarkFrame& out) const;
+  const LandmarkMotion& motion_;
+  LandmarkFrame start_;
+  double lead_in_, duration_;
+};
+
+/// The landmarks the robot's task frames show at configuration q (positions and orientations of
+/// each landmark that has a task frame; the others invalid).
+LandmarkFrame robotLandmarks(const Robot& robot, const Eigen::Ref<const VecX>& q);
+
+}  // namespace mrac::ik
