@@ -21,6 +21,8 @@ add_library(mrac_core
   mrac/ik/torso_reference.cpp
   mrac/ik/landmark_resampling.cpp
   mrac/ik/trajectory_smoothing.cpp
+  mrac/ik/cclik.cpp
+  mrac/ik/solve_ik.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -174,6 +174,16 @@ void DoubleSupport::velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B,
     for (int k = 0; k < legs_[s].dof(); ++k) v(6 + legs_[s].joints[k]) = dq_[s](k);
 }
 
+void DoubleSupport::legRateMatrix(const Eigen::Ref<const VecX>& q, Eigen::Ref<MatX> L) {
+  linearise(q);
+  Vec6 x_B;
+  for (int c = 0; c < 6; ++c) {
+    solveLinear(Vec6::Unit(c), Vec12::Zero(), x_B, 1e-13);
+    L.col(c).head(legs_[0].dof()) = dq_[0];
+    L.col(c).segment(legs_[0].dof(), legs_[1].dof()) = dq_[1];
+  }
+}
+
 void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
                                   Eigen::Ref<VecX> a, Data& data) {
   const Model& m = robot_.model;

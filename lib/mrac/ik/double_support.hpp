@@ -70,6 +70,10 @@ class DoubleSupport {
   void accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
                      Eigen::Ref<VecX> a, Data& data);
 
+  /// L ((n_R + n_L) x 6): the leg rates (right leg then left, chain order) for each unit base twist
+  /// (body coordinates) with both soles at rest: q̇_legs = L v_B (legs < 6 DoF: of the projected twist).
+  void legRateMatrix(const Eigen::Ref<const VecX>& q, Eigen::Ref<MatX> L);
+
   /// The soles' pose errors at q (world): max position error (m) and max rotation error (rad).
   void soleErrors(const Eigen::Ref<const VecX>& q, double& position_error, double& rotation_error) const;
 

@@ -20,11 +20,13 @@ double minimumJerk(double x) {
 }
 }  // namespace
 
-LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in)
-    : motion_(motion), start_(start), lead_in_(std::max(0.0, lead_in)) {
+LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in,
+                                           double lead_out)
+    : motion_(motion), start_(start), lead_in_(std::max(0.0, lead_in)), lead_out_(std::max(0.0, lead_out)) {
   if (motion.frames.empty()) throw std::invalid_argument(motion.source + ": landmark motion has no frames");
   if (!(motion.rate > 0)) throw std::invalid_argument(motion.source + ": landmark motion rate must be positive");
-  duration_ = lead_in_ + (motion.frames.size() - 1) / motion.rate;
+  clip_ = (motion.frames.size() - 1) / motion.rate;
+  duration_ = lead_in_ + clip_ + lead_out_;
 }
 
 void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
@@ -54,8 +56,26 @@ void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
 }
 
 void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
+  const double tau = t - lead_in_;
+  const auto& F = motion_.frames;
+  const int n = static_cast<int>(F.size());
+  if (tau > clip_ && lead_out_ > 0 && n >= 2) {
+    const double u = std::min(1.0, (tau - clip_) / lead_out_);
+    const double phi = lead_out_ * (u - u * u * u + 0.5 * u * u * u * u);
+    const LandmarkFrame& a = F[n - 2];
+    const LandmarkFrame& b = F[n - 1];
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      out.valid[l] = b.valid[l];
+      out.p[l] = b.p[l];
+      out.R[l] = b.R[l];
+      if (!b.valid[l] || !a.valid[l]) continue;
+      out.p[l] += (b.p[l] - a.p[l]) * motion_.rate * phi;
+      out.R[l] = exp3(log3(b.R[l] * a.R[l].transpose()) * motion_.rate * phi) * b.R[l];
+    }
+    return;
+  }
   if (t >= lead_in_ || lead_in_ <= 0) {
-    clipAt(t - lead_in_, out);
+    clipAt(tau, out);
     return;
   }
   clipAt(0.0, out);

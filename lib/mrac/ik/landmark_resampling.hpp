@@ -9,7 +9,11 @@
 //   segment end, so Catmull–Rom degrades to a one-sided tangent).
 //   Lead-in (t < T_lead): from a start frame (the robot's standing landmarks) to frame 0 along the
 //   minimum-jerk profile σ(t/T_lead), σ(x) = 10x³ − 15x⁴ + 6x⁵: p = (1−σ) p_start + σ p₀,
-//   R = slerp(R_start, R₀, σ). After the last frame the last frame is held.
+//   R = slerp(R_start, R₀, σ).
+//   Lead-out (τ beyond the last frame N, u = (τ − τ_N)/T_out ∈ [0, 1]): the last segment's rates
+//   v_N = (P_N − P_{N−1})·rate, ω_N = log₃(R_N R_{N−1}ᵀ)·rate decay to rest,
+//   p = P_N + v_N T_out φ(u), R = exp₃(ω_N T_out φ(u)) R_N, φ(u) = u − u³ + u⁴/2
+//   (φ'(0) = 1, φ''(0) = 0, φ'(1) = φ''(1) = 0): the motion stops smoothly instead of abruptly.
 #pragma once
 
 #include "mrac/mocap/landmarks.hpp"
@@ -21,10 +25,10 @@ class LandmarkInterpolator {
  public:
   /// `start`: the lead-in's first frame (used only when lead_in > 0). Throws std::invalid_argument
   /// for an empty motion or a non-positive rate.
-  LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in);
+  LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in, double lead_out = 0.0);
 
   double leadIn() const { return lead_in_; }
-  /// Lead-in plus the clip: (frames − 1) / rate + T_lead.
+  /// Lead-in, the clip and the lead-out: T_lead + (frames − 1) / rate + T_out.
   double duration() const { return duration_; }
   /// The landmarks at time t (s, 0 = start of the lead-in). No allocation.
   void at(double t, LandmarkFrame& out) const;
@@ -33,7 +37,7 @@ class LandmarkInterpolator {
   void clipAt(double tau, LandmarkFrame& out) const;
   const LandmarkMotion& motion_;
   LandmarkFrame start_;
-  double lead_in_, duration_;
+  double lead_in_, lead_out_, clip_, duration_;
 };
 
 /// The landmarks the robot's task frames show at configuration q (positions and orientations of

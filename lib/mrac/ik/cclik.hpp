@@ -1,0 +1,201 @@
+// Constrained closed-loop inverse kinematics (CCLIK, after Dariush et al.): landmark targets → the
+// whole robot's configuration, one control step at a time, feet fixed in double support.
+//
+// Per step k → k+1 (Δt = 1 / rate), given the landmarks at t_{k+1}:
+//  1. Torso: X_T = pelvis landmark pose (as the pose of the base link); torso_reference soft-limits it
+//     (tilt, yaw, horizontal offset, height within the legs' reach with bent knees) and
+//     double_support solves the legs. The base step is scaled (s ∈ (0, 1], X = X_k exp(s log(X_k⁻¹ X_C)))
+//     until every leg joint moves less than κ v̄_i Δt, and backs off when the legs cannot reach.
+//  2. Upper body, in base coordinates (the base carries the torso motion; the arms follow):
+//     targets x_d = X_ref⁻¹ · landmark, X_ref = the pelvis landmark pose (or the robot's base);
+//     tasks: hands (position, orientation), elbows, shoulders (position), head, chest (position,
+//     orientation); e_i = x_d,i(k+1) − x_i(q) − (1 − α)(x_d,i(k) − x_i(q_k)), α = min(1, K Δt)
+//     (feed-forward of the target motion plus proportional feedback of the tracking error);
+//     rotation errors log₃(R_d Rᵀ); the feedback term is saturated at v_fb Δt (position) and
+//     ω_fb Δt (rotation) so that unreachable targets are approached calmly.
+//     Variables:   δq (n_u, the joints that are not leg joints)
+//     Objective:   min Σ_i w_i ‖J_i δq − e_i‖² + w_p ‖δq − β (q_rest − q)‖² + λ² ‖δq‖²     (β = Δt · 1 s⁻¹)
+//     Constraints: max(−κ v̄ Δt, δq_{k−1} − ā Δt², −ζ Δt (d_lo − ρ_s), −d_lo) ≤ δq ≤ (mirror)
+//                  (velocity limits; acceleration bound ā; joint limits by a velocity damper,
+//                  d_lo = q − lower: a joint approaching a limit slows down exponentially with rate
+//                  ζ, never passes it; the acceleration bound gives way where it conflicts)
+//                  n_abᵀ (J_a(c_a) − J_b(c_b)) δq ≥ −b_c(d_ab − d_s)   for every capsule pair
+//                  closer than d_i (self-collision damper; d_s = the margin + 3 mm), with the
+//                  discrete braking step b(d) = a (√(1/4 + 2d/a) − 1/2), a = A_c Δt² (steps that
+//                  shrink by a each stop exactly at d_s: deceleration A_c); joints brake towards
+//                  their limits the same way with a = ā Δt²
+//     solved exactly by qp_active_set (J_a: point Jacobian of the closest point c_a on capsule a).
+//     max_iters > 1 re-linearises within the step (Gauss–Newton, same step budget).
+//  3. q_{k+1} = [X_{k+1}, legs, q_u + δq]. Status recorded per step.
+// Sizes: n_u ≤ nj, task rows ≤ 6 · 8, collision rows ≤ capsule pairs. No allocation per step.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <vector>
+
+#include "mrac/data.hpp"
+#include "mrac/ik/double_support.hpp"
+#include "mrac/ik/qp_active_set.hpp"
+#include "mrac/ik/torso_reference.hpp"
+#include "mrac/mocap/landmarks.hpp"
+
+namespace mrac::ik {
+
+struct TaskWeight {
+  double position = 0;     // 1/m²
+  double orientation = 0;  // 1/rad²
+};
+
+struct IkOptions {
+  double rate = 200;  // control rate (Hz)
+
+  // Tasks (weights of the least squares; 0 disables a term).
+  TaskWeight hand{1.0, 0.02};
+  TaskWeight elbow{0.1, 0};
+  TaskWeight shoulder{0.02, 0};
+  TaskWeight head{0.01, 0.02};
+  TaskWeight chest{0.01, 0.05};
+  double posture_weight = 1e-4;  // w_p: pull towards the standing posture (1/rad²)
+  double damping = 1e-2;         // λ
+  double gain = 40;              // K (1/s): feedback of the tracking error
+  double max_feedback_speed = 0.5;  // v_fb (m/s): the feedback's task speed is saturated here
+  double max_feedback_rate = 2.0;   // ω_fb (rad/s)
+  int max_iters = 1;             // Gauss–Newton iterations per control step
+  bool tasks_relative_to_pelvis = true;  // X_ref = pelvis landmark (true) or the robot's base (false)
+
+  // Joint limits.
+  double velocity_scale = 0.95;   // κ: fraction of the URDF velocity limits used
+  double max_acceleration = 80.0; // ā (rad/s² or m/s²): joint acceleration bound of the raw steps
+  double limit_gain = 10.0;       // ζ (1/s): joints approach their position limits no faster than ζ·distance
+  double limit_security = 0.0;    // ρ_s (rad or m): and stop this far from them
+
+  // Self-collision.
+  bool collision_avoidance = true;
+  double collision_margin = 0.02;     // (m): minimum clearance of checked capsule pairs
+  double collision_influence = 0.1;   // d_i (m): pairs closer than this are constrained
+  double collision_deceleration = 20.0;  // A_c (m/s²): capsules approaching each other brake at most this hard
+
+  // Torso and legs (knee margin, tilt, reach).
+  TorsoLimits torso;
+  double torso_gain = 20;                  // K_t (1/s): the base's pursuit of its clamped target
+  double torso_max_acceleration = 8;       // A (m/s²)
+  double torso_max_angular_acceleration = 30;  // A_ω (rad/s²)
+
+  // Batch solveIk only: resampling and smoothing.
+  double lead_in = 0.5;             // s: minimum-jerk blend from the standing posture to frame 0
+  double lead_out = 0.3;            // s: after the last frame the motion decays to rest
+  double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
+  int smoothing_degree = 3;
+
+  double converged_tolerance = 0.01;  // m: hands within this of their targets (base coordinates)
+
+  /// Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+};
+
+struct IkFrameStatus {
+  bool converged = false;        // every valid hand within converged_tolerance (base coordinates)
+  double task_error = 0;         // m: RMS position error over the active position tasks (base coordinates)
+  double orientation_error = 0;  // rad: max over the active orientation tasks
+  double hand_error[2] = {0, 0};        // m: |hand frame − hand landmark| in world (right, left); −1 if no target
+  double hand_error_local[2] = {0, 0};  // m: the same in base coordinates (what the IK controls)
+  int limits_active = 0;         // upper-body joints held by their position-limit damper
+  int velocity_limited = 0;      // upper-body joints at their velocity bound
+  int collision_active = 0;      // collision constraints active in the QP
+  double min_capsule_distance = std::numeric_limits<double>::infinity();  // m, over all checked pairs
+  bool qp_ok = true;             // the QP was solved (else: collision rows dropped, see qp_fallback)
+  bool qp_fallback = false;      // collision rows relaxed or dropped
+  bool acceleration_relaxed = false;  // the acceleration bound gave way to safety
+  bool torso_orientation_limited = false, torso_position_limited = false, torso_height_limited = false;
+  bool torso_rate_limited = false;  // the base step was shortened for the legs' velocity limits
+  bool torso_clearance_limited = false;  // ... or to keep leg–leg capsule pairs apart
+  bool legs_unreachable = false;    // the legs could not carry the clamped torso (base held back)
+  bool torso_held = false;          // no admissible base step was found: the base kept its pose
+  double foot_position_error = 0;   // m (max over the soles)
+  double foot_rotation_error = 0;   // rad
+};
+
+/// Streaming CCLIK: reset(), then step() once per control step. One instance per thread.
+class Cclik {
+ public:
+  Cclik(const Robot& robot, const IkOptions& options);
+
+  /// Starts at q0 (nq); the feet stay where q0 puts them.
+  void reset(const Eigen::Ref<const VecX>& q0);
+  /// Advances one control step towards the landmarks of the next instant; returns q_{k+1}.
+  const VecX& step(const LandmarkFrame& targets);
+
+  const VecX& q() const { return q_; }
+  const IkFrameStatus& status() const { return status_; }
+  /// The base pose the pelvis landmark asked for in the last step (before limits).
+  const Pose& torsoTarget() const { return X_T_; }
+  const IkOptions& options() const { return opt_; }
+  const DoubleSupport& doubleSupport() const { return ds_; }
+  const std::vector<int>& upperBodyJoints() const { return ub_joints_; }
+  /// The QP variable of each body's joint (−1: a leg joint or the base).
+  const std::vector<int>& columnOfBody() const { return col_of_body_; }
+
+  /// Clearances of all checked capsule pairs at q (m): the minimum, and writes per-pair values
+  /// when `per_pair` is not null (size capsule_pairs). Uses the internal Data (allocates only
+  /// when per_pair must grow).
+  double capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair = nullptr);
+
+ private:
+  struct Task {
+    int landmark = 0;
+    int body = 0;
+    Pose placement;  // X_BF in the body
+    double w_pos = 0, w_rot = 0;
+  };
+  void torsoStep();
+  void upperBodyStep(const LandmarkFrame& f);
+  int buildCollisionRows();
+  double collisionBrake(double distance) const;  // allowed approach per step at this distance above d_s
+  void taskErrors(bool first_iteration);
+
+  const Robot& robot_;
+  IkOptions opt_;
+  double dt_;
+  Data data_;
+  DoubleSupport ds_;
+  TorsoReference torso_;
+  std::vector<int> ub_joints_;   // actuated-joint indices of the upper body (QP variables)
+  std::vector<int> col_of_body_; // QP column of each body's joint, −1 for legs and the base
+  std::vector<Task> tasks_;
+  Pose X_B_pelvis_inv_;          // (placement of the pelvis task frame in the base)⁻¹
+  VecX q_rest_;                  // standing posture of the upper-body joints (n_u)
+  std::vector<double> lower_, upper_, vmax_;  // per QP column
+
+  VecX q_, q_prev_, q_local_;    // q_local_: base at the identity (base coordinates)
+  Pose X_T_;
+  bool has_targets_ = false;
+  Vec3 torso_v_ = Vec3::Zero(), torso_w_ = Vec3::Zero();  // the base's rate (world)
+  Pose X_C_prev_;  // last clamped target
+  // The base pose of the acceleration-bounded follower for this step.
+  Pose torsoFollow(const TorsoClampResult& c);
+  std::vector<Vec3> pd_, pd_prev_;  // targets per task, base coordinates (this and the last step)
+  std::vector<Mat3> Rd_, Rd_prev_;
+  std::vector<char> tvalid_, tvalid_prev_;
+  std::vector<Vec3> carry_p_, carry_r_;  // (1 − α) × last tracking error
+
+  int n_u_ = 0;
+  MatX Jt_;  VecX et_;           // weighted task rows
+  MatX H_;   VecX g_, lb_, ub_, dq_, dq_total_, dq_last_, box_lo_, box_hi_, acc_lo_, acc_hi_;
+  MatX C_;   VecX d_;            // collision rows
+  std::vector<int> row_pair_;
+  std::vector<int> lower_pairs_;       // capsule pairs no upper-body joint moves (legs and base only)
+  std::vector<double> lower_floor_;    // their clearance floors: min(margin, clearance at reset)
+  double lowerClearanceSlack(const Eigen::Ref<const VecX>& q);  // min over lower pairs of d − floor
+  // The base twist towards X_C, projected so that the lower pairs keep their floors.
+  bool torsoClearanceStep(const Pose& X_C, Vec6& delta);
+  std::vector<int> leg_col_of_body_;   // index of each leg body's joint in [right leg, left leg]
+  MatX L_;                             // leg rates per unit base twist
+  MatX Cb_;  VecX db_;                 // rows of the base-twist damper
+  Eigen::RowVectorXd Gl_;              // one pair's gradient in the leg joints
+  BoxInequalityQp qp_base_;
+  BoxInequalityQp qp_;
+  IkFrameStatus status_;
+};
+
+}  // namespace mrac::ik

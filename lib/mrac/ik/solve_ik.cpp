@@ -1,0 +1,166 @@
+#include "mrac/ik/solve_ik.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mrac/configuration.hpp"
+#include "mrac/ik/landmark_resampling.hpp"
+#include "mrac/ik/trajectory_smoothing.hpp"
+#include "mrac/kinematics.hpp"
+
+namespace mrac::ik {
+
+namespace {
+double wrapPi(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+double quantile(std::vector<double> x, double p) {
+  if (x.empty()) return 0.0;
+  std::sort(x.begin(), x.end());
+  const double pos = p * (x.size() - 1);
+  const size_t i = static_cast<size_t>(std::floor(pos));
+  const double f = pos - i;
+  return i + 1 < x.size() ? x[i] * (1 - f) + x[i + 1] * f : x[i];
+}
+}  // namespace
+
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options) {
+  options.validate();
+  const Model& m = robot.model;
+  const double dt = 1.0 / options.rate;
+  const LandmarkInterpolator interp(motion, robotLandmarks(robot, robot.standing_q), options.lead_in, options.lead_out);
+  const int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
+
+  JointTrajectory out;
+  out.robot = robot.config.name;
+  out.source = motion.source;
+  out.rate = options.rate;
+  out.lead_in = interp.leadIn();
+
+  // 1–2. CCLIK at the control rate.
+  Cclik ik(robot, options);
+  ik.reset(robot.standing_q);
+  std::vector<VecX> raw(N);
+  out.status.resize(N);
+  out.torso_target.resize(N);
+  LandmarkFrame frame;
+  raw[0] = robot.standing_q;
+  out.torso_target[0] = basePose(robot.standing_q);
+  for (int k = 1; k < N; ++k) {
+    interp.at(k * dt, frame);
+    raw[k] = ik.step(frame);
+    out.status[k] = ik.status();
+    out.torso_target[k] = ik.torsoTarget();
+  }
+  if (N > 1) out.status[0] = out.status[1];
+
+  // 3. Smoothing of [p_B, ψθφ, upper body].
+  const std::vector<int>& ub = ik.upperBodyJoints();
+  const int nu = static_cast<int>(ub.size());
+  std::vector<VecX> y(N);
+  for (int k = 0; k < N; ++k) {
+    y[k].resize(6 + nu);
+    const Pose X = basePose(raw[k]);
+    y[k].head<3>() = X.p;
+    Vec3 ypr = zyxAngles(X.R);
+    if (k > 0) ypr(0) = y[k - 1](3) + wrapPi(ypr(0) - y[k - 1](3));
+    y[k].segment<3>(3) = ypr;
+    for (int c = 0; c < nu; ++c) y[k](6 + c) = raw[k](7 + ub[c]);
+  }
+  const int knots = std::max(1, static_cast<int>(std::lround(options.smoothing_width * options.rate)));
+  const BsplineKernel kernel(options.smoothing_degree, knots, dt);
+  std::vector<VecX> ys, yd, ydd;
+  smoothSamples(kernel, y, ys, yd, ydd);
+
+  // 4–5. Base from the smoothed angles, legs from double support.
+  DoubleSupport ds(robot, robot.standing_q);
+  Data data(m);
+  out.q.resize(N);
+  out.v.resize(N);
+  out.a.resize(N);
+  for (int k = 0; k < N; ++k) {
+    const Vec3 ypr = ys[k].segment<3>(3), dypr = yd[k].segment<3>(3), ddypr = ydd[k].segment<3>(3);
+    const double cpsi = std::cos(ypr(0)), spsi = std::sin(ypr(0)), cth = std::cos(ypr(1)), sth = std::sin(ypr(1));
+    const Vec3 e1 = Vec3::UnitZ(), e2(-spsi, cpsi, 0), e3(cpsi * cth, spsi * cth, -sth);
+    const Vec3 w = dypr(0) * e1 + dypr(1) * e2 + dypr(2) * e3;
+    const Vec3 wzy = dypr(0) * e1 + dypr(1) * e2;
+    const Vec3 wd = ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) +
+                    dypr(2) * wzy.cross(e3);
+    const Pose X(zyxRotation(ypr), ys[k].head<3>());
+    VecX& q = out.q[k];
+    q = raw[k];
+    for (int c = 0; c < nu; ++c) q(7 + ub[c]) = ys[k](6 + c);
+    ds.solve(X, q);
+    const Pose Xq = basePose(q);  // = X for square legs
+    Vec6 vB, aB;
+    vB.head<3>() = Xq.R.transpose() * w;
+    vB.tail<3>() = Xq.R.transpose() * yd[k].head<3>();
+    aB.head<3>() = Xq.R.transpose() * wd;
+    aB.tail<3>() = Xq.R.transpose() * ydd[k].head<3>() - vB.head<3>().cross(vB.tail<3>());
+    VecX& v = out.v[k];
+    VecX& a = out.a[k];
+    v = VecX::Zero(m.nv);
+    a = VecX::Zero(m.nv);
+    for (int c = 0; c < nu; ++c) {
+      v(6 + ub[c]) = yd[k](6 + c);
+      a(6 + ub[c]) = ydd[k](6 + c);
+    }
+    ds.velocities(q, vB, v);
+    ds.accelerations(q, v, aB, a, data);
+  }
+
+  // 6. Re-evaluate the output.
+  const int hand_frame[2] = {robot.taskFrame("r_hand"), robot.taskFrame("l_hand")};
+  const int hand_lm[2] = {static_cast<int>(Landmark::RHand), static_cast<int>(Landmark::LHand)};
+  for (int k = 0; k < N; ++k) {
+    IkFrameStatus& s = out.status[k];
+    interp.at(k * dt, frame);
+    s.min_capsule_distance = ik.capsuleClearance(out.q[k]);  // runs forwardKinematics on ik's Data
+    ds.soleErrors(out.q[k], s.foot_position_error, s.foot_rotation_error);
+    forwardKinematics(m, data, out.q[k]);
+    const Pose X_WB = basePose(out.q[k]);
+    const Pose X_ref = options.tasks_relative_to_pelvis ? out.torso_target[k] : X_WB;
+    s.converged = true;
+    for (int h = 0; h < 2; ++h) {
+      s.hand_error[h] = s.hand_error_local[h] = -1;
+      if (hand_frame[h] < 0 || !frame.valid[hand_lm[h]]) continue;
+      const Vec3 p = framePlacement(m, data, hand_frame[h]).p;
+      s.hand_error[h] = (p - frame.p[hand_lm[h]]).norm();
+      s.hand_error_local[h] = (X_WB.inverse().act(p) - X_ref.inverse().act(frame.p[hand_lm[h]])).norm();
+      if (s.hand_error_local[h] > options.converged_tolerance) s.converged = false;
+    }
+  }
+  return out;
+}
+
+IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
+  const Model& m = robot.model;
+  IkSummary s;
+  s.samples = tr.size();
+  s.min_capsule_distance = std::numeric_limits<double>::infinity();
+  std::vector<double> he[2];
+  for (int k = 0; k < tr.size(); ++k) {
+    const IkFrameStatus& st = tr.status[k];
+    s.not_converged += st.converged ? 0 : 1;
+    for (int h = 0; h < 2; ++h)
+      if (st.hand_error[h] >= 0) he[h].push_back(st.hand_error[h]);
+    s.min_capsule_distance = std::min(s.min_capsule_distance, st.min_capsule_distance);
+    s.max_foot_position_error = std::max(s.max_foot_position_error, st.foot_position_error);
+    s.max_foot_rotation_error = std::max(s.max_foot_rotation_error, st.foot_rotation_error);
+    s.torso_limited += (st.torso_orientation_limited || st.torso_position_limited || st.torso_height_limited) ? 1 : 0;
+    s.legs_unreachable += st.legs_unreachable ? 1 : 0;
+    s.torso_held += st.torso_held ? 1 : 0;
+    s.qp_fallback += st.qp_fallback ? 1 : 0;
+    for (int j = 0; j < m.nj; ++j) {
+      const double q = tr.q[k](7 + j);
+      if (m.bounded[j]) s.max_limit_violation = std::max({s.max_limit_violation, m.lower[j] - q, q - m.upper[j]});
+      if (m.velocity_limit[j] > 0) s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](6 + j)) / m.velocity_limit[j]);
+    }
+  }
+  for (int h = 0; h < 2; ++h) {
+    s.hand_error_median[h] = quantile(he[h], 0.5);
+    s.hand_error_p95[h] = quantile(he[h], 0.95);
+  }
+  return s;
+}
+
+}  // namespace mrac::ik

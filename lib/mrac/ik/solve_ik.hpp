@@ -1,0 +1,53 @@
+// Batch IK of a whole clip: LandmarkMotion → smooth whole-body joint trajectory at the control rate.
+//
+//   1. Resample: landmarks at t_k = k Δt (landmark_resampling; lead-in from the standing posture).
+//   2. CCLIK per control step (cclik): raw q_k, k = 0 .. N−1, q_0 = the standing posture.
+//   3. Smooth (trajectory_smoothing): y_k = [p_B (3), ψ θ φ (Z-Y-X angles of R_B, yaw unwrapped),
+//      upper-body joints] → y_s, ẏ_s, ÿ_s analytically (B-spline kernel, convex weights: the
+//      upper-body position and velocity bounds of the raw steps hold exactly).
+//   4. Base: R_B = Rz(ψ)Ry(θ)Rx(φ), ω_W = ψ̇ e_z + θ̇ e₂ + φ̇ e₃ (e₂ = Rz e_y, e₃ = Rz Ry e_x),
+//      ω̇_W = ψ̈ e_z + θ̈ e₂ + φ̈ e₃ + θ̇ ψ̇ e_z × e₂ + φ̇ (ψ̇ e_z + θ̇ e₂) × e₃;
+//      v_B = [R_Bᵀ ω_W; R_Bᵀ ṗ_B], v̇_B = [R_Bᵀ ω̇_W; R_Bᵀ p̈_B − ω_B × v_B].
+//   5. Legs from the smoothed base by double_support: exact leg IK for q, and q̇, q̈ with both soles'
+//      velocities and accelerations zero (eq. 19–20), so the legs agree with fixed feet exactly.
+//   6. Status per sample: the CCLIK's (converged, limits, QP) and, re-evaluated on the output,
+//      hand errors, capsule clearance and sole errors.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mrac/ik/cclik.hpp"
+#include "mrac/mocap/landmarks.hpp"
+
+namespace mrac::ik {
+
+struct JointTrajectory {
+  std::string robot;   // robot name
+  std::string source;  // the clip
+  double rate = 0;     // Hz; sample k is at t = k / rate
+  double lead_in = 0;  // s: the clip's frame 0 is at t = lead_in
+  std::vector<VecX> q, v, a;          // nq, nv, nv per sample (v, a: base in body coordinates)
+  std::vector<Pose> torso_target;     // the base pose the pelvis landmark asked for (before limits)
+  std::vector<IkFrameStatus> status;  // per sample
+  int size() const { return static_cast<int>(q.size()); }
+};
+
+/// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {});
+
+struct IkSummary {
+  int samples = 0;
+  int not_converged = 0;
+  double hand_error_median[2] = {0, 0}, hand_error_p95[2] = {0, 0};  // m, world, over samples with a target
+  double min_capsule_distance = 0;       // m
+  double max_foot_position_error = 0;    // m
+  double max_foot_rotation_error = 0;    // rad
+  double max_limit_violation = 0;        // rad (m): how far any joint went past a position limit
+  double max_velocity_ratio = 0;         // max |q̇_j| / velocity limit_j (≤ 1 honours the URDF)
+  int torso_limited = 0, legs_unreachable = 0, torso_held = 0, qp_fallback = 0;  // samples
+};
+
+IkSummary summarize(const Robot& robot, const JointTrajectory& trajectory);
+
+}  // namespace mrac::ik
