@@ -24,6 +24,16 @@ add_library(mrac_core
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
   mrac/mocap/retarget.cpp
+  mrac/ik/capsule_distance.cpp
+  mrac/ik/collision_constraint.cpp
+  mrac/ik/qp_active_set.cpp
+  mrac/ik/leg_ik.cpp
+  mrac/ik/double_support.cpp
+  mrac/ik/torso_reference.cpp
+  mrac/ik/landmark_resampling.cpp
+  mrac/ik/trajectory_smoothing.cpp
+  mrac/ik/cclik.cpp
+  mrac/ik/solve_ik.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
