@@ -21,6 +21,7 @@ add_library(mrac_core
   mrac/filter/mrac_filter.cpp
   mrac/pipeline/clip_result.cpp
   mrac/pipeline/feasibility.cpp
+  mrac/pipeline/process.cpp
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
   mrac/mocap/retarget.cpp

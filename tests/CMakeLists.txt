@@ -32,6 +32,11 @@ if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
 endif()
 
+# The built binary end to end.
+mrac_add_test(test_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>")
+add_dependencies(test_cli mrac)
+
 # The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.
 add_test(NAME report_page_renders_in_chromium
   COMMAND ${CMAKE_COMMAND} -E env MRAC_REPORT_OUT=${CMAKE_CURRENT_BINARY_DIR}/report_page.html

@@ -7,8 +7,11 @@
 namespace mrac::tool {
 
 /// Exit codes (docs/cli.md).
-enum Exit { kOk = 0, kFailure = 1, kUsage = 2, kBadInput = 3 };
+enum Exit { kOk = 0, kFailure = 1, kUsage = 2, kBadInput = 3, kOutput = 4, kInfeasible = 5 };
 
 void setup_inspect(CLI::App& app, int& exit_code);
+void setup_run(CLI::App& app, int& exit_code);
+void setup_batch(CLI::App& app, int& exit_code);
+void setup_report(CLI::App& app, int& exit_code);
 
 }  // namespace mrac::tool

@@ -8,6 +8,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("mrac ") + MRAC_VERSION);
   int exit_code = mrac::tool::kOk;
+  mrac::tool::setup_run(app, exit_code);
+  mrac::tool::setup_batch(app, exit_code);
+  mrac::tool::setup_report(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
   try {
     app.parse(argc, argv);

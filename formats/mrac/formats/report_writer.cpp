@@ -64,6 +64,7 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   for (int k = 0; k < 6; ++k) dist[distributionStatusName(static_cast<DistributionStatus>(k))] = r.distribution_counts[k];
   j["distribution_steps"] = dist;
   j["finite"] = r.finite;
+  j["lost"] = {{"lost", r.lost}, {"at_s", num(r.lost_at)}, {"reason", r.lost_reason}, {"reference_duration_s", num(r.reference_duration)}};
   if (r.ik_available)
     j["ik"] = {{"hand_error_median_m", {num(r.ik_hand_error_median[0]), num(r.ik_hand_error_median[1])}},
                {"hand_error_p95_m", {num(r.ik_hand_error_p95[0]), num(r.ik_hand_error_p95[1])}},

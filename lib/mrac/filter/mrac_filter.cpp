@@ -66,6 +66,7 @@ MracFilter::~MracFilter() = default;
 void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const VecX>& v0) {
   q_ = q0;
   v_ = v0;
+  lost_ = false;
   delta_.setZero();
   delta_dot_.setZero();
   forwardKinematics(model_, data_, q_);
@@ -118,6 +119,11 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   FilterStep& o = out_;
   o.q = q_;
   o.v = v_;
+  o.legs_damped = false;
+  if (lost_) {  // frozen: the caller should stop here (the clip's output ends at the lost step)
+    o.lost = true;
+    return o;
+  }
 
   // Reference motion ZMP (what the IK asked for).
   o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force);
@@ -166,12 +172,19 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const int n = static_cast<int>(legs.size());
     for (int k = 0; k < n; ++k) Jleg_[s].col(k) = J_[s].col(6 + legs[k]);
     const Eigen::Matrix<double, 6, 6> Jb = J_[s].leftCols<6>();
-    if (n == 6) {
+    bool square = n == 6;
+    if (square) {
       lu_[s].compute(Jleg_[s]);
+      square = lu_[s].rcond() > opt_.leg_rcond;
+      o.legs_damped |= !square;
+    }
+    if (square) {
       L_[s] = -lu_[s].solve(Jb);
       l_[s] = lu_[s].solve(a_des - bias);
     } else {
-      const Mat6 A = Jleg_[s] * Jleg_[s].transpose() + opt_.leg_damping * Mat6::Identity();
+      // Fewer than 6 joints, or a near-singular leg (knee straight): damped least squares.
+      const double damping = n == 6 ? 1e-4 : opt_.leg_damping;
+      const Mat6 A = Jleg_[s] * Jleg_[s].transpose() + damping * Mat6::Identity();
       const Eigen::LDLT<Mat6> ldlt(A);
       L_[s] = -Jleg_[s].transpose() * ldlt.solve(Jb);
       l_[s] = Jleg_[s].transpose() * ldlt.solve(Vec6(a_des - bias));
@@ -292,6 +305,19 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   o.delta = delta_;
   o.support = support_;
   o.support_shrunk = support_shrunk_;
+
+  // Guards: stop rather than diverge when the torso would have to go beyond what can be balanced.
+  const double track_err = (Xc.p - Mm.X.p).norm();
+  o.lost = false;
+  o.lost_reason = "";
+  if (!alpha.allFinite() || !o.tau.allFinite()) o.lost_reason = "non-finite accelerations or torques";
+  else if (delta_.tail<3>().norm() > opt_.max_torso_offset) o.lost_reason = "torso modification beyond the offset limit";
+  else if (delta_.head<3>().norm() > opt_.max_torso_rotation) o.lost_reason = "torso modification beyond the rotation limit";
+  else if (track_err > opt_.max_tracking_error) o.lost_reason = "the torso could not follow the modified motion";
+  if (*o.lost_reason) {
+    o.lost = lost_ = true;
+    return o;
+  }
 
   // Integrate Δ (semi-implicit Euler) and the robot state.
   delta_dot_ += u * dt;

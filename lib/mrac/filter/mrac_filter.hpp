@@ -46,6 +46,12 @@ struct FilterOptions {
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
   double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
   bool contact[2] = {true, true};         // right, left in contact
+  // Guards: beyond these the reference cannot be balanced by moving the torso; the filter stops
+  // (status `lost`) instead of diverging.
+  double max_torso_offset = 0.15;         // |Δ position| [m]
+  double max_torso_rotation = 0.5;        // |Δ rotation| [rad]
+  double max_tracking_error = 0.10;       // torso position error to the modified motion [m]
+  double leg_rcond = 1e-3;                // below: the leg Jacobian is near singular, damped solve
 };
 
 struct FilterStep {
@@ -64,6 +70,9 @@ struct FilterStep {
   Vec6 delta = Vec6::Zero();        // Δ = x_t,m − x_t,d [rotation vector; position]
   FilterMode mode = FilterMode::Tracking;
   bool flight = false;
+  bool legs_damped = false;         // a leg Jacobian was near singular (damped solve, feet may slip)
+  bool lost = false;                // the filter gave up at this step (see lost_reason); state frozen
+  const char* lost_reason = "";
   ConvexPolygon support, support_shrunk;
 };
 
@@ -81,6 +90,7 @@ class MracFilter {
                          const Eigen::Ref<const VecX>& a_ref);
 
   const FilterOptions& options() const { return opt_; }
+  bool lost() const { return lost_; }
   const ConvexPolygon& supportShrunk() const { return support_shrunk_; }
 
  private:
@@ -94,6 +104,7 @@ class MracFilter {
   Data data_ref_;
   VecX q_, v_;
   Vec6 delta_ = Vec6::Zero(), delta_dot_ = Vec6::Zero();
+  bool lost_ = false;
   Pose foot_target_[2];
   FootContact feet_[2];
   ConvexPolygon support_, support_shrunk_;

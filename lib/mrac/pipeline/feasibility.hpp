@@ -49,6 +49,10 @@ struct FeasibilityReport {
   double max_yaw_moment[2] = {0, 0};    // [N m]
   int distribution_counts[6] = {0, 0, 0, 0, 0, 0};
   bool finite = true;                   // no NaN/Inf in the trajectories
+  // The filter gave up (MracFilter::lost): the output ends at lost_at.
+  bool lost = false;
+  double lost_at = 0, reference_duration = 0;  // [s]
+  std::string lost_reason;
   // Upstream IK (filled by processMotion; absent when the filter ran on a given trajectory).
   bool ik_available = false;
   double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left

@@ -1,0 +1,93 @@
+#include "mrac/pipeline/process.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace mrac {
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out) {
+  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
+  const auto t0 = std::chrono::steady_clock::now();
+  FilterOptions fo = o.filter;
+  fo.dt = 1.0 / ref.rate;
+  MracFilter filter(robot, fo);
+  filter.reset(ref.q[0], ref.v[0]);
+  ClipRecorder rec(robot, ref.rate, ref.size());
+  int lost_at = -1;
+  std::string lost_reason;
+  for (int k = 0; k < ref.size(); ++k) {
+    const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
+    if (st.lost) {  // the output ends here: nothing past this step is balanced
+      lost_at = k;
+      lost_reason = st.lost_reason;
+      break;
+    }
+    rec.record(k / ref.rate, st);
+  }
+  out.result = std::move(rec.result());
+  out.seconds_filter = since(t0);
+  out.report = assessFeasibility(robot, out.result, fo.support_margin, o.feasibility);
+  FeasibilityReport& rep = out.report;
+  rep.reference_duration = ref.size() / ref.rate;
+  if (lost_at >= 0) {
+    // The reference past the lost step still counts for the reference statistics.
+    Data d(robot.model);
+    const ConvexPolygon& shrunk = filter.supportShrunk();
+    for (int k = lost_at; k < ref.size(); ++k) {
+      const ZmpResult z = computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force);
+      const double dist = z.supported ? shrunk.signedDistance(z.p.head<2>()) : INFINITY;
+      if (dist > 0) rep.reference_time_outside += fo.dt;
+      if (std::isfinite(dist)) rep.reference_max_excursion = std::max(rep.reference_max_excursion, dist);
+    }
+    rep.lost = true;
+    rep.lost_at = lost_at / ref.rate;
+    rep.lost_reason = lost_reason;
+    if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
+    rep.verdict = Verdict::Infeasible;
+    rep.reasons.insert(rep.reasons.begin(),
+                       "balance lost at t = " + std::to_string(rep.lost_at).substr(0, 6) + " s of " +
+                           std::to_string(rep.reference_duration).substr(0, 6) + " s: " + lost_reason +
+                           " (the reference ZMP is outside the support for " +
+                           std::to_string(rep.reference_time_outside).substr(0, 6) + " s, up to " +
+                           std::to_string(100 * rep.reference_max_excursion).substr(0, 5) +
+                           " cm: this motion cannot be balanced standing in place)");
+  }
+}
+
+ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o) {
+  if (!(o.speed > 0)) throw std::invalid_argument("speed must be positive");
+  ClipOutput out;
+  auto t0 = std::chrono::steady_clock::now();
+  out.landmarks = retarget(motion, robot, o.retarget);
+  out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
+  out.seconds_retarget = since(t0);
+  t0 = std::chrono::steady_clock::now();
+  out.trajectory = ik::solveIk(robot, out.landmarks, o.ik);
+  out.ik_summary = ik::summarize(robot, out.trajectory);
+  out.seconds_ik = since(t0);
+  filterTrajectory(robot, out.trajectory, o, out);
+  FeasibilityReport& rep = out.report;
+  rep.ik_available = true;
+  const ik::IkSummary& s = out.ik_summary;
+  rep.ik_hand_error_median[0] = s.hand_error_median[0];
+  rep.ik_hand_error_median[1] = s.hand_error_median[1];
+  rep.ik_hand_error_p95[0] = s.hand_error_p95[0];
+  rep.ik_hand_error_p95[1] = s.hand_error_p95[1];
+  rep.ik_min_capsule_distance = s.min_capsule_distance;
+  rep.ik_not_converged = s.not_converged;
+  rep.ik_torso_limited = s.torso_limited;
+  rep.ik_legs_unreachable = s.legs_unreachable;
+  rep.collision_margin = o.ik.collision_margin;
+  if (s.min_capsule_distance < o.ik.collision_margin - 1e-6 && rep.verdict != Verdict::Infeasible)
+    rep.reasons.push_back("self-collision clearance fell to " + std::to_string(s.min_capsule_distance * 100) + " cm");
+  return out;
+}
+
+}  // namespace mrac

@@ -1,0 +1,37 @@
+// One clip through the whole pipeline (everything after reading the file):
+//   skeleton motion → retarget (landmarks) → CCLIK (joint trajectory at the control rate)
+//   → MRAC filter (balanced motion, torques, foot wrenches) → per-step record → feasibility report.
+// Pure library code: readers and writers are the caller's (formats/, tool/).
+#pragma once
+
+#include "mrac/ik/solve_ik.hpp"
+#include "mrac/mocap/retarget.hpp"
+#include "mrac/pipeline/feasibility.hpp"
+
+namespace mrac {
+
+struct PipelineOptions {
+  RetargetOptions retarget;
+  ik::IkOptions ik;
+  FilterOptions filter;  // filter.dt is set from ik.rate
+  FeasibilityOptions feasibility;
+  double speed = 1.0;    // > 1 replays the clip faster (the paper's speed study)
+};
+
+struct ClipOutput {
+  LandmarkMotion landmarks;
+  ik::JointTrajectory trajectory;  // the IK reference the filter balanced
+  ik::IkSummary ik_summary;
+  ClipResult result;
+  FeasibilityReport report;
+  double seconds_retarget = 0, seconds_ik = 0, seconds_filter = 0;
+};
+
+/// Throws std::invalid_argument for bad options, MocapError for an unusable motion.
+ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& options);
+
+/// The filter part alone, on a given reference trajectory (rate = the trajectory's).
+void filterTrajectory(const Robot& robot, const ik::JointTrajectory& reference, const PipelineOptions& options,
+                      ClipOutput& out);
+
+}  // namespace mrac

@@ -1,0 +1,221 @@
+// The built `mrac` binary end to end: run on the demo clip and on corpus clips, batch with bad clips
+// among good ones, batch killed mid-way and resumed, report regeneration. Outputs are opened with the
+// HDF5 library.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "mrac/formats/hdf5_reader.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+int runMrac(const std::string& args, std::string* output = nullptr) {
+  const std::string log = (fs::temp_directory_path() / ("mrac_cli_" + std::to_string(::getpid()) + ".log")).string();
+  const int rc = std::system((std::string(MRAC_BINARY) + " " + args + " > " + log + " 2>&1").c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (output) *output = ss.str();
+  fs::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("mrac_cli_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// A BVH with only the first `frames` frames of `src` (same header).
+void trimBvh(const std::string& src, const fs::path& dst, int frames) {
+  std::ifstream in(src);
+  std::ofstream out(dst);
+  std::string line;
+  int motion_line = -1, k = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("Frames:", 0) == 0) {
+      out << "Frames: " << frames << "\n";
+      continue;
+    }
+    if (motion_line >= 0 && line.rfind("Frame Time", 0) != 0) {
+      if (k++ >= frames) break;
+    }
+    if (line.rfind("MOTION", 0) == 0) motion_line = 1;
+    out << line << "\n";
+  }
+}
+
+json readJson(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+void expectCompleteOutputs(const fs::path& dir, const std::string& name) {
+  for (const char* ext : {".h5", ".report.json", ".html", ".robot.csv"})
+    EXPECT_TRUE(fs::exists(dir / (name + ext))) << name << ext;
+  const mrac::formats::ClipFile f = mrac::formats::readClipOutput((dir / (name + ".h5")).string());
+  EXPECT_GT(f.result.steps(), 0);
+  EXPECT_EQ(f.result.q.rows(), f.result.steps());
+  EXPECT_EQ(readJson(dir / (name + ".report.json"))["steps"].get<int>(), f.result.steps());
+}
+
+void expectNoTemporaries(const fs::path& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << "left behind: " << e.path();
+}
+
+}  // namespace
+
+TEST(Cli, RunOnTheDemoClip) {
+  const fs::path out = tempDir("run");
+  std::string log;
+  const int rc = runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh -o " + out.string(), &log);
+  ASSERT_EQ(rc, 0) << log;
+  expectCompleteOutputs(out, "demo_reach_wave");
+  const json rep = readJson(out / "demo_reach_wave.report.json");
+  EXPECT_NE(rep["verdict"], "infeasible") << rep.dump(2);
+  EXPECT_LE(rep["filtered"]["time_outside_s"].get<double>(), 0.0);
+  EXPECT_LE(rep["limit_use"]["peak_velocity"].get<double>(), 1.0);
+  EXPECT_LE(rep["limit_use"]["peak_position"].get<double>(), 1.0 + 1e-9);
+  EXPECT_EQ(rep["input"]["clip_sha256"].get<std::string>().size(), 64u);
+  // The trajectory JSON for a short clip, and the CSV header names the URDF joints.
+  EXPECT_TRUE(fs::exists(out / "demo_reach_wave.trajectory.json"));
+  std::ifstream csv(out / "demo_reach_wave.robot.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("time,", 0), 0u);
+  EXPECT_NE(header.find("r_knee"), std::string::npos);
+  // mrac report regenerates the same verdict.
+  ASSERT_EQ(runMrac("report " + (out / "demo_reach_wave.h5").string(), &log), rep["verdict"] == "infeasible" ? 5 : 0) << log;
+  EXPECT_EQ(readJson(out / "demo_reach_wave.report.json")["verdict"], rep["verdict"]);
+  expectNoTemporaries(out);
+  fs::remove_all(out);
+}
+
+TEST(Cli, ParametersFromJsonAndFlags) {
+  const fs::path out = tempDir("params");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
+  {
+    std::ofstream p(out / "params.json");
+    p << R"({"rate": 100, "margin": 0.02, "speed": 1.0})";
+  }
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --params " + (out / "params.json").string() +
+                        " --margin 0.01 -o " + (out / "o").string(),
+                    &log),
+            0)
+      << log;
+  const json rep = readJson(out / "o" / "short.report.json");
+  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["rate"].get<double>(), 100.0);    // from the file
+  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["margin"].get<double>(), 0.01);   // the flag wins
+  EXPECT_DOUBLE_EQ(rep["rate_hz"].get<double>(), 100.0);
+  {
+    std::ofstream p(out / "bad.json");
+    p << R"({"rate": 100, "no_such_parameter": 1})";
+  }
+  EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --params " + (out / "bad.json").string(), &log), 2);
+  EXPECT_NE(log.find("no_such_parameter"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+TEST(Cli, BadClipGetsAClearError) {
+  const fs::path out = tempDir("bad");
+  {
+    std::ofstream b(out / "broken.bvh");
+    b << "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+         "}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 0 0 0 0 0\n0 0 0\n";
+  }
+  std::string log;
+  EXPECT_EQ(runMrac("run " + (out / "broken.bvh").string() + " -o " + out.string(), &log), 3);
+  EXPECT_NE(log.find("broken.bvh:11"), std::string::npos) << log;  // file and line
+  fs::remove_all(out);
+}
+
+TEST(Cli, BatchReportsBadClipsAndGoesOn) {
+  const fs::path in = tempDir("batch_in"), out = tempDir("batch_out");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "good_a.bvh", 200);
+  fs::create_directories(in / "sub");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "sub" / "good_b.bvh", 150);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "corrupt.bvh", 100);
+  fs::resize_file(in / "corrupt.bvh", fs::file_size(in / "corrupt.bvh") - 2000);  // truncated motion
+  std::ofstream(in / "empty.bvh").close();
+  {
+    std::ofstream b(in / "binary.bvh", std::ios::binary);
+    for (int i = 0; i < 4096; ++i) b.put(static_cast<char>((i * 7919) & 0xff));
+  }
+  std::string log;
+  const int rc = runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log);
+  EXPECT_EQ(rc, 3) << log;  // exit status = number of failed clips
+  expectCompleteOutputs(out, "good_a");
+  expectCompleteOutputs(out, "sub_good_b");
+  const json summary = readJson(out / "summary.json");
+  ASSERT_EQ(summary.size(), 5u);
+  int failed = 0;
+  for (const auto& r : summary) {
+    if (r["status"] == "failed") {
+      ++failed;
+      EXPECT_NE(r["summary"].get<std::string>().find(r["clip"].get<std::string>()), std::string::npos)
+          << "the error names the file: " << r.dump();
+    }
+  }
+  EXPECT_EQ(failed, 3);
+  EXPECT_TRUE(fs::exists(out / "summary.csv"));
+  EXPECT_TRUE(fs::exists(out / "index.html"));
+  expectNoTemporaries(out);
+  // A second run redoes nothing.
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 3) << log;
+  EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
+
+TEST(Cli, BatchKilledMidwayResumesWithoutRedoingOrCorruption) {
+  const fs::path in = tempDir("kill_in"), out = tempDir("kill_out");
+  for (int k = 0; k < 6; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 300);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    execl(MRAC_BINARY, MRAC_BINARY, "batch", in.c_str(), "-o", out.c_str(), "--jobs", "1", nullptr);
+    _exit(127);
+  }
+  // Kill once at least one clip is finished (its report exists) but not all.
+  for (int i = 0; i < 600; ++i) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(out)) n += e.path().string().find(".report.json") != std::string::npos;
+    if (n >= 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::vector<std::string> finished;
+  for (const auto& e : fs::directory_iterator(out))
+    if (e.path().string().find(".report.json") != std::string::npos) finished.push_back(e.path().string());
+  ASSERT_GE(finished.size(), 1u);
+  std::map<std::string, fs::file_time_type> mtimes;
+  for (const auto& f : finished) mtimes[f] = fs::last_write_time(f);
+  // Partial outputs of the killed clip stay under temporary names only; a rerun cleans up by renaming.
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
+  for (int k = 0; k < 6; ++k) expectCompleteOutputs(out, "clip" + std::to_string(k));
+  for (const auto& [f, t] : mtimes) EXPECT_EQ(fs::last_write_time(f), t) << f << " was redone";
+  expectNoTemporaries(out);  // the killed run's temporaries are removed by the next run
+  EXPECT_NE(log.find(std::to_string(finished.size()) + " up to date"), std::string::npos) << log;
+  fs::remove_all(in);
+  fs::remove_all(out);
+}

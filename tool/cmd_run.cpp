@@ -1,0 +1,95 @@
+// mrac run: one clip through the whole pipeline (read, retarget, IK, MRAC filter) and its outputs.
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "mrac/formats/clip_reader.hpp"
+#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/sha256.hpp"
+#include "run_settings.hpp"
+
+namespace mrac::tool {
+
+namespace fs = std::filesystem;
+
+namespace {
+struct RunOptions {
+  std::string clip;
+  std::string out = "mrac-out";
+  RunSettings settings;
+};
+
+int run_run(CLI::App* sub, RunOptions& o) {
+  try {
+    applyParamsFile(sub, o.settings);
+  } catch (const std::exception& e) {
+    std::cerr << "mrac run: " << e.what() << "\n";
+    return kUsage;
+  }
+  const RunSettings& s = o.settings;
+  std::string dir = o.out, name = fs::path(o.clip).stem().string();
+  if (fs::path(o.out).extension() == ".h5") {
+    dir = fs::path(o.out).parent_path().string();
+    name = fs::path(o.out).stem().string();
+    if (dir.empty()) dir = ".";
+  }
+  Robot robot;
+  SkeletonMotion motion;
+  ClipInputs in;
+  try {
+    robot = formats::loadRobot(s.robot, s.urdf);
+    formats::ClipReadOptions ro;
+    ro.asf = s.asf;
+    ro.metres_per_unit = s.units;
+    ro.skip_frames = s.skip_frames;
+    ro.amc_rate = s.amc_rate;
+    motion = formats::readClip(o.clip, ro);
+    in.clip_path = o.clip;
+    in.clip_sha256 = formats::sha256File(o.clip);
+    in.params_json = settingsJson(s);
+    in.params_sha256 = formats::sha256Hex(in.params_json);
+  } catch (const std::exception& e) {
+    std::cerr << "mrac run: " << e.what() << "\n";
+    return kBadInput;
+  }
+  try {
+    const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    const ClipPaths paths = clipPaths(dir, name);
+    writeClipOutputs(paths, robot, out, in, s);
+    const FeasibilityReport& r = out.report;
+    std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
+    for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
+    std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
+              << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
+    std::cout << "  wrote " << paths.h5 << ", " << paths.report << ", " << paths.html << ", " << paths.csv << "\n";
+    return r.verdict == Verdict::Infeasible ? kInfeasible : kOk;
+  } catch (const formats::OutputError& e) {
+    std::cerr << "mrac run: " << e.what() << "\n";
+    return kOutput;
+  } catch (const std::exception& e) {
+    std::cerr << "mrac run: " << o.clip << ": " << e.what() << "\n";
+    return kFailure;
+  }
+}
+}  // namespace
+
+void setup_run(CLI::App& app, int& exit_code) {
+  auto opt = std::make_shared<RunOptions>();
+  CLI::App* sub = app.add_subcommand("run", "One mocap clip through retargeting, IK and the MRAC balance filter");
+  sub->add_option("clip", opt->clip, "Mocap clip (.bvh, or .amc with its .asf beside it)")->required()->check(CLI::ExistingFile);
+  sub->add_option("-o,--out", opt->out, "Output folder, or a path ending in .h5 naming the outputs")->capture_default_str();
+  addRunFlags(sub, opt->settings);
+  sub->footer(
+      "Outputs: <name>.h5 (everything, docs/formats.md), <name>.report.json (feasibility), <name>.html (report\n"
+      "with plots), <name>.robot.csv (joint positions and velocities, URDF order), <name>.trajectory.json.\n\n"
+      "Examples:\n"
+      "  mrac run data/demo_reach_wave.bvh\n"
+      "  mrac run clip.bvh --robot models/talos --speed 1.5 -o out/\n"
+      "  mrac run 07_05.amc --asf 07.asf --rate 500 --params params.json");
+  sub->callback([opt, sub, &exit_code]() { exit_code = run_run(sub, *opt); });
+}
+
+}  // namespace mrac::tool

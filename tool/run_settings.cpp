@@ -1,0 +1,164 @@
+#include "run_settings.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/html_report.hpp"
+#include "mrac/formats/report_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/sha256.hpp"
+
+namespace mrac::tool {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void addRunFlags(CLI::App* sub, RunSettings& s) {
+  sub->add_option("--robot", s.robot, "Robot directory or config JSON")->capture_default_str();
+  sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
+  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
+      ->capture_default_str()->check(CLI::IsMember({"exact", "paper"}));
+  sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "geometric", "optimised"}));
+  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str();
+  sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
+  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str();
+  sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
+  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+  sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
+}
+
+void applyParamsFile(CLI::App* sub, RunSettings& s) {
+  if (s.params_file.empty()) return;
+  std::ifstream in(s.params_file);
+  if (!in) throw std::runtime_error(s.params_file + ": cannot open the parameter file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(ss.str());
+  } catch (const json::parse_error& e) {
+    throw std::runtime_error(s.params_file + ": malformed JSON: " + e.what());
+  }
+  if (!j.is_object()) throw std::runtime_error(s.params_file + ": expected a JSON object of parameters");
+  for (const auto& [key, value] : j.items()) {
+    std::string flag = "--" + key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    CLI::Option* opt = nullptr;
+    try {
+      opt = sub->get_option(flag);
+    } catch (const CLI::OptionNotFound&) {
+      throw std::runtime_error(s.params_file + ": unknown parameter '" + key + "'");
+    }
+    if (opt->count() > 0 || flag == "--params") continue;  // the command line wins
+    std::string text = value.is_string() ? value.get<std::string>() : value.dump();
+    if (value.is_boolean()) text = value.get<bool>() ? "true" : "false";
+    try {
+      opt->clear();
+      opt->add_result(text);
+      opt->run_callback();
+    } catch (const CLI::Error& e) {
+      throw std::runtime_error(s.params_file + ": parameter '" + key + "': " + e.what());
+    }
+  }
+}
+
+std::string settingsJson(const RunSettings& s) {
+  json j = {{"robot", s.robot}, {"urdf", s.urdf}, {"rate", s.rate}, {"speed", s.speed}, {"margin", s.margin},
+            {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
+            {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
+            {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision}};
+  return j.dump();
+}
+
+PipelineOptions pipelineOptions(const RunSettings& s) {
+  PipelineOptions o;
+  o.speed = s.speed;
+  o.ik.rate = s.rate;
+  o.ik.collision_margin = s.collision_margin;
+  o.ik.collision_avoidance = !s.no_collision;
+  o.filter.support_margin = s.margin;
+  o.filter.modification = s.modification == "paper" ? ModificationMode::Paper : ModificationMode::Exact;
+  o.filter.distribution = s.distribution == "geometric"   ? DistributionMode::Geometric
+                          : s.distribution == "optimised" ? DistributionMode::Optimised
+                                                          : DistributionMode::Auto;
+  o.feasibility.friction_coefficient = s.friction;
+  return o;
+}
+
+ClipPaths clipPaths(const std::string& dir, const std::string& name) {
+  const fs::path b = fs::path(dir) / name;
+  return {b.string() + ".h5", b.string() + ".report.json", b.string() + ".html", b.string() + ".robot.csv",
+          b.string() + ".trajectory.json"};
+}
+
+namespace {
+std::string robotCsv(const Model& m, const ClipResult& r) {
+  std::ostringstream o;
+  o.precision(9);
+  o << "time";
+  for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)];
+  for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_vel";
+  o << "\n";
+  for (int i = 0; i < r.steps(); ++i) {
+    o << r.time(i, 0);
+    for (int j : m.source_joint_order) o << "," << r.q(i, 7 + j);
+    for (int j : m.source_joint_order) o << "," << r.v(i, 6 + j);
+    o << "\n";
+  }
+  return o.str();
+}
+}  // namespace
+
+void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
+                      const RunSettings& s) {
+  const std::string name = fs::path(in.clip_path).filename().string();
+  json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
+  report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
+                     {"parameters_sha256", in.params_sha256}};
+  report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
+  const std::string report_text = report.dump(2) + "\n";
+
+  formats::OutputMetadata meta;
+  meta.robot_name = robot.model.name;
+  meta.robot_config = formats::robotConfigPath(s.robot);
+  meta.urdf_path = robot.model.source;
+  meta.urdf_sha256 = formats::sha256File(robot.model.source);
+  meta.config_sha256 = formats::sha256File(meta.robot_config);
+  meta.clip_path = in.clip_path;
+  meta.clip_sha256 = in.clip_sha256;
+  meta.parameters_json = in.params_json;
+  meta.report_json = report_text;
+  // The report JSON is written last: its presence marks a finished clip (batch resume).
+  formats::writeHdf5(p.h5, robot, out.result, meta);
+  formats::writeFileAtomic(p.html, formats::htmlReport(robot, out.result, out.report, name));
+  formats::writeFileAtomic(p.csv, robotCsv(robot.model, out.result));
+  const bool small = out.result.steps() / out.result.rate < 60.0;
+  if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
+    formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));
+  formats::writeFileAtomic(p.report, report_text);
+}
+
+bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
+  for (const std::string& f : {p.h5, p.report, p.html, p.csv})
+    if (!fs::exists(f)) return false;
+  std::ifstream r(p.report);
+  try {
+    const json j = json::parse(r);
+    return j.at("input").at("clip_sha256") == in.clip_sha256 && j.at("input").at("parameters_sha256") == in.params_sha256;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace mrac::tool

@@ -1,0 +1,58 @@
+// The settings shared by `run` and `batch`: flags, the JSON parameter file, the pipeline options they
+// make, and the outputs of one clip.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "mrac/pipeline/process.hpp"
+#include "mrac/robot.hpp"
+
+namespace mrac::tool {
+
+struct RunSettings {
+  std::string robot = MRAC_DEFAULT_ROBOT;
+  std::string urdf;
+  double rate = 200.0;       // control rate [Hz]
+  double speed = 1.0;        // clip replay speed
+  double margin = 0.015;     // support safety margin [m]
+  std::string modification = "exact";   // exact | paper
+  std::string distribution = "auto";    // auto | geometric | optimised
+  int skip_frames = 0;
+  double units = 0.0;        // metres per file unit (0: from the file)
+  std::string asf;
+  double amc_rate = 120.0;
+  double friction = 0.7;
+  double collision_margin = 0.02;
+  bool no_collision = false;
+  std::string params_file;
+  std::string json_trajectory = "auto";  // auto | yes | no
+};
+
+/// Registers the flags on a subcommand.
+void addRunFlags(CLI::App* sub, RunSettings& s);
+/// Applies a JSON parameter file: its keys are the flag names (without dashes, '-' as '_'); flags given
+/// on the command line win. Throws std::runtime_error naming the file and the key.
+void applyParamsFile(CLI::App* sub, RunSettings& s);
+/// The effective parameters as JSON text (recorded in every output) and its SHA-256.
+std::string settingsJson(const RunSettings& s);
+
+PipelineOptions pipelineOptions(const RunSettings& s);
+
+struct ClipPaths {
+  std::string h5, report, html, csv, json;
+};
+ClipPaths clipPaths(const std::string& out_dir, const std::string& name);
+
+struct ClipInputs {
+  std::string clip_path, clip_sha256, params_json, params_sha256;
+};
+
+/// Writes the HDF5, report JSON, HTML report, robot CSV and (small clips) trajectory JSON, each atomically.
+void writeClipOutputs(const ClipPaths& paths, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
+                      const RunSettings& s);
+
+/// The input record written in a report (used by batch to skip finished clips).
+bool outputsMatch(const ClipPaths& paths, const ClipInputs& in);
+
+}  // namespace mrac::tool
