@@ -1,6 +1,6 @@
 // MuJoCo 2.2.2 as the independent oracle: the MJCF that formats::writeMjcf writes from the URDF-level
 // description is compiled by MuJoCo, and our compiled Model must give the same inverse dynamics,
-// mass matrix, centre of mass and link poses at random states (kOracleRel), for the bundled robot,
+// mass matrix, centre of mass, link poses and frame Jacobians at random states (kOracleRel), for the bundled robot,
 // Unitree H1, PAL TALOS (corpus) and seeded random trees (prismatic, continuous, random axes).
 // Conventions and the state / force maps: mujoco_util.hpp.
 #include <cmath>
@@ -12,6 +12,7 @@
 #include "mrac/crba.hpp"
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/jacobian.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/rnea.hpp"
 #include "mujoco_util.hpp"
@@ -22,6 +23,8 @@ using test::kOracleRel;
 using test::relErr;
 
 namespace {
+
+using RowMatX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 constexpr int kOracleStates = 1000;
 constexpr int kTreeStates = 100;
@@ -72,7 +75,7 @@ Pair treePair(int n, unsigned seed) {
 }
 
 struct OracleErrors {
-  double tau = 0, M = 0, com = 0, pose = 0;
+  double tau = 0, M = 0, com = 0, pose = 0, J = 0;
 };
 
 // Runs MuJoCo's position and velocity stages needed by mj_rne / mj_crb at our state (q, v, a).
@@ -89,7 +92,7 @@ OracleErrors oracle(Pair& P, int states, unsigned seed) {
   mjData* d = P.d.get();
   Data data(model);
   std::mt19937 rng(seed);
-  std::vector<mjtNum> rne(m->nv);
+  std::vector<mjtNum> rne(m->nv), jacp(3 * m->nv), jacr(3 * m->nv);
   OracleErrors e;
   for (int s = 0; s < states; ++s) {
     const VecX q = randomConfiguration(model, rng);
@@ -110,6 +113,7 @@ OracleErrors oracle(Pair& P, int states, unsigned seed) {
 
     forwardKinematics(model, data, q);
     updateFramePlacements(model, data);
+    const MatX T = test::velocityMap(model, P.map, q);
     for (size_t f = 0; f < model.frames.size(); ++f) {
       const int b = P.map.body_of_frame[f], site = P.map.site_of_frame[f];
       if (b < 0 && site < 0) {
@@ -119,10 +123,17 @@ OracleErrors oracle(Pair& P, int states, unsigned seed) {
       }
       const Pose X_mj = b >= 0 ? test::mujocoBodyPose(d, b) : test::mujocoSitePose(d, site);
       e.pose = std::max({e.pose, relErr(data.oMf[f].p, X_mj.p), relErr(data.oMf[f].R, X_mj.R)});
+      // Frame Jacobian (world-aligned, at the frame origin) vs mj_jac at that point of the body.
+      const int jb = b >= 0 ? b : m->site_bodyid[site];
+      mj_jac(m, d, jacp.data(), jacr.data(), X_mj.p.data(), jb);
+      MatX J_mj(6, m->nv);
+      J_mj.topRows(3) = Eigen::Map<const RowMatX>(jacr.data(), 3, m->nv);
+      J_mj.bottomRows(3) = Eigen::Map<const RowMatX>(jacp.data(), 3, m->nv);
+      e.J = std::max(e.J, relErr(frameJacobian(model, data, static_cast<int>(f)), MatX(J_mj * T)));
     }
   }
-  std::printf("[ oracle   ] %-10s %4d states: max rel err  tau %.1e  M %.1e  CoM %.1e  poses %.1e\n", P.name.c_str(),
-              states, e.tau, e.M, e.com, e.pose);
+  std::printf("[ oracle   ] %-10s %4d states: max rel err  tau %.1e  M %.1e  CoM %.1e  poses %.1e  J %.1e\n",
+              P.name.c_str(), states, e.tau, e.M, e.com, e.pose, e.J);
   return e;
 }
 
@@ -132,6 +143,7 @@ void expectOracle(Pair P, int states, unsigned seed) {
   EXPECT_LT(e.M, kOracleRel) << P.name << ": mass matrix (crba vs mj_crb)";
   EXPECT_LT(e.com, kOracleRel) << P.name << ": centre of mass (vs subtree_com of the base)";
   EXPECT_LT(e.pose, kOracleRel) << P.name << ": link poses (vs xpos/xquat, site_xpos/site_xmat)";
+  EXPECT_LT(e.J, kOracleRel) << P.name << ": frame Jacobians (vs mj_jac)";
 }
 
 }  // namespace
