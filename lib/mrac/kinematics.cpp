@@ -13,21 +13,6 @@ Data::Data(const Model& model)
       J(Mat6X::Zero(6, model.nv)), Jcom(Mat3X::Zero(3, model.nv)), subtree_mass(model.nb), subtree_mc(model.nb),
       Ag(Mat6X::Zero(6, model.nv)), zero_nv(VecX::Zero(model.nv)) {}
 
-void jointTransform(const Model& model, int i, double qi, Transform& X) {
-  const Transform& T = model.X_tree[i];
-  if (model.joint_type[i] == JointType::Prismatic) {
-    X.E = T.E;
-    X.r = T.r + qi * T.E.row(2).transpose();
-    return;
-  }
-  // X_J = (Rz(q)ᵀ, 0): rows 0 and 1 of E_T mix, row 2 is unchanged.
-  const double cq = std::cos(qi), sq = std::sin(qi);
-  X.E.row(0) = cq * T.E.row(0) + sq * T.E.row(1);
-  X.E.row(1) = -sq * T.E.row(0) + cq * T.E.row(1);
-  X.E.row(2) = T.E.row(2);
-  X.r = T.r;
-}
-
 static void positions(const Model& model, Data& data, const Eigen::Ref<const VecX>& q) {
   const Pose X_WB = basePose(q);
   data.oMi[0] = X_WB;

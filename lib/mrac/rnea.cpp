@@ -1,14 +1,42 @@
 #include "mrac/rnea.hpp"
 
+#include "mrac/configuration.hpp"
 #include "mrac/kinematics.hpp"
 
 namespace mrac {
 
 namespace {
 
+// One body of the forward pass, with the joint axis S = e_K in body coordinates (K = 2 revolute,
+// 5 prismatic; a compile-time K keeps the vectors in registers):
+//   v_i = X v_λ + S q̇,   a_i = X a_λ + S q̈ + v_i × S q̇,   f_i = I a_i + v_i ×* I v_i
+template <int K>
+inline void forwardBody(const Transform& X, const Inertia& I, const Vec6& v_p, const Vec6& a_p, double qd, double qdd,
+                        Vec6& v_out, Vec6& a_out, Vec6& f_out) {
+  Vec6 vi = X.apply(v_p);
+  vi(K) += qd;
+  Vec6 ai = X.apply(a_p);
+  // v_i × (e_K q̇)
+  if (K == 2) {
+    ai(0) += vi(1) * qd;
+    ai(1) -= vi(0) * qd;
+    ai(3) += vi(4) * qd;
+    ai(4) -= vi(3) * qd;
+  } else {
+    ai(3) += vi(1) * qd;
+    ai(4) -= vi(0) * qd;
+  }
+  ai(K) += qdd;
+  f_out = I * ai + crossForce(vi, I * vi);
+  v_out = vi;
+  a_out = ai;
+}
+
 const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                      const Eigen::Ref<const VecX>& a, const std::vector<Vec6>* fext) {
-  forwardKinematics(model, data, q);
+  // Base: Xup_0 = 0X_W from the base pose (the world is the base's "parent").
+  const Pose X_WB = basePose(q);
+  data.Xup[0] = Transform::fromPose(X_WB);
   Vec6 a_grav;
   a_grav.head<3>().setZero();
   a_grav.tail<3>() = -model.gravity;
@@ -21,31 +49,16 @@ const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX
     data.f[0] = model.inertia[0] * data.a[0] + crossForce(data.v[0], Iv);
   }
   for (int i = 1; i < model.nb; ++i) {
-    const int k = model.joint_type[i] == JointType::Prismatic ? 5 : 2;
-    const double qd = v(model.idx_v[i]);
     const int p = model.parent[i];
-    const Transform& X = data.Xup[i];
-    Vec6& vi = data.v[i];
-    vi = X.apply(data.v[p]);
-    vi(k) += qd;
-    Vec6& ai = data.a[i];
-    ai = X.apply(data.a[p]);
-    // v_i × (S q̇) with S = e_k
-    if (k == 2) {
-      ai(0) += vi(1) * qd;
-      ai(1) -= vi(0) * qd;
-      ai(3) += vi(4) * qd;
-      ai(4) -= vi(3) * qd;
-    } else {
-      ai(3) += vi(1) * qd;
-      ai(4) -= vi(0) * qd;
-    }
-    ai(k) += a(model.idx_v[i]);
-    const Inertia& I = model.inertia[i];
-    const Vec6 Iv = I * vi;
-    data.f[i] = I * ai + crossForce(vi, Iv);
+    const double qd = v(model.idx_v[i]), qdd = a(model.idx_v[i]);
+    jointTransform(model, i, q(model.idx_q[i]), data.Xup[i]);
+    if (model.joint_type[i] == JointType::Prismatic)
+      forwardBody<5>(data.Xup[i], model.inertia[i], data.v[p], data.a[p], qd, qdd, data.v[i], data.a[i], data.f[i]);
+    else
+      forwardBody<2>(data.Xup[i], model.inertia[i], data.v[p], data.a[p], qd, qdd, data.v[i], data.a[i], data.f[i]);
   }
   if (fext) {
+    forwardKinematics(model, data, q);  // world placements oMi, to bring fext into body coordinates
     for (int i = 0; i < model.nb; ++i) {
       const Vec6& fw = (*fext)[i];
       if (fw.isZero(0.0)) continue;

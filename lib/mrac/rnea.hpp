@@ -2,14 +2,16 @@
 //
 //   τ = ID(q, q̇, q̈, f_ext) = H(q) q̈ + C(q, q̇) q̇ + τ_g(q) − Σ J_iᵀ f_ext,i
 //
-//   forward:  v_i = Xup_i v_λ + S_i q̇_i,  a_i = Xup_i a_λ + S_i q̈_i + v_i × S_i q̇_i,  a_base includes −g
+//   forward:  Xup_i = X_J(q_i) X_tree_i,
+//             v_i = Xup_i v_λ + S_i q̇_i,  a_i = Xup_i a_λ + S_i q̈_i + v_i × S_i q̇_i,  a_base includes −g
 //             f_i = I_i a_i + v_i ×* I_i v_i − iX0* f_ext,i
 //   backward: τ_i = S_iᵀ f_i,  f_λ += Xup_iᵀ f_i
 // The six base entries τ.head<6>() are f_t, the spatial force the fictitious base joint must supply
 // (base coordinates, moment about the base origin); f_t = 0 when f_ext is consistent with the motion.
 //
 // Inputs q (nq), v, a (nv); fext: nb spatial forces [n; f] in world coordinates, moment about the
-// world origin (empty = none). Writes data.Xup, oMi, v, a, f and data.tau, returned.
+// world origin (empty = none). Writes data.Xup, v, a, f and data.tau, returned; data.oMi only with
+// fext (the world placements are not needed otherwise: call forwardKinematics for them).
 #pragma once
 
 #include "mrac/data.hpp"

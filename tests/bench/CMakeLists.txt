@@ -1,4 +1,13 @@
+# Benchmarks (Google Benchmark), off the test path: ours against MuJoCo in the same binary
+# (docs/performance.md). MuJoCo is linked here and in tests only, never into lib/ or formats/.
 find_package(benchmark REQUIRED)
 add_executable(mrac_bench bench_dynamics.cpp)
 target_link_libraries(mrac_bench PRIVATE mrac::formats mrac::core benchmark::benchmark mrac::optimise)
 target_compile_definitions(mrac_bench PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")
+if(MRAC_WITH_MUJOCO)
+  target_link_libraries(mrac_bench PRIVATE mujoco::mujoco)
+  target_include_directories(mrac_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # mujoco_util.hpp
+  target_compile_definitions(mrac_bench PRIVATE MRAC_WITH_MUJOCO=1)
+else()
+  target_compile_definitions(mrac_bench PRIVATE MRAC_WITH_MUJOCO=0)
+endif()

@@ -252,8 +252,8 @@ std::string writeMjcf(const ModelDescription& desc, const MjcfOptions& opt) {
   std::ostringstream x;
   x << "<mujoco model=\"" << esc(opt.model_name.empty() ? desc.name : opt.model_name) << "\">\n";
   x << "  <!-- written by mrac from " << esc(desc.source) << " -->\n";
-  x << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" fusestatic=\"false\" boundmass=\"0\""
-       " boundinertia=\"0\" balanceinertia=\"false\" settotalmass=\"-1\"/>\n";
+  x << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" fusestatic=\""
+    << (opt.fuse_fixed_links ? "true" : "false") << "\" boundmass=\"0\" boundinertia=\"0\" balanceinertia=\"false\" settotalmass=\"-1\"/>\n";
   x << "  <option timestep=\"" << num(opt.timestep) << "\" integrator=\"" << opt.integrator
     << "\" gravity=\"0 0 -9.81\">\n";
   x << "    <flag contact=\"" << (opt.floor || !opt.soles.empty() ? "enable" : "disable") << "\""

@@ -37,6 +37,9 @@ struct MjcfOptions {
   bool joint_limits = false;       // true: limited="true" range="lower upper" from the URDF limits
   bool floor = false;              // a ground plane at z = 0; false: contacts disabled altogether
   std::vector<MjcfSole> soles;     // box sole geoms (the only collision geoms besides the floor)
+  bool fuse_fixed_links = false;   // fusestatic="true": MuJoCo merges fixed links into their moving body
+                                   // (one MuJoCo body per moving body, as our Model; link names are lost,
+                                   // and MuJoCo's re-diagonalised inertias are good to ~1e-7 only)
   double sole_thickness = 0.02;    // m: the box's top face is the sole plane, it extends this far below
 };
 
