@@ -6,7 +6,9 @@
 //   forces         transform with BXA⁻ᵀ (written X* below)
 //
 // A `Transform` stores (E, r) instead of the 6x6 matrix; the products below are the 6x6 products
-// written out. A `Pose` is the placement of a frame in another frame (Drake's X_WB: R_WB, p_WB).
+// written out. The ones in RNEA's inner loop (apply, applyTransposeForce, crossForce, Inertia · v)
+// are written per component: Eigen's partly vectorised 3-vector code shuffles and spills, and the
+// scalar form is ~20% faster there (docs/performance.md). A `Pose` is the placement of a frame in another frame (Drake's X_WB: R_WB, p_WB).
 #pragma once
 
 #include <Eigen/Core>
@@ -57,12 +59,19 @@ struct Transform {
   /// The placement of B in A.
   Pose toPose() const { return Pose(E.transpose(), r); }
 
-  /// BXA · v (motion A → B).
+  /// BXA · v (motion A → B): [E ω; E (v − r × ω)].
   Vec6 apply(const Vec6& v) const {
+    const double w0 = v[0], w1 = v[1], w2 = v[2];
+    const double u0 = v[3] - (r[1] * w2 - r[2] * w1);
+    const double u1 = v[4] - (r[2] * w0 - r[0] * w2);
+    const double u2 = v[5] - (r[0] * w1 - r[1] * w0);
     Vec6 out;
-    const Vec3 w = v.head<3>();
-    out.head<3>() = E * w;
-    out.tail<3>() = E * (v.tail<3>() - r.cross(w));
+    out[0] = E(0, 0) * w0 + E(0, 1) * w1 + E(0, 2) * w2;
+    out[1] = E(1, 0) * w0 + E(1, 1) * w1 + E(1, 2) * w2;
+    out[2] = E(2, 0) * w0 + E(2, 1) * w1 + E(2, 2) * w2;
+    out[3] = E(0, 0) * u0 + E(0, 1) * u1 + E(0, 2) * u2;
+    out[4] = E(1, 0) * u0 + E(1, 1) * u1 + E(1, 2) * u2;
+    out[5] = E(2, 0) * u0 + E(2, 1) * u1 + E(2, 2) * u2;
     return out;
   }
   /// BXA⁻ᵀ · f (force A → B).
@@ -81,12 +90,19 @@ struct Transform {
     out.tail<3>() = E.transpose() * v.tail<3>() + r.cross(w);
     return out;
   }
-  /// BXAᵀ · f (force B → A).
+  /// BXAᵀ · f (force B → A): [Eᵀ n + r × Eᵀ f; Eᵀ f].
   Vec6 applyTransposeForce(const Vec6& f) const {
+    const double n0 = f[0], n1 = f[1], n2 = f[2], f0 = f[3], f1 = f[4], f2 = f[5];
+    const double g0 = E(0, 0) * f0 + E(1, 0) * f1 + E(2, 0) * f2;
+    const double g1 = E(0, 1) * f0 + E(1, 1) * f1 + E(2, 1) * f2;
+    const double g2 = E(0, 2) * f0 + E(1, 2) * f1 + E(2, 2) * f2;
     Vec6 out;
-    const Vec3 fl = E.transpose() * f.tail<3>();
-    out.head<3>() = E.transpose() * f.head<3>() + r.cross(fl);
-    out.tail<3>() = fl;
+    out[0] = E(0, 0) * n0 + E(1, 0) * n1 + E(2, 0) * n2 + (r[1] * g2 - r[2] * g1);
+    out[1] = E(0, 1) * n0 + E(1, 1) * n1 + E(2, 1) * n2 + (r[2] * g0 - r[0] * g2);
+    out[2] = E(0, 2) * n0 + E(1, 2) * n1 + E(2, 2) * n2 + (r[0] * g1 - r[1] * g0);
+    out[3] = g0;
+    out[4] = g1;
+    out[5] = g2;
     return out;
   }
   /// (BXA) (AXC) = BXC.
@@ -112,12 +128,17 @@ inline Vec6 crossMotion(const Vec6& v, const Vec6& m) {
   out.tail<3>() = w.cross(m.tail<3>()) + vl.cross(m.head<3>());
   return out;
 }
-/// v ×* f (force cross product).
+/// v ×* f (force cross product): [ω × n + v × f; ω × f].
 inline Vec6 crossForce(const Vec6& v, const Vec6& f) {
+  const double w0 = v[0], w1 = v[1], w2 = v[2], v0 = v[3], v1 = v[4], v2 = v[5];
+  const double n0 = f[0], n1 = f[1], n2 = f[2], f0 = f[3], f1 = f[4], f2 = f[5];
   Vec6 out;
-  const Vec3 w = v.head<3>(), vl = v.tail<3>();
-  out.head<3>() = w.cross(f.head<3>()) + vl.cross(f.tail<3>());
-  out.tail<3>() = w.cross(f.tail<3>());
+  out[0] = (w1 * n2 - w2 * n1) + (v1 * f2 - v2 * f1);
+  out[1] = (w2 * n0 - w0 * n2) + (v2 * f0 - v0 * f2);
+  out[2] = (w0 * n1 - w1 * n0) + (v0 * f1 - v1 * f0);
+  out[3] = w1 * f2 - w2 * f1;
+  out[4] = w2 * f0 - w0 * f2;
+  out[5] = w0 * f1 - w1 * f0;
   return out;
 }
 
@@ -140,12 +161,16 @@ struct Inertia {
   Vec3 com() const { return m > 0 ? Vec3(h / m) : Vec3::Zero(); }
   Mat3 inertiaAboutCom() const { return m > 0 ? Mat3(Io - skew(h) * skew(h).transpose() / m) : Io; }
 
-  /// I · v (momentum of a body moving with v).
+  /// I · v (momentum of a body moving with v): [Io ω + h × v; m v − h × ω].
   Vec6 operator*(const Vec6& v) const {
+    const double w0 = v[0], w1 = v[1], w2 = v[2], v0 = v[3], v1 = v[4], v2 = v[5];
     Vec6 out;
-    const Vec3 w = v.head<3>(), vl = v.tail<3>();
-    out.head<3>() = Io * w + h.cross(vl);
-    out.tail<3>() = m * vl - h.cross(w);
+    out[0] = Io(0, 0) * w0 + Io(0, 1) * w1 + Io(0, 2) * w2 + (h[1] * v2 - h[2] * v1);
+    out[1] = Io(1, 0) * w0 + Io(1, 1) * w1 + Io(1, 2) * w2 + (h[2] * v0 - h[0] * v2);
+    out[2] = Io(2, 0) * w0 + Io(2, 1) * w1 + Io(2, 2) * w2 + (h[0] * v1 - h[1] * v0);
+    out[3] = m * v0 - (h[1] * w2 - h[2] * w1);
+    out[4] = m * v1 - (h[2] * w0 - h[0] * w2);
+    out[5] = m * v2 - (h[0] * w1 - h[1] * w0);
     return out;
   }
   Inertia operator+(const Inertia& o) const {
