@@ -25,7 +25,9 @@ target_compile_options(mrac_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 add_library(mrac_optimise INTERFACE)
 add_library(mrac::optimise ALIAS mrac_optimise)
 if(MRAC_NATIVE)
-  target_compile_options(mrac_optimise INTERFACE -march=native)
+  # For every target, not only the core: Eigen's alignment of fixed-size types (Mat6: 16 bytes with
+  # SSE2, 32 with AVX) is part of the ABI, so all code sharing Model/Data/Robot must agree.
+  add_compile_options(-march=native)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
