@@ -83,7 +83,6 @@ inline MjMap mapModels(const Model& model, const mjModel* m) {
 inline void setMujocoState(const Model& model, const MjMap& map, const mjModel* m, mjData* d,
                            const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                            const Eigen::Ref<const VecX>& a) {
-  (void)m;
   const Mat3 R = basePose(q).R;
   const Vec3 w = v.head<3>(), vb = v.segment<3>(3);
   const Vec3 lin = R * vb;
