@@ -139,6 +139,7 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
   for (int s = 0; s < 2; ++s)
     for (int k = 0; k < ds_.leg(s).dof(); ++k) leg_col_of_body_[ds_.leg(s).bodies[k]] = nl++;
   L_ = MatX::Zero(nl, 6);
+  leg_rates_ = VecX::Zero(nl);
   Gl_ = Eigen::RowVectorXd::Zero(nl);
   const int nlow = std::max<int>(1, static_cast<int>(lower_pairs_.size()));
   Cb_ = MatX::Zero(nlow, 6);
@@ -199,7 +200,7 @@ bool Cclik::torsoClearanceStep(const Pose& X_C, Vec6& delta) {
     const CapsuleDistance cd = capsulePairGradient(robot_, data_, lower_pairs_[i], leg_col_of_body_, Gl_);
     if (cd.clearance >= opt_.collision_influence) continue;
     if (rows == 0) ds_.legRateMatrix(q_prev_, L_);
-    Cb_.row(rows) = Gl_ * L_;
+    Cb_.row(rows).noalias() = Gl_ * L_;
     db_(rows) = -collisionBrake(cd.clearance - lower_floor_[i]);
     ++rows;
   }
@@ -232,7 +233,8 @@ Pose Cclik::torsoFollow(const TorsoClampResult& c) {
   const Vec3 up = torso_.feetFrame().R.col(2);
   Vec6 e_up = Vec6::Zero();
   e_up.tail<3>() = R.transpose() * up;
-  const double legs_per_z = std::max(1e-6, (L_ * e_up).cwiseAbs().maxCoeff());  // rad per m of height
+  leg_rates_.noalias() = L_ * e_up;
+  const double legs_per_z = std::max(1e-6, leg_rates_.cwiseAbs().maxCoeff());  // rad per m of height
   const double A = std::min(opt_.torso_max_acceleration, opt_.max_acceleration / legs_per_z);
   const double Aw = opt_.torso_max_angular_acceleration;
   auto pursue = [&](double e, double vt, double v, double a) {
@@ -249,7 +251,8 @@ Pose Cclik::torsoFollow(const TorsoClampResult& c) {
   Vec6 dv;
   dv.head<3>() = R.transpose() * (w - torso_w_);
   dv.tail<3>() = R.transpose() * (v - torso_v_);
-  const double dq = (L_ * dv).cwiseAbs().maxCoeff();
+  leg_rates_.noalias() = L_ * dv;
+  const double dq = leg_rates_.cwiseAbs().maxCoeff();
   if (dq > opt_.max_acceleration * dt_) {
     const double s = opt_.max_acceleration * dt_ / dq;
     v = torso_v_ + s * (v - torso_v_);
@@ -463,7 +466,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     taskErrors(it == 0);
     H_.noalias() = Jt_.transpose() * Jt_;
     H_.diagonal().array() += opt_.damping * opt_.damping + opt_.posture_weight;
-    g_.noalias() = -(Jt_.transpose() * et_);
+    g_.noalias() = -Jt_.transpose() * et_;
     for (int c = 0; c < n_u_; ++c)
       g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
     int rows = buildCollisionRows();

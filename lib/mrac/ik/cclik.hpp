@@ -191,6 +191,7 @@ class Cclik {
   bool torsoClearanceStep(const Pose& X_C, Vec6& delta);
   std::vector<int> leg_col_of_body_;   // index of each leg body's joint in [right leg, left leg]
   MatX L_;                             // leg rates per unit base twist
+  VecX leg_rates_;                     // scratch: L_ times a twist
   MatX Cb_;  VecX db_;                 // rows of the base-twist damper
   Eigen::RowVectorXd Gl_;              // one pair's gradient in the leg joints
   BoxInequalityQp qp_base_;
