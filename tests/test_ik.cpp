@@ -332,3 +332,48 @@ TEST(Cclik, StreamingStepsTrackTheTargets) {
   EXPECT_EQ(converged, steps);
   EXPECT_LT(worst, 0.01);
 }
+
+TEST(Cclik, OtherControlRatesAndWorldAnchoredTasks) {
+  const Robot& r = asimo();
+  IkOptions probe;
+  const test::SyntheticMotion gt = test::collisionFreeMotion(r, {}, probe.collision_influence);
+  for (double rate : {100.0, 500.0}) {
+    IkOptions opt;
+    opt.rate = rate;
+    IkSummary s;
+    const JointTrajectory tr = run(r, gt.landmarks, opt, s, rate == 100 ? "asimo at 100 Hz" : "asimo at 500 Hz");
+    EXPECT_NEAR(tr.rate, rate, 0);
+    EXPECT_EQ(tr.size(), static_cast<int>(std::floor((opt.lead_in + 4.0 + opt.lead_out) * rate + 1e-9)) + 1);
+    expectInvariants(r, tr, opt, s, opt.collision_margin);
+    EXPECT_LT(s.hand_error_median[0], kReachableMedian);
+  }
+  IkOptions world;
+  world.tasks_relative_to_pelvis = false;  // arms compensate the torso's deviations in the world
+  IkSummary s;
+  const JointTrajectory tr = run(r, gt.landmarks, world, s, "asimo world-anchored");
+  expectInvariants(r, tr, world, s, world.collision_margin);
+  EXPECT_LT(s.hand_error_median[0], kReachableMedian);
+}
+
+TEST(Cclik, LeadInBlendsFromTheStandingPostureToTheFirstFrame) {
+  // A clip that starts mid-motion with the arms far from the standing posture.
+  const Robot& r = asimo();
+  test::SyntheticMotionSpec spec;
+  spec.duration = 6.0;
+  spec.ramp = 0.5;
+  spec.arm_amplitude = 0.6;
+  IkOptions opt;
+  test::SyntheticMotion gt = test::collisionFreeMotion(r, spec, opt.collision_influence);
+  const int skip = static_cast<int>(2.0 * spec.rate);
+  gt.landmarks.frames.erase(gt.landmarks.frames.begin(), gt.landmarks.frames.begin() + skip);
+  IkSummary s;
+  const JointTrajectory tr = run(r, gt.landmarks, opt, s, "asimo lead-in");
+  expectInvariants(r, tr, opt, s, opt.collision_margin);
+  // After the lead-in the hands are on their targets.
+  std::vector<double> after;
+  for (int k = static_cast<int>((opt.lead_in + 0.2) * opt.rate); k < tr.size(); ++k) after.push_back(tr.status[k].hand_error[0]);
+  std::sort(after.begin(), after.end());
+  std::printf("    after the lead-in: median hand error %.2f cm\n", 100 * after[after.size() / 2]);
+  EXPECT_LT(after[after.size() / 2], 0.01);
+  EXPECT_NEAR(tr.lead_in, opt.lead_in, 0);
+}

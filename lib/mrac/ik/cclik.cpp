@@ -60,7 +60,7 @@ void IkOptions::validate() const {
 Cclik::Cclik(const Robot& robot, const IkOptions& options)
     : robot_(robot), opt_((options.validate(), options)), dt_(1.0 / options.rate), data_(robot.model),
       ds_(robot, robot.standing_q), torso_(ds_, options.torso),
-      qp_(1, 1), qp_base_(6, 1) {
+      qp_base_(6, 1), qp_(1, 1) {
   const Model& m = robot.model;
   // Upper body = every actuated joint that is not a leg joint.
   std::vector<char> is_leg(m.nj, 0);

@@ -83,7 +83,7 @@ struct IkOptions {
   double torso_max_angular_acceleration = 30;  // A_ω (rad/s²)
 
   // Batch solveIk only: resampling and smoothing.
-  double lead_in = 0.5;             // s: minimum-jerk blend from the standing posture to frame 0
+  double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture to frame 0
   double lead_out = 0.3;            // s: after the last frame the motion decays to rest
   double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
   int smoothing_degree = 3;
