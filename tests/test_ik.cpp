@@ -62,6 +62,7 @@ void expectInvariants(const Robot& robot, const JointTrajectory& tr, const IkOpt
   }
   EXPECT_LT(sole_v, kSoleRate);
   EXPECT_LT(sole_a, kSoleRate);
+  std::printf("    soles: max |velocity| %.1e, max |acceleration| %.1e (from q̇, q̈)\n", sole_v, sole_a);
   // q̇ and q̈ are the derivatives of q and q̇ (central differences, O(dt²) agreement).
   const double dt = 1.0 / tr.rate;
   double err_v = 0, err_a = 0, vmax = 0, amax = 0, jmax = 0;
