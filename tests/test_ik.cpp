@@ -378,3 +378,31 @@ TEST(Cclik, LeadInBlendsFromTheStandingPostureToTheFirstFrame) {
   EXPECT_LT(after[after.size() / 2], 0.01);
   EXPECT_NEAR(tr.lead_in, opt.lead_in, 0);
 }
+
+TEST(Cclik, AdversarialTargetsKeepEveryConstraintOnTalosAndH1) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  for (const char* name : {"talos", "h1"}) {
+    const Robot r = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + name);
+    IkOptions opt;
+    test::SyntheticMotionSpec spec;
+    spec.duration = 5.0;
+    // Unreachable and self-colliding hands, a squat and a jump, a fast torso.
+    const LandmarkMotion motion = edited(r, spec, [](double t, LandmarkFrame& f) {
+      const double s = 0.5 * (1 - std::cos(2.0 * t));
+      f.p[RH] = (1 - s) * f.p[RH] + s * (f.p[PV] + Vec3(0.02, 0.12, -0.05));
+      f.p[LH] = f.p[PV] + Vec3(1.2, 0.5, 0.5 * std::sin(3 * t));
+      const double dz = t < 2.5 ? -0.35 * std::pow(std::sin(M_PI * t / 2.5), 2) : 0.25 * std::pow(std::sin(M_PI * (t - 2.5) / 2.5), 2);
+      for (int l = 0; l < kLandmarkCount; ++l) f.p[l] += Vec3(0.08 * std::sin(4 * t), 0.06 * std::sin(5 * t), dz);
+      f.R[PV] = exp3(Vec3(0.3 * std::sin(3 * t), 0.2 * std::sin(2 * t), 0.5 * std::sin(t))) * f.R[PV];
+    });
+    IkSummary s;
+    const JointTrajectory tr = run(r, motion, opt, s, (std::string(name) + " adversarial").c_str());
+    expectInvariants(r, tr, opt, s, opt.collision_margin);
+    const LegChain legs[2] = {makeLegChain(r, kRight), makeLegChain(r, kLeft)};
+    double min_knee = 1e9;
+    for (int k = 0; k < tr.size(); ++k)
+      for (const LegChain& leg : legs) min_knee = std::min(min_knee, leg.knee_sign * tr.q[k](7 + leg.joints[leg.knee]));
+    std::printf("    min knee %.3f rad\n", min_knee);
+    EXPECT_GE(min_knee, opt.torso.knee_margin - 1e-3) << name;
+  }
+}

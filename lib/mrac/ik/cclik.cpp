@@ -141,10 +141,12 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
   L_ = MatX::Zero(nl, 6);
   leg_rates_ = VecX::Zero(nl);
   Gl_ = Eigen::RowVectorXd::Zero(nl);
-  const int nlow = std::max<int>(1, static_cast<int>(lower_pairs_.size()));
+  const int nlow = std::max<int>(1, static_cast<int>(lower_pairs_.size()) + 3 * nl);
   Cb_ = MatX::Zero(nlow, 6);
   db_ = VecX::Zero(nlow);
   qp_base_ = BoxInequalityQp(6, nlow);
+  base_lo_ = VecX::Constant(6, -kInf);
+  base_hi_ = VecX::Constant(6, kInf);
   reset(robot.standing_q);
 }
 
@@ -192,29 +194,55 @@ double Cclik::collisionBrake(double d) const {
 bool Cclik::torsoClearanceStep(const Pose& X_C, Vec6& delta) {
   const Pose X0 = basePose(q_prev_);
   delta = log6(X0.inverse() * X_C);
-  if (lower_pairs_.empty()) return false;
-  // Lower pairs within the influence distance at the current configuration.
-  forwardKinematics(robot_.model, data_, q_prev_);
   int rows = 0;
-  for (size_t i = 0; i < lower_pairs_.size(); ++i) {
-    const CapsuleDistance cd = capsulePairGradient(robot_, data_, lower_pairs_[i], leg_col_of_body_, Gl_);
-    if (cd.clearance >= opt_.collision_influence) continue;
-    if (rows == 0) ds_.legRateMatrix(q_prev_, L_);
-    Cb_.row(rows).noalias() = Gl_ * L_;
-    db_(rows) = -collisionBrake(cd.clearance - lower_floor_[i]);
-    ++rows;
+  bool have_L = false;
+  auto needL = [&]() {
+    if (!have_L) ds_.legRateMatrix(q_prev_, L_);
+    have_L = true;
+  };
+  // Leg-only capsule pairs within the influence distance.
+  if (!lower_pairs_.empty()) {
+    forwardKinematics(robot_.model, data_, q_prev_);
+    for (size_t i = 0; i < lower_pairs_.size(); ++i) {
+      const CapsuleDistance cd = capsulePairGradient(robot_, data_, lower_pairs_[i], leg_col_of_body_, Gl_);
+      if (cd.clearance >= opt_.collision_influence) continue;
+      needL();
+      Cb_.row(rows).noalias() = Gl_ * L_;
+      db_(rows) = -collisionBrake(cd.clearance - lower_floor_[i]);
+      ++rows;
+    }
+  }
+  // Knee and leg-limit margins within a band: c(q) ≥ 0 braked like the joint limits, c_i = s_i q_j − o_i.
+  const TorsoLimits& T = opt_.torso;
+  const double acc = opt_.max_acceleration * dt_ * dt_;
+  auto brake = [acc](double d) { return d <= 0 ? std::max(d, -0.01) : acc * (std::sqrt(0.25 + 2 * d / acc) - 0.5); };
+  constexpr double kBand = 0.15;  // rad: margins farther than this are left to the clamp
+  int col = 0;
+  for (int side = 0; side < 2; ++side) {
+    const LegChain& leg = ds_.leg(side);
+    for (int k = 0; k < leg.dof(); ++k, ++col) {
+      const double qk = q_prev_(7 + leg.joints[k]);
+      const double c[3] = {qk - leg.lower[k] - T.leg_limit_margin, leg.upper[k] - qk - T.leg_limit_margin,
+                           k == leg.knee ? leg.knee_sign * qk - T.knee_margin : 1e9};
+      const double sgn[3] = {1.0, -1.0, leg.knee_sign};
+      for (int i = 0; i < 3; ++i) {
+        if (c[i] >= kBand || rows >= Cb_.rows()) continue;
+        needL();
+        Cb_.row(rows) = sgn[i] * L_.row(col);
+        db_(rows) = -brake(c[i]);
+        ++rows;
+      }
+    }
   }
   if (rows == 0) return false;
-  // Already satisfied by the straight step?
   bool ok = true;
   for (int r = 0; r < rows; ++r) ok &= Cb_.row(r).dot(delta) >= db_(r);
   if (ok) return false;
   Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
   W.diagonal() << 0.04, 0.04, 0.04, 1, 1, 1;  // 1 rad weighs like 0.2 m
   const Vec6 g = -(W * delta);
-  const Vec6 inf = Vec6::Constant(std::numeric_limits<double>::infinity());
   Vec6 x;
-  if (qp_base_.solve(W, g, -inf, inf, Cb_, db_, rows, x) == QpStatus::Optimal) {
+  if (qp_base_.solve(W, g, base_lo_, base_hi_, Cb_, db_, rows, x) == QpStatus::Optimal) {
     delta = x;
   } else {
     delta.setZero();  // no admissible base motion: hold the base
@@ -295,8 +323,8 @@ void Cclik::torsoStep() {
   // Second-order effects can still bring a lower pair under its floor (first-order dampers do not
   // see a distance that is quadratic in the base motion): check, and shorten the step.
   const double floor_tol = -1e-4 * opt_.collision_margin;
-  // Knee and leg-limit margins: not worse than at the start of the step, within 0.5 mrad.
-  const double leg_slack0 = std::min(0.0, torso_.slack(q_prev_)) - 5e-4;
+  // Knee and leg-limit margins: kept (to 0.5 mrad), or if already lost, not lost further.
+  const double leg_slack0 = std::min(torso_.slack(q_prev_), -5e-4);
   const bool clear = lowerClearanceSlack(q_) >= floor_tol && torso_.slack(q_) >= leg_slack0;
   if (!legs.feet_exact || ratio > 1.0 || !clear) {
     double s = legs.feet_exact && clear ? 0.98 / ratio : 0.5;

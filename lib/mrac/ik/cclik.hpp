@@ -3,28 +3,43 @@
 //
 // Per step k → k+1 (Δt = 1 / rate), given the landmarks at t_{k+1}:
 //  1. Torso: X_T = pelvis landmark pose (as the pose of the base link); torso_reference soft-limits it
-//     (tilt, yaw, horizontal offset, height within the legs' reach with bent knees) and
-//     double_support solves the legs. The base step is scaled (s ∈ (0, 1], X = X_k exp(s log(X_k⁻¹ X_C)))
-//     until every leg joint moves less than κ v̄_i Δt, and backs off when the legs cannot reach.
+//     to X_C (tilt, yaw, horizontal offset, height within the legs' reach with bent knees).
+//     The base follows X_C with bounded acceleration (world linear A, angular A_ω, per component):
+//       v_des = v_C + clamp(K_t e, ±√(2 A |e|)),  v ← v + clamp(v_des − v, ±A Δt),
+//     e the pose error to X_C, v_C the rate of X_C; A is lowered so that no leg joint accelerates
+//     beyond ā (q̇_legs = L v_B, L from double_support), the change of the base twist is scaled
+//     likewise, and vertically v_z ≤ √(2 A (z_hi − z)), v_z ≥ −√(2 A (z − z_lo)) brakes before
+//     the legs' reach. Capsule pairs moved by the legs alone (thigh–thigh, foot–foot) get the
+//     arms' braking damper (below) on the base twist δ_B (6), legs following (q̇_legs = L δ_B):
+//       min ½ ‖δ_B − log₆(X_k⁻¹ X_F)‖²_W  s.t.  G_p L δ_B ≥ −b_c(d_p − d_p,floor),
+//     d_p,floor = min(margin + 3 mm, the pair's clearance at reset), and the knee and leg-limit
+//     margins c_i = s_i q_j − o_i within 0.15 rad get s_i L_j δ_B ≥ −b_ā(c_i). double_support solves the
+//     legs at X_k exp(δ_B); the step is scaled (s ∈ (0, 1], X_k exp(s δ_B)) until every leg joint
+//     moves less than κ v̄_i Δt, the legs reach, leg-only pairs keep their floors and the knee /
+//     leg-limit margins hold (to 0.5 mrad; once lost, they get no worse); else the base is held.
 //  2. Upper body, in base coordinates (the base carries the torso motion; the arms follow):
 //     targets x_d = X_ref⁻¹ · landmark, X_ref = the pelvis landmark pose (or the robot's base);
 //     tasks: hands (position, orientation), elbows, shoulders (position), head, chest (position,
-//     orientation); e_i = x_d,i(k+1) − x_i(q) − (1 − α)(x_d,i(k) − x_i(q_k)), α = min(1, K Δt)
-//     (feed-forward of the target motion plus proportional feedback of the tracking error);
-//     rotation errors log₃(R_d Rᵀ); the feedback term is saturated at v_fb Δt (position) and
-//     ω_fb Δt (rotation) so that unreachable targets are approached calmly.
+//     orientation); first iteration of a step:
+//       e_i = [x_d,i(k+1) − x_d,i(k)] + sat(α (x_d,i(k) − x_i(q_k))),   α = min(1, K Δt)
+//     (feed-forward of the target motion plus proportional feedback of the tracking error, the
+//     feedback saturated at v_fb Δt / ω_fb Δt so that unreachable targets are approached calmly);
+//     rotation errors log₃(R_d Rᵀ).
 //     Variables:   δq (n_u, the joints that are not leg joints)
 //     Objective:   min Σ_i w_i ‖J_i δq − e_i‖² + w_p ‖δq − β (q_rest − q)‖² + λ² ‖δq‖²     (β = Δt · 1 s⁻¹)
-//     Constraints: max(−κ v̄ Δt, δq_{k−1} − ā Δt², −ζ Δt (d_lo − ρ_s), −d_lo) ≤ δq ≤ (mirror)
-//                  (velocity limits; acceleration bound ā; joint limits by a velocity damper,
-//                  d_lo = q − lower: a joint approaching a limit slows down exponentially with rate
-//                  ζ, never passes it; the acceleration bound gives way where it conflicts)
+//     Constraints: max(−κ v̄ Δt, δq_{k−1} − ā Δt², −b_ā(d_lo − ρ_s), −ζ Δt (d_lo − ρ_s), −d_lo)
+//                  ≤ δq ≤ (mirror)   (velocity limits; acceleration bound ā; joint limits by a
+//                  braking damper, d_lo = q − lower: a joint approaching a limit brakes within ā and
+//                  then slows down exponentially with rate ζ, never passes it; the acceleration
+//                  bound gives way where it conflicts with the others, flagged)
 //                  n_abᵀ (J_a(c_a) − J_b(c_b)) δq ≥ −b_c(d_ab − d_s)   for every capsule pair
 //                  closer than d_i (self-collision damper; d_s = the margin + 3 mm), with the
 //                  discrete braking step b(d) = a (√(1/4 + 2d/a) − 1/2), a = A_c Δt² (steps that
 //                  shrink by a each stop exactly at d_s: deceleration A_c); joints brake towards
 //                  their limits the same way with a = ā Δt²
-//     solved exactly by qp_active_set (J_a: point Jacobian of the closest point c_a on capsule a).
+//     solved exactly by qp_active_set (J_a: point Jacobian of the closest point c_a on capsule a);
+//     if infeasible: without the acceleration bound, then collision rows relaxed to "no approach",
+//     then without them (each recorded in the status).
 //     max_iters > 1 re-linearises within the step (Gauss–Newton, same step budget).
 //  3. q_{k+1} = [X_{k+1}, legs, q_u + δq]. Status recorded per step.
 // Sizes: n_u ≤ nj, task rows ≤ 6 · 8, collision rows ≤ capsule pairs. No allocation per step.
@@ -187,7 +202,8 @@ class Cclik {
   std::vector<int> lower_pairs_;       // capsule pairs no upper-body joint moves (legs and base only)
   std::vector<double> lower_floor_;    // their clearance floors: min(margin, clearance at reset)
   double lowerClearanceSlack(const Eigen::Ref<const VecX>& q);  // min over lower pairs of d − floor
-  // The base twist towards X_C, projected so that the lower pairs keep their floors.
+  // The base twist towards X_C, projected so that the lower pairs keep their floors and the legs
+  // their knee / limit margins (a QP in 6 variables; returns whether it changed the twist).
   bool torsoClearanceStep(const Pose& X_C, Vec6& delta);
   std::vector<int> leg_col_of_body_;   // index of each leg body's joint in [right leg, left leg]
   MatX L_;                             // leg rates per unit base twist
@@ -195,6 +211,7 @@ class Cclik {
   MatX Cb_;  VecX db_;                 // rows of the base-twist damper
   Eigen::RowVectorXd Gl_;              // one pair's gradient in the leg joints
   BoxInequalityQp qp_base_;
+  VecX base_lo_, base_hi_;             // the base QP has no bounds (±∞)
   BoxInequalityQp qp_;
   IkFrameStatus status_;
 };
