@@ -134,6 +134,11 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
     if (!moved) lower_pairs_.push_back(k);
   }
   lower_floor_.assign(lower_pairs_.size(), opt_.collision_margin);
+  for (const ResolvedCapsule& c : robot.capsules) {
+    sphere_local_.push_back(0.5 * (c.p0_B + c.p1_B));
+    sphere_radius_.push_back(0.5 * (c.p1_B - c.p0_B).norm() + c.radius);
+  }
+  sphere_center_.assign(robot.capsules.size(), Vec3::Zero());
   leg_col_of_body_.assign(m.nb, -1);
   int nl = 0;
   for (int s = 0; s < 2; ++s)
@@ -412,11 +417,26 @@ void Cclik::taskErrors(bool first_iteration) {
   }
 }
 
+void Cclik::updateCapsuleSpheres() {
+  for (size_t c = 0; c < robot_.capsules.size(); ++c) sphere_center_[c] = data_.oMi[robot_.capsules[c].body].act(sphere_local_[c]);
+}
+
+double Cclik::sphereBound(int pair) const {
+  const int a = robot_.capsule_pairs[pair].first, b = robot_.capsule_pairs[pair].second;
+  return (sphere_center_[a] - sphere_center_[b]).norm() - sphere_radius_[a] - sphere_radius_[b];
+}
+
 int Cclik::buildCollisionRows() {
   const double ds = opt_.collision_margin + kCollisionBuffer, di = opt_.collision_influence;
   int rows = 0;
   double dmin = kInf;
+  updateCapsuleSpheres();
   for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k) {
+    const double bound = sphereBound(k);  // ≤ the clearance
+    if (bound >= di) {
+      dmin = std::min(dmin, bound);
+      continue;
+    }
     const CapsuleDistance cd = capsulePairGradient(robot_, data_, k, col_of_body_, C_.row(rows));
     dmin = std::min(dmin, cd.clearance);
     if (!opt_.collision_avoidance || cd.clearance >= di) continue;
@@ -566,8 +586,11 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
   status_.task_error = npos ? std::sqrt(sq / npos) : 0.0;
   // Clearance at the new configuration (all checked pairs).
   double dmin = kInf;
-  for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k)
-    dmin = std::min(dmin, capsulePairClearance(robot_, data_, k).clearance);
+  updateCapsuleSpheres();
+  for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k) {
+    const double bound = sphereBound(k);
+    dmin = std::min(dmin, bound >= opt_.collision_influence ? bound : capsulePairClearance(robot_, data_, k).clearance);
+  }
   status_.min_capsule_distance = dmin;
 
   pd_prev_ = pd_;

@@ -119,6 +119,7 @@ struct IkFrameStatus {
   int velocity_limited = 0;      // upper-body joints at their velocity bound
   int collision_active = 0;      // collision constraints active in the QP
   double min_capsule_distance = std::numeric_limits<double>::infinity();  // m, over all checked pairs
+                                 // (streaming: exact below collision_influence, else a lower bound)
   bool qp_ok = true;             // the QP was solved (else: collision rows dropped, see qp_fallback)
   bool qp_fallback = false;      // collision rows relaxed or dropped
   bool acceleration_relaxed = false;  // the acceleration bound gave way to safety
@@ -166,6 +167,11 @@ class Cclik {
   void torsoStep();
   void upperBodyStep(const LandmarkFrame& f);
   int buildCollisionRows();
+  // Broad phase: each capsule inside a sphere; sphere distances bound the clearance from below.
+  void updateCapsuleSpheres();          // sphere centres at data_.oMi
+  double sphereBound(int pair) const;   // ≤ the pair's clearance
+  std::vector<Vec3> sphere_local_, sphere_center_;
+  std::vector<double> sphere_radius_;
   double collisionBrake(double distance) const;  // allowed approach per step at this distance above d_s
   void taskErrors(bool first_iteration);
 
