@@ -425,13 +425,10 @@ TEST(TorsoReference, SoftLimitsAreSmoothAndBounded) {
 TEST(CollisionConstraint, GradientMatchesFiniteDifferences) {
   const Robot& r = asimo();
   const Model& m = r.model;
-  // Variables: every joint that is not a leg joint (as the CCLIK's upper body).
+  // Variables: every joint (the CCLIK uses the upper-body columns for the arms' dampers and the leg
+  // columns for the base-twist damper of leg-only pairs).
   std::vector<int> col(m.nb, -1), ub;
   for (int j = 0; j < m.nj; ++j) {
-    bool leg = false;
-    for (int s = 0; s < 2; ++s)
-      for (int lj : r.feet[s].leg_joints) leg |= lj == j;
-    if (leg) continue;
     col[m.bodyOfJoint(j)] = static_cast<int>(ub.size());
     ub.push_back(j);
   }
@@ -465,5 +462,5 @@ TEST(CollisionConstraint, GradientMatchesFiniteDifferences) {
       forwardKinematics(m, d, q);
     }
   }
-  EXPECT_GT(checked, 1000);
+  EXPECT_GT(checked, 3000);
 }

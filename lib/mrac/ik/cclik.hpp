@@ -136,6 +136,8 @@ struct IkFrameStatus {
 class Cclik {
  public:
   Cclik(const Robot& robot, const IkOptions& options);
+  Cclik(const Cclik&) = delete;  // the torso reference points into this object's double support
+  Cclik& operator=(const Cclik&) = delete;
 
   /// Starts at q0 (nq); the feet stay where q0 puts them.
   void reset(const Eigen::Ref<const VecX>& q0);
