@@ -62,6 +62,7 @@ void expectInvariants(const Robot& robot, const JointTrajectory& tr, const IkOpt
   }
   EXPECT_LT(sole_v, kSoleRate);
   EXPECT_LT(sole_a, kSoleRate);
+  std::printf("    soles: max |velocity| %.1e, max |acceleration| %.1e (from q̇, q̈)\n", sole_v, sole_a);
   // q̇ and q̈ are the derivatives of q and q̇ (central differences, O(dt²) agreement).
   const double dt = 1.0 / tr.rate;
   double err_v = 0, err_a = 0, vmax = 0, amax = 0, jmax = 0;
@@ -331,4 +332,77 @@ TEST(Cclik, StreamingStepsTrackTheTargets) {
   std::printf("    streaming: %d of %d steps converged, worst hand error %.2e m\n", converged, steps, worst);
   EXPECT_EQ(converged, steps);
   EXPECT_LT(worst, 0.01);
+}
+
+TEST(Cclik, OtherControlRatesAndWorldAnchoredTasks) {
+  const Robot& r = asimo();
+  IkOptions probe;
+  const test::SyntheticMotion gt = test::collisionFreeMotion(r, {}, probe.collision_influence);
+  for (double rate : {100.0, 500.0}) {
+    IkOptions opt;
+    opt.rate = rate;
+    IkSummary s;
+    const JointTrajectory tr = run(r, gt.landmarks, opt, s, rate == 100 ? "asimo at 100 Hz" : "asimo at 500 Hz");
+    EXPECT_NEAR(tr.rate, rate, 0);
+    EXPECT_EQ(tr.size(), static_cast<int>(std::floor((opt.lead_in + 4.0 + opt.lead_out) * rate + 1e-9)) + 1);
+    expectInvariants(r, tr, opt, s, opt.collision_margin);
+    EXPECT_LT(s.hand_error_median[0], kReachableMedian);
+  }
+  IkOptions world;
+  world.tasks_relative_to_pelvis = false;  // arms compensate the torso's deviations in the world
+  IkSummary s;
+  const JointTrajectory tr = run(r, gt.landmarks, world, s, "asimo world-anchored");
+  expectInvariants(r, tr, world, s, world.collision_margin);
+  EXPECT_LT(s.hand_error_median[0], kReachableMedian);
+}
+
+TEST(Cclik, LeadInBlendsFromTheStandingPostureToTheFirstFrame) {
+  // A clip that starts mid-motion with the arms far from the standing posture.
+  const Robot& r = asimo();
+  test::SyntheticMotionSpec spec;
+  spec.duration = 6.0;
+  spec.ramp = 0.5;
+  spec.arm_amplitude = 0.6;
+  IkOptions opt;
+  test::SyntheticMotion gt = test::collisionFreeMotion(r, spec, opt.collision_influence);
+  const int skip = static_cast<int>(2.0 * spec.rate);
+  gt.landmarks.frames.erase(gt.landmarks.frames.begin(), gt.landmarks.frames.begin() + skip);
+  IkSummary s;
+  const JointTrajectory tr = run(r, gt.landmarks, opt, s, "asimo lead-in");
+  expectInvariants(r, tr, opt, s, opt.collision_margin);
+  // After the lead-in the hands are on their targets.
+  std::vector<double> after;
+  for (int k = static_cast<int>((opt.lead_in + 0.2) * opt.rate); k < tr.size(); ++k) after.push_back(tr.status[k].hand_error[0]);
+  std::sort(after.begin(), after.end());
+  std::printf("    after the lead-in: median hand error %.2f cm\n", 100 * after[after.size() / 2]);
+  EXPECT_LT(after[after.size() / 2], 0.01);
+  EXPECT_NEAR(tr.lead_in, opt.lead_in, 0);
+}
+
+TEST(Cclik, AdversarialTargetsKeepEveryConstraintOnTalosAndH1) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  for (const char* name : {"talos", "h1"}) {
+    const Robot r = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + name);
+    IkOptions opt;
+    test::SyntheticMotionSpec spec;
+    spec.duration = 5.0;
+    // Unreachable and self-colliding hands, a squat and a jump, a fast torso.
+    const LandmarkMotion motion = edited(r, spec, [](double t, LandmarkFrame& f) {
+      const double s = 0.5 * (1 - std::cos(2.0 * t));
+      f.p[RH] = (1 - s) * f.p[RH] + s * (f.p[PV] + Vec3(0.02, 0.12, -0.05));
+      f.p[LH] = f.p[PV] + Vec3(1.2, 0.5, 0.5 * std::sin(3 * t));
+      const double dz = t < 2.5 ? -0.35 * std::pow(std::sin(M_PI * t / 2.5), 2) : 0.25 * std::pow(std::sin(M_PI * (t - 2.5) / 2.5), 2);
+      for (int l = 0; l < kLandmarkCount; ++l) f.p[l] += Vec3(0.08 * std::sin(4 * t), 0.06 * std::sin(5 * t), dz);
+      f.R[PV] = exp3(Vec3(0.3 * std::sin(3 * t), 0.2 * std::sin(2 * t), 0.5 * std::sin(t))) * f.R[PV];
+    });
+    IkSummary s;
+    const JointTrajectory tr = run(r, motion, opt, s, (std::string(name) + " adversarial").c_str());
+    expectInvariants(r, tr, opt, s, opt.collision_margin);
+    const LegChain legs[2] = {makeLegChain(r, kRight), makeLegChain(r, kLeft)};
+    double min_knee = 1e9;
+    for (int k = 0; k < tr.size(); ++k)
+      for (const LegChain& leg : legs) min_knee = std::min(min_knee, leg.knee_sign * tr.q[k](7 + leg.joints[leg.knee]));
+    std::printf("    min knee %.3f rad\n", min_knee);
+    EXPECT_GE(min_knee, opt.torso.knee_margin - 1e-3) << name;
+  }
 }

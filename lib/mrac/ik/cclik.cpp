@@ -60,7 +60,7 @@ void IkOptions::validate() const {
 Cclik::Cclik(const Robot& robot, const IkOptions& options)
     : robot_(robot), opt_((options.validate(), options)), dt_(1.0 / options.rate), data_(robot.model),
       ds_(robot, robot.standing_q), torso_(ds_, options.torso),
-      qp_(1, 1), qp_base_(6, 1) {
+      qp_base_(6, 1), qp_(1, 1) {
   const Model& m = robot.model;
   // Upper body = every actuated joint that is not a leg joint.
   std::vector<char> is_leg(m.nj, 0);
@@ -134,16 +134,24 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
     if (!moved) lower_pairs_.push_back(k);
   }
   lower_floor_.assign(lower_pairs_.size(), opt_.collision_margin);
+  for (const ResolvedCapsule& c : robot.capsules) {
+    sphere_local_.push_back(0.5 * (c.p0_B + c.p1_B));
+    sphere_radius_.push_back(0.5 * (c.p1_B - c.p0_B).norm() + c.radius);
+  }
+  sphere_center_.assign(robot.capsules.size(), Vec3::Zero());
   leg_col_of_body_.assign(m.nb, -1);
   int nl = 0;
   for (int s = 0; s < 2; ++s)
     for (int k = 0; k < ds_.leg(s).dof(); ++k) leg_col_of_body_[ds_.leg(s).bodies[k]] = nl++;
   L_ = MatX::Zero(nl, 6);
+  leg_rates_ = VecX::Zero(nl);
   Gl_ = Eigen::RowVectorXd::Zero(nl);
-  const int nlow = std::max<int>(1, static_cast<int>(lower_pairs_.size()));
+  const int nlow = std::max<int>(1, static_cast<int>(lower_pairs_.size()) + 3 * nl);
   Cb_ = MatX::Zero(nlow, 6);
   db_ = VecX::Zero(nlow);
   qp_base_ = BoxInequalityQp(6, nlow);
+  base_lo_ = VecX::Constant(6, -kInf);
+  base_hi_ = VecX::Constant(6, kInf);
   reset(robot.standing_q);
 }
 
@@ -191,29 +199,55 @@ double Cclik::collisionBrake(double d) const {
 bool Cclik::torsoClearanceStep(const Pose& X_C, Vec6& delta) {
   const Pose X0 = basePose(q_prev_);
   delta = log6(X0.inverse() * X_C);
-  if (lower_pairs_.empty()) return false;
-  // Lower pairs within the influence distance at the current configuration.
-  forwardKinematics(robot_.model, data_, q_prev_);
   int rows = 0;
-  for (size_t i = 0; i < lower_pairs_.size(); ++i) {
-    const CapsuleDistance cd = capsulePairGradient(robot_, data_, lower_pairs_[i], leg_col_of_body_, Gl_);
-    if (cd.clearance >= opt_.collision_influence) continue;
-    if (rows == 0) ds_.legRateMatrix(q_prev_, L_);
-    Cb_.row(rows) = Gl_ * L_;
-    db_(rows) = -collisionBrake(cd.clearance - lower_floor_[i]);
-    ++rows;
+  bool have_L = false;
+  auto needL = [&]() {
+    if (!have_L) ds_.legRateMatrix(q_prev_, L_);
+    have_L = true;
+  };
+  // Leg-only capsule pairs within the influence distance.
+  if (!lower_pairs_.empty()) {
+    forwardKinematics(robot_.model, data_, q_prev_);
+    for (size_t i = 0; i < lower_pairs_.size(); ++i) {
+      const CapsuleDistance cd = capsulePairGradient(robot_, data_, lower_pairs_[i], leg_col_of_body_, Gl_);
+      if (cd.clearance >= opt_.collision_influence) continue;
+      needL();
+      Cb_.row(rows).noalias() = Gl_ * L_;
+      db_(rows) = -collisionBrake(cd.clearance - lower_floor_[i]);
+      ++rows;
+    }
+  }
+  // Knee and leg-limit margins within a band: c(q) ≥ 0 braked like the joint limits, c_i = s_i q_j − o_i.
+  const TorsoLimits& T = opt_.torso;
+  const double acc = opt_.max_acceleration * dt_ * dt_;
+  auto brake = [acc](double d) { return d <= 0 ? std::max(d, -0.01) : acc * (std::sqrt(0.25 + 2 * d / acc) - 0.5); };
+  constexpr double kBand = 0.15;  // rad: margins farther than this are left to the clamp
+  int col = 0;
+  for (int side = 0; side < 2; ++side) {
+    const LegChain& leg = ds_.leg(side);
+    for (int k = 0; k < leg.dof(); ++k, ++col) {
+      const double qk = q_prev_(7 + leg.joints[k]);
+      const double c[3] = {qk - leg.lower[k] - T.leg_limit_margin, leg.upper[k] - qk - T.leg_limit_margin,
+                           k == leg.knee ? leg.knee_sign * qk - T.knee_margin : 1e9};
+      const double sgn[3] = {1.0, -1.0, leg.knee_sign};
+      for (int i = 0; i < 3; ++i) {
+        if (c[i] >= kBand || rows >= Cb_.rows()) continue;
+        needL();
+        Cb_.row(rows) = sgn[i] * L_.row(col);
+        db_(rows) = -brake(c[i]);
+        ++rows;
+      }
+    }
   }
   if (rows == 0) return false;
-  // Already satisfied by the straight step?
   bool ok = true;
   for (int r = 0; r < rows; ++r) ok &= Cb_.row(r).dot(delta) >= db_(r);
   if (ok) return false;
   Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
   W.diagonal() << 0.04, 0.04, 0.04, 1, 1, 1;  // 1 rad weighs like 0.2 m
   const Vec6 g = -(W * delta);
-  const Vec6 inf = Vec6::Constant(std::numeric_limits<double>::infinity());
   Vec6 x;
-  if (qp_base_.solve(W, g, -inf, inf, Cb_, db_, rows, x) == QpStatus::Optimal) {
+  if (qp_base_.solve(W, g, base_lo_, base_hi_, Cb_, db_, rows, x) == QpStatus::Optimal) {
     delta = x;
   } else {
     delta.setZero();  // no admissible base motion: hold the base
@@ -232,7 +266,8 @@ Pose Cclik::torsoFollow(const TorsoClampResult& c) {
   const Vec3 up = torso_.feetFrame().R.col(2);
   Vec6 e_up = Vec6::Zero();
   e_up.tail<3>() = R.transpose() * up;
-  const double legs_per_z = std::max(1e-6, (L_ * e_up).cwiseAbs().maxCoeff());  // rad per m of height
+  leg_rates_.noalias() = L_ * e_up;
+  const double legs_per_z = std::max(1e-6, leg_rates_.cwiseAbs().maxCoeff());  // rad per m of height
   const double A = std::min(opt_.torso_max_acceleration, opt_.max_acceleration / legs_per_z);
   const double Aw = opt_.torso_max_angular_acceleration;
   auto pursue = [&](double e, double vt, double v, double a) {
@@ -249,7 +284,8 @@ Pose Cclik::torsoFollow(const TorsoClampResult& c) {
   Vec6 dv;
   dv.head<3>() = R.transpose() * (w - torso_w_);
   dv.tail<3>() = R.transpose() * (v - torso_v_);
-  const double dq = (L_ * dv).cwiseAbs().maxCoeff();
+  leg_rates_.noalias() = L_ * dv;
+  const double dq = leg_rates_.cwiseAbs().maxCoeff();
   if (dq > opt_.max_acceleration * dt_) {
     const double s = opt_.max_acceleration * dt_ / dq;
     v = torso_v_ + s * (v - torso_v_);
@@ -292,8 +328,8 @@ void Cclik::torsoStep() {
   // Second-order effects can still bring a lower pair under its floor (first-order dampers do not
   // see a distance that is quadratic in the base motion): check, and shorten the step.
   const double floor_tol = -1e-4 * opt_.collision_margin;
-  // Knee and leg-limit margins: not worse than at the start of the step, within 0.5 mrad.
-  const double leg_slack0 = std::min(0.0, torso_.slack(q_prev_)) - 5e-4;
+  // Knee and leg-limit margins: kept (to 0.5 mrad), or if already lost, not lost further.
+  const double leg_slack0 = std::min(torso_.slack(q_prev_), -5e-4);
   const bool clear = lowerClearanceSlack(q_) >= floor_tol && torso_.slack(q_) >= leg_slack0;
   if (!legs.feet_exact || ratio > 1.0 || !clear) {
     double s = legs.feet_exact && clear ? 0.98 / ratio : 0.5;
@@ -381,11 +417,26 @@ void Cclik::taskErrors(bool first_iteration) {
   }
 }
 
+void Cclik::updateCapsuleSpheres() {
+  for (size_t c = 0; c < robot_.capsules.size(); ++c) sphere_center_[c] = data_.oMi[robot_.capsules[c].body].act(sphere_local_[c]);
+}
+
+double Cclik::sphereBound(int pair) const {
+  const int a = robot_.capsule_pairs[pair].first, b = robot_.capsule_pairs[pair].second;
+  return (sphere_center_[a] - sphere_center_[b]).norm() - sphere_radius_[a] - sphere_radius_[b];
+}
+
 int Cclik::buildCollisionRows() {
   const double ds = opt_.collision_margin + kCollisionBuffer, di = opt_.collision_influence;
   int rows = 0;
   double dmin = kInf;
+  updateCapsuleSpheres();
   for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k) {
+    const double bound = sphereBound(k);  // ≤ the clearance
+    if (bound >= di) {
+      dmin = std::min(dmin, bound);
+      continue;
+    }
     const CapsuleDistance cd = capsulePairGradient(robot_, data_, k, col_of_body_, C_.row(rows));
     dmin = std::min(dmin, cd.clearance);
     if (!opt_.collision_avoidance || cd.clearance >= di) continue;
@@ -463,7 +514,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     taskErrors(it == 0);
     H_.noalias() = Jt_.transpose() * Jt_;
     H_.diagonal().array() += opt_.damping * opt_.damping + opt_.posture_weight;
-    g_.noalias() = -(Jt_.transpose() * et_);
+    g_.noalias() = -Jt_.transpose() * et_;
     for (int c = 0; c < n_u_; ++c)
       g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
     int rows = buildCollisionRows();
@@ -535,8 +586,11 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
   status_.task_error = npos ? std::sqrt(sq / npos) : 0.0;
   // Clearance at the new configuration (all checked pairs).
   double dmin = kInf;
-  for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k)
-    dmin = std::min(dmin, capsulePairClearance(robot_, data_, k).clearance);
+  updateCapsuleSpheres();
+  for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k) {
+    const double bound = sphereBound(k);
+    dmin = std::min(dmin, bound >= opt_.collision_influence ? bound : capsulePairClearance(robot_, data_, k).clearance);
+  }
   status_.min_capsule_distance = dmin;
 
   pd_prev_ = pd_;
