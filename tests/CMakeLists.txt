@@ -23,6 +23,7 @@ mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 mrac_add_test(test_filter SOURCES test_filter.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
+mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)
 mrac_add_test(test_outputs SOURCES test_outputs.cpp LIBS ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 

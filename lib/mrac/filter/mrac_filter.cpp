@@ -314,6 +314,13 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   else if (delta_.tail<3>().norm() > opt_.max_torso_offset) o.lost_reason = "torso modification beyond the offset limit";
   else if (delta_.head<3>().norm() > opt_.max_torso_rotation) o.lost_reason = "torso modification beyond the rotation limit";
   else if (track_err > opt_.max_tracking_error) o.lost_reason = "the torso could not follow the modified motion";
+  else
+    for (int s = 0; s < 2 && !*o.lost_reason; ++s)
+      for (int j : robot_.feet[s].leg_joints)
+        if (model_.bounded[j] && (q_(7 + j) < model_.lower[j] - 1e-9 || q_(7 + j) > model_.upper[j] + 1e-9)) {
+          o.lost_reason = "a leg joint reached its position limit: the legs cannot carry the torso where balance needs it";
+          break;
+        }
   if (*o.lost_reason) {
     o.lost = lost_ = true;
     return o;
