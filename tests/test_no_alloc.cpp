@@ -94,3 +94,29 @@ TEST(NoAlloc, AlgorithmsDoNotAllocateAfterDataIsBuilt) {
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
 }
+
+#include "filter_fixture.hpp"
+#include "mrac/filter/mrac_filter.hpp"
+#include "mrac/formats/robot_loader.hpp"
+
+// The filter step (geometric distribution): no allocation per step, also while modifying.
+TEST(NoAlloc, FilterStepDoesNotAllocate) {
+  const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  Data d(r.model);
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.7, 2 * M_PI * 0.8, 0.0},
+                                         {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2 * M_PI * 0.8, 0.0},
+                                         {r.model.jointIndex("waist_yaw"), 0.4, 2 * M_PI * 0.5, 0.3}};
+  std::vector<test::ReferenceStep> ref;
+  for (int k = 0; k < 800; ++k) ref.push_back(test::referenceAt(r, d, waves, Vec3(0.03, 0.02, 0), 2 * M_PI * 0.7, k / 200.0));
+  FilterOptions o;
+  MracFilter f(r, o);
+  f.reset(ref[0].q, ref[0].v);
+  f.step(ref[0].q, ref[0].v, ref[0].a);  // first step may size internal buffers
+  int modifying = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (size_t k = 1; k < ref.size(); ++k) modifying += f.step(ref[k].q, ref[k].v, ref[k].a).mode == FilterMode::Modifying;
+  g_counting = false;
+  EXPECT_GT(modifying, 0) << "the run must include modification steps";
+  EXPECT_EQ(g_allocations.load(), 0);
+}

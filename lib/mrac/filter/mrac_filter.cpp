@@ -52,7 +52,7 @@ MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
     Jleg_[s].setZero(6, n);
     L_[s].setZero(n, 6);
     l_[s].setZero(n);
-    lu_[s] = Eigen::PartialPivLU<MatX>(6);
+    lu_[s] = Eigen::PartialPivLU<MatSq>(6);
   }
   out_.q.setZero(model_.nq);
   out_.v.setZero(model_.nv);
@@ -107,7 +107,7 @@ void MracFilter::supportRegion() {
 void MracFilter::legAccelerations(VecX& alpha) {
   for (int s = 0; s < 2; ++s) {
     const auto& legs = robot_.feet[s].leg_joints;
-    const VecX ql = L_[s] * alpha.head<6>() + l_[s];
+    const VecLeg ql = L_[s] * alpha.head<6>() + l_[s];
     for (size_t k = 0; k < legs.size(); ++k) alpha(6 + legs[k]) = ql(static_cast<int>(k));
   }
 }
@@ -174,7 +174,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const Eigen::Matrix<double, 6, 6> Jb = J_[s].leftCols<6>();
     bool square = n == 6;
     if (square) {
-      lu_[s].compute(Jleg_[s]);
+      lu_[s].compute(MatSq(Jleg_[s]));
       square = lu_[s].rcond() > opt_.leg_rcond;
       o.legs_damped |= !square;
     }

@@ -109,14 +109,16 @@ class MracFilter {
   FootContact feet_[2];
   ConvexPolygon support_, support_shrunk_;
   std::vector<bool> is_leg_;
-  // Per-foot leg solve: J_leg q̈_leg = rhs.
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J_[2];
-  MatX Jleg_[2];
-  Eigen::Matrix<double, 6, 6> Jbase_[2];
-  Vec6 bias_[2];
-  MatX L_[2];  // q̈_leg = L a_base + l  (for the exact modification map)
-  VecX l_[2];
-  Eigen::PartialPivLU<MatX> lu_[2];
+  // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.
+  using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n
+  using MatLegT = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 6, 6>;     // n x 6
+  using VecLeg = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;      // n
+  using MatSq = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+  Mat6X J_[2];
+  MatLeg Jleg_[2];
+  MatLegT L_[2];  // q̈_leg = L a_base + l  (for the exact modification map)
+  VecLeg l_[2];
+  Eigen::PartialPivLU<MatSq> lu_[2];
   std::vector<Vec6> fext_;
   FilterStep out_;
   std::unique_ptr<GeneralDistributor> general_;
