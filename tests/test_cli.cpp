@@ -219,3 +219,35 @@ TEST(Cli, BatchKilledMidwayResumesWithoutRedoingOrCorruption) {
   fs::remove_all(in);
   fs::remove_all(out);
 }
+
+TEST(Cli, InspectDescribesRobotsClipsAndOutputs) {
+  std::string log;
+  ASSERT_EQ(runMrac("inspect", &log), 0) << log;
+  EXPECT_NE(log.find("54.000 kg"), std::string::npos) << log;
+  ASSERT_EQ(runMrac("inspect " MRAC_DATA_DIR "/demo_reach_wave.bvh", &log), 0) << log;
+  EXPECT_NE(log.find("1320 at 120.000 Hz"), std::string::npos) << log;
+  EXPECT_NE(log.find("cgspeed-daz naming"), std::string::npos) << log;
+  const fs::path out = tempDir("inspect");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(runMrac("inspect " + (out / "short.h5").string(), &log), 0) << log;
+  EXPECT_NE(log.find("verdict      feasible"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("inspect /nonexistent.bvh", &log), 3);
+  fs::remove_all(out);
+}
+
+TEST(Cli, RunOnCorpusClips) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const fs::path out = tempDir("corpus");
+  std::string log;
+  // A standing Bandai clip and a CMU ASF/AMC clip: complete outputs and a verdict either way.
+  EXPECT_EQ(runMrac("run " + corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh -o " + out.string(), &log), 0) << log;
+  expectCompleteOutputs(out, "dataset-2_wave-right-hand_normal_001");
+  const int rc = runMrac("run " + corpus + "/mocap/cmu-asfamc/07_05-walk.amc -o " + out.string(), &log);
+  EXPECT_TRUE(rc == 0 || rc == 5) << log;  // 5: infeasible, with the reason in the report
+  expectCompleteOutputs(out, "07_05-walk");
+  const json rep = readJson(out / "07_05-walk.report.json");
+  EXPECT_FALSE(rep["reasons"].empty());
+  EXPECT_TRUE(rep["finite"].get<bool>());
+  fs::remove_all(out);
+}

@@ -1,10 +1,14 @@
 // mrac inspect: describe a robot (config or directory).
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "mrac/com.hpp"
+#include "mrac/formats/clip_reader.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/zmp.hpp"
 
@@ -16,8 +20,51 @@ struct InspectOptions {
   std::string urdf;
 };
 
+int inspect_clip(const InspectOptions& o) {
+  const SkeletonMotion m = formats::readClip(o.target);
+  std::printf("clip         %s\n", o.target.c_str());
+  std::printf("frames       %d at %.3f Hz (%.2f s)\n", m.num_frames, m.rate, m.num_frames / m.rate);
+  std::printf("joints       %d (%d with animated translation)\n", m.jointCount(), m.num_tracks);
+  std::printf("units        %s (%.6g m per unit, %s), up axis %s\n", m.units.length_unit.c_str(), m.units.metres_per_unit,
+              m.units.length_origin.c_str(), m.units.up == UpAxis::Y ? "Y" : "Z");
+  try {
+    const Robot robot = formats::loadRobot(MRAC_DEFAULT_ROBOT);
+    const RetargetModel rm = makeRetargetModel(m, robot);
+    std::printf("skeleton     %s naming, up axis used %s (%s)\n", rm.naming.c_str(), rm.up == UpAxis::Y ? "Y" : "Z", rm.up_origin.c_str());
+  } catch (const std::exception& e) {
+    std::printf("skeleton     not retargetable: %s\n", e.what());
+  }
+  std::string names;
+  for (int j = 0; j < std::min(m.jointCount(), 12); ++j) names += (j ? ", " : "") + m.joints[j].name;
+  std::printf("first joints %s%s\n", names.c_str(), m.jointCount() > 12 ? ", ..." : "");
+  return kOk;
+}
+
+int inspect_output(const InspectOptions& o) {
+  const formats::ClipFile f = formats::readClipOutput(o.target);
+  auto attr = [&](const char* k) {
+    auto it = f.attributes.find(k);
+    return it == f.attributes.end() ? std::string("?") : it->second;
+  };
+  std::printf("output       %s (mrac %s)\n", o.target.c_str(), attr("mrac_version").c_str());
+  std::printf("clip         %s (sha256 %s)\n", attr("clip").c_str(), attr("clip_sha256").substr(0, 16).c_str());
+  std::printf("robot        %s (%s)\n", attr("robot").c_str(), attr("robot_config").c_str());
+  std::printf("steps        %d at %s Hz, nq %d, nv %d\n", f.result.steps(), attr("rate").c_str(), f.result.q.cols, f.result.v.cols);
+  std::printf("parameters   %s\n", attr("parameters").c_str());
+  try {
+    const nlohmann::json rep = nlohmann::json::parse(attr("report"));
+    std::printf("verdict      %s\n", rep.value("verdict", "?").c_str());
+    for (const auto& why : rep.value("reasons", std::vector<std::string>())) std::printf("             - %s\n", why.c_str());
+  } catch (const std::exception&) {
+    std::printf("verdict      (no report recorded)\n");
+  }
+  return kOk;
+}
+
 int run_inspect(const InspectOptions& o) {
   try {
+    if (formats::isClipFile(o.target)) return inspect_clip(o);
+    if (o.target.size() > 3 && o.target.compare(o.target.size() - 3, 3, ".h5") == 0) return inspect_output(o);
     const Robot robot = formats::loadRobot(o.target, o.urdf);
     const Model& m = robot.model;
     Data d(m);
@@ -53,10 +100,10 @@ int run_inspect(const InspectOptions& o) {
 
 void setup_inspect(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<InspectOptions>();
-  CLI::App* sub = app.add_subcommand("inspect", "Describe a robot: mass, DoF, standing CoM and ZMP");
-  sub->add_option("target", opt->target, "Robot directory or config JSON (default: the bundled ASIMO-class robot)");
+  CLI::App* sub = app.add_subcommand("inspect", "Describe a robot, a mocap clip or an mrac output file");
+  sub->add_option("target", opt->target, "Robot directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
-  sub->footer("Examples:\n  mrac inspect\n  mrac inspect models/h1\n  mrac inspect models/talos/talos.json");
+  sub->footer("Examples:\n  mrac inspect\n  mrac inspect models/h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
   sub->callback([opt, &exit_code]() { exit_code = run_inspect(*opt); });
 }
 
