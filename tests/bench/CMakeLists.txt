@@ -29,3 +29,9 @@ add_executable(mrac_bench_ik bench_ik.cpp)
 target_link_libraries(mrac_bench_ik PRIVATE mrac::formats mrac::core benchmark::benchmark mrac::optimise)
 target_include_directories(mrac_bench_ik PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(mrac_bench_ik PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")
+
+# Whole pipeline per core (parse, retarget, IK, filter, writing).
+add_executable(mrac_bench_pipeline bench_pipeline.cpp)
+target_link_libraries(mrac_bench_pipeline PRIVATE mrac::formats mrac::core benchmark::benchmark mrac::optimise)
+target_compile_definitions(mrac_bench_pipeline PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+                           MRAC_DATA_DIR="${PROJECT_SOURCE_DIR}/data" MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")
