@@ -6,43 +6,8 @@
 #include "ik_synthetic.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/ik/cclik.hpp"
+#include "malloc_counter.hpp"
 #include "test_util.hpp"
-
-extern "C" void* __libc_malloc(size_t);
-extern "C" void* __libc_calloc(size_t, size_t);
-extern "C" void* __libc_realloc(void*, size_t);
-extern "C" void* __libc_memalign(size_t, size_t);
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" void* malloc(size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(size_t n, size_t s) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_calloc(n, s);
-}
-extern "C" void* realloc(void* p, size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_realloc(p, n);
-}
-extern "C" void* memalign(size_t a, size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_memalign(a, n);
-}
-extern "C" int posix_memalign(void** p, size_t a, size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  *p = __libc_memalign(a, n);
-  return *p ? 0 : 12;
-}
-extern "C" void* aligned_alloc(size_t a, size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_memalign(a, n);
-}
 
 using namespace mrac;
 using namespace mrac::ik;

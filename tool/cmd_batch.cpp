@@ -152,12 +152,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           rec.summary = "up to date";
           ++skipped;
         } else {
-          formats::ClipReadOptions ro;
-          ro.asf = s.asf;
-          ro.metres_per_unit = s.units;
-          ro.skip_frames = s.skip_frames;
-          ro.amc_rate = s.amc_rate;
-          const SkeletonMotion motion = formats::readClip(job.path, ro);
+          const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
           const ClipOutput out = processMotion(robot, motion, popt);
           writeClipOutputs(paths, robot, out, in, s);
           rec.status = "done";

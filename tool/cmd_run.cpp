@@ -39,12 +39,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   ClipInputs in;
   try {
     robot = formats::loadRobot(s.robot, s.urdf);
-    formats::ClipReadOptions ro;
-    ro.asf = s.asf;
-    ro.metres_per_unit = s.units;
-    ro.skip_frames = s.skip_frames;
-    ro.amc_rate = s.amc_rate;
-    motion = formats::readClip(o.clip, ro);
+    motion = formats::readClip(o.clip, clipReadOptions(s));
     in.clip_path = o.clip;
     in.clip_sha256 = formats::sha256File(o.clip);
     in.params_json = settingsJson(s);

@@ -96,6 +96,15 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   return o;
 }
 
+formats::ClipReadOptions clipReadOptions(const RunSettings& s) {
+  formats::ClipReadOptions ro;
+  ro.asf = s.asf;
+  ro.metres_per_unit = s.units;
+  ro.skip_frames = s.skip_frames;
+  ro.amc_rate = s.amc_rate;
+  return ro;
+}
+
 ClipPaths clipPaths(const std::string& dir, const std::string& name) {
   const fs::path b = fs::path(dir) / name;
   return {b.string() + ".h5", b.string() + ".report.json", b.string() + ".html", b.string() + ".robot.csv",

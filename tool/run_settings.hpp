@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "mrac/formats/clip_reader.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/robot.hpp"
 
@@ -38,6 +39,8 @@ void applyParamsFile(CLI::App* sub, RunSettings& s);
 std::string settingsJson(const RunSettings& s);
 
 PipelineOptions pipelineOptions(const RunSettings& s);
+/// How to read clips with these settings.
+formats::ClipReadOptions clipReadOptions(const RunSettings& s);
 
 struct ClipPaths {
   std::string h5, report, html, csv, json;
