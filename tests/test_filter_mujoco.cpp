@@ -62,3 +62,51 @@ TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
   EXPECT_LT(worst, 1e-6) << "and inside the support shrunk by the safety margin";
   EXPECT_LT(max_diff, 1e-9) << "MuJoCo and mrac agree on the output ZMP";
 }
+
+#include "mrac/formats/clip_reader.hpp"
+#include "mrac/pipeline/process.hpp"
+
+// The same check on a real clip through the whole pipeline, played 1.5x faster so that the filter
+// has to modify the motion.
+TEST(FilterMujoco, RealClipOutputZmpFromMujocoIsInsideTheSupport) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const std::string dir = MRAC_MODELS_DIR "/asimo";
+  const Robot r = formats::loadRobot(dir);
+  const formats::RobotFiles files = formats::readRobotFiles(dir, "");
+  test::MjModelPtr mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
+  test::MjDataPtr md(mj_makeData(mm.get()));
+  const test::MjMap map = test::mapModels(r.model, mm.get());
+  PipelineOptions o;
+  o.speed = 1.5;
+  const ClipOutput out =
+      processMotion(r, formats::readClip(corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh"), o);
+  ASSERT_FALSE(out.report.lost);
+  const ClipResult& res = out.result;
+  std::vector<mjtNum> rne(mm->nv);
+  double worst = -INFINITY;
+  int modified = 0;
+  for (int i = 0; i < res.steps(); ++i) {
+    VecX q(r.model.nq), v(r.model.nv), a(r.model.nv);
+    for (int c = 0; c < r.model.nq; ++c) q(c) = res.q(i, c);
+    for (int c = 0; c < r.model.nv; ++c) v(c) = res.v(i, c), a(c) = res.a(i, c);
+    modified += res.mode(i, 0) == static_cast<double>(FilterMode::Modifying);
+    test::setMujocoState(r.model, map, mm.get(), md.get(), q, v, a);
+    mj_kinematics(mm.get(), md.get());
+    mj_comPos(mm.get(), md.get());
+    mj_comVel(mm.get(), md.get());
+    mj_rne(mm.get(), md.get(), 1, rne.data());
+    const VecX tau = test::forceFromMujoco(r.model, map, q, rne.data());
+    const Pose X = basePose(q);
+    const Vec3 force = X.R * tau.segment<3>(3);
+    Vec6 f_net;
+    f_net << X.R * tau.head<3>() + X.p.cross(force), force;
+    const ZmpResult z = zmpOfWrench(f_net);
+    ASSERT_TRUE(z.supported);
+    Vec2 pts[kMaxSupportVertices];
+    const int n = static_cast<int>(res.support_shrunk_count(i, 0));
+    for (int k = 0; k < n; ++k) pts[k] = Vec2(res.support_shrunk(i, 2 * k), res.support_shrunk(i, 2 * k + 1));
+    worst = std::max(worst, ConvexPolygon::hull(pts, n).signedDistance(z.p.head<2>()));
+  }
+  EXPECT_GT(modified, 0);
+  EXPECT_LT(worst, 1e-6) << "MuJoCo's ZMP of the output leaves the shrunk support";
+}
