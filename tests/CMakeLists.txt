@@ -52,3 +52,10 @@ mrac_add_test(test_retarget SOURCES test_retarget.cpp)
 mrac_add_test(test_ik_parts SOURCES test_ik_parts.cpp)
 mrac_add_test(test_ik SOURCES test_ik.cpp)
 mrac_add_test(test_ik_no_alloc SOURCES test_ik_no_alloc.cpp)
+
+# The HDF5 output read by h5py (docs/formats.md), skipped when python3-h5py is absent.
+add_test(NAME h5py_reads_the_output_run
+  COMMAND $<TARGET_FILE:mrac> run ${PROJECT_SOURCE_DIR}/data/demo_reach_wave.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
+add_test(NAME h5py_reads_the_output
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_h5py.py ${CMAKE_CURRENT_BINARY_DIR}/h5py_check/demo_reach_wave.h5)
+set_tests_properties(h5py_reads_the_output PROPERTIES DEPENDS h5py_reads_the_output_run SKIP_RETURN_CODE 77)
