@@ -46,6 +46,7 @@ void TorsoReference::updateFeetFrame() {
   dy = std::atan2(std::sin(dy), std::cos(dy));
   X_WF_.R = Eigen::AngleAxisd(yaw_a + 0.5 * dy, Vec3::UnitZ()).toRotationMatrix();
   X_WF_.p = 0.5 * (a.p + b.p);
+  yaw_prev_ = 0;
 }
 
 Pose TorsoReference::poseAt(const Mat3& R, double dx, double dy, double z) const {
@@ -144,7 +145,10 @@ TorsoClampResult TorsoReference::clamp(const Pose& X_target, Eigen::Ref<VecX> q)
   TorsoClampResult res;
   const TorsoLimits& L = limits_;
   // Orientation.
-  const Vec3 ypr = zyxAngles(X_WF_.R.transpose() * X_target.R);
+  Vec3 ypr = zyxAngles(X_WF_.R.transpose() * X_target.R);
+  const double dyaw = ypr(0) - yaw_prev_;
+  ypr(0) = yaw_prev_ + std::atan2(std::sin(dyaw), std::cos(dyaw));
+  yaw_prev_ = ypr(0);
   const Vec3 ypr_c(softClamp(ypr(0), -L.max_yaw, L.max_yaw, L.angle_softness),
                    softClamp(ypr(1), -L.max_tilt, L.max_tilt, L.angle_softness),
                    softClamp(ypr(2), -L.max_tilt, L.max_tilt, L.angle_softness));

@@ -3,7 +3,10 @@
 // Feet frame F: origin midway between the two fixed soles, z up, x along the soles' mean heading.
 // Target X_T → clamped X_C, each limit soft (C∞, never beyond the limit, within 1e-4·w of the input
 // well inside it):
-//   orientation  R_Fᵀ R_T = Rz(ψ) Ry(θ) Rx(φ):  ψ ∈ ±max_yaw, θ, φ ∈ ±max_tilt   (softness w_ang)
+//   orientation  R_Fᵀ R_T = Rz(ψ) Ry(θ) Rx(φ):  ψ ∈ ±max_yaw, θ, φ ∈ ±max_tilt   (softness w_ang);
+//                ψ is unwrapped from call to call (the branch nearest the previous target's), so a
+//                subject turning through ±π keeps the base at the same yaw limit instead of flipping
+//                it to the other one
 //   position     d = R_Fᵀ (p_T − p_F):           d_x ∈ ±max_forward, d_y ∈ ±max_lateral (softness w)
 //   height       d_z ∈ [z_lo, z_hi]                                                (softness w_z)
 // The height bounds are where the legs stop being feasible at the clamped (ψ, θ, φ, d_x, d_y):
@@ -53,7 +56,8 @@ class TorsoReference {
  public:
   TorsoReference(DoubleSupport& legs, const TorsoLimits& limits);
 
-  /// Recomputes the feet frame from the DoubleSupport's soles (after DoubleSupport::setFeet).
+  /// Recomputes the feet frame from the DoubleSupport's soles (after DoubleSupport::setFeet); forgets
+  /// the target's yaw history.
   void updateFeetFrame();
   const Pose& feetFrame() const { return X_WF_; }
   const TorsoLimits& limits() const { return limits_; }
@@ -81,6 +85,7 @@ class TorsoReference {
   DoubleSupport& legs_;
   TorsoLimits limits_;
   Pose X_WF_;
+  double yaw_prev_ = 0;  // the last target yaw, unwrapped (a subject turning past ±π stays at the same limit)
   VecX q_at_, q_work_, v_eval_;  // scratch configurations and rates (sized once)
 };
 

@@ -91,6 +91,50 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
   return tables;
 }
 
+int detectClipStart(const SkeletonMotion& m, const std::array<int, kLandmarkCount>& joint) {
+  const int n = m.num_frames;
+  if (n <= 1 || !(m.rate > 0)) return 0;
+  const int horizon = std::min(n - 1, static_cast<int>(std::lround(m.rate)));  // search the first second
+  const int K = std::max(3, static_cast<int>(std::lround(0.05 * m.rate)));
+  const int last = std::min(n - 1, horizon + K + 1);
+  std::vector<std::array<Vec3, kLandmarkCount>> x(static_cast<size_t>(last + 1));
+  std::vector<Pose> X;
+  for (int f = 0; f <= last; ++f) {
+    skeletonForwardKinematics(m, f, X);
+    for (int l = 0; l < kLandmarkCount; ++l)
+      x[static_cast<size_t>(f)][static_cast<size_t>(l)] = joint[static_cast<size_t>(l)] >= 0 ? X[static_cast<size_t>(joint[static_cast<size_t>(l)])].p : Vec3::Zero();
+  }
+  auto at = [&](int f, Landmark l) -> const Vec3& { return x[static_cast<size_t>(f)][static_cast<size_t>(idx(l))]; };
+  auto tpose = [&](int f) {  // both arms straight, out to the side, horizontal
+    const Vec3 down = unitOr(at(f, Landmark::Pelvis) - at(f, Landmark::Chest), Vec3::Zero());
+    for (int s = 0; s < 2; ++s) {
+      const Vec3 d = at(f, kHand[s]) - at(f, kShoulder[s]);
+      const double length = (at(f, kElbow[s]) - at(f, kShoulder[s])).norm() + (at(f, kHand[s]) - at(f, kElbow[s])).norm();
+      const Vec3 arm = unitOr(d, down), out = unitOr(at(f, kShoulder[s]) - at(f, kShoulder[1 - s]), down);
+      if (!(d.norm() > 0.9 * length && std::abs(arm.dot(down)) < 0.35 && arm.dot(out) > 0.7)) return false;
+    }
+    return true;
+  };
+  int start = 0;
+  while (start < horizon && tpose(start)) ++start;
+  if (start == 0) return 0;  // no T-pose: the clip starts as it is (artefacts follow converted T-poses)
+  const double a_max = 150.0;  // m/s²: the DAZ arm swing and jitter are 150-3000
+  auto accel = [&](int f) {  // largest landmark second difference at f (needs f - 1 >= 0, f + 1 <= last)
+    double a = 0;
+    for (int l = 0; l < kLandmarkCount; ++l)
+      if (joint[static_cast<size_t>(l)] >= 0)
+        a = std::max(a, (x[static_cast<size_t>(f + 1)][static_cast<size_t>(l)] - 2 * x[static_cast<size_t>(f)][static_cast<size_t>(l)] +
+                         x[static_cast<size_t>(f - 1)][static_cast<size_t>(l)]).norm() * m.rate * m.rate);
+    return a;
+  };
+  for (int f = start; f <= horizon; ++f) {
+    bool calm = f + K + 1 <= last;
+    for (int g = f + 1; calm && g <= f + K; ++g) calm = accel(g) < a_max;
+    if (calm) return f;
+  }
+  return std::min(start, n - 1);
+}
+
 RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, const RetargetOptions& opt) {
   auto fail = [&](const std::string& what) { throw MocapError(m.source, 0, "retargeting: " + what); };
   if (m.joints.empty() || m.num_frames <= 0) fail("the clip has no frames");
@@ -104,7 +148,6 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
     fail("reference frame " + std::to_string(opt.reference_frame) + " is outside the clip's " +
          std::to_string(m.num_frames) + " frames");
   RetargetModel M;
-  M.reference_frame = opt.reference_frame;
 
   // 1. Names.
   int best = -1, best_count = -1;
@@ -143,6 +186,11 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   if (!missing.empty())
     fail("no skeleton joint for " + missing + " (best naming table: " + M.naming +
          "; give them in the robot config's landmark_map or RetargetOptions::landmark_map)");
+
+  // Leading T-pose and artefact frames; the reference counts from the first frame kept.
+  M.first_frame = opt.trim_start ? detectClipStart(m, M.joint) : 0;
+  if (M.first_frame + opt.reference_frame >= m.num_frames) M.first_frame = 0;
+  M.reference_frame = M.first_frame + opt.reference_frame;
 
   // 2. The robot's standing landmark placements.
   const Model& rm = robot.model;
@@ -315,8 +363,9 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   LandmarkMotion out;
   out.rate = motion.rate;
   out.source = motion.source;
-  out.frames.resize(static_cast<size_t>(motion.num_frames));
-  for (int f = 0; f < motion.num_frames; ++f) retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f)]);
+  out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
+  for (int f = model.first_frame; f < motion.num_frames; ++f)
+    retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);
   return out;
 }
 

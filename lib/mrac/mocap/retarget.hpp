@@ -49,7 +49,9 @@ const std::vector<SkeletonNaming>& skeletonNamings();
 
 struct RetargetOptions {
   std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → joint, over everything else
-  int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors)
+  int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors), counted from the
+                               // first frame kept (after the frames trim_start drops)
+  bool trim_start = true;      // drop a leading T-pose and conversion artefacts (detectClipStart)
   std::optional<UpAxis> up;    // the source's up axis; unset: motion.units.up, or the other axis when
                                // only that one leaves the skeleton upright at the reference frame
 };
@@ -58,7 +60,8 @@ struct RetargetOptions {
 struct RetargetModel {
   std::string naming;                      // the table used, "+overrides" when some were overridden
   std::array<int, kLandmarkCount> joint;   // skeleton joint of each landmark, -1: none (head only)
-  int reference_frame = 0;
+  int first_frame = 0;                     // leading frames dropped (T-pose, artefacts); retarget() starts here
+  int reference_frame = 0;                 // absolute frame index of the reference pose
   UpAxis up = UpAxis::Y;                   // the source's up axis used
   std::string up_origin;                   // "option", "recorded" (motion.units.up) or "detected"
   Pose N;                                  // source coordinates → normalised human world
@@ -79,6 +82,15 @@ struct RetargetData {
   std::vector<Pose> X;  // skeleton FK
   std::array<Pose, kLandmarkCount> H;  // normalised human landmark placements
 };
+
+/// The first frame of a clip's real motion, given the landmark joints (RetargetModel::joint): leading
+/// frames are dropped while they are a T-pose (both arms straight, within 20° of horizontal against the
+/// chest–pelvis line, and pointing out along the shoulder line), and after a T-pose while a
+/// conversion artefact follows: a frame starts the motion when the largest landmark acceleration
+/// (second difference) over the next max(3, 0.05 s) frames stays below 150 m/s² (human scale). At most
+/// the first second is searched; without a calm window only the T-pose frames are dropped. A clip that
+/// does not start with a T-pose is kept whole. Never drops every frame.
+int detectClipStart(const SkeletonMotion& motion, const std::array<int, kLandmarkCount>& joint);
 
 /// Throws MocapError (no joint for a landmark, a bad override, a reference frame out of range, a
 /// skeleton that is not upright at the reference frame) or ConfigError (a robot without the task
