@@ -52,6 +52,7 @@ void IkOptions::validate() const {
     bad("torso.*_softness", "must be positive");
   if (!(lead_in >= 0)) bad("lead_in", "must be non-negative");
   if (!(lead_out >= 0)) bad("lead_out", "must be non-negative");
+  if (!(landmark_smoothing >= 0)) bad("landmark_smoothing", "must be non-negative");
   if (!(smoothing_width >= 0)) bad("smoothing_width", "must be non-negative");
   if (smoothing_degree < 3 || smoothing_degree > 7) bad("smoothing_degree", "must be in [3, 7]");
   if (!(converged_tolerance > 0)) bad("converged_tolerance", "must be positive");

@@ -94,12 +94,13 @@ struct IkOptions {
   // Torso and legs (knee margin, tilt, reach).
   TorsoLimits torso;
   double torso_gain = 20;                  // K_t (1/s): the base's pursuit of its clamped target
-  double torso_max_acceleration = 8;       // A (m/s²)
-  double torso_max_angular_acceleration = 30;  // A_ω (rad/s²)
+  double torso_max_acceleration = 3;       // A (m/s²): 3 m/s² moves the ZMP by ≈ 20 cm
+  double torso_max_angular_acceleration = 10;  // A_ω (rad/s²)
 
   // Batch solveIk only: resampling and smoothing.
   double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture to frame 0
   double lead_out = 0.3;            // s: after the last frame the motion decays to rest
+  double landmark_smoothing = 0.04;  // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none)
   double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
   int smoothing_degree = 3;
 

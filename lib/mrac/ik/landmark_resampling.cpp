@@ -87,6 +87,36 @@ void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
   }
 }
 
+LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma) {
+  LandmarkMotion out = motion;
+  const int n = static_cast<int>(motion.frames.size());
+  const double sf = sigma * motion.rate;  // σ in frames
+  if (!(sf > 0.1) || n < 2) return out;
+  const int half = static_cast<int>(std::ceil(3 * sf));
+  std::vector<double> w(static_cast<size_t>(2 * half + 1));
+  for (int d = -half; d <= half; ++d) w[static_cast<size_t>(d + half)] = std::exp(-0.5 * d * d / (sf * sf));
+  for (int i = 0; i < n; ++i) {
+    const LandmarkFrame& a = motion.frames[static_cast<size_t>(i)];
+    LandmarkFrame& o = out.frames[static_cast<size_t>(i)];
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      if (!a.valid[l]) continue;
+      Vec3 p = Vec3::Zero(), r = Vec3::Zero();
+      double W = 0;
+      for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j) {
+        const LandmarkFrame& b = motion.frames[static_cast<size_t>(j)];
+        if (!b.valid[l]) continue;
+        const double wj = w[static_cast<size_t>(j - i + half)];
+        p += wj * b.p[l];
+        r += wj * log3(a.R[l].transpose() * b.R[l]);
+        W += wj;
+      }
+      o.p[l] = p / W;
+      o.R[l] = a.R[l] * exp3(r / W);
+    }
+  }
+  return out;
+}
+
 LandmarkFrame robotLandmarks(const Robot& robot, const Eigen::Ref<const VecX>& q) {
   const Model& m = robot.model;
   Data d(m);

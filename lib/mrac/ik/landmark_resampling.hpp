@@ -14,6 +14,14 @@
 //   v_N = (P_N − P_{N−1})·rate, ω_N = log₃(R_N R_{N−1}ᵀ)·rate decay to rest,
 //   p = P_N + v_N T_out φ(u), R = exp₃(ω_N T_out φ(u)) R_N, φ(u) = u − u³ + u⁴/2
 //   (φ'(0) = 1, φ''(0) = 0, φ'(1) = φ''(1) = 0): the motion stops smoothly instead of abruptly.
+//
+//   Pre-filter (smoothLandmarks, batch): mocap noise differentiated twice at 120 Hz gives landmark
+//   accelerations of tens of m/s² and rad/s² (0.2° of jitter per frame is 50 rad/s²), which the IK
+//   would follow up to its acceleration bounds, and which put the reference ZMP metres out. Each
+//   landmark is smoothed by a zero-phase Gaussian of σ seconds (truncated at ±3σ, weights renormalised
+//   over the valid frames present: a convex combination, so the ends are not pulled):
+//     p'_i = Σ_j w_ij p_j,   R'_i = R_i exp₃(Σ_j w_ij log₃(R_iᵀ R_j))   (one step of the Karcher mean)
+//   (−3 dB at 0.13/σ: 4.4 Hz for σ = 0.03 s; standing human motion lies below ~3 Hz).
 #pragma once
 
 #include "mrac/mocap/landmarks.hpp"
@@ -39,6 +47,9 @@ class LandmarkInterpolator {
   LandmarkFrame start_;
   double lead_in_, lead_out_, clip_, duration_;
 };
+
+/// The landmark motion low-passed by a Gaussian of `sigma` seconds (above). sigma ≤ 0 copies.
+LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma);
 
 /// The landmarks the robot's task frames show at configuration q (positions and orientations of
 /// each landmark that has a task frame; the others invalid).

@@ -27,12 +27,13 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
-  const LandmarkInterpolator interp(motion, robotLandmarks(robot, robot.standing_q), options.lead_in, options.lead_out);
+  const LandmarkMotion filtered = smoothLandmarks(motion, options.landmark_smoothing);
+  const LandmarkInterpolator interp(filtered, robotLandmarks(robot, robot.standing_q), options.lead_in, options.lead_out);
   const int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
 
   JointTrajectory out;
   out.robot = robot.config.name;
-  out.source = motion.source;
+  out.source = motion.source;  // hand errors below are against the filtered landmarks
   out.rate = options.rate;
   out.lead_in = interp.leadIn();
 
