@@ -191,6 +191,7 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   M.first_frame = opt.trim_start ? detectClipStart(m, M.joint) : 0;
   if (M.first_frame + opt.reference_frame >= m.num_frames) M.first_frame = 0;
   M.reference_frame = M.first_frame + opt.reference_frame;
+  M.pelvis_over_feet = opt.pelvis_over_feet;
 
   // 2. The robot's standing landmark placements.
   const Model& rm = robot.model;
@@ -335,6 +336,10 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
   for (int l = 0; l < kLandmarkCount; ++l) out.R[static_cast<size_t>(l)] = D.H[static_cast<size_t>(l)].R * M.C[static_cast<size_t>(l)];
 
   p(Landmark::Pelvis) = P(Landmark::Pelvis) + M.leg_scale * (Hp(Landmark::Pelvis) - M.human_pelvis_ref);
+  if (M.pelvis_over_feet) {  // minus the horizontal motion of the ankle midpoint since the reference
+    const Vec3 feet = 0.5 * (Hp(Landmark::RAnkle) + Hp(Landmark::LAnkle) - M.human_ankle_ref[0] - M.human_ankle_ref[1]);
+    p(Landmark::Pelvis) -= M.leg_scale * horizontal(feet);
+  }
   p(Landmark::Chest) = p(Landmark::Pelvis) + R(Landmark::Chest) * rigid(Landmark::Chest);
   p(Landmark::Head) = p(Landmark::Chest) + R(Landmark::Head) * rigid(Landmark::Head);
   const Vec3 forward = R(Landmark::Pelvis).col(0);

@@ -52,6 +52,9 @@ struct RetargetOptions {
   int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors), counted from the
                                // first frame kept (after the frames trim_start drops)
   bool trim_start = true;      // drop a leading T-pose and conversion artefacts (detectClipStart)
+  bool pelvis_over_feet = false;  // pelvis sway measured from the human's current ankle midpoint
+                                  // (horizontally) instead of the world: steps and walks become
+                                  // upper-body motion over fixed feet
   std::optional<UpAxis> up;    // the source's up axis; unset: motion.units.up, or the other axis when
                                // only that one leaves the skeleton upright at the reference frame
 };
@@ -74,6 +77,7 @@ struct RetargetModel {
   std::array<double, 2> human_upper_arm{}, human_forearm{}, human_thigh{}, human_shank{};
   std::array<double, 2> robot_upper_arm{}, robot_forearm{}, robot_thigh{}, robot_shank{};
   double leg_scale = 1.0;  // s
+  bool pelvis_over_feet = false;
 };
 
 /// Per-thread workspace of retargetFrame.
