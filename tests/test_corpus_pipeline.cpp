@@ -37,6 +37,7 @@ namespace mrac {
 namespace {
 
 constexpr double kMaxSeconds = 12.0;        // mocap seconds per clip
+constexpr double kLandmarkSmoothing = 0.04; // s: the recommended landmark pre-filter (default off: docs/ik.md)
 constexpr double kFootPosition = 1e-3;      // m
 constexpr double kFootRotation = 0.1 * M_PI / 180.0;  // rad
 constexpr double kHandMedian = 0.03;        // m, reachable samples
@@ -100,6 +101,7 @@ struct Measured {
 Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string& name) {
   const LandmarkMotion lm = retarget(motion, robot);
   ik::IkOptions opt;
+  opt.landmark_smoothing = kLandmarkSmoothing;
   const ik::JointTrajectory tr = ik::solveIk(robot, lm, opt);
   Measured M;
   M.summary = ik::summarize(robot, tr);
@@ -174,7 +176,8 @@ Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string
 }
 
 void checkRobot(const Robot& robot, const std::string& corpus) {
-  const ik::IkOptions opt;
+  ik::IkOptions opt;
+  opt.landmark_smoothing = kLandmarkSmoothing;
   std::printf("%-8s %-7s %6s %7s | %-11s %-11s | %-11s %-11s %-9s | %6s %6s | %6s %8s %8s %6s\n", "robot", "clip",
               "zmp_s", "zmp_cm", "hand med", "hand p95", "reach med", "reach p95", "reach %", "torso", "legs", "v/vmax",
               "foot_mm", "foot_deg", "clr_cm");
