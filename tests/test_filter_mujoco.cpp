@@ -10,13 +10,44 @@
 
 using namespace mrac;
 
+namespace {
+// The bundled robot in MuJoCo (MJCF written from its URDF description) and the ZMP of a motion
+// computed from MuJoCo's inverse dynamics (mj_rne), not from our RNEA.
+struct MujocoZmp {
+  Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  test::MjModelPtr mm;
+  test::MjDataPtr md;
+  test::MjMap map;
+  std::vector<mjtNum> rne;
+  MujocoZmp() {
+    const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo", "");
+    mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
+    md.reset(mj_makeData(mm.get()));
+    map = test::mapModels(r.model, mm.get());
+    rne.resize(mm->nv);
+  }
+  ZmpResult at(const VecX& q, const VecX& v, const VecX& a) {
+    test::setMujocoState(r.model, map, mm.get(), md.get(), q, v, a);
+    mj_kinematics(mm.get(), md.get());
+    mj_comPos(mm.get(), md.get());
+    mj_comVel(mm.get(), md.get());
+    mj_rne(mm.get(), md.get(), 1, rne.data());
+    // MuJoCo's free-joint generalised force: linear part in world coordinates at the base origin,
+    // angular part in base coordinates. The net ground wrench about the world origin:
+    const VecX tau = test::forceFromMujoco(r.model, map, q, rne.data());
+    const Pose X = basePose(q);
+    const Vec3 force = X.R * tau.segment<3>(3);
+    Vec6 f_net;
+    f_net << X.R * tau.head<3>() + X.p.cross(force), force;
+    return zmpOfWrench(f_net);
+  }
+};
+}  // namespace
+
+
 TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
-  const std::string dir = MRAC_MODELS_DIR "/asimo";
-  const Robot r = formats::loadRobot(dir);
-  const formats::RobotFiles files = formats::readRobotFiles(dir, "");
-  test::MjModelPtr mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
-  test::MjDataPtr md(mj_makeData(mm.get()));
-  const test::MjMap map = test::mapModels(r.model, mm.get());
+  MujocoZmp mj;
+  const Robot& r = mj.r;
 
   Data d(r.model);
   const double speed = 1.0;
@@ -28,7 +59,6 @@ TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
   MracFilter f(r, o);
   const auto s0 = test::referenceAt(r, d, waves, amp, 2 * M_PI * 0.7 * speed, 0.0);
   f.reset(s0.q, s0.v);
-  std::vector<mjtNum> rne(mm->nv);
   int modified = 0, reference_outside = 0;
   double worst = -INFINITY, worst_true_support = -INFINITY, max_diff = 0;
   for (double t = 0; t < 4.0; t += o.dt) {
@@ -36,21 +66,7 @@ TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
     const FilterStep& st = f.step(s.q, s.v, s.a);
     modified += st.mode == FilterMode::Modifying;
     reference_outside += st.reference_distance > 0;
-    test::setMujocoState(r.model, map, mm.get(), md.get(), st.q, st.v, st.a);
-    mj_kinematics(mm.get(), md.get());
-    mj_comPos(mm.get(), md.get());
-    mj_comVel(mm.get(), md.get());
-    mj_rne(mm.get(), md.get(), 1, rne.data());
-    // MuJoCo's free-joint generalised force: linear part in world coordinates at the base origin,
-    // angular part in base coordinates. The net ground wrench about the world origin:
-    const VecX tau = test::forceFromMujoco(r.model, map, st.q, rne.data());
-    Vec6 f_t = tau.head<6>();
-    const Pose X = basePose(st.q);
-    const Vec3 force = X.R * f_t.tail<3>();
-    const Vec3 moment = X.R * f_t.head<3>() + X.p.cross(force);
-    Vec6 f_net;
-    f_net << moment, force;
-    const ZmpResult z = zmpOfWrench(f_net);
+    const ZmpResult z = mj.at(st.q, st.v, st.a);
     ASSERT_TRUE(z.supported);
     max_diff = std::max(max_diff, (z.p - st.zmp_output.p).norm());
     worst = std::max(worst, st.support_shrunk.signedDistance(z.p.head<2>()));
@@ -70,19 +86,14 @@ TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
 // has to modify the motion.
 TEST(FilterMujoco, RealClipOutputZmpFromMujocoIsInsideTheSupport) {
   MRAC_REQUIRE_CORPUS(corpus);
-  const std::string dir = MRAC_MODELS_DIR "/asimo";
-  const Robot r = formats::loadRobot(dir);
-  const formats::RobotFiles files = formats::readRobotFiles(dir, "");
-  test::MjModelPtr mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
-  test::MjDataPtr md(mj_makeData(mm.get()));
-  const test::MjMap map = test::mapModels(r.model, mm.get());
+  MujocoZmp mj;
+  const Robot& r = mj.r;
   PipelineOptions o;
   o.speed = 1.5;
   const ClipOutput out =
       processMotion(r, formats::readClip(corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh"), o);
   ASSERT_FALSE(out.report.lost);
   const ClipResult& res = out.result;
-  std::vector<mjtNum> rne(mm->nv);
   double worst = -INFINITY;
   int modified = 0;
   for (int i = 0; i < res.steps(); ++i) {
@@ -90,17 +101,7 @@ TEST(FilterMujoco, RealClipOutputZmpFromMujocoIsInsideTheSupport) {
     for (int c = 0; c < r.model.nq; ++c) q(c) = res.q(i, c);
     for (int c = 0; c < r.model.nv; ++c) v(c) = res.v(i, c), a(c) = res.a(i, c);
     modified += res.mode(i, 0) == static_cast<double>(FilterMode::Modifying);
-    test::setMujocoState(r.model, map, mm.get(), md.get(), q, v, a);
-    mj_kinematics(mm.get(), md.get());
-    mj_comPos(mm.get(), md.get());
-    mj_comVel(mm.get(), md.get());
-    mj_rne(mm.get(), md.get(), 1, rne.data());
-    const VecX tau = test::forceFromMujoco(r.model, map, q, rne.data());
-    const Pose X = basePose(q);
-    const Vec3 force = X.R * tau.segment<3>(3);
-    Vec6 f_net;
-    f_net << X.R * tau.head<3>() + X.p.cross(force), force;
-    const ZmpResult z = zmpOfWrench(f_net);
+    const ZmpResult z = mj.at(q, v, a);
     ASSERT_TRUE(z.supported);
     Vec2 pts[kMaxSupportVertices];
     const int n = static_cast<int>(res.support_shrunk_count(i, 0));
