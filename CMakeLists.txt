@@ -8,7 +8,7 @@ endif()
 
 option(MRAC_BUILD_TESTS "Build the mrac test suite" ON)
 option(MRAC_BUILD_BENCH "Build the mrac benchmarks (Google Benchmark)" ON)
-option(MRAC_WITH_MUJOCO "Use MuJoCo (tests and benchmarks only) as the independent oracle" ON)
+option(MRAC_WITH_MUJOCO "Use MuJoCo: `mrac verify` (simulated replay) and the independent oracle of the tests" ON)
 option(MRAC_NATIVE "Optimise for the build machine (-march=native)" OFF)
 set(MRAC_CORPUS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/corpus" CACHE PATH
     "Third-party test corpus (mocap clips, robot URDFs); tests that need it skip when absent")
@@ -32,8 +32,9 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-# MuJoCo: the independent oracle and the benchmark peer, linked into tests and benchmarks only.
-if(MRAC_WITH_MUJOCO AND (MRAC_BUILD_TESTS OR MRAC_BUILD_BENCH))
+# MuJoCo: `mrac verify` (behind lib/mrac/verify/mujoco_replay.cpp), the tests' independent oracle and
+# the benchmark peer.
+if(MRAC_WITH_MUJOCO)
   find_package(mujoco QUIET)
   if(NOT mujoco_FOUND)
     message(FATAL_ERROR "MuJoCo not found (Debian: libmujoco-dev); configure with -DMRAC_WITH_MUJOCO=OFF to build without it")
@@ -48,7 +49,7 @@ if(MRAC_WITH_MUJOCO AND (MRAC_BUILD_TESTS OR MRAC_BUILD_BENCH))
     endif()
   endforeach()
   set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mrac_mj_inc_ok}")
-  message(STATUS "mrac: MuJoCo ${mujoco_VERSION} (tests and benchmarks)")
+  message(STATUS "mrac: MuJoCo ${mujoco_VERSION} (verify, tests, benchmarks)")
 endif()
 
 add_subdirectory(lib)

@@ -22,6 +22,7 @@ add_library(mrac_core
   mrac/pipeline/clip_result.cpp
   mrac/pipeline/feasibility.cpp
   mrac/pipeline/process.cpp
+  mrac/verify/replay_result.cpp
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
   mrac/mocap/retarget.cpp
@@ -44,3 +45,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 target_link_libraries(mrac_core PRIVATE PkgConfig::IPOPT)
 target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")
+
+# mrac_verify: replay in MuJoCo (lib/mrac/verify/replay.hpp shows no MuJoCo type).
+if(MRAC_WITH_MUJOCO)
+  add_library(mrac_verify mrac/verify/mujoco_replay.cpp)
+  add_library(mrac::verify ALIAS mrac_verify)
+  target_link_libraries(mrac_verify PUBLIC mrac::core PRIVATE mujoco::mujoco mrac::warnings mrac::optimise)
+  target_compile_definitions(mrac_verify PUBLIC MRAC_HAVE_VERIFY=1)
+endif()

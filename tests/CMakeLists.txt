@@ -31,6 +31,7 @@ target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
+  mrac_add_test(test_verify SOURCES test_verify.cpp LIBS mrac::verify)
 endif()
 
 # The built binary end to end.

@@ -15,6 +15,7 @@
 #include "mrac/jacobian.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/rnea.hpp"
+#include "mrac/verify/replay.hpp"
 #include "mujoco_util.hpp"
 #include "test_util.hpp"
 
@@ -295,14 +296,21 @@ TEST(MjcfWriter, SimulationModelHasTheSameMassProperties) {
       EXPECT_LT(relErr(centerOfMass(model, data, q), Vec3(d->subtree_com + 3 * P.map.root_body)), kOracleRel);
       EXPECT_LT(relErr(crba(model, data, q), test::massMatrixFromMujoco(model, P.map, q, m, d)), kOracleRel);
     }
-    // Standing posture: the sole boxes' top faces lie in the sole plane z = 0.
+    // Standing posture: each sole corner sphere touches the sole plane z = 0 at its polygon vertex.
     test::setMujocoState(model, P.map, m, d, P.standing_q, VecX::Zero(model.nv), VecX::Zero(model.nv));
     mj_kinematics(m, d);
+    forwardKinematics(model, data, P.standing_q);
     for (const auto& foot : P.config.feet) {
-      const int g = mj_name2id(m, mjOBJ_GEOM, (foot.sole_frame + "_box").c_str());
-      ASSERT_GE(g, 0) << foot.sole_frame;
-      const double top = d->geom_xpos[3 * g + 2] + m->geom_size[3 * g + 2] * d->geom_xmat[9 * g + 8];
-      EXPECT_NEAR(top, 0.0, 1e-9) << P.name << " " << foot.sole_frame;
+      const Pose X_WS = framePlacement(model, data, model.frameId(foot.sole_frame));
+      EXPECT_NEAR(X_WS.p.z(), 0.0, 1e-9) << P.name << " " << foot.sole_frame;
+      for (size_t k = 0; k < foot.sole_polygon.size(); ++k) {
+        const int g = mj_name2id(m, mjOBJ_GEOM, verify::soleCornerGeom(foot.sole_frame, static_cast<int>(k)).c_str());
+        ASSERT_GE(g, 0) << foot.sole_frame << " corner " << k;
+        ASSERT_EQ(m->geom_type[g], mjGEOM_SPHERE);
+        const Vec3 lowest = Vec3(d->geom_xpos + 3 * g) - Vec3(0, 0, m->geom_size[3 * g]);
+        const Vec3 vertex = X_WS.act(Vec3(foot.sole_polygon[k].x(), foot.sole_polygon[k].y(), 0.0));
+        EXPECT_LT((lowest - vertex).norm(), 1e-9) << P.name << " " << foot.sole_frame << " corner " << k;
+      }
     }
   }
 }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -43,6 +44,7 @@ struct ClipRecord {
   std::string status;  // done | skipped | failed
   Verdict verdict = Verdict::FeasibleAsIs;
   std::string summary;
+  std::string sim;  // MuJoCo verdict of the filtered output (--verify), else empty
   int frames = 0;
   double seconds = 0, reference_time_outside = 0, max_torso_shift = 0, peak_torque = 0;
 };
@@ -150,11 +152,17 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           const std::string v = j.value("verdict", "");
           rec.verdict = v == "infeasible" ? Verdict::Infeasible : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering : Verdict::FeasibleAsIs;
           rec.summary = "up to date";
+          if (j.contains("verify")) rec.sim = j["verify"]["filtered"].value("verdict", "");
           ++skipped;
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
           const ClipOutput out = processMotion(robot, motion, popt);
-          writeClipOutputs(paths, robot, out, in, s);
+          std::optional<verify::Verification> v;
+          if (s.verify) {
+            v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
+            rec.sim = verify::replayVerdictName(v->filtered.verdict);
+          }
+          writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
           rec.status = "done";
           rec.verdict = out.report.verdict;
           rec.summary = out.report.reasons.empty() ? "" : out.report.reasons.front();
@@ -207,16 +215,16 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   // Summary table (CSV and JSON) and index page.
   json summary = json::array();
   std::ostringstream csv;
-  csv << "name,clip,status,verdict,frames,seconds,reference_time_outside_s,max_torso_shift_m,peak_torque_use,summary\n";
+  csv << "name,clip,status,verdict,sim_verdict,frames,seconds,reference_time_outside_s,max_torso_shift_m,peak_torque_use,summary\n";
   std::vector<formats::IndexEntry> index;
   for (const auto& r : records) {
     const std::string verdict = r.status == "failed" ? "" : verdictName(r.verdict);
     std::string text = r.summary;
     std::replace(text.begin(), text.end(), '"', '\'');
     std::replace(text.begin(), text.end(), '\n', ' ');
-    csv << r.name << ",\"" << r.path << "\"," << r.status << "," << verdict << "," << r.frames << "," << r.seconds << ","
+    csv << r.name << ",\"" << r.path << "\"," << r.status << "," << verdict << "," << r.sim << "," << r.frames << "," << r.seconds << ","
         << r.reference_time_outside << "," << r.max_torso_shift << "," << r.peak_torque << ",\"" << text << "\"\n";
-    summary.push_back({{"name", r.name}, {"clip", r.path}, {"status", r.status}, {"verdict", verdict}, {"frames", r.frames},
+    summary.push_back({{"name", r.name}, {"clip", r.path}, {"status", r.status}, {"verdict", verdict}, {"sim_verdict", r.sim}, {"frames", r.frames},
                        {"seconds", r.seconds}, {"summary", r.summary}});
     index.push_back({r.name, r.status == "failed" ? "" : r.name + ".html", r.verdict, r.summary, r.status == "failed"});
   }

@@ -1,6 +1,7 @@
 // mrac run: one clip through the whole pipeline (read, retarget, IK, MRAC filter) and its outputs.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "mrac/formats/clip_reader.hpp"
@@ -50,17 +51,21 @@ int run_run(CLI::App* sub, RunOptions& o) {
   }
   try {
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
+    std::optional<verify::Verification> v;
+    if (s.verify) v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
     std::error_code ec;
     fs::create_directories(dir, ec);
     const ClipPaths paths = clipPaths(dir, name);
-    writeClipOutputs(paths, robot, out, in, s);
+    writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
     const FeasibilityReport& r = out.report;
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
     for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
+    if (v) std::cout << "  " << verificationLine(*v) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
     std::cout << "  wrote " << paths.h5 << ", " << paths.report << ", " << paths.html << ", " << paths.csv << "\n";
-    return r.verdict == Verdict::Infeasible ? kInfeasible : kOk;
+    const bool fell = v && v->filtered.verdict != verify::ReplayVerdict::Stands;
+    return r.verdict == Verdict::Infeasible || fell ? kInfeasible : kOk;
   } catch (const formats::OutputError& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kOutput;
@@ -83,6 +88,7 @@ void setup_run(CLI::App& app, int& exit_code) {
       "Examples:\n"
       "  mrac run data/demo_reach_wave.bvh\n"
       "  mrac run clip.bvh --robot models/talos --speed 1.5 -o out/\n"
+      "  mrac run clip.bvh --verify            (also replay it in MuJoCo: docs/verify.md)\n"
       "  mrac run 07_05.amc --asf 07.asf --rate 500 --params params.json");
   sub->callback([opt, sub, &exit_code]() { exit_code = run_run(sub, *opt); });
 }

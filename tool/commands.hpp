@@ -13,5 +13,6 @@ void setup_inspect(CLI::App& app, int& exit_code);
 void setup_run(CLI::App& app, int& exit_code);
 void setup_batch(CLI::App& app, int& exit_code);
 void setup_report(CLI::App& app, int& exit_code);
+void setup_verify(CLI::App& app, int& exit_code);
 
 }  // namespace mrac::tool

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   mrac::tool::setup_run(app, exit_code);
   mrac::tool::setup_batch(app, exit_code);
   mrac::tool::setup_report(app, exit_code);
+  mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
   try {
     app.parse(argc, argv);

@@ -35,6 +35,8 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+  sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
+  addVerifyFlags(sub, s.sim);
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
 }
 
@@ -78,6 +80,9 @@ std::string settingsJson(const RunSettings& s) {
             {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
             {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
             {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision}};
+  if (s.verify)  // only then: outputs of runs without it keep their parameter hash
+    j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
+                   {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit}};
   return j.dump();
 }
 
@@ -130,12 +135,16 @@ std::string robotCsv(const Model& m, const ClipResult& r) {
 }  // namespace
 
 void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
-                      const RunSettings& s) {
+                      const RunSettings& s, const verify::Verification* v) {
   const std::string name = fs::path(in.clip_path).filename().string();
   json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
   report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
                      {"parameters_sha256", in.params_sha256}};
   report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
+  if (v) {
+    report["verify"] = json::parse(formats::verificationJson(*v));
+    report["timing_s"]["verify"] = v->filtered.wall_seconds + (v->has_reference ? v->reference.wall_seconds : 0.0);
+  }
   const std::string report_text = report.dump(2) + "\n";
 
   formats::OutputMetadata meta;
@@ -149,8 +158,8 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   meta.parameters_json = in.params_json;
   meta.report_json = report_text;
   // The report JSON is written last: its presence marks a finished clip (batch resume).
-  formats::writeHdf5(p.h5, robot, out.result, meta);
-  formats::writeFileAtomic(p.html, formats::htmlReport(robot, out.result, out.report, name));
+  formats::writeHdf5(p.h5, robot, out.result, meta, v);
+  formats::writeFileAtomic(p.html, formats::htmlReport(robot, out.result, out.report, name, v));
   formats::writeFileAtomic(p.csv, robotCsv(robot.model, out.result));
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))

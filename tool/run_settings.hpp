@@ -8,6 +8,7 @@
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/robot.hpp"
+#include "verify_clip.hpp"
 
 namespace mrac::tool {
 
@@ -28,6 +29,8 @@ struct RunSettings {
   bool no_collision = false;
   std::string params_file;
   std::string json_trajectory = "auto";  // auto | yes | no
+  bool verify = false;       // replay the output (and the reference) in MuJoCo
+  VerifySettings sim;
 };
 
 /// Registers the flags on a subcommand.
@@ -52,8 +55,9 @@ struct ClipInputs {
 };
 
 /// Writes the HDF5, report JSON, HTML report, robot CSV and (small clips) trajectory JSON, each atomically.
+/// `verification`, when given, goes into the HDF5 (verify/), the report JSON ("verify") and the page.
 void writeClipOutputs(const ClipPaths& paths, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
-                      const RunSettings& s);
+                      const RunSettings& s, const verify::Verification* verification = nullptr);
 
 /// The input record written in a report (used by batch to skip finished clips).
 bool outputsMatch(const ClipPaths& paths, const ClipInputs& in);

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace mrac::formats {
@@ -16,6 +17,39 @@ struct File {
   }
   [[noreturn]] void fail(const std::string& what) const { throw std::runtime_error(path + ": " + what); }
 
+  bool has(const std::string& name) const {
+    // H5Lexists needs every parent to exist: check the path one level at a time.
+    size_t pos = 0;
+    while (true) {
+      pos = name.find('/', pos + 1);
+      const std::string part = name.substr(0, pos);
+      if (H5Lexists(id, part.c_str(), H5P_DEFAULT) <= 0) return false;
+      if (pos == std::string::npos) return true;
+    }
+  }
+  std::string stringAttr(const std::string& object, const std::string& name) const {
+    std::string out;
+    const hid_t a = H5Aopen_by_name(id, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+    if (a < 0) return out;
+    const hid_t t = H5Aget_type(a);
+    if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
+      char* v = nullptr;
+      const hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, H5T_VARIABLE);
+      H5Tset_cset(mt, H5Tget_cset(t));
+      if (H5Aread(a, mt, &v) >= 0 && v) {
+        out = v;
+        H5free_memory(v);
+      }
+      H5Tclose(mt);
+    } else if (H5Tget_class(t) == H5T_FLOAT) {
+      double x = 0;
+      if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) out = std::to_string(x);
+    }
+    H5Tclose(t);
+    H5Aclose(a);
+    return out;
+  }
   Table table(const std::string& name, int expected_cols = -1) const {
     const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
     if (d < 0) fail("dataset '" + name + "' is missing (not an mrac output?)");
@@ -115,6 +149,55 @@ ClipFile readClipOutput(const std::string& path) {
   r.residual_paper = f.table("status/residual_paper", 1);
   r.residual_exact = f.table("status/residual_exact", 1);
   r.f_t_norm = f.table("status/f_t_norm", 1);
+  if (f.has("reference/q")) {
+    r.reference_q = f.table("reference/q", r.q.cols);
+    r.reference_v = f.table("reference/v", r.v.cols);
+    r.reference_tau = f.table("reference/tau", r.v.cols);
+  }
+  if (f.has("verify/filtered")) {
+    verify::Verification v;
+    v.simulator = f.stringAttr("verify", "simulator");
+    auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
+      verify::ReplaySeries& S = rr.series;
+      S.time = f.table(g + "/time", 1);
+      S.cop = f.table(g + "/cop", 3);
+      const char* side[2] = {"right", "left"};
+      for (int k = 0; k < 2; ++k) {
+        const std::string p = g + "/" + side[k] + "_";
+        S.foot_cop[k] = f.table(p + "cop", 3);
+        S.foot_force[k] = f.table(p + "force", 3);
+        S.corners[k] = f.table(p + "corners", 1);
+        S.slip[k] = f.table(p + "slip", 1);
+      }
+      S.base_height = f.table(g + "/pelvis_height", 1);
+      S.base_tilt = f.table(g + "/pelvis_tilt", 1);
+      S.base_error = f.table(g + "/pelvis_error", 1);
+      S.tracking_error = f.table(g + "/tracking_error", 1);
+      S.torque_use = f.table(g + "/torque_use", 1);
+      rr.steps = S.time.rows();
+      const std::string verdict = f.stringAttr(g, "verdict");
+      for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
+                     verify::ReplayVerdict::Falls})
+        if (verdict == verify::replayVerdictName(x)) rr.verdict = x;
+      const std::string reasons = f.stringAttr(g, "reasons");
+      size_t b = 0;
+      while (b < reasons.size()) {
+        const size_t e = std::min(reasons.find('\n', b), reasons.size());
+        rr.reasons.push_back(reasons.substr(b, e - b));
+        b = e + 1;
+      }
+      const std::string med = f.stringAttr(g, "cop_agreement_median"), p95 = f.stringAttr(g, "cop_agreement_p95");
+      a.median = med.empty() ? 0.0 : std::stod(med);
+      a.p95 = p95.empty() ? 0.0 : std::stod(p95);
+      a.samples = S.time.rows();
+    };
+    replay("verify/filtered", v.filtered, v.filtered_agreement);
+    if (f.has("verify/reference")) {
+      v.has_reference = true;
+      replay("verify/reference", v.reference, v.reference_agreement);
+    }
+    out.verification = std::move(v);
+  }
   const int T = r.time.rows();
   for (const Table* t : {&r.q, &r.v, &r.zmp_output, &r.mode})
     if (t->rows() != T) f.fail("datasets have different lengths (truncated file?)");

@@ -2,15 +2,20 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
 struct ClipFile {
   ClipResult result;
   std::map<std::string, std::string> attributes;  // string attributes of the root group
+  /// verify/ when the file was verified: the series, verdicts, reasons and CoP agreement (the other
+  /// summary figures are in the report JSON).
+  std::optional<verify::Verification> verification;
 };
 
 /// Throws std::runtime_error naming the file and the missing or malformed dataset.

@@ -213,6 +213,14 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.table(st, "residual_exact", r.residual_exact, "m", "ZMP error of one exact step");
   h.table(st, "f_t_norm", r.f_t_norm, "N, N m", "torso residual of the final inverse dynamics");
 
+  if (r.reference_q.rows() == r.steps() && r.steps() > 0) {
+    const hid_t rf = h.group("reference");
+    h.table(rf, "q", r.reference_q, "m, -, rad", "the unfiltered reference (IK) motion: generalised positions");
+    h.table(rf, "v", r.reference_v, "rad/s, m/s", "the reference's generalised velocities");
+    h.table(rf, "tau", r.reference_tau, "N m, N",
+            "the reference's torques: ID with its ground wrench split between the feet (clamped to the soles)");
+  }
+
   // Robot-ready trajectory: joint positions and velocities in URDF joint order.
   const hid_t rt = h.group("robot_trajectory");
   std::vector<std::string> names;
@@ -230,13 +238,50 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.attr(rt, "rate", r.rate);
 }
 
+void writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
+  const hid_t g = h.group(group);
+  const verify::ReplaySeries& S = rr.series;
+  h.attr(g, "verdict", verify::replayVerdictName(rr.verdict));
+  std::string reasons;
+  for (const auto& x : rr.reasons) reasons += (reasons.empty() ? "" : "\n") + x;
+  h.attr(g, "reasons", reasons);
+  h.attr(g, "cop_agreement_median", a.median);
+  h.attr(g, "cop_agreement_p95", a.p95);
+  h.table(g, "time", S.time, "s", "time of each simulated output step");
+  h.table(g, "cop", S.cop, "m", "centre of pressure of all sole contacts (MuJoCo contact forces), world");
+  const char* side[2] = {"right", "left"};
+  for (int k = 0; k < 2; ++k) {
+    const std::string f = std::string(side[k]) + "_";
+    h.table(g, f + "cop", S.foot_cop[k], "m", "centre of pressure of the foot's contacts, world");
+    h.table(g, f + "force", S.foot_force[k], "N", "contact force on the foot, world");
+    h.table(g, f + "corners", S.corners[k], "", "sole corners on the floor");
+    h.table(g, f + "slip", S.slip[k], "m", "horizontal sole displacement since the start");
+  }
+  h.table(g, "pelvis_height", S.base_height, "m", "simulated pelvis height");
+  h.table(g, "pelvis_tilt", S.base_tilt, "rad", "angle of the pelvis z axis to the vertical");
+  h.table(g, "pelvis_error", S.base_error, "rad", "pelvis orientation error to the replayed trajectory");
+  h.table(g, "tracking_error", S.tracking_error, "rad, m", "largest joint tracking error");
+  h.table(g, "torque_use", S.torque_use, "", "largest |applied torque| / URDF effort limit");
+}
+
+void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
+              const verify::Verification* v) {
+  writeAll(h, robot, r, meta);
+  if (!v) return;
+  const hid_t g = h.group("verify");
+  h.attr(g, "simulator", "MuJoCo " + std::string(v->simulator));
+  writeReplay(h, "verify/filtered", v->filtered, v->filtered_agreement);
+  if (v->has_reference) writeReplay(h, "verify/reference", v->reference, v->reference_agreement);
+}
+
 }  // namespace
 
-void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
+void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
+               const verify::Verification* verification) {
   const std::string tmp = tempName(path);
   try {
     H5 h(tmp, path);
-    writeAll(h, robot, r, meta);
+    writeAll(h, robot, r, meta, verification);
     h.close();
   } catch (...) {
     std::remove(tmp.c_str());

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
@@ -22,7 +23,9 @@ struct OutputMetadata {
   std::string report_json;      // the feasibility report (also written as its own file)
 };
 
-void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& result, const OutputMetadata& meta);
+/// `verification` (mrac verify), when given, is written under verify/.
+void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& result, const OutputMetadata& meta,
+               const verify::Verification* verification = nullptr);
 
 /// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
 void writeFileAtomic(const std::string& path, const std::string& text);

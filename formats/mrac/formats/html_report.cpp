@@ -137,13 +137,75 @@ td.n{text-align:right;font-variant-numeric:tabular-nums}.grid2{display:flex;flex
 svg.plot{background:#fff;border:1px solid #ddd}.t{font-weight:600;font-size:13px}.tick{font-size:10px;fill:#555}
 .lab{font-size:11px;fill:#333}.leg{font-size:11px}.frame{fill:none;stroke:#888}.grid{stroke:#eee}
 .support{fill:#c8e6c9;stroke:#2e7d32}.shrunk{fill:none;stroke:#2e7d32;stroke-dasharray:4,3}
-.bar{fill:#1565c0}.bar.hot{fill:#c62828})";
+.bar{fill:#1565c0}.bar.hot{fill:#c62828}
+.sim-stands{background:#2e7d32}.sim-tips{background:#ef6c00}.sim-slides{background:#ef6c00}.sim-falls{background:#c62828})";
+
+// An inline plot as a file of its own: the page's style goes inside the <svg>.
+std::string standaloneSvg(const std::string& svg) {
+  const size_t close = svg.find('>');
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n" + svg.substr(0, close + 1) + "\n<style>" +
+         "svg{font:13px system-ui,sans-serif;background:#fff}" + kStyle + "</style>" + svg.substr(close + 1);
+}
+
+struct Figure {
+  std::string id, svg;
+};
+
+// The MuJoCo replays: verdicts, then simulated CoP against the ZMP mrac computed, for the filtered
+// output and the unfiltered reference replayed the same way (paper figs. 8, 9).
+template <typename Fig>
+void verificationSection(std::ostringstream& o, const ClipResult& r, const verify::Verification& v, Fig&& fig) {
+  o << "<h2 id=\"verify\">Simulated in MuJoCo " << esc(v.simulator) << "</h2>\n";
+  auto verdicts = [&](const char* what, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
+    o << "<p>" << what << ": <span class=\"v sim-" << verify::replayVerdictName(rr.verdict) << "\" id=\"verify-" << what
+      << "\">" << verify::replayVerdictName(rr.verdict) << "</span> (simulated CoP vs ZMP: median " << num(100 * a.median, 2)
+      << " cm, 95th percentile " << num(100 * a.p95, 2) << " cm)</p>\n<ul>\n";
+    for (const auto& why : rr.reasons) o << "<li>" << esc(why) << "</li>\n";
+    o << "</ul>\n";
+  };
+  verdicts("filtered", v.filtered, v.filtered_agreement);
+  if (v.has_reference) verdicts("reference", v.reference, v.reference_agreement);
+  o << "<div class=\"grid2\">\n";
+  auto plots = [&](const std::string& id, const char* what, const verify::ReplayResult& rr, const Table& zmp) {
+    const std::vector<double> ts = column(rr.series.time, 0), tz = column(r.time, 0);
+    for (int c = 0; c < 2; ++c)
+      o << fig(id + (c ? "_y" : "_x"),
+               svgPlot(std::string(what) + ": simulated CoP vs ZMP " + (c ? "y" : "x"), "time (s)", c ? "y (m)" : "x (m)",
+                       {{"mrac ZMP", "#1565c0", tz, column(zmp, c), true},
+                        {"MuJoCo CoP", "#2e7d32", ts, column(rr.series.cop, c)}}));
+  };
+  plots("sim_filtered_cop", "filtered", v.filtered, r.zmp_output);
+  if (v.has_reference) plots("sim_reference_cop", "reference", v.reference, r.zmp_reference);
+  {
+    std::vector<Series> slip;
+    const std::vector<double> ts = column(v.filtered.series.time, 0);
+    slip.push_back({"filtered right", "#6a1b9a", ts, column(v.filtered.series.slip[0], 0)});
+    slip.push_back({"filtered left", "#00838f", ts, column(v.filtered.series.slip[1], 0)});
+    if (v.has_reference) {
+      const std::vector<double> tr = column(v.reference.series.time, 0);
+      slip.push_back({"reference right", "#ba68c8", tr, column(v.reference.series.slip[0], 0), true});
+      slip.push_back({"reference left", "#4dd0e1", tr, column(v.reference.series.slip[1], 0), true});
+    }
+    o << fig("sim_slip", svgPlot("simulated foot slip", "time (s)", "slip (m)", slip));
+    std::vector<Series> tilt{{"filtered", "#1565c0", ts, column(v.filtered.series.base_error, 0)}};
+    if (v.has_reference)
+      tilt.push_back({"reference", "#ef6c00", column(v.reference.series.time, 0), column(v.reference.series.base_error, 0), true});
+    o << fig("sim_pelvis_error", svgPlot("simulated pelvis orientation error", "time (s)", "error (rad)", tilt));
+  }
+  o << "</div>\n";
+}
 
 }  // namespace
 
-std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip) {
+// The page; every plot is also handed to `figures` (id, SVG) when given.
+static std::string buildReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
+                        const verify::Verification* ver, std::vector<Figure>* figures) {
   const std::vector<double> t = column(r.time, 0);
   std::ostringstream o;
+  auto fig = [&](const std::string& id, const std::string& svg) {
+    if (figures) figures->push_back({id, svg});
+    return svg;
+  };
   o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>mrac report: " << esc(clip)
     << "</title><style>" << kStyle << "</style></head><body>\n";
   o << "<h1>" << esc(clip) << "</h1>\n<p>robot <b>" << esc(robot.model.name) << "</b>, " << rep.steps << " steps at "
@@ -179,31 +241,33 @@ std::string htmlReport(const Robot& robot, const ClipResult& r, const Feasibilit
       polys.push_back(polygonRow(r.support, r.support_count, 0));
       polys.push_back(polygonRow(r.support_shrunk, r.support_shrunk_count, 0));
     }
-    o << svgPlot("ZMP and support from above", "x (m)", "y (m)",
+    o << fig("zmp_top", svgPlot("ZMP and support from above", "x (m)", "y (m)",
                  {{"reference", "#ef6c00", column(r.zmp_reference, 0), column(r.zmp_reference, 1), true},
                   {"filtered", "#1565c0", column(r.zmp_output, 0), column(r.zmp_output, 1)}},
-                 true, polys);
-    o << svgPlot("ZMP x (fore/aft) over time", "time (s)", "x (m)",
-                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 0), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 0)}});
-    o << svgPlot("ZMP y (lateral) over time", "time (s)", "y (m)",
-                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 1), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 1)}});
+                 true, polys));
+    o << fig("zmp_x", svgPlot("ZMP x (fore/aft) over time", "time (s)", "x (m)",
+                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 0), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 0)}}));
+    o << fig("zmp_y", svgPlot("ZMP y (lateral) over time", "time (s)", "y (m)",
+                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 1), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 1)}}));
   }
   o << "</div>\n<h2>Torso: desired vs modified</h2>\n<div class=\"grid2\">\n";
-  o << svgPlot("torso fore/aft position", "time (s)", "x (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}});
-  o << svgPlot("torso lateral position", "time (s)", "y (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}});
+  o << fig("torso_x", svgPlot("torso fore/aft position", "time (s)", "x (m)",
+               {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}}));
+  o << fig("torso_y", svgPlot("torso lateral position", "time (s)", "y (m)",
+               {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}}));
   o << "</div>\n<h2>Feet</h2>\n<div class=\"grid2\">\n";
-  o << svgPlot("foot ZMPs x", "time (s)", "x (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}});
-  o << svgPlot("foot ZMPs y", "time (s)", "y (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)}, {"left", "#00838f", t, column(r.foot_zmp[1], 1)}});
-  o << svgPlot("foot forces", "time (s)", "force (N)",
+  o << fig("foot_zmp_x", svgPlot("foot ZMPs x", "time (s)", "x (m)",
+               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}}));
+  o << fig("foot_zmp_y", svgPlot("foot ZMPs y", "time (s)", "y (m)",
+               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)}, {"left", "#00838f", t, column(r.foot_zmp[1], 1)}}));
+  o << fig("foot_forces", svgPlot("foot forces", "time (s)", "force (N)",
                {{"right fz", "#6a1b9a", t, column(r.foot_force[0], 2)},
                 {"left fz", "#00838f", t, column(r.foot_force[1], 2)},
                 {"right fx", "#ba68c8", t, column(r.foot_force[0], 0), true},
-                {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}});
-  o << "</div>\n<h2>Joint limit use (peak fraction)</h2>\n";
+                {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}}));
+  o << "</div>\n";
+  if (ver) verificationSection(o, r, *ver, fig);
+  o << "<h2>Joint limit use (peak fraction)</h2>\n";
   {
     const int n = static_cast<int>(rep.joints.size());
     const double bw = 640, rowh = 16, lw = 150, H = 24 + rowh * n;
@@ -225,6 +289,30 @@ std::string htmlReport(const Robot& robot, const ClipResult& r, const Feasibilit
       << "</td><td class=\"n\">" << num(u.torque, 2) << "</td></tr>\n";
   o << "</table>\n</body></html>\n";
   return o.str();
+}
+
+std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
+                       const verify::Verification* verification) {
+  return buildReport(robot, r, rep, clip, verification, nullptr);
+}
+
+std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& r,
+                                                               const FeasibilityReport& rep,
+                                                               const verify::Verification* verification) {
+  std::vector<Figure> figs;
+  buildReport(robot, r, rep, "", verification, &figs);
+  std::vector<std::pair<std::string, std::string>> out;
+  for (auto& f : figs) out.emplace_back(f.id, standaloneSvg(f.svg));
+  return out;
+}
+
+std::string overlayFigure(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                          const std::vector<OverlaySeries>& series) {
+  static const char* colors[] = {"#c62828", "#ef6c00", "#1565c0", "#2e7d32", "#6a1b9a", "#00838f", "#555"};
+  std::vector<Series> s;
+  for (size_t k = 0; k < series.size(); ++k)
+    s.push_back({series[k].name, colors[k % 7], series[k].x, series[k].y, series[k].dashed});
+  return standaloneSvg(svgPlot(title, xlabel, ylabel, s));
 }
 
 std::string htmlIndex(std::vector<IndexEntry> entries, const std::string& title) {

@@ -4,14 +4,34 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mrac/pipeline/feasibility.hpp"
+#include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
+/// With `verification` (mrac verify), the page adds the MuJoCo replays: verdicts, simulated CoP vs
+/// ZMP for the filtered output and the reference (paper figs. 8, 9), foot slip, pelvis error.
 std::string htmlReport(const Robot& robot, const ClipResult& result, const FeasibilityReport& report,
-                       const std::string& clip_name);
+                       const std::string& clip_name, const verify::Verification* verification = nullptr);
+
+/// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
+/// foot_zmp_x, foot_zmp_y, foot_forces, and with a verification sim_filtered_cop_{x,y},
+/// sim_reference_cop_{x,y}, sim_slip, sim_pelvis_error.
+std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& result,
+                                                               const FeasibilityReport& report,
+                                                               const verify::Verification* verification = nullptr);
+
+/// One standalone SVG line plot of several series (e.g. the ZMP of one clip at several speeds).
+struct OverlaySeries {
+  std::string name;
+  std::vector<double> x, y;
+  bool dashed = false;
+};
+std::string overlayFigure(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                          const std::vector<OverlaySeries>& series);
 
 /// One entry of a batch index page.
 struct IndexEntry {

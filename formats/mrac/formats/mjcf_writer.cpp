@@ -228,26 +228,22 @@ std::string writeMjcf(const ModelDescription& desc, const MjcfOptions& opt) {
     frame_in_link[fd.name] = {link, X_LF};
     sites[link].push_back("<site name=\"" + esc(fd.name) + "\"" + placement(X_LF) + " size=\"0.005\"/>");
   }
-  // Sole boxes: the polygon's bounding rectangle, top face in the sole plane.
+  // Soles: one small sphere per polygon vertex ("<sole frame>_corner<k>"), its lowest point on the
+  // vertex in the sole plane, so a flat foot touches the floor exactly at the sole polygon's corners.
   std::map<std::string, std::vector<std::string>> geoms;  // link → geom elements
   for (const MjcfSole& s : opt.soles) {
     std::string link;
     Pose X_LS;
     if (!resolve(s.frame, link, X_LS)) fail(desc, "sole frame '" + s.frame + "' is not a link or a frame");
     if (s.polygon.size() < 3) fail(desc, "sole '" + s.frame + "' needs at least 3 polygon vertices");
-    Eigen::Vector2d lo = s.polygon[0], hi = s.polygon[0];
-    for (const auto& p : s.polygon) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
+    const double r = opt.sole_corner_radius;
+    for (size_t k = 0; k < s.polygon.size(); ++k) {
+      const Vec3 c_L = X_LS.act(Vec3(s.polygon[k].x(), s.polygon[k].y(), r));
+      geoms[link].push_back("<geom name=\"" + esc(verify::soleCornerGeom(s.frame, static_cast<int>(k))) +
+                            "\" type=\"sphere\" size=\"" + num(r) + "\" pos=\"" + vec(c_L) +
+                            "\" contype=\"1\" conaffinity=\"1\" condim=\"3\"/>");
     }
-    const double t = opt.sole_thickness;
-    const Vec3 centre_S(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), -0.5 * t);
-    const Pose X_LB(X_LS.R, X_LS.act(centre_S));
-    const Vec3 half(0.5 * (hi.x() - lo.x()), 0.5 * (hi.y() - lo.y()), 0.5 * t);
-    geoms[link].push_back("<geom name=\"" + esc(s.frame) + "_box\" type=\"box\" size=\"" + vec(half) + "\"" +
-                          placement(X_LB) + " contype=\"1\" conaffinity=\"1\" condim=\"3\"/>");
   }
-
 
   std::ostringstream x;
   x << "<mujoco model=\"" << esc(opt.model_name.empty() ? desc.name : opt.model_name) << "\">\n";

@@ -21,10 +21,13 @@
 
 #include "mrac/model.hpp"
 #include "mrac/robot.hpp"
+#include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
-/// A sole for simulation: a box under the sole frame covering the polygon's bounding rectangle.
+/// A sole for simulation: one sphere geom per polygon vertex (named verify::soleCornerGeom(frame, k)), whose
+/// lowest point is the vertex in the sole plane: the contact points of a flat foot are the polygon's
+/// corners, and the support polygon MuJoCo can produce is exactly the sole polygon.
 struct MjcfSole {
   std::string frame;                      // a link or an extra frame of the description
   std::vector<Eigen::Vector2d> polygon;   // in the sole frame (x, y), z = 0 is the sole plane
@@ -36,11 +39,11 @@ struct MjcfOptions {
   std::string integrator = "RK4";  // "Euler", "RK4" (2.2.2 has no "implicitfast")
   bool joint_limits = false;       // true: limited="true" range="lower upper" from the URDF limits
   bool floor = false;              // a ground plane at z = 0; false: contacts disabled altogether
-  std::vector<MjcfSole> soles;     // box sole geoms (the only collision geoms besides the floor)
+  std::vector<MjcfSole> soles;     // sole corner geoms (the only collision geoms besides the floor)
   bool fuse_fixed_links = false;   // fusestatic="true": MuJoCo merges fixed links into their moving body
                                    // (one MuJoCo body per moving body, as our Model; link names are lost,
                                    // and MuJoCo's re-diagonalised inertias are good to ~1e-7 only)
-  double sole_thickness = 0.02;    // m: the box's top face is the sole plane, it extends this far below
+  double sole_corner_radius = 0.005;  // m
 };
 
 /// The MJCF document. Throws ModelError (naming desc.source) when the description is not a tree,

@@ -26,6 +26,44 @@ json table(const Table& t) {
 }
 }  // namespace
 
+std::string verificationJson(const verify::Verification& v) {
+  auto time = [](double t) { return t < 0 ? json(nullptr) : json(num(t)); };
+  auto replay = [&](const verify::ReplayResult& r, const verify::CopAgreement& a) {
+    json j;
+    j["verdict"] = verify::replayVerdictName(r.verdict);
+    j["reasons"] = r.reasons;
+    j["steps_simulated"] = r.steps;
+    j["steps"] = r.trajectory_steps;
+    j["falls_at_s"] = time(r.fall_time);
+    j["tips_at_s"] = time(r.tip_time);
+    j["slides_at_s"] = time(r.slide_time);
+    j["max_slip_m"] = {num(r.max_slip[0]), num(r.max_slip[1])};
+    j["not_flat_time_s"] = {num(r.not_flat_time[0]), num(r.not_flat_time[1])};
+    j["max_pelvis_error_rad"] = num(r.max_base_error);
+    j["max_tracking_error"] = num(r.max_tracking_error);
+    j["rms_tracking_error"] = num(r.rms_tracking_error);
+    j["max_torque_use"] = num(r.max_torque_use);
+    j["torque_saturated_s"] = num(r.saturated_time);
+    j["normal_force_n"] = {num(r.min_total_normal_force), num(r.max_total_normal_force)};
+    j["cop_vs_zmp_m"] = {{"samples", a.samples}, {"median", num(a.median)}, {"p95", num(a.p95)}, {"max", num(a.max)}};
+    j["wall_s"] = num(r.wall_seconds);
+    return j;
+  };
+  const verify::ReplayOptions& o = v.filtered.options;
+  json j;
+  j["simulator"] = "MuJoCo " + v.simulator;
+  j["filtered"] = replay(v.filtered, v.filtered_agreement);
+  if (v.has_reference) j["reference"] = replay(v.reference, v.reference_agreement);
+  j["options"] = {{"timestep_s", o.timestep},         {"settle_s", o.settle},
+                  {"pd_bandwidth_hz", o.pd_bandwidth}, {"pd_leg_bandwidth_hz", o.pd_leg_bandwidth},
+                  {"pd_damping_ratio", o.pd_damping_ratio}, {"clamp_torques", o.clamp_torques},
+                  {"friction", o.friction},           {"contact_timeconst_s", o.contact_timeconst},
+                  {"lift_tolerance_m", o.lift_tolerance}, {"tip_time_s", o.tip_time},
+                  {"slip_limit_m", o.slip_limit},     {"fall_height_m", o.fall_height},
+                  {"fall_tilt_rad", o.fall_tilt}};
+  return j.dump(2) + "\n";
+}
+
 std::string reportJson(const FeasibilityReport& r, const std::string& clip, const std::string& robot) {
   json j;
   j["mrac_version"] = MRAC_VERSION;

@@ -5,10 +5,14 @@
 #include <string>
 
 #include "mrac/pipeline/feasibility.hpp"
+#include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
 std::string reportJson(const FeasibilityReport& report, const std::string& clip, const std::string& robot);
+
+/// The "verify" section of a report (docs/formats.md): verdict, reasons and figures of each replay.
+std::string verificationJson(const verify::Verification& v);
 
 /// The trajectory (time, q, v, a, tau, ZMPs, foot wrenches, mode) as JSON; meant for short clips.
 std::string trajectoryJson(const Model& model, const ClipResult& result);

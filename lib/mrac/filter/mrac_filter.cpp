@@ -58,6 +58,7 @@ MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
   out_.v.setZero(model_.nv);
   out_.a.setZero(model_.nv);
   out_.tau.setZero(model_.nv);
+  if (opt_.reference_torques) out_.tau_reference.setZero(model_.nv);
   reset(robot.standing_q, VecX::Zero(model_.nv));
 }
 
@@ -298,6 +299,14 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += o.distribution.foot[s].wrench_world();
   o.tau = rnea(m, data_, q_, v_, alpha, fext_);
   o.f_t_norm = o.tau.head<6>().norm();
+  if (opt_.reference_torques) {  // the feet are fixed: the reference's contacts are feet_
+    const ZmpResult& zr = o.zmp_reference;
+    if (zr.supported) distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);
+    else reference_distribution_ = Distribution();
+    for (auto& f : fext_) f.setZero();
+    for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += reference_distribution_.foot[s].wrench_world();
+    o.tau_reference = rnea(m, data_ref_, q_ref, v_ref, a_ref, fext_);
+  }
 
   o.torso_desired = Md;
   o.torso_modified = Mm;

@@ -52,10 +52,15 @@ struct FilterOptions {
   double max_torso_rotation = 0.5;        // |Δ rotation| [rad]
   double max_tracking_error = 0.10;       // torso position error to the modified motion [m]
   double leg_rcond = 1e-3;                // below: the leg Jacobian is near singular, damped solve
+  // Also the torques of the unfiltered reference, τ_ref = ID(q_ref, q̇_ref, q̈_ref, f_R, f_L) with its
+  // net ground wrench split geometrically (clamped to the soles when its ZMP is outside): what a
+  // computed-torque controller would command for the reference (replayed by `mrac verify`).
+  bool reference_torques = false;
 };
 
 struct FilterStep {
   VecX q, v, a, tau;                // balanced whole-body state, α, torques (nq, nv, nv, nv)
+  VecX tau_reference;               // FilterOptions::reference_torques: the reference's torques (nv)
   double f_t_norm = 0.0;            // ‖f_t‖ residual of the final inverse dynamics [N, N·m]
   ZmpResult zmp_reference;          // ZMP of the reference motion (as the IK produced it)
   ZmpResult zmp_commanded;          // ZMP of the RAC command before modification
@@ -107,6 +112,7 @@ class MracFilter {
   bool lost_ = false;
   Pose foot_target_[2];
   FootContact feet_[2];
+  Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
   std::vector<bool> is_leg_;
   // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.

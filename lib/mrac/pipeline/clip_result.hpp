@@ -47,6 +47,9 @@ struct ClipResult {
   Table residual_paper{1}, residual_exact{1}, f_t_norm{1};
   Table support{2 * kMaxSupportVertices}, support_count{1};
   Table support_shrunk{2 * kMaxSupportVertices}, support_shrunk_count{1};
+  // The unfiltered reference (the IK motion) and its torques (FilterOptions::reference_torques);
+  // empty (0 rows) when not recorded.
+  Table reference_q, reference_v, reference_tau;  // nq, nv, nv
 
   int steps() const { return time.rows(); }
 };
@@ -55,7 +58,9 @@ struct ClipResult {
 class ClipRecorder {
  public:
   ClipRecorder(const Robot& robot, double rate, int expected_steps);
-  void record(double t, const FilterStep& step);
+  /// One step; q_ref, v_ref: the reference the filter was given (recorded when the step carries
+  /// reference torques).
+  void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref);
   ClipResult& result() { return r_; }
   const ClipResult& result() const { return r_; }
 

@@ -17,6 +17,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
   const auto t0 = std::chrono::steady_clock::now();
   FilterOptions fo = o.filter;
   fo.dt = 1.0 / ref.rate;
+  fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
   ClipRecorder rec(robot, ref.rate, ref.size());
@@ -29,7 +30,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
       lost_reason = st.lost_reason;
       break;
     }
-    rec.record(k / ref.rate, st);
+    rec.record(k / ref.rate, st, ref.q[k], ref.v[k]);
   }
   out.result = std::move(rec.result());
   out.seconds_filter = since(t0);

@@ -1,0 +1,77 @@
+#include "clip_file.hpp"
+
+#include <filesystem>
+
+#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/html_report.hpp"
+#include "mrac/formats/report_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+
+namespace mrac::tool {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string ReopenedClip::attr(const char* k) const {
+  auto it = file.attributes.find(k);
+  return it == file.attributes.end() ? std::string() : it->second;
+}
+
+ReopenedClip reopenClip(const std::string& path, const std::string& robot, double friction) {
+  ReopenedClip c;
+  c.path = path;
+  c.file = formats::readClipOutput(path);
+  c.params = c.attr("parameters").empty() ? json::object() : json::parse(c.attr("parameters"));
+  c.robot_arg = robot.empty() ? c.attr("robot_config") : robot;
+  c.urdf = robot.empty() ? c.attr("urdf") : "";
+  c.robot = formats::loadRobot(c.robot_arg, c.urdf);
+  if (c.robot.model.nq != c.file.result.q.cols)
+    throw std::runtime_error(path + ": recorded for a robot with nq = " + std::to_string(c.file.result.q.cols) + ", " +
+                             c.robot_arg + " has nq = " + std::to_string(c.robot.model.nq));
+  FeasibilityOptions fo;
+  fo.friction_coefficient = friction > 0 ? friction : c.params.value("friction", fo.friction_coefficient);
+  c.report = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
+  json old = c.attr("report").empty() ? json::object() : json::parse(c.attr("report"));
+  if (old.contains("ik")) {  // the IK figures are not in the per-step tables: carried over
+    const json& ik = old["ik"];
+    FeasibilityReport& rep = c.report;
+    rep.ik_available = true;
+    for (int k = 0; k < 2; ++k) {
+      rep.ik_hand_error_median[k] = ik["hand_error_median_m"][k].is_number() ? ik["hand_error_median_m"][k].get<double>() : NAN;
+      rep.ik_hand_error_p95[k] = ik["hand_error_p95_m"][k].is_number() ? ik["hand_error_p95_m"][k].get<double>() : NAN;
+    }
+    rep.ik_min_capsule_distance = ik.value("min_self_collision_distance_m", 0.0);
+    rep.collision_margin = ik.value("collision_margin_m", 0.0);
+    rep.ik_not_converged = ik.value("not_converged_steps", 0);
+    rep.ik_torso_limited = ik.value("torso_limited_steps", 0);
+    rep.ik_legs_unreachable = ik.value("legs_unreachable_steps", 0);
+  }
+  c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
+  for (const char* k : {"input", "verify"})
+    if (old.contains(k)) c.report_json[k] = old[k];
+  return c;
+}
+
+void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
+  const fs::path base = fs::path(c.path).replace_extension("");
+  const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
+  const std::string report_text = c.report_json.dump(2) + "\n";
+  if (rewrite_h5) {
+    formats::OutputMetadata meta;
+    meta.robot_name = c.attr("robot");
+    meta.robot_config = c.attr("robot_config");
+    meta.config_sha256 = c.attr("robot_config_sha256");
+    meta.urdf_path = c.attr("urdf");
+    meta.urdf_sha256 = c.attr("urdf_sha256");
+    meta.clip_path = c.attr("clip");
+    meta.clip_sha256 = c.attr("clip_sha256");
+    meta.parameters_json = c.attr("parameters");
+    meta.report_json = report_text;
+    formats::writeHdf5(c.path, c.robot, c.file.result, meta, v);
+  }
+  formats::writeFileAtomic(base.string() + ".report.json", report_text);
+  formats::writeFileAtomic(base.string() + ".html",
+                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v));
+}
+
+}  // namespace mrac::tool

@@ -1,0 +1,33 @@
+// An output file taken up again (mrac report, mrac verify): its robot, its report rebuilt from the
+// per-step tables, and the outputs rewritten atomically.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "mrac/formats/hdf5_reader.hpp"
+#include "mrac/pipeline/feasibility.hpp"
+
+namespace mrac::tool {
+
+struct ReopenedClip {
+  std::string path;  // the .h5
+  formats::ClipFile file;
+  nlohmann::json params;       // the recorded parameters
+  std::string robot_arg, urdf;  // the robot it was (or is now) judged with
+  Robot robot;
+  FeasibilityReport report;
+  nlohmann::json report_json;  // report JSON with the recorded input, IK and verify sections kept
+
+  std::string attr(const char* key) const;
+};
+
+/// Reads `path` and rebuilds its report. `robot` (optional) replaces the recorded robot config,
+/// `friction` > 0 the recorded friction coefficient. Throws std::runtime_error naming the file.
+ReopenedClip reopenClip(const std::string& path, const std::string& robot = "", double friction = 0);
+
+/// Rewrites the report JSON and HTML next to the .h5 (and the .h5 itself when `rewrite_h5`, to store
+/// a new verification), each atomically.
+void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5);
+
+}  // namespace mrac::tool

@@ -1,0 +1,36 @@
+// The MuJoCo replay of a clip's output (mrac verify, and --verify on run and batch): the simulation
+// model written from the robot's files, the filtered output and the unfiltered reference replayed
+// the same way (lib/mrac/verify/replay.hpp, docs/verify.md).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/replay.hpp"
+
+namespace mrac::tool {
+
+struct VerifySettings {
+  double pd_bandwidth = verify::ReplayOptions().pd_bandwidth;          // Hz
+  double pd_leg_bandwidth = verify::ReplayOptions().pd_leg_bandwidth;  // Hz
+  double sim_timestep = verify::ReplayOptions().timestep;              // s
+  double slip_limit = verify::ReplayOptions().slip_limit;              // m
+};
+
+/// The flags of the simulation (on run, batch and verify).
+void addVerifyFlags(CLI::App* sub, VerifySettings& s);
+
+/// True when this mrac was built with MuJoCo.
+bool verifyAvailable();
+
+/// Replays the output (and the reference, when recorded) of `result` on the robot of `robot_arg`
+/// (a directory or config JSON; `urdf` overrides its URDF). Throws std::runtime_error when mrac was
+/// built without MuJoCo or the simulation cannot be set up.
+verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
+                                const ClipResult& result, const VerifySettings& s, double friction);
+
+/// One line for the terminal: "MuJoCo: filtered stands, reference tips at t = ..."
+std::string verificationLine(const verify::Verification& v);
+
+}  // namespace mrac::tool
