@@ -251,3 +251,55 @@ TEST(Cli, RunOnCorpusClips) {
   EXPECT_TRUE(rep["finite"].get<bool>());
   fs::remove_all(out);
 }
+
+TEST(Cli, VerifyReplaysInMujocoAndKeepsTheRestOfTheFile) {
+  const fs::path out = tempDir("verify");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 480);
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  const mrac::formats::ClipFile before = mrac::formats::readClipOutput((out / "short.h5").string());
+  EXPECT_FALSE(before.verification.has_value());
+  ASSERT_EQ(before.result.reference_q.rows(), before.result.steps());  // the reference is recorded
+
+  ASSERT_EQ(runMrac("verify " + (out / "short.h5").string(), &log), 0) << log;
+  EXPECT_NE(log.find("MuJoCo: filtered stands"), std::string::npos) << log;
+  const mrac::formats::ClipFile after = mrac::formats::readClipOutput((out / "short.h5").string());
+  ASSERT_TRUE(after.verification.has_value());
+  const auto& v = *after.verification;
+  EXPECT_EQ(v.filtered.verdict, mrac::verify::ReplayVerdict::Stands);
+  ASSERT_TRUE(v.has_reference);
+  EXPECT_EQ(v.filtered.series.time.rows(), after.result.steps());
+  // The rest of the file is as it was (rewritten, not recomputed).
+  EXPECT_EQ(after.result.q.data, before.result.q.data);
+  EXPECT_EQ(after.result.tau.data, before.result.tau.data);
+  EXPECT_EQ(after.result.reference_tau.data, before.result.reference_tau.data);
+  EXPECT_EQ(after.attributes.at("clip_sha256"), before.attributes.at("clip_sha256"));
+  const json rep = readJson(out / "short.report.json");
+  ASSERT_TRUE(rep.contains("verify")) << rep.dump(2);
+  EXPECT_EQ(rep["verify"]["filtered"]["verdict"], "stands");
+  EXPECT_TRUE(rep.contains("input"));  // carried over
+  std::ifstream html(out / "short.html");
+  const std::string page((std::istreambuf_iterator<char>(html)), std::istreambuf_iterator<char>());
+  EXPECT_NE(page.find("id=\"verify-filtered\""), std::string::npos);
+  EXPECT_NE(page.find("simulated CoP vs ZMP"), std::string::npos);
+  // A report regenerated later keeps the simulation.
+  ASSERT_EQ(runMrac("report " + (out / "short.h5").string() + " --figures " + (out / "fig").string(), &log), 0) << log;
+  EXPECT_TRUE(readJson(out / "short.report.json").contains("verify"));
+  EXPECT_TRUE(fs::exists(out / "fig" / "short.sim_filtered_cop_x.svg"));
+  EXPECT_TRUE(fs::exists(out / "fig" / "short.zmp_top.svg"));
+  expectNoTemporaries(out);
+}
+
+TEST(Cli, RunWithVerifyWritesTheSimulation) {
+  const fs::path out = tempDir("runverify");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --verify -o " + out.string(), &log), 0) << log;
+  const json rep = readJson(out / "short.report.json");
+  EXPECT_EQ(rep["verify"]["filtered"]["verdict"], "stands") << rep.dump(2);
+  EXPECT_EQ(rep["verify"]["reference"]["verdict"], "stands");
+  EXPECT_TRUE(rep["input"]["parameters"].contains("verify"));
+  // A missing or foreign file is refused with its name.
+  EXPECT_EQ(runMrac("verify " + (out / "short.report.json").string(), &log), 3);
+  EXPECT_NE(log.find("short.report.json"), std::string::npos) << log;
+}

@@ -1,4 +1,5 @@
-// `mrac verify`: the filtered motion replayed in MuJoCo with real contacts (docs/verify.md).
+// `mrac verify`: the filtered motion and the unfiltered reference replayed in MuJoCo with real
+// contacts (docs/verify.md): what MuJoCo measures, not what our code computed.
 #include <cmath>
 #include <cstdio>
 
@@ -6,6 +7,7 @@
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/pipeline/process.hpp"
+#include "mrac/filter/support_region.hpp"
 #include "mrac/verify/replay.hpp"
 #include "test_util.hpp"
 
@@ -31,14 +33,9 @@ Replays runAndReplay(const Robot& robot, const std::string& mjcf, const std::str
   Replays r;
   PipelineOptions o;
   o.speed = speed;
-  if (getenv("SMOOTH")) o.ik.landmark_smoothing = atof(getenv("SMOOTH"));
   r.out = processMotion(robot, formats::readClip(clip), o);
   const ClipResult& c = r.out.result;
   verify::ReplayOptions ro;
-  if (getenv("CT")) ro.contact_timeconst = atof(getenv("CT"));
-  if (getenv("LEGBW")) ro.pd_leg_bandwidth = atof(getenv("LEGBW"));
-  if (getenv("BW")) ro.pd_bandwidth = atof(getenv("BW"));
-  if (getenv("DT")) ro.timestep = atof(getenv("DT"));
   r.filtered = verify::replay(robot, mjcf, {c.rate, &c.q, &c.v, &c.tau}, ro);
   r.reference = verify::replay(robot, mjcf, {c.rate, &c.reference_q, &c.reference_v, &c.reference_tau}, ro);
   const auto af = verify::copAgreement(r.filtered.series, c.zmp_output);
@@ -56,35 +53,115 @@ Replays runAndReplay(const Robot& robot, const std::string& mjcf, const std::str
   return r;
 }
 
+// Simulated CoP vs our filtered ZMP (horizontal distance over all steps in contact) on the standing
+// clips at their own speed: measured medians 0.01-0.12 cm, 95th percentiles 0.07-0.46 cm
+// (docs/verify.md). The bounds leave room for another MuJoCo build, not for a wrong model.
+constexpr double kCopMedian = 0.003, kCopP95 = 0.01;
+
+// The largest signed distance of the simulated CoP to the support polygon of its step (< 0 inside).
+double worstCopOutsideSupport(const verify::ReplaySeries& S, const ClipResult& c) {
+  double worst = -INFINITY;
+  for (int k = 0; k < S.time.rows(); ++k) {
+    Vec2 pts[kMaxSupportVertices];
+    const int n = static_cast<int>(c.support_count(k, 0));
+    for (int i = 0; i < n; ++i) pts[i] = Vec2(c.support(k, 2 * i), c.support(k, 2 * i + 1));
+    const ConvexPolygon poly = ConvexPolygon::hull(pts, n);
+    worst = std::max(worst, poly.signedDistance(Vec2(S.cop(k, 0), S.cop(k, 1))));
+  }
+  return worst;
+}
+
+void expectStandsFlat(const verify::ReplayResult& r, const std::string& what) {
+  EXPECT_EQ(r.verdict, verify::ReplayVerdict::Stands) << what;
+  EXPECT_EQ(r.steps, r.trajectory_steps) << what;
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_LT(r.max_slip[s], 0.01) << what;
+    EXPECT_LT(r.not_flat_time[s], 0.05) << what;
+  }
+}
+
 }  // namespace
 
-TEST(Verify, DemoClipStands) {
+// The bundled clip: both replays stand, the feet flat, and MuJoCo's CoP follows our ZMP.
+TEST(Verify, DemoClipStandsAndTheCopFollowsTheZmp) {
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
   const Replays r = runAndReplay(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 1.0);
-  EXPECT_EQ(r.filtered.verdict, verify::ReplayVerdict::Stands);
+  expectStandsFlat(r.filtered, "filtered");
+  expectStandsFlat(r.reference, "reference");
+  const auto a = verify::copAgreement(r.filtered.series, r.out.result.zmp_output);
+  EXPECT_EQ(a.samples, r.out.result.steps());
+  EXPECT_LT(a.median, kCopMedian);
+  EXPECT_LT(a.p95, kCopP95);
+  EXPECT_LT(worstCopOutsideSupport(r.filtered.series, r.out.result), 1e-3);
+  // The contact forces carry the robot: mean normal force = weight within 1 %.
+  double fz = 0;
+  const auto& S = r.filtered.series;
+  for (int k = 0; k < S.time.rows(); ++k) fz += S.foot_force[0](k, 2) + S.foot_force[1](k, 2);
+  const double weight = robot.model.total_mass * 9.81;
+  EXPECT_NEAR(fz / S.time.rows(), weight, 0.01 * weight);
 }
 
-TEST(Verify, StandingCorpusClips) {
+// The paper's standing clips at their own speed: the filtered replay stands with the feet flat, the
+// CoP inside the support, slip under 1 cm, and the CoP agrees with the filtered ZMP.
+TEST(Verify, StandingCorpusClipsStand) {
   MRAC_REQUIRE_CORPUS(corpus);
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
   for (const char* clip : {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-2_raise-up-both-hands_normal_001.bvh",
-                           "dataset-1_bow_normal_001.bvh"})
-    for (double s : {1.0, 1.5, 2.0}) runAndReplay(robot, mjcf, corpus + "/mocap/bandai/" + clip, s);
+                           "dataset-1_bow_normal_001.bvh"}) {
+    const Replays r = runAndReplay(robot, mjcf, corpus + "/mocap/bandai/" + clip, 1.0);
+    expectStandsFlat(r.filtered, clip);
+    EXPECT_LT(worstCopOutsideSupport(r.filtered.series, r.out.result), 1e-3) << clip;
+    const auto a = verify::copAgreement(r.filtered.series, r.out.result.zmp_output);
+    EXPECT_LT(a.median, kCopMedian) << clip;
+    EXPECT_LT(a.p95, kCopP95) << clip;
+  }
 }
 
-TEST(Verify, DISABLED_Debug) {
-  const std::string clip = getenv("CLIP");
+// Faster than recorded the clips can tip or slide even filtered: the verdict comes with its reasons,
+// and the simulation runs to the end or to the fall (nothing silently dropped).
+TEST(Verify, FasterClipsAreJudgedWithReasons) {
+  MRAC_REQUIRE_CORPUS(corpus);
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
-  const Replays r = runAndReplay(robot, mjcf, clip, atof(getenv("SPEED")));
-  const auto& S = r.filtered.series;
-  const auto& c = r.out.result;
-  for (int k = 0; k < S.time.rows(); k += 4)
-    std::printf("t %.3f corners %g %g fz %.0f %.0f cop %.3f %.3f zmp %.3f %.3f footcop R %.3f %.3f L %.3f %.3f  ref foot zmp R %.3f %.3f fz %.0f L %.3f %.3f fz %.0f tilt %.4f\n", S.time(k, 0), S.corners[0](k, 0),
-                S.corners[1](k, 0), S.foot_force[0](k, 2), S.foot_force[1](k, 2), S.cop(k, 0), S.cop(k, 1),
-                c.zmp_output(k, 0), c.zmp_output(k, 1), S.foot_cop[0](k, 0), S.foot_cop[0](k, 1), S.foot_cop[1](k, 0),
-                S.foot_cop[1](k, 1), c.foot_zmp[0](k, 0), c.foot_zmp[0](k, 1), c.foot_force[0](k, 2), c.foot_zmp[1](k, 0),
-                c.foot_zmp[1](k, 1), c.foot_force[1](k, 2), S.base_tilt(k, 0));
+  for (const char* clip : {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-1_bow_normal_001.bvh"}) {
+    const Replays r = runAndReplay(robot, mjcf, corpus + "/mocap/bandai/" + clip, 1.5);
+    for (const auto* p : {&r.filtered, &r.reference}) {
+      ASSERT_FALSE(p->reasons.empty()) << clip;
+      if (p->verdict != verify::ReplayVerdict::Falls) EXPECT_EQ(p->steps, p->trajectory_steps) << clip;
+      if (p->verdict == verify::ReplayVerdict::Tips) EXPECT_GE(p->tip_time, 0.0) << clip;
+      if (p->verdict == verify::ReplayVerdict::Slides) EXPECT_GE(p->slide_time, 0.0) << clip;
+    }
+  }
+}
+
+// The verdicts can fail: without feed-forward and with a limp PD the robot falls, and says when.
+TEST(Verify, ALimpRobotFalls) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  const int T = 400;
+  Table q(robot.model.nq), v(robot.model.nv), tau(robot.model.nv);
+  for (int k = 0; k < T; ++k) {
+    q.append(robot.standing_q);
+    v.append(VecX::Zero(robot.model.nv));
+    tau.append(VecX::Zero(robot.model.nv));
+  }
+  verify::ReplayOptions o;
+  o.pd_bandwidth = o.pd_leg_bandwidth = 0.05;
+  const verify::ReplayResult r = verify::replay(robot, mjcf, {200.0, &q, &v, &tau}, o);
+  EXPECT_EQ(r.verdict, verify::ReplayVerdict::Falls);
+  EXPECT_GT(r.fall_time, 0.0);
+  EXPECT_LT(r.steps, T);
+  ASSERT_FALSE(r.reasons.empty());
+  EXPECT_NE(r.reasons.front().find("falls at t ="), std::string::npos) << r.reasons.front();
+  // A model without the floor or the soles is refused with what is missing.
+  const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo");
+  const std::string bare = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config));
+  try {
+    verify::replay(robot, bare, {200.0, &q, &v, &tau}, o);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("floor"), std::string::npos) << e.what();
+  }
 }

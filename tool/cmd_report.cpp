@@ -1,4 +1,5 @@
 // mrac report: regenerate the feasibility report (JSON and HTML) of an output file.
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -22,7 +23,51 @@ struct ReportOptions {
   std::string robot;  // overrides the recorded robot config
   double friction = 0;
   std::string figures;  // folder for the plots as SVG files
+  std::string overlay;  // SVG path prefix: the reference and filtered ZMP of every file in one plot
 };
+
+// The paper's fig. 5: one clip at several speeds, the reference ZMP x and y of each file over the
+// clip's own time (t x speed), with the filtered ZMP of the fastest.
+void writeOverlay(const ReportOptions& o) {
+  std::vector<formats::OverlaySeries> sx, sy;
+  double fastest = -1;
+  formats::ClipFile fast;
+  for (const auto& path : o.files) {
+    formats::ClipFile f = formats::readClipOutput(path);
+    const auto it = f.attributes.find("parameters");
+    const double speed = it == f.attributes.end() ? 1.0 : json::parse(it->second).value("speed", 1.0);
+    char label[64];
+    std::snprintf(label, sizeof label, "reference x%.3g", speed);
+    formats::OverlaySeries x{label, {}, {}}, y{label, {}, {}};
+    for (int k = 0; k < f.result.steps(); ++k) {
+      x.x.push_back(f.result.time(k, 0) * speed);
+      x.y.push_back(f.result.zmp_reference(k, 0));
+      y.x.push_back(x.x.back());
+      y.y.push_back(f.result.zmp_reference(k, 1));
+    }
+    sx.push_back(std::move(x));
+    sy.push_back(std::move(y));
+    if (speed > fastest) fastest = speed, fast = std::move(f);
+  }
+  if (fastest > 0) {
+    char label[64];
+    std::snprintf(label, sizeof label, "filtered x%.3g", fastest);
+    formats::OverlaySeries x{label, {}, {}, true}, y{label, {}, {}, true};
+    for (int k = 0; k < fast.result.steps(); ++k) {
+      x.x.push_back(fast.result.time(k, 0) * fastest);
+      x.y.push_back(fast.result.zmp_output(k, 0));
+      y.x.push_back(x.x.back());
+      y.y.push_back(fast.result.zmp_output(k, 1));
+    }
+    sx.push_back(std::move(x));
+    sy.push_back(std::move(y));
+  }
+  const fs::path dir = fs::path(o.overlay).parent_path();
+  if (!dir.empty()) fs::create_directories(dir);
+  formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed", "clip time (s)", "x (m)", sx));
+  formats::writeFileAtomic(o.overlay + "_y.svg", formats::overlayFigure("reference ZMP y at each speed", "clip time (s)", "y (m)", sy));
+  std::cout << "overlay: " << o.overlay << "_x.svg, " << o.overlay << "_y.svg\n";
+}
 
 int report_one(const std::string& path, const ReportOptions& o) {
   const ReopenedClip c = reopenClip(path, o.robot, o.friction);
@@ -42,6 +87,14 @@ int report_one(const std::string& path, const ReportOptions& o) {
 
 int run_report(const ReportOptions& o) {
   int rc = kOk;
+  if (!o.overlay.empty()) {
+    try {
+      writeOverlay(o);
+    } catch (const std::exception& e) {
+      std::cerr << "mrac report: " << e.what() << "\n";
+      return kBadInput;
+    }
+  }
   for (const auto& f : o.files) {
     try {
       const int r = report_one(f, o);
@@ -65,6 +118,7 @@ void setup_report(CLI::App& app, int& exit_code) {
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
   sub->add_option("--friction", opt->friction, "Friction coefficient for the verdict (default: the recorded one)");
   sub->add_option("--figures", opt->figures, "Also write every plot as <name>.<plot>.svg into this folder");
+  sub->add_option("--overlay", opt->overlay, "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
   sub->footer("Examples:\n  mrac report out/demo_reach_wave.h5\n  mrac report out/*.h5 --friction 0.5\n"
               "  mrac report out/demo_reach_wave.h5 --figures docs/figures");
   sub->callback([opt, &exit_code]() { exit_code = run_report(*opt); });

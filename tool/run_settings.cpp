@@ -82,7 +82,8 @@ std::string settingsJson(const RunSettings& s) {
             {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision}};
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
-                   {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit}};
+                   {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
+                   {"sim_contact_timeconst", s.sim.contact_timeconst}};
   return j.dump();
 }
 

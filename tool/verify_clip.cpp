@@ -13,6 +13,8 @@ void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
   sub->add_option("--pd-leg-bandwidth", s.pd_leg_bandwidth, "Simulation: joint PD bandwidth of the legs, on the inertia they carry [Hz]")
       ->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--sim-contact-timeconst", s.contact_timeconst, "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()->check(CLI::PositiveNumber);
 }
 
@@ -33,6 +35,7 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
   o.pd_leg_bandwidth = s.pd_leg_bandwidth;
   o.timestep = s.sim_timestep;
   o.slip_limit = s.slip_limit;
+  o.contact_timeconst = s.contact_timeconst;
   o.friction = friction;
   verify::Verification v;
   v.simulator = verify::simulatorVersion();

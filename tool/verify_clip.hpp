@@ -16,6 +16,7 @@ struct VerifySettings {
   double pd_leg_bandwidth = verify::ReplayOptions().pd_leg_bandwidth;  // Hz
   double sim_timestep = verify::ReplayOptions().timestep;              // s
   double slip_limit = verify::ReplayOptions().slip_limit;              // m
+  double contact_timeconst = verify::ReplayOptions().contact_timeconst;  // s
 };
 
 /// The flags of the simulation (on run, batch and verify).

@@ -39,6 +39,7 @@ std::string verificationJson(const verify::Verification& v) {
     j["slides_at_s"] = time(r.slide_time);
     j["max_slip_m"] = {num(r.max_slip[0]), num(r.max_slip[1])};
     j["not_flat_time_s"] = {num(r.not_flat_time[0]), num(r.not_flat_time[1])};
+    j["max_corner_lift_m"] = {num(r.max_lift[0]), num(r.max_lift[1])};
     j["max_pelvis_error_rad"] = num(r.max_base_error);
     j["max_tracking_error"] = num(r.max_tracking_error);
     j["rms_tracking_error"] = num(r.rms_tracking_error);

@@ -317,7 +317,10 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
         S.foot_cop[s].append(cop(F[s], N[s], soleCentre(s)));
         S.foot_force[s].append(F[s]);
         int n = 0;  // corners on the floor: lowest point within lift_tolerance of it
-        for (size_t c = 0; c < L.corner_geoms[s].size(); ++c) n += corner_lift[s][c] <= opt.lift_tolerance;
+        for (size_t c = 0; c < L.corner_geoms[s].size(); ++c) {
+          n += corner_lift[s][c] <= opt.lift_tolerance;
+          res.max_lift[s] = std::max(res.max_lift[s], corner_lift[s][c]);
+        }
         S.corners[s].append(static_cast<double>(n));
         S.slip[s].append(slip[s].norm());
         res.max_slip[s] = std::max(res.max_slip[s], slip[s].norm());

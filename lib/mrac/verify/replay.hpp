@@ -28,7 +28,7 @@
 namespace mrac::verify {
 
 struct ReplayOptions {
-  double timestep = 0.0005;       // simulation step [s]
+  double timestep = 0.00025;      // simulation step [s]
   double settle = 0.3;            // hold the first state this long before the clip starts [s]
   double pd_bandwidth = 10.0;     // f_pd, upper body [Hz]
   double pd_leg_bandwidth = 1.5;  // f_pd,leg [Hz] (on the carried inertia: ankle pitch k_p ≈ 6 m g h)
@@ -36,7 +36,7 @@ struct ReplayOptions {
   double pd_min_inertia = 0.005;  // m_min [kg m²]
   bool clamp_torques = true;      // saturate at the URDF effort limits (joints without one: unclamped)
   double friction = 0.7;          // floor and sole sliding friction μ
-  double contact_timeconst = 0.005;  // MuJoCo solref time constant of the sole contacts [s]
+  double contact_timeconst = 0.001;  // MuJoCo solref time constant of the sole contacts [s] (4 steps)
   // Verdict thresholds.
   double lift_tolerance = 0.001;  // a sole corner is on the floor when its lowest point is this close [m]
   double tip_time = 0.02;         // a foot not flat this long (continuously) tips [s]
@@ -85,6 +85,7 @@ struct ReplayResult {
   int corners_per_foot[2] = {0, 0};
   double max_slip[2] = {0, 0};
   double not_flat_time[2] = {0, 0};  // total time each foot had a corner off the floor [s]
+  double max_lift[2] = {0, 0};       // highest sole corner above the floor, per foot [m]
   double max_base_error = 0, max_tracking_error = 0, rms_tracking_error = 0;
   double max_torque_use = 0, saturated_time = 0;  // saturated_time: some joint at its limit [s]
   double min_total_normal_force = 0, max_total_normal_force = 0;
