@@ -27,7 +27,7 @@ struct ReportOptions {
 };
 
 // The paper's fig. 5: one clip at several speeds, the reference ZMP x and y of each file over the
-// clip's own time (t x speed), with the filtered ZMP of the fastest.
+// clip's own time ((t - lead-in) x speed), with the filtered ZMP of the fastest.
 void writeOverlay(const ReportOptions& o) {
   std::vector<formats::OverlaySeries> sx, sy;
   double fastest = -1;
@@ -40,7 +40,7 @@ void writeOverlay(const ReportOptions& o) {
     std::snprintf(label, sizeof label, "reference x%.3g", speed);
     formats::OverlaySeries x{label, {}, {}}, y{label, {}, {}};
     for (int k = 0; k < f.result.steps(); ++k) {
-      x.x.push_back(f.result.time(k, 0) * speed);
+      x.x.push_back((f.result.time(k, 0) - f.result.lead_in) * speed);
       x.y.push_back(f.result.zmp_reference(k, 0));
       y.x.push_back(x.x.back());
       y.y.push_back(f.result.zmp_reference(k, 1));
@@ -54,7 +54,7 @@ void writeOverlay(const ReportOptions& o) {
     std::snprintf(label, sizeof label, "filtered x%.3g", fastest);
     formats::OverlaySeries x{label, {}, {}, true}, y{label, {}, {}, true};
     for (int k = 0; k < fast.result.steps(); ++k) {
-      x.x.push_back(fast.result.time(k, 0) * fastest);
+      x.x.push_back((fast.result.time(k, 0) - fast.result.lead_in) * fastest);
       x.y.push_back(fast.result.zmp_output(k, 0));
       y.x.push_back(x.x.back());
       y.y.push_back(fast.result.zmp_output(k, 1));
@@ -64,8 +64,8 @@ void writeOverlay(const ReportOptions& o) {
   }
   const fs::path dir = fs::path(o.overlay).parent_path();
   if (!dir.empty()) fs::create_directories(dir);
-  formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed", "clip time (s)", "x (m)", sx));
-  formats::writeFileAtomic(o.overlay + "_y.svg", formats::overlayFigure("reference ZMP y at each speed", "clip time (s)", "y (m)", sy));
+  formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed", "clip time (s, 0 = first frame)", "x (m)", sx));
+  formats::writeFileAtomic(o.overlay + "_y.svg", formats::overlayFigure("reference ZMP y at each speed", "clip time (s, 0 = first frame)", "y (m)", sy));
   std::cout << "overlay: " << o.overlay << "_x.svg, " << o.overlay << "_y.svg\n";
 }
 

@@ -113,6 +113,7 @@ ClipFile readClipOutput(const std::string& path) {
   if (out.attributes["format"] != "mrac clip output") f.fail("not an mrac clip output (no 'format' attribute)");
   ClipResult& r = out.result;
   r.rate = std::stod(out.attributes["rate"]);
+  if (out.attributes.count("lead_in")) r.lead_in = std::stod(out.attributes["lead_in"]);
   r.time = f.table("time", 1);
   r.q = f.table("q");
   r.v = f.table("v");

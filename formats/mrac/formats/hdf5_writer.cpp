@@ -145,6 +145,7 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.attr(root, "clip", meta.clip_path);
   h.attr(root, "clip_sha256", meta.clip_sha256);
   h.attr(root, "rate", r.rate);
+  h.attr(root, "lead_in", r.lead_in);
   h.attr(root, "quaternion_convention", "w, x, y, z (Hamilton), R_WB of the base link");
   h.attr(root, "spatial_convention", "Featherstone: angular first; base velocity in base coordinates");
   h.attr(root, "parameters", meta.parameters_json);

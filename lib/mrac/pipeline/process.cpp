@@ -33,6 +33,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
     rec.record(k / ref.rate, st, ref.q[k], ref.v[k]);
   }
   out.result = std::move(rec.result());
+  out.result.lead_in = ref.lead_in;
   out.seconds_filter = since(t0);
   out.report = assessFeasibility(robot, out.result, fo.support_margin, o.feasibility);
   FeasibilityReport& rep = out.report;
