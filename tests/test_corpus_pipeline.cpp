@@ -37,7 +37,7 @@ namespace mrac {
 namespace {
 
 constexpr double kMaxSeconds = 12.0;        // mocap seconds per clip
-constexpr double kLandmarkSmoothing = 0.04; // s: the recommended landmark pre-filter (default off: docs/ik.md)
+constexpr double kLandmarkSmoothing = 0.04; // s: the landmark pre-filter (the default, stated here on purpose)
 constexpr double kFootPosition = 1e-3;      // m
 constexpr double kFootRotation = 0.1 * M_PI / 180.0;  // rad
 constexpr double kHandMedian = 0.03;        // m, reachable samples

@@ -1,5 +1,6 @@
 // The MRAC filter: known answers (support region, LIP, wrench sums, f_t, Ipopt vs geometric,
 // bang-bang timing) and a whole-body run on the bundled robot with a reference that leaves the support.
+#include <algorithm>
 #include <random>
 
 #include "filter_fixture.hpp"
@@ -43,6 +44,31 @@ TEST(Support, HullShrinkInsideProject) {
 }
 
 // A single rigid body (point-mass-like) with a horizontal CoM acceleration a: ZMP = x_com − z a / g.
+// Two feet side by side whose heel corners differ by roundoff in x (as forward kinematics gives
+// them): the hull keeps all four outer corners. (It used to drop one: the filter then saw the
+// standing robot's ZMP outside and drove the torso away.)
+TEST(Support, HullOfFeetWithRoundoffKeepsEveryCorner) {
+  const double xr = -0.089999999999999997, xl = -0.090000000000000011;
+  const Vec2 pts[8] = {{xr, -0.1375}, {xr, -0.0175}, {0.13, -0.0175}, {0.13, -0.13750000000000001},
+                       {xl, 0.0175},  {xl, 0.13749999999999998}, {0.13000000000000003, 0.13749999999999998},
+                       {0.13, 0.0175}};
+  const ConvexPolygon h = ConvexPolygon::hull(pts, 8);
+  EXPECT_EQ(h.size(), 4);
+  EXPECT_NEAR(h.area(), 0.22 * 0.275, 1e-12);
+  EXPECT_LT(h.signedDistance(Vec2(-0.0006, 0.0)), -0.08);
+  const ConvexPolygon s = h.shrunk(0.015);
+  EXPECT_EQ(s.size(), 4);
+  EXPECT_NEAR(s.area(), 0.19 * 0.245, 1e-12);
+  // Every permutation of the input gives the same polygon.
+  Vec2 perm[8];
+  std::copy(pts, pts + 8, perm);
+  std::mt19937 rng(3);
+  for (int r = 0; r < 50; ++r) {
+    std::shuffle(perm, perm + 8, rng);
+    EXPECT_NEAR(ConvexPolygon::hull(perm, 8).area(), h.area(), 1e-12);
+  }
+}
+
 TEST(Zmp, LinearInvertedPendulum) {
   ModelDescription d;
   d.source = "point mass";

@@ -83,7 +83,7 @@ TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
 #include "mrac/pipeline/process.hpp"
 
 // The same check on a real clip through the whole pipeline, played 1.5x faster so that the filter
-// has to modify the motion.
+// has to modify the motion (raise both hands: its reference leaves the support at 1.5x).
 TEST(FilterMujoco, RealClipOutputZmpFromMujocoIsInsideTheSupport) {
   MRAC_REQUIRE_CORPUS(corpus);
   MujocoZmp mj;
@@ -91,7 +91,7 @@ TEST(FilterMujoco, RealClipOutputZmpFromMujocoIsInsideTheSupport) {
   PipelineOptions o;
   o.speed = 1.5;
   const ClipOutput out =
-      processMotion(r, formats::readClip(corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh"), o);
+      processMotion(r, formats::readClip(corpus + "/mocap/bandai/dataset-2_raise-up-both-hands_normal_001.bvh"), o);
   ASSERT_FALSE(out.report.lost);
   const ClipResult& res = out.result;
   double worst = -INFINITY;

@@ -45,13 +45,17 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed) {
 TEST(SpeedStudy, BandaiStandingClips) {
   MRAC_REQUIRE_CORPUS(corpus);
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  double outside_fastest = 0;
   for (const char* clip : {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-2_raise-up-both-hands_normal_001.bvh"}) {
     const SkeletonMotion motion = formats::readClip(corpus + "/mocap/bandai/" + clip);
     std::vector<SpeedRow> rows;
     for (double s : {1.5, 1.0, 1.0 / 1.5, 0.1}) rows.push_back(runAt(robot, motion, s));
-    // Faster is harder: the time outside does not decrease with speed, and 1.5x leaves the support.
-    for (size_t k = 1; k < rows.size(); ++k) EXPECT_LE(rows[k].time_outside, rows[k - 1].time_outside + 1e-9) << clip;
-    EXPECT_GT(rows[0].time_outside, 0.0) << clip << ": 1.5x faster should leave the support";
+    // Faster is harder: the time outside does not decrease with speed, nor the ZMP-CoM distance.
+    for (size_t k = 1; k < rows.size(); ++k) {
+      EXPECT_LE(rows[k].time_outside, rows[k - 1].time_outside + 1e-9) << clip;
+      EXPECT_LE(rows[k].max_zmp_com, rows[k - 1].max_zmp_com + 1e-9) << clip;
+    }
+    outside_fastest += rows[0].time_outside;
     EXPECT_EQ(rows[3].time_outside, 0.0) << clip;
     // Ten times slower, the dynamic effects vanish: ZMP = CoM projection (to 1 cm; 1.5x faster: far more).
     EXPECT_LT(rows[3].max_zmp_com, 0.01) << clip;
@@ -63,4 +67,7 @@ TEST(SpeedStudy, BandaiStandingClips) {
       EXPECT_NE(r.verdict, Verdict::Infeasible) << clip << " x" << r.speed;
     }
   }
+  // 1.5x faster leaves the support (with the default landmark pre-filter: raise both hands; the wave
+  // stays 2 cm inside, docs/results.md).
+  EXPECT_GT(outside_fastest, 0.0) << "1.5x faster should leave the support";
 }

@@ -54,7 +54,7 @@ Replays runAndReplay(const Robot& robot, const std::string& mjcf, const std::str
 }
 
 // Simulated CoP vs our filtered ZMP (horizontal distance over all steps in contact) on the standing
-// clips at their own speed: measured medians 0.01-0.12 cm, 95th percentiles 0.07-0.46 cm
+// clips at their own speed: measured medians 0.00-0.07 cm, 95th percentiles 0.05-0.30 cm
 // (docs/verify.md). The bounds leave room for another MuJoCo build, not for a wrong model.
 constexpr double kCopMedian = 0.003, kCopP95 = 0.01;
 

@@ -33,6 +33,8 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str();
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
+  sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
@@ -79,7 +81,8 @@ std::string settingsJson(const RunSettings& s) {
   json j = {{"robot", s.robot}, {"urdf", s.urdf}, {"rate", s.rate}, {"speed", s.speed}, {"margin", s.margin},
             {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
             {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
-            {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision}};
+            {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision},
+            {"landmark_smoothing", s.landmark_smoothing}};
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
                    {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
@@ -93,6 +96,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   o.ik.rate = s.rate;
   o.ik.collision_margin = s.collision_margin;
   o.ik.collision_avoidance = !s.no_collision;
+  o.ik.landmark_smoothing = s.landmark_smoothing;
   o.filter.support_margin = s.margin;
   o.filter.modification = s.modification == "paper" ? ModificationMode::Paper : ModificationMode::Exact;
   o.filter.distribution = s.distribution == "geometric"   ? DistributionMode::Geometric

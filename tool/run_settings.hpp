@@ -26,6 +26,7 @@ struct RunSettings {
   double amc_rate = 120.0;
   double friction = 0.7;
   double collision_margin = 0.02;
+  double landmark_smoothing = 0.04;  // s: σ of the IK's landmark pre-filter (0 = none)
   bool no_collision = false;
   std::string params_file;
   std::string json_trajectory = "auto";  // auto | yes | no

@@ -19,10 +19,15 @@ Vec2 closestOnSegment(const Vec2& p, const Vec2& a, const Vec2& b) {
 }  // namespace
 
 ConvexPolygon ConvexPolygon::hull(const Vec2* pts, int n) {
-  // Andrew's monotone chain on a fixed-size copy.
+  // Andrew's monotone chain on a fixed-size copy, coordinates snapped to a 1e-9 m grid first: points
+  // on one line parallel to an axis (the heels of two feet side by side) then have bitwise-equal
+  // coordinates, so the sort visits them in order along the line. Without it, roundoff of 1e-17 in x
+  // sorted a heel corner before a point between it and the other heel, the near-zero turn was taken
+  // as collinear and the corner dropped: the support lost a quarter of its area.
   std::array<Vec2, 2 * kMaxVertices> p;
   n = std::min(n, 2 * kMaxVertices);
-  std::copy(pts, pts + n, p.begin());
+  constexpr double kGrid = 1e-9;  // m
+  for (int i = 0; i < n; ++i) p[i] = Vec2(std::round(pts[i].x() / kGrid) * kGrid, std::round(pts[i].y() / kGrid) * kGrid);
   std::sort(p.begin(), p.begin() + n, [](const Vec2& a, const Vec2& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });

@@ -100,8 +100,7 @@ struct IkOptions {
   // Batch solveIk only: resampling and smoothing.
   double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture to frame 0
   double lead_out = 0.3;            // s: after the last frame the motion decays to rest
-  double landmark_smoothing = 0;    // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none;
-                                    // 0.04 recommended, off until the filter issue in docs/ik.md is fixed)
+  double landmark_smoothing = 0.04; // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none)
   double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
   int smoothing_degree = 3;
 
