@@ -44,6 +44,10 @@ target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 target_link_libraries(mrac_core PRIVATE PkgConfig::IPOPT)
+# LAPACK (dsytrf/dsytrs): the dense symmetric indefinite solver we give Ipopt in place of MUMPS
+# (force_distribution_ipopt.cpp); already a dependency of Debian's Ipopt, named here because we call it.
+find_package(LAPACK REQUIRED)
+target_link_libraries(mrac_core PRIVATE LAPACK::LAPACK)
 target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")
 
 # mrac_verify: replay in MuJoCo (lib/mrac/verify/replay.hpp shows no MuJoCo type).

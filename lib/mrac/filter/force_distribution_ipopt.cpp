@@ -1,15 +1,159 @@
 // Internal: the Ipopt problem of force_distribution_optimal.hpp. The only file that sees Ipopt.
+//
+// Linear solver: Ipopt solves one symmetric indefinite KKT system per iteration. Debian's Ipopt 3.11
+// ships MUMPS only, whose fixed cost per call (~7 M instructions, mostly set-up and save/restore of its
+// structures) dwarfs a 4-variable problem and capped the filter at ~30 steps/s. Ipopt's HSL loader
+// lets a program register its own MA27 routines (LSL_setMA27); we register a dense one: the KKT matrix
+// assembled from Ipopt's triplets, Bunch-Kaufman LDLᵀ by LAPACK (dsytrf/dsytrs), the inertia counted
+// from D's 1x1 and 2x2 blocks (Sylvester), singular when a pivot block vanishes. Stateless (all
+// storage in Ipopt's arrays), so threads need no lock.
+#include <HSLLoader.h>
+#include <dlfcn.h>
+#include <sys/resource.h>
+
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 
+extern "C" {
+void dsytrf_(const char* uplo, const int* n, double* a, const int* lda, int* ipiv, double* work, const int* lwork,
+             int* info);
+void dsytrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda, const int* ipiv,
+             double* b, const int* ldb, int* info);
+}
+
 #include "mrac/filter/force_distribution_optimal.hpp"
+
+// Ipopt 3.11 times every task of every iteration with getrusage (about 300 calls per iteration, no
+// option to turn it off before 3.12); on virtual machines each call is a slow system call, and they
+// were 60 % of a solve. While this thread is inside one of our solves, getrusage answers zero time
+// without entering the kernel (Ipopt only reports these times, and max_cpu_time is not used); every
+// other call, and every other thread, goes to the C library's. Left out of sanitizer builds, whose
+// runtimes intercept system calls themselves.
+namespace {
+thread_local bool t_inside_solve = false;
+}
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define MRAC_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define MRAC_SANITIZED 1
+#endif
+#ifndef MRAC_SANITIZED
+extern "C" int getrusage(int who, struct rusage* usage) noexcept {
+  if (t_inside_solve && usage) {
+    *usage = {};
+    return 0;
+  }
+  using Fn = int (*)(int, struct rusage*);
+  static const Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "getrusage"));
+  return real ? real(who, usage) : -1;
+}
+#endif
 
 namespace mrac {
 
 namespace {
+
+// MA27's calling conventions as Ipopt's Ma27TSolverInterface uses them (1-based triplets; INFO(1)
+// status: 0 ok, -3/-4 integer/real workspace too small with the size needed in INFO(2), 3 singular;
+// INFO(5)/INFO(6) recommended real/integer workspace; INFO(15) negative eigenvalues).
+// Storage: A = [values (nz) | dense lower factor (n x n, column-major) | LAPACK work (kWork n)],
+//          IW = [nz, pivots (n)].
+namespace dense_ma27 {
+constexpr int kWork = 64;
+int realSpace(int n, int nz) { return nz + n * n + kWork * n; }
+
+void ma27id(ipfint* icntl, double* cntl) {
+  std::fill(icntl, icntl + 30, 0);
+  std::fill(cntl, cntl + 5, 0.0);
+}
+
+void ma27ad(ipfint* N, ipfint* NZ, const ipfint* irn, const ipfint* icn, ipfint*, ipfint*, ipfint*, ipfint*,
+            ipfint* nsteps, ipfint*, ipfint*, double*, ipfint* info, double* ops) {
+  std::fill(info, info + 20, 0);
+  for (int k = 0; k < *NZ; ++k)
+    if (irn[k] < 1 || irn[k] > *N || icn[k] < 1 || icn[k] > *N) info[0] = 1;  // Ipopt: fatal
+  info[4] = realSpace(*N, *NZ);
+  info[5] = *N + 1;
+  *nsteps = 1;
+  *ops = static_cast<double>(*N) * *N * *N / 3.0;
+}
+
+void ma27bd(ipfint* N, ipfint* NZ, const ipfint* irn, const ipfint* icn, double* a, ipfint* la, ipfint* iw,
+            ipfint* liw, ipfint*, ipfint*, ipfint* maxfrt, ipfint*, ipfint*, double*, ipfint* info) {
+  std::fill(info, info + 20, 0);
+  const int n = *N, nz = *NZ;
+  if (*la < realSpace(n, nz)) {
+    info[0] = -4;
+    info[1] = realSpace(n, nz);
+    return;
+  }
+  if (*liw < n + 1) {
+    info[0] = -3;
+    info[1] = n + 1;
+    return;
+  }
+  double* F = a + nz;
+  std::fill(F, F + static_cast<size_t>(n) * n, 0.0);
+  double amax = 0;
+  for (int k = 0; k < nz; ++k) {  // duplicates add up, as in MA27
+    int i = irn[k] - 1, j = icn[k] - 1;
+    if (i < j) std::swap(i, j);
+    F[i + static_cast<size_t>(j) * n] += a[k];
+  }
+  for (size_t k = 0; k < static_cast<size_t>(n) * n; ++k) amax = std::max(amax, std::abs(F[k]));
+  iw[0] = nz;
+  int* ipiv = iw + 1;
+  const int lwork = kWork * n;
+  int lapack_info = 0;
+  dsytrf_("L", &n, F, &n, ipiv, F + static_cast<size_t>(n) * n, &lwork, &lapack_info);
+  *maxfrt = n;
+  if (lapack_info < 0) {
+    info[0] = -1;  // Ipopt: fatal
+    return;
+  }
+  const double tiny = 1e-14 * std::max(amax, 1e-300) * n;
+  int negative = 0, rank = 0;
+  for (int k = 0; k < n;) {
+    if (ipiv[k] > 0) {  // 1x1 block
+      const double d = F[k + static_cast<size_t>(k) * n];
+      if (std::abs(d) > tiny) ++rank;
+      negative += d < 0;
+      k += 1;
+    } else {  // 2x2 block in rows k, k+1
+      const double d11 = F[k + static_cast<size_t>(k) * n], d21 = F[k + 1 + static_cast<size_t>(k) * n],
+                   d22 = F[k + 1 + static_cast<size_t>(k + 1) * n];
+      const double det = d11 * d22 - d21 * d21;
+      if (det < 0) {
+        negative += 1;
+        rank += 2;
+      } else {
+        negative += 2 * (d11 + d22 < 0);
+        rank += std::abs(det) > tiny * tiny ? 2 : 1;
+      }
+      k += 2;
+    }
+  }
+  info[14] = negative;
+  if (rank < n || lapack_info > 0) {
+    info[0] = 3;  // singular: Ipopt regularises and tries again
+    info[1] = rank;
+  }
+}
+
+void ma27cd(ipfint* N, double* a, ipfint*, ipfint* iw, ipfint*, double*, ipfint*, double* rhs, ipfint*, ipfint*,
+            ipfint*, double*) {
+  const int n = *N, one = 1;
+  int lapack_info = 0;
+  dsytrs_("L", &n, &one, a + iw[0], &n, iw + 1, rhs, &n, &lapack_info);
+}
+}  // namespace dense_ma27
 
 struct Problem {
   Vec6 f_net;
@@ -71,7 +215,7 @@ class Nlp : public Ipopt::TNLP {
     n = 4;
     m = 2 + pb->edges[0] + pb->edges[1];
     nnz_jac = 4 + 4 + 2 * (pb->edges[0] + pb->edges[1]);
-    nnz_h = 0;
+    nnz_h = 10;  // lower triangle of the 4 x 4 Hessian of the Lagrangian
     style = C_STYLE;
     return true;
   }
@@ -160,9 +304,45 @@ class Nlp : public Ipopt::TNLP {
       }
     return true;
   }
-  bool eval_h(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Number, Ipopt::Index, const Ipopt::Number*, bool,
-              Ipopt::Index, Ipopt::Index*, Ipopt::Index*, Ipopt::Number*) override {
-    return false;  // limited-memory quasi-Newton
+  // Newton's method needs few iterations where L-BFGS needed tens: the objective's Hessian by central
+  // second differences (h = 1e-4 m on coordinates of ~0.1 m: truncation and roundoff ~1e-8 relative),
+  // the collinearity and between constraints are bilinear (constant Hessians), the sole ones linear.
+  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
+              Ipopt::Number* values) override {
+    if (!values) {
+      int z = 0;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c <= r; ++c, ++z) {
+          iRow[z] = r;
+          jCol[z] = c;
+        }
+      return true;
+    }
+    double xx[4] = {x[0], x[1], x[2], x[3]};
+    const double h = 1e-4, f0 = pb->objective(xx);
+    auto f = [&](int i, double di, int j, double dj) {
+      xx[i] += di;
+      xx[j] += dj;
+      const double v = pb->objective(xx);
+      xx[i] -= di;
+      xx[j] -= dj;
+      return v;
+    };
+    int z = 0;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c <= r; ++c, ++z) {
+        const double H = r == c ? (f(r, h, r, 0) - 2 * f0 + f(r, -h, r, 0)) / (h * h)
+                                : (f(r, h, c, h) - f(r, h, c, -h) - f(r, -h, c, h) + f(r, -h, c, -h)) / (4 * h * h);
+        values[z] = obj_factor * H;
+      }
+    // g0 = ax by − ay bx: ∂²/∂xR∂yL = 1 (entry (3,0) = 6), ∂²/∂yR∂xL = −1 ((2,1) = 4).
+    // g1 = ax bx + ay by: ∂²/∂xR∂xL = 1 ((2,0) = 3), ∂²/∂yR∂yL = 1 ((3,1) = 7).
+    values[6] += lambda[0];
+    values[4] -= lambda[0];
+    values[3] += lambda[1];
+    values[7] += lambda[1];
+    return true;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
                          const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
@@ -194,14 +374,16 @@ GeneralDistributor::GeneralDistributor(const Options& o) : impl_(std::make_uniqu
   auto opts = impl_->app->Options();
   opts->SetIntegerValue("print_level", 0);
   opts->SetStringValue("sb", "yes");
-  opts->SetStringValue("hessian_approximation", "limited-memory");
   opts->SetNumericValue("tol", o.tolerance);
   opts->SetNumericValue("acceptable_tol", 1e-9);
   opts->SetIntegerValue("max_iter", o.max_iterations);
   opts->SetStringValue("mu_strategy", "adaptive");
-  // MUMPS on a 4-variable problem: skip the graph-partitioning ordering and scaling analysis
-  opts->SetIntegerValue("mumps_pivot_order", 0);
-  opts->SetIntegerValue("mumps_scaling", 0);
+  static const bool dense_registered = [] {
+    LSL_setMA27(&dense_ma27::ma27ad, &dense_ma27::ma27bd, &dense_ma27::ma27cd, &dense_ma27::ma27id);
+    return true;
+  }();
+  (void)dense_registered;
+  opts->SetStringValue("linear_solver", "ma27");
   impl_->app->Initialize();
   impl_->nlp = new Nlp();
 }
@@ -232,13 +414,10 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
     }
   }
   nlp.ok = false;
-  // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects
-  // (and MUMPS' instance, whose set-up dominates the cost of a problem this small).
-  // Debian's Ipopt uses sequential MUMPS, whose fake-MPI layer keeps global state: one solve at a time
-  // across threads (batch workers).
-  static std::mutex mumps_mutex;
-  std::lock_guard<std::mutex> lock(mumps_mutex);
+  // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects.
+  t_inside_solve = true;
   const Ipopt::ApplicationReturnStatus st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
+  t_inside_solve = false;
   I.solved_once = true;
   (void)st;
   if (!nlp.ok) {

@@ -25,7 +25,7 @@ class GeneralDistributor {
     double roll_weight = 1.0, pitch_weight = 1.0;
     double tie_weight = 1e-6;
     double distance_eps = 1e-6;  // ε of the smoothed distance [m]
-    double tolerance = 1e-12;  // on the scaled objective (lever arms in metres)
+    double tolerance = 1e-12;  // Ipopt tol, on the scaled objective (lever arms in metres, squared)
     int max_iterations = 200;
   };
   explicit GeneralDistributor(const Options& options);
