@@ -30,38 +30,30 @@ struct ReportOptions {
 // clip's own time ((t - lead-in) x speed), with the filtered ZMP of the fastest.
 void writeOverlay(const ReportOptions& o) {
   std::vector<formats::OverlaySeries> sx, sy;
+  // One series per axis over the clip's own time.
+  auto add = [&](const ClipResult& r, const Table& zmp, double speed, const char* what, bool dashed) {
+    char label[64];
+    std::snprintf(label, sizeof label, "%s x%.3g", what, speed);
+    formats::OverlaySeries x{label, {}, {}, dashed}, y{label, {}, {}, dashed};
+    for (int k = 0; k < r.steps(); ++k) {
+      x.x.push_back((r.time(k, 0) - r.lead_in) * speed);
+      x.y.push_back(zmp(k, 0));
+      y.y.push_back(zmp(k, 1));
+    }
+    y.x = x.x;
+    sx.push_back(std::move(x));
+    sy.push_back(std::move(y));
+  };
   double fastest = -1;
   formats::ClipFile fast;
   for (const auto& path : o.files) {
     formats::ClipFile f = formats::readClipOutput(path);
     const auto it = f.attributes.find("parameters");
     const double speed = it == f.attributes.end() ? 1.0 : json::parse(it->second).value("speed", 1.0);
-    char label[64];
-    std::snprintf(label, sizeof label, "reference x%.3g", speed);
-    formats::OverlaySeries x{label, {}, {}}, y{label, {}, {}};
-    for (int k = 0; k < f.result.steps(); ++k) {
-      x.x.push_back((f.result.time(k, 0) - f.result.lead_in) * speed);
-      x.y.push_back(f.result.zmp_reference(k, 0));
-      y.x.push_back(x.x.back());
-      y.y.push_back(f.result.zmp_reference(k, 1));
-    }
-    sx.push_back(std::move(x));
-    sy.push_back(std::move(y));
+    add(f.result, f.result.zmp_reference, speed, "reference", false);
     if (speed > fastest) fastest = speed, fast = std::move(f);
   }
-  if (fastest > 0) {
-    char label[64];
-    std::snprintf(label, sizeof label, "filtered x%.3g", fastest);
-    formats::OverlaySeries x{label, {}, {}, true}, y{label, {}, {}, true};
-    for (int k = 0; k < fast.result.steps(); ++k) {
-      x.x.push_back((fast.result.time(k, 0) - fast.result.lead_in) * fastest);
-      x.y.push_back(fast.result.zmp_output(k, 0));
-      y.x.push_back(x.x.back());
-      y.y.push_back(fast.result.zmp_output(k, 1));
-    }
-    sx.push_back(std::move(x));
-    sy.push_back(std::move(y));
-  }
+  if (fastest > 0) add(fast.result, fast.result.zmp_output, fastest, "filtered", true);
   const fs::path dir = fs::path(o.overlay).parent_path();
   if (!dir.empty()) fs::create_directories(dir);
   formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed", "clip time (s, 0 = first frame)", "x (m)", sx));

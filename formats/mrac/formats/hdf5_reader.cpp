@@ -3,11 +3,38 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <stdexcept>
 
 namespace mrac::formats {
 
 namespace {
+
+// A string or floating-point attribute as text (floats to full precision); empty for other types.
+std::string attrText(hid_t a) {
+  std::string out;
+  const hid_t t = H5Aget_type(a);
+  if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
+    char* v = nullptr;
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, H5Tget_cset(t));
+    if (H5Aread(a, mt, &v) >= 0 && v) {
+      out = v;
+      H5free_memory(v);
+    }
+    H5Tclose(mt);
+  } else if (H5Tget_class(t) == H5T_FLOAT) {
+    double x = 0;
+    if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", x);
+      out = buf;
+    }
+  }
+  H5Tclose(t);
+  return out;
+}
 
 struct File {
   hid_t id = -1;
@@ -28,25 +55,9 @@ struct File {
     }
   }
   std::string stringAttr(const std::string& object, const std::string& name) const {
-    std::string out;
     const hid_t a = H5Aopen_by_name(id, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0) return out;
-    const hid_t t = H5Aget_type(a);
-    if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
-      char* v = nullptr;
-      const hid_t mt = H5Tcopy(H5T_C_S1);
-      H5Tset_size(mt, H5T_VARIABLE);
-      H5Tset_cset(mt, H5Tget_cset(t));
-      if (H5Aread(a, mt, &v) >= 0 && v) {
-        out = v;
-        H5free_memory(v);
-      }
-      H5Tclose(mt);
-    } else if (H5Tget_class(t) == H5T_FLOAT) {
-      double x = 0;
-      if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) out = std::to_string(x);
-    }
-    H5Tclose(t);
+    if (a < 0) return std::string();
+    const std::string out = attrText(a);
     H5Aclose(a);
     return out;
   }
@@ -91,22 +102,8 @@ ClipFile readClipOutput(const std::string& path) {
     const hid_t a = H5Aopen_idx(root, static_cast<unsigned>(i));
     char name[256];
     H5Aget_name(a, sizeof name, name);
-    const hid_t t = H5Aget_type(a);
-    if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
-      char* v = nullptr;
-      const hid_t mt = H5Tcopy(H5T_C_S1);
-      H5Tset_size(mt, H5T_VARIABLE);
-      H5Tset_cset(mt, H5Tget_cset(t));
-      if (H5Aread(a, mt, &v) >= 0 && v) {
-        out.attributes[name] = v;
-        H5free_memory(v);
-      }
-      H5Tclose(mt);
-    } else if (H5Tget_class(t) == H5T_FLOAT) {
-      double x = 0;
-      if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) out.attributes[name] = std::to_string(x);
-    }
-    H5Tclose(t);
+    const std::string text = attrText(a);
+    if (!text.empty()) out.attributes[name] = text;
     H5Aclose(a);
   }
   if (root >= 0) H5Gclose(root);
