@@ -303,3 +303,26 @@ TEST(Cli, RunWithVerifyWritesTheSimulation) {
   EXPECT_EQ(runMrac("verify " + (out / "short.report.json").string(), &log), 3);
   EXPECT_NE(log.find("short.report.json"), std::string::npos) << log;
 }
+
+TEST(Cli, BatchWithVerifySimulatesEveryClip) {
+  const fs::path in = tempDir("batchverify_in"), out = tempDir("batchverify_out");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "a.bvh", 200);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "b.bvh", 150);
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2 --verify", &log), 0) << log;
+  for (const char* name : {"a", "b"}) {
+    expectCompleteOutputs(out, name);
+    EXPECT_EQ(readJson(out / (std::string(name) + ".report.json"))["verify"]["filtered"]["verdict"], "stands");
+    EXPECT_TRUE(mrac::formats::readClipOutput((out / (std::string(name) + ".h5")).string()).verification.has_value());
+  }
+  for (const auto& r : readJson(out / "summary.json")) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  // Up to date on a second run, the simulation verdict kept in the summary.
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --verify", &log), 0) << log;
+  EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
+  for (const auto& r : readJson(out / "summary.json")) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  // Without --verify the parameters differ: the clips are redone, without simulation.
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
+  EXPECT_FALSE(readJson(out / "a.report.json").contains("verify"));
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
