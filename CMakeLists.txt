@@ -10,6 +10,8 @@ option(MRAC_BUILD_TESTS "Build the mrac test suite" ON)
 option(MRAC_BUILD_BENCH "Build the mrac benchmarks (Google Benchmark)" ON)
 option(MRAC_WITH_MUJOCO "Use MuJoCo (tests and benchmarks only) as the independent oracle" ON)
 option(MRAC_NATIVE "Optimise for the build machine (-march=native)" OFF)
+option(MRAC_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer (scripts/sanitize.sh)" OFF)
+option(MRAC_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies MRAC_SANITIZE)" OFF)
 set(MRAC_CORPUS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/corpus" CACHE PATH
     "Third-party test corpus (mocap clips, robot URDFs); tests that need it skip when absent")
 
@@ -28,6 +30,20 @@ if(MRAC_NATIVE)
   # For every target, not only the core: Eigen's alignment of fixed-size types (Mat6: 16 bytes with
   # SSE2, 32 with AVX) is part of the ABI, so all code sharing Model/Data/Robot must agree.
   add_compile_options(-march=native)
+endif()
+
+# Sanitizers (docs/robustness.md): every target, so that the code the harnesses and tests reach is
+# instrumented; UB is fatal (-fno-sanitize-recover) so a finding cannot scroll by unnoticed.
+if(MRAC_SANITIZE OR MRAC_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MRAC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MRAC_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage feedback for libFuzzer in every object; only the harness executables link libFuzzer itself.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -58,6 +74,9 @@ add_subdirectory(tool)
 if(MRAC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(MRAC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(MRAC_BUILD_BENCH)
   add_subdirectory(tests/bench)

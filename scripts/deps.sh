@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages mrac needs that are missing (apt-get; sudo when not root).
 set -euo pipefail
-pkgs=(cmake g++ clang-14 make pkg-config libeigen3-dev liburdfdom-dev libcli11-dev nlohmann-json3-dev
+pkgs=(cmake g++ clang-14 libclang-rt-14-dev make pkg-config libeigen3-dev liburdfdom-dev libcli11-dev nlohmann-json3-dev
       coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
 # --test: also what the test suite needs beyond the build (headless Chromium for the report page
 # test, h5py to read the HDF5 output with a reader we did not write).

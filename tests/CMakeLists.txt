@@ -19,7 +19,17 @@ mrac_add_test(test_spatial SOURCES test_spatial.cpp)
 mrac_add_test(test_dynamics SOURCES test_dynamics.cpp)
 mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
-mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
+# The catalogue of malformed and hostile inputs (docs/robustness.md); the --params reader is in tool/.
+mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings)
+# The allocation-counting tests interpose malloc (malloc_counter.hpp), which AddressSanitizer also
+# replaces: they cannot run in the sanitizer build (MRAC_SANITIZE / MRAC_FUZZ), only in the normal one.
+set(MRAC_COUNTS_ALLOCATIONS ON)
+if(MRAC_SANITIZE OR MRAC_FUZZ)
+  set(MRAC_COUNTS_ALLOCATIONS OFF)
+endif()
+if(MRAC_COUNTS_ALLOCATIONS)
+  mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
+endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
@@ -34,7 +44,8 @@ if(MRAC_WITH_MUJOCO)
 endif()
 
 # The built binary end to end.
-mrac_add_test(test_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json)
+mrac_add_test(test_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
+target_include_directories(test_cli SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})  # the NaN/Inf scan of every dataset
 target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>")
 add_dependencies(test_cli mrac)
 
@@ -52,7 +63,20 @@ mrac_add_test(test_retarget SOURCES test_retarget.cpp)
 mrac_add_test(test_corpus_pipeline SOURCES test_corpus_pipeline.cpp)
 mrac_add_test(test_ik_parts SOURCES test_ik_parts.cpp)
 mrac_add_test(test_ik SOURCES test_ik.cpp)
-mrac_add_test(test_ik_no_alloc SOURCES test_ik_no_alloc.cpp)
+if(MRAC_COUNTS_ALLOCATIONS)  # interposes malloc: see test_no_alloc above
+  mrac_add_test(test_ik_no_alloc SOURCES test_ik_no_alloc.cpp)
+endif()
+
+# The fuzz harnesses (tests/fuzz) replayed without libFuzzer over every input that once crashed them
+# (tests/fuzz/regressions/<harness>/) and over the project's own seeds, in every build.
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/harnesses.cmake)
+foreach(h IN LISTS MRAC_FUZZ_HARNESSES)
+  add_executable(replay_${h} fuzz/fuzz_${h}.cpp fuzz/replay_main.cpp)
+  target_link_libraries(replay_${h} PRIVATE mrac::formats mrac::core mrac::warnings)
+  target_compile_definitions(replay_${h} PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  add_test(NAME fuzz_regressions_${h} COMMAND replay_${h} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${h})
+endforeach()
+target_link_libraries(replay_params PRIVATE mrac::tool_settings)
 
 # The HDF5 output read by h5py (docs/formats.md), skipped when python3-h5py is absent.
 add_test(NAME h5py_reads_the_output_run

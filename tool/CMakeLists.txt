@@ -2,6 +2,13 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
-add_executable(mrac main.cpp run_settings.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp)
-target_link_libraries(mrac PRIVATE mrac::formats mrac::core CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads mrac::warnings)
-target_compile_definitions(mrac PRIVATE MRAC_DEFAULT_ROBOT="${PROJECT_SOURCE_DIR}/models/asimo")
+# The flags shared by run and batch and the --params JSON reader, as a library: the fuzz harness
+# (tests/fuzz/fuzz_params.cpp) and the tests call applyParamsText without main.
+add_library(mrac_tool_settings STATIC run_settings.cpp)
+add_library(mrac::tool_settings ALIAS mrac_tool_settings)
+target_include_directories(mrac_tool_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrac_tool_settings PUBLIC mrac::formats mrac::core CLI11::CLI11
+                      PRIVATE nlohmann_json::nlohmann_json mrac::warnings)
+target_compile_definitions(mrac_tool_settings PUBLIC MRAC_DEFAULT_ROBOT="${PROJECT_SOURCE_DIR}/models/asimo")
+add_executable(mrac main.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp)
+target_link_libraries(mrac PRIVATE mrac::tool_settings mrac::formats mrac::core CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads mrac::warnings)

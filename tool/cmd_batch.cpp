@@ -222,7 +222,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   }
   try {
     formats::writeFileAtomic((fs::path(o.out) / "summary.csv").string(), csv.str());
-    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(), summary.dump(2) + "\n");
+    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(), summary.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
     formats::writeFileAtomic((fs::path(o.out) / "index.html").string(), formats::htmlIndex(index, "mrac batch: " + o.out));
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";

@@ -54,7 +54,7 @@ int report_one(const std::string& path, const ReportOptions& o) {
   json j = json::parse(formats::reportJson(rep, attr("clip"), robot.model.name));
   if (old.contains("input")) j["input"] = old["input"];
   const fs::path base = fs::path(path).replace_extension("");
-  formats::writeFileAtomic(base.string() + ".report.json", j.dump(2) + "\n");
+  formats::writeFileAtomic(base.string() + ".report.json", j.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
   formats::writeFileAtomic(base.string() + ".html", formats::htmlReport(robot, f.result, rep, fs::path(attr("clip")).filename().string()));
   std::cout << path << ": " << verdictName(rep.verdict) << " (report rewritten: " << base.string() << ".report.json, .html)\n";
   return rep.verdict == Verdict::Infeasible ? kInfeasible : kOk;

@@ -1,5 +1,6 @@
 #include "run_settings.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -7,6 +8,7 @@
 
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
+#include "mrac/formats/json_error_line.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
@@ -40,35 +42,48 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
 
 void applyParamsFile(CLI::App* sub, RunSettings& s) {
   if (s.params_file.empty()) return;
-  std::ifstream in(s.params_file);
-  if (!in) throw std::runtime_error(s.params_file + ": cannot open the parameter file");
+  std::ifstream in(s.params_file, std::ios::binary);
+  if (!in) throw ParamsError(s.params_file + ": cannot open the parameter file");
+  // A parameter file is a few hundred bytes: refuse a huge one before reading it into memory.
+  constexpr std::streamoff kMaxBytes = 1 << 20;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size > kMaxBytes)
+    throw ParamsError(s.params_file + ": " + std::to_string(size) + " bytes is not a parameter file (at most 1 MiB)");
+  in.seekg(0, std::ios::beg);
   std::stringstream ss;
   ss << in.rdbuf();
+  applyParamsText(sub, s, ss.str(), s.params_file);
+}
+
+void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source) {
   json j;
   try {
-    j = json::parse(ss.str());
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw std::runtime_error(s.params_file + ": malformed JSON: " + e.what());
+    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, e.byte, e.what())) + ": malformed JSON: " + e.what());
+  } catch (const json::exception& e) {  // out_of_range: a number beyond double (1e999)
+    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, 0, e.what())) + ": malformed JSON: " + e.what());
   }
-  if (!j.is_object()) throw std::runtime_error(s.params_file + ": expected a JSON object of parameters");
+  if (!j.is_object()) throw ParamsError(source + ": expected a JSON object of parameters");
   for (const auto& [key, value] : j.items()) {
     std::string flag = "--" + key;
     std::replace(flag.begin(), flag.end(), '_', '-');
-    CLI::Option* opt = nullptr;
-    try {
-      opt = sub->get_option(flag);
-    } catch (const CLI::OptionNotFound&) {
-      throw std::runtime_error(s.params_file + ": unknown parameter '" + key + "'");
-    }
+    CLI::Option* opt = sub->get_option_no_throw(flag);
+    // Only long flags: "--" + "-rate" or a positional name must not match.
+    if (!opt || key.empty() || key[0] == '-' || key[0] == '_' || !opt->check_lname(flag.substr(2)))
+      throw ParamsError(source + ": unknown parameter '" + key + "'");
     if (opt->count() > 0 || flag == "--params") continue;  // the command line wins
-    std::string text = value.is_string() ? value.get<std::string>() : value.dump();
-    if (value.is_boolean()) text = value.get<bool>() ? "true" : "false";
+    if (!value.is_string() && !value.is_number() && !value.is_boolean())
+      throw ParamsError(source + ": parameter '" + key + "': expected a string, number or boolean, got " + value.type_name());
+    std::string text_value = value.is_string() ? value.get<std::string>() : value.dump();
+    if (value.is_boolean()) text_value = value.get<bool>() ? "true" : "false";
     try {
       opt->clear();
-      opt->add_result(text);
+      opt->add_result(text_value);
       opt->run_callback();
     } catch (const CLI::Error& e) {
-      throw std::runtime_error(s.params_file + ": parameter '" + key + "': " + e.what());
+      throw ParamsError(source + ": parameter '" + key + "': " + e.what());
     }
   }
 }
@@ -78,7 +93,7 @@ std::string settingsJson(const RunSettings& s) {
             {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
             {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
             {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision}};
-  return j.dump();
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);  // a non-UTF-8 path must not throw
 }
 
 PipelineOptions pipelineOptions(const RunSettings& s) {
@@ -136,7 +151,7 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
                      {"parameters_sha256", in.params_sha256}};
   report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
-  const std::string report_text = report.dump(2) + "\n";
+  const std::string report_text = report.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 
   formats::OutputMetadata meta;
   meta.robot_name = robot.model.name;

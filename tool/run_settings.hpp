@@ -30,11 +30,21 @@ struct RunSettings {
   std::string json_trajectory = "auto";  // auto | yes | no
 };
 
+/// A parameter file that cannot be used: the message starts with the file and names the key (or the
+/// line and column of malformed JSON).
+class ParamsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Registers the flags on a subcommand.
 void addRunFlags(CLI::App* sub, RunSettings& s);
 /// Applies a JSON parameter file: its keys are the flag names (without dashes, '-' as '_'); flags given
-/// on the command line win. Throws std::runtime_error naming the file and the key.
+/// on the command line win. Throws ParamsError naming the file and the key.
 void applyParamsFile(CLI::App* sub, RunSettings& s);
+/// The parser behind applyParamsFile: `text` is the file's content, `source` names it in messages.
+/// `sub` must carry the run flags (addRunFlags). Throws ParamsError; what the fuzz harness calls.
+void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source);
 /// The effective parameters as JSON text (recorded in every output) and its SHA-256.
 std::string settingsJson(const RunSettings& s);
 

@@ -111,6 +111,8 @@ Model compileModel(const ModelDescription& desc) {
     if (jd.type != JointType::Fixed && jd.type != JointType::Floating) {
       if (!jd.axis.allFinite() || jd.axis.norm() < 1e-9) fail(desc, where + ": axis is zero or not finite");
     }
+    if (jd.has_limits && (std::isnan(jd.lower) || std::isnan(jd.upper) || std::isnan(jd.velocity) || std::isnan(jd.effort)))
+      fail(desc, where + ": a limit is not a number");
     if (jd.has_limits && jd.type != JointType::Continuous && jd.type != JointType::Fixed && jd.lower > jd.upper)
       fail(desc, where + ": lower limit is above the upper limit");
     if (!jd.origin.p.allFinite() || !jd.origin.R.allFinite()) fail(desc, where + ": origin is not finite");

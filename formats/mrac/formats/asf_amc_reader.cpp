@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <unordered_map>
 
 #include "mrac/formats/mocap_text.hpp"
 
@@ -16,6 +18,7 @@ using detail::quoted;
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
+constexpr size_t kMaxBones = 100000;  // as the BVH reader's joints: a larger skeleton is refused
 
 /// The line without its comment, commas and parentheses (white space in ASF).
 std::string cleaned(const std::string& line) {
@@ -88,6 +91,11 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
   std::vector<std::vector<int>> children;  // index 0 = root, b + 1 = bone b
   std::vector<long> hierarchy_line;
   long hierarchy_begin = 0;
+  std::unordered_map<std::string, int> bone_index;  // name → bone (boneIndex is a linear search)
+  auto findBone = [&](const std::string& n) {
+    const auto it = bone_index.find(n);
+    return it == bone_index.end() ? -1 : it->second;
+  };
 
   while (r.next()) {
     const std::string s = cleaned(r.line());
@@ -152,6 +160,7 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
       case Section::BoneData:
         if (iequals(k, "begin")) {
           if (in_bone) r.fail("'begin' inside the bone block opened at line " + std::to_string(sk.bones.back().line));
+          if (sk.bones.size() >= kMaxBones) r.fail("more than " + std::to_string(kMaxBones) + " bones");
           in_bone = true;
           have_name = have_dir = have_len = false;
           raw_axis.setZero();
@@ -175,8 +184,10 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
           if (t.size() < 2) r.fail("a bone name is missing");
           const std::string n(t[1]);
           if (iequals(n, "root")) r.fail("a bone cannot be named 'root'");
-          if (sk.boneIndex(n) >= 0) r.fail("duplicate bone name " + quoted(n));
+          if (findBone(n) >= 0) r.fail("duplicate bone name " + quoted(n));
+          if (have_name) bone_index.erase(sk.bones.back().name);  // a second name line renames the bone
           sk.bones.back().name = n;
+          bone_index[n] = static_cast<int>(sk.bones.size()) - 1;
           have_name = true;
         } else if (iequals(k, "direction")) {
           const Vec3 d = vec3(r, t, 1, "direction");
@@ -228,7 +239,7 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
         } else {
           auto slot = [&](std::string_view n) {
             if (iequals(n, "root")) return 0;
-            const int b = sk.boneIndex(std::string(n));
+            const int b = findBone(std::string(n));
             if (b < 0) r.fail("unknown bone " + quoted(n) + " in :hierarchy");
             return b + 1;
           };
@@ -376,6 +387,8 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
   }
   const Eigen::Quaterniond O = fixedAxes(sk.root_axis_order, sk.root_orientation);
 
+  std::unordered_map<std::string, size_t> bone_index;  // boneIndex is a linear search
+  for (size_t b = 0; b < nb; ++b) bone_index.emplace(sk.bones[b].name, b);
   std::vector<std::vector<double>> values(nb);
   std::vector<long> seen_line(nb + 1, 0);  // index nb = the root
   std::vector<double> root_values;
@@ -383,6 +396,7 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
   long frame_line = 0;
   bool in_frame = false;
   std::vector<double> buf;
+  const long long frame_bytes = 32LL * static_cast<long long>(m.joints.size() + 1);  // quaternions + root track
 
   auto finishFrame = [&](bool at_end) {
     if (!in_frame) return;
@@ -433,10 +447,14 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     long long number = 0;
     if (detail::parseLong(first, number) && nextToken(rest).empty()) {
       finishFrame(false);
-      if (frames_read > 0 && number != frame_number + 1)
+      // (frame_number + 1 would overflow at the integer limit: compare without adding)
+      if (frames_read > 0 && (frame_number == std::numeric_limits<long long>::max() || number != frame_number + 1))
         r.fail("frame number " + std::to_string(number) + " does not follow " + std::to_string(frame_number));
       if (frames_read >= opt.max_frames)
         r.fail("more than " + std::to_string(opt.max_frames) + " frames (AsfAmcReadOptions::max_frames)");
+      if ((frames_read + 1) * frame_bytes > opt.max_motion_bytes)
+        r.fail("frame " + std::to_string(number) + ": more than " + std::to_string(opt.max_motion_bytes >> 20) + " MiB of motion for " +
+               std::to_string(m.joints.size()) + " joints (AsfAmcReadOptions::max_motion_bytes)");
       frame_number = number;
       frame_line = r.number();
       in_frame = true;
@@ -447,9 +465,9 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     size_t slot = nb;
     size_t expected = sk.root_order.size();
     if (name != "root") {
-      const int b = sk.boneIndex(name);
-      if (b < 0) r.fail("unknown bone " + quoted(first) + " (not in " + sk.source + ")");
-      slot = static_cast<size_t>(b);
+      const auto it = bone_index.find(name);
+      if (it == bone_index.end()) r.fail("unknown bone " + quoted(first) + " (not in " + sk.source + ")");
+      slot = it->second;
       expected = sk.bones[slot].dofs.size();
     }
     if (seen_line[slot]) r.fail("bone '" + name + "' appears twice in frame " + std::to_string(frame_number) + " (line " + std::to_string(seen_line[slot]) + ")");

@@ -71,6 +71,8 @@ struct AsfAmcReadOptions {
   double metres_per_unit = 0.0;  // > 0 overrides the ASF :units length
   int skip_frames = 0;           // frames dropped at the start
   long max_frames = 10'000'000;  // a longer AMC is refused
+  long long max_motion_bytes = 1LL << 30;  // frames × (joints + 1) × 32 bytes: a longer AMC is refused
+                                           // when it reaches this (1 GiB), never an out-of-memory kill
 };
 
 AsfSkeleton readAsf(std::istream& in, const std::string& source);

@@ -352,6 +352,12 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
   if (declared > opt.max_frames)
     r.fail("the header declares " + std::to_string(declared) + " frames, more than the " + std::to_string(opt.max_frames) +
            " this reader accepts (BvhReadOptions::max_frames)");
+  // The frame arrays: one quaternion (32 bytes) per joint and one vector (24, counted as 32) per track.
+  const long long frame_bytes = 32LL * static_cast<long long>(m.joints.size() + static_cast<size_t>(m.num_tracks));
+  if (declared - opt.skip_frames > opt.max_motion_bytes / frame_bytes)
+    r.fail("the header declares " + std::to_string(declared) + " frames of " + std::to_string(m.joints.size()) +
+           " joints: " + std::to_string((declared * frame_bytes) >> 20) + " MiB of motion, more than the " +
+           std::to_string(opt.max_motion_bytes >> 20) + " MiB this reader accepts (BvhReadOptions::max_motion_bytes)");
   const std::string time_text = headerLine("Frame Time", {"Frame", "Time"});
   double frame_time = 0;
   if (!detail::parseDouble(time_text, frame_time) || !std::isfinite(frame_time) || frame_time <= 0)
@@ -363,6 +369,7 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
     r.fail("cannot skip " + std::to_string(opt.skip_frames) + " of the " + std::to_string(declared) + " frames");
 
   const size_t keep = static_cast<size_t>(declared - opt.skip_frames);
+
   const size_t reserve = size_hint >= 0 ? keep : std::min<size_t>(keep, 1u << 16);
   m.rotations.reserve(reserve * m.joints.size());
   m.translations.reserve(reserve * static_cast<size_t>(m.num_tracks));

@@ -29,6 +29,8 @@ struct BvhReadOptions {
   int skip_frames = 0;           // frames dropped at the start (1 drops the T-pose of the cgspeed clips)
   bool snap_rate = true;         // rate 1/Frame Time rounded to an integer when within 1e-4 relative of one
   long max_frames = 10'000'000;  // a larger declared frame count is refused before allocating
+  long long max_motion_bytes = 1LL << 30;  // frames × (joints + translated joints) × 32 bytes: more is refused
+                                           // before allocating (1 GiB: an hour at 120 Hz of 270 joints)
 };
 
 /// Reads a BVH stream. `source` names it in messages; `size_hint` (bytes left in the stream, -1 when

@@ -57,13 +57,42 @@ inline std::string quoted(std::string_view tok) {
   return "'" + std::string(tok) + "'";
 }
 
+/// Longest line the mocap readers accept: a frame line of the largest skeleton they take (100,000
+/// joints × 6 channels) is under 8 MiB. A longer line (a binary file, a 1 GB line) is refused when it
+/// passes the limit, before the reader holds more than this much of it.
+constexpr size_t kMaxLineBytes = size_t{16} << 20;
+
 class LineReader {
  public:
   LineReader(std::istream& in, std::string source) : in_(in), source_(std::move(source)) {}
 
-  /// Reads the next line (trailing CR removed). False at the end of the stream.
+  /// Reads the next line (trailing CR removed). False at the end of the stream. Throws MocapError
+  /// for a line longer than kMaxLineBytes.
   bool next() {
-    if (!std::getline(in_, line_)) return false;
+    line_.clear();
+    // getline into a fixed chunk: a line is appended chunk by chunk, so its length is checked as it
+    // grows instead of after std::getline has allocated all of it.
+    char chunk[4096];
+    for (;;) {
+      in_.getline(chunk, sizeof chunk);
+      const auto n = static_cast<size_t>(in_.gcount());
+      if (!in_.fail()) {  // the line ended: at '\n' (counted in gcount, not stored) or at the end of the stream
+        line_.append(chunk, in_.eof() ? n : n - 1);
+        break;
+      }
+      if (in_.eof()) {  // nothing more: the end of the stream (or of a last line without '\n')
+        if (n == 0 && line_.empty()) return false;
+        line_.append(chunk, n);
+        break;
+      }
+      if (in_.bad()) fail("read error");
+      in_.clear(in_.rdstate() & ~std::ios::failbit);  // the chunk is full: the line goes on
+      line_.append(chunk, n);
+      if (line_.size() > kMaxLineBytes)
+        throw MocapError(source_, number_ + 1,
+                         "the line is longer than " + std::to_string(kMaxLineBytes >> 20) +
+                             " MiB: not a mocap text file, or a corrupted one");
+    }
     ++number_;
     bytes_ += static_cast<long long>(line_.size()) + 1;
     if (!line_.empty() && line_.back() == '\r') line_.pop_back();

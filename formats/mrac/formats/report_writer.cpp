@@ -73,7 +73,7 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                {"not_converged_steps", r.ik_not_converged},
                {"torso_limited_steps", r.ik_torso_limited},
                {"legs_unreachable_steps", r.ik_legs_unreachable}};
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 std::string trajectoryJson(const Model& m, const ClipResult& r) {
@@ -90,7 +90,7 @@ std::string trajectoryJson(const Model& m, const ClipResult& r) {
   j["feet"] = {{"right", {{"force", table(r.foot_force[0])}, {"zmp", table(r.foot_zmp[0])}}},
                {"left", {{"force", table(r.foot_force[1])}, {"zmp", table(r.foot_zmp[1])}}}};
   j["mode"] = table(r.mode);
-  return j.dump() + "\n";
+  return j.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace mrac::formats

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "mrac/formats/json_error_line.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "mrac/mocap/landmarks.hpp"
 
@@ -54,10 +55,9 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    // Byte offset → line and column.
-    const size_t at = std::min(e.byte, text.size());
-    const size_t line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at ? at - 1 : 0), '\n');
-    throw ConfigError(source + ": line " + std::to_string(line) + ": malformed JSON: " + e.what());
+    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, e.byte, e.what())) + ": malformed JSON: " + e.what());
+  } catch (const json::exception& e) {  // out_of_range: a number beyond double (1e999)
+    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, 0, e.what())) + ": malformed JSON: " + e.what());
   }
   const Reader r{source};
   if (!root.is_object()) r.fail("(top level)", "expected a JSON object");
@@ -174,8 +174,13 @@ std::string robotConfigPath(const std::string& arg) {
 
 RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_override) {
   const std::string path = robotConfigPath(arg);
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw ConfigError(path + ": cannot open the robot config");
+  constexpr long long kMaxBytes = 16LL << 20;  // a config is a few kB: refuse a huge file before reading it
+  const long long size = static_cast<long long>(in.tellg());
+  if (size > kMaxBytes)
+    throw ConfigError(path + ": " + std::to_string(size >> 20) + " MiB is not a robot config (at most 16 MiB)");
+  in.seekg(0);
   std::ostringstream ss;
   ss << in.rdbuf();
   RobotFiles files;

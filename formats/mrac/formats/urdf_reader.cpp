@@ -147,8 +147,14 @@ ModelDescription parseUrdf(const std::string& xml, const std::string& source) {
 }
 
 ModelDescription readUrdf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw ModelError(path + ": cannot open the URDF file");
+  // The largest humanoid URDFs are a few hundred kB: refuse a huge file before reading it into memory.
+  constexpr long long kMaxBytes = 64LL << 20;
+  const long long size = static_cast<long long>(in.tellg());
+  if (size > kMaxBytes)
+    throw ModelError(path + ": " + std::to_string(size >> 20) + " MiB is not a robot URDF (at most 64 MiB)");
+  in.seekg(0);
   std::ostringstream ss;
   ss << in.rdbuf();
   return parseUrdf(ss.str(), path);

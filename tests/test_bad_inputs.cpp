@@ -1,0 +1,512 @@
+// The catalogue of malformed and hostile inputs (issue 7, docs/robustness.md): each is written to a
+// file, read through the same entry point the CLI uses, and must fail with the exact error class and
+// a message naming the file and the place (the line, or the element, field or key). Resource limits
+// (10^9 frames, a 1 GB line, 200,000 nested joints, 100,001 bones) must be refused before allocating.
+//
+// Table-driven: the text of a case marks the line the error must name with "@@" at its end (removed
+// before writing); without a marker the error names no line ("file: what"), or names the element in
+// `place`. tests/test_bvh.cpp, test_asf_amc.cpp and test_bad_model.cpp hold the finer-grained cases.
+#include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <streambuf>
+
+#include "mrac/formats/asf_amc_reader.hpp"
+#include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/urdf_reader.hpp"
+#include "run_settings.hpp"
+#include "test_util.hpp"
+
+namespace mrac {
+namespace {
+
+namespace fs = std::filesystem;
+
+enum class Kind { Bvh, Asf, Amc, Urdf, Config, Params };
+enum class Err { Mocap, Model, Config, Params };
+const char* errName(Err e) {
+  switch (e) {
+    case Err::Mocap: return "MocapError";
+    case Err::Model: return "ModelError";
+    case Err::Config: return "ConfigError";
+    case Err::Params: return "ParamsError";
+  }
+  return "?";
+}
+
+struct Case {
+  std::string name;
+  Kind kind;
+  std::string text;
+  Err err;
+  std::string says;   // a fragment of the message: what is wrong
+  std::string place;  // for non-mocap errors without a line: the element, field or key named
+};
+
+// ---- Good inputs the cases break ----------------------------------------------------------------
+const std::string kBvh =
+    "HIERARCHY\n"
+    "ROOT Hips\n"
+    "{\n"
+    "  OFFSET 0 0 0\n"
+    "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Chest\n"
+    "  {\n"
+    "    OFFSET 0 10 0\n"
+    "    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n"
+    "    {\n"
+    "      OFFSET 0 10 0\n"
+    "    }\n"
+    "  }\n"
+    "}\n"
+    "MOTION\n"
+    "Frames: 2\n"
+    "Frame Time: 0.0333333\n"
+    "0 90 0 0 0 0 0 0 0\n"
+    "1 90 0 5 0 0 10 0 0\n";
+
+const std::string kAsf =
+    ":version 1.10\n"
+    ":name t\n"
+    ":units\n"
+    "  mass 1.0\n"
+    "  length 1\n"
+    "  angle deg\n"
+    ":root\n"
+    "   order TX TY TZ RX RY RZ\n"
+    "   axis XYZ\n"
+    "   position 0 0 0\n"
+    "   orientation 0 0 0\n"
+    ":bonedata\n"
+    "  begin\n"
+    "     id 1\n"
+    "     name upper\n"
+    "     direction 1 0 0\n"
+    "     length 10\n"
+    "     axis 0 0 90 XYZ\n"
+    "     dof rx ry\n"
+    "  end\n"
+    "  begin\n"
+    "     id 2\n"
+    "     name lower\n"
+    "     direction 0 -1 0\n"
+    "     length 5\n"
+    "     axis 0 0 0 XYZ\n"
+    "     dof rx\n"
+    "  end\n"
+    ":hierarchy\n"
+    "  begin\n"
+    "    root upper\n"
+    "    upper lower\n"
+    "  end\n";
+
+const std::string kAmc =
+    ":FULLY-SPECIFIED\n"
+    ":DEGREES\n"
+    "1\n"
+    "root 1 2 3 0 0 90\n"
+    "upper 0 90\n"
+    "lower 10\n"
+    "2\n"
+    "root 1 2 3 0 0 0\n"
+    "upper 90 0\n"
+    "lower 20\n";
+
+const std::string kLink =
+    "<inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial>";
+const std::string kUrdf =
+    "<robot name=\"t\">\n"
+    "  <link name=\"base\">" + kLink + "</link>\n"
+    "  <link name=\"a\">" + kLink + "</link>\n"
+    "  <joint name=\"j\" type=\"revolute\">\n"
+    "    <parent link=\"base\"/><child link=\"a\"/><origin xyz=\"0 0 -0.1\"/><axis xyz=\"0 1 0\"/>\n"
+    "    <limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>\n"
+    "  </joint>\n"
+    "</robot>\n";
+
+const std::string kConfig =
+    "{\n"
+    "  \"name\": \"t\", \"urdf\": \"good.urdf\", \"base_link\": \"base\",\n"
+    "  \"feet\": {\n"
+    "    \"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\",\n"
+    "              \"sole_polygon\": [[0.1,-0.05],[0.1,0.05],[-0.1,0.05],[-0.1,-0.05]], \"leg_joints\": [\"j\"]},\n"
+    "    \"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\",\n"
+    "              \"sole_polygon\": [[0.1,-0.05],[0.1,0.05],[-0.1,0.05],[-0.1,-0.05]], \"leg_joints\": [\"j\"]}\n"
+    "  }\n"
+    "}\n";
+
+const std::string kParams = "{\n  \"rate\": 100,\n  \"speed\": 1.5,\n  \"modification\": \"paper\"\n}\n";
+
+/// `s` with the first `from` replaced by `to` (the test fails when `from` is absent).
+std::string R(std::string s, const std::string& from, const std::string& to) {
+  const size_t at = s.find(from);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "case text lacks " << from;
+    return s;
+  }
+  return s.replace(at, from.size(), to);
+}
+/// `s` up to and including the first `upto`.
+std::string cut(const std::string& s, const std::string& upto) {
+  EXPECT_NE(s.find(upto), std::string::npos) << upto;
+  return s.substr(0, s.find(upto) + upto.size());
+}
+
+std::vector<Case> catalogue() {
+  using K = Kind;
+  using E = Err;
+  std::vector<Case> c = {
+      // BVH
+      {"bvh: empty file", K::Bvh, "", E::Mocap, "empty file", ""},
+      {"bvh: binary garbage", K::Bvh, std::string("\x7f" "ELF\x02\x01\x01\0\0\0@@\n\0\0", 16), E::Mocap, "expected HIERARCHY", ""},
+      {"bvh: truncated inside the hierarchy", K::Bvh, cut(kBvh, "    CHANNELS 3 Zrotation Xrotation Yrotation") + "@@\n", E::Mocap,
+       "the file ends inside the hierarchy", ""},
+      {"bvh: truncated motion", K::Bvh, cut(kBvh, "0 90 0 0 0 0 0 0 0") + "@@\n", E::Mocap, "truncated motion", ""},
+      {"bvh: too few values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0@@"), E::Mocap, "got 8", ""},
+      {"bvh: too many values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0 0 4@@"), E::Mocap, "got more", ""},
+      {"bvh: NaN value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 nan 5 0 0 10 0 0@@"), E::Mocap, "not a finite number", ""},
+      {"bvh: Inf value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 -inf 0 0@@"), E::Mocap, "not a finite number", ""},
+      {"bvh: number out of range", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 1e999 0 0@@"), E::Mocap, "expected a number", ""},
+      {"bvh: NaN offset", K::Bvh, R(kBvh, "    OFFSET 0 10 0\n", "    OFFSET 0 NaN 0@@\n"), E::Mocap, "not a finite number", ""},
+      {"bvh: duplicate joint names", K::Bvh, R(kBvh, "  JOINT Chest", "  JOINT Hips@@"), E::Mocap, "duplicate joint name 'Hips'", ""},
+      {"bvh: channel count 7", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 7 Zrotation Xrotation Yrotation@@"),
+       E::Mocap, "channel count 0..6", ""},
+      {"bvh: channel count above the names listed", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 4 Zrotation Xrotation Yrotation@@"),
+       E::Mocap, "lists only 3 channel names", ""},
+      {"bvh: unknown channel", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Wrotation Yrotation@@"),
+       E::Mocap, "unknown channel 'Wrotation'", ""},
+      {"bvh: zero frame time", K::Bvh, R(kBvh, "Frame Time: 0.0333333", "Frame Time: 0@@"), E::Mocap, "positive frame time", ""},
+      {"bvh: negative frame count", K::Bvh, R(kBvh, "Frames: 2", "Frames: -2@@"), E::Mocap, "expected a frame count", ""},
+      {"bvh: 10^9 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000@@"), E::Mocap, "declares 1000000000 frames", ""},
+      {"bvh: 10^30 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000000000000000000000000@@"), E::Mocap,
+       "expected a frame count", ""},
+      {"bvh: a second ROOT", K::Bvh, R(kBvh, "MOTION\n", "ROOT Other@@\n{\n  OFFSET 0 0 0\n}\nMOTION\n"), E::Mocap, "a second ROOT", ""},
+      // ASF
+      {"asf: unknown angle unit", K::Asf, R(kAsf, "angle deg", "angle grad@@"), E::Mocap, "expected angle 'deg' or 'rad'", ""},
+      {"asf: zero length unit", K::Asf, R(kAsf, "  length 1\n", "  length 0@@\n"), E::Mocap, "must be positive", ""},
+      {"asf: duplicate bone names", K::Asf, R(kAsf, "name lower", "name upper@@"), E::Mocap, "duplicate bone name 'upper'", ""},
+      {"asf: NaN direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 nan 0@@"), E::Mocap, "not a finite number", ""},
+      {"asf: zero direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 0 0@@"), E::Mocap, "direction is zero", ""},
+      {"asf: truncated bone block", K::Asf, cut(kAsf, "     name lower") + "@@\n", E::Mocap, "ends inside the bone block", ""},
+      {"asf: cycle in the hierarchy", K::Asf, R(R(R(kAsf, "    root upper\n", "    root\n"), "    upper lower\n", "    upper lower\n    lower upper\n"),
+         "  begin\n     id 1", "  begin@@\n     id 1"),
+       E::Mocap, "not connected to the root", ""},
+      {"asf: a bone with two parents", K::Asf, R(kAsf, "    upper lower\n", "    upper lower\n    root lower@@\n"), E::Mocap,
+       "already has a parent", ""},
+      // AMC (read with kAsf)
+      {"amc: wrong number of values", K::Amc, R(kAmc, "upper 90 0", "upper 90@@"), E::Mocap, "the line has 1 values", ""},
+      {"amc: Inf value", K::Amc, R(kAmc, "lower 20", "lower inf@@"), E::Mocap, "not a finite number", ""},
+      {"amc: truncated frame", K::Amc, cut(kAmc, "upper 90 0") + "@@\n", E::Mocap, "the file ends inside frame 2", ""},
+      {"amc: frame number jumps to 10^9", K::Amc, R(kAmc, "\n2\n", "\n1000000000@@\n"), E::Mocap, "does not follow 1", ""},
+      {"amc: frame number at the integer limit", K::Amc,
+       R(R(kAmc, "\n1\n", "\n9223372036854775807\n"), "\n2\n", "\n-9223372036854775808@@\n"), E::Mocap, "does not follow", ""},
+      {"amc: unknown bone", K::Amc, R(kAmc, "lower 20", "elbow 20@@"), E::Mocap, "unknown bone 'elbow'", ""},
+      // URDF
+      {"urdf: truncated XML", K::Urdf, kUrdf.substr(0, kUrdf.size() / 2), E::Model, "malformed URDF", ""},
+      {"urdf: duplicate joint names", K::Urdf,
+       R(kUrdf, "</robot>", "  <link name=\"b\">" + kLink + "</link>\n  <joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>"),
+       E::Model, "malformed URDF", "j"},
+      {"urdf: joints form a cycle", K::Urdf,
+       R(kUrdf, "</robot>", "  <joint name=\"back\" type=\"fixed\"><parent link=\"a\"/><child link=\"base\"/></joint>\n</robot>"), E::Model,
+       "not a valid tree", ""},
+      {"urdf: NaN mass", K::Urdf, R(kUrdf, "<link name=\"a\"><inertial><mass value=\"1\"/>", "<link name=\"a\"><inertial><mass value=\"nan\"/>"),
+       E::Model, "carries no mass", "link 'a'"},
+      {"urdf: Inf in a joint origin", K::Urdf, R(kUrdf, "xyz=\"0 0 -0.1\"", "xyz=\"0 inf -0.1\""), E::Model, "[inf]", "joint [j]"},
+      {"urdf: NaN joint limit", K::Urdf, R(kUrdf, "upper=\"1\"", "upper=\"nan\""), E::Model, "(nan) is not a valid float", "joint [j]"},
+      {"urdf: zero axis", K::Urdf, R(kUrdf, "<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 0 0\"/>"), E::Model, "axis", "joint 'j'"},
+      {"urdf: unknown joint type", K::Urdf, R(kUrdf, "type=\"revolute\"", "type=\"helical\""), E::Model, "malformed URDF", "j"},
+      // Robot config (its URDF: kUrdf beside it)
+      {"config: malformed JSON", K::Config, R(kConfig, "\"base_link\": \"base\",", "\"base_link\": ,@@"), E::Config, "malformed JSON", ""},
+      {"config: unknown foot link", K::Config, R(kConfig, "\"link\": \"a\"", "\"link\": \"toe\""), E::Config, "toe", "feet.right.link"},
+      {"config: number out of range", K::Config, R(kConfig, "[0.1,-0.05]", "[1e999,-0.05]@@"), E::Config, "number overflow", ""},
+      {"config: unknown joint in the standing posture", K::Config, R(kConfig, "\"feet\"", "\"standing_posture\": {\"knee\": 0.3},\n  \"feet\""),
+       E::Config, "knee", "standing_posture"},
+      {"config: a foot polygon of strings", K::Config, R(kConfig, "[0.1,-0.05]", "[\"x\",-0.05]"), E::Config, "expected a number",
+       "feet.right.sole_polygon[0]"},
+      // --params JSON
+      {"params: unknown key", K::Params, R(kParams, "\"speed\"", "\"speeed\""), E::Params, "unknown parameter", "speeed"},
+      {"params: malformed JSON", K::Params, R(kParams, "\"speed\": 1.5,", "\"speed\": 1.5,,@@"), E::Params, "malformed JSON", ""},
+      {"params: a number as text", K::Params, R(kParams, "100", "\"fast\""), E::Params, "", "rate"},
+      {"params: negative rate", K::Params, R(kParams, "100", "-100"), E::Params, "", "rate"},
+      {"params: an object as a value", K::Params, R(kParams, "1.5", "{\"x\": 1}"), E::Params, "expected a string, number or boolean", "speed"},
+      {"params: number out of range", K::Params, R(kParams, "1.5", "1e999@@"), E::Params, "number overflow", ""},
+      {"params: not an object", K::Params, "[1, 2, 3]", E::Params, "expected a JSON object", ""},
+      {"params: a key that is a short flag", K::Params, "{\"-o\": \"x\"}", E::Params, "unknown parameter", "-o"},
+  };
+  return c;
+}
+
+const char* ext(Kind k) {
+  switch (k) {
+    case Kind::Bvh: return ".bvh";
+    case Kind::Asf: return ".asf";
+    case Kind::Amc: return ".amc";
+    case Kind::Urdf: return ".urdf";
+    case Kind::Config: case Kind::Params: return ".json";
+  }
+  return "";
+}
+
+/// The line ("@@" marked) and the text without the marker.
+std::pair<long, std::string> unmark(const std::string& text) {
+  const size_t at = text.find("@@");
+  if (at == std::string::npos) return {0, text};
+  const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+  std::string t = text;
+  t.erase(at, 2);
+  return {line, t};
+}
+
+struct TempDir {
+  fs::path dir;
+  TempDir() {
+    dir = fs::temp_directory_path() / ("mrac_bad_inputs_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::permissions(dir, fs::perms::owner_all, ec);
+    fs::remove_all(dir, ec);
+  }
+  std::string write(const std::string& name, const std::string& text) const {
+    const fs::path p = dir / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+  }
+};
+
+void readInput(const Case& c, const std::string& path, const TempDir& tmp) {
+  switch (c.kind) {
+    case Kind::Bvh: formats::readBvhFile(path); return;
+    case Kind::Asf: formats::asfSkeletonMotion(formats::readAsfFile(path)); return;
+    case Kind::Amc: formats::readAsfAmcFiles(tmp.write("good.asf", kAsf), path); return;
+    case Kind::Urdf: compileModel(formats::readUrdf(path)); return;
+    case Kind::Config: {
+      tmp.write("good.urdf", kUrdf);
+      formats::RobotFiles f = formats::readRobotFiles(path);
+      buildRobot(std::move(f.urdf), f.config);
+      return;
+    }
+    case Kind::Params: {
+      CLI::App app{"t"};
+      CLI::App* sub = app.add_subcommand("run");
+      tool::RunSettings s;
+      tool::addRunFlags(sub, s);
+      s.params_file = path;
+      tool::applyParamsFile(sub, s);
+      return;
+    }
+  }
+}
+
+TEST(BadInputs, CatalogueOfMalformedAndHostileFiles) {
+  const TempDir tmp;
+  const std::vector<Case> cases = catalogue();
+  EXPECT_GE(cases.size(), 50u);
+  int k = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto [line, text] = unmark(c.text);
+    const std::string path = tmp.write("case" + std::to_string(k++) + ext(c.kind), text);
+    std::string msg;
+    Err got{};
+    bool thrown = false;
+    try {
+      readInput(c, path, tmp);
+    } catch (const MocapError& e) {
+      thrown = true;
+      got = Err::Mocap;
+      msg = e.what();
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.line(), line) << msg;
+      const std::string head = line > 0 ? path + ":" + std::to_string(line) + ": " : path + ": ";
+      EXPECT_EQ(msg.rfind(head, 0), 0u) << msg << "\nexpected to begin with " << head;
+    } catch (const ModelError& e) {
+      thrown = true, got = Err::Model, msg = e.what();
+    } catch (const ConfigError& e) {
+      thrown = true, got = Err::Config, msg = e.what();
+    } catch (const tool::ParamsError& e) {
+      thrown = true, got = Err::Params, msg = e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "wrong exception class (" << typeid(e).name() << "): " << e.what();
+      continue;
+    }
+    if (!thrown) {
+      ADD_FAILURE() << "no error";
+      continue;
+    }
+    EXPECT_EQ(errName(got), std::string(errName(c.err))) << msg;
+    EXPECT_EQ(msg.rfind(path, 0), 0u) << "the message does not begin with the file: " << msg;
+    EXPECT_NE(msg.find(c.says), std::string::npos) << msg << "\nmissing: " << c.says;
+    if (got != Err::Mocap && line > 0)
+      EXPECT_NE(msg.find("line " + std::to_string(line)), std::string::npos) << msg << "\nmissing: line " << line;
+    if (!c.place.empty()) EXPECT_NE(msg.find(c.place), std::string::npos) << msg << "\nmissing the place: " << c.place;
+  }
+}
+
+// ---- Resource limits: refused before allocating, never an out-of-memory kill ---------------------
+
+/// An endless stream of one character (then '\n' after `length` bytes): a 1 GB line without 1 GB of memory.
+class LongLine : public std::streambuf {
+ public:
+  LongLine(std::string prefix, long long length) : prefix_(std::move(prefix)), left_(length) {}
+  long long served() const { return served_; }
+
+ protected:
+  int_type underflow() override {
+    if (left_ <= 0) return traits_type::eof();
+    size_t n = 0;
+    for (; n < buf_.size() && pos_ < prefix_.size(); ++n) buf_[n] = prefix_[pos_++];
+    for (; n < buf_.size() && left_ > 0; ++n, --left_) buf_[n] = left_ == 1 ? '\n' : '1';
+    served_ += static_cast<long long>(n);
+    setg(buf_.data(), buf_.data(), buf_.data() + n);
+    return traits_type::to_int_type(buf_[0]);
+  }
+
+ private:
+  std::string prefix_;
+  size_t pos_ = 0;
+  long long left_, served_ = 0;
+  std::array<char, 1 << 16> buf_{};
+};
+
+TEST(BadInputs, AGigabyteLineIsRefusedAfterSixteenMebibytes) {
+  const std::string header = cut(kBvh, "Frame Time: 0.0333333\n");
+  LongLine sb(header, 1LL << 30);
+  std::istream in(&sb);
+  try {
+    formats::readBvh(in, "long.bvh");
+    FAIL() << "no error";
+  } catch (const MocapError& e) {
+    EXPECT_EQ(e.line(), 19) << e.what();
+    EXPECT_NE(std::string(e.what()).find("longer than 16 MiB"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(sb.served(), 20LL << 20);  // stopped reading at the limit
+  // The same in the ASF and AMC readers (one LineReader).
+  LongLine asf(":version 1.10\n", 1LL << 30);
+  std::istream in2(&asf);
+  EXPECT_THROW(formats::readAsf(in2, "long.asf"), MocapError);
+}
+
+TEST(BadInputs, DeclaredSizesAreRefusedBeforeAllocating) {
+  const TempDir tmp;
+  // 200,000 nested joints: refused at the 100,001st.
+  {
+    std::string t = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
+    long bad_line = 0;
+    for (int k = 0; k < 200000; ++k) {
+      t += "JOINT j" + std::to_string(k) + "\n{\nOFFSET 0 1 0\n";
+      if (k == 99999) bad_line = 5 + 3 * k + 1;
+    }
+    const std::string p = tmp.write("deep.bvh", t);
+    try {
+      formats::readBvhFile(p);
+      FAIL() << "no error";
+    } catch (const MocapError& e) {
+      EXPECT_EQ(e.line(), bad_line) << e.what();
+      EXPECT_NE(std::string(e.what()).find("more than 100000 joints"), std::string::npos) << e.what();
+    }
+  }
+  // 50,000 joints without channels and 1,000 frames of the root's 6: 1.6 GB of motion from a 100 kB file.
+  {
+    std::string t = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n";
+    for (int k = 0; k < 50000; ++k) t += "JOINT j" + std::to_string(k) + "\n{\nOFFSET 0 1 0\n";
+    t += "End Site\n{\nOFFSET 0 1 0\n}\n";
+    for (int k = 0; k <= 50000; ++k) t += "}\n";
+    const long frames_line = 1 + static_cast<long>(std::count(t.begin(), t.end(), '\n')) + 1;
+    t += "MOTION\nFrames: 1000\nFrame Time: 0.01\n";
+    for (int k = 0; k < 1000; ++k) t += "0 0 0 0 0 0\n";
+    const std::string p = tmp.write("wide.bvh", t);
+    try {
+      formats::readBvhFile(p);
+      FAIL() << "no error";
+    } catch (const MocapError& e) {
+      EXPECT_EQ(e.line(), frames_line) << e.what();
+      EXPECT_NE(std::string(e.what()).find("max_motion_bytes"), std::string::npos) << e.what();
+    }
+  }
+  // 100,001 ASF bones.
+  {
+    std::string t = ":units\n  length 1\n:root\n  order TX TY TZ RX RY RZ\n:bonedata\n";
+    for (int k = 0; k <= 100000; ++k)
+      t += "begin\nname b" + std::to_string(k) + "\ndirection 1 0 0\nlength 1\nend\n";
+    const std::string p = tmp.write("wide.asf", t);
+    try {
+      formats::readAsfFile(p);
+      FAIL() << "no error";
+    } catch (const MocapError& e) {
+      EXPECT_EQ(e.line(), 5 + 5 * 100000 + 1) << e.what();
+      EXPECT_NE(std::string(e.what()).find("more than 100000 bones"), std::string::npos) << e.what();
+    }
+  }
+  // An AMC whose frames would outgrow the motion budget (a small budget stands for 1 GiB).
+  {
+    formats::AsfAmcReadOptions o;
+    o.max_motion_bytes = 10 * 32 * 5;  // 10 frames of 5 joints (root, upper, lower, lower_end + track)
+    std::string amc = ":DEGREES\n";
+    for (int f = 1; f <= 20; ++f) amc += std::to_string(f) + "\nroot 0 0 0 0 0 0\nupper 0 0\nlower 0\n";
+    try {
+      formats::readAmcString(formats::readAsfString(kAsf, "t.asf"), amc, "long.amc", o);
+      FAIL() << "no error";
+    } catch (const MocapError& e) {
+      EXPECT_EQ(e.line(), 2 + 4 * 10) << e.what();  // the 11th frame's number
+      EXPECT_NE(std::string(e.what()).find("max_motion_bytes"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// ---- Outputs: a read-only or full folder is an OutputError naming the file -----------------------
+
+TEST(BadInputs, ReadOnlyOrFullOutputFolder) {
+  const TempDir tmp;
+  // Read-only: as root, permissions do not stop writes; /proc refuses new files for everyone.
+  std::string ro = (tmp.dir / "ro").string();
+  if (::geteuid() == 0) {
+    ro = "/proc";
+  } else {
+    fs::create_directories(ro);
+    fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+  }
+  const std::string target = ro + "/x.report.json";
+  try {
+    formats::writeFileAtomic(target, "{}");
+    FAIL() << "no error";
+  } catch (const formats::OutputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(target, 0), 0u) << e.what();
+  }
+  // A file where the folder should be.
+  const std::string file = tmp.write("not_a_folder", "x");
+  EXPECT_THROW(formats::writeFileAtomic(file + "/x.csv", "x"), formats::OutputError);
+  // Full: a file size limit makes writes fail as a full disk does (SIGXFSZ ignored → EFBIG).
+  const std::string big = (tmp.dir / "big.csv").string();
+  struct rlimit old {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  auto* previous = ::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string msg;
+  try {
+    formats::writeFileAtomic(big, std::string(1 << 20, 'x'));
+  } catch (const formats::OutputError& e) {
+    msg = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  ::signal(SIGXFSZ, previous);
+  EXPECT_EQ(msg.rfind(big, 0), 0u) << msg;
+  EXPECT_NE(msg.find("disk full"), std::string::npos) << msg;
+  // No temporary is left behind.
+  for (const auto& e : fs::directory_iterator(tmp.dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+}  // namespace
+}  // namespace mrac
