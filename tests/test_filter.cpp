@@ -1,5 +1,6 @@
 // The MRAC filter: known answers (support region, LIP, wrench sums, f_t, Ipopt vs geometric,
 // bang-bang timing) and a whole-body run on the bundled robot with a reference that leaves the support.
+#include <functional>
 #include <random>
 
 #include "filter_fixture.hpp"
@@ -8,6 +9,7 @@
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/filter/synchronisation.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/pipeline/process.hpp"
 #include "mrac/rnea.hpp"
 #include "mrac/zmp.hpp"
 #include "test_util.hpp"
@@ -271,4 +273,127 @@ TEST(MracFilter, IpoptDistributionOnEveryStep) {
   }
   EXPECT_LT(run.max_wrench_err, 1e-8);
   EXPECT_LT(run.max_ft, 1e-6);
+}
+
+// Numeric robustness (docs/robustness.md): when Ipopt fails (forced here: no iterations allowed),
+// every such step falls back to the geometric split, says so in its status, and the output stays
+// finite and the same as a geometric run's.
+TEST(MracFilter, IpoptFailureFallsBackToTheGeometricSplitPerStep) {
+  FilterOptions o;
+  o.distribution = DistributionMode::Optimised;
+  o.optimiser_max_iterations = 0;
+  const FilterRun run = runFilter(asimo(), o, 0.5, 1.0);
+  FilterOptions g;
+  g.distribution = DistributionMode::Geometric;
+  const FilterRun geo = runFilter(asimo(), g, 0.5, 1.0);
+  ASSERT_EQ(run.steps.size(), geo.steps.size());
+  size_t failed = 0;
+  for (size_t k = 0; k < run.steps.size(); ++k) {
+    const FilterStep& s = run.steps[k];
+    ASSERT_TRUE(s.q.allFinite() && s.v.allFinite() && s.a.allFinite() && s.tau.allFinite()) << "step " << k;
+    ASSERT_FALSE(s.lost) << s.lost_reason;
+    if (s.distribution.status != DistributionStatus::OptimiserFailed) continue;
+    ++failed;
+    for (int f = 0; f < 2; ++f)
+      EXPECT_LT((s.distribution.foot[f].wrench_world() - geo.steps[k].distribution.foot[f].wrench_world()).norm(), 1e-9)
+          << "step " << k;
+  }
+  EXPECT_GT(failed, run.steps.size() * 9 / 10) << "max_iter = 0 should fail nearly every solve";
+  EXPECT_LT(run.max_wrench_err, 1e-8);
+}
+
+namespace {
+
+/// Non-finite values of a clip record that the output format does not define (docs/formats.md: NaN
+/// only pads support polygons and marks the ZMP distance of an unsupported step).
+std::vector<std::string> undefinedNonFinite(const ClipResult& r) {
+  std::vector<std::string> bad;
+  auto scan = [&](const Table& t, const char* name, const std::function<bool(int, int)>& nan_ok) {
+    for (int i = 0; i < t.rows(); ++i)
+      for (int c = 0; c < t.cols; ++c) {
+        const double x = t(i, c);
+        if (std::isfinite(x) || (std::isnan(x) && nan_ok(i, c))) continue;
+        if (bad.size() < 10) bad.push_back(std::string(name) + "[" + std::to_string(i) + "," + std::to_string(c) + "] = " + std::to_string(x));
+      }
+  };
+  const auto never = [](int, int) { return false; };
+  const Table* plain[] = {&r.time, &r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
+                          &r.reference_supported, &r.f_net, &r.torso_desired, &r.torso_modified, &r.delta,
+                          &r.foot_force[0], &r.foot_force[1], &r.foot_moment_z[0], &r.foot_moment_z[1], &r.foot_zmp[0],
+                          &r.foot_zmp[1], &r.ankle_moment[0], &r.ankle_moment[1], &r.foot_eta[0], &r.foot_eta[1], &r.mode,
+                          &r.flight, &r.distribution_status, &r.modification_iterations, &r.residual_paper,
+                          &r.residual_exact, &r.f_t_norm, &r.support_count, &r.support_shrunk_count};
+  int k = 0;
+  for (const Table* t : plain) scan(*t, ("table " + std::to_string(k++)).c_str(), never);
+  scan(r.support, "support/polygon", [&](int i, int c) { return c >= 2 * r.support_count(i, 0); });
+  scan(r.support_shrunk, "support/shrunk", [&](int i, int c) { return c >= 2 * r.support_shrunk_count(i, 0); });
+  scan(r.reference_distance, "zmp/reference_distance", [&](int i, int) { return r.reference_supported(i, 0) < 0.5; });
+  scan(r.output_distance, "zmp/output_distance", [&](int i, int) { return r.flight(i, 0) > 0.5; });
+  return bad;
+}
+
+enum class Hostile { StraightKnees, FlightPhase, NaNInTheReference };
+
+/// A 1.5 s reference at 200 Hz: the standing robot waving, then the hostile part.
+ik::JointTrajectory hostileReference(const Robot& r, Hostile kind) {
+  Data d(r.model);
+  ik::JointTrajectory tr;
+  tr.rate = 200.0;
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.5, 2.0 * M_PI, 0.0}};
+  // Straight knees: the torso rises 25 cm over the clip, past the legs' reach (the leg solve stretches
+  // them straight and the soles lift off their targets).
+  const Vec3 rise = kind == Hostile::StraightKnees ? Vec3(0.0, 0.0, 0.25) : Vec3::Zero();
+  for (int k = 0; k < 300; ++k) {
+    const double t = k / tr.rate;
+    test::ReferenceStep s = test::referenceAt(r, d, waves, rise, M_PI / 2.0 / 1.5, t);
+    if (kind == Hostile::FlightPhase && t > 0.5 && t < 0.8)  // the torso falls faster than gravity: no ground force
+      s.a.segment<3>(3) += basePose(s.q).R.transpose() * Vec3(0.0, 0.0, -25.0);
+    if (kind == Hostile::NaNInTheReference && k == 150) s.q(7 + waves[0].joint) = NAN;
+    tr.q.push_back(s.q);
+    tr.v.push_back(s.v);
+    tr.a.push_back(s.a);
+  }
+  return tr;
+}
+
+}  // namespace
+
+// Numeric robustness (docs/robustness.md): singular legs (straight knees, soles out of reach), a
+// flight phase and a NaN in the reference each end in a per-step status (flight, no_contact) or a
+// `lost` step with its reason, never in a NaN or Inf the output format does not define.
+TEST(MracFilterRobustness, HostileReferencesNeverPutNaNInTheOutput) {
+  const Robot& r = asimo();
+  for (Hostile kind : {Hostile::StraightKnees, Hostile::FlightPhase, Hostile::NaNInTheReference}) {
+    SCOPED_TRACE(static_cast<int>(kind));
+    ClipOutput out;
+    filterTrajectory(r, hostileReference(r, kind), PipelineOptions(), out);
+    const ClipResult& res = out.result;
+    ASSERT_GT(res.steps(), 0);
+    for (const std::string& b : undefinedNonFinite(res)) ADD_FAILURE() << b;
+    int flight = 0, no_contact = 0;
+    for (int i = 0; i < res.steps(); ++i) {
+      flight += res.flight(i, 0) > 0.5;
+      no_contact += res.distribution_status(i, 0) == static_cast<double>(DistributionStatus::NoContact);
+    }
+    std::printf("hostile reference %d: %d of 300 steps, %d in flight, %d without contact%s%s\n", static_cast<int>(kind),
+                res.steps(), flight, no_contact, out.report.lost ? ", lost: " : "", out.report.lost_reason.c_str());
+    switch (kind) {
+      case Hostile::StraightKnees:
+        // Either balanced to the end or stopped with a reason: the report says which.
+        if (res.steps() < 300) {
+          EXPECT_TRUE(out.report.lost);
+          EXPECT_FALSE(out.report.lost_reason.empty());
+        }
+        break;
+      case Hostile::FlightPhase:
+        EXPECT_GT(flight, 0);
+        EXPECT_GT(no_contact, 0) << "a step without ground force has no force distribution";
+        break;
+      case Hostile::NaNInTheReference:
+        EXPECT_TRUE(out.report.lost);
+        EXPECT_EQ(res.steps(), 150) << "the output ends before the non-finite reference step";
+        EXPECT_NE(out.report.lost_reason.find("non-finite"), std::string::npos) << out.report.lost_reason;
+        break;
+    }
+  }
 }

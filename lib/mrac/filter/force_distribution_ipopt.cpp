@@ -241,7 +241,9 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
   const Ipopt::ApplicationReturnStatus st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
   I.solved_once = true;
   (void)st;
-  if (!nlp.ok) {
+  // A "successful" return with a non-finite point (NaN from a degenerate problem) is a failure too:
+  // the caller falls back to the geometric split and says so in the step's status.
+  if (!nlp.ok || !std::isfinite(nlp.xs[0]) || !std::isfinite(nlp.xs[1]) || !std::isfinite(nlp.xs[2]) || !std::isfinite(nlp.xs[3])) {
     I.warm = false;
     return false;
   }

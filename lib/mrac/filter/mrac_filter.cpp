@@ -283,7 +283,11 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const bool optimise = both && (opt_.distribution == DistributionMode::Optimised ||
                                    (opt_.distribution == DistributionMode::Auto && !feetSideBySide(feet_)));
     if (optimise) {
-      if (!general_) general_ = std::make_unique<GeneralDistributor>(GeneralDistributor::Options());  // on first use
+      if (!general_) {  // on first use
+        GeneralDistributor::Options go;
+        go.max_iterations = opt_.optimiser_max_iterations;
+        general_ = std::make_unique<GeneralDistributor>(go);
+      }
       if (!general_->solve(z.f_net, z.p, feet_, o.distribution)) {
         distributeGeometric(z.f_net, z.p, feet_, o.distribution);
         o.distribution.status = DistributionStatus::OptimiserFailed;

@@ -41,6 +41,8 @@ struct FilterOptions {
   ModificationMode modification = ModificationMode::Exact;
   int max_modification_iterations = 8;
   DistributionMode distribution = DistributionMode::Auto;
+  int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
+                                          // split with status optimiser_failed (tests force it with 0)
   Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²]
   double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
