@@ -12,6 +12,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include <cmath>
+#include <map>
+#include <cstdio>
+#include <random>
+
+#include <hdf5.h>
 
 #include "mrac/formats/hdf5_reader.hpp"
 #include "test_util.hpp"
@@ -250,4 +256,259 @@ TEST(Cli, RunOnCorpusClips) {
   EXPECT_FALSE(rep["reasons"].empty());
   EXPECT_TRUE(rep["finite"].get<bool>());
   fs::remove_all(out);
+}
+
+// ---- Robustness (docs/robustness.md) ----------------------------------------------------------------
+
+namespace {
+
+pid_t startBatch(const fs::path& in, const fs::path& out, int jobs) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    const std::string j = std::to_string(jobs);
+    execl(MRAC_BINARY, MRAC_BINARY, "batch", in.c_str(), "-o", out.c_str(), "--jobs", j.c_str(), nullptr);
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string fileText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// The report without what differs between two runs of the same input (timings).
+json stableReport(const fs::path& p) {
+  json j = readJson(p);
+  j.erase("timing_s");
+  return j;
+}
+
+void expectSameTables(const mrac::Table& a, const mrac::Table& b, const std::string& what) {
+  EXPECT_EQ(a.cols, b.cols) << what;
+  ASSERT_EQ(a.data.size(), b.data.size()) << what;
+  for (size_t k = 0; k < a.data.size(); ++k)
+    if (!(a.data[k] == b.data[k] || (std::isnan(a.data[k]) && std::isnan(b.data[k])))) {
+      ADD_FAILURE() << what << " differs at " << k << ": " << a.data[k] << " vs " << b.data[k];
+      return;
+    }
+}
+
+}  // namespace
+
+// SIGKILL at random points (seeded, bounded loop), then a run to the end: every clip's outputs are
+// complete and the same as a clean run's, and nothing partial is left behind.
+TEST(Cli, BatchKilledAtRandomPointsEndsIdenticalToACleanRun) {
+  const fs::path in = tempDir("rkill_in"), clean = tempDir("rkill_clean"), out = tempDir("rkill_out");
+  const int kClips = 6;
+  for (int k = 0; k < kClips; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 180 + 40 * k);
+  std::string log;
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + clean.string() + " --jobs 2", &log), 0) << log;
+  const double clean_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Killed again and again until a run gets through (at most kMaxKills): each restart resumes and is
+  // killed at a random moment of its own work, so the kills land in different clips and files.
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> when(0.0, 0.35 * clean_s);
+  constexpr int kMaxKills = 40;
+  int kills = 0, finished = 0;
+  for (; kills < kMaxKills && finished < kClips; ++kills) {
+    const double delay = when(rng);
+    const pid_t pid = startBatch(in, out, 2);
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    // Whatever the moment, a clip is either finished (all outputs, report last) or has no report.
+    finished = 0;
+    int temporaries = 0;
+    for (int k = 0; k < kClips; ++k) {
+      const std::string name = "clip" + std::to_string(k);
+      if (fs::exists(out / (name + ".report.json"))) {
+        expectCompleteOutputs(out, name);
+        ++finished;
+      }
+    }
+    for (const auto& e : fs::directory_iterator(out)) temporaries += e.path().string().find(".tmp-") != std::string::npos;
+    std::printf("kill %d after %.3f s: %d of %d clips finished, %d temporaries\n", kills, delay, finished, kClips, temporaries);
+  }
+  EXPECT_GE(kills, 3) << "the kills came too late to interrupt anything";
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
+  expectNoTemporaries(out);
+  for (int k = 0; k < kClips; ++k) {
+    const std::string name = "clip" + std::to_string(k);
+    SCOPED_TRACE(name);
+    expectCompleteOutputs(out, name);
+    EXPECT_EQ(fileText(out / (name + ".robot.csv")), fileText(clean / (name + ".robot.csv")));
+    EXPECT_EQ(stableReport(out / (name + ".report.json")), stableReport(clean / (name + ".report.json")));
+    const mrac::formats::ClipFile a = mrac::formats::readClipOutput((out / (name + ".h5")).string());
+    const mrac::formats::ClipFile b = mrac::formats::readClipOutput((clean / (name + ".h5")).string());
+    expectSameTables(a.result.q, b.result.q, "q");
+    expectSameTables(a.result.tau, b.result.tau, "tau");
+    expectSameTables(a.result.zmp_output, b.result.zmp_output, "zmp/output");
+    expectSameTables(a.result.foot_force[0], b.result.foot_force[0], "feet/right/force");
+    EXPECT_EQ(a.attributes.at("clip_sha256"), b.attributes.at("clip_sha256"));
+  }
+  fs::remove_all(in);
+  fs::remove_all(clean);
+  fs::remove_all(out);
+}
+
+namespace {
+
+// Every floating-point dataset of an output file: its values and shape.
+struct Dataset {
+  std::string name;
+  std::vector<double> values;
+  hsize_t rows = 0, cols = 1;
+};
+
+herr_t collect(hid_t loc, const char* name, const H5O_info_t* info, void* op) {
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  const hid_t ds = H5Dopen2(loc, name, H5P_DEFAULT);
+  const hid_t type = H5Dget_type(ds);
+  if (H5Tget_class(type) == H5T_FLOAT) {
+    Dataset d;
+    d.name = name;
+    const hid_t space = H5Dget_space(ds);
+    hsize_t dims[2] = {0, 1};
+    const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
+    d.rows = rank > 0 ? dims[0] : 1;
+    d.cols = rank > 1 ? dims[1] : 1;
+    d.values.resize(static_cast<size_t>(d.rows * d.cols));
+    if (!d.values.empty()) H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, d.values.data());
+    H5Sclose(space);
+    static_cast<std::vector<Dataset>*>(op)->push_back(std::move(d));
+  }
+  H5Tclose(type);
+  H5Dclose(ds);
+  return 0;
+}
+
+/// Non-finite values of an output file that the format does not define (docs/formats.md: NaN only
+/// pads support polygons past their vertex count, and marks the ZMP distance of an unsupported step).
+std::vector<std::string> undefinedNonFinite(const fs::path& h5) {
+  std::vector<std::string> bad;
+  const hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return {"cannot open " + h5.string()};
+  std::vector<Dataset> sets;
+  H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_NATIVE, collect, &sets, H5O_INFO_BASIC);
+  H5Fclose(f);
+  std::map<std::string, const Dataset*> by;
+  for (const Dataset& d : sets) by[d.name] = &d;
+  auto flag = [&](const char* name, hsize_t r) { return by.count(name) ? by[name]->values[r] : 0.0; };
+  for (const Dataset& d : sets) {
+    for (hsize_t r = 0; r < d.rows; ++r)
+      for (hsize_t c = 0; c < d.cols; ++c) {
+        const double x = d.values[static_cast<size_t>(r * d.cols + c)];
+        if (std::isfinite(x)) continue;
+        bool defined = false;
+        if (std::isnan(x)) {
+          if (d.name == "support/polygon") defined = static_cast<double>(c) >= 2 * flag("support/polygon_count", r);
+          if (d.name == "support/shrunk") defined = static_cast<double>(c) >= 2 * flag("support/shrunk_count", r);
+          if (d.name == "zmp/reference_distance") defined = flag("zmp/reference_supported", r) < 0.5;
+          if (d.name == "zmp/output_distance") defined = flag("status/flight", r) > 0.5;
+        }
+        if (!defined)
+          bad.push_back(h5.filename().string() + ": " + d.name + "[" + std::to_string(r) + "," + std::to_string(c) +
+                        "] = " + std::to_string(x));
+        if (bad.size() > 20) return bad;
+      }
+  }
+  if (sets.size() < 39)  // every numeric dataset of docs/formats.md
+    bad.push_back(h5.filename().string() + ": only " + std::to_string(sets.size()) + " float datasets");
+  return bad;
+}
+
+// The first `frames` frames of an AMC clip.
+void trimAmc(const std::string& src, const fs::path& dst, int frames) {
+  std::ifstream in(src);
+  std::ofstream out(dst);
+  std::string line;
+  int seen = 0;
+  while (std::getline(in, line)) {
+    const bool number = !line.empty() && line.find_first_not_of("0123456789\r") == std::string::npos;
+    if (number && ++seen > frames) break;
+    out << line << "\n";
+  }
+}
+
+}  // namespace
+
+// The whole corpus through `mrac batch` (first seconds of each clip), then every float dataset of
+// every HDF5 output, the CSV and the report scanned for NaN and Inf the format does not define.
+TEST(Cli, CorpusBatchOutputsHoldNoUndefinedNaNOrInf) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const fs::path in = tempDir("nan_in"), out = tempDir("nan_out");
+  constexpr int kFrames = 120 * 12;  // 12 s of the 120 Hz CMU clips, as the corpus pipeline test
+  int clips = 0;
+  for (const auto& e : fs::recursive_directory_iterator(corpus + "/mocap")) {
+    const std::string ext = e.path().extension().string();
+    const std::string name = e.path().filename().string();
+    if (ext == ".bvh") {
+      std::ifstream head(e.path());
+      std::string line;
+      int declared = 0;
+      while (std::getline(head, line))
+        if (line.rfind("Frames:", 0) == 0) {
+          declared = std::atoi(line.c_str() + 7);
+          break;
+        }
+      if (declared <= kFrames) fs::copy_file(e.path(), in / name);  // the Bandai clips (2-9 s) and 02_01
+      else trimBvh(e.path().string(), in / name, kFrames);
+      ++clips;
+    } else if (ext == ".amc") {
+      const fs::path sub = in / e.path().stem();
+      fs::create_directories(sub);
+      trimAmc(e.path().string(), sub / name, kFrames);
+      const std::string subject = name.substr(0, name.find_first_of("_-"));
+      for (const auto& a : fs::directory_iterator(e.path().parent_path()))
+        if (a.path().extension() == ".asf" && a.path().filename().string().rfind(subject + "-", 0) == 0)
+          fs::copy_file(a.path(), sub / a.path().filename());
+      ++clips;
+    }
+  }
+  ASSERT_GE(clips, 11);
+  std::string log;
+  const int rc = runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log);
+  EXPECT_EQ(rc, 0) << log;
+  int scanned = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string p = e.path().string();
+    if (e.path().extension() == ".h5") {
+      ++scanned;
+      for (const std::string& b : undefinedNonFinite(e.path())) ADD_FAILURE() << b;
+    } else if (p.size() > 10 && p.substr(p.size() - 10) == ".robot.csv") {
+      const std::string t = fileText(e.path());
+      for (const char* s : {"nan", "inf", "NaN", "Inf"}) EXPECT_EQ(t.find(s), std::string::npos) << p << " holds " << s;
+    } else if (p.size() > 12 && p.substr(p.size() - 12) == ".report.json") {
+      const json j = readJson(e.path());
+      EXPECT_TRUE(j["finite"].get<bool>()) << p;
+      EXPECT_EQ(j.dump().find("null"), std::string::npos) << p << " holds a null (a NaN written as JSON)";
+    }
+  }
+  EXPECT_EQ(scanned, clips) << log;
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
+
+// A clip whose file name is not UTF-8 (a Latin-1 library): the JSON outputs record the name with the
+// bad bytes replaced, instead of the JSON writer throwing and the clip failing.
+TEST(Cli, ClipNameThatIsNotUtf8) {
+  const fs::path dir = tempDir("latin1");
+  const std::string name = "caf\xe9";
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / (name + ".bvh"), 120);
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + dir.string() + " -o " + (dir / "out").string(), &log), 0) << log;
+  expectCompleteOutputs(dir / "out", name);
+  EXPECT_NO_THROW(readJson(dir / "out" / (name + ".report.json")));
+  EXPECT_NO_THROW(readJson(dir / "out" / "summary.json"));
+  fs::remove_all(dir);
 }
