@@ -23,11 +23,11 @@ mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings)
 # The allocation-counting tests interpose malloc (malloc_counter.hpp), which AddressSanitizer also
 # replaces: they cannot run in the sanitizer build (MRAC_SANITIZE / MRAC_FUZZ), only in the normal one.
-set(MRAC_COUNTS_ALLOCATIONS ON)
+set(MRAC_SANITIZER_BUILD OFF)
 if(MRAC_SANITIZE OR MRAC_FUZZ)
-  set(MRAC_COUNTS_ALLOCATIONS OFF)
+  set(MRAC_SANITIZER_BUILD ON)
 endif()
-if(MRAC_COUNTS_ALLOCATIONS)
+if(NOT MRAC_SANITIZER_BUILD)
   mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
@@ -59,11 +59,18 @@ set_tests_properties(report_page_loads_in_chromium PROPERTIES DEPENDS report_pag
 mrac_add_test(test_skeleton_motion SOURCES test_skeleton_motion.cpp)
 mrac_add_test(test_bvh SOURCES test_bvh.cpp)
 mrac_add_test(test_asf_amc SOURCES test_asf_amc.cpp)
-mrac_add_test(test_retarget SOURCES test_retarget.cpp)
+# Not in the sanitizer build: this one executable dies in ASan's own start-up, before main (clang 14's
+# runtime with Debian 12's glibc 2.36: "CHECK failed: asan_posix.cpp:124 tsd_key_inited" while it
+# installs its interceptors, inside dlsym; deterministic for this binary, independent of its code
+# paths, -no-pie and -shared-libsan). The retargeting code still runs under the sanitizers in test_cli
+# (mrac run and batch on the demo and the corpus clips); docs/robustness.md.
+if(NOT MRAC_SANITIZER_BUILD)
+  mrac_add_test(test_retarget SOURCES test_retarget.cpp)
+endif()
 mrac_add_test(test_corpus_pipeline SOURCES test_corpus_pipeline.cpp)
 mrac_add_test(test_ik_parts SOURCES test_ik_parts.cpp)
 mrac_add_test(test_ik SOURCES test_ik.cpp)
-if(MRAC_COUNTS_ALLOCATIONS)  # interposes malloc: see test_no_alloc above
+if(NOT MRAC_SANITIZER_BUILD)  # interposes malloc: see test_no_alloc above
   mrac_add_test(test_ik_no_alloc SOURCES test_ik_no_alloc.cpp)
 endif()
 

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The sanitizer job (CI, after scripts/test.sh): builds everything with AddressSanitizer and
+# UndefinedBehaviorSanitizer plus the libFuzzer harnesses in build-asan/ (MRAC_FUZZ=ON), runs the unit
+# tests there, then a short fuzz run of each harness (MRAC_FUZZ_SECONDS, default 30). docs/robustness.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/deps.sh --test
+start=$(date +%s)
+if [ ! -f build-asan/CMakeCache.txt ]; then
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+        -DMRAC_FUZZ=ON -DMRAC_BUILD_BENCH=OFF "$@"
+fi
+cmake --build build-asan -j "${MRAC_JOBS:-$(nproc)}"
+echo "mrac sanitize: built in $(( $(date +%s) - start )) s"
+# Not under the sanitizers: the MuJoCo oracle suites (third-party code, covered in the normal job) and
+# the two long corpus studies (minutes in the normal build, several times that instrumented). The
+# allocation-counting tests are not even built here (tests/CMakeLists.txt).
+exclude='^(MuJoCoOracle|MjcfWriter|FilterMujoco|SpeedStudy|CorpusPipeline)\.|report_page|h5py'
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:strict_string_checks=1:check_initialization_order=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+(cd build-asan && ctest --output-on-failure -j "$(nproc)" --timeout 1500 -E "$exclude")
+echo "mrac sanitize: unit tests done at $(( $(date +%s) - start )) s"
+bash scripts/fuzz.sh build-asan -max_total_time="${MRAC_FUZZ_SECONDS:-30}"
+echo "mrac sanitize: done in $(( $(date +%s) - start )) s"
