@@ -55,7 +55,7 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
 void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
   const fs::path base = fs::path(c.path).replace_extension("");
   const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
-  const std::string report_text = c.report_json.dump(2) + "\n";
+  const std::string report_text = c.report_json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   if (rewrite_h5) {
     formats::OutputMetadata meta;
     meta.robot_name = c.attr("robot");

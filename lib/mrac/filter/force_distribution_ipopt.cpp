@@ -415,12 +415,20 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
   }
   nlp.ok = false;
   // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects.
-  t_inside_solve = true;
-  const Ipopt::ApplicationReturnStatus st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
-  t_inside_solve = false;
+  struct InsideSolve {  // also cleared if Ipopt throws
+    InsideSolve() { t_inside_solve = true; }
+    ~InsideSolve() { t_inside_solve = false; }
+  };
+  Ipopt::ApplicationReturnStatus st;
+  {
+    const InsideSolve inside;
+    st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
+  }
   I.solved_once = true;
   (void)st;
-  if (!nlp.ok) {
+  // A "successful" return with a non-finite point (NaN from a degenerate problem) is a failure too:
+  // the caller falls back to the geometric split and says so in the step's status.
+  if (!nlp.ok || !std::isfinite(nlp.xs[0]) || !std::isfinite(nlp.xs[1]) || !std::isfinite(nlp.xs[2]) || !std::isfinite(nlp.xs[3])) {
     I.warm = false;
     return false;
   }

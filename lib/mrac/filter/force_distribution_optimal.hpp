@@ -10,7 +10,9 @@
 //              (p_R − p) · (p_L − p) <= 0          the net ZMP between the foot ZMPs
 //              p_k inside sole k                   one linear inequality per sole edge
 // Gradient of the objective by central differences (4 variables), constraint Jacobian exact,
-// Hessian by Ipopt's limited-memory quasi-Newton. Warm-started from the previous step.
+// Hessian of the Lagrangian by second differences (objective) and exactly (constraints). Warm-started
+// from the previous step. Ipopt's linear solver is a dense LDLᵀ we register in place of MUMPS
+// (force_distribution_ipopt.cpp, docs/performance.md).
 #pragma once
 
 #include <memory>
