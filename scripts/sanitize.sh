@@ -16,7 +16,7 @@ echo "mrac sanitize: built in $(( $(date +%s) - start )) s"
 # and the two corpus studies (~12 s in the normal build, ~35x that instrumented: beyond this job's
 # time budget). The allocation-counting tests and test_retarget are not even built here
 # (tests/CMakeLists.txt says why).
-exclude='^(MuJoCoOracle|MjcfWriter|FilterMujoco|Verify|SpeedStudy|CorpusPipeline)\.|report_page|h5py'
+exclude='^(MuJoCoOracle|MjcfWriter|FilterMujoco|Verify|SpeedStudy|CorpusPipeline|UpperBodyCorpus)\.|report_page|h5py'
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:strict_string_checks=1:check_initialization_order=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 (cd build-asan && ctest --output-on-failure -j "$(nproc)" --timeout 1500 -E "$exclude")

@@ -42,6 +42,11 @@ if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_verify SOURCES test_verify.cpp LIBS mrac::verify)
+  mrac_add_test(test_upper_body SOURCES test_upper_body.cpp LIBS mrac::verify)
+  target_compile_definitions(test_upper_body PRIVATE MRAC_TEST_WITH_MUJOCO=1)
+else()
+  mrac_add_test(test_upper_body SOURCES test_upper_body.cpp)
+  target_compile_definitions(test_upper_body PRIVATE MRAC_TEST_WITH_MUJOCO=0)
 endif()
 
 # The built binary end to end.

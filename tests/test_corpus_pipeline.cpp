@@ -30,6 +30,7 @@
 #include "mrac/ik/torso_reference.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/mocap/retarget.hpp"
+#include "mrac/pipeline/process.hpp"
 #include "mrac/zmp.hpp"
 #include "test_util.hpp"
 
@@ -99,8 +100,16 @@ struct Measured {
 };
 
 Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string& name) {
-  const LandmarkMotion lm = retarget(motion, robot);
+  RetargetOptions ro;
   ik::IkOptions opt;
+  if (const char* t = std::getenv("MRAC_CORPUS_TASKS"); t && parseTaskMode(t, ro.tasks) && ro.tasks != TaskMode::WholeBody)
+  {  // diagnostics of the other task modes (test_upper_body.cpp asserts them)
+    const PipelineOptions::UpperBody u;
+    opt.com_gain = u.com_gain;
+    opt.torso_max_acceleration = u.torso_max_acceleration;
+    opt.torso_max_angular_acceleration = u.torso_max_angular_acceleration;
+  }
+  const LandmarkMotion lm = retarget(motion, robot, ro);
   opt.landmark_smoothing = kLandmarkSmoothing;
   const ik::JointTrajectory tr = ik::solveIk(robot, lm, opt);
   Measured M;

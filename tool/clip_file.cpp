@@ -46,6 +46,17 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
     rep.ik_torso_limited = ik.value("torso_limited_steps", 0);
     rep.ik_legs_unreachable = ik.value("legs_unreachable_steps", 0);
   }
+  if (old.contains("tasks") && old["tasks"].is_object()) {  // the task mode is not in the tables either
+    const json& t = old["tasks"];
+    FeasibilityReport& rep = c.report;
+    auto text = [&](const char* k) { return t.contains(k) && t[k].is_string() ? t[k].get<std::string>() : std::string(); };
+    auto number = [&](const char* k) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : 0.0; };
+    rep.tasks = text("mode");
+    rep.tasks_requested = text("requested");
+    rep.tasks_reason = text("reason");
+    rep.actor_foot_travel = number("actor_foot_travel_m");
+    rep.actor_turn = number("actor_turn_rad");
+  }
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify"})
     if (old.contains(k)) c.report_json[k] = old[k];

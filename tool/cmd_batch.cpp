@@ -45,6 +45,7 @@ struct ClipRecord {
   Verdict verdict = Verdict::FeasibleAsIs;
   std::string summary;
   std::string sim;  // MuJoCo verdict of the filtered output (--verify), else empty
+  std::string tasks;  // the task mode used (whole-body | upper-body)
   int frames = 0;
   double seconds = 0, reference_time_outside = 0, max_torso_shift = 0, peak_torque = 0;
 };
@@ -153,6 +154,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           rec.verdict = v == "infeasible" ? Verdict::Infeasible : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering : Verdict::FeasibleAsIs;
           rec.summary = "up to date";
           if (j.contains("verify")) rec.sim = j["verify"]["filtered"].value("verdict", "");
+          if (j.contains("tasks") && j["tasks"].is_object()) rec.tasks = j["tasks"].value("mode", "");
           ++skipped;
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
@@ -165,6 +167,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
           rec.status = "done";
           rec.verdict = out.report.verdict;
+          rec.tasks = out.report.tasks;
           rec.summary = out.report.reasons.empty() ? "" : out.report.reasons.front();
           rec.frames = motion.num_frames;
           rec.reference_time_outside = out.report.reference_time_outside;
@@ -215,16 +218,16 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   // Summary table (CSV and JSON) and index page.
   json summary = json::array();
   std::ostringstream csv;
-  csv << "name,clip,status,verdict,sim_verdict,frames,seconds,reference_time_outside_s,max_torso_shift_m,peak_torque_use,summary\n";
+  csv << "name,clip,status,verdict,sim_verdict,tasks,frames,seconds,reference_time_outside_s,max_torso_shift_m,peak_torque_use,summary\n";
   std::vector<formats::IndexEntry> index;
   for (const auto& r : records) {
     const std::string verdict = r.status == "failed" ? "" : verdictName(r.verdict);
     std::string text = r.summary;
     std::replace(text.begin(), text.end(), '"', '\'');
     std::replace(text.begin(), text.end(), '\n', ' ');
-    csv << r.name << ",\"" << r.path << "\"," << r.status << "," << verdict << "," << r.sim << "," << r.frames << "," << r.seconds << ","
+    csv << r.name << ",\"" << r.path << "\"," << r.status << "," << verdict << "," << r.sim << "," << r.tasks << "," << r.frames << "," << r.seconds << ","
         << r.reference_time_outside << "," << r.max_torso_shift << "," << r.peak_torque << ",\"" << text << "\"\n";
-    summary.push_back({{"name", r.name}, {"clip", r.path}, {"status", r.status}, {"verdict", verdict}, {"sim_verdict", r.sim}, {"frames", r.frames},
+    summary.push_back({{"name", r.name}, {"clip", r.path}, {"status", r.status}, {"verdict", verdict}, {"sim_verdict", r.sim}, {"tasks", r.tasks}, {"frames", r.frames},
                        {"seconds", r.seconds}, {"summary", r.summary}});
     index.push_back({r.name, r.status == "failed" ? "" : r.name + ".html", r.verdict, r.summary, r.status == "failed"});
   }

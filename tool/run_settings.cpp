@@ -23,6 +23,10 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
   sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--tasks", s.tasks,
+                  "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
+                  "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
   sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
   sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
       ->capture_default_str()->check(CLI::IsMember({"exact", "paper"}));
@@ -93,7 +97,7 @@ void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, con
 }
 
 std::string settingsJson(const RunSettings& s) {
-  json j = {{"robot", s.robot}, {"urdf", s.urdf}, {"rate", s.rate}, {"speed", s.speed}, {"margin", s.margin},
+  json j = {{"robot", s.robot}, {"urdf", s.urdf}, {"rate", s.rate}, {"speed", s.speed}, {"tasks", s.tasks}, {"margin", s.margin},
             {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
             {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
             {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision},
@@ -108,6 +112,7 @@ std::string settingsJson(const RunSettings& s) {
 PipelineOptions pipelineOptions(const RunSettings& s) {
   PipelineOptions o;
   o.speed = s.speed;
+  parseTaskMode(s.tasks, o.retarget.tasks);  // checked by the flag (IsMember)
   o.ik.rate = s.rate;
   o.ik.collision_margin = s.collision_margin;
   o.ik.collision_avoidance = !s.no_collision;

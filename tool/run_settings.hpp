@@ -17,6 +17,7 @@ struct RunSettings {
   std::string urdf;
   double rate = 200.0;       // control rate [Hz]
   double speed = 1.0;        // clip replay speed
+  std::string tasks = "auto";  // whole-body | upper-body | auto (RetargetOptions::tasks)
   double margin = 0.015;     // support safety margin [m]
   std::string modification = "exact";   // exact | paper
   std::string distribution = "auto";    // auto | geometric | optimised

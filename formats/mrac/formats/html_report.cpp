@@ -212,7 +212,9 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
     << num(rep.rate, 0) << " Hz (" << num(rep.duration, 2) << " s), mrac " << MRAC_VERSION << "</p>\n";
   o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\">" << verdictName(rep.verdict) << "</span></p>\n<ul>\n";
   for (const auto& why : rep.reasons) o << "<li>" << esc(why) << "</li>\n";
-  o << "</ul>\n<h2>Summary</h2>\n<table>\n";
+  o << "</ul>\n";
+  if (!rep.tasks.empty()) o << "<p class=\"tasks\">Task mode <b>" << esc(rep.tasks) << "</b>: " << esc(rep.tasks_reason) << ".</p>\n";
+  o << "<h2>Summary</h2>\n<table>\n";
   auto row = [&](const std::string& k, const std::string& v) { o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n"; };
   row("reference ZMP outside the shrunk support", num(rep.reference_time_outside, 3) + " s");
   row("largest reference excursion", num(100 * rep.reference_max_excursion, 2) + " cm");

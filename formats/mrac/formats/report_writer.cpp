@@ -112,6 +112,9 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                {"not_converged_steps", r.ik_not_converged},
                {"torso_limited_steps", r.ik_torso_limited},
                {"legs_unreachable_steps", r.ik_legs_unreachable}};
+  if (!r.tasks.empty())
+    j["tasks"] = {{"mode", r.tasks}, {"requested", r.tasks_requested}, {"reason", r.tasks_reason},
+                  {"actor_foot_travel_m", num(r.actor_foot_travel)}, {"actor_turn_rad", num(r.actor_turn)}};
   return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 

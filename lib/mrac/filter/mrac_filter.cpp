@@ -200,21 +200,43 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
 
   ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
   if (mode == FilterMode::Synchronising && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
-    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down. f_net is affine
-    // in the scale s, so the ZMP at any s follows from f_net at s = 0 and s = 1 (bisection, no RNEA).
-    const Vec6 f1 = z.f_net;
+    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component, so
+    // that one component pushing the ZMP out (say, lateral) does not stop the others from braking (fore/
+    // aft): with the whole vector scaled, a torso still moving after a modification kept drifting until
+    // a leg reached its limit (CMU 13_26 in upper-body mode). f_net is affine in u: f(u) = f0 + Σ u_j g_j,
+    // g_j from one evaluation per component; the components are taken greedily (positions first), each
+    // scaled by bisection on the affine wrench (no RNEA).
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
     legAccelerations(alpha);
     const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
-    double lo = 0.0, hi = 1.0;
     if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
-      for (int it = 0; it < 20; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        const ZmpResult zm = zmpOfWrench(z0.f_net + mid * (f1 - z0.f_net), opt_.min_normal_force);
-        (zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0 ? lo : hi) = mid;
+      Vec6 f_acc = z0.f_net;
+      for (int j : {3, 4, 5, 0, 1, 2}) {
+        if (u(j) == 0.0) continue;
+        Vec6 e = Vec6::Zero();
+        e(j) = u(j);
+        alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + e + xdd_fb));
+        legAccelerations(alpha);
+        const Vec6 g = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force).f_net - z0.f_net;
+        auto inside = [&](double sc) {
+          const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force);
+          return zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0;
+        };
+        double lo = 0.0, hi = 1.0;
+        if (inside(1.0)) {
+          lo = 1.0;
+        } else {
+          for (int it = 0; it < 20; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (inside(mid) ? lo : hi) = mid;
+          }
+        }
+        u(j) *= lo;
+        f_acc += lo * g;
       }
+    } else {
+      u.setZero();
     }
-    u *= lo;
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
     legAccelerations(alpha);
     z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);

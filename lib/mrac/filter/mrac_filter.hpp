@@ -43,7 +43,7 @@ struct FilterOptions {
   DistributionMode distribution = DistributionMode::Auto;
   int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
                                           // split with status optimiser_failed (tests force it with 0)
-  Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²]
+  Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²]
   double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
   double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF

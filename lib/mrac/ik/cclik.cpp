@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "mrac/com.hpp"
 #include "mrac/configuration.hpp"
 #include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
@@ -50,6 +51,7 @@ void IkOptions::validate() const {
   if (!(torso.max_yaw > 0 && torso.max_yaw < 3.0)) bad("torso.max_yaw", "must be in (0, 3) rad");
   if (!(torso.position_softness > 0 && torso.height_softness > 0 && torso.angle_softness > 0))
     bad("torso.*_softness", "must be positive");
+  if (!(com_gain >= 0) || !std::isfinite(com_gain)) bad("com_gain", "must be non-negative");
   if (!(lead_in >= 0)) bad("lead_in", "must be non-negative");
   if (!(lead_out >= 0)) bad("lead_out", "must be non-negative");
   if (!(landmark_smoothing >= 0)) bad("landmark_smoothing", "must be non-negative");
@@ -60,7 +62,7 @@ void IkOptions::validate() const {
 
 Cclik::Cclik(const Robot& robot, const IkOptions& options)
     : robot_(robot), opt_((options.validate(), options)), dt_(1.0 / options.rate), data_(robot.model),
-      ds_(robot, robot.standing_q), torso_(ds_, options.torso),
+      ds_(robot, robot.standing_q), torso_(ds_, options.torso), data_com_(robot.model),
       qp_base_(6, 1), qp_(1, 1) {
   const Model& m = robot.model;
   // Upper body = every actuated joint that is not a leg joint.
@@ -167,6 +169,8 @@ void Cclik::reset(const Eigen::Ref<const VecX>& q0) {
   torso_.updateFeetFrame();
   X_T_ = basePose(q0);
   X_C_prev_ = X_T_;
+  com_target_ = centerOfMass(m, data_com_, q0);
+  com_shift_.setZero();
   torso_v_.setZero();
   torso_w_.setZero();
   has_targets_ = false;
@@ -181,6 +185,17 @@ void Cclik::reset(const Eigen::Ref<const VecX>& q0) {
 const VecX& Cclik::step(const LandmarkFrame& f) {
   const int P = static_cast<int>(Landmark::Pelvis);
   if (f.valid[P]) X_T_ = Pose(f.R[P], f.p[P]) * X_B_pelvis_inv_;
+  if (opt_.com_gain > 0) {
+    const Vec3& c = centerOfMass(robot_.model, data_com_, q_);
+    com_shift_.head<2>() += opt_.com_gain * dt_ * (com_target_ - c).head<2>();
+    const Mat3& RF = torso_.feetFrame().R;
+    Vec3 d = RF.transpose() * com_shift_;
+    d.x() = std::clamp(d.x(), -opt_.torso.max_forward, opt_.torso.max_forward);
+    d.y() = std::clamp(d.y(), -opt_.torso.max_lateral, opt_.torso.max_lateral);
+    d.z() = 0;
+    com_shift_ = RF * d;
+    X_T_.p += com_shift_;
+  }
   status_ = IkFrameStatus();
   torsoStep();
   upperBodyStep(f);

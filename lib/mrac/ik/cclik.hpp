@@ -96,6 +96,12 @@ struct IkOptions {
   double torso_gain = 20;                  // K_t (1/s): the base's pursuit of its clamped target
   double torso_max_acceleration = 3;       // A (m/s²): 3 m/s² moves the ZMP by ≈ 20 cm
   double torso_max_angular_acceleration = 10;  // A_ω (rad/s²)
+  // Balance task (upper-body mode, where the torso's horizontal place is the IK's to choose): the
+  // torso target is shifted horizontally by δ, an integral of the CoM projection's error to its place
+  // at reset (the standing posture's):  δ ← δ + K_c Δt (c_0 − c(q_k))_xy, clamped to the torso's
+  // position limits (max_forward, max_lateral in the feet frame). The arm, chest and head targets move
+  // with the torso (they are relative to it). 0 = off: the pelvis landmark alone places the torso.
+  double com_gain = 0;                     // K_c (1/s)
 
   // Batch solveIk only: resampling and smoothing.
   double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture to frame 0
@@ -149,6 +155,8 @@ class Cclik {
   const IkFrameStatus& status() const { return status_; }
   /// The base pose the pelvis landmark asked for in the last step (before limits).
   const Pose& torsoTarget() const { return X_T_; }
+  /// The balance task's horizontal torso shift δ (world, m; zero when com_gain = 0).
+  const Vec3& comShift() const { return com_shift_; }
   const IkOptions& options() const { return opt_; }
   const DoubleSupport& doubleSupport() const { return ds_; }
   const std::vector<int>& upperBodyJoints() const { return ub_joints_; }
@@ -193,6 +201,8 @@ class Cclik {
 
   VecX q_, q_prev_, q_local_;    // q_local_: base at the identity (base coordinates)
   Pose X_T_;
+  Data data_com_;                        // the balance task's CoM (world coordinates)
+  Vec3 com_target_ = Vec3::Zero(), com_shift_ = Vec3::Zero();
   bool has_targets_ = false;
   Vec3 torso_v_ = Vec3::Zero(), torso_w_ = Vec3::Zero();  // the base's rate (world)
   Pose X_C_prev_;  // last clamped target

@@ -9,4 +9,22 @@ const char* landmarkName(Landmark l) {
   return names[static_cast<int>(l)];
 }
 
+const char* taskModeName(TaskMode m) {
+  switch (m) {
+    case TaskMode::WholeBody: return "whole-body";
+    case TaskMode::UpperBody: return "upper-body";
+    case TaskMode::Auto: return "auto";
+  }
+  return "?";
+}
+
+bool parseTaskMode(const std::string& text, TaskMode& out) {
+  for (TaskMode m : {TaskMode::WholeBody, TaskMode::UpperBody, TaskMode::Auto})
+    if (text == taskModeName(m)) {
+      out = m;
+      return true;
+    }
+  return false;
+}
+
 }  // namespace mrac

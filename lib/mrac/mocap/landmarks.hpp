@@ -33,10 +33,28 @@ struct LandmarkFrame {
   std::array<bool, kLandmarkCount> valid{};  // false: the skeleton has no such landmark
 };
 
+/// How the actor's motion becomes robot tasks (docs/mocap.md "Task modes", method.md §8).
+///  whole-body: the pelvis landmark follows the actor's pelvis in the world (within the torso limits);
+///  upper-body: the paper's setting: every landmark relative to the actor's trunk heading (the pelvis'
+///              horizontal position and yaw), so the robot's torso keeps its standing place and heading
+///              (the IK moves it horizontally to keep the CoM over the feet), height and tilt follow the
+///              actor, the arms, chest and head follow the actor relative to the trunk;
+///  auto:       upper-body when the actor's feet move (TaskModeOptions), else whole-body.
+enum class TaskMode { WholeBody = 0, UpperBody = 1, Auto = 2 };
+const char* taskModeName(TaskMode m);  // "whole-body", "upper-body", "auto"
+/// Parses "whole-body" | "upper-body" | "auto"; false for anything else.
+bool parseTaskMode(const std::string& text, TaskMode& out);
+
 struct LandmarkMotion {
   double rate = 0.0;  // frames per second
   std::vector<LandmarkFrame> frames;
   std::string source;  // clip file
+  TaskMode tasks = TaskMode::WholeBody;  // the mode the landmarks were made in (never Auto)
+  TaskMode tasks_requested = TaskMode::WholeBody;
+  std::string tasks_reason;              // one sentence: why this mode (what the actor's feet do)
+  double actor_foot_travel = 0.0;        // m, robot scale: largest horizontal ankle displacement
+  double actor_foot_travel_at = 0.0;     // s from the first frame kept: when it happened
+  double actor_turn = 0.0;               // rad: largest change of the actor's pelvis heading
 };
 
 }  // namespace mrac

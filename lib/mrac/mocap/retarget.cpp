@@ -315,7 +315,55 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
     M.rigid[static_cast<size_t>(idx(kShoulder[s]))] = R0(Landmark::Chest).transpose() * (P(kShoulder[s]) - P(Landmark::Chest));
     M.rigid[static_cast<size_t>(idx(kHip[s]))] = R0(Landmark::Pelvis).transpose() * (P(kHip[s]) - P(Landmark::Pelvis));
   }
+
+  // 5. Task mode: what the actor's feet and trunk heading do over the clip.
+  const Pose H_pelvis_ref = H(Landmark::Pelvis);
+  const Mat3& C_pelvis = M.C[static_cast<size_t>(idx(Landmark::Pelvis))];
+  M.heading_ref_p = horizontal(H_pelvis_ref.p);
+  M.heading_ref_yaw = trunkHeadingYaw(H_pelvis_ref.R * C_pelvis);
+  {
+    const int jp = M.joint[static_cast<size_t>(idx(Landmark::Pelvis))];
+    const int ja[2] = {M.joint[static_cast<size_t>(idx(kAnkle[0]))], M.joint[static_cast<size_t>(idx(kAnkle[1]))]};
+    double yaw_prev = M.heading_ref_yaw, yaw_unwrapped = M.heading_ref_yaw;
+    for (int f = M.first_frame; f < m.num_frames; ++f) {
+      skeletonForwardKinematics(m, f, X);
+      for (int s = 0; s < 2; ++s) {
+        const double d = M.leg_scale * horizontal(M.N.act(X[static_cast<size_t>(ja[s])].p) - M.human_ankle_ref[static_cast<size_t>(s)]).norm();
+        if (d > M.actor_foot_travel) {
+          M.actor_foot_travel = d;
+          M.actor_foot_travel_at = (f - M.first_frame) / m.rate;
+        }
+      }
+      const double yaw = trunkHeadingYaw((M.N * X[static_cast<size_t>(jp)]).R * C_pelvis);
+      yaw_unwrapped += std::remainder(yaw - yaw_prev, 2 * M_PI);
+      yaw_prev = yaw;
+      M.actor_turn = std::max(M.actor_turn, std::abs(yaw_unwrapped - M.heading_ref_yaw));
+    }
+  }
+  M.tasks_requested = opt.tasks;
+  if (!(opt.upper_body_crouch >= 0 && opt.upper_body_crouch < 0.5))
+    fail("upper_body_crouch must be in [0, 0.5) m, got " + std::to_string(opt.upper_body_crouch));
+  M.upper_body_crouch = opt.upper_body_crouch;
+  auto cm = [](double x) { return std::to_string(static_cast<int>(std::lround(100 * x))) + " cm"; };
+  auto deg = [](double x) { return std::to_string(static_cast<int>(std::lround(x * 180 / M_PI))) + "°"; };
+  const std::string feet = "the actor's feet move by up to " + cm(M.actor_foot_travel) + " (robot scale) and the trunk turns by up to " +
+                           deg(M.actor_turn);
+  if (opt.tasks == TaskMode::Auto) {
+    const bool steps = M.actor_foot_travel > opt.foot_travel_threshold;
+    M.tasks = steps ? TaskMode::UpperBody : TaskMode::WholeBody;
+    M.tasks_reason = steps ? "the actor steps (" + feet + "); converted as an upper-body motion with the feet planted"
+                           : "the actor stands in place (" + feet + ", under " + cm(opt.foot_travel_threshold) +
+                                 "); converted as a whole-body motion";
+  } else {
+    M.tasks = opt.tasks;
+    M.tasks_reason = std::string(taskModeName(opt.tasks)) + " as requested (" + feet + ")";
+  }
   return M;
+}
+
+double trunkHeadingYaw(const Mat3& R) {
+  const Vec3 f = horizontal(R.col(0)) + horizontal(R.col(1)).cross(Vec3::UnitZ());
+  return std::atan2(f.y(), f.x());
 }
 
 void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion& m, int frame, LandmarkFrame& out) {
@@ -326,6 +374,13 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
     if (j < 0) j = M.joint[static_cast<size_t>(idx(Landmark::Chest))];  // a skeleton without a head joint
     D.H[static_cast<size_t>(l)] = M.N * D.X[static_cast<size_t>(j)];
     out.valid[static_cast<size_t>(l)] = M.joint[static_cast<size_t>(l)] >= 0;
+  }
+  if (M.tasks == TaskMode::UpperBody) {  // G_r G(t)⁻¹: relative to the actor's trunk heading
+    const Pose& Hp = D.H[static_cast<size_t>(idx(Landmark::Pelvis))];
+    const double yaw = trunkHeadingYaw(Hp.R * M.C[static_cast<size_t>(idx(Landmark::Pelvis))]);
+    const Mat3 Rz = Eigen::AngleAxisd(M.heading_ref_yaw - yaw, Vec3::UnitZ()).toRotationMatrix();
+    const Pose G(Rz, M.heading_ref_p - Rz * horizontal(Hp.p));
+    for (Pose& h : D.H) h = G * h;
   }
   auto Hp = [&](Landmark l) -> const Vec3& { return D.H[static_cast<size_t>(idx(l))].p; };
   auto p = [&](Landmark l) -> Vec3& { return out.p[static_cast<size_t>(idx(l))]; };
@@ -339,6 +394,21 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
   if (M.pelvis_over_feet) {  // minus the horizontal motion of the ankle midpoint since the reference
     const Vec3 feet = 0.5 * (Hp(Landmark::RAnkle) + Hp(Landmark::LAnkle) - M.human_ankle_ref[0] - M.human_ankle_ref[1]);
     p(Landmark::Pelvis) -= M.leg_scale * horizontal(feet);
+  }
+  if (M.tasks == TaskMode::UpperBody) {
+    // Height: at most the standing height less the crouch c (the soles stay flat: rising on tiptoe or
+    // jumping would put the legs at full reach and leave the filter no room to move the torso; the
+    // crouch keeps that room where the actor stands straight); squats and bows follow the actor.
+    // C¹ saturation z ↦ z_c + w d / (w + d) above z_c = standing − c, d = z − z_c, w = kRise.
+    constexpr double kRise = 0.01;  // m
+    const double z_cap = P(Landmark::Pelvis).z() - M.upper_body_crouch;
+    const double dz = p(Landmark::Pelvis).z() - z_cap;
+    if (dz > 0) p(Landmark::Pelvis).z() = z_cap + kRise * dz / (kRise + dz);
+    // Tilt: the pitch of a bow is kept, the roll of a weight shift (the stepping the robot does not do)
+    // is not: with R_pelvis R°ᵀ = Rz(ψ) Ry(θ) Rx(φ) in the world, R_pelvis = Ry(θ) R°.
+    const Mat3 rel = R(Landmark::Pelvis) * M.robot_standing[static_cast<size_t>(idx(Landmark::Pelvis))].R.transpose();
+    const double theta = std::asin(std::clamp(-rel(2, 0), -1.0, 1.0));
+    R(Landmark::Pelvis) = Eigen::AngleAxisd(theta, Vec3::UnitY()).toRotationMatrix() * M.robot_standing[static_cast<size_t>(idx(Landmark::Pelvis))].R;
   }
   p(Landmark::Chest) = p(Landmark::Pelvis) + R(Landmark::Chest) * rigid(Landmark::Chest);
   p(Landmark::Head) = p(Landmark::Chest) + R(Landmark::Head) * rigid(Landmark::Head);
@@ -368,6 +438,12 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   LandmarkMotion out;
   out.rate = motion.rate;
   out.source = motion.source;
+  out.tasks = model.tasks;
+  out.tasks_requested = model.tasks_requested;
+  out.tasks_reason = model.tasks_reason;
+  out.actor_foot_travel = model.actor_foot_travel;
+  out.actor_foot_travel_at = model.actor_foot_travel_at;
+  out.actor_turn = model.actor_turn;
   out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
   for (int f = model.first_frame; f < motion.num_frames; ++f)
     retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);

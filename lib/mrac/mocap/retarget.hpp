@@ -57,6 +57,12 @@ struct RetargetOptions {
                                   // upper-body motion over fixed feet
   std::optional<UpAxis> up;    // the source's up axis; unset: motion.units.up, or the other axis when
                                // only that one leaves the skeleton upright at the reference frame
+  TaskMode tasks = TaskMode::WholeBody;  // landmarks.hpp; the CLI's default is auto
+  double foot_travel_threshold = 0.08;   // m, robot scale: auto chooses upper-body when an ankle of the
+                                         // actor moves farther than this horizontally from where it stood
+                                         // at the reference frame (standing clips: ≤ 4 cm, docs/mocap.md)
+  double upper_body_crouch = 0.02;       // m: upper-body mode keeps the pelvis this far below its standing
+                                         // height or lower (knee room for the filter's torso shifts)
 };
 
 /// Everything fixed for one clip and one robot.
@@ -78,6 +84,19 @@ struct RetargetModel {
   std::array<double, 2> robot_upper_arm{}, robot_forearm{}, robot_thigh{}, robot_shank{};
   double leg_scale = 1.0;  // s
   bool pelvis_over_feet = false;
+  // Task mode (landmarks.hpp). Upper-body: every human landmark is mapped by G_r G(t)⁻¹ before the
+  // steps above, G(t) = the actor's trunk heading (horizontal pelvis position, pelvis yaw) at t, G_r
+  // at the reference frame: the actor's travel and turns are removed, the motion relative to the trunk
+  // (and the pelvis height and tilt) kept.
+  TaskMode tasks = TaskMode::WholeBody;  // resolved (never Auto)
+  TaskMode tasks_requested = TaskMode::WholeBody;
+  std::string tasks_reason;
+  Vec3 heading_ref_p = Vec3::Zero();       // G_r: horizontal pelvis position and yaw at the reference
+  double heading_ref_yaw = 0.0;
+  double actor_foot_travel = 0.0;          // m, robot scale (s times the human's)
+  double actor_foot_travel_at = 0.0;       // s after the first frame kept
+  double actor_turn = 0.0;                 // rad: largest |yaw(t) − yaw_r| of the trunk heading
+  double upper_body_crouch = 0.0;          // m (RetargetOptions)
 };
 
 /// Per-thread workspace of retargetFrame.
@@ -100,6 +119,11 @@ int detectClipStart(const SkeletonMotion& motion, const std::array<int, kLandmar
 /// skeleton that is not upright at the reference frame) or ConfigError (a robot without the task
 /// frames retargeting needs).
 RetargetModel makeRetargetModel(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
+
+/// The actor's trunk heading yaw: of the pelvis landmark's robot-frame orientation R (R_H,pelvis C), from
+/// its forward axis and its left axis turned forward (horizontal parts summed), so that a bow (pitch) or
+/// a side bend (roll) of the pelvis does not change it.
+double trunkHeadingYaw(const Mat3& R_pelvis);
 
 /// One frame: writes every field of `out`.
 void retargetFrame(const RetargetModel& model, RetargetData& data, const SkeletonMotion& motion, int frame,

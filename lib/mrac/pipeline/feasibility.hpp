@@ -58,6 +58,9 @@ struct FeasibilityReport {
   double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left
   double ik_min_capsule_distance = 0, collision_margin = 0;               // [m]
   int ik_not_converged = 0, ik_torso_limited = 0, ik_legs_unreachable = 0;  // samples
+  // Task mode (mocap/landmarks.hpp; filled by processMotion, empty when the filter ran on a given trajectory).
+  std::string tasks, tasks_requested, tasks_reason;  // "whole-body" | "upper-body"; requested may be "auto"
+  double actor_foot_travel = 0, actor_turn = 0;      // [m] robot scale, [rad]
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,

@@ -71,12 +71,26 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
   t0 = std::chrono::steady_clock::now();
-  out.trajectory = ik::solveIk(robot, out.landmarks, o.ik);
+  ik::IkOptions ik = o.ik;
+  if (out.landmarks.tasks == TaskMode::UpperBody) {  // the torso's place is the IK's
+    ik.com_gain = o.upper_body.com_gain;
+    ik.torso_max_acceleration = o.upper_body.torso_max_acceleration;
+    ik.torso_max_angular_acceleration = o.upper_body.torso_max_angular_acceleration;
+  }
+  out.trajectory = ik::solveIk(robot, out.landmarks, ik);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);
   FeasibilityReport& rep = out.report;
   rep.ik_available = true;
+  rep.tasks = taskModeName(out.landmarks.tasks);
+  rep.tasks_requested = taskModeName(out.landmarks.tasks_requested);
+  rep.tasks_reason = out.landmarks.tasks_reason;
+  rep.actor_foot_travel = out.landmarks.actor_foot_travel;
+  rep.actor_turn = out.landmarks.actor_turn;
+  if (rep.lost && out.landmarks.tasks == TaskMode::WholeBody)
+    rep.reasons.push_back("converted as a whole-body motion (the torso follows the actor's pelvis): --tasks upper-body "
+                          "keeps the torso over the planted feet and the arms relative to the trunk");
   const ik::IkSummary& s = out.ik_summary;
   rep.ik_hand_error_median[0] = s.hand_error_median[0];
   rep.ik_hand_error_median[1] = s.hand_error_median[1];

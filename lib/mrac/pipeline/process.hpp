@@ -16,6 +16,14 @@ struct PipelineOptions {
   FilterOptions filter;  // filter.dt is set from ik.rate
   FeasibilityOptions feasibility;
   double speed = 1.0;    // > 1 replays the clip faster (the paper's speed study)
+  // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
+  // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
+  struct UpperBody {
+    double com_gain = 4.0;                       // IkOptions::com_gain (1/s)
+    double torso_max_acceleration = 1.0;         // IkOptions::torso_max_acceleration (m/s²)
+    double torso_max_angular_acceleration = 2.0; // IkOptions::torso_max_angular_acceleration (rad/s²):
+                                                 // a 0.5 rad bow in 1 s
+  } upper_body;
 };
 
 struct ClipOutput {

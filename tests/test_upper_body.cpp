@@ -1,0 +1,235 @@
+// Upper-body mode (issue 11, docs/mocap.md "Task modes"): the paper's setting, feet planted side by
+// side, the torso over them, the arms, chest and head relative to the actor's trunk.
+//   - Invariance: an actor who walks and turns gives the same landmarks as the same actor standing
+//     (the travel and the heading are removed exactly), the pelvis stays over the feet, never above
+//     its standing height less the crouch; `auto` tells a stepping clip from a standing one.
+//   - Every corpus clip, whole length, at 1× on ASIMO, H1 and TALOS: the outcome per clip is the
+//     table below (balanced, or infeasible for a named joint's torque limit, or an open case stated
+//     with its reason); every balanced ASIMO output replayed in MuJoCo (PD replay) stands but two,
+//     stated below (tests/test_verify.cpp holds the replay's own checks).
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/clip_reader.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/mocap/retarget.hpp"
+#include "mrac/pipeline/process.hpp"
+#include "test_util.hpp"
+#if MRAC_TEST_WITH_MUJOCO
+#include "mrac/formats/mjcf_writer.hpp"
+#include "mrac/verify/replay.hpp"
+#endif
+
+namespace mrac {
+namespace {
+
+const std::string kDemo = std::string(MRAC_DATA_DIR) + "/demo_reach_wave.bvh";
+
+const Robot& asimo() {
+  static const Robot r = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/asimo");
+  return r;
+}
+
+/// The demo actor made to walk 1.2 m and turn by 1.5 rad over the clip (Y up: the ground is x–z),
+/// rigidly: frame 0 is unchanged, so the normalisation is the same.
+SkeletonMotion walkingCopy(const SkeletonMotion& m) {
+  SkeletonMotion w = m;
+  for (int f = 0; f < w.num_frames; ++f) {
+    const double s = static_cast<double>(f) / (w.num_frames - 1);
+    const Eigen::Quaterniond A(Eigen::AngleAxisd(1.5 * s, Vec3::UnitY()));
+    w.rotation(f, 0) = A * w.rotation(f, 0);
+    Vec3& t = w.translations[static_cast<size_t>(f) * static_cast<size_t>(w.num_tracks)];
+    t = A * t + Vec3(0.9 * s, 0.0, -0.8 * s);
+  }
+  return w;
+}
+
+double worstDifference(const LandmarkMotion& a, const LandmarkMotion& b) {
+  double worst = 0;
+  for (size_t k = 0; k < a.frames.size(); ++k)
+    for (int l = 0; l < kLandmarkCount; ++l)
+      worst = std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
+                                  (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
+  return worst;
+}
+
+TEST(UpperBody, TheActorsWalkAndTurnAreRemovedExactly) {
+  const SkeletonMotion standing = formats::readBvhFile(kDemo);
+  const SkeletonMotion walking = walkingCopy(standing);
+  RetargetOptions ub;
+  ub.tasks = TaskMode::UpperBody;
+  const LandmarkMotion a = retarget(standing, asimo(), ub), b = retarget(walking, asimo(), ub);
+  EXPECT_LT(worstDifference(a, b), 1e-9);
+  // Whole-body mode follows the walk (the check above can fail).
+  const LandmarkMotion c = retarget(walking, asimo());
+  EXPECT_GT(worstDifference(a, c), 0.5);
+  // The pelvis stays over the feet and never rises above standing − crouch (+ the 1 cm saturation).
+  const RetargetModel M = makeRetargetModel(walking, asimo(), ub);
+  const Vec3 P = M.robot_standing[static_cast<size_t>(Landmark::Pelvis)].p;
+  double xy = 0, z_max = -1;
+  for (const LandmarkFrame& f : b.frames) {
+    xy = std::max(xy, (f.p[0] - P).head<2>().norm());
+    z_max = std::max(z_max, f.p[0].z());
+  }
+  EXPECT_LT(xy, 1e-9);
+  EXPECT_LE(z_max, P.z() - ub.upper_body_crouch + 0.01);
+}
+
+TEST(UpperBody, AutoChoosesUpperBodyWhenTheActorSteps) {
+  const SkeletonMotion standing = formats::readBvhFile(kDemo);
+  RetargetOptions o;
+  o.tasks = TaskMode::Auto;
+  const RetargetModel a = makeRetargetModel(standing, asimo(), o);
+  EXPECT_EQ(a.tasks, TaskMode::WholeBody);
+  EXPECT_LT(a.actor_foot_travel, 0.01);
+  EXPECT_NE(a.tasks_reason.find("stands in place"), std::string::npos) << a.tasks_reason;
+  const RetargetModel b = makeRetargetModel(walkingCopy(standing), asimo(), o);
+  EXPECT_EQ(b.tasks, TaskMode::UpperBody);
+  EXPECT_GT(b.actor_foot_travel, 0.5);  // the 1.2 m walk at robot scale (ASIMO: 0.86 m)
+  EXPECT_NEAR(b.actor_turn, 1.5, 0.05);
+  EXPECT_NE(b.tasks_reason.find("the actor steps"), std::string::npos) << b.tasks_reason;
+  EXPECT_NE(b.tasks_reason.find("feet planted"), std::string::npos) << b.tasks_reason;
+  // Recorded in the landmarks and the report.
+  PipelineOptions po;
+  po.retarget.tasks = TaskMode::Auto;
+  const ClipOutput out = processMotion(asimo(), walkingCopy(standing), po);
+  EXPECT_EQ(out.landmarks.tasks, TaskMode::UpperBody);
+  EXPECT_EQ(out.report.tasks, "upper-body");
+  EXPECT_EQ(out.report.tasks_requested, "auto");
+  EXPECT_EQ(out.report.tasks_reason, b.tasks_reason);
+}
+
+TEST(UpperBody, BadCrouchIsRefused) {
+  RetargetOptions o;
+  o.upper_body_crouch = -0.01;
+  EXPECT_THROW(makeRetargetModel(formats::readBvhFile(kDemo), asimo(), o), MocapError);
+}
+
+TEST(UpperBody, TaskModeNames) {
+  for (TaskMode m : {TaskMode::WholeBody, TaskMode::UpperBody, TaskMode::Auto}) {
+    TaskMode back = TaskMode::Auto;
+    ASSERT_TRUE(parseTaskMode(taskModeName(m), back));
+    EXPECT_EQ(back, m);
+  }
+  TaskMode x = TaskMode::Auto;
+  EXPECT_FALSE(parseTaskMode("upper_body", x));
+}
+
+// --- Every corpus clip ------------------------------------------------------------------------------
+
+struct CorpusClip {
+  const char* name;
+  const char* file;
+  const char* asf;  // AMC clips: the skeleton beside them
+};
+
+const CorpusClip kClips[] = {
+    {"bow", "mocap/bandai/dataset-1_bow_normal_001.bvh", nullptr},
+    {"punch", "mocap/bandai/dataset-1_punch_normal_001.bvh", nullptr},
+    {"raise", "mocap/bandai/dataset-2_raise-up-both-hands_normal_001.bvh", nullptr},
+    {"wave", "mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", nullptr},
+    {"02_01", "mocap/cmu-bvh/02_01.bvh", nullptr},
+    {"02_04", "mocap/cmu-bvh/02_04.bvh", nullptr},
+    {"13_10", "mocap/cmu-bvh/13_10.bvh", nullptr},
+    {"13_26", "mocap/cmu-bvh/13_26.bvh", nullptr},
+    {"14_07", "mocap/cmu-bvh/14_07.bvh", nullptr},
+    {"07_05", "mocap/cmu-asfamc/07_05-walk.amc", "mocap/cmu-asfamc/07-walk.asf"},
+    {"131_04", "mocap/cmu-asfamc/131_04-dance.amc", "mocap/cmu-asfamc/131-dance.asf"},
+};
+
+// Expected outcome per robot, in kClips order: 'B' balanced (feasible as is or after filtering), 'T'
+// infeasible only because joints need more than their URDF torque limit (named in the reasons, the
+// filter kept balance over the whole clip), 'L' open: the filter loses balance (the torso would have
+// to move beyond its offset limit; reported with the reason, docs/results.md).
+struct RobotCase {
+  const char* name;
+  const char* urdf;  // in the corpus, "" for the bundled robot
+  const char* expected;
+};
+const RobotCase kRobots[] = {
+    {"asimo", "", "BBBBBBBBBBB"},
+    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBLTTTBL"},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "TTTTBTLLLBL"},
+};
+
+// ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
+const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, "13_26", nullptr, nullptr, "131_04"};
+
+bool onlyTorqueLimits(const FeasibilityReport& r) {
+  if (r.lost || r.reasons.empty()) return false;
+  for (const std::string& s : r.reasons)
+    if (s.find("of its torque limit") == std::string::npos) return false;
+  return true;
+}
+
+void checkRobot(const RobotCase& rc, const std::string& corpus) {
+  const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + rc.name,
+                                         *rc.urdf ? corpus + "/" + rc.urdf : std::string());
+#if MRAC_TEST_WITH_MUJOCO
+  std::string mjcf;
+  if (std::string(rc.name) == "asimo") {
+    const formats::RobotFiles files = formats::readRobotFiles(std::string(MRAC_MODELS_DIR) + "/asimo");
+    formats::MjcfOptions mo;
+    mo.joint_limits = mo.floor = true;
+    mo.soles = formats::mjcfSoles(files.config);
+    mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
+  }
+#endif
+  for (size_t i = 0; i < std::size(kClips); ++i) {
+    const CorpusClip& c = kClips[i];
+    SCOPED_TRACE(std::string(rc.name) + " " + c.name);
+    formats::ClipReadOptions ro;
+    if (c.asf) ro.asf = corpus + "/" + c.asf;
+    PipelineOptions po;
+    po.retarget.tasks = TaskMode::UpperBody;
+    const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/" + c.file, ro), po);
+    const FeasibilityReport& r = out.report;
+    const char outcome = r.verdict != Verdict::Infeasible ? 'B' : onlyTorqueLimits(r) ? 'T' : 'L';
+    std::printf("[ upper    ] %-6s %-7s %-24s %c (expected %c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm, "
+                "sync %.2f s | %s\n",
+                rc.name, c.name, verdictName(r.verdict), outcome, rc.expected[i], r.reference_time_outside,
+                100 * r.reference_max_excursion, 100 * r.max_torso_shift, r.longest_synchronisation,
+                r.reasons.empty() ? "" : r.reasons.front().c_str());
+    EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
+    EXPECT_EQ(r.tasks, "upper-body");
+    EXPECT_TRUE(r.finite);
+    if (outcome != 'L') EXPECT_FALSE(r.lost);
+#if MRAC_TEST_WITH_MUJOCO
+    if (outcome == 'B' && std::string(rc.name) == "asimo") {
+      const ClipResult& cr = out.result;
+      const verify::ReplayResult rep = verify::replay(robot, mjcf, {cr.rate, &cr.q, &cr.v, &cr.tau}, verify::ReplayOptions());
+      std::printf("[ upper    ]        MuJoCo replay: %s, %d/%d steps, slip %.2f/%.2f cm\n", verify::replayVerdictName(rep.verdict),
+                  rep.steps, rep.trajectory_steps, 100 * rep.max_slip[0], 100 * rep.max_slip[1]);
+      // Open (docs/results.md): the PD replay of 13_26 and 131_04 tips (a foot rocks at the heel while the
+      // filter moves the torso by 7 cm); every other balanced clip stands.
+      const char* tips = kPdReplayTips[i];
+      if (tips) {
+        EXPECT_EQ(rep.verdict, verify::ReplayVerdict::Tips) << "now stands: update the table and docs/results.md";
+      } else {
+        EXPECT_EQ(rep.verdict, verify::ReplayVerdict::Stands) << (rep.reasons.empty() ? "" : rep.reasons.front());
+      }
+    }
+#endif
+    std::fflush(stdout);
+  }
+}
+
+TEST(UpperBodyCorpus, Asimo) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  checkRobot(kRobots[0], corpus);
+}
+
+TEST(UpperBodyCorpus, UnitreeH1) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  checkRobot(kRobots[1], corpus);
+}
+
+TEST(UpperBodyCorpus, Talos) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  checkRobot(kRobots[2], corpus);
+}
+
+}  // namespace
+}  // namespace mrac
