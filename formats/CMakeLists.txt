@@ -11,6 +11,7 @@ add_library(mrac_formats
   mrac/formats/hdf5_reader.cpp
   mrac/formats/report_writer.cpp
   mrac/formats/html_report.cpp
+  mrac/formats/robot_snapshots.cpp
   mrac/formats/clip_reader.cpp
   mrac/formats/urdf_reader.cpp
   mrac/formats/robot_loader.cpp

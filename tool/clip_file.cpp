@@ -52,7 +52,7 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
   return c;
 }
 
-void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
+void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<double>& snapshot_times) {
   const fs::path base = fs::path(c.path).replace_extension("");
   const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
   const std::string report_text = c.report_json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
@@ -71,7 +71,8 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
   formats::writeFileAtomic(base.string() + ".html",
-                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v));
+                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v,
+                                               snapshot_times));
 }
 
 }  // namespace mrac::tool

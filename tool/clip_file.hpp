@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/pipeline/feasibility.hpp"
@@ -27,7 +28,7 @@ struct ReopenedClip {
 ReopenedClip reopenClip(const std::string& path, const std::string& robot = "", double friction = 0);
 
 /// Rewrites the report JSON and HTML next to the .h5 (and the .h5 itself when `rewrite_h5`, to store
-/// a new verification), each atomically.
-void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5);
+/// a new verification), each atomically. `snapshot_times`: the page's robot snapshots (empty: defaults).
+void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<double>& snapshot_times = {});
 
 }  // namespace mrac::tool

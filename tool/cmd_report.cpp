@@ -10,6 +10,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
+#include "mrac/formats/robot_snapshots.hpp"
 #include "mrac/formats/robot_loader.hpp"
 
 namespace mrac::tool {
@@ -24,6 +25,7 @@ struct ReportOptions {
   double friction = 0;
   std::string figures;  // folder for the plots as SVG files
   std::string overlay;  // SVG path prefix: the reference and filtered ZMP of every file in one plot
+  std::vector<double> snapshot_times;  // --snapshots: the robot snapshots' times (empty: defaults)
 };
 
 // The paper's fig. 5: one clip at several speeds, the reference ZMP x and y of each file over the
@@ -63,12 +65,13 @@ void writeOverlay(const ReportOptions& o) {
 
 int report_one(const std::string& path, const ReportOptions& o) {
   const ReopenedClip c = reopenClip(path, o.robot, o.friction);
-  rewriteOutputs(c, false);
+  formats::checkSnapshotTimes(c.file.result, o.snapshot_times);  // before anything is rewritten
+  rewriteOutputs(c, false, o.snapshot_times);
   if (!o.figures.empty()) {
     fs::create_directories(o.figures);
     const std::string stem = fs::path(path).stem().string();
     const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
-    for (const auto& [id, svg] : formats::reportFigures(c.robot, c.file.result, c.report, v))
+    for (const auto& [id, svg] : formats::reportFigures(c.robot, c.file.result, c.report, v, o.snapshot_times))
       formats::writeFileAtomic((fs::path(o.figures) / (stem + "." + id + ".svg")).string(), svg);
   }
   const fs::path base = fs::path(path).replace_extension("");
@@ -94,6 +97,9 @@ int run_report(const ReportOptions& o) {
     } catch (const formats::OutputError& e) {
       std::cerr << "mrac report: " << e.what() << "\n";
       rc = kOutput;
+    } catch (const formats::SnapshotError& e) {  // --snapshots outside this clip
+      std::cerr << "mrac report: " << f << ": " << e.what() << "\n";
+      if (rc == kOk) rc = kUsage;
     } catch (const std::exception& e) {
       std::cerr << "mrac report: " << e.what() << "\n";
       rc = kBadInput;
@@ -111,8 +117,21 @@ void setup_report(CLI::App& app, int& exit_code) {
   sub->add_option("--friction", opt->friction, "Friction coefficient for the verdict (default: the recorded one)");
   sub->add_option("--figures", opt->figures, "Also write every plot as <name>.<plot>.svg into this folder");
   sub->add_option("--overlay", opt->overlay, "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
+  sub->add_option_function<std::string>(
+         "--snapshots",
+         [opt](const std::string& spec) { opt->snapshot_times = formats::parseSnapshotTimes(spec); },
+         "Times of the robot snapshots (s): T1,T2,... or T0:T1:N (default: around the largest torso modification)")
+      ->check([](const std::string& spec) {
+        try {
+          formats::parseSnapshotTimes(spec);
+          return std::string();
+        } catch (const formats::SnapshotError& e) {
+          return std::string(e.what());
+        }
+      });
   sub->footer("Examples:\n  mrac report out/demo_reach_wave.h5\n  mrac report out/*.h5 --friction 0.5\n"
-              "  mrac report out/demo_reach_wave.h5 --figures docs/figures");
+              "  mrac report out/demo_reach_wave.h5 --figures docs/figures\n"
+              "  mrac report out/demo_reach_wave.h5 --figures fig --snapshots 5:7:8");
   sub->callback([opt, &exit_code]() { exit_code = run_report(*opt); });
 }
 

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "mrac/formats/robot_snapshots.hpp"
+#include "mrac/formats/svg_common.hpp"
+
 namespace mrac::formats {
 
 namespace {
@@ -199,7 +202,8 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
 
 // The page; every plot is also handed to `figures` (id, SVG) when given.
 static std::string buildReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
-                        const verify::Verification* ver, std::vector<Figure>* figures) {
+                        const verify::Verification* ver, std::vector<Figure>* figures,
+                        const std::vector<double>& snapshot_times = {}) {
   const std::vector<double> t = column(r.time, 0);
   std::ostringstream o;
   auto fig = [&](const std::string& id, const std::string& svg) {
@@ -255,7 +259,13 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
                {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}}));
   o << fig("torso_y", svgPlot("torso lateral position", "time (s)", "y (m)",
                {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}}));
-  o << "</div>\n<h2>Feet</h2>\n<div class=\"grid2\">\n";
+  o << "</div>\n<h2>Snapshots (the robot drawn from the recorded q)</h2>\n";
+  if (r.steps() > 0) {
+    SnapshotOptions so;
+    so.times = snapshot_times;
+    o << fig("snapshots", robotSnapshotsSvg(robot, r, so));
+  }
+  o << "<h2>Feet</h2>\n<div class=\"grid2\">\n";
   o << fig("foot_zmp_x", svgPlot("foot ZMPs x", "time (s)", "x (m)",
                {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}}));
   o << fig("foot_zmp_y", svgPlot("foot ZMPs y", "time (s)", "y (m)",
@@ -296,11 +306,17 @@ std::string htmlReport(const Robot& robot, const ClipResult& r, const Feasibilit
   return buildReport(robot, r, rep, clip, verification, nullptr);
 }
 
+std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
+                       const verify::Verification* verification, const std::vector<double>& snapshot_times) {
+  return buildReport(robot, r, rep, clip, verification, nullptr, snapshot_times);
+}
+
 std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& r,
                                                                const FeasibilityReport& rep,
-                                                               const verify::Verification* verification) {
+                                                               const verify::Verification* verification,
+                                                               const std::vector<double>& snapshot_times) {
   std::vector<Figure> figs;
-  buildReport(robot, r, rep, "", verification, &figs);
+  buildReport(robot, r, rep, "", verification, &figs, snapshot_times);
   std::vector<std::pair<std::string, std::string>> out;
   for (auto& f : figs) out.emplace_back(f.id, standaloneSvg(f.svg));
   return out;
@@ -333,3 +349,11 @@ std::string htmlIndex(std::vector<IndexEntry> entries, const std::string& title)
 }
 
 }  // namespace mrac::formats
+
+// The helpers above, for the other SVG writers of formats/ (svg_common.hpp).
+namespace mrac::formats::svg {
+std::string escape(const std::string& s) { return esc(s); }
+std::string number(double x, int prec) { return num(x, prec); }
+double tickStep(double range) { return formats::tickStep(range); }
+std::string standalone(const std::string& inline_svg) { return standaloneSvg(inline_svg); }
+}  // namespace mrac::formats::svg
