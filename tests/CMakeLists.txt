@@ -36,6 +36,9 @@ find_package(nlohmann_json 3 REQUIRED)
 mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)
 mrac_add_test(test_outputs SOURCES test_outputs.cpp LIBS ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+# The robot snapshots, parsed with TinyXML (Debian's libtinyxml-dev, a dependency of liburdfdom-dev).
+find_library(MRAC_TINYXML_LIBRARY tinyxml REQUIRED)
+mrac_add_test(test_snapshots SOURCES test_snapshots.cpp LIBS ${MRAC_TINYXML_LIBRARY})
 
 # The MuJoCo oracle (docs/performance.md, tests/mujoco_util.hpp).
 if(MRAC_WITH_MUJOCO)

@@ -586,3 +586,40 @@ TEST(Cli, ClipNameThatIsNotUtf8) {
   EXPECT_NO_THROW(readJson(dir / "out" / "summary.json"));
   fs::remove_all(dir);
 }
+
+TEST(Cli, ReportSnapshots) {
+  // mrac report --figures writes the robot snapshots with the default or the chosen times, into the
+  // page too; a time outside the clip or a malformed list is a usage error that rewrites nothing.
+  const fs::path out = tempDir("snapshots");
+  std::string log;
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh -o " + out.string(), &log), 0) << log;
+  const std::string h5 = (out / "demo_reach_wave.h5").string();
+  auto text = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  EXPECT_NE(text(out / "demo_reach_wave.html").find("id=\"snapshots\""), std::string::npos) << "mrac run's page";
+  ASSERT_EQ(runMrac("report " + h5 + " --figures " + (out / "fig").string(), &log), 0) << log;
+  const std::string by_default = text(out / "fig" / "demo_reach_wave.snapshots.svg");
+  EXPECT_EQ(by_default.rfind("<?xml", 0), 0u);
+  EXPECT_NE(by_default.find("data-which=\"reference\""), std::string::npos);
+  ASSERT_EQ(runMrac("report " + h5 + " --figures " + (out / "fig").string() + " --snapshots 2:4:3", &log), 0) << log;
+  const std::string chosen = text(out / "fig" / "demo_reach_wave.snapshots.svg");
+  for (const char* t : {"data-t=\"2.0000\"", "data-t=\"3.0000\"", "data-t=\"4.0000\""}) {
+    EXPECT_NE(chosen.find(t), std::string::npos) << t;
+    EXPECT_NE(text(out / "demo_reach_wave.html").find(t), std::string::npos) << "the page: " << t;
+  }
+  ASSERT_EQ(runMrac("report " + h5 + " --snapshots 1,2.5", &log), 0) << log;
+  EXPECT_NE(text(out / "demo_reach_wave.html").find("data-t=\"2.5000\""), std::string::npos);
+  // Errors.
+  const auto before = fs::last_write_time(out / "demo_reach_wave.report.json");
+  EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1,x", &log), 2);
+  EXPECT_NE(log.find("\"x\" is not a number"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1000", &log), 2);
+  EXPECT_NE(log.find("snapshot time 1000.000 s is outside the clip"), std::string::npos) << log;
+  EXPECT_NE(log.find("demo_reach_wave.h5"), std::string::npos) << log;
+  EXPECT_EQ(fs::last_write_time(out / "demo_reach_wave.report.json"), before) << "nothing rewritten";
+  fs::remove_all(out);
+}

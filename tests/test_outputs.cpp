@@ -182,7 +182,7 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
   for (const char* s : {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
                         "torso fore/aft position", "torso lateral position", "foot ZMPs x", "foot forces",
-                        "torque use per joint", "id=\"verdict\">feasible_after_filtering<"})
+                        "torque use per joint", "id=\"verdict\">feasible_after_filtering<", "robot snapshots"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos, true);
   EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script

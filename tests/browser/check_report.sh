@@ -22,4 +22,7 @@ echo "plots $plots, lines $lines, $verdict"
 [ "$plots" -ge 9 ] || { echo "expected at least 9 plots"; exit 1; }
 [ "$lines" -ge 15 ] || { echo "expected at least 15 plotted series"; exit 1; }
 [ -n "$verdict" ] || { echo "no verdict on the page"; exit 1; }
+snapshots=$(grep -o '<g class="snapshot"' <<<"$dom" | wc -l)
+echo "robot snapshots: $snapshots figures"
+[ "$snapshots" -ge 2 ] || { echo "expected the robot snapshots (fig. 7) on the page"; exit 1; }
 echo "report renders in Chromium"
