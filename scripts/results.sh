@@ -12,7 +12,7 @@ BANDAI=$CORPUS/mocap/bandai
 [ -d "$BANDAI" ] || { echo "results.sh: $BANDAI not found (set MRAC_CORPUS)" >&2; exit 77; }
 mkdir -p "$OUT" "$FIG"
 
-# Figure 5 and the reaching clip's figures 6, 8-11: raise both hands, four speeds.
+# Figure 5 and the reaching clip's figures 6-11: raise both hands, four speeds.
 clip=$BANDAI/dataset-2_raise-up-both-hands_normal_001.bvh
 files=()
 for s in 1.5 1 0.6667 0.1; do
@@ -22,6 +22,7 @@ done
 "$MRAC" report "${files[@]}" --overlay "$FIG/fig5_zmp_speeds" > /dev/null || true
 "$MRAC" report "$OUT/raise_x1.5.h5" --figures "$OUT/fig" > /dev/null || true
 cp "$OUT/fig/raise_x1.5.torso_x.svg" "$FIG/fig6_torso_x.svg"
+cp "$OUT/fig/raise_x1.5.snapshots.svg" "$FIG/fig7_snapshots.svg"
 cp "$OUT/fig/raise_x1.5.sim_reference_cop_x.svg" "$FIG/fig8_reference_simulated_zmp_x.svg"
 cp "$OUT/fig/raise_x1.5.sim_filtered_cop_x.svg" "$FIG/fig9_filtered_simulated_zmp_x.svg"
 cp "$OUT/fig/raise_x1.5.foot_zmp_x.svg" "$FIG/fig10_foot_zmp_x.svg"

@@ -141,10 +141,14 @@ Eigen::Map<const VecX> row(const Table& t, int k) { return Eigen::Map<const VecX
 std::string pathOf(const std::vector<Segment>& sticks, bool far, const std::function<double(double)>& X,
                    const std::function<double(double)>& Y) {
   std::ostringstream o;
-  for (const auto& s : sticks)
-    if (s.far == far)
-      o << "M" << number(X(s.a.u), 1) << "," << number(Y(s.a.v), 1) << "L" << number(X(s.b.u), 1) << ","
-        << number(Y(s.b.v), 1);
+  std::string last;  // where the pen is: a limb (depth-first bodies) is one chain of L
+  for (const auto& s : sticks) {
+    if (s.far != far) continue;
+    const std::string a = number(X(s.a.u), 1) + "," + number(Y(s.a.v), 1), b = number(X(s.b.u), 1) + "," + number(Y(s.b.v), 1);
+    if (a != last) o << "M" << a;
+    o << "L" << b;
+    last = b;
+  }
   return o.str();
 }
 
