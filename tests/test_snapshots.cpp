@@ -340,3 +340,19 @@ TEST(Snapshots, InTheReportPageAndItsFigures) {
   }
   EXPECT_TRUE(found);
 }
+
+TEST(Snapshots, NonFiniteStateIsDrawnNowhereAndDoesNotBreakTheFigure) {
+  // A hostile reference can leave NaN in a recorded q: that figure is left out of the sizing, the
+  // others keep their scale, and the SVG still parses.
+  const Robot& rb = asimo();
+  ClipResult r = holdClip(rb.model, rb.standing_q, 100);
+  formats::SnapshotOptions o;
+  o.times = {0.1, 0.2};
+  const double s_clean = scaleOf(parseSvg(formats::robotSnapshotsSvg(rb, r, o)));
+  for (size_t i = 50 * static_cast<size_t>(r.q.cols); i < r.q.data.size(); ++i) r.q.data[i] = NAN;
+  o.times = {0.1, 0.2, 0.4};
+  EXPECT_NEAR(scaleOf(parseSvg(formats::robotSnapshotsSvg(rb, r, o))), s_clean, 1e-6 * s_clean);
+  VecX bad = rb.standing_q;
+  bad.setConstant(NAN);
+  EXPECT_FALSE(parseSvg(formats::robotSnapshotsSvg(rb, holdClip(rb.model, bad, 100), {})).empty());
+}

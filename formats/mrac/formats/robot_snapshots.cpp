@@ -103,6 +103,7 @@ Figure2 project(const Robot& robot, Data& d, const Eigen::Ref<const VecX>& q, co
 struct Extent {
   double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
   void add(const Point2& p, double r = 0) {
+    if (!std::isfinite(p.u) || !std::isfinite(p.v)) return;  // a non-finite q: drawn nowhere, sized by the rest
     u0 = std::min(u0, p.u - r), u1 = std::max(u1, p.u + r);
     v0 = std::min(v0, p.v - r), v1 = std::max(v1, p.v + r);
   }
@@ -263,7 +264,10 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
     ext[v].v0 = std::min(ext[v].v0, 0.0);
   }
   double tallest = 0, widest = 0;
-  for (const auto& e : ext) tallest = std::max(tallest, e.v1 - e.v0), widest = std::max(widest, e.u1 - e.u0);
+  for (auto& e : ext) {
+    if (!(e.u1 >= e.u0)) e.u0 = e.u1 = 0, e.v1 = std::max(e.v1, 0.0);  // nothing finite in this view
+    tallest = std::max(tallest, e.v1 - e.v0), widest = std::max(widest, e.u1 - e.u0);
+  }
   if (!(tallest > 0)) tallest = 1;
   const double s = options.pixels_per_metre > 0 ? options.pixels_per_metre : 230.0 / tallest;  // px per metre
 
