@@ -10,8 +10,8 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
-#include "mrac/formats/robot_snapshots.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/robot_snapshots.hpp"
 
 namespace mrac::tool {
 
