@@ -310,6 +310,72 @@ TEST(Cli, RunWithVerifyWritesTheSimulation) {
   EXPECT_NE(log.find("short.report.json"), std::string::npos) << log;
 }
 
+// verify --mode closed-loop: the MRAC filter on the recorded reference drives the torque-controlled
+// robot; its group verify/closed_loop, its report section and its figures (paper figs. 8, 9) are
+// added, and everything else, the PD replays of an earlier verify included, stays as it was.
+TEST(Cli, VerifyClosedLoopAddsItsGroupAndKeepsTheRest) {
+  const fs::path out = tempDir("closedloop");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 360);
+  const std::string h5 = (out / "short.h5").string();
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(runMrac("verify " + h5, &log), 0) << log;
+  const mrac::formats::ClipFile before = mrac::formats::readClipOutput(h5);
+  ASSERT_TRUE(before.verification.has_value());
+  EXPECT_FALSE(before.closed_loop.has_value());
+  EXPECT_EQ(before.result.reference_a.rows(), before.result.steps());  // the reference acceleration is recorded
+  const json rep_before = readJson(out / "short.report.json");
+
+  ASSERT_EQ(runMrac("verify " + h5 + " --mode closed-loop", &log), 0) << log;
+  EXPECT_NE(log.find("MuJoCo closed loop at 1000 Hz: stands"), std::string::npos) << log;
+  const mrac::formats::ClipFile after = mrac::formats::readClipOutput(h5);
+  ASSERT_TRUE(after.closed_loop.has_value());
+  const auto& c = *after.closed_loop;
+  EXPECT_EQ(c.replay.verdict, mrac::verify::ReplayVerdict::Stands);
+  EXPECT_EQ(c.control_rate, 1000.0);
+  EXPECT_EQ(c.replay.series.time.rows(), (after.result.steps() - 1) * 5 + 1);
+  EXPECT_EQ(c.filter.tau.rows(), c.replay.series.time.rows());
+  EXPECT_LT(c.output_agreement.p95, 1e-3);
+  EXPECT_EQ(c.simulator.find("MuJoCo"), std::string::npos) << c.simulator;  // the writer adds the name once
+  // The rest of the file, the PD replays included, as it was.
+  EXPECT_EQ(after.result.q.data, before.result.q.data);
+  EXPECT_EQ(after.result.reference_a.data, before.result.reference_a.data);
+  ASSERT_TRUE(after.verification.has_value());
+  const auto &v0 = *before.verification, &v1 = *after.verification;
+  EXPECT_EQ(v1.simulator, v0.simulator);
+  EXPECT_EQ(v1.filtered.series.cop.data, v0.filtered.series.cop.data);
+  EXPECT_EQ(v1.reference.series.slip[1].data, v0.reference.series.slip[1].data);
+  EXPECT_EQ(v1.filtered.reasons, v0.filtered.reasons);
+  EXPECT_EQ(v1.filtered_agreement.p95, v0.filtered_agreement.p95);
+  for (const auto& [k, text] : before.attributes)
+    if (k != "report") EXPECT_EQ(after.attributes.at(k), text) << k;  // the report attribute gains closed_loop
+  const json rep = readJson(out / "short.report.json");
+  ASSERT_TRUE(rep.contains("closed_loop")) << rep.dump(2);
+  EXPECT_EQ(rep["closed_loop"]["verdict"], "stands");
+  EXPECT_EQ(rep["closed_loop"]["filter"]["control_rate_hz"], 1000.0);
+  EXPECT_EQ(rep["closed_loop"]["filter"]["modification"], "exact");
+  EXPECT_EQ(rep["verify"], rep_before["verify"]);
+  std::ifstream html(out / "short.html");
+  const std::string page((std::istreambuf_iterator<char>(html)), std::istreambuf_iterator<char>());
+  EXPECT_NE(page.find("id=\"verify-closed-loop\""), std::string::npos);
+  EXPECT_NE(page.find("fig. 8: actual vs desired-motion ZMP"), std::string::npos);
+  EXPECT_NE(page.find("id=\"verify-filtered\""), std::string::npos);  // the PD section kept
+  // Figures, and a later PD verify keeps the closed loop.
+  ASSERT_EQ(runMrac("report " + h5 + " --figures " + (out / "fig").string(), &log), 0) << log;
+  for (const char* f : {"closed_loop_fig8_x", "closed_loop_fig8_y", "closed_loop_fig9_x", "closed_loop_fig9_y"})
+    EXPECT_TRUE(fs::exists(out / "fig" / ("short." + std::string(f) + ".svg"))) << f;
+  EXPECT_TRUE(readJson(out / "short.report.json").contains("closed_loop"));
+  ASSERT_EQ(runMrac("verify " + h5, &log), 0) << log;
+  const mrac::formats::ClipFile again = mrac::formats::readClipOutput(h5);
+  ASSERT_TRUE(again.closed_loop.has_value());
+  EXPECT_EQ(again.closed_loop->replay.series.cop.data, c.replay.series.cop.data);
+  EXPECT_EQ(again.closed_loop->filter.zmp_output.data, c.filter.zmp_output.data);
+  EXPECT_TRUE(readJson(out / "short.report.json").contains("closed_loop"));
+  EXPECT_EQ(runMrac("verify " + h5 + " --mode open-loop", &log), 2) << log;
+  expectNoTemporaries(out);
+  fs::remove_all(out);
+}
+
 TEST(Cli, BatchWithVerifySimulatesEveryClip) {
   const fs::path in = tempDir("batchverify_in"), out = tempDir("batchverify_out");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "a.bvh", 200);

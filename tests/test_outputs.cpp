@@ -38,7 +38,7 @@ ClipResult runClip(double speed, double duration) {
   ClipRecorder rec(r, 1.0 / o.dt, static_cast<int>(duration / o.dt) + 1);
   for (double t = 0; t < duration; t += o.dt) {
     const auto s = test::referenceAt(r, d, waves, Vec3(0.03, 0.02, 0), 2 * M_PI * 0.7 * speed, t);
-    rec.record(t, f.step(s.q, s.v, s.a), s.q, s.v);
+    rec.record(t, f.step(s.q, s.v, s.a), s.q, s.v, s.a);
   }
   return rec.result();
 }

@@ -8,6 +8,7 @@
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/filter/support_region.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 #include "test_util.hpp"
 
@@ -164,4 +165,147 @@ TEST(Verify, ALimpRobotFalls) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("floor"), std::string::npos) << e.what();
   }
+}
+
+
+// ---- Closed loop: the MRAC filter drives a torque-controlled MuJoCo robot, the measured state fed
+// back every control step (lib/mrac/verify/closed_loop.hpp, docs/verify.md).
+namespace {
+
+struct ClosedLoopRun {
+  ClipOutput out;
+  verify::ClosedLoopResult loop;
+};
+
+// The clip through the pipeline, then its recorded reference (reference/q, v, a: what the .h5 holds)
+// in closed loop at the default control rate.
+ClosedLoopRun runClosedLoop(const Robot& robot, const std::string& mjcf, const std::string& clip, double speed,
+                            int max_modification_iterations = FilterOptions().max_modification_iterations) {
+  ClosedLoopRun r;
+  PipelineOptions po;
+  po.speed = speed;
+  r.out = processMotion(robot, formats::readClip(clip), po);
+  const ClipResult& c = r.out.result;
+  EXPECT_EQ(c.reference_a.rows(), c.steps());
+  verify::ClosedLoopOptions o;
+  o.filter = po.filter;
+  o.filter.max_modification_iterations = max_modification_iterations;
+  r.loop = verify::closedLoopReplay(robot, mjcf, {c.rate, &c.reference_q, &c.reference_v, &c.reference_a}, o);
+  const verify::ReplayResult& p = r.loop.replay;
+  const auto& a = r.loop.output_agreement;
+  const auto& ar = r.loop.reference_agreement;
+  std::printf("[ closed   ] %-45s x%.3f %s%-7s steps %d/%d slip %.3f/%.3f cm lift %.2f/%.2f mm ub track %.4f rad "
+              "torso %.3f cm modified %.2f s torque %.2f; CoP vs output ZMP median %.4f p95 %.4f max %.3f cm, vs reference "
+              "median %.3f p95 %.3f cm; %.2fs wall\n",
+              clip.substr(clip.rfind('/') + 1).c_str(), speed, max_modification_iterations ? "" : "unmodified ",
+              verify::replayVerdictName(p.verdict), p.steps, p.trajectory_steps, 100 * p.max_slip[0], 100 * p.max_slip[1],
+              1000 * p.max_lift[0], 1000 * p.max_lift[1], p.max_tracking_error, 100 * r.loop.max_torso_error,
+              r.loop.modified_time, p.max_torque_use, 100 * a.median, 100 * a.p95, 100 * a.max, 100 * ar.median,
+              100 * ar.p95, p.wall_seconds);
+  for (const auto& s : p.reasons) std::printf("              %s\n", s.c_str());
+  return r;
+}
+
+// Measured CoP vs the filter's output ZMP in closed loop at 1 kHz, standing clips at their own speed:
+// medians 0.000-0.003 cm, 95th percentiles 0.003-0.014 cm (docs/verify.md). Bounds with room for
+// another MuJoCo build, not for a model or a loop that is wrong (200 Hz already gives 0.02-0.11 cm p95).
+constexpr double kLoopCopMedian = 2e-4, kLoopCopP95 = 1e-3;
+
+double worstCopOutsideFirstSupport(const verify::ReplaySeries& S, const ClipResult& c) {
+  Vec2 pts[kMaxSupportVertices];
+  const int n = static_cast<int>(c.support_count(0, 0));
+  for (int i = 0; i < n; ++i) pts[i] = Vec2(c.support(0, 2 * i), c.support(0, 2 * i + 1));
+  const ConvexPolygon poly = ConvexPolygon::hull(pts, n);  // the feet do not move
+  double worst = -INFINITY;
+  for (int k = 0; k < S.time.rows(); ++k) worst = std::max(worst, poly.signedDistance(Vec2(S.cop(k, 0), S.cop(k, 1))));
+  return worst;
+}
+
+void expectStandsInClosedLoop(const ClosedLoopRun& r, const Robot& robot, const std::string& what) {
+  const verify::ReplayResult& p = r.loop.replay;
+  expectStandsFlat(p, what);
+  EXPECT_FALSE(r.loop.filter_lost) << what;
+  EXPECT_EQ(r.loop.control_rate, 1000.0) << what;
+  EXPECT_EQ(r.loop.filter.zmp_output.rows(), p.series.time.rows()) << what;
+  EXPECT_EQ(r.loop.output_agreement.samples, p.steps) << what;
+  EXPECT_LT(r.loop.output_agreement.median, kLoopCopMedian) << what;
+  EXPECT_LT(r.loop.output_agreement.p95, kLoopCopP95) << what;
+  EXPECT_LT(worstCopOutsideFirstSupport(p.series, r.out.result), 1e-3) << what;
+  EXPECT_LT(p.max_tracking_error, 0.02) << what;  // upper body to the reference [rad]
+  double fz = 0;
+  for (int k = 0; k < p.series.time.rows(); ++k) fz += p.series.foot_force[0](k, 2) + p.series.foot_force[1](k, 2);
+  const double weight = robot.model.total_mass * 9.81;
+  EXPECT_NEAR(fz / p.series.time.rows(), weight, 0.01 * weight) << what;
+}
+
+}  // namespace
+
+// The bundled clip in closed loop: stands with the feet flat, and the CoP MuJoCo measures is the ZMP
+// the filter commanded.
+TEST(VerifyClosedLoop, DemoClipStandsAndTheCopIsTheFiltersZmp) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  const ClosedLoopRun r = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 1.0);
+  expectStandsInClosedLoop(r, robot, "demo");
+  // One row per 1 ms control step of the clip's (T - 1) / 200 s.
+  EXPECT_EQ(r.loop.replay.trajectory_steps, (r.out.result.steps() - 1) * 5 + 1);
+  EXPECT_EQ(r.loop.substeps, 4);
+}
+
+// The paper's standing clips at their own speed stand in closed loop, CoP on the filter's ZMP.
+TEST(VerifyClosedLoop, StandingCorpusClipsStand) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  for (const char* clip : {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-2_raise-up-both-hands_normal_001.bvh",
+                           "dataset-1_bow_normal_001.bvh"})
+    expectStandsInClosedLoop(runClosedLoop(robot, mjcf, corpus + "/mocap/bandai/" + clip, 1.0), robot, clip);
+}
+
+// The test that can fail: the demo at 2x leaves the support for a moment. Under MRAC the torque-
+// controlled robot stands flat; the same loop with the modification switched off (the filter's
+// RAC tracks the infeasible reference) tips a sole up by millimetres.
+TEST(VerifyClosedLoop, WithoutTheModificationTheFastDemoTips) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  const ClosedLoopRun filtered = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 2.0);
+  EXPECT_EQ(filtered.loop.replay.verdict, verify::ReplayVerdict::Stands);
+  EXPECT_GT(filtered.loop.modified_time, 0.0);  // the filter had to modify
+  EXPECT_LT(std::max(filtered.loop.replay.max_lift[0], filtered.loop.replay.max_lift[1]), 1e-4);
+  const ClosedLoopRun unmodified = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 2.0, 0);
+  const verify::ReplayResult& u = unmodified.loop.replay;
+  EXPECT_NE(u.verdict, verify::ReplayVerdict::Stands);
+  EXPECT_GT(std::max(u.max_lift[0], u.max_lift[1]), 2e-3);
+  ASSERT_FALSE(u.reasons.empty());
+  EXPECT_NE(u.reasons.front().find("tips at t ="), std::string::npos) << u.reasons.front();
+}
+
+// Beyond what standing can balance (the wave at 3x; the filter gives up at 2.67 s open loop) the
+// closed loop stops where the filter gives up and says so.
+TEST(VerifyClosedLoop, AFilterThatGivesUpEndsTheRunAsAFall) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  const ClosedLoopRun r = runClosedLoop(robot, mjcf, corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 3.0);
+  const verify::ReplayResult& p = r.loop.replay;
+  EXPECT_EQ(p.verdict, verify::ReplayVerdict::Falls);
+  EXPECT_TRUE(r.loop.filter_lost);
+  EXPECT_NEAR(r.loop.lost_time, p.fall_time, 1e-12);
+  EXPECT_LT(p.steps, p.trajectory_steps);
+  ASSERT_FALSE(p.reasons.empty());
+  EXPECT_NE(p.reasons.front().find("the filter gave up"), std::string::npos) << p.reasons.front();
+}
+
+// Tables that do not fit the robot are refused at the door.
+TEST(VerifyClosedLoop, RefusesAReferenceThatDoesNotFit) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
+  Table q(robot.model.nq), v(robot.model.nv), a(robot.model.nv - 1);
+  q.append(robot.standing_q);
+  v.append(VecX::Zero(robot.model.nv));
+  a.append(VecX::Zero(robot.model.nv - 1));
+  EXPECT_THROW(verify::closedLoopReplay(robot, mjcf, {200.0, &q, &v, &a}, {}), std::invalid_argument);
+  verify::ClosedLoopOptions o;
+  o.control_rate = 0;
+  EXPECT_THROW(verify::closedLoopReplay(robot, mjcf, {200.0, &q, &v, &v}, o), std::invalid_argument);
 }

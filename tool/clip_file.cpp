@@ -47,7 +47,7 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
     rep.ik_legs_unreachable = ik.value("legs_unreachable_steps", 0);
   }
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
-  for (const char* k : {"input", "verify"})
+  for (const char* k : {"input", "verify", "closed_loop"})
     if (old.contains(k)) c.report_json[k] = old[k];
   return c;
 }
@@ -55,6 +55,7 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
 void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
   const fs::path base = fs::path(c.path).replace_extension("");
   const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
+  const verify::ClosedLoopResult* cl = c.file.closed_loop ? &*c.file.closed_loop : nullptr;
   const std::string report_text = c.report_json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   if (rewrite_h5) {
     formats::OutputMetadata meta;
@@ -67,11 +68,11 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
     meta.clip_sha256 = c.attr("clip_sha256");
     meta.parameters_json = c.attr("parameters");
     meta.report_json = report_text;
-    formats::writeHdf5(c.path, c.robot, c.file.result, meta, v);
+    formats::writeHdf5(c.path, c.robot, c.file.result, meta, v, cl);
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
   formats::writeFileAtomic(base.string() + ".html",
-                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v));
+                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v, cl));
 }
 
 }  // namespace mrac::tool

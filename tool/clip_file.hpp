@@ -17,7 +17,7 @@ struct ReopenedClip {
   std::string robot_arg, urdf;  // the robot it was (or is now) judged with
   Robot robot;
   FeasibilityReport report;
-  nlohmann::json report_json;  // report JSON with the recorded input, IK and verify sections kept
+  nlohmann::json report_json;  // report JSON with the recorded input, IK, verify and closed_loop sections kept
 
   std::string attr(const char* key) const;
 };

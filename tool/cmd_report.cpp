@@ -68,7 +68,8 @@ int report_one(const std::string& path, const ReportOptions& o) {
     fs::create_directories(o.figures);
     const std::string stem = fs::path(path).stem().string();
     const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
-    for (const auto& [id, svg] : formats::reportFigures(c.robot, c.file.result, c.report, v))
+    const verify::ClosedLoopResult* cl = c.file.closed_loop ? &*c.file.closed_loop : nullptr;
+    for (const auto& [id, svg] : formats::reportFigures(c.robot, c.file.result, c.report, v, cl))
       formats::writeFileAtomic((fs::path(o.figures) / (stem + "." + id + ".svg")).string(), svg);
   }
   const fs::path base = fs::path(path).replace_extension("");

@@ -1,5 +1,7 @@
-// mrac verify: replay output files in MuJoCo with contacts (the filtered motion and the unfiltered
-// reference), store the simulation in the .h5 and add it to the report (docs/verify.md).
+// mrac verify: replay output files in MuJoCo with contacts, store the simulation in the .h5 and add it
+// to the report (docs/verify.md). Mode pd (default): the filtered motion and the unfiltered reference
+// on a position-controlled robot (joint PD + feed-forward). Mode closed-loop: the MRAC filter drives
+// a torque-controlled robot on the recorded reference, the measured state fed back every step.
 #include <filesystem>
 #include <iostream>
 
@@ -19,12 +21,31 @@ struct VerifyOptions {
   std::vector<std::string> files;
   std::string robot;
   double friction = 0;
+  std::string mode = "pd";  // pd | closed-loop
+  double control_rate = verify::ClosedLoopOptions().control_rate;  // Hz, closed loop
   VerifySettings sim;
 };
+
+// The closed loop: verify/closed_loop in the .h5 and "closed_loop" in the report; the PD replays of
+// an earlier `mrac verify`, and everything else, kept as they are.
+int closed_loop_one(ReopenedClip& c, const std::string& path, const VerifyOptions& o, double mu) {
+  const FilterOptions filter = recordedFilterOptions(c.attr("parameters"));
+  verify::ClosedLoopResult cl = closedLoopClip(c.robot_arg, c.urdf, c.robot, c.file.result, filter, o.sim, o.control_rate, mu);
+  c.report_json["closed_loop"] = json::parse(formats::closedLoopJson(cl));
+  c.file.closed_loop = std::move(cl);
+  rewriteOutputs(c, true);
+  const verify::ClosedLoopResult& r = *c.file.closed_loop;
+  std::cout << path << ": " << closedLoopLine(r) << "\n";
+  for (const auto& why : r.replay.reasons) std::cout << "  - " << why << "\n";
+  if (!r.note.empty()) std::cout << "  - " << r.note << "\n";
+  std::cout << "  " << r.replay.wall_seconds << " s\n";
+  return r.replay.verdict == verify::ReplayVerdict::Stands ? kOk : kInfeasible;
+}
 
 int verify_one(const std::string& path, const VerifyOptions& o) {
   ReopenedClip c = reopenClip(path, o.robot, o.friction);
   const double mu = o.friction > 0 ? o.friction : c.params.value("friction", FeasibilityOptions().friction_coefficient);
+  if (o.mode == "closed-loop") return closed_loop_one(c, path, o, mu);
   const verify::Verification v = verifyClip(c.robot_arg, c.urdf, c.robot, c.file.result, o.sim, mu);
   c.file.verification = v;
   c.report_json["verify"] = json::parse(formats::verificationJson(v));
@@ -69,12 +90,22 @@ void setup_verify(CLI::App& app, int& exit_code) {
   sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")->required()->check(CLI::ExistingFile);
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
   sub->add_option("--friction", opt->friction, "Floor friction coefficient (default: the recorded --friction)");
+  sub->add_option("--mode", opt->mode,
+                  "pd: the output and the reference on a position-controlled robot (joint PD); closed-loop: the MRAC "
+                  "filter drives a torque-controlled robot, the measured state fed back")
+      ->capture_default_str()->check(CLI::IsMember({"pd", "closed-loop"}));
+  sub->add_option("--control-rate", opt->control_rate, "Closed loop: the filter's rate [Hz] (the reference is interpolated)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   addVerifyFlags(sub, opt->sim);
   sub->footer(
-      "Simulates the filtered output and the unfiltered reference with the output torques as feed-forward\n"
-      "plus joint PD tracking (docs/verify.md), adds verify/ to the .h5 and the verdicts and plots to the\n"
-      "report. Exit status 5 when a filtered replay does not stand.\n\n"
-      "Examples:\n  mrac verify mrac-out/demo_reach_wave.h5\n  mrac verify out/*.h5 --pd-leg-bandwidth 2");
+      "--mode pd (default) simulates the filtered output and the unfiltered reference with the output\n"
+      "torques as feed-forward plus joint PD tracking; --mode closed-loop runs the MRAC filter on the\n"
+      "recorded reference against the simulated robot's measured state and applies its torques (the\n"
+      "paper's experiment, figs. 8-9). Each adds its group under verify/ in the .h5 (the other kept) and\n"
+      "its verdict and plots to the report (docs/verify.md). Exit status 5 when the filtered replay\n"
+      "(pd) or the closed loop does not stand.\n\n"
+      "Examples:\n  mrac verify mrac-out/demo_reach_wave.h5\n  mrac verify out/*.h5 --pd-leg-bandwidth 2\n"
+      "  mrac verify mrac-out/demo_reach_wave.h5 --mode closed-loop");
   sub->callback([opt, &exit_code]() { exit_code = run_verify(*opt); });
 }
 

@@ -1,5 +1,7 @@
 #include "verify_clip.hpp"
 
+#include <cstdio>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "mrac/formats/mjcf_writer.hpp"
@@ -18,18 +20,39 @@ void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
   sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()->check(CLI::PositiveNumber);
 }
 
+FilterOptions recordedFilterOptions(const std::string& parameters_json) {
+  FilterOptions f;
+  if (parameters_json.empty()) return f;
+  nlohmann::json p;
+  try {
+    p = nlohmann::json::parse(parameters_json);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("the recorded parameters are not JSON: ") + e.what());
+  }
+  if (!p.is_object()) return f;
+  f.support_margin = p.value("margin", f.support_margin);
+  const std::string mod = p.value("modification", std::string("exact"));
+  f.modification = mod == "paper" ? ModificationMode::Paper : ModificationMode::Exact;
+  const std::string dist = p.value("distribution", std::string("auto"));
+  f.distribution = dist == "geometric"   ? DistributionMode::Geometric
+                   : dist == "optimised" ? DistributionMode::Optimised
+                                         : DistributionMode::Auto;
+  return f;
+}
+
+namespace {
+std::string fixed(double x, int prec) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, x);
+  return b;
+}
+}  // namespace
+
 #ifdef MRAC_HAVE_VERIFY
 bool verifyAvailable() { return true; }
 
-verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
-                                const ClipResult& r, const VerifySettings& s, double friction) {
-  if (r.steps() == 0) throw std::runtime_error("nothing to simulate: the output has no steps");
-  const formats::RobotFiles files = formats::readRobotFiles(robot_arg, urdf);
-  formats::MjcfOptions mo;
-  mo.joint_limits = true;
-  mo.floor = true;
-  mo.soles = formats::mjcfSoles(files.config);
-  const std::string mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
+namespace {
+verify::ReplayOptions replayOptions(const VerifySettings& s, double friction) {
   verify::ReplayOptions o;
   o.pd_bandwidth = s.pd_bandwidth;
   o.pd_leg_bandwidth = s.pd_leg_bandwidth;
@@ -37,6 +60,25 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
   o.slip_limit = s.slip_limit;
   o.contact_timeconst = s.contact_timeconst;
   o.friction = friction;
+  return o;
+}
+
+// The simulation model written from the robot's files (the same as the oracle tests use).
+std::string simulationMjcf(const std::string& robot_arg, const std::string& urdf) {
+  const formats::RobotFiles files = formats::readRobotFiles(robot_arg, urdf);
+  formats::MjcfOptions mo;
+  mo.joint_limits = true;
+  mo.floor = true;
+  mo.soles = formats::mjcfSoles(files.config);
+  return formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
+}
+}  // namespace
+
+verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
+                                const ClipResult& r, const VerifySettings& s, double friction) {
+  if (r.steps() == 0) throw std::runtime_error("nothing to simulate: the output has no steps");
+  const std::string mjcf = simulationMjcf(robot_arg, urdf);
+  const verify::ReplayOptions o = replayOptions(s, friction);
   verify::Verification v;
   v.simulator = verify::simulatorVersion();
   v.filtered = verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau}, o);
@@ -48,11 +90,46 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
   }
   return v;
 }
+
+verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
+                                        const ClipResult& r, const FilterOptions& filter, const VerifySettings& s,
+                                        double control_rate, double friction) {
+  const int T = r.reference_q.rows();
+  if (T == 0 || r.reference_v.rows() != T)
+    throw std::runtime_error("no reference trajectory in this file (written before mrac recorded it): nothing to close the loop on");
+  Table a_fd;
+  const Table* a = &r.reference_a;
+  std::string note;
+  if (r.reference_a.rows() != T) {  // an older file: q̈ = central difference of q̇ (one-sided at the ends)
+    a_fd = Table(r.reference_v.cols);
+    VecX row(r.reference_v.cols);
+    for (int k = 0; k < T; ++k) {
+      const int k0 = std::max(k - 1, 0), k1 = std::min(k + 1, T - 1);
+      for (int c = 0; c < row.size(); ++c)
+        row(c) = k1 > k0 ? (r.reference_v(k1, c) - r.reference_v(k0, c)) * r.rate / (k1 - k0) : 0.0;
+      a_fd.append(row);
+    }
+    a = &a_fd;
+    note = "this file has no reference/a (written before mrac recorded it): the reference acceleration is the central difference of reference/v";
+  }
+  verify::ClosedLoopOptions o;
+  o.sim = replayOptions(s, friction);
+  o.control_rate = control_rate;
+  o.filter = filter;
+  verify::ClosedLoopResult c = verify::closedLoopReplay(robot, simulationMjcf(robot_arg, urdf), {r.rate, &r.reference_q, &r.reference_v, a}, o);
+  c.note = note;
+  return c;
+}
 #else
 bool verifyAvailable() { return false; }
 
 verify::Verification verifyClip(const std::string&, const std::string&, const Robot&, const ClipResult&,
                                 const VerifySettings&, double) {
+  throw std::runtime_error("this mrac was built without MuJoCo (-DMRAC_WITH_MUJOCO=OFF): no simulation");
+}
+
+verify::ClosedLoopResult closedLoopClip(const std::string&, const std::string&, const Robot&, const ClipResult&,
+                                        const FilterOptions&, const VerifySettings&, double, double) {
   throw std::runtime_error("this mrac was built without MuJoCo (-DMRAC_WITH_MUJOCO=OFF): no simulation");
 }
 #endif
@@ -66,6 +143,16 @@ std::string verificationLine(const verify::Verification& v) {
   std::string line = "MuJoCo: filtered " + one(v.filtered);
   if (v.has_reference) line += "; unfiltered reference " + one(v.reference);
   return line;
+}
+
+std::string closedLoopLine(const verify::ClosedLoopResult& c) {
+  const verify::ReplayResult& r = c.replay;
+  std::string s = std::string("MuJoCo closed loop at ") + fixed(c.control_rate, 0) + " Hz: " + verify::replayVerdictName(r.verdict);
+  if (!r.reasons.empty() && r.verdict != verify::ReplayVerdict::Stands) s += " (" + r.reasons.front() + ")";
+  s += "; CoP vs modified ZMP median " + fixed(100 * c.output_agreement.median, 3) + " cm, 95th percentile " +
+       fixed(100 * c.output_agreement.p95, 3) + " cm; vs desired-motion ZMP median " +
+       fixed(100 * c.reference_agreement.median, 3) + " cm, 95th percentile " + fixed(100 * c.reference_agreement.p95, 3) + " cm";
+  return s;
 }
 
 }  // namespace mrac::tool

@@ -1,12 +1,14 @@
 // The MuJoCo replay of a clip's output (mrac verify, and --verify on run and batch): the simulation
 // model written from the robot's files, the filtered output and the unfiltered reference replayed
-// the same way (lib/mrac/verify/replay.hpp, docs/verify.md).
+// the same way (lib/mrac/verify/replay.hpp), and the closed loop of the MRAC filter on the recorded
+// reference (mrac verify --mode closed-loop, lib/mrac/verify/closed_loop.hpp); docs/verify.md.
 #pragma once
 
 #include <CLI/CLI.hpp>
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::tool {
@@ -33,5 +35,20 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
 
 /// One line for the terminal: "MuJoCo: filtered stands, reference tips at t = ..."
 std::string verificationLine(const verify::Verification& v);
+
+/// The filter settings of a recorded run: `margin`, `modification` and `distribution` of its
+/// parameters JSON (the defaults for keys it does not have). Throws std::runtime_error on bad JSON.
+FilterOptions recordedFilterOptions(const std::string& parameters_json);
+
+/// The closed loop of the MRAC filter (`filter`, at `control_rate` Hz) on the reference of `result`
+/// (reference/q, v, a; an older file without reference/a: the central difference of reference/v,
+/// said in the result's note). Throws std::runtime_error when mrac was built without MuJoCo, the
+/// file has no reference, or the simulation cannot be set up.
+verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
+                                        const ClipResult& result, const FilterOptions& filter, const VerifySettings& s,
+                                        double control_rate, double friction);
+
+/// One line for the terminal: "MuJoCo closed loop: stands (CoP vs modified ZMP median ... cm)".
+std::string closedLoopLine(const verify::ClosedLoopResult& c);
 
 }  // namespace mrac::tool

@@ -36,6 +36,10 @@ std::string attrText(hid_t a) {
   return out;
 }
 
+std::string withoutPrefix(const std::string& s, const std::string& prefix) {
+  return s.rfind(prefix, 0) == 0 ? s.substr(prefix.size()) : s;
+}
+
 struct File {
   hid_t id = -1;
   std::string path;
@@ -150,51 +154,89 @@ ClipFile readClipOutput(const std::string& path) {
   if (f.has("reference/q")) {
     r.reference_q = f.table("reference/q", r.q.cols);
     r.reference_v = f.table("reference/v", r.v.cols);
+    if (f.has("reference/a")) r.reference_a = f.table("reference/a", r.v.cols);  // absent in older files
     r.reference_tau = f.table("reference/tau", r.v.cols);
   }
+  auto number = [&](const std::string& g, const char* name, double fallback = 0.0) {
+    const std::string text = f.stringAttr(g, name);
+    return text.empty() ? fallback : std::stod(text);
+  };
+  auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
+    verify::ReplaySeries& S = rr.series;
+    S.time = f.table(g + "/time", 1);
+    S.cop = f.table(g + "/cop", 3);
+    const char* side[2] = {"right", "left"};
+    for (int k = 0; k < 2; ++k) {
+      const std::string p = g + "/" + side[k] + "_";
+      S.foot_cop[k] = f.table(p + "cop", 3);
+      S.foot_force[k] = f.table(p + "force", 3);
+      S.corners[k] = f.table(p + "corners", 1);
+      S.slip[k] = f.table(p + "slip", 1);
+    }
+    S.base_height = f.table(g + "/pelvis_height", 1);
+    S.base_tilt = f.table(g + "/pelvis_tilt", 1);
+    S.base_error = f.table(g + "/pelvis_error", 1);
+    S.tracking_error = f.table(g + "/tracking_error", 1);
+    S.torque_use = f.table(g + "/torque_use", 1);
+    rr.steps = S.time.rows();
+    const std::string verdict = f.stringAttr(g, "verdict");
+    for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
+                   verify::ReplayVerdict::Falls})
+      if (verdict == verify::replayVerdictName(x)) rr.verdict = x;
+    const std::string reasons = f.stringAttr(g, "reasons");
+    size_t b = 0;
+    while (b < reasons.size()) {
+      const size_t e = std::min(reasons.find('\n', b), reasons.size());
+      rr.reasons.push_back(reasons.substr(b, e - b));
+      b = e + 1;
+    }
+    const std::string med = f.stringAttr(g, "cop_agreement_median"), p95 = f.stringAttr(g, "cop_agreement_p95");
+    a.median = med.empty() ? 0.0 : std::stod(med);
+    a.p95 = p95.empty() ? 0.0 : std::stod(p95);
+    a.samples = S.time.rows();
+  };
   if (f.has("verify/filtered")) {
     verify::Verification v;
-    v.simulator = f.stringAttr("verify", "simulator");
-    auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
-      verify::ReplaySeries& S = rr.series;
-      S.time = f.table(g + "/time", 1);
-      S.cop = f.table(g + "/cop", 3);
-      const char* side[2] = {"right", "left"};
-      for (int k = 0; k < 2; ++k) {
-        const std::string p = g + "/" + side[k] + "_";
-        S.foot_cop[k] = f.table(p + "cop", 3);
-        S.foot_force[k] = f.table(p + "force", 3);
-        S.corners[k] = f.table(p + "corners", 1);
-        S.slip[k] = f.table(p + "slip", 1);
-      }
-      S.base_height = f.table(g + "/pelvis_height", 1);
-      S.base_tilt = f.table(g + "/pelvis_tilt", 1);
-      S.base_error = f.table(g + "/pelvis_error", 1);
-      S.tracking_error = f.table(g + "/tracking_error", 1);
-      S.torque_use = f.table(g + "/torque_use", 1);
-      rr.steps = S.time.rows();
-      const std::string verdict = f.stringAttr(g, "verdict");
-      for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
-                     verify::ReplayVerdict::Falls})
-        if (verdict == verify::replayVerdictName(x)) rr.verdict = x;
-      const std::string reasons = f.stringAttr(g, "reasons");
-      size_t b = 0;
-      while (b < reasons.size()) {
-        const size_t e = std::min(reasons.find('\n', b), reasons.size());
-        rr.reasons.push_back(reasons.substr(b, e - b));
-        b = e + 1;
-      }
-      const std::string med = f.stringAttr(g, "cop_agreement_median"), p95 = f.stringAttr(g, "cop_agreement_p95");
-      a.median = med.empty() ? 0.0 : std::stod(med);
-      a.p95 = p95.empty() ? 0.0 : std::stod(p95);
-      a.samples = S.time.rows();
-    };
+    v.simulator = withoutPrefix(f.stringAttr("verify", "simulator"), "MuJoCo ");  // the writer adds it
     replay("verify/filtered", v.filtered, v.filtered_agreement);
     if (f.has("verify/reference")) {
       v.has_reference = true;
       replay("verify/reference", v.reference, v.reference_agreement);
     }
     out.verification = std::move(v);
+  }
+  if (f.has("verify/closed_loop")) {
+    const std::string g = "verify/closed_loop";
+    verify::ClosedLoopResult c;
+    replay(g, c.replay, c.output_agreement);
+    c.simulator = withoutPrefix(f.stringAttr(g, "simulator"), "MuJoCo ");
+    c.control_rate = number(g, "control_rate");
+    c.substeps = static_cast<int>(number(g, "substeps"));
+    c.support_margin = number(g, "support_margin");
+    if (f.stringAttr(g, "modification") == "paper") c.modification = ModificationMode::Paper;
+    for (auto d : {DistributionMode::Auto, DistributionMode::Geometric, DistributionMode::Optimised})
+      if (f.stringAttr(g, "distribution") == verify::distributionName(d)) c.distribution = d;
+    c.filter_lost = number(g, "filter_lost") != 0;
+    c.lost_time = number(g, "lost_time", -1);
+    c.lost_reason = f.stringAttr(g, "lost_reason");
+    c.reference_agreement.median = number(g, "reference_cop_agreement_median");
+    c.reference_agreement.p95 = number(g, "reference_cop_agreement_p95");
+    c.reference_agreement.samples = c.replay.series.time.rows();
+    c.note = f.stringAttr(g, "note");
+    verify::ClosedLoopSeries& F = c.filter;
+    F.zmp_reference = f.table(g + "/zmp_reference", 3);
+    F.zmp_commanded = f.table(g + "/zmp_commanded", 3);
+    F.zmp_output = f.table(g + "/zmp_output", 3);
+    F.output_distance = f.table(g + "/output_distance", 1);
+    F.mode = f.table(g + "/mode", 1);
+    F.delta = f.table(g + "/delta", 6);
+    F.torso_error = f.table(g + "/torso_error", 1);
+    F.lift[0] = f.table(g + "/right_lift", 1);
+    F.lift[1] = f.table(g + "/left_lift", 1);
+    F.tau = f.table(g + "/tau", r.q.cols - 7);
+    for (const Table* t : {&F.zmp_reference, &F.zmp_output, &F.mode, &F.tau})
+      if (t->rows() != c.replay.series.time.rows()) f.fail("verify/closed_loop: datasets have different lengths");
+    out.closed_loop = std::move(c);
   }
   const int T = r.time.rows();
   for (const Table* t : {&r.q, &r.v, &r.zmp_output, &r.mode})

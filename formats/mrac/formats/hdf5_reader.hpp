@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
@@ -16,6 +17,8 @@ struct ClipFile {
   /// verify/ when the file was verified: the series, verdicts, reasons and CoP agreement (the other
   /// summary figures are in the report JSON).
   std::optional<verify::Verification> verification;
+  /// verify/closed_loop when the file was verified in closed loop (mrac verify --mode closed-loop).
+  std::optional<verify::ClosedLoopResult> closed_loop;
 };
 
 /// Throws std::runtime_error naming the file and the missing or malformed dataset.

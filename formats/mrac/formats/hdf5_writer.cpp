@@ -218,6 +218,8 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
     const hid_t rf = h.group("reference");
     h.table(rf, "q", r.reference_q, "m, -, rad", "the unfiltered reference (IK) motion: generalised positions");
     h.table(rf, "v", r.reference_v, "rad/s, m/s", "the reference's generalised velocities");
+    if (r.reference_a.rows() == r.steps())
+      h.table(rf, "a", r.reference_a, "rad/s^2, m/s^2", "the reference's generalised accelerations (what the filter was given)");
     h.table(rf, "tau", r.reference_tau, "N m, N",
             "the reference's torques: ID with its ground wrench split between the feet (clamped to the soles)");
   }
@@ -239,7 +241,7 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.attr(rt, "rate", r.rate);
 }
 
-void writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
+hid_t writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
   const hid_t g = h.group(group);
   const verify::ReplaySeries& S = rr.series;
   h.attr(g, "verdict", verify::replayVerdictName(rr.verdict));
@@ -263,26 +265,59 @@ void writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr
   h.table(g, "pelvis_error", S.base_error, "rad", "pelvis orientation error to the replayed trajectory");
   h.table(g, "tracking_error", S.tracking_error, "rad, m", "largest joint tracking error");
   h.table(g, "torque_use", S.torque_use, "", "largest |applied torque| / URDF effort limit");
+  return g;
+}
+
+// verify/closed_loop: the measured series as the PD replays', at the control rate, and what the
+// filter computed from the measured state beside them.
+void writeClosedLoop(H5& h, const verify::ClosedLoopResult& c) {
+  const hid_t g = writeReplay(h, "verify/closed_loop", c.replay, c.output_agreement);
+  h.attr(g, "simulator", "MuJoCo " + c.simulator);
+  h.attr(g, "control_rate", c.control_rate);
+  h.attr(g, "substeps", static_cast<double>(c.substeps));
+  h.attr(g, "support_margin", c.support_margin);
+  h.attr(g, "modification", verify::modificationName(c.modification));
+  h.attr(g, "distribution", verify::distributionName(c.distribution));
+  h.attr(g, "filter_lost", c.filter_lost ? 1.0 : 0.0);
+  h.attr(g, "lost_time", c.lost_time);
+  h.attr(g, "lost_reason", c.lost_reason);
+  h.attr(g, "reference_cop_agreement_median", c.reference_agreement.median);
+  h.attr(g, "reference_cop_agreement_p95", c.reference_agreement.p95);
+  h.attr(g, "note", c.note);
+  const verify::ClosedLoopSeries& F = c.filter;
+  h.table(g, "zmp_reference", F.zmp_reference, "m", "ZMP of the reference (desired) motion, from the measured state's filter step");
+  h.table(g, "zmp_commanded", F.zmp_commanded, "m", "ZMP of the filter's command before modification");
+  h.table(g, "zmp_output", F.zmp_output, "m", "ZMP of the filter's output (the modified ZMP)");
+  h.table(g, "output_distance", F.output_distance, "m", "signed distance of the output ZMP to the shrunk support (< 0 inside)");
+  h.table(g, "mode", F.mode, "", "0 tracking, 1 modifying, 2 synchronising");
+  h.table(g, "delta", F.delta, "rad, m", "torso modification: rotation vector, position");
+  h.table(g, "torso_error", F.torso_error, "m", "measured pelvis position to the filter's modified torso");
+  h.table(g, "right_lift", F.lift[0], "m", "highest sole corner above the floor");
+  h.table(g, "left_lift", F.lift[1], "m", "highest sole corner above the floor");
+  h.table(g, "tau", F.tau, "N m, N", "applied joint torques (model joint order, joint_names)");
 }
 
 void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
-              const verify::Verification* v) {
+              const verify::Verification* v, const verify::ClosedLoopResult* closed_loop) {
   writeAll(h, robot, r, meta);
-  if (!v) return;
+  if (!v && !closed_loop) return;
   const hid_t g = h.group("verify");
-  h.attr(g, "simulator", "MuJoCo " + std::string(v->simulator));
-  writeReplay(h, "verify/filtered", v->filtered, v->filtered_agreement);
-  if (v->has_reference) writeReplay(h, "verify/reference", v->reference, v->reference_agreement);
+  if (v) {
+    h.attr(g, "simulator", "MuJoCo " + std::string(v->simulator));
+    writeReplay(h, "verify/filtered", v->filtered, v->filtered_agreement);
+    if (v->has_reference) writeReplay(h, "verify/reference", v->reference, v->reference_agreement);
+  }
+  if (closed_loop) writeClosedLoop(h, *closed_loop);
 }
 
 }  // namespace
 
 void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
-               const verify::Verification* verification) {
+               const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop) {
   const std::string tmp = tempName(path);
   try {
     H5 h(tmp, path);
-    writeAll(h, robot, r, meta, verification);
+    writeAll(h, robot, r, meta, verification, closed_loop);
     h.close();
   } catch (...) {
     std::remove(tmp.c_str());

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
@@ -23,9 +24,11 @@ struct OutputMetadata {
   std::string report_json;      // the feasibility report (also written as its own file)
 };
 
-/// `verification` (mrac verify), when given, is written under verify/.
+/// `verification` (mrac verify), when given, is written under verify/ (filtered, reference), and
+/// `closed_loop` (mrac verify --mode closed-loop) under verify/closed_loop.
 void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& result, const OutputMetadata& meta,
-               const verify::Verification* verification = nullptr);
+               const verify::Verification* verification = nullptr,
+               const verify::ClosedLoopResult* closed_loop = nullptr);
 
 /// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
 void writeFileAtomic(const std::string& path, const std::string& text);

@@ -108,6 +108,7 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
     for (size_t i = 0; i < n; i += stride)
       if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) o << num(X(s.x[i]), 1) << "," << num(Y(s.y[i]), 1) << " ";
     o << "\"/>\n";
+    if (s.name.empty()) continue;  // a series without a legend entry (e.g. the second support bound)
     o << "<rect x=\"" << lx << "\" y=\"" << Tm + 6 << "\" width=\"12\" height=\"3\" fill=\"" << s.color << "\"/><text x=\"" << lx + 16
       << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(s.name) << "</text>\n";
     lx += 24 + 7.0 * s.name.size();
@@ -195,11 +196,70 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
   o << "</div>\n";
 }
 
+// The closed loop (MRAC's torques driving the simulated robot, the measured state fed back): the
+// actual ZMP (MuJoCo's CoP) against the desired-motion ZMP (paper fig. 8) and against the modified
+// ZMP (fig. 9), with the bounds of the support; feet, torso and torques.
+template <typename Fig>
+void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify::ClosedLoopResult& c, Fig&& fig) {
+  const verify::ReplayResult& rr = c.replay;
+  const char* verdict = verify::replayVerdictName(rr.verdict);
+  o << "<h2 id=\"closed-loop\">Closed loop in MuJoCo " << esc(c.simulator) << ": MRAC's torques drive the robot</h2>\n";
+  o << "<p>The filter runs at " << num(c.control_rate, 0) << " Hz on the measured state (" << c.substeps
+    << " MuJoCo steps per control step, torques held), " << verify::modificationName(c.modification) << " modification, margin "
+    << num(100 * c.support_margin, 1) << " cm: <span class=\"v sim-" << verdict << "\" id=\"verify-closed-loop\">" << verdict
+    << "</span></p>\n<ul>\n";
+  for (const auto& why : rr.reasons) o << "<li>" << esc(why) << "</li>\n";
+  if (!c.note.empty()) o << "<li>" << esc(c.note) << "</li>\n";
+  o << "</ul>\n<table>\n";
+  auto row = [&](const std::string& k, const std::string& v) { o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n"; };
+  row("actual ZMP (CoP) vs modified ZMP: median / 95th percentile",
+      num(100 * c.output_agreement.median, 3) + " / " + num(100 * c.output_agreement.p95, 3) + " cm");
+  row("actual ZMP (CoP) vs desired-motion ZMP: median / 95th percentile",
+      num(100 * c.reference_agreement.median, 3) + " / " + num(100 * c.reference_agreement.p95, 3) + " cm");
+  row("control steps measured", std::to_string(rr.series.time.rows()));
+  o << "</table>\n<div class=\"grid2\">\n";
+  const std::vector<double> ts = column(rr.series.time, 0);
+  // The true support's extent along each axis (the feet do not move), as two flat lines.
+  double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  if (r.steps() > 0)
+    for (const auto& [px, py] : polygonRow(r.support, r.support_count, 0)) {
+      lo[0] = std::min(lo[0], px), hi[0] = std::max(hi[0], px);
+      lo[1] = std::min(lo[1], py), hi[1] = std::max(hi[1], py);
+    }
+  const std::vector<double> span = ts.empty() ? std::vector<double>{} : std::vector<double>{ts.front(), ts.back()};
+  for (int fign = 8; fign <= 9; ++fign)
+    for (int a = 0; a < 2; ++a) {
+      const Table& z = fign == 8 ? c.filter.zmp_reference : c.filter.zmp_output;
+      std::vector<Series> s{{"actual (MuJoCo CoP)", "#2e7d32", ts, column(rr.series.cop, a)},
+                            {fign == 8 ? "desired motion" : "modified", fign == 8 ? "#ef6c00" : "#1565c0", ts, column(z, a), true}};
+      if (std::isfinite(lo[a]) && !span.empty()) {
+        s.push_back({"support", "#999", span, {lo[a], lo[a]}, true});
+        s.push_back({"", "#999", span, {hi[a], hi[a]}, true});
+      }
+      o << fig("closed_loop_fig" + std::to_string(fign) + (a ? "_y" : "_x"),
+               svgPlot(std::string("fig. ") + std::to_string(fign) + ": actual vs " + (fign == 8 ? "desired-motion" : "modified") +
+                           " ZMP " + (a ? "y (lateral)" : "x (fore/aft)"),
+                       "time (s)", a ? "y (m)" : "x (m)", s));
+    }
+  o << fig("closed_loop_feet", svgPlot("closed loop: foot slip and highest sole corner", "time (s)", "m",
+               {{"slip right", "#6a1b9a", ts, column(rr.series.slip[0], 0)},
+                {"slip left", "#00838f", ts, column(rr.series.slip[1], 0)},
+                {"lift right", "#ba68c8", ts, column(c.filter.lift[0], 0), true},
+                {"lift left", "#4dd0e1", ts, column(c.filter.lift[1], 0), true}}));
+  o << fig("closed_loop_torso", svgPlot("closed loop: pelvis to the modified torso (m), pelvis orientation error (rad)", "time (s)", "m, rad",
+               {{"position error", "#c62828", ts, column(c.filter.torso_error, 0)},
+                {"orientation error", "#555", ts, column(rr.series.base_error, 0), true}}));
+  o << fig("closed_loop_torque", svgPlot("closed loop: largest |torque| / limit", "time (s)", "use",
+               {{"torque use", "#1565c0", ts, column(rr.series.torque_use, 0)}}));
+  o << "</div>\n";
+}
+
 }  // namespace
 
 // The page; every plot is also handed to `figures` (id, SVG) when given.
 static std::string buildReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
-                        const verify::Verification* ver, std::vector<Figure>* figures) {
+                        const verify::Verification* ver, const verify::ClosedLoopResult* closed_loop,
+                        std::vector<Figure>* figures) {
   const std::vector<double> t = column(r.time, 0);
   std::ostringstream o;
   auto fig = [&](const std::string& id, const std::string& svg) {
@@ -267,6 +327,7 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
                 {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}}));
   o << "</div>\n";
   if (ver) verificationSection(o, r, *ver, fig);
+  if (closed_loop) closedLoopSection(o, r, *closed_loop, fig);
   o << "<h2>Joint limit use (peak fraction)</h2>\n";
   {
     const int n = static_cast<int>(rep.joints.size());
@@ -292,15 +353,16 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
 }
 
 std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
-                       const verify::Verification* verification) {
-  return buildReport(robot, r, rep, clip, verification, nullptr);
+                       const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop) {
+  return buildReport(robot, r, rep, clip, verification, closed_loop, nullptr);
 }
 
 std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& r,
                                                                const FeasibilityReport& rep,
-                                                               const verify::Verification* verification) {
+                                                               const verify::Verification* verification,
+                                                               const verify::ClosedLoopResult* closed_loop) {
   std::vector<Figure> figs;
-  buildReport(robot, r, rep, "", verification, &figs);
+  buildReport(robot, r, rep, "", verification, closed_loop, &figs);
   std::vector<std::pair<std::string, std::string>> out;
   for (auto& f : figs) out.emplace_back(f.id, standaloneSvg(f.svg));
   return out;

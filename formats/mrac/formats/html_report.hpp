@@ -8,21 +8,27 @@
 #include <vector>
 
 #include "mrac/pipeline/feasibility.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
-/// With `verification` (mrac verify), the page adds the MuJoCo replays: verdicts, simulated CoP vs
-/// ZMP for the filtered output and the reference (paper figs. 8, 9), foot slip, pelvis error.
+/// With `verification` (mrac verify), the page adds the MuJoCo PD replays: verdicts, simulated CoP vs
+/// ZMP for the filtered output and the reference, foot slip, pelvis error; with `closed_loop` (mrac
+/// verify --mode closed-loop) the closed loop: verdict, actual vs desired-motion ZMP (paper fig. 8)
+/// and actual vs modified ZMP (fig. 9), feet, torso, torques.
 std::string htmlReport(const Robot& robot, const ClipResult& result, const FeasibilityReport& report,
-                       const std::string& clip_name, const verify::Verification* verification = nullptr);
+                       const std::string& clip_name, const verify::Verification* verification = nullptr,
+                       const verify::ClosedLoopResult* closed_loop = nullptr);
 
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
-/// foot_zmp_x, foot_zmp_y, foot_forces, and with a verification sim_filtered_cop_{x,y},
-/// sim_reference_cop_{x,y}, sim_slip, sim_pelvis_error.
+/// foot_zmp_x, foot_zmp_y, foot_forces, with a verification sim_filtered_cop_{x,y},
+/// sim_reference_cop_{x,y}, sim_slip, sim_pelvis_error, and with a closed loop closed_loop_fig8_{x,y},
+/// closed_loop_fig9_{x,y}, closed_loop_feet, closed_loop_torso, closed_loop_torque.
 std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& result,
                                                                const FeasibilityReport& report,
-                                                               const verify::Verification* verification = nullptr);
+                                                               const verify::Verification* verification = nullptr,
+                                                               const verify::ClosedLoopResult* closed_loop = nullptr);
 
 /// One standalone SVG line plot of several series (e.g. the ZMP of one clip at several speeds).
 struct OverlaySeries {

@@ -24,44 +24,76 @@ json table(const Table& t) {
   }
   return rows;
 }
+
+json time(double t) { return t < 0 ? json(nullptr) : json(num(t)); }
+json agreement(const verify::CopAgreement& a) {
+  return {{"samples", a.samples}, {"median", num(a.median)}, {"p95", num(a.p95)}, {"max", num(a.max)}};
+}
+
+// One simulation's verdict and figures (the same for the PD replays and the closed loop).
+json replayJson(const verify::ReplayResult& r, const verify::CopAgreement& a) {
+  json j;
+  j["verdict"] = verify::replayVerdictName(r.verdict);
+  j["reasons"] = r.reasons;
+  j["steps_simulated"] = r.steps;
+  j["steps"] = r.trajectory_steps;
+  j["falls_at_s"] = time(r.fall_time);
+  j["tips_at_s"] = time(r.tip_time);
+  j["slides_at_s"] = time(r.slide_time);
+  j["max_slip_m"] = {num(r.max_slip[0]), num(r.max_slip[1])};
+  j["not_flat_time_s"] = {num(r.not_flat_time[0]), num(r.not_flat_time[1])};
+  j["max_corner_lift_m"] = {num(r.max_lift[0]), num(r.max_lift[1])};
+  j["max_pelvis_error_rad"] = num(r.max_base_error);
+  j["max_tracking_error"] = num(r.max_tracking_error);
+  j["rms_tracking_error"] = num(r.rms_tracking_error);
+  j["max_torque_use"] = num(r.max_torque_use);
+  j["torque_saturated_s"] = num(r.saturated_time);
+  j["normal_force_n"] = {num(r.min_total_normal_force), num(r.max_total_normal_force)};
+  j["cop_vs_zmp_m"] = agreement(a);
+  j["wall_s"] = num(r.wall_seconds);
+  return j;
+}
+
+json simulationOptions(const verify::ReplayOptions& o) {
+  return {{"timestep_s", o.timestep},         {"settle_s", o.settle},
+          {"pd_bandwidth_hz", o.pd_bandwidth}, {"pd_leg_bandwidth_hz", o.pd_leg_bandwidth},
+          {"pd_damping_ratio", o.pd_damping_ratio}, {"clamp_torques", o.clamp_torques},
+          {"friction", o.friction},           {"contact_timeconst_s", o.contact_timeconst},
+          {"lift_tolerance_m", o.lift_tolerance}, {"tip_time_s", o.tip_time},
+          {"slip_limit_m", o.slip_limit},     {"fall_height_m", o.fall_height},
+          {"fall_tilt_rad", o.fall_tilt}};
+}
 }  // namespace
 
 std::string verificationJson(const verify::Verification& v) {
-  auto time = [](double t) { return t < 0 ? json(nullptr) : json(num(t)); };
-  auto replay = [&](const verify::ReplayResult& r, const verify::CopAgreement& a) {
-    json j;
-    j["verdict"] = verify::replayVerdictName(r.verdict);
-    j["reasons"] = r.reasons;
-    j["steps_simulated"] = r.steps;
-    j["steps"] = r.trajectory_steps;
-    j["falls_at_s"] = time(r.fall_time);
-    j["tips_at_s"] = time(r.tip_time);
-    j["slides_at_s"] = time(r.slide_time);
-    j["max_slip_m"] = {num(r.max_slip[0]), num(r.max_slip[1])};
-    j["not_flat_time_s"] = {num(r.not_flat_time[0]), num(r.not_flat_time[1])};
-    j["max_corner_lift_m"] = {num(r.max_lift[0]), num(r.max_lift[1])};
-    j["max_pelvis_error_rad"] = num(r.max_base_error);
-    j["max_tracking_error"] = num(r.max_tracking_error);
-    j["rms_tracking_error"] = num(r.rms_tracking_error);
-    j["max_torque_use"] = num(r.max_torque_use);
-    j["torque_saturated_s"] = num(r.saturated_time);
-    j["normal_force_n"] = {num(r.min_total_normal_force), num(r.max_total_normal_force)};
-    j["cop_vs_zmp_m"] = {{"samples", a.samples}, {"median", num(a.median)}, {"p95", num(a.p95)}, {"max", num(a.max)}};
-    j["wall_s"] = num(r.wall_seconds);
-    return j;
-  };
-  const verify::ReplayOptions& o = v.filtered.options;
   json j;
   j["simulator"] = "MuJoCo " + v.simulator;
-  j["filtered"] = replay(v.filtered, v.filtered_agreement);
-  if (v.has_reference) j["reference"] = replay(v.reference, v.reference_agreement);
-  j["options"] = {{"timestep_s", o.timestep},         {"settle_s", o.settle},
-                  {"pd_bandwidth_hz", o.pd_bandwidth}, {"pd_leg_bandwidth_hz", o.pd_leg_bandwidth},
-                  {"pd_damping_ratio", o.pd_damping_ratio}, {"clamp_torques", o.clamp_torques},
-                  {"friction", o.friction},           {"contact_timeconst_s", o.contact_timeconst},
-                  {"lift_tolerance_m", o.lift_tolerance}, {"tip_time_s", o.tip_time},
-                  {"slip_limit_m", o.slip_limit},     {"fall_height_m", o.fall_height},
-                  {"fall_tilt_rad", o.fall_tilt}};
+  j["filtered"] = replayJson(v.filtered, v.filtered_agreement);
+  if (v.has_reference) j["reference"] = replayJson(v.reference, v.reference_agreement);
+  j["options"] = simulationOptions(v.filtered.options);
+  return j.dump(2) + "\n";
+}
+
+std::string closedLoopJson(const verify::ClosedLoopResult& c) {
+  json j = replayJson(c.replay, c.output_agreement);
+  j.erase("cop_vs_zmp_m");
+  j["simulator"] = "MuJoCo " + c.simulator;
+  j["cop_vs_output_zmp_m"] = agreement(c.output_agreement);
+  j["cop_vs_reference_zmp_m"] = agreement(c.reference_agreement);
+  j["filter"] = {{"control_rate_hz", num(c.control_rate)},
+                 {"substeps", c.substeps},
+                 {"support_margin_m", num(c.support_margin)},
+                 {"modification", verify::modificationName(c.modification)},
+                 {"distribution", verify::distributionName(c.distribution)},
+                 {"lost", c.filter_lost},
+                 {"lost_at_s", time(c.lost_time)},
+                 {"lost_reason", c.lost_reason},
+                 {"modified_time_s", num(c.modified_time)},
+                 {"max_torso_error_m", num(c.max_torso_error)}};
+  if (!c.note.empty()) j["note"] = c.note;
+  json o = simulationOptions(c.replay.options);
+  for (const char* k : {"pd_bandwidth_hz", "pd_leg_bandwidth_hz", "pd_damping_ratio"}) o.erase(k);  // no PD in the loop
+  j["options"] = o;
   return j.dump(2) + "\n";
 }
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "mrac/pipeline/feasibility.hpp"
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
@@ -13,6 +14,10 @@ std::string reportJson(const FeasibilityReport& report, const std::string& clip,
 
 /// The "verify" section of a report (docs/formats.md): verdict, reasons and figures of each replay.
 std::string verificationJson(const verify::Verification& v);
+
+/// The "closed_loop" section of a report (docs/formats.md): the closed-loop replay's verdict, reasons,
+/// figures, CoP agreement with the output and the reference ZMP, and the filter's settings.
+std::string closedLoopJson(const verify::ClosedLoopResult& c);
 
 /// The trajectory (time, q, v, a, tau, ZMPs, foot wrenches, mode) as JSON; meant for short clips.
 std::string trajectoryJson(const Model& model, const ClipResult& result);

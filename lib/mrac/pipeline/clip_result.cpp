@@ -33,6 +33,7 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robo
   r_.tau = Table(m.nv);
   r_.reference_q = Table(m.nq);
   r_.reference_v = Table(m.nv);
+  r_.reference_a = Table(m.nv);
   r_.reference_tau = Table(m.nv);
   for (Table* t : {&r_.time, &r_.q, &r_.v, &r_.a, &r_.tau, &r_.com, &r_.zmp_reference, &r_.zmp_commanded,
                    &r_.zmp_output, &r_.f_net, &r_.torso_desired, &r_.torso_modified, &r_.delta, &r_.support,
@@ -41,11 +42,12 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robo
 }
 
 void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const VecX>& q_ref,
-                          const Eigen::Ref<const VecX>& v_ref) {
+                          const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref) {
   ClipResult& r = r_;
   if (s.tau_reference.size() == robot_.model.nv && r.reference_q.rows() == r.time.rows()) {
     r.reference_q.append(q_ref);
     r.reference_v.append(v_ref);
+    r.reference_a.append(a_ref);
     r.reference_tau.append(s.tau_reference);
   }
   r.time.append(t);

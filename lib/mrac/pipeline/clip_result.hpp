@@ -48,9 +48,10 @@ struct ClipResult {
   Table residual_paper{1}, residual_exact{1}, f_t_norm{1};
   Table support{2 * kMaxSupportVertices}, support_count{1};
   Table support_shrunk{2 * kMaxSupportVertices}, support_shrunk_count{1};
-  // The unfiltered reference (the IK motion) and its torques (FilterOptions::reference_torques);
-  // empty (0 rows) when not recorded.
-  Table reference_q, reference_v, reference_tau;  // nq, nv, nv
+  // The unfiltered reference (the IK motion: positions, velocities, accelerations) and its torques
+  // (FilterOptions::reference_torques); empty (0 rows) when not recorded. reference_a is also empty
+  // in files written before it was recorded (formats/hdf5_reader).
+  Table reference_q, reference_v, reference_a, reference_tau;  // nq, nv, nv, nv
 
   int steps() const { return time.rows(); }
 };
@@ -59,9 +60,10 @@ struct ClipResult {
 class ClipRecorder {
  public:
   ClipRecorder(const Robot& robot, double rate, int expected_steps);
-  /// One step; q_ref, v_ref: the reference the filter was given (recorded when the step carries
-  /// reference torques).
-  void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref);
+  /// One step; q_ref, v_ref, a_ref: the reference the filter was given (recorded when the step
+  /// carries reference torques).
+  void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+              const Eigen::Ref<const VecX>& a_ref);
   ClipResult& result() { return r_; }
   const ClipResult& result() const { return r_; }
 

@@ -30,7 +30,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
       lost_reason = st.lost_reason;
       break;
     }
-    rec.record(k / ref.rate, st, ref.q[k], ref.v[k]);
+    rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
   }
   out.result = std::move(rec.result());
   out.result.lead_in = ref.lead_in;

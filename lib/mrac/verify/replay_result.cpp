@@ -1,7 +1,8 @@
-// The MuJoCo-free half of replay.hpp: verdict names and the CoP agreement statistics.
+// The MuJoCo-free half of replay.hpp and closed_loop.hpp: names and the CoP agreement statistics.
 #include <algorithm>
 #include <cmath>
 
+#include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::verify {
@@ -12,6 +13,17 @@ const char* replayVerdictName(ReplayVerdict v) {
     case ReplayVerdict::Tips: return "tips";
     case ReplayVerdict::Slides: return "slides";
     case ReplayVerdict::Falls: return "falls";
+  }
+  return "?";
+}
+
+const char* modificationName(ModificationMode m) { return m == ModificationMode::Paper ? "paper" : "exact"; }
+
+const char* distributionName(DistributionMode d) {
+  switch (d) {
+    case DistributionMode::Auto: return "auto";
+    case DistributionMode::Geometric: return "geometric";
+    case DistributionMode::Optimised: return "optimised";
   }
   return "?";
 }
