@@ -309,7 +309,7 @@ TEST(Snapshots, InTheReportPageAndItsFigures) {
   for (int k = 0; k <= 600; ++k) {
     const double t = k * fo.dt;
     const auto s = test::referenceAt(rb, d, waves, Vec3(0.03, 0.02, 0), 2 * M_PI * 0.7, t);
-    rec.record(t, f.step(s.q, s.v, s.a), s.q, s.v);
+    rec.record(t, f.step(s.q, s.v, s.a), s.q, s.v, s.a);
   }
   const ClipResult& r = rec.result();
   const FeasibilityReport rep = assessFeasibility(rb, r, fo.support_margin);
@@ -329,9 +329,9 @@ TEST(Snapshots, InTheReportPageAndItsFigures) {
   }
   EXPECT_GT(largest, 0.0);
   // Chosen times in the page and in the figures.
-  EXPECT_NE(formats::htmlReport(rb, r, rep, "waving reach", nullptr, {0.5}).find("data-t=\"0.5000\""), std::string::npos);
+  EXPECT_NE(formats::htmlReport(rb, r, rep, "waving reach", nullptr, nullptr, {0.5}).find("data-t=\"0.5000\""), std::string::npos);
   bool found = false;
-  for (const auto& [id, svg] : formats::reportFigures(rb, r, rep, nullptr, {0.25, 0.75})) {
+  for (const auto& [id, svg] : formats::reportFigures(rb, r, rep, nullptr, nullptr, {0.25, 0.75})) {
     if (id != "snapshots") continue;
     found = true;
     EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
