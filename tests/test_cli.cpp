@@ -689,3 +689,22 @@ TEST(Cli, ReportSnapshots) {
   EXPECT_EQ(fs::last_write_time(out / "demo_reach_wave.report.json"), before) << "nothing rewritten";
   fs::remove_all(out);
 }
+
+// A clip on which the filter loses balance keeps its verdict when the report is regenerated (issue 13:
+// `mrac report` and `mrac verify` rebuilt it from the tables, which end at the lost step, and CMU 14_07
+// on ASIMO turned from infeasible into feasible after filtering). The Bandai punch as a whole-body
+// motion loses balance at 2.2 s.
+TEST(Cli, ReportKeepsALostBalanceVerdict) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const fs::path out = tempDir("lost");
+  std::string log;
+  const std::string clip = corpus + "/mocap/bandai/dataset-1_punch_normal_001.bvh";
+  ASSERT_EQ(runMrac("run " + clip + " --tasks whole-body -o " + out.string(), &log), 5) << log;
+  const fs::path report = out / "dataset-1_punch_normal_001.report.json";
+  const json before = readJson(report);
+  ASSERT_TRUE(before["lost"]["lost"].get<bool>()) << before.dump(2);
+  ASSERT_EQ(runMrac("report " + (out / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
+  const json after = readJson(report);
+  for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input"}) EXPECT_EQ(after[k], before[k]) << k;
+  fs::remove_all(out);
+}
