@@ -31,6 +31,8 @@ if(NOT MRAC_SANITIZER_BUILD)
   mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
+# Issue 11 item 3: regression tests of the filter's fidelity to the paper.
+mrac_add_test(test_filter_fidelity SOURCES test_filter_fidelity.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
 mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)

@@ -1,6 +1,9 @@
 #include "mrac/filter/mrac_filter.hpp"
 
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "mrac/aba.hpp"
 #include "mrac/configuration.hpp"
@@ -41,9 +44,44 @@ Vec6 modifiedNetWrench(const Vec6& f_net, const Vec3& p, const Vec3& p_m, const 
 }
 }  // namespace
 
+void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("filter options: " + what); };
+  auto num = [](double x) {
+    std::ostringstream os;
+    os << x;
+    return os.str();
+  };
+  if (!(o.dt > 0) || !std::isfinite(o.dt)) fail("dt = " + num(o.dt) + " s must be positive and finite");
+  if (!(o.support_margin >= 0) || !std::isfinite(o.support_margin))
+    fail("support_margin = " + num(o.support_margin) + " m must be non-negative and finite");
+  if (!(o.min_normal_force >= 0) || !std::isfinite(o.min_normal_force))
+    fail("min_normal_force = " + num(o.min_normal_force) + " N must be non-negative and finite");
+  if (o.max_modification_iterations < 0) fail("max_modification_iterations must be non-negative");
+  if (o.optimiser_max_iterations < 0) fail("optimiser_max_iterations must be non-negative");
+  for (int j = 0; j < 6; ++j)
+    if (!(o.sync_accel(j) > 0) || !std::isfinite(o.sync_accel(j)))
+      fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
+  if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance)) fail("sync_tolerance must be non-negative and finite");
+  for (int s = 0; s < 2; ++s) {
+    const auto& poly = robot.config.feet[s].sole_polygon;
+    if (poly.empty()) continue;
+    Vec2 lo = poly[0], hi = poly[0];
+    for (const auto& v : poly) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    const double width = ConvexPolygon::hull(poly.data(), static_cast<int>(poly.size())).minimumWidth();
+    if (o.support_margin >= 0.5 * width - 1e-9)  // (the hull is on a 1e-9 m grid)
+      fail("support_margin = " + num(o.support_margin) + " m is half the foot or more: the " + (s == 0 ? "right" : "left") +
+           " sole is " + num(hi.x() - lo.x()) + " m x " + num(hi.y() - lo.y()) + " m (smallest width " + num(width) +
+           " m): the support of that foot alone, shrunk by the margin, would collapse to a point; use a margin below " + num(0.5 * width) + " m");
+  }
+}
+
 MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
     : robot_(robot), model_(robot.model), opt_(options), data_(robot.model), data_ref_(robot.model),
       q_(neutralConfiguration(robot.model)), v_(VecX::Zero(robot.model.nv)), fext_(robot.model.nb, Vec6::Zero()) {
+  validateFilterOptions(robot, opt_);
   is_leg_.assign(model_.nj, false);
   for (int s = 0; s < 2; ++s) {
     for (int j : robot.feet[s].leg_joints) is_leg_[j] = true;

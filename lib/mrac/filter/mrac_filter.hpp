@@ -60,6 +60,12 @@ struct FilterOptions {
   bool reference_torques = false;
 };
 
+/// Checks the options against the robot; throws std::invalid_argument naming the option: dt, the
+/// margins and limits non-negative and finite, ẍ_s positive, and a support margin below half the
+/// smallest width of each sole (a larger one would shrink the support to a point: every step would
+/// look outside and the report would blame the motion). Called by the MracFilter constructor.
+void validateFilterOptions(const Robot& robot, const FilterOptions& options);
+
 struct FilterStep {
   VecX q, v, a, tau;                // balanced whole-body state, α, torques (nq, nv, nv, nv)
   VecX tau_reference;               // FilterOptions::reference_torques: the reference's torques (nv)

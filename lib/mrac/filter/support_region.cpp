@@ -75,6 +75,21 @@ Vec2 ConvexPolygon::centroid() const {
   return c / (3.0 * a);
 }
 
+double ConvexPolygon::minimumWidth() const {
+  if (n_ < 3) return 0.0;
+  // For a convex polygon the narrowest strip has one side on an edge (rotating calipers).
+  double w = INFINITY;
+  for (int i = 0; i < n_; ++i) {
+    const Vec2 a = v_[i], e = v_[(i + 1) % n_] - a;
+    const double len = e.norm();
+    if (len <= 0) continue;
+    double far = 0;
+    for (int k = 0; k < n_; ++k) far = std::max(far, std::abs(e.x() * (v_[k].y() - a.y()) - e.y() * (v_[k].x() - a.x())) / len);
+    w = std::min(w, far);
+  }
+  return w;
+}
+
 ConvexPolygon ConvexPolygon::shrunk(double margin) const {
   if (n_ < 3 || margin <= 0) return *this;
   // Each edge i: points x with nᵢ·x <= dᵢ (outward normal nᵢ); move in: dᵢ − margin. Vertex i of the

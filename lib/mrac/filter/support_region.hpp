@@ -33,6 +33,9 @@ class ConvexPolygon {
   /// Closest point of the polygon (the point itself when inside).
   Vec2 project(const Vec2& p) const;
   Vec2 centroid() const;
+  /// The smallest width (the least distance between two parallel supporting lines; 0 below 3
+  /// vertices): a margin of half of it or more makes shrunk() collapse.
+  double minimumWidth() const;
 
  private:
   std::array<Vec2, kMaxVertices> v_;
