@@ -76,10 +76,16 @@ void distributeGeometric(const Vec6& f_net, const Vec3& p, const FootContact fee
     return;
   }
   const double n_z = verticalMomentAbout(f_net, p);
+  // One foot carries everything at the net ZMP, clamped onto its sole (then the wrench sum is
+  // approximate: status geometric_clamped).
+  auto single = [&](int k) {
+    const Vec2 c = feet[k].sole_polygon.project(p.head<2>());
+    const bool inside = (c - p.head<2>()).norm() <= 1e-9;
+    footFromEta(f_net, n_z, feet[k], inside ? p : Vec3(c.x(), c.y(), p.z()), 1.0, out.foot[k]);
+    out.status = inside ? DistributionStatus::SingleFoot : DistributionStatus::GeometricClamped;
+  };
   if (cR != cL) {
-    const int k = cR ? 0 : 1;
-    footFromEta(f_net, n_z, feet[k], p, 1.0, out.foot[k]);
-    out.status = DistributionStatus::SingleFoot;
+    single(cR ? 0 : 1);
     return;
   }
   // Work in the heading frame of the feet (x forward), about the net ZMP.
@@ -87,28 +93,25 @@ void distributeGeometric(const Vec6& f_net, const Vec3& p, const FootContact fee
   const Vec3 f_h = H.transpose() * Vec3(f_net.tail<3>());
   const Vec3 p_h = H.transpose() * p;
   Vec3 zmp[2];
+  bool clamped = false;
   for (int k = 0; k < 2; ++k) {
     const Vec3 a_h = H.transpose() * feet[k].ankle.p;
-    const Vec3 z_h(p_h.x(), -a_h.z() * f_h.y() / f_h.z() + a_h.y(), 0.0);  // (40, 41)
+    const Vec3 z_h(p_h.x(), -(a_h.z() - p_h.z()) * f_h.y() / f_h.z() + a_h.y(), p_h.z());  // (40, 41)
     zmp[k] = H * z_h;
+    // Onto the sole first, so that the test below sees the foot ZMPs that are used.
+    if (!feet[k].sole_polygon.contains(zmp[k].head<2>(), 1e-9)) {
+      const Vec2 c = feet[k].sole_polygon.project(zmp[k].head<2>());
+      zmp[k] = Vec3(c.x(), c.y(), p.z());
+      clamped = true;
+    }
   }
-  // The net ZMP must lie between the foot ZMPs; otherwise the foot under it carries everything.
+  // The net ZMP must lie between the foot ZMPs; otherwise the foot beyond which it lies carries everything.
   const Vec2 p2 = p.head<2>();
   const double t = (p2 - zmp[0].head<2>()).dot(zmp[1].head<2>() - zmp[0].head<2>()) /
                    std::max(1e-12, (zmp[1].head<2>() - zmp[0].head<2>()).squaredNorm());
   if (t <= 0.0 || t >= 1.0) {
-    const int k = t <= 0.0 ? 0 : 1;
-    footFromEta(f_net, n_z, feet[k], p, 1.0, out.foot[k]);
-    out.status = DistributionStatus::SingleFoot;
+    single(t <= 0.0 ? 0 : 1);
     return;
-  }
-  bool clamped = false;
-  for (int k = 0; k < 2; ++k) {
-    if (!feet[k].sole_polygon.contains(zmp[k].head<2>(), 1e-9)) {
-      const Vec2 c = feet[k].sole_polygon.project(zmp[k].head<2>());
-      zmp[k] = Vec3(c.x(), c.y(), 0.0);
-      clamped = true;
-    }
   }
   splitByDistance(f_net, p, feet, zmp, out);
   out.status = clamped ? DistributionStatus::GeometricClamped : DistributionStatus::Geometric;

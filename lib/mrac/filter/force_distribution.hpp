@@ -33,8 +33,9 @@ struct FootWrench {
 enum class DistributionStatus {
   Geometric = 0,      // eq. 40-41, the foot ZMPs inside their soles
   Optimised,          // general solution (Ipopt), converged
-  SingleFoot,         // one foot carries everything (single support, or the ZMP under one foot only)
-  GeometricClamped,   // geometric foot ZMPs left a sole: clamped, wrench sum approximate
+  SingleFoot,         // one foot carries everything at the net ZMP (single support, or the ZMP beyond one foot's)
+  GeometricClamped,   // a foot ZMP (eq. 40-41, or the net ZMP for a single foot) left its sole and was clamped
+                      // onto it: wrench sum exact only if the clamped ZMPs stay collinear around the net ZMP
   OptimiserFailed,    // Ipopt did not converge: geometric fallback used
   NoContact,
 };
@@ -56,7 +57,8 @@ void splitByDistance(const Vec6& f_net, const Vec3& p_zmp, const FootContact fee
 /// along the heading and the soles' headings within `yaw_tol` radians.
 bool feetSideBySide(const FootContact feet[2], double tol = 0.01, double yaw_tol = 0.05);
 
-/// The geometric solution (40, 41), with single-foot and clamping fallbacks.
+/// The geometric solution (40, 41), with single-foot and clamping fallbacks: every foot ZMP is on its
+/// sole (projected onto it when the equations or the net ZMP put it outside).
 void distributeGeometric(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], Distribution& out);
 
 }  // namespace mrac
