@@ -23,6 +23,41 @@ const Robot& asimo() {
   return r;
 }
 
+// The synthetic reference of test_filter.cpp (arms swinging 0.7 rad at 0.8 Hz, waist yaw, torso
+// sway; its ZMP leaves the shrunk support by centimetres at speed 1), optionally with the whole
+// motion turned by `yaw` about the world z axis and lifted by `lift` (the ground then at z = lift).
+std::vector<test::ReferenceStep> syntheticReference(const Robot& r, double duration, double speed, double dt,
+                                                    double yaw = 0.0, double lift = 0.0) {
+  Data d(r.model);
+  const std::vector<test::Wave> waves = {
+      {r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+      {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+      {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
+  const Vec3 torso_amp(0.03, 0.02, 0.0);
+  const Mat3 Rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+  std::vector<test::ReferenceStep> out;
+  for (int k = 0; k * dt < duration; ++k) {
+    test::ReferenceStep s = test::referenceAt(r, d, waves, torso_amp, 2.0 * M_PI * 0.7 * speed, k * dt);
+    // The base's twist and acceleration are in body coordinates: a rigid motion of the whole
+    // reference changes the base pose only.
+    const Pose X = basePose(s.q);
+    setBasePose(Pose(Rz * X.R, Rz * X.p + Vec3(0, 0, lift)), s.q);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<FilterStep> runFilter(const Robot& r, const FilterOptions& o, const std::vector<test::ReferenceStep>& ref) {
+  MracFilter f(r, o);
+  f.reset(ref[0].q, ref[0].v);
+  std::vector<FilterStep> steps;
+  for (const auto& s : ref) {
+    steps.push_back(f.step(s.q, s.v, s.a));
+    if (steps.back().lost) break;
+  }
+  return steps;
+}
+
 void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
   const Model& m = r.model;
   Data d(m);
@@ -114,4 +149,58 @@ TEST(ForceDistribution, SingleFootZmpIsClampedToItsSole) {
               feet[1].sole_polygon.signedDistance(d.foot[1].zmp.head<2>()), err, distributionStatusName(d.status));
   for (int s = 0; s < 2; ++s) EXPECT_LE(feet[s].sole_polygon.signedDistance(d.foot[s].zmp.head<2>()), 1e-9) << s;
   EXPECT_LT(err, 1e-9);
+}
+
+// ---- 7. The ground is where the standing soles are, not at z = 0.
+
+// The linear inverted pendulum on a ground at height h: x_zmp = x_com − (z_com − h) a / g, on z = h.
+TEST(Zmp, LinearInvertedPendulumOnARaisedGround) {
+  ModelDescription d;
+  d.source = "point mass";
+  LinkDescription l;
+  l.name = "body";
+  l.has_inertial = true;
+  l.mass = 50.0;
+  l.inertia = Mat3::Identity() * 1e-6;
+  d.links.push_back(l);
+  const Model m = compileModel(d);
+  Data data(m);
+  const double h = 0.35;
+  VecX q = neutralConfiguration(m);
+  q.head<3>() = Vec3(0.1, -0.05, h + 0.8);
+  const VecX v = VecX::Zero(m.nv);
+  for (double a : {-3.0, 0.5, 2.0}) {
+    VecX acc = VecX::Zero(m.nv);
+    acc(3) = a;
+    acc(4) = 0.5 * a;
+    const ZmpResult z = computedZmp(m, data, q, v, acc, kMinNormalForce, h);
+    ASSERT_TRUE(z.supported);
+    EXPECT_NEAR(z.p.x(), 0.1 - 0.8 * a / 9.81, 1e-12);
+    EXPECT_NEAR(z.p.y(), -0.05 - 0.8 * 0.5 * a / 9.81, 1e-12);
+    EXPECT_EQ(z.p.z(), h);
+  }
+}
+
+TEST(MracFilter, RaisedGroundGivesTheSameMotion) {
+  const Robot& r = asimo();
+  const FilterOptions o;
+  const double lift = 0.4;
+  const auto a = runFilter(r, o, syntheticReference(r, 4.0, 1.0, o.dt));
+  const auto b = runFilter(r, o, syntheticReference(r, 4.0, 1.0, o.dt, 0.0, lift));
+  ASSERT_EQ(a.size(), b.size());
+  double zmp = 0, delta = 0, foot = 0, force = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    zmp = std::max(zmp, (b[k].zmp_output.p - a[k].zmp_output.p - Vec3(0, 0, lift)).norm());
+    delta = std::max(delta, (b[k].delta - a[k].delta).norm());
+    for (int s = 0; s < 2; ++s) {
+      foot = std::max(foot, (b[k].distribution.foot[s].zmp - a[k].distribution.foot[s].zmp - Vec3(0, 0, lift)).norm());
+      force = std::max(force, (b[k].distribution.foot[s].force - a[k].distribution.foot[s].force).norm());
+    }
+  }
+  std::printf("ground at z = %.1f m against z = 0: output ZMP differs by up to %.3g m, torso offset by %.3g m, foot "
+              "ZMPs by %.3g m, foot forces by %.3g N\n", lift, zmp, delta, foot, force);
+  EXPECT_LT(zmp, 1e-7);
+  EXPECT_LT(delta, 1e-7);
+  EXPECT_LT(foot, 1e-7);
+  EXPECT_LT(force, 1e-5);
 }

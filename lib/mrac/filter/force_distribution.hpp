@@ -5,7 +5,7 @@
 //   Ankle moment, ankle frame:  n_A,k = A_R0 ((p_zmp,k − p_A,k) × f_k + n_z,k e_z)   (37, 38)
 //   Geometric solution, side-by-side feet (40, 41), in the frame of the feet's mean heading:
 //     x_zmp,k = x_zmp,   y_zmp,k = −z_A,k f_y / f_z + y_A,k      (removes the ankle roll torque)
-// Foot ZMPs lie on the ground (z = 0). The three ZMPs are collinear with the net ZMP between the
+// Foot ZMPs lie on the ground plane of the net ZMP (z = p_zmp.z, the soles' height). The three ZMPs are collinear with the net ZMP between the
 // foot ZMPs, so the foot wrenches sum exactly to the net wrench.
 #pragma once
 
@@ -16,12 +16,12 @@ namespace mrac {
 struct FootContact {
   bool in_contact = true;
   Pose ankle;          // X_WA: ankle frame in the world
-  Pose sole;           // X_WS: sole frame in the world (z up, sole plane z = 0)
+  Pose sole;           // X_WS: sole frame in the world (z up, the sole on its x-y plane)
   ConvexPolygon sole_polygon;  // the sole in world x-y (ground)
 };
 
 struct FootWrench {
-  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (z = 0)
+  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (on the ground plane)
   Vec3 force = Vec3::Zero();      // f_k, world
   double moment_z = 0.0;          // n_z,k about the foot ZMP
   Vec3 ankle_moment = Vec3::Zero();  // n_A,k in the ankle frame (x roll, y pitch)

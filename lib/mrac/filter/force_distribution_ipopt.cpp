@@ -192,7 +192,7 @@ struct Problem {
     double J = 0;
     const Vec2 pk[2] = {pR, pL};
     for (int s = 0; s < 2; ++s) {
-      const Vec3 z(pk[s].x(), pk[s].y(), 0.0);
+      const Vec3 z(pk[s].x(), pk[s].y(), p.z());
       const Vec3 nA = feet[s].ankle.R.transpose() * ((z - feet[s].ankle.p).cross(eta[s] * f) + Vec3(0, 0, eta[s] * n_z));
       J += opt.roll_weight * nA.x() * nA.x() + opt.pitch_weight * nA.y() * nA.y();
     }
@@ -435,7 +435,7 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
   I.iterations = nlp.iterations;
   for (int i = 0; i < 4; ++i) I.last[i] = nlp.xs[i];
   I.warm = true;
-  const Vec3 zmp[2] = {Vec3(nlp.xs[0], nlp.xs[1], 0.0), Vec3(nlp.xs[2], nlp.xs[3], 0.0)};
+  const Vec3 zmp[2] = {Vec3(nlp.xs[0], nlp.xs[1], p.z()), Vec3(nlp.xs[2], nlp.xs[3], p.z())};
   splitByDistance(f_net, p, feet, zmp, out);
   out.status = DistributionStatus::Optimised;
   return true;

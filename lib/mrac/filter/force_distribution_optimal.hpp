@@ -1,7 +1,7 @@
 // The general force distribution (paper §VI, eq. 39 and the minimisation that follows), for feet
 // that are not side by side. Solved with Ipopt behind this header (no Ipopt types here).
 //
-// Variables:   foot ZMPs p_R = (x_R, y_R), p_L = (x_L, y_L) on the ground (world)
+// Variables:   foot ZMPs p_R = (x_R, y_R), p_L = (x_L, y_L) on the ground (world; z = the net ZMP's)
 // Objective:   Σ_k w_roll n_A,k,x² + w_pitch n_A,k,y²  (squared norms: smooth)
 //              (divided by f_z², i.e. lever arms in metres) + w_tie ((p_R − p_L) · u_⊥)²,  u_⊥ ⊥ the ankle line: ties broken toward the paper's
 //              geometric choice (ZMP line parallel to the ankle line); w_tie is tiny

@@ -139,6 +139,12 @@ void MracFilter::supportRegion() {
   }
   support_ = ConvexPolygon::hull(pts, n);
   support_shrunk_ = support_.shrunk(opt_.support_margin);
+  // The ground is where the soles stand (the mean height of the soles in contact; of both when none is).
+  int nc = 0;
+  double z = 0;
+  for (int s = 0; s < 2; ++s)
+    if (feet_[s].in_contact) z += feet_[s].sole.p.z(), ++nc;
+  ground_z_ = nc ? z / nc : 0.5 * (feet_[0].sole.p.z() + feet_[1].sole.p.z());
 }
 
 // Eq. 19-20 with a fixed-foot drift correction: J_leg q̈_leg = a_des − J_base a_base − J̇ q̇, written as
@@ -165,7 +171,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   }
 
   // Reference motion ZMP (what the IK asked for).
-  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force);
+  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force, ground_z_);
   o.reference_distance =
       o.zmp_reference.supported ? support_shrunk_.signedDistance(o.zmp_reference.p.head<2>()) : INFINITY;
 
@@ -236,26 +242,26 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
   legAccelerations(alpha);
 
-  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
   if (mode == FilterMode::Synchronising && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
     // The synchronising acceleration must not push the ZMP out (§V-C): scale it down. f_net is affine
     // in the scale s, so the ZMP at any s follows from f_net at s = 0 and s = 1 (bisection, no RNEA).
     const Vec6 f1 = z.f_net;
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
     legAccelerations(alpha);
-    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
     double lo = 0.0, hi = 1.0;
     if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
       for (int it = 0; it < 20; ++it) {
         const double mid = 0.5 * (lo + hi);
-        const ZmpResult zm = zmpOfWrench(z0.f_net + mid * (f1 - z0.f_net), opt_.min_normal_force);
+        const ZmpResult zm = zmpOfWrench(z0.f_net + mid * (f1 - z0.f_net), opt_.min_normal_force, ground_z_);
         (zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0 ? lo : hi) = mid;
       }
     }
     u *= lo;
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
     legAccelerations(alpha);
-    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
   }
   o.zmp_commanded = z;
   o.flight = !z.supported;
@@ -281,7 +287,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     for (int it = 0; it < opt_.max_modification_iterations; ++it) {
       const Vec3 p_m3 = [&] {
         const Vec2 pm = support_shrunk_.project(z.p.head<2>());
-        return Vec3(pm.x(), pm.y(), 0.0);
+        return Vec3(pm.x(), pm.y(), ground_z_);
       }();
       const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, Xc.p) - z.f_net;  // (24, 25), world
       const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));      // (26, 27)
@@ -293,7 +299,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
           trial = alpha;
           trial.head<6>() += k == 0 ? da_paper : da_exact;
           legAccelerations(trial);
-          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force);
+          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force, ground_z_);
           (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
         }
         o.v = v_;
@@ -304,7 +310,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
       u.head<3>() += Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
       u.tail<3>() += Xc.R * da.tail<3>();
       ++o.modification_iterations;
-      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
       if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
     }
   }

@@ -104,7 +104,10 @@ class MracFilter {
 
   const FilterOptions& options() const { return opt_; }
   bool lost() const { return lost_; }
+  const ConvexPolygon& support() const { return support_; }
   const ConvexPolygon& supportShrunk() const { return support_shrunk_; }
+  /// The ground plane's height: where the soles stood at reset() (every ZMP lies on it).
+  double groundHeight() const { return ground_z_; }
 
  private:
   void legAccelerations(VecX& alpha);
@@ -122,6 +125,7 @@ class MracFilter {
   FootContact feet_[2];
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
+  double ground_z_ = 0.0;
   std::vector<bool> is_leg_;
   // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.
   using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n

@@ -1,5 +1,5 @@
 // Support region on the ground (method.md §3): convex hull of the sole polygons of the feet in
-// contact (world, z = 0), shrunk inwards by a safety margin; inside test, signed distance, projection.
+// contact (world x-y, on the ground plane of the soles), shrunk inwards by a safety margin; inside test, signed distance, projection.
 // Fixed capacity (no allocation after construction): up to kMaxVertices hull vertices.
 #pragma once
 

@@ -43,7 +43,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
     Data d(robot.model);
     const ConvexPolygon& shrunk = filter.supportShrunk();
     for (int k = lost_at; k < ref.size(); ++k) {
-      const ZmpResult z = computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force);
+      const ZmpResult z = computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force, filter.groundHeight());
       const double dist = z.supported ? shrunk.signedDistance(z.p.head<2>()) : INFINITY;
       if (dist > 0) rep.reference_time_outside += fo.dt;
       if (std::isfinite(dist)) rep.reference_max_excursion = std::max(rep.reference_max_excursion, dist);
