@@ -79,6 +79,27 @@ void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
 Vec6 sumWrenches(const Distribution& d) { return d.foot[0].wrench_world() + d.foot[1].wrench_world(); }
 }  // namespace
 
+// ---- 3. The result does not depend on the robot's heading.
+
+TEST(MracFilter, TorsoOffsetDoesNotDependOnHeading) {
+  const Robot& r = asimo();
+  const FilterOptions o;
+  const auto a = runFilter(r, o, syntheticReference(r, 4.0, 1.0, o.dt));
+  const auto b = runFilter(r, o, syntheticReference(r, 4.0, 1.0, o.dt, 0.7));
+  ASSERT_EQ(a.size(), b.size());
+  double max_a = 0, max_b = 0, worst = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    const double na = a[k].delta.tail<3>().norm(), nb = b[k].delta.tail<3>().norm();
+    max_a = std::max(max_a, na);
+    max_b = std::max(max_b, nb);
+    worst = std::max(worst, std::abs(na - nb));
+  }
+  std::printf("largest torso offset %.4f cm (heading 0), %.4f cm (heading 0.7 rad); largest per-step difference %.3g m\n",
+              100 * max_a, 100 * max_b, worst);
+  EXPECT_GT(max_a, 1e-3) << "the motion must be modified for this test to mean anything";
+  EXPECT_LT(worst, 1e-7);
+}
+
 // ---- 4. A support margin of half the foot or more is refused.
 
 TEST(FilterOptionsValidation, MarginOfHalfTheFootIsRefused) {

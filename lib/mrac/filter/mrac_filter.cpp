@@ -139,12 +139,31 @@ void MracFilter::supportRegion() {
   }
   support_ = ConvexPolygon::hull(pts, n);
   support_shrunk_ = support_.shrunk(opt_.support_margin);
+  // The stance frame: yaw of the mean sole x axis of the feet in contact (of both when none is).
+  Vec3 x = Vec3::Zero();
+  for (int s = 0; s < 2; ++s)
+    if (feet_[s].in_contact || (!feet_[0].in_contact && !feet_[1].in_contact)) x += feet_[s].sole.R.col(0);
+  stance_R_ = Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Vec3::UnitZ()).toRotationMatrix();
   // The ground is where the soles stand (the mean height of the soles in contact; of both when none is).
   int nc = 0;
   double z = 0;
   for (int s = 0; s < 2; ++s)
     if (feet_[s].in_contact) z += feet_[s].sole.p.z(), ++nc;
   ground_z_ = nc ? z / nc : 0.5 * (feet_[0].sole.p.z() + feet_[1].sole.p.z());
+}
+
+Vec6 MracFilter::toStance(const Vec6& w) const {
+  Vec6 s;
+  s.head<3>() = stance_R_.transpose() * w.head<3>();
+  s.tail<3>() = stance_R_.transpose() * w.tail<3>();
+  return s;
+}
+
+Vec6 MracFilter::fromStance(const Vec6& s) const {
+  Vec6 w;
+  w.head<3>() = stance_R_ * s.head<3>();
+  w.tail<3>() = stance_R_ * s.tail<3>();
+  return w;
 }
 
 // Eq. 19-20 with a fixed-foot drift correction: J_leg q̈_leg = a_des − J_base a_base − J̇ q̇, written as
@@ -180,16 +199,24 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   const Vec6 vB = v_.head<6>();
   const TorsoMotion cur = torsoFromBase(Xc, vB, Vec6::Zero());
 
-  // Synchronisation (eq. 30) while Δ ≠ 0.
+  // Synchronisation (eq. 30) while Δ ≠ 0, per component in the stance frame (x along the feet's
+  // heading, y left, z up), so that the result does not depend on which way the robot faces.
   Vec6 u = Vec6::Zero();
   FilterMode mode = FilterMode::Tracking;
   if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) {
     mode = FilterMode::Synchronising;
+    Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_), u_s;
+    bool snapped = false;
     for (int j = 0; j < 6; ++j) {
       bool done = false;
-      u(j) = bangBang(delta_(j), delta_dot_(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
-      if (done) delta_(j) = delta_dot_(j) = 0.0;
+      u_s(j) = bangBang(d_s(j), dd_s(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
+      if (done) d_s(j) = dd_s(j) = 0.0, snapped = true;
     }
+    if (snapped) {
+      delta_ = fromStance(d_s);
+      delta_dot_ = fromStance(dd_s);
+    }
+    u = fromStance(u_s);
     if (delta_.isZero(0.0) && delta_dot_.isZero(0.0)) mode = FilterMode::Tracking;
   }
   TorsoMotion Mm;

@@ -10,7 +10,7 @@
 //   4. computed ZMP of α (Algorithm 1); outside the shrunk support → acceleration modification:
 //      p_zmp,m = projection, f_net,m from (24, 25), Δf_t (26), Δa_t = I⁻¹ Δf_t (27, paper) or the
 //      exact affine map (legs following), iterated; Δ̈ += E Δa_t (28, 29)
-//   5. otherwise, while Δ ≠ 0: synchronisation Δ̈ = ±ẍ_s (30)
+//   5. otherwise, while Δ ≠ 0: synchronisation Δ̈ = ±ẍ_s (30), per axis of the stance frame (the feet's yaw)
 //   6. force distribution (31-41), torques τ = ID(q, q̇, α, f_R, f_L), f_t residual
 //   7. integrate Δ and the robot state (or take a measured state from outside: setState)
 // Δ = x_t,m − x_t,d is kept as [rotation vector; position] in world coordinates.
@@ -43,7 +43,8 @@ struct FilterOptions {
   DistributionMode distribution = DistributionMode::Auto;
   int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
                                           // split with status optimiser_failed (tests force it with 0)
-  Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²]
+  Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²], per axis of the
+                                          // stance frame (x along the feet's heading, y left, z up)
   double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
   double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
@@ -112,6 +113,8 @@ class MracFilter {
  private:
   void legAccelerations(VecX& alpha);
   void supportRegion();
+  Vec6 toStance(const Vec6& world) const;  // [rotation; position] parts rotated into the stance frame
+  Vec6 fromStance(const Vec6& stance) const;
 
   const Robot& robot_;
   const Model& model_;
@@ -126,6 +129,7 @@ class MracFilter {
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
   double ground_z_ = 0.0;
+  Mat3 stance_R_ = Mat3::Identity();  // R_W,stance: yaw of the feet (x forward, z up)
   std::vector<bool> is_leg_;
   // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.
   using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n
