@@ -107,7 +107,7 @@ TEST(Synchronisation, BangBangReachesZeroInThePredictedTime) {
     bool done = false;
     int steps = 0;
     while (!done && steps < 100000) {
-      const double u = bangBang(x, xd, a_s, dt, 1e-4, done);
+      const double u = bangBang(x, xd, a_s, dt, FilterOptions().sync_tolerance, done);
       if (done) break;
       EXPECT_LE(std::abs(u), a_s + 1e-12);
       xd += u * dt;
@@ -116,7 +116,8 @@ TEST(Synchronisation, BangBangReachesZeroInThePredictedTime) {
       ++steps;
     }
     ASSERT_TRUE(done) << x0 << " " << v0;
-    EXPECT_NEAR(t, bangBangTime(x0, v0, a_s), 2 * dt) << x0 << " " << v0;
+    // The discrete end-game lands exactly on zero (no snap): up to 4 steps beyond the continuous time.
+    EXPECT_NEAR(t, bangBangTime(x0, v0, a_s), 4 * dt) << x0 << " " << v0;
   }
 }
 

@@ -3,6 +3,7 @@
 // after each fix.
 #include <algorithm>
 #include <cstdio>
+#include <random>
 #include <sstream>
 
 #include "filter_fixture.hpp"
@@ -58,6 +59,17 @@ std::vector<FilterStep> runFilter(const Robot& r, const FilterOptions& o, const 
   return steps;
 }
 
+ik::JointTrajectory trajectoryOf(const std::vector<test::ReferenceStep>& ref, double rate) {
+  ik::JointTrajectory tr;
+  tr.rate = rate;
+  for (const auto& s : ref) {
+    tr.q.push_back(s.q);
+    tr.v.push_back(s.v);
+    tr.a.push_back(s.a);
+  }
+  return tr;
+}
+
 void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
   const Model& m = r.model;
   Data d(m);
@@ -78,6 +90,100 @@ void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
 }
 Vec6 sumWrenches(const Distribution& d) { return d.foot[0].wrench_world() + d.foot[1].wrench_world(); }
 }  // namespace
+
+// ---- 1. A small modification is kept and resynchronised, not snapped away.
+
+// One modifying step of Δ̈ = 0.1 m/s² (half the default bound ẍ_s = 0.2) leaves Δ = u dt², Δ̇ = u dt.
+// The synchronisation must bring that back with accelerations within ẍ_s, not zero it in one step
+// (a jump of Δ̇ by u dt and of Δ by u dt², i.e. the modification discarded).
+TEST(Synchronisation, SmallModificationIsResynchronisedNotSnapped) {
+  const FilterOptions o;
+  const double dt = o.dt, a_s = o.sync_accel(3);
+  for (const double u0 : {0.1, -0.05, 0.19}) {
+    double x = u0 * dt * dt, xd = u0 * dt;
+    bool done = false;
+    int steps = 0;
+    double snapped = 0;
+    while (steps < 10000) {
+      const double u = bangBang(x, xd, a_s, dt, o.sync_tolerance, done);
+      if (done) {
+        snapped = std::max(std::abs(x), std::abs(xd) * dt);
+        break;
+      }
+      EXPECT_LE(std::abs(u), a_s + 1e-12);
+      xd += u * dt;
+      x += xd * dt;
+      ++steps;
+    }
+    std::printf("u0 = %+.2f m/s^2: resynchronised in %d steps, snapped |dx| %.3g m\n", u0, steps, snapped);
+    ASSERT_TRUE(done);
+    EXPECT_GE(steps, 1) << "the modification was snapped away at once";
+    EXPECT_LE(snapped, 1e-12) << "the end-game lands on zero; the snap only removes roundoff";
+  }
+}
+
+// From seeded random states: the bound holds on every step, the component lands on zero (roundoff
+// left) within 4 steps of the continuous minimum time, and the end-game does not chatter (at most
+// three sign changes of the acceleration: accelerate, decelerate, the two-step landing).
+TEST(Synchronisation, BangBangLandsOnZeroWithinTheBound) {
+  const double dt = 0.005;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int worst_extra = -1000;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double a_s = trial % 2 ? 0.2 : 0.5;
+    const double scale = std::pow(10.0, -1.0 - 5.0 * (trial % 7) / 6.0);  // 0.1 m down to 1e-6 m
+    const double x0 = scale * U(rng), v0 = std::sqrt(a_s * scale) * U(rng);
+    double x = x0, xd = v0, prev = 0;
+    bool done = false;
+    int steps = 0, flips = 0;
+    while (steps < 100000) {
+      const double u = bangBang(x, xd, a_s, dt, FilterOptions().sync_tolerance, done);
+      if (done) break;
+      ASSERT_LE(std::abs(u), a_s * (1 + 1e-12)) << x0 << " " << v0;
+      if (u * prev < 0) ++flips;
+      if (u != 0) prev = u;
+      xd += u * dt;
+      x += xd * dt;
+      ++steps;
+    }
+    ASSERT_TRUE(done) << x0 << " " << v0;
+    const int extra = steps - static_cast<int>(std::ceil(bangBangTime(x0, v0, a_s) / dt));
+    worst_extra = std::max(worst_extra, extra);
+    EXPECT_LE(extra, 4) << x0 << " " << v0;
+    EXPECT_LE(flips, 3) << x0 << " " << v0;
+  }
+  std::printf("2000 random states: at most %d steps beyond the continuous minimum time\n", worst_extra);
+}
+
+// On the fast synthetic motion every modifying step that follows a modifying step has Δ ≠ 0 (the
+// modification accumulates), and the report states a non-zero torso shift.
+TEST(MracFilter, ModifyingStepsKeepTheirTorsoOffset) {
+  const Robot& r = asimo();
+  FilterOptions o;
+  for (const double speed : {0.85, 1.0}) {
+    const auto ref = syntheticReference(r, 4.0, speed, o.dt);
+    const auto steps = runFilter(r, o, ref);
+    int modifying = 0, zero = 0;
+    for (size_t k = 1; k < steps.size(); ++k)
+      if (steps[k].mode == FilterMode::Modifying && steps[k - 1].mode == FilterMode::Modifying) {
+        ++modifying;
+        zero += steps[k].delta.isZero(0.0);
+      }
+    std::printf("speed %.2f: %d modifying steps after a modifying step, %d of them with delta exactly 0\n", speed,
+                modifying, zero);
+    EXPECT_GT(modifying, 0) << "the motion must need modification for this test to mean anything";
+    EXPECT_EQ(zero, 0);
+    ClipOutput out;
+    filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), PipelineOptions(), out);
+    ASSERT_GT(out.report.modified_time, 0.0);
+    EXPECT_GT(out.report.max_torso_shift, 0.0);
+    for (const auto& why : out.report.reasons) {
+      std::printf("  %s\n", why.c_str());
+      EXPECT_EQ(why.find("by up to 0.0 cm"), std::string::npos) << why;
+    }
+  }
+}
 
 // ---- 3. The result does not depend on the robot's heading.
 

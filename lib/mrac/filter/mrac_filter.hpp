@@ -45,7 +45,8 @@ struct FilterOptions {
                                           // split with status optimiser_failed (tests force it with 0)
   Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²], per axis of the
                                           // stance frame (x along the feet's heading, y left, z up)
-  double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
+  double sync_tolerance = 1e-12;          // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
+                                          // bang-bang lands exactly; only roundoff is left to snap)
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
   double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
   bool contact[2] = {true, true};         // right, left in contact

@@ -6,9 +6,15 @@ namespace mrac {
 
 double bangBang(double dx, double dxd, double a_s, double dt, double tol, bool& done) {
   done = false;
-  if (std::abs(dx) <= tol && std::abs(dxd) <= a_s * dt) {
+  if (std::abs(dx) <= tol && std::abs(dxd) * dt <= tol) {  // at rest on zero up to roundoff
     done = true;
     return 0.0;
+  }
+  // Landing in two steps within the bound: u1 puts Δ on zero (Δẋ = −Δx/dt), the next step's u1 = Δx/dt²
+  // stops it there (both exactly, up to roundoff, under semi-implicit Euler).
+  if (std::abs(dx) <= a_s * dt * dt) {
+    const double u1 = -(dx / dt + dxd) / dt;
+    if (std::abs(u1) <= a_s) return u1;
   }
   const double s = dx + dxd * std::abs(dxd) / (2.0 * a_s);  // > 0: above the switching curve
   if (dx * dxd < 0) {

@@ -3,8 +3,9 @@
 // Per component j of Δ = x_t,m − x_t,d (rotation vector, position), a minimum-time double-integrator
 // (bang-bang) acceleration u_j = ±ẍ_s,j with the switching curve Δẋ_j = −sgn(Δx_j) √(2 |ẍ_s,j| |Δx_j|).
 // Discrete end-game without chattering: on (or past) the switching curve the deceleration that stops
-// exactly at zero, Δẋ²/(2|Δx|), is used (clamped to ẍ_s); within `tol` with a speed that one step
-// can cancel, the component snaps to the reference.
+// exactly at zero, Δẋ²/(2|Δx|), is used (clamped to ẍ_s); once |Δx| <= ẍ_s dt² a two-step landing
+// within the bound puts the component on zero and stops it there. `tol` only removes the roundoff
+// left then (|Δx| and |Δẋ| dt below it: done); a larger one would discard small modifications.
 #pragma once
 
 #include "mrac/spatial.hpp"

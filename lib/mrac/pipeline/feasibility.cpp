@@ -27,6 +27,15 @@ std::string fmt(double x, int prec = 3) {
   os << std::fixed << x;
   return os.str();
 }
+// A length for a sentence: centimetres with one decimal from 1 cm, millimetres with two significant
+// digits below (a small modification must not read "0.0 cm").
+std::string lengthText(double m) {
+  if (m >= 0.01 || m == 0) return fmt(100 * m, 1) + " cm";
+  std::ostringstream os;
+  os.precision(2);
+  os << 1000 * m << " mm";
+  return os.str();
+}
 bool allFinite(const Table& t) {
   for (double x : t.data)
     if (!std::isfinite(x)) return false;
@@ -133,7 +142,7 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
       rep.verdict = Verdict::FeasibleAfterFiltering;
       rep.reasons.push_back("the reference ZMP leaves the support (shrunk by " + fmt(100 * margin, 1) + " cm) for " +
                             fmt(rep.reference_time_outside) + " s, by up to " + fmt(100 * rep.reference_max_excursion, 1) +
-                            " cm; the filter moved the torso by up to " + fmt(100 * rep.max_torso_shift, 1) + " cm");
+                            " cm; the filter moved the torso by up to " + lengthText(rep.max_torso_shift));
     } else {
       rep.reasons.push_back("the reference ZMP stays inside the support with its safety margin");
     }
