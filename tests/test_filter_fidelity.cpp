@@ -185,6 +185,31 @@ TEST(MracFilter, ModifyingStepsKeepTheirTorsoOffset) {
   }
 }
 
+// ---- 2. The synchronisation starts when the reference ZMP is back inside (paper §V-C, §VII).
+
+// Before the fix the bang-bang ran whenever Δ ≠ 0: at speed 1, on 78 of the 87 steps whose reference
+// ZMP was outside the shrunk support.
+TEST(MracFilter, SynchronisationWaitsForTheReferenceZmp) {
+  const Robot& r = asimo();
+  const FilterOptions o;
+  const auto steps = runFilter(r, o, syntheticReference(r, 4.0, 1.0, o.dt));
+  int outside = 0, early = 0, synchronising = 0;
+  for (const auto& s : steps) {
+    const bool active = !s.sync_acceleration.isZero(0.0);
+    if (s.reference_distance > 1e-7) {
+      ++outside;
+      early += active;
+    } else {
+      synchronising += active;
+    }
+  }
+  std::printf("%d steps with the reference ZMP outside: %d of them synchronising; %d synchronising steps with the "
+              "reference inside\n", outside, early, synchronising);
+  EXPECT_GT(outside, 0);
+  EXPECT_EQ(early, 0);
+  EXPECT_GT(synchronising, 0);
+}
+
 // ---- 3. The result does not depend on the robot's heading.
 
 TEST(MracFilter, TorsoOffsetDoesNotDependOnHeading) {

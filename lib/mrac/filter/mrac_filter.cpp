@@ -199,12 +199,15 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   const Vec6 vB = v_.head<6>();
   const TorsoMotion cur = torsoFromBase(Xc, vB, Vec6::Zero());
 
-  // Synchronisation (eq. 30) while Δ ≠ 0, per component in the stance frame (x along the feet's
-  // heading, y left, z up), so that the result does not depend on which way the robot faces.
+  // Synchronisation (eq. 30) while Δ ≠ 0, from when the reference ZMP is back inside the shrunk
+  // support (paper §V-C, §VII); until then Δ̈ = 0 unless the modification acts. Per component in the
+  // stance frame (x along the feet's heading, y left, z up): the result does not depend on which way
+  // the robot faces.
   Vec6 u = Vec6::Zero();
   FilterMode mode = FilterMode::Tracking;
-  if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) {
-    mode = FilterMode::Synchronising;
+  const bool reference_inside = o.reference_distance <= kInsideTol;
+  if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) mode = FilterMode::Synchronising;
+  if (mode == FilterMode::Synchronising && reference_inside) {
     Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_), u_s;
     bool snapped = false;
     for (int j = 0; j < 6; ++j) {
@@ -270,7 +273,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   legAccelerations(alpha);
 
   ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
-  if (mode == FilterMode::Synchronising && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
+  if (!u.isZero(0.0) && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
     // The synchronising acceleration must not push the ZMP out (§V-C): scale it down. f_net is affine
     // in the scale s, so the ZMP at any s follows from f_net at s = 0 and s = 1 (bisection, no RNEA).
     const Vec6 f1 = z.f_net;
@@ -290,6 +293,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     legAccelerations(alpha);
     z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
   }
+  o.sync_acceleration = u;
   o.zmp_commanded = z;
   o.flight = !z.supported;
   o.modification_iterations = 0;

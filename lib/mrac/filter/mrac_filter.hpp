@@ -10,7 +10,8 @@
 //   4. computed ZMP of α (Algorithm 1); outside the shrunk support → acceleration modification:
 //      p_zmp,m = projection, f_net,m from (24, 25), Δf_t (26), Δa_t = I⁻¹ Δf_t (27, paper) or the
 //      exact affine map (legs following), iterated; Δ̈ += E Δa_t (28, 29)
-//   5. otherwise, while Δ ≠ 0: synchronisation Δ̈ = ±ẍ_s (30), per axis of the stance frame (the feet's yaw)
+//   5. otherwise, while Δ ≠ 0 and the reference ZMP is inside: synchronisation Δ̈ = ±ẍ_s (30), per axis of
+//      the stance frame (the feet's yaw); while the reference ZMP is still outside, Δ̈ = 0
 //   6. force distribution (31-41), torques τ = ID(q, q̇, α, f_R, f_L), f_t residual
 //   7. integrate Δ and the robot state (or take a measured state from outside: setState)
 // Δ = x_t,m − x_t,d is kept as [rotation vector; position] in world coordinates.
@@ -83,6 +84,8 @@ struct FilterStep {
   Distribution distribution;
   TorsoMotion torso_desired, torso_modified;
   Vec6 delta = Vec6::Zero();        // Δ = x_t,m − x_t,d [rotation vector; position]
+  Vec6 sync_acceleration = Vec6::Zero();  // the synchronising Δ̈ of this step (world; after the scaling that
+                                          // keeps the ZMP inside); 0 while the reference ZMP is outside
   FilterMode mode = FilterMode::Tracking;
   bool flight = false;
   bool legs_damped = false;         // a leg Jacobian was near singular (damped solve, feet may slip)
