@@ -303,6 +303,41 @@ TEST(ForceDistribution, SingleFootZmpIsClampedToItsSole) {
   EXPECT_LT(err, 1e-9);
 }
 
+// ---- 6. After a lost step the reference is counted against both the true and the shrunk support.
+
+TEST(Feasibility, ReferenceAfterALostStepCountsAgainstBothSupports) {
+  const Robot& r = asimo();
+  PipelineOptions po;
+  po.filter.max_torso_offset = 0.002;  // lost early, at the first large modification
+  const double dt = po.filter.dt;
+  const auto ref = syntheticReference(r, 4.0, 1.2, dt);
+  ClipOutput out;
+  filterTrajectory(r, trajectoryOf(ref, 1.0 / dt), po, out);
+  const FeasibilityReport& rep = out.report;
+  ASSERT_TRUE(rep.lost);
+  ASSERT_GT(out.result.steps(), 0);
+  // Independently: the reference ZMP of every step against the polygons the filter used.
+  MracFilter f(r, po.filter);
+  f.reset(ref[0].q, ref[0].v);
+  const FilterStep& s0 = f.step(ref[0].q, ref[0].v, ref[0].a);
+  const ConvexPolygon support = s0.support, shrunk = s0.support_shrunk;
+  Data d(r.model);
+  double out_true = 0, out_shrunk = 0, out_true_after = 0;
+  for (size_t k = 0; k < ref.size(); ++k) {
+    const ZmpResult z = computedZmp(r.model, d, ref[k].q, ref[k].v, ref[k].a, po.filter.min_normal_force);
+    const bool t = !z.supported || support.signedDistance(z.p.head<2>()) > 0;
+    out_true += t * dt;
+    out_shrunk += (!z.supported || shrunk.signedDistance(z.p.head<2>()) > 0) * dt;
+    if (static_cast<int>(k) >= out.result.steps()) out_true_after += t * dt;
+  }
+  std::printf("lost at %.3f s; reference outside the support %.3f s (report %.3f s), outside the shrunk support "
+              "%.3f s (report %.3f s)\n  %s\n", rep.lost_at, out_true, rep.reference_time_outside_true, out_shrunk,
+              rep.reference_time_outside, rep.reasons.empty() ? "" : rep.reasons[0].c_str());
+  ASSERT_GT(out_true_after, 0.0) << "the reference must leave the true support after the loss for this test to mean anything";
+  EXPECT_NEAR(rep.reference_time_outside_true, out_true, 1e-9);
+  EXPECT_NEAR(rep.reference_time_outside, out_shrunk, 1e-9);
+}
+
 // ---- 7. The ground is where the standing soles are, not at z = 0.
 
 // The linear inverted pendulum on a ground at height h: x_zmp = x_com − (z_com − h) a / g, on z = h.

@@ -43,6 +43,31 @@ bool allFinite(const Table& t) {
 }
 }  // namespace
 
+void addReferenceStep(FeasibilityReport& rep, bool supported, double d_shrunk, double d_true, double dt) {
+  if (!supported) {  // no ZMP (the reference needs the ground to pull): outside both
+    rep.reference_time_outside += dt;
+    rep.reference_time_outside_true += dt;
+    return;
+  }
+  if (d_shrunk > 0) rep.reference_time_outside += dt;
+  if (d_true > 0) rep.reference_time_outside_true += dt;
+  rep.reference_max_excursion = std::max(rep.reference_max_excursion, d_shrunk);
+}
+
+void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason) {
+  rep.lost = true;
+  rep.lost_at = lost_at;
+  rep.lost_reason = reason;
+  if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
+  rep.verdict = Verdict::Infeasible;
+  rep.reasons.insert(rep.reasons.begin(),
+                     "balance lost at t = " + fmt(lost_at) + " s of " + fmt(rep.reference_duration) + " s: " + reason +
+                         " (the reference ZMP is outside the support for " + fmt(rep.reference_time_outside_true) +
+                         " s, outside the support shrunk by " + fmt(100 * rep.support_margin, 1) + " cm for " +
+                         fmt(rep.reference_time_outside) + " s, up to " + lengthText(rep.reference_max_excursion) +
+                         " beyond it: this motion cannot be balanced standing in place)");
+}
+
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
   const Model& m = robot.model;
   FeasibilityReport rep;
@@ -63,14 +88,9 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     const bool flight = r.flight(i, 0) > 0.5;
     // Reference.
     const double dref = r.reference_distance(i, 0);
-    if (!std::isfinite(dref) || r.reference_supported(i, 0) < 0.5) {
-      rep.reference_time_outside += dt;
-    } else {
-      if (dref > 0) rep.reference_time_outside += dt;
-      rep.reference_max_excursion = std::max(rep.reference_max_excursion, dref);
-      const Vec2 pr(r.zmp_reference(i, 0), r.zmp_reference(i, 1));
-      if (support.signedDistance(pr) > 0) rep.reference_time_outside_true += dt;
-    }
+    const bool ref_supported = std::isfinite(dref) && r.reference_supported(i, 0) > 0.5;
+    const Vec2 pr(r.zmp_reference(i, 0), r.zmp_reference(i, 1));
+    addReferenceStep(rep, ref_supported, dref, ref_supported ? support.signedDistance(pr) : INFINITY, dt);
     // Output.
     if (flight) {
       rep.flight_time += dt;

@@ -63,4 +63,14 @@ struct FeasibilityReport {
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,
                                     const FeasibilityOptions& options = {});
 
+/// Adds one step of the reference to the report's reference statistics: its ZMP's signed distance to
+/// the shrunk and to the true support (a step without ZMP, `supported` false, is outside both).
+/// assessFeasibility calls it for every recorded step; the steps past a lost one, which are not in the
+/// record, go through it too, so that both supports are counted the same way over the whole clip.
+void addReferenceStep(FeasibilityReport& report, bool supported, double distance_shrunk, double distance_true, double dt);
+
+/// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
+/// first reason says when, why, and how long the reference ZMP is outside each support.
+void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
+
 }  // namespace mrac

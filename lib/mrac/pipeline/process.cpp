@@ -39,27 +39,15 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
   FeasibilityReport& rep = out.report;
   rep.reference_duration = ref.size() / ref.rate;
   if (lost_at >= 0) {
-    // The reference past the lost step still counts for the reference statistics.
+    // The reference past the lost step still counts for the reference statistics, against both supports.
     Data d(robot.model);
-    const ConvexPolygon& shrunk = filter.supportShrunk();
     for (int k = lost_at; k < ref.size(); ++k) {
       const ZmpResult z = computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force, filter.groundHeight());
-      const double dist = z.supported ? shrunk.signedDistance(z.p.head<2>()) : INFINITY;
-      if (dist > 0) rep.reference_time_outside += fo.dt;
-      if (std::isfinite(dist)) rep.reference_max_excursion = std::max(rep.reference_max_excursion, dist);
+      const Vec2 p = z.p.head<2>();
+      addReferenceStep(rep, z.supported, z.supported ? filter.supportShrunk().signedDistance(p) : INFINITY,
+                       z.supported ? filter.support().signedDistance(p) : INFINITY, fo.dt);
     }
-    rep.lost = true;
-    rep.lost_at = lost_at / ref.rate;
-    rep.lost_reason = lost_reason;
-    if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
-    rep.verdict = Verdict::Infeasible;
-    rep.reasons.insert(rep.reasons.begin(),
-                       "balance lost at t = " + std::to_string(rep.lost_at).substr(0, 6) + " s of " +
-                           std::to_string(rep.reference_duration).substr(0, 6) + " s: " + lost_reason +
-                           " (the reference ZMP is outside the support for " +
-                           std::to_string(rep.reference_time_outside).substr(0, 6) + " s, up to " +
-                           std::to_string(100 * rep.reference_max_excursion).substr(0, 5) +
-                           " cm: this motion cannot be balanced standing in place)");
+    markLost(rep, lost_at / ref.rate, lost_reason);
   }
 }
 
