@@ -391,3 +391,100 @@ TEST(MracFilter, RaisedGroundGivesTheSameMotion) {
   EXPECT_LT(foot, 1e-7);
   EXPECT_LT(force, 1e-5);
 }
+
+// ---- 8. The general distribution minimises the paper's Σ‖[n_x n_y]_A,k‖ (a sum of norms).
+
+namespace {
+// Σ_k ‖[n_x n_y]_A,k‖ of the η split with the given foot ZMPs (the plain norm, no smoothing).
+double ankleTorqueNorms(const Vec6& f_net, const Vec3& p, const FootContact feet[2], const Vec3 zmp[2]) {
+  Distribution d;
+  splitByDistance(f_net, p, feet, zmp, d);
+  return d.foot[0].ankle_moment.head<2>().norm() + d.foot[1].ankle_moment.head<2>().norm();
+}
+
+// Brute force over the feasible set: a line through p at angle θ, the right foot ZMP at p + s_R u,
+// the left at p − s_L u (s ≥ 0), each inside its sole; coarse grid, then two finer grids around the best.
+double gridMinimum(const Vec6& f_net, const Vec3& p, const FootContact feet[2], Vec3 best_zmp[2]) {
+  double best = INFINITY, th0 = 0, sr0 = 0, sl0 = 0;
+  double th_span = M_PI, s_span = 0.5;
+  int n_th = 360, n_s = 120;
+  std::vector<double> sr_ok, sl_ok;
+  for (int level = 0; level < 4; ++level) {
+    const double c_th = th0, c_r = sr0, c_l = sl0;
+    for (int i = 0; i < n_th; ++i) {
+      const double th = c_th + th_span * (2.0 * i / n_th - 1.0);
+      const Vec3 u(std::cos(th), std::sin(th), 0.0);
+      sr_ok.clear();
+      sl_ok.clear();
+      for (int a = 0; a <= n_s; ++a) {
+        const double sr = level == 0 ? s_span * a / n_s : c_r + s_span * (2.0 * a / n_s - 1.0);
+        const double sl = level == 0 ? s_span * a / n_s : c_l + s_span * (2.0 * a / n_s - 1.0);
+        if (sr >= 0 && feet[0].sole_polygon.contains((p + sr * u).head<2>(), 0.0)) sr_ok.push_back(sr);
+        if (sl >= 0 && feet[1].sole_polygon.contains((p - sl * u).head<2>(), 0.0)) sl_ok.push_back(sl);
+      }
+      for (const double sr : sr_ok)
+        for (const double sl : sl_ok) {
+          const Vec3 z[2] = {p + sr * u, p - sl * u};
+          const double J = ankleTorqueNorms(f_net, p, feet, z);
+          if (J < best) {
+            best = J;
+            th0 = th, sr0 = sr, sl0 = sl;
+            best_zmp[0] = z[0], best_zmp[1] = z[1];
+          }
+        }
+    }
+    th_span *= 4.0 / n_th;
+    s_span *= (level == 0 ? 2.0 : 4.0) / n_s;
+    n_th = 40, n_s = 40;
+  }
+  return best;
+}
+}  // namespace
+
+// Feet 20 cm apart fore/aft (the left one also turned 0.3 rad in the second case): net wrenches whose
+// sum-of-squares split is not a minimiser of the paper's sum of norms (random draws where the two
+// differed; in most draws the sum of norms is flat along a curve of splits and the even split of the
+// squares is one of its minimisers).
+TEST(ForceDistribution, IpoptMinimisesTheSumOfAnkleTorqueNorms) {
+  struct Case {
+    double left_yaw;
+    Vec3 p, f;
+    double n_z;
+  };
+  const Case cases[] = {
+      {0.0, Vec3(0.028828819327875718, 0.039759340822810275, 0), Vec3(-10.901048365855232, 38.355599826548456, 520), -0.82035793155040071},
+      {0.3, Vec3(0.034118514581275239, 0.035723636747879907, 0), Vec3(18.315792943106572, 38.052575101887783, 520), -0.88495057940424404},
+      {0.3, Vec3(0.10382419388813972, -0.059054903171896475, 0), Vec3(2.3199792676688968, -12.170079385776816, 520), -0.53119175262004259}};
+  GeneralDistributor g{GeneralDistributor::Options()};
+  for (const Case& c : cases) {
+    FootContact feet[2];
+    feetOf(asimo(), 0.20, feet);
+    if (c.left_yaw != 0) {  // turn the left foot about its sole origin
+      const Mat3 R = Eigen::AngleAxisd(c.left_yaw, Vec3::UnitZ()).toRotationMatrix();
+      const Vec3 o = feet[kLeft].sole.p;
+      feet[kLeft].ankle = Pose(R * feet[kLeft].ankle.R, o + R * (feet[kLeft].ankle.p - o));
+      feet[kLeft].sole = Pose(R * feet[kLeft].sole.R, o);
+      Vec2 v[8];
+      int n = 0;
+      for (const auto& cc : asimo().config.feet[kLeft].sole_polygon) v[n++] = feet[kLeft].sole.act(Vec3(cc.x(), cc.y(), 0)).head<2>();
+      feet[kLeft].sole_polygon = ConvexPolygon::hull(v, n);
+    }
+    const Vec6 f_net = wrenchAtWorldOrigin(c.p, c.f, Vec3(0, 0, c.n_z));
+    Distribution opt, grid;
+    ASSERT_TRUE(g.solve(f_net, c.p, feet, opt));
+    const Vec3 zo[2] = {opt.foot[0].zmp, opt.foot[1].zmp};
+    Vec3 zg[2];
+    const double J_ipopt = ankleTorqueNorms(f_net, c.p, feet, zo), J_grid = gridMinimum(f_net, c.p, feet, zg);
+    splitByDistance(f_net, c.p, feet, zg, grid);
+    std::printf("p = (%.3f, %.3f), left foot turned %.1f rad: Ipopt %.4f N m (%.3f + %.3f), grid %.4f N m (%.3f + %.3f)\n",
+                c.p.x(), c.p.y(), c.left_yaw, J_ipopt, opt.foot[0].ankle_moment.head<2>().norm(),
+                opt.foot[1].ankle_moment.head<2>().norm(), J_grid, grid.foot[0].ankle_moment.head<2>().norm(),
+                grid.foot[1].ankle_moment.head<2>().norm());
+    // The grid's minimum bounds the true one from above; Ipopt's smoothed objective is within
+    // 2 ε f_z = 0.01 N m of the plain norms.
+    EXPECT_LE(J_ipopt, J_grid + 2e-3) << "Ipopt's split has a larger sum of ankle-torque norms than the grid's";
+    EXPECT_GE(J_ipopt, J_grid - 0.02) << "the grid comes within 0.02 N m of the minimum";
+    for (int s = 0; s < 2; ++s) EXPECT_TRUE(feet[s].sole_polygon.contains(opt.foot[s].zmp.head<2>(), 1e-7)) << s;
+    EXPECT_LT(test::relErr(sumWrenches(opt), f_net), 1e-8);
+  }
+}

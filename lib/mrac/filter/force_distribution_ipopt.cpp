@@ -181,7 +181,9 @@ struct Problem {
     u_perp = Vec2(-line.y(), line.x()).normalized();
   }
 
-  double objective(const double* x) const {
+  // The weighted ankle torques as lever arms: ℓ = [√w_roll n_A,R,x, √w_pitch n_A,R,y, √w_roll n_A,L,x,
+  // √w_pitch n_A,L,y] / f_z [m] (31-38, η by the smoothed distances). Smooth in x.
+  void levers(const double* x, double l[4]) const {
     const Vec2 pR(x[0], x[1]), pL(x[2], x[3]);
     const Vec2 p2 = p.head<2>();
     const double e2 = opt.distance_eps * opt.distance_eps;
@@ -189,16 +191,109 @@ struct Problem {
     const double eta[2] = {dL / (dR + dL), dR / (dR + dL)};
     const Vec3 f = f_net.tail<3>();
     const double n_z = verticalMomentAbout(f_net, p);
-    double J = 0;
+    const double wr = std::sqrt(opt.roll_weight) / f.z(), wp = std::sqrt(opt.pitch_weight) / f.z();
     const Vec2 pk[2] = {pR, pL};
     for (int s = 0; s < 2; ++s) {
       const Vec3 z(pk[s].x(), pk[s].y(), p.z());
       const Vec3 nA = feet[s].ankle.R.transpose() * ((z - feet[s].ankle.p).cross(eta[s] * f) + Vec3(0, 0, eta[s] * n_z));
-      J += opt.roll_weight * nA.x() * nA.x() + opt.pitch_weight * nA.y() * nA.y();
+      l[2 * s] = wr * nA.x();
+      l[2 * s + 1] = wp * nA.y();
     }
-    const double t = (pR - pL).dot(u_perp);
-    // Scaled by 1/f_z² (torques become lever arms in metres): well-conditioned for Ipopt's tolerances.
-    return J / (f.z() * f.z()) + opt.tie_weight * t * t;
+  }
+  // The objective as a function of the levers (without the tie term), its gradient g = ∂J/∂ℓ and its
+  // Hessian (block-diagonal per foot: 2 x 2 blocks).
+  double leverObjective(const double l[4], double g[4], double H[2][3]) const {
+    const double e2 = opt.smoothing * opt.smoothing;
+    double J = 0;
+    for (int s = 0; s < 2; ++s) {
+      const double a = l[2 * s], b = l[2 * s + 1], r = std::sqrt(a * a + b * b + e2);
+      J += r + opt.even_weight * (a * a + b * b);
+      g[2 * s] = a / r + 2 * opt.even_weight * a;
+      g[2 * s + 1] = b / r + 2 * opt.even_weight * b;
+      const double r3 = r * r * r;  // ∇²r = (I r² − ℓ ℓᵀ) / r³
+      H[s][0] = (r * r - a * a) / r3 + 2 * opt.even_weight;
+      H[s][1] = -a * b / r3;
+      H[s][2] = (r * r - b * b) / r3 + 2 * opt.even_weight;
+    }
+    return J;
+  }
+  double tie(const double* x) const {
+    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(u_perp);
+    return opt.tie_weight * t * t;
+  }
+  double objective(const double* x) const {
+    double l[4], g[4], H[2][3];
+    levers(x, l);
+    return leverObjective(l, g, H) + tie(x);
+  }
+  // ∂ℓ/∂x by central differences (h = 1e-7 m; ℓ varies over decimetres).
+  void leverJacobian(const double* x, double Jl[4][4]) const {
+    double xx[4] = {x[0], x[1], x[2], x[3]}, lp[4], lm[4];
+    const double h = 1e-7;
+    for (int j = 0; j < 4; ++j) {
+      xx[j] = x[j] + h;
+      levers(xx, lp);
+      xx[j] = x[j] - h;
+      levers(xx, lm);
+      xx[j] = x[j];
+      for (int i = 0; i < 4; ++i) Jl[i][j] = (lp[i] - lm[i]) / (2 * h);
+    }
+  }
+  void gradient(const double* x, double* grad) const {
+    double l[4], g[4], H[2][3], Jl[4][4];
+    levers(x, l);
+    leverObjective(l, g, H);
+    leverJacobian(x, Jl);
+    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(u_perp);
+    const double dt[4] = {u_perp.x(), u_perp.y(), -u_perp.x(), -u_perp.y()};
+    for (int j = 0; j < 4; ++j) {
+      grad[j] = 2 * opt.tie_weight * t * dt[j];
+      for (int i = 0; i < 4; ++i) grad[j] += g[i] * Jl[i][j];
+    }
+  }
+  // Lower triangle (row-major, 10 entries) of the objective's Hessian: Jℓᵀ ∇²_ℓJ Jℓ (exact in the outer
+  // norm, whose curvature near ℓ = 0 is 1/ε) + Σ_i g_i ∇²ℓ_i (second differences of the smooth levers,
+  // h = 1e-4 m) + the tie term's.
+  void hessian(const double* x, double* out) const {
+    double l[4], g[4], H[2][3], Jl[4][4];
+    levers(x, l);
+    leverObjective(l, g, H);
+    leverJacobian(x, Jl);
+    double xx[4] = {x[0], x[1], x[2], x[3]};
+    const double h = 1e-4;
+    auto lev = [&](int i, double di, int j, double dj, double* lv) {
+      xx[i] += di;
+      xx[j] += dj;
+      levers(xx, lv);
+      xx[i] -= di;
+      xx[j] -= dj;
+    };
+    const double dtie[4] = {u_perp.x(), u_perp.y(), -u_perp.x(), -u_perp.y()};
+    int z = 0;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c <= r; ++c, ++z) {
+        double v = 2 * opt.tie_weight * dtie[r] * dtie[c];
+        for (int s = 0; s < 2; ++s) {
+          const double a_r = Jl[2 * s][r], b_r = Jl[2 * s + 1][r], a_c = Jl[2 * s][c], b_c = Jl[2 * s + 1][c];
+          v += a_r * (H[s][0] * a_c + H[s][1] * b_c) + b_r * (H[s][1] * a_c + H[s][2] * b_c);
+        }
+        double d2[4];
+        if (r == c) {
+          double lp[4], lm[4];
+          lev(r, h, r, 0, lp);
+          lev(r, -h, r, 0, lm);
+          for (int i = 0; i < 4; ++i) d2[i] = (lp[i] - 2 * l[i] + lm[i]) / (h * h);
+        } else {
+          double pp[4], pm[4], mp[4], mm[4];
+          lev(r, h, c, h, pp);
+          lev(r, h, c, -h, pm);
+          lev(r, -h, c, h, mp);
+          lev(r, -h, c, -h, mm);
+          for (int i = 0; i < 4; ++i) d2[i] = (pp[i] - pm[i] - mp[i] + mm[i]) / (4 * h * h);
+        }
+        for (int i = 0; i < 4; ++i) v += g[i] * d2[i];
+        out[z] = v;
+      }
   }
 };
 
@@ -243,18 +338,8 @@ class Nlp : public Ipopt::TNLP {
     f = pb->objective(x);
     return true;
   }
-  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
-    double xx[4];
-    for (int i = 0; i < n; ++i) xx[i] = x[i];
-    const double h = 1e-7;
-    for (int i = 0; i < n; ++i) {
-      xx[i] = x[i] + h;
-      const double fp = pb->objective(xx);
-      xx[i] = x[i] - h;
-      const double fm = pb->objective(xx);
-      xx[i] = x[i];
-      g[i] = (fp - fm) / (2 * h);
-    }
+  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
+    pb->gradient(x, g);
     return true;
   }
   bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m, Ipopt::Number* g) override {
@@ -304,9 +389,9 @@ class Nlp : public Ipopt::TNLP {
       }
     return true;
   }
-  // Newton's method needs few iterations where L-BFGS needed tens: the objective's Hessian by central
-  // second differences (h = 1e-4 m on coordinates of ~0.1 m: truncation and roundoff ~1e-8 relative),
-  // the collinearity and between constraints are bilinear (constant Hessians), the sole ones linear.
+  // Newton's method needs few iterations where L-BFGS needed tens: the objective's Hessian as
+  // Problem::hessian says; the collinearity and between constraints are bilinear (constant Hessians),
+  // the sole ones linear.
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
               const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
               Ipopt::Number* values) override {
@@ -319,23 +404,8 @@ class Nlp : public Ipopt::TNLP {
         }
       return true;
     }
-    double xx[4] = {x[0], x[1], x[2], x[3]};
-    const double h = 1e-4, f0 = pb->objective(xx);
-    auto f = [&](int i, double di, int j, double dj) {
-      xx[i] += di;
-      xx[j] += dj;
-      const double v = pb->objective(xx);
-      xx[i] -= di;
-      xx[j] -= dj;
-      return v;
-    };
-    int z = 0;
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c <= r; ++c, ++z) {
-        const double H = r == c ? (f(r, h, r, 0) - 2 * f0 + f(r, -h, r, 0)) / (h * h)
-                                : (f(r, h, c, h) - f(r, h, c, -h) - f(r, -h, c, h) + f(r, -h, c, -h)) / (4 * h * h);
-        values[z] = obj_factor * H;
-      }
+    pb->hessian(x, values);
+    for (int z = 0; z < 10; ++z) values[z] *= obj_factor;
     // g0 = ax by − ay bx: ∂²/∂xR∂yL = 1 (entry (3,0) = 6), ∂²/∂yR∂xL = −1 ((2,1) = 4).
     // g1 = ax bx + ay by: ∂²/∂xR∂xL = 1 ((2,0) = 3), ∂²/∂yR∂yL = 1 ((3,1) = 7).
     values[6] += lambda[0];
@@ -442,17 +512,19 @@ bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootConta
 }
 
 double ankleTorqueObjective(const Vec6& f_net, const Vec3& p, const FootContact feet[2], const Vec3 foot_zmp[2],
-                            double roll_weight, double pitch_weight) {
+                            double roll_weight, double pitch_weight, double smoothing) {
   Problem pb;
   pb.f_net = f_net;
   pb.p = p;
   pb.feet = feet;
   pb.opt.roll_weight = roll_weight;
   pb.opt.pitch_weight = pitch_weight;
+  pb.opt.smoothing = smoothing;
+  pb.opt.even_weight = 0.0;
   pb.opt.tie_weight = 0.0;
   pb.setup();
   const double x[4] = {foot_zmp[0].x(), foot_zmp[0].y(), foot_zmp[1].x(), foot_zmp[1].y()};
-  return pb.objective(x);
+  return pb.objective(x) * f_net(5);
 }
 
 }  // namespace mrac
