@@ -38,12 +38,20 @@ find_package(nlohmann_json 3 REQUIRED)
 mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)
 mrac_add_test(test_outputs SOURCES test_outputs.cpp LIBS ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+# The robot snapshots, parsed with TinyXML (Debian's libtinyxml-dev, a dependency of liburdfdom-dev).
+find_library(MRAC_TINYXML_LIBRARY tinyxml REQUIRED)
+mrac_add_test(test_snapshots SOURCES test_snapshots.cpp LIBS ${MRAC_TINYXML_LIBRARY})
 
 # The MuJoCo oracle (docs/performance.md, tests/mujoco_util.hpp).
 if(MRAC_WITH_MUJOCO)
   mrac_add_test(test_mujoco SOURCES test_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_filter_mujoco SOURCES test_filter_mujoco.cpp LIBS mujoco::mujoco)
   mrac_add_test(test_verify SOURCES test_verify.cpp LIBS mrac::verify)
+  mrac_add_test(test_upper_body SOURCES test_upper_body.cpp LIBS mrac::verify)
+  target_compile_definitions(test_upper_body PRIVATE MRAC_TEST_WITH_MUJOCO=1)
+else()
+  mrac_add_test(test_upper_body SOURCES test_upper_body.cpp)
+  target_compile_definitions(test_upper_body PRIVATE MRAC_TEST_WITH_MUJOCO=0)
 endif()
 
 # The built binary end to end.

@@ -46,13 +46,24 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
     rep.ik_torso_limited = ik.value("torso_limited_steps", 0);
     rep.ik_legs_unreachable = ik.value("legs_unreachable_steps", 0);
   }
+  if (old.contains("tasks") && old["tasks"].is_object()) {  // the task mode is not in the tables either
+    const json& t = old["tasks"];
+    FeasibilityReport& rep = c.report;
+    auto text = [&](const char* k) { return t.contains(k) && t[k].is_string() ? t[k].get<std::string>() : std::string(); };
+    auto number = [&](const char* k) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : 0.0; };
+    rep.tasks = text("mode");
+    rep.tasks_requested = text("requested");
+    rep.tasks_reason = text("reason");
+    rep.actor_foot_travel = number("actor_foot_travel_m");
+    rep.actor_turn = number("actor_turn_rad");
+  }
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify"})
     if (old.contains(k)) c.report_json[k] = old[k];
   return c;
 }
 
-void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
+void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<double>& snapshot_times) {
   const fs::path base = fs::path(c.path).replace_extension("");
   const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
   const std::string report_text = c.report_json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
@@ -71,7 +82,8 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5) {
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
   formats::writeFileAtomic(base.string() + ".html",
-                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v));
+                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v,
+                                               snapshot_times));
 }
 
 }  // namespace mrac::tool

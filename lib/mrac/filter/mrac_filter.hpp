@@ -44,7 +44,7 @@ struct FilterOptions {
   DistributionMode distribution = DistributionMode::Auto;
   int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
                                           // split with status optimiser_failed (tests force it with 0)
-  Vec6 sync_accel = (Vec6() << 0.5, 0.5, 0.5, 0.2, 0.2, 0.2).finished();  // ẍ_s [rad/s², m/s²], per axis of the
+  Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
                                           // stance frame (x along the feet's heading, y left, z up)
   double sync_tolerance = 1e-12;          // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
                                           // bang-bang lands exactly; only roundoff is left to snap)
