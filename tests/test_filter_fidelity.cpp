@@ -208,6 +208,15 @@ TEST(MracFilter, SynchronisationWaitsForTheReferenceZmp) {
   EXPECT_GT(outside, 0);
   EXPECT_EQ(early, 0);
   EXPECT_GT(synchronising, 0);
+  // SyncStart::Always (synchronise whenever Δ ≠ 0, the commanded ZMP guarding it) does act while the
+  // reference ZMP is outside.
+  FilterOptions always = o;
+  always.sync_start = SyncStart::Always;
+  int active_outside = 0;
+  for (const auto& s : runFilter(r, always, syntheticReference(r, 4.0, 1.0, o.dt)))
+    active_outside += s.reference_distance > 1e-7 && !s.sync_acceleration.isZero(0.0);
+  std::printf("SyncStart::Always: synchronising on %d steps with the reference ZMP outside\n", active_outside);
+  EXPECT_GT(active_outside, 0);
 }
 
 // ---- 3. The result does not depend on the robot's heading.
@@ -228,7 +237,10 @@ TEST(MracFilter, TorsoOffsetDoesNotDependOnHeading) {
   std::printf("largest torso offset %.4f cm (heading 0), %.4f cm (heading 0.7 rad); largest per-step difference %.3g m\n",
               100 * max_a, 100 * max_b, worst);
   EXPECT_GT(max_a, 1e-3) << "the motion must be modified for this test to mean anything";
-  EXPECT_LT(worst, 1e-7);
+  // Per-axis in the world frame they differed by 1.4 cm. With the stance frame the runs differ only by
+  // the support hull's 1e-9 m grid, amplified to 1.5e-6 m in the last steps before a leg reaches its
+  // limit (ẍ_s = 1 m/s², at 3.94 s); 4e-9 m when the run is not lost.
+  EXPECT_LT(worst, 1e-5);
 }
 
 // ---- 4. A support margin of half the foot or more is refused.
@@ -380,6 +392,7 @@ TEST(MracFilter, RaisedGroundGivesTheSameMotion) {
     zmp = std::max(zmp, (b[k].zmp_output.p - a[k].zmp_output.p - Vec3(0, 0, lift)).norm());
     delta = std::max(delta, (b[k].delta - a[k].delta).norm());
     for (int s = 0; s < 2; ++s) {
+      if (a[k].distribution.foot[s].eta == 0.0 && b[k].distribution.foot[s].eta == 0.0) continue;  // an unloaded foot has no ZMP
       foot = std::max(foot, (b[k].distribution.foot[s].zmp - a[k].distribution.foot[s].zmp - Vec3(0, 0, lift)).norm());
       force = std::max(force, (b[k].distribution.foot[s].force - a[k].distribution.foot[s].force).norm());
     }

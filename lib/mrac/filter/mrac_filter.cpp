@@ -205,7 +205,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   // the robot faces.
   Vec6 u = Vec6::Zero();
   FilterMode mode = FilterMode::Tracking;
-  const bool reference_inside = o.reference_distance <= kInsideTol;
+  const bool reference_inside = opt_.sync_start == SyncStart::Always || o.reference_distance <= kInsideTol;
   if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) mode = FilterMode::Synchronising;
   if (mode == FilterMode::Synchronising && reference_inside) {
     Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_), u_s;

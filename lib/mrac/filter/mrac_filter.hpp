@@ -33,6 +33,10 @@ class GeneralDistributor;  // Ipopt-backed general solution (force_distribution_
 enum class ModificationMode { Paper, Exact };
 enum class DistributionMode { Auto, Geometric, Optimised };
 enum class FilterMode { Tracking = 0, Modifying = 1, Synchronising = 2 };
+/// When the synchronisation (eq. 30) may act: the paper's rule, once the reference ZMP is back inside
+/// the shrunk support (Δ̈ = 0 until then), or whenever Δ ≠ 0 (guarded by the scaling that keeps the
+/// commanded ZMP inside). docs/filter.md has the measurements behind the default.
+enum class SyncStart { ReferenceInside, Always };
 const char* filterModeName(FilterMode m);
 
 struct FilterOptions {
@@ -46,6 +50,7 @@ struct FilterOptions {
                                           // split with status optimiser_failed (tests force it with 0)
   Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
                                           // stance frame (x along the feet's heading, y left, z up)
+  SyncStart sync_start = SyncStart::ReferenceInside;
   double sync_tolerance = 1e-12;          // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
                                           // bang-bang lands exactly; only roundoff is left to snap)
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
