@@ -5,7 +5,7 @@
 //   Ankle moment, ankle frame:  n_A,k = A_R0 ((p_zmp,k − p_A,k) × f_k + n_z,k e_z)   (37, 38)
 //   Geometric solution, side-by-side feet (40, 41), in the frame of the feet's mean heading:
 //     x_zmp,k = x_zmp,   y_zmp,k = −z_A,k f_y / f_z + y_A,k      (removes the ankle roll torque)
-// Foot ZMPs lie on the ground (z = 0). The three ZMPs are collinear with the net ZMP between the
+// Foot ZMPs lie on the ground plane of the net ZMP (z = p_zmp.z, the soles' height). The three ZMPs are collinear with the net ZMP between the
 // foot ZMPs, so the foot wrenches sum exactly to the net wrench.
 #pragma once
 
@@ -16,12 +16,12 @@ namespace mrac {
 struct FootContact {
   bool in_contact = true;
   Pose ankle;          // X_WA: ankle frame in the world
-  Pose sole;           // X_WS: sole frame in the world (z up, sole plane z = 0)
+  Pose sole;           // X_WS: sole frame in the world (z up, the sole on its x-y plane)
   ConvexPolygon sole_polygon;  // the sole in world x-y (ground)
 };
 
 struct FootWrench {
-  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (z = 0)
+  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (on the ground plane)
   Vec3 force = Vec3::Zero();      // f_k, world
   double moment_z = 0.0;          // n_z,k about the foot ZMP
   Vec3 ankle_moment = Vec3::Zero();  // n_A,k in the ankle frame (x roll, y pitch)
@@ -33,8 +33,9 @@ struct FootWrench {
 enum class DistributionStatus {
   Geometric = 0,      // eq. 40-41, the foot ZMPs inside their soles
   Optimised,          // general solution (Ipopt), converged
-  SingleFoot,         // one foot carries everything (single support, or the ZMP under one foot only)
-  GeometricClamped,   // geometric foot ZMPs left a sole: clamped, wrench sum approximate
+  SingleFoot,         // one foot carries everything at the net ZMP (single support, or the ZMP beyond one foot's)
+  GeometricClamped,   // a foot ZMP (eq. 40-41, or the net ZMP for a single foot) left its sole and was clamped
+                      // onto it: wrench sum exact only if the clamped ZMPs stay collinear around the net ZMP
   OptimiserFailed,    // Ipopt did not converge: geometric fallback used
   NoContact,
 };
@@ -56,7 +57,8 @@ void splitByDistance(const Vec6& f_net, const Vec3& p_zmp, const FootContact fee
 /// along the heading and the soles' headings within `yaw_tol` radians.
 bool feetSideBySide(const FootContact feet[2], double tol = 0.01, double yaw_tol = 0.05);
 
-/// The geometric solution (40, 41), with single-foot and clamping fallbacks.
+/// The geometric solution (40, 41), with single-foot and clamping fallbacks: every foot ZMP is on its
+/// sole (projected onto it when the equations or the net ZMP put it outside).
 void distributeGeometric(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], Distribution& out);
 
 }  // namespace mrac

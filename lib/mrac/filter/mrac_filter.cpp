@@ -1,6 +1,9 @@
 #include "mrac/filter/mrac_filter.hpp"
 
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "mrac/aba.hpp"
 #include "mrac/configuration.hpp"
@@ -41,9 +44,44 @@ Vec6 modifiedNetWrench(const Vec6& f_net, const Vec3& p, const Vec3& p_m, const 
 }
 }  // namespace
 
+void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("filter options: " + what); };
+  auto num = [](double x) {
+    std::ostringstream os;
+    os << x;
+    return os.str();
+  };
+  if (!(o.dt > 0) || !std::isfinite(o.dt)) fail("dt = " + num(o.dt) + " s must be positive and finite");
+  if (!(o.support_margin >= 0) || !std::isfinite(o.support_margin))
+    fail("support_margin = " + num(o.support_margin) + " m must be non-negative and finite");
+  if (!(o.min_normal_force >= 0) || !std::isfinite(o.min_normal_force))
+    fail("min_normal_force = " + num(o.min_normal_force) + " N must be non-negative and finite");
+  if (o.max_modification_iterations < 0) fail("max_modification_iterations must be non-negative");
+  if (o.optimiser_max_iterations < 0) fail("optimiser_max_iterations must be non-negative");
+  for (int j = 0; j < 6; ++j)
+    if (!(o.sync_accel(j) > 0) || !std::isfinite(o.sync_accel(j)))
+      fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
+  if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance)) fail("sync_tolerance must be non-negative and finite");
+  for (int s = 0; s < 2; ++s) {
+    const auto& poly = robot.config.feet[s].sole_polygon;
+    if (poly.empty()) continue;
+    Vec2 lo = poly[0], hi = poly[0];
+    for (const auto& v : poly) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    const double width = ConvexPolygon::hull(poly.data(), static_cast<int>(poly.size())).minimumWidth();
+    if (o.support_margin >= 0.5 * width - 1e-9)  // (the hull is on a 1e-9 m grid)
+      fail("support_margin = " + num(o.support_margin) + " m is half the foot or more: the " + (s == 0 ? "right" : "left") +
+           " sole is " + num(hi.x() - lo.x()) + " m x " + num(hi.y() - lo.y()) + " m (smallest width " + num(width) +
+           " m): the support of that foot alone, shrunk by the margin, would collapse to a point; use a margin below " + num(0.5 * width) + " m");
+  }
+}
+
 MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
     : robot_(robot), model_(robot.model), opt_(options), data_(robot.model), data_ref_(robot.model),
       q_(neutralConfiguration(robot.model)), v_(VecX::Zero(robot.model.nv)), fext_(robot.model.nb, Vec6::Zero()) {
+  validateFilterOptions(robot, opt_);
   is_leg_.assign(model_.nj, false);
   for (int s = 0; s < 2; ++s) {
     for (int j : robot.feet[s].leg_joints) is_leg_[j] = true;
@@ -101,6 +139,31 @@ void MracFilter::supportRegion() {
   }
   support_ = ConvexPolygon::hull(pts, n);
   support_shrunk_ = support_.shrunk(opt_.support_margin);
+  // The stance frame: yaw of the mean sole x axis of the feet in contact (of both when none is).
+  Vec3 x = Vec3::Zero();
+  for (int s = 0; s < 2; ++s)
+    if (feet_[s].in_contact || (!feet_[0].in_contact && !feet_[1].in_contact)) x += feet_[s].sole.R.col(0);
+  stance_R_ = Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Vec3::UnitZ()).toRotationMatrix();
+  // The ground is where the soles stand (the mean height of the soles in contact; of both when none is).
+  int nc = 0;
+  double z = 0;
+  for (int s = 0; s < 2; ++s)
+    if (feet_[s].in_contact) z += feet_[s].sole.p.z(), ++nc;
+  ground_z_ = nc ? z / nc : 0.5 * (feet_[0].sole.p.z() + feet_[1].sole.p.z());
+}
+
+Vec6 MracFilter::toStance(const Vec6& w) const {
+  Vec6 s;
+  s.head<3>() = stance_R_.transpose() * w.head<3>();
+  s.tail<3>() = stance_R_.transpose() * w.tail<3>();
+  return s;
+}
+
+Vec6 MracFilter::fromStance(const Vec6& s) const {
+  Vec6 w;
+  w.head<3>() = stance_R_ * s.head<3>();
+  w.tail<3>() = stance_R_ * s.tail<3>();
+  return w;
 }
 
 // Eq. 19-20 with a fixed-foot drift correction: J_leg q̈_leg = a_des − J_base a_base − J̇ q̇, written as
@@ -127,7 +190,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   }
 
   // Reference motion ZMP (what the IK asked for).
-  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force);
+  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force, ground_z_);
   o.reference_distance =
       o.zmp_reference.supported ? support_shrunk_.signedDistance(o.zmp_reference.p.head<2>()) : INFINITY;
 
@@ -136,16 +199,27 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   const Vec6 vB = v_.head<6>();
   const TorsoMotion cur = torsoFromBase(Xc, vB, Vec6::Zero());
 
-  // Synchronisation (eq. 30) while Δ ≠ 0.
+  // Synchronisation (eq. 30) while Δ ≠ 0, from when the reference ZMP is back inside the shrunk
+  // support (paper §V-C, §VII); until then Δ̈ = 0 unless the modification acts. Per component in the
+  // stance frame (x along the feet's heading, y left, z up): the result does not depend on which way
+  // the robot faces.
   Vec6 u = Vec6::Zero();
   FilterMode mode = FilterMode::Tracking;
-  if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) {
-    mode = FilterMode::Synchronising;
+  const bool reference_inside = opt_.sync_start == SyncStart::Always || o.reference_distance <= kInsideTol;
+  if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) mode = FilterMode::Synchronising;
+  if (mode == FilterMode::Synchronising && reference_inside) {
+    Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_), u_s;
+    bool snapped = false;
     for (int j = 0; j < 6; ++j) {
       bool done = false;
-      u(j) = bangBang(delta_(j), delta_dot_(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
-      if (done) delta_(j) = delta_dot_(j) = 0.0;
+      u_s(j) = bangBang(d_s(j), dd_s(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
+      if (done) d_s(j) = dd_s(j) = 0.0, snapped = true;
     }
+    if (snapped) {
+      delta_ = fromStance(d_s);
+      delta_dot_ = fromStance(dd_s);
+    }
+    u = fromStance(u_s);
     if (delta_.isZero(0.0) && delta_dot_.isZero(0.0)) mode = FilterMode::Tracking;
   }
   TorsoMotion Mm;
@@ -198,28 +272,29 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
   legAccelerations(alpha);
 
-  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
-  if (mode == FilterMode::Synchronising && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
-    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component, so
-    // that one component pushing the ZMP out (say, lateral) does not stop the others from braking (fore/
-    // aft): with the whole vector scaled, a torso still moving after a modification kept drifting until
-    // a leg reached its limit (CMU 13_26 in upper-body mode). f_net is affine in u: f(u) = f0 + Σ u_j g_j,
-    // g_j from one evaluation per component; the components are taken greedily (positions first), each
-    // scaled by bisection on the affine wrench (no RNEA).
+  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
+  if (!u.isZero(0.0) && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
+    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component of
+    // the stance frame, so that one component pushing the ZMP out (say, lateral) does not stop the
+    // others from braking (fore/aft): with the whole vector scaled, a torso still moving after a
+    // modification kept drifting until a leg reached its limit (CMU 13_26 in upper-body mode). f_net
+    // is affine in u: f(u) = f0 + Σ u_j g_j, g_j from one evaluation per component; the components are
+    // taken greedily (positions first), each scaled by bisection on the affine wrench (no RNEA).
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
     legAccelerations(alpha);
-    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
     if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
+      Vec6 u_s = toStance(u);
       Vec6 f_acc = z0.f_net;
       for (int j : {3, 4, 5, 0, 1, 2}) {
-        if (u(j) == 0.0) continue;
-        Vec6 e = Vec6::Zero();
-        e(j) = u(j);
-        alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + e + xdd_fb));
+        if (u_s(j) == 0.0) continue;
+        Vec6 e_s = Vec6::Zero();
+        e_s(j) = u_s(j);
+        alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + fromStance(e_s) + xdd_fb));
         legAccelerations(alpha);
-        const Vec6 g = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force).f_net - z0.f_net;
+        const Vec6 g = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_).f_net - z0.f_net;
         auto inside = [&](double sc) {
-          const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force);
+          const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force, ground_z_);
           return zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0;
         };
         double lo = 0.0, hi = 1.0;
@@ -231,16 +306,18 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
             (inside(mid) ? lo : hi) = mid;
           }
         }
-        u(j) *= lo;
+        u_s(j) *= lo;
         f_acc += lo * g;
       }
+      u = fromStance(u_s);
     } else {
       u.setZero();
     }
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
     legAccelerations(alpha);
-    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
   }
+  o.sync_acceleration = u;
   o.zmp_commanded = z;
   o.flight = !z.supported;
   o.modification_iterations = 0;
@@ -265,7 +342,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     for (int it = 0; it < opt_.max_modification_iterations; ++it) {
       const Vec3 p_m3 = [&] {
         const Vec2 pm = support_shrunk_.project(z.p.head<2>());
-        return Vec3(pm.x(), pm.y(), 0.0);
+        return Vec3(pm.x(), pm.y(), ground_z_);
       }();
       const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, Xc.p) - z.f_net;  // (24, 25), world
       const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));      // (26, 27)
@@ -277,7 +354,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
           trial = alpha;
           trial.head<6>() += k == 0 ? da_paper : da_exact;
           legAccelerations(trial);
-          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force);
+          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force, ground_z_);
           (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
         }
         o.v = v_;
@@ -288,7 +365,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
       u.head<3>() += Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
       u.tail<3>() += Xc.R * da.tail<3>();
       ++o.modification_iterations;
-      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force);
+      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
       if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
     }
   }

@@ -10,7 +10,8 @@
 //   4. computed ZMP of α (Algorithm 1); outside the shrunk support → acceleration modification:
 //      p_zmp,m = projection, f_net,m from (24, 25), Δf_t (26), Δa_t = I⁻¹ Δf_t (27, paper) or the
 //      exact affine map (legs following), iterated; Δ̈ += E Δa_t (28, 29)
-//   5. otherwise, while Δ ≠ 0: synchronisation Δ̈ = ±ẍ_s (30)
+//   5. otherwise, while Δ ≠ 0 and the reference ZMP is inside: synchronisation Δ̈ = ±ẍ_s (30), per axis of
+//      the stance frame (the feet's yaw); while the reference ZMP is still outside, Δ̈ = 0
 //   6. force distribution (31-41), torques τ = ID(q, q̇, α, f_R, f_L), f_t residual
 //   7. integrate Δ and the robot state (or take a measured state from outside: setState)
 // Δ = x_t,m − x_t,d is kept as [rotation vector; position] in world coordinates.
@@ -32,6 +33,10 @@ class GeneralDistributor;  // Ipopt-backed general solution (force_distribution_
 enum class ModificationMode { Paper, Exact };
 enum class DistributionMode { Auto, Geometric, Optimised };
 enum class FilterMode { Tracking = 0, Modifying = 1, Synchronising = 2 };
+/// When the synchronisation (eq. 30) may act: the paper's rule, once the reference ZMP is back inside
+/// the shrunk support (Δ̈ = 0 until then), or whenever Δ ≠ 0 (guarded by the scaling that keeps the
+/// commanded ZMP inside). docs/filter.md has the measurements behind the default.
+enum class SyncStart { ReferenceInside, Always };
 const char* filterModeName(FilterMode m);
 
 struct FilterOptions {
@@ -43,8 +48,11 @@ struct FilterOptions {
   DistributionMode distribution = DistributionMode::Auto;
   int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
                                           // split with status optimiser_failed (tests force it with 0)
-  Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²]
-  double sync_tolerance = 1e-4;           // snap when |Δx_j| below this and stoppable in one step
+  Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
+                                          // stance frame (x along the feet's heading, y left, z up)
+  SyncStart sync_start = SyncStart::ReferenceInside;
+  double sync_tolerance = 1e-12;          // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
+                                          // bang-bang lands exactly; only roundoff is left to snap)
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
   double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
   bool contact[2] = {true, true};         // right, left in contact
@@ -59,6 +67,12 @@ struct FilterOptions {
   // computed-torque controller would command for the reference (replayed by `mrac verify`).
   bool reference_torques = false;
 };
+
+/// Checks the options against the robot; throws std::invalid_argument naming the option: dt, the
+/// margins and limits non-negative and finite, ẍ_s positive, and a support margin below half the
+/// smallest width of each sole (a larger one would shrink the support to a point: every step would
+/// look outside and the report would blame the motion). Called by the MracFilter constructor.
+void validateFilterOptions(const Robot& robot, const FilterOptions& options);
 
 struct FilterStep {
   VecX q, v, a, tau;                // balanced whole-body state, α, torques (nq, nv, nv, nv)
@@ -75,6 +89,8 @@ struct FilterStep {
   Distribution distribution;
   TorsoMotion torso_desired, torso_modified;
   Vec6 delta = Vec6::Zero();        // Δ = x_t,m − x_t,d [rotation vector; position]
+  Vec6 sync_acceleration = Vec6::Zero();  // the synchronising Δ̈ of this step (world; after the scaling that
+                                          // keeps the ZMP inside); 0 while the reference ZMP is outside
   FilterMode mode = FilterMode::Tracking;
   bool flight = false;
   bool legs_damped = false;         // a leg Jacobian was near singular (damped solve, feet may slip)
@@ -98,11 +114,16 @@ class MracFilter {
 
   const FilterOptions& options() const { return opt_; }
   bool lost() const { return lost_; }
+  const ConvexPolygon& support() const { return support_; }
   const ConvexPolygon& supportShrunk() const { return support_shrunk_; }
+  /// The ground plane's height: where the soles stood at reset() (every ZMP lies on it).
+  double groundHeight() const { return ground_z_; }
 
  private:
   void legAccelerations(VecX& alpha);
   void supportRegion();
+  Vec6 toStance(const Vec6& world) const;  // [rotation; position] parts rotated into the stance frame
+  Vec6 fromStance(const Vec6& stance) const;
 
   const Robot& robot_;
   const Model& model_;
@@ -116,6 +137,8 @@ class MracFilter {
   FootContact feet_[2];
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
+  double ground_z_ = 0.0;
+  Mat3 stance_R_ = Mat3::Identity();  // R_W,stance: yaw of the feet (x forward, z up)
   std::vector<bool> is_leg_;
   // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.
   using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n

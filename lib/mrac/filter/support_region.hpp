@@ -1,5 +1,5 @@
 // Support region on the ground (method.md §3): convex hull of the sole polygons of the feet in
-// contact (world, z = 0), shrunk inwards by a safety margin; inside test, signed distance, projection.
+// contact (world x-y, on the ground plane of the soles), shrunk inwards by a safety margin; inside test, signed distance, projection.
 // Fixed capacity (no allocation after construction): up to kMaxVertices hull vertices.
 #pragma once
 
@@ -33,6 +33,9 @@ class ConvexPolygon {
   /// Closest point of the polygon (the point itself when inside).
   Vec2 project(const Vec2& p) const;
   Vec2 centroid() const;
+  /// The smallest width (the least distance between two parallel supporting lines; 0 below 3
+  /// vertices): a margin of half of it or more makes shrunk() collapse.
+  double minimumWidth() const;
 
  private:
   std::array<Vec2, kMaxVertices> v_;

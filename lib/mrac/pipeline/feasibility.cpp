@@ -27,12 +27,46 @@ std::string fmt(double x, int prec = 3) {
   os << std::fixed << x;
   return os.str();
 }
+// A length for a sentence: centimetres with one decimal from 1 cm, millimetres with two significant
+// digits below (a small modification must not read "0.0 cm").
+std::string lengthText(double m) {
+  if (m >= 0.01 || m == 0) return fmt(100 * m, 1) + " cm";
+  std::ostringstream os;
+  os.precision(2);
+  os << 1000 * m << " mm";
+  return os.str();
+}
 bool allFinite(const Table& t) {
   for (double x : t.data)
     if (!std::isfinite(x)) return false;
   return true;
 }
 }  // namespace
+
+void addReferenceStep(FeasibilityReport& rep, bool supported, double d_shrunk, double d_true, double dt) {
+  if (!supported) {  // no ZMP (the reference needs the ground to pull): outside both
+    rep.reference_time_outside += dt;
+    rep.reference_time_outside_true += dt;
+    return;
+  }
+  if (d_shrunk > 0) rep.reference_time_outside += dt;
+  if (d_true > 0) rep.reference_time_outside_true += dt;
+  rep.reference_max_excursion = std::max(rep.reference_max_excursion, d_shrunk);
+}
+
+void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason) {
+  rep.lost = true;
+  rep.lost_at = lost_at;
+  rep.lost_reason = reason;
+  if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
+  rep.verdict = Verdict::Infeasible;
+  rep.reasons.insert(rep.reasons.begin(),
+                     "balance lost at t = " + fmt(lost_at) + " s of " + fmt(rep.reference_duration) + " s: " + reason +
+                         " (the reference ZMP is outside the support for " + fmt(rep.reference_time_outside_true) +
+                         " s, outside the support shrunk by " + fmt(100 * rep.support_margin, 1) + " cm for " +
+                         fmt(rep.reference_time_outside) + " s, up to " + lengthText(rep.reference_max_excursion) +
+                         " beyond it: this motion cannot be balanced standing in place)");
+}
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
   const Model& m = robot.model;
@@ -54,14 +88,9 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     const bool flight = r.flight(i, 0) > 0.5;
     // Reference.
     const double dref = r.reference_distance(i, 0);
-    if (!std::isfinite(dref) || r.reference_supported(i, 0) < 0.5) {
-      rep.reference_time_outside += dt;
-    } else {
-      if (dref > 0) rep.reference_time_outside += dt;
-      rep.reference_max_excursion = std::max(rep.reference_max_excursion, dref);
-      const Vec2 pr(r.zmp_reference(i, 0), r.zmp_reference(i, 1));
-      if (support.signedDistance(pr) > 0) rep.reference_time_outside_true += dt;
-    }
+    const bool ref_supported = std::isfinite(dref) && r.reference_supported(i, 0) > 0.5;
+    const Vec2 pr(r.zmp_reference(i, 0), r.zmp_reference(i, 1));
+    addReferenceStep(rep, ref_supported, dref, ref_supported ? support.signedDistance(pr) : INFINITY, dt);
     // Output.
     if (flight) {
       rep.flight_time += dt;
@@ -133,7 +162,7 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
       rep.verdict = Verdict::FeasibleAfterFiltering;
       rep.reasons.push_back("the reference ZMP leaves the support (shrunk by " + fmt(100 * margin, 1) + " cm) for " +
                             fmt(rep.reference_time_outside) + " s, by up to " + fmt(100 * rep.reference_max_excursion, 1) +
-                            " cm; the filter moved the torso by up to " + fmt(100 * rep.max_torso_shift, 1) + " cm");
+                            " cm; the filter moved the torso by up to " + lengthText(rep.max_torso_shift));
     } else {
       rep.reasons.push_back("the reference ZMP stays inside the support with its safety margin");
     }
