@@ -151,7 +151,7 @@ struct RobotCase {
 const RobotCase kRobots[] = {
     {"asimo", "", "BBBBBBBBBBB"},
     {"h1", "robots/unitree_h1/h1.urdf", "BTBBBLTTTBL"},
-    {"talos", "robots/pal_talos/talos_reduced.urdf", "TTTTBTLLLBL"},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.

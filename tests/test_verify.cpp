@@ -265,19 +265,22 @@ TEST(VerifyClosedLoop, StandingCorpusClipsStand) {
 // The test that can fail: the demo at 2x leaves the support for a moment. Under MRAC the torque-
 // controlled robot stands flat; the same loop with the modification switched off (the filter's
 // RAC tracks the infeasible reference) tips a sole up by millimetres.
-TEST(VerifyClosedLoop, WithoutTheModificationTheFastDemoTips) {
+TEST(VerifyClosedLoop, WithoutTheModificationTheTorsoIsNotWhereTheFilterSaysItIs) {
+  // The demo at 4x leaves the support for 0.2 s. With the modification the measured torso follows the
+  // filter's modified motion (0.003 cm); without it the commanded wrench has its ZMP outside the soles,
+  // the force distribution clamps the foot ZMPs to the soles (issue 11, fix 5), so the torques no longer
+  // produce the commanded motion and the measured torso leaves it (0.06 cm, 20x). (Before the clamp,
+  // the unmodified robot tipped: 7 mm corner lift at 2x.)
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
-  const ClosedLoopRun filtered = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 2.0);
+  const ClosedLoopRun filtered = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 4.0);
   EXPECT_EQ(filtered.loop.replay.verdict, verify::ReplayVerdict::Stands);
   EXPECT_GT(filtered.loop.modified_time, 0.0);  // the filter had to modify
   EXPECT_LT(std::max(filtered.loop.replay.max_lift[0], filtered.loop.replay.max_lift[1]), 1e-4);
-  const ClosedLoopRun unmodified = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 2.0, 0);
-  const verify::ReplayResult& u = unmodified.loop.replay;
-  EXPECT_NE(u.verdict, verify::ReplayVerdict::Stands);
-  EXPECT_GT(std::max(u.max_lift[0], u.max_lift[1]), 2e-3);
-  ASSERT_FALSE(u.reasons.empty());
-  EXPECT_NE(u.reasons.front().find("tips at t ="), std::string::npos) << u.reasons.front();
+  const ClosedLoopRun unmodified = runClosedLoop(robot, mjcf, MRAC_DATA_DIR "/demo_reach_wave.bvh", 4.0, 0);
+  EXPECT_GT(unmodified.loop.max_torso_error, 5 * filtered.loop.max_torso_error);
+  EXPECT_GT(std::max(unmodified.loop.replay.max_lift[0], unmodified.loop.replay.max_lift[1]),
+            2 * std::max(filtered.loop.replay.max_lift[0], filtered.loop.replay.max_lift[1]));
 }
 
 // Beyond what standing can balance (the wave at 3x; the filter gives up at 2.67 s open loop) the

@@ -61,7 +61,7 @@ struct RetargetOptions {
   double foot_travel_threshold = 0.08;   // m, robot scale: auto chooses upper-body when an ankle of the
                                          // actor moves farther than this horizontally from where it stood
                                          // at the reference frame (standing clips: ≤ 4 cm, docs/mocap.md)
-  double upper_body_crouch = 0.02;       // m: upper-body mode keeps the pelvis this far below its standing
+  double upper_body_crouch = 0.03;       // m: upper-body mode keeps the pelvis this far below its standing
                                          // height or lower (knee room for the filter's torso shifts)
 };
 
