@@ -1,7 +1,7 @@
 // CCLIK throughput: IK frames (control steps) per second on one core, constraints on.
 //
 // What is measured:
-//   BM_CclikStep/<robot>   one streaming Cclik::step (torso clamp, leg IK, upper-body QP with joint
+//   BM_CclikStep/<robot>[_upper_body]   (upper-body mode: plus the CoM balance task) one streaming Cclik::step (torso clamp, leg IK, upper-body QP with joint
 //                          limits, velocity and acceleration bounds, self-collision dampers over all
 //                          checked capsule pairs), on a reachable synthetic clip resampled to 200 Hz
 //   BM_SolveIk/<robot>     the whole batch pipeline per output sample: resampling, the steps above,
@@ -20,6 +20,7 @@
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/ik/solve_ik.hpp"
+#include "mrac/pipeline/process.hpp"
 
 using namespace mrac;
 using namespace mrac::ik;
@@ -30,6 +31,9 @@ struct Fixture {
   Robot robot;
   LandmarkMotion motion;
   std::vector<LandmarkFrame> frames;  // at the control rate
+  // The same frames as upper-body mode makes them (retarget.hpp): the pelvis back over the feet with
+  // its standing pose but the clip's height, every other landmark moved with it (relative to the trunk).
+  std::vector<LandmarkFrame> frames_upper_body;
 };
 
 const Fixture* fixture(const std::string& name) {
@@ -49,24 +53,51 @@ const Fixture* fixture(const std::string& name) {
     f->frames.emplace_back();
     interp.at(k / opt.rate, f->frames.back());
   }
+  const LandmarkFrame standing = robotLandmarks(f->robot, f->robot.standing_q);
+  for (const LandmarkFrame& fr : f->frames) {
+    LandmarkFrame u = fr;
+    const Pose T(fr.R[0], fr.p[0]);
+    const Pose Tu(standing.R[0], Vec3(standing.p[0].x(), standing.p[0].y(), fr.p[0].z()));
+    const Pose G = Tu * T.inverse();
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      const Pose X = G * Pose(fr.R[static_cast<size_t>(l)], fr.p[static_cast<size_t>(l)]);
+      u.R[static_cast<size_t>(l)] = X.R;
+      u.p[static_cast<size_t>(l)] = X.p;
+    }
+    f->frames_upper_body.push_back(u);
+  }
   return (cache[name] = std::move(f)).get();
 }
 
-void BM_CclikStep(benchmark::State& state, const std::string& name) {
+/// The IK options of a task mode (process.cpp): upper-body adds the CoM balance task and the calmer
+/// torso follower.
+IkOptions modeOptions(bool upper_body) {
+  IkOptions o;
+  if (upper_body) {
+    const mrac::PipelineOptions::UpperBody u;
+    o.com_gain = u.com_gain;
+    o.torso_max_acceleration = u.torso_max_acceleration;
+    o.torso_max_angular_acceleration = u.torso_max_angular_acceleration;
+  }
+  return o;
+}
+
+void BM_CclikStep(benchmark::State& state, const std::string& name, bool upper_body) {
   const Fixture* f = fixture(name);
   if (!f) {
     state.SkipWithError("corpus folder not found");
     return;
   }
-  Cclik ik(f->robot, IkOptions());
+  Cclik ik(f->robot, modeOptions(upper_body));
   ik.reset(f->robot.standing_q);
+  const std::vector<LandmarkFrame>& frames = upper_body ? f->frames_upper_body : f->frames;
   size_t k = 0;
   int not_converged = 0, collision_rows = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(ik.step(f->frames[k]).data());
+    benchmark::DoNotOptimize(ik.step(frames[k]).data());
     not_converged += ik.status().converged ? 0 : 1;
     collision_rows += ik.status().collision_active;
-    if (++k == f->frames.size()) {
+    if (++k == frames.size()) {
       k = 0;
       ik.reset(f->robot.standing_q);
     }
@@ -112,9 +143,12 @@ void BM_SolveIkAdversarial(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_CclikStep, asimo, std::string("asimo"))->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_CclikStep, talos, std::string("talos"))->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_CclikStep, h1, std::string("h1"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, asimo, std::string("asimo"), false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, asimo_upper_body, std::string("asimo"), true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, talos, std::string("talos"), false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, talos_upper_body, std::string("talos"), true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, h1, std::string("h1"), false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CclikStep, h1_upper_body, std::string("h1"), true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_SolveIk, asimo, std::string("asimo"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SolveIk, talos, std::string("talos"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SolveIk, h1, std::string("h1"))->Unit(benchmark::kMillisecond);

@@ -77,11 +77,13 @@ void writeBvh(benchmark::State& state, const std::string& path) {
                                                   benchmark::Counter::kIsRate);
 }
 
-void retargetClip(benchmark::State& state, const std::string& path, int skip) {
+void retargetClip(benchmark::State& state, const std::string& path, int skip, TaskMode tasks) {
   formats::BvhReadOptions o;
   o.skip_frames = skip;
   const SkeletonMotion m = formats::readBvhFile(path, o);
-  const RetargetModel model = makeRetargetModel(m, asimo());
+  RetargetOptions ro;
+  ro.tasks = tasks;
+  const RetargetModel model = makeRetargetModel(m, asimo(), ro);
   RetargetData data(m);
   LandmarkFrame out;
   int f = 0;
@@ -107,7 +109,8 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   const std::string demo = std::string(MRAC_DATA_DIR) + "/demo_reach_wave.bvh";
   benchmark::RegisterBenchmark("parse_bvh/demo_reach_wave", parseBvh, demo)->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("retarget_frame/demo_reach_wave", retargetClip, demo, 0);
+  benchmark::RegisterBenchmark("retarget_frame/demo_reach_wave", retargetClip, demo, 0, TaskMode::WholeBody);
+  benchmark::RegisterBenchmark("retarget_frame_upper_body/demo_reach_wave", retargetClip, demo, 0, TaskMode::UpperBody);
   const std::string c = corpusDir();
   if (c.empty()) {
     std::fprintf(stderr, "corpus folder not found (%s; set MRAC_CORPUS_DIR): measuring the demo clip only\n", MRAC_CORPUS_DIR);
@@ -121,7 +124,8 @@ int main(int argc, char** argv) {
                                  c + "/mocap/cmu-asfamc/131_04-dance.amc")
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark("write_bvh/13_10_daz", writeBvh, daz)->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark("retarget_frame/13_10_daz", retargetClip, daz, 8);
+    benchmark::RegisterBenchmark("retarget_frame/13_10_daz", retargetClip, daz, 8, TaskMode::WholeBody);
+    benchmark::RegisterBenchmark("retarget_frame_upper_body/13_10_daz", retargetClip, daz, 8, TaskMode::UpperBody);
     benchmark::RegisterBenchmark("retarget_setup/13_10_daz", retargetSetup, daz, 8)->Unit(benchmark::kMicrosecond);
   }
   benchmark::RunSpecifiedBenchmarks();
