@@ -60,6 +60,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
     const FeasibilityReport& r = out.report;
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
     for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
+    if (!r.tasks.empty()) std::cout << "  task mode " << r.tasks << ": " << r.tasks_reason << "\n";
     if (v) std::cout << "  " << verificationLine(*v) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
