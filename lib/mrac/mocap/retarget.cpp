@@ -328,9 +328,9 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
     for (int f = M.first_frame; f < m.num_frames; ++f) {
       skeletonForwardKinematics(m, f, X);
       for (int s = 0; s < 2; ++s) {
-        const double d = M.leg_scale * horizontal(M.N.act(X[static_cast<size_t>(ja[s])].p) - M.human_ankle_ref[static_cast<size_t>(s)]).norm();
-        if (d > M.actor_foot_travel) {
-          M.actor_foot_travel = d;
+        const double travel = M.leg_scale * horizontal(M.N.act(X[static_cast<size_t>(ja[s])].p) - M.human_ankle_ref[static_cast<size_t>(s)]).norm();
+        if (travel > M.actor_foot_travel) {
+          M.actor_foot_travel = travel;
           M.actor_foot_travel_at = (f - M.first_frame) / m.rate;
         }
       }
