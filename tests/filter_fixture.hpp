@@ -9,6 +9,8 @@
 #include "mrac/configuration.hpp"
 #include "mrac/jacobian.hpp"
 #include "mrac/kinematics.hpp"
+#include "mrac/filter/force_distribution.hpp"
+#include "mrac/filter/support_region.hpp"
 #include "mrac/filter/torso_motion.hpp"
 #include "mrac/robot.hpp"
 
@@ -91,5 +93,27 @@ inline ReferenceStep referenceAt(const Robot& r, Data& d, const std::vector<Wave
   solveLegs(r, d, soles, s.q, s.v, s.a);
   return s;
 }
+
+/// Feet of a robot at its standing posture, optionally with the left foot moved forward.
+inline void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
+  const Model& m = r.model;
+  Data d(m);
+  forwardKinematics(m, d, r.standing_q);
+  for (int s = 0; s < 2; ++s) {
+    feet[s].in_contact = true;
+    feet[s].ankle = framePlacement(m, d, r.feet[s].ankle_frame);
+    feet[s].sole = framePlacement(m, d, r.feet[s].sole_frame);
+    if (s == kLeft) {
+      feet[s].ankle.p.x() += left_forward;
+      feet[s].sole.p.x() += left_forward;
+    }
+    Vec2 v[8];
+    int n = 0;
+    for (const auto& c : r.config.feet[s].sole_polygon) v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
+    feet[s].sole_polygon = ConvexPolygon::hull(v, n);
+  }
+}
+
+inline Vec6 sumWrenches(const Distribution& d) { return d.foot[0].wrench_world() + d.foot[1].wrench_world(); }
 
 }  // namespace mrac::test

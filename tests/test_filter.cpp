@@ -122,26 +122,8 @@ TEST(Synchronisation, BangBangReachesZeroInThePredictedTime) {
 }
 
 namespace {
-// Feet of the bundled robot at the standing posture, optionally with the left foot moved forward.
-void feetOf(const Robot& r, double left_forward, FootContact feet[2]) {
-  const Model& m = r.model;
-  Data d(m);
-  forwardKinematics(m, d, r.standing_q);
-  for (int s = 0; s < 2; ++s) {
-    feet[s].in_contact = true;
-    feet[s].ankle = framePlacement(m, d, r.feet[s].ankle_frame);
-    feet[s].sole = framePlacement(m, d, r.feet[s].sole_frame);
-    if (s == kLeft) {
-      feet[s].ankle.p.x() += left_forward;
-      feet[s].sole.p.x() += left_forward;
-    }
-    Vec2 v[8];
-    int n = 0;
-    for (const auto& c : r.config.feet[s].sole_polygon) v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
-    feet[s].sole_polygon = ConvexPolygon::hull(v, n);
-  }
-}
-Vec6 sumWrenches(const Distribution& d) { return d.foot[0].wrench_world() + d.foot[1].wrench_world(); }
+using test::feetOf;
+using test::sumWrenches;
 Vec6 netWrench(const Vec3& p, const Vec3& f, double n_z) { return wrenchAtWorldOrigin(p, f, Vec3(0, 0, n_z)); }
 }  // namespace
 
