@@ -33,7 +33,7 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, T
   o.filter.modification = modification;
   const ClipOutput out = processMotion(robot, motion, o);
   SpeedRow r{speed, out.report.reference_time_outside, out.report.reference_max_excursion, out.report.output_min_margin, 0,
-             out.report.verdict, out.report.lost};
+             out.report.verdict, out.report.lost, 0.0, 0.0, 0.0, std::string()};
   // Reference ZMP against the CoM projection of the reference motion.
   Data d(robot.model);
   std::vector<double> dist;
