@@ -708,3 +708,14 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input"}) EXPECT_EQ(after[k], before[k]) << k;
   fs::remove_all(out);
 }
+
+// A margin the robot's feet cannot take (half the sole or more) is a usage error before any work.
+TEST(Cli, MarginOfHalfTheFootIsAUsageError) {
+  const fs::path out = tempDir("margin");
+  std::string log;
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --margin 0.1 -o " + out.string(), &log), 2) << log;
+  EXPECT_NE(log.find("support_margin"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  EXPECT_EQ(runMrac("batch " MRAC_DATA_DIR " --margin 0.1 -o " + out.string(), &log), 2) << log;
+  fs::remove_all(out);
+}

@@ -128,6 +128,12 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   }
   const std::string params = settingsJson(s), params_sha = formats::sha256Hex(params);
   const PipelineOptions popt = pipelineOptions(s);
+  try {  // options the robot makes invalid (a margin of half its foot) are a usage error, before any clip
+    validateFilterOptions(robot, popt.filter);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "mrac batch: " << e.what() << "\n";
+    return kUsage;
+  }
   std::vector<ClipRecord> records(jobs.size());
   std::atomic<size_t> next{0}, finished{0}, failed{0}, skipped{0};
   std::atomic<long> frames{0};

@@ -49,6 +49,12 @@ int run_run(CLI::App* sub, RunOptions& o) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kBadInput;
   }
+  try {  // options the robot makes invalid (a margin of half its foot) are a usage error, before the IK
+    validateFilterOptions(robot, pipelineOptions(s).filter);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "mrac run: " << e.what() << "\n";
+    return kUsage;
+  }
   try {
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
     std::optional<verify::Verification> v;
