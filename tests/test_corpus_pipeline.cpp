@@ -100,16 +100,10 @@ struct Measured {
 };
 
 Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string& name) {
-  RetargetOptions ro;
-  ik::IkOptions opt;
-  if (const char* t = std::getenv("MRAC_CORPUS_TASKS"); t && parseTaskMode(t, ro.tasks) && ro.tasks != TaskMode::WholeBody)
-  {  // diagnostics of the other task modes (test_upper_body.cpp asserts them)
-    const PipelineOptions::UpperBody u;
-    opt.com_gain = u.com_gain;
-    opt.torso_max_acceleration = u.torso_max_acceleration;
-    opt.torso_max_angular_acceleration = u.torso_max_angular_acceleration;
-  }
+  RetargetOptions ro;  // MRAC_CORPUS_TASKS: diagnostics of the other task modes (test_upper_body.cpp asserts them)
+  if (const char* t = std::getenv("MRAC_CORPUS_TASKS")) parseTaskMode(t, ro.tasks);
   const LandmarkMotion lm = retarget(motion, robot, ro);
+  ik::IkOptions opt = ikOptionsFor(PipelineOptions(), lm.tasks);
   opt.landmark_smoothing = kLandmarkSmoothing;
   const ik::JointTrajectory tr = ik::solveIk(robot, lm, opt);
   Measured M;

@@ -194,6 +194,11 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
                 r.reasons.empty() ? "" : r.reasons.front().c_str());
     EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
     EXPECT_EQ(r.tasks, "upper-body");
+    // What `auto` decides from (docs/mocap.md): the Bandai standing clips move an ankle by under 1 cm,
+    // every other corpus clip by more than the 8 cm threshold.
+    const std::string n = c.name;
+    if (n == "bow" || n == "raise" || n == "wave") EXPECT_LT(r.actor_foot_travel, 0.01);
+    else EXPECT_GT(r.actor_foot_travel, RetargetOptions().foot_travel_threshold);
     EXPECT_TRUE(r.finite);
     if (outcome != 'L') EXPECT_FALSE(r.lost);
 #if MRAC_TEST_WITH_MUJOCO

@@ -57,33 +57,26 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
     rep.actor_foot_travel = number("actor_foot_travel_m");
     rep.actor_turn = number("actor_turn_rad");
   }
-  // A filter that lost balance: the tables end at the lost step, so the verdict, its reason and the
-  // reference statistics past that step come from the recorded report (processMotion wrote them),
-  // exactly as recorded: a regenerated report must not turn an infeasible clip feasible.
+  // A filter that lost balance: the tables end at the lost step, so the reference statistics past that
+  // step come from the recorded report (processMotion wrote them), and markLost states the verdict as
+  // processMotion did: a regenerated report must not turn an infeasible clip feasible.
   if (old.contains("lost") && old["lost"].is_object() && old["lost"].value("lost", false)) {
     FeasibilityReport& rep = c.report;
     const json& l = old["lost"];
-    rep.lost = true;
-    rep.lost_at = l.contains("at_s") && l["at_s"].is_number() ? l["at_s"].get<double>() : 0.0;
-    rep.lost_reason = l.contains("reason") && l["reason"].is_string() ? l["reason"].get<std::string>() : std::string();
-    rep.reference_duration = l.contains("reference_duration_s") && l["reference_duration_s"].is_number() ? l["reference_duration_s"].get<double>() : 0.0;
+    auto number = [](const json& o, const char* k, double fallback) {
+      return o.contains(k) && o[k].is_number() ? o[k].get<double>() : fallback;
+    };
+    rep.reference_duration = number(l, "reference_duration_s", 0.0);
     if (old.contains("reference") && old["reference"].is_object()) {
       const json& r = old["reference"];
-      auto number = [&](const char* k, double fallback) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : fallback; };
-      rep.reference_time_outside = number("time_outside_s", rep.reference_time_outside);
-      rep.reference_max_excursion = number("max_excursion_m", rep.reference_max_excursion);
-      rep.reference_time_outside_true = number("time_outside_true_support_s", rep.reference_time_outside_true);
+      rep.reference_time_outside = number(r, "time_outside_s", rep.reference_time_outside);
+      rep.reference_max_excursion = number(r, "max_excursion_m", rep.reference_max_excursion);
+      rep.reference_time_outside_true = number(r, "time_outside_true_support_s", rep.reference_time_outside_true);
     }
-    if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
-    rep.verdict = Verdict::Infeasible;
-    std::vector<std::string> recorded;
-    if (old.contains("reasons") && old["reasons"].is_array())
+    markLost(rep, number(l, "at_s", 0.0), l.contains("reason") && l["reason"].is_string() ? l["reason"].get<std::string>() : "");
+    if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
       for (const json& x : old["reasons"])
-        if (x.is_string() && (x.get<std::string>().rfind("balance lost", 0) == 0 || x.get<std::string>().rfind("converted as a whole-body", 0) == 0))
-          recorded.push_back(x.get<std::string>());
-    if (recorded.empty()) recorded.push_back("balance lost at t = " + std::to_string(rep.lost_at) + " s: " + rep.lost_reason);
-    rep.reasons.insert(rep.reasons.begin(), recorded.begin(), recorded.begin() + 1);
-    for (size_t k = 1; k < recorded.size(); ++k) rep.reasons.push_back(recorded[k]);
+        if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
   }
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify", "closed_loop", "timing_s"})

@@ -69,17 +69,9 @@ const Fixture* fixture(const std::string& name) {
   return (cache[name] = std::move(f)).get();
 }
 
-/// The IK options of a task mode (process.cpp): upper-body adds the CoM balance task and the calmer
-/// torso follower.
+/// The IK options of a task mode (upper-body: plus the CoM balance task and the calmer torso follower).
 IkOptions modeOptions(bool upper_body) {
-  IkOptions o;
-  if (upper_body) {
-    const mrac::PipelineOptions::UpperBody u;
-    o.com_gain = u.com_gain;
-    o.torso_max_acceleration = u.torso_max_acceleration;
-    o.torso_max_angular_acceleration = u.torso_max_angular_acceleration;
-  }
-  return o;
+  return mrac::ikOptionsFor(mrac::PipelineOptions(), upper_body ? TaskMode::UpperBody : TaskMode::WholeBody);
 }
 
 void BM_CclikStep(benchmark::State& state, const std::string& name, bool upper_body) {

@@ -51,6 +51,16 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
   }
 }
 
+ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
+  ik::IkOptions ik = o.ik;
+  if (tasks == TaskMode::UpperBody) {  // the torso's place is the IK's
+    ik.com_gain = o.upper_body.com_gain;
+    ik.torso_max_acceleration = o.upper_body.torso_max_acceleration;
+    ik.torso_max_angular_acceleration = o.upper_body.torso_max_angular_acceleration;
+  }
+  return ik;
+}
+
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o) {
   if (!(o.speed > 0)) throw std::invalid_argument("speed must be positive");
   ClipOutput out;
@@ -59,13 +69,7 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
   t0 = std::chrono::steady_clock::now();
-  ik::IkOptions ik = o.ik;
-  if (out.landmarks.tasks == TaskMode::UpperBody) {  // the torso's place is the IK's
-    ik.com_gain = o.upper_body.com_gain;
-    ik.torso_max_acceleration = o.upper_body.torso_max_acceleration;
-    ik.torso_max_angular_acceleration = o.upper_body.torso_max_angular_acceleration;
-  }
-  out.trajectory = ik::solveIk(robot, out.landmarks, ik);
+  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks));
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);

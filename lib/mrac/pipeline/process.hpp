@@ -35,6 +35,10 @@ struct ClipOutput {
   double seconds_retarget = 0, seconds_ik = 0, seconds_filter = 0;
 };
 
+/// The IK options processMotion uses for landmarks made in `tasks` mode: o.ik, with o.upper_body's
+/// balance task and torso bounds in upper-body mode.
+ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks);
+
 /// Throws std::invalid_argument for bad options, MocapError for an unusable motion.
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& options);
 
