@@ -33,6 +33,8 @@ endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
 # Issue 11 item 3: regression tests of the filter's fidelity to the paper.
 mrac_add_test(test_filter_fidelity SOURCES test_filter_fidelity.cpp)
+# Issue 13: trajectories that start and end at rest; lost clips brought to rest before the loss.
+mrac_add_test(test_trajectory_ends SOURCES test_trajectory_ends.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
 mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)

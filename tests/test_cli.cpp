@@ -38,6 +38,13 @@ int runMrac(const std::string& args, std::string* output = nullptr) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
+std::string fileText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 fs::path tempDir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("mrac_cli_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
@@ -99,11 +106,18 @@ TEST(Cli, RunOnTheDemoClip) {
   EXPECT_EQ(rep["input"]["clip_sha256"].get<std::string>().size(), 64u);
   // The trajectory JSON for a short clip, and the CSV header names the URDF joints.
   EXPECT_TRUE(fs::exists(out / "demo_reach_wave.trajectory.json"));
+  // Its comment lines give the units, the status and usable_until_s; it starts and ends at rest.
   std::ifstream csv(out / "demo_reach_wave.robot.csv");
-  std::string header;
-  std::getline(csv, header);
+  std::string header, comments;
+  while (std::getline(csv, header) && header.rfind("#", 0) == 0) comments += header + "\n";
   EXPECT_EQ(header.rfind("time,", 0), 0u);
   EXPECT_NE(header.find("r_knee"), std::string::npos);
+  EXPECT_NE(comments.find("# units: time s; joint positions rad"), std::string::npos) << comments;
+  EXPECT_NE(comments.find("# status: complete"), std::string::npos) << comments;
+  EXPECT_NE(comments.find("# usable_until_s: " + std::to_string(rep["usable_until_s"].get<double>()).substr(0, 4)),
+            std::string::npos) << comments;
+  EXPECT_TRUE(rep["trajectory"]["ends_at_rest"].get<bool>()) << rep.dump(2);
+  EXPECT_LT(rep["trajectory"]["start_speed"].get<double>(), 1e-2) << rep.dump(2);
   // mrac report regenerates the same verdict.
   ASSERT_EQ(runMrac("report " + (out / "demo_reach_wave.h5").string(), &log), rep["verdict"] == "infeasible" ? 5 : 0) << log;
   EXPECT_EQ(readJson(out / "demo_reach_wave.report.json")["verdict"], rep["verdict"]);
@@ -164,7 +178,8 @@ TEST(Cli, BatchReportsBadClipsAndGoesOn) {
   }
   std::string log;
   const int rc = runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log);
-  EXPECT_EQ(rc, 3) << log;  // exit status = number of failed clips
+  EXPECT_EQ(rc, 7) << log;  // some clips failed: one fixed code, the counts on the last line
+  EXPECT_NE(log.find("3 failed"), std::string::npos) << log;
   expectCompleteOutputs(out, "good_a");
   expectCompleteOutputs(out, "sub_good_b");
   const json summary = readJson(out / "summary.json");
@@ -182,7 +197,7 @@ TEST(Cli, BatchReportsBadClipsAndGoesOn) {
   EXPECT_TRUE(fs::exists(out / "index.html"));
   expectNoTemporaries(out);
   // A second run redoes nothing.
-  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 3) << log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 7) << log;
   EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
   fs::remove_all(in);
   fs::remove_all(out);
@@ -305,11 +320,75 @@ TEST(Cli, RunWithVerifyWritesTheSimulation) {
   EXPECT_EQ(rep["verify"]["filtered"]["verdict"], "stands") << rep.dump(2);
   EXPECT_EQ(rep["verify"]["reference"]["verdict"], "stands");
   EXPECT_TRUE(rep["input"]["parameters"].contains("verify"));
+  EXPECT_EQ(rep["verify"]["scope"].get<std::string>().rfind("simulated ", 0), 0u) << rep.dump(2);
   // A missing or foreign file is refused with its name.
   EXPECT_EQ(runMrac("verify " + (out / "short.report.json").string(), &log), 3);
   EXPECT_NE(log.find("short.report.json"), std::string::npos) << log;
 }
 
+
+// `--robot models/asimo` typed in the source folder: report and verify find the robot from any other
+// folder (the outputs record resolved paths).
+TEST(Cli, ARobotGivenByARelativePathIsFoundFromAnotherFolder) {
+  const fs::path out = tempDir("relrobot");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  const std::string cmd = "cd " MRAC_MODELS_DIR "/.. && " MRAC_BINARY " run " + (out / "short.bvh").string() +
+                          " --robot models/asimo -o " + out.string() + " > " + (out / "run.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << fileText(out / "run.log");
+  std::string log;
+  ASSERT_EQ(runMrac("report " + (out / "short.h5").string(), &log), 0) << log;
+  ASSERT_EQ(runMrac("inspect " + (out / "short.h5").string(), &log), 0) << log;
+  EXPECT_NE(log.find(fs::absolute(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string()), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// robot.csv with the optional columns: efforts (the output torques) and the base pose, in the order the
+// header names them.
+TEST(Cli, RobotCsvWithEffortsAndTheBasePose) {
+  const fs::path out = tempDir("csvcols");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --csv-effort --csv-base -o " + out.string(), &log), 0) << log;
+  std::ifstream csv(out / "short.robot.csv");
+  std::string header, row;
+  while (std::getline(csv, header) && header.rfind("#", 0) == 0) {
+  }
+  std::getline(csv, row);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::stringstream in(s);
+    for (std::string x; std::getline(in, x, ',');) v.push_back(x);
+    return v;
+  };
+  const std::vector<std::string> h = split(header), r = split(row);
+  ASSERT_EQ(h.size(), r.size());
+  const size_t nj = (h.size() - 1 - 7) / 3;
+  EXPECT_EQ(h.size(), 1 + 3 * nj + 7);
+  EXPECT_EQ(h[1 + 2 * nj], h[1] + "_effort");
+  EXPECT_EQ(h[1 + 3 * nj], "base_x");
+  EXPECT_EQ(h.back(), "base_qz");
+  EXPECT_NEAR(std::stod(r[1 + 3 * nj + 3]), 1.0, 1e-3);  // standing upright: qw = 1
+  EXPECT_GT(std::stod(r[1 + 3 * nj + 2]), 0.3);          // the pelvis above the floor
+  double effort = 0;
+  for (size_t j = 0; j < nj; ++j) effort = std::max(effort, std::abs(std::stod(r[1 + 2 * nj + j])));
+  EXPECT_GT(effort, 1.0);  // the legs carry the robot
+  fs::remove_all(out);
+}
+
+// A feasible clip whose replay falls has its own exit code (6), distinct from "infeasible" (5), in run
+// --verify and in verify. The legs' PD at 0.05 Hz cannot hold the robot up: the simulation falls.
+TEST(Cli, AReplayThatFallsIsExit6NotInfeasible) {
+  const fs::path out = tempDir("replayfalls");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
+  std::string log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --verify --pd-leg-bandwidth 0.05 -o " + out.string(), &log), 6)
+      << log;
+  const json rep = readJson(out / "short.report.json");
+  EXPECT_NE(rep["verdict"], "infeasible") << rep.dump(2);
+  EXPECT_NE(rep["verify"]["filtered"]["verdict"], "stands") << rep.dump(2);
+  EXPECT_EQ(runMrac("verify " + (out / "short.h5").string() + " --pd-leg-bandwidth 0.05", &log), 6) << log;
+  EXPECT_EQ(runMrac("verify " + (out / "short.h5").string(), &log), 0) << log;
+}
 // verify --mode closed-loop: the MRAC filter on the recorded reference drives the torque-controlled
 // robot; its group verify/closed_loop, its report section and its figures (paper figs. 8, 9) are
 // added, and everything else, the PD replays of an earlier verify included, stays as it was.
@@ -413,13 +492,6 @@ pid_t startBatch(const fs::path& in, const fs::path& out, int jobs) {
     _exit(127);
   }
   return pid;
-}
-
-std::string fileText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 /// The report without what differs between two runs of the same input (timings).
@@ -705,7 +777,15 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   ASSERT_TRUE(before["lost"]["lost"].get<bool>()) << before.dump(2);
   ASSERT_EQ(runMrac("report " + (out / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
   const json after = readJson(report);
-  for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input"}) EXPECT_EQ(after[k], before[k]) << k;
+  for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s", "trajectory"})
+    EXPECT_EQ(after[k], before[k]) << k;
+  // The trajectory handed out is brought to rest before the loss, and its CSV says so (issue 13).
+  EXPECT_TRUE(before["trajectory"]["stopped"].get<bool>()) << before.dump(2);
+  EXPECT_TRUE(before["trajectory"]["ends_at_rest"].get<bool>()) << before.dump(2);
+  EXPECT_LT(before["usable_until_s"].get<double>(), before["lost"]["at_s"].get<double>());
+  const std::string csv = fileText(out / "dataset-1_punch_normal_001.robot.csv");
+  EXPECT_NE(csv.find("# status: stopped"), std::string::npos) << csv.substr(0, 600);
+  EXPECT_NE(csv.find("# usable_until_s: "), std::string::npos);
   fs::remove_all(out);
 }
 

@@ -117,7 +117,7 @@ Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string
   const ConvexPolygon& shrunk = filter.supportShrunk();
   // Hands: reachability and the base-coordinate error.
   const LandmarkMotion filtered = ik::smoothLandmarks(lm, opt.landmark_smoothing);  // what the IK tracks
-  const ik::LandmarkInterpolator interp(filtered, ik::robotLandmarks(robot, robot.standing_q), opt.lead_in, opt.lead_out);
+  const ik::LandmarkInterpolator interp(filtered, ik::robotLandmarks(robot, robot.standing_q), ik::resamplingEnds(opt));
   const int hand_frame[2] = {robot.taskFrame("r_hand"), robot.taskFrame("l_hand")};
   const int shoulder_frame[2] = {robot.taskFrame("r_shoulder"), robot.taskFrame("l_shoulder")};
   const int elbow_frame[2] = {robot.taskFrame("r_elbow"), robot.taskFrame("l_elbow")};

@@ -344,7 +344,8 @@ TEST(Cclik, OtherControlRatesAndWorldAnchoredTasks) {
     IkSummary s;
     const JointTrajectory tr = run(r, gt.landmarks, opt, s, rate == 100 ? "asimo at 100 Hz" : "asimo at 500 Hz");
     EXPECT_NEAR(tr.rate, rate, 0);
-    EXPECT_EQ(tr.size(), static_cast<int>(std::floor((opt.lead_in + 4.0 + opt.lead_out) * rate + 1e-9)) + 1);
+    // The lead-in, the clip, the lead-out, the return to standing (at least 1 s) and the hold.
+    EXPECT_GE(tr.size(), static_cast<int>(std::floor((opt.lead_in + opt.lead_in_ramp + 4.0 + opt.lead_out + 1.0 + opt.hold) * rate + 1e-9)) + 1);
     expectInvariants(r, tr, opt, s, opt.collision_margin);
     EXPECT_LT(s.hand_error_median[0], kReachableMedian);
   }
@@ -372,11 +373,12 @@ TEST(Cclik, LeadInBlendsFromTheStandingPostureToTheFirstFrame) {
   expectInvariants(r, tr, opt, s, opt.collision_margin);
   // After the lead-in the hands are on their targets.
   std::vector<double> after;
-  for (int k = static_cast<int>((opt.lead_in + 0.2) * opt.rate); k < tr.size(); ++k) after.push_back(tr.status[k].hand_error[0]);
+  for (int k = static_cast<int>((opt.lead_in + opt.lead_in_ramp + 0.2) * opt.rate); k < tr.size(); ++k)
+    after.push_back(tr.status[k].hand_error[0]);
   std::sort(after.begin(), after.end());
   std::printf("    after the lead-in: median hand error %.2f cm\n", 100 * after[after.size() / 2]);
   EXPECT_LT(after[after.size() / 2], 0.01);
-  EXPECT_NEAR(tr.lead_in, opt.lead_in, 0);
+  EXPECT_NEAR(tr.lead_in, opt.lead_in + opt.lead_in_ramp, 0);
 }
 
 TEST(Cclik, AdversarialTargetsKeepEveryConstraintOnTalosAndH1) {

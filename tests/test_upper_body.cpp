@@ -150,7 +150,7 @@ struct RobotCase {
 };
 const RobotCase kRobots[] = {
     {"asimo", "", "BBBBBBBBBBB"},
-    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBLTTTBL"},
+    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
     {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
 };
 

@@ -180,10 +180,12 @@ struct ClosedLoopRun {
 // The clip through the pipeline, then its recorded reference (reference/q, v, a: what the .h5 holds)
 // in closed loop at the default control rate.
 ClosedLoopRun runClosedLoop(const Robot& robot, const std::string& mjcf, const std::string& clip, double speed,
-                            int max_modification_iterations = FilterOptions().max_modification_iterations) {
+                            int max_modification_iterations = FilterOptions().max_modification_iterations,
+                            bool stop_before_loss = true) {
   ClosedLoopRun r;
   PipelineOptions po;
   po.speed = speed;
+  po.stop_before_loss = stop_before_loss;
   r.out = processMotion(robot, formats::readClip(clip), po);
   const ClipResult& c = r.out.result;
   EXPECT_EQ(c.reference_a.rows(), c.steps());
@@ -291,7 +293,9 @@ TEST(VerifyClosedLoop, AFilterThatGivesUpEndsTheRunAsAFall) {
   const std::string mjcf = simulationMjcf(MRAC_MODELS_DIR "/asimo");
   // The punch (the actor steps) as a whole-body motion, the library's default task mode: the filter loses
   // balance at 2.2 s (wave 3x was used until the per-component synchronisation balanced it).
-  const ClosedLoopRun r = runClosedLoop(robot, mjcf, corpus + "/mocap/bandai/dataset-1_punch_normal_001.bvh", 1.0);
+  // The output as the filter left it (not brought to rest: PipelineOptions::stop_before_loss).
+  const ClosedLoopRun r = runClosedLoop(robot, mjcf, corpus + "/mocap/bandai/dataset-1_punch_normal_001.bvh", 1.0,
+                                        FilterOptions().max_modification_iterations, false);
   const verify::ReplayResult& p = r.loop.replay;
   EXPECT_EQ(p.verdict, verify::ReplayVerdict::Falls);
   EXPECT_TRUE(r.loop.filter_lost);

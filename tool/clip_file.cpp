@@ -6,6 +6,7 @@
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/sha256.hpp"
 
 namespace mrac::tool {
 
@@ -17,6 +18,26 @@ std::string ReopenedClip::attr(const char* k) const {
   return it == file.attributes.end() ? std::string() : it->second;
 }
 
+namespace {
+// The recorded robot, found again: its config and URDF as recorded (absolute paths since issue 13;
+// files written before recorded them as typed, relative to the folder mrac ran in). Where the
+// recorded config is gone or was relative, the bundled robot of the same name is used when its
+// config has the recorded SHA-256; else the message says to pass --robot.
+void findRecordedRobot(ReopenedClip& c) {
+  if (fs::is_regular_file(c.robot_arg) && (c.urdf.empty() || fs::is_regular_file(c.urdf))) return;
+  const std::string name = c.attr("robot"), sha = c.attr("robot_config_sha256");
+  const fs::path bundled = fs::path(MRAC_DEFAULT_ROBOT).parent_path() / name / (name + ".json");
+  if (!name.empty() && fs::is_regular_file(bundled) && !sha.empty() && formats::sha256File(bundled.string()) == sha) {
+    c.robot_arg = bundled.string();
+    c.urdf.clear();  // the bundled config's own URDF
+    return;
+  }
+  throw std::runtime_error(c.path + ": its robot " + (name.empty() ? std::string("(unnamed)") : name) + " was recorded at " +
+                           c.robot_arg + (c.urdf.empty() ? "" : " (URDF " + c.urdf + ")") +
+                           ", which is not there from this folder, and no bundled robot has its config: pass --robot");
+}
+}  // namespace
+
 ReopenedClip reopenClip(const std::string& path, const std::string& robot, double friction) {
   ReopenedClip c;
   c.path = path;
@@ -24,6 +45,7 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
   c.params = c.attr("parameters").empty() ? json::object() : json::parse(c.attr("parameters"));
   c.robot_arg = robot.empty() ? c.attr("robot_config") : robot;
   c.urdf = robot.empty() ? c.attr("urdf") : "";
+  if (robot.empty()) findRecordedRobot(c);
   c.robot = formats::loadRobot(c.robot_arg, c.urdf);
   if (c.robot.model.nq != c.file.result.q.cols)
     throw std::runtime_error(path + ": recorded for a robot with nq = " + std::to_string(c.file.result.q.cols) + ", " +
@@ -73,7 +95,16 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
       rep.reference_max_excursion = number(r, "max_excursion_m", rep.reference_max_excursion);
       rep.reference_time_outside_true = number(r, "time_outside_true_support_s", rep.reference_time_outside_true);
     }
-    markLost(rep, number(l, "at_s", 0.0), l.contains("reason") && l["reason"].is_string() ? l["reason"].get<std::string>() : "");
+    const std::string why = l.contains("reason") && l["reason"].is_string() ? l["reason"].get<std::string>() : "";
+    const json tr = old.contains("trajectory") && old["trajectory"].is_object() ? old["trajectory"] : json::object();
+    if (tr.contains("stopped") && tr["stopped"].is_boolean() && tr["stopped"].get<bool>() && number(tr, "usable_until_s", -1) >= 0) {  // the output was brought to rest
+      FeasibilityReport lost = rep;
+      lost.lost_at = number(l, "at_s", 0.0);
+      lost.lost_reason = why;
+      markStopped(rep, lost, number(tr, "usable_until_s", 0.0));
+    } else {
+      markLost(rep, number(l, "at_s", 0.0), why);
+    }
     if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
       for (const json& x : old["reasons"])
         if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());

@@ -251,7 +251,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
             << "\n";
   for (const auto& r : records)
     if (r.status == "failed") std::cerr << "  failed: " << r.path << ": " << r.summary << "\n";
-  return static_cast<int>(std::min<size_t>(failed, 125));
+  return failed > 0 ? kClipsFailed : kOk;
 }
 }  // namespace
 
@@ -264,8 +264,8 @@ void setup_batch(CLI::App& app, int& exit_code) {
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Clips whose outputs exist for the same input and parameters are skipped (resume after an interruption).\n"
-      "A clip that cannot be read or processed is reported and the batch goes on. The exit status is the number\n"
-      "of failed clips (at most 125). Writes <out>/summary.csv, summary.json and index.html.\n\n"
+      "A clip that cannot be read or processed is reported and the batch goes on; the exit status is then 7 (the\n"
+      "counts are on the last line and in the summary). Writes <out>/summary.csv, summary.json and index.html.\n\n"
       "Examples:\n"
       "  mrac batch ~/cmu-mocap -o out/ --jobs 2\n"
       "  mrac batch clips.txt -o out/ --robot models/h1");

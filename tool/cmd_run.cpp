@@ -67,12 +67,12 @@ int run_run(CLI::App* sub, RunOptions& o) {
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
     for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
     if (!r.tasks.empty()) std::cout << "  task mode " << r.tasks << ": " << r.tasks_reason << "\n";
-    if (v) std::cout << "  " << verificationLine(*v) << "\n";
+    if (v) std::cout << "  " << verificationLine(*v) << "\n  " << replayScope(*v, r, out.result.rate) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
     std::cout << "  wrote " << paths.h5 << ", " << paths.report << ", " << paths.html << ", " << paths.csv << "\n";
     const bool fell = v && v->filtered.verdict != verify::ReplayVerdict::Stands;
-    return r.verdict == Verdict::Infeasible || fell ? kInfeasible : kOk;
+    return r.verdict == Verdict::Infeasible ? kInfeasible : fell ? kReplayFell : kOk;
   } catch (const formats::OutputError& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kOutput;

@@ -39,7 +39,7 @@ int closed_loop_one(ReopenedClip& c, const std::string& path, const VerifyOption
   for (const auto& why : r.replay.reasons) std::cout << "  - " << why << "\n";
   if (!r.note.empty()) std::cout << "  - " << r.note << "\n";
   std::cout << "  " << r.replay.wall_seconds << " s\n";
-  return r.replay.verdict == verify::ReplayVerdict::Stands ? kOk : kInfeasible;
+  return r.replay.verdict == verify::ReplayVerdict::Stands ? kOk : kReplayFell;
 }
 
 int verify_one(const std::string& path, const VerifyOptions& o) {
@@ -49,8 +49,10 @@ int verify_one(const std::string& path, const VerifyOptions& o) {
   const verify::Verification v = verifyClip(c.robot_arg, c.urdf, c.robot, c.file.result, o.sim, mu);
   c.file.verification = v;
   c.report_json["verify"] = json::parse(formats::verificationJson(v));
+  const std::string scope = replayScope(v, c.report, c.file.result.rate);
+  c.report_json["verify"]["scope"] = scope;
   rewriteOutputs(c, true);
-  std::cout << path << ": " << verificationLine(v) << "\n";
+  std::cout << path << ": " << verificationLine(v) << "\n  " << scope << "\n";
   for (const auto& why : v.filtered.reasons) std::cout << "  - filtered: " << why << "\n";
   if (v.has_reference)
     for (const auto& why : v.reference.reasons) std::cout << "  - reference: " << why << "\n";
@@ -58,7 +60,7 @@ int verify_one(const std::string& path, const VerifyOptions& o) {
     std::cout << "  - no reference trajectory in this file (written before mrac recorded it): reference not replayed\n";
   std::cout << "  simulated CoP vs filtered ZMP: median " << 100 * v.filtered_agreement.median << " cm, 95th percentile "
             << 100 * v.filtered_agreement.p95 << " cm; " << v.filtered.wall_seconds + v.reference.wall_seconds << " s\n";
-  return v.filtered.verdict == verify::ReplayVerdict::Stands ? kOk : kInfeasible;
+  return v.filtered.verdict == verify::ReplayVerdict::Stands ? kOk : kReplayFell;
 }
 
 int run_verify(const VerifyOptions& o) {
@@ -102,7 +104,7 @@ void setup_verify(CLI::App& app, int& exit_code) {
       "torques as feed-forward plus joint PD tracking; --mode closed-loop runs the MRAC filter on the\n"
       "recorded reference against the simulated robot's measured state and applies its torques (the\n"
       "paper's experiment, figs. 8-9). Each adds its group under verify/ in the .h5 (the other kept) and\n"
-      "its verdict and plots to the report (docs/verify.md). Exit status 5 when the filtered replay\n"
+      "its verdict and plots to the report (docs/verify.md). Exit status 6 when the filtered replay\n"
       "(pd) or the closed loop does not stand.\n\n"
       "Examples:\n  mrac verify mrac-out/demo_reach_wave.h5\n  mrac verify out/*.h5 --pd-leg-bandwidth 2\n"
       "  mrac verify mrac-out/demo_reach_wave.h5 --mode closed-loop");

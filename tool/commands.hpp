@@ -7,7 +7,16 @@
 namespace mrac::tool {
 
 /// Exit codes (docs/cli.md).
-enum Exit { kOk = 0, kFailure = 1, kUsage = 2, kBadInput = 3, kOutput = 4, kInfeasible = 5 };
+enum Exit {
+  kOk = 0,
+  kFailure = 1,
+  kUsage = 2,
+  kBadInput = 3,
+  kOutput = 4,
+  kInfeasible = 5,    // the clip cannot be balanced (run, report)
+  kReplayFell = 6,    // feasible, but the MuJoCo replay (or closed loop) did not stand (run --verify, verify)
+  kClipsFailed = 7,   // batch: at least one clip could not be read or processed (counts in the summary)
+};
 
 void setup_inspect(CLI::App& app, int& exit_code);
 void setup_run(CLI::App& app, int& exit_code);

@@ -43,6 +43,8 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+  sub->add_flag("--csv-effort", s.csv_effort, "robot.csv: also the joint torques (<joint>_effort, N m)");
+  sub->add_flag("--csv-base", s.csv_base, "robot.csv: also the floating base pose (base_x..z in m, base_qw..qz)");
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
@@ -102,6 +104,8 @@ std::string settingsJson(const RunSettings& s) {
             {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
             {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision},
             {"landmark_smoothing", s.landmark_smoothing}};
+  if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
+  if (s.csv_base) j["csv_base"] = true;
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
                    {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
@@ -142,17 +146,39 @@ ClipPaths clipPaths(const std::string& dir, const std::string& name) {
 }
 
 namespace {
-std::string robotCsv(const Model& m, const ClipResult& r) {
+// The header says what the rows are and whether they are safe to play to the end (docs/formats.md).
+std::string robotCsv(const Model& m, const ClipResult& r, const FeasibilityReport& rep, const RunSettings& s) {
   std::ostringstream o;
   o.precision(9);
+  o << "# mrac " << MRAC_VERSION << " robot trajectory, robot " << m.name << ", " << r.rate
+    << " Hz, joints in URDF order (docs/formats.md)\n";
+  o << "# units: time s; joint positions rad (m for prismatic joints); velocities rad/s (m/s)";
+  if (s.csv_effort) o << "; efforts N m (N)";
+  if (s.csv_base) o << "; base position m and orientation quaternion w x y z, in the world frame (z up, soles on the floor)";
+  o << "\n";
+  const bool moving = rep.end_speed >= 1e-3;
+  o << "# status: "
+    << (moving ? "ends moving (balance was lost and no stop kept it): do not play past usable_until_s"
+               : rep.stopped ? "stopped (balance is lost later in the clip: the rows follow the clip until usable_until_s, then come "
+                               "to rest and return to standing)"
+                             : "complete (the whole clip, from and back to the standing posture at rest)")
+    << "\n";
+  o << "# usable_until_s: " << rep.usable_until << "\n";
   o << "time";
   for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)];
   for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_vel";
+  if (s.csv_effort)
+    for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_effort";
+  if (s.csv_base) o << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
   o << "\n";
   for (int i = 0; i < r.steps(); ++i) {
     o << r.time(i, 0);
     for (int j : m.source_joint_order) o << "," << r.q(i, 7 + j);
     for (int j : m.source_joint_order) o << "," << r.v(i, 6 + j);
+    if (s.csv_effort)
+      for (int j : m.source_joint_order) o << "," << r.tau(i, 6 + j);
+    if (s.csv_base)  // q = [p_WB (3), quaternion w x y z (4), joints] (docs/notation.md)
+      for (int c = 0; c < 7; ++c) o << "," << r.q(i, c);
     o << "\n";
   }
   return o.str();
@@ -168,14 +194,16 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
   if (v) {
     report["verify"] = json::parse(formats::verificationJson(*v));
+    report["verify"]["scope"] = replayScope(*v, out.report, out.result.rate);
     report["timing_s"]["verify"] = v->filtered.wall_seconds + (v->has_reference ? v->reference.wall_seconds : 0.0);
   }
   const std::string report_text = report.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 
   formats::OutputMetadata meta;
   meta.robot_name = robot.model.name;
-  meta.robot_config = formats::robotConfigPath(s.robot);
-  meta.urdf_path = robot.model.source;
+  // Absolute paths: report and verify find the robot again from any folder (clip_file.cpp).
+  meta.robot_config = fs::absolute(formats::robotConfigPath(s.robot)).lexically_normal().string();
+  meta.urdf_path = fs::absolute(robot.model.source).lexically_normal().string();
   meta.urdf_sha256 = formats::sha256File(robot.model.source);
   meta.config_sha256 = formats::sha256File(meta.robot_config);
   meta.clip_path = in.clip_path;
@@ -185,7 +213,7 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   // The report JSON is written last: its presence marks a finished clip (batch resume).
   formats::writeHdf5(p.h5, robot, out.result, meta, v);
   formats::writeFileAtomic(p.html, formats::htmlReport(robot, out.result, out.report, name, v));
-  formats::writeFileAtomic(p.csv, robotCsv(robot.model, out.result));
+  formats::writeFileAtomic(p.csv, robotCsv(robot.model, out.result, out.report, s));
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
     formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));

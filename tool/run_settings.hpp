@@ -31,6 +31,8 @@ struct RunSettings {
   bool no_collision = false;
   std::string params_file;
   std::string json_trajectory = "auto";  // auto | yes | no
+  bool csv_effort = false;   // robot.csv: also the joint torques
+  bool csv_base = false;     // robot.csv: also the base pose
   bool verify = false;       // replay the output (and the reference) in MuJoCo
   VerifySettings sim;
 };

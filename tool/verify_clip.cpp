@@ -145,6 +145,19 @@ std::string verificationLine(const verify::Verification& v) {
   return line;
 }
 
+std::string replayScope(const verify::Verification& v, const FeasibilityReport& r, double rate) {
+  const double simulated = v.filtered.steps / rate, output = v.filtered.trajectory_steps / rate;
+  std::string s = "simulated " + fixed(simulated, 3) + " s of the " + fixed(output, 3) + " s output";
+  if (simulated < output - 0.5 / rate) s += " (the replay stops where the robot fell)";
+  if (r.lost && r.stopped)
+    s += "; the output follows the clip until " + fixed(r.usable_until, 3) + " s, then comes to rest: the clip past it (balance is lost at " +
+         fixed(r.lost_at, 3) + " s of " + fixed(r.reference_duration, 3) + " s) was not simulated";
+  else if (r.lost)
+    s += "; the output ends where balance was lost (" + fixed(r.lost_at, 3) + " s of " + fixed(r.reference_duration, 3) +
+         " s): the rest of the clip was not simulated";
+  return s;
+}
+
 std::string closedLoopLine(const verify::ClosedLoopResult& c) {
   const verify::ReplayResult& r = c.replay;
   std::string s = std::string("MuJoCo closed loop at ") + fixed(c.control_rate, 0) + " Hz: " + verify::replayVerdictName(r.verdict);

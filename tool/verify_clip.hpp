@@ -8,6 +8,7 @@
 #include <string>
 
 #include "mrac/pipeline/clip_result.hpp"
+#include "mrac/pipeline/feasibility.hpp"
 #include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
@@ -35,6 +36,11 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
 
 /// One line for the terminal: "MuJoCo: filtered stands, reference tips at t = ..."
 std::string verificationLine(const verify::Verification& v);
+
+/// What the filtered replay covered, for the terminal and the report (`verify.scope`): the seconds
+/// simulated of the output, and, for a clip whose filter lost balance, that the clip past the output's
+/// usable_until was not simulated.
+std::string replayScope(const verify::Verification& v, const FeasibilityReport& report, double rate);
 
 /// The filter settings of a recorded run: `margin`, `modification` and `distribution` of its
 /// parameters JSON (the defaults for keys it does not have). Throws std::runtime_error on bad JSON.

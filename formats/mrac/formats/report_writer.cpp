@@ -136,6 +136,12 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   j["distribution_steps"] = dist;
   j["finite"] = r.finite;
   j["lost"] = {{"lost", r.lost}, {"at_s", num(r.lost_at)}, {"reason", r.lost_reason}, {"reference_duration_s", num(r.reference_duration)}};
+  j["usable_until_s"] = num(r.usable_until);
+  j["trajectory"] = {{"usable_until_s", num(r.usable_until)},
+                     {"stopped", r.stopped},
+                     {"start_speed", num(r.start_speed)},
+                     {"end_speed", num(r.end_speed)},
+                     {"ends_at_rest", r.end_speed < 1e-3}};
   if (r.ik_available)
     j["ik"] = {{"hand_error_median_m", {num(r.ik_hand_error_median[0]), num(r.ik_hand_error_median[1])}},
                {"hand_error_p95_m", {num(r.ik_hand_error_p95[0]), num(r.ik_hand_error_p95[1])}},

@@ -54,6 +54,10 @@ void IkOptions::validate() const {
   if (!(com_gain >= 0) || !std::isfinite(com_gain)) bad("com_gain", "must be non-negative");
   if (!(lead_in >= 0)) bad("lead_in", "must be non-negative");
   if (!(lead_out >= 0)) bad("lead_out", "must be non-negative");
+  if (!(lead_in_ramp >= 0 && lead_in_ramp <= 60)) bad("lead_in_ramp", "must be in [0, 60] s");
+  if (!(return_speed > 0 && return_speed < 1e3)) bad("return_speed", "must be positive");
+  if (!(return_angular_speed > 0 && return_angular_speed < 1e3)) bad("return_angular_speed", "must be positive");
+  if (!(hold >= 0 && hold <= 60)) bad("hold", "must be in [0, 60] s");
   if (!(landmark_smoothing >= 0)) bad("landmark_smoothing", "must be non-negative");
   if (!(smoothing_width >= 0)) bad("smoothing_width", "must be non-negative");
   if (smoothing_degree < 3 || smoothing_degree > 7) bad("smoothing_degree", "must be in [3, 7]");

@@ -104,8 +104,14 @@ struct IkOptions {
   double com_gain = 0;                     // K_c (1/s)
 
   // Batch solveIk only: resampling and smoothing.
-  double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture to frame 0
+  double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture (at rest) ...
+  double lead_in_ramp = 0.3;        // s: ... then a ramp entering frame 0 at the clip's own velocity
+                                    // (frame 0 is at t = lead_in + lead_in_ramp)
   double lead_out = 0.3;            // s: after the last frame the motion decays to rest
+  bool return_to_standing = true;   // then back to the standing posture (minimum jerk, landmarks at
+  double return_speed = 0.4;        //   most return_speed m/s and return_angular_speed rad/s, 1–4 s)
+  double return_angular_speed = 0.8;
+  double hold = 0.5;                // s: at the end, at rest, the last part blended exactly to standing
   double landmark_smoothing = 0.04; // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none)
   double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
   int smoothing_degree = 3;

@@ -22,11 +22,26 @@ double minimumJerk(double x) {
 
 LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, double lead_in,
                                            double lead_out)
-    : motion_(motion), start_(start), lead_in_(std::max(0.0, lead_in)), lead_out_(std::max(0.0, lead_out)) {
+    : LandmarkInterpolator(motion, start, Ends{lead_in, 0.0, lead_out}) {}
+
+LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, const Ends& e)
+    : motion_(motion), start_(start), lead_in_(std::max(0.0, e.lead_in)), lead_out_(std::max(0.0, e.lead_out)) {
   if (motion.frames.empty()) throw std::invalid_argument(motion.source + ": landmark motion has no frames");
   if (!(motion.rate > 0)) throw std::invalid_argument(motion.source + ": landmark motion rate must be positive");
   clip_ = (motion.frames.size() - 1) / motion.rate;
-  duration_ = lead_in_ + clip_ + lead_out_;
+  ramp_ = motion.frames.size() >= 2 ? std::clamp(e.ramp, 0.0, lead_in_) : 0.0;
+  if (e.return_to_start) {
+    leadOutAt(clip_ + lead_out_, end_);
+    double need = 0;
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      if (!end_.valid[l] || !start_.valid[l]) continue;
+      need = std::max(need, (end_.p[l] - start_.p[l]).norm() / e.return_speed);
+      need = std::max(need, log3(end_.R[l] * start_.R[l].transpose()).norm() / e.return_angular_speed);
+    }
+    return_ = std::clamp(1.875 * need, e.return_min, std::max(e.return_min, e.return_max));
+    hold_ = std::max(0.0, e.hold);
+  }
+  duration_ = lead_in_ + clip_ + lead_out_ + return_ + hold_;
 }
 
 void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
@@ -55,31 +70,74 @@ void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
   }
 }
 
-void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
-  const double tau = t - lead_in_;
+// p = P + v T φ(u) from frame b with the rate of segment a → b (a, b adjacent frames), u ∈ [0, 1].
+namespace {
+double decay(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u - u * u * u + 0.5 * u * u * u * u;
+}
+}  // namespace
+
+void LandmarkInterpolator::leadOutAt(double tau, LandmarkFrame& out) const {
   const auto& F = motion_.frames;
   const int n = static_cast<int>(F.size());
-  if (tau > clip_ && lead_out_ > 0 && n >= 2) {
-    const double u = std::min(1.0, (tau - clip_) / lead_out_);
-    const double phi = lead_out_ * (u - u * u * u + 0.5 * u * u * u * u);
-    const LandmarkFrame& a = F[n - 2];
-    const LandmarkFrame& b = F[n - 1];
+  if (n < 2 || lead_out_ <= 0) {
+    clipAt(clip_, out);
+    return;
+  }
+  const double phi = lead_out_ * decay((tau - clip_) / lead_out_);
+  const LandmarkFrame& a = F[n - 2];
+  const LandmarkFrame& b = F[n - 1];
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    out.valid[l] = b.valid[l];
+    out.p[l] = b.p[l];
+    out.R[l] = b.R[l];
+    if (!b.valid[l] || !a.valid[l]) continue;
+    out.p[l] += (b.p[l] - a.p[l]) * motion_.rate * phi;
+    out.R[l] = exp3(log3(b.R[l] * a.R[l].transpose()) * motion_.rate * phi) * b.R[l];
+  }
+}
+
+void LandmarkInterpolator::rampAt(double tau, LandmarkFrame& out) const {  // τ ∈ [−T_r, 0]
+  const LandmarkFrame& a = motion_.frames[0];
+  const LandmarkFrame& b = motion_.frames[1];
+  const double phi = ramp_ * decay(-tau / ramp_);
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    out.valid[l] = a.valid[l];
+    out.p[l] = a.p[l];
+    out.R[l] = a.R[l];
+    if (!a.valid[l] || !b.valid[l]) continue;
+    out.p[l] -= (b.p[l] - a.p[l]) * motion_.rate * phi;
+    out.R[l] = exp3(-log3(b.R[l] * a.R[l].transpose()) * motion_.rate * phi) * a.R[l];
+  }
+}
+
+void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
+  const double tau = t - lead_in_;
+  if (return_ > 0 && t > returnStart()) {  // back to the start frame, then held
+    const double sg = minimumJerk((t - returnStart()) / return_);
     for (int l = 0; l < kLandmarkCount; ++l) {
-      out.valid[l] = b.valid[l];
-      out.p[l] = b.p[l];
-      out.R[l] = b.R[l];
-      if (!b.valid[l] || !a.valid[l]) continue;
-      out.p[l] += (b.p[l] - a.p[l]) * motion_.rate * phi;
-      out.R[l] = exp3(log3(b.R[l] * a.R[l].transpose()) * motion_.rate * phi) * b.R[l];
+      out.valid[l] = end_.valid[l];
+      out.p[l] = end_.p[l];
+      out.R[l] = end_.R[l];
+      if (!end_.valid[l] || !start_.valid[l]) continue;
+      out.p[l] = (1 - sg) * end_.p[l] + sg * start_.p[l];
+      out.R[l] = slerp(end_.R[l], start_.R[l], sg);
     }
+    return;
+  }
+  if (tau > clip_ && lead_out_ > 0 && motion_.frames.size() >= 2) {
+    leadOutAt(tau, out);
     return;
   }
   if (t >= lead_in_ || lead_in_ <= 0) {
     clipAt(tau, out);
     return;
   }
-  clipAt(0.0, out);
-  const double sg = minimumJerk(t / lead_in_);
+  const double blend = lead_in_ - ramp_;  // the blend from the start frame ends where the ramp begins
+  if (ramp_ > 0) rampAt(std::max(tau, -ramp_), out); else clipAt(0.0, out);
+  if (t >= blend) return;
+  const double sg = blend > 0 ? minimumJerk(t / blend) : 1.0;
   for (int l = 0; l < kLandmarkCount; ++l) {
     if (!out.valid[l] || !start_.valid[l]) continue;
     out.p[l] = (1 - sg) * start_.p[l] + sg * out.p[l];

@@ -23,13 +23,25 @@ double quantile(std::vector<double> x, double p) {
 }
 }  // namespace
 
+Ends resamplingEnds(const IkOptions& options) {
+  Ends ends;
+  ends.lead_in = options.lead_in + options.lead_in_ramp;
+  ends.ramp = options.lead_in_ramp;
+  ends.lead_out = options.lead_out;
+  ends.return_to_start = options.return_to_standing;
+  ends.return_speed = options.return_speed;
+  ends.return_angular_speed = options.return_angular_speed;
+  ends.hold = options.hold;
+  return ends;
+}
+
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
   const LandmarkMotion filtered = smoothLandmarks(motion, options.landmark_smoothing);
-  const LandmarkInterpolator interp(filtered, robotLandmarks(robot, robot.standing_q), options.lead_in, options.lead_out);
-  const int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
+  const LandmarkInterpolator interp(filtered, robotLandmarks(robot, robot.standing_q), resamplingEnds(options));
+  int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
 
   JointTrajectory out;
   out.robot = robot.config.name;
@@ -66,6 +78,57 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     if (k > 0) ypr(0) = y[k - 1](3) + wrapPi(ypr(0) - y[k - 1](3));
     y[k].segment<3>(3) = ypr;
     for (int c = 0; c < nu; ++c) y[k](6 + c) = raw[k](7 + ub[c]);
+  }
+  // The hold: the CCLIK's posture blended to the standing posture exactly (minimum jerk, then standing),
+  // so every trajectory ends at rest where it started. The blend takes at least 60 % of the hold, and
+  // long enough that its peak rates (1.875 d/T, 5.77 d/T²) stay within half of each joint's velocity
+  // limit and of the acceleration bounds; the trajectory is extended when the hold is too short for it.
+  if (options.return_to_standing && options.hold > 0) {
+    VecX yst(6 + nu);
+    const Pose X = basePose(robot.standing_q);
+    yst.head<3>() = X.p;
+    yst.segment<3>(3) = zyxAngles(X.R);
+    for (int c = 0; c < nu; ++c) yst(6 + c) = robot.standing_q(7 + ub[c]);
+    // The start likewise: the first 0.1 s blends from the standing posture exactly, so the trajectory
+    // starts at rest (4 mrad/s at the first sample otherwise: the smoothing kernel at the boundary). The
+    // lead-in has hardly begun then (its minimum jerk is at 0.9 % of its way at 0.1 s of 1 s): a longer
+    // blend compresses the IK's motion and then releases it faster (v/vmax 1.24 on the punch at 0.39 s).
+    const double ts = std::min(0.1, 0.3 * interp.leadIn());
+    for (int k = 0; k < N && k * dt < ts; ++k) {
+      const double x = k * dt / ts, sg = x * x * x * (10 - 15 * x + 6 * x * x);
+      VecX start = yst;
+      start(3) = y[k](3) + wrapPi(yst(3) - y[k](3));
+      y[k] = start + sg * (y[k] - start);
+    }
+    const double t0 = interp.holdStart();
+    const int k0 = std::min(N - 1, static_cast<int>(std::ceil(t0 / dt)));
+    double blend = 0.6 * options.hold;
+    for (int c = 0; c < 6 + nu; ++c) {
+      const double d = std::abs(c == 3 ? wrapPi(yst(c) - y[k0](c)) : yst(c) - y[k0](c));
+      const double amax = 0.5 * (c < 3 ? options.torso_max_acceleration
+                                       : c < 6 ? options.torso_max_angular_acceleration : options.max_acceleration);
+      blend = std::max(blend, std::sqrt(5.78 * d / amax));
+      if (c >= 6) {
+        const double vmax = m.velocity_limit[ub[c - 6]];
+        if (std::isfinite(vmax) && vmax > 0) blend = std::max(blend, 1.875 * d / (0.5 * vmax));
+      }
+    }
+    const int need = static_cast<int>(std::ceil((t0 + blend + 0.4 * options.hold) / dt)) + 1;
+    for (int k = N; k < need; ++k) {  // the hold made longer: the last sample repeated
+      y.push_back(y.back());
+      raw.push_back(raw.back());
+      out.status.push_back(out.status.back());
+      out.torso_target.push_back(out.torso_target.back());
+    }
+    N = std::max(N, need);
+    for (int k = 0; k < N; ++k) {
+      const double t = k * dt;
+      if (t <= t0) continue;
+      const double x = std::min(1.0, (t - t0) / blend), sg = x * x * x * (10 - 15 * x + 6 * x * x);
+      VecX target = yst;
+      target(3) = y[k](3) + wrapPi(yst(3) - y[k](3));  // the standing yaw, unwrapped next to this sample's
+      y[k] = (1 - sg) * y[k] + sg * target;
+    }
   }
   const int knots = std::max(1, static_cast<int>(std::lround(options.smoothing_width * options.rate)));
   const BsplineKernel kernel(options.smoothing_degree, knots, dt);

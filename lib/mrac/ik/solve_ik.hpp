@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "mrac/ik/cclik.hpp"
+#include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/mocap/landmarks.hpp"
 
 namespace mrac::ik {
@@ -32,6 +33,9 @@ struct JointTrajectory {
   std::vector<IkFrameStatus> status;  // per sample
   int size() const { return static_cast<int>(q.size()); }
 };
+
+/// How step 1 begins and ends the resampled landmarks (lead-in with its ramp, lead-out, return, hold).
+Ends resamplingEnds(const IkOptions& options);
 
 /// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {});

@@ -58,6 +58,8 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
   rep.lost = true;
   rep.lost_at = lost_at;
   rep.lost_reason = reason;
+  rep.usable_until = 0;  // until a stop says otherwise
+  rep.stopped = false;
   if (rep.verdict != Verdict::Infeasible) rep.reasons.clear();
   rep.verdict = Verdict::Infeasible;
   rep.reasons.insert(rep.reasons.begin(),
@@ -68,12 +70,32 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          " beyond it: this motion cannot be balanced standing in place)");
 }
 
+void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double until) {
+  rep.reference_duration = lost.reference_duration;
+  rep.reference_time_outside = lost.reference_time_outside;
+  rep.reference_time_outside_true = lost.reference_time_outside_true;
+  rep.reference_max_excursion = lost.reference_max_excursion;
+  markLost(rep, lost.lost_at, lost.lost_reason);
+  rep.usable_until = until;
+  rep.stopped = true;
+  rep.reasons.insert(rep.reasons.begin() + 1, "the output follows the clip until t = " + fmt(until) +
+                                                  " s, then comes to rest and returns to standing, balanced: it is safe to play "
+                                                  "to its end, but it is not the whole clip");
+}
+
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
   const Model& m = robot.model;
   FeasibilityReport rep;
   rep.steps = r.steps();
   rep.rate = r.rate;
   rep.duration = rep.steps / r.rate;
+  rep.usable_until = rep.duration;
+  if (rep.steps > 0) {
+    for (int c = 0; c < r.v.cols; ++c) {
+      rep.start_speed = std::max(rep.start_speed, std::abs(r.v(0, c)));
+      rep.end_speed = std::max(rep.end_speed, std::abs(r.v(rep.steps - 1, c)));
+    }
+  }
   rep.support_margin = margin;
   const double dt = 1.0 / r.rate;
   rep.finite = allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);

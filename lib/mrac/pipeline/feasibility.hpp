@@ -53,6 +53,14 @@ struct FeasibilityReport {
   bool lost = false;
   double lost_at = 0, reference_duration = 0;  // [s]
   std::string lost_reason;
+  // What the output trajectory is safe for (docs/formats.md "trajectory"): it follows the clip up to
+  // usable_until [s, output time], and starts and ends at rest in the standing posture. A lost clip's
+  // output is the clip up to some time before the loss, then brought to rest and back to standing by
+  // the IK and balanced by the filter (processMotion: stopped); where no such stop balances, the output
+  // ends where balance was lost, moving (stopped false, usable_until 0).
+  double usable_until = 0;              // [s]
+  bool stopped = false;
+  double start_speed = 0, end_speed = 0;  // max |v| (rad/s, m/s) over the joints and the base, first and last step
   // Upstream IK (filled by processMotion; absent when the filter ran on a given trajectory).
   bool ik_available = false;
   double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left
@@ -75,5 +83,9 @@ void addReferenceStep(FeasibilityReport& report, bool supported, double distance
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.
 void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
+/// `report`, of an output that leaves the clip at `until` [s] and is brought to rest (stopped), is that
+/// of the clip whose filter lost balance as `lost` says: its reference statistics over the whole clip,
+/// its verdict and first reason (markLost), usable until `until`.
+void markStopped(FeasibilityReport& report, const FeasibilityReport& lost, double until);
 
 }  // namespace mrac

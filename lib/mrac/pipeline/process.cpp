@@ -61,6 +61,37 @@ ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
   return ik;
 }
 
+namespace {
+// A lost clip: its landmarks cut `back` seconds before the loss, through the IK again (lead-out, return
+// to standing, hold) and the filter. The first cut whose output keeps its balance replaces the output;
+// the report stays the clip's (markStopped). The IK and the filter are causal, so up to the cut
+// (less the landmark smoothing's reach, 3σ) the new output is the old one.
+void stopBeforeLoss(const Robot& robot, const PipelineOptions& o, ClipOutput& out) {
+  const FeasibilityReport lost = out.report;
+  const double lead = out.trajectory.lead_in;
+  for (double back : {0.5, 1.0, 2.0, 4.0, 8.0}) {
+    const double until = std::max(lead, lost.lost_at - back);
+    LandmarkMotion cut = out.landmarks;
+    const size_t frames = static_cast<size_t>(std::floor((until - lead) * cut.rate + 1e-9)) + 1;
+    cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
+    ClipOutput stop;
+    const auto t0 = std::chrono::steady_clock::now();
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, out.landmarks.tasks));
+    out.seconds_ik += since(t0);
+    filterTrajectory(robot, stop.trajectory, o, stop);
+    out.seconds_filter += stop.seconds_filter;
+    if (!stop.report.lost) {
+      markStopped(stop.report, lost, lead + (cut.frames.size() - 1) / cut.rate);
+      out.trajectory = std::move(stop.trajectory);
+      out.result = std::move(stop.result);
+      out.report = std::move(stop.report);
+      return;
+    }
+    if (until <= lead) return;
+  }
+}
+}  // namespace
+
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o) {
   if (!(o.speed > 0)) throw std::invalid_argument("speed must be positive");
   ClipOutput out;
@@ -73,6 +104,7 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);
+  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
   FeasibilityReport& rep = out.report;
   rep.ik_available = true;
   rep.tasks = taskModeName(out.landmarks.tasks);

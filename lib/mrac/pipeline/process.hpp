@@ -16,6 +16,10 @@ struct PipelineOptions {
   FilterOptions filter;  // filter.dt is set from ik.rate
   FeasibilityOptions feasibility;
   double speed = 1.0;    // > 1 replays the clip faster (the paper's speed study)
+  // A clip whose filter loses balance: its output is the clip up to a time before the loss, brought
+  // to rest and back to standing (the first of 0.5, 1, 2, 4, 8 s before that balances), so that no
+  // output ends moving (FeasibilityReport::stopped, usable_until). false: the output ends at the loss.
+  bool stop_before_loss = true;
   // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
   // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
   struct UpperBody {
