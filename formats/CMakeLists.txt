@@ -7,6 +7,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_library(mrac_formats
   mrac/formats/sha256.cpp
+  mrac/formats/atomic_file.cpp
+  mrac/formats/regular_file.cpp
   mrac/formats/hdf5_writer.cpp
   mrac/formats/hdf5_reader.cpp
   mrac/formats/report_writer.cpp

@@ -3,6 +3,7 @@
 // HDF5 library.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +17,8 @@
 #include <map>
 #include <cstdio>
 #include <random>
+#include <set>
+#include <algorithm>
 
 #include <hdf5.h>
 
@@ -167,7 +170,7 @@ TEST(Cli, BatchReportsBadClipsAndGoesOn) {
   EXPECT_EQ(rc, 3) << log;  // exit status = number of failed clips
   expectCompleteOutputs(out, "good_a");
   expectCompleteOutputs(out, "sub_good_b");
-  const json summary = readJson(out / "summary.json");
+  const json summary = readJson(out / "summary.json")["clips"];
   ASSERT_EQ(summary.size(), 5u);
   int failed = 0;
   for (const auto& r : summary) {
@@ -387,11 +390,11 @@ TEST(Cli, BatchWithVerifySimulatesEveryClip) {
     EXPECT_EQ(readJson(out / (std::string(name) + ".report.json"))["verify"]["filtered"]["verdict"], "stands");
     EXPECT_TRUE(mrac::formats::readClipOutput((out / (std::string(name) + ".h5")).string()).verification.has_value());
   }
-  for (const auto& r : readJson(out / "summary.json")) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
   // Up to date on a second run, the simulation verdict kept in the summary.
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --verify", &log), 0) << log;
   EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
-  for (const auto& r : readJson(out / "summary.json")) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
   // Without --verify the parameters differ: the clips are redone, without simulation.
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
   EXPECT_FALSE(readJson(out / "a.report.json").contains("verify"));
@@ -718,4 +721,321 @@ TEST(Cli, MarginOfHalfTheFootIsAUsageError) {
   EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
   EXPECT_EQ(runMrac("batch " MRAC_DATA_DIR " --margin 0.1 -o " + out.string(), &log), 2) << log;
   fs::remove_all(out);
+}
+
+// ---- Batch summaries, the output folder, links and special files (issues 13 and 18) ----------------
+
+namespace {
+
+// `command` through the shell (for ulimit, trap, timeout), its output in `output`; the exit status,
+// or 128 + the signal that ended it.
+int runShell(const std::string& command, std::string* output = nullptr) {
+  const std::string log = (fs::temp_directory_path() / ("mrac_cli_sh_" + std::to_string(::getpid()) + ".log")).string();
+  const int rc = std::system(("( " + command + " ) > " + log + " 2>&1").c_str());
+  if (output) *output = fileText(log);
+  fs::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+// RFC 4180: fields separated by commas, a quoted field may hold commas, doubled quotes and line breaks.
+std::vector<std::vector<std::string>> parseCsv(const std::string& text) {
+  std::vector<std::vector<std::string>> rows(1);
+  std::string field;
+  bool quoted = false, was_quoted = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      EXPECT_TRUE(field.empty() && !was_quoted) << "a quote inside an unquoted field at byte " << i;
+      quoted = was_quoted = true;
+    } else if (c == ',') {
+      rows.back().push_back(field), field.clear(), was_quoted = false;
+    } else if (c == '\n') {
+      rows.back().push_back(field), field.clear(), was_quoted = false;
+      rows.emplace_back();
+    } else {
+      EXPECT_FALSE(was_quoted) << "text after a closing quote at byte " << i;
+      field += c;
+    }
+  }
+  EXPECT_FALSE(quoted) << "unterminated quoted field";
+  if (!field.empty() || !rows.back().empty()) rows.back().push_back(field);
+  if (rows.back().empty()) rows.pop_back();
+  return rows;
+}
+
+std::map<std::string, std::string> csvRow(const std::vector<std::string>& header, const std::vector<std::string>& row) {
+  std::map<std::string, std::string> m;
+  for (size_t k = 0; k < header.size() && k < row.size(); ++k) m[header[k]] = row[k];
+  return m;
+}
+
+std::string lastLine(const std::string& log) {
+  std::string s = log;
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  const size_t nl = s.rfind('\n');
+  return nl == std::string::npos ? s : s.substr(nl + 1);
+}
+
+// A PID that no process has: a child that has exited and been reaped.
+pid_t deadPid() {
+  const pid_t pid = fork();
+  if (pid == 0) _exit(0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return pid;
+}
+
+}  // namespace
+
+// A resumed batch (every clip up to date) writes the same rows as the run that processed the clips:
+// the verdicts, metrics and reasons come from each clip's report, not blanks and "up to date".
+TEST(Cli, ResumedBatchSummaryKeepsEachClipsMetricsAndReasons) {
+  const fs::path in = tempDir("resume_in"), out = tempDir("resume_out");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "a.bvh", 200);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "b.bvh", 150);
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
+  const json first = readJson(out / "summary.json");
+  const auto first_csv = parseCsv(fileText(out / "summary.csv"));
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
+  EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
+  const json second = readJson(out / "summary.json");
+  const auto second_csv = parseCsv(fileText(out / "summary.csv"));
+  ASSERT_EQ(first["clips"].size(), 2u);
+  ASSERT_EQ(second["clips"].size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    json a = first["clips"][k], b = second["clips"][k];
+    EXPECT_EQ(a["status"], "done");
+    EXPECT_EQ(b["status"], "skipped");
+    const json report = readJson(out / (a["name"].get<std::string>() + ".report.json"));
+    EXPECT_EQ(b["summary"], report["reasons"][0]) << b.dump();
+    EXPECT_EQ(b["verdict"], report["verdict"]);
+    EXPECT_GT(b["steps"].get<int>(), 0);
+    EXPECT_GT(b["peak_torque_use"].get<double>(), 0.0);
+    for (json* r : {&a, &b}) r->erase("status"), r->erase("seconds");
+    EXPECT_EQ(a, b) << "the resumed row differs";
+  }
+  ASSERT_EQ(first_csv.size(), 3u);
+  ASSERT_EQ(second_csv.size(), 3u);
+  for (size_t k = 1; k < 3; ++k) {
+    auto a = csvRow(first_csv[0], first_csv[k]), b = csvRow(second_csv[0], second_csv[k]);
+    EXPECT_EQ(b["status"], "skipped");
+    for (auto* r : {&a, &b}) r->erase("status"), r->erase("seconds");
+    EXPECT_EQ(a, b) << "the resumed CSV row differs";
+  }
+  // The index page gives each clip's reason, not "up to date".
+  const std::string index = fileText(out / "index.html");
+  EXPECT_EQ(index.find("up to date"), std::string::npos) << index;
+  EXPECT_NE(index.find(second["clips"][0]["summary"].get<std::string>()), std::string::npos) << index;
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
+
+// summary.json: a header (robot, parameters, version, counts per verdict), the same fields per clip as
+// the CSV; the CSV is RFC 4180 for names with a comma, a quote or a line break; the index links are
+// URL-encoded; files that are not clips are counted and listed; the last line of the log counts verdicts.
+TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
+  const fs::path in = tempDir("summary_in"), out = tempDir("summary_out");
+  const std::vector<std::string> names = {"plain", "we,ird \"quoted\"", "two\nlines", "per%cent#hash?"};
+  for (const auto& n : names) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / (n + ".bvh"), 150);
+  std::ofstream(in / "markers.c3d") << "not a clip";
+  std::ofstream(in / "notes.txt") << "not a clip";
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
+  const json summary = readJson(out / "summary.json");
+  EXPECT_EQ(summary["robot"], "asimo");
+  EXPECT_EQ(summary["mrac_version"], readJson(out / "plain.report.json")["mrac_version"]);
+  EXPECT_DOUBLE_EQ(summary["parameters"]["rate"].get<double>(), 200.0);
+  EXPECT_EQ(summary["parameters_sha256"].get<std::string>().size(), 64u);
+  const json& counts = summary["counts"];
+  EXPECT_EQ(counts["clips"], 4);
+  EXPECT_EQ(counts["done"], 4);
+  EXPECT_EQ(counts["skipped_files"], 2);
+  int by_verdict = 0;
+  for (const auto& [v, n] : counts["verdicts"].items()) by_verdict += n.get<int>();
+  EXPECT_EQ(by_verdict, 4) << counts.dump();
+  ASSERT_EQ(summary["skipped_files"].size(), 2u);
+  EXPECT_NE(summary["skipped_files"][0]["path"].get<std::string>().find("markers.c3d"), std::string::npos) << summary["skipped_files"];
+  EXPECT_NE(log.find("markers.c3d"), std::string::npos) << log;
+  // The CSV: one header and one row per clip, each with the header's fields; the same names and
+  // values as the JSON.
+  const auto csv = parseCsv(fileText(out / "summary.csv"));
+  ASSERT_EQ(csv.size(), 5u) << fileText(out / "summary.csv");
+  for (const char* col : {"robot", "duration_s", "usable_s", "steps", "verdict", "summary"})
+    EXPECT_NE(std::find(csv[0].begin(), csv[0].end(), col), csv[0].end()) << col;
+  std::set<std::string> csv_names;
+  for (size_t k = 1; k < csv.size(); ++k) {
+    ASSERT_EQ(csv[k].size(), csv[0].size()) << "row " << k;
+    const auto row = csvRow(csv[0], csv[k]);
+    const json& j = summary["clips"][k - 1];
+    csv_names.insert(row.at("name"));
+    EXPECT_EQ(row.at("name"), j["name"].get<std::string>());
+    EXPECT_EQ(row.at("clip"), j["clip"].get<std::string>());
+    EXPECT_EQ(row.at("robot"), "asimo");
+    EXPECT_NEAR(std::stod(row.at("duration_s")), 2.5, 0.1) << "150 frames at 60 Hz";
+    EXPECT_NEAR(std::stod(row.at("usable_s")), j["usable_s"].get<double>(), 1e-3);
+    for (const auto& [key, value] : j.items()) EXPECT_TRUE(row.count(key)) << key << " is in the JSON, not in the CSV";
+    EXPECT_EQ(row.size(), j.size()) << "the CSV and the JSON have different fields";
+  }
+  EXPECT_EQ(csv_names, (std::set<std::string>{"plain", "we,ird_\"quoted\"", "two\nlines", "per%cent#hash?"}));
+  // Index links: percent-encoded, then HTML-escaped.
+  const std::string index = fileText(out / "index.html");
+  EXPECT_NE(index.find("href=\"we%2Cird_%22quoted%22.html\""), std::string::npos) << index;
+  EXPECT_NE(index.find("href=\"per%25cent%23hash%3F.html\""), std::string::npos) << index;
+  EXPECT_NE(index.find("href=\"two%0Alines.html\""), std::string::npos) << index;
+  EXPECT_TRUE(fs::exists(out / "per%cent#hash?.html"));
+  // The last line: counts per verdict and the skipped files.
+  const std::string last = lastLine(log);
+  EXPECT_NE(last.find("4 clips"), std::string::npos) << last;
+  EXPECT_NE(last.find("infeasible"), std::string::npos) << last;
+  EXPECT_NE(last.find("feasible as is"), std::string::npos) << last;
+  EXPECT_NE(last.find("2 other files skipped"), std::string::npos) << last;
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
+
+// One batch per output folder: a second is refused (the first goes on to the end); at start only
+// temporaries of dead processes are removed, and a clip named like a temporary keeps its outputs.
+TEST(Cli, SecondBatchOnAFolderIsRefusedAndOnlyDeadTemporariesAreRemoved) {
+  const fs::path in = tempDir("lock_in"), out = tempDir("lock_out");
+  for (int k = 0; k < 4; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 400);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "take.tmp-1.bvh", 120);
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + (in / "take.tmp-1.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  expectCompleteOutputs(out, "take.tmp-1");
+  const auto take_time = fs::last_write_time(out / "take.tmp-1.h5");
+  // A dead process's temporary, and a live one's (this test's: as another `mrac run` writing here).
+  const std::string dead = "old.h5.tmp-" + std::to_string(deadPid()), live = "busy.h5.tmp-" + std::to_string(::getpid());
+  std::ofstream(out / dead) << "partial";
+  std::ofstream(out / live) << "in flight";
+
+  const pid_t first = startBatch(in, out, 1);
+  // Wait for the first batch to hold the folder (its lock file names its PID), then start a second.
+  for (int i = 0; i < 400 && fileText(out / ".mrac-batch.lock") != std::to_string(first) + "\n"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(fileText(out / ".mrac-batch.lock"), std::to_string(first) + "\n");
+  const int second = runMrac("batch " + in.string() + " -o " + out.string(), &log);
+  EXPECT_EQ(second, 4) << log;
+  EXPECT_NE(log.find("another mrac batch (pid " + std::to_string(first) + ")"), std::string::npos) << log;
+  int status = 0;
+  waitpid(first, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the first batch was disturbed";
+  for (int k = 0; k < 4; ++k) expectCompleteOutputs(out, "clip" + std::to_string(k));
+  EXPECT_FALSE(fs::exists(out / dead)) << "a dead process's temporary is removed";
+  EXPECT_TRUE(fs::exists(out / live)) << "a live process's temporary is left alone";
+  expectCompleteOutputs(out, "take.tmp-1");
+  EXPECT_EQ(fs::last_write_time(out / "take.tmp-1.h5"), take_time);
+  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_NE(r["status"], "failed") << r.dump();
+  // Once the first has ended, the folder is free again.
+  EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
+  fs::remove(out / live);
+  fs::remove_all(in);
+  fs::remove_all(out);
+}
+
+// Links: a linked clip's outputs are named from the link's path in the folder, a linked folder is
+// searched (a link back up does not loop), and a broken or looping link is one bad clip, not the end
+// of the batch.
+TEST(Cli, BatchFollowsLinksAndReportsBrokenOnes) {
+  const fs::path root = tempDir("links"), in = root / "in", elsewhere = root / "elsewhere", shared = root / "shared";
+  fs::create_directories(in);
+  fs::create_directories(elsewhere);
+  fs::create_directories(shared / "deeper");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "real.bvh", 120);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", elsewhere / "target.bvh", 120);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", shared / "deeper" / "inner.bvh", 120);
+  fs::create_symlink(elsewhere / "target.bvh", in / "linked.bvh");   // a clip outside the folder
+  fs::create_directory_symlink(shared, in / "lib");                   // a folder outside
+  fs::create_directory_symlink(in, shared / "deeper" / "up");         // ... with a link back up: a loop
+  fs::create_symlink("self.bvh", in / "self.bvh");                    // a link to itself
+  fs::create_symlink("nowhere.bvh", in / "broken.bvh");               // a broken link
+  std::string log;
+  const int rc = runMrac("batch " + in.string() + " -o " + (root / "out").string(), &log);
+  EXPECT_NE(rc, 0) << log;
+  EXPECT_NE(rc, 3) << "a bad link stopped the batch: " << log;
+  EXPECT_NE(rc, 4) << log;
+  const fs::path out = root / "out";
+  expectCompleteOutputs(out, "real");
+  expectCompleteOutputs(out, "linked");
+  expectCompleteOutputs(out, "lib_deeper_inner");
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_NE(e.path().filename().string().rfind("..", 0), 0u) << "named from the link's target: " << e.path();
+  const json summary = readJson(out / "summary.json");
+  std::map<std::string, json> by_name;
+  for (const auto& r : summary["clips"]) by_name[r["name"].get<std::string>()] = r;
+  EXPECT_EQ(by_name.size(), 5u) << summary.dump(2);
+  EXPECT_EQ(by_name["self"]["status"], "failed");
+  EXPECT_NE(by_name["self"]["summary"].get<std::string>().find("loop"), std::string::npos) << by_name["self"];
+  EXPECT_EQ(by_name["broken"]["status"], "failed");
+  EXPECT_NE(by_name["broken"]["summary"].get<std::string>().find("broken"), std::string::npos) << by_name["broken"];
+  bool loop_listed = false;
+  for (const auto& f : summary["skipped_files"]) loop_listed |= f["path"].get<std::string>().find("up") != std::string::npos;
+  EXPECT_TRUE(loop_listed) << "the link back up is listed as skipped: " << summary["skipped_files"];
+  fs::remove_all(root);
+}
+
+// Devices and FIFOs given as files are refused at once (they bypassed the size limits: /dev/zero read
+// ~1 GB then bad_alloc, a FIFO blocked forever, a manifest line naming /dev/zero hung the batch).
+TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
+  const fs::path dir = tempDir("special");
+  const std::string fifo = (dir / "params.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string clip = MRAC_DATA_DIR "/demo_reach_wave.bvh", o = " -o " + (dir / "o").string();
+  const std::string bin = std::string("timeout 60 ") + MRAC_BINARY + " ";
+  std::string log;
+  EXPECT_EQ(runShell(bin + "run " + clip + " --params /dev/zero" + o, &log), 2) << log;
+  EXPECT_NE(log.find("/dev/zero: cannot read the parameter file: a device, not a regular file"), std::string::npos) << log;
+  EXPECT_EQ(runShell(bin + "run " + clip + " --params " + fifo + o, &log), 2) << log;
+  EXPECT_NE(log.find("FIFO"), std::string::npos) << log;
+  EXPECT_EQ(runShell(bin + "run " + clip + " --robot /dev/zero" + o, &log), 3) << log;
+  EXPECT_NE(log.find("/dev/zero: cannot read the robot config: a device"), std::string::npos) << log;
+  EXPECT_EQ(runShell(bin + "run " + clip + " --urdf /dev/zero" + o, &log), 3) << log;
+  EXPECT_NE(log.find("/dev/zero: cannot read the URDF file: a device"), std::string::npos) << log;
+  // A manifest naming a device and a FIFO among good clips: those two fail, the batch goes on.
+  trimBvh(clip, dir / "good.bvh", 120);
+  const std::string clip_fifo = (dir / "pipe.bvh").string();
+  ASSERT_EQ(::mkfifo(clip_fifo.c_str(), 0600), 0);
+  std::ofstream(dir / "list.txt") << "good.bvh\n/dev/zero\npipe.bvh\n";
+  const int rc = runShell(bin + "batch " + (dir / "list.txt").string() + o, &log);
+  EXPECT_NE(rc, 124) << "timed out: " << log;
+  EXPECT_NE(rc, 0) << log;
+  expectCompleteOutputs(dir / "o", "good");
+  const json rows = readJson(dir / "o" / "summary.json")["clips"];
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NE(rows[1]["summary"].get<std::string>().find("/dev/zero: a device, not a regular file"), std::string::npos) << rows[1];
+  EXPECT_NE(rows[2]["summary"].get<std::string>().find("FIFO"), std::string::npos) << rows[2];
+  fs::remove_all(dir);
+}
+
+// A full disk (a file-size limit: writes fail with EFBIG as with ENOSPC, SIGXFSZ ignored): exit 4 with
+// the system's reason, no temporary left (it crashed in HDF5's exit handler with SIGSEGV and left
+// NAME.h5.tmp-PID); an output folder that takes no file at all is refused before any computing.
+TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
+  const fs::path dir = tempDir("full");
+  fs::create_directories(dir / "in");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "in" / "a.bvh", 150);
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "in" / "b.bvh", 150);
+  const std::string bin = std::string(MRAC_BINARY) + " ";
+  std::string log;
+  // 100 kB: the folder check passes, the first .h5 does not fit.
+  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "o").string(), &log), 4)
+      << log;
+  EXPECT_NE(log.find("File too large"), std::string::npos) << log;
+  expectNoTemporaries(dir / "o");
+  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " + (dir / "r").string(), &log), 4)
+      << log;
+  EXPECT_NE(log.find("File too large"), std::string::npos) << log;
+  expectNoTemporaries(dir / "r");
+  // 2 kB: not even the folder check fits, refused before any clip is read.
+  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "p").string(), &log), 4)
+      << log;
+  EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
+  EXPECT_EQ(log.find("[1/2]"), std::string::npos) << log;
+  expectNoTemporaries(dir / "p");
+  fs::remove_all(dir);
 }

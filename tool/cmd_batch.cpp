@@ -1,22 +1,34 @@
 // mrac batch: a whole library of clips (folders, files, or manifest files listing clips), in parallel,
 // resumable, a bad clip reported and skipped, a summary table and an index page at the end.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
+#include <set>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "commands.hpp"
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
+#include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "run_settings.hpp"
@@ -25,6 +37,7 @@ namespace mrac::tool {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using nlohmann::ordered_json;
 
 namespace {
 
@@ -37,18 +50,76 @@ struct BatchOptions {
 
 struct ClipJob {
   std::string path, name;
+  std::string error;  // set when the clip cannot be looked at (a broken or looping symbolic link)
 };
 
+struct SkippedFile {
+  std::string path, reason;
+};
+
+struct Collected {
+  std::vector<ClipJob> jobs;
+  std::vector<SkippedFile> skipped;  // files in the folders that are not clips, folders not searched twice
+};
+
+// One row of the summary: everything but status and seconds comes from the clip's report JSON, so
+// that a clip skipped as up to date gets the same row as when it was processed.
 struct ClipRecord {
   std::string path, name;
-  std::string status;  // done | skipped | failed
-  Verdict verdict = Verdict::FeasibleAsIs;
-  std::string summary;
-  std::string sim;  // MuJoCo verdict of the filtered output (--verify), else empty
-  std::string tasks;  // the task mode used (whole-body | upper-body)
-  int frames = 0;
-  double seconds = 0, reference_time_outside = 0, max_torso_shift = 0, peak_torque = 0;
+  std::string status;   // done | skipped | failed
+  std::string verdict;  // verdict name; empty when failed
+  std::string summary;  // the first reason of the report, or the error
+  std::string sim;      // MuJoCo verdict of the filtered output (--verify), else empty
+  std::string tasks;    // the task mode used (whole-body | upper-body)
+  std::string robot;
+  int steps = 0;
+  long frames = 0;  // mocap frames read in this run (throughput only)
+  double seconds = 0;
+  double duration = NAN, usable = NAN, reference_time_outside = NAN, max_torso_shift = NAN, peak_torque = NAN;
 };
+
+const json* member(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = &j;
+  for (const char* k : keys) {
+    if (!p->is_object() || !p->contains(k)) return nullptr;
+    p = &(*p)[k];
+  }
+  return p;
+}
+double numberAt(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = member(j, keys);
+  return p && p->is_number() ? p->get<double>() : NAN;
+}
+std::string textAt(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = member(j, keys);
+  return p && p->is_string() ? p->get<std::string>() : std::string();
+}
+
+void fillFromReport(const json& j, ClipRecord& r) {
+  r.verdict = textAt(j, {"verdict"});
+  r.summary.clear();
+  if (const json* reasons = member(j, {"reasons"}); reasons && reasons->is_array() && !reasons->empty() && (*reasons)[0].is_string())
+    r.summary = (*reasons)[0].get<std::string>();
+  r.sim = textAt(j, {"verify", "filtered", "verdict"});
+  r.tasks = textAt(j, {"tasks", "mode"});
+  r.robot = textAt(j, {"robot"});
+  const double steps = numberAt(j, {"steps"});
+  r.steps = std::isfinite(steps) ? static_cast<int>(steps) : 0;
+  // The clip's duration as replayed (after a dropped T-pose, at --speed); the output's duration when
+  // the report predates reference_duration_s.
+  const double output = numberAt(j, {"duration_s"}), reference = numberAt(j, {"lost", "reference_duration_s"});
+  r.duration = reference > 0 ? reference : output;
+  // Usable: up to the report's usable_until_s when it has one, else as far as the filter ran.
+  const double until = numberAt(j, {"usable_until_s"});
+  r.usable = std::isfinite(until) ? until : output;
+  r.reference_time_outside = numberAt(j, {"reference", "time_outside_s"});
+  r.max_torso_shift = numberAt(j, {"filtered", "max_torso_shift_m"});
+  r.peak_torque = numberAt(j, {"limit_use", "peak_torque"});
+}
+
+Verdict parseVerdict(const std::string& v) {
+  return v == "infeasible" ? Verdict::Infeasible : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering : Verdict::FeasibleAsIs;
+}
 
 std::string flatName(const fs::path& rel) {
   std::string s = rel.parent_path().string();
@@ -59,44 +130,166 @@ std::string flatName(const fs::path& rel) {
   return out;
 }
 
-// Clips from the inputs, in a stable order, with unique output names.
-std::vector<ClipJob> collect(const std::vector<std::string>& inputs) {
-  std::vector<ClipJob> jobs;
-  auto add = [&](const fs::path& p, const fs::path& root) {
-    const fs::path rel = root.empty() ? p.filename() : fs::relative(p, root);
-    jobs.push_back({p.string(), flatName(rel)});
+std::string lowerExtension(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+// A folder, searched recursively: symbolic links to folders are followed, each folder (by its
+// canonical path) searched once, so a link loop ends; outputs are named from the path relative to
+// the folder as given, never from a link's target. A link that is broken or loops is a bad clip when
+// its name is a clip's, a skipped file otherwise.
+void collectFolder(const fs::path& root, Collected& c) {
+  struct Found {
+    fs::path rel, path;
+    std::string error;
   };
+  std::vector<Found> clips;
+  std::set<fs::path> searched;
+  std::error_code ec;
+  searched.insert(fs::canonical(root, ec));
+  std::vector<std::pair<fs::path, fs::path>> stack{{root, fs::path()}};  // folder, its path relative to root
+  while (!stack.empty()) {
+    const auto [dir, rel] = stack.back();
+    stack.pop_back();
+    std::vector<fs::path> entries;
+    fs::directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec);
+    for (; !ec && it != fs::directory_iterator(); it.increment(ec)) entries.push_back(it->path());
+    if (ec) c.skipped.push_back({dir.string(), "cannot list the folder: " + ec.message()});
+    std::sort(entries.begin(), entries.end());
+    std::vector<std::pair<fs::path, fs::path>> folders;
+    for (const fs::path& p : entries) {
+      const fs::path r = rel / p.filename();
+      struct stat st {};
+      if (::stat(p.c_str(), &st) != 0) {  // a broken link or a link loop
+        const std::string reason = formats::notRegularFileReason(p.string());
+        if (formats::isClipFile(p.string()))
+          clips.push_back({r, p, p.string() + ": " + reason});
+        else
+          c.skipped.push_back({p.string(), reason});
+      } else if (S_ISDIR(st.st_mode)) {
+        const fs::path canon = fs::canonical(p, ec);
+        if (ec)
+          c.skipped.push_back({p.string(), "cannot resolve the folder: " + ec.message()});
+        else if (!searched.insert(canon).second)
+          c.skipped.push_back({p.string(), "a folder already searched (a symbolic link to it, or a link loop)"});
+        else
+          folders.push_back({p, r});
+        ec.clear();
+      } else if (formats::isClipFile(p.string())) {
+        clips.push_back({r, p, ""});  // a FIFO or device named .bvh fails as a clip, with the reason
+      } else if (lowerExtension(p) != ".asf") {  // skeletons of the AMC clips beside them
+        c.skipped.push_back({p.string(), "not a clip (.bvh or .amc)"});
+      }
+    }
+    for (auto f = folders.rbegin(); f != folders.rend(); ++f) stack.push_back(*f);
+  }
+  std::sort(clips.begin(), clips.end(), [](const Found& a, const Found& b) { return a.rel < b.rel; });
+  for (const Found& f : clips) c.jobs.push_back({f.path.string(), flatName(f.rel), f.error});
+}
+
+// Clips from the inputs, in a stable order, with unique output names.
+Collected collect(const std::vector<std::string>& inputs) {
+  Collected c;
+  auto add = [&](const fs::path& p) { c.jobs.push_back({p.string(), flatName(p.filename()), ""}); };
   for (const auto& in : inputs) {
     const fs::path p(in);
-    if (fs::is_directory(p)) {
-      std::vector<fs::path> found;
-      for (const auto& e : fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied))
-        if (e.is_regular_file() && formats::isClipFile(e.path().string())) found.push_back(e.path());
-      std::sort(found.begin(), found.end());
-      for (const auto& f : found) add(f, p);
+    struct stat st {};
+    const bool exists = ::stat(in.c_str(), &st) == 0;
+    if (exists && S_ISDIR(st.st_mode)) {
+      collectFolder(p, c);
     } else if (formats::isClipFile(in)) {
-      add(p, {});
-    } else if (fs::is_regular_file(p)) {  // a manifest: one clip per line, '#' comments
-      std::ifstream m(in);
+      add(p);  // checked when its turn comes: a bad clip does not stop the batch
+    } else if (exists) {  // a manifest: one clip per line, '#' comments
+      constexpr size_t kMaxManifest = 64u << 20;
+      std::string text, error;
+      if (!formats::readRegularFile(in, kMaxManifest, text, error)) throw std::runtime_error(in + ": cannot read the manifest: " + error);
+      std::istringstream m(text);
       std::string line;
       while (std::getline(m, line)) {
         const size_t a = line.find_first_not_of(" \t\r");
         if (a == std::string::npos || line[a] == '#') continue;
         const size_t b = line.find_last_not_of(" \t\r");
-        fs::path c = line.substr(a, b - a + 1);
-        if (c.is_relative()) c = p.parent_path() / c;
-        add(c, {});
+        fs::path clip = line.substr(a, b - a + 1);
+        if (clip.is_relative()) clip = p.parent_path() / clip;
+        add(clip);
       }
     } else {
-      throw std::runtime_error(in + ": no such file or folder");
+      throw std::runtime_error(in + ": " + formats::notRegularFileReason(in));
     }
   }
   std::map<std::string, int> seen;
-  for (auto& j : jobs) {
+  for (auto& j : c.jobs) {
     const int n = seen[j.name]++;
     if (n > 0) j.name += "_" + std::to_string(n + 1);
   }
-  return jobs;
+  return c;
+}
+
+// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+std::string csvNumber(double x) {
+  if (!std::isfinite(x)) return "";
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
+ordered_json jsonNumber(double x) { return std::isfinite(x) ? ordered_json(x) : ordered_json(nullptr); }
+
+// A relative URL of a file name: every byte but the unreserved ones percent-encoded (RFC 3986).
+std::string urlEncode(const std::string& s) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char ch : s) {
+    if (std::isalnum(ch) || ch == '-' || ch == '.' || ch == '_' || ch == '~') {
+      out += static_cast<char>(ch);
+    } else {
+      out += '%';
+      out += hex[ch >> 4];
+      out += hex[ch & 15];
+    }
+  }
+  return out;
+}
+
+// The output folder taken for this batch: an exclusive flock on OUT/.mrac-batch.lock, held until the
+// process ends (released by the kernel however it ends). Empty message when taken.
+std::string lockOutputFolder(const std::string& out) {
+  const std::string path = (fs::path(out) / ".mrac-batch.lock").string();
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return formats::withSystemReason(path + ": cannot create the lock file", errno);
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    ::close(fd);
+    if (err != EWOULDBLOCK) return formats::withSystemReason(path + ": cannot lock", err);
+    std::string pid = n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string();
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+    return out + ": another mrac batch" + (pid.empty() ? std::string() : " (pid " + pid + ")") +
+           " is writing to this output folder: wait for it to end, or give another --out";
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) == 0) (void)!::pwrite(fd, pid.data(), pid.size(), 0);
+  return "";  // fd stays open: the lock lasts as long as the process
+}
+
+// Temporaries of earlier runs whose process has ended (outputs are written as NAME.EXT.tmp-PID, then
+// renamed): a live process's (another `mrac run` into this folder) are left alone.
+void removeDeadTemporaries(const std::string& out) {
+  std::error_code ec;
+  for (fs::directory_iterator it(out, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const long pid = formats::temporaryOwner(it->path().filename().string());
+    if (pid > 0 && pid != ::getpid() && formats::processIsDead(pid)) fs::remove(it->path(), ec), ec.clear();
+  }
 }
 
 std::string fmtTime(double s) {
@@ -113,19 +306,25 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     return kUsage;
   }
   const RunSettings& s = o.settings;
-  std::vector<ClipJob> jobs;
+  Collected collected;
   Robot robot;
   try {
-    jobs = collect(o.inputs);
+    collected = collect(o.inputs);
     robot = formats::loadRobot(s.robot, s.urdf);
-    fs::create_directories(o.out);
-    // Temporaries of an interrupted earlier batch (outputs are written as NAME.tmp-PID, then renamed).
-    for (const auto& e : fs::directory_iterator(o.out))
-      if (e.is_regular_file() && e.path().filename().string().find(".tmp-") != std::string::npos) fs::remove(e.path());
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kBadInput;
   }
+  try {  // before hours of computing: the folder exists, takes a file, and is this batch's alone
+    formats::checkWritableFolder(o.out);
+    const std::string busy = lockOutputFolder(o.out);
+    if (!busy.empty()) throw formats::OutputError(busy);
+    removeDeadTemporaries(o.out);
+  } catch (const std::exception& e) {
+    std::cerr << "mrac batch: " << e.what() << "\n";
+    return kOutput;
+  }
+  const std::vector<ClipJob>& jobs = collected.jobs;
   const std::string params = settingsJson(s), params_sha = formats::sha256Hex(params);
   const PipelineOptions popt = pipelineOptions(s);
   try {  // options the robot makes invalid (a margin of half its foot) are a usage error, before any clip
@@ -137,52 +336,50 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   std::vector<ClipRecord> records(jobs.size());
   std::atomic<size_t> next{0}, finished{0}, failed{0}, skipped{0};
   std::atomic<long> frames{0};
+  std::atomic<bool> output_failed{false};  // a write failed (disk full): the batch stops
   std::mutex log_mutex;
   const bool tty = ::isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
   auto work = [&]() {
-    for (size_t k; (k = next++) < jobs.size();) {
+    for (size_t k; !output_failed && (k = next++) < jobs.size();) {
       const ClipJob& job = jobs[k];
       ClipRecord& rec = records[k];
       rec.path = job.path;
       rec.name = job.name;
       const auto c0 = std::chrono::steady_clock::now();
       try {
+        if (!job.error.empty()) throw std::runtime_error(job.error);
+        // Before hashing: a device or a FIFO named in a manifest would never end (or never open).
+        if (const std::string why = formats::notRegularFileReason(job.path); !why.empty()) throw std::runtime_error(job.path + ": " + why);
         const ClipPaths paths = clipPaths(o.out, job.name);
         ClipInputs in{job.path, formats::sha256File(job.path), params, params_sha};
         if (outputsMatch(paths, in)) {
           rec.status = "skipped";
-          std::ifstream rf(paths.report);
-          const json j = json::parse(rf);
-          const std::string v = j.value("verdict", "");
-          rec.verdict = v == "infeasible" ? Verdict::Infeasible : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering : Verdict::FeasibleAsIs;
-          rec.summary = "up to date";
-          if (j.contains("verify")) rec.sim = j["verify"]["filtered"].value("verdict", "");
-          if (j.contains("tasks") && j["tasks"].is_object()) rec.tasks = j["tasks"].value("mode", "");
           ++skipped;
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
           const ClipOutput out = processMotion(robot, motion, popt);
           std::optional<verify::Verification> v;
-          if (s.verify) {
-            v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
-            rec.sim = verify::replayVerdictName(v->filtered.verdict);
-          }
+          if (s.verify) v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
           writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
           rec.status = "done";
-          rec.verdict = out.report.verdict;
-          rec.tasks = out.report.tasks;
-          rec.summary = out.report.reasons.empty() ? "" : out.report.reasons.front();
           rec.frames = motion.num_frames;
-          rec.reference_time_outside = out.report.reference_time_outside;
-          rec.max_torso_shift = out.report.max_torso_shift;
-          rec.peak_torque = out.report.peak.torque;
           frames += motion.num_frames;
         }
+        // The row from the report, for a clip done now as for one done before.
+        std::ifstream rf(paths.report);
+        fillFromReport(json::parse(rf), rec);
+      } catch (const formats::OutputError& e) {
+        rec.status = "failed";
+        rec.verdict.clear();
+        rec.summary = e.what();
+        ++failed;
+        output_failed = true;
       } catch (const std::exception& e) {
         rec.status = "failed";
+        rec.verdict.clear();
         rec.summary = e.what();
         ++failed;
       }
@@ -191,8 +388,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
       if (!tty) {
         std::lock_guard<std::mutex> lock(log_mutex);
         std::cerr << "[" << done << "/" << jobs.size() << "] " << rec.name << ": "
-                  << (rec.status == "failed" ? "FAILED: " + rec.summary
-                                             : std::string(verdictName(rec.verdict)) + (rec.status == "skipped" ? " (up to date)" : ""))
+                  << (rec.status == "failed" ? "FAILED: " + rec.summary : rec.verdict + (rec.status == "skipped" ? " (up to date)" : ""))
                   << " (" << rec.seconds << " s)\n";
       }
     }
@@ -220,37 +416,92 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   for (auto& t : pool) t.join();
   stop_progress = true;
   if (progress.joinable()) progress.join();
+  for (ClipRecord& r : records)  // clips not started after a write failed
+    if (r.status.empty()) {
+      r.status = "not_started";
+      r.summary = "not started: an output could not be written";
+    }
 
-  // Summary table (CSV and JSON) and index page.
-  json summary = json::array();
+  // Counts per status and verdict.
+  std::map<std::string, size_t> verdicts = {{"feasible_as_is", 0}, {"feasible_after_filtering", 0}, {"infeasible", 0}, {"failed", 0}};
+  size_t not_started = 0;
+  for (const auto& r : records) {
+    if (r.status == "not_started") ++not_started;
+    else ++verdicts[r.status == "failed" || r.verdict.empty() ? "failed" : r.verdict];
+  }
+
+  // Summary table (CSV and JSON, the same fields) and index page.
+  ordered_json rows = ordered_json::array();
   std::ostringstream csv;
-  csv << "name,clip,status,verdict,sim_verdict,tasks,frames,seconds,reference_time_outside_s,max_torso_shift_m,peak_torque_use,summary\n";
+  csv << "name,clip,status,verdict,sim_verdict,tasks,robot,steps,duration_s,usable_s,seconds,reference_time_outside_s,"
+         "max_torso_shift_m,peak_torque_use,summary\n";
   std::vector<formats::IndexEntry> index;
   for (const auto& r : records) {
-    const std::string verdict = r.status == "failed" ? "" : verdictName(r.verdict);
-    std::string text = r.summary;
-    std::replace(text.begin(), text.end(), '"', '\'');
-    std::replace(text.begin(), text.end(), '\n', ' ');
-    csv << r.name << ",\"" << r.path << "\"," << r.status << "," << verdict << "," << r.sim << "," << r.tasks << "," << r.frames << "," << r.seconds << ","
-        << r.reference_time_outside << "," << r.max_torso_shift << "," << r.peak_torque << ",\"" << text << "\"\n";
-    summary.push_back({{"name", r.name}, {"clip", r.path}, {"status", r.status}, {"verdict", verdict}, {"sim_verdict", r.sim}, {"tasks", r.tasks}, {"frames", r.frames},
-                       {"seconds", r.seconds}, {"summary", r.summary}});
-    index.push_back({r.name, r.status == "failed" ? "" : r.name + ".html", r.verdict, r.summary, r.status == "failed"});
+    const bool ok = r.status == "done" || r.status == "skipped";
+    csv << csvField(r.name) << "," << csvField(r.path) << "," << r.status << "," << r.verdict << "," << r.sim << "," << r.tasks << ","
+        << csvField(r.robot) << "," << (ok ? std::to_string(r.steps) : "") << "," << csvNumber(r.duration) << "," << csvNumber(r.usable)
+        << "," << r.seconds << "," << csvNumber(r.reference_time_outside) << "," << csvNumber(r.max_torso_shift) << ","
+        << csvNumber(r.peak_torque) << "," << csvField(r.summary) << "\n";
+    rows.push_back({{"name", r.name},
+                    {"clip", r.path},
+                    {"status", r.status},
+                    {"verdict", r.verdict},
+                    {"sim_verdict", r.sim},
+                    {"tasks", r.tasks},
+                    {"robot", r.robot},
+                    {"steps", ok ? ordered_json(r.steps) : ordered_json(nullptr)},
+                    {"duration_s", jsonNumber(r.duration)},
+                    {"usable_s", jsonNumber(r.usable)},
+                    {"seconds", r.seconds},
+                    {"reference_time_outside_s", jsonNumber(r.reference_time_outside)},
+                    {"max_torso_shift_m", jsonNumber(r.max_torso_shift)},
+                    {"peak_torque_use", jsonNumber(r.peak_torque)},
+                    {"summary", r.summary}});
+    index.push_back({r.name, ok ? urlEncode(r.name + ".html") : "", parseVerdict(r.verdict), r.summary, !ok});
   }
+  ordered_json skipped_files = ordered_json::array();
+  for (const auto& f : collected.skipped) skipped_files.push_back({{"path", f.path}, {"reason", f.reason}});
+  ordered_json summary = {{"mrac_version", MRAC_VERSION},
+                  {"robot", robot.model.name},
+                  {"robot_config", formats::robotConfigPath(s.robot)},
+                  {"parameters", ordered_json::parse(params)},
+                  {"parameters_sha256", params_sha},
+                  {"inputs", o.inputs},
+                  {"counts",
+                   {{"clips", jobs.size()},
+                    {"done", jobs.size() - skipped - failed - not_started},
+                    {"up_to_date", skipped.load()},
+                    {"failed", failed.load()},
+                    {"not_started", not_started},
+                    {"verdicts", verdicts},
+                    {"skipped_files", collected.skipped.size()}}},
+                  {"skipped_files", skipped_files},
+                  {"clips", rows}};
+  bool summary_written = true;
   try {
     formats::writeFileAtomic((fs::path(o.out) / "summary.csv").string(), csv.str());
-    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(), summary.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(), summary.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
     formats::writeFileAtomic((fs::path(o.out) / "index.html").string(), formats::htmlIndex(index, "mrac batch: " + o.out));
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
-    return kOutput;
+    summary_written = false;
   }
-  const double t = elapsed();
-  std::cerr << "mrac batch: " << jobs.size() << " clips (" << skipped << " up to date, " << failed << " failed) in " << t
-            << " s, " << (t > 0 ? frames / t : 0) << " mocap frames/s; summary in " << (fs::path(o.out) / "summary.csv").string()
-            << "\n";
   for (const auto& r : records)
     if (r.status == "failed") std::cerr << "  failed: " << r.path << ": " << r.summary << "\n";
+  constexpr size_t kListed = 20;
+  for (size_t i = 0; i < collected.skipped.size() && i < kListed; ++i)
+    std::cerr << "  skipped: " << collected.skipped[i].path << ": " << collected.skipped[i].reason << "\n";
+  if (collected.skipped.size() > kListed)
+    std::cerr << "  ... and " << collected.skipped.size() - kListed << " more skipped files (listed in summary.json)\n";
+  const double t = elapsed();
+  // The last line: what happened to every clip.
+  std::cerr << "mrac batch: " << jobs.size() << " clips (" << skipped << " up to date, " << failed << " failed"
+            << (not_started ? ", " + std::to_string(not_started) + " not started" : std::string()) << ") in " << t << " s, "
+            << (t > 0 ? frames / t : 0) << " mocap frames/s; " << verdicts["feasible_as_is"] << " feasible as is, "
+            << verdicts["feasible_after_filtering"] << " feasible after filtering, " << verdicts["infeasible"] << " infeasible, "
+            << verdicts["failed"] << " failed; " << collected.skipped.size() << " other files skipped"
+            << (summary_written ? "; summary in " + (fs::path(o.out) / "summary.csv").string() : std::string()) << "\n";
+  if (output_failed || !summary_written) return kOutput;
   return static_cast<int>(std::min<size_t>(failed, 125));
 }
 }  // namespace

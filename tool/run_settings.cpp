@@ -9,6 +9,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
+#include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
@@ -50,18 +51,12 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
 
 void applyParamsFile(CLI::App* sub, RunSettings& s) {
   if (s.params_file.empty()) return;
-  std::ifstream in(s.params_file, std::ios::binary);
-  if (!in) throw ParamsError(s.params_file + ": cannot open the parameter file");
-  // A parameter file is a few hundred bytes: refuse a huge one before reading it into memory.
-  constexpr std::streamoff kMaxBytes = 1 << 20;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size > kMaxBytes)
-    throw ParamsError(s.params_file + ": " + std::to_string(size) + " bytes is not a parameter file (at most 1 MiB)");
-  in.seekg(0, std::ios::beg);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  applyParamsText(sub, s, ss.str(), s.params_file);
+  // A parameter file is a few hundred bytes: a regular file, never more than 1 MiB read.
+  constexpr size_t kMaxBytes = 1u << 20;
+  std::string text, error;
+  if (!formats::readRegularFile(s.params_file, kMaxBytes, text, error))
+    throw ParamsError(s.params_file + ": cannot read the parameter file: " + error + " (at most 1 MiB)");
+  applyParamsText(sub, s, text, s.params_file);
 }
 
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source) {

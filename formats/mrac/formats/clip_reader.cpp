@@ -6,6 +6,7 @@
 
 #include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/regular_file.hpp"
 
 namespace mrac::formats {
 
@@ -46,6 +47,8 @@ std::string asfFor(const std::string& amc) {
 
 SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
   const std::string e = lowerExt(path);
+  // A FIFO would block the open and a device never ends: refused before opening.
+  if (const std::string why = notRegularFileReason(path); !why.empty()) throw std::runtime_error(path + ": " + why);
   if (e == ".bvh") {
     BvhReadOptions b;
     b.metres_per_unit = o.metres_per_unit;

@@ -3,9 +3,14 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
+
+#include "mrac/formats/atomic_file.hpp"
 
 namespace mrac::formats {
 
@@ -24,8 +29,33 @@ std::vector<std::string> velocityColumns(const Model& m) {
 
 namespace {
 
-std::string tempName(const std::string& path) {
-  return path + ".tmp-" + std::to_string(::getpid());
+// A file whose close failed (a full disk) stays half-closed inside HDF5, and the library's own exit
+// handler (H5_term_library) then dereferences it: SIGSEGV after the error was reported. Every file
+// mrac opens is closed by its owner, so the exit handler is not needed: turned off before the library
+// is first used (a static initialiser of the writer, linked in every program that writes).
+const bool kNoHdf5AtExit = [] {
+  H5dont_atexit();
+  return true;
+}();
+
+// The system's reason of the innermost HDF5 error with one ("... errno = 28, error message = 'No space
+// left on device'"), else a guess.
+herr_t findSystemError(unsigned, const H5E_error2_t* e, void* out) {
+  std::string& reason = *static_cast<std::string*>(out);
+  if (e && e->desc && reason.empty()) {
+    const char* m = std::strstr(e->desc, "error message = '");
+    if (m) {
+      m += std::strlen("error message = '");
+      const char* end = std::strchr(m, '\'');
+      reason.assign(m, end ? static_cast<size_t>(end - m) : std::strlen(m));
+    }
+  }
+  return 0;
+}
+std::string hdf5Reason() {
+  std::string reason;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, findSystemError, &reason);
+  return reason.empty() ? "disk full or read-only?" : reason;
 }
 
 class H5 {
@@ -33,7 +63,7 @@ class H5 {
   H5(const std::string& path, const std::string& shown) : shown_(shown) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file_ < 0) throw OutputError(shown + ": cannot create the HDF5 file");
+    if (file_ < 0) throw OutputError(shown + ": cannot create the HDF5 file: " + hdf5Reason());
   }
   ~H5() {
     for (auto it = groups_.rbegin(); it != groups_.rend(); ++it) H5Gclose(*it);
@@ -42,8 +72,9 @@ class H5 {
   void close() {
     for (auto it = groups_.rbegin(); it != groups_.rend(); ++it) H5Gclose(*it);
     groups_.clear();
-    if (H5Fclose(file_) < 0) throw OutputError(shown_ + ": cannot close the HDF5 file (disk full?)");
-    file_ = -1;
+    const herr_t e = H5Fclose(file_);
+    file_ = -1;  // closed or not, never closed again (the destructor)
+    if (e < 0) throw OutputError(shown_ + ": cannot close the HDF5 file: " + hdf5Reason());
   }
   hid_t group(const std::string& name) {
     const hid_t g = H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -109,14 +140,14 @@ class H5 {
     check(e, "dataset " + name);
     if (!units.empty()) attr(d, "units", units);
     if (!description.empty()) attr(d, "description", description);
-    H5Dclose(d);
+    check(H5Dclose(d), "dataset " + name);  // the chunks are written here
     return 0;
   }
   void table(hid_t loc, const std::string& name, const Table& t, const std::string& units, const std::string& description) {
     table(loc, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
   }
   void check(long e, const std::string& what) const {
-    if (e < 0) throw OutputError(shown_ + ": HDF5 could not write " + what + " (disk full or read-only?)");
+    if (e < 0) throw OutputError(shown_ + ": HDF5 could not write " + what + ": " + hdf5Reason());
   }
 
  private:
@@ -314,42 +345,32 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
 
 void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
                const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop) {
-  const std::string tmp = tempName(path);
-  try {
-    H5 h(tmp, path);
+  TempFile tmp(path);  // removed on an error, and on SIGINT/SIGTERM/SIGHUP
+  {
+    H5 h(tmp.path(), path);
     writeAll(h, robot, r, meta, verification, closed_loop);
     h.close();
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw OutputError(path + ": cannot rename the finished output into place: " + ec.message());
-  }
+  tmp.commit();
 }
 
 void writeFileAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = tempName(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw OutputError(path + ": cannot create (read-only folder?)");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw OutputError(path + ": write failed (disk full?)");
+  TempFile tmp(path);
+  const int fd = ::open(tmp.path().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw OutputError(withSystemReason(path + ": cannot create", errno));
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      throw OutputError(withSystemReason(path + ": write failed (disk full?)", err));
     }
+    done += static_cast<size_t>(n);
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw OutputError(path + ": cannot rename into place: " + ec.message());
-  }
+  if (::close(fd) != 0) throw OutputError(withSystemReason(path + ": write failed (disk full?)", errno));
+  tmp.commit();
 }
 
 }  // namespace mrac::formats

@@ -1,5 +1,7 @@
 #include "mrac/formats/robot_loader.hpp"
 
+#include "mrac/formats/regular_file.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -174,17 +176,12 @@ std::string robotConfigPath(const std::string& arg) {
 
 RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_override) {
   const std::string path = robotConfigPath(arg);
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw ConfigError(path + ": cannot open the robot config");
-  constexpr long long kMaxBytes = 16LL << 20;  // a config is a few kB: refuse a huge file before reading it
-  const long long size = static_cast<long long>(in.tellg());
-  if (size > kMaxBytes)
-    throw ConfigError(path + ": " + std::to_string(size >> 20) + " MiB is not a robot config (at most 16 MiB)");
-  in.seekg(0);
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  constexpr size_t kMaxBytes = 16u << 20;  // a config is a few kB: a regular file, never more than this read
+  std::string text, error;
+  if (!readRegularFile(path, kMaxBytes, text, error))
+    throw ConfigError(path + ": cannot read the robot config: " + error + " (a robot config is a regular file of at most 16 MiB)");
   RobotFiles files;
-  files.config = parseRobotConfig(ss.str(), path);
+  files.config = parseRobotConfig(text, path);
   const std::string urdf = urdf_override.empty()
                                ? (fs::path(path).parent_path() / files.config.urdf).lexically_normal().string()
                                : urdf_override;

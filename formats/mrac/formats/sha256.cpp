@@ -1,5 +1,7 @@
 #include "mrac/formats/sha256.hpp"
 
+#include "mrac/formats/regular_file.hpp"
+
 #include <array>
 #include <cstdint>
 #include <fstream>
@@ -83,6 +85,8 @@ std::string sha256Hex(const std::string& bytes) {
 }
 
 std::string sha256File(const std::string& path) {
+  // A device never ends (/dev/zero) and a FIFO blocks: only regular files are hashed.
+  if (const std::string why = notRegularFileReason(path); !why.empty()) throw std::runtime_error(path + ": cannot hash: " + why);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open to hash");
   Sha256 s;

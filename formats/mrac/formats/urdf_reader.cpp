@@ -1,5 +1,7 @@
 #include "mrac/formats/urdf_reader.hpp"
 
+#include "mrac/formats/regular_file.hpp"
+
 #include <console_bridge/console.h>
 
 #include <algorithm>
@@ -147,17 +149,12 @@ ModelDescription parseUrdf(const std::string& xml, const std::string& source) {
 }
 
 ModelDescription readUrdf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw ModelError(path + ": cannot open the URDF file");
-  // The largest humanoid URDFs are a few hundred kB: refuse a huge file before reading it into memory.
-  constexpr long long kMaxBytes = 64LL << 20;
-  const long long size = static_cast<long long>(in.tellg());
-  if (size > kMaxBytes)
-    throw ModelError(path + ": " + std::to_string(size >> 20) + " MiB is not a robot URDF (at most 64 MiB)");
-  in.seekg(0);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parseUrdf(ss.str(), path);
+  // The largest humanoid URDFs are a few hundred kB: a regular file of at most 64 MiB, never more read.
+  constexpr size_t kMaxBytes = 64u << 20;
+  std::string text, error;
+  if (!readRegularFile(path, kMaxBytes, text, error))
+    throw ModelError(path + ": cannot read the URDF file: " + error + " (a URDF is a regular file of at most 64 MiB)");
+  return parseUrdf(text, path);
 }
 
 }  // namespace mrac::formats

@@ -1,0 +1,48 @@
+// Temporary files of atomic writes (NAME.tmp-PID, renamed into place when complete), removed when
+// the write fails and when the process is stopped by SIGINT, SIGTERM or SIGHUP; and the checks a
+// writer makes before computing (docs/robustness.md "Crash-safe batches").
+#pragma once
+
+#include <string>
+
+namespace mrac::formats {
+
+/// The temporary name of `path` for this process: `path + ".tmp-" + pid`.
+std::string tempName(const std::string& path);
+
+/// The PID in `filename` when it is the temporary of an atomic write of an mrac output
+/// (`NAME.EXT.tmp-PID`, EXT one of h5, json, html, csv, PID all digits), else -1. `take.tmp-1.bvh`,
+/// a clip, and `take.tmp-1.h5`, its output, are not temporaries.
+long temporaryOwner(const std::string& filename);
+
+/// True when no process has this PID (kill(pid, 0) fails with ESRCH).
+bool processIsDead(long pid);
+
+/// A temporary file being written, registered (a fixed table, async-signal-safe) so that SIGINT,
+/// SIGTERM and SIGHUP remove it before the process ends by the signal (handlers are installed on the
+/// first use, for the signals whose action is the default). Removed by the destructor unless committed.
+class TempFile {
+ public:
+  explicit TempFile(const std::string& final_path);
+  ~TempFile();
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+
+  const std::string& path() const { return tmp_; }
+  /// Renames the temporary to the final path; throws OutputError with the system's reason.
+  void commit();
+
+ private:
+  std::string final_, tmp_;
+  int slot_ = -1;
+  bool committed_ = false;
+};
+
+/// Throws OutputError ("DIR: cannot write here: <reason>") unless a file can be created in `dir`
+/// (created first when missing): called before hours of computing.
+void checkWritableFolder(const std::string& dir);
+
+/// `what` + ": " + strerror(errno) (thread-safe).
+std::string withSystemReason(const std::string& what, int err);
+
+}  // namespace mrac::formats
