@@ -8,6 +8,7 @@
 // `place`. tests/test_bvh.cpp, test_asf_amc.cpp and test_bad_model.cpp hold the finer-grained cases.
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -17,7 +18,9 @@
 
 #include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "run_settings.hpp"
@@ -506,6 +509,63 @@ TEST(BadInputs, ReadOnlyOrFullOutputFolder) {
   // No temporary is left behind.
   for (const auto& e : fs::directory_iterator(tmp.dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+// ---- Special files given as inputs, temporary names ----------------------------------------------
+
+// A device, a FIFO or a folder is refused before any read (a FIFO must not block the open); a file is
+// never read past limit + 1 bytes, also when its size says less (/proc files say 0).
+TEST(BadInputs, OnlyRegularFilesAndNeverPastTheLimit) {
+  const TempDir tmp;
+  std::string text, error;
+  EXPECT_FALSE(formats::readRegularFile("/dev/zero", 1 << 20, text, error));
+  EXPECT_EQ(error, "a device, not a regular file");
+  const std::string fifo = (tmp.dir / "pipe").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(formats::readRegularFile(fifo, 1 << 20, text, error));  // returns at once: no writer needed
+  EXPECT_NE(error.find("FIFO"), std::string::npos) << error;
+  EXPECT_NE(formats::notRegularFileReason(fifo).find("FIFO"), std::string::npos);
+  EXPECT_FALSE(formats::readRegularFile(tmp.dir.string(), 1 << 20, text, error));
+  EXPECT_EQ(error, "a folder, not a file");
+  EXPECT_FALSE(formats::readRegularFile((tmp.dir / "missing").string(), 1 << 20, text, error));
+  EXPECT_NE(error.find("no such file"), std::string::npos) << error;
+  fs::create_symlink("loop", tmp.dir / "loop");
+  EXPECT_EQ(formats::notRegularFileReason((tmp.dir / "loop").string()), "a symbolic link loop");
+  // Size: the limit itself is fine, one byte more is not.
+  const std::string f = tmp.write("ten", "0123456789");
+  EXPECT_TRUE(formats::readRegularFile(f, 10, text, error)) << error;
+  EXPECT_EQ(text, "0123456789");
+  EXPECT_FALSE(formats::readRegularFile(f, 9, text, error));
+  // A file whose stat size is 0 but which holds more: read to limit + 1 bytes, then refused.
+  ASSERT_EQ(fs::file_size("/proc/self/status"), 0u);
+  EXPECT_FALSE(formats::readRegularFile("/proc/self/status", 16, text, error));
+  EXPECT_NE(error.find("more than the 16 bytes"), std::string::npos) << error;
+  EXPECT_TRUE(formats::readRegularFile("/proc/self/status", 1 << 20, text, error)) << error;
+  EXPECT_NE(text.find("Name:"), std::string::npos);
+  // The file-level readers say which file and why.
+  try {
+    formats::readUrdf("/dev/zero");
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("/dev/zero: cannot read the URDF file: a device", 0), 0u) << e.what();
+  }
+  EXPECT_THROW(formats::loadRobot(fifo), ConfigError);
+}
+
+// Only NAME.EXT.tmp-PID of an output is a temporary: a clip named like one keeps its outputs.
+TEST(BadInputs, TemporaryNamesAreMatchedExactly) {
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-123"), 123);
+  EXPECT_EQ(formats::temporaryOwner("summary.csv.tmp-9"), 9);
+  EXPECT_EQ(formats::temporaryOwner("x.report.json.tmp-77"), 77);
+  EXPECT_EQ(formats::temporaryOwner("take.tmp-1.bvh"), -1);
+  EXPECT_EQ(formats::temporaryOwner("take.tmp-1.h5"), -1);
+  EXPECT_EQ(formats::temporaryOwner("take.tmp-1.report.json"), -1);
+  EXPECT_EQ(formats::temporaryOwner("notes.tmp-1"), -1);
+  EXPECT_EQ(formats::temporaryOwner(".h5.tmp-1"), -1);
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-"), -1);
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-12x"), -1);
+  EXPECT_EQ(formats::tempName("d/a.h5"), "d/a.h5.tmp-" + std::to_string(::getpid()));
+  EXPECT_FALSE(formats::processIsDead(::getpid()));
 }
 
 }  // namespace

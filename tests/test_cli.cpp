@@ -100,8 +100,8 @@ TEST(Cli, RunOnTheDemoClip) {
   EXPECT_LE(rep["limit_use"]["peak_velocity"].get<double>(), 1.0);
   EXPECT_LE(rep["limit_use"]["peak_position"].get<double>(), 1.0 + 1e-9);
   EXPECT_EQ(rep["input"]["clip_sha256"].get<std::string>().size(), 64u);
-  // The trajectory JSON for a short clip, and the CSV header names the URDF joints.
-  EXPECT_TRUE(fs::exists(out / "demo_reach_wave.trajectory.json"));
+  // No trajectory JSON unless asked (it was half of the disk use), and the CSV header names the URDF joints.
+  EXPECT_FALSE(fs::exists(out / "demo_reach_wave.trajectory.json"));
   std::ifstream csv(out / "demo_reach_wave.robot.csv");
   std::string header;
   std::getline(csv, header);
@@ -1037,5 +1037,92 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   EXPECT_EQ(log.find("[1/2]"), std::string::npos) << log;
   expectNoTemporaries(dir / "p");
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// Starts `args` (mrac with its arguments), waits until a temporary (NAME.EXT.tmp-PID) appears in
+// `watch`, sends `sig`. Returns false when the process ended before any temporary was seen.
+bool signalWhileWriting(const std::vector<std::string>& args, const fs::path& watch, int sig, int* status) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(MRAC_BINARY));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(MRAC_BINARY, argv.data());
+    _exit(127);
+  }
+  bool seen = false;
+  while (!seen) {
+    std::error_code ec;
+    for (fs::directory_iterator it(watch, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+      seen |= it->path().filename().string().find(".tmp-" + std::to_string(pid)) != std::string::npos;
+    if (seen) break;
+    if (waitpid(pid, status, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ::kill(pid, sig);
+  waitpid(pid, status, 0);
+  return true;
+}
+
+}  // namespace
+
+// SIGTERM or SIGINT while an output is being written (run, batch): the temporaries are removed and
+// the process still ends by the signal (it left NAME.h5.tmp-PID, up to full size).
+TEST(Cli, SignalsWhileWritingLeaveNoTemporaries) {
+  const fs::path dir = tempDir("signals");
+  fs::create_directories(dir / "in");
+  for (int k = 0; k < 3; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "in" / ("c" + std::to_string(k) + ".bvh"), 600);
+  struct Case {
+    const char* what;
+    std::vector<std::string> args;
+    fs::path out;
+    int sig;
+  };
+  const std::vector<Case> cases = {
+      {"run, SIGTERM", {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run").string()}, dir / "run", SIGTERM},
+      {"run, SIGINT", {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run2").string()}, dir / "run2", SIGINT},
+      {"batch, SIGINT", {"batch", (dir / "in").string(), "-o", (dir / "batch").string(), "--jobs", "2"}, dir / "batch", SIGINT},
+      {"batch, SIGTERM", {"batch", (dir / "in").string(), "-o", (dir / "batch2").string()}, dir / "batch2", SIGTERM},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    bool caught = false;
+    for (int attempt = 0; attempt < 5 && !caught; ++attempt) {
+      fs::remove_all(c.out);
+      fs::create_directories(c.out);
+      int status = 0;
+      caught = signalWhileWriting(c.args, c.out, c.sig, &status);
+      if (!caught) continue;
+      EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == c.sig) << "status " << status;
+      expectNoTemporaries(c.out);
+    }
+    EXPECT_TRUE(caught) << "never saw a temporary to interrupt";
+  }
+  fs::remove_all(dir);
+}
+
+// trajectory.json (4 MB for a 6 s clip, half of the disk use; the .h5 holds the same) only on request;
+// a run without it removes an earlier run's, which would describe another output.
+TEST(Cli, TrajectoryJsonOnlyOnRequest) {
+  const fs::path dir = tempDir("trajjson");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "a.bvh", 120);
+  const std::string run = "run " + (dir / "a.bvh").string() + " -o " + (dir / "o").string();
+  std::string log;
+  ASSERT_EQ(runMrac(run, &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
+  ASSERT_EQ(runMrac(run + " --json-trajectory yes", &log), 0) << log;
+  const json t = readJson(dir / "o" / "a.trajectory.json");
+  EXPECT_EQ(t["q"].size(), readJson(dir / "o" / "a.report.json")["steps"].get<size_t>());
+  ASSERT_EQ(runMrac(run, &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
+  ASSERT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + (dir / "b").string() + " --json-trajectory yes", &log), 0) << log;
+  EXPECT_TRUE(fs::exists(dir / "b" / "a.trajectory.json"));
   fs::remove_all(dir);
 }

@@ -42,7 +42,7 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
+  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON (large: the .h5 holds the same): no, yes, auto (clips under 60 s)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
@@ -184,6 +184,8 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
     formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));
+  else
+    fs::remove(p.json);  // an earlier run's would describe another output
   formats::writeFileAtomic(p.report, report_text);
 }
 

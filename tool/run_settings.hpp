@@ -30,7 +30,7 @@ struct RunSettings {
   double landmark_smoothing = 0.04;  // s: σ of the IK's landmark pre-filter (0 = none)
   bool no_collision = false;
   std::string params_file;
-  std::string json_trajectory = "auto";  // auto | yes | no
+  std::string json_trajectory = "no";  // no | yes | auto (clips under 60 s)
   bool verify = false;       // replay the output (and the reference) in MuJoCo
   VerifySettings sim;
 };
