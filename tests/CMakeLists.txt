@@ -21,6 +21,9 @@ mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 # The catalogue of malformed and hostile inputs (docs/robustness.md); the --params reader is in tool/.
 mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings)
+if(MRAC_WITH_MUJOCO)
+  target_link_libraries(test_bad_inputs PRIVATE mujoco::mujoco)  # MuJoCo's log (BadInputs.MujocoLogIsKeptInTheOutputFolder)
+endif()
 # The allocation-counting tests interpose malloc (malloc_counter.hpp), which AddressSanitizer also
 # replaces: they cannot run in the sanitizer build (MRAC_SANITIZE / MRAC_FUZZ), only in the normal one.
 set(MRAC_SANITIZER_BUILD OFF)

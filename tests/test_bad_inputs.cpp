@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <streambuf>
 
 #include "mrac/formats/asf_amc_reader.hpp"
@@ -23,8 +24,13 @@
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/urdf_reader.hpp"
+#include "mujoco_log.hpp"
 #include "run_settings.hpp"
 #include "test_util.hpp"
+
+#ifdef MRAC_HAVE_VERIFY
+#include <mujoco/mujoco.h>
+#endif
 
 namespace mrac {
 namespace {
@@ -567,6 +573,25 @@ TEST(BadInputs, TemporaryNamesAreMatchedExactly) {
   EXPECT_EQ(formats::tempName("d/a.h5"), "d/a.h5.tmp-" + std::to_string(::getpid()));
   EXPECT_FALSE(formats::processIsDead(::getpid()));
 }
+
+#ifdef MRAC_HAVE_VERIFY
+// MuJoCo's warnings land in the output folder's MUJOCO_LOG.TXT, not in the current folder's.
+TEST(BadInputs, MujocoLogIsKeptInTheOutputFolder) {
+  const TempDir tmp;
+  const fs::path cwd = fs::current_path(), out = tmp.dir / "out", elsewhere = tmp.dir / "cwd";
+  fs::create_directories(elsewhere);
+  fs::current_path(elsewhere);
+  tool::keepMujocoLogIn(out.string());
+  mju_warning_i("mrac test warning %d", 42);
+  fs::current_path(cwd);
+  EXPECT_EQ(tool::mujocoLogPath(), (out / "MUJOCO_LOG.TXT").string());
+  std::ifstream in(out / "MUJOCO_LOG.TXT");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_NE(ss.str().find("WARNING: mrac test warning 42"), std::string::npos) << ss.str();
+  EXPECT_FALSE(fs::exists(elsewhere / "MUJOCO_LOG.TXT"));
+}
+#endif
 
 }  // namespace
 }  // namespace mrac

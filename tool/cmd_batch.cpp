@@ -31,6 +31,7 @@
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mujoco_log.hpp"
 #include "run_settings.hpp"
 
 namespace mrac::tool {
@@ -320,6 +321,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     const std::string busy = lockOutputFolder(o.out);
     if (!busy.empty()) throw formats::OutputError(busy);
     removeDeadTemporaries(o.out);
+    keepMujocoLogIn(o.out);
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kOutput;

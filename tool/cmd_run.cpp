@@ -8,6 +8,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mujoco_log.hpp"
 #include "run_settings.hpp"
 
 namespace mrac::tool {
@@ -58,7 +59,10 @@ int run_run(CLI::App* sub, RunOptions& o) {
   try {
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
     std::optional<verify::Verification> v;
-    if (s.verify) v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
+    if (s.verify) {
+      keepMujocoLogIn(dir);  // MUJOCO_LOG.TXT beside the outputs, not in the current folder
+      v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
+    }
     std::error_code ec;
     fs::create_directories(dir, ec);
     const ClipPaths paths = clipPaths(dir, name);

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/report_writer.hpp"
+#include "mujoco_log.hpp"
 #include "verify_clip.hpp"
 
 namespace mrac::tool {
@@ -43,6 +44,7 @@ int closed_loop_one(ReopenedClip& c, const std::string& path, const VerifyOption
 }
 
 int verify_one(const std::string& path, const VerifyOptions& o) {
+  keepMujocoLogIn(std::filesystem::path(path).parent_path().string());  // beside the output, not in the current folder
   ReopenedClip c = reopenClip(path, o.robot, o.friction);
   const double mu = o.friction > 0 ? o.friction : c.params.value("friction", FeasibilityOptions().friction_coefficient);
   if (o.mode == "closed-loop") return closed_loop_one(c, path, o, mu);

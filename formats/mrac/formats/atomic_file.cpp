@@ -32,10 +32,14 @@ static_assert(std::atomic<int>::is_always_lock_free, "the signal handler reads t
 
 constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
 
-extern "C" void removeTemporariesAndDie(int sig) {
-  const int saved = errno;
+void unlinkRegistered() {  // async-signal-safe
   for (Slot& s : g_slots)
     if (s.state.load(std::memory_order_acquire) == 2) ::unlink(s.path);
+}
+
+extern "C" void removeTemporariesAndDie(int sig) {
+  const int saved = errno;
+  unlinkRegistered();
   errno = saved;
   // The default action (terminate) for the signal, raised again: it is blocked while the handler
   // runs, so the process ends when the handler returns, with the status the signal gives.
@@ -126,6 +130,8 @@ void TempFile::commit() {
   unregisterTemporary(slot_);
   slot_ = -1;
 }
+
+void removeTemporariesNow() { unlinkRegistered(); }
 
 void checkWritableFolder(const std::string& dir) {
   std::error_code ec;

@@ -38,6 +38,9 @@ class TempFile {
   bool committed_ = false;
 };
 
+/// Removes every registered temporary now (before an exit that skips the destructors).
+void removeTemporariesNow();
+
 /// Throws OutputError ("DIR: cannot write here: <reason>") unless a file can be created in `dir`
 /// (created first when missing): called before hours of computing.
 void checkWritableFolder(const std::string& dir);
