@@ -996,6 +996,9 @@ TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
   EXPECT_NE(log.find("/dev/zero: cannot read the robot config: a device"), std::string::npos) << log;
   EXPECT_EQ(runShell(bin + "run " + clip + " --urdf /dev/zero" + o, &log), 3) << log;
   EXPECT_NE(log.find("/dev/zero: cannot read the URDF file: a device"), std::string::npos) << log;
+  std::ofstream(dir / "take.amc") << ":FULLY-SPECIFIED\n1\n";
+  EXPECT_EQ(runShell(bin + "run " + (dir / "take.amc").string() + " --asf " + fifo + o, &log), 3) << log;
+  EXPECT_NE(log.find(fifo + ": a FIFO"), std::string::npos) << log;
   // A manifest naming a device and a FIFO among good clips: those two fail, the batch goes on.
   trimBvh(clip, dir / "good.bvh", 120);
   const std::string clip_fifo = (dir / "pipe.bvh").string();
@@ -1037,6 +1040,10 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   EXPECT_EQ(log.find("[1/2]"), std::string::npos) << log;
   expectNoTemporaries(dir / "p");
+  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " + (dir / "q").string(), &log), 4)
+      << log;
+  EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
+  expectNoTemporaries(dir / "q");
   fs::remove_all(dir);
 }
 

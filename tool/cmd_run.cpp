@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -57,6 +58,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
     return kUsage;
   }
   try {
+    formats::checkWritableFolder(dir);  // a read-only or full folder before the computing, not after
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
     std::optional<verify::Verification> v;
     if (s.verify) {

@@ -60,7 +60,9 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     a.metres_per_unit = o.metres_per_unit;
     a.skip_frames = o.skip_frames;
     a.rate = o.amc_rate;
-    return readAsfAmcFiles(o.asf.empty() ? asfFor(path) : o.asf, path, a);
+    const std::string asf = o.asf.empty() ? asfFor(path) : o.asf;
+    if (const std::string why = notRegularFileReason(asf); !why.empty()) throw std::runtime_error(asf + ": " + why);
+    return readAsfAmcFiles(asf, path, a);
   }
   throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh or .amc)");
 }
