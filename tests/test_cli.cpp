@@ -1044,6 +1044,23 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
       << log;
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "q");
+  // A really full file system where one can be mounted (root, in a private mount namespace that ends
+  // with the shell): a 300 kB tmpfs, ENOSPC.
+  const fs::path mnt = dir / "mnt";
+  fs::create_directories(mnt);
+  if (runShell("unshare -m true") == 0) {
+    const int rc = runShell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin + "batch " +
+                                (dir / "in").string() + " -o " + (mnt / "o").string() + "; echo rc=\\$?; ls -a " + (mnt / "o").string() +
+                                "; }\"",
+                            &log);
+    EXPECT_EQ(rc, 0) << log;
+    EXPECT_NE(log.find("rc=4"), std::string::npos) << log;
+    EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;
+    EXPECT_EQ(log.find(".tmp-"), std::string::npos) << log;
+    EXPECT_NE(log.find("summary.json"), std::string::npos) << log;
+  } else {
+    std::printf("no private mount namespace here: the tmpfs part is not run (the file-size limit above is)\n");
+  }
   fs::remove_all(dir);
 }
 
