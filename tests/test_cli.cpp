@@ -999,6 +999,9 @@ TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
   std::ofstream(dir / "take.amc") << ":FULLY-SPECIFIED\n1\n";
   EXPECT_EQ(runShell(bin + "run " + (dir / "take.amc").string() + " --asf " + fifo + o, &log), 3) << log;
   EXPECT_NE(log.find(fifo + ": a FIFO"), std::string::npos) << log;
+  // An output file to report on or verify that is a FIFO (H5Fopen blocked).
+  EXPECT_EQ(runShell(bin + "report " + fifo, &log), 3) << log;
+  EXPECT_NE(log.find(fifo + ": a FIFO"), std::string::npos) << log;
   // A manifest naming a device and a FIFO among good clips: those two fail, the batch goes on.
   trimBvh(clip, dir / "good.bvh", 120);
   const std::string clip_fifo = (dir / "pipe.bvh").string();

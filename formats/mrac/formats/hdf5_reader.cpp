@@ -1,5 +1,7 @@
 #include "mrac/formats/hdf5_reader.hpp"
 
+#include "mrac/formats/regular_file.hpp"
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -96,6 +98,7 @@ ClipFile readClipOutput(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   File f;
   f.path = path;
+  if (const std::string why = notRegularFileReason(path); !why.empty()) f.fail(why);  // a FIFO blocked H5Fopen
   f.id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f.id < 0) f.fail("cannot open as HDF5");
   ClipFile out;
