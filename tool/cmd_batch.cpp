@@ -517,6 +517,9 @@ void setup_batch(CLI::App& app, int& exit_code) {
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Clips whose outputs exist for the same input and parameters are skipped (resume after an interruption).\n"
+      "Folders are searched recursively, following links (each folder once); files that are not clips are listed.\n"
+      "One batch per output folder: a second one on the same folder is refused (exit 4), as is a folder that\n"
+      "takes no file; a write error (disk full) stops the batch (exit 4).\n"
       "A clip that cannot be read or processed is reported and the batch goes on. The exit status is the number\n"
       "of failed clips (at most 125). Writes <out>/summary.csv, summary.json and index.html.\n\n"
       "Examples:\n"

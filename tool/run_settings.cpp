@@ -184,8 +184,8 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
     formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));
-  else
-    fs::remove(p.json);  // an earlier run's would describe another output
+  else if (std::error_code ec; !fs::remove(p.json, ec) && ec)  // an earlier run's would describe another output
+    throw formats::OutputError(p.json + ": cannot remove the earlier trajectory JSON: " + ec.message());
   formats::writeFileAtomic(p.report, report_text);
 }
 
