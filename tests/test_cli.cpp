@@ -1069,7 +1069,7 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
 
 namespace {
 
-// Starts `args` (mrac with its arguments), waits until a temporary (NAME.EXT.tmp-PID) appears in
+// Starts `args` (mrac with its arguments), waits until an HDF5 temporary (NAME.h5.tmp-PID) appears in
 // `watch`, sends `sig`. Returns false when the process ended before any temporary was seen.
 bool signalWhileWriting(const std::vector<std::string>& args, const fs::path& watch, int sig, int* status) {
   const pid_t pid = fork();
@@ -1088,7 +1088,7 @@ bool signalWhileWriting(const std::vector<std::string>& args, const fs::path& wa
   while (!seen) {
     std::error_code ec;
     for (fs::directory_iterator it(watch, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
-      seen |= it->path().filename().string().find(".tmp-" + std::to_string(pid)) != std::string::npos;
+      seen |= it->path().filename().string().find(".h5.tmp-" + std::to_string(pid)) != std::string::npos;
     if (seen) break;
     if (waitpid(pid, status, WNOHANG) == pid) return false;
     std::this_thread::sleep_for(std::chrono::microseconds(200));
