@@ -894,6 +894,11 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   EXPECT_NE(last.find("infeasible"), std::string::npos) << last;
   EXPECT_NE(last.find("feasible as is"), std::string::npos) << last;
   EXPECT_NE(last.find("2 other files skipped"), std::string::npos) << last;
+  // An output folder inside the input folder is not searched: its files are not listed as skipped.
+  for (int run = 0; run < 2; ++run) {
+    ASSERT_EQ(runMrac("batch " + in.string() + " -o " + (in / "o").string() + " --jobs 2", &log), 0) << log;
+    EXPECT_EQ(readJson(in / "o" / "summary.json")["counts"]["skipped_files"], 2) << log;
+  }
   fs::remove_all(in);
   fs::remove_all(out);
 }

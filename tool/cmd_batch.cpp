@@ -141,7 +141,7 @@ std::string lowerExtension(const fs::path& p) {
 // canonical path) searched once, so a link loop ends; outputs are named from the path relative to
 // the folder as given, never from a link's target. A link that is broken or loops is a bad clip when
 // its name is a clip's, a skipped file otherwise.
-void collectFolder(const fs::path& root, Collected& c) {
+void collectFolder(const fs::path& root, const fs::path& out, Collected& c) {
   struct Found {
     fs::path rel, path;
     std::string error;
@@ -171,12 +171,15 @@ void collectFolder(const fs::path& root, Collected& c) {
           c.skipped.push_back({p.string(), reason});
       } else if (S_ISDIR(st.st_mode)) {
         const fs::path canon = fs::canonical(p, ec);
-        if (ec)
+        if (ec) {
           c.skipped.push_back({p.string(), "cannot resolve the folder: " + ec.message()});
-        else if (!searched.insert(canon).second)
+        } else if (canon == fs::weakly_canonical(out, ec)) {
+          // the output folder, inside the input: not searched, not listed
+        } else if (!searched.insert(canon).second) {
           c.skipped.push_back({p.string(), "a folder already searched (a symbolic link to it, or a link loop)"});
-        else
+        } else {
           folders.push_back({p, r});
+        }
         ec.clear();
       } else if (formats::isClipFile(p.string())) {
         clips.push_back({r, p, ""});  // a FIFO or device named .bvh fails as a clip, with the reason
@@ -191,7 +194,7 @@ void collectFolder(const fs::path& root, Collected& c) {
 }
 
 // Clips from the inputs, in a stable order, with unique output names.
-Collected collect(const std::vector<std::string>& inputs) {
+Collected collect(const std::vector<std::string>& inputs, const std::string& out) {
   Collected c;
   auto add = [&](const fs::path& p) { c.jobs.push_back({p.string(), flatName(p.filename()), ""}); };
   for (const auto& in : inputs) {
@@ -199,7 +202,7 @@ Collected collect(const std::vector<std::string>& inputs) {
     struct stat st {};
     const bool exists = ::stat(in.c_str(), &st) == 0;
     if (exists && S_ISDIR(st.st_mode)) {
-      collectFolder(p, c);
+      collectFolder(p, out, c);
     } else if (formats::isClipFile(in)) {
       add(p);  // checked when its turn comes: a bad clip does not stop the batch
     } else if (exists) {  // a manifest: one clip per line, '#' comments
@@ -310,7 +313,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   Collected collected;
   Robot robot;
   try {
-    collected = collect(o.inputs);
+    collected = collect(o.inputs, o.out);
     robot = formats::loadRobot(s.robot, s.urdf);
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
