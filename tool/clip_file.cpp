@@ -79,6 +79,13 @@ ReopenedClip reopenClip(const std::string& path, const std::string& robot, doubl
     rep.actor_foot_travel = number("actor_foot_travel_m");
     rep.actor_turn = number("actor_turn_rad");
   }
+  if (old.contains("trajectory") && old["trajectory"].is_object()) {  // where the clip lies in the output
+    const json& t = old["trajectory"];
+    auto number = [&](const char* k, double fallback) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : fallback; };
+    c.report.clip_start = number("clip_start_s", 0.0);
+    c.report.clip_duration = number("clip_duration_s", 0.0);
+    c.report.usable_until = number("usable_until_s", c.report.usable_until);
+  }
   // A filter that lost balance: the tables end at the lost step, so the reference statistics past that
   // step come from the recorded report (processMotion wrote them), and markLost states the verdict as
   // processMotion did: a regenerated report must not turn an infeasible clip feasible.

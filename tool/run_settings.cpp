@@ -9,6 +9,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
+#include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
@@ -41,7 +42,7 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
+  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON (large: the .h5 holds the same): no, yes, auto (clips under 60 s)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--csv-effort", s.csv_effort, "robot.csv: also the joint torques (<joint>_effort, N m)");
   sub->add_flag("--csv-base", s.csv_base, "robot.csv: also the floating base pose (base_x..z in m, base_qw..qz)");
@@ -52,18 +53,12 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
 
 void applyParamsFile(CLI::App* sub, RunSettings& s) {
   if (s.params_file.empty()) return;
-  std::ifstream in(s.params_file, std::ios::binary);
-  if (!in) throw ParamsError(s.params_file + ": cannot open the parameter file");
-  // A parameter file is a few hundred bytes: refuse a huge one before reading it into memory.
-  constexpr std::streamoff kMaxBytes = 1 << 20;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size > kMaxBytes)
-    throw ParamsError(s.params_file + ": " + std::to_string(size) + " bytes is not a parameter file (at most 1 MiB)");
-  in.seekg(0, std::ios::beg);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  applyParamsText(sub, s, ss.str(), s.params_file);
+  // A parameter file is a few hundred bytes: a regular file, never more than 1 MiB read.
+  constexpr size_t kMaxBytes = 1u << 20;
+  std::string text, error;
+  if (!formats::readRegularFile(s.params_file, kMaxBytes, text, error))
+    throw ParamsError(s.params_file + ": cannot read the parameter file: " + error + " (at most 1 MiB)");
+  applyParamsText(sub, s, text, s.params_file);
 }
 
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source) {
@@ -217,6 +212,8 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
     formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));
+  else if (std::error_code ec; !fs::remove(p.json, ec) && ec)  // an earlier run's would describe another output
+    throw formats::OutputError(p.json + ": cannot remove the earlier trajectory JSON: " + ec.message());
   formats::writeFileAtomic(p.report, report_text);
 }
 

@@ -138,6 +138,8 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   j["lost"] = {{"lost", r.lost}, {"at_s", num(r.lost_at)}, {"reason", r.lost_reason}, {"reference_duration_s", num(r.reference_duration)}};
   j["usable_until_s"] = num(r.usable_until);
   j["trajectory"] = {{"usable_until_s", num(r.usable_until)},
+                     {"clip_start_s", num(r.clip_start)},
+                     {"clip_duration_s", num(r.clip_duration)},
                      {"stopped", r.stopped},
                      {"start_speed", num(r.start_speed)},
                      {"end_speed", num(r.end_speed)},

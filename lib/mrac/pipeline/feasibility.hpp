@@ -54,11 +54,13 @@ struct FeasibilityReport {
   double lost_at = 0, reference_duration = 0;  // [s]
   std::string lost_reason;
   // What the output trajectory is safe for (docs/formats.md "trajectory"): it follows the clip up to
-  // usable_until [s, output time], and starts and ends at rest in the standing posture. A lost clip's
+  // usable_until [s, output time: the clip's end when balance was kept; the output's end when the filter
+  // ran on a given trajectory], and starts and ends at rest in the standing posture. A lost clip's
   // output is the clip up to some time before the loss, then brought to rest and back to standing by
   // the IK and balanced by the filter (processMotion: stopped); where no such stop balances, the output
   // ends where balance was lost, moving (stopped false, usable_until 0).
   double usable_until = 0;              // [s]
+  double clip_start = 0, clip_duration = 0;  // [s] the clip's frame 0 in output time (the lead-in), its length as replayed
   bool stopped = false;
   double start_speed = 0, end_speed = 0;  // max |v| (rad/s, m/s) over the joints and the base, first and last step
   // Upstream IK (filled by processMotion; absent when the filter ran on a given trajectory).

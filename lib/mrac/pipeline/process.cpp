@@ -106,6 +106,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   filterTrajectory(robot, out.trajectory, o, out);
   if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
   FeasibilityReport& rep = out.report;
+  rep.clip_start = out.trajectory.lead_in;
+  rep.clip_duration = out.landmarks.frames.empty() ? 0.0 : (out.landmarks.frames.size() - 1) / out.landmarks.rate;
+  if (!rep.lost) rep.usable_until = rep.clip_start + rep.clip_duration;  // then the return to standing
   rep.ik_available = true;
   rep.tasks = taskModeName(out.landmarks.tasks);
   rep.tasks_requested = taskModeName(out.landmarks.tasks_requested);
