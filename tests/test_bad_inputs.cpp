@@ -239,6 +239,14 @@ std::vector<Case> catalogue() {
       {"params: number out of range", K::Params, R(kParams, "1.5", "1e999@@"), E::Params, "number overflow", ""},
       {"params: not an object", K::Params, "[1, 2, 3]", E::Params, "expected a JSON object", ""},
       {"params: a key that is a short flag", K::Params, "{\"-o\": \"x\"}", E::Params, "unknown parameter", "-o"},
+      // Every flag's range applies to the file's values too (issue 18, docs/cli.md).
+      {"params: a simulation step of 1e-9 s", K::Params, R(kParams, "\"rate\": 100", "\"sim_timestep\": 1e-9"), E::Params, "take days",
+       "sim_timestep"},
+      {"params: a landmark smoothing of 1e6 s", K::Params, R(kParams, "\"rate\": 100", "\"landmark_smoothing\": 1e6"), E::Params,
+       "above 0.5 s", "landmark_smoothing"},
+      {"params: a negative length unit", K::Params, R(kParams, "\"rate\": 100", "\"units\": -1"), E::Params, "must be positive", "units"},
+      {"params: a 309-digit rate", K::Params, R(kParams, "100", "1" + std::string(308, '0')), E::Params, "above 2000 Hz", "rate"},
+      {"params: a speed of 1e-6", K::Params, R(kParams, "1.5", "1e-6"), E::Params, "below 0.01", "speed"},
   };
   return c;
 }

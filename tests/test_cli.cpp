@@ -719,3 +719,106 @@ TEST(Cli, MarginOfHalfTheFootIsAUsageError) {
   EXPECT_EQ(runMrac("batch " MRAC_DATA_DIR " --margin 0.1 -o " + out.string(), &log), 2) << log;
   fs::remove_all(out);
 }
+
+// ---- Issue 18 "Bounded resources" and issue 13 "Configs and messages" ---------------------------
+
+// Every numeric flag of run, batch and verify has a range; a value outside it, or one that is not a
+// number, is a usage error (exit 2) naming the flag, why, and the accepted range, before any work.
+TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
+  const fs::path out = tempDir("bounds");
+  const std::string digits309 = "1" + std::string(308, '0');
+  const std::vector<std::pair<std::string, std::string>> rows = {
+      {"--sim-timestep 1e-9", "take days"},           {"--sim-timestep 1e-300", "below 1e-05 s"},
+      {"--sim-timestep 0.01", "unstable"},            {"--rate 1e6", "above 2000 Hz"},
+      {"--rate 1", "too coarse"},                     {"--rate " + digits309, "above 2000 Hz"},
+      {"--rate 1e999", "beyond the range"},           {"--rate abc", "expected a number, got 'abc'"},
+      {"--rate nan", "NaN"},                          {"--rate inf", "finite"},
+      {"--landmark-smoothing 1e6", "above 0.5 s"},    {"--landmark-smoothing -1", "negative"},
+      {"--speed 1e-6", "below 0.01"},                 {"--speed 1000", "above 100"},
+      {"--units -1", "must be positive"},             {"--units 1e9", "above 100 m"},
+      {"--margin -0.01", "leave the sole"},           {"--skip-frames 1.5", "whole number"},
+      {"--skip-frames " + digits309, "above 1e+07"},  {"--skip-frames -3", "negative"},
+      {"--amc-rate 0", "below 1 Hz"},                 {"--friction 0", "without friction"},
+      {"--friction 100", "above 5"},                  {"--collision-margin -0.1", "interpenetrate"},
+      {"--collision-margin 5", "above 0.2 m"},        {"--pd-bandwidth 0", "below 0.1 Hz"},
+      {"--pd-leg-bandwidth 1e9", "above 100 Hz"},     {"--sim-contact-timeconst 1e-9", "below 0.0001 s"},
+      {"--slip-limit 0", "below 0.0001 m"},           {"--slip-limit 1e3", "above 1 m"},
+  };
+  for (const auto& [args, says] : rows) {
+    SCOPED_TRACE(args);
+    const std::string flag = args.substr(0, args.find(' '));
+    std::string log;
+    EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh " + args + " -o " + out.string(), &log), 2) << log;
+    EXPECT_NE(log.find(flag + ":"), std::string::npos) << log;
+    EXPECT_NE(log.find(says), std::string::npos) << log;
+    EXPECT_NE(log.find("(accepted: "), std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  }
+  // verify's simulation flags are the same flags.
+  std::string log;
+  std::ofstream(out / "some.h5") << "x";
+  EXPECT_EQ(runMrac("verify --sim-timestep 1e-9 " + (out / "some.h5").string(), &log), 2) << log;
+  EXPECT_NE(log.find("take days"), std::string::npos) << log;
+  // The --params file goes through the same bounds.
+  {
+    std::ofstream p(out / "p.json");
+    p << R"({"sim_timestep": 1e-9})";
+  }
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --params " + (out / "p.json").string() + " -o " + out.string(), &log), 2)
+      << log;
+  EXPECT_NE(log.find("p.json: parameter 'sim_timestep'"), std::string::npos) << log;
+  EXPECT_NE(log.find("take days"), std::string::npos) << log;
+  // The values at the ends of the ranges are accepted (the run itself is checked elsewhere: --help only).
+  EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log), 0) << log;
+  EXPECT_NE(log.find("[10 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
+  fs::remove_all(out);
+}
+
+// The derived quantity: a clip's control steps, (duration / speed + lead-in + lead-out) × rate, have
+// a ceiling (kMaxControlSteps); the message names the clip, its duration and the flags that make it.
+TEST(Cli, ControlStepsOfAClipHaveACeilingNamingTheFlags) {
+  const fs::path out = tempDir("steps");
+  std::string log;
+  // The demo clip (11 s) at a hundredth of its speed and 2000 Hz: 2.2 million steps.
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.01 --rate 2000 -o " + out.string(), &log), 2) << log;
+  for (const char* s : {"demo_reach_wave.bvh", "10.99", "--speed 0.01", "--rate 2000", "control steps", "ceiling of 1000000"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  // In a batch that clip fails with the same message and the others go on.
+  fs::create_directories(out / "in");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "in" / "short.bvh", 12);
+  fs::copy_file(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "in" / "long.bvh");
+  runMrac("batch " + (out / "in").string() + " --speed 0.02 --rate 2000 -o " + (out / "o").string(), &log);
+  EXPECT_NE(log.find("ceiling of 1000000"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(out / "o" / "short.report.json")) << log;
+  EXPECT_FALSE(fs::exists(out / "o" / "long.report.json")) << log;
+  fs::remove_all(out);
+}
+
+// --jobs: at most 256, and capped at the machine's cores (with a warning) unless --jobs-over-cores.
+TEST(Cli, BatchJobsAreBoundedAndCappedAtTheCores) {
+  const fs::path out = tempDir("jobs");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
+  std::string log;
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs 10000 -o " + (out / "o").string(), &log), 2) << log;
+  EXPECT_NE(log.find("--jobs: 10000 is above 256"), std::string::npos) << log;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::string over = std::to_string(cores + 1);
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " -o " + (out / "o").string(), &log), 0) << log;
+  EXPECT_NE(log.find("--jobs " + over + " is more than the " + std::to_string(cores) + " cores"), std::string::npos) << log;
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " --jobs-over-cores -o " + (out / "o2").string(), &log), 0)
+      << log;
+  EXPECT_EQ(log.find("cores of this machine"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// An unknown subcommand is named (CLI11 alone said "A subcommand is required").
+TEST(Cli, UnknownSubcommandIsNamed) {
+  std::string log;
+  EXPECT_EQ(runMrac("rnu clip.bvh", &log), 2) << log;
+  EXPECT_NE(log.find("unknown command 'rnu'"), std::string::npos) << log;
+  EXPECT_NE(log.find("did you mean 'run'"), std::string::npos) << log;
+  EXPECT_NE(log.find("run, batch, report, verify, inspect"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("", &log), 2) << log;  // none at all: CLI11's message, still a usage error
+  EXPECT_EQ(runMrac("--version", &log), 0) << log;
+}

@@ -19,6 +19,7 @@
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "flag_bounds.hpp"
 #include "run_settings.hpp"
 
 namespace mrac::tool {
@@ -32,6 +33,7 @@ struct BatchOptions {
   std::vector<std::string> inputs;
   std::string out;
   int jobs = 1;
+  bool jobs_over_cores = false;
   RunSettings settings;
 };
 
@@ -164,6 +166,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           ++skipped;
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
+          checkClipWorkload(motion, s);  // its control steps under their ceiling (the clip fails, the batch goes on)
           const ClipOutput out = processMotion(robot, motion, popt);
           std::optional<verify::Verification> v;
           if (s.verify) {
@@ -215,7 +218,9 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     });
   }
   std::vector<std::thread> pool;
-  const int n = std::max(1, std::min<int>(o.jobs, static_cast<int>(jobs.size())));
+  std::string jobs_warning;
+  const int n = batchJobs(o.jobs, o.jobs_over_cores, jobs.size(), &jobs_warning);
+  if (!jobs_warning.empty()) std::cerr << "mrac batch: " << jobs_warning << "\n";
   for (int i = 0; i < n; ++i) pool.emplace_back(work);
   for (auto& t : pool) t.join();
   stop_progress = true;
@@ -260,7 +265,11 @@ void setup_batch(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("batch", "A whole library of clips in parallel, resumable, with a summary");
   sub->add_option("inputs", opt->inputs, "Folders (searched recursively for .bvh/.amc), clips, or manifest files")->required();
   sub->add_option("-o,--out", opt->out, "Output folder")->required();
-  sub->add_option("-j,--jobs", opt->jobs, "Clips processed in parallel")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("-j,--jobs", opt->jobs, "Clips processed in parallel (at most the cores, unless --jobs-over-cores)")
+      ->capture_default_str()
+      ->check(bounded(1, 256, "", "at least one clip is processed at a time",
+                      "each job holds a whole clip in memory (100 MB per minute of clip)", true));
+  sub->add_flag("--jobs-over-cores", opt->jobs_over_cores, "Run --jobs clips at once even beyond the machine's cores");
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Clips whose outputs exist for the same input and parameters are skipped (resume after an interruption).\n"

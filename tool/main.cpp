@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "mrac/formats/nearest_name.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"mrac " MRAC_VERSION ": retarget mocap to a humanoid and filter it into balanced motion"};
@@ -13,6 +14,19 @@ int main(int argc, char** argv) {
   mrac::tool::setup_report(app, exit_code);
   mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
+  // A first word that is no subcommand: say so (CLI11 alone says "A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      const std::string near = mrac::formats::nearestName(argv[1], names);
+      std::cerr << "mrac: unknown command '" << argv[1] << "'" << (near.empty() ? "" : " (did you mean '" + near + "'?)")
+                << "; the commands are " << list << " (mrac --help)\n";
+      return mrac::tool::kUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <sstream>
+#include <thread>
 
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -12,6 +14,7 @@
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
@@ -19,28 +22,45 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 void addRunFlags(CLI::App* sub, RunSettings& s) {
+  // Every numeric flag has a range (docs/cli.md) and says why a value outside it is refused.
   sub->add_option("--robot", s.robot, "Robot directory or config JSON")->capture_default_str();
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
-  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()
+      ->check(bounded(10, 2000, "Hz", "a control step longer than 0.1 s is too coarse for the IK and the filter's finite differences",
+                      "no robot controller runs faster, and the computation and the outputs grow with the rate (6.6 kB per step)"));
+  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()
+      ->check(bounded(0.01, 100, "", "slower than a hundredth the clip becomes a hundred times longer (control steps grow as 1 / speed)",
+                      "faster than a hundred times leaves less than a control step between mocap frames"));
   sub->add_option("--tasks", s.tasks,
                   "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
                   "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
-  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()
+      ->check(bounded(0, 0.1, "m", "a negative margin lets the ZMP leave the sole",
+                      "a margin of more than 10 cm is wider than any robot's half sole"));
   sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
       ->capture_default_str()->check(CLI::IsMember({"exact", "paper"}));
   sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "geometric", "optimised"}));
-  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str();
+  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()
+      ->check(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative", "no clip has more frames (the readers' limit)", true));
+  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str()
+      ->check(bounded(1e-5, 100, "m", "a length unit must be positive (0 takes it from the file); 1e-5 is a hundredth of a millimetre",
+                      "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false, "from the file"));
   sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
-  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str();
+  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()
+      ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture", "no motion capture system records faster"));
+  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load"));
+  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str()
+      ->check(bounded(0, 0.2, "m", "a negative clearance lets the links interpenetrate",
+                      "a clearance of more than 20 cm keeps the arms away from the body altogether"));
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(bounded(0, 0.5, "s", "a width cannot be negative (0 = none)",
+                      "a wider pre-filter blurs the motion itself (the default is 0.04 s) and its window, 6 sigma of frames, grows "
+                      "without bound"));
   sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON: auto (clips under 60 s), yes, no")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
@@ -62,6 +82,45 @@ void applyParamsFile(CLI::App* sub, RunSettings& s) {
   std::stringstream ss;
   ss << in.rdbuf();
   applyParamsText(sub, s, ss.str(), s.params_file);
+}
+
+long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
+  const ik::IkOptions ik = pipelineOptions(s).ik;
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  const double steps = std::floor((duration / s.speed + ik.lead_in + ik.lead_out) * s.rate) + 1;
+  return steps < 1e18 ? static_cast<long>(steps) : std::numeric_limits<long>::max();
+}
+
+void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
+  const long steps = controlSteps(motion, s);
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " + boundText(s.speed) +
+                           " (plus the lead-in and lead-out) at --rate " + boundText(s.rate) + " Hz makes " +
+                           std::to_string(steps) + " control steps";
+  if (steps > kMaxControlSteps)
+    throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
+                                " (about 6.6 kB of memory each): raise --speed, lower --rate, or cut the clip");
+  if (s.verify) {
+    const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
+    const double sim_steps = per_step * static_cast<double>(steps);
+    if (sim_steps > kMaxSimulationSteps)
+      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) + " s that is " +
+                                  boundText(sim_steps) + " simulation steps, over the ceiling of " +
+                                  boundText(kMaxSimulationSteps) + ": raise --sim-timestep, raise --speed, or cut the clip");
+  }
+}
+
+int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning) {
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int n = requested;
+  if (n > cores && !over_cores) {
+    if (warning)
+      *warning = "--jobs " + std::to_string(requested) + " is more than the " + std::to_string(cores) +
+                 " cores of this machine: using at most " + std::to_string(cores) + " (--jobs-over-cores to run " +
+                 std::to_string(requested) + " at once anyway)";
+    n = cores;
+  }
+  return std::max(1, std::min<int>(n, static_cast<int>(std::min<size_t>(clips, 1u << 20))));
 }
 
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source) {

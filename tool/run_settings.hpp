@@ -42,11 +42,28 @@ class ParamsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The readers' frame limit (BvhReadOptions / AsfAmcReadOptions::max_frames): the bound of --skip-frames.
+constexpr int kMaxClipFrames = 10'000'000;
+/// The ceiling of the control steps of one clip, (duration / speed + lead-in + lead-out) × rate: about
+/// 6.6 kB of memory each today (peak RSS measured for issue 18), so 6.6 GB at the ceiling (83 min at 200 Hz).
+constexpr long kMaxControlSteps = 1'000'000;
+/// The ceiling of the simulation steps of one replay (--verify): control steps × steps per control step.
+constexpr double kMaxSimulationSteps = 1e8;
+
 /// Registers the flags on a subcommand.
 void addRunFlags(CLI::App* sub, RunSettings& s);
 /// Applies a JSON parameter file: its keys are the flag names (without dashes, '-' as '_'); flags given
-/// on the command line win. Throws ParamsError naming the file and the key.
+/// on the command line win. Throws ParamsError naming the file and the key (a value out of its flag's
+/// range included: the flags' validators run on the file's values too).
 void applyParamsFile(CLI::App* sub, RunSettings& s);
+/// The control steps a clip makes with these settings: (its duration / speed + lead-in + lead-out) × rate.
+long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
+/// Refuses a clip whose control steps (or, with --verify, simulation steps) pass their ceiling, naming
+/// the clip, its duration and the flags that make the count. Throws std::invalid_argument (a usage error).
+void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s);
+/// The clips `batch` processes at once: `requested`, capped at the machine's cores (with a warning in
+/// `warning`) unless `over_cores`, and never more than the clips.
+int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning);
 /// The parser behind applyParamsFile: `text` is the file's content, `source` names it in messages.
 /// `sub` must carry the run flags (addRunFlags). Throws ParamsError; what the fuzz harness calls.
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source);

@@ -6,18 +6,30 @@
 
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
 void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
+  // Ranges and reasons: docs/cli.md (flag_bounds.hpp).
   sub->add_option("--pd-bandwidth", s.pd_bandwidth, "Simulation: joint PD bandwidth of the upper body [Hz]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not follow the motion at all", "a stiffer PD is unstable at the simulation step"));
   sub->add_option("--pd-leg-bandwidth", s.pd_leg_bandwidth, "Simulation: joint PD bandwidth of the legs, on the inertia they carry [Hz]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not hold the legs up", "a stiffer PD is unstable at the simulation step"));
+  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()
+      ->check(bounded(1e-5, 0.002, "s",
+                      "a smaller step multiplies the simulation time (1e-9 s would take days for a clip, and below 2e-12 s "
+                      "the count of steps per control step overflows)",
+                      "MuJoCo's sole contacts are unstable with larger steps (its own default is 0.002 s)"));
   sub->add_option("--sim-contact-timeconst", s.contact_timeconst, "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(1e-4, 0.1, "s", "MuJoCo needs at least two simulation steps (and stiffer soles are not simulated faithfully)",
+                      "a softer contact lets the feet sink into the floor"));
+  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()
+      ->check(bounded(1e-4, 1, "m", "a tenth of a millimetre is below the simulation's contact noise",
+                      "a metre of slip is not standing"));
 }
 
 FilterOptions recordedFilterOptions(const std::string& parameters_json) {
