@@ -228,6 +228,22 @@ std::vector<Case> catalogue() {
       {"config: number out of range", K::Config, R(kConfig, "[0.1,-0.05]", "[1e999,-0.05]@@"), E::Config, "number overflow", ""},
       {"config: unknown joint in the standing posture", K::Config, R(kConfig, "\"feet\"", "\"standing_posture\": {\"knee\": 0.3},\n  \"feet\""),
        E::Config, "knee", "standing_posture"},
+      // Unknown keys (issue 13: a misspelt "colision_capsules" silently turned self-collision off) and soles.
+      {"config: a misspelt top-level key", K::Config, R(kConfig, "\"base_link\": \"base\",\n", "\"base_link\": \"base\", \"colision_capsules\": [],@@\n"),
+       E::Config, "unknown key (did you mean 'collision_capsules'?)", "colision_capsules"},
+      {"config: a misspelt key of a foot", K::Config, R(kConfig, "\"sole_frame\": \"a\",\n", "\"sole_frame\": \"a\", \"sole_polgon\": [],@@\n"),
+       E::Config, "did you mean 'sole_polygon'", "feet.right.sole_polgon"},
+      {"config: a sole that is not convex", K::Config,
+       R(kConfig, "[[0.1,-0.05],[0.1,0.05],[-0.1,0.05]", "[[0.1,-0.05],[0.1,0.05],[0,0],[-0.1,0.05]"), E::Config, "not convex",
+       "feet.right.sole_polygon[2]"},
+      {"config: soles at different heights", K::Config,
+       R(R(kConfig, "\"feet\": {", "\"extra_frames\": {\"up\": {\"parent\": \"a\", \"xyz\": [0, 0, 0.02]}},\n  \"feet\": {"),
+         "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"", "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"up\""),
+       E::Config, "different heights", "feet.left.sole_frame"},
+      {"config: a sole frame upside down", K::Config,
+       R(R(kConfig, "\"feet\": {", "\"extra_frames\": {\"down\": {\"parent\": \"a\", \"rpy\": [3.14159, 0, 0]}},\n  \"feet\": {"),
+         "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"", "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"down\""),
+       E::Config, "upside down", "feet.right.sole_frame"},
       {"config: a foot polygon of strings", K::Config, R(kConfig, "[0.1,-0.05]", "[\"x\",-0.05]"), E::Config, "expected a number",
        "feet.right.sole_polygon[0]"},
       // --params JSON
@@ -300,7 +316,7 @@ void readInput(const Case& c, const std::string& path, const TempDir& tmp) {
     case Kind::Config: {
       tmp.write("good.urdf", kUrdf);
       formats::RobotFiles f = formats::readRobotFiles(path);
-      buildRobot(std::move(f.urdf), f.config);
+      formats::checkSoles(buildRobot(std::move(f.urdf), f.config));  // what loadRobot does
       return;
     }
     case Kind::Params: {

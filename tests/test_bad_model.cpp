@@ -178,6 +178,38 @@ TEST(BadConfig, ClockwiseSole) {
   expectError<ConfigError>([&] { buildFromText(c); }, {"t.json", "feet.right.sole_polygon", "counter-clockwise"});
 }
 
+// Unknown keys are refused with the file, the line and the nearest known key, at every level the config
+// defines (issue 13); the keys of free-form objects (standing_posture, task_frames, ...) are names.
+TEST(BadConfig, UnknownKeysNameTheLineAndTheNearestKey) {
+  const std::string c = withSole("a");
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = c;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  const std::string close = "\n  }\n}";
+  struct Row {
+    std::string text, says;
+  };
+  const std::vector<Row> rows = {
+      {with("\"base_link\": \"base\",", "\"base_link\": \"base\",\n  \"colision_capsules\": [],"),
+       "t.json: line 3: colision_capsules: unknown key (did you mean 'collision_capsules'?)"},
+      {with(close, "\n  },\n  \"collision_capsules\": [{\"link\": \"a\", \"p0\": [0,0,0], \"p1\": [0,0,0.1],\n \"raduis\": 0.1}]\n}"),
+       "t.json: line 8: collision_capsules[0].raduis: unknown key (did you mean 'radius'?)"},
+      {with(close, "\n  },\n  \"gains\": {\"upper_body\": {\"kp\": 1, \"kv\": 1,\n  \"joints\": {\"j\": {\"kp\": 1, \"kv\": 1, \"kd\": 2}}}}\n}"),
+       "t.json: line 8: gains.upper_body.joints.j.kd: unknown key (did you mean 'kp'?)"},
+      {with("\"right\": {", "\"rigth\": {"), "t.json: line 4: feet.rigth: unknown key (did you mean 'right'?)"},
+      {with(close, "\n  },\n  \"robot_notes\": \"x\"\n}"), "t.json: line 7: robot_notes: unknown key; the keys of a robot config are name, urdf"},
+  };
+  for (const Row& r : rows) {
+    SCOPED_TRACE(r.text);
+    expectError<ConfigError>([&] { formats::parseRobotConfig(r.text, "t.json"); }, {r.says});
+  }
+  // Free-form objects take any name; the shipped robots' configs pass.
+  EXPECT_NO_THROW(formats::parseRobotConfig(with(close, "\n  },\n  \"standing_posture\": {\"anything\": 0.1}\n}"), "t.json"));
+  for (const char* r : {"asimo", "h1", "talos"}) EXPECT_NO_THROW(formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + r)) << r;
+}
+
 TEST(BadConfig, UnknownLegJoint) {
   std::string c = withSole("a");
   c.replace(c.find("[\"j\"]"), 5, "[\"nope\"]");

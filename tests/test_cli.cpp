@@ -740,7 +740,7 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
       {"--skip-frames " + digits309, "above 1e+07"},  {"--skip-frames -3", "negative"},
       {"--amc-rate 0", "below 1 Hz"},                 {"--friction 0", "without friction"},
       {"--friction 100", "above 5"},                  {"--collision-margin -0.1", "interpenetrate"},
-      {"--collision-margin 5", "above 0.2 m"},        {"--pd-bandwidth 0", "below 0.1 Hz"},
+      {"--collision-margin 5", "above 0.09 m"},        {"--pd-bandwidth 0", "below 0.1 Hz"},
       {"--pd-leg-bandwidth 1e9", "above 100 Hz"},     {"--sim-contact-timeconst 1e-9", "below 0.0001 s"},
       {"--slip-limit 0", "below 0.0001 m"},           {"--slip-limit 1e3", "above 1 m"},
   };
@@ -821,4 +821,121 @@ TEST(Cli, UnknownSubcommandIsNamed) {
   EXPECT_NE(log.find("run, batch, report, verify, inspect"), std::string::npos) << log;
   EXPECT_EQ(runMrac("", &log), 2) << log;  // none at all: CLI11's message, still a usage error
   EXPECT_EQ(runMrac("--version", &log), 0) << log;
+}
+
+// When the self-collision clearance is what limits the IK (it falls below --collision-margin), the
+// report's reason names the capsule pair, by link and config index, and the time (issue 13). On ASIMO
+// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept.
+TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
+  const fs::path out = tempDir("capsules");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
+  std::string log;
+  const int rc = runMrac("run " + (out / "short.bvh").string() + " --collision-margin 0.04 -o " + out.string(), &log);
+  ASSERT_TRUE(rc == 0 || rc == 5) << log;
+  const json rep = readJson(out / "short.report.json");
+  ASSERT_NE(rep["verdict"], "infeasible") << rep.dump(2);
+  std::string reason;
+  for (const auto& r : rep["reasons"])
+    if (r.get<std::string>().rfind("self-collision clearance fell to", 0) == 0) reason = r.get<std::string>();
+  ASSERT_FALSE(reason.empty()) << rep["reasons"].dump(2);
+  EXPECT_NE(reason.find(" between the capsules of r_foot and l_foot "), std::string::npos) << reason;
+  EXPECT_NE(reason.find("(collision_capsules["), std::string::npos) << reason;
+  EXPECT_NE(reason.find(" at t = "), std::string::npos) << reason;
+  EXPECT_NE(log.find("between the capsules of"), std::string::npos) << log;  // on the terminal too
+  fs::remove_all(out);
+}
+
+// `inspect` on a file it does not read (a .c3d) says which formats it takes (was a JSON parse error).
+TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
+  const fs::path out = tempDir("c3d");
+  std::ofstream(out / "take.c3d", std::ios::binary) << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');
+  std::string log;
+  EXPECT_EQ(runMrac("inspect " + (out / "take.c3d").string(), &log), 3) << log;
+  EXPECT_NE(log.find("take.c3d: C3D (marker data) is not a format mrac reads"), std::string::npos) << log;
+  EXPECT_NE(log.find(".bvh"), std::string::npos) << log;
+  EXPECT_NE(log.find(".amc"), std::string::npos) << log;
+  EXPECT_EQ(log.find("JSON"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// A binary file named .bvh: the message says it is binary and prints none of its bytes.
+TEST(Cli, BinaryFileNamedBvhIsSaidToBeBinary) {
+  const fs::path out = tempDir("binary");
+  std::string bytes = std::string("\x7f" "ELF\x02\x01\x01\x00\x1b[2J\x07\x08", 14);
+  for (int i = 0; i < 256; ++i) bytes += static_cast<char>(i);
+  std::ofstream(out / "take.bvh", std::ios::binary) << bytes;
+  for (const std::string& args : {"run " + (out / "take.bvh").string() + " -o " + (out / "o").string(), "inspect " + (out / "take.bvh").string()}) {
+    SCOPED_TRACE(args);
+    std::string log;
+    EXPECT_EQ(runMrac(args, &log), 3) << log;
+    EXPECT_NE(log.find("take.bvh:1: a binary file, not BVH text"), std::string::npos) << log;
+    for (const char c : log) {
+      const unsigned char u = static_cast<unsigned char>(c);
+      EXPECT_TRUE(u == '\n' || (u >= 0x20 && u != 0x7f)) << "a control byte " << static_cast<int>(u) << " in: " << log;
+    }
+  }
+  fs::remove_all(out);
+}
+
+namespace {
+const char* kTinyAsf =
+    ":version 1.10\n:name t\n:units\n  mass 1.0\n  length 1\n  angle deg\n:root\n   order TX TY TZ RX RY RZ\n"
+    "   axis XYZ\n   position 0 0 0\n   orientation 0 0 0\n:bonedata\n  begin\n     id 1\n     name upper\n"
+    "     direction 1 0 0\n     length 10\n     axis 0 0 90 XYZ\n     dof rx ry\n  end\n  begin\n     id 2\n"
+    "     name %BONE%\n     direction 0 -1 0\n     length 5\n     axis 0 0 0 XYZ\n     dof rx\n  end\n"
+    ":hierarchy\n  begin\n    root upper\n    upper %BONE%\n  end\n";
+std::string tinyAsf(const std::string& bone) {
+  std::string s = kTinyAsf;
+  for (size_t at; (at = s.find("%BONE%")) != std::string::npos;) s.replace(at, 6, bone);
+  return s;
+}
+}  // namespace
+
+// A wrong --asf: the AMC's bone names are checked against it, the first unknown bone named, with a
+// hint that the skeleton may not be the clip's.
+TEST(Cli, WrongAsfIsRefusedNamingTheFirstUnknownBone) {
+  const fs::path out = tempDir("wrong_asf");
+  std::ofstream(out / "right.asf") << tinyAsf("lower");
+  std::ofstream(out / "wrong.asf") << tinyAsf("elbow");
+  std::ofstream(out / "take.amc") << ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 0 0 90\nupper 0 90\nlower 10\n";
+  std::string log;
+  EXPECT_EQ(runMrac("run " + (out / "take.amc").string() + " --asf " + (out / "wrong.asf").string() + " -o " + (out / "o").string(), &log), 3)
+      << log;
+  EXPECT_NE(log.find("take.amc:6: unknown bone 'lower'"), std::string::npos) << log;
+  EXPECT_NE(log.find("wrong.asf has no bone of that name"), std::string::npos) << log;
+  EXPECT_NE(log.find("--asf"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// The ASF an AMC clip was read with is an input: its resolved path and SHA-256 are in the report's
+// input record (and so in the .h5, which holds the report).
+TEST(Cli, AsfUsedIsRecordedWithItsHash) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const fs::path out = tempDir("asf_record");
+  // The first 120 frames of a CMU clip, its ASF found beside it.
+  const std::string src = corpus + "/mocap/cmu-asfamc/07_05-walk.amc";
+  {
+    std::ifstream in(src);
+    std::ofstream amc(out / "07_05-walk.amc");
+    std::string line;
+    int frame = 0;
+    while (std::getline(in, line)) {
+      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find(' ') == std::string::npos && ++frame > 120) break;
+      amc << line << "\n";
+    }
+  }
+  fs::copy_file(corpus + "/mocap/cmu-asfamc/07-walk.asf", out / "07-walk.asf");
+  std::string log;
+  const int rc = runMrac("run " + (out / "07_05-walk.amc").string() + " -o " + (out / "o").string(), &log);
+  ASSERT_TRUE(rc == 0 || rc == 5) << log;
+  const json in = readJson(out / "o" / "07_05-walk.report.json")["input"];
+  ASSERT_TRUE(in.contains("asf")) << in.dump(2);
+  EXPECT_EQ(fs::path(in["asf"].get<std::string>()), fs::weakly_canonical(out / "07-walk.asf"));
+  EXPECT_EQ(in["asf_sha256"].get<std::string>().size(), 64u);
+  // A BVH clip has no ASF.
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + (out / "o").string(), &log), 0) << log;
+  EXPECT_FALSE(readJson(out / "o" / "short.report.json")["input"].contains("asf"));
+  fs::remove_all(out);
 }

@@ -53,8 +53,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()
       ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load"));
   sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str()
-      ->check(bounded(0, 0.2, "m", "a negative clearance lets the links interpenetrate",
-                      "a clearance of more than 20 cm keeps the arms away from the body altogether"));
+      ->check(bounded(0, 0.09, "m", "a negative clearance lets the links interpenetrate",
+                      "the IK acts on capsule pairs closer than 0.1 m (IkOptions::collision_influence): the clearance it keeps "
+                      "must be less"));
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
       ->capture_default_str()
@@ -224,6 +225,15 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
   report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
                      {"parameters_sha256", in.params_sha256}};
+  // An AMC clip's skeleton is a second input: the ASF used (--asf, or the one found beside the clip),
+  // its resolved path and its SHA-256 (issue 13: a wrong --asf must be visible in the outputs).
+  if (fs::path(in.clip_path).extension() == ".amc" || fs::path(in.clip_path).extension() == ".AMC") {
+    std::error_code ec;
+    const std::string asf = s.asf.empty() ? formats::asfFor(in.clip_path) : s.asf;
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(asf, ec), ec);
+    report["input"]["asf"] = ec ? asf : resolved.string();
+    report["input"]["asf_sha256"] = formats::sha256File(asf);
+  }
   report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
   if (v) {
     report["verify"] = json::parse(formats::verificationJson(*v));

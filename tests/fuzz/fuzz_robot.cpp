@@ -39,6 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const mrac::Robot robot = mrac::buildRobot(std::move(d), c);
     // A robot that builds is usable: a non-finite standing posture or mass would poison every output.
     if (!robot.standing_q.allFinite() || !std::isfinite(robot.model.total_mass)) std::abort();
+    mrac::formats::checkSoles(robot);  // what loadRobot does after building
   } catch (const mrac::ModelError&) {
   } catch (const mrac::ConfigError&) {
   }

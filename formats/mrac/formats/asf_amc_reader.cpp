@@ -466,7 +466,9 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     size_t expected = sk.root_order.size();
     if (name != "root") {
       const auto it = bone_index.find(name);
-      if (it == bone_index.end()) r.fail("unknown bone " + quoted(first) + " (not in " + sk.source + ")");
+      if (it == bone_index.end())
+        r.fail("unknown bone " + quoted(first) + ": the skeleton " + sk.source +
+               " has no bone of that name; is it this clip's skeleton? (pass the right one with --asf)");
       slot = it->second;
       expected = sk.bones[slot].dofs.size();
     }
@@ -479,7 +481,8 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
       buf.push_back(r.parseNumber(tk, "value " + std::to_string(buf.size() + 1) + " of bone '" + name + "'"));
     }
     if (buf.size() != expected)
-      r.fail("bone '" + name + "' has " + std::to_string(expected) + " dofs, the line has " + std::to_string(buf.size()) + " values");
+      r.fail("bone '" + name + "' has " + std::to_string(expected) + " dofs in " + sk.source + ", the line has " +
+             std::to_string(buf.size()) + " values" + (slot == nb ? "" : " (is it this clip's skeleton? --asf)"));
     if (slot == nb) root_values = buf;
     else values[slot] = buf;
   }

@@ -1,6 +1,7 @@
 #include "mrac/formats/bvh_reader.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <initializer_list>
 #include <sstream>
@@ -158,7 +159,20 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
 
   std::string_view t = tok.next();
   if (t.empty()) r.fail("empty file: expected HIERARCHY");
-  if (!iequals(t, "HIERARCHY")) r.fail("expected HIERARCHY, got " + quoted(t));
+  if (!iequals(t, "HIERARCHY")) {
+    // A binary file named .bvh: say so, and print none of its bytes (control characters on a terminal).
+    const std::string& first = r.line();
+    for (size_t k = 0; k < first.size(); ++k) {
+      const unsigned char c = static_cast<unsigned char>(first[k]);
+      if ((c < 0x20 && c != '\t' && c != '\r' && c != '\f' && c != '\v') || c == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", c);
+        r.fail(std::string("a binary file, not BVH text (byte ") + hex + " at column " + std::to_string(k + 1) +
+               " is a control character; a BVH file is text and starts with HIERARCHY: expected HIERARCHY)");
+      }
+    }
+    r.fail("expected HIERARCHY, got " + quoted(t));
+  }
 
   std::vector<OpenBlock> stack;
   int awaiting_brace = -1;  // joint whose header was read and whose '{' must come next

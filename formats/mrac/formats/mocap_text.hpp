@@ -53,8 +53,20 @@ inline bool parseLong(std::string_view tok, long long& out) {
 
 /// Quotes a token for a message (cut at 40 characters).
 inline std::string quoted(std::string_view tok) {
-  if (tok.size() > 40) return "'" + std::string(tok.substr(0, 40)) + "...'";
-  return "'" + std::string(tok) + "'";
+  // Control bytes (a binary file) are written as \xNN: a message never puts them on a terminal.
+  std::string out = "'";
+  for (size_t k = 0; k < tok.size() && k < 40; ++k) {
+    const unsigned char c = static_cast<unsigned char>(tok[k]);
+    if (c < 0x20 || c == 0x7f) {
+      static const char* hex = "0123456789abcdef";
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + (tok.size() > 40 ? "...'" : "'");
 }
 
 /// Longest line the mocap readers accept: a frame line of the largest skeleton they take (100,000

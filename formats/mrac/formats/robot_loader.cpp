@@ -1,12 +1,17 @@
 #include "mrac/formats/robot_loader.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "mrac/formats/json_error_line.hpp"
+#include "mrac/formats/nearest_name.hpp"
 #include "mrac/formats/urdf_reader.hpp"
+#include "mrac/data.hpp"
+#include "mrac/kinematics.hpp"
 #include "mrac/mocap/landmarks.hpp"
 
 namespace mrac::formats {
@@ -48,6 +53,110 @@ struct Reader {
   }
 };
 
+// The line of an object key of a JSON text (already parsed: well formed) by its path, the keys and array
+// indices from the root each after a '/' ("/feet/right/link", "/collision_capsules/0/radius"); 0 when
+// absent. Only keys at the path's depth are compared (a message's cost, not the normal path's).
+long keyLine(const std::string& text, const std::string& path) {
+  const size_t depth = static_cast<size_t>(std::count(path.begin(), path.end(), '/'));
+  struct Level {
+    bool object;
+    std::string key;
+    long index = 0;
+    bool expect_key = true;
+  };
+  std::vector<Level> stack;
+  long line = 1;
+  auto prefix = [&](size_t levels) {
+    std::string p;
+    for (size_t i = 0; i < levels; ++i) p += "/" + (stack[i].object ? stack[i].key : std::to_string(stack[i].index));
+    return p;
+  };
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+    } else if (c == '"') {
+      std::string str;
+      for (++i; i < text.size() && text[i] != '"'; ++i) {
+        if (text[i] == '\\' && i + 1 < text.size()) {
+          const char e = text[++i];
+          str += e == 'n' ? '\n' : e == 't' ? '\t' : e;  // \" \\ \/ (a \u escape stays as its letters)
+        } else {
+          str += text[i];
+        }
+      }
+      if (!stack.empty() && stack.back().object && stack.back().expect_key) {
+        stack.back().key = str;
+        stack.back().expect_key = false;
+        if (stack.size() == depth && prefix(depth) == path) return line;
+      }
+    } else if (c == '{' || c == '[') {
+      stack.push_back({c == '{', "", 0, true});
+    } else if ((c == '}' || c == ']') && !stack.empty()) {
+      stack.pop_back();
+    } else if (c == ',' && !stack.empty()) {
+      if (stack.back().object)
+        stack.back().expect_key = true;
+      else
+        ++stack.back().index;
+    }
+  }
+  return 0;
+}
+
+// Refuses keys a config does not define (a misspelt "colision_capsules" would silently turn self-
+// collision off), naming the file, the line and the nearest known key.
+struct KeyCheck {
+  const std::string& source;
+  const std::string& text;
+  void object(const json& obj, const std::string& path, const std::string& field, const std::vector<std::string>& known) const {
+    if (!obj.is_object()) return;  // a wrong type is the field reader's to report
+    for (const auto& [key, value] : obj.items()) {
+      if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+      const long at = keyLine(text, path + "/" + key);
+      const std::string near = nearestName(key, known);
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw ConfigError(source + ": " + (at > 0 ? "line " + std::to_string(at) + ": " : std::string()) +
+                        (field.empty() ? "" : field + ".") + key + ": unknown key" +
+                        (near.empty() ? "" : " (did you mean '" + near + "'?)") + "; the keys " +
+                        (field.empty() ? "of a robot config" : "of " + field) + " are " + list);
+    }
+  }
+  void config(const json& root) const {
+    object(root, "", "",
+           {"name", "urdf", "base_link", "extra_frames", "feet", "task_frames", "landmark_map", "standing_posture",
+            "collision_capsules", "collision_ignore", "gains"});
+    if (root.contains("extra_frames") && root["extra_frames"].is_object())
+      for (const auto& [name, f] : root["extra_frames"].items())
+        object(f, "/extra_frames/" + name, "extra_frames." + name, {"parent", "xyz", "rpy"});
+    if (root.contains("feet")) {
+      const json& feet = root["feet"];
+      object(feet, "/feet", "feet", {"right", "left"});
+      for (const char* side : {"right", "left"})
+        if (feet.is_object() && feet.contains(side))
+          object(feet[side], std::string("/feet/") + side, std::string("feet.") + side,
+                 {"link", "ankle_frame", "sole_frame", "sole_polygon", "leg_joints"});
+    }
+    if (root.contains("collision_capsules") && root["collision_capsules"].is_array())
+      for (size_t k = 0; k < root["collision_capsules"].size(); ++k)
+        object(root["collision_capsules"][k], "/collision_capsules/" + std::to_string(k),
+               "collision_capsules[" + std::to_string(k) + "]", {"link", "p0", "p1", "radius"});
+    if (root.contains("gains")) {
+      const json& g = root["gains"];
+      object(g, "/gains", "gains", {"torso", "upper_body"});
+      if (g.is_object() && g.contains("torso")) object(g["torso"], "/gains/torso", "gains.torso", {"kp", "kv"});
+      if (g.is_object() && g.contains("upper_body")) {
+        const json& ub = g["upper_body"];
+        object(ub, "/gains/upper_body", "gains.upper_body", {"kp", "kv", "joints"});
+        if (ub.is_object() && ub.contains("joints") && ub["joints"].is_object())
+          for (const auto& [jn, jg] : ub["joints"].items())
+            object(jg, "/gains/upper_body/joints/" + jn, "gains.upper_body.joints." + jn, {"kp", "kv"});
+      }
+    }
+  }
+};
+
 }  // namespace
 
 RobotConfig parseRobotConfig(const std::string& text, const std::string& source) {
@@ -61,6 +170,7 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   }
   const Reader r{source};
   if (!root.is_object()) r.fail("(top level)", "expected a JSON object");
+  KeyCheck{source, text}.config(root);
   RobotConfig c;
   c.source = source;
   c.name = root.contains("name") ? r.str(root["name"], "name") : std::string();
@@ -192,9 +302,62 @@ RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_overri
   return files;
 }
 
+void checkSoles(const Robot& robot) {
+  const RobotConfig& cfg = robot.config;
+  const char* side_name[2] = {"right", "left"};
+  auto fail = [&](const std::string& field, const std::string& what) { throw ConfigError(cfg.source + ": " + field + ": " + what); };
+  // Convex: every turn to the left (counter-clockwise, collinear vertices allowed), turning once around.
+  for (int s = 0; s < 2; ++s) {
+    const auto& poly = cfg.feet[s].sole_polygon;
+    const size_t n = poly.size();
+    double turning = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d a = poly[k], b = poly[(k + 1) % n], c = poly[(k + 2) % n];
+      const Eigen::Vector2d u = b - a, w = c - b;
+      const double cross = u.x() * w.y() - u.y() * w.x();
+      const double scale = u.norm() * w.norm();
+      if (cross < -1e-9 * scale)
+        fail(std::string("feet.") + side_name[s] + ".sole_polygon[" + std::to_string((k + 1) % n) + "]",
+             "the sole polygon is not convex: it turns clockwise at this vertex (the support polygon must be convex, "
+             "vertices counter-clockwise)");
+      if (scale > 0) turning += std::atan2(cross, u.dot(w));
+    }
+    if (n >= 3 && std::abs(turning - 2 * M_PI) > 1e-6)
+      fail(std::string("feet.") + side_name[s] + ".sole_polygon",
+           "the sole polygon is not convex: its edges wind " + std::to_string(static_cast<int>(std::lround(turning / (2 * M_PI)))) +
+               " times around (a self-intersecting polygon)");
+  }
+  // In the standing posture: both sole frames upright and at one height (each on its sole's surface).
+  const Model& m = robot.model;
+  Data d(m);
+  forwardKinematics(m, d, robot.standing_q);
+  Pose sole[2];
+  for (int s = 0; s < 2; ++s) {
+    sole[s] = framePlacement(m, d, robot.feet[s].sole_frame);
+    const double up = sole[s].R(2, 2);
+    const std::string field = std::string("feet.") + side_name[s] + ".sole_frame";
+    if (up < 0)
+      fail(field, "the sole frame '" + cfg.feet[s].sole_frame +
+                      "' is upside down in the standing posture: its z axis points down (z must be the outward sole "
+                      "normal, up when standing)");
+    const double tilt = std::acos(std::min(1.0, up));
+    if (tilt > 0.2)
+      fail(field, "the sole frame '" + cfg.feet[s].sole_frame + "' is tilted by " + std::to_string(tilt * 180 / M_PI).substr(0, 5) +
+                      " degrees from the floor in the standing posture (at most 11: its z axis is the sole normal)");
+  }
+  const double dz = sole[1].p.z() - sole[0].p.z();
+  if (std::abs(dz) > 0.005)
+    fail("feet.left.sole_frame", "the soles are at different heights in the standing posture: the left sole frame '" +
+                                     cfg.feet[1].sole_frame + "' is " + std::to_string(dz * 100).substr(0, 6) +
+                                     " cm above the right one '" + cfg.feet[0].sole_frame +
+                                     "' (each sole frame must lie on its sole's surface; at most 0.5 cm apart)");
+}
+
 Robot loadRobot(const std::string& arg, const std::string& urdf_override) {
   RobotFiles files = readRobotFiles(arg, urdf_override);
-  return buildRobot(std::move(files.urdf), files.config);
+  Robot robot = buildRobot(std::move(files.urdf), files.config);
+  checkSoles(robot);
+  return robot;
 }
 
 }  // namespace mrac::formats

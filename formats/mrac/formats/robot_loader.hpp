@@ -20,8 +20,14 @@ struct RobotFiles {
 /// (or `urdf_override`). Throws ModelError / ConfigError.
 RobotFiles readRobotFiles(const std::string& config_or_dir, const std::string& urdf_override = "");
 
+/// The checks of a built robot's soles (ConfigError naming the config file and the field): each sole
+/// polygon convex (turning counter-clockwise once around), each sole frame upright in the standing
+/// posture (z up, tilted at most 0.2 rad), and the two at one height (within 5 mm).
+void checkSoles(const Robot& robot);
+
 /// Loads a robot from a config file, or from a directory holding `<dirname>.json` (e.g. models/asimo).
-/// `urdf_override`, when not empty, replaces the config's URDF path. Throws ModelError / ConfigError.
+/// `urdf_override`, when not empty, replaces the config's URDF path. The soles are checked (checkSoles).
+/// Throws ModelError / ConfigError.
 Robot loadRobot(const std::string& config_or_dir, const std::string& urdf_override = "");
 
 /// The config file a robot argument refers to (a .json file, or <dir>/<dirname>.json).

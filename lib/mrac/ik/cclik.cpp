@@ -474,13 +474,15 @@ double Cclik::lowerClearanceSlack(const Eigen::Ref<const VecX>& q) {
   return slack;
 }
 
-double Cclik::capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair) {
+double Cclik::capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair, int* which) {
   forwardKinematics(robot_.model, data_, q);
   double dmin = kInf;
   if (per_pair) per_pair->resize(robot_.capsule_pairs.size());
+  if (which) *which = -1;
   for (int k = 0; k < static_cast<int>(robot_.capsule_pairs.size()); ++k) {
     const double c = capsulePairClearance(robot_, data_, k).clearance;
     if (per_pair) (*per_pair)[k] = c;
+    if (c < dmin && which) *which = k;
     dmin = std::min(dmin, c);
   }
   return dmin;

@@ -127,6 +127,7 @@ struct IkFrameStatus {
   int collision_active = 0;      // collision constraints active in the QP
   double min_capsule_distance = std::numeric_limits<double>::infinity();  // m, over all checked pairs
                                  // (streaming: exact below collision_influence, else a lower bound)
+  int min_capsule_pair = -1;     // robot.capsule_pairs index of that minimum (set by solveIk's re-evaluation; −1: none)
   bool qp_ok = true;             // the QP was solved (else: collision rows dropped, see qp_fallback)
   bool qp_fallback = false;      // collision rows relaxed or dropped
   bool acceleration_relaxed = false;  // the acceleration bound gave way to safety
@@ -164,9 +165,10 @@ class Cclik {
   const std::vector<int>& columnOfBody() const { return col_of_body_; }
 
   /// Clearances of all checked capsule pairs at q (m): the minimum, and writes per-pair values
-  /// when `per_pair` is not null (size capsule_pairs). Uses the internal Data (allocates only
+  /// when `per_pair` is not null (size capsule_pairs), and the index in robot.capsule_pairs of the
+  /// minimum in `which` when not null (−1 without pairs). Uses the internal Data (allocates only
   /// when per_pair must grow).
-  double capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair = nullptr);
+  double capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair = nullptr, int* which = nullptr);
 
  private:
   struct Task {

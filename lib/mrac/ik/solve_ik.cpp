@@ -115,7 +115,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   for (int k = 0; k < N; ++k) {
     IkFrameStatus& s = out.status[k];
     interp.at(k * dt, frame);
-    s.min_capsule_distance = ik.capsuleClearance(out.q[k]);  // runs forwardKinematics on ik's Data
+    s.min_capsule_distance = ik.capsuleClearance(out.q[k], nullptr, &s.min_capsule_pair);  // runs forwardKinematics on ik's Data
     ds.soleErrors(out.q[k], s.foot_position_error, s.foot_rotation_error);
     forwardKinematics(m, data, out.q[k]);
     const Pose X_WB = basePose(out.q[k]);
@@ -144,6 +144,10 @@ IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
     s.not_converged += st.converged ? 0 : 1;
     for (int h = 0; h < 2; ++h)
       if (st.hand_error[h] >= 0) he[h].push_back(st.hand_error[h]);
+    if (st.min_capsule_distance < s.min_capsule_distance) {
+      s.min_capsule_pair = st.min_capsule_pair;
+      s.min_capsule_sample = k;
+    }
     s.min_capsule_distance = std::min(s.min_capsule_distance, st.min_capsule_distance);
     s.max_foot_position_error = std::max(s.max_foot_position_error, st.foot_position_error);
     s.max_foot_rotation_error = std::max(s.max_foot_rotation_error, st.foot_rotation_error);

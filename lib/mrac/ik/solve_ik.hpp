@@ -41,6 +41,8 @@ struct IkSummary {
   int not_converged = 0;
   double hand_error_median[2] = {0, 0}, hand_error_p95[2] = {0, 0};  // m, world, over samples with a target
   double min_capsule_distance = 0;       // m
+  int min_capsule_pair = -1;             // robot.capsule_pairs index of that minimum (−1: no pairs)
+  int min_capsule_sample = -1;           // the sample where it was reached
   double max_foot_position_error = 0;    // m
   double max_foot_rotation_error = 0;    // rad
   double max_limit_violation = 0;        // rad (m): how far any joint went past a position limit
