@@ -939,3 +939,37 @@ TEST(Cli, AsfUsedIsRecordedWithItsHash) {
   EXPECT_FALSE(readJson(out / "o" / "short.report.json")["input"].contains("asf"));
   fs::remove_all(out);
 }
+
+// Progress of `mrac run` (issue 18): on stderr only, when asked (--progress yes) or when stderr is a
+// terminal (auto: never in a test, whose stderr is a file); stdout carries none of it.
+TEST(Cli, RunProgressGoesToStderrOnlyWhenAsked) {
+  const fs::path out = tempDir("progress");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  auto run = [&](const std::string& flag, std::string& so, std::string& se) {
+    const std::string cmd = std::string(MRAC_BINARY) + " run " + (out / "short.bvh").string() + " " + flag + " -o " +
+                            (out / "o").string() + " > " + (out / "stdout").string() + " 2> " + (out / "stderr").string();
+    const int rc = std::system(cmd.c_str());
+    std::stringstream a, b;
+    a << std::ifstream(out / "stdout").rdbuf();
+    b << std::ifstream(out / "stderr").rdbuf();
+    so = a.str(), se = b.str();
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  std::string so, se;
+  ASSERT_EQ(run("--progress yes", so, se), 0) << so << se;
+  EXPECT_NE(se.find("mrac run: IK "), std::string::npos) << se;
+  EXPECT_NE(se.find("mrac run: filter "), std::string::npos) << se;
+  EXPECT_NE(se.find("steps (100%)"), std::string::npos) << se;
+  EXPECT_EQ(so.find("steps ("), std::string::npos) << so;
+  EXPECT_NE(so.find("feasible"), std::string::npos) << so;  // the verdict is on stdout as before
+  for (const char* flag : {"", "--progress auto", "--progress no"}) {
+    SCOPED_TRACE(flag);
+    ASSERT_EQ(run(flag, so, se), 0) << so << se;
+    EXPECT_EQ(se.find("steps ("), std::string::npos) << se;
+    EXPECT_EQ(so.find("steps ("), std::string::npos) << so;
+  }
+  ASSERT_EQ(run("--progress maybe", so, se), 2) << so << se;
+  std::string log;  // batch has its own progress (clips), not this flag
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --progress yes -o " + (out / "b").string(), &log), 2) << log;
+  fs::remove_all(out);
+}

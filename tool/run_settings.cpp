@@ -1,6 +1,12 @@
 #include "run_settings.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -67,7 +73,50 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
+  if (sub->get_name() == "run")  // batch has its own progress bar (clips); a clip's steps are run's
+    sub->add_option("--progress", s.progress, "Progress of the IK and the filter on stderr: auto (when stderr is a terminal), yes, no")
+        ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+  else
+    s.progress = "no";
 }
+
+namespace {
+// The progress line of `mrac run` on stderr: phase, steps, percentage, elapsed time and the phase's ETA,
+// rewritten in place (\r) at most 5 times a second; on "auto" nothing for a clip done within a second.
+std::function<void(const char*, int, int)> progressPrinter(bool always) {
+  struct State {
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now(), phase_t0 = t0, last{};
+    std::string phase;
+    bool shown = false, finished = false;
+  };
+  auto st = std::make_shared<State>();
+  return [st, always](const char* phase, int done, int total) {
+    using clock = std::chrono::steady_clock;
+    const clock::time_point now = clock::now();
+    if (st->phase != phase) {
+      st->phase = phase;
+      st->phase_t0 = now;
+      st->shown = st->finished = false;
+    }
+    const bool end = done >= total;
+    if (st->finished || (!end && now - st->last < std::chrono::milliseconds(200))) return;
+    const double elapsed = std::chrono::duration<double>(now - st->t0).count();
+    if (!always && !st->shown && elapsed < 1.0) return;
+    if (end && !st->shown && !always) return;  // auto: a phase that never showed needs no last line
+    st->last = now;
+    const double phase_s = std::chrono::duration<double>(now - st->phase_t0).count();
+    const double eta = done > 0 ? phase_s / done * (total - done) : 0.0;
+    std::fprintf(stderr, "\rmrac run: %s %d/%d steps (%.0f%%), %.1f s elapsed, %s %.0f s   ", phase, done, total,
+                 total > 0 ? 100.0 * done / total : 100.0, elapsed, end ? "done in" : "ETA", end ? phase_s : eta);
+    st->shown = true;
+    if (end) {
+      std::fputc('\n', stderr);
+      st->finished = true;
+    }
+    std::fflush(stderr);
+  };
+}
+}  // namespace
 
 void applyParamsFile(CLI::App* sub, RunSettings& s) {
   if (s.params_file.empty()) return;
@@ -183,6 +232,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
   o.feasibility.friction_coefficient = s.friction;
+  if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO))) o.progress = progressPrinter(s.progress == "yes");
   return o;
 }
 

@@ -32,6 +32,7 @@ struct RunSettings {
   std::string params_file;
   std::string json_trajectory = "auto";  // auto | yes | no
   bool verify = false;       // replay the output (and the reference) in MuJoCo
+  std::string progress = "auto";  // run only: auto (when stderr is a terminal) | yes | no; not a parameter of the output
   VerifySettings sim;
 };
 

@@ -23,7 +23,7 @@ double quantile(std::vector<double> x, double p) {
 }
 }  // namespace
 
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options) {
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options, const StepProgress& progress) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
@@ -51,6 +51,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     raw[k] = ik.step(frame);
     out.status[k] = ik.status();
     out.torso_target[k] = ik.torsoTarget();
+    if (progress) progress(k, N);
   }
   if (N > 1) out.status[0] = out.status[1];
 
@@ -130,6 +131,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
       if (s.hand_error_local[h] > options.converged_tolerance) s.converged = false;
     }
   }
+  if (progress) progress(N, N);
   return out;
 }
 

@@ -14,6 +14,8 @@
 //      hand errors, capsule clearance and sole errors.
 #pragma once
 
+#include <functional>
+
 #include <string>
 #include <vector>
 
@@ -33,8 +35,13 @@ struct JointTrajectory {
   int size() const { return static_cast<int>(q.size()); }
 };
 
+/// Progress of a long computation: `done` of `total` steps (called often; the callee throttles).
+using StepProgress = std::function<void(int done, int total)>;
+
 /// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {});
+/// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
+                        const StepProgress& progress = {});
 
 struct IkSummary {
   int samples = 0;

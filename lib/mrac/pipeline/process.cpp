@@ -32,7 +32,9 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
       break;
     }
     rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
+    if (o.progress) o.progress("filter", k + 1, ref.size());
   }
+  if (o.progress) o.progress("filter", ref.size(), ref.size());
   out.result = std::move(rec.result());
   out.result.lead_in = ref.lead_in;
   out.seconds_filter = since(t0);
@@ -70,7 +72,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
   t0 = std::chrono::steady_clock::now();
-  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks));
+  ik::StepProgress ik_progress;
+  if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
+  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);

@@ -4,6 +4,8 @@
 // Pure library code: readers and writers are the caller's (formats/, tool/).
 #pragma once
 
+#include <functional>
+
 #include "mrac/ik/solve_ik.hpp"
 #include "mrac/mocap/retarget.hpp"
 #include "mrac/pipeline/feasibility.hpp"
@@ -16,6 +18,9 @@ struct PipelineOptions {
   FilterOptions filter;  // filter.dt is set from ik.rate
   FeasibilityOptions feasibility;
   double speed = 1.0;    // > 1 replays the clip faster (the paper's speed study)
+  // When set, told of the progress of the IK and the filter ("IK", "filter"; done of total steps), often:
+  // the callee throttles (mrac run --progress).
+  std::function<void(const char* phase, int done, int total)> progress;
   // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
   // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
   struct UpperBody {
