@@ -973,3 +973,22 @@ TEST(Cli, RunProgressGoesToStderrOnlyWhenAsked) {
   EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --progress yes -o " + (out / "b").string(), &log), 2) << log;
   fs::remove_all(out);
 }
+
+// The landmark pre-filter's work (frames × window) has a ceiling too: a long clip replayed fast with a
+// wide pre-filter is refused before the IK, naming --landmark-smoothing and --speed.
+TEST(Cli, LandmarkSmoothingWorkHasACeiling) {
+  const fs::path out = tempDir("smoothing_work");
+  {
+    std::ofstream b(out / "long.bvh");
+    b << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+         "  JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n"
+         "      OFFSET 0 10 0\n    }\n  }\n}\nMOTION\nFrames: 60000\nFrame Time: 0.0083333\n";
+    for (int i = 0; i < 60000; ++i) b << "0 90 0 0 0 0 0 0 0\n";
+  }
+  std::string log;
+  // 60,000 frames at 120 Hz × speed 100, sigma 0.5 s: a window of 36,001 frames, 2.2e9 > 2e9.
+  EXPECT_EQ(runMrac("run " + (out / "long.bvh").string() + " --speed 100 --landmark-smoothing 0.5 -o " + out.string(), &log), 2) << log;
+  for (const char* s : {"long.bvh: 60000 frames", "--speed 100", "--landmark-smoothing 0.5", "ceiling of 2e+09"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  fs::remove_all(out);
+}

@@ -166,7 +166,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           ++skipped;
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
-          checkClipWorkload(motion, s);  // its control steps under their ceiling (the clip fails, the batch goes on)
+          checkClipWorkload(motion, s);  // its work under its ceilings (else the clip fails, the batch goes on)
           const ClipOutput out = processMotion(robot, motion, popt);
           std::optional<verify::Verification> v;
           if (s.verify) {

@@ -51,7 +51,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   }
   try {  // options the robot makes invalid (a margin of half its foot) are a usage error, before the IK
     validateFilterOptions(robot, pipelineOptions(s).filter);
-    checkClipWorkload(motion, s);  // and settings that make the clip too many control steps
+    checkClipWorkload(motion, s);  // and settings that make the clip too much work (control steps)
   } catch (const std::invalid_argument& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kUsage;

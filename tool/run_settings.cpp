@@ -150,6 +150,16 @@ void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
   if (steps > kMaxControlSteps)
     throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
                                 " (about 6.6 kB of memory each): raise --speed, lower --rate, or cut the clip");
+  if (s.landmark_smoothing > 0 && motion.rate > 0) {
+    const double window = std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
+    const double work = window * motion.num_frames;
+    if (work > kMaxSmoothingWork)
+      throw std::invalid_argument(motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
+                                  " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
+                                  boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
+                                  " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
+                                  boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
+  }
   if (s.verify) {
     const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
     const double sim_steps = per_step * static_cast<double>(steps);

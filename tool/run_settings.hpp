@@ -50,6 +50,9 @@ constexpr int kMaxClipFrames = 10'000'000;
 constexpr long kMaxControlSteps = 1'000'000;
 /// The ceiling of the simulation steps of one replay (--verify): control steps × steps per control step.
 constexpr double kMaxSimulationSteps = 1e8;
+/// The ceiling of the landmark pre-filter's work: mocap frames × its window (2·⌈3σ × frame rate × speed⌉ + 1
+/// frames), each for every landmark.
+constexpr double kMaxSmoothingWork = 2e9;
 
 /// Registers the flags on a subcommand.
 void addRunFlags(CLI::App* sub, RunSettings& s);
@@ -59,8 +62,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s);
 void applyParamsFile(CLI::App* sub, RunSettings& s);
 /// The control steps a clip makes with these settings: (its duration / speed + lead-in + lead-out) × rate.
 long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
-/// Refuses a clip whose control steps (or, with --verify, simulation steps) pass their ceiling, naming
-/// the clip, its duration and the flags that make the count. Throws std::invalid_argument (a usage error).
+/// Refuses a clip whose control steps (or the landmark pre-filter's work, or, with --verify, the
+/// simulation steps) pass their ceiling, naming the clip, its duration and the flags that make the
+/// count. Throws std::invalid_argument (a usage error).
 void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s);
 /// The clips `batch` processes at once: `requested`, capped at the machine's cores (with a warning in
 /// `warning`) unless `over_cores`, and never more than the clips.
