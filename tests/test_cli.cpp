@@ -784,6 +784,11 @@ TEST(Cli, ControlStepsOfAClipHaveACeilingNamingTheFlags) {
   for (const char* s : {"demo_reach_wave.bvh", "10.99", "--speed 0.01", "--rate 2000", "control steps", "ceiling of 1000000"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  // With --verify, the simulation steps: 442,267 control steps (under their ceiling) × 50 per step.
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --verify --sim-timestep 1e-5 --speed 0.05 --rate 2000 -o " + out.string(), &log),
+            2) << log;
+  for (const char* s : {"makes 442267 control steps", "--sim-timestep 1e-05 s", "2.21134e+07 simulation steps", "ceiling of 2e+07"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   // In a batch that clip fails with the same message and the others go on.
   fs::create_directories(out / "in");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "in" / "short.bvh", 12);
