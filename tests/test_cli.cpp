@@ -759,6 +759,13 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
   std::ofstream(out / "some.h5") << "x";
   EXPECT_EQ(runMrac("verify --sim-timestep 1e-9 " + (out / "some.h5").string(), &log), 2) << log;
   EXPECT_NE(log.find("take days"), std::string::npos) << log;
+  // verify's and report's own numeric flags: the "309-digit range" of CLI::PositiveNumber is gone.
+  for (const std::string& args : {"verify --control-rate abc ", "verify --control-rate 1e9 ", "verify --friction -3 ", "report --friction 1e6 "}) {
+    SCOPED_TRACE(args);
+    EXPECT_EQ(runMrac(args + (out / "some.h5").string(), &log), 2) << log;
+    EXPECT_NE(log.find("(accepted: "), std::string::npos) << log;
+    EXPECT_LT(log.size(), 400u) << log;
+  }
   // The --params file goes through the same bounds.
   {
     std::ofstream p(out / "p.json");

@@ -6,6 +6,7 @@
 
 #include "clip_file.hpp"
 #include "commands.hpp"
+#include "flag_bounds.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -115,7 +116,8 @@ void setup_report(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("report", "Regenerate the feasibility report (JSON, HTML) of output files");
   sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")->required()->check(CLI::ExistingFile);
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
-  sub->add_option("--friction", opt->friction, "Friction coefficient for the verdict (default: the recorded one)");
+  sub->add_option("--friction", opt->friction, "Friction coefficient for the verdict (default: the recorded one)")
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load", false, "the recorded one"));
   sub->add_option("--figures", opt->figures, "Also write every plot as <name>.<plot>.svg into this folder");
   sub->add_option("--overlay", opt->overlay, "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
   sub->add_option_function<std::string>(

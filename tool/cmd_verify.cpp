@@ -7,6 +7,7 @@
 
 #include "clip_file.hpp"
 #include "commands.hpp"
+#include "flag_bounds.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "verify_clip.hpp"
@@ -89,13 +90,16 @@ void setup_verify(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("verify", "Replay output files in MuJoCo with contacts: does the robot stay up?");
   sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")->required()->check(CLI::ExistingFile);
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
-  sub->add_option("--friction", opt->friction, "Floor friction coefficient (default: the recorded --friction)");
+  sub->add_option("--friction", opt->friction, "Floor friction coefficient (default: the recorded --friction)")
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load", false, "the recorded one"));
   sub->add_option("--mode", opt->mode,
                   "pd: the output and the reference on a position-controlled robot (joint PD); closed-loop: the MRAC "
                   "filter drives a torque-controlled robot, the measured state fed back")
       ->capture_default_str()->check(CLI::IsMember({"pd", "closed-loop"}));
   sub->add_option("--control-rate", opt->control_rate, "Closed loop: the filter's rate [Hz] (the reference is interpolated)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(10, 10000, "Hz", "a control step longer than 0.1 s is too coarse for the filter",
+                      "the filter runs at most once per simulation step (10 kHz: 0.1 ms)"));
   addVerifyFlags(sub, opt->sim);
   sub->footer(
       "--mode pd (default) simulates the filtered output and the unfiltered reference with the output\n"

@@ -134,55 +134,6 @@ void applyParamsFile(CLI::App* sub, RunSettings& s) {
   applyParamsText(sub, s, ss.str(), s.params_file);
 }
 
-long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
-  const ik::IkOptions ik = pipelineOptions(s).ik;
-  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
-  const double steps = std::floor((duration / s.speed + ik.lead_in + ik.lead_out) * s.rate) + 1;
-  return steps < 1e18 ? static_cast<long>(steps) : std::numeric_limits<long>::max();
-}
-
-void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
-  const long steps = controlSteps(motion, s);
-  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
-  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " + boundText(s.speed) +
-                           " (plus the lead-in and lead-out) at --rate " + boundText(s.rate) + " Hz makes " +
-                           std::to_string(steps) + " control steps";
-  if (steps > kMaxControlSteps)
-    throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
-                                " (about 6.6 kB of memory each): raise --speed, lower --rate, or cut the clip");
-  if (s.landmark_smoothing > 0 && motion.rate > 0) {
-    const double window = std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
-    const double work = window * motion.num_frames;
-    if (work > kMaxSmoothingWork)
-      throw std::invalid_argument(motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
-                                  " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
-                                  boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
-                                  " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
-                                  boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
-  }
-  if (s.verify) {
-    const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
-    const double sim_steps = per_step * static_cast<double>(steps);
-    if (sim_steps > kMaxSimulationSteps)
-      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) + " s that is " +
-                                  boundText(sim_steps) + " simulation steps, over the ceiling of " +
-                                  boundText(kMaxSimulationSteps) + ": raise --sim-timestep, raise --speed, or cut the clip");
-  }
-}
-
-int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning) {
-  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  int n = requested;
-  if (n > cores && !over_cores) {
-    if (warning)
-      *warning = "--jobs " + std::to_string(requested) + " is more than the " + std::to_string(cores) +
-                 " cores of this machine: using at most " + std::to_string(cores) + " (--jobs-over-cores to run " +
-                 std::to_string(requested) + " at once anyway)";
-    n = cores;
-  }
-  return std::max(1, std::min<int>(n, static_cast<int>(std::min<size_t>(clips, 1u << 20))));
-}
-
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source) {
   json j;
   try {
@@ -331,6 +282,55 @@ bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
+  const ik::IkOptions ik = pipelineOptions(s).ik;
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  const double steps = std::floor((duration / s.speed + ik.lead_in + ik.lead_out) * s.rate) + 1;
+  return steps < 1e18 ? static_cast<long>(steps) : std::numeric_limits<long>::max();
+}
+
+void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
+  const long steps = controlSteps(motion, s);
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " + boundText(s.speed) +
+                           " (plus the lead-in and lead-out) at --rate " + boundText(s.rate) + " Hz makes " +
+                           std::to_string(steps) + " control steps";
+  if (steps > kMaxControlSteps)
+    throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
+                                " (about 6.6 kB of memory each): raise --speed, lower --rate, or cut the clip");
+  if (s.landmark_smoothing > 0 && motion.rate > 0) {
+    const double window = std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
+    const double work = window * motion.num_frames;
+    if (work > kMaxSmoothingWork)
+      throw std::invalid_argument(motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
+                                  " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
+                                  boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
+                                  " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
+                                  boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
+  }
+  if (s.verify) {
+    const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
+    const double sim_steps = per_step * static_cast<double>(steps);
+    if (sim_steps > kMaxSimulationSteps)
+      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) + " s that is " +
+                                  boundText(sim_steps) + " simulation steps, over the ceiling of " +
+                                  boundText(kMaxSimulationSteps) + ": raise --sim-timestep, raise --speed, or cut the clip");
+  }
+}
+
+int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning) {
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int n = requested;
+  if (n > cores && !over_cores) {
+    if (warning)
+      *warning = "--jobs " + std::to_string(requested) + " is more than the " + std::to_string(cores) +
+                 " cores of this machine: using at most " + std::to_string(cores) + " (--jobs-over-cores to run " +
+                 std::to_string(requested) + " at once anyway)";
+    n = cores;
+  }
+  return std::max(1, std::min<int>(n, static_cast<int>(std::min<size_t>(clips, 1u << 20))));
 }
 
 }  // namespace mrac::tool
