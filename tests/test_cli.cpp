@@ -945,6 +945,20 @@ TEST(Cli, AsfUsedIsRecordedWithItsHash) {
   ASSERT_TRUE(in.contains("asf")) << in.dump(2);
   EXPECT_EQ(fs::path(in["asf"].get<std::string>()), fs::weakly_canonical(out / "07-walk.asf"));
   EXPECT_EQ(in["asf_sha256"].get<std::string>().size(), 64u);
+  // A batch redoes the clip when its ASF changed since (and only then).
+  fs::create_directories(out / "in");
+  fs::copy_file(out / "07_05-walk.amc", out / "in" / "07_05-walk.amc");
+  fs::copy_file(out / "07-walk.asf", out / "in" / "07-walk.asf");
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  ASSERT_TRUE(fs::exists(out / "b" / "07_05-walk.report.json")) << log;
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  EXPECT_NE(log.find("07_05-walk: "), std::string::npos) << log;
+  EXPECT_NE(log.find("(up to date)"), std::string::npos) << log;
+  std::ofstream(out / "in" / "07-walk.asf", std::ios::app) << "# edited\n";
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  EXPECT_NE(log.find("07_05-walk: "), std::string::npos) << log;
+  EXPECT_EQ(log.find("(up to date)"), std::string::npos) << log;
+  EXPECT_EQ(log.find("FAILED"), std::string::npos) << log;
   // A BVH clip has no ASF.
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
   ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + (out / "o").string(), &log), 0) << log;

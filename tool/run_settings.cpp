@@ -278,7 +278,10 @@ bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
   std::ifstream r(p.report);
   try {
     const json j = json::parse(r);
-    return j.at("input").at("clip_sha256") == in.clip_sha256 && j.at("input").at("parameters_sha256") == in.params_sha256;
+    const json& input = j.at("input");
+    // An AMC clip's ASF is an input too: edited since (or gone), the clip is redone.
+    if (input.contains("asf_sha256") && formats::sha256File(input.at("asf").get<std::string>()) != input.at("asf_sha256")) return false;
+    return input.at("clip_sha256") == in.clip_sha256 && input.at("parameters_sha256") == in.params_sha256;
   } catch (const std::exception&) {
     return false;
   }
