@@ -777,7 +777,7 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
   EXPECT_NE(log.find("take days"), std::string::npos) << log;
   // The values at the ends of the ranges are accepted (the run itself is checked elsewhere: --help only).
   EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log), 0) << log;
-  EXPECT_NE(log.find("[10 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
+  EXPECT_NE(log.find("[50 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
   fs::remove_all(out);
 }
 
@@ -1016,5 +1016,20 @@ TEST(Cli, LandmarkSmoothingWorkHasACeiling) {
   EXPECT_EQ(runMrac("run " + (out / "long.bvh").string() + " --speed 100 --landmark-smoothing 0.5 -o " + out.string(), &log), 2) << log;
   for (const char* s : {"long.bvh: 60000 frames", "--speed 100", "--landmark-smoothing 0.5", "ceiling of 2e+09"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  fs::remove_all(out);
+}
+
+// mrac verify bounds the simulation of a recorded output the same way: 221 s of motion at a 0.01 ms
+// step (2.2e7 steps) is refused before the replay starts.
+TEST(Cli, VerifyRefusesASimulationPastItsCeiling) {
+  const fs::path out = tempDir("verify_ceiling");
+  std::string log;
+  // The demo clip 20 times slower at 50 Hz: 221 s of output in 11,057 steps (about 5 s to compute).
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0) << log;
+  const int rc = runMrac("verify --sim-timestep 1e-5 " + (out / "demo_reach_wave.h5").string(), &log);
+  if (log.find("built without MuJoCo") != std::string::npos) GTEST_SKIP() << log;
+  EXPECT_NE(rc, 0) << log;
+  EXPECT_NE(log.find("s of motion at --sim-timestep 1e-05 s is 2.2"), std::string::npos) << log;
+  EXPECT_NE(log.find("over the ceiling of 2e+07 per replay"), std::string::npos) << log;
   fs::remove_all(out);
 }

@@ -98,7 +98,7 @@ void setup_verify(CLI::App& app, int& exit_code) {
       ->capture_default_str()->check(CLI::IsMember({"pd", "closed-loop"}));
   sub->add_option("--control-rate", opt->control_rate, "Closed loop: the filter's rate [Hz] (the reference is interpolated)")
       ->capture_default_str()
-      ->check(bounded(10, 10000, "Hz", "a control step longer than 0.1 s is too coarse for the filter",
+      ->check(bounded(50, 10000, "Hz", "a control step longer than 20 ms is too coarse for the filter (as run's --rate)",
                       "the filter runs at most once per simulation step (10 kHz: 0.1 ms)"));
   addVerifyFlags(sub, opt->sim);
   sub->footer(

@@ -32,7 +32,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--robot", s.robot, "Robot directory or config JSON")->capture_default_str();
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
   sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()
-      ->check(bounded(10, 2000, "Hz", "a control step longer than 0.1 s is too coarse for the IK and the filter's finite differences",
+      ->check(bounded(50, 2000, "Hz",
+                      "a control step longer than 20 ms is too coarse for the filter: its discretisation alone loses balance "
+                      "(the demo clip, feasible as is at 200 Hz, is lost at 20 Hz)",
                       "no robot controller runs faster, and the computation and the outputs grow with the rate (6.6 kB per step)"));
   sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()
       ->check(bounded(0.01, 100, "", "slower than a hundredth the clip becomes a hundred times longer (control steps grow as 1 / speed)",

@@ -48,10 +48,6 @@ constexpr int kMaxClipFrames = 10'000'000;
 /// The ceiling of the control steps of one clip, (duration / speed + lead-in + lead-out) × rate: about
 /// 6.6 kB of memory each today (peak RSS measured for issue 18), so 6.6 GB at the ceiling (83 min at 200 Hz).
 constexpr long kMaxControlSteps = 1'000'000;
-/// The ceiling of the simulation steps of one replay (--verify): control steps × steps per control step.
-/// About 0.13 ms each on ASIMO (docs/cli.md): 2·10⁷ is about 45 minutes per replay, and what the
-/// default --sim-timestep makes of the longest clip kMaxControlSteps allows at 200 Hz.
-constexpr double kMaxSimulationSteps = 2e7;
 /// The ceiling of the landmark pre-filter's work: mocap frames × its window (2·⌈3σ × frame rate × speed⌉ + 1
 /// frames), each for every landmark.
 constexpr double kMaxSmoothingWork = 2e9;

@@ -64,6 +64,15 @@ std::string fixed(double x, int prec) {
 bool verifyAvailable() { return true; }
 
 namespace {
+// A replay of `seconds` of motion at --sim-timestep: refused past kMaxSimulationSteps, before it starts.
+void checkSimulationSteps(double seconds, double timestep) {
+  const double steps = seconds / timestep;
+  if (steps > kMaxSimulationSteps)
+    throw std::invalid_argument(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " +
+                                boundText(steps) + " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
+                                " per replay (about 0.13 ms each): raise --sim-timestep");
+}
+
 verify::ReplayOptions replayOptions(const VerifySettings& s, double friction) {
   verify::ReplayOptions o;
   o.pd_bandwidth = s.pd_bandwidth;
@@ -89,6 +98,7 @@ std::string simulationMjcf(const std::string& robot_arg, const std::string& urdf
 verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
                                 const ClipResult& r, const VerifySettings& s, double friction) {
   if (r.steps() == 0) throw std::runtime_error("nothing to simulate: the output has no steps");
+  checkSimulationSteps(r.steps() / r.rate, s.sim_timestep);
   const std::string mjcf = simulationMjcf(robot_arg, urdf);
   const verify::ReplayOptions o = replayOptions(s, friction);
   verify::Verification v;
@@ -109,6 +119,7 @@ verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std:
   const int T = r.reference_q.rows();
   if (T == 0 || r.reference_v.rows() != T)
     throw std::runtime_error("no reference trajectory in this file (written before mrac recorded it): nothing to close the loop on");
+  checkSimulationSteps(T / r.rate, s.sim_timestep);
   Table a_fd;
   const Table* a = &r.reference_a;
   std::string note;

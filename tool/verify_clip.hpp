@@ -21,6 +21,11 @@ struct VerifySettings {
   double contact_timeconst = verify::ReplayOptions().contact_timeconst;  // s
 };
 
+/// The ceiling of the simulation steps of one replay (--verify, mrac verify): control steps × steps per
+/// control step. About 0.13 ms each on ASIMO (docs/cli.md): 2·10⁷ is about 45 minutes per replay, and
+/// what the default --sim-timestep makes of the longest clip run allows (10⁶ control steps) at 200 Hz.
+constexpr double kMaxSimulationSteps = 2e7;
+
 /// The flags of the simulation (on run, batch and verify).
 void addVerifyFlags(CLI::App* sub, VerifySettings& s);
 
