@@ -778,6 +778,7 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
   // The values at the ends of the ranges are accepted (the run itself is checked elsewhere: --help only).
   EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log), 0) << log;
   EXPECT_NE(log.find("[50 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
+  EXPECT_EQ(runMrac("run --skip-frames 1e3 --help", &log), 0) << log;  // a whole number written as 1e3
   fs::remove_all(out);
 }
 

@@ -267,7 +267,7 @@ void setup_batch(CLI::App& app, int& exit_code) {
   sub->add_option("-o,--out", opt->out, "Output folder")->required();
   sub->add_option("-j,--jobs", opt->jobs, "Clips processed in parallel (at most the cores, unless --jobs-over-cores)")
       ->capture_default_str()
-      ->check(bounded(1, 256, "", "at least one clip is processed at a time",
+      ->transform(bounded(1, 256, "", "at least one clip is processed at a time",
                       "each job holds a whole clip in memory (100 MB per minute of clip)", true));
   sub->add_flag("--jobs-over-cores", opt->jobs_over_cores, "Run --jobs clips at once even beyond the machine's cores");
   addRunFlags(sub, opt->settings);

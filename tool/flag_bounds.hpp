@@ -59,7 +59,8 @@ inline bool parseFlagNumber(const std::string& text, double& x, std::string& why
 
 /// A validator accepting numbers in [lo, hi] (and exactly 0 when `zero_means` is not empty: "0 = from
 /// the file"); `integer`: whole numbers only. The message of a refused value says why: `low_why` below
-/// lo, `high_why` above hi, and the accepted range.
+/// lo, `high_why` above hi, and the accepted range. An integer flag takes it with ->transform (not
+/// ->check, which makes a validator non-modifying): "1e3" is passed on as "1000".
 inline CLI::Validator bounded(double lo, double hi, const std::string& unit, const std::string& low_why,
                               const std::string& high_why, bool integer = false, const std::string& zero_means = "") {
   const std::string u = unit.empty() ? "" : " " + unit;
@@ -73,6 +74,7 @@ inline CLI::Validator bounded(double lo, double hi, const std::string& unit, con
         if (x == 0 && !zero_means.empty()) return std::string();
         if (x < lo) return boundText(x) + u + " is below " + boundText(lo) + u + ": " + low_why + " (accepted: " + range + ")";
         if (x > hi) return boundText(x) + u + " is above " + boundText(hi) + u + ": " + high_why + " (accepted: " + range + ")";
+        if (integer) in = std::to_string(static_cast<long long>(x));  // "1e3" → "1000" (with ->transform)
         return std::string();
       },
       "[" + range + "]");

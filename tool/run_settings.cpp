@@ -51,7 +51,7 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "geometric", "optimised"}));
   sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()
-      ->check(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative", "no clip has more frames (the readers' limit)", true));
+      ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative", "no clip has more frames (the readers' limit)", true));
   sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str()
       ->check(bounded(1e-5, 100, "m", "a length unit must be positive (0 takes it from the file); 1e-5 is a hundredth of a millimetre",
                       "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false, "from the file"));
