@@ -1238,3 +1238,318 @@ TEST(Cli, TrajectoryJsonOnlyOnRequest) {
   EXPECT_TRUE(fs::exists(dir / "b" / "a.trajectory.json"));
   fs::remove_all(dir);
 }
+
+// ---- Issue 18 "Bounded resources" and issue 13 "Configs and messages" ---------------------------
+
+// Every numeric flag of run, batch and verify has a range; a value outside it, or one that is not a
+// number, is a usage error (exit 2) naming the flag, why, and the accepted range, before any work.
+TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
+  const fs::path out = tempDir("bounds");
+  const std::string digits309 = "1" + std::string(308, '0');
+  const std::vector<std::pair<std::string, std::string>> rows = {
+      {"--sim-timestep 1e-9", "take days"},           {"--sim-timestep 1e-300", "below 1e-05 s"},
+      {"--sim-timestep 0.01", "unstable"},            {"--rate 1e6", "above 2000 Hz"},
+      {"--rate 1", "too coarse"},                     {"--rate " + digits309, "above 2000 Hz"},
+      {"--rate 1e999", "beyond the range"},           {"--rate abc", "expected a number, got 'abc'"},
+      {"--rate nan", "NaN"},                          {"--rate inf", "finite"},
+      {"--landmark-smoothing 1e6", "above 0.5 s"},    {"--landmark-smoothing -1", "negative"},
+      {"--speed 1e-6", "below 0.01"},                 {"--speed 1000", "above 100"},
+      {"--units -1", "must be positive"},             {"--units 1e9", "above 100 m"},
+      {"--margin -0.01", "leave the sole"},           {"--skip-frames 1.5", "whole number"},
+      {"--skip-frames " + digits309, "above 1e+07"},  {"--skip-frames -3", "negative"},
+      {"--amc-rate 0", "below 1 Hz"},                 {"--friction 0", "without friction"},
+      {"--friction 100", "above 5"},                  {"--collision-margin -0.1", "interpenetrate"},
+      {"--collision-margin 5", "above 0.09 m"},        {"--pd-bandwidth 0", "below 0.1 Hz"},
+      {"--pd-leg-bandwidth 1e9", "above 100 Hz"},     {"--sim-contact-timeconst 1e-9", "below 0.0001 s"},
+      {"--slip-limit 0", "below 0.0001 m"},           {"--slip-limit 1e3", "above 1 m"},
+  };
+  for (const auto& [args, says] : rows) {
+    SCOPED_TRACE(args);
+    const std::string flag = args.substr(0, args.find(' '));
+    std::string log;
+    EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh " + args + " -o " + out.string(), &log), 2) << log;
+    EXPECT_NE(log.find(flag + ":"), std::string::npos) << log;
+    EXPECT_NE(log.find(says), std::string::npos) << log;
+    EXPECT_NE(log.find("(accepted: "), std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  }
+  // verify's simulation flags are the same flags.
+  std::string log;
+  std::ofstream(out / "some.h5") << "x";
+  EXPECT_EQ(runMrac("verify --sim-timestep 1e-9 " + (out / "some.h5").string(), &log), 2) << log;
+  EXPECT_NE(log.find("take days"), std::string::npos) << log;
+  // verify's and report's own numeric flags: the "309-digit range" of CLI::PositiveNumber is gone.
+  for (const std::string& args : {"verify --control-rate abc ", "verify --control-rate 1e9 ", "verify --friction -3 ", "report --friction 1e6 "}) {
+    SCOPED_TRACE(args);
+    EXPECT_EQ(runMrac(args + (out / "some.h5").string(), &log), 2) << log;
+    EXPECT_NE(log.find("(accepted: "), std::string::npos) << log;
+    EXPECT_LT(log.size(), 400u) << log;
+  }
+  // The --params file goes through the same bounds.
+  {
+    std::ofstream p(out / "p.json");
+    p << R"({"sim_timestep": 1e-9})";
+  }
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --params " + (out / "p.json").string() + " -o " + out.string(), &log), 2)
+      << log;
+  EXPECT_NE(log.find("p.json: parameter 'sim_timestep'"), std::string::npos) << log;
+  EXPECT_NE(log.find("take days"), std::string::npos) << log;
+  // The values at the ends of the ranges are accepted (the run itself is checked elsewhere: --help only).
+  EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log), 0) << log;
+  EXPECT_NE(log.find("[50 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
+  EXPECT_EQ(runMrac("run --skip-frames 1e3 --help", &log), 0) << log;  // a whole number written as 1e3
+  fs::remove_all(out);
+}
+
+// The derived quantity: a clip's control steps, (duration / speed + lead-in + lead-out) × rate, have
+// a ceiling (kMaxControlSteps); the message names the clip, its duration and the flags that make it.
+TEST(Cli, ControlStepsOfAClipHaveACeilingNamingTheFlags) {
+  const fs::path out = tempDir("steps");
+  std::string log;
+  // The demo clip (11 s) at a hundredth of its speed and 2000 Hz: 2.2 million steps.
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.01 --rate 2000 -o " + out.string(), &log), 2) << log;
+  for (const char* s : {"demo_reach_wave.bvh", "10.99", "--speed 0.01", "--rate 2000", "control steps", "ceiling of 1000000"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
+  // With --verify, the simulation steps: 442,267 control steps (under their ceiling) × 50 per step.
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --verify --sim-timestep 1e-5 --speed 0.05 --rate 2000 -o " + out.string(), &log),
+            2) << log;
+  for (const char* s : {"makes 442267 control steps", "--sim-timestep 1e-05 s", "2.21134e+07 simulation steps", "ceiling of 2e+07"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  // In a batch that clip fails with the same message and the others go on.
+  fs::create_directories(out / "in");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "in" / "short.bvh", 12);
+  fs::copy_file(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "in" / "long.bvh");
+  runMrac("batch " + (out / "in").string() + " --speed 0.02 --rate 2000 -o " + (out / "o").string(), &log);
+  EXPECT_NE(log.find("ceiling of 1000000"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(out / "o" / "short.report.json")) << log;
+  EXPECT_FALSE(fs::exists(out / "o" / "long.report.json")) << log;
+  fs::remove_all(out);
+}
+
+// --jobs: at most 256, and capped at the machine's cores (with a warning) unless --jobs-over-cores.
+TEST(Cli, BatchJobsAreBoundedAndCappedAtTheCores) {
+  const fs::path out = tempDir("jobs");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
+  std::string log;
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs 10000 -o " + (out / "o").string(), &log), 2) << log;
+  EXPECT_NE(log.find("--jobs: 10000 is above 256"), std::string::npos) << log;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::string over = std::to_string(cores + 1);
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " -o " + (out / "o").string(), &log), 0) << log;
+  EXPECT_NE(log.find("--jobs " + over + " is more than the " + std::to_string(cores) + " cores"), std::string::npos) << log;
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " --jobs-over-cores -o " + (out / "o2").string(), &log), 0)
+      << log;
+  EXPECT_EQ(log.find("cores of this machine"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// An unknown subcommand is named (CLI11 alone said "A subcommand is required").
+TEST(Cli, UnknownSubcommandIsNamed) {
+  std::string log;
+  EXPECT_EQ(runMrac("rnu clip.bvh", &log), 2) << log;
+  EXPECT_NE(log.find("unknown command 'rnu'"), std::string::npos) << log;
+  EXPECT_NE(log.find("did you mean 'run'"), std::string::npos) << log;
+  EXPECT_NE(log.find("run, batch, report, verify, inspect"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("", &log), 2) << log;  // none at all: CLI11's message, still a usage error
+  EXPECT_EQ(runMrac("--version", &log), 0) << log;
+}
+
+// When the self-collision clearance is what limits the IK (it falls below --collision-margin), the
+// report's reason names the capsule pair, by link and config index, and the time (issue 13). On ASIMO
+// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept.
+TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
+  const fs::path out = tempDir("capsules");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
+  std::string log;
+  const int rc = runMrac("run " + (out / "short.bvh").string() + " --collision-margin 0.04 -o " + out.string(), &log);
+  ASSERT_TRUE(rc == 0 || rc == 5) << log;
+  const json rep = readJson(out / "short.report.json");
+  ASSERT_NE(rep["verdict"], "infeasible") << rep.dump(2);
+  std::string reason;
+  for (const auto& r : rep["reasons"])
+    if (r.get<std::string>().rfind("self-collision clearance fell to", 0) == 0) reason = r.get<std::string>();
+  ASSERT_FALSE(reason.empty()) << rep["reasons"].dump(2);
+  EXPECT_NE(reason.find(" between the capsules of r_foot and l_foot "), std::string::npos) << reason;
+  EXPECT_NE(reason.find("(collision_capsules["), std::string::npos) << reason;
+  EXPECT_NE(reason.find(" at t = "), std::string::npos) << reason;
+  EXPECT_NE(log.find("between the capsules of"), std::string::npos) << log;  // on the terminal too
+  fs::remove_all(out);
+}
+
+// `inspect` on a file it does not read (a .c3d) says which formats it takes (was a JSON parse error).
+TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
+  const fs::path out = tempDir("c3d");
+  std::ofstream(out / "take.c3d", std::ios::binary) << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');
+  std::string log;
+  EXPECT_EQ(runMrac("inspect " + (out / "take.c3d").string(), &log), 3) << log;
+  EXPECT_NE(log.find("take.c3d: C3D (marker data) is not a format mrac reads"), std::string::npos) << log;
+  EXPECT_NE(log.find(".bvh"), std::string::npos) << log;
+  EXPECT_NE(log.find(".amc"), std::string::npos) << log;
+  EXPECT_EQ(log.find("JSON"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// A binary file named .bvh: the message says it is binary and prints none of its bytes.
+TEST(Cli, BinaryFileNamedBvhIsSaidToBeBinary) {
+  const fs::path out = tempDir("binary");
+  std::string bytes = std::string("\x7f" "ELF\x02\x01\x01\x00\x1b[2J\x07\x08", 14);
+  for (int i = 0; i < 256; ++i) bytes += static_cast<char>(i);
+  std::ofstream(out / "take.bvh", std::ios::binary) << bytes;
+  for (const std::string& args : {"run " + (out / "take.bvh").string() + " -o " + (out / "o").string(), "inspect " + (out / "take.bvh").string()}) {
+    SCOPED_TRACE(args);
+    std::string log;
+    EXPECT_EQ(runMrac(args, &log), 3) << log;
+    EXPECT_NE(log.find("take.bvh:1: a binary file, not BVH text"), std::string::npos) << log;
+    for (const char c : log) {
+      const unsigned char u = static_cast<unsigned char>(c);
+      EXPECT_TRUE(u == '\n' || (u >= 0x20 && u != 0x7f)) << "a control byte " << static_cast<int>(u) << " in: " << log;
+    }
+  }
+  fs::remove_all(out);
+}
+
+namespace {
+const char* kTinyAsf =
+    ":version 1.10\n:name t\n:units\n  mass 1.0\n  length 1\n  angle deg\n:root\n   order TX TY TZ RX RY RZ\n"
+    "   axis XYZ\n   position 0 0 0\n   orientation 0 0 0\n:bonedata\n  begin\n     id 1\n     name upper\n"
+    "     direction 1 0 0\n     length 10\n     axis 0 0 90 XYZ\n     dof rx ry\n  end\n  begin\n     id 2\n"
+    "     name %BONE%\n     direction 0 -1 0\n     length 5\n     axis 0 0 0 XYZ\n     dof rx\n  end\n"
+    ":hierarchy\n  begin\n    root upper\n    upper %BONE%\n  end\n";
+std::string tinyAsf(const std::string& bone) {
+  std::string s = kTinyAsf;
+  for (size_t at; (at = s.find("%BONE%")) != std::string::npos;) s.replace(at, 6, bone);
+  return s;
+}
+}  // namespace
+
+// A wrong --asf: the AMC's bone names are checked against it, the first unknown bone named, with a
+// hint that the skeleton may not be the clip's.
+TEST(Cli, WrongAsfIsRefusedNamingTheFirstUnknownBone) {
+  const fs::path out = tempDir("wrong_asf");
+  std::ofstream(out / "right.asf") << tinyAsf("lower");
+  std::ofstream(out / "wrong.asf") << tinyAsf("elbow");
+  std::ofstream(out / "take.amc") << ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 0 0 90\nupper 0 90\nlower 10\n";
+  std::string log;
+  EXPECT_EQ(runMrac("run " + (out / "take.amc").string() + " --asf " + (out / "wrong.asf").string() + " -o " + (out / "o").string(), &log), 3)
+      << log;
+  EXPECT_NE(log.find("take.amc:6: unknown bone 'lower'"), std::string::npos) << log;
+  EXPECT_NE(log.find("wrong.asf has no bone of that name"), std::string::npos) << log;
+  EXPECT_NE(log.find("--asf"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// The ASF an AMC clip was read with is an input: its resolved path and SHA-256 are in the report's
+// input record (and so in the .h5, which holds the report).
+TEST(Cli, AsfUsedIsRecordedWithItsHash) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const fs::path out = tempDir("asf_record");
+  // The first 120 frames of a CMU clip, its ASF found beside it.
+  const std::string src = corpus + "/mocap/cmu-asfamc/07_05-walk.amc";
+  {
+    std::ifstream in(src);
+    std::ofstream amc(out / "07_05-walk.amc");
+    std::string line;
+    int frame = 0;
+    while (std::getline(in, line)) {
+      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find(' ') == std::string::npos && ++frame > 120) break;
+      amc << line << "\n";
+    }
+  }
+  fs::copy_file(corpus + "/mocap/cmu-asfamc/07-walk.asf", out / "07-walk.asf");
+  std::string log;
+  const int rc = runMrac("run " + (out / "07_05-walk.amc").string() + " -o " + (out / "o").string(), &log);
+  ASSERT_TRUE(rc == 0 || rc == 5) << log;
+  const json in = readJson(out / "o" / "07_05-walk.report.json")["input"];
+  ASSERT_TRUE(in.contains("asf")) << in.dump(2);
+  EXPECT_EQ(fs::path(in["asf"].get<std::string>()), fs::weakly_canonical(out / "07-walk.asf"));
+  EXPECT_EQ(in["asf_sha256"].get<std::string>().size(), 64u);
+  // A batch redoes the clip when its ASF changed since (and only then).
+  fs::create_directories(out / "in");
+  fs::copy_file(out / "07_05-walk.amc", out / "in" / "07_05-walk.amc");
+  fs::copy_file(out / "07-walk.asf", out / "in" / "07-walk.asf");
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  ASSERT_TRUE(fs::exists(out / "b" / "07_05-walk.report.json")) << log;
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  EXPECT_NE(log.find("07_05-walk: "), std::string::npos) << log;
+  EXPECT_NE(log.find("(up to date)"), std::string::npos) << log;
+  std::ofstream(out / "in" / "07-walk.asf", std::ios::app) << "# edited\n";
+  runMrac("batch " + (out / "in").string() + " -o " + (out / "b").string(), &log);
+  EXPECT_NE(log.find("07_05-walk: "), std::string::npos) << log;
+  EXPECT_EQ(log.find("(up to date)"), std::string::npos) << log;
+  EXPECT_EQ(log.find("FAILED"), std::string::npos) << log;
+  // A BVH clip has no ASF.
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " -o " + (out / "o").string(), &log), 0) << log;
+  EXPECT_FALSE(readJson(out / "o" / "short.report.json")["input"].contains("asf"));
+  fs::remove_all(out);
+}
+
+// Progress of `mrac run` (issue 18): on stderr only, when asked (--progress yes) or when stderr is a
+// terminal (auto: never in a test, whose stderr is a file); stdout carries none of it.
+TEST(Cli, RunProgressGoesToStderrOnlyWhenAsked) {
+  const fs::path out = tempDir("progress");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  auto run = [&](const std::string& flag, std::string& so, std::string& se) {
+    const std::string cmd = std::string(MRAC_BINARY) + " run " + (out / "short.bvh").string() + " " + flag + " -o " +
+                            (out / "o").string() + " > " + (out / "stdout").string() + " 2> " + (out / "stderr").string();
+    const int rc = std::system(cmd.c_str());
+    std::stringstream a, b;
+    a << std::ifstream(out / "stdout").rdbuf();
+    b << std::ifstream(out / "stderr").rdbuf();
+    so = a.str(), se = b.str();
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  std::string so, se;
+  ASSERT_EQ(run("--progress yes", so, se), 0) << so << se;
+  EXPECT_NE(se.find("mrac run: IK "), std::string::npos) << se;
+  EXPECT_NE(se.find("mrac run: filter "), std::string::npos) << se;
+  EXPECT_NE(se.find("steps (100%)"), std::string::npos) << se;
+  EXPECT_EQ(so.find("steps ("), std::string::npos) << so;
+  EXPECT_NE(so.find("feasible"), std::string::npos) << so;  // the verdict is on stdout as before
+  for (const char* flag : {"", "--progress auto", "--progress no"}) {
+    SCOPED_TRACE(flag);
+    ASSERT_EQ(run(flag, so, se), 0) << so << se;
+    EXPECT_EQ(se.find("steps ("), std::string::npos) << se;
+    EXPECT_EQ(so.find("steps ("), std::string::npos) << so;
+  }
+  ASSERT_EQ(run("--progress maybe", so, se), 2) << so << se;
+  std::string log;  // batch has its own progress (clips), not this flag
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --progress yes -o " + (out / "b").string(), &log), 2) << log;
+  fs::remove_all(out);
+}
+
+// The landmark pre-filter's work (frames × window) has a ceiling too: a long clip replayed fast with a
+// wide pre-filter is refused before the IK, naming --landmark-smoothing and --speed.
+TEST(Cli, LandmarkSmoothingWorkHasACeiling) {
+  const fs::path out = tempDir("smoothing_work");
+  {
+    std::ofstream b(out / "long.bvh");
+    b << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+         "  JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n"
+         "      OFFSET 0 10 0\n    }\n  }\n}\nMOTION\nFrames: 60000\nFrame Time: 0.0083333\n";
+    for (int i = 0; i < 60000; ++i) b << "0 90 0 0 0 0 0 0 0\n";
+  }
+  std::string log;
+  // 60,000 frames at 120 Hz × speed 100, sigma 0.5 s: a window of 36,001 frames, 2.2e9 > 2e9.
+  EXPECT_EQ(runMrac("run " + (out / "long.bvh").string() + " --speed 100 --landmark-smoothing 0.5 -o " + out.string(), &log), 2) << log;
+  for (const char* s : {"long.bvh: 60000 frames", "--speed 100", "--landmark-smoothing 0.5", "ceiling of 2e+09"})
+    EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
+  fs::remove_all(out);
+}
+
+// mrac verify bounds the simulation of a recorded output the same way: 221 s of motion at a 0.01 ms
+// step (2.2e7 steps) is refused before the replay starts.
+TEST(Cli, VerifyRefusesASimulationPastItsCeiling) {
+  const fs::path out = tempDir("verify_ceiling");
+  std::string log;
+  // The demo clip 20 times slower at 50 Hz: 221 s of output in 11,057 steps (about 5 s to compute).
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0) << log;
+  const int rc = runMrac("verify --sim-timestep 1e-5 " + (out / "demo_reach_wave.h5").string(), &log);
+  if (log.find("built without MuJoCo") != std::string::npos) GTEST_SKIP() << log;
+  EXPECT_NE(rc, 0) << log;
+  EXPECT_NE(log.find("s of motion at --sim-timestep 1e-05 s is 2.2"), std::string::npos) << log;
+  EXPECT_NE(log.find("over the ceiling of 2e+07 per replay"), std::string::npos) << log;
+  fs::remove_all(out);
+}

@@ -1,10 +1,18 @@
 #include "run_settings.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <sstream>
+#include <thread>
 
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -13,6 +21,7 @@
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
@@ -20,28 +29,48 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 void addRunFlags(CLI::App* sub, RunSettings& s) {
+  // Every numeric flag has a range (docs/cli.md) and says why a value outside it is refused.
   sub->add_option("--robot", s.robot, "Robot directory or config JSON")->capture_default_str();
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
-  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()
+      ->check(bounded(50, 2000, "Hz",
+                      "a control step longer than 20 ms is too coarse for the filter: its discretisation alone loses balance "
+                      "(the demo clip, feasible as is at 200 Hz, is lost at 20 Hz)",
+                      "no robot controller runs faster, and the computation and the outputs grow with the rate (6.8 kB of memory per step)"));
+  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()
+      ->check(bounded(0.01, 100, "", "slower than a hundredth the clip becomes a hundred times longer (control steps grow as 1 / speed)",
+                      "faster than a hundred times leaves less than a control step between mocap frames"));
   sub->add_option("--tasks", s.tasks,
                   "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
                   "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
-  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()
+      ->check(bounded(0, 0.1, "m", "a negative margin lets the ZMP leave the sole",
+                      "a margin of more than 10 cm is wider than any robot's half sole"));
   sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
       ->capture_default_str()->check(CLI::IsMember({"exact", "paper"}));
   sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "geometric", "optimised"}));
-  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str();
+  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()
+      ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative", "no clip has more frames (the readers' limit)", true));
+  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str()
+      ->check(bounded(1e-5, 100, "m", "a length unit must be positive (0 takes it from the file); 1e-5 is a hundredth of a millimetre",
+                      "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false, "from the file"));
   sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
-  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str();
+  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()
+      ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture", "no motion capture system records faster"));
+  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load"));
+  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str()
+      ->check(bounded(0, 0.09, "m", "a negative clearance lets the links interpenetrate",
+                      "the IK acts on capsule pairs closer than 0.1 m (IkOptions::collision_influence): the clearance it keeps "
+                      "must be less"));
   sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
   sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(bounded(0, 0.5, "s", "a width cannot be negative (0 = none)",
+                      "a wider pre-filter blurs the motion itself (the default is 0.04 s) and its window, 6 sigma of frames, grows "
+                      "without bound"));
   sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON (large: the .h5 holds the same): no, yes, auto (clips under 60 s)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--csv-effort", s.csv_effort, "robot.csv: also the joint torques (<joint>_effort, N m)");
@@ -49,7 +78,50 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
+  if (sub->get_name() == "run")  // batch has its own progress bar (clips); a clip's steps are run's
+    sub->add_option("--progress", s.progress, "Progress of the IK and the filter on stderr: auto (when stderr is a terminal), yes, no")
+        ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+  else
+    s.progress = "no";
 }
+
+namespace {
+// The progress line of `mrac run` on stderr: phase, steps, percentage, elapsed time and the phase's ETA,
+// rewritten in place (\r) at most 5 times a second; on "auto" nothing for a clip done within a second.
+std::function<void(const char*, int, int)> progressPrinter(bool always) {
+  struct State {
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now(), phase_t0 = t0, last{};
+    std::string phase;
+    bool shown = false, finished = false;
+  };
+  auto st = std::make_shared<State>();
+  return [st, always](const char* phase, int done, int total) {
+    using clock = std::chrono::steady_clock;
+    const clock::time_point now = clock::now();
+    if (st->phase != phase) {
+      st->phase = phase;
+      st->phase_t0 = now;
+      st->shown = st->finished = false;
+    }
+    const bool end = done >= total;
+    if (st->finished || (!end && now - st->last < std::chrono::milliseconds(200))) return;
+    const double elapsed = std::chrono::duration<double>(now - st->t0).count();
+    if (!always && !st->shown && elapsed < 1.0) return;
+    if (end && !st->shown && !always) return;  // auto: a phase that never showed needs no last line
+    st->last = now;
+    const double phase_s = std::chrono::duration<double>(now - st->phase_t0).count();
+    const double eta = done > 0 ? phase_s / done * (total - done) : 0.0;
+    std::fprintf(stderr, "\rmrac run: %s %d/%d steps (%.0f%%), %.1f s elapsed, %s %.0f s   ", phase, done, total,
+                 total > 0 ? 100.0 * done / total : 100.0, elapsed, end ? "done in" : "ETA", end ? phase_s : eta);
+    st->shown = true;
+    if (end) {
+      std::fputc('\n', stderr);
+      st->finished = true;
+    }
+    std::fflush(stderr);
+  };
+}
+}  // namespace
 
 void applyParamsFile(CLI::App* sub, RunSettings& s) {
   if (s.params_file.empty()) return;
@@ -122,6 +194,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
   o.feasibility.friction_coefficient = s.friction;
+  if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO))) o.progress = progressPrinter(s.progress == "yes");
   return o;
 }
 
@@ -186,6 +259,15 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
   report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
                      {"parameters_sha256", in.params_sha256}};
+  // An AMC clip's skeleton is a second input: the ASF used (--asf, or the one found beside the clip),
+  // its resolved path and its SHA-256 (issue 13: a wrong --asf must be visible in the outputs).
+  if (fs::path(in.clip_path).extension() == ".amc" || fs::path(in.clip_path).extension() == ".AMC") {
+    std::error_code ec;
+    const std::string asf = s.asf.empty() ? formats::asfFor(in.clip_path) : s.asf;
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(asf, ec), ec);
+    report["input"]["asf"] = ec ? asf : resolved.string();
+    report["input"]["asf_sha256"] = formats::sha256File(asf);
+  }
   report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
   if (v) {
     report["verify"] = json::parse(formats::verificationJson(*v));
@@ -223,10 +305,65 @@ bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
   std::ifstream r(p.report);
   try {
     const json j = json::parse(r);
-    return j.at("input").at("clip_sha256") == in.clip_sha256 && j.at("input").at("parameters_sha256") == in.params_sha256;
+    const json& input = j.at("input");
+    // An AMC clip's ASF is an input too: edited since (or gone), the clip is redone.
+    if (input.contains("asf_sha256") && formats::sha256File(input.at("asf").get<std::string>()) != input.at("asf_sha256")) return false;
+    return input.at("clip_sha256") == in.clip_sha256 && input.at("parameters_sha256") == in.params_sha256;
   } catch (const std::exception&) {
     return false;
   }
+}
+
+long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
+  const ik::IkOptions ik = pipelineOptions(s).ik;
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  // The clip and what the IK adds around it: lead-in and its ramp, lead-out, and at most the longest
+  // return to standing and the hold (docs/ik.md).
+  const double ends = ik.lead_in + ik.lead_in_ramp + ik.lead_out + (ik.return_to_standing ? ik::Ends().return_max + ik.hold : 0.0);
+  const double steps = std::floor((duration / s.speed + ends) * s.rate) + 1;
+  return steps < 1e18 ? static_cast<long>(steps) : std::numeric_limits<long>::max();
+}
+
+void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
+  const long steps = controlSteps(motion, s);
+  const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
+  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " + boundText(s.speed) +
+                           " (plus the lead-in, the lead-out and the return to standing) at --rate " + boundText(s.rate) + " Hz makes " +
+                           std::to_string(steps) + " control steps";
+  if (steps > kMaxControlSteps)
+    throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
+                                " (about 6.8 kB of memory each): raise --speed, lower --rate, or cut the clip");
+  if (s.landmark_smoothing > 0 && motion.rate > 0) {
+    const double window = std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
+    const double work = window * motion.num_frames;
+    if (work > kMaxSmoothingWork)
+      throw std::invalid_argument(motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
+                                  " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
+                                  boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
+                                  " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
+                                  boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
+  }
+  if (s.verify) {
+    const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
+    const double sim_steps = per_step * static_cast<double>(steps);
+    if (sim_steps > kMaxSimulationSteps)
+      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) + " s that is " +
+                                  boundText(sim_steps) + " simulation steps, over the ceiling of " +
+                                  boundText(kMaxSimulationSteps) + ": raise --sim-timestep, raise --speed, or cut the clip");
+  }
+}
+
+int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning) {
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int n = requested;
+  if (n > cores && !over_cores) {
+    if (warning)
+      *warning = "--jobs " + std::to_string(requested) + " is more than the " + std::to_string(cores) +
+                 " cores of this machine: using at most " + std::to_string(cores) + " (--jobs-over-cores to run " +
+                 std::to_string(requested) + " at once anyway)";
+    n = cores;
+  }
+  return std::max(1, std::min<int>(n, static_cast<int>(std::min<size_t>(clips, 1u << 20))));
 }
 
 }  // namespace mrac::tool

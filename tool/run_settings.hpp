@@ -34,6 +34,7 @@ struct RunSettings {
   bool csv_effort = false;   // robot.csv: also the joint torques
   bool csv_base = false;     // robot.csv: also the base pose
   bool verify = false;       // replay the output (and the reference) in MuJoCo
+  std::string progress = "auto";  // run only: auto (when stderr is a terminal) | yes | no; not a parameter of the output
   VerifySettings sim;
 };
 
@@ -44,11 +45,30 @@ class ParamsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The readers' frame limit (BvhReadOptions / AsfAmcReadOptions::max_frames): the bound of --skip-frames.
+constexpr int kMaxClipFrames = 10'000'000;
+/// The ceiling of the control steps of one clip, (duration / speed + lead-in + lead-out) × rate: about
+/// 6.8 kB of memory each today (docs/cli.md: peak RSS measured), so about 7 GB at the ceiling (83 min at 200 Hz).
+constexpr long kMaxControlSteps = 1'000'000;
+/// The ceiling of the landmark pre-filter's work: mocap frames × its window (2·⌈3σ × frame rate × speed⌉ + 1
+/// frames), each for every landmark.
+constexpr double kMaxSmoothingWork = 2e9;
+
 /// Registers the flags on a subcommand.
 void addRunFlags(CLI::App* sub, RunSettings& s);
 /// Applies a JSON parameter file: its keys are the flag names (without dashes, '-' as '_'); flags given
-/// on the command line win. Throws ParamsError naming the file and the key.
+/// on the command line win. Throws ParamsError naming the file and the key (a value out of its flag's
+/// range included: the flags' validators run on the file's values too).
 void applyParamsFile(CLI::App* sub, RunSettings& s);
+/// The control steps a clip makes with these settings: (its duration / speed + lead-in + lead-out) × rate.
+long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
+/// Refuses a clip whose control steps (or the landmark pre-filter's work, or, with --verify, the
+/// simulation steps) pass their ceiling, naming the clip, its duration and the flags that make the
+/// count. Throws std::invalid_argument (a usage error).
+void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s);
+/// The clips `batch` processes at once: `requested`, capped at the machine's cores (with a warning in
+/// `warning`) unless `over_cores`, and never more than the clips.
+int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning);
 /// The parser behind applyParamsFile: `text` is the file's content, `source` names it in messages.
 /// `sub` must carry the run flags (addRunFlags). Throws ParamsError; what the fuzz harness calls.
 void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, const std::string& source);

@@ -6,18 +6,30 @@
 
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
 void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
+  // Ranges and reasons: docs/cli.md (flag_bounds.hpp).
   sub->add_option("--pd-bandwidth", s.pd_bandwidth, "Simulation: joint PD bandwidth of the upper body [Hz]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not follow the motion at all", "a stiffer PD is unstable at the simulation step"));
   sub->add_option("--pd-leg-bandwidth", s.pd_leg_bandwidth, "Simulation: joint PD bandwidth of the legs, on the inertia they carry [Hz]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not hold the legs up", "a stiffer PD is unstable at the simulation step"));
+  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()
+      ->check(bounded(1e-5, 0.002, "s",
+                      "a smaller step multiplies the simulation time (1e-9 s would take days for a clip, and below 2e-12 s "
+                      "the count of steps per control step overflows)",
+                      "MuJoCo's sole contacts are unstable with larger steps (its own default is 0.002 s)"));
   sub->add_option("--sim-contact-timeconst", s.contact_timeconst, "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(bounded(1e-4, 0.1, "s", "MuJoCo needs at least two simulation steps (and stiffer soles are not simulated faithfully)",
+                      "a softer contact lets the feet sink into the floor"));
+  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()
+      ->check(bounded(1e-4, 1, "m", "a tenth of a millimetre is below the simulation's contact noise",
+                      "a metre of slip is not standing"));
 }
 
 FilterOptions recordedFilterOptions(const std::string& parameters_json) {
@@ -52,6 +64,15 @@ std::string fixed(double x, int prec) {
 bool verifyAvailable() { return true; }
 
 namespace {
+// A replay of `seconds` of motion at --sim-timestep: refused past kMaxSimulationSteps, before it starts.
+void checkSimulationSteps(double seconds, double timestep) {
+  const double steps = seconds / timestep;
+  if (steps > kMaxSimulationSteps)
+    throw std::invalid_argument(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " +
+                                boundText(steps) + " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
+                                " per replay (about 0.13 ms each): raise --sim-timestep");
+}
+
 verify::ReplayOptions replayOptions(const VerifySettings& s, double friction) {
   verify::ReplayOptions o;
   o.pd_bandwidth = s.pd_bandwidth;
@@ -77,6 +98,7 @@ std::string simulationMjcf(const std::string& robot_arg, const std::string& urdf
 verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
                                 const ClipResult& r, const VerifySettings& s, double friction) {
   if (r.steps() == 0) throw std::runtime_error("nothing to simulate: the output has no steps");
+  checkSimulationSteps(r.steps() / r.rate, s.sim_timestep);
   const std::string mjcf = simulationMjcf(robot_arg, urdf);
   const verify::ReplayOptions o = replayOptions(s, friction);
   verify::Verification v;
@@ -97,6 +119,7 @@ verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std:
   const int T = r.reference_q.rows();
   if (T == 0 || r.reference_v.rows() != T)
     throw std::runtime_error("no reference trajectory in this file (written before mrac recorded it): nothing to close the loop on");
+  checkSimulationSteps(T / r.rate, s.sim_timestep);
   Table a_fd;
   const Table* a = &r.reference_a;
   std::string note;

@@ -35,7 +35,7 @@ Ends resamplingEnds(const IkOptions& options) {
   return ends;
 }
 
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options) {
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options, const StepProgress& progress) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
@@ -63,6 +63,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     raw[k] = ik.step(frame);
     out.status[k] = ik.status();
     out.torso_target[k] = ik.torsoTarget();
+    if (progress) progress(k, N);
   }
   if (N > 1) out.status[0] = out.status[1];
 
@@ -178,7 +179,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   for (int k = 0; k < N; ++k) {
     IkFrameStatus& s = out.status[k];
     interp.at(k * dt, frame);
-    s.min_capsule_distance = ik.capsuleClearance(out.q[k]);  // runs forwardKinematics on ik's Data
+    s.min_capsule_distance = ik.capsuleClearance(out.q[k], nullptr, &s.min_capsule_pair);  // runs forwardKinematics on ik's Data
     ds.soleErrors(out.q[k], s.foot_position_error, s.foot_rotation_error);
     forwardKinematics(m, data, out.q[k]);
     const Pose X_WB = basePose(out.q[k]);
@@ -193,6 +194,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
       if (s.hand_error_local[h] > options.converged_tolerance) s.converged = false;
     }
   }
+  if (progress) progress(N, N);
   return out;
 }
 
@@ -207,6 +209,10 @@ IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
     s.not_converged += st.converged ? 0 : 1;
     for (int h = 0; h < 2; ++h)
       if (st.hand_error[h] >= 0) he[h].push_back(st.hand_error[h]);
+    if (st.min_capsule_distance < s.min_capsule_distance) {
+      s.min_capsule_pair = st.min_capsule_pair;
+      s.min_capsule_sample = k;
+    }
     s.min_capsule_distance = std::min(s.min_capsule_distance, st.min_capsule_distance);
     s.max_foot_position_error = std::max(s.max_foot_position_error, st.foot_position_error);
     s.max_foot_rotation_error = std::max(s.max_foot_rotation_error, st.foot_rotation_error);

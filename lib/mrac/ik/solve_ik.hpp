@@ -14,6 +14,8 @@
 //      hand errors, capsule clearance and sole errors.
 #pragma once
 
+#include <functional>
+
 #include <string>
 #include <vector>
 
@@ -36,15 +38,21 @@ struct JointTrajectory {
 
 /// How step 1 begins and ends the resampled landmarks (lead-in with its ramp, lead-out, return, hold).
 Ends resamplingEnds(const IkOptions& options);
+/// Progress of a long computation: `done` of `total` steps (called often; the callee throttles).
+using StepProgress = std::function<void(int done, int total)>;
 
 /// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {});
+/// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
+                        const StepProgress& progress = {});
 
 struct IkSummary {
   int samples = 0;
   int not_converged = 0;
   double hand_error_median[2] = {0, 0}, hand_error_p95[2] = {0, 0};  // m, world, over samples with a target
   double min_capsule_distance = 0;       // m
+  int min_capsule_pair = -1;             // robot.capsule_pairs index of that minimum (−1: no pairs)
+  int min_capsule_sample = -1;           // the sample where it was reached
   double max_foot_position_error = 0;    // m
   double max_foot_rotation_error = 0;    // rad
   double max_limit_violation = 0;        // rad (m): how far any joint went past a position limit

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace mrac {
@@ -31,7 +32,9 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
       break;
     }
     rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
+    if (o.progress) o.progress("filter", k + 1, ref.size());
   }
+  if (o.progress) o.progress("filter", ref.size(), ref.size());
   out.result = std::move(rec.result());
   out.result.lead_in = ref.lead_in;
   out.seconds_filter = since(t0);
@@ -100,7 +103,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
   t0 = std::chrono::steady_clock::now();
-  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks));
+  ik::StepProgress ik_progress;
+  if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
+  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);
@@ -128,8 +133,21 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.ik_torso_limited = s.torso_limited;
   rep.ik_legs_unreachable = s.legs_unreachable;
   rep.collision_margin = o.ik.collision_margin;
-  if (s.min_capsule_distance < o.ik.collision_margin - 1e-6 && rep.verdict != Verdict::Infeasible)
-    rep.reasons.push_back("self-collision clearance fell to " + std::to_string(s.min_capsule_distance * 100) + " cm");
+  if (s.min_capsule_distance < o.ik.collision_margin - 1e-6 && rep.verdict != Verdict::Infeasible) {
+    // Name the pair (issue 13): which capsules, and when, so the config or the clip can be fixed.
+    std::string pair;
+    if (s.min_capsule_pair >= 0 && s.min_capsule_pair < static_cast<int>(robot.capsule_pairs.size())) {
+      const auto [i, k] = robot.capsule_pairs[static_cast<size_t>(s.min_capsule_pair)];
+      char t[32];
+      std::snprintf(t, sizeof t, "%.2f", out.trajectory.rate > 0 ? s.min_capsule_sample / out.trajectory.rate : 0.0);
+      pair = " between the capsules of " + robot.config.capsules[static_cast<size_t>(i)].link + " and " +
+             robot.config.capsules[static_cast<size_t>(k)].link + " (collision_capsules[" + std::to_string(i) + "] and [" +
+             std::to_string(k) + "]) at t = " + t + " s";
+    }
+    char cm[32];
+    std::snprintf(cm, sizeof cm, "%.2f", s.min_capsule_distance * 100);
+    rep.reasons.push_back(std::string("self-collision clearance fell to ") + cm + " cm" + pair);
+  }
   return out;
 }
 
