@@ -20,7 +20,10 @@ mrac_add_test(test_dynamics SOURCES test_dynamics.cpp)
 mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 # The catalogue of malformed and hostile inputs (docs/robustness.md); the --params reader is in tool/.
-mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings)
+# Hostile output files are built with the HDF5 library (tests/fuzz/h5_mutate.hpp).
+find_package(HDF5 REQUIRED COMPONENTS C)
+mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings ${HDF5_C_LIBRARIES})
+target_include_directories(test_bad_inputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # The allocation-counting tests interpose malloc (malloc_counter.hpp), which AddressSanitizer also
 # replaces: they cannot run in the sanitizer build (MRAC_SANITIZE / MRAC_FUZZ), only in the normal one.
 set(MRAC_SANITIZER_BUILD OFF)

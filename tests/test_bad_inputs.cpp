@@ -17,6 +17,9 @@
 
 #include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/bvh_reader.hpp"
+#include "clip_file.hpp"
+#include "fuzz/h5_mutate.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/urdf_reader.hpp"
@@ -506,6 +509,214 @@ TEST(BadInputs, ReadOnlyOrFullOutputFolder) {
   // No temporary is left behind.
   for (const auto& e : fs::directory_iterator(tmp.dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+// ---- Our own output files, passed around (issue 18): every per-step table checked against the time
+// length and its columns before anything is allocated or indexed; counts and codes checked before
+// they index or are cast; nonsense rates and times refused; recorded JSON checked field by field.
+// Each case mutates a valid output (h5test::writeSeed) with the HDF5 library.
+
+struct H5Case {
+  std::string name;
+  std::function<bool(hid_t)> mutate;  // false: the mutation itself failed (a broken test)
+  std::string says;                   // fragments the message must hold
+  std::string place;
+};
+
+const Robot& asimo() {
+  static const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  return r;
+}
+
+std::string hostileCopy(const TempDir& tmp, const std::string& seed, int k, const std::function<bool(hid_t)>& mutate) {
+  const std::string path = (tmp.dir / ("hostile" + std::to_string(k) + ".h5")).string();
+  fs::copy_file(seed, path, fs::copy_options::overwrite_existing);
+  const hid_t f = h5test::openForWriting(path);
+  EXPECT_GE(f, 0);
+  const bool ok = mutate(f);
+  H5Fclose(f);
+  EXPECT_TRUE(ok) << "the mutation failed";
+  return path;
+}
+
+TEST(BadInputs, HostileOutputFilesAreRefusedNamingTheDataset) {
+  const TempDir tmp;
+  const std::string seed = (tmp.dir / "seed.h5").string();
+  h5test::writeSeed(seed, asimo(), MRAC_MODELS_DIR "/asimo");
+  ASSERT_NO_THROW(formats::readClipOutput(seed));
+  const int nq = asimo().model.nq, nv = asimo().model.nv;
+  using h5test::replaceDataset;
+  using h5test::setNumberAttr;
+  using h5test::setStringAttr;
+  using h5test::setValue;
+  const hsize_t big = (hsize_t(1) << 32) + 1;
+  std::vector<H5Case> cases = {
+      {"polygon_count 17 (v[16] overflow)", [&](hid_t f) { return setValue(f, "support/polygon_count", 2, 0, 17); },
+       "row 2: 17 is not an integer in [0, 16]", "support/polygon_count"},
+      {"polygon_count 1000", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 1000); }, "not an integer in [0, 16]",
+       "support/polygon_count"},
+      {"polygon_count NaN", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, NAN); }, "nan is not an integer",
+       "support/polygon_count"},
+      {"polygon_count -5", [&](hid_t f) { return setValue(f, "support/polygon_count", 7, 0, -5); }, "row 7: -5 is not an integer",
+       "support/polygon_count"},
+      {"polygon_count 2.5", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 2.5); }, "2.5 is not an integer",
+       "support/polygon_count"},
+      {"shrunk_count 17", [&](hid_t f) { return setValue(f, "support/shrunk_count", 0, 0, 17); }, "not an integer in [0, 16]",
+       "support/shrunk_count"},
+      {"a NaN vertex within the count", [&](hid_t f) { return setValue(f, "support/polygon", 1, 3, NAN); },
+       "row 1: vertex 1 of 4 is not finite", "support/polygon"},
+      {"time declared (1, 2^32 + 1)", [&](hid_t f) { return replaceDataset(f, "time", {1, big}, {}); }, "4294967297 columns, expected 1",
+       "'time'"},
+      {"q declared (8, 2^32 + 8)", [&](hid_t f) { return replaceDataset(f, "q", {8, big + 7}, {}); }, "4294967304 columns",
+       "'q'"},
+      {"q of 3 columns", [&](hid_t f) { return replaceDataset(f, "q", {8, 3}, {0.0}); }, "3 columns, expected 7", "'q'"},
+      {"v of nv - 1 columns", [&](hid_t f) { return replaceDataset(f, "v", {8, hsize_t(nv - 1)}, {0.0}); },
+       std::to_string(nv - 1) + " columns, expected " + std::to_string(nv), "'v'"},
+      {"a row short", [&](hid_t f) { return replaceDataset(f, "a", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8", "'a'"},
+      {"tau a row short", [&](hid_t f) { return replaceDataset(f, "tau", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8", "'tau'"},
+      {"torso/delta a row short", [&](hid_t f) { return replaceDataset(f, "torso/delta", {7, 6}, {0.0}); }, "7 rows, expected 8 (the length of 'time'",
+       "'torso/delta'"},
+      {"feet/left/force 2 rows", [&](hid_t f) { return replaceDataset(f, "feet/left/force", {2, 3}, {0.0}); }, "2 rows, expected 8",
+       "'feet/left/force'"},
+      {"reference/tau a row short", [&](hid_t f) { return replaceDataset(f, "reference/tau", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8",
+       "'reference/tau'"},
+      {"status/residual_exact empty", [&](hid_t f) { return replaceDataset(f, "status/residual_exact", {0}, {}); }, "0 rows, expected 8",
+       "'status/residual_exact'"},
+      {"verify/filtered/cop a row short", [&](hid_t f) { return replaceDataset(f, "verify/filtered/cop", {7, 3}, {0.0}); },
+       "7 rows, expected 8 (the length of 'verify/filtered/time'", "'verify/filtered/cop'"},
+      {"verify/closed_loop/tau of nj - 1 columns",
+       [&](hid_t f) { return replaceDataset(f, "verify/closed_loop/tau", {8, hsize_t(nq - 8)}, {0.0}); }, "columns, expected " + std::to_string(nq - 7),
+       "'verify/closed_loop/tau'"},
+      {"verify/closed_loop/delta a row short", [&](hid_t f) { return replaceDataset(f, "verify/closed_loop/delta", {7, 6}, {0.0}); },
+       "7 rows, expected 8", "'verify/closed_loop/delta'"},
+      {"time of 2e8 rows without data (1.6 GB)", [&](hid_t f) { return replaceDataset(f, "time", {200000000}, {}); },
+       "declares 200000000 x 1 values but the file holds only 0 bytes", "'time'"},
+      {"q of 2e8 rows without data", [&](hid_t f) { return replaceDataset(f, "q", {200000000, hsize_t(nq)}, {}); },
+       "200000000 rows, expected 8", "'q'"},
+      {"time NaN", [&](hid_t f) { return setValue(f, "time", 3, 0, NAN); }, "row 3: nan is not a finite time", "'time'"},
+      {"time constant", [&](hid_t f) { return replaceDataset(f, "time", {8}, {0.5}); }, "row 1: 0.5 does not follow 0.5", "'time'"},
+      {"time decreasing", [&](hid_t f) { return setValue(f, "time", 5, 0, 0.01); }, "row 5: 0.01 does not follow 0.04", "'time'"},
+      {"rate 0", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 0); }, "is 0, expected a control rate", "attribute 'rate'"},
+      {"rate -200", [&](hid_t f) { return setNumberAttr(f, "/", "rate", -200); }, "is -200, expected a control rate", "attribute 'rate'"},
+      {"rate NaN", [&](hid_t f) { return setNumberAttr(f, "/", "rate", NAN); }, "expected a control rate", "attribute 'rate'"},
+      {"rate 1e300", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 1e300); }, "is 1.0000000000000001e+300, expected", "attribute 'rate'"},
+      {"rate as text", [&](hid_t f) { return setStringAttr(f, "/", "rate", "fast\xff"); }, "is not a number", "attribute 'rate'"},
+      {"rate missing", [&](hid_t f) { return h5test::deleteAttr(f, "/", "rate"); }, "is missing", "attribute 'rate'"},
+      {"rate of 4 values (read into one double)", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 100, H5T_IEEE_F64LE, 4); },
+       "holds 4 values, expected one", "attribute 'rate'"},
+      {"lead_in NaN", [&](hid_t f) { return setNumberAttr(f, "/", "lead_in", NAN); }, "expected a duration", "attribute 'lead_in'"},
+      {"status/mode 7", [&](hid_t f) { return setValue(f, "status/mode", 4, 0, 7); }, "row 4: 7 is not an integer in [0, 2]", "status/mode"},
+      {"status/distribution NaN (cast to int)", [&](hid_t f) { return setValue(f, "status/distribution", 0, 0, NAN); },
+       "not an integer in [0, 5]", "status/distribution"},
+      {"unknown verify verdict", [&](hid_t f) { return setStringAttr(f, "verify/filtered", "verdict", "wobbles"); },
+       "verify/filtered: attribute 'verdict' is not a replay verdict", "verdict"},
+      {"verify verdict missing", [&](hid_t f) { return h5test::deleteAttr(f, "verify/reference", "verdict"); },
+       "verify/reference: attribute 'verdict' is missing", "verdict"},
+      {"closed-loop substeps 1e300 (cast to int)", [&](hid_t f) { return setNumberAttr(f, "verify/closed_loop", "substeps", 1e300); },
+       "attribute 'substeps'", "verify/closed_loop"},
+      {"closed-loop distribution unknown", [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "distribution", "random"); },
+       "attribute 'distribution' is not a distribution mode", "verify/closed_loop"},
+      {"closed-loop median as text", [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "cop_agreement_median", "1 cm"); },
+       "attribute 'cop_agreement_median' is not a number", "verify/closed_loop"},
+      {"closed-loop mode 3", [&](hid_t f) { return setValue(f, "verify/closed_loop/mode", 0, 0, 3); }, "not an integer in [0, 2]",
+       "verify/closed_loop/mode"},
+      {"joint_names one short", [&](hid_t f) {
+         return h5test::deleteLink(f, "joint_names") && replaceDataset(f, "joint_names", {hsize_t(nq - 8)}, {0.0});
+       }, "is not a list of strings", "'joint_names'"},
+      {"time of strings", [&](hid_t f) {
+         const hid_t t = H5Tcopy(H5T_C_S1);
+         H5Tset_size(t, 8);
+         const bool ok = replaceDataset(f, "time", {8}, {}, t);
+         H5Tclose(t);
+         return ok;
+       }, "is not numeric", "'time'"},
+      {"a table of rank 3", [&](hid_t f) { return replaceDataset(f, "com", {8, 3, 1}, {0.0}); }, "rank 3, expected 1 or 2", "'com'"},
+  };
+  int k = 0;
+  for (const H5Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = hostileCopy(tmp, seed, k++, c.mutate);
+    try {
+      formats::readClipOutput(path);
+      ADD_FAILURE() << "no error";
+    } catch (const std::runtime_error& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      EXPECT_NE(msg.find(c.says), std::string::npos) << msg << "\nmissing: " << c.says;
+      EXPECT_NE(msg.find(c.place), std::string::npos) << msg << "\nmissing the place: " << c.place;
+      EXPECT_EQ(msg.find('\xff'), std::string::npos) << msg;
+    }
+  }
+}
+
+// Valid HDF5 another tool may write: an integer-typed rate, fixed-length string attributes.
+TEST(BadInputs, OutputFilesWithIntegerOrFixedLengthAttributesAreRead) {
+  const TempDir tmp;
+  const std::string seed = (tmp.dir / "seed.h5").string();
+  h5test::writeSeed(seed, asimo(), MRAC_MODELS_DIR "/asimo");
+  const std::string path = hostileCopy(tmp, seed, 0, [](hid_t f) {
+    return h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE) && h5test::setNumberAttr(f, "/", "lead_in", 0, H5T_STD_U8LE) &&
+           h5test::setStringAttr(f, "/", "format", "mrac clip output", true) &&
+           h5test::setStringAttr(f, "verify/filtered", "verdict", "tips", true);
+  });
+  const formats::ClipFile c = formats::readClipOutput(path);
+  EXPECT_EQ(c.result.rate, 100);
+  EXPECT_EQ(c.result.steps(), 8);
+  ASSERT_TRUE(c.verification.has_value());
+  EXPECT_EQ(c.verification->filtered.verdict, verify::ReplayVerdict::Tips);
+  EXPECT_EQ(c.result.joint_names.size(), static_cast<size_t>(asimo().model.nj));
+}
+
+// The recorded report and parameters (JSON attributes) carried over by `mrac report` / `verify`
+// (tool/clip_file reopenClip): malformed JSON, wrong types and out-of-range counts refused naming the
+// file, the attribute and the field, with no raw bytes; absent fields tolerated.
+TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
+  const TempDir tmp;
+  const std::string seed = (tmp.dir / "seed.h5").string();
+  h5test::writeSeed(seed, asimo(), MRAC_MODELS_DIR "/asimo");
+  struct JsonCase {
+    const char* attr;
+    std::string text;
+    std::string says;  // empty: accepted
+  };
+  const std::vector<JsonCase> cases = {
+      {"report", R"({"ik": {"hand_error_median_m": []}})", "attribute 'report': ik.hand_error_median_m is not a pair"},
+      {"report", R"({"ik": {}})", ""},
+      {"report", R"({"ik": {"min_self_collision_distance_m": null, "hand_error_p95_m": [null, 0.1]}})", ""},
+      {"report", R"({"ik": 5})", "attribute 'report': ik is not an object"},
+      {"report", R"({"ik": [1, 2]})", "attribute 'report': ik is not an object"},
+      {"report", R"({"ik": {"hand_error_p95_m": ["a", 1]}})", "ik.hand_error_p95_m[0] is not a number"},
+      {"report", R"({"ik": {"not_converged_steps": 1e300}})", "ik.not_converged_steps is not a step count"},
+      {"report", R"({"ik": {"torso_limited_steps": -3}})", "ik.torso_limited_steps is not a step count"},
+      {"report", R"({"ik": {"collision_margin_m": "1 cm"}})", "ik.collision_margin_m is not a number"},
+      {"report", R"({"lost": {"lost": 1}})", "lost.lost is not true or false"},
+      {"report", R"({"lost": {"lost": true, "at_s": "soon"}})", "lost.at_s is not a number"},
+      {"report", R"({"lost": []})", "lost is not an object"},
+      {"report", R"({"tasks": {"mode": 3}})", "tasks.mode is not a string"},
+      {"report", "[1, 2]", "attribute 'report': not a JSON object"},
+      {"report", "{\"verdict\": \"\xff\xfe\"}", "attribute 'report': not valid JSON (at byte"},
+      {"report", "{\"ik\": ", "attribute 'report': not valid JSON (at byte 8)"},
+      {"parameters", R"({"friction": "high"})", "attribute 'parameters': friction is not a number"},
+      {"parameters", R"({"margin": null})", "attribute 'parameters': margin is not a number"},
+      {"parameters", R"({"modification": 1})", "attribute 'parameters': modification is not a string"},
+      {"parameters", "\x01\x02", "attribute 'parameters': not valid JSON"},
+  };
+  int k = 0;
+  for (const JsonCase& c : cases) {
+    SCOPED_TRACE(c.text);
+    const std::string path = hostileCopy(tmp, seed, k++, [&](hid_t f) { return h5test::setStringAttr(f, "/", c.attr, c.text); });
+    try {
+      const tool::ReopenedClip r = tool::reopenClip(path, MRAC_MODELS_DIR "/asimo");
+      EXPECT_TRUE(c.says.empty()) << "accepted";
+      if (std::string(c.attr) == "report") EXPECT_TRUE(r.report.ik_available);
+    } catch (const std::runtime_error& e) {
+      const std::string msg = e.what();
+      EXPECT_FALSE(c.says.empty()) << msg;
+      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      EXPECT_NE(msg.find(c.says), std::string::npos) << msg << "\nmissing: " << c.says;
+      for (char bad : {'\xff', '\xfe', '\x01', '\x02'}) EXPECT_EQ(msg.find(bad), std::string::npos) << msg;
+    }
+  }
 }
 
 }  // namespace

@@ -13,13 +13,16 @@
 #include <sstream>
 #include <thread>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <cstdio>
 #include <random>
 
 #include <hdf5.h>
 
+#include "fuzz/h5_mutate.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
+#include "mrac/formats/robot_loader.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -258,6 +261,66 @@ TEST(Cli, RunOnCorpusClips) {
   fs::remove_all(out);
 }
 
+// Every dataset (values or strings) and every attribute of an output file as text, by name
+// ("q", "feet/left/force", "q@columns", "@rate" for the root).
+std::string attributeText(hid_t a) {
+  const hid_t t = H5Aget_type(a);
+  std::string out;
+  if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
+    char* v = nullptr;
+    if (H5Aread(a, t, &v) >= 0 && v) out = v;
+    if (v) H5free_memory(v);
+  } else {
+    double x = 0;
+    if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) out = std::to_string(x);
+  }
+  H5Tclose(t);
+  return out;
+}
+herr_t collectAttribute(hid_t loc, const char* name, const H5A_info_t*, void* op) {
+  auto& m = *static_cast<std::pair<std::string, std::map<std::string, std::string>*>*>(op);
+  const hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  (*m.second)[m.first + "@" + name] = attributeText(a);
+  H5Aclose(a);
+  return 0;
+}
+herr_t collectObject(hid_t loc, const char* name, const H5O_info_t* info, void* op) {
+  auto* all = static_cast<std::map<std::string, std::string>*>(op);
+  const std::string n = std::string(name) == "." ? "" : name;
+  const hid_t o = H5Oopen(loc, name, H5P_DEFAULT);
+  std::pair<std::string, std::map<std::string, std::string>*> ctx{n, all};
+  H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_NATIVE, nullptr, collectAttribute, &ctx);
+  if (info->type == H5O_TYPE_DATASET) {
+    const hid_t t = H5Dget_type(o), s = H5Dget_space(o);
+    const hssize_t count = H5Sget_simple_extent_npoints(s);
+    std::string text = "n=" + std::to_string(count) + ":";
+    if (H5Tget_class(t) == H5T_STRING) {
+      std::vector<char*> p(static_cast<size_t>(count));
+      if (count > 0 && H5Dread(o, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) >= 0)
+        for (char* x : p) text += std::string(x ? x : "") + ",";
+      if (count > 0) H5Dvlen_reclaim(t, s, H5P_DEFAULT, p.data());
+    } else {
+      std::vector<double> v(static_cast<size_t>(count));
+      if (count > 0) H5Dread(o, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+      char b[32];
+      for (double x : v) std::snprintf(b, sizeof b, "%.17g,", x), text += b;
+    }
+    H5Sclose(s);
+    H5Tclose(t);
+    (*all)[n] = text;
+  }
+  H5Oclose(o);
+  return 0;
+}
+std::map<std::string, std::string> fileContents(const fs::path& h5) {
+  std::map<std::string, std::string> all;
+  const hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return all;
+  H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_NATIVE, collectObject, &all, H5O_INFO_BASIC);
+  H5Fclose(f);
+  return all;
+}
+
 TEST(Cli, VerifyReplaysInMujocoAndKeepsTheRestOfTheFile) {
   const fs::path out = tempDir("verify");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 480);
@@ -266,8 +329,21 @@ TEST(Cli, VerifyReplaysInMujocoAndKeepsTheRestOfTheFile) {
   const mrac::formats::ClipFile before = mrac::formats::readClipOutput((out / "short.h5").string());
   EXPECT_FALSE(before.verification.has_value());
   ASSERT_EQ(before.result.reference_q.rows(), before.result.steps());  // the reference is recorded
+  const std::map<std::string, std::string> contents = fileContents(out / "short.h5");
+  ASSERT_GT(contents.size(), 60u);
 
   ASSERT_EQ(runMrac("verify " + (out / "short.h5").string(), &log), 0) << log;
+  // Every dataset and attribute but verify/ and the report kept bit for bit (docs/cli.md); the root
+  // joint_names was emptied once (34 -> 0 entries).
+  const std::map<std::string, std::string> now = fileContents(out / "short.h5");
+  for (const auto& [name, text] : contents) {
+    if (name == "@report") continue;
+    ASSERT_TRUE(now.count(name)) << name << " lost";
+    EXPECT_EQ(now.at(name), text) << name << " changed";
+  }
+  for (const auto& [name, text] : now)
+    EXPECT_TRUE(contents.count(name) || name.rfind("verify", 0) == 0) << name << " added outside verify/";
+  EXPECT_EQ(now.at("joint_names"), contents.at("joint_names"));
   EXPECT_NE(log.find("MuJoCo: filtered stands"), std::string::npos) << log;
   const mrac::formats::ClipFile after = mrac::formats::readClipOutput((out / "short.h5").string());
   ASSERT_TRUE(after.verification.has_value());
@@ -717,5 +793,46 @@ TEST(Cli, MarginOfHalfTheFootIsAUsageError) {
   EXPECT_NE(log.find("support_margin"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
   EXPECT_EQ(runMrac("batch " MRAC_DATA_DIR " --margin 0.1 -o " + out.string(), &log), 2) << log;
+  fs::remove_all(out);
+}
+
+// Hostile output files through the binary (issue 18; the whole catalogue is in test_bad_inputs): a
+// clear error naming the file and the dataset or field, exit 3, never a crash; valid HDF5 written by
+// another tool (an integer-typed rate) is read.
+TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
+  const fs::path out = tempDir("hostile_h5");
+  const mrac::Robot robot = mrac::formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const std::string seed = (out / "seed.h5").string();
+  mrac::h5test::writeSeed(seed, robot, MRAC_MODELS_DIR "/asimo");
+  auto hostile = [&](const std::string& name, const std::function<bool(hid_t)>& mutate) {
+    const std::string path = (out / (name + ".h5")).string();
+    fs::copy_file(seed, path, fs::copy_options::overwrite_existing);
+    const hid_t f = mrac::h5test::openForWriting(path);
+    EXPECT_TRUE(mutate(f)) << name;
+    H5Fclose(f);
+    return path;
+  };
+  std::string log;
+  ASSERT_EQ(runMrac("report " + seed, &log), 0) << log;
+  const std::string count17 = hostile("count17", [](hid_t f) { return mrac::h5test::setValue(f, "support/polygon_count", 3, 0, 17); });
+  for (const char* cmd : {"report ", "inspect "}) {
+    EXPECT_EQ(runMrac(cmd + count17, &log), 3) << log;
+    EXPECT_NE(log.find(count17 + ": dataset 'support/polygon_count' row 3: 17 is not an integer in [0, 16]"), std::string::npos) << log;
+  }
+  const std::string ik = hostile("ik", [](hid_t f) {
+    return mrac::h5test::setStringAttr(f, "/", "report", R"({"ik": {"hand_error_median_m": []}})");
+  });
+  EXPECT_EQ(runMrac("report " + ik, &log), 3) << log;
+  EXPECT_NE(log.find(ik + ": attribute 'report': ik.hand_error_median_m is not a pair"), std::string::npos) << log;
+  const std::string bytes = hostile("bytes", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "{\"a\": \"\xff\x1b[2J\"}"); });
+  EXPECT_EQ(runMrac("report " + bytes, &log), 3) << log;
+  EXPECT_NE(log.find(bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
+  EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  EXPECT_EQ(runMrac("inspect " + bytes, &log), 0) << log;  // printed with the bytes escaped
+  EXPECT_NE(log.find("\\xFF\\x1B[2J"), std::string::npos) << log;
+  EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  const std::string rate = hostile("rate", [](hid_t f) { return mrac::h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE); });
+  ASSERT_EQ(runMrac("inspect " + rate, &log), 0) << log;  // was "mrac inspect: stod"
+  EXPECT_NE(log.find("8 at 100 Hz"), std::string::npos) << log;
   fs::remove_all(out);
 }

@@ -1,6 +1,8 @@
 #include "clip_file.hpp"
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -17,70 +19,152 @@ std::string ReopenedClip::attr(const char* k) const {
   return it == file.attributes.end() ? std::string() : it->second;
 }
 
-ReopenedClip reopenClip(const std::string& path, const std::string& robot, double friction) {
-  ReopenedClip c;
-  c.path = path;
-  c.file = formats::readClipOutput(path);
-  c.params = c.attr("parameters").empty() ? json::object() : json::parse(c.attr("parameters"));
-  c.robot_arg = robot.empty() ? c.attr("robot_config") : robot;
-  c.urdf = robot.empty() ? c.attr("urdf") : "";
-  c.robot = formats::loadRobot(c.robot_arg, c.urdf);
+namespace {
+
+// The recorded JSON attributes (parameters, report) are read from files users pass around: any
+// malformed text, type or value is refused naming the file, the attribute and the field, and never
+// echoes the raw bytes (nlohmann's messages quote the invalid input).
+[[noreturn]] void refuse(const std::string& path, const char* attr, const std::string& what) {
+  throw std::runtime_error(path + ": attribute '" + std::string(attr) + "': " + what);
+}
+
+json parseObject(const std::string& path, const char* attr, const std::string& text) {
+  if (text.empty()) return json::object();
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    refuse(path, attr, "not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::exception&) {
+    refuse(path, attr, "not valid JSON");
+  }
+  if (!j.is_object()) refuse(path, attr, "not a JSON object");
+  return j;
+}
+
+// A number field of a recorded object: `fallback` when absent, NaN when null (the writers write
+// non-finite figures as null); any other type is refused.
+double numberField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key,
+                   double fallback) {
+  if (!o.contains(key)) return fallback;
+  const json& x = o[key];
+  if (x.is_null()) return NAN;
+  if (!x.is_number()) refuse(path, attr, where + key + " is not a number");
+  return x.get<double>();
+}
+
+// A step count: an integer in [0, INT_MAX] (a double of 1e300 would overflow the conversion).
+int countField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key) {
+  if (!o.contains(key)) return 0;
+  const json& x = o[key];
+  const double d = x.is_number() ? x.get<double>() : -1;
+  if (!(d >= 0 && d <= std::numeric_limits<int>::max() && d == std::floor(d)))
+    refuse(path, attr, where + key + " is not a step count");
+  return static_cast<int>(d);
+}
+
+std::string stringField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key) {
+  if (!o.contains(key) || o[key].is_null()) return std::string();
+  if (!o[key].is_string()) refuse(path, attr, where + key + " is not a string");
+  return o[key].get<std::string>();
+}
+
+// The recorded parameters report and verify use: numbers and strings of the right type.
+void checkParameters(const std::string& path, const json& p) {
+  for (const char* k : {"friction", "margin", "speed", "rate"}) {
+    const double x = numberField(path, "parameters", p, "", k, 0.0);
+    if (p.contains(k) && !std::isfinite(x)) refuse(path, "parameters", std::string(k) + " is not a number");
+  }
+  for (const char* k : {"modification", "distribution", "robot", "urdf"}) (void)stringField(path, "parameters", p, "", k);
+}
+
+// The IK figures are not in the per-step tables: carried over from the recorded report.
+void carryOverIk(const std::string& path, const json& old, FeasibilityReport& rep) {
+  if (!old.contains("ik")) return;
+  const json& ik = old["ik"];
+  if (!ik.is_object()) refuse(path, "report", "ik is not an object");
+  rep.ik_available = true;
+  const std::pair<const char*, double*> pairs[2] = {{"hand_error_median_m", rep.ik_hand_error_median},
+                                                     {"hand_error_p95_m", rep.ik_hand_error_p95}};
+  for (const auto& [key, out] : pairs) {
+    out[0] = out[1] = NAN;  // absent: not recorded
+    if (!ik.contains(key)) continue;
+    const json& a = ik[key];
+    if (!a.is_array() || a.size() != 2) refuse(path, "report", std::string("ik.") + key + " is not a pair [right, left]");
+    for (int k = 0; k < 2; ++k) {
+      if (a[k].is_number())
+        out[k] = a[k].get<double>();
+      else if (!a[k].is_null())
+        refuse(path, "report", std::string("ik.") + key + "[" + std::to_string(k) + "] is not a number");
+    }
+  }
+  rep.ik_min_capsule_distance = numberField(path, "report", ik, "ik.", "min_self_collision_distance_m", 0.0);
+  rep.collision_margin = numberField(path, "report", ik, "ik.", "collision_margin_m", 0.0);
+  rep.ik_not_converged = countField(path, "report", ik, "ik.", "not_converged_steps");
+  rep.ik_torso_limited = countField(path, "report", ik, "ik.", "torso_limited_steps");
+  rep.ik_legs_unreachable = countField(path, "report", ik, "ik.", "legs_unreachable_steps");
+}
+
+}  // namespace
+
+void rebuildReport(ReopenedClip& c, double friction) {
+  const std::string& path = c.path;
+  c.params = parseObject(path, "parameters", c.attr("parameters"));
+  checkParameters(path, c.params);
   if (c.robot.model.nq != c.file.result.q.cols)
     throw std::runtime_error(path + ": recorded for a robot with nq = " + std::to_string(c.file.result.q.cols) + ", " +
                              c.robot_arg + " has nq = " + std::to_string(c.robot.model.nq));
   FeasibilityOptions fo;
   fo.friction_coefficient = friction > 0 ? friction : c.params.value("friction", fo.friction_coefficient);
   c.report = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
-  json old = c.attr("report").empty() ? json::object() : json::parse(c.attr("report"));
-  if (old.contains("ik")) {  // the IK figures are not in the per-step tables: carried over
-    const json& ik = old["ik"];
-    FeasibilityReport& rep = c.report;
-    rep.ik_available = true;
-    for (int k = 0; k < 2; ++k) {
-      rep.ik_hand_error_median[k] = ik["hand_error_median_m"][k].is_number() ? ik["hand_error_median_m"][k].get<double>() : NAN;
-      rep.ik_hand_error_p95[k] = ik["hand_error_p95_m"][k].is_number() ? ik["hand_error_p95_m"][k].get<double>() : NAN;
-    }
-    rep.ik_min_capsule_distance = ik.value("min_self_collision_distance_m", 0.0);
-    rep.collision_margin = ik.value("collision_margin_m", 0.0);
-    rep.ik_not_converged = ik.value("not_converged_steps", 0);
-    rep.ik_torso_limited = ik.value("torso_limited_steps", 0);
-    rep.ik_legs_unreachable = ik.value("legs_unreachable_steps", 0);
-  }
-  if (old.contains("tasks") && old["tasks"].is_object()) {  // the task mode is not in the tables either
+  const json old = parseObject(path, "report", c.attr("report"));
+  FeasibilityReport& rep = c.report;
+  carryOverIk(path, old, rep);
+  if (old.contains("tasks")) {  // the task mode is not in the tables either
     const json& t = old["tasks"];
-    FeasibilityReport& rep = c.report;
-    auto text = [&](const char* k) { return t.contains(k) && t[k].is_string() ? t[k].get<std::string>() : std::string(); };
-    auto number = [&](const char* k) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : 0.0; };
-    rep.tasks = text("mode");
-    rep.tasks_requested = text("requested");
-    rep.tasks_reason = text("reason");
-    rep.actor_foot_travel = number("actor_foot_travel_m");
-    rep.actor_turn = number("actor_turn_rad");
+    if (!t.is_object()) refuse(path, "report", "tasks is not an object");
+    rep.tasks = stringField(path, "report", t, "tasks.", "mode");
+    rep.tasks_requested = stringField(path, "report", t, "tasks.", "requested");
+    rep.tasks_reason = stringField(path, "report", t, "tasks.", "reason");
+    rep.actor_foot_travel = numberField(path, "report", t, "tasks.", "actor_foot_travel_m", 0.0);
+    rep.actor_turn = numberField(path, "report", t, "tasks.", "actor_turn_rad", 0.0);
   }
   // A filter that lost balance: the tables end at the lost step, so the reference statistics past that
   // step come from the recorded report (processMotion wrote them), and markLost states the verdict as
   // processMotion did: a regenerated report must not turn an infeasible clip feasible.
-  if (old.contains("lost") && old["lost"].is_object() && old["lost"].value("lost", false)) {
-    FeasibilityReport& rep = c.report;
+  if (old.contains("lost")) {
     const json& l = old["lost"];
-    auto number = [](const json& o, const char* k, double fallback) {
-      return o.contains(k) && o[k].is_number() ? o[k].get<double>() : fallback;
-    };
-    rep.reference_duration = number(l, "reference_duration_s", 0.0);
-    if (old.contains("reference") && old["reference"].is_object()) {
-      const json& r = old["reference"];
-      rep.reference_time_outside = number(r, "time_outside_s", rep.reference_time_outside);
-      rep.reference_max_excursion = number(r, "max_excursion_m", rep.reference_max_excursion);
-      rep.reference_time_outside_true = number(r, "time_outside_true_support_s", rep.reference_time_outside_true);
+    if (!l.is_object()) refuse(path, "report", "lost is not an object");
+    if (l.contains("lost") && !l["lost"].is_boolean()) refuse(path, "report", "lost.lost is not true or false");
+    if (l.value("lost", false)) {
+      rep.reference_duration = numberField(path, "report", l, "lost.", "reference_duration_s", 0.0);
+      if (old.contains("reference")) {
+        const json& r = old["reference"];
+        if (!r.is_object()) refuse(path, "report", "reference is not an object");
+        rep.reference_time_outside = numberField(path, "report", r, "reference.", "time_outside_s", rep.reference_time_outside);
+        rep.reference_max_excursion = numberField(path, "report", r, "reference.", "max_excursion_m", rep.reference_max_excursion);
+        rep.reference_time_outside_true =
+            numberField(path, "report", r, "reference.", "time_outside_true_support_s", rep.reference_time_outside_true);
+      }
+      markLost(rep, numberField(path, "report", l, "lost.", "at_s", 0.0), stringField(path, "report", l, "lost.", "reason"));
+      if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
+        for (const json& x : old["reasons"])
+          if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
     }
-    markLost(rep, number(l, "at_s", 0.0), l.contains("reason") && l["reason"].is_string() ? l["reason"].get<std::string>() : "");
-    if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
-      for (const json& x : old["reasons"])
-        if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
   }
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify", "closed_loop", "timing_s"})
     if (old.contains(k)) c.report_json[k] = old[k];
+}
+
+ReopenedClip reopenClip(const std::string& path, const std::string& robot, double friction) {
+  ReopenedClip c;
+  c.path = path;
+  c.file = formats::readClipOutput(path);
+  c.robot_arg = robot.empty() ? c.attr("robot_config") : robot;
+  c.urdf = robot.empty() ? c.attr("urdf") : "";
+  c.robot = formats::loadRobot(c.robot_arg, c.urdf);
+  rebuildReport(c, friction);
   return c;
 }
 

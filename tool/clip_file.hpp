@@ -27,6 +27,12 @@ struct ReopenedClip {
 /// `friction` > 0 the recorded friction coefficient. Throws std::runtime_error naming the file.
 ReopenedClip reopenClip(const std::string& path, const std::string& robot = "", double friction = 0);
 
+/// The report part of reopenClip, for a clip whose `path`, `file`, `robot_arg` and `robot` are set:
+/// parses the recorded parameters and report (malformed JSON, types or values refused naming the
+/// file, the attribute and the field), checks the robot matches the tables, assesses the tables and
+/// carries over what they do not hold (IK figures, task mode, a lost balance).
+void rebuildReport(ReopenedClip& c, double friction = 0);
+
 /// Rewrites the report JSON and HTML next to the .h5 (and the .h5 itself when `rewrite_h5`, to store
 /// a new verification), each atomically. `snapshot_times`: the page's robot snapshots (empty: defaults).
 void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<double>& snapshot_times = {});

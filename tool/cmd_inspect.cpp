@@ -40,24 +40,68 @@ int inspect_clip(const InspectOptions& o) {
   return kOk;
 }
 
+// Text recorded in a file, safe to print: control bytes and bytes that are not UTF-8 as \xNN (a
+// file passed around may hold anything in its attributes).
+std::string printable(const std::string& s) {
+  std::string out;
+  auto hex = [&](unsigned char c) {
+    char b[8];
+    std::snprintf(b, sizeof b, "\\x%02X", c);
+    out += b;
+  };
+  for (size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    const int len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    bool ok = len > 0 && i + len <= s.size() && !(len == 2 && c < 0xC2) && !(len == 4 && c > 0xF4);
+    for (int k = 1; ok && k < len; ++k) ok = (static_cast<unsigned char>(s[i + k]) & 0xC0) == 0x80;
+    if (ok && len == 3) {  // no overlong forms, no surrogates
+      const unsigned char d = static_cast<unsigned char>(s[i + 1]);
+      ok = !(c == 0xE0 && d < 0xA0) && !(c == 0xED && d >= 0xA0);
+    }
+    if (ok && len == 4) {
+      const unsigned char d = static_cast<unsigned char>(s[i + 1]);
+      ok = !(c == 0xF0 && d < 0x90) && !(c == 0xF4 && d >= 0x90);
+    }
+    if (!ok || (len == 1 && (c < 0x20 || c == 0x7F))) {
+      hex(c);
+      ++i;
+    } else {
+      out.append(s, i, static_cast<size_t>(len));
+      i += static_cast<size_t>(len);
+    }
+  }
+  return out;
+}
+
 int inspect_output(const InspectOptions& o) {
   const formats::ClipFile f = formats::readClipOutput(o.target);
   auto attr = [&](const char* k) {
     auto it = f.attributes.find(k);
-    return it == f.attributes.end() ? std::string("?") : it->second;
+    return it == f.attributes.end() ? std::string("?") : printable(it->second);
   };
   std::printf("output       %s (mrac %s)\n", o.target.c_str(), attr("mrac_version").c_str());
   std::printf("clip         %s (sha256 %s)\n", attr("clip").c_str(), attr("clip_sha256").substr(0, 16).c_str());
   std::printf("robot        %s (%s)\n", attr("robot").c_str(), attr("robot_config").c_str());
   std::printf("steps        %d at %s Hz, nq %d, nv %d\n", f.result.steps(), attr("rate").c_str(), f.result.q.cols, f.result.v.cols);
   std::printf("parameters   %s\n", attr("parameters").c_str());
-  try {
-    const nlohmann::json rep = nlohmann::json::parse(attr("report"));
-    std::printf("verdict      %s\n", rep.value("verdict", "?").c_str());
-    for (const auto& why : rep.value("reasons", std::vector<std::string>())) std::printf("             - %s\n", why.c_str());
-  } catch (const std::exception&) {
+  const auto report = f.attributes.find("report");
+  if (report == f.attributes.end() || report->second.empty()) {
     std::printf("verdict      (no report recorded)\n");
+    return kOk;
   }
+  nlohmann::json rep;
+  try {
+    rep = nlohmann::json::parse(report->second);
+  } catch (const nlohmann::json::exception&) {
+    std::printf("verdict      (the recorded report, attribute 'report', is not valid JSON)\n");
+    return kOk;
+  }
+  const bool has_verdict = rep.is_object() && rep.contains("verdict") && rep["verdict"].is_string();
+  std::printf("verdict      %s\n", has_verdict ? printable(rep["verdict"].get<std::string>()).c_str()
+                                               : "? (the recorded report, attribute 'report', has no verdict)");
+  if (rep.is_object() && rep.contains("reasons") && rep["reasons"].is_array())
+    for (const auto& why : rep["reasons"])
+      if (why.is_string()) std::printf("             - %s\n", printable(why.get<std::string>()).c_str());
   return kOk;
 }
 

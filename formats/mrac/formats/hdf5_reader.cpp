@@ -3,18 +3,40 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <stdexcept>
 
 namespace mrac::formats {
 
 namespace {
 
-// A string or floating-point attribute as text (floats to full precision); empty for other types.
-std::string attrText(hid_t a) {
+// Bounds of what an mrac output can hold, checked before anything is allocated (docs/robustness.md).
+constexpr hsize_t kMaxColumns = 1 << 16;  // q of a robot with 65,536 DoF: far beyond any model
+// Deflate (the writer's filter) compresses at most ~1032:1: a dataset declaring more bytes than this
+// many times its stored size is not data but a declared size (chunks never written, fill values).
+constexpr double kMaxCompression = 1100;
+constexpr double kMaxRate = 1e5;  // Hz
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+// A string or numeric scalar attribute as text (floats to full precision); empty for other types.
+// Non-scalar attributes are refused: reading one into a single value would write past it.
+std::string attrText(hid_t a, const std::string& where, const std::string& name) {
   std::string out;
   const hid_t t = H5Aget_type(a);
-  if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {
+  const hid_t s = H5Aget_space(a);
+  const hssize_t n = s < 0 ? -1 : H5Sget_simple_extent_npoints(s);
+  if (s >= 0) H5Sclose(s);
+  const H5T_class_t cls = H5Tget_class(t);
+  if (n != 1 && (cls == H5T_STRING || cls == H5T_FLOAT || cls == H5T_INTEGER)) {
+    H5Tclose(t);
+    throw std::runtime_error(where + "attribute " + quoted(name) + " holds " + std::to_string(n) + " values, expected one");
+  }
+  if (cls == H5T_STRING && H5Tis_variable_str(t) > 0) {
     char* v = nullptr;
     const hid_t mt = H5Tcopy(H5T_C_S1);
     H5Tset_size(mt, H5T_VARIABLE);
@@ -24,7 +46,16 @@ std::string attrText(hid_t a) {
       H5free_memory(v);
     }
     H5Tclose(mt);
-  } else if (H5Tget_class(t) == H5T_FLOAT) {
+  } else if (cls == H5T_STRING) {  // fixed length (h5py, h5repack): as written, up to the first NUL
+    const size_t size = H5Tget_size(t);
+    std::string buf(size + 1, '\0');
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, size + 1);
+    H5Tset_strpad(mt, H5T_STR_NULLTERM);
+    H5Tset_cset(mt, H5Tget_cset(t));
+    if (size > 0 && size < (1u << 30) && H5Aread(a, mt, buf.data()) >= 0) out = buf.c_str();
+    H5Tclose(mt);
+  } else if (cls == H5T_FLOAT || cls == H5T_INTEGER) {  // integers too: a rate of 200 is as good as 200.0
     double x = 0;
     if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) {
       char buf[32];
@@ -61,32 +92,125 @@ struct File {
   std::string stringAttr(const std::string& object, const std::string& name) const {
     const hid_t a = H5Aopen_by_name(id, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
     if (a < 0) return std::string();
-    const std::string out = attrText(a);
+    std::string out;
+    try {
+      out = attrText(a, path + ": " + object + ": ", name);
+    } catch (...) {
+      H5Aclose(a);
+      throw;
+    }
     H5Aclose(a);
     return out;
   }
-  Table table(const std::string& name, int expected_cols = -1) const {
+  /// A number attribute of `object` (written as a float; integers and numeric text accepted), or
+  /// `fallback` when absent; anything else is refused naming the attribute.
+  double numberAttr(const std::string& object, const std::string& name, double fallback) const {
+    const std::string text = stringAttr(object, name);
+    return text.empty() ? fallback : number(text, object + ": attribute " + quoted(name));
+  }
+  double number(const std::string& text, const std::string& what) const {
+    const char* b = text.c_str();
+    char* e = nullptr;
+    errno = 0;
+    const double x = std::strtod(b, &e);
+    if (e == b || *e != '\0' || errno == ERANGE) fail(what + " is not a number");
+    return x;
+  }
+  /// A per-step table: rank 1 or 2, `expected_cols` columns (any number up to kMaxColumns when < 0)
+  /// and `expected_rows` rows (any when < 0), all checked on the declared shape before allocating.
+  Table table(const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of = "time") const {
     const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
-    if (d < 0) fail("dataset '" + name + "' is missing (not an mrac output?)");
+    if (d < 0) fail("dataset " + quoted(name) + " is missing (not an mrac output?)");
+    struct Closer {
+      hid_t d;
+      ~Closer() { H5Dclose(d); }
+    } closer{d};
     const hid_t s = H5Dget_space(d);
     hsize_t dims[2] = {0, 1};
-    const int rank = H5Sget_simple_extent_dims(s, dims, nullptr);
-    H5Sclose(s);
-    if (rank < 1 || rank > 2) {
-      H5Dclose(d);
-      fail("dataset '" + name + "' has rank " + std::to_string(rank) + ", expected 1 or 2");
-    }
+    const int rank = s < 0 ? -1 : H5Sget_simple_extent_ndims(s);
+    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(s, dims, nullptr);
+    if (s >= 0) H5Sclose(s);
+    if (rank < 1 || rank > 2) fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1 or 2");
+    const hid_t type = H5Dget_type(d);
+    const H5T_class_t cls = H5Tget_class(type);
+    const size_t element = H5Tget_size(type);
+    H5Tclose(type);
+    if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail("dataset " + quoted(name) + " is not numeric");
+    if (rank == 2 && (dims[1] == 0 || dims[1] > kMaxColumns))
+      fail("dataset " + quoted(name) + " has " + std::to_string(dims[1]) + " columns" +
+           (expected_cols >= 0 ? ", expected " + std::to_string(expected_cols) : ", expected 1 to " + std::to_string(kMaxColumns)));
     const int cols = rank == 1 ? 1 : static_cast<int>(dims[1]);
-    if (expected_cols >= 0 && cols != expected_cols) {
-      H5Dclose(d);
-      fail("dataset '" + name + "' has " + std::to_string(cols) + " columns, expected " + std::to_string(expected_cols));
-    }
+    if (expected_cols >= 0 && cols != expected_cols)
+      fail("dataset " + quoted(name) + " has " + std::to_string(cols) + " columns, expected " + std::to_string(expected_cols));
+    if (expected_rows >= 0 && dims[0] != static_cast<hsize_t>(expected_rows))
+      fail("dataset " + quoted(name) + " has " + std::to_string(dims[0]) + " rows, expected " + std::to_string(expected_rows) +
+           " (the length of " + quoted(rows_of) + "; truncated file?)");
+    if (dims[0] > static_cast<hsize_t>(std::numeric_limits<int>::max() / cols))
+      fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) + " rows (more than an mrac output can hold)");
+    const double declared = static_cast<double>(dims[0]) * cols * static_cast<double>(element);
+    const double stored = static_cast<double>(H5Dget_storage_size(d));
+    if (declared > 0 && declared > kMaxCompression * stored + 4096)
+      fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) + " x " + std::to_string(cols) +
+           " values but the file holds only " + std::to_string(static_cast<long long>(stored)) + " bytes of them");
     Table t(cols);
     t.data.resize(static_cast<size_t>(dims[0]) * cols);
     const herr_t e = t.data.empty() ? 0 : H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
-    H5Dclose(d);
-    if (e < 0) fail("cannot read dataset '" + name + "'");
+    if (e < 0) fail("cannot read dataset " + quoted(name));
     return t;
+  }
+  /// A 1-D dataset of variable-length strings with `expected` entries (checked before reading).
+  std::vector<std::string> strings(const std::string& name, int expected) const {
+    const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
+    if (d < 0) fail("dataset " + quoted(name) + " is missing (not an mrac output?)");
+    struct Closer {
+      hid_t d;
+      ~Closer() { H5Dclose(d); }
+    } closer{d};
+    const hid_t type = H5Dget_type(d);
+    const bool vlen = H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) > 0;
+    const H5T_cset_t cset = H5Tget_cset(type);
+    H5Tclose(type);
+    if (!vlen) fail("dataset " + quoted(name) + " is not a list of strings");
+    const hid_t s = H5Dget_space(d);
+    hsize_t n = 0;
+    const int rank = s < 0 ? -1 : H5Sget_simple_extent_ndims(s);
+    if (rank == 1) H5Sget_simple_extent_dims(s, &n, nullptr);
+    if (s >= 0) H5Sclose(s);
+    if (rank != 1) fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1");
+    if (n != static_cast<hsize_t>(expected))
+      fail("dataset " + quoted(name) + " has " + std::to_string(n) + " entries, expected " + std::to_string(expected) +
+           " (the joints of 'v')");
+    std::vector<char*> p(n, nullptr);
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, cset);
+    const hid_t ms = H5Screate_simple(1, &n, nullptr);
+    const herr_t e = n == 0 ? 0 : H5Dread(d, mt, ms, H5S_ALL, H5P_DEFAULT, p.data());
+    std::vector<std::string> out;
+    if (e >= 0) {
+      for (char* x : p) out.emplace_back(x ? x : "");
+      const hid_t fs = H5Dget_space(d);
+      H5Dvlen_reclaim(mt, ms, H5P_DEFAULT, p.data());
+      H5Sclose(fs);
+    }
+    H5Sclose(ms);
+    H5Tclose(mt);
+    if (e < 0) fail("cannot read dataset " + quoted(name));
+    return out;
+  }
+  /// Every value of `t` one of the integers lo..hi (a count or a code: the readers index and cast with it).
+  void integers(const Table& t, const std::string& name, int lo, int hi) const {
+    for (int i = 0; i < t.rows(); ++i) {
+      const double x = t(i, 0);
+      if (!(x >= lo && x <= hi && x == std::floor(x)))
+        fail("dataset " + quoted(name) + " row " + std::to_string(i) + ": " + text(x) + " is not an integer in [" +
+             std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+  }
+  static std::string text(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
   }
 };
 
@@ -99,90 +223,136 @@ ClipFile readClipOutput(const std::string& path) {
   f.id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f.id < 0) f.fail("cannot open as HDF5");
   ClipFile out;
-  // String attributes of the root.
+  // String and number attributes of the root.
   const hid_t root = H5Gopen2(f.id, "/", H5P_DEFAULT);
   const int na = root < 0 ? 0 : static_cast<int>(H5Aget_num_attrs(root));
-  for (int i = 0; i < na; ++i) {
-    const hid_t a = H5Aopen_idx(root, static_cast<unsigned>(i));
-    char name[256];
-    H5Aget_name(a, sizeof name, name);
-    const std::string text = attrText(a);
-    if (!text.empty()) out.attributes[name] = text;
-    H5Aclose(a);
+  try {
+    for (int i = 0; i < na; ++i) {
+      const hid_t a = H5Aopen_idx(root, static_cast<unsigned>(i));
+      if (a < 0) continue;
+      char name[256] = {0};
+      H5Aget_name(a, sizeof name, name);
+      std::string text;
+      try {
+        text = attrText(a, path + ": ", name);
+      } catch (...) {
+        H5Aclose(a);
+        throw;
+      }
+      if (!text.empty()) out.attributes[name] = text;
+      H5Aclose(a);
+    }
+  } catch (...) {
+    H5Gclose(root);
+    throw;
   }
   if (root >= 0) H5Gclose(root);
   if (out.attributes["format"] != "mrac clip output") f.fail("not an mrac clip output (no 'format' attribute)");
   ClipResult& r = out.result;
-  r.rate = std::stod(out.attributes["rate"]);
-  if (out.attributes.count("lead_in")) r.lead_in = std::stod(out.attributes["lead_in"]);
-  r.time = f.table("time", 1);
-  r.q = f.table("q");
-  r.v = f.table("v");
-  r.a = f.table("a", r.v.cols);
-  r.tau = f.table("tau", r.v.cols);
-  r.com = f.table("com", 3);
-  r.zmp_reference = f.table("zmp/reference", 3);
-  r.zmp_commanded = f.table("zmp/commanded", 3);
-  r.zmp_output = f.table("zmp/output", 3);
-  r.reference_supported = f.table("zmp/reference_supported", 1);
-  r.reference_distance = f.table("zmp/reference_distance", 1);
-  r.output_distance = f.table("zmp/output_distance", 1);
-  r.f_net = f.table("zmp/net_wrench", 6);
-  r.support = f.table("support/polygon", 2 * kMaxSupportVertices);
-  r.support_count = f.table("support/polygon_count", 1);
-  r.support_shrunk = f.table("support/shrunk", 2 * kMaxSupportVertices);
-  r.support_shrunk_count = f.table("support/shrunk_count", 1);
-  r.torso_desired = f.table("torso/desired", 7);
-  r.torso_modified = f.table("torso/modified", 7);
-  r.delta = f.table("torso/delta", 6);
+  if (!out.attributes.count("rate")) f.fail("attribute 'rate' is missing");
+  r.rate = f.number(out.attributes["rate"], "attribute 'rate'");
+  if (!(r.rate > 0 && r.rate <= kMaxRate))
+    f.fail("attribute 'rate' is " + out.attributes["rate"] + ", expected a control rate in (0, " + File::text(kMaxRate) + "] Hz");
+  if (out.attributes.count("lead_in")) {
+    r.lead_in = f.number(out.attributes["lead_in"], "attribute 'lead_in'");
+    if (!(r.lead_in >= 0 && std::isfinite(r.lead_in))) f.fail("attribute 'lead_in' is " + out.attributes["lead_in"] + ", expected a duration >= 0 s");
+  }
+  r.time = f.table("time", 1, -1);
+  const int T = r.time.rows();
+  for (int i = 0; i < T; ++i)
+    if (!std::isfinite(r.time(i, 0)) || (i > 0 && !(r.time(i, 0) > r.time(i - 1, 0))))
+      f.fail("dataset 'time' row " + std::to_string(i) + ": " + File::text(r.time(i, 0)) +
+             (std::isfinite(r.time(i, 0)) ? " does not follow " + File::text(r.time(i - 1, 0)) + " (time must increase)" : " is not a finite time"));
+  r.q = f.table("q", -1, T);
+  if (r.q.cols < 7) f.fail("dataset 'q' has " + std::to_string(r.q.cols) + " columns, expected 7 (the floating base) + the joints");
+  const int nq = r.q.cols, nv = nq - 1, nj = nq - 7;
+  r.joint_names = f.strings("joint_names", nj);
+  r.v = f.table("v", nv, T);
+  r.a = f.table("a", nv, T);
+  r.tau = f.table("tau", nv, T);
+  r.com = f.table("com", 3, T);
+  r.zmp_reference = f.table("zmp/reference", 3, T);
+  r.zmp_commanded = f.table("zmp/commanded", 3, T);
+  r.zmp_output = f.table("zmp/output", 3, T);
+  r.reference_supported = f.table("zmp/reference_supported", 1, T);
+  r.reference_distance = f.table("zmp/reference_distance", 1, T);
+  r.output_distance = f.table("zmp/output_distance", 1, T);
+  r.f_net = f.table("zmp/net_wrench", 6, T);
+  r.support = f.table("support/polygon", 2 * kMaxSupportVertices, T);
+  r.support_count = f.table("support/polygon_count", 1, T);
+  r.support_shrunk = f.table("support/shrunk", 2 * kMaxSupportVertices, T);
+  r.support_shrunk_count = f.table("support/shrunk_count", 1, T);
+  // The vertex counts index the polygon rows (feasibility, report page): integers 0..16, and the
+  // vertices they count are finite (NaN pads only the columns past the count).
+  const std::pair<const Table*, const Table*> polygons[2] = {{&r.support, &r.support_count}, {&r.support_shrunk, &r.support_shrunk_count}};
+  const char* polygon_names[2] = {"support/polygon", "support/shrunk"};
+  for (int p = 0; p < 2; ++p) {
+    const Table& poly = *polygons[p].first;
+    const Table& count = *polygons[p].second;
+    f.integers(count, std::string(polygon_names[p]) + "_count", 0, kMaxSupportVertices);
+    for (int i = 0; i < T; ++i)
+      for (int c = 0; c < 2 * static_cast<int>(count(i, 0)); ++c)
+        if (!std::isfinite(poly(i, c)))
+          f.fail("dataset " + quoted(polygon_names[p]) + " row " + std::to_string(i) + ": vertex " + std::to_string(c / 2) +
+                 " of " + File::text(count(i, 0)) + " is not finite");
+  }
+  r.torso_desired = f.table("torso/desired", 7, T);
+  r.torso_modified = f.table("torso/modified", 7, T);
+  r.delta = f.table("torso/delta", 6, T);
   const char* side[2] = {"right", "left"};
   for (int k = 0; k < 2; ++k) {
     const std::string g = std::string("feet/") + side[k] + "/";
-    r.foot_force[k] = f.table(g + "force", 3);
-    r.foot_moment_z[k] = f.table(g + "moment_z", 1);
-    r.foot_zmp[k] = f.table(g + "zmp", 3);
-    r.ankle_moment[k] = f.table(g + "ankle_moment", 3);
-    r.foot_eta[k] = f.table(g + "eta", 1);
+    r.foot_force[k] = f.table(g + "force", 3, T);
+    r.foot_moment_z[k] = f.table(g + "moment_z", 1, T);
+    r.foot_zmp[k] = f.table(g + "zmp", 3, T);
+    r.ankle_moment[k] = f.table(g + "ankle_moment", 3, T);
+    r.foot_eta[k] = f.table(g + "eta", 1, T);
   }
-  r.mode = f.table("status/mode", 1);
-  r.flight = f.table("status/flight", 1);
-  r.distribution_status = f.table("status/distribution", 1);
-  r.modification_iterations = f.table("status/modification_iterations", 1);
-  r.residual_paper = f.table("status/residual_paper", 1);
-  r.residual_exact = f.table("status/residual_exact", 1);
-  r.f_t_norm = f.table("status/f_t_norm", 1);
+  r.mode = f.table("status/mode", 1, T);
+  f.integers(r.mode, "status/mode", 0, 2);
+  r.flight = f.table("status/flight", 1, T);
+  r.distribution_status = f.table("status/distribution", 1, T);
+  f.integers(r.distribution_status, "status/distribution", 0, 5);
+  r.modification_iterations = f.table("status/modification_iterations", 1, T);
+  r.residual_paper = f.table("status/residual_paper", 1, T);
+  r.residual_exact = f.table("status/residual_exact", 1, T);
+  r.f_t_norm = f.table("status/f_t_norm", 1, T);
   if (f.has("reference/q")) {
-    r.reference_q = f.table("reference/q", r.q.cols);
-    r.reference_v = f.table("reference/v", r.v.cols);
-    if (f.has("reference/a")) r.reference_a = f.table("reference/a", r.v.cols);  // absent in older files
-    r.reference_tau = f.table("reference/tau", r.v.cols);
+    r.reference_q = f.table("reference/q", nq, T);
+    r.reference_v = f.table("reference/v", nv, T);
+    if (f.has("reference/a")) r.reference_a = f.table("reference/a", nv, T);  // absent in older files
+    r.reference_tau = f.table("reference/tau", nv, T);
   }
-  auto number = [&](const std::string& g, const char* name, double fallback = 0.0) {
-    const std::string text = f.stringAttr(g, name);
-    return text.empty() ? fallback : std::stod(text);
-  };
+  auto number = [&](const std::string& g, const char* name, double fallback = 0.0) { return f.numberAttr(g, name, fallback); };
+  // A replay group: every series as long as the group's own time (the simulated steps).
   auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
     verify::ReplaySeries& S = rr.series;
-    S.time = f.table(g + "/time", 1);
-    S.cop = f.table(g + "/cop", 3);
+    S.time = f.table(g + "/time", 1, -1);
+    const int n = S.time.rows();
+    const std::string len = g + "/time";
+    S.cop = f.table(g + "/cop", 3, n, len);
     const char* side[2] = {"right", "left"};
     for (int k = 0; k < 2; ++k) {
       const std::string p = g + "/" + side[k] + "_";
-      S.foot_cop[k] = f.table(p + "cop", 3);
-      S.foot_force[k] = f.table(p + "force", 3);
-      S.corners[k] = f.table(p + "corners", 1);
-      S.slip[k] = f.table(p + "slip", 1);
+      S.foot_cop[k] = f.table(p + "cop", 3, n, len);
+      S.foot_force[k] = f.table(p + "force", 3, n, len);
+      S.corners[k] = f.table(p + "corners", 1, n, len);
+      S.slip[k] = f.table(p + "slip", 1, n, len);
     }
-    S.base_height = f.table(g + "/pelvis_height", 1);
-    S.base_tilt = f.table(g + "/pelvis_tilt", 1);
-    S.base_error = f.table(g + "/pelvis_error", 1);
-    S.tracking_error = f.table(g + "/tracking_error", 1);
-    S.torque_use = f.table(g + "/torque_use", 1);
-    rr.steps = S.time.rows();
+    S.base_height = f.table(g + "/pelvis_height", 1, n, len);
+    S.base_tilt = f.table(g + "/pelvis_tilt", 1, n, len);
+    S.base_error = f.table(g + "/pelvis_error", 1, n, len);
+    S.tracking_error = f.table(g + "/tracking_error", 1, n, len);
+    S.torque_use = f.table(g + "/torque_use", 1, n, len);
+    rr.steps = n;
     const std::string verdict = f.stringAttr(g, "verdict");
+    bool known = false;
     for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
                    verify::ReplayVerdict::Falls})
-      if (verdict == verify::replayVerdictName(x)) rr.verdict = x;
+      if (verdict == verify::replayVerdictName(x)) rr.verdict = x, known = true;
+    if (!known)
+      f.fail(g + ": attribute 'verdict' is " + (verdict.empty() ? std::string("missing") : "not a replay verdict") +
+             " (expected stands, tips, slides or falls)");
     const std::string reasons = f.stringAttr(g, "reasons");
     size_t b = 0;
     while (b < reasons.size()) {
@@ -190,10 +360,9 @@ ClipFile readClipOutput(const std::string& path) {
       rr.reasons.push_back(reasons.substr(b, e - b));
       b = e + 1;
     }
-    const std::string med = f.stringAttr(g, "cop_agreement_median"), p95 = f.stringAttr(g, "cop_agreement_p95");
-    a.median = med.empty() ? 0.0 : std::stod(med);
-    a.p95 = p95.empty() ? 0.0 : std::stod(p95);
-    a.samples = S.time.rows();
+    a.median = number(g, "cop_agreement_median");
+    a.p95 = number(g, "cop_agreement_p95");
+    a.samples = n;
   };
   if (f.has("verify/filtered")) {
     verify::Verification v;
@@ -211,11 +380,23 @@ ClipFile readClipOutput(const std::string& path) {
     replay(g, c.replay, c.output_agreement);
     c.simulator = withoutPrefix(f.stringAttr(g, "simulator"), "MuJoCo ");
     c.control_rate = number(g, "control_rate");
-    c.substeps = static_cast<int>(number(g, "substeps"));
+    const double substeps = number(g, "substeps");
+    if (!(substeps >= 0 && substeps <= 1e9 && substeps == std::floor(substeps)))
+      f.fail(g + ": attribute 'substeps' is " + File::text(substeps) + ", expected a count");
+    c.substeps = static_cast<int>(substeps);
     c.support_margin = number(g, "support_margin");
-    if (f.stringAttr(g, "modification") == "paper") c.modification = ModificationMode::Paper;
+    const std::string modification = f.stringAttr(g, "modification");
+    if (modification == verify::modificationName(ModificationMode::Paper))
+      c.modification = ModificationMode::Paper;
+    else if (modification == verify::modificationName(ModificationMode::Exact))
+      c.modification = ModificationMode::Exact;
+    else if (!modification.empty())
+      f.fail(g + ": attribute 'modification' is not a modification mode (expected paper or exact)");
+    const std::string distribution = f.stringAttr(g, "distribution");
+    bool known = distribution.empty();
     for (auto d : {DistributionMode::Auto, DistributionMode::Geometric, DistributionMode::Optimised})
-      if (f.stringAttr(g, "distribution") == verify::distributionName(d)) c.distribution = d;
+      if (distribution == verify::distributionName(d)) c.distribution = d, known = true;
+    if (!known) f.fail(g + ": attribute 'distribution' is not a distribution mode (expected auto, geometric or optimised)");
     c.filter_lost = number(g, "filter_lost") != 0;
     c.lost_time = number(g, "lost_time", -1);
     c.lost_reason = f.stringAttr(g, "lost_reason");
@@ -224,23 +405,21 @@ ClipFile readClipOutput(const std::string& path) {
     c.reference_agreement.samples = c.replay.series.time.rows();
     c.note = f.stringAttr(g, "note");
     verify::ClosedLoopSeries& F = c.filter;
-    F.zmp_reference = f.table(g + "/zmp_reference", 3);
-    F.zmp_commanded = f.table(g + "/zmp_commanded", 3);
-    F.zmp_output = f.table(g + "/zmp_output", 3);
-    F.output_distance = f.table(g + "/output_distance", 1);
-    F.mode = f.table(g + "/mode", 1);
-    F.delta = f.table(g + "/delta", 6);
-    F.torso_error = f.table(g + "/torso_error", 1);
-    F.lift[0] = f.table(g + "/right_lift", 1);
-    F.lift[1] = f.table(g + "/left_lift", 1);
-    F.tau = f.table(g + "/tau", r.q.cols - 7);
-    for (const Table* t : {&F.zmp_reference, &F.zmp_output, &F.mode, &F.tau})
-      if (t->rows() != c.replay.series.time.rows()) f.fail("verify/closed_loop: datasets have different lengths");
+    const int n = c.replay.series.time.rows();
+    const std::string len = g + "/time";
+    F.zmp_reference = f.table(g + "/zmp_reference", 3, n, len);
+    F.zmp_commanded = f.table(g + "/zmp_commanded", 3, n, len);
+    F.zmp_output = f.table(g + "/zmp_output", 3, n, len);
+    F.output_distance = f.table(g + "/output_distance", 1, n, len);
+    F.mode = f.table(g + "/mode", 1, n, len);
+    f.integers(F.mode, g + "/mode", 0, 2);
+    F.delta = f.table(g + "/delta", 6, n, len);
+    F.torso_error = f.table(g + "/torso_error", 1, n, len);
+    F.lift[0] = f.table(g + "/right_lift", 1, n, len);
+    F.lift[1] = f.table(g + "/left_lift", 1, n, len);
+    F.tau = f.table(g + "/tau", nj, n, len);
     out.closed_loop = std::move(c);
   }
-  const int T = r.time.rows();
-  for (const Table* t : {&r.q, &r.v, &r.zmp_output, &r.mode})
-    if (t->rows() != T) f.fail("datasets have different lengths (truncated file?)");
   return out;
 }
 
