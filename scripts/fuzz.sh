@@ -4,7 +4,8 @@
 #   bash scripts/fuzz.sh [BUILD_DIR] [libFuzzer flags...]
 #   bash scripts/fuzz.sh build-asan -max_total_time=30     # the CI smoke run (scripts/sanitize.sh)
 #   bash scripts/fuzz.sh build-asan -runs=1000000          # the long runs of docs/robustness.md
-# MRAC_FUZZ_HARNESSES="bvh amc" restricts the harnesses. Working corpora, logs and crashing inputs go
+# MRAC_FUZZ_HARNESSES="bvh amc" restricts the harnesses (h5: recipes of HDF5 mutations of a valid
+# output, tests/fuzz/fuzz_h5.cpp). Working corpora, logs and crashing inputs go
 # to BUILD_DIR/fuzz/<harness>/; a crash makes the script fail (copy the input into
 # tests/fuzz/regressions/<harness>/ once fixed).
 set -euo pipefail
@@ -13,7 +14,7 @@ build="${1:-build-asan}"
 shift || true
 [ $# -gt 0 ] || set -- -max_total_time=30
 corpus="${MRAC_CORPUS_DIR:-$(pwd)/../shared/corpus}"
-harnesses="${MRAC_FUZZ_HARNESSES:-bvh asf amc robot params}"
+harnesses="${MRAC_FUZZ_HARNESSES:-bvh asf amc robot params h5}"
 seeds="$build/fuzz/seeds"
 rm -rf "$seeds"
 python3 tests/fuzz/make_seeds.py "$seeds" . "$corpus"

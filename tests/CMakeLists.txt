@@ -98,6 +98,8 @@ foreach(h IN LISTS MRAC_FUZZ_HARNESSES)
   add_test(NAME fuzz_regressions_${h} COMMAND replay_${h} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${h})
 endforeach()
 target_link_libraries(replay_params PRIVATE mrac::tool_settings)
+target_link_libraries(replay_h5 PRIVATE mrac::tool_settings ${HDF5_C_LIBRARIES})
+target_include_directories(replay_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
 # The HDF5 output read by h5py (docs/formats.md), skipped when python3-h5py is absent.
 add_test(NAME h5py_reads_the_output_run

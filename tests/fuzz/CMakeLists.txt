@@ -10,3 +10,7 @@ foreach(h IN LISTS MRAC_FUZZ_HARNESSES)
   target_compile_definitions(fuzz_${h} PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endforeach()
 target_link_libraries(fuzz_params PRIVATE mrac::tool_settings)
+# fuzz_h5: the output-file readers with the tool's report rebuilding, on files mutated with the HDF5 library.
+find_package(HDF5 REQUIRED COMPONENTS C)
+target_link_libraries(fuzz_h5 PRIVATE mrac::tool_settings ${HDF5_C_LIBRARIES})
+target_include_directories(fuzz_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

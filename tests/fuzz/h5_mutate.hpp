@@ -89,8 +89,10 @@ inline void syntheticReplay(verify::ReplayResult& rr, int steps, double rate) {
 
 /// A valid output at `path` (writeHdf5 through its temporary name): `steps` steps on `robot`, the
 /// report attribute from assessFeasibility with IK figures, a PD verification and a closed loop;
-/// `robot_config` is recorded as the robot (what report and verify load).
-inline void writeSeed(const std::string& path, const Robot& robot, const std::string& robot_config, int steps = 8) {
+/// `robot_config` is recorded as the robot (what report and verify load); `verified` false: without
+/// verify/.
+inline void writeSeed(const std::string& path, const Robot& robot, const std::string& robot_config, int steps = 8,
+                      bool verified = true) {
   const ClipResult r = syntheticResult(robot, steps);
   FeasibilityReport rep = assessFeasibility(robot, r, 0.015, FeasibilityOptions());
   rep.ik_available = true;
@@ -124,7 +126,7 @@ inline void writeSeed(const std::string& path, const Robot& robot, const std::st
   for (int k = 0; k < 2; ++k) fill(F.lift[k], steps, [](int, int) { return 0.0; });
   F.tau = Table(robot.model.nj);
   fill(F.tau, steps, [](int, int c) { return 0.1 * c; });
-  formats::writeHdf5(path, robot, r, meta, &v, &cl);
+  formats::writeHdf5(path, robot, r, meta, verified ? &v : nullptr, verified ? &cl : nullptr);
 }
 
 // ---- Mutations (each returns false when HDF5 refused it: the file is then as before) --------------

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Writes the seed inputs of every fuzz harness into OUT/<harness>/ (never into the repository).
 
-Seeds: the project's own files (data/*.bvh, models/*) and, when present, the third-party corpus
+Seeds: the project's own files (data/*.bvh, models/*), a few HDF5 mutation recipes (fuzz_h5) and,
+when present, the third-party corpus
 (../shared/corpus), cut short so libFuzzer mutates small inputs: BVH files keep their hierarchy and
 the first frames (the Frames: line rewritten), AMC files their first frames.
 
@@ -100,6 +101,15 @@ def main():
         "collision_margin": 0.02, "no_collision": True, "json_trajectory": "no"}, indent=2))
     write(out, "params", "few.json", '{"rate": 200, "speed": 0.5}')
     write(out, "params", "bad.json", '{"rate": -1, "speeed": 2}')
+    # HDF5 mutation recipes (tests/fuzz/fuzz_h5.cpp): the header byte alone (the valid output, with
+    # and without verify/, rewritten or not), a value set, a dataset replaced, a JSON field set.
+    h5 = os.path.join(out, "h5")
+    os.makedirs(h5, exist_ok=True)
+    for name, data in (("plain", b"\x00"), ("verified", b"\x01"), ("rewritten", b"\x03"),
+                       ("set_value", b"\x01\x01\x05\x00\x00\x00\x31"), ("replace", b"\x00\x00\x08\x01\x00\x00\x30"),
+                       ("json", b"\x01\x05\x00\x01\x06\x05")):
+        with open(os.path.join(h5, name + ".bin"), "wb") as f:
+            f.write(data)
 
 
 if __name__ == "__main__":
