@@ -699,6 +699,9 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
       {"parameters", R"({"friction": "high"})", "attribute 'parameters': friction is not a number"},
       {"parameters", R"({"margin": null})", "attribute 'parameters': margin is not a number"},
       {"parameters", R"({"modification": 1})", "attribute 'parameters': modification is not a string"},
+      {"parameters", R"({"distribution": null})", "attribute 'parameters': distribution is not a string"},
+      {"parameters", R"({"friction": -0.5})", "attribute 'parameters': friction is out of range"},
+      {"parameters", R"({"margin": 0, "friction": 0.5, "modification": "paper"})", ""},
       {"parameters", "\x01\x02", "attribute 'parameters': not valid JSON"},
   };
   int k = 0;

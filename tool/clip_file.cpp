@@ -69,13 +69,17 @@ std::string stringField(const std::string& path, const char* attr, const json& o
   return o[key].get<std::string>();
 }
 
-// The recorded parameters report and verify use: numbers and strings of the right type.
+// The recorded parameters report and verify use (here, recordedFilterOptions, the overlay): numbers
+// in range and strings, when present.
 void checkParameters(const std::string& path, const json& p) {
   for (const char* k : {"friction", "margin", "speed", "rate"}) {
     const double x = numberField(path, "parameters", p, "", k, 0.0);
-    if (p.contains(k) && !std::isfinite(x)) refuse(path, "parameters", std::string(k) + " is not a number");
+    const bool zero_ok = std::string(k) == "margin";
+    if (p.contains(k) && !(std::isfinite(x) && (x > 0 || (zero_ok && x == 0))))
+      refuse(path, "parameters", std::string(k) + (std::isfinite(x) ? " is out of range" : " is not a number"));
   }
-  for (const char* k : {"modification", "distribution", "robot", "urdf"}) (void)stringField(path, "parameters", p, "", k);
+  for (const char* k : {"modification", "distribution", "robot", "urdf"})
+    if (p.contains(k) && !p[k].is_string()) refuse(path, "parameters", std::string(k) + " is not a string");
 }
 
 // The IK figures are not in the per-step tables: carried over from the recorded report.
