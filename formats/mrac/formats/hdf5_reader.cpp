@@ -21,7 +21,12 @@ constexpr hsize_t kMaxColumns = 1 << 16;  // q of a robot with 65,536 DoF: far b
 constexpr double kMaxCompression = 1100;
 constexpr double kMaxRate = 1e5;  // Hz
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
+// A name in a message: names come from the file too, so no raw control or non-ASCII bytes.
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c >= 0x20 && c < 0x7f ? c : '?';
+  return out + "'";
+}
 
 // A string or numeric scalar attribute as text (floats to full precision); empty for other types.
 // Non-scalar attributes are refused: reading one into a single value would write past it.
@@ -48,13 +53,15 @@ std::string attrText(hid_t a, const std::string& where, const std::string& name)
     H5Tclose(mt);
   } else if (cls == H5T_STRING) {  // fixed length (h5py, h5repack): as written, up to the first NUL
     const size_t size = H5Tget_size(t);
-    std::string buf(size + 1, '\0');
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, size + 1);
-    H5Tset_strpad(mt, H5T_STR_NULLTERM);
-    H5Tset_cset(mt, H5Tget_cset(t));
-    if (size > 0 && size < (1u << 30) && H5Aread(a, mt, buf.data()) >= 0) out = buf.c_str();
-    H5Tclose(mt);
+    if (size > 0 && size < (1u << 26)) {  // 64 MiB: a report is kilobytes
+      std::string buf(size + 1, '\0');
+      const hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, size + 1);
+      H5Tset_strpad(mt, H5T_STR_NULLTERM);
+      H5Tset_cset(mt, H5Tget_cset(t));
+      if (H5Aread(a, mt, buf.data()) >= 0) out = buf.c_str();
+      H5Tclose(mt);
+    }
   } else if (cls == H5T_FLOAT || cls == H5T_INTEGER) {  // integers too: a rate of 200 is as good as 200.0
     double x = 0;
     if (H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0) {
@@ -189,9 +196,7 @@ struct File {
     std::vector<std::string> out;
     if (e >= 0) {
       for (char* x : p) out.emplace_back(x ? x : "");
-      const hid_t fs = H5Dget_space(d);
       H5Dvlen_reclaim(mt, ms, H5P_DEFAULT, p.data());
-      H5Sclose(fs);
     }
     H5Sclose(ms);
     H5Tclose(mt);
