@@ -104,6 +104,9 @@ herr_t visit(hid_t, const char* name, const H5O_info_t* info, void* op) {
 const Seed& seed() {
   static const Seed s = [] {
     Seed x;
+    // HDF5 recycles its own freed blocks without limit: each file open callocs ~1 MB of cache
+    // structures, which under ASan is an mmap, page faults and an munmap per execution otherwise.
+    H5set_free_list_limits(-1, -1, -1, -1, -1, -1);
     x.robot = mrac::formats::loadRobot(MRAC_MODELS_DIR "/asimo");
     const char* shm = "/dev/shm";
     x.dir = (fs::path(fs::is_directory(shm) ? shm : fs::temp_directory_path().c_str()) /
