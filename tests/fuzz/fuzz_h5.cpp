@@ -113,6 +113,12 @@ const Seed& seed() {
              ("mrac_fuzz_h5_" + std::to_string(::getpid())))
                 .string();
     fs::create_directories(x.dir);
+    static std::string dir;  // removed when the fuzzer or the replay exits
+    dir = x.dir;
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    });
     for (const bool verified : {false, true}) {
       Variant& v = verified ? x.verified : x.plain;
       const std::string path = x.dir + (verified ? "/seed_verified.h5" : "/seed.h5");
