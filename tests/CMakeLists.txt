@@ -20,7 +20,10 @@ mrac_add_test(test_dynamics SOURCES test_dynamics.cpp)
 mrac_add_test(test_robots SOURCES test_robots.cpp)
 mrac_add_test(test_bad_model SOURCES test_bad_model.cpp)
 # The catalogue of malformed and hostile inputs (docs/robustness.md); the --params reader is in tool/.
-mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings)
+# Hostile output files are built with the HDF5 library (tests/fuzz/h5_mutate.hpp).
+find_package(HDF5 REQUIRED COMPONENTS C)
+mrac_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS mrac::tool_settings ${HDF5_C_LIBRARIES})
+target_include_directories(test_bad_inputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 if(MRAC_WITH_MUJOCO)
   target_link_libraries(test_bad_inputs PRIVATE mujoco::mujoco)  # MuJoCo's log (BadInputs.MujocoLogIsKeptInTheOutputFolder)
 endif()
@@ -100,6 +103,8 @@ foreach(h IN LISTS MRAC_FUZZ_HARNESSES)
   add_test(NAME fuzz_regressions_${h} COMMAND replay_${h} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${h})
 endforeach()
 target_link_libraries(replay_params PRIVATE mrac::tool_settings)
+target_link_libraries(replay_h5 PRIVATE mrac::tool_settings ${HDF5_C_LIBRARIES})
+target_include_directories(replay_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
 # The HDF5 output read by h5py (docs/formats.md), skipped when python3-h5py is absent.
 add_test(NAME h5py_reads_the_output_run
