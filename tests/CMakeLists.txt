@@ -65,9 +65,10 @@ add_dependencies(test_cli mrac)
 # The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.
 add_test(NAME report_page_renders_in_chromium
   COMMAND ${CMAKE_COMMAND} -E env MRAC_REPORT_OUT=${CMAKE_CURRENT_BINARY_DIR}/report_page.html
-          $<TARGET_FILE:test_outputs> --gtest_filter=Outputs.HtmlReportHasEveryPlot)
+          $<TARGET_FILE:test_outputs> --gtest_filter=Outputs.HtmlReportHasEveryPlot:Outputs.HtmlReportMarksTheStopAndTheLoss)
 add_test(NAME report_page_loads_in_chromium
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_report.sh ${CMAKE_CURRENT_BINARY_DIR}/report_page.html)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_report.sh ${CMAKE_CURRENT_BINARY_DIR}/report_page.html
+          ${CMAKE_CURRENT_BINARY_DIR}/report_page_stopped.html)
 set_tests_properties(report_page_loads_in_chromium PROPERTIES DEPENDS report_page_renders_in_chromium SKIP_RETURN_CODE 77)
 mrac_add_test(test_skeleton_motion SOURCES test_skeleton_motion.cpp)
 mrac_add_test(test_bvh SOURCES test_bvh.cpp)

@@ -175,17 +175,170 @@ TEST(Outputs, AtomicWriteIntoMissingFolderNamesThePath) {
   }
 }
 
+namespace {
+// The report's plots over time (each marks the lead-in, the clip's end or the stop, the loss).
+const char* const kTimePlots[] = {"zmp_x", "zmp_y", "torso_x", "torso_y", "torso_delta_shift", "torso_delta_rotation",
+                                  "foot_zmp_x", "foot_zmp_y", "foot_forces"};
+size_t count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+std::string figure(const std::vector<std::pair<std::string, std::string>>& figs, const std::string& id) {
+  for (const auto& [i, svg] : figs)
+    if (i == id) return svg;
+  ADD_FAILURE() << "no figure " << id;
+  return "";
+}
+}  // namespace
+
 TEST(Outputs, HtmlReportHasEveryPlot) {
-  const ClipResult r = runClip(1.0, 3.0);
+  ClipResult r = runClip(1.0, 3.0);
+  r.lead_in = 0.5, r.clip_end = 2.5;  // as processMotion records them
   const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
   ASSERT_EQ(rep.verdict, Verdict::FeasibleAfterFiltering);
   const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
   for (const char* s : {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
-                        "torso fore/aft position", "torso lateral position", "foot ZMPs x", "foot forces",
-                        "torque use per joint", "id=\"verdict\">feasible_after_filtering<", "robot snapshots"})
+                        "torso fore/aft position", "torso lateral position", "torso modification δ: horizontal shift",
+                        "torso modification δ: rotation", "foot ZMPs x", "foot forces",
+                        "peak position, velocity and torque use per joint (1 = limit)",
+                        "id=\"verdict\" data-verdict=\"feasible_after_filtering\">Feasible after filtering<", "robot snapshots"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
+  EXPECT_EQ(html.find(">feasible_after_filtering<"), std::string::npos) << "the identifier is not the badge's text";
+  EXPECT_EQ(html.find("Stopped before the loss"), std::string::npos);
+  EXPECT_EQ(html.find("balance lost"), std::string::npos);
   EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos, true);
   EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script
+  const auto figs = formats::reportFigures(asimo(), r, rep);
+  // The ZMP over time with the support's extent along its axis: the true support filled, the shrunk one's bounds.
+  for (const char* id : {"zmp_x", "zmp_y"}) {
+    const std::string svg = figure(figs, id);
+    EXPECT_EQ(count(svg, "<polygon class=\"band support\""), 1u) << id;
+    EXPECT_EQ(count(svg, "<polyline class=\"band shrunk\""), 2u) << id;
+  }
+  // The torso modification δ is drawn from torso/delta: its lines are not flat (the filter moved the torso).
+  EXPECT_GT(rep.max_torso_shift, 0.0);
+  // Every time plot: the lead-in shaded, the clip's end marked.
+  for (const char* id : kTimePlots) {
+    const std::string svg = figure(figs, id);
+    EXPECT_EQ(count(svg, "<rect class=\"shade lead-in\""), 1u) << id;
+    EXPECT_EQ(count(svg, "<line class=\"mark end\" data-t=\"2.5000\""), 1u) << id;
+    EXPECT_EQ(count(svg, "mark lost"), 0u) << id;
+  }
+  // Position, velocity and torque use per joint, with the 100 % line.
+  EXPECT_EQ(count(html, "<rect class=\"bar pos") + count(html, "<rect class=\"bar rest"), asimo().model.nj + 2u);  // + the two legend entries
+  EXPECT_EQ(count(html, "<rect class=\"bar vel"), asimo().model.nj + 1u);
+  EXPECT_EQ(count(html, "<rect class=\"bar tor"), asimo().model.nj + 1u);
+  EXPECT_NE(html.find("<line class=\"limit\""), std::string::npos);
   // Written for the browser test (tests/browser/).
   if (const char* out = std::getenv("MRAC_REPORT_OUT")) formats::writeFileAtomic(out, html);
+}
+
+// A clip that lost balance and was stopped before the loss: its badge, the loss and the stop marked on
+// every time plot, the caption saying that past usable_until the output is the stop.
+TEST(Outputs, HtmlReportMarksTheStopAndTheLoss) {
+  ClipResult r = runClip(1.0, 3.0);
+  r.lead_in = 0.5, r.clip_end = 2.0;
+  FeasibilityReport lost = assessFeasibility(asimo(), r, 0.015);
+  lost.reference_duration = 4.0;
+  markLost(lost, 3.4, "the torso would have to move beyond its offset limit");
+  FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
+  markStopped(rep, lost, 2.0);
+  const std::string html = formats::htmlReport(asimo(), r, rep, "stopped");
+  EXPECT_NE(html.find("id=\"verdict\" data-verdict=\"infeasible\">Infeasible<"), std::string::npos);
+  EXPECT_NE(html.find("id=\"stopped\" data-stopped=\"true\">Stopped before the loss<"), std::string::npos);
+  EXPECT_EQ(count(html, "past it the output, and the reference drawn, is the stop"), 3u) << "ZMP, torso, feet";
+  const auto figs = formats::reportFigures(asimo(), r, rep);
+  for (const char* id : kTimePlots) {
+    const std::string svg = figure(figs, id);
+    EXPECT_EQ(count(svg, "<line class=\"mark lost\" data-t=\"3.4000\""), 1u) << id;
+    EXPECT_EQ(count(svg, ">balance lost</text>"), 1u) << id;
+    EXPECT_EQ(count(svg, "<line class=\"mark usable\" data-t=\"2.0000\""), 1u) << id;
+    EXPECT_EQ(count(svg, "mark end"), 0u) << id << ": the stop is where the clip ends";
+    EXPECT_EQ(count(svg, "<rect class=\"shade lead-in\""), 1u) << id;
+  }
+  // Lost and not stopped: the output ends at the loss, still moving.
+  FeasibilityReport moving = assessFeasibility(asimo(), r, 0.015);
+  moving.reference_duration = 4.0;
+  markLost(moving, 2.9, "x");
+  const std::string page = formats::htmlReport(asimo(), r, moving, "moving");
+  EXPECT_EQ(page.find("Stopped before the loss"), std::string::npos);
+  EXPECT_NE(page.find("The output ends where the filter lost balance, at t = 2.90 s"), std::string::npos);
+  EXPECT_EQ(count(figure(formats::reportFigures(asimo(), r, moving), "zmp_x"), "<line class=\"mark lost\" data-t=\"2.9000\""), 1u);
+  // Written for the browser test (tests/browser/), beside the page of HtmlReportHasEveryPlot.
+  if (const char* out = std::getenv("MRAC_REPORT_OUT")) {
+    std::string path = out;
+    path.insert(path.rfind(".html"), "_stopped");
+    formats::writeFileAtomic(path, html);
+  }
+}
+
+// Fingers rest at their lower bound in ASIMO's standing posture (lower 0, standing 0): that is not a
+// limit reached. They are marked, and left out of the peak position use (the JSON's too).
+TEST(Outputs, JointsRestingAtALimitByDesignAreNotAtTheirLimit) {
+  const Robot& robot = asimo();
+  const ClipResult r = runClip(1.0, 1.0);
+  const FeasibilityReport rep = assessFeasibility(robot, r, 0.015);
+  int resting = 0;
+  for (const JointUse& u : rep.joints) {
+    const int j = robot.model.jointIndex(u.name);
+    const double qs = robot.standing_q(7 + j);
+    const bool at_bound = qs == robot.model.lower[j] || qs == robot.model.upper[j];
+    EXPECT_EQ(u.rests_at_limit, at_bound) << u.name;
+    resting += u.rests_at_limit;
+    if (!u.rests_at_limit) EXPECT_LE(u.position, rep.peak.position) << u.name;
+  }
+  EXPECT_GE(resting, 2) << "ASIMO's fingers";
+  const JointUse& fingers = rep.joints[robot.model.jointIndex("r_hand_fingers")];
+  EXPECT_TRUE(fingers.rests_at_limit);
+  EXPECT_NEAR(fingers.position, 1.0, 1e-9) << "at its bound all along";
+  EXPECT_LT(rep.peak.position, 1.0) << "the peak is not the fingers' rest";
+  const auto j = nlohmann::json::parse(formats::reportJson(rep, "c", "asimo"));
+  EXPECT_DOUBLE_EQ(j["limit_use"]["peak_position"].get<double>(), rep.peak.position);
+  for (const std::string& why : rep.reasons) EXPECT_EQ(why.find("position limit"), std::string::npos) << why;
+  const std::string html = formats::htmlReport(robot, r, rep, "fingers");
+  EXPECT_EQ(count(html, "data-rests-at-limit=\"true\""), static_cast<size_t>(resting));
+  EXPECT_NE(html.find("data-joint=\"r_hand_fingers\" data-rests-at-limit=\"true\""), std::string::npos);
+  EXPECT_GE(count(html, "rests at its limit (standing posture)"), 2u * resting);  // chart and table
+  // Past its bound it is a limit reached again.
+  Robot tight = robot;
+  const int w = tight.model.jointIndex("r_shoulder_pitch");
+  tight.standing_q(7 + w) = tight.model.lower[w] = robot.standing_q(7 + w);  // standing at its bound, the wave goes below it
+  const FeasibilityReport t = assessFeasibility(tight, r, 0.015);
+  EXPECT_FALSE(t.joints[w].rests_at_limit);
+  EXPECT_GT(t.peak.position, 1.0);
+}
+
+// Limit reasons stay short: per kind the 3 worst joints, the rest counted (every joint is in limit_use).
+TEST(Outputs, LimitReasonsNameTheThreeWorstJoints) {
+  Robot weak = asimo();
+  for (auto& e : weak.model.effort_limit) e = 1e-3;
+  for (auto& v : weak.model.velocity_limit) v = 1e-3;
+  const ClipResult r = runClip(1.0, 1.0);
+  const FeasibilityReport w = assessFeasibility(weak, r, 0.015);
+  ASSERT_EQ(w.verdict, Verdict::Infeasible);
+  for (const char* kind : {"torque", "velocity"}) {
+    std::vector<const JointUse*> over;
+    for (const JointUse& u : w.joints)
+      if ((std::string(kind) == "torque" ? u.torque : u.velocity) > 1) over.push_back(&u);
+    ASSERT_GT(over.size(), 3u) << kind;
+    std::vector<std::string> found;
+    for (const std::string& why : w.reasons)
+      if (why.find(std::string(kind) + " limit") != std::string::npos) found.push_back(why);
+    ASSERT_EQ(found.size(), 1u) << kind << ": one reason per kind";
+    const std::string& why = found.front();
+    EXPECT_NE(why.find(std::to_string(over.size()) + " joints exceed their " + kind + " limit: "), std::string::npos) << why;
+    EXPECT_NE(why.find(" and " + std::to_string(over.size() - 3) + " more joint"), std::string::npos) << why;
+    int named = 0;
+    for (const JointUse* u : over) named += why.find(" " + u->name + " ") != std::string::npos;
+    EXPECT_EQ(named, 3) << why;
+    // The worst is named first.
+    const JointUse* worst = *std::max_element(over.begin(), over.end(), [&](const JointUse* a, const JointUse* b) {
+      return std::string(kind) == "torque" ? a->torque < b->torque : a->velocity < b->velocity;
+    });
+    EXPECT_NE(why.find("limit: " + worst->name + " "), std::string::npos) << why;
+  }
+  EXPECT_LE(w.reasons.size(), 6u);
+  const auto j = nlohmann::json::parse(formats::reportJson(w, "c", "asimo"));
+  EXPECT_EQ(j["limit_use"]["joints"].size(), static_cast<size_t>(asimo().model.nj)) << "the full table stays in the JSON";
 }

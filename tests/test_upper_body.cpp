@@ -160,7 +160,7 @@ const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr
 bool onlyTorqueLimits(const FeasibilityReport& r) {
   if (r.lost || r.reasons.empty()) return false;
   for (const std::string& s : r.reasons)
-    if (s.find("of its torque limit") == std::string::npos) return false;
+    if (s.find("torque limit") == std::string::npos) return false;
   return true;
 }
 

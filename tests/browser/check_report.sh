@@ -1,28 +1,65 @@
 #!/usr/bin/env bash
-# Loads an mrac HTML report in headless Chromium: the page must load with no console errors and
-# show its plots (SVG elements with drawn lines). Exit 77 (skip) when Chromium is absent.
+# Loads mrac HTML reports in headless Chromium: each page must load with no console errors, with no
+# script and nothing fetched, and show its plots (SVG elements with drawn lines), the verdict in words,
+# the support bounds on the ZMP-over-time plots, the lead-in and the time marks on every time plot and
+# the joint limit use bars. Usage: check_report.sh PAGE [STOPPED_PAGE]: the second page is of a clip
+# stopped before a loss of balance (tests/test_outputs.cpp writes both). Exit 77 (skip) when Chromium
+# is absent.
 set -euo pipefail
 page="$1"
+stopped_page="${2:-}"
 chromium=$(command -v chromium || command -v chromium-browser || true)
 if [ -z "$chromium" ]; then echo "chromium not installed: skipping the browser test"; exit 77; fi
-[ -s "$page" ] || { echo "report page $page missing"; exit 1; }
 profile=$(mktemp -d)
 log=$(mktemp)
 trap 'rm -rf "$profile" "$log"' EXIT
 flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking
        --disable-component-update --disable-sync --user-data-dir="$profile" --enable-logging=stderr --v=0)
-dom=$(timeout 120 "$chromium" "${flags[@]}" --dump-dom "file://$(realpath "$page")" 2>"$log")
-if grep -E "CONSOLE|Uncaught|ERR_FILE_NOT_FOUND" "$log" | grep -v "dbus" ; then
-  echo "console errors while loading the report"; exit 1
+count() { grep -o -- "$1" <<<"$dom" | wc -l; }
+fail() { echo "$1: $2"; exit 1; }
+
+# Loads $1 into $dom, with the common checks.
+load() {
+  local p="$1"
+  [ -s "$p" ] || fail "$p" "report page missing"
+  dom=$(timeout 120 "$chromium" "${flags[@]}" --dump-dom "file://$(realpath "$p")" 2>"$log")
+  if grep -E "CONSOLE|Uncaught|ERR_FILE_NOT_FOUND" "$log" | grep -v "dbus" ; then
+    fail "$p" "console errors while loading the report"
+  fi
+  [ "$(count '<script')" -eq 0 ] || fail "$p" "the page has a script"
+  [ -z "$(grep -oE '(src|href)="(https?:)?//' <<<"$dom" || true)" ] || fail "$p" "the page fetches something"
+  plots=$(count '<svg class="plot"')
+  lines=$(count '<polyline')
+  verdict=$(grep -oE 'id="verdict" data-verdict="[a-z_]+">[A-Z][a-z ]+<' <<<"$dom" | head -1)
+  echo "$p: plots $plots, lines $lines, $verdict"
+  [ "$plots" -ge 12 ] || fail "$p" "expected at least 12 plots"
+  [ "$lines" -ge 15 ] || fail "$p" "expected at least 15 plotted series"
+  [ -n "$verdict" ] || fail "$p" "no verdict in words on the page"
+  [ "$(count '<g class="snapshot"')" -ge 2 ] || fail "$p" "expected the robot snapshots (fig. 7) on the page"
+  # ZMP x(t), y(t): the support filled, the shrunk support's two bounds.
+  [ "$(count '<polygon class="band support"')" -ge 2 ] || fail "$p" "no support band on the ZMP-over-time plots"
+  [ "$(count '<polyline class="band shrunk"')" -ge 4 ] || fail "$p" "no shrunk support bounds on the ZMP-over-time plots"
+  # Every time plot (ZMP x, y, torso x, y, δ shift, δ rotation, foot ZMP x, y, forces) shades the lead-in.
+  [ "$(count '<rect class="shade lead-in"')" -ge 9 ] || fail "$p" "the lead-in is not shaded on every time plot"
+  [ "$(count 'torso modification δ')" -ge 2 ] || fail "$p" "no torso modification δ plots"
+  # Position, velocity and torque use per joint, with the 100 % line.
+  for k in pos vel tor; do
+    [ "$(count "<rect class=\"bar $k")" -ge 10 ] || fail "$p" "no $k use bars"
+  done
+  [ "$(count '<line class="limit"')" -eq 1 ] || fail "$p" "no 100 % line on the joint limit use"
+  [ "$(count 'data-rests-at-limit="true"')" -ge 1 ] || fail "$p" "ASIMO's fingers rest at a limit: not marked"
+}
+
+load "$page"
+[ "$(count '<line class="mark end"')" -ge 9 ] || fail "$page" "the clip's end is not marked on every time plot"
+[ "$(count 'Stopped before the loss')" -eq 0 ] || fail "$page" "a complete clip shown as stopped"
+
+if [ -n "$stopped_page" ]; then
+  load "$stopped_page"
+  grep -q 'id="verdict" data-verdict="infeasible">Infeasible<' <<<"$dom" || fail "$stopped_page" "not infeasible"
+  grep -q 'id="stopped" data-stopped="true">Stopped before the loss<' <<<"$dom" || fail "$stopped_page" "no stopped badge"
+  [ "$(count '>balance lost</text>')" -ge 9 ] || fail "$stopped_page" "the loss is not marked on every time plot"
+  [ "$(count '<line class="mark usable"')" -ge 9 ] || fail "$stopped_page" "usable_until is not marked on every time plot"
+  [ "$(count 'is the stop (the clip cut there')" -ge 1 ] || fail "$stopped_page" "no caption saying the output past usable_until is the stop"
 fi
-plots=$(grep -o '<svg class="plot"' <<<"$dom" | wc -l)
-lines=$(grep -o '<polyline' <<<"$dom" | wc -l)
-verdict=$(grep -o 'id="verdict">[a-z_]*<' <<<"$dom" | head -1)
-echo "plots $plots, lines $lines, $verdict"
-[ "$plots" -ge 9 ] || { echo "expected at least 9 plots"; exit 1; }
-[ "$lines" -ge 15 ] || { echo "expected at least 15 plotted series"; exit 1; }
-[ -n "$verdict" ] || { echo "no verdict on the page"; exit 1; }
-snapshots=$(grep -o '<g class="snapshot"' <<<"$dom" | wc -l)
-echo "robot snapshots: $snapshots figures"
-[ "$snapshots" -ge 2 ] || { echo "expected the robot snapshots (fig. 7) on the page"; exit 1; }
 echo "report renders in Chromium"

@@ -46,10 +46,30 @@ double tickStep(double range) {
   return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
 }
 
+// What a plot draws besides its series: bands of y over x (a filled band, or its two bounds as dashed
+// lines), shaded x intervals and labelled vertical lines (times on the time plots).
+struct Band {
+  std::string name, cls;  // cls "support": filled; "shrunk": the two bounds dashed
+  std::vector<double> x, lo, hi;
+};
+struct Shade {
+  double x0, x1;
+  std::string label, cls;
+};
+struct VLine {
+  double x;
+  std::string label, cls;
+};
+struct Marks {
+  std::vector<Band> bands;
+  std::vector<Shade> shades;  // clipped to the data's range
+  std::vector<VLine> lines;   // always shown: the range grows to them
+};
+
 // A line plot as inline SVG. equal_axes keeps metres square (top views).
 std::string svgPlot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                     const std::vector<Series>& series, bool equal_axes = false,
-                    const std::vector<std::vector<std::pair<double, double>>>& polygons = {}) {
+                    const std::vector<std::vector<std::pair<double, double>>>& polygons = {}, const Marks& marks = {}) {
   const double W = 640, H = equal_axes ? 480 : 260, L = 64, R = 16, Tm = 28, B = 44;
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   for (const auto& s : series)
@@ -67,7 +87,17 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
       y0 = std::min(y0, py);
       y1 = std::max(y1, py);
     }
+  for (const auto& b : marks.bands)
+    for (size_t i = 0; i < b.x.size(); ++i)
+      if (std::isfinite(b.x[i]) && std::isfinite(b.lo[i]) && std::isfinite(b.hi[i])) {
+        x0 = std::min(x0, b.x[i]);
+        x1 = std::max(x1, b.x[i]);
+        y0 = std::min(y0, b.lo[i]);
+        y1 = std::max(y1, b.hi[i]);
+      }
   if (!std::isfinite(x0)) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  for (const auto& l : marks.lines)
+    if (std::isfinite(l.x)) x0 = std::min(x0, l.x), x1 = std::max(x1, l.x);
   if (x1 - x0 < 1e-12) x0 -= 0.5, x1 += 0.5;
   if (y1 - y0 < 1e-12) y0 -= 0.5, y1 += 0.5;
   const double padx = 0.03 * (x1 - x0), pady = 0.08 * (y1 - y0);
@@ -97,6 +127,40 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
   o << "<text x=\"" << L + pw / 2 << "\" y=\"" << H - 6 << "\" class=\"lab\" text-anchor=\"middle\">" << esc(xlabel) << "</text>\n";
   o << "<text x=\"14\" y=\"" << Tm + ph / 2 << "\" class=\"lab\" text-anchor=\"middle\" transform=\"rotate(-90 14 " << Tm + ph / 2
     << ")\">" << esc(ylabel) << "</text>\n";
+  for (const auto& sh : marks.shades) {
+    const double a = std::max(sh.x0, x0), b = std::min(sh.x1, x1);
+    if (!(b > a)) continue;
+    o << "<rect class=\"shade " << sh.cls << "\" x=\"" << num(X(a), 1) << "\" y=\"" << Tm << "\" width=\"" << num(X(b) - X(a), 1)
+      << "\" height=\"" << ph << "\"/><text class=\"mark-label\" x=\"" << num(X(a) + 3, 1) << "\" y=\"" << Tm + ph - 5 << "\">"
+      << esc(sh.label) << "</text>\n";
+  }
+  for (const auto& b : marks.bands) {
+    // Runs of finite steps (no support in flight), decimated like the series.
+    const size_t n = b.x.size(), stride = std::max<size_t>(1, n / 1500);
+    std::vector<std::vector<size_t>> runs(1);
+    for (size_t i = 0; i < n; i += stride) {
+      if (std::isfinite(b.x[i]) && std::isfinite(b.lo[i]) && std::isfinite(b.hi[i])) runs.back().push_back(i);
+      else if (!runs.back().empty()) runs.emplace_back();
+    }
+    if (n > 0 && stride > 1 && !runs.back().empty() && runs.back().back() != n - 1 && std::isfinite(b.lo[n - 1]) &&
+        std::isfinite(b.hi[n - 1]))
+      runs.back().push_back(n - 1);
+    for (const auto& run : runs) {
+      if (run.empty()) continue;
+      if (b.cls == "support") {
+        o << "<polygon class=\"band support\" points=\"";
+        for (size_t i : run) o << num(X(b.x[i]), 1) << "," << num(Y(b.hi[i]), 1) << " ";
+        for (auto it = run.rbegin(); it != run.rend(); ++it) o << num(X(b.x[*it]), 1) << "," << num(Y(b.lo[*it]), 1) << " ";
+        o << "\"/>\n";
+      } else {
+        for (const std::vector<double>* bound : {&b.lo, &b.hi}) {
+          o << "<polyline class=\"band " << b.cls << "\" points=\"";
+          for (size_t i : run) o << num(X(b.x[i]), 1) << "," << num(Y((*bound)[i]), 1) << " ";
+          o << "\"/>\n";
+        }
+      }
+    }
+  }
   for (size_t k = 0; k < polygons.size(); ++k) {
     o << "<polygon class=\"" << (k == 0 ? "support" : "shrunk") << "\" points=\"";
     for (const auto& [px, py] : polygons[k]) o << X(px) << "," << Y(py) << " ";
@@ -116,6 +180,21 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
       << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(s.name) << "</text>\n";
     lx += 24 + 7.0 * s.name.size();
   }
+  for (const auto& b : marks.bands) {
+    if (b.name.empty()) continue;
+    o << "<rect x=\"" << lx << "\" y=\"" << Tm + 4 << "\" width=\"12\" height=\"7\" class=\"band " << b.cls << "\"/><text x=\""
+      << lx + 16 << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(b.name) << "</text>\n";
+    lx += 24 + 7.0 * b.name.size();
+  }
+  for (size_t k = 0; k < marks.lines.size(); ++k) {
+    const VLine& l = marks.lines[k];
+    if (!std::isfinite(l.x)) continue;
+    const double px = X(l.x), py = Tm + ph - 18 - 13.0 * k;
+    const bool left = px > L + pw - 120;  // the label on the line's left near the right edge
+    o << "<line class=\"mark " << l.cls << "\" data-t=\"" << num(l.x, 4) << "\" x1=\"" << num(px, 1) << "\" x2=\"" << num(px, 1)
+      << "\" y1=\"" << Tm << "\" y2=\"" << Tm + ph << "\"/><text class=\"mark-label " << l.cls << "\" x=\"" << num(left ? px - 3 : px + 3, 1)
+      << "\" y=\"" << py << "\"" << (left ? " text-anchor=\"end\"" : "") << ">" << esc(l.label) << "</text>\n";
+  }
   o << "</svg>\n";
   return o.str();
 }
@@ -132,6 +211,59 @@ std::vector<std::pair<double, double>> polygonRow(const Table& t, const Table& n
   return p;
 }
 
+// The support's extent along `axis` (0 x, 1 y) at every step: the true support and the one shrunk by
+// the margin (the filter's bound), as bands for the ZMP-over-time plots. No support (flight): NaN.
+std::vector<Band> supportBands(const ClipResult& r, const std::vector<double>& t, int axis) {
+  Band b{"support", "support", t, {}, {}}, sh{"support less the margin", "shrunk", t, {}, {}};
+  for (Band* band : {&b, &sh}) {
+    const Table& poly = band == &b ? r.support : r.support_shrunk;
+    const Table& count = band == &b ? r.support_count : r.support_shrunk_count;
+    for (int i = 0; i < r.steps(); ++i) {
+      double lo = INFINITY, hi = -INFINITY;
+      if (i < poly.rows() && i < count.rows())
+        for (const auto& p : polygonRow(poly, count, i)) lo = std::min(lo, axis ? p.second : p.first), hi = std::max(hi, axis ? p.second : p.first);
+      band->lo.push_back(std::isfinite(lo) ? lo : NAN);
+      band->hi.push_back(std::isfinite(hi) ? hi : NAN);
+    }
+  }
+  return {b, sh};
+}
+
+// The times every time plot marks: the lead-in (shaded), where the output stops following the clip
+// (its end, then the lead-out and the return to standing; or, stopped, usable_until, where the stop
+// begins) and where the filter lost balance.
+Marks timeMarks(const ClipResult& r, const FeasibilityReport& rep) {
+  Marks m;
+  if (r.lead_in > 0) m.shades.push_back({0.0, r.lead_in, "lead-in from standing", "lead-in"});
+  if (rep.stopped)
+    m.lines.push_back({rep.usable_until, "usable until: the stop begins", "usable"});
+  else if (!rep.lost && r.clip_end > 0)
+    m.lines.push_back({r.clip_end, "clip ends: lead-out, return to standing", "end"});
+  if (rep.lost) m.lines.push_back({rep.lost_at, "balance lost", "lost"});
+  return m;
+}
+
+// The caption under the time plots of a clip that lost balance.
+std::string lossCaption(const FeasibilityReport& rep) {
+  if (!rep.lost) return "";
+  if (rep.stopped)
+    return "<p class=\"cap stop-note\">Stopped before the loss: the output follows the clip until t = " + num(rep.usable_until, 2) +
+           " s (\"usable until\"); past it the output, and the reference drawn, is the stop (the clip cut there, brought to rest "
+           "and back to standing), not the clip. The clip itself loses balance at t = " + num(rep.lost_at, 2) +
+           " s (\"balance lost\").</p>\n";
+  return "<p class=\"cap stop-note\">The output ends where the filter lost balance, at t = " + num(rep.lost_at, 2) +
+         " s (\"balance lost\"), still moving: nothing past it is balanced.</p>\n";
+}
+
+const char* verdictLabel(Verdict v) {
+  switch (v) {
+    case Verdict::FeasibleAsIs: return "Feasible as is";
+    case Verdict::FeasibleAfterFiltering: return "Feasible after filtering";
+    case Verdict::Infeasible: return "Infeasible";
+  }
+  return "?";
+}
+
 const char* kStyle = R"(body{font:14px/1.45 system-ui,sans-serif;margin:24px auto;max-width:1340px;color:#222}
 h1{font-size:22px;margin:0 0 4px}h2{font-size:17px;margin:26px 0 8px}
 .v{display:inline-block;padding:2px 10px;border-radius:10px;font-weight:600;color:#fff}
@@ -141,7 +273,12 @@ td.n{text-align:right;font-variant-numeric:tabular-nums}.grid2{display:flex;flex
 svg.plot{background:#fff;border:1px solid #ddd}.t{font-weight:600;font-size:13px}.tick{font-size:10px;fill:#555}
 .lab{font-size:11px;fill:#333}.leg{font-size:11px}.frame{fill:none;stroke:#888}.grid{stroke:#eee}
 .support{fill:#c8e6c9;stroke:#2e7d32}.shrunk{fill:none;stroke:#2e7d32;stroke-dasharray:4,3}
-.bar{fill:#1565c0}.bar.hot{fill:#c62828}
+.band.support{fill:#c8e6c9;fill-opacity:.55;stroke:none}.band.shrunk{fill:none;stroke:#2e7d32;stroke-width:1;stroke-dasharray:4,3}
+.shade.lead-in{fill:#eceff1}.mark{stroke-width:1.2}.mark.end{stroke:#555;stroke-dasharray:6,3}.mark.usable{stroke:#ef6c00;stroke-dasharray:6,3}
+.mark.lost{stroke:#c62828;stroke-width:1.6}.mark-label{font-size:10px;fill:#555}.mark-label.lost{fill:#c62828;font-weight:600}
+.mark-label.usable{fill:#ef6c00}.cap{color:#444;max-width:1300px}.stopped{background:#ef6c00}
+.bar{fill:#1565c0}.bar.pos{fill:#2e7d32}.bar.vel{fill:#ef6c00}.bar.tor{fill:#1565c0}.bar.rest{fill:#bdbdbd}.bar.hot{fill:#c62828}
+.limit{stroke:#c62828}
 .sim-stands{background:#2e7d32}.sim-tips{background:#ef6c00}.sim-slides{background:#ef6c00}.sim-falls{background:#c62828})";
 
 // An inline plot as a file of its own: the page's style goes inside the <svg>.
@@ -158,7 +295,7 @@ struct Figure {
 // The MuJoCo replays: verdicts, then simulated CoP against the ZMP mrac computed, for the filtered
 // output and the unfiltered reference replayed the same way (paper figs. 8, 9).
 template <typename Fig>
-void verificationSection(std::ostringstream& o, const ClipResult& r, const verify::Verification& v, Fig&& fig) {
+void verificationSection(std::ostringstream& o, const ClipResult& r, const verify::Verification& v, const Marks& marks, Fig&& fig) {
   o << "<h2 id=\"verify\">Simulated in MuJoCo " << esc(v.simulator) << "</h2>\n";
   auto verdicts = [&](const char* what, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
     o << "<p>" << what << ": <span class=\"v sim-" << verify::replayVerdictName(rr.verdict) << "\" id=\"verify-" << what
@@ -176,7 +313,8 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
       o << fig(id + (c ? "_y" : "_x"),
                svgPlot(std::string(what) + ": simulated CoP vs ZMP " + (c ? "y" : "x"), "time (s)", c ? "y (m)" : "x (m)",
                        {{"mrac ZMP", "#1565c0", tz, column(zmp, c), true},
-                        {"MuJoCo CoP", "#2e7d32", ts, column(rr.series.cop, c)}}));
+                        {"MuJoCo CoP", "#2e7d32", ts, column(rr.series.cop, c)}},
+                       false, {}, marks));
   };
   plots("sim_filtered_cop", "filtered", v.filtered, r.zmp_output);
   if (v.has_reference) plots("sim_reference_cop", "reference", v.reference, r.zmp_reference);
@@ -190,11 +328,11 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
       slip.push_back({"reference right", "#ba68c8", tr, column(v.reference.series.slip[0], 0), true});
       slip.push_back({"reference left", "#4dd0e1", tr, column(v.reference.series.slip[1], 0), true});
     }
-    o << fig("sim_slip", svgPlot("simulated foot slip", "time (s)", "slip (m)", slip));
+    o << fig("sim_slip", svgPlot("simulated foot slip", "time (s)", "slip (m)", slip, false, {}, marks));
     std::vector<Series> tilt{{"filtered", "#1565c0", ts, column(v.filtered.series.base_error, 0)}};
     if (v.has_reference)
       tilt.push_back({"reference", "#ef6c00", column(v.reference.series.time, 0), column(v.reference.series.base_error, 0), true});
-    o << fig("sim_pelvis_error", svgPlot("simulated pelvis orientation error", "time (s)", "error (rad)", tilt));
+    o << fig("sim_pelvis_error", svgPlot("simulated pelvis orientation error", "time (s)", "error (rad)", tilt, false, {}, marks));
   }
   o << "</div>\n";
 }
@@ -203,7 +341,7 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
 // actual ZMP (MuJoCo's CoP) against the desired-motion ZMP (paper fig. 8) and against the modified
 // ZMP (fig. 9), with the bounds of the support; feet, torso and torques.
 template <typename Fig>
-void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify::ClosedLoopResult& c, Fig&& fig) {
+void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify::ClosedLoopResult& c, const Marks& marks, Fig&& fig) {
   const verify::ReplayResult& rr = c.replay;
   const char* verdict = verify::replayVerdictName(rr.verdict);
   o << "<h2 id=\"closed-loop\">Closed loop in MuJoCo " << esc(c.simulator) << ": MRAC's torques drive the robot</h2>\n";
@@ -242,18 +380,18 @@ void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify:
       o << fig("closed_loop_fig" + std::to_string(fign) + (a ? "_y" : "_x"),
                svgPlot(std::string("fig. ") + std::to_string(fign) + ": actual vs " + (fign == 8 ? "desired-motion" : "modified") +
                            " ZMP " + (a ? "y (lateral)" : "x (fore/aft)"),
-                       "time (s)", a ? "y (m)" : "x (m)", s));
+                       "time (s)", a ? "y (m)" : "x (m)", s, false, {}, marks));
     }
   o << fig("closed_loop_feet", svgPlot("closed loop: foot slip and highest sole corner", "time (s)", "m",
                {{"slip right", "#6a1b9a", ts, column(rr.series.slip[0], 0)},
                 {"slip left", "#00838f", ts, column(rr.series.slip[1], 0)},
                 {"lift right", "#ba68c8", ts, column(c.filter.lift[0], 0), true},
-                {"lift left", "#4dd0e1", ts, column(c.filter.lift[1], 0), true}}));
+                {"lift left", "#4dd0e1", ts, column(c.filter.lift[1], 0), true}}, false, {}, marks));
   o << fig("closed_loop_torso", svgPlot("closed loop: pelvis to the modified torso (m), pelvis orientation error (rad)", "time (s)", "m, rad",
                {{"position error", "#c62828", ts, column(c.filter.torso_error, 0)},
-                {"orientation error", "#555", ts, column(rr.series.base_error, 0), true}}));
+                {"orientation error", "#555", ts, column(rr.series.base_error, 0), true}}, false, {}, marks));
   o << fig("closed_loop_torque", svgPlot("closed loop: largest |torque| / limit", "time (s)", "use",
-               {{"torque use", "#1565c0", ts, column(rr.series.torque_use, 0)}}));
+               {{"torque use", "#1565c0", ts, column(rr.series.torque_use, 0)}}, false, {}, marks));
   o << "</div>\n";
 }
 
@@ -273,7 +411,10 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
     << "</title><style>" << kStyle << "</style></head><body>\n";
   o << "<h1>" << esc(clip) << "</h1>\n<p>robot <b>" << esc(robot.model.name) << "</b>, " << rep.steps << " steps at "
     << num(rep.rate, 0) << " Hz (" << num(rep.duration, 2) << " s), mrac " << MRAC_VERSION << "</p>\n";
-  o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\">" << verdictName(rep.verdict) << "</span></p>\n<ul>\n";
+  o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\" data-verdict=\"" << verdictName(rep.verdict) << "\">"
+    << verdictLabel(rep.verdict) << "</span>";
+  if (rep.stopped) o << " <span class=\"v stopped\" id=\"stopped\" data-stopped=\"true\">Stopped before the loss</span>";
+  o << "</p>\n<ul>\n";
   for (const auto& why : rep.reasons) o << "<li>" << esc(why) << "</li>\n";
   o << "</ul>\n";
   if (!rep.tasks.empty()) o << "<p class=\"tasks\">Task mode <b>" << esc(rep.tasks) << "</b>: " << esc(rep.tasks_reason) << ".</p>\n";
@@ -299,7 +440,9 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
   }
   o << "</table>\n";
 
-  o << "<h2>ZMP</h2>\n<div class=\"grid2\">\n";
+  const Marks marks = timeMarks(r, rep);
+  const std::string caption = lossCaption(rep);
+  o << "<h2>ZMP</h2>\n" << caption << "<div class=\"grid2\">\n";
   {
     std::vector<std::vector<std::pair<double, double>>> polys;
     if (r.steps() > 0) {
@@ -310,55 +453,93 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
                  {{"reference", "#ef6c00", column(r.zmp_reference, 0), column(r.zmp_reference, 1), true},
                   {"filtered", "#1565c0", column(r.zmp_output, 0), column(r.zmp_output, 1)}},
                  true, polys));
-    o << fig("zmp_x", svgPlot("ZMP x (fore/aft) over time", "time (s)", "x (m)",
-                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 0), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 0)}}));
-    o << fig("zmp_y", svgPlot("ZMP y (lateral) over time", "time (s)", "y (m)",
-                 {{"reference", "#ef6c00", t, column(r.zmp_reference, 1), true}, {"filtered", "#1565c0", t, column(r.zmp_output, 1)}}));
+    for (int a = 0; a < 2; ++a) {
+      Marks zm = marks;
+      zm.bands = supportBands(r, t, a);
+      o << fig(a ? "zmp_y" : "zmp_x",
+               svgPlot(a ? "ZMP y (lateral) over time" : "ZMP x (fore/aft) over time", "time (s)", a ? "y (m)" : "x (m)",
+                       {{"reference", "#ef6c00", t, column(r.zmp_reference, a), true}, {"filtered", "#1565c0", t, column(r.zmp_output, a)}},
+                       false, {}, zm));
+    }
   }
-  o << "</div>\n<h2>Torso: desired vs modified</h2>\n<div class=\"grid2\">\n";
+  o << "</div>\n<h2>Torso: desired vs modified</h2>\n" << caption << "<div class=\"grid2\">\n";
   o << fig("torso_x", svgPlot("torso fore/aft position", "time (s)", "x (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}}));
+               {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}},
+               false, {}, marks));
   o << fig("torso_y", svgPlot("torso lateral position", "time (s)", "y (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}}));
+               {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}},
+               false, {}, marks));
+  // The modification δ itself (torso/delta: modified − desired, rotation vector then position).
+  o << fig("torso_delta_shift", svgPlot("torso modification δ: horizontal shift (modified − desired)", "time (s)", "m",
+               {{"δx (fore/aft)", "#c62828", t, column(r.delta, 3)}, {"δy (lateral)", "#1565c0", t, column(r.delta, 4)}},
+               false, {}, marks));
+  o << fig("torso_delta_rotation", svgPlot("torso modification δ: rotation (rotation vector)", "time (s)", "rad",
+               {{"δ roll (x)", "#c62828", t, column(r.delta, 0)},
+                {"δ pitch (y)", "#1565c0", t, column(r.delta, 1)},
+                {"δ yaw (z)", "#555", t, column(r.delta, 2), true}},
+               false, {}, marks));
   o << "</div>\n<h2>Snapshots (the robot drawn from the recorded q)</h2>\n";
   if (r.steps() > 0) {
     SnapshotOptions so;
     so.times = snapshot_times;
     o << fig("snapshots", robotSnapshotsSvg(robot, r, so));
   }
-  o << "<h2>Feet</h2>\n<div class=\"grid2\">\n";
+  o << "<h2>Feet</h2>\n" << caption << "<div class=\"grid2\">\n";
   o << fig("foot_zmp_x", svgPlot("foot ZMPs x", "time (s)", "x (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}}));
+               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}}, false, {}, marks));
   o << fig("foot_zmp_y", svgPlot("foot ZMPs y", "time (s)", "y (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)}, {"left", "#00838f", t, column(r.foot_zmp[1], 1)}}));
+               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)}, {"left", "#00838f", t, column(r.foot_zmp[1], 1)}}, false, {}, marks));
   o << fig("foot_forces", svgPlot("foot forces", "time (s)", "force (N)",
                {{"right fz", "#6a1b9a", t, column(r.foot_force[0], 2)},
                 {"left fz", "#00838f", t, column(r.foot_force[1], 2)},
                 {"right fx", "#ba68c8", t, column(r.foot_force[0], 0), true},
-                {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}}));
+                {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}}, false, {}, marks));
   o << "</div>\n";
-  if (ver) verificationSection(o, r, *ver, fig);
-  if (closed_loop) closedLoopSection(o, r, *closed_loop, fig);
+  if (ver) verificationSection(o, r, *ver, marks, fig);
+  if (closed_loop) closedLoopSection(o, r, *closed_loop, marks, fig);
   o << "<h2>Joint limit use (peak fraction)</h2>\n";
   {
+    // Per joint, three bars: peak position (of the half range from the centre), velocity and torque
+    // use, the limit at 1. A joint that rests at a position bound in the standing posture is marked,
+    // its position bar grey: that is its design (FeasibilityReport: not a limit reached).
     const int n = static_cast<int>(rep.joints.size());
-    const double bw = 640, rowh = 16, lw = 150, H = 24 + rowh * n;
-    o << "<svg class=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << bw << " " << H << "\" width=\"" << bw
-      << "\" height=\"" << H << "\" role=\"img\" aria-label=\"joint torque use\">\n<text x=\"4\" y=\"16\" class=\"t\">torque use per joint (1 = limit)</text>\n";
-    const double full = bw - lw - 60;
-    for (int j = 0; j < n; ++j) {
-      const double u = rep.joints[j].torque, y = 22 + rowh * j;
-      o << "<text x=\"" << lw - 6 << "\" y=\"" << y + 11 << "\" class=\"tick\" text-anchor=\"end\">" << esc(rep.joints[j].name) << "</text>";
-      o << "<rect class=\"bar" << (u > 1 ? " hot" : "") << "\" x=\"" << lw << "\" y=\"" << y + 2 << "\" width=\"" << std::min(1.2, u) / 1.2 * full
-        << "\" height=\"" << rowh - 4 << "\"/>";
-      o << "<text x=\"" << lw + std::min(1.2, u) / 1.2 * full + 4 << "\" y=\"" << y + 11 << "\" class=\"tick\">" << num(u, 2) << "</text>\n";
+    const double bw = 640, rowh = 22, lw = 150, top = 40, H = top + 6 + rowh * n, full = bw - lw - 120, scale = 1.2;
+    o << "<svg class=\"plot\" id=\"joint_limit_use\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << bw << " " << H
+      << "\" width=\"" << bw << "\" height=\"" << H
+      << "\" role=\"img\" aria-label=\"joint limit use\">\n<text x=\"4\" y=\"16\" class=\"t\">peak position, velocity and torque use per "
+         "joint (1 = limit)</text>\n";
+    double lx = lw;
+    for (const auto& [cls, name] : {std::pair<const char*, const char*>{"pos", "position"}, {"vel", "velocity"}, {"tor", "torque"},
+                                    {"rest", "rests at its limit (standing posture)"}}) {
+      o << "<rect class=\"bar " << cls << "\" x=\"" << lx << "\" y=\"24\" width=\"12\" height=\"6\"/><text x=\"" << lx + 16
+        << "\" y=\"31\" class=\"leg\">" << name << "</text>\n";
+      lx += 28 + 6.5 * std::string(name).size();
     }
-    o << "<line x1=\"" << lw + full / 1.2 << "\" x2=\"" << lw + full / 1.2 << "\" y1=\"20\" y2=\"" << H << "\" stroke=\"#c62828\"/>\n</svg>\n";
+    const char* kinds[3] = {"pos", "vel", "tor"};
+    for (int j = 0; j < n; ++j) {
+      const JointUse& u = rep.joints[j];
+      const double y = top + rowh * j, uses[3] = {u.position, u.velocity, u.torque};
+      o << "<g class=\"joint\" data-joint=\"" << esc(u.name) << "\"" << (u.rests_at_limit ? " data-rests-at-limit=\"true\"" : "")
+        << "><text x=\"" << lw - 6 << "\" y=\"" << y + 14 << "\" class=\"tick\" text-anchor=\"end\">" << esc(u.name) << "</text>";
+      for (int k = 0; k < 3; ++k) {
+        const double w = std::min(scale, uses[k]) / scale * full, by = y + 2 + 6 * k;
+        const bool rest = k == 0 && u.rests_at_limit;
+        o << "<rect class=\"bar " << (rest ? "rest" : kinds[k]) << (!rest && uses[k] > 1 + 1e-9 ? " hot" : "") << "\" x=\"" << lw
+          << "\" y=\"" << by << "\" width=\"" << num(w, 1) << "\" height=\"5\" data-use=\"" << num(uses[k], 3) << "\"/>";
+      }
+      const double peak = std::max({u.rests_at_limit ? 0.0 : u.position, u.velocity, u.torque});
+      o << "<text x=\"" << lw + std::min(scale, std::max({u.position, u.velocity, u.torque})) / scale * full + 4 << "\" y=\"" << y + 14
+        << "\" class=\"tick\">" << (u.rests_at_limit ? "rests at its limit (standing posture); " : "") << num(100 * peak, 0)
+        << " %</text></g>\n";
+    }
+    o << "<line class=\"limit\" x1=\"" << lw + full / scale << "\" x2=\"" << lw + full / scale << "\" y1=\"" << top - 4 << "\" y2=\"" << H
+      << "\"/><text x=\"" << lw + full / scale + 3 << "\" y=\"" << top - 6 << "\" class=\"tick\">100 %</text>\n</svg>\n";
   }
-  o << "<table><tr><th>joint</th><th>position</th><th>velocity</th><th>torque</th></tr>\n";
+  o << "<table><tr><th>joint</th><th>position</th><th>velocity</th><th>torque</th><th></th></tr>\n";
   for (const auto& u : rep.joints)
     o << "<tr><td>" << esc(u.name) << "</td><td class=\"n\">" << num(u.position, 2) << "</td><td class=\"n\">" << num(u.velocity, 2)
-      << "</td><td class=\"n\">" << num(u.torque, 2) << "</td></tr>\n";
+      << "</td><td class=\"n\">" << num(u.torque, 2) << "</td><td>" << (u.rests_at_limit ? "rests at its limit (standing posture)" : "")
+      << "</td></tr>\n";
   o << "</table>\n</body></html>\n";
   return o.str();
 }
@@ -401,7 +582,8 @@ std::string htmlIndex(std::vector<IndexEntry> entries, const std::string& title)
   for (const auto& e : entries) {
     const std::string v = e.failed ? "failed" : verdictName(e.verdict);
     o << "<tr><td>" << (e.report_href.empty() ? esc(e.clip) : "<a href=\"" + esc(e.report_href) + "\">" + esc(e.clip) + "</a>")
-      << "</td><td><span class=\"v " << v << "\">" << v << "</span></td><td>" << esc(e.summary) << "</td></tr>\n";
+      << "</td><td><span class=\"v " << v << "\" data-verdict=\"" << v << "\">" << (e.failed ? "Failed" : verdictLabel(e.verdict))
+      << "</span></td><td>" << esc(e.summary) << "</td></tr>\n";
   }
   o << "</table>\n</body></html>\n";
   return o.str();

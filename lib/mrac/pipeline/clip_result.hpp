@@ -30,6 +30,7 @@ constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns 
 struct ClipResult {
   double rate = 0.0;
   double lead_in = 0.0;  // s of output before the clip's first frame (the blend from standing)
+  double clip_end = 0.0;  // s of output at the clip's last frame followed (then lead-out, return to standing, hold); 0: unknown
   std::vector<std::string> joint_names;  // nj, URDF joint order of the compiled model
   Table time{1};
   Table q, v, a, tau;                    // nq, nv, nv, nv

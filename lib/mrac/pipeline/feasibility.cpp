@@ -1,5 +1,6 @@
 #include "mrac/pipeline/feasibility.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -101,7 +102,14 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
   rep.finite = allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
 
   rep.joints.resize(m.nj);
-  for (int j = 0; j < m.nj; ++j) rep.joints[j].name = m.joint_name[m.bodyOfJoint(j)];
+  for (int j = 0; j < m.nj; ++j) {
+    rep.joints[j].name = m.joint_name[m.bodyOfJoint(j)];
+    // Standing at a position bound by design (a finger closed on its stop, a joint with lower = upper).
+    if (m.bounded[j] && robot.standing_q.size() == m.nq) {
+      const double qs = robot.standing_q(7 + j), tol = 1e-6 * std::max(1.0, m.upper[j] - m.lower[j]);
+      rep.joints[j].rests_at_limit = std::abs(qs - m.lower[j]) <= tol || std::abs(m.upper[j] - qs) <= tol;
+    }
+  }
   rep.output_min_margin = INFINITY;
   double sync_run = 0;
   for (int i = 0; i < rep.steps; ++i) {
@@ -152,8 +160,10 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     }
   }
   if (rep.steps == 0) rep.output_min_margin = 0;
-  for (const JointUse& u : rep.joints) {
-    rep.peak.position = std::max(rep.peak.position, u.position);
+  for (JointUse& u : rep.joints) {
+    // Resting at its bound is not reaching a limit; going past it still is.
+    if (u.rests_at_limit && u.position > 1 + 1e-9) u.rests_at_limit = false;
+    if (!u.rests_at_limit) rep.peak.position = std::max(rep.peak.position, u.position);
     rep.peak.velocity = std::max(rep.peak.velocity, u.velocity);
     if (u.torque > rep.peak.torque) {
       rep.peak.torque = u.torque;
@@ -170,11 +180,34 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
   if (rep.flight_time > 0) bad("the motion needs the ground to pull for " + fmt(rep.flight_time) + " s (flight)");
   if (rep.output_time_outside > 0)
     bad("the filtered ZMP leaves the support for " + fmt(rep.output_time_outside) + " s");
-  for (const JointUse& u : rep.joints) {
-    if (u.position > 1 + 1e-9) bad("joint " + u.name + " exceeds its position limit (" + fmt(100 * u.position, 0) + " % of the range)");
-    if (u.velocity > 1 + 1e-9) bad("joint " + u.name + " exceeds its velocity limit (" + fmt(100 * u.velocity, 0) + " %)");
-    if (u.torque > 1 + 1e-9) bad("joint " + u.name + " needs " + fmt(100 * u.torque, 0) + " % of its torque limit");
-  }
+  // Per kind, one reason: a single joint as before; several named by their worst kWorst (the rest
+  // counted: every joint's figure is in the JSON's limit_use), so that a filter's diverging last
+  // steps do not list 30 torques.
+  auto overLimits = [&](double JointUse::*use, const std::string& kind) {
+    std::vector<const JointUse*> over;
+    for (const JointUse& u : rep.joints)
+      if (u.*use > 1 + 1e-9) over.push_back(&u);
+    if (over.empty()) return;
+    if (over.size() == 1) {
+      const JointUse& u = *over.front();
+      const std::string pct = fmt(100 * (u.*use), 0) + " %";
+      bad(kind == "torque"     ? "joint " + u.name + " needs " + pct + " of its torque limit"
+          : kind == "position" ? "joint " + u.name + " exceeds its position limit (" + pct + " of the range)"
+                               : "joint " + u.name + " exceeds its velocity limit (" + pct + ")");
+      return;
+    }
+    std::stable_sort(over.begin(), over.end(), [&](const JointUse* a, const JointUse* b) { return a->*use > b->*use; });
+    constexpr size_t kWorst = 3;
+    std::string why = std::to_string(over.size()) + " joints exceed their " + kind + " limit: ";
+    for (size_t k = 0; k < std::min(kWorst, over.size()); ++k)
+      why += (k ? ", " : "") + over[k]->name + " " + fmt(100 * (over[k]->*use), 0) + " %";
+    if (over.size() > kWorst)
+      why += " and " + std::to_string(over.size() - kWorst) + " more joint" + (over.size() - kWorst > 1 ? "s" : "");
+    bad(why);
+  };
+  overLimits(&JointUse::position, "position");
+  overLimits(&JointUse::velocity, "velocity");
+  overLimits(&JointUse::torque, "torque");
   for (int k = 0; k < 2; ++k)
     if (rep.friction_use[k] > o.friction_coefficient)
       bad(std::string(k == 0 ? "right" : "left") + " foot needs a friction coefficient of " + fmt(rep.friction_use[k], 2) +

@@ -20,6 +20,10 @@ struct FeasibilityOptions {
 struct JointUse {
   std::string name;
   double position = 0, velocity = 0, torque = 0;  // peak fraction of the limit (position: of the half range from the centre)
+  // The joint rests at a position limit in the standing posture, by design (robot.standing_q at a bound,
+  // e.g. a finger with lower = upper): its position use is not a limit reached, and is left out of
+  // peak.position and of the reasons.
+  bool rests_at_limit = false;
 };
 
 struct FeasibilityReport {

@@ -105,6 +105,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);
   if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
+  // The clip's last frame in output time (the report page marks it): the cut of a stopped output.
+  out.result.clip_end = out.report.stopped ? out.report.usable_until
+                                           : out.trajectory.lead_in + (out.landmarks.frames.size() - 1) / out.landmarks.rate;
   FeasibilityReport& rep = out.report;
   rep.ik_available = true;
   rep.tasks = taskModeName(out.landmarks.tasks);
