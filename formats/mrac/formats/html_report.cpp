@@ -503,7 +503,7 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
     // use, the limit at 1. A joint that rests at a position bound in the standing posture is marked,
     // its position bar grey: that is its design (FeasibilityReport: not a limit reached).
     const int n = static_cast<int>(rep.joints.size());
-    const double bw = 640, rowh = 22, lw = 150, top = 40, H = top + 6 + rowh * n, full = bw - lw - 120, scale = 1.2;
+    const double bw = 820, rowh = 22, lw = 150, top = 40, bottom = top + 6 + rowh * n, H = bottom + 16, full = 400, scale = 1.2;
     o << "<svg class=\"plot\" id=\"joint_limit_use\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << bw << " " << H
       << "\" width=\"" << bw << "\" height=\"" << H
       << "\" role=\"img\" aria-label=\"joint limit use\">\n<text x=\"4\" y=\"16\" class=\"t\">peak position, velocity and torque use per "
@@ -528,12 +528,13 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
           << "\" y=\"" << by << "\" width=\"" << num(w, 1) << "\" height=\"5\" data-use=\"" << num(uses[k], 3) << "\"/>";
       }
       const double peak = std::max({u.rests_at_limit ? 0.0 : u.position, u.velocity, u.torque});
-      o << "<text x=\"" << lw + std::min(scale, std::max({u.position, u.velocity, u.torque})) / scale * full + 4 << "\" y=\"" << y + 14
-        << "\" class=\"tick\">" << (u.rests_at_limit ? "rests at its limit (standing posture); " : "") << num(100 * peak, 0)
-        << " %</text></g>\n";
+      o << "<text x=\"" << num(lw + std::min(scale, std::max({u.position, u.velocity, u.torque})) / scale * full + 4, 1) << "\" y=\""
+        << y + 14 << "\" class=\"tick\">" << num(100 * peak, 0) << " %"
+        << (u.rests_at_limit ? " · position: rests at its limit (standing posture), not counted" : "") << "</text></g>\n";
     }
-    o << "<line class=\"limit\" x1=\"" << lw + full / scale << "\" x2=\"" << lw + full / scale << "\" y1=\"" << top - 4 << "\" y2=\"" << H
-      << "\"/><text x=\"" << lw + full / scale + 3 << "\" y=\"" << top - 6 << "\" class=\"tick\">100 %</text>\n</svg>\n";
+    o << "<line class=\"limit\" x1=\"" << num(lw + full / scale, 1) << "\" x2=\"" << num(lw + full / scale, 1) << "\" y1=\"" << top - 4
+      << "\" y2=\"" << bottom << "\"/><text x=\"" << num(lw + full / scale, 1) << "\" y=\"" << H - 4
+      << "\" class=\"tick\" text-anchor=\"middle\">100 %</text>\n</svg>\n";
   }
   o << "<table><tr><th>joint</th><th>position</th><th>velocity</th><th>torque</th><th></th></tr>\n";
   for (const auto& u : rep.joints)

@@ -1,7 +1,9 @@
 // The per-clip report as one self-contained HTML page with SVG plots drawn by mrac (no script, no
-// network): ZMP and support from above, ZMP x/y over time (reference vs filtered: paper figs. 5, 8, 9),
-// torso desired vs modified (fig. 6), snapshots of the robot (fig. 7), foot ZMPs (fig. 10), foot forces
-// (fig. 11), joint limit use.
+// network): ZMP and support from above, ZMP x/y over time with the support's bounds (reference vs
+// filtered: paper figs. 5, 8, 9), torso desired vs modified and the modification δ (fig. 6), snapshots
+// of the robot (fig. 7), foot ZMPs (fig. 10), foot forces (fig. 11), joint limit use (position,
+// velocity, torque). Every time plot marks the lead-in, the clip's end or the stop, and a loss of
+// balance (docs/formats.md "Report page").
 #pragma once
 
 #include <string>
@@ -24,7 +26,7 @@ std::string htmlReport(const Robot& robot, const ClipResult& result, const Feasi
                        const std::vector<double>& snapshot_times = {});
 
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
-/// foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at `snapshot_times`, robot_snapshots.hpp;
+/// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at `snapshot_times`, robot_snapshots.hpp;
 /// empty: its defaults), with a verification sim_filtered_cop_{x,y}, sim_reference_cop_{x,y}, sim_slip,
 /// sim_pelvis_error, and with a closed loop closed_loop_fig8_{x,y}, closed_loop_fig9_{x,y},
 /// closed_loop_feet, closed_loop_torso, closed_loop_torque. Throws SnapshotError for a snapshot time
