@@ -739,6 +739,16 @@ TEST(Cli, ReportSnapshots) {
     return ss.str();
   };
   EXPECT_NE(text(out / "demo_reach_wave.html").find("id=\"snapshots\""), std::string::npos) << "mrac run's page";
+  {  // mrac run's page marks the lead-in and the clip's last frame (1320 frames at 120 Hz) on its time plots
+    const std::string page = text(out / "demo_reach_wave.html");
+    EXPECT_NE(page.find("<rect class=\"shade lead-in\""), std::string::npos);
+    const std::string mark = "<line class=\"mark end\" data-t=\"";
+    const size_t at = page.find(mark);
+    ASSERT_NE(at, std::string::npos) << "the clip's end is not marked";
+    const double lead_in = mrac::formats::readClipOutput(h5).result.lead_in;
+    EXPECT_GT(lead_in, 0.0);
+    EXPECT_NEAR(std::stod(page.substr(at + mark.size())), lead_in + 1319 / 120.0, 1e-3);
+  }
   ASSERT_EQ(runMrac("report " + h5 + " --figures " + (out / "fig").string(), &log), 0) << log;
   const std::string by_default = text(out / "fig" / "demo_reach_wave.snapshots.svg");
   EXPECT_EQ(by_default.rfind("<?xml", 0), 0u);
