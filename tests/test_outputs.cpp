@@ -342,3 +342,18 @@ TEST(Outputs, LimitReasonsNameTheThreeWorstJoints) {
   const auto j = nlohmann::json::parse(formats::reportJson(w, "c", "asimo"));
   EXPECT_EQ(j["limit_use"]["joints"].size(), static_cast<size_t>(asimo().model.nj)) << "the full table stays in the JSON";
 }
+
+// The batch index shows the verdicts in words too, the identifier in data-verdict.
+TEST(Outputs, HtmlIndexShowsVerdictsInWords) {
+  std::vector<formats::IndexEntry> e(4);
+  e[0].clip = "a", e[0].verdict = Verdict::FeasibleAsIs;
+  e[1].clip = "b", e[1].verdict = Verdict::FeasibleAfterFiltering;
+  e[2].clip = "c", e[2].verdict = Verdict::Infeasible;
+  e[3].clip = "d", e[3].failed = true, e[3].summary = "unreadable";
+  const std::string html = formats::htmlIndex(e, "batch");
+  for (const char* s : {"data-verdict=\"feasible_as_is\">Feasible as is<", "data-verdict=\"feasible_after_filtering\">Feasible after filtering<",
+                        "data-verdict=\"infeasible\">Infeasible<", "data-verdict=\"failed\">Failed<"})
+    EXPECT_NE(html.find(s), std::string::npos) << s;
+  for (const char* s : {">feasible_as_is<", ">feasible_after_filtering<", ">infeasible<", ">failed<"})
+    EXPECT_EQ(html.find(s), std::string::npos) << s;
+}
