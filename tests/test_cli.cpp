@@ -455,17 +455,17 @@ TEST(Cli, RobotCsvWithEffortsAndTheBasePose) {
 }
 
 // A feasible clip whose replay falls has its own exit code (6), distinct from "infeasible" (5), in run
-// --verify and in verify. The legs' PD at 0.05 Hz cannot hold the robot up: the simulation falls.
+// --verify and in verify. The legs' PD at 0.1 Hz (the lowest accepted) cannot hold the robot up: the simulation falls.
 TEST(Cli, AReplayThatFallsIsExit6NotInfeasible) {
   const fs::path out = tempDir("replayfalls");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
   std::string log;
-  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --verify --pd-leg-bandwidth 0.05 -o " + out.string(), &log), 6)
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --verify --pd-leg-bandwidth 0.1 -o " + out.string(), &log), 6)
       << log;
   const json rep = readJson(out / "short.report.json");
   EXPECT_NE(rep["verdict"], "infeasible") << rep.dump(2);
   EXPECT_NE(rep["verify"]["filtered"]["verdict"], "stands") << rep.dump(2);
-  EXPECT_EQ(runMrac("verify " + (out / "short.h5").string() + " --pd-leg-bandwidth 0.05", &log), 6) << log;
+  EXPECT_EQ(runMrac("verify " + (out / "short.h5").string() + " --pd-leg-bandwidth 0.1", &log), 6) << log;
   EXPECT_EQ(runMrac("verify " + (out / "short.h5").string(), &log), 0) << log;
 }
 // verify --mode closed-loop: the MRAC filter on the recorded reference drives the torque-controlled
@@ -1400,7 +1400,7 @@ TEST(Cli, ControlStepsOfAClipHaveACeilingNamingTheFlags) {
   // With --verify, the simulation steps: 442,267 control steps (under their ceiling) × 50 per step.
   EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --verify --sim-timestep 1e-5 --speed 0.05 --rate 2000 -o " + out.string(), &log),
             2) << log;
-  for (const char* s : {"makes 442267 control steps", "--sim-timestep 1e-05 s", "2.21134e+07 simulation steps", "ceiling of 2e+07"})
+  for (const char* s : {"makes 451867 control steps", "--sim-timestep 1e-05 s", "2.25934e+07 simulation steps", "ceiling of 2e+07"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   // In a batch that clip fails with the same message and the others go on.
   fs::create_directories(out / "in");

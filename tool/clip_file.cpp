@@ -115,7 +115,8 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
 // recorded config is gone or was relative, the bundled robot of the same name is used when its
 // config has the recorded SHA-256; else the message says to pass --robot.
 void findRecordedRobot(ReopenedClip& c) {
-  if (fs::is_regular_file(c.robot_arg) && (c.urdf.empty() || fs::is_regular_file(c.urdf))) return;
+  const bool there = fs::is_regular_file(c.robot_arg) || fs::is_directory(c.robot_arg);  // a config or its folder
+  if (there && (c.urdf.empty() || fs::is_regular_file(c.urdf))) return;
   const std::string name = c.attr("robot"), sha = c.attr("robot_config_sha256");
   const fs::path bundled = fs::path(MRAC_DEFAULT_ROBOT).parent_path() / name / (name + ".json");
   if (!name.empty() && fs::is_regular_file(bundled) && !sha.empty() && formats::sha256File(bundled.string()) == sha) {
@@ -193,6 +194,7 @@ void rebuildReport(ReopenedClip& c, double friction) {
           if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
     }
   }
+  c.file.result.clip_end = clipEnd(rep);  // not in the tables: from the recorded report, for the page's marks
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify", "closed_loop", "timing_s"})
     if (old.contains(k)) c.report_json[k] = old[k];

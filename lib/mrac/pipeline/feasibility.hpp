@@ -89,6 +89,11 @@ void addReferenceStep(FeasibilityReport& report, bool supported, double distance
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.
 void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
+/// The clip's last frame followed, in output time (the report page marks it): the cut of a stopped
+/// output, else the clip's end (0 when the report does not know where the clip lies).
+inline double clipEnd(const FeasibilityReport& r) {
+  return r.stopped ? r.usable_until : r.clip_duration > 0 ? r.clip_start + r.clip_duration : 0.0;
+}
 /// `report`, of an output that leaves the clip at `until` [s] and is brought to rest (stopped), is that
 /// of the clip whose filter lost balance as `lost` says: its reference statistics over the whole clip,
 /// its verdict and first reason (markLost), usable until `until`.

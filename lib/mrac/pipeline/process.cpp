@@ -110,13 +110,11 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.seconds_ik = since(t0);
   filterTrajectory(robot, out.trajectory, o, out);
   if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
-  // The clip's last frame in output time (the report page marks it): the cut of a stopped output.
-  out.result.clip_end = out.report.stopped ? out.report.usable_until
-                                           : out.trajectory.lead_in + (out.landmarks.frames.size() - 1) / out.landmarks.rate;
   FeasibilityReport& rep = out.report;
   rep.clip_start = out.trajectory.lead_in;
   rep.clip_duration = out.landmarks.frames.empty() ? 0.0 : (out.landmarks.frames.size() - 1) / out.landmarks.rate;
   if (!rep.lost) rep.usable_until = rep.clip_start + rep.clip_duration;  // then the return to standing
+  out.result.clip_end = clipEnd(rep);
   rep.ik_available = true;
   rep.tasks = taskModeName(out.landmarks.tasks);
   rep.tasks_requested = taskModeName(out.landmarks.tasks_requested);
