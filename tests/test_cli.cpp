@@ -120,6 +120,7 @@ TEST(Cli, RunOnTheDemoClip) {
   EXPECT_NE(header.find("r_knee"), std::string::npos);
   EXPECT_NE(comments.find("# units: time s; joint positions rad"), std::string::npos) << comments;
   EXPECT_NE(comments.find("# status: complete"), std::string::npos) << comments;
+  EXPECT_NE(comments.find("# verdict: " + rep["verdict"].get<std::string>()), std::string::npos) << comments;
   EXPECT_NE(comments.find("# usable_until_s: " + std::to_string(rep["usable_until_s"].get<double>()).substr(0, 4)),
             std::string::npos) << comments;
   EXPECT_TRUE(rep["trajectory"]["ends_at_rest"].get<bool>()) << rep.dump(2);

@@ -232,6 +232,11 @@ std::string robotCsv(const Model& m, const ClipResult& r, const FeasibilityRepor
                              : "complete (the whole clip, from and back to the standing posture at rest)")
     << "\n";
   o << "# usable_until_s: " << rep.usable_until << "\n";
+  // The verdict too: a balanced trajectory may still ask a joint for more than its torque limit.
+  std::string why = rep.reasons.empty() ? std::string() : rep.reasons.front();
+  for (char& ch : why)
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  o << "# verdict: " << verdictName(rep.verdict) << (why.empty() ? "" : " (" + why + ")") << "\n";
   o << "time";
   for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)];
   for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_vel";
