@@ -1,6 +1,7 @@
 // Bad URDFs and configs: a clear error naming the file, the element and what is wrong.
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/urdf_reader.hpp"
@@ -207,7 +208,14 @@ TEST(BadConfig, UnknownKeysNameTheLineAndTheNearestKey) {
   }
   // Free-form objects take any name; the shipped robots' configs pass.
   EXPECT_NO_THROW(formats::parseRobotConfig(with(close, "\n  },\n  \"standing_posture\": {\"anything\": 0.1}\n}"), "t.json"));
-  for (const char* r : {"asimo", "h1", "talos"}) EXPECT_NO_THROW(formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + r)) << r;
+  // (their config text alone: H1's and TALOS's URDFs are in the corpus, which may be absent)
+  for (const char* r : {"asimo", "h1", "talos"}) {
+    const std::string path = std::string(MRAC_MODELS_DIR) + "/" + r + "/" + r + ".json";
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << path;
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NO_THROW(formats::parseRobotConfig(text, path)) << r;
+  }
 }
 
 TEST(BadConfig, UnknownLegJoint) {
