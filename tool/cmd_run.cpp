@@ -98,7 +98,10 @@ void setup_run(CLI::App& app, int& exit_code) {
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Outputs: <name>.h5 (everything, docs/formats.md), <name>.report.json (feasibility), <name>.html (report\n"
-      "with plots), <name>.robot.csv (joint positions and velocities, URDF order), <name>.trajectory.json.\n\n"
+      "with plots), <name>.robot.csv (joint positions and velocities, URDF order; '#' lines give the units, the\n"
+      "status and usable_until_s), and with --json-trajectory yes <name>.trajectory.json. Every trajectory starts\n"
+      "and ends at rest in the standing posture. Exit status: 0 feasible, 5 infeasible, 6 the --verify replay\n"
+      "did not stand (docs/cli.md).\n\n"
       "Examples:\n"
       "  mrac run data/demo_reach_wave.bvh\n"
       "  mrac run clip.bvh --robot models/talos --speed 1.5 -o out/\n"
