@@ -546,11 +546,17 @@ TEST(Cli, BatchWithVerifySimulatesEveryClip) {
     EXPECT_EQ(readJson(out / (std::string(name) + ".report.json"))["verify"]["filtered"]["verdict"], "stands");
     EXPECT_TRUE(mrac::formats::readClipOutput((out / (std::string(name) + ".h5")).string()).verification.has_value());
   }
-  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  {  // the summary held: a range-for over a member of a temporary would read freed memory
+    const json summary_1 = readJson(out / "summary.json");
+    for (const auto& r : summary_1["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  }
   // Up to date on a second run, the simulation verdict kept in the summary.
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --verify", &log), 0) << log;
   EXPECT_NE(log.find("2 up to date"), std::string::npos) << log;
-  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  {  // the summary held: a range-for over a member of a temporary would read freed memory
+    const json summary_2 = readJson(out / "summary.json");
+    for (const auto& r : summary_2["clips"]) EXPECT_EQ(r["sim_verdict"], "stands") << r.dump();
+  }
   // Without --verify the parameters differ: the clips are redone, without simulation.
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
   EXPECT_FALSE(readJson(out / "a.report.json").contains("verify"));
@@ -1102,7 +1108,10 @@ TEST(Cli, SecondBatchOnAFolderIsRefusedAndOnlyDeadTemporariesAreRemoved) {
   EXPECT_TRUE(fs::exists(out / live)) << "a live process's temporary is left alone";
   expectCompleteOutputs(out, "take.tmp-1");
   EXPECT_EQ(fs::last_write_time(out / "take.tmp-1.h5"), take_time);
-  for (const auto& r : readJson(out / "summary.json")["clips"]) EXPECT_NE(r["status"], "failed") << r.dump();
+  {  // the summary held: a range-for over a member of a temporary would read freed memory
+    const json summary_3 = readJson(out / "summary.json");
+    for (const auto& r : summary_3["clips"]) EXPECT_NE(r["status"], "failed") << r.dump();
+  }
   // Once the first has ended, the folder is free again.
   EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 0) << log;
   fs::remove(out / live);
