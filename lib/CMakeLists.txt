@@ -23,6 +23,7 @@ add_library(mrac_core
   mrac/pipeline/feasibility.cpp
   mrac/pipeline/process.cpp
   mrac/verify/replay_result.cpp
+  mrac/verify/step_check.cpp
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
   mrac/mocap/retarget.cpp

@@ -10,6 +10,7 @@
 #include "mrac/filter/support_region.hpp"
 #include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
+#include "mrac/verify/step_check.hpp"
 #include "test_util.hpp"
 
 using namespace mrac;
@@ -317,4 +318,80 @@ TEST(VerifyClosedLoop, RefusesAReferenceThatDoesNotFit) {
   verify::ClosedLoopOptions o;
   o.control_rate = 0;
   EXPECT_THROW(verify::closedLoopReplay(robot, mjcf, {200.0, &q, &v, &v}, o), std::invalid_argument);
+}
+
+// --- The step check (verify/step_check.hpp): its decisions on scripted verdicts ---------------------
+
+namespace {
+// A replay whose verdict is a function of the step, counting its calls.
+struct ScriptedReplay {
+  std::function<mrac::verify::ReplayVerdict(double)> verdict_at;
+  std::vector<double> asked;
+  mrac::verify::ReplayResult operator()(double h) {
+    asked.push_back(h);
+    mrac::verify::ReplayResult r;
+    r.verdict = verdict_at(h);
+    r.options.timestep = h;
+    r.reasons.push_back(std::string("simulated at ") + std::to_string(h));
+    return r;
+  }
+};
+}  // namespace
+
+TEST(StepCheck, StandsIsNotRecheckedAndAFailureThatRepeatsIsKept) {
+  using mrac::verify::ReplayVerdict;
+  ScriptedReplay s{[](double) { return ReplayVerdict::Stands; }, {}};
+  auto run = [&](double h) { return s(h); };
+  mrac::verify::ReplayResult r = mrac::verify::replayWithStepCheck(run, 2.5e-4, 10, 2e7);
+  EXPECT_EQ(s.asked.size(), 1u);
+  EXPECT_EQ(r.verdict, ReplayVerdict::Stands);
+  ASSERT_EQ(r.step_check.size(), 1u);
+  EXPECT_TRUE(r.step_converged);
+
+  ScriptedReplay t{[](double) { return ReplayVerdict::Tips; }, {}};
+  auto run_t = [&](double h) { return t(h); };
+  r = mrac::verify::replayWithStepCheck(run_t, 2.5e-4, 10, 2e7);
+  EXPECT_EQ(t.asked, (std::vector<double>{2.5e-4, 1.25e-4}));
+  EXPECT_EQ(r.verdict, ReplayVerdict::Tips);
+  EXPECT_EQ(r.options.timestep, 2.5e-4);  // the coarse replay's series is kept
+  EXPECT_TRUE(r.step_converged);
+  EXPECT_NE(r.reasons.back().find("the same verdict at half the step"), std::string::npos) << r.reasons.back();
+}
+
+TEST(StepCheck, AVerdictOfTheCoarseStepIsReplacedByTheFinerStepsThatAgree) {
+  using mrac::verify::ReplayVerdict;
+  // The G1 case: slides at 0.25 ms, stands below.
+  ScriptedReplay s{[](double h) { return h > 2e-4 ? ReplayVerdict::Slides : ReplayVerdict::Stands; }, {}};
+  auto run = [&](double h) { return s(h); };
+  mrac::verify::ReplayResult r = mrac::verify::replayWithStepCheck(run, 2.5e-4, 10, 2e7);
+  EXPECT_EQ(s.asked, (std::vector<double>{2.5e-4, 1.25e-4, 6.25e-5}));
+  EXPECT_EQ(r.verdict, ReplayVerdict::Stands);
+  EXPECT_EQ(r.options.timestep, 1.25e-4);  // the replay at half the step, confirmed at a quarter
+  EXPECT_TRUE(r.step_converged);
+  ASSERT_EQ(r.step_check.size(), 3u);
+  EXPECT_EQ(r.step_check[0].verdict, ReplayVerdict::Slides);
+  EXPECT_NE(r.reasons.back().find("depends on the simulation step: slides at 0.25 ms, stands at 0.125 ms and 0.0625 ms"),
+            std::string::npos)
+      << r.reasons.back();
+  EXPECT_EQ(r.reasons.front(), "simulated at " + std::to_string(1.25e-4));  // that replay's own sentences
+
+  // Still changing at a quarter step: the finest is kept and marked.
+  ScriptedReplay u{[](double h) { return h > 2e-4 ? ReplayVerdict::Slides : h > 1e-4 ? ReplayVerdict::Tips : ReplayVerdict::Stands; }, {}};
+  auto run_u = [&](double h) { return u(h); };
+  r = mrac::verify::replayWithStepCheck(run_u, 2.5e-4, 10, 2e7);
+  EXPECT_EQ(r.verdict, ReplayVerdict::Stands);
+  EXPECT_FALSE(r.step_converged);
+  EXPECT_NE(r.reasons.back().find("did not converge"), std::string::npos) << r.reasons.back();
+}
+
+TEST(StepCheck, AFinerStepOverTheSimulationCeilingIsNotRun) {
+  using mrac::verify::ReplayVerdict;
+  ScriptedReplay s{[](double) { return ReplayVerdict::Falls; }, {}};
+  auto run = [&](double h) { return s(h); };
+  // 10 s at 0.25 ms is 40,000 steps; at half the step 80,000, over a ceiling of 50,000.
+  const mrac::verify::ReplayResult r = mrac::verify::replayWithStepCheck(run, 2.5e-4, 10, 5e4);
+  EXPECT_EQ(s.asked.size(), 1u);
+  EXPECT_EQ(r.verdict, ReplayVerdict::Falls);
+  EXPECT_FALSE(r.step_converged);
+  EXPECT_NE(r.reasons.back().find("was not checked at a 0.125 ms step"), std::string::npos) << r.reasons.back();
 }

@@ -176,7 +176,7 @@ std::string settingsJson(const RunSettings& s) {
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
                    {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
-                   {"sim_contact_timeconst", s.sim.contact_timeconst}};
+                   {"sim_contact_timeconst", s.sim.contact_timeconst}, {"sim_step_check", s.sim.sim_step_check}};
   return j.dump(-1, ' ', false, json::error_handler_t::replace);  // a non-UTF-8 path must not throw
 }
 

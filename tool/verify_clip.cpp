@@ -6,6 +6,7 @@
 
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/verify/step_check.hpp"
 #include "flag_bounds.hpp"
 
 namespace mrac::tool {
@@ -23,6 +24,9 @@ void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
                       "a smaller step multiplies the simulation time (1e-9 s would take days for a clip, and below 2e-12 s "
                       "the count of steps per control step overflows)",
                       "MuJoCo's sole contacts are unstable with larger steps (its own default is 0.002 s)"));
+  sub->add_flag("--sim-step-check,!--no-sim-step-check", s.sim_step_check,
+                "Simulation: recheck a verdict other than \"stands\" at half the step (and a quarter if they differ)")
+      ->capture_default_str();
   sub->add_option("--sim-contact-timeconst", s.contact_timeconst, "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
       ->capture_default_str()
       ->check(bounded(1e-4, 0.1, "s", "MuJoCo needs at least two simulation steps (and stiffer soles are not simulated faithfully)",
@@ -103,11 +107,21 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
   const verify::ReplayOptions o = replayOptions(s, friction);
   verify::Verification v;
   v.simulator = verify::simulatorVersion();
-  v.filtered = verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau}, o);
+  const double seconds = r.steps() / r.rate + o.settle;
+  auto replay = [&](const verify::ReplayInput& in) {
+    auto at = [&](double h) {
+      verify::ReplayOptions oh = o;
+      oh.timestep = h;
+      return verify::replay(robot, mjcf, in, oh);
+    };
+    if (!s.sim_step_check) return at(o.timestep);
+    return verify::replayWithStepCheck(at, o.timestep, seconds, kMaxSimulationSteps);
+  };
+  v.filtered = replay({r.rate, &r.q, &r.v, &r.tau});
   v.filtered_agreement = verify::copAgreement(v.filtered.series, r.zmp_output);
   if (r.reference_q.rows() == r.steps()) {
     v.has_reference = true;
-    v.reference = verify::replay(robot, mjcf, {r.rate, &r.reference_q, &r.reference_v, &r.reference_tau}, o);
+    v.reference = replay({r.rate, &r.reference_q, &r.reference_v, &r.reference_tau});
     v.reference_agreement = verify::copAgreement(v.reference.series, r.zmp_reference);
   }
   return v;

@@ -353,12 +353,14 @@ ClipFile readClipOutput(const std::string& path) {
     S.tracking_error = f.table(g + "/tracking_error", 1, n, len);
     S.torque_use = f.table(g + "/torque_use", 1, n, len);
     rr.steps = n;
+    auto parseVerdict = [](const std::string& text, verify::ReplayVerdict& v) {
+      for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
+                     verify::ReplayVerdict::Falls})
+        if (text == verify::replayVerdictName(x)) return v = x, true;
+      return false;
+    };
     const std::string verdict = f.stringAttr(g, "verdict");
-    bool known = false;
-    for (auto x : {verify::ReplayVerdict::Stands, verify::ReplayVerdict::Tips, verify::ReplayVerdict::Slides,
-                   verify::ReplayVerdict::Falls})
-      if (verdict == verify::replayVerdictName(x)) rr.verdict = x, known = true;
-    if (!known)
+    if (!parseVerdict(verdict, rr.verdict))
       f.fail(g + ": attribute 'verdict' is " + (verdict.empty() ? std::string("missing") : "not a replay verdict") +
              " (expected stands, tips, slides or falls)");
     const std::string reasons = f.stringAttr(g, "reasons");
@@ -371,6 +373,25 @@ ClipFile readClipOutput(const std::string& path) {
     a.median = number(g, "cop_agreement_median");
     a.p95 = number(g, "cop_agreement_p95");
     a.samples = n;
+    rr.options.timestep = number(g, "timestep", rr.options.timestep);
+    const std::string trials = f.stringAttr(g, "step_check");  // "TIMESTEP VERDICT" lines (hdf5_writer)
+    for (size_t p = 0; p < trials.size();) {
+      const size_t e = std::min(trials.find('\n', p), trials.size());
+      const std::string line = trials.substr(p, e - p);
+      const size_t sp = line.find(' ');
+      verify::ReplayResult::StepTrial t;
+      bool ok = sp != std::string::npos;
+      if (ok) {
+        char* end = nullptr;
+        t.timestep = std::strtod(line.c_str(), &end);
+        ok = end == line.c_str() + sp && std::isfinite(t.timestep) && t.timestep > 0 && parseVerdict(line.substr(sp + 1), t.verdict);
+      }
+      if (!ok || rr.step_check.size() >= 8)
+        f.fail(g + ": attribute 'step_check' line '" + line.substr(0, 40) + "' is not 'TIMESTEP VERDICT' (at most 8 lines)");
+      rr.step_check.push_back(t);
+      p = e + 1;
+    }
+    rr.step_converged = number(g, "step_converged", 1.0) != 0;
   };
   if (f.has("verify/filtered")) {
     verify::Verification v;

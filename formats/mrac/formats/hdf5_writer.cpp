@@ -281,6 +281,17 @@ hid_t writeReplay(H5& h, const std::string& group, const verify::ReplayResult& r
   h.attr(g, "reasons", reasons);
   h.attr(g, "cop_agreement_median", a.median);
   h.attr(g, "cop_agreement_p95", a.p95);
+  h.attr(g, "timestep", rr.options.timestep);
+  if (!rr.step_check.empty()) {  // "TIMESTEP VERDICT" per line, coarsest first (verify/step_check.hpp)
+    std::string trials;
+    for (const auto& t : rr.step_check) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.17g %s", t.timestep, verify::replayVerdictName(t.verdict));
+      trials += (trials.empty() ? "" : "\n") + std::string(b);
+    }
+    h.attr(g, "step_check", trials);
+    h.attr(g, "step_converged", rr.step_converged ? 1.0 : 0.0);
+  }
   h.table(g, "time", S.time, "s", "time of each simulated output step");
   h.table(g, "cop", S.cop, "m", "centre of pressure of all sole contacts (MuJoCo contact forces), world");
   const char* side[2] = {"right", "left"};

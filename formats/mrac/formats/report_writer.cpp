@@ -51,6 +51,11 @@ json replayJson(const verify::ReplayResult& r, const verify::CopAgreement& a) {
   j["normal_force_n"] = {num(r.min_total_normal_force), num(r.max_total_normal_force)};
   j["cop_vs_zmp_m"] = agreement(a);
   j["wall_s"] = num(r.wall_seconds);
+  if (!r.step_check.empty()) {  // verify/step_check.hpp: every step tried, coarsest first
+    json trials = json::array();
+    for (const auto& t : r.step_check) trials.push_back({{"timestep_s", t.timestep}, {"verdict", verify::replayVerdictName(t.verdict)}});
+    j["step_check"] = {{"trials", trials}, {"converged", r.step_converged}, {"timestep_s", r.options.timestep}};
+  }
   return j;
 }
 

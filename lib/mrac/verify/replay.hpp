@@ -91,6 +91,13 @@ struct ReplayResult {
   double min_total_normal_force = 0, max_total_normal_force = 0;
   double wall_seconds = 0;
   ReplayOptions options;
+  // Every simulation step tried for this verdict, coarsest first (step_check.hpp); empty when not checked.
+  struct StepTrial {
+    double timestep = 0;
+    ReplayVerdict verdict = ReplayVerdict::Stands;
+  };
+  std::vector<StepTrial> step_check;
+  bool step_converged = true;  // false: the verdict still changed at the finest step tried
 };
 
 /// How far the simulated CoP is from a ZMP series (horizontal distance, steps where the trajectory's
