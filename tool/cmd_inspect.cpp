@@ -149,6 +149,19 @@ int run_inspect(const InspectOptions& o) {
                   sole.p.x(), sole.p.y(), sole.p.z(), robot.feet[s].leg_joints.size());
     }
     std::printf("capsules     %zu (%zu pairs checked)\n", robot.capsules.size(), robot.capsule_pairs.size());
+    // Per joint: the standing posture and the URDF limits ("-" where the URDF gives none).
+    std::printf("joints       %-26s %9s %9s %9s %9s %9s\n", "name", "standing", "lower", "upper", "velocity", "effort");
+    for (int j = 0; j < m.nj; ++j) {
+      auto num = [](double x, bool given) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3f", x);
+        return given ? std::string(b) : std::string("-");
+      };
+      std::printf("             %-26s %9.3f %9s %9s %9s %9s\n", m.joint_name[m.bodyOfJoint(j)].c_str(),
+                  robot.standing_q(7 + j), num(m.lower[j], m.bounded[j]).c_str(), num(m.upper[j], m.bounded[j]).c_str(),
+                  num(m.velocity_limit[j], m.velocity_limit[j] > 0).c_str(), num(m.effort_limit[j], m.effort_limit[j] > 0).c_str());
+    }
+    std::printf("             (positions in rad or m, velocities in rad/s or m/s, efforts in N m or N)\n");
     return kOk;
   } catch (const std::exception& e) {
     std::cerr << "mrac inspect: " << e.what() << "\n";
