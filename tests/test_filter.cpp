@@ -141,6 +141,44 @@ TEST(ForceDistribution, GeometricSumsToNetAndRemovesRoll) {
   }
 }
 
+// Toed-out feet (H1 stands with ±0.1 rad): the geometric split stays exact, each foot's ZMP on the line
+// where the ankle moment about that foot's own x axis vanishes, and the foot ZMPs collinear with the net ZMP.
+TEST(ForceDistribution, GeometricIsExactForToedOutFeet) {
+  for (double yaw : {0.1, 0.25, -0.15}) {
+    FootContact feet[2];
+    feetOf(asimo(), 0.0, feet);
+    for (int s = 0; s < 2; ++s) {  // each foot turned about its ankle's vertical, outwards by yaw
+      const Mat3 Rz = Eigen::AngleAxisd(s == kRight ? -yaw : yaw, Vec3::UnitZ()).toRotationMatrix();
+      const Vec3 pivot = feet[s].ankle.p;
+      feet[s].sole = Pose(Rz * feet[s].sole.R, pivot + Rz * (feet[s].sole.p - pivot));
+      feet[s].ankle.R = Rz * feet[s].ankle.R;
+      Vec2 v[8];
+      int n = 0;
+      for (const auto& c : asimo().config.feet[s].sole_polygon) v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
+      feet[s].sole_polygon = ConvexPolygon::hull(v, n);
+    }
+    ASSERT_FALSE(feetSideBySide(feet));
+    for (const Vec3& p : {Vec3(0.02, 0.03, 0), Vec3(-0.01, -0.04, 0)}) {
+      const Vec6 f_net = netWrench(p, Vec3(12, -20, 530), 1.5);
+      Distribution d;
+      distributeGeometric(f_net, p, feet, d);
+      SCOPED_TRACE("yaw " + std::to_string(yaw));
+      EXPECT_EQ(d.status, DistributionStatus::Geometric);
+      EXPECT_LT(test::relErr(sumWrenches(d), f_net), 1e-12);
+      const Vec3 a = d.foot[0].zmp - p, b = d.foot[1].zmp - p;
+      EXPECT_NEAR(a.x() * b.y() - a.y() * b.x(), 0.0, 1e-12);  // collinear, the net ZMP between
+      EXPECT_LT(a.dot(b), 0.0);
+      for (int s = 0; s < 2; ++s) {
+        // The moment of the foot's wrench about its ankle, on the foot's own x axis (its ankle roll).
+        const FootWrench& w = d.foot[s];
+        const Vec3 n_A = (w.zmp - feet[s].ankle.p).cross(w.force) + Vec3(0, 0, w.moment_z);
+        EXPECT_NEAR(n_A.dot(feet[s].sole.R.col(0)), 0.0, 1e-9) << s;
+        EXPECT_TRUE(feet[s].sole_polygon.contains(w.zmp.head<2>(), 1e-12)) << s;
+      }
+    }
+  }
+}
+
 TEST(ForceDistribution, IpoptEqualsGeometricWhenOnlyRollIsMinimised) {
   FootContact feet[2];
   feetOf(asimo(), 0.0, feet);

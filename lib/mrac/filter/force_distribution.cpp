@@ -88,16 +88,24 @@ void distributeGeometric(const Vec6& f_net, const Vec3& p, const FootContact fee
     single(cR ? 0 : 1);
     return;
   }
-  // Work in the heading frame of the feet (x forward), about the net ZMP.
+  // (40, 41) for feet at any yaw: foot k's ZMP is on its roll-free line, where the ankle moment about
+  // the foot's own x axis x_k vanishes: (p_k − p_A,k)·y_k = −z_A,k f·y_k / f_z (y_k = e_z × x_k, z_A,k
+  // the ankle's height above the ground), and on the line through the net ZMP across the feet's mean
+  // heading (p + s u, u the heading frame's y). For parallel feet y_k = u: the paper's equations. The
+  // foot wrenches sum to the net wrench exactly (the three ZMPs are collinear) at every yaw.
   const Mat3 H = headingFrame(feet);
-  const Vec3 f_h = H.transpose() * Vec3(f_net.tail<3>());
-  const Vec3 p_h = H.transpose() * p;
+  const Vec3 f = f_net.tail<3>(), u = H.col(1);
   Vec3 zmp[2];
   bool clamped = false;
   for (int k = 0; k < 2; ++k) {
-    const Vec3 a_h = H.transpose() * feet[k].ankle.p;
-    const Vec3 z_h(p_h.x(), -(a_h.z() - p_h.z()) * f_h.y() / f_h.z() + a_h.y(), p_h.z());  // (40, 41)
-    zmp[k] = H * z_h;
+    const Vec3& a = feet[k].ankle.p;
+    const Vec3 xk = feet[k].sole.R.col(0);
+    const Vec3 yk = Vec3(-xk.y(), xk.x(), 0).normalized();
+    const double offset = -(a.z() - p.z()) * f.dot(yk) / f.z();
+    const double uy = u.dot(yk);  // cos(half the yaw difference); near 0 only for feet across each other
+    const double s = std::abs(uy) > 1e-6 ? (offset - (p - a).dot(yk)) / uy : 0.0;
+    zmp[k] = p + s * u;
+    zmp[k].z() = p.z();
     // Onto the sole first, so that the test below sees the foot ZMPs that are used.
     if (!feet[k].sole_polygon.contains(zmp[k].head<2>(), 1e-9)) {
       const Vec2 c = feet[k].sole_polygon.project(zmp[k].head<2>());

@@ -380,8 +380,14 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     o.distribution = Distribution();
   } else {
     const bool both = feet_[0].in_contact && feet_[1].in_contact;
-    const bool optimise = both && (opt_.distribution == DistributionMode::Optimised ||
-                                   (opt_.distribution == DistributionMode::Auto && !feetSideBySide(feet_)));
+    bool optimise = both && opt_.distribution == DistributionMode::Optimised;
+    if (!optimise) {
+      distributeGeometric(z.f_net, z.p, feet_, o.distribution);
+      // Auto, feet not side by side (toed out, staggered): the geometric split where it is exact (each
+      // foot ZMP on its sole where the equations put it), the general one where it had to clamp.
+      optimise = both && opt_.distribution == DistributionMode::Auto &&
+                 o.distribution.status == DistributionStatus::GeometricClamped && !feetSideBySide(feet_);
+    }
     if (optimise) {
       if (!general_) {  // on first use
         GeneralDistributor::Options go;
@@ -392,8 +398,6 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
         distributeGeometric(z.f_net, z.p, feet_, o.distribution);
         o.distribution.status = DistributionStatus::OptimiserFailed;
       }
-    } else {
-      distributeGeometric(z.f_net, z.p, feet_, o.distribution);
     }
   }
 
