@@ -35,3 +35,9 @@ add_executable(mrac_bench_pipeline bench_pipeline.cpp)
 target_link_libraries(mrac_bench_pipeline PRIVATE mrac::formats mrac::core benchmark::benchmark mrac::optimise)
 target_compile_definitions(mrac_bench_pipeline PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
                            MRAC_DATA_DIR="${PROJECT_SOURCE_DIR}/data" MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")
+
+# The output phase of a long (looped) clip against its pipeline, and the peak RSS each writer adds.
+add_executable(mrac_bench_outputs bench_outputs.cpp)
+target_link_libraries(mrac_bench_outputs PRIVATE mrac::tool_settings mrac::formats mrac::core benchmark::benchmark mrac::optimise)
+target_compile_definitions(mrac_bench_outputs PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+                           MRAC_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
