@@ -2,12 +2,15 @@
 // verdict against the numbers, JSON, atomic writes, SHA-256.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "filter_fixture.hpp"
 #include "mrac/filter/mrac_filter.hpp"
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -68,7 +71,7 @@ TEST(Sha256, KnownVectors) {
 }
 
 TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
-  const ClipResult r = runClip(1.0, 1.0);
+  const ClipResult r = runClip(1.0, 6.0);  // more than one chunk (1024 rows)
   const Model& m = asimo().model;
   const FeasibilityReport rep = assessFeasibility(asimo(), r, FilterOptions().support_margin);
   formats::OutputMetadata meta;
@@ -82,7 +85,7 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   ASSERT_GE(f, 0);
   const hsize_t T = static_cast<hsize_t>(r.steps());
-  EXPECT_EQ(T, 200u);
+  EXPECT_GE(T, 1200u);
   using S = std::vector<hsize_t>;
   EXPECT_EQ(shapeOf(f, "time"), S({T}));
   EXPECT_EQ(shapeOf(f, "q"), S({T, static_cast<hsize_t>(m.nq)}));
@@ -103,13 +106,27 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   EXPECT_EQ(shapeOf(f, "robot_trajectory/v"), S({T, static_cast<hsize_t>(m.nj)}));
   for (const char* a : {"mrac_version", "robot", "urdf_sha256", "rate", "quaternion_convention", "parameters", "report"})
     EXPECT_GT(H5Aexists(f, a), 0) << a;
-  // The datasets are chunked and compressed.
-  const hid_t d = H5Dopen2(f, "q", H5P_DEFAULT);
-  const hid_t pl = H5Dget_create_plist(d);
-  EXPECT_EQ(H5Pget_layout(pl), H5D_CHUNKED);
-  EXPECT_GE(H5Pget_nfilters(pl), 1);
-  H5Pclose(pl);
-  H5Dclose(d);
+  // The datasets are chunked; those that compress by 10× and more (padded polygons, status codes)
+  // are compressed, the dense doubles not (deflating them cost more than the pipeline).
+  for (const auto& [name, filters] : {std::pair<const char*, int>{"q", 0}, {"tau", 0}, {"support/polygon", 2}, {"status/mode", 2}}) {
+    const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+    const hid_t pl = H5Dget_create_plist(d);
+    EXPECT_EQ(H5Pget_layout(pl), H5D_CHUNKED) << name;
+    EXPECT_EQ(H5Pget_nfilters(pl), filters) << name;
+    H5Pclose(pl);
+    H5Dclose(d);
+  }
+  // robot_trajectory/q, written a block of rows at a time: the joints of q in URDF order.
+  {
+    const size_t nj = m.source_joint_order.size();
+    std::vector<double> qj(T * nj);
+    const hid_t dj = H5Dopen2(f, "robot_trajectory/q", H5P_DEFAULT);
+    ASSERT_GE(H5Dread(dj, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, qj.data()), 0);
+    H5Dclose(dj);
+    for (size_t i = 0; i < T; i += 97)
+      for (size_t c = 0; c < nj; ++c) ASSERT_EQ(qj[i * nj + c], r.q(static_cast<int>(i), 7 + m.source_joint_order[c])) << i << " " << c;
+    EXPECT_EQ(qj.back(), r.q(static_cast<int>(T) - 1, 7 + m.source_joint_order.back()));
+  }
   // Values survive: read q back.
   std::vector<double> q(T * m.nq);
   const hid_t dq = H5Dopen2(f, "q", H5P_DEFAULT);
@@ -356,4 +373,104 @@ TEST(Outputs, HtmlIndexShowsVerdictsInWords) {
     EXPECT_NE(html.find(s), std::string::npos) << s;
   for (const char* s : {">feasible_as_is<", ">feasible_after_filtering<", ">infeasible<", ">failed<"})
     EXPECT_EQ(html.find(s), std::string::npos) << s;
+}
+
+namespace {
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+// The points of the first polyline drawn with `stroke` in an SVG.
+std::vector<std::string> polylinePoints(const std::string& svg, const std::string& stroke) {
+  const size_t at = svg.find("<polyline fill=\"none\" stroke=\"" + stroke + "\"");
+  EXPECT_NE(at, std::string::npos) << stroke;
+  if (at == std::string::npos) return {};
+  const size_t p = svg.find("points=\"", at) + 8, e = svg.find('"', p);
+  std::vector<std::string> pts;
+  std::istringstream in(svg.substr(p, e - p));
+  for (std::string xy; in >> xy;) pts.push_back(xy);
+  return pts;
+}
+}  // namespace
+
+// Issue 18: the page of a long clip draws a bounded number of points per plot (min and max per pixel
+// column), whatever the clip's length, and keeps a one-step peak that a stride would skip.
+TEST(Outputs, LongClipPlotsAreBoundedAndKeepTheirPeaks) {
+  std::vector<std::pair<std::string, std::string>> figs[2];
+  size_t page[2];
+  for (int k = 0; k < 2; ++k) {
+    ClipResult r = runClip(1.0, k ? 40.0 : 20.0);
+    r.lead_in = 0.5, r.clip_end = r.steps() / r.rate - 1.0;
+    ASSERT_GT(r.steps(), 3500);
+    r.torso_desired.data[2001 * r.torso_desired.cols + 0] += 1.0;  // one step, an odd index: 1 m above everything else
+    const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
+    figs[k] = formats::reportFigures(asimo(), r, rep);
+    page[k] = formats::htmlReport(asimo(), r, rep, "long").size();
+    // The peak is the plot's highest value: y at the top of the plotted range (8 % padding above it).
+    const std::vector<std::string> desired = polylinePoints(figure(figs[k], "torso_x"), "#555");
+    EXPECT_NE(std::find_if(desired.begin(), desired.end(), [](const std::string& xy) { return xy.substr(xy.find(',')) == ",41.0"; }),
+              desired.end())
+        << "the one-step peak is drawn";
+    for (const char* id : kTimePlots) {
+      const std::string svg = figure(figs[k], id);
+      for (size_t p = svg.find("points=\""); p != std::string::npos; p = svg.find("points=\"", p + 1))
+        EXPECT_LE(static_cast<size_t>(std::count(svg.begin() + p, svg.begin() + svg.find('"', p + 8), ' ')), 4u * 560)
+            << id << ": at most first, last, min and max per pixel column";
+      EXPECT_EQ(count(svg, "<rect class=\"shade lead-in\""), 1u) << id;
+      EXPECT_EQ(count(svg, "<line class=\"mark end\""), 1u) << id;
+    }
+    for (const char* id : {"zmp_x", "zmp_y"}) {
+      EXPECT_GE(count(figure(figs[k], id), "<polygon class=\"band support\""), 1u) << id;
+      EXPECT_GE(count(figure(figs[k], id), "<polyline class=\"band shrunk\""), 2u) << id;
+    }
+  }
+  // Twice the clip, about the same page (the snapshots and the number labels differ a little).
+  EXPECT_LT(static_cast<double>(page[1]), 1.15 * static_cast<double>(page[0])) << page[0] << " vs " << page[1];
+}
+
+// The trajectory JSON is streamed, not built as a document: its text is still the document's dump
+// (keys sorted, json's number format, null for NaN).
+TEST(Outputs, TrajectoryJsonIsTheDocumentsDump) {
+  ClipResult r = runClip(1.0, 0.5);
+  r.tau.data[3] = NAN;
+  r.mode.data[0] = 2.0;
+  const std::string text = formats::trajectoryJson(asimo().model, r);
+  const nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(text, j.dump(-1) + "\n");
+  EXPECT_EQ(j.at("q").size(), static_cast<size_t>(r.steps()));
+  EXPECT_TRUE(j.at("tau")[0][3].is_null());
+  EXPECT_EQ(j.at("feet").at("left").at("force").size(), static_cast<size_t>(r.steps()));
+  const fs::path dir = tempDir("trajectory_json");
+  formats::writeTrajectoryJsonFile((dir / "t.trajectory.json").string(), asimo().model, r);
+  EXPECT_EQ(slurp((dir / "t.trajectory.json").string()), text);
+  fs::remove_all(dir);
+}
+
+// A streamed output is in place only when committed; abandoned, neither it nor its temporary stays.
+TEST(Outputs, StreamedOutputIsInPlaceOnlyWhenCommitted) {
+  const fs::path dir = tempDir("streamed");
+  const std::string path = (dir / "x.csv").string();
+  std::string big(200000, 'a');  // more than the buffer
+  {
+    formats::AtomicTextFile f(path);
+    f.write(big);
+    EXPECT_TRUE(fs::exists(formats::tempName(path)));
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(formats::tempName(path)));
+  {
+    formats::AtomicTextFile f(path);
+    f.write(big);
+    f.stream() << 1.5 << "\n";
+    f.commit();
+  }
+  EXPECT_EQ(slurp(path), big + "1.5\n");
+  EXPECT_FALSE(fs::exists(formats::tempName(path)));
+  try {
+    formats::AtomicTextFile f("/nonexistent_mrac_dir/out.csv");
+    FAIL() << "no error";
+  } catch (const formats::OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent_mrac_dir/out.csv"), std::string::npos);
+  }
+  fs::remove_all(dir);
 }

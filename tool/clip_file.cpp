@@ -231,9 +231,8 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<do
     formats::writeHdf5(c.path, c.robot, c.file.result, meta, v, cl);
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
-  formats::writeFileAtomic(base.string() + ".html",
-                           formats::htmlReport(c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v, cl,
-                                               snapshot_times));
+  formats::writeHtmlReport(base.string() + ".html", c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v,
+                           cl, snapshot_times);
 }
 
 }  // namespace mrac::tool

@@ -251,11 +251,11 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   meta.report_json = report_text;
   // The report JSON is written last: its presence marks a finished clip (batch resume).
   formats::writeHdf5(p.h5, robot, out.result, meta, v);
-  formats::writeFileAtomic(p.html, formats::htmlReport(robot, out.result, out.report, name, v));
+  formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v);
   formats::writeRobotCsvFile(p.csv, robot.model, out.result, out.report, {s.csv_effort, s.csv_base});
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
-    formats::writeFileAtomic(p.json, formats::trajectoryJson(robot.model, out.result));
+    formats::writeTrajectoryJsonFile(p.json, robot.model, out.result);
   else if (std::error_code ec; !fs::remove(p.json, ec) && ec)  // an earlier run's would describe another output
     throw formats::OutputError(p.json + ": cannot remove the earlier trajectory JSON: " + ec.message());
   formats::writeFileAtomic(p.report, report_text);

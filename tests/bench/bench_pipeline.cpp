@@ -39,7 +39,7 @@ void pipeline(benchmark::State& state, const std::string& clip, bool write) {
       meta.report_json = formats::reportJson(r.report, clip, "asimo");
       formats::writeHdf5((out / "clip.h5").string(), robot(), r.result, meta);
       formats::writeFileAtomic((out / "clip.report.json").string(), meta.report_json);
-      formats::writeFileAtomic((out / "clip.html").string(), formats::htmlReport(robot(), r.result, r.report, "clip"));
+      formats::writeHtmlReport((out / "clip.html").string(), robot(), r.result, r.report, "clip");
     }
     frames += m.num_frames;
     mocap_seconds += m.num_frames / m.rate;

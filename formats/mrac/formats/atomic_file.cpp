@@ -5,11 +5,13 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <streambuf>
 #include <system_error>
 
 #include "mrac/formats/hdf5_writer.hpp"
@@ -144,6 +146,88 @@ void TempFile::commit() {
 }
 
 void removeTemporariesNow() { unlinkRegistered(); }
+
+// The stream buffer of an AtomicTextFile: a fixed buffer written to the file descriptor when full.
+// The first error is kept (and nothing more written); commit() reports it.
+class AtomicTextFile::Buffer : public std::streambuf {
+ public:
+  explicit Buffer(int fd) : fd_(fd), buf_(new char[kSize]) { setp(buf_.get(), buf_.get() + kSize); }
+  ~Buffer() override {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  int error() const { return err_; }
+  // Writes what is buffered and closes the file: the first error (0 when none).
+  int finish() {
+    drain();
+    if (fd_ >= 0 && ::close(fd_) != 0 && err_ == 0) err_ = errno;
+    fd_ = -1;
+    return err_;
+  }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    std::streamsize done = 0;
+    while (done < n) {
+      if (pptr() == epptr() && !drain()) return done;
+      const std::streamsize k = std::min<std::streamsize>(n - done, epptr() - pptr());
+      std::memcpy(pptr(), s + done, static_cast<size_t>(k));
+      pbump(static_cast<int>(k));
+      done += k;
+    }
+    return done;
+  }
+  int sync() override { return drain() ? 0 : -1; }
+
+ private:
+  static constexpr size_t kSize = 64 * 1024;
+  bool drain() {
+    if (err_ != 0) return false;
+    const char* p = pbase();
+    size_t left = static_cast<size_t>(pptr() - pbase());
+    while (left > 0) {
+      const ssize_t n = ::write(fd_, p, left);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        err_ = n < 0 ? errno : ENOSPC;
+        return false;
+      }
+      p += n;
+      left -= static_cast<size_t>(n);
+    }
+    setp(buf_.get(), buf_.get() + kSize);
+    return true;
+  }
+  int fd_;
+  int err_ = 0;
+  std::unique_ptr<char[]> buf_;
+};
+
+namespace {
+int createTemporary(const std::string& tmp, const std::string& path) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw OutputError(withSystemReason(path + ": cannot create", errno));
+  return fd;
+}
+}  // namespace
+
+AtomicTextFile::AtomicTextFile(const std::string& path)
+    : path_(path), tmp_(path), buf_(std::make_unique<Buffer>(createTemporary(tmp_.path(), path))), os_(buf_.get()) {}
+
+AtomicTextFile::~AtomicTextFile() = default;
+
+void AtomicTextFile::commit() {
+  os_.flush();
+  if (const int err = buf_->finish(); err != 0) throw OutputError(withSystemReason(path_ + ": write failed (disk full?)", err));
+  tmp_.commit();
+}
 
 void checkWritableFolder(const std::string& dir) {
   std::error_code ec;

@@ -3,7 +3,10 @@
 // writer makes before computing (docs/robustness.md "Crash-safe batches").
 #pragma once
 
+#include <memory>
+#include <ostream>
 #include <string>
+#include <string_view>
 
 namespace mrac::formats {
 
@@ -36,6 +39,30 @@ class TempFile {
   std::string final_, tmp_;
   int slot_ = -1;
   bool committed_ = false;
+};
+
+/// A text output written as it goes (nothing of the size of the clip held in memory): a std::ostream
+/// onto the temporary of `path` (a TempFile: removed unless committed, and on SIGINT/SIGTERM/SIGHUP),
+/// buffered in 64 KiB, renamed into place by commit(). A failed write (a full disk) stops the writing
+/// and commit() throws OutputError with the system's reason, as writeFileAtomic does.
+class AtomicTextFile {
+ public:
+  explicit AtomicTextFile(const std::string& path);  // throws OutputError when the temporary cannot be created
+  ~AtomicTextFile();
+  AtomicTextFile(const AtomicTextFile&) = delete;
+  AtomicTextFile& operator=(const AtomicTextFile&) = delete;
+
+  std::ostream& stream() { return os_; }
+  void write(std::string_view text) { os_.write(text.data(), static_cast<std::streamsize>(text.size())); }
+  /// Flushes, closes and renames into place; throws OutputError (the first write error, or the rename's).
+  void commit();
+
+ private:
+  class Buffer;
+  std::string path_;
+  TempFile tmp_;
+  std::unique_ptr<Buffer> buf_;
+  std::ostream os_;
 };
 
 /// Removes every registered temporary now (before an exit that skips the destructors).

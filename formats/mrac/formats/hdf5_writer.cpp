@@ -58,6 +58,20 @@ std::string hdf5Reason() {
   return reason.empty() ? "disk full or read-only?" : reason;
 }
 
+// Which datasets are gzip-compressed (with the shuffle filter), at level 1: only those that compress
+// by 10× or more (the NaN-padded support polygons, counts, status codes, the torso poses, time).
+// The dense per-step doubles (q, v, a, tau, ZMPs, forces) compress by 1.1–2.2× only, and deflating
+// them cost more than the whole pipeline; they are stored chunked but uncompressed
+// (docs/performance.md "Output phase").
+constexpr unsigned kDeflateLevel = 1;
+bool compressible(const std::string& name) {
+  for (const char* n : {"time", "polygon", "polygon_count", "shrunk", "shrunk_count", "desired", "modified", "delta",
+                        "reference_supported", "mode", "flight", "distribution", "modification_iterations", "residual_paper",
+                        "residual_exact", "corners"})
+    if (name == n) return true;
+  return false;
+}
+
 class H5 {
  public:
   H5(const std::string& path, const std::string& shown) : shown_(shown) {
@@ -130,8 +144,10 @@ class H5 {
     if (rows > 0) {
       const hsize_t chunk[2] = {std::min<hsize_t>(rows, 1024), cols};
       H5Pset_chunk(pl, rank, chunk);
-      H5Pset_shuffle(pl);
-      H5Pset_deflate(pl, 4);
+      if (compressible(name)) {
+        H5Pset_shuffle(pl);
+        H5Pset_deflate(pl, kDeflateLevel);
+      }
     }
     const hid_t d = H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, pl, H5P_DEFAULT);
     const herr_t e = d < 0 ? -1 : (rows ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) : 0);
@@ -142,6 +158,43 @@ class H5 {
     if (!description.empty()) attr(d, "description", description);
     check(H5Dclose(d), "dataset " + name);  // the chunks are written here
     return 0;
+  }
+  /// The same, its rows made by `fill(first, count, out)` (row-major, count ≤ 1024 rows at a time) and
+  /// written chunk by chunk: a table derived from the clip without a copy of its size.
+  template <typename Fill>
+  void rows(hid_t loc, const std::string& name, hsize_t rows, hsize_t cols, const std::string& units, const std::string& description,
+            Fill&& fill) {
+    const hsize_t block = 1024;  // the chunk's rows (table())
+    const int rank = cols == 1 ? 1 : 2;
+    const hsize_t dims[2] = {rows, cols};
+    const hid_t s = H5Screate_simple(rank, dims, nullptr);
+    const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+    if (rows > 0) {
+      const hsize_t chunk[2] = {std::min<hsize_t>(rows, block), cols};
+      H5Pset_chunk(pl, rank, chunk);
+      if (compressible(name)) {
+        H5Pset_shuffle(pl);
+        H5Pset_deflate(pl, kDeflateLevel);
+      }
+    }
+    const hid_t d = H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, pl, H5P_DEFAULT);
+    herr_t e = d < 0 ? -1 : 0;
+    std::vector<double> buf(static_cast<size_t>(std::min(rows, block) * cols));
+    for (hsize_t first = 0; e >= 0 && first < rows; first += block) {
+      const hsize_t count[2] = {std::min(block, rows - first), cols}, start[2] = {first, 0};
+      fill(first, count[0], buf.data());
+      const hid_t mem = H5Screate_simple(rank, count, nullptr);
+      e = H5Sselect_hyperslab(s, H5S_SELECT_SET, start, nullptr, count, nullptr);
+      if (e >= 0) e = H5Dwrite(d, H5T_NATIVE_DOUBLE, mem, s, H5P_DEFAULT, buf.data());
+      H5Sclose(mem);
+    }
+    H5Pclose(pl);
+    H5Sclose(s);
+    if (e < 0 && d >= 0) H5Dclose(d);
+    check(e, "dataset " + name);
+    if (!units.empty()) attr(d, "units", units);
+    if (!description.empty()) attr(d, "description", description);
+    check(H5Dclose(d), "dataset " + name);
   }
   void table(hid_t loc, const std::string& name, const Table& t, const std::string& units, const std::string& description) {
     table(loc, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
@@ -261,14 +314,15 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   for (int j : m.source_joint_order) names.push_back(m.joint_name[m.bodyOfJoint(j)]);
   h.strings(rt, "joint_names", names);
   const int T = r.steps(), nj = static_cast<int>(m.source_joint_order.size());
-  std::vector<double> qj(static_cast<size_t>(T) * nj), vj(static_cast<size_t>(T) * nj);
-  for (int i = 0; i < T; ++i)
-    for (int c = 0; c < nj; ++c) {
-      qj[static_cast<size_t>(i) * nj + c] = r.q(i, 7 + m.source_joint_order[c]);
-      vj[static_cast<size_t>(i) * nj + c] = r.v(i, 6 + m.source_joint_order[c]);
-    }
-  h.table(rt, "q", qj.data(), T, nj, "rad", "joint positions at the control rate, URDF joint order");
-  h.table(rt, "v", vj.data(), T, nj, "rad/s", "joint velocities at the control rate, URDF joint order");
+  // Copied a block of rows at a time from q and v (not a second copy of the clip).
+  const auto joints = [&](const Table& t, int offset) {
+    return [&t, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
+      for (hsize_t i = 0; i < count; ++i)
+        for (int c = 0; c < nj; ++c) out[i * nj + c] = t(static_cast<int>(first + i), offset + m.source_joint_order[c]);
+    };
+  };
+  h.rows(rt, "q", T, nj, "rad", "joint positions at the control rate, URDF joint order", joints(r.q, 7));
+  h.rows(rt, "v", T, nj, "rad/s", "joint velocities at the control rate, URDF joint order", joints(r.v, 6));
   h.attr(rt, "rate", r.rate);
 }
 

@@ -1,9 +1,11 @@
 #include "mrac/formats/html_report.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/robot_snapshots.hpp"
 #include "mrac/formats/svg_common.hpp"
 
@@ -25,16 +27,32 @@ std::string esc(const std::string& s) {
   return o;
 }
 
+// `x` as a stream writes it with std::fixed and precision `prec` (printf's %.*f: std::to_chars gives
+// the same characters, without a stream per number).
 std::string num(double x, int prec = 3) {
-  std::ostringstream os;
-  os.precision(prec);
-  os << std::fixed << x;
-  return os.str();
+  char b[400];
+  return std::string(b, std::to_chars(b, b + sizeof b, x, std::chars_format::fixed, std::clamp(prec, 0, 17)).ptr);
 }
+
+// One column of a Table (or a whole vector) seen in place: the plots read the clip's tables without
+// copying them (issue 18: the page's memory does not grow with the clip).
+struct Col {
+  const double* p = nullptr;
+  size_t stride = 1, n = 0;
+  Col() = default;
+  Col(const double* data, size_t s, size_t count) : p(data), stride(s), n(count) {}
+  Col(const std::vector<double>& v) : p(v.data()), n(v.size()) {}  // NOLINT: a view of a vector that outlives it
+  Col(std::vector<double>&&) = delete;                              // never of a temporary
+  double operator[](size_t i) const { return p[i * stride]; }
+  size_t size() const { return n; }
+  bool empty() const { return n == 0; }
+  double front() const { return (*this)[0]; }
+  double back() const { return (*this)[n - 1]; }
+};
 
 struct Series {
   std::string name, color;
-  std::vector<double> x, y;
+  Col x, y;
   bool dashed = false;
 };
 
@@ -48,9 +66,28 @@ double tickStep(double range) {
 
 // What a plot draws besides its series: bands of y over x (a filled band, or its two bounds as dashed
 // lines), shaded x intervals and labelled vertical lines (times on the time plots).
+// A band is the extent along `axis` (0 x, 1 y) of a per-step polygon (x0, y0, x1, y1, ..., `count`
+// vertices per row), computed where it is drawn; no polygon (flight): NaN.
 struct Band {
   std::string name, cls;  // cls "support": filled; "shrunk": the two bounds dashed
-  std::vector<double> x, lo, hi;
+  Col x;
+  const Table* poly = nullptr;
+  const Table* count = nullptr;
+  int axis = 0;
+  size_t size() const { return x.size(); }
+  // The band at step i: false (no band) when not finite.
+  bool at(size_t i, double& lo, double& hi) const {
+    lo = INFINITY, hi = -INFINITY;
+    const int row = static_cast<int>(i);
+    if (row < poly->rows() && row < count->rows()) {
+      const int k = std::clamp(static_cast<int>((*count)(row, 0)), 0, poly->cols / 2);
+      for (int v = 0; v < k; ++v) {
+        const double c = (*poly)(row, 2 * v + axis);
+        lo = std::min(lo, c), hi = std::max(hi, c);
+      }
+    }
+    return std::isfinite(x[i]) && std::isfinite(lo) && std::isfinite(hi);
+  }
 };
 struct Shade {
   double x0, x1;
@@ -66,10 +103,81 @@ struct Marks {
   std::vector<VLine> lines;   // always shown: the range grows to them
 };
 
-// A line plot as inline SVG. equal_axes keeps metres square (top views).
-std::string svgPlot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
-                    const std::vector<Series>& series, bool equal_axes = false,
-                    const std::vector<std::vector<std::pair<double, double>>>& polygons = {}, const Marks& marks = {}) {
+// The points a plot draws of a series of n samples. Up to kAllPoints samples, every one. Longer
+// series are decimated to a bound independent of their length: the samples fall into kColumns
+// buckets (the plot's pixel columns when x grows with i, as on the time plots, else consecutive
+// runs of indices), and each bucket keeps its first and last sample and those of its smallest and
+// largest values (of y, and of x when x does not grow): the peaks stay, at most 6 kColumns points.
+// `valid(i)` false is a gap: with `split`, it ends a run (a bucket holding a gap keeps nothing,
+// so the runs are at most kColumns too); without, the sample is skipped.
+constexpr size_t kAllPoints = 3000;
+constexpr int kColumns = 560;  // the plot area's width in pixels (W − L − R)
+constexpr long kSameBucket = -2;  // a bucket() answer: the sample stays in the current bucket
+
+template <typename Bucket, typename Valid, typename Y, typename X>
+std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& valid, Y&& y, X&& x, bool use_x, bool split) {
+  std::vector<std::vector<size_t>> runs(1);
+  if (n < kAllPoints) {
+    for (size_t i = 0; i < n; ++i) {
+      if (valid(i)) runs.back().push_back(i);
+      else if (split && !runs.back().empty()) runs.emplace_back();
+    }
+    return runs;
+  }
+  long current = -1;
+  bool gap = false;
+  size_t pick[6];
+  int picks = 0;
+  auto flush = [&] {
+    if (picks > 0 && !(split && gap)) {
+      std::sort(pick, pick + picks);
+      for (int k = 0; k < picks; ++k)
+        if (runs.back().empty() || runs.back().back() != pick[k]) runs.back().push_back(pick[k]);
+    }
+    if (split && gap && !runs.back().empty()) runs.emplace_back();
+    picks = 0;
+    gap = false;
+  };
+  size_t first = 0, last = 0, ylo = 0, yhi = 0, xlo = 0, xhi = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const long b = bucket(i);
+    if (b != current && b != kSameBucket) {
+      if (current >= 0 && picks > 0) {
+        picks = 0;
+        for (size_t k : {first, ylo, yhi, xlo, xhi, last}) pick[picks++] = k;
+        if (!use_x) picks = 4, pick[3] = last;
+      }
+      flush();
+      current = b;
+    }
+    if (!valid(i)) {
+      gap = true;
+      continue;
+    }
+    if (picks == 0) {
+      first = last = ylo = yhi = xlo = xhi = i;
+      picks = 1;
+      continue;
+    }
+    last = i;
+    if (y(i) < y(ylo)) ylo = i;
+    if (y(i) > y(yhi)) yhi = i;
+    if (use_x && x(i) < x(xlo)) xlo = i;
+    if (use_x && x(i) > x(xhi)) xhi = i;
+  }
+  if (picks > 0) {
+    picks = 0;
+    for (size_t k : {first, ylo, yhi, xlo, xhi, last}) pick[picks++] = k;
+    if (!use_x) picks = 4, pick[3] = last;
+  }
+  flush();
+  return runs;
+}
+
+// A line plot as inline SVG, written to `o`. equal_axes keeps metres square (top views).
+void svgPlot(std::ostream& o, const std::string& title, const std::string& xlabel, const std::string& ylabel,
+             const std::vector<Series>& series, bool equal_axes = false,
+             const std::vector<std::vector<std::pair<double, double>>>& polygons = {}, const Marks& marks = {}) {
   const double W = 640, H = equal_axes ? 480 : 260, L = 64, R = 16, Tm = 28, B = 44;
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   for (const auto& s : series)
@@ -88,12 +196,12 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
       y1 = std::max(y1, py);
     }
   for (const auto& b : marks.bands)
-    for (size_t i = 0; i < b.x.size(); ++i)
-      if (std::isfinite(b.x[i]) && std::isfinite(b.lo[i]) && std::isfinite(b.hi[i])) {
+    for (size_t i = 0; i < b.size(); ++i)
+      if (double lo, hi; b.at(i, lo, hi)) {
         x0 = std::min(x0, b.x[i]);
         x1 = std::max(x1, b.x[i]);
-        y0 = std::min(y0, b.lo[i]);
-        y1 = std::max(y1, b.hi[i]);
+        y0 = std::min(y0, lo);
+        y1 = std::max(y1, hi);
       }
   if (!std::isfinite(x0)) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   for (const auto& l : marks.lines)
@@ -110,7 +218,18 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
   }
   auto X = [&](double x) { return L + (x - x0) / (x1 - x0) * pw; };
   auto Y = [&](double y) { return Tm + (1.0 - (y - y0) / (y1 - y0)) * ph; };
-  std::ostringstream o;
+  // The bucket of a sample for decimate(): its pixel column when x never decreases, else its share
+  // of the indices.
+  auto buckets = [&](const Col& x) {
+    bool growing = true;
+    for (size_t i = 1; i < x.size() && growing; ++i) growing = !(x[i] < x[i - 1]);
+    const size_t n = x.size();
+    return [growing, n, &x, &X, pw, L](size_t i) -> long {
+      if (!growing) return static_cast<long>(i * kColumns / std::max<size_t>(n, 1));
+      if (!std::isfinite(x[i])) return kSameBucket;
+      return std::clamp(static_cast<long>((X(x[i]) - L) / pw * kColumns), 0L, static_cast<long>(kColumns) - 1);
+    };
+  };
   o << "<svg class=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << W << " " << H << "\" width=\"" << W
     << "\" height=\"" << H << "\" role=\"img\" aria-label=\"" << esc(title) << "\">\n";
   o << "<text x=\"" << L << "\" y=\"18\" class=\"t\">" << esc(title) << "</text>\n";
@@ -135,27 +254,26 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
       << esc(sh.label) << "</text>\n";
   }
   for (const auto& b : marks.bands) {
-    // Runs of finite steps (no support in flight), decimated like the series.
-    const size_t n = b.x.size(), stride = std::max<size_t>(1, n / 1500);
-    std::vector<std::vector<size_t>> runs(1);
-    for (size_t i = 0; i < n; i += stride) {
-      if (std::isfinite(b.x[i]) && std::isfinite(b.lo[i]) && std::isfinite(b.hi[i])) runs.back().push_back(i);
-      else if (!runs.back().empty()) runs.emplace_back();
-    }
-    if (n > 0 && stride > 1 && !runs.back().empty() && runs.back().back() != n - 1 && std::isfinite(b.lo[n - 1]) &&
-        std::isfinite(b.hi[n - 1]))
-      runs.back().push_back(n - 1);
-    for (const auto& run : runs) {
-      if (run.empty()) continue;
+    // Runs of finite steps (no support in flight), decimated like the series: the upper bound keeps
+    // its peaks, the lower bound its troughs.
+    const size_t n = b.size();
+    auto valid = [&](size_t i) { double lo, hi; return b.at(i, lo, hi); };
+    auto lo = [&](size_t i) { double l, h; b.at(i, l, h); return l; };
+    auto hi = [&](size_t i) { double l, h; b.at(i, l, h); return h; };
+    auto none = [](size_t) { return 0.0; };
+    const auto bucket = buckets(b.x);
+    const auto up = decimate(n, bucket, valid, hi, none, false, true), down = decimate(n, bucket, valid, lo, none, false, true);
+    for (size_t k = 0; k < up.size() && k < down.size(); ++k) {
+      if (up[k].empty() || down[k].empty()) continue;
       if (b.cls == "support") {
         o << "<polygon class=\"band support\" points=\"";
-        for (size_t i : run) o << num(X(b.x[i]), 1) << "," << num(Y(b.hi[i]), 1) << " ";
-        for (auto it = run.rbegin(); it != run.rend(); ++it) o << num(X(b.x[*it]), 1) << "," << num(Y(b.lo[*it]), 1) << " ";
+        for (size_t i : up[k]) o << num(X(b.x[i]), 1) << "," << num(Y(hi(i)), 1) << " ";
+        for (auto it = down[k].rbegin(); it != down[k].rend(); ++it) o << num(X(b.x[*it]), 1) << "," << num(Y(lo(*it)), 1) << " ";
         o << "\"/>\n";
       } else {
-        for (const std::vector<double>* bound : {&b.lo, &b.hi}) {
+        for (const auto* run : {&down[k], &up[k]}) {
           o << "<polyline class=\"band " << b.cls << "\" points=\"";
-          for (size_t i : run) o << num(X(b.x[i]), 1) << "," << num(Y((*bound)[i]), 1) << " ";
+          for (size_t i : *run) o << num(X(b.x[i]), 1) << "," << num(Y(run == &up[k] ? hi(i) : lo(i)), 1) << " ";
           o << "\"/>\n";
         }
       }
@@ -168,12 +286,12 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
   }
   double lx = L + 8;
   for (const auto& s : series) {
-    // Decimate to at most ~1500 points per series.
-    const size_t n = s.x.size(), stride = std::max<size_t>(1, n / 1500);
+    const size_t n = std::min(s.x.size(), s.y.size());
     o << "<polyline fill=\"none\" stroke=\"" << s.color << "\" stroke-width=\"1.4\"" << (s.dashed ? " stroke-dasharray=\"5,3\"" : "")
       << " points=\"";
-    for (size_t i = 0; i < n; i += stride)
-      if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) o << num(X(s.x[i]), 1) << "," << num(Y(s.y[i]), 1) << " ";
+    auto valid = [&](size_t i) { return std::isfinite(s.x[i]) && std::isfinite(s.y[i]); };
+    const auto runs = decimate(n, buckets(s.x), valid, [&](size_t i) { return s.y[i]; }, [&](size_t i) { return s.x[i]; }, true, false);
+    for (size_t i : runs.front()) o << num(X(s.x[i]), 1) << "," << num(Y(s.y[i]), 1) << " ";
     o << "\"/>\n";
     if (s.name.empty()) continue;  // a series without a legend entry (e.g. the second support bound)
     o << "<rect x=\"" << lx << "\" y=\"" << Tm + 6 << "\" width=\"12\" height=\"3\" fill=\"" << s.color << "\"/><text x=\"" << lx + 16
@@ -196,13 +314,18 @@ std::string svgPlot(const std::string& title, const std::string& xlabel, const s
       << "\" y=\"" << py << "\"" << (left ? " text-anchor=\"end\"" : "") << ">" << esc(l.label) << "</text>\n";
   }
   o << "</svg>\n";
+}
+
+std::string svgPlot(const std::string& title, const std::string& xlabel, const std::string& ylabel, const std::vector<Series>& series,
+                    bool equal_axes = false, const std::vector<std::vector<std::pair<double, double>>>& polygons = {},
+                    const Marks& marks = {}) {
+  std::ostringstream o;
+  svgPlot(o, title, xlabel, ylabel, series, equal_axes, polygons, marks);
   return o.str();
 }
 
-std::vector<double> column(const Table& t, int c) {
-  std::vector<double> v(t.rows());
-  for (int i = 0; i < t.rows(); ++i) v[i] = t(i, c);
-  return v;
+Col column(const Table& t, int c) {
+  return t.cols > c ? Col(t.data.data() + c, static_cast<size_t>(t.cols), static_cast<size_t>(t.rows())) : Col();
 }
 
 std::vector<std::pair<double, double>> polygonRow(const Table& t, const Table& n, int row) {
@@ -213,20 +336,9 @@ std::vector<std::pair<double, double>> polygonRow(const Table& t, const Table& n
 
 // The support's extent along `axis` (0 x, 1 y) at every step: the true support and the one shrunk by
 // the margin (the filter's bound), as bands for the ZMP-over-time plots. No support (flight): NaN.
-std::vector<Band> supportBands(const ClipResult& r, const std::vector<double>& t, int axis) {
-  Band b{"support", "support", t, {}, {}}, sh{"support less the margin", "shrunk", t, {}, {}};
-  for (Band* band : {&b, &sh}) {
-    const Table& poly = band == &b ? r.support : r.support_shrunk;
-    const Table& count = band == &b ? r.support_count : r.support_shrunk_count;
-    for (int i = 0; i < r.steps(); ++i) {
-      double lo = INFINITY, hi = -INFINITY;
-      if (i < poly.rows() && i < count.rows())
-        for (const auto& p : polygonRow(poly, count, i)) lo = std::min(lo, axis ? p.second : p.first), hi = std::max(hi, axis ? p.second : p.first);
-      band->lo.push_back(std::isfinite(lo) ? lo : NAN);
-      band->hi.push_back(std::isfinite(hi) ? hi : NAN);
-    }
-  }
-  return {b, sh};
+std::vector<Band> supportBands(const ClipResult& r, const Col& t, int axis) {
+  return {Band{"support", "support", t, &r.support, &r.support_count, axis},
+          Band{"support less the margin", "shrunk", t, &r.support_shrunk, &r.support_shrunk_count, axis}};
 }
 
 // The times every time plot marks: the lead-in (shaded), where the output stops following the clip
@@ -295,7 +407,7 @@ struct Figure {
 // The MuJoCo replays: verdicts, then simulated CoP against the ZMP mrac computed, for the filtered
 // output and the unfiltered reference replayed the same way (paper figs. 8, 9).
 template <typename Fig>
-void verificationSection(std::ostringstream& o, const ClipResult& r, const verify::Verification& v, const Marks& marks, Fig&& fig) {
+void verificationSection(std::ostream& o, const ClipResult& r, const verify::Verification& v, const Marks& marks, Fig&& fig) {
   o << "<h2 id=\"verify\">Simulated in MuJoCo " << esc(v.simulator) << "</h2>\n";
   auto verdicts = [&](const char* what, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
     o << "<p>" << what << ": <span class=\"v sim-" << verify::replayVerdictName(rr.verdict) << "\" id=\"verify-" << what
@@ -308,7 +420,7 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
   if (v.has_reference) verdicts("reference", v.reference, v.reference_agreement);
   o << "<div class=\"grid2\">\n";
   auto plots = [&](const std::string& id, const char* what, const verify::ReplayResult& rr, const Table& zmp) {
-    const std::vector<double> ts = column(rr.series.time, 0), tz = column(r.time, 0);
+    const Col ts = column(rr.series.time, 0), tz = column(r.time, 0);
     for (int c = 0; c < 2; ++c)
       o << fig(id + (c ? "_y" : "_x"),
                svgPlot(std::string(what) + ": simulated CoP vs ZMP " + (c ? "y" : "x"), "time (s)", c ? "y (m)" : "x (m)",
@@ -320,11 +432,11 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
   if (v.has_reference) plots("sim_reference_cop", "reference", v.reference, r.zmp_reference);
   {
     std::vector<Series> slip;
-    const std::vector<double> ts = column(v.filtered.series.time, 0);
+    const Col ts = column(v.filtered.series.time, 0);
     slip.push_back({"filtered right", "#6a1b9a", ts, column(v.filtered.series.slip[0], 0)});
     slip.push_back({"filtered left", "#00838f", ts, column(v.filtered.series.slip[1], 0)});
     if (v.has_reference) {
-      const std::vector<double> tr = column(v.reference.series.time, 0);
+      const Col tr = column(v.reference.series.time, 0);
       slip.push_back({"reference right", "#ba68c8", tr, column(v.reference.series.slip[0], 0), true});
       slip.push_back({"reference left", "#4dd0e1", tr, column(v.reference.series.slip[1], 0), true});
     }
@@ -341,7 +453,7 @@ void verificationSection(std::ostringstream& o, const ClipResult& r, const verif
 // actual ZMP (MuJoCo's CoP) against the desired-motion ZMP (paper fig. 8) and against the modified
 // ZMP (fig. 9), with the bounds of the support; feet, torso and torques.
 template <typename Fig>
-void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify::ClosedLoopResult& c, const Marks& marks, Fig&& fig) {
+void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::ClosedLoopResult& c, const Marks& marks, Fig&& fig) {
   const verify::ReplayResult& rr = c.replay;
   const char* verdict = verify::replayVerdictName(rr.verdict);
   o << "<h2 id=\"closed-loop\">Closed loop in MuJoCo " << esc(c.simulator) << ": MRAC's torques drive the robot</h2>\n";
@@ -359,7 +471,7 @@ void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify:
       num(100 * c.reference_agreement.median, 3) + " / " + num(100 * c.reference_agreement.p95, 3) + " cm");
   row("control steps measured", std::to_string(rr.series.time.rows()));
   o << "</table>\n<div class=\"grid2\">\n";
-  const std::vector<double> ts = column(rr.series.time, 0);
+  const Col ts = column(rr.series.time, 0);
   // The true support's extent along each axis (the feet do not move), as two flat lines.
   double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
   if (r.steps() > 0)
@@ -373,9 +485,10 @@ void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify:
       const Table& z = fign == 8 ? c.filter.zmp_reference : c.filter.zmp_output;
       std::vector<Series> s{{"actual (MuJoCo CoP)", "#2e7d32", ts, column(rr.series.cop, a)},
                             {fign == 8 ? "desired motion" : "modified", fign == 8 ? "#ef6c00" : "#1565c0", ts, column(z, a), true}};
+      const std::vector<double> low{lo[a], lo[a]}, high{hi[a], hi[a]};  // outlive s (Series are views)
       if (std::isfinite(lo[a]) && !span.empty()) {
-        s.push_back({"support", "#999", span, {lo[a], lo[a]}, true});
-        s.push_back({"", "#999", span, {hi[a], hi[a]}, true});
+        s.push_back({"support", "#999", span, low, true});
+        s.push_back({"", "#999", span, high, true});
       }
       o << fig("closed_loop_fig" + std::to_string(fign) + (a ? "_y" : "_x"),
                svgPlot(std::string("fig. ") + std::to_string(fign) + ": actual vs " + (fign == 8 ? "desired-motion" : "modified") +
@@ -398,11 +511,10 @@ void closedLoopSection(std::ostringstream& o, const ClipResult& r, const verify:
 }  // namespace
 
 // The page; every plot is also handed to `figures` (id, SVG) when given.
-static std::string buildReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
+static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
                         const verify::Verification* ver, const verify::ClosedLoopResult* closed_loop,
                         std::vector<Figure>* figures, const std::vector<double>& snapshot_times = {}) {
-  const std::vector<double> t = column(r.time, 0);
-  std::ostringstream o;
+  const Col t = column(r.time, 0);
   auto fig = [&](const std::string& id, const std::string& svg) {
     if (figures) figures->push_back({id, svg});
     return svg;
@@ -542,13 +654,22 @@ static std::string buildReport(const Robot& robot, const ClipResult& r, const Fe
       << "</td><td class=\"n\">" << num(u.torque, 2) << "</td><td>" << (u.rests_at_limit ? "rests at its limit (standing posture)" : "")
       << "</td></tr>\n";
   o << "</table>\n</body></html>\n";
-  return o.str();
 }
 
 std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
                        const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop,
                        const std::vector<double>& snapshot_times) {
-  return buildReport(robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
+  std::ostringstream o;
+  buildReport(o, robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
+  return o.str();
+}
+
+void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
+                     const std::string& clip, const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop,
+                     const std::vector<double>& snapshot_times) {
+  AtomicTextFile f(path);
+  buildReport(f.stream(), robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
+  f.commit();
 }
 
 std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& r,
@@ -557,7 +678,8 @@ std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robo
                                                                const verify::ClosedLoopResult* closed_loop,
                                                                const std::vector<double>& snapshot_times) {
   std::vector<Figure> figs;
-  buildReport(robot, r, rep, "", verification, closed_loop, &figs, snapshot_times);
+  std::ostringstream page;
+  buildReport(page, robot, r, rep, "", verification, closed_loop, &figs, snapshot_times);
   std::vector<std::pair<std::string, std::string>> out;
   for (auto& f : figs) out.emplace_back(f.id, standaloneSvg(f.svg));
   return out;

@@ -25,6 +25,11 @@ std::string htmlReport(const Robot& robot, const ClipResult& result, const Feasi
                        const verify::ClosedLoopResult* closed_loop = nullptr,
                        const std::vector<double>& snapshot_times = {});
 
+/// The same page written to `path` as it is made (a temporary renamed into place: AtomicTextFile).
+/// Throws OutputError, and SnapshotError as htmlReport.
+void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& result, const FeasibilityReport& report,
+                     const std::string& clip_name, const verify::Verification* verification = nullptr,
+                     const verify::ClosedLoopResult* closed_loop = nullptr, const std::vector<double>& snapshot_times = {});
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
 /// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at `snapshot_times`, robot_snapshots.hpp;
 /// empty: its defaults), with a verification sim_filtered_cop_{x,y}, sim_reference_cop_{x,y}, sim_slip,

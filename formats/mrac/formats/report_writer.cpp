@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 
 namespace mrac::formats {
@@ -11,20 +13,6 @@ using nlohmann::json;
 
 namespace {
 json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-json table(const Table& t) {
-  json rows = json::array();
-  for (int i = 0; i < t.rows(); ++i) {
-    if (t.cols == 1) {
-      rows.push_back(num(t(i, 0)));
-      continue;
-    }
-    json row = json::array();
-    for (int c = 0; c < t.cols; ++c) row.push_back(num(t(i, c)));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 json time(double t) { return t < 0 ? json(nullptr) : json(num(t)); }
 json agreement(const verify::CopAgreement& a) {
   return {{"samples", a.samples}, {"median", num(a.median)}, {"p95", num(a.p95)}, {"max", num(a.max)}};
@@ -158,21 +146,74 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
+namespace {
+// The trajectory JSON's numbers exactly as nlohmann::json's dump writes them (its own shortest
+// round-trip formatter, ".0" on integral values, null for NaN and infinities), without the document.
+void putNumber(std::ostream& o, double x) {
+  if (!std::isfinite(x)) {
+    o.write("null", 4);
+    return;
+  }
+  char b[64];
+  const char* end = nlohmann::detail::to_chars(b, b + sizeof b, x);
+  o.write(b, end - b);
+}
+// A table as json's dump(-1) of table(): rows of numbers, a 1-column table as a flat array.
+void putTable(std::ostream& o, const Table& t) {
+  o.put('[');
+  for (int i = 0; i < t.rows(); ++i) {
+    if (i) o.put(',');
+    if (t.cols == 1) {
+      putNumber(o, t(i, 0));
+      continue;
+    }
+    o.put('[');
+    for (int c = 0; c < t.cols; ++c) {
+      if (c) o.put(',');
+      putNumber(o, t(i, c));
+    }
+    o.put(']');
+  }
+  o.put(']');
+}
+}  // namespace
+
+// The keys in json's order (std::map: sorted), so the text is the one the document would dump.
+void writeTrajectoryJson(std::ostream& o, const Model& m, const ClipResult& r) {
+  const auto key = [&](const char* k, const Table& t) {
+    o << k;
+    putTable(o, t);
+  };
+  const auto strings = [&](const std::vector<std::string>& v) { o << json(v).dump(-1, ' ', false, json::error_handler_t::replace); };
+  key("{\"a\":", r.a);
+  key(",\"feet\":{\"left\":{\"force\":", r.foot_force[1]);
+  key(",\"zmp\":", r.foot_zmp[1]);
+  key("},\"right\":{\"force\":", r.foot_force[0]);
+  key(",\"zmp\":", r.foot_zmp[0]);
+  key("}},\"mode\":", r.mode);
+  key(",\"q\":", r.q);
+  o << ",\"q_columns\":";
+  strings(positionColumns(m));
+  o << ",\"rate\":" << json(r.rate).dump();
+  key(",\"tau\":", r.tau);
+  key(",\"time\":", r.time);
+  key(",\"v\":", r.v);
+  o << ",\"v_columns\":";
+  strings(velocityColumns(m));
+  key(",\"zmp\":{\"output\":", r.zmp_output);
+  key(",\"reference\":", r.zmp_reference);
+  o << "}}\n";
+}
 std::string trajectoryJson(const Model& m, const ClipResult& r) {
-  json j;
-  j["rate"] = r.rate;
-  j["q_columns"] = positionColumns(m);
-  j["v_columns"] = velocityColumns(m);
-  j["time"] = table(r.time);
-  j["q"] = table(r.q);
-  j["v"] = table(r.v);
-  j["a"] = table(r.a);
-  j["tau"] = table(r.tau);
-  j["zmp"] = {{"reference", table(r.zmp_reference)}, {"output", table(r.zmp_output)}};
-  j["feet"] = {{"right", {{"force", table(r.foot_force[0])}, {"zmp", table(r.foot_zmp[0])}}},
-               {"left", {{"force", table(r.foot_force[1])}, {"zmp", table(r.foot_zmp[1])}}}};
-  j["mode"] = table(r.mode);
-  return j.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+  std::ostringstream o;
+  writeTrajectoryJson(o, m, r);
+  return o.str();
+}
+
+void writeTrajectoryJsonFile(const std::string& path, const Model& m, const ClipResult& r) {
+  AtomicTextFile f(path);
+  writeTrajectoryJson(f.stream(), m, r);
+  f.commit();
 }
 
 }  // namespace mrac::formats

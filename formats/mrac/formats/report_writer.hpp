@@ -2,6 +2,7 @@
 // small clips (docs/formats.md).
 #pragma once
 
+#include <ostream>
 #include <string>
 
 #include "mrac/pipeline/feasibility.hpp"
@@ -20,6 +21,11 @@ std::string verificationJson(const verify::Verification& v);
 std::string closedLoopJson(const verify::ClosedLoopResult& c);
 
 /// The trajectory (time, q, v, a, tau, ZMPs, foot wrenches, mode) as JSON; meant for short clips.
+/// Written to `o` as it goes (no document of the clip's size is built; the text is the one
+/// nlohmann::json's dump of that document would give, keys sorted).
 std::string trajectoryJson(const Model& model, const ClipResult& result);
+void writeTrajectoryJson(std::ostream& o, const Model& model, const ClipResult& result);
+/// Streamed to `path` atomically (AtomicTextFile). Throws OutputError.
+void writeTrajectoryJsonFile(const std::string& path, const Model& model, const ClipResult& result);
 
 }  // namespace mrac::formats

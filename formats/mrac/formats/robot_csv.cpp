@@ -1,11 +1,16 @@
 #include "mrac/formats/robot_csv.hpp"
 
-#include <sstream>
+#include <charconv>
 
-#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/atomic_file.hpp"
 
 namespace mrac::formats {
 
+namespace {
+// `x` as the stream writes it with precision 9 (printf's %.9g; std::to_chars gives the same
+// characters, without the locale and the stream's state, about ten times faster).
+char* put(char* p, char* end, double x) { return std::to_chars(p, end, x, std::chars_format::general, 9).ptr; }
+}  // namespace
 
 // The header says what the rows are and whether they are safe to play to the end (docs/formats.md).
 void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep, const RobotCsvOptions& s) {
@@ -36,23 +41,29 @@ void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const F
     for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_effort";
   if (s.base) o << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
   o << "\n";
-  for (int i = 0; i < r.steps(); ++i) {
-    o << r.time(i, 0);
-    for (int j : m.source_joint_order) o << "," << r.q(i, 7 + j);
-    for (int j : m.source_joint_order) o << "," << r.v(i, 6 + j);
+  // The rows, one at a time: at most 1 + 3 nj + 7 numbers of at most 16 characters and a comma each.
+  const size_t nj = m.source_joint_order.size();
+  std::string line(32 * (1 + 3 * nj + 7), '\0');
+  char* const begin = line.data();
+  char* const end = begin + line.size();
+  for (int i = 0; i < r.steps() && o; ++i) {
+    char* p = put(begin, end, r.time(i, 0));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.q(i, 7 + j));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.v(i, 6 + j));
     if (s.effort)
-      for (int j : m.source_joint_order) o << "," << r.tau(i, 6 + j);
+      for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.tau(i, 6 + j));
     if (s.base)  // q = [p_WB (3), quaternion w x y z (4), joints] (docs/notation.md)
-      for (int c = 0; c < 7; ++c) o << "," << r.q(i, c);
-    o << "\n";
+      for (int c = 0; c < 7; ++c) *p++ = ',', p = put(p, end, r.q(i, c));
+    *p++ = '\n';
+    o.write(begin, p - begin);
   }
 }
 
 void writeRobotCsvFile(const std::string& path, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
                        const RobotCsvOptions& opt) {
-  std::ostringstream o;
-  writeRobotCsv(o, m, r, rep, opt);
-  writeFileAtomic(path, o.str());
+  AtomicTextFile f(path);
+  writeRobotCsv(f.stream(), m, r, rep, opt);
+  f.commit();
 }
 
 }  // namespace mrac::formats
