@@ -34,7 +34,13 @@ for name, shape in expect.items():
     assert f[name].shape == shape, f"{name}: shape {f[name].shape}, expected {shape}"
 cols = f["q"].attrs["columns"].split(",")
 assert len(cols) == nq and cols[:4] == ["base_x", "base_y", "base_z", "base_qw"], cols[:4]
-assert f["q"].compression == "gzip" and f["q"].chunks is not None
+# Chunked; gzip (with shuffle) where it pays by 10x and more, the dense doubles uncompressed (docs/formats.md).
+assert f["q"].chunks is not None and f["q"].compression is None
+assert f["support/polygon"].compression == "gzip" and f["support/polygon"].shuffle and f["support/polygon"].chunks is not None
+# robot_trajectory/q (written a block of rows at a time): q's joint columns in URDF order.
+model_order = [n.decode() if isinstance(n, bytes) else n for n in f["joint_names"][()]]
+urdf_order = [n.decode() if isinstance(n, bytes) else n for n in f["robot_trajectory/joint_names"][()]]
+assert (f["robot_trajectory/q"][()] == f["q"][()][:, [7 + model_order.index(n) for n in urdf_order]]).all()
 for a in ("mrac_version", "robot", "urdf_sha256", "clip_sha256", "rate", "quaternion_convention", "parameters", "report"):
     assert a in f.attrs, f"missing root attribute {a}"
 report = json.loads(f.attrs["report"])
