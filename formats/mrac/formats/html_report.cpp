@@ -128,7 +128,14 @@ std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& val
   bool gap = false;
   size_t pick[6];
   int picks = 0;
+  size_t first = 0, last = 0, ylo = 0, yhi = 0, xlo = 0, xhi = 0;
+  // The bucket's points (sorted, each once) appended to the current run; a gap in it ends the run.
   auto flush = [&] {
+    if (picks > 0) {
+      picks = 0;
+      for (size_t k : {first, ylo, yhi, xlo, xhi, last}) pick[picks++] = k;
+      if (!use_x) picks = 4, pick[3] = last;
+    }
     if (picks > 0 && !(split && gap)) {
       std::sort(pick, pick + picks);
       for (int k = 0; k < picks; ++k)
@@ -138,15 +145,9 @@ std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& val
     picks = 0;
     gap = false;
   };
-  size_t first = 0, last = 0, ylo = 0, yhi = 0, xlo = 0, xhi = 0;
   for (size_t i = 0; i < n; ++i) {
     const long b = bucket(i);
     if (b != current && b != kSameBucket) {
-      if (current >= 0 && picks > 0) {
-        picks = 0;
-        for (size_t k : {first, ylo, yhi, xlo, xhi, last}) pick[picks++] = k;
-        if (!use_x) picks = 4, pick[3] = last;
-      }
       flush();
       current = b;
     }
@@ -164,11 +165,6 @@ std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& val
     if (y(i) > y(yhi)) yhi = i;
     if (use_x && x(i) < x(xlo)) xlo = i;
     if (use_x && x(i) > x(xhi)) xhi = i;
-  }
-  if (picks > 0) {
-    picks = 0;
-    for (size_t k : {first, ylo, yhi, xlo, xhi, last}) pick[picks++] = k;
-    if (!use_x) picks = 4, pick[3] = last;
   }
   flush();
   return runs;
