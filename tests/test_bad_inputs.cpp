@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -702,6 +703,11 @@ TEST(BadInputs, HostileOutputFilesAreRefusedNamingTheDataset) {
        "declares 200000000 x 1 values but the file holds only 0 bytes", "'time'"},
       {"q of 2e8 rows without data", [&](hid_t f) { return replaceDataset(f, "q", {200000000, hsize_t(nq)}, {}); },
        "200000000 rows, expected 8", "'q'"},
+      {"time of 2e8 constant rows, deflated (1.5 MB)", [&](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
+       "dataset 'q' has 8 rows, expected 200000000 (the length of 'time'", "'q'"},
+      {"verify/filtered/time of 2e8 constant rows, deflated",
+       [&](hid_t f) { return h5test::replaceDatasetDeflated(f, "verify/filtered/time", {200000000}, 1.0); },
+       "dataset 'verify/filtered/cop' has 8 rows, expected 200000000 (the length of 'verify/filtered/time'", "'verify/filtered/cop'"},
       {"time NaN", [&](hid_t f) { return setValue(f, "time", 3, 0, NAN); }, "row 3: nan is not a finite time", "'time'"},
       {"time constant", [&](hid_t f) { return replaceDataset(f, "time", {8}, {0.5}); }, "row 1: 0.5 does not follow 0.5", "'time'"},
       {"time decreasing", [&](hid_t f) { return setValue(f, "time", 5, 0, 0.01); }, "row 5: 0.01 does not follow 0.04", "'time'"},
@@ -758,6 +764,65 @@ TEST(BadInputs, HostileOutputFilesAreRefusedNamingTheDataset) {
   }
 }
 
+// A declared length of compressible values (issue 18, the path left open): a constant `time` of 2·10⁸
+// rows deflates to ~1.5 MB, within the compression bound, and was read whole (1.6 GB) before its
+// increasing-time check. Now `q`'s declared rows are compared first, and a time as long as `q` is read
+// in blocks, each checked before the next is allocated. Each file is read in a child process, whose
+// peak RSS growth is measured.
+TEST(BadInputs, CompressedTimeIsRefusedBeforeItIsAllocated) {
+  const TempDir tmp;
+  const std::string seed = (tmp.dir / "seed.h5").string();
+  h5test::writeSeed(seed, asimo(), MRAC_MODELS_DIR "/asimo");
+  const hsize_t nq = static_cast<hsize_t>(asimo().model.nq), rows = hsize_t(1) << 23;  // 64 MB of time, 2.7 GB of q
+  struct Case {
+    const char* name;
+    std::function<bool(hid_t)> mutate;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"time of 2e8 constant rows, q of 8", [](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
+       "dataset 'q' has 8 rows, expected 200000000 (the length of 'time'; truncated file?)"},
+      {"time and q of 2^23 constant rows",
+       [&](hid_t f) {
+         return h5test::replaceDatasetDeflated(f, "time", {rows}, 1.0) && h5test::replaceDatasetDeflated(f, "q", {rows, nq}, 0.0);
+       },
+       "dataset 'time' row 1: 1 does not follow 1 (time must increase)"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = hostileCopy(tmp, seed, k++, c.mutate);
+    EXPECT_LT(fs::file_size(path), 8u << 20) << "a small file";
+    const std::string result = (tmp.dir / "result.txt").string();
+    const pid_t child = fork();
+    if (child == 0) {
+      rusage before{}, after{};
+      getrusage(RUSAGE_SELF, &before);
+      std::string msg = "no error";
+      try {
+        formats::readClipOutput(path);
+      } catch (const std::exception& e) {
+        msg = e.what();
+      }
+      getrusage(RUSAGE_SELF, &after);
+      std::ofstream(result) << (after.ru_maxrss - before.ru_maxrss) << "\n" << msg;
+      _exit(0);
+    }
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+    std::ifstream in(result);
+    long growth_kb = -1;
+    std::string msg;
+    in >> growth_kb;
+    in.get();
+    std::getline(in, msg);
+    EXPECT_EQ(msg, path + ": " + c.says);
+    EXPECT_LT(growth_kb, 32 * 1024) << "peak RSS grew by " << growth_kb << " kB";
+    std::printf("%s: peak RSS grew by %ld kB\n", c.name, growth_kb);
+  }
+}
+
 // Valid HDF5 another tool may write: an integer-typed rate, fixed-length string attributes.
 TEST(BadInputs, OutputFilesWithIntegerOrFixedLengthAttributesAreRead) {
   const TempDir tmp;
@@ -798,6 +863,12 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
       {"report", R"({"ik": {"not_converged_steps": 1e300}})", "ik.not_converged_steps is not a step count"},
       {"report", R"({"ik": {"torso_limited_steps": -3}})", "ik.torso_limited_steps is not a step count"},
       {"report", R"({"ik": {"collision_margin_m": "1 cm"}})", "ik.collision_margin_m is not a number"},
+      {"report", R"({"ik": {"min_self_collision_pair": {"links": ["a", "b"], "collision_capsules": [0, 1], "at_s": 1}}})", ""},
+      {"report", R"({"ik": {"min_self_collision_pair": 3}})", "ik.min_self_collision_pair is not an object"},
+      {"report", R"({"ik": {"min_self_collision_pair": {"links": ["a"], "collision_capsules": [0, 1]}}})",
+       "ik.min_self_collision_pair.links is not a pair of link names"},
+      {"report", R"({"ik": {"min_self_collision_pair": {"links": ["a", "b"], "collision_capsules": [0, 1e300]}}})",
+       "ik.min_self_collision_pair.collision_capsules[1] is not an index"},
       {"report", R"({"lost": {"lost": 1}})", "lost.lost is not true or false"},
       {"report", R"({"lost": {"lost": true, "at_s": "soon"}})", "lost.at_s is not a number"},
       {"report", R"({"lost": []})", "lost is not an object"},

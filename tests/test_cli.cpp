@@ -1453,7 +1453,8 @@ TEST(Cli, UnknownSubcommandIsNamed) {
 
 // When the self-collision clearance is what limits the IK (it falls below --collision-margin), the
 // report's reason names the capsule pair, by link and config index, and the time (issue 13). On ASIMO
-// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept.
+// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept. `mrac report` regenerates the
+// same verdict and reasons (the clearance reason was dropped: the pair is recorded in ik now).
 TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
   const fs::path out = tempDir("capsules");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
@@ -1470,6 +1471,12 @@ TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
   EXPECT_NE(reason.find("(collision_capsules["), std::string::npos) << reason;
   EXPECT_NE(reason.find(" at t = "), std::string::npos) << reason;
   EXPECT_NE(log.find("between the capsules of"), std::string::npos) << log;  // on the terminal too
+  EXPECT_EQ(rep["ik"]["min_self_collision_pair"]["links"], json::array({"r_foot", "l_foot"})) << rep["ik"].dump(2);
+  ASSERT_EQ(runMrac("report " + (out / "short.h5").string(), &log), rc) << log;
+  const json again = readJson(out / "short.report.json");
+  EXPECT_EQ(again["verdict"], rep["verdict"]);
+  EXPECT_EQ(again["reasons"], rep["reasons"]);
+  EXPECT_EQ(again["ik"], rep["ik"]);
   fs::remove_all(out);
 }
 
@@ -1682,6 +1689,22 @@ TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
   EXPECT_EQ(runMrac("report " + bytes, &log), 3) << log;
   EXPECT_NE(log.find(bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  // --overlay reads the recorded speed: the same checks, not nlohmann's raw "[json.exception...]" text.
+  const std::string overlay = "report --overlay " + (out / "ov").string() + " ";
+  EXPECT_EQ(runMrac(overlay + bytes, &log), 3) << log;
+  EXPECT_NE(log.find("mrac report: " + bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  const std::string array = hostile("array", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "[1, 2]"); });
+  EXPECT_EQ(runMrac(overlay + array, &log), 3) << log;
+  EXPECT_NE(log.find(array + ": attribute 'parameters': not a JSON object"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  const std::string speed = hostile("speed", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", R"({"speed": "fast"})"); });
+  EXPECT_EQ(runMrac(overlay + speed, &log), 3) << log;
+  EXPECT_NE(log.find(speed + ": attribute 'parameters': speed is not a number"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "ov_x.svg"));
+  EXPECT_EQ(runMrac(overlay + seed, &log), 0) << log;
+  EXPECT_TRUE(fs::exists(out / "ov_x.svg"));
   EXPECT_EQ(runMrac("inspect " + bytes, &log), 0) << log;  // printed with the bytes escaped
   EXPECT_NE(log.find("\\xFF\\x1B[2J"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;

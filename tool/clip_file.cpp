@@ -108,6 +108,25 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   rep.ik_not_converged = countField(path, "report", ik, "ik.", "not_converged_steps");
   rep.ik_torso_limited = countField(path, "report", ik, "ik.", "torso_limited_steps");
   rep.ik_legs_unreachable = countField(path, "report", ik, "ik.", "legs_unreachable_steps");
+  if (ik.contains("min_self_collision_pair")) {  // the capsule pair the clearance reason names (absent before)
+    const json& p = ik["min_self_collision_pair"];
+    const std::string where = "ik.min_self_collision_pair.";
+    if (!p.is_object()) refuse(path, "report", "ik.min_self_collision_pair is not an object");
+    const json none = json::array();
+    const json& links = p.contains("links") ? p["links"] : none;
+    const json& index = p.contains("collision_capsules") ? p["collision_capsules"] : none;
+    if (!links.is_array() || links.size() != 2 || !links[0].is_string() || !links[1].is_string())
+      refuse(path, "report", where + "links is not a pair of link names");
+    for (int k = 0; k < 2; ++k) {
+      if (!index.is_array() || index.size() != 2) refuse(path, "report", where + "collision_capsules is not a pair of indices");
+      const double x = index[k].is_number() ? index[k].get<double>() : -1;
+      if (!(x >= 0 && x <= std::numeric_limits<int>::max() && x == std::floor(x)))
+        refuse(path, "report", where + "collision_capsules[" + std::to_string(k) + "] is not an index");
+      rep.ik_min_capsule_index[k] = static_cast<int>(x);
+      rep.ik_min_capsule_links[k] = links[k].get<std::string>();
+    }
+    rep.ik_min_capsule_at = numberField(path, "report", p, where, "at_s", 0.0);
+  }
 }
 
 // The recorded robot, found again: its config and URDF as recorded (absolute paths since issue 13;
@@ -131,10 +150,16 @@ void findRecordedRobot(ReopenedClip& c) {
 
 }  // namespace
 
+json recordedParameters(const std::string& path, const formats::ClipFile& file) {
+  const auto it = file.attributes.find("parameters");
+  json p = parseObject(path, "parameters", it == file.attributes.end() ? std::string() : it->second);
+  checkParameters(path, p);
+  return p;
+}
+
 void rebuildReport(ReopenedClip& c, double friction) {
   const std::string& path = c.path;
-  c.params = parseObject(path, "parameters", c.attr("parameters"));
-  checkParameters(path, c.params);
+  c.params = recordedParameters(path, c.file);
   if (c.robot.model.nq != c.file.result.q.cols)
     throw std::runtime_error(path + ": recorded for a robot with nq = " + std::to_string(c.file.result.q.cols) + ", " +
                              c.robot_arg + " has nq = " + std::to_string(c.robot.model.nq));
@@ -194,6 +219,7 @@ void rebuildReport(ReopenedClip& c, double friction) {
           if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
     }
   }
+  addClearanceReason(rep);  // as processMotion: the recorded clearance below the recorded margin, the pair named
   c.file.result.clip_end = clipEnd(rep);  // not in the tables: from the recorded report, for the page's marks
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
   for (const char* k : {"input", "verify", "closed_loop", "timing_s"})

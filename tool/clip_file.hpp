@@ -23,6 +23,11 @@ struct ReopenedClip {
   std::string attr(const char* key) const;
 };
 
+/// The recorded parameters of `file` (read from `path`): a JSON object (empty when not recorded) whose
+/// numbers and strings report, verify and the overlay use are in range. Throws std::runtime_error naming
+/// the file, the attribute and the field (never echoing the raw bytes, as nlohmann's messages do).
+nlohmann::json recordedParameters(const std::string& path, const formats::ClipFile& file);
+
 /// Reads `path` and rebuilds its report. `robot` (optional) replaces the recorded robot config,
 /// `friction` > 0 the recorded friction coefficient. Throws std::runtime_error naming the file.
 ReopenedClip reopenClip(const std::string& path, const std::string& robot = "", double friction = 0);

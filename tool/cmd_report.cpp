@@ -51,8 +51,7 @@ void writeOverlay(const ReportOptions& o) {
   formats::ClipFile fast;
   for (const auto& path : o.files) {
     formats::ClipFile f = formats::readClipOutput(path);
-    const auto it = f.attributes.find("parameters");
-    const double speed = it == f.attributes.end() ? 1.0 : json::parse(it->second).value("speed", 1.0);
+    const double speed = recordedParameters(path, f).value("speed", 1.0);  // checked: a number > 0 when present
     add(f.result, f.result.zmp_reference, speed, "reference", false);
     if (speed > fastest) fastest = speed, fast = std::move(f);
   }

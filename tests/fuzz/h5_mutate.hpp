@@ -7,7 +7,9 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -158,6 +160,47 @@ inline bool replaceDataset(hid_t f, const std::string& name, std::vector<hsize_t
       for (size_t i = 0; i < all.size(); ++i) all[i] = values[i % values.size()];
       ok = H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data()) >= 0;
     }
+  }
+  if (d >= 0) H5Dclose(d);
+  H5Sclose(s);
+  return ok;
+}
+
+/// Replaces `name` by a chunked, deflated dataset of `dims` (rank 1 or 2, at most 2^31 values) holding
+/// `value` everywhere: the first chunk written and compressed by HDF5, its bytes then written as every
+/// other chunk (H5Dwrite_chunk), so a large declared length of compressible values fits a small file
+/// (2·10⁸ rows of a constant: ~1.5 MB, within the reader's compression bound) and is made in milliseconds.
+inline bool replaceDatasetDeflated(hid_t f, const std::string& name, std::vector<hsize_t> dims, double value) {
+  if (dims.empty() || dims.size() > 2 || dims[0] == 0) return false;
+  const hsize_t cols = dims.size() == 2 ? dims[1] : 1;
+  if (cols == 0 || static_cast<double>(dims[0]) * static_cast<double>(cols) > 2147483648.0) return false;
+  if (H5Lexists(f, name.c_str(), H5P_DEFAULT) > 0 && H5Ldelete(f, name.c_str(), H5P_DEFAULT) < 0) return false;
+  const hsize_t chunk_rows = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, (hsize_t(1) << 20) / cols));
+  const hsize_t chunk[2] = {chunk_rows, cols};
+  const hid_t s = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(pl, static_cast<int>(dims.size()), chunk);
+  H5Pset_deflate(pl, 9);
+  const hid_t d = H5Dcreate2(f, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, pl, H5P_DEFAULT);
+  H5Pclose(pl);
+  bool ok = d >= 0;
+  if (ok) {  // the first chunk, through the filter
+    const std::vector<double> block(static_cast<size_t>(chunk_rows * cols), value);
+    const hsize_t start[2] = {0, 0};
+    const hid_t mem = H5Screate_simple(static_cast<int>(dims.size()), chunk, nullptr);
+    ok = H5Sselect_hyperslab(s, H5S_SELECT_SET, start, nullptr, chunk, nullptr) >= 0 &&
+         H5Dwrite(d, H5T_NATIVE_DOUBLE, mem, s, H5P_DEFAULT, block.data()) >= 0;
+    H5Sclose(mem);
+  }
+  hsize_t bytes = 0;
+  const hsize_t origin[2] = {0, 0};
+  if (ok) ok = H5Dget_chunk_storage_size(d, origin, &bytes) >= 0 && bytes > 0;
+  std::vector<unsigned char> raw(static_cast<size_t>(bytes));
+  uint32_t filters = 0;
+  if (ok) ok = H5Dread_chunk(d, H5P_DEFAULT, origin, &filters, raw.data()) >= 0;
+  for (hsize_t row = chunk_rows; ok && row < dims[0]; row += chunk_rows) {  // the same bytes, every chunk
+    const hsize_t offset[2] = {row, 0};
+    ok = H5Dwrite_chunk(d, H5P_DEFAULT, filters, offset, static_cast<size_t>(bytes), raw.data()) >= 0;
   }
   if (d >= 0) H5Dclose(d);
   H5Sclose(s);

@@ -125,22 +125,37 @@ struct File {
     if (e == b || *e != '\0' || errno == ERANGE) fail(what + " is not a number");
     return x;
   }
-  /// A per-step table: rank 1 or 2, `expected_cols` columns (any number up to kMaxColumns when < 0)
-  /// and `expected_rows` rows (any when < 0), all checked on the declared shape before allocating.
-  Table table(const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of = "time") const {
-    const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
-    if (d < 0) fail("dataset " + quoted(name) + " is missing (not an mrac output?)");
-    struct Closer {
-      hid_t d;
-      ~Closer() { H5Dclose(d); }
-    } closer{d};
-    const hid_t s = H5Dget_space(d);
-    hsize_t dims[2] = {0, 1};
+  /// An open dataset, closed when it goes out of scope; a missing one is refused naming it.
+  struct Dataset {
+    hid_t id;
+    Dataset(const File& f, const std::string& name) : id(H5Dopen2(f.id, name.c_str(), H5P_DEFAULT)) {
+      if (id < 0) f.fail("dataset " + quoted(name) + " is missing (not an mrac output?)");
+    }
+    ~Dataset() { H5Dclose(id); }
+    Dataset(const Dataset&) = delete;
+    Dataset& operator=(const Dataset&) = delete;
+  };
+  /// The declared shape of a per-step table: rank 1 or 2, `expected_cols` columns (any number up to
+  /// kMaxColumns when < 0) and `expected_rows` rows (any when < 0), numeric, and no more values declared
+  /// than its stored bytes can hold; all checked before anything is allocated.
+  struct Shape {
+    hsize_t rows = 0;
+    int cols = 1;
+  };
+  /// The declared rank of `d` (−1 when unreadable) and, for rank 1 or 2, its dimensions (else {0, 1}).
+  static int declared(const Dataset& d, hsize_t (&dims)[2]) {
+    dims[0] = 0, dims[1] = 1;
+    const hid_t s = H5Dget_space(d.id);
     const int rank = s < 0 ? -1 : H5Sget_simple_extent_ndims(s);
     if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(s, dims, nullptr);
     if (s >= 0) H5Sclose(s);
+    return rank;
+  }
+  Shape shape(const Dataset& d, const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of) const {
+    hsize_t dims[2];
+    const int rank = declared(d, dims);
     if (rank < 1 || rank > 2) fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1 or 2");
-    const hid_t type = H5Dget_type(d);
+    const hid_t type = H5Dget_type(d.id);
     const H5T_class_t cls = H5Tget_class(type);
     const size_t element = H5Tget_size(type);
     H5Tclose(type);
@@ -156,25 +171,69 @@ struct File {
            " (the length of " + quoted(rows_of) + "; truncated file?)");
     if (dims[0] > static_cast<hsize_t>(std::numeric_limits<int>::max() / cols))
       fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) + " rows (more than an mrac output can hold)");
-    const double declared = static_cast<double>(dims[0]) * cols * static_cast<double>(element);
-    const double stored = static_cast<double>(H5Dget_storage_size(d));
-    if (declared > 0 && declared > kMaxCompression * stored + 4096)
+    const double declared_bytes = static_cast<double>(dims[0]) * cols * static_cast<double>(element);
+    const double stored = static_cast<double>(H5Dget_storage_size(d.id));
+    if (declared_bytes > 0 && declared_bytes > kMaxCompression * stored + 4096)
       fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) + " x " + std::to_string(cols) +
            " values but the file holds only " + std::to_string(static_cast<long long>(stored)) + " bytes of them");
-    Table t(cols);
-    t.data.resize(static_cast<size_t>(dims[0]) * cols);
-    const herr_t e = t.data.empty() ? 0 : H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
+    return {dims[0], cols};
+  }
+  /// A per-step table (see shape), read whole once its shape is checked.
+  Table table(const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of = "time") const {
+    const Dataset d(*this, name);
+    const Shape sh = shape(d, name, expected_cols, expected_rows, rows_of);
+    Table t(sh.cols);
+    t.data.resize(static_cast<size_t>(sh.rows) * sh.cols);
+    const herr_t e = t.data.empty() ? 0 : H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
     if (e < 0) fail("cannot read dataset " + quoted(name));
+    return t;
+  }
+  /// A time column (the root `time`, a replay group's time), whose length every other table of its
+  /// group must have. `rows_as` (when the file has it) must declare as many rows: compared on the
+  /// declared shapes, before anything is allocated. Then read in blocks of kTimeBlock rows, each checked
+  /// finite and strictly increasing before the next is allocated: a declared length of compressible
+  /// values (a constant time of 2·10⁸ rows deflates to ~1.5 MB, within kMaxCompression) is refused after
+  /// one block instead of allocated whole.
+  Table times(const std::string& name, const std::string& rows_as) const {
+    const Dataset d(*this, name);
+    const Shape sh = shape(d, name, 1, -1, "");
+    if (!rows_as.empty() && has(rows_as)) {
+      hsize_t dims[2];
+      const int rank = declared(Dataset(*this, rows_as), dims);
+      if (rank >= 1 && rank <= 2 && dims[0] != sh.rows)  // another rank: its own read says so
+        fail("dataset " + quoted(rows_as) + " has " + std::to_string(dims[0]) + " rows, expected " + std::to_string(sh.rows) +
+             " (the length of " + quoted(name) + "; truncated file?)");
+    }
+    constexpr hsize_t kTimeBlock = 1 << 16;
+    Table t(1);
+    const hid_t file_space = H5Dget_space(d.id);
+    if (file_space < 0) fail("cannot read dataset " + quoted(name));
+    struct SpaceCloser {
+      hid_t s;
+      ~SpaceCloser() { H5Sclose(s); }
+    } closer{file_space};
+    for (hsize_t start = 0; start < sh.rows; start += kTimeBlock) {
+      const hsize_t n = std::min(kTimeBlock, sh.rows - start);
+      t.data.resize(static_cast<size_t>(start + n));
+      const hsize_t offset[2] = {start, 0}, count[2] = {n, 1};
+      const hid_t mem = H5Screate_simple(1, &n, nullptr);
+      const bool ok = H5Sselect_hyperslab(file_space, H5S_SELECT_SET, offset, nullptr, count, nullptr) >= 0 &&
+                      H5Dread(d.id, H5T_NATIVE_DOUBLE, mem, file_space, H5P_DEFAULT, t.data.data() + start) >= 0;
+      H5Sclose(mem);
+      if (!ok) fail("cannot read dataset " + quoted(name));
+      for (hsize_t i = start; i < start + n; ++i) {
+        const double x = t.data[i];
+        if (!std::isfinite(x) || (i > 0 && !(x > t.data[i - 1])))
+          fail("dataset " + quoted(name) + " row " + std::to_string(i) + ": " + text(x) +
+               (std::isfinite(x) ? " does not follow " + text(t.data[i - 1]) + " (time must increase)" : " is not a finite time"));
+      }
+    }
     return t;
   }
   /// A 1-D dataset of variable-length strings with `expected` entries (checked before reading).
   std::vector<std::string> strings(const std::string& name, int expected) const {
-    const hid_t d = H5Dopen2(id, name.c_str(), H5P_DEFAULT);
-    if (d < 0) fail("dataset " + quoted(name) + " is missing (not an mrac output?)");
-    struct Closer {
-      hid_t d;
-      ~Closer() { H5Dclose(d); }
-    } closer{d};
+    const Dataset dataset(*this, name);
+    const hid_t d = dataset.id;
     const hid_t type = H5Dget_type(d);
     const bool vlen = H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) > 0;
     const H5T_cset_t cset = H5Tget_cset(type);
@@ -265,12 +324,8 @@ ClipFile readClipOutput(const std::string& path) {
     r.lead_in = f.number(out.attributes["lead_in"], "attribute 'lead_in'");
     if (!(r.lead_in >= 0 && std::isfinite(r.lead_in))) f.fail("attribute 'lead_in' is " + out.attributes["lead_in"] + ", expected a duration >= 0 s");
   }
-  r.time = f.table("time", 1, -1);
+  r.time = f.times("time", "q");  // finite and increasing, as long as q
   const int T = r.time.rows();
-  for (int i = 0; i < T; ++i)
-    if (!std::isfinite(r.time(i, 0)) || (i > 0 && !(r.time(i, 0) > r.time(i - 1, 0))))
-      f.fail("dataset 'time' row " + std::to_string(i) + ": " + File::text(r.time(i, 0)) +
-             (std::isfinite(r.time(i, 0)) ? " does not follow " + File::text(r.time(i - 1, 0)) + " (time must increase)" : " is not a finite time"));
   r.q = f.table("q", -1, T);
   if (r.q.cols < 7) f.fail("dataset 'q' has " + std::to_string(r.q.cols) + " columns, expected 7 (the floating base) + the joints");
   const int nq = r.q.cols, nv = nq - 1, nj = nq - 7;
@@ -335,7 +390,7 @@ ClipFile readClipOutput(const std::string& path) {
   // A replay group: every series as long as the group's own time (the simulated steps).
   auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
     verify::ReplaySeries& S = rr.series;
-    S.time = f.table(g + "/time", 1, -1);
+    S.time = f.times(g + "/time", g + "/cop");
     const int n = S.time.rows();
     const std::string len = g + "/time";
     S.cop = f.table(g + "/cop", 3, n, len);

@@ -152,6 +152,10 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                {"not_converged_steps", r.ik_not_converged},
                {"torso_limited_steps", r.ik_torso_limited},
                {"legs_unreachable_steps", r.ik_legs_unreachable}};
+  if (r.ik_available && r.ik_min_capsule_index[0] >= 0 && r.ik_min_capsule_index[1] >= 0)  // where the clearance was smallest
+    j["ik"]["min_self_collision_pair"] = {{"links", {r.ik_min_capsule_links[0], r.ik_min_capsule_links[1]}},
+                                          {"collision_capsules", {r.ik_min_capsule_index[0], r.ik_min_capsule_index[1]}},
+                                          {"at_s", num(r.ik_min_capsule_at)}};
   if (!r.tasks.empty())
     j["tasks"] = {{"mode", r.tasks}, {"requested", r.tasks_requested}, {"reason", r.tasks_reason},
                   {"actor_foot_travel_m", num(r.actor_foot_travel)}, {"actor_turn_rad", num(r.actor_turn)}};

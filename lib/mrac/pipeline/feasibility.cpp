@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace mrac {
@@ -73,6 +74,22 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          " s, outside the support shrunk by " + fmt(100 * rep.support_margin, 1) + " cm for " +
                          fmt(rep.reference_time_outside) + " s, up to " + lengthText(rep.reference_max_excursion) +
                          " beyond it: this motion cannot be balanced standing in place)");
+}
+
+void addClearanceReason(FeasibilityReport& rep) {
+  if (!(rep.ik_min_capsule_distance < rep.collision_margin - 1e-6) || rep.verdict == Verdict::Infeasible) return;
+  // Name the pair (issue 13): which capsules, and when, so the config or the clip can be fixed.
+  std::string pair;
+  if (rep.ik_min_capsule_index[0] >= 0 && rep.ik_min_capsule_index[1] >= 0) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%.2f", rep.ik_min_capsule_at);
+    pair = " between the capsules of " + rep.ik_min_capsule_links[0] + " and " + rep.ik_min_capsule_links[1] +
+           " (collision_capsules[" + std::to_string(rep.ik_min_capsule_index[0]) + "] and [" +
+           std::to_string(rep.ik_min_capsule_index[1]) + "]) at t = " + t + " s";
+  }
+  char cm[32];
+  std::snprintf(cm, sizeof cm, "%.2f", rep.ik_min_capsule_distance * 100);
+  rep.reasons.push_back(std::string("self-collision clearance fell to ") + cm + " cm" + pair);
 }
 
 void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double until) {

@@ -71,6 +71,12 @@ struct FeasibilityReport {
   bool ik_available = false;
   double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left
   double ik_min_capsule_distance = 0, collision_margin = 0;               // [m]
+  // Where that smallest clearance was (ik::IkSummary): the two capsules' links and their indices in the
+  // config's collision_capsules, and the time [s]; index −1 when no pair was checked. Recorded in the
+  // report (ik.min_self_collision_pair) so that mrac report and verify state the clearance reason again.
+  std::string ik_min_capsule_links[2];
+  int ik_min_capsule_index[2] = {-1, -1};
+  double ik_min_capsule_at = 0;
   int ik_not_converged = 0, ik_torso_limited = 0, ik_legs_unreachable = 0;  // samples
   // Task mode (mocap/landmarks.hpp; filled by processMotion, empty when the filter ran on a given trajectory).
   std::string tasks, tasks_requested, tasks_reason;  // "whole-body" | "upper-body"; requested may be "auto"
@@ -89,6 +95,10 @@ void addReferenceStep(FeasibilityReport& report, bool supported, double distance
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.
 void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
+/// The IK's self-collision clearance (ik_min_capsule_distance) fell below the margin it keeps
+/// (collision_margin): a reason naming the capsule pair and the time, added to a verdict that is not
+/// already infeasible (processMotion for a run; mrac report and verify from the recorded figures).
+void addClearanceReason(FeasibilityReport& report);
 /// The clip's last frame followed, in output time (the report page marks it): the cut of a stopped
 /// output, else the clip's end (0 when the report does not know where the clip lies).
 inline double clipEnd(const FeasibilityReport& r) {

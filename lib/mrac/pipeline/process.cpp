@@ -134,21 +134,15 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.ik_torso_limited = s.torso_limited;
   rep.ik_legs_unreachable = s.legs_unreachable;
   rep.collision_margin = o.ik.collision_margin;
-  if (s.min_capsule_distance < o.ik.collision_margin - 1e-6 && rep.verdict != Verdict::Infeasible) {
-    // Name the pair (issue 13): which capsules, and when, so the config or the clip can be fixed.
-    std::string pair;
-    if (s.min_capsule_pair >= 0 && s.min_capsule_pair < static_cast<int>(robot.capsule_pairs.size())) {
-      const auto [i, k] = robot.capsule_pairs[static_cast<size_t>(s.min_capsule_pair)];
-      char t[32];
-      std::snprintf(t, sizeof t, "%.2f", out.trajectory.rate > 0 ? s.min_capsule_sample / out.trajectory.rate : 0.0);
-      pair = " between the capsules of " + robot.config.capsules[static_cast<size_t>(i)].link + " and " +
-             robot.config.capsules[static_cast<size_t>(k)].link + " (collision_capsules[" + std::to_string(i) + "] and [" +
-             std::to_string(k) + "]) at t = " + t + " s";
-    }
-    char cm[32];
-    std::snprintf(cm, sizeof cm, "%.2f", s.min_capsule_distance * 100);
-    rep.reasons.push_back(std::string("self-collision clearance fell to ") + cm + " cm" + pair);
+  if (s.min_capsule_pair >= 0 && s.min_capsule_pair < static_cast<int>(robot.capsule_pairs.size())) {
+    const auto [i, k] = robot.capsule_pairs[static_cast<size_t>(s.min_capsule_pair)];
+    rep.ik_min_capsule_index[0] = i;
+    rep.ik_min_capsule_index[1] = k;
+    rep.ik_min_capsule_links[0] = robot.config.capsules[static_cast<size_t>(i)].link;
+    rep.ik_min_capsule_links[1] = robot.config.capsules[static_cast<size_t>(k)].link;
+    rep.ik_min_capsule_at = out.trajectory.rate > 0 ? s.min_capsule_sample / out.trajectory.rate : 0.0;
   }
+  addClearanceReason(rep);
   return out;
 }
 
