@@ -3,6 +3,7 @@
 // HDF5 library.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -1117,6 +1118,45 @@ TEST(Cli, SecondBatchOnAFolderIsRefusedAndOnlyDeadTemporariesAreRemoved) {
   fs::remove(out / live);
   fs::remove_all(in);
   fs::remove_all(out);
+}
+
+// `mrac run` respects a batch's folder lock (it took none: issue 18): into a folder a batch holds it is
+// refused at once, exit 4, naming the batch; it holds the lock shared while it works, so runs go on side
+// by side and a batch is refused beside one. The lock is taken here as the batch and run take it
+// (flock on OUT/.mrac-batch.lock, the batch's PID in the file), so no timing is involved.
+TEST(Cli, RunRespectsTheBatchLockOfItsOutputFolder) {
+  const fs::path dir = tempDir("run_lock"), out = dir / "out";
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "a.bvh", 120);
+  fs::create_directories(out);
+  const std::string lock = (out / ".mrac-batch.lock").string();
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  const std::string run = "run " + (dir / "a.bvh").string() + " -o " + out.string();
+  std::string log;
+  {  // a batch holds the folder
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    ASSERT_EQ(::pwrite(fd, pid.data(), pid.size(), 0), static_cast<ssize_t>(pid.size()));
+    EXPECT_EQ(runMrac(run, &log), 4) << log;
+    EXPECT_NE(log.find(out.string() + ": another mrac batch (pid " + std::to_string(::getpid()) + ") is writing to this output folder"),
+              std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(out / "a.h5")) << "nothing written";
+    EXPECT_EQ(runMrac("run " + (dir / "a.bvh").string() + " -o " + (out / "named.h5").string(), &log), 4) << log;  // -o NAME.h5 too
+    ASSERT_EQ(::flock(fd, LOCK_UN), 0);
+  }
+  {  // a run holds it (shared): another run goes on, a batch is refused
+    ASSERT_EQ(::flock(fd, LOCK_SH | LOCK_NB), 0);
+    ASSERT_EQ(runMrac(run, &log), 0) << log;
+    expectCompleteOutputs(out, "a");
+    EXPECT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + out.string(), &log), 4) << log;
+    EXPECT_NE(log.find(out.string() + ": an mrac run is writing to this output folder"), std::string::npos) << log;
+    ASSERT_EQ(::flock(fd, LOCK_UN), 0);
+  }
+  ::close(fd);
+  // Free again: both work.
+  ASSERT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(runMrac(run, &log), 0) << log;
+  fs::remove_all(dir);
 }
 
 // Links: a linked clip's outputs are named from the link's path in the folder, a linked folder is

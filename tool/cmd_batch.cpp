@@ -1,7 +1,6 @@
 // mrac batch: a whole library of clips (folders, files, or manifest files listing clips), in parallel,
 // resumable, a bad clip reported and skipped, a summary table and an index page at the end.
 #include <fcntl.h>
-#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -32,6 +31,7 @@
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "flag_bounds.hpp"
+#include "folder_lock.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
 
@@ -267,28 +267,6 @@ std::string urlEncode(const std::string& s) {
   return out;
 }
 
-// The output folder taken for this batch: an exclusive flock on OUT/.mrac-batch.lock, held until the
-// process ends (released by the kernel however it ends). Empty message when taken.
-std::string lockOutputFolder(const std::string& out) {
-  const std::string path = (fs::path(out) / ".mrac-batch.lock").string();
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) return formats::withSystemReason(path + ": cannot create the lock file", errno);
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    const int err = errno;
-    char buf[32] = {};
-    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
-    ::close(fd);
-    if (err != EWOULDBLOCK) return formats::withSystemReason(path + ": cannot lock", err);
-    std::string pid = n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string();
-    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
-    return out + ": another mrac batch" + (pid.empty() ? std::string() : " (pid " + pid + ")") +
-           " is writing to this output folder: wait for it to end, or give another --out";
-  }
-  const std::string pid = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(fd, 0) == 0) (void)!::pwrite(fd, pid.data(), pid.size(), 0);
-  return "";  // fd stays open: the lock lasts as long as the process
-}
-
 // Temporaries of earlier runs whose process has ended (outputs are written as NAME.EXT.tmp-PID, then
 // renamed): a live process's (another `mrac run` into this folder) are left alone.
 void removeDeadTemporaries(const std::string& out) {
@@ -324,7 +302,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   }
   try {  // before hours of computing: the folder exists, takes a file, and is this batch's alone
     formats::checkWritableFolder(o.out);
-    const std::string busy = lockOutputFolder(o.out);
+    const std::string busy = lockOutputFolder(o.out, FolderLock::Exclusive);  // and refused beside a running `mrac run`
     if (!busy.empty()) throw formats::OutputError(busy);
     removeDeadTemporaries(o.out);
     keepMujocoLogIn(o.out);

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "folder_lock.hpp"
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
@@ -60,6 +61,8 @@ int run_run(CLI::App* sub, RunOptions& o) {
   }
   try {
     formats::checkWritableFolder(dir);  // a read-only or full folder before the computing, not after
+    // Not into a folder a batch is writing to (its lock, held shared until this process ends).
+    if (const std::string busy = lockOutputFolder(dir, FolderLock::Shared); !busy.empty()) throw formats::OutputError(busy);
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
     std::optional<verify::Verification> v;
     if (s.verify) {
