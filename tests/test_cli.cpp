@@ -1365,13 +1365,23 @@ TEST(Cli, TrajectoryJsonOnlyOnRequest) {
   std::string log;
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
+  EXPECT_FALSE(readJson(dir / "o" / "a.report.json")["input"]["parameters"].contains("json_trajectory"));  // "no": as before
   ASSERT_EQ(runMrac(run + " --json-trajectory yes", &log), 0) << log;
   const json t = readJson(dir / "o" / "a.trajectory.json");
   EXPECT_EQ(t["q"].size(), readJson(dir / "o" / "a.report.json")["steps"].get<size_t>());
+  // Recorded with the other parameters (it was not).
+  EXPECT_EQ(readJson(dir / "o" / "a.report.json")["input"]["parameters"]["json_trajectory"], "yes");
+  EXPECT_EQ(json::parse(mrac::formats::readClipOutput((dir / "o" / "a.h5").string()).attributes.at("parameters"))["json_trajectory"],
+            "yes");
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
-  ASSERT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + (dir / "b").string() + " --json-trajectory yes", &log), 0) << log;
+  // A batch redoes an up-to-date clip when it is asked for the JSON now (it skipped it, and wrote none).
+  const std::string batch = "batch " + (dir / "a.bvh").string() + " -o " + (dir / "b").string();
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir / "b" / "a.trajectory.json"));
+  ASSERT_EQ(runMrac(batch + " --json-trajectory yes", &log), 0) << log;
   EXPECT_TRUE(fs::exists(dir / "b" / "a.trajectory.json"));
+  EXPECT_EQ(readJson(dir / "b" / "summary.json")["parameters"]["json_trajectory"], "yes");
   fs::remove_all(dir);
 }
 

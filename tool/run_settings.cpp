@@ -173,6 +173,7 @@ std::string settingsJson(const RunSettings& s) {
             {"landmark_smoothing", s.landmark_smoothing}};
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
+  if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;  // only when asked, as csv_effort
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
                    {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
