@@ -852,6 +852,16 @@ TEST(Cli, ReportSnapshots) {
   const auto before = fs::last_write_time(out / "demo_reach_wave.report.json");
   EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1,x", &log), 2);
   EXPECT_NE(log.find("\"x\" is not a number"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("report " + h5 + " --snapshots 0:1:1000", &log), 2);  // bounded, with the reason and the range
+  EXPECT_NE(log.find("N = 1000 is above 200: each snapshot is a panel"), std::string::npos) << log;
+  EXPECT_NE(log.find("(accepted: 1 to 200)"), std::string::npos) << log;
+  {
+    std::string many = "1";
+    for (int k = 0; k < 300; ++k) many += ",1";
+    EXPECT_EQ(runMrac("report " + h5 + " --snapshots " + many, &log), 2);
+    EXPECT_NE(log.find("301 times, above 200"), std::string::npos) << log;
+    EXPECT_LT(log.size(), 600u) << "the list is cut in the message: " << log;
+  }
   EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1000", &log), 2);
   EXPECT_NE(log.find("snapshot time 1000.000 s is outside the clip"), std::string::npos) << log;
   EXPECT_NE(log.find("demo_reach_wave.h5"), std::string::npos) << log;
@@ -1701,7 +1711,7 @@ TEST(Cli, VerifyRefusesASimulationPastItsCeiling) {
   ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0) << log;
   const int rc = runMrac("verify --sim-timestep 1e-5 " + (out / "demo_reach_wave.h5").string(), &log);
   if (log.find("built without MuJoCo") != std::string::npos) GTEST_SKIP() << log;
-  EXPECT_NE(rc, 0) << log;
+  EXPECT_EQ(rc, 2) << log;  // a refused bound is a usage error, as every bounded flag (was 3, a bad input file)
   EXPECT_NE(log.find("s of motion at --sim-timestep 1e-05 s is 2.2"), std::string::npos) << log;
   EXPECT_NE(log.find("over the ceiling of 2e+07 per replay"), std::string::npos) << log;
   fs::remove_all(out);

@@ -270,13 +270,13 @@ TEST(Snapshots, ChosenTimesSnapToSteps) {
 }
 
 TEST(Snapshots, TimeSpecifications) {
-  EXPECT_EQ(formats::parseSnapshotTimes("26,26.25,26.5"), (std::vector<double>{26, 26.25, 26.5}));
-  EXPECT_EQ(formats::parseSnapshotTimes("1"), (std::vector<double>{1}));
-  EXPECT_EQ(formats::parseSnapshotTimes("26:27:5"), (std::vector<double>{26, 26.25, 26.5, 26.75, 27}));
-  EXPECT_EQ(formats::parseSnapshotTimes("3:3:1"), (std::vector<double>{3}));
+  EXPECT_EQ(formats::parseSnapshotTimes("26,26.25,26.5", 200, ""), (std::vector<double>{26, 26.25, 26.5}));
+  EXPECT_EQ(formats::parseSnapshotTimes("1", 200, ""), (std::vector<double>{1}));
+  EXPECT_EQ(formats::parseSnapshotTimes("26:27:5", 200, ""), (std::vector<double>{26, 26.25, 26.5, 26.75, 27}));
+  EXPECT_EQ(formats::parseSnapshotTimes("3:3:1", 200, ""), (std::vector<double>{3}));
   auto message = [](const std::string& spec) {
     try {
-      formats::parseSnapshotTimes(spec);
+      formats::parseSnapshotTimes(spec, 200, "too many");
     } catch (const formats::SnapshotError& e) {
       return std::string(e.what());
     }
@@ -290,6 +290,12 @@ TEST(Snapshots, TimeSpecifications) {
   EXPECT_EQ(message("1:2:0"), "snapshot window \"1:2:0\": N must be a whole number from 1 to 200");
   EXPECT_EQ(message("1:2:2.5"), "snapshot window \"1:2:2.5\": N must be a whole number from 1 to 200");
   EXPECT_EQ(message("2:1:3"), "snapshot window \"2:1:3\": T1 is before T0");
+  EXPECT_EQ(message("1:2:201"), "snapshot window \"1:2:201\": N = 201 is above 200: too many (accepted: 1 to 200)");
+  EXPECT_EQ(message("1:2:1e300"), "snapshot window \"1:2:1e300\": N = 1e+300 is above 200: too many (accepted: 1 to 200)");
+  std::string list = "0";
+  for (int k = 1; k <= 200; ++k) list += "," + std::to_string(k);  // 201 times
+  EXPECT_EQ(message(list), "snapshot times \"" + list.substr(0, 40) + "...(" + std::to_string(list.size()) +
+                               " characters)\": 201 times, above 200: too many (accepted: 1 to 200)");
 }
 
 TEST(Snapshots, InTheReportPageAndItsFigures) {

@@ -121,11 +121,12 @@ void setup_report(CLI::App& app, int& exit_code) {
   sub->add_option("--overlay", opt->overlay, "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
   sub->add_option_function<std::string>(
          "--snapshots",
-         [opt](const std::string& spec) { opt->snapshot_times = formats::parseSnapshotTimes(spec); },
-         "Times of the robot snapshots (s): T1,T2,... or T0:T1:N (default: around the largest torso modification)")
+         [opt](const std::string& spec) { opt->snapshot_times = formats::parseSnapshotTimes(spec, kMaxSnapshots, kMaxSnapshotsWhy); },
+         "Times of the robot snapshots (s): T1,T2,... or T0:T1:N, at most " + std::to_string(kMaxSnapshots) +
+             " (default: around the largest torso modification)")
       ->check([](const std::string& spec) {
         try {
-          formats::parseSnapshotTimes(spec);
+          formats::parseSnapshotTimes(spec, kMaxSnapshots, kMaxSnapshotsWhy);
           return std::string();
         } catch (const formats::SnapshotError& e) {
           return std::string(e.what());

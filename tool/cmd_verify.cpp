@@ -79,6 +79,9 @@ int run_verify(const VerifyOptions& o) {
     } catch (const formats::OutputError& e) {
       std::cerr << "mrac verify: " << e.what() << "\n";
       r = kOutput;
+    } catch (const BoundRefused& e) {  // the simulation steps past their ceiling: a usage error, as a refused flag
+      std::cerr << "mrac verify: " << f << ": " << e.what() << "\n";
+      r = kUsage;
     } catch (const std::exception& e) {
       std::cerr << "mrac verify: " << f << ": " << e.what() << "\n";
       r = kBadInput;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 
 namespace mrac::tool {
@@ -80,5 +81,20 @@ inline CLI::Validator bounded(double lo, double hi, const std::string& unit, con
       "[" + range + "]");
   return v;
 }
+
+/// mrac report --snapshots: at most this many times (a list, or a window's N). Each snapshot is a panel
+/// at least 90 px wide in one strip per view (formats/robot_snapshots.cpp): 200 make an 18,000 px strip,
+/// which the page already shrinks to a few pixels a figure.
+constexpr int kMaxSnapshots = 200;
+constexpr const char* kMaxSnapshotsWhy =
+    "each snapshot is a panel at least 90 px wide in one strip, and 200 already make an 18,000 px strip that the page "
+    "shrinks to a few pixels a figure";
+
+/// A bound of a derived workload (the simulation steps of a replay, ...) that refuses what the flags
+/// make: a usage error (exit 2) like a refused flag value.
+class BoundRefused : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
 
 }  // namespace mrac::tool

@@ -64,13 +64,14 @@ std::string fixed(double x, int prec) {
 bool verifyAvailable() { return true; }
 
 namespace {
-// A replay of `seconds` of motion at --sim-timestep: refused past kMaxSimulationSteps, before it starts.
+// A replay of `seconds` of motion at --sim-timestep: refused past kMaxSimulationSteps, before it starts
+// (BoundRefused: a usage error, exit 2, as every bounded flag).
 void checkSimulationSteps(double seconds, double timestep) {
   const double steps = seconds / timestep;
   if (steps > kMaxSimulationSteps)
-    throw std::invalid_argument(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " +
-                                boundText(steps) + " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
-                                " per replay (about 0.13 ms each): raise --sim-timestep");
+    throw BoundRefused(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " + boundText(steps) +
+                       " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
+                       " per replay (about 0.13 ms each): raise --sim-timestep");
 }
 
 verify::ReplayOptions replayOptions(const VerifySettings& s, double friction) {

@@ -184,7 +184,9 @@ std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count) {
   return times;
 }
 
-std::vector<double> parseSnapshotTimes(const std::string& spec) {
+std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, const std::string& why) {
+  // The spec in a message: a list of thousands of times is cut.
+  const std::string shown = spec.size() > 60 ? spec.substr(0, 40) + "...(" + std::to_string(spec.size()) + " characters)" : spec;
   auto number_of = [&](const std::string& s) {
     size_t used = 0;
     double x = NAN;
@@ -195,7 +197,7 @@ std::vector<double> parseSnapshotTimes(const std::string& spec) {
     }
     while (used < s.size() && s[used] == ' ') ++used;
     if (s.empty() || used != s.size() || !std::isfinite(x))
-      throw SnapshotError("snapshot times \"" + spec + "\": \"" + s + "\" is not a number (expected T1,T2,... or T0:T1:N)");
+      throw SnapshotError("snapshot times \"" + shown + "\": \"" + s + "\" is not a number (expected T1,T2,... or T0:T1:N)");
     return x;
   };
   auto split = [](const std::string& s, char sep) {
@@ -205,21 +207,27 @@ std::vector<double> parseSnapshotTimes(const std::string& spec) {
       if (i == s.size() || s[i] == sep) parts.push_back(s.substr(start, i - start)), start = i + 1;
     return parts;
   };
-  constexpr int kMaxSnapshots = 200;
+  const std::string max = std::to_string(max_count), because = why.empty() ? std::string() : ": " + why;
   std::vector<double> times;
   if (spec.find(':') != std::string::npos) {
     const std::vector<std::string> p = split(spec, ':');
-    if (p.size() != 3) throw SnapshotError("snapshot window \"" + spec + "\": expected T0:T1:N");
+    if (p.size() != 3) throw SnapshotError("snapshot window \"" + shown + "\": expected T0:T1:N");
     const double t0 = number_of(p[0]), t1 = number_of(p[1]), nd = number_of(p[2]);
-    if (nd < 1 || nd > kMaxSnapshots || nd != std::floor(nd))
-      throw SnapshotError("snapshot window \"" + spec + "\": N must be a whole number from 1 to " + std::to_string(kMaxSnapshots));
-    if (t1 < t0) throw SnapshotError("snapshot window \"" + spec + "\": T1 is before T0");
+    if (nd < 1 || nd != std::floor(nd))
+      throw SnapshotError("snapshot window \"" + shown + "\": N must be a whole number from 1 to " + max);
+    std::ostringstream n_text;
+    n_text << nd;  // 6 significant digits: 1e+300, not 301 of them
+    if (nd > max_count)
+      throw SnapshotError("snapshot window \"" + shown + "\": N = " + n_text.str() + " is above " + max + because + " (accepted: 1 to " + max + ")");
+    if (t1 < t0) throw SnapshotError("snapshot window \"" + shown + "\": T1 is before T0");
     const int n = static_cast<int>(nd);
     for (int i = 0; i < n; ++i) times.push_back(n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1));
   } else {
+    const size_t count = static_cast<size_t>(std::count(spec.begin(), spec.end(), ',')) + 1;  // before any is parsed
+    if (count > static_cast<size_t>(max_count))
+      throw SnapshotError("snapshot times \"" + shown + "\": " + std::to_string(count) + " times, above " + max + because +
+                          " (accepted: 1 to " + max + ")");
     for (const auto& s : split(spec, ',')) times.push_back(number_of(s));
-    if (times.size() > kMaxSnapshots)
-      throw SnapshotError("snapshot times \"" + spec + "\": at most " + std::to_string(kMaxSnapshots) + " snapshots");
   }
   return times;
 }

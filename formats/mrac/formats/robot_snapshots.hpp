@@ -51,9 +51,10 @@ class SnapshotError : public std::invalid_argument {
 /// never moved the torso: evenly spaced over the clip after the lead-in. Each time is a step's time.
 std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count = 8);
 
-/// "26,26.25,26.5" (a list) or "26:29.5:8" (T0:T1:N, N evenly spaced times from T0 to T1).
+/// "26,26.25,26.5" (a list) or "26:29.5:8" (T0:T1:N, N evenly spaced times from T0 to T1), at most
+/// `max_count` times (`why`: the reason, in the message of a spec past it).
 /// Throws SnapshotError saying what is wrong.
-std::vector<double> parseSnapshotTimes(const std::string& spec);
+std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, const std::string& why);
 
 /// Throws SnapshotError when a time is outside the recorded steps of `r` (see robotSnapshotsSvg).
 void checkSnapshotTimes(const ClipResult& r, const std::vector<double>& times);
