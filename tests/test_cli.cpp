@@ -3,6 +3,7 @@
 // HDF5 library.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -851,6 +852,16 @@ TEST(Cli, ReportSnapshots) {
   const auto before = fs::last_write_time(out / "demo_reach_wave.report.json");
   EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1,x", &log), 2);
   EXPECT_NE(log.find("\"x\" is not a number"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("report " + h5 + " --snapshots 0:1:1000", &log), 2);  // bounded, with the reason and the range
+  EXPECT_NE(log.find("N = 1000 is above 200: each snapshot is a panel"), std::string::npos) << log;
+  EXPECT_NE(log.find("(accepted: 1 to 200)"), std::string::npos) << log;
+  {
+    std::string many = "1";
+    for (int k = 0; k < 300; ++k) many += ",1";
+    EXPECT_EQ(runMrac("report " + h5 + " --snapshots " + many, &log), 2);
+    EXPECT_NE(log.find("301 times, above 200"), std::string::npos) << log;
+    EXPECT_LT(log.size(), 600u) << "the list is cut in the message: " << log;
+  }
   EXPECT_EQ(runMrac("report " + h5 + " --snapshots 1000", &log), 2);
   EXPECT_NE(log.find("snapshot time 1000.000 s is outside the clip"), std::string::npos) << log;
   EXPECT_NE(log.find("demo_reach_wave.h5"), std::string::npos) << log;
@@ -1119,6 +1130,45 @@ TEST(Cli, SecondBatchOnAFolderIsRefusedAndOnlyDeadTemporariesAreRemoved) {
   fs::remove_all(out);
 }
 
+// `mrac run` respects a batch's folder lock (it took none: issue 18): into a folder a batch holds it is
+// refused at once, exit 4, naming the batch; it holds the lock shared while it works, so runs go on side
+// by side and a batch is refused beside one. The lock is taken here as the batch and run take it
+// (flock on OUT/.mrac-batch.lock, the batch's PID in the file), so no timing is involved.
+TEST(Cli, RunRespectsTheBatchLockOfItsOutputFolder) {
+  const fs::path dir = tempDir("run_lock"), out = dir / "out";
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "a.bvh", 120);
+  fs::create_directories(out);
+  const std::string lock = (out / ".mrac-batch.lock").string();
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  const std::string run = "run " + (dir / "a.bvh").string() + " -o " + out.string();
+  std::string log;
+  {  // a batch holds the folder
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    ASSERT_EQ(::pwrite(fd, pid.data(), pid.size(), 0), static_cast<ssize_t>(pid.size()));
+    EXPECT_EQ(runMrac(run, &log), 4) << log;
+    EXPECT_NE(log.find(out.string() + ": another mrac batch (pid " + std::to_string(::getpid()) + ") is writing to this output folder"),
+              std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(out / "a.h5")) << "nothing written";
+    EXPECT_EQ(runMrac("run " + (dir / "a.bvh").string() + " -o " + (out / "named.h5").string(), &log), 4) << log;  // -o NAME.h5 too
+    ASSERT_EQ(::flock(fd, LOCK_UN), 0);
+  }
+  {  // a run holds it (shared): another run goes on, a batch is refused
+    ASSERT_EQ(::flock(fd, LOCK_SH | LOCK_NB), 0);
+    ASSERT_EQ(runMrac(run, &log), 0) << log;
+    expectCompleteOutputs(out, "a");
+    EXPECT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + out.string(), &log), 4) << log;
+    EXPECT_NE(log.find(out.string() + ": an mrac run is writing to this output folder"), std::string::npos) << log;
+    ASSERT_EQ(::flock(fd, LOCK_UN), 0);
+  }
+  ::close(fd);
+  // Free again: both work.
+  ASSERT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(runMrac(run, &log), 0) << log;
+  fs::remove_all(dir);
+}
+
 // Links: a linked clip's outputs are named from the link's path in the folder, a linked folder is
 // searched (a link back up does not loop), and a broken or looping link is one bad clip, not the end
 // of the batch.
@@ -1325,13 +1375,23 @@ TEST(Cli, TrajectoryJsonOnlyOnRequest) {
   std::string log;
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
+  EXPECT_FALSE(readJson(dir / "o" / "a.report.json")["input"]["parameters"].contains("json_trajectory"));  // "no": as before
   ASSERT_EQ(runMrac(run + " --json-trajectory yes", &log), 0) << log;
   const json t = readJson(dir / "o" / "a.trajectory.json");
   EXPECT_EQ(t["q"].size(), readJson(dir / "o" / "a.report.json")["steps"].get<size_t>());
+  // Recorded with the other parameters (it was not).
+  EXPECT_EQ(readJson(dir / "o" / "a.report.json")["input"]["parameters"]["json_trajectory"], "yes");
+  EXPECT_EQ(json::parse(mrac::formats::readClipOutput((dir / "o" / "a.h5").string()).attributes.at("parameters"))["json_trajectory"],
+            "yes");
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
-  ASSERT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + (dir / "b").string() + " --json-trajectory yes", &log), 0) << log;
+  // A batch redoes an up-to-date clip when it is asked for the JSON now (it skipped it, and wrote none).
+  const std::string batch = "batch " + (dir / "a.bvh").string() + " -o " + (dir / "b").string();
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir / "b" / "a.trajectory.json"));
+  ASSERT_EQ(runMrac(batch + " --json-trajectory yes", &log), 0) << log;
   EXPECT_TRUE(fs::exists(dir / "b" / "a.trajectory.json"));
+  EXPECT_EQ(readJson(dir / "b" / "summary.json")["parameters"]["json_trajectory"], "yes");
   fs::remove_all(dir);
 }
 
@@ -1453,7 +1513,8 @@ TEST(Cli, UnknownSubcommandIsNamed) {
 
 // When the self-collision clearance is what limits the IK (it falls below --collision-margin), the
 // report's reason names the capsule pair, by link and config index, and the time (issue 13). On ASIMO
-// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept.
+// the feet's capsules stand 3.5 cm apart: a 4 cm margin cannot be kept. `mrac report` regenerates the
+// same verdict and reasons (the clearance reason was dropped: the pair is recorded in ik now).
 TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
   const fs::path out = tempDir("capsules");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
@@ -1470,6 +1531,12 @@ TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
   EXPECT_NE(reason.find("(collision_capsules["), std::string::npos) << reason;
   EXPECT_NE(reason.find(" at t = "), std::string::npos) << reason;
   EXPECT_NE(log.find("between the capsules of"), std::string::npos) << log;  // on the terminal too
+  EXPECT_EQ(rep["ik"]["min_self_collision_pair"]["links"], json::array({"r_foot", "l_foot"})) << rep["ik"].dump(2);
+  ASSERT_EQ(runMrac("report " + (out / "short.h5").string(), &log), rc) << log;
+  const json again = readJson(out / "short.report.json");
+  EXPECT_EQ(again["verdict"], rep["verdict"]);
+  EXPECT_EQ(again["reasons"], rep["reasons"]);
+  EXPECT_EQ(again["ik"], rep["ik"]);
   fs::remove_all(out);
 }
 
@@ -1644,7 +1711,7 @@ TEST(Cli, VerifyRefusesASimulationPastItsCeiling) {
   ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0) << log;
   const int rc = runMrac("verify --sim-timestep 1e-5 " + (out / "demo_reach_wave.h5").string(), &log);
   if (log.find("built without MuJoCo") != std::string::npos) GTEST_SKIP() << log;
-  EXPECT_NE(rc, 0) << log;
+  EXPECT_EQ(rc, 2) << log;  // a refused bound is a usage error, as every bounded flag (was 3, a bad input file)
   EXPECT_NE(log.find("s of motion at --sim-timestep 1e-05 s is 2.2"), std::string::npos) << log;
   EXPECT_NE(log.find("over the ceiling of 2e+07 per replay"), std::string::npos) << log;
   fs::remove_all(out);
@@ -1682,6 +1749,22 @@ TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
   EXPECT_EQ(runMrac("report " + bytes, &log), 3) << log;
   EXPECT_NE(log.find(bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  // --overlay reads the recorded speed: the same checks, not nlohmann's raw "[json.exception...]" text.
+  const std::string overlay = "report --overlay " + (out / "ov").string() + " ";
+  EXPECT_EQ(runMrac(overlay + bytes, &log), 3) << log;
+  EXPECT_NE(log.find("mrac report: " + bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
+  const std::string array = hostile("array", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "[1, 2]"); });
+  EXPECT_EQ(runMrac(overlay + array, &log), 3) << log;
+  EXPECT_NE(log.find(array + ": attribute 'parameters': not a JSON object"), std::string::npos) << log;
+  EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
+  const std::string speed = hostile("speed", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", R"({"speed": "fast"})"); });
+  EXPECT_EQ(runMrac(overlay + speed, &log), 3) << log;
+  EXPECT_NE(log.find(speed + ": attribute 'parameters': speed is not a number"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "ov_x.svg"));
+  EXPECT_EQ(runMrac(overlay + seed, &log), 0) << log;
+  EXPECT_TRUE(fs::exists(out / "ov_x.svg"));
   EXPECT_EQ(runMrac("inspect " + bytes, &log), 0) << log;  // printed with the bytes escaped
   EXPECT_NE(log.find("\\xFF\\x1B[2J"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
