@@ -1,5 +1,6 @@
 #include "mrac/formats/hdf5_reader.hpp"
 
+#include "mrac/formats/hdf5_quiet.hpp"
 #include "mrac/formats/regular_file.hpp"
 
 #include <hdf5.h>
@@ -224,7 +225,7 @@ struct File {
 }  // namespace
 
 ClipFile readClipOutput(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const Hdf5QuietErrors quiet;  // before f: HDF5 quiet until the file is closed, the caller's handler back then
   File f;
   f.path = path;
   if (const std::string why = notRegularFileReason(path); !why.empty()) f.fail(why);  // a FIFO blocked H5Fopen

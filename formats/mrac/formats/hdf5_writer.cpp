@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/hdf5_quiet.hpp"
 
 namespace mrac::formats {
 
@@ -61,7 +62,6 @@ std::string hdf5Reason() {
 class H5 {
  public:
   H5(const std::string& path, const std::string& shown) : shown_(shown) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file_ < 0) throw OutputError(shown + ": cannot create the HDF5 file: " + hdf5Reason());
   }
@@ -151,6 +151,7 @@ class H5 {
   }
 
  private:
+  Hdf5QuietErrors quiet_;  // first: quiet from the file's creation to its last close (hdf5_quiet.hpp)
   std::string shown_;
   hid_t file_ = -1;
   std::vector<hid_t> groups_;
