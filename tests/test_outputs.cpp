@@ -127,6 +127,46 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   fs::remove_all(dir);
 }
 
+// The writer and the reader keep HDF5 quiet during their own calls only (formats/mrac/formats/hdf5_quiet.hpp):
+// a host program's error handler is the same after them, and it is not called for our failures.
+namespace {
+herr_t countingHandler(hid_t, void* calls) {
+  ++*static_cast<int*>(calls);
+  return 0;
+}
+}  // namespace
+TEST(Outputs, Hdf5LeavesTheCallersErrorHandlerAlone) {
+  H5E_auto2_t original = nullptr;
+  void* original_data = nullptr;
+  ASSERT_GE(H5Eget_auto2(H5E_DEFAULT, &original, &original_data), 0);
+  int calls = 0;
+  ASSERT_GE(H5Eset_auto2(H5E_DEFAULT, countingHandler, &calls), 0);
+  auto expectOurs = [&](const char* after) {
+    H5E_auto2_t f = nullptr;
+    void* d = nullptr;
+    ASSERT_GE(H5Eget_auto2(H5E_DEFAULT, &f, &d), 0);
+    EXPECT_EQ(f, &countingHandler) << after;
+    EXPECT_EQ(d, &calls) << after;
+  };
+  const fs::path dir = tempDir("h5_handler");
+  const std::string bad = (dir / "bad.h5").string();
+  std::ofstream(bad) << "not an HDF5 file\n";
+  EXPECT_THROW(formats::readClipOutput(bad), std::exception);
+  expectOurs("the reader's failure");
+  EXPECT_EQ(calls, 0) << "the reader's own failures are reported by its exception, not printed by HDF5";
+  const std::string good = (dir / "clip.h5").string();
+  formats::writeHdf5(good, asimo(), runClip(1.0, 0.1), formats::OutputMetadata());
+  expectOurs("the writer");
+  (void)formats::readClipOutput(good);
+  expectOurs("the reader's success");
+  EXPECT_EQ(calls, 0);
+  // The handler is live: a failing call of the program's own still reaches it.
+  EXPECT_LT(H5Fopen(bad.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), 0);
+  EXPECT_GT(calls, 0);
+  H5Eset_auto2(H5E_DEFAULT, original, original_data);
+  fs::remove_all(dir);
+}
+
 TEST(Outputs, VerdictsFollowTheNumbers) {
   const FeasibilityReport slow = assessFeasibility(asimo(), runClip(0.1, 2.0), 0.015);
   EXPECT_EQ(slow.verdict, Verdict::FeasibleAsIs) << slow.reasons.front();
