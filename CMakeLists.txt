@@ -24,8 +24,10 @@ add_library(mrac_warnings INTERFACE)
 add_library(mrac::warnings ALIAS mrac_warnings)
 target_compile_options(mrac_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 
-add_library(mrac_optimise INTERFACE)
-add_library(mrac::optimise ALIAS mrac_optimise)
+# Build flags every target agrees on (none of its own today: MRAC_NATIVE and the sanitizers below apply
+# to every target through add_compile_options). mrac::optimise is the Ipopt library (lib/CMakeLists.txt).
+add_library(mrac_build_flags INTERFACE)
+add_library(mrac::build_flags ALIAS mrac_build_flags)
 if(MRAC_NATIVE)
   # For every target, not only the core: Eigen's alignment of fixed-size types (Mat6: 16 bytes with
   # SSE2, 32 with AVX) is part of the ABI, so all code sharing Model/Data/Robot must agree.

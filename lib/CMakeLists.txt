@@ -1,4 +1,35 @@
-# lib/: dynamics, IK, filter, force distribution. Eigen only (Ipopt behind one internal file).
+# lib/: dynamics, IK, filter, force distribution. Eigen only; Ipopt in mrac::optimise below it.
+
+# mrac::optimise: the only Ipopt user (lib/mrac/optimise/foot_zmp_solver.hpp, no Ipopt type in it), a
+# leaf below the core (Eigen and header-only types of lib/). Ipopt 3.11 (Debian 12) has the HSL loader
+# through which the application may give Ipopt a dense MA27 (optimise::registerDenseMa27); 3.12 and
+# later dropped its header: the library then builds without it and Ipopt uses MUMPS (slow on this
+# 4-variable problem: configure says so). Before 3.11 is not supported.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+if(IPOPT_VERSION VERSION_LESS 3.11)
+  message(FATAL_ERROR "mrac: Ipopt ${IPOPT_VERSION} found, 3.11 or later needed (Debian: coinor-libipopt-dev)")
+endif()
+find_file(MRAC_IPOPT_HSL_LOADER_H HSLLoader.h PATHS ${IPOPT_INCLUDE_DIRS} NO_DEFAULT_PATH)
+if(IPOPT_VERSION VERSION_LESS 3.12 AND MRAC_IPOPT_HSL_LOADER_H)
+  set(_mrac_hsl 1)
+  message(STATUS "mrac: Ipopt ${IPOPT_VERSION} with the HSL loader (dense MA27 on the application's request)")
+else()
+  set(_mrac_hsl 0)
+  message(WARNING "mrac: Ipopt ${IPOPT_VERSION} without HSLLoader.h (3.12+): the general force distribution "
+                  "uses Ipopt's default linear solver (MUMPS), ~4x slower per solve than the dense MA27 of 3.11")
+endif()
+add_library(mrac_optimise STATIC mrac/optimise/foot_zmp_solver.cpp)
+add_library(mrac::optimise ALIAS mrac_optimise)
+target_include_directories(mrac_optimise PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrac_optimise PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT mrac::warnings mrac::build_flags)
+target_compile_definitions(mrac_optimise PRIVATE MRAC_IPOPT_HSL_LOADER=${_mrac_hsl})
+if(_mrac_hsl)
+  # LAPACK (dsytrf/dsytrs): the dense MA27; already a dependency of Debian's Ipopt, named because we call it.
+  find_package(LAPACK REQUIRED)
+  target_link_libraries(mrac_optimise PRIVATE LAPACK::LAPACK)
+endif()
+
 add_library(mrac_core
   mrac/spatial.cpp
   mrac/model.cpp
@@ -17,7 +48,7 @@ add_library(mrac_core
   mrac/filter/torso_motion.cpp
   mrac/filter/synchronisation.cpp
   mrac/filter/force_distribution.cpp
-  mrac/filter/force_distribution_ipopt.cpp
+  mrac/filter/force_distribution_optimal.cpp
   mrac/filter/mrac_filter.cpp
   mrac/pipeline/clip_result.cpp
   mrac/pipeline/feasibility.cpp
@@ -39,21 +70,13 @@ add_library(mrac_core
 )
 add_library(mrac::core ALIAS mrac_core)
 target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac::optimise)
-# Ipopt only behind lib/mrac/filter/force_distribution_ipopt.cpp (no Ipopt types in any header).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-target_link_libraries(mrac_core PRIVATE PkgConfig::IPOPT)
-# LAPACK (dsytrf/dsytrs): the dense symmetric indefinite solver we give Ipopt in place of MUMPS
-# (force_distribution_ipopt.cpp); already a dependency of Debian's Ipopt, named here because we call it.
-find_package(LAPACK REQUIRED)
-target_link_libraries(mrac_core PRIVATE LAPACK::LAPACK)
+target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac::build_flags mrac::optimise)
 target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")
 
 # mrac_verify: replay in MuJoCo (lib/mrac/verify/replay.hpp shows no MuJoCo type).
 if(MRAC_WITH_MUJOCO)
   add_library(mrac_verify mrac/verify/mujoco_replay.cpp)
   add_library(mrac::verify ALIAS mrac_verify)
-  target_link_libraries(mrac_verify PUBLIC mrac::core PRIVATE mujoco::mujoco mrac::warnings mrac::optimise)
+  target_link_libraries(mrac_verify PUBLIC mrac::core PRIVATE mujoco::mujoco mrac::warnings mrac::build_flags)
   target_compile_definitions(mrac_verify PUBLIC MRAC_HAVE_VERIFY=1)
 endif()

@@ -3,9 +3,12 @@ include(GoogleTest)
 
 # One helper for every test executable: links the libraries, passes the model and corpus folders.
 function(mrac_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NO_DENSE_MA27" "" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_NO_DENSE_MA27)
+    list(APPEND T_SOURCES dense_ma27.cpp)  # the program's choice of Ipopt's linear solver, as the CLI's
+  endif()
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE mrac::formats mrac::core GTest::gtest GTest::gtest_main mrac::warnings ${T_LIBS})
+  target_link_libraries(${name} PRIVATE mrac::formats mrac::core mrac::optimise GTest::gtest GTest::gtest_main mrac::warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     MRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -37,6 +40,8 @@ if(NOT MRAC_SANITIZER_BUILD)
   mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
+# Ipopt's linear solver is the program's choice: this one starts without the dense MA27 (MUMPS).
+mrac_add_test(test_optimise SOURCES test_optimise.cpp NO_DENSE_MA27)
 # Issue 11 item 3: regression tests of the filter's fidelity to the paper.
 mrac_add_test(test_filter_fidelity SOURCES test_filter_fidelity.cpp)
 # Issue 13: trajectories that start and end at rest; lost clips brought to rest before the loss.

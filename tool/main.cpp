@@ -3,8 +3,13 @@
 
 #include "commands.hpp"
 #include "mrac/formats/nearest_name.hpp"
+#include "mrac/optimise/foot_zmp_solver.hpp"
 
 int main(int argc, char** argv) {
+  // The program's choice, made once before any thread starts: Ipopt (the general force distribution)
+  // factors its KKT systems with the dense MA27 of mrac::optimise instead of MUMPS, ~4x faster on
+  // this 4-variable problem (docs/performance.md). The libraries never make it themselves.
+  mrac::optimise::registerDenseMa27();
   CLI::App app{"mrac " MRAC_VERSION ": retarget mocap to a humanoid and filter it into balanced motion"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("mrac ") + MRAC_VERSION);

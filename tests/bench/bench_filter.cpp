@@ -4,10 +4,14 @@
 #include <benchmark/benchmark.h>
 
 #include "filter_fixture.hpp"
+#include "mrac/optimise/foot_zmp_solver.hpp"
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/formats/robot_loader.hpp"
 
 using namespace mrac;
+
+// As the `mrac` CLI does (tool/main.cpp): Ipopt's linear solver is the program's choice.
+static const bool kDenseMa27 = mrac::optimise::registerDenseMa27();
 
 namespace {
 struct Clip {

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "mrac/optimise/foot_zmp_solver.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
@@ -14,6 +15,9 @@
 
 using namespace mrac;
 namespace fs = std::filesystem;
+
+// As the `mrac` CLI does (tool/main.cpp): Ipopt's linear solver is the program's choice.
+static const bool kDenseMa27 = mrac::optimise::registerDenseMa27();
 
 namespace {
 const Robot& robot() {

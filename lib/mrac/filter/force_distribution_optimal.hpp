@@ -16,8 +16,9 @@
 //              p_k inside sole k                   one linear inequality per sole edge
 // Gradient: exact in the outer norm, ∂ℓ/∂x by central differences (4 variables); Hessian: exact in the
 // outer norm, the levers' second derivatives by second differences, the constraints' exactly.
-// Warm-started from the previous step. Ipopt's linear solver is a dense LDLᵀ we register in place of
-// MUMPS (force_distribution_ipopt.cpp, docs/performance.md).
+// Warm-started from the previous step. Solved by mrac::optimise (lib/mrac/optimise/foot_zmp_solver.hpp,
+// the only Ipopt user); its linear solver is MUMPS unless the application registered the dense MA27
+// (optimise::registerDenseMa27, docs/performance.md).
 #pragma once
 
 #include <memory>
@@ -46,6 +47,8 @@ class GeneralDistributor {
   void resetWarmStart();
   int lastIterations() const;
   const Options& options() const;
+  /// Ipopt's linear solver for this distributor: "ma27" or "mumps" (optimise::registerDenseMa27).
+  const char* linearSolver() const;
 
  private:
   struct Impl;

@@ -1,22 +1,32 @@
-// Internal: the Ipopt problem of force_distribution_optimal.hpp. The only file that sees Ipopt.
+// mrac::optimise (foot_zmp_solver.hpp): the Ipopt problem of the general force distribution. The only
+// file of the project that sees Ipopt.
 //
 // Linear solver: Ipopt solves one symmetric indefinite KKT system per iteration. Debian's Ipopt 3.11
 // ships MUMPS only, whose fixed cost per call (~7 M instructions, mostly set-up and save/restore of its
-// structures) dwarfs a 4-variable problem and capped the filter at ~30 steps/s. Ipopt's HSL loader
-// lets a program register its own MA27 routines (LSL_setMA27); we register a dense one: the KKT matrix
-// assembled from Ipopt's triplets, Bunch-Kaufman LDLᵀ by LAPACK (dsytrf/dsytrs), the inertia counted
-// from D's 1x1 and 2x2 blocks (Sylvester), singular when a pivot block vanishes. Stateless (all
+// structures) dwarfs a 4-variable problem. Ipopt's HSL loader lets a program register its own MA27
+// routines (LSL_setMA27); registerDenseMa27 offers a dense one, when the application asks: the KKT
+// matrix assembled from Ipopt's triplets, Bunch-Kaufman LDLᵀ by LAPACK (dsytrf/dsytrs), the inertia
+// counted from D's 1x1 and 2x2 blocks (Sylvester), singular when a pivot block vanishes. Stateless (all
 // storage in Ipopt's arrays), so threads need no lock.
-#include <HSLLoader.h>
-#include <dlfcn.h>
-#include <sys/resource.h>
+//
+// Timing: Ipopt 3.11 times every task of every iteration with getrusage (about 300 calls per
+// iteration; the option to turn this off, timing_statistics, came with 3.14 and is used there). We do
+// not intercept it: the cost is kept down by needing few iterations (warm start below).
+#include <IpoptConfig.h>
 
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <mutex>
+
+#if MRAC_IPOPT_HSL_LOADER
+#include <HSLLoader.h>
+#endif
+
+#include "mrac/optimise/foot_zmp_solver.hpp"
 
 extern "C" {
 void dsytrf_(const char* uplo, const int* n, double* a, const int* lda, int* ipiv, double* work, const int* lwork,
@@ -25,41 +35,11 @@ void dsytrs_(const char* uplo, const int* n, const int* nrhs, const double* a, c
              double* b, const int* ldb, int* info);
 }
 
-#include "mrac/filter/force_distribution_optimal.hpp"
-
-// Ipopt 3.11 times every task of every iteration with getrusage (about 300 calls per iteration, no
-// option to turn it off before 3.12); on virtual machines each call is a slow system call, and they
-// were 60 % of a solve. While this thread is inside one of our solves, getrusage answers zero time
-// without entering the kernel (Ipopt only reports these times, and max_cpu_time is not used); every
-// other call, and every other thread, goes to the C library's. Left out of sanitizer builds, whose
-// runtimes intercept system calls themselves.
-namespace {
-thread_local bool t_inside_solve = false;
-}
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define MRAC_SANITIZED 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define MRAC_SANITIZED 1
-#endif
-#ifndef MRAC_SANITIZED
-extern "C" int getrusage(int who, struct rusage* usage) noexcept {
-  if (t_inside_solve && usage) {
-    *usage = {};
-    return 0;
-  }
-  using Fn = int (*)(int, struct rusage*);
-  static const Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "getrusage"));
-  return real ? real(who, usage) : -1;
-}
-#endif
-
-namespace mrac {
+namespace mrac::optimise {
 
 namespace {
 
+#if MRAC_IPOPT_HSL_LOADER
 // MA27's calling conventions as Ipopt's Ma27TSolverInterface uses them (1-based triplets; INFO(1)
 // status: 0 ok, -3/-4 integer/real workspace too small with the size needed in INFO(2), 3 singular;
 // INFO(5)/INFO(6) recommended real/integer workspace; INFO(15) negative eigenvalues).
@@ -154,48 +134,25 @@ void ma27cd(ipfint* N, double* a, ipfint*, ipfint* iw, ipfint*, double*, ipfint*
   dsytrs_("L", &n, &one, a + iw[0], &n, iw + 1, rhs, &n, &lapack_info);
 }
 }  // namespace dense_ma27
+#endif  // MRAC_IPOPT_HSL_LOADER
 
-struct Problem {
-  Vec6 f_net;
-  Vec3 p;
-  const FootContact* feet = nullptr;
-  GeneralDistributor::Options opt;
-  Vec2 u_perp;  // unit, perpendicular to the ankle line
-  // Sole half-planes n·x <= d per foot.
-  std::array<Vec2, 2 * ConvexPolygon::kMaxVertices> n;
-  std::array<double, 2 * ConvexPolygon::kMaxVertices> d;
-  int edges[2] = {0, 0};
-
-  void setup() {
-    int k = 0;
-    for (int s = 0; s < 2; ++s) {
-      const ConvexPolygon& poly = feet[s].sole_polygon;
-      edges[s] = poly.size();
-      for (int i = 0; i < poly.size(); ++i, ++k) {
-        const Vec2 e = poly.vertex((i + 1) % poly.size()) - poly.vertex(i);
-        n[k] = Vec2(e.y(), -e.x()).normalized();
-        d[k] = n[k].dot(poly.vertex(i));
-      }
-    }
-    const Vec2 line = (feet[1].ankle.p - feet[0].ankle.p).head<2>();
-    u_perp = Vec2(-line.y(), line.x()).normalized();
-  }
-
+// The objective's evaluation (foot_zmp_solver.hpp, force_distribution_optimal.hpp for the formulas).
+struct Eval {
+  const FootZmpProblem& pb;
   // The weighted ankle torques as lever arms: ℓ = [√w_roll n_A,R,x, √w_pitch n_A,R,y, √w_roll n_A,L,x,
   // √w_pitch n_A,L,y] / f_z [m] (31-38, η by the smoothed distances). Smooth in x.
   void levers(const double* x, double l[4]) const {
     const Vec2 pR(x[0], x[1]), pL(x[2], x[3]);
-    const Vec2 p2 = p.head<2>();
-    const double e2 = opt.distance_eps * opt.distance_eps;
+    const Vec2 p2 = pb.p.head<2>();
+    const double e2 = pb.distance_eps * pb.distance_eps;
     const double dR = std::sqrt((pR - p2).squaredNorm() + e2), dL = std::sqrt((pL - p2).squaredNorm() + e2);
     const double eta[2] = {dL / (dR + dL), dR / (dR + dL)};
-    const Vec3 f = f_net.tail<3>();
-    const double n_z = verticalMomentAbout(f_net, p);
-    const double wr = std::sqrt(opt.roll_weight) / f.z(), wp = std::sqrt(opt.pitch_weight) / f.z();
+    const Vec3 f = pb.f_net.tail<3>();
+    const double wr = std::sqrt(pb.roll_weight) / f.z(), wp = std::sqrt(pb.pitch_weight) / f.z();
     const Vec2 pk[2] = {pR, pL};
     for (int s = 0; s < 2; ++s) {
-      const Vec3 z(pk[s].x(), pk[s].y(), p.z());
-      const Vec3 nA = feet[s].ankle.R.transpose() * ((z - feet[s].ankle.p).cross(eta[s] * f) + Vec3(0, 0, eta[s] * n_z));
+      const Vec3 z(pk[s].x(), pk[s].y(), pb.p.z());
+      const Vec3 nA = pb.ankle[s].R.transpose() * ((z - pb.ankle[s].p).cross(eta[s] * f) + Vec3(0, 0, eta[s] * pb.n_z));
       l[2 * s] = wr * nA.x();
       l[2 * s + 1] = wp * nA.y();
     }
@@ -203,23 +160,23 @@ struct Problem {
   // The objective as a function of the levers (without the tie term), its gradient g = ∂J/∂ℓ and its
   // Hessian (block-diagonal per foot: 2 x 2 blocks).
   double leverObjective(const double l[4], double g[4], double H[2][3]) const {
-    const double e2 = opt.smoothing * opt.smoothing;
+    const double e2 = pb.smoothing * pb.smoothing;
     double J = 0;
     for (int s = 0; s < 2; ++s) {
       const double a = l[2 * s], b = l[2 * s + 1], r = std::sqrt(a * a + b * b + e2);
-      J += r + opt.even_weight * (a * a + b * b);
-      g[2 * s] = a / r + 2 * opt.even_weight * a;
-      g[2 * s + 1] = b / r + 2 * opt.even_weight * b;
+      J += r + pb.even_weight * (a * a + b * b);
+      g[2 * s] = a / r + 2 * pb.even_weight * a;
+      g[2 * s + 1] = b / r + 2 * pb.even_weight * b;
       const double r3 = r * r * r;  // ∇²r = (I r² − ℓ ℓᵀ) / r³
-      H[s][0] = (r * r - a * a) / r3 + 2 * opt.even_weight;
+      H[s][0] = (r * r - a * a) / r3 + 2 * pb.even_weight;
       H[s][1] = -a * b / r3;
-      H[s][2] = (r * r - b * b) / r3 + 2 * opt.even_weight;
+      H[s][2] = (r * r - b * b) / r3 + 2 * pb.even_weight;
     }
     return J;
   }
   double tie(const double* x) const {
-    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(u_perp);
-    return opt.tie_weight * t * t;
+    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(pb.u_perp);
+    return pb.tie_weight * t * t;
   }
   double objective(const double* x) const {
     double l[4], g[4], H[2][3];
@@ -244,10 +201,10 @@ struct Problem {
     levers(x, l);
     leverObjective(l, g, H);
     leverJacobian(x, Jl);
-    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(u_perp);
-    const double dt[4] = {u_perp.x(), u_perp.y(), -u_perp.x(), -u_perp.y()};
+    const double t = (Vec2(x[0], x[1]) - Vec2(x[2], x[3])).dot(pb.u_perp);
+    const double dt[4] = {pb.u_perp.x(), pb.u_perp.y(), -pb.u_perp.x(), -pb.u_perp.y()};
     for (int j = 0; j < 4; ++j) {
-      grad[j] = 2 * opt.tie_weight * t * dt[j];
+      grad[j] = 2 * pb.tie_weight * t * dt[j];
       for (int i = 0; i < 4; ++i) grad[j] += g[i] * Jl[i][j];
     }
   }
@@ -268,11 +225,11 @@ struct Problem {
       xx[i] -= di;
       xx[j] -= dj;
     };
-    const double dtie[4] = {u_perp.x(), u_perp.y(), -u_perp.x(), -u_perp.y()};
+    const double dtie[4] = {pb.u_perp.x(), pb.u_perp.y(), -pb.u_perp.x(), -pb.u_perp.y()};
     int z = 0;
     for (int r = 0; r < 4; ++r)
       for (int c = 0; c <= r; ++c, ++z) {
-        double v = 2 * opt.tie_weight * dtie[r] * dtie[c];
+        double v = 2 * pb.tie_weight * dtie[r] * dtie[c];
         for (int s = 0; s < 2; ++s) {
           const double a_r = Jl[2 * s][r], b_r = Jl[2 * s + 1][r], a_c = Jl[2 * s][c], b_c = Jl[2 * s + 1][c];
           v += a_r * (H[s][0] * a_c + H[s][1] * b_c) + b_r * (H[s][1] * a_c + H[s][2] * b_c);
@@ -299,11 +256,13 @@ struct Problem {
 
 class Nlp : public Ipopt::TNLP {
  public:
-  Problem* pb = nullptr;
+  const FootZmpProblem* pb = nullptr;
   double x0[4] = {0, 0, 0, 0};
   double xs[4] = {0, 0, 0, 0};
   bool ok = false;
   int iterations = 0;
+  bool warm = false;  // lambda0 holds the previous solve's multipliers
+  std::array<double, 2 + FootZmpProblem::kMaxEdges> lambda0{}, lambda_s{};
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
@@ -329,9 +288,14 @@ class Nlp : public Ipopt::TNLP {
     }
     return true;
   }
-  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
-                          bool, Ipopt::Number*) override {
-    for (int i = 0; i < 4; ++i) x[i] = x0[i];
+  bool get_starting_point(Ipopt::Index, bool init_x, Ipopt::Number* x, bool init_z, Ipopt::Number* z_L,
+                          Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) override {
+    if (init_x)
+      for (int i = 0; i < 4; ++i) x[i] = x0[i];
+    if (init_z)  // no variable bounds: these multipliers are not used
+      for (int i = 0; i < 4; ++i) z_L[i] = z_U[i] = 0.0;
+    if (init_lambda)
+      for (int k = 0; k < m; ++k) lambda[k] = warm ? lambda0[k] : 0.0;
     return true;
   }
   bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
@@ -415,116 +379,148 @@ class Nlp : public Ipopt::TNLP {
     return true;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
+                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number,
                          const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities*) override {
     ok = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
     iterations = ip_data ? ip_data->iter_count() : 0;
     for (int i = 0; i < 4; ++i) xs[i] = x[i];
+    for (int k = 0; k < m; ++k) lambda_s[k] = lambda[k];
   }
 };
 
 }  // namespace
 
-struct GeneralDistributor::Impl {
-  Options opt;
+double FootZmpProblem::objective(const double x[4]) const { return Eval{*this}.objective(x); }
+void FootZmpProblem::gradient(const double x[4], double grad[4]) const { Eval{*this}.gradient(x, grad); }
+void FootZmpProblem::hessian(const double x[4], double lower[10]) const { Eval{*this}.hessian(x, lower); }
+
+bool registerDenseMa27() {
+#if MRAC_IPOPT_HSL_LOADER
+  static std::mutex m;
+  const std::lock_guard<std::mutex> lock(m);
+  if (!LSL_isMA27available())
+    LSL_setMA27(&dense_ma27::ma27ad, &dense_ma27::ma27bd, &dense_ma27::ma27cd, &dense_ma27::ma27id);
+  return LSL_isMA27available() != 0;
+#else
+  return false;
+#endif
+}
+
+// One Ipopt application per kind of start (Ipopt builds its iterate initialiser once, at the first
+// OptimizeTNLP; ReOptimizeTNLP re-uses the algorithm objects while the problem's shape stays).
+struct Run {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  Ipopt::SmartPtr<Nlp> nlp;
-  Problem pb;
-  bool warm = false;
   bool solved_once = false;
-  double last[4] = {0, 0, 0, 0};
-  int iterations = 0;
+  int edges[2] = {-1, -1};
+  bool sameShape(const FootZmpProblem& pb) const {
+    return solved_once && edges[0] == pb.edges[0] && edges[1] == pb.edges[1];
+  }
+  Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Nlp>& nlp, const FootZmpProblem& pb) {
+    const bool re = sameShape(pb);
+    solved_once = true;
+    edges[0] = pb.edges[0];
+    edges[1] = pb.edges[1];
+    return re ? app->ReOptimizeTNLP(nlp) : app->OptimizeTNLP(nlp);
+  }
 };
 
-GeneralDistributor::GeneralDistributor(const Options& o) : impl_(std::make_unique<Impl>()) {
-  static std::mutex init_mutex;
-  std::lock_guard<std::mutex> lock(init_mutex);
-  impl_->opt = o;
-  impl_->app = IpoptApplicationFactory();
-  auto opts = impl_->app->Options();
+struct FootZmpSolver::Impl {
+  SolverSettings settings;
+  Run cold, warm;
+  Ipopt::SmartPtr<Nlp> nlp;
+  int lambda_edges[2] = {-1, -1};  // the shape nlp->lambda_s belongs to
+  int iterations = 0;
+  const char* linear_solver = "mumps";
+};
+
+namespace {
+Ipopt::SmartPtr<Ipopt::IpoptApplication> makeApp(const SolverSettings& s, const char* linear_solver, bool warm) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  auto opts = app->Options();
   opts->SetIntegerValue("print_level", 0);
   opts->SetStringValue("sb", "yes");
-  opts->SetNumericValue("tol", o.tolerance);
+  opts->SetNumericValue("tol", s.tolerance);
   opts->SetNumericValue("acceptable_tol", 1e-9);
-  opts->SetIntegerValue("max_iter", o.max_iterations);
-  opts->SetStringValue("mu_strategy", "adaptive");
-  static const bool dense_registered = [] {
-    LSL_setMA27(&dense_ma27::ma27ad, &dense_ma27::ma27bd, &dense_ma27::ma27cd, &dense_ma27::ma27id);
-    return true;
-  }();
-  (void)dense_registered;
-  opts->SetStringValue("linear_solver", "ma27");
-  impl_->app->Initialize();
+  opts->SetIntegerValue("max_iter", s.max_iterations);
+#if IPOPT_VERSION_MAJOR > 3 || (IPOPT_VERSION_MAJOR == 3 && IPOPT_VERSION_MINOR >= 14)
+  opts->SetStringValue("timing_statistics", "no");
+#endif
+  opts->SetStringValue("linear_solver", linear_solver);
+  if (!warm) {
+    opts->SetStringValue("mu_strategy", "adaptive");
+  } else {
+    // From the previous step's primal-dual solution, which is close: start the barrier at a small μ and
+    // push the point and its multipliers off their bounds only as far as that μ needs (Ipopt's defaults,
+    // 1e-3 and μ = 0.1, throw most of the warm start away), and let μ fall monotonically (the adaptive
+    // strategy's quality-function search costs several extra evaluations per iteration). On the
+    // filter benchmark: 6.2 iterations per solve instead of 8.2, each about half as expensive. A warm
+    // solve that fails is repeated cold (Ipopt's default start), so the warm start never adds a failure.
+    opts->SetStringValue("mu_strategy", "monotone");
+    opts->SetStringValue("warm_start_init_point", "yes");
+    opts->SetNumericValue("mu_init", 1e-8);
+    for (const char* o : {"warm_start_bound_push", "warm_start_mult_bound_push", "warm_start_slack_bound_push",
+                          "warm_start_slack_bound_frac", "warm_start_bound_frac"})
+      opts->SetNumericValue(o, 1e-9);
+  }
+  app->Initialize();
+  return app;
+}
+}  // namespace
+
+FootZmpSolver::FootZmpSolver(const SolverSettings& s) : impl_(std::make_unique<Impl>()) {
+  static std::mutex init_mutex;  // Ipopt's option registration is not thread-safe
+  const std::lock_guard<std::mutex> lock(init_mutex);
+  impl_->settings = s;
+#if MRAC_IPOPT_HSL_LOADER
+  if (LSL_isMA27available()) impl_->linear_solver = "ma27";
+#endif
+  impl_->cold.app = makeApp(s, impl_->linear_solver, false);
+  impl_->warm.app = makeApp(s, impl_->linear_solver, true);
   impl_->nlp = new Nlp();
 }
 
-GeneralDistributor::~GeneralDistributor() = default;
+FootZmpSolver::~FootZmpSolver() = default;
+int FootZmpSolver::lastIterations() const { return impl_->iterations; }
+const char* FootZmpSolver::linearSolver() const { return impl_->linear_solver; }
 
-void GeneralDistributor::resetWarmStart() { impl_->warm = false; }
-int GeneralDistributor::lastIterations() const { return impl_->iterations; }
-const GeneralDistributor::Options& GeneralDistributor::options() const { return impl_->opt; }
-
-bool GeneralDistributor::solve(const Vec6& f_net, const Vec3& p, const FootContact feet[2], Distribution& out) {
+bool FootZmpSolver::solve(const FootZmpProblem& problem, double x[4], bool warm) {
   Impl& I = *impl_;
-  I.pb.f_net = f_net;
-  I.pb.p = p;
-  I.pb.feet = feet;
-  I.pb.opt = I.opt;
-  I.pb.setup();
   Nlp& nlp = *I.nlp;
-  nlp.pb = &I.pb;
-  if (I.warm) {
-    for (int i = 0; i < 4; ++i) nlp.x0[i] = I.last[i];
-  } else {
-    // Cold start: the sole centres.
-    for (int s = 0; s < 2; ++s) {
-      const Vec2 c = feet[s].sole_polygon.centroid();
-      nlp.x0[2 * s] = c.x();
-      nlp.x0[2 * s + 1] = c.y();
-    }
-  }
-  nlp.ok = false;
-  // The problem structure never changes: after the first solve Ipopt re-uses its algorithm objects.
-  struct InsideSolve {  // also cleared if Ipopt throws
-    InsideSolve() { t_inside_solve = true; }
-    ~InsideSolve() { t_inside_solve = false; }
+  nlp.pb = &problem;
+  auto finite = [&] {
+    return std::isfinite(nlp.xs[0]) && std::isfinite(nlp.xs[1]) && std::isfinite(nlp.xs[2]) && std::isfinite(nlp.xs[3]);
   };
-  Ipopt::ApplicationReturnStatus st;
-  {
-    const InsideSolve inside;
-    st = I.solved_once ? I.app->ReOptimizeTNLP(I.nlp) : I.app->OptimizeTNLP(I.nlp);
+  // Warm: from the previous primal-dual solution (its multipliers are for the same constraints only).
+  const bool have_lambda = I.lambda_edges[0] == problem.edges[0] && I.lambda_edges[1] == problem.edges[1];
+  bool solved = false;
+  int iterations = 0;
+  if (warm && have_lambda) {
+    for (int i = 0; i < 4; ++i) nlp.x0[i] = x[i];
+    nlp.lambda0 = nlp.lambda_s;
+    nlp.warm = true;
+    nlp.ok = false;
+    I.warm.solve(I.nlp, problem);
+    solved = nlp.ok && finite();
+    iterations = nlp.iterations;
   }
-  I.solved_once = true;
-  (void)st;
-  // A "successful" return with a non-finite point (NaN from a degenerate problem) is a failure too:
-  // the caller falls back to the geometric split and says so in the step's status.
-  if (!nlp.ok || !std::isfinite(nlp.xs[0]) || !std::isfinite(nlp.xs[1]) || !std::isfinite(nlp.xs[2]) || !std::isfinite(nlp.xs[3])) {
-    I.warm = false;
+  // Cold, or the warm start failed: Ipopt's default initialisation from x (no multipliers).
+  if (!solved) {
+    for (int i = 0; i < 4; ++i) nlp.x0[i] = x[i];
+    nlp.warm = false;
+    nlp.ok = false;
+    I.cold.solve(I.nlp, problem);
+    solved = nlp.ok && finite();
+    iterations += nlp.iterations;
+  }
+  I.iterations = iterations;
+  if (!solved) {
+    I.lambda_edges[0] = I.lambda_edges[1] = -1;
     return false;
   }
-  I.iterations = nlp.iterations;
-  for (int i = 0; i < 4; ++i) I.last[i] = nlp.xs[i];
-  I.warm = true;
-  const Vec3 zmp[2] = {Vec3(nlp.xs[0], nlp.xs[1], p.z()), Vec3(nlp.xs[2], nlp.xs[3], p.z())};
-  splitByDistance(f_net, p, feet, zmp, out);
-  out.status = DistributionStatus::Optimised;
+  I.lambda_edges[0] = problem.edges[0];
+  I.lambda_edges[1] = problem.edges[1];
+  for (int i = 0; i < 4; ++i) x[i] = nlp.xs[i];
   return true;
 }
 
-double ankleTorqueObjective(const Vec6& f_net, const Vec3& p, const FootContact feet[2], const Vec3 foot_zmp[2],
-                            double roll_weight, double pitch_weight, double smoothing) {
-  Problem pb;
-  pb.f_net = f_net;
-  pb.p = p;
-  pb.feet = feet;
-  pb.opt.roll_weight = roll_weight;
-  pb.opt.pitch_weight = pitch_weight;
-  pb.opt.smoothing = smoothing;
-  pb.opt.even_weight = 0.0;
-  pb.opt.tie_weight = 0.0;
-  pb.setup();
-  const double x[4] = {foot_zmp[0].x(), foot_zmp[0].y(), foot_zmp[1].x(), foot_zmp[1].y()};
-  return pb.objective(x) * f_net(5);
-}
-
-}  // namespace mrac
+}  // namespace mrac::optimise
