@@ -44,10 +44,13 @@ struct Walk {
     }
   }
 };
-std::vector<Distribution> solveWalk(const Walk& w) {
+std::vector<Distribution> solveWalk(const Walk& w, int* newton_steps = nullptr) {
   GeneralDistributor g{GeneralDistributor::Options()};
   std::vector<Distribution> out(w.p.size());
-  for (size_t i = 0; i < w.p.size(); ++i) EXPECT_TRUE(g.solve(w.f_net[i], w.p[i], w.feet, out[i])) << i;
+  for (size_t i = 0; i < w.p.size(); ++i) {
+    EXPECT_TRUE(g.solve(w.f_net[i], w.p[i], w.feet, out[i])) << i;
+    if (newton_steps && i > 0) *newton_steps += g.lastIterations() == 0;  // 0 Ipopt iterations
+  }
   return out;
 }
 }  // namespace
@@ -88,17 +91,26 @@ TEST(Optimise, DenseMa27IsTheProgramsChoiceAndChangesNothingBeyondTolerance) {
     }
 }
 
-// The warm start (the previous step's primal-dual solution, a monotone barrier from a small μ) finds
-// the optimum a cold start from the sole centres finds, to well within the solver's tolerance.
+// The warm start (Newton on the previous step's active set, else Ipopt from the previous primal-dual
+// solution with a small μ) finds the optimum a cold start from the sole centres finds, within the
+// solver's tolerance.
 TEST(Optimise, WarmStartChangesNothingBeyondTolerance) {
   optimise::registerDenseMa27();  // the choice of the other programs (either solver would do here)
   const Walk w;
-  const std::vector<Distribution> warm = solveWalk(w);
+  int newton = 0;
+  const std::vector<Distribution> warm = solveWalk(w, &newton);
+  EXPECT_GE(newton, 30) << "of 39 warm steps: most are Newton steps on the previous active set, without Ipopt";
   GeneralDistributor g{GeneralDistributor::Options()};
   for (size_t i = 0; i < w.p.size(); ++i) {
     g.resetWarmStart();
     Distribution cold;
     ASSERT_TRUE(g.solve(w.f_net[i], w.p[i], w.feet, cold)) << i;
-    for (int s = 0; s < 2; ++s) EXPECT_LT((warm[i].foot[s].zmp - cold.foot[s].zmp).norm(), 1e-6) << i << " " << s;
+    for (int s = 0; s < 2; ++s) EXPECT_LT((warm[i].foot[s].zmp - cold.foot[s].zmp).norm(), 1e-5) << i << " " << s;
+    // Ipopt's tol (1e-10) still leaves microns along the objective's flat directions (a cold start
+    // needs up to ~18 iterations there): the positions agree to the 1e-5 m of test_filter's
+    // Ipopt-vs-geometric check, and the warm point is never the worse one.
+    const Vec3 zw[2] = {warm[i].foot[0].zmp, warm[i].foot[1].zmp}, zc[2] = {cold.foot[0].zmp, cold.foot[1].zmp};
+    EXPECT_LE(ankleTorqueObjective(w.f_net[i], w.p[i], w.feet, zw, 1, 1),
+              ankleTorqueObjective(w.f_net[i], w.p[i], w.feet, zc, 1, 1) + 1e-7) << i;  // N·m, of ~24
   }
 }

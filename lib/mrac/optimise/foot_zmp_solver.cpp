@@ -10,9 +10,15 @@
 // storage in Ipopt's arrays), so threads need no lock.
 //
 // Timing: Ipopt 3.11 times every task of every iteration with getrusage (about 300 calls per
-// iteration; the option to turn this off, timing_statistics, came with 3.14 and is used there). We do
-// not intercept it: the cost is kept down by needing few iterations (warm start below).
+// iteration; the option to turn this off, timing_statistics, came with 3.14 and is used there): on a
+// VM each call is a system call, ~70 % of an iteration's time. We do not intercept it; the cost is
+// kept down by calling Ipopt less: a warm solve first tries Newton's method on the previous solution's
+// active set (newtonOnActiveSet, certified by the KKT conditions), and only when that fails runs
+// Ipopt from the previous primal-dual point (Run, makeApp), then, if that fails too, from Ipopt's
+// default start.
 #include <IpoptConfig.h>
+
+#include <Eigen/LU>
 
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
@@ -38,6 +44,8 @@ void dsytrs_(const char* uplo, const int* n, const int* nrhs, const double* a, c
 namespace mrac::optimise {
 
 namespace {
+
+using Vec4 = Eigen::Vector4d;
 
 #if MRAC_IPOPT_HSL_LOADER
 // MA27's calling conventions as Ipopt's Ma27TSolverInterface uses them (1-based triplets; INFO(1)
@@ -253,6 +261,98 @@ struct Eval {
       }
   }
 };
+
+// The constraints g(x) <= gu (g_0 = 0 an equality) of get_bounds_info/eval_g, value and gradient of one.
+double constraint(const FootZmpProblem& pb, const Vec4& x, int k, Vec4& grad) {
+  const double ax = x[0] - pb.p.x(), ay = x[1] - pb.p.y(), bx = x[2] - pb.p.x(), by = x[3] - pb.p.y();
+  if (k == 0) {
+    grad = Vec4(by, -bx, -ay, ax);
+    return ax * by - ay * bx;
+  }
+  if (k == 1) {
+    grad = Vec4(bx, by, ax, ay);
+    return ax * bx + ay * by;
+  }
+  const int e = k - 2, s = e < pb.edges[0] ? 0 : 1;
+  grad.setZero();
+  grad[2 * s] = pb.n[e].x();
+  grad[2 * s + 1] = pb.n[e].y();
+  return pb.n[e].dot(Vec2(x[2 * s], x[2 * s + 1])) - pb.d[e];
+}
+
+// The warm start's fast path: Newton's method on the KKT conditions of the previous solution's active
+// set (the collinearity, and each inequality whose multiplier is positive), from the previous
+// primal-dual point. Accepted only as a KKT point of the whole problem: stationarity and the active
+// constraints to `tol` (unscaled: at least as strict as Ipopt's scaled tol), every other constraint
+// satisfied, every active inequality's multiplier non-negative. Otherwise (the active set changed,
+// Newton did not converge in a few steps) Ipopt solves the step. x and lambda (m entries, Ipopt's
+// sign convention) are updated on success only.
+bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_io, int m, double tol) {
+  constexpr double kActive = 1e-6;  // multipliers of inactive constraints are ~μ/slack ≈ 1e-8
+  int act[4], na = 0;
+  act[na++] = 0;
+  for (int k = 1; k < m; ++k)
+    if (lambda_io[k] > kActive) {
+      if (na == 4) return false;  // degenerate (more active constraints than variables)
+      act[na++] = k;
+    }
+  using Kkt = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 8, 8>;
+  using KVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>;
+  Vec4 x(x_io[0], x_io[1], x_io[2], x_io[3]);
+  double lam[4];
+  for (int a = 0; a < na; ++a) lam[a] = lambda_io[act[a]];
+  for (int it = 0; it < 6; ++it) {
+    double grad[4], xv[4] = {x[0], x[1], x[2], x[3]};
+    pb.gradient(xv, grad);
+    Kkt K = Kkt::Zero(4 + na, 4 + na);
+    KVec r(4 + na);
+    Vec4 rd(grad[0], grad[1], grad[2], grad[3]);
+    for (int a = 0; a < na; ++a) {
+      Vec4 ga;
+      r[4 + a] = constraint(pb, x, act[a], ga);
+      rd += lam[a] * ga;
+      K.block<1, 4>(4 + a, 0) = ga.transpose();
+      K.block<4, 1>(0, 4 + a) = ga;
+    }
+    r.head<4>() = rd;
+    if (r.cwiseAbs().maxCoeff() <= tol) {
+      for (int a = 1; a < na; ++a)
+        if (lam[a] < 0) return false;
+      for (int k = 1; k < m; ++k) {
+        bool active = false;
+        for (int a = 0; a < na; ++a) active |= act[a] == k;
+        Vec4 gk;
+        if (!active && constraint(pb, x, k, gk) > tol) return false;
+      }
+      for (int i = 0; i < 4; ++i) x_io[i] = x[i];
+      for (int k = 0; k < m; ++k) lambda_io[k] = 0.0;
+      for (int a = 0; a < na; ++a) lambda_io[act[a]] = lam[a];
+      return true;
+    }
+    double h[10];
+    pb.hessian(xv, h);
+    int z = 0;
+    for (int rr = 0; rr < 4; ++rr)
+      for (int c = 0; c <= rr; ++c, ++z) K(rr, c) = K(c, rr) = h[z];
+    // The collinearity's and the between constraint's (constant) Hessians, as in eval_h.
+    for (int a = 0; a < na && act[a] <= 1; ++a) {
+      if (act[a] == 0) {
+        K(3, 0) += lam[a], K(0, 3) += lam[a];
+        K(2, 1) -= lam[a], K(1, 2) -= lam[a];
+      } else {
+        K(2, 0) += lam[a], K(0, 2) += lam[a];
+        K(3, 1) += lam[a], K(1, 3) += lam[a];
+      }
+    }
+    const Eigen::FullPivLU<Kkt> lu(K);
+    if (!lu.isInvertible()) return false;
+    const KVec step = lu.solve(-r);
+    if (!step.allFinite()) return false;
+    x += step.head<4>();
+    for (int a = 0; a < na; ++a) lam[a] += step[4 + a];
+  }
+  return false;
+}
 
 class Nlp : public Ipopt::TNLP {
  public:
@@ -494,6 +594,11 @@ bool FootZmpSolver::solve(const FootZmpProblem& problem, double x[4], bool warm)
   const bool have_lambda = I.lambda_edges[0] == problem.edges[0] && I.lambda_edges[1] == problem.edges[1];
   bool solved = false;
   int iterations = 0;
+  const int m = 2 + problem.edges[0] + problem.edges[1];
+  if (warm && have_lambda && newtonOnActiveSet(problem, x, nlp.lambda_s.data(), m, I.settings.tolerance)) {
+    I.iterations = 0;
+    return true;
+  }
   if (warm && have_lambda) {
     for (int i = 0; i < 4; ++i) nlp.x0[i] = x[i];
     nlp.lambda0 = nlp.lambda_s;

@@ -46,8 +46,10 @@ struct SolverSettings {
   int max_iterations = 200;
 };
 
-/// One Ipopt application, re-used for every solve of the same-shaped problem (ReOptimizeTNLP), warm
-/// started from the previous primal-dual solution. Not thread-safe: one per thread (the filter owns one).
+/// Ipopt applications re-used for every solve of the same-shaped problem (ReOptimizeTNLP). A warm solve
+/// tries, in order: Newton's method on the KKT conditions of the previous solution's active set
+/// (accepted only as a KKT point of the whole problem to `tolerance`; no Ipopt call), Ipopt from the
+/// previous primal-dual solution, Ipopt from its default start. Not thread-safe: one per thread.
 class FootZmpSolver {
  public:
   explicit FootZmpSolver(const SolverSettings& settings);
@@ -59,6 +61,7 @@ class FootZmpSolver {
   /// problem with the same number of sole edges. False when Ipopt fails (or gives a non-finite point);
   /// x is then unspecified.
   bool solve(const FootZmpProblem& problem, double x[4], bool warm);
+  /// Ipopt iterations of the last solve (0: the Newton step on the previous active set sufficed).
   int lastIterations() const;
   /// "ma27" (a registered MA27: registerDenseMa27's, or an HSL library the program loaded) or "mumps".
   const char* linearSolver() const;
