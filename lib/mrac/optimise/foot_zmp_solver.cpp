@@ -285,7 +285,9 @@ double constraint(const FootZmpProblem& pb, const Vec4& x, int k, Vec4& grad) {
 // primal-dual point. Accepted only as a KKT point of the whole problem: stationarity and the active
 // constraints to `tol` (unscaled: at least as strict as Ipopt's scaled tol), every other constraint
 // satisfied, every active inequality's multiplier non-negative. Otherwise (the active set changed,
-// Newton did not converge in a few steps) Ipopt solves the step. x and lambda (m entries, Ipopt's
+// Newton did not converge in 30 steps or took a long one) Ipopt solves the step. Convergence is
+// linear rather than quadratic (the objective's Hessian is by second differences), 5-25 steps on the
+// filter benchmark, where 96 % of the warm solves end here. x and lambda (m entries, Ipopt's
 // sign convention) are updated on success only.
 bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_io, int m, double tol) {
   constexpr double kActive = 1e-6;  // multipliers of inactive constraints are ~μ/slack ≈ 1e-8
@@ -301,7 +303,7 @@ bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_
   Vec4 x(x_io[0], x_io[1], x_io[2], x_io[3]);
   double lam[4];
   for (int a = 0; a < na; ++a) lam[a] = lambda_io[act[a]];
-  for (int it = 0; it < 6; ++it) {
+  for (int it = 0; it < 30; ++it) {  // ~5 µs each: cheaper than one Ipopt iteration until ~50
     double grad[4], xv[4] = {x[0], x[1], x[2], x[3]};
     pb.gradient(xv, grad);
     Kkt K = Kkt::Zero(4 + na, 4 + na);
@@ -347,7 +349,8 @@ bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_
     const Eigen::FullPivLU<Kkt> lu(K);
     if (!lu.isInvertible()) return false;
     const KVec step = lu.solve(-r);
-    if (!step.allFinite()) return false;
+    // A step beyond 2 cm is not a small correction of the previous step's solution: Ipopt decides.
+    if (!step.allFinite() || step.head<4>().cwiseAbs().maxCoeff() > 0.02) return false;
     x += step.head<4>();
     for (int a = 0; a < na; ++a) lam[a] += step[4 + a];
   }
