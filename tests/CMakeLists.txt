@@ -1,11 +1,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The test programs' choice of Ipopt's linear solver (dense_ma27.cpp), compiled once.
+add_library(mrac_test_dense_ma27 OBJECT dense_ma27.cpp)
+target_link_libraries(mrac_test_dense_ma27 PRIVATE mrac::optimise)
+
 # One helper for every test executable: links the libraries, passes the model and corpus folders.
 function(mrac_add_test name)
   cmake_parse_arguments(T "NO_DENSE_MA27" "" "SOURCES;LIBS" ${ARGN})
   if(NOT T_NO_DENSE_MA27)
-    list(APPEND T_SOURCES dense_ma27.cpp)  # the program's choice of Ipopt's linear solver, as the CLI's
+    list(APPEND T_SOURCES $<TARGET_OBJECTS:mrac_test_dense_ma27>)  # the program's choice, as the CLI's
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE mrac::formats mrac::core mrac::optimise GTest::gtest GTest::gtest_main mrac::warnings ${T_LIBS})
