@@ -284,7 +284,8 @@ double constraint(const FootZmpProblem& pb, const Vec4& x, int k, Vec4& grad) {
 // set (the collinearity, and each inequality whose multiplier is positive), from the previous
 // primal-dual point. Accepted only as a KKT point of the whole problem: stationarity and the active
 // constraints to `tol` (unscaled: at least as strict as Ipopt's scaled tol), every other constraint
-// satisfied, every active inequality's multiplier non-negative. Otherwise (the active set changed,
+// satisfied, every active inequality's multiplier non-negative (up to 3 changes of the active set on
+// the way: a constraint dropped for a negative multiplier, one added when violated). Otherwise (the active set changed,
 // Newton did not converge in 30 steps or took a long one) Ipopt solves the step. Convergence is
 // linear rather than quadratic (the objective's Hessian is by second differences), 5-25 steps on the
 // filter benchmark, where 96 % of the warm solves end here. x and lambda (m entries, Ipopt's
@@ -303,6 +304,7 @@ bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_
   Vec4 x(x_io[0], x_io[1], x_io[2], x_io[3]);
   double lam[4];
   for (int a = 0; a < na; ++a) lam[a] = lambda_io[act[a]];
+  int changes = 0;
   for (int it = 0; it < 30; ++it) {  // ~5 µs each: cheaper than one Ipopt iteration until ~50
     double grad[4], xv[4] = {x[0], x[1], x[2], x[3]};
     pb.gradient(xv, grad);
@@ -318,13 +320,31 @@ bool newtonOnActiveSet(const FootZmpProblem& pb, double x_io[4], double* lambda_
     }
     r.head<4>() = rd;
     if (r.cwiseAbs().maxCoeff() <= tol) {
+      // A KKT point of the current active set. Drop the inequality with the most negative multiplier,
+      // or add the most violated one, and go on (at most 3 changes), else it is one of the problem.
+      int drop = -1;
       for (int a = 1; a < na; ++a)
-        if (lam[a] < 0) return false;
+        if (lam[a] < 0 && (drop < 0 || lam[a] < lam[drop])) drop = a;
+      if (drop >= 0) {
+        if (++changes > 3) return false;
+        for (int a = drop; a + 1 < na; ++a) act[a] = act[a + 1], lam[a] = lam[a + 1];
+        --na;
+        continue;
+      }
+      int add = -1;
+      double worst = tol;
       for (int k = 1; k < m; ++k) {
         bool active = false;
         for (int a = 0; a < na; ++a) active |= act[a] == k;
         Vec4 gk;
-        if (!active && constraint(pb, x, k, gk) > tol) return false;
+        const double v = active ? 0.0 : constraint(pb, x, k, gk);
+        if (v > worst) worst = v, add = k;
+      }
+      if (add >= 0) {
+        if (++changes > 3 || na == 4) return false;
+        act[na] = add;
+        lam[na++] = 0.0;
+        continue;
       }
       for (int i = 0; i < 4; ++i) x_io[i] = x[i];
       for (int k = 0; k < m; ++k) lambda_io[k] = 0.0;
