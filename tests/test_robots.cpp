@@ -6,6 +6,7 @@
 #include "mrac/formats/urdf_reader.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/zmp.hpp"
+#include "mrac/ik/collision_constraint.hpp"
 #include "test_util.hpp"
 
 using namespace mrac;
@@ -82,4 +83,21 @@ TEST(Robots, PalTalosWithConfig) {
   EXPECT_EQ(r.model.nj, 32);
   for (int s = 0; s < 2; ++s) EXPECT_EQ(r.feet[s].leg_joints.size(), 6u);
   checkStanding(r);
+}
+
+// Unitree G1 (29 DoF): the config's soles from MuJoCo Menagerie's foot spheres (4 per foot, 5 mm, 3 cm
+// below the ankle roll link), the standing posture with bent knees, the capsules clear of each other.
+TEST(Robots, UnitreeG1WithConfig) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/g1", corpus + "/robots/unitree_g1/g1_29dof.urdf");
+  EXPECT_EQ(r.model.nj, 29);
+  EXPECT_NEAR(r.model.total_mass, 35.1, 0.1);
+  for (int s = 0; s < 2; ++s) EXPECT_EQ(r.feet[s].leg_joints.size(), 6u);
+  checkStanding(r);
+  Data d(r.model);
+  forwardKinematics(r.model, d, r.standing_q);
+  for (size_t p = 0; p < r.capsule_pairs.size(); ++p) {
+    const ik::CapsuleDistance c = ik::capsulePairClearance(r, d, static_cast<int>(p));
+    EXPECT_GT(c.clearance, 0.01) << "capsules " << r.capsule_pairs[p].first << " and " << r.capsule_pairs[p].second;
+  }
 }

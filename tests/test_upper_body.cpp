@@ -152,6 +152,7 @@ const RobotCase kRobots[] = {
     {"asimo", "", "BBBBBBBBBBB"},
     {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
     {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BLBBBLLLLBL"},
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
@@ -234,6 +235,11 @@ TEST(UpperBodyCorpus, UnitreeH1) {
 TEST(UpperBodyCorpus, Talos) {
   MRAC_REQUIRE_CORPUS(corpus);
   checkRobot(kRobots[2], corpus);
+}
+
+TEST(UpperBodyCorpus, UnitreeG1) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  checkRobot(kRobots[3], corpus);
 }
 
 }  // namespace

@@ -395,3 +395,43 @@ TEST(StepCheck, AFinerStepOverTheSimulationCeilingIsNotRun) {
   EXPECT_FALSE(r.step_converged);
   EXPECT_NE(r.reasons.back().find("was not checked at a 0.125 ms step"), std::string::npos) << r.reasons.back();
 }
+
+// The case the step check is for, on the real robot: a Unitree G1 (35 kg) bowing at 1×. Its held feet
+// creep on the contact springs at the default 0.25 ms step (9.7 mm measured), 2.2 mm at 0.125 ms and
+// 0.16 mm at 0.0625 ms: a step artefact. With a 5 mm slip limit the coarse step "slides" and the finer
+// ones stand; the check keeps the finer steps' verdict and says so. (At the default 1 cm limit every
+// step stands, the coarse one by a few tenths of a millimetre.)
+TEST(StepCheck, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const std::string urdf = corpus + "/robots/unitree_g1/g1_29dof.urdf";
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/g1", urdf);
+  const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/g1", urdf);
+  formats::MjcfOptions mo;
+  mo.joint_limits = mo.floor = true;
+  mo.soles = formats::mjcfSoles(files.config);
+  const std::string mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
+  const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/mocap/bandai/dataset-1_bow_normal_001.bvh"), PipelineOptions());
+  const ClipResult& c = out.result;
+  ASSERT_NE(out.report.verdict, Verdict::Infeasible);
+  std::vector<double> slip;
+  auto at = [&](double h) {
+    verify::ReplayOptions o;
+    o.timestep = h;
+    o.slip_limit = 0.005;
+    verify::ReplayResult rr = verify::replay(robot, mjcf, {c.rate, &c.q, &c.v, &c.tau}, o);
+    slip.push_back(std::max(rr.max_slip[0], rr.max_slip[1]));
+    return rr;
+  };
+  const verify::ReplayResult r = verify::replayWithStepCheck(at, verify::ReplayOptions().timestep, c.steps() / c.rate + 1, 2e7);
+  ASSERT_EQ(slip.size(), 3u);
+  EXPECT_GT(slip[0], 10 * slip[2]) << "the creep at 0.25 ms is no longer a step artefact";
+  ASSERT_EQ(r.step_check.size(), 3u);
+  EXPECT_EQ(r.step_check[0].verdict, verify::ReplayVerdict::Slides) << "the coarse step no longer slides: update docs/verify.md";
+  EXPECT_EQ(r.step_check[1].verdict, verify::ReplayVerdict::Stands);
+  EXPECT_EQ(r.step_check[2].verdict, verify::ReplayVerdict::Stands);
+  EXPECT_EQ(r.verdict, verify::ReplayVerdict::Stands);
+  EXPECT_TRUE(r.step_converged);
+  EXPECT_EQ(r.options.timestep, 0.5 * verify::ReplayOptions().timestep);
+  std::printf("[ verify   ] G1 bow: slip %.2f / %.2f / %.2f mm; %s\n", 1e3 * slip[0], 1e3 * slip[1], 1e3 * slip[2],
+              r.reasons.back().c_str());
+}
