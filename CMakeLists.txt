@@ -12,6 +12,7 @@ option(MRAC_WITH_MUJOCO "Use MuJoCo: `mrac verify` (simulated replay) and the in
 option(MRAC_NATIVE "Optimise for the build machine (-march=native)" OFF)
 option(MRAC_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer (scripts/sanitize.sh)" OFF)
 option(MRAC_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies MRAC_SANITIZE)" OFF)
+option(MRAC_WERROR "Treat the project's warnings as errors (CI: scripts/gcc.sh)" OFF)
 set(MRAC_CORPUS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/corpus" CACHE PATH
     "Third-party test corpus (mocap clips, robot URDFs); tests that need it skip when absent")
 
@@ -23,6 +24,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_library(mrac_warnings INTERFACE)
 add_library(mrac::warnings ALIAS mrac_warnings)
 target_compile_options(mrac_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+if(MRAC_WERROR)
+  target_compile_options(mrac_warnings INTERFACE -Werror)
+endif()
 
 # Build flags every target agrees on (none of its own today: MRAC_NATIVE and the sanitizers below apply
 # to every target through add_compile_options). mrac::optimise is the Ipopt library (lib/CMakeLists.txt).

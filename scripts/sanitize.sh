@@ -2,13 +2,14 @@
 # The sanitizer job (CI, after scripts/test.sh): builds everything with AddressSanitizer and
 # UndefinedBehaviorSanitizer plus the libFuzzer harnesses in build-asan/ (MRAC_FUZZ=ON), runs the unit
 # tests there, then a short fuzz run of each harness (MRAC_FUZZ_SECONDS, default 30). docs/robustness.md.
+# Warnings are errors here (MRAC_WERROR: clang-14, tests and harnesses included), as in scripts/gcc.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh --test
 start=$(date +%s)
 if [ ! -f build-asan/CMakeCache.txt ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
-        -DMRAC_FUZZ=ON -DMRAC_BUILD_BENCH=OFF "$@"
+        -DMRAC_FUZZ=ON -DMRAC_BUILD_BENCH=OFF -DMRAC_WERROR=ON "$@"
 fi
 cmake --build build-asan -j "${MRAC_JOBS:-$(nproc)}"
 echo "mrac sanitize: built in $(( $(date +%s) - start )) s"

@@ -401,7 +401,7 @@ TEST(StepCheck, AFinerStepOverTheSimulationCeilingIsNotRun) {
 // 0.16 mm at 0.0625 ms: a step artefact. With a 5 mm slip limit the coarse step "slides" and the finer
 // ones stand; the check keeps the finer steps' verdict and says so. (At the default 1 cm limit every
 // step stands, the coarse one by a few tenths of a millimetre.)
-TEST(StepCheck, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
+TEST(Verify, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
   MRAC_REQUIRE_CORPUS(corpus);
   const std::string urdf = corpus + "/robots/unitree_g1/g1_29dof.urdf";
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/g1", urdf);

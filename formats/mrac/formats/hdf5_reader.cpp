@@ -395,7 +395,6 @@ ClipFile readClipOutput(const std::string& path) {
     const int n = S.time.rows();
     const std::string len = g + "/time";
     S.cop = f.table(g + "/cop", 3, n, len);
-    const char* side[2] = {"right", "left"};
     for (int k = 0; k < 2; ++k) {
       const std::string p = g + "/" + side[k] + "_";
       S.foot_cop[k] = f.table(p + "cop", 3, n, len);

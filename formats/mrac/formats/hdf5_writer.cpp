@@ -316,10 +316,10 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.strings(rt, "joint_names", names);
   const int T = r.steps(), nj = static_cast<int>(m.source_joint_order.size());
   // Copied a block of rows at a time from q and v (not a second copy of the clip).
-  const auto joints = [&](const Table& t, int offset) {
-    return [&t, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
+  const auto joints = [&](const Table& tab, int offset) {
+    return [&tab, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
       for (hsize_t i = 0; i < count; ++i)
-        for (int c = 0; c < nj; ++c) out[i * nj + c] = t(static_cast<int>(first + i), offset + m.source_joint_order[c]);
+        for (int c = 0; c < nj; ++c) out[i * nj + c] = tab(static_cast<int>(first + i), offset + m.source_joint_order[c]);
     };
   };
   h.rows(rt, "q", T, nj, "rad", "joint positions at the control rate, URDF joint order", joints(r.q, 7));

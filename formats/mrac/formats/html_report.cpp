@@ -137,7 +137,8 @@ std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& val
       if (!use_x) picks = 4, pick[3] = last;
     }
     if (picks > 0 && !(split && gap)) {
-      std::sort(pick, pick + picks);
+      for (int a = 1; a < picks; ++a)  // at most 6: insertion sort (GCC 12 misreads std::sort's bounds here)
+        for (int b = a; b > 0 && pick[b - 1] > pick[b]; --b) std::swap(pick[b - 1], pick[b]);
       for (int k = 0; k < picks; ++k)
         if (runs.back().empty() || runs.back().back() != pick[k]) runs.back().push_back(pick[k]);
     }

@@ -102,7 +102,6 @@ class DoubleSupport {
   Eigen::HouseholderQR<LegJacobian> qr_[2];
   Vec3 r_[2];
   Pose S_B_[2];  // the soles in base coordinates at the last linearise
-  int m_ = 0;    // rows of M
 };
 
 }  // namespace mrac::ik
