@@ -133,45 +133,48 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   }
   const int knots = std::max(1, static_cast<int>(std::lround(options.smoothing_width * options.rate)));
   const BsplineKernel kernel(options.smoothing_degree, knots, dt);
-  std::vector<VecX> ys, yd, ydd;
-  smoothSamples(kernel, y, ys, yd, ydd);
 
-  // 4–5. Base from the smoothed angles, legs from double support.
+  // 4–5. Base from the smoothed angles, legs from double support. Each sample is smoothed where it is
+  // used (no smoothed copy of the whole clip), and each raw sample becomes its output's q.
   DoubleSupport ds(robot, robot.standing_q);
   Data data(m);
   out.q.resize(N);
   out.v.resize(N);
   out.a.resize(N);
+  VecX ysk, ydk, yddk;
   for (int k = 0; k < N; ++k) {
-    const Vec3 ypr = ys[k].segment<3>(3), dypr = yd[k].segment<3>(3), ddypr = ydd[k].segment<3>(3);
+    smoothSample(kernel, y, k, ysk, ydk, yddk);
+    const Vec3 ypr = ysk.segment<3>(3), dypr = ydk.segment<3>(3), ddypr = yddk.segment<3>(3);
     const double cpsi = std::cos(ypr(0)), spsi = std::sin(ypr(0)), cth = std::cos(ypr(1)), sth = std::sin(ypr(1));
     const Vec3 e1 = Vec3::UnitZ(), e2(-spsi, cpsi, 0), e3(cpsi * cth, spsi * cth, -sth);
     const Vec3 w = dypr(0) * e1 + dypr(1) * e2 + dypr(2) * e3;
     const Vec3 wzy = dypr(0) * e1 + dypr(1) * e2;
     const Vec3 wd = ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) +
                     dypr(2) * wzy.cross(e3);
-    const Pose X(zyxRotation(ypr), ys[k].head<3>());
+    const Pose X(zyxRotation(ypr), ysk.head<3>());
     VecX& q = out.q[k];
-    q = raw[k];
-    for (int c = 0; c < nu; ++c) q(7 + ub[c]) = ys[k](6 + c);
+    q = std::move(raw[k]);
+    for (int c = 0; c < nu; ++c) q(7 + ub[c]) = ysk(6 + c);
     ds.solve(X, q);
     const Pose Xq = basePose(q);  // = X for square legs
     Vec6 vB, aB;
     vB.head<3>() = Xq.R.transpose() * w;
-    vB.tail<3>() = Xq.R.transpose() * yd[k].head<3>();
+    vB.tail<3>() = Xq.R.transpose() * ydk.head<3>();
     aB.head<3>() = Xq.R.transpose() * wd;
-    aB.tail<3>() = Xq.R.transpose() * ydd[k].head<3>() - vB.head<3>().cross(vB.tail<3>());
+    aB.tail<3>() = Xq.R.transpose() * yddk.head<3>() - vB.head<3>().cross(vB.tail<3>());
     VecX& v = out.v[k];
     VecX& a = out.a[k];
     v = VecX::Zero(m.nv);
     a = VecX::Zero(m.nv);
     for (int c = 0; c < nu; ++c) {
-      v(6 + ub[c]) = yd[k](6 + c);
-      a(6 + ub[c]) = ydd[k](6 + c);
+      v(6 + ub[c]) = ydk(6 + c);
+      a(6 + ub[c]) = yddk(6 + c);
     }
     ds.velocities(q, vB, v);
     ds.accelerations(q, v, aB, a, data);
   }
+  std::vector<VecX>().swap(raw);  // moved from
+  std::vector<VecX>().swap(y);
 
   // 6. Re-evaluate the output.
   const int hand_frame[2] = {robot.taskFrame("r_hand"), robot.taskFrame("l_hand")};

@@ -99,26 +99,28 @@ void StreamingSmoother::output() {
   }
 }
 
+void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k, VecX& x_s, VecX& v_s, VecX& a_s) {
+  const int N = static_cast<int>(x.size());
+  const int L = kernel.halfWidth();
+  const int dim = static_cast<int>(x[k].size());
+  x_s = VecX::Zero(dim);
+  v_s = VecX::Zero(dim);
+  a_s = VecX::Zero(dim);
+  for (int j = -L; j <= L; ++j) {
+    const int i = std::min(N - 1, std::max(0, k - j));
+    x_s += kernel.weight(0, j) * x[i];
+    v_s += kernel.weight(1, j) * x[i];
+    a_s += kernel.weight(2, j) * x[i];
+  }
+}
+
 void smoothSamples(const BsplineKernel& kernel, const std::vector<VecX>& x, std::vector<VecX>& x_s,
                    std::vector<VecX>& v_s, std::vector<VecX>& a_s) {
   const int N = static_cast<int>(x.size());
   x_s.assign(N, VecX());
   v_s.assign(N, VecX());
   a_s.assign(N, VecX());
-  if (N == 0) return;
-  const int L = kernel.halfWidth();
-  for (int k = 0; k < N; ++k) {
-    const int dim = static_cast<int>(x[k].size());
-    x_s[k] = VecX::Zero(dim);
-    v_s[k] = VecX::Zero(dim);
-    a_s[k] = VecX::Zero(dim);
-    for (int j = -L; j <= L; ++j) {
-      const int i = std::min(N - 1, std::max(0, k - j));
-      x_s[k] += kernel.weight(0, j) * x[i];
-      v_s[k] += kernel.weight(1, j) * x[i];
-      a_s[k] += kernel.weight(2, j) * x[i];
-    }
-  }
+  for (int k = 0; k < N; ++k) smoothSample(kernel, x, k, x_s[k], v_s[k], a_s[k]);
 }
 
 }  // namespace mrac::ik

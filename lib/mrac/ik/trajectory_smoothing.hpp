@@ -64,6 +64,10 @@ class StreamingSmoother {
   VecX last_, x_, v_, a_;
 };
 
+/// Batch smoothing at one sample k ∈ [0, N): x_s, v_s, a_s of x[k] (the numbers smoothSamples gives
+/// for k; resizes them: no allocation once they have the samples' size).
+void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k, VecX& x_s, VecX& v_s, VecX& a_s);
+
 /// Batch smoothing of samples x[0..N−1] (each of size dim): writes x_s, v_s, a_s (size N each).
 void smoothSamples(const BsplineKernel& kernel, const std::vector<VecX>& x, std::vector<VecX>& x_s,
                    std::vector<VecX>& v_s, std::vector<VecX>& a_s);

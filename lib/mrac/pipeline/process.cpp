@@ -69,17 +69,23 @@ namespace {
 // to standing, hold) and the filter. The first cut whose output keeps its balance replaces the output;
 // the report stays the clip's (markStopped). The IK and the filter are causal, so up to the cut
 // (less the landmark smoothing's reach, 3σ) the new output is the old one.
-void stopBeforeLoss(const Robot& robot, const PipelineOptions& o, ClipOutput& out) {
+// The landmarks are made again from the motion (processMotion does not keep them past the IK; the
+// retargeting is deterministic and a small part of the time), and each cut shortens them in place
+// (each is a prefix of the one before).
+void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o, ClipOutput& out) {
   const FeasibilityReport lost = out.report;
   const double lead = out.trajectory.lead_in;
+  const auto t_retarget = std::chrono::steady_clock::now();
+  LandmarkMotion cut = retarget(motion, robot, o.retarget);
+  cut.rate *= o.speed;
+  out.seconds_retarget += since(t_retarget);
   for (double back : {0.5, 1.0, 2.0, 4.0, 8.0}) {
     const double until = std::max(lead, lost.lost_at - back);
-    LandmarkMotion cut = out.landmarks;
     const size_t frames = static_cast<size_t>(std::floor((until - lead) * cut.rate + 1e-9)) + 1;
     cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, out.landmarks.tasks));
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, cut.tasks));
     out.seconds_ik += since(t0);
     filterTrajectory(robot, stop.trajectory, o, stop);
     out.seconds_filter += stop.seconds_filter;
@@ -108,11 +114,13 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   out.seconds_ik = since(t0);
+  const size_t clip_frames = out.landmarks.frames.size();
+  std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
   filterTrajectory(robot, out.trajectory, o, out);
-  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
+  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, motion, o, out);
   FeasibilityReport& rep = out.report;
   rep.clip_start = out.trajectory.lead_in;
-  rep.clip_duration = out.landmarks.frames.empty() ? 0.0 : (out.landmarks.frames.size() - 1) / out.landmarks.rate;
+  rep.clip_duration = clip_frames == 0 ? 0.0 : (clip_frames - 1) / out.landmarks.rate;
   if (!rep.lost) rep.usable_until = rep.clip_start + rep.clip_duration;  // then the return to standing
   out.result.clip_end = clipEnd(rep);
   rep.ik_available = true;

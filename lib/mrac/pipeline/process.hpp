@@ -36,7 +36,8 @@ struct PipelineOptions {
 };
 
 struct ClipOutput {
-  LandmarkMotion landmarks;
+  LandmarkMotion landmarks;        // processMotion: rate, source and task mode only (the frames are
+                                   // released once the IK has them: 0.9 kB per control step)
   ik::JointTrajectory trajectory;  // the IK reference the filter balanced
   ik::IkSummary ik_summary;
   ClipResult result;
