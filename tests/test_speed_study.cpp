@@ -37,10 +37,10 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, T
   // Reference ZMP against the CoM projection of the reference motion.
   Data d(robot.model);
   std::vector<double> dist;
-  for (int k = 0; k < out.trajectory.size(); k += 5) {
-    const auto& tr = out.trajectory;
-    const ZmpResult z = computedZmp(robot.model, d, tr.q[k], tr.v[k], tr.a[k]);
-    const Vec3 c = centerOfMass(robot.model, d, tr.q[k]);
+  const ClipResult& res = out.result;  // the reference the filter was given (processMotion moves it there)
+  for (int k = 0; k < res.reference_q.rows(); k += 5) {
+    const ZmpResult z = computedZmp(robot.model, d, res.reference_q[k], res.reference_v[k], res.reference_a[k]);
+    const Vec3 c = centerOfMass(robot.model, d, res.reference_q[k]);
     dist.push_back((z.p.head<2>() - c.head<2>()).norm());
     r.max_zmp_com = std::max(r.max_zmp_com, dist.back());
   }

@@ -138,9 +138,12 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   // used (no smoothed copy of the whole clip), and each raw sample becomes its output's q.
   DoubleSupport ds(robot, robot.standing_q);
   Data data(m);
-  out.q.resize(N);
-  out.v.resize(N);
-  out.a.resize(N);
+  out.q = Table(m.nq);
+  out.v = Table(m.nv);
+  out.a = Table(m.nv);
+  out.q.resizeRows(N);
+  out.v.resizeRows(N);
+  out.a.resizeRows(N);
   VecX ysk, ydk, yddk;
   for (int k = 0; k < N; ++k) {
     smoothSample(kernel, y, k, ysk, ydk, yddk);
@@ -152,8 +155,9 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     const Vec3 wd = ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) +
                     dypr(2) * wzy.cross(e3);
     const Pose X(zyxRotation(ypr), ysk.head<3>());
-    VecX& q = out.q[k];
-    q = std::move(raw[k]);
+    Eigen::Map<VecX> q = out.q[k];
+    q = raw[k];
+    raw[k] = VecX();
     for (int c = 0; c < nu; ++c) q(7 + ub[c]) = ysk(6 + c);
     ds.solve(X, q);
     const Pose Xq = basePose(q);  // = X for square legs
@@ -162,10 +166,9 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     vB.tail<3>() = Xq.R.transpose() * ydk.head<3>();
     aB.head<3>() = Xq.R.transpose() * wd;
     aB.tail<3>() = Xq.R.transpose() * yddk.head<3>() - vB.head<3>().cross(vB.tail<3>());
-    VecX& v = out.v[k];
-    VecX& a = out.a[k];
-    v = VecX::Zero(m.nv);
-    a = VecX::Zero(m.nv);
+    Eigen::Map<VecX> v = out.v[k], a = out.a[k];
+    v.setZero();
+    a.setZero();
     for (int c = 0; c < nu; ++c) {
       v(6 + ub[c]) = ydk(6 + c);
       a(6 + ub[c]) = yddk(6 + c);
@@ -173,7 +176,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     ds.velocities(q, vB, v);
     ds.accelerations(q, v, aB, a, data);
   }
-  std::vector<VecX>().swap(raw);  // moved from
+  std::vector<VecX>().swap(raw);
   std::vector<VecX>().swap(y);
 
   // 6. Re-evaluate the output.

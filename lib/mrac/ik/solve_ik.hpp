@@ -22,6 +22,7 @@
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/mocap/landmarks.hpp"
+#include "mrac/table.hpp"
 
 namespace mrac::ik {
 
@@ -30,7 +31,7 @@ struct JointTrajectory {
   std::string source;  // the clip
   double rate = 0;     // Hz; sample k is at t = k / rate
   double lead_in = 0;  // s: the clip's frame 0 is at t = lead_in
-  std::vector<VecX> q, v, a;          // nq, nv, nv per sample (v, a: base in body coordinates)
+  Table q, v, a;                      // rows: samples; nq, nv, nv columns (v, a: base in body coordinates)
   std::vector<Pose> torso_target;     // the base pose the pelvis landmark asked for (before limits)
   std::vector<IkFrameStatus> status;  // per sample
   int size() const { return static_cast<int>(q.size()); }

@@ -23,7 +23,8 @@ void appendPolygon(Table& t, Table& count, const ConvexPolygon& p) {
 }
 }  // namespace
 
-ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robot_(robot), data_(robot.model) {
+ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool reference_motion)
+    : robot_(robot), data_(robot.model), reference_motion_(reference_motion) {
   const Model& m = robot.model;
   r_.rate = rate;
   for (int j = 0; j < m.nj; ++j) r_.joint_names.push_back(m.joint_name[m.bodyOfJoint(j)]);
@@ -43,18 +44,21 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robo
                    &r_.foot_moment_z[0], &r_.foot_moment_z[1], &r_.foot_zmp[0], &r_.foot_zmp[1], &r_.ankle_moment[0],
                    &r_.ankle_moment[1], &r_.foot_eta[0], &r_.foot_eta[1], &r_.mode, &r_.flight, &r_.distribution_status,
                    &r_.modification_iterations, &r_.residual_paper, &r_.residual_exact, &r_.f_t_norm, &r_.support,
-                   &r_.support_count, &r_.support_shrunk, &r_.support_shrunk_count, &r_.reference_q, &r_.reference_v,
-                   &r_.reference_a, &r_.reference_tau})
+                   &r_.support_count, &r_.support_shrunk, &r_.support_shrunk_count, &r_.reference_tau})
     t->reserve(expected);
+  if (reference_motion_)
+    for (Table* t : {&r_.reference_q, &r_.reference_v, &r_.reference_a}) t->reserve(expected);
 }
 
 void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const VecX>& q_ref,
                           const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref) {
   ClipResult& r = r_;
-  if (s.tau_reference.size() == robot_.model.nv && r.reference_q.rows() == r.time.rows()) {
-    r.reference_q.append(q_ref);
-    r.reference_v.append(v_ref);
-    r.reference_a.append(a_ref);
+  if (s.tau_reference.size() == robot_.model.nv && r.reference_tau.rows() == r.time.rows()) {
+    if (reference_motion_) {
+      r.reference_q.append(q_ref);
+      r.reference_v.append(v_ref);
+      r.reference_a.append(a_ref);
+    }
     r.reference_tau.append(s.tau_reference);
   }
   r.time.append(t);

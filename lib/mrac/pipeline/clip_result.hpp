@@ -6,24 +6,9 @@
 #include <vector>
 
 #include "mrac/filter/mrac_filter.hpp"
+#include "mrac/table.hpp"
 
 namespace mrac {
-
-/// A row-major table of doubles with a fixed number of columns.
-struct Table {
-  int cols = 0;
-  std::vector<double> data;
-  Table() = default;
-  explicit Table(int c) : cols(c) {}
-  int rows() const { return cols ? static_cast<int>(data.size() / cols) : 0; }
-  double operator()(int r, int c) const { return data[static_cast<size_t>(r) * cols + c]; }
-  template <typename V>
-  void append(const V& row) {
-    for (int c = 0; c < cols; ++c) data.push_back(row(c));
-  }
-  void append(double x) { data.push_back(x); }
-  void reserve(int rows) { data.reserve(static_cast<size_t>(rows) * cols); }
-};
 
 constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns (x, y pairs), padded
 
@@ -60,7 +45,9 @@ struct ClipResult {
 /// Appends filter steps to a ClipResult.
 class ClipRecorder {
  public:
-  ClipRecorder(const Robot& robot, double rate, int expected_steps);
+  /// reference_motion false: record() leaves reference_q, v, a empty (the caller moves the reference's
+  /// own tables in afterwards: processMotion); reference_tau is recorded either way.
+  ClipRecorder(const Robot& robot, double rate, int expected_steps, bool reference_motion = true);
   /// One step; q_ref, v_ref, a_ref: the reference the filter was given (recorded when the step
   /// carries reference torques).
   void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
@@ -71,6 +58,7 @@ class ClipRecorder {
  private:
   const Robot& robot_;
   Data data_;
+  bool reference_motion_;
   ClipResult r_;
 };
 

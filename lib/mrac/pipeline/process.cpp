@@ -13,7 +13,11 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out) {
+namespace {
+// filterTrajectory; with `adopt` (= &ref), ref's q, v, a tables become out.result's reference_q, v, a
+// (cut to the filter's steps) instead of being copied row by row: the reference is not held twice.
+void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out,
+                     ik::JointTrajectory* adopt) {
   if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
   const auto t0 = std::chrono::steady_clock::now();
   FilterOptions fo = o.filter;
@@ -21,7 +25,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
   fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
-  ClipRecorder rec(robot, ref.rate, ref.size());
+  ClipRecorder rec(robot, ref.rate, ref.size(), adopt == nullptr);
   int lost_at = -1;
   std::string lost_reason;
   for (int k = 0; k < ref.size(); ++k) {
@@ -52,6 +56,18 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
     }
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
+  ClipResult& r = out.result;
+  if (adopt && r.reference_tau.rows() == r.steps()) {  // what the recorder copies otherwise
+    r.reference_q = std::move(adopt->q);
+    r.reference_v = std::move(adopt->v);
+    r.reference_a = std::move(adopt->a);
+    for (Table* t : {&r.reference_q, &r.reference_v, &r.reference_a}) t->resizeRows(r.steps());
+  }
+}
+}  // namespace
+
+void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out) {
+  filterReference(robot, ref, o, out, nullptr);
 }
 
 ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
@@ -65,6 +81,12 @@ ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
 }
 
 namespace {
+// What processMotion keeps of the IK's per-sample record once ik_summary has it: nothing (0.2 kB per step).
+void releaseIkStatus(ik::JointTrajectory& t) {
+  std::vector<ik::IkFrameStatus>().swap(t.status);
+  std::vector<Pose>().swap(t.torso_target);
+}
+
 // A lost clip: its landmarks cut `back` seconds before the loss, through the IK again (lead-out, return
 // to standing, hold) and the filter. The first cut whose output keeps its balance replaces the output;
 // the report stays the clip's (markStopped). The IK and the filter are causal, so up to the cut
@@ -87,7 +109,8 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     const auto t0 = std::chrono::steady_clock::now();
     stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, cut.tasks));
     out.seconds_ik += since(t0);
-    filterTrajectory(robot, stop.trajectory, o, stop);
+    releaseIkStatus(stop.trajectory);
+    filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
     out.seconds_filter += stop.seconds_filter;
     if (!stop.report.lost) {
       markStopped(stop.report, lost, lead + (cut.frames.size() - 1) / cut.rate);
@@ -113,10 +136,11 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
   out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
+  releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();
   std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
-  filterTrajectory(robot, out.trajectory, o, out);
+  filterReference(robot, out.trajectory, o, out, &out.trajectory);
   if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, motion, o, out);
   FeasibilityReport& rep = out.report;
   rep.clip_start = out.trajectory.lead_in;

@@ -38,7 +38,10 @@ struct PipelineOptions {
 struct ClipOutput {
   LandmarkMotion landmarks;        // processMotion: rate, source and task mode only (the frames are
                                    // released once the IK has them: 0.9 kB per control step)
-  ik::JointTrajectory trajectory;  // the IK reference the filter balanced
+  ik::JointTrajectory trajectory;  // the IK reference the filter balanced; processMotion keeps its rate,
+                                   // lead-in and names only: its q, v, a become result.reference_q, v, a
+                                   // (moved, not copied), its status and torso targets go once ik_summary
+                                   // has them (docs/performance.md "Memory per control step")
   ik::IkSummary ik_summary;
   ClipResult result;
   FeasibilityReport report;
