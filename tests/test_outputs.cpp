@@ -70,6 +70,68 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(formats::sha256Hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// Table rows as vectors (the IK's q, v, a): views into one block; a row of its own appended stays right
+// when the block moves.
+TEST(Outputs, TableRowsAreViewsAndTakeTheirOwnRows) {
+  Table t;
+  t.push_back(Vec3(1, 2, 3));
+  ASSERT_EQ(t.cols, 3);
+  for (int k = 0; k < 100; ++k) t.push_back(t.back() * 2.0 - t[0]);  // reallocates on the way
+  ASSERT_EQ(t.rows(), 101);
+  EXPECT_TRUE(t[100] == Vec3(1, 2, 3));
+  t.data.shrink_to_fit();  // the next row moves the block: the row it copies moves with it
+  for (int k = 0; k < 50; ++k) t.push_back(t.back());
+  EXPECT_EQ(t.rows(), 151);
+  EXPECT_TRUE(t[150] == Vec3(1, 2, 3));
+  t[3](1) = -7;
+  EXPECT_EQ(t(3, 1), -7);
+  t.resizeRows(2);
+  EXPECT_EQ(t.size(), 2);
+  t.release();
+  EXPECT_EQ(t.rows(), 0);
+  EXPECT_EQ(t.cols, 3);
+}
+
+// Rows [first, first + n) of a record, as the next chunk a streaming pipeline would hand on.
+ClipResult rowsOf(const ClipResult& r, int first, int n) {
+  ClipResult chunk;
+  chunk.rate = r.rate;
+  chunk.lead_in = r.lead_in;
+  chunk.joint_names = r.joint_names;
+  std::vector<Table*> to;
+  chunk.forEachTable([&](Table& t) { to.push_back(&t); });
+  size_t i = 0;
+  r.forEachTable([&](const Table& t) {
+    Table& c = *to[i++];
+    c.cols = t.cols;
+    if (t.rows() == r.steps())  // tables not recorded (0 rows) stay empty
+      c.data.assign(t.data.begin() + static_cast<long>(first) * t.cols, t.data.begin() + static_cast<long>(first + n) * t.cols);
+  });
+  return chunk;
+}
+
+// The report's statistics as running accumulators (issue 18, the first stage of streaming a clip):
+// the clip's rows added in chunks of any size give the report of the whole record, to the last bit.
+TEST(Outputs, FeasibilityFromChunksIsTheWholeRecordsReport) {
+  const ClipResult r = runClip(1.8, 6.0);
+  const FeasibilityReport whole = assessFeasibility(asimo(), r, FilterOptions().support_margin);
+  ASSERT_GT(whole.modified_time, 0.0) << "a clip the filter modifies, for the sums to mean something";
+  ASSERT_GT(whole.longest_synchronisation, 0.0);
+  const std::string expected = formats::reportJson(whole, "synthetic", "asimo");
+  for (int chunk : {1, 7, 1024, r.steps()}) {
+    FeasibilityAccumulator acc(asimo(), r.rate, FilterOptions().support_margin);
+    for (int k = 0; k < r.steps(); k += chunk) acc.add(rowsOf(r, k, std::min(chunk, r.steps() - k)));
+    const FeasibilityReport rep = acc.finish();
+    EXPECT_EQ(rep.steps, r.steps()) << chunk;
+    EXPECT_EQ(rep.end_speed, whole.end_speed) << chunk;
+    EXPECT_EQ(formats::reportJson(rep, "synthetic", "asimo"), expected) << "chunks of " << chunk << " rows";
+  }
+  // Nothing added: the empty record's report.
+  FeasibilityAccumulator none(asimo(), r.rate, FilterOptions().support_margin);
+  EXPECT_EQ(formats::reportJson(none.finish(), "x", "asimo"),
+            formats::reportJson(assessFeasibility(asimo(), rowsOf(r, 0, 0), FilterOptions().support_margin), "x", "asimo"));
+}
+
 TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   const ClipResult r = runClip(1.0, 6.0);  // more than one chunk (1024 rows)
   const Model& m = asimo().model;

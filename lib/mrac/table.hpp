@@ -3,7 +3,9 @@
 // std::vector<VecX> costs a heap block and its header per row).
 #pragma once
 
+#include <algorithm>
 #include <cassert>
+#include <functional>
 #include <vector>
 
 #include "mrac/spatial.hpp"
@@ -32,11 +34,19 @@ struct Table {
   }
   Eigen::Map<VecX> back() { return (*this)[rows() - 1]; }
   Eigen::Map<const VecX> back() const { return (*this)[rows() - 1]; }
-  /// Appends a row; the first row of a table without columns sets them.
+  /// Appends a row (it may be one of this table's: t.push_back(t.back())); the first row of a table
+  /// without columns sets them.
   void push_back(const Eigen::Ref<const VecX>& row) {
     if (cols == 0 && data.empty()) cols = static_cast<int>(row.size());
     assert(row.size() == cols);
-    data.insert(data.end(), row.data(), row.data() + cols);
+    const size_t n = data.size();
+    const std::less_equal<const double*> le;
+    const bool own = n > 0 && le(data.data(), row.data()) && !le(data.data() + n, row.data());
+    const size_t at = own ? static_cast<size_t>(row.data() - data.data()) : 0;
+    const double* from = row.data();
+    data.resize(n + static_cast<size_t>(cols));  // may move the table, and an own row with it
+    if (own) from = data.data() + at;
+    std::copy(from, from + cols, data.begin() + static_cast<long>(n));
   }
   /// rows() becomes n (new rows zero).
   void resizeRows(int n) { data.resize(static_cast<size_t>(n) * cols); }

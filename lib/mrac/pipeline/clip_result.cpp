@@ -38,16 +38,9 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool r
   r_.reference_tau = Table(m.nv);
   // Every table at its final size up front: a table grown by doubling holds up to twice its rows, and
   // three times while it is copied to its next block (docs/performance.md "Memory per control step").
-  for (Table* t : {&r_.time, &r_.q, &r_.v, &r_.a, &r_.tau, &r_.com, &r_.zmp_reference, &r_.zmp_commanded,
-                   &r_.zmp_output, &r_.reference_supported, &r_.reference_distance, &r_.output_distance, &r_.f_net,
-                   &r_.torso_desired, &r_.torso_modified, &r_.delta, &r_.foot_force[0], &r_.foot_force[1],
-                   &r_.foot_moment_z[0], &r_.foot_moment_z[1], &r_.foot_zmp[0], &r_.foot_zmp[1], &r_.ankle_moment[0],
-                   &r_.ankle_moment[1], &r_.foot_eta[0], &r_.foot_eta[1], &r_.mode, &r_.flight, &r_.distribution_status,
-                   &r_.modification_iterations, &r_.residual_paper, &r_.residual_exact, &r_.f_t_norm, &r_.support,
-                   &r_.support_count, &r_.support_shrunk, &r_.support_shrunk_count, &r_.reference_tau})
-    t->reserve(expected);
-  if (reference_motion_)
-    for (Table* t : {&r_.reference_q, &r_.reference_v, &r_.reference_a}) t->reserve(expected);
+  r_.forEachTable([&](Table& t) {
+    if (reference_motion_ || (&t != &r_.reference_q && &t != &r_.reference_v && &t != &r_.reference_a)) t.reserve(expected);
+  });
 }
 
 void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const VecX>& q_ref,

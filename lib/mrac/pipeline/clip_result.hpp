@@ -40,6 +40,28 @@ struct ClipResult {
   Table reference_q, reference_v, reference_a, reference_tau;  // nq, nv, nv, nv
 
   int steps() const { return time.rows(); }
+
+  /// f(Table&) (f(const Table&) on a const record) for every per-step table, in declaration order
+  /// (reserving, chunking a record).
+  template <typename F>
+  void forEachTable(F&& f) { eachTable(*this, f); }
+  template <typename F>
+  void forEachTable(F&& f) const { eachTable(*this, f); }
+
+ private:
+  template <typename Self, typename F>
+  static void eachTable(Self& r, F& f) {
+    for (auto* t : {&r.time, &r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
+                    &r.reference_supported, &r.reference_distance, &r.output_distance, &r.f_net, &r.torso_desired,
+                    &r.torso_modified, &r.delta})
+      f(*t);
+    for (int k = 0; k < 2; ++k)
+      for (auto* t : {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]}) f(*t);
+    for (auto* t : {&r.mode, &r.flight, &r.distribution_status, &r.modification_iterations, &r.residual_paper,
+                    &r.residual_exact, &r.f_t_norm, &r.support, &r.support_count, &r.support_shrunk,
+                    &r.support_shrunk_count, &r.reference_q, &r.reference_v, &r.reference_a, &r.reference_tau})
+      f(*t);
+  }
 };
 
 /// Appends filter steps to a ClipResult.

@@ -105,23 +105,12 @@ void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double u
                                                   "to its end, but it is not the whole clip");
 }
 
-FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
+FeasibilityAccumulator::FeasibilityAccumulator(const Robot& robot, double rate, double margin, const FeasibilityOptions& o)
+    : robot_(robot), options_(o), dt_(1.0 / rate) {
   const Model& m = robot.model;
-  FeasibilityReport rep;
-  rep.steps = r.steps();
-  rep.rate = r.rate;
-  rep.duration = rep.steps / r.rate;
-  rep.usable_until = rep.duration;
-  if (rep.steps > 0) {
-    for (int c = 0; c < r.v.cols; ++c) {
-      rep.start_speed = std::max(rep.start_speed, std::abs(r.v(0, c)));
-      rep.end_speed = std::max(rep.end_speed, std::abs(r.v(rep.steps - 1, c)));
-    }
-  }
+  FeasibilityReport& rep = rep_;
+  rep.rate = rate;
   rep.support_margin = margin;
-  const double dt = 1.0 / r.rate;
-  rep.finite = allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
-
   rep.joints.resize(m.nj);
   for (int j = 0; j < m.nj; ++j) {
     rep.joints[j].name = m.joint_name[m.bodyOfJoint(j)];
@@ -132,8 +121,21 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     }
   }
   rep.output_min_margin = INFINITY;
-  double sync_run = 0;
-  for (int i = 0; i < rep.steps; ++i) {
+}
+
+void FeasibilityAccumulator::add(const ClipResult& r) {
+  const Model& m = robot_.model;
+  const FeasibilityOptions& o = options_;
+  FeasibilityReport& rep = rep_;
+  const double dt = dt_;
+  const int n = r.steps();
+  if (n == 0) return;
+  if (rep.steps == 0)
+    for (int c = 0; c < r.v.cols; ++c) rep.start_speed = std::max(rep.start_speed, std::abs(r.v(0, c)));
+  last_v_ = r.v[n - 1];
+  rep.steps += n;
+  finite_ = finite_ && allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
+  for (int i = 0; i < n; ++i) {
     const ConvexPolygon support = polygonAt(r.support, r.support_count, i);
     const int mode = static_cast<int>(r.mode(i, 0));
     const bool flight = r.flight(i, 0) > 0.5;
@@ -153,8 +155,8 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     }
     if (mode == static_cast<int>(FilterMode::Modifying)) rep.modified_time += dt;
     // Longest run of consecutive synchronising steps.
-    sync_run = mode == static_cast<int>(FilterMode::Synchronising) ? sync_run + dt : 0.0;
-    rep.longest_synchronisation = std::max(rep.longest_synchronisation, sync_run);
+    sync_run_ = mode == static_cast<int>(FilterMode::Synchronising) ? sync_run_ + dt : 0.0;
+    rep.longest_synchronisation = std::max(rep.longest_synchronisation, sync_run_);
     rep.max_torso_shift = std::max(rep.max_torso_shift, std::hypot(r.delta(i, 3), r.delta(i, 4)));
     rep.max_torso_rotation = std::max(rep.max_torso_rotation, std::sqrt(r.delta(i, 0) * r.delta(i, 0) + r.delta(i, 1) * r.delta(i, 1) + r.delta(i, 2) * r.delta(i, 2)));
     rep.max_f_t = std::max(rep.max_f_t, r.f_t_norm(i, 0));
@@ -180,6 +182,16 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
       if (std::isfinite(m.effort_limit[j])) u.torque = std::max(u.torque, std::abs(tau) / m.effort_limit[j]);
     }
   }
+}
+
+FeasibilityReport FeasibilityAccumulator::finish() {
+  FeasibilityReport rep = std::move(rep_);
+  const FeasibilityOptions& o = options_;
+  const double margin = rep.support_margin;
+  rep.duration = rep.steps / rep.rate;
+  rep.usable_until = rep.duration;
+  for (int c = 0; c < last_v_.size(); ++c) rep.end_speed = std::max(rep.end_speed, std::abs(last_v_(c)));
+  rep.finite = finite_;
   if (rep.steps == 0) rep.output_min_margin = 0;
   for (JointUse& u : rep.joints) {
     // Resting at its bound is not reaching a limit; going past it still is.
@@ -244,6 +256,12 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, dou
     }
   }
   return rep;
+}
+
+FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
+  FeasibilityAccumulator acc(robot, r.rate, margin, o);
+  acc.add(r);
+  return acc.finish();
 }
 
 }  // namespace mrac

@@ -86,6 +86,26 @@ struct FeasibilityReport {
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,
                                     const FeasibilityOptions& options = {});
 
+/// assessFeasibility as running statistics over a record given in pieces (the first stage of streaming
+/// a clip, docs/architecture.md "Streaming a long clip"): add() the clip's rows in order, in chunks of
+/// any length (a ClipResult holding the next rows: one filter step, a writer's block, or the whole
+/// record), then finish() once. The same sums in the same order as assessFeasibility, which is this over
+/// one chunk: the report is identical whatever the chunks. Holds nothing per step (one row of v).
+class FeasibilityAccumulator {
+ public:
+  FeasibilityAccumulator(const Robot& robot, double rate, double support_margin, const FeasibilityOptions& options = {});
+  void add(const ClipResult& rows);
+  FeasibilityReport finish();
+
+ private:
+  const Robot& robot_;
+  FeasibilityOptions options_;
+  FeasibilityReport rep_;
+  double dt_, sync_run_ = 0;
+  bool finite_ = true;
+  VecX last_v_;  // the last row of v added (end_speed)
+};
+
 /// Adds one step of the reference to the report's reference statistics: its ZMP's signed distance to
 /// the shrunk and to the true support (a step without ZMP, `supported` false, is outside both).
 /// assessFeasibility calls it for every recorded step; the steps past a lost one, which are not in the
