@@ -23,7 +23,8 @@ void appendPolygon(Table& t, Table& count, const ConvexPolygon& p) {
 }
 }  // namespace
 
-ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robot_(robot), data_(robot.model) {
+ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool reference_motion)
+    : robot_(robot), data_(robot.model), reference_motion_(reference_motion) {
   const Model& m = robot.model;
   r_.rate = rate;
   for (int j = 0; j < m.nj; ++j) r_.joint_names.push_back(m.joint_name[m.bodyOfJoint(j)]);
@@ -35,19 +36,22 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected) : robo
   r_.reference_v = Table(m.nv);
   r_.reference_a = Table(m.nv);
   r_.reference_tau = Table(m.nv);
-  for (Table* t : {&r_.time, &r_.q, &r_.v, &r_.a, &r_.tau, &r_.com, &r_.zmp_reference, &r_.zmp_commanded,
-                   &r_.zmp_output, &r_.f_net, &r_.torso_desired, &r_.torso_modified, &r_.delta, &r_.support,
-                   &r_.support_shrunk})
-    t->reserve(expected);
+  // Every table at its final size up front: a table grown by doubling holds up to twice its rows, and
+  // three times while it is copied to its next block (docs/performance.md "Memory per control step").
+  r_.forEachTable([&](Table& t) {
+    if (reference_motion_ || (&t != &r_.reference_q && &t != &r_.reference_v && &t != &r_.reference_a)) t.reserve(expected);
+  });
 }
 
 void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const VecX>& q_ref,
                           const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref) {
   ClipResult& r = r_;
-  if (s.tau_reference.size() == robot_.model.nv && r.reference_q.rows() == r.time.rows()) {
-    r.reference_q.append(q_ref);
-    r.reference_v.append(v_ref);
-    r.reference_a.append(a_ref);
+  if (s.tau_reference.size() == robot_.model.nv && r.reference_tau.rows() == r.time.rows()) {
+    if (reference_motion_) {
+      r.reference_q.append(q_ref);
+      r.reference_v.append(v_ref);
+      r.reference_a.append(a_ref);
+    }
     r.reference_tau.append(s.tau_reference);
   }
   r.time.append(t);

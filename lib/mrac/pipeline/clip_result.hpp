@@ -6,24 +6,9 @@
 #include <vector>
 
 #include "mrac/filter/mrac_filter.hpp"
+#include "mrac/table.hpp"
 
 namespace mrac {
-
-/// A row-major table of doubles with a fixed number of columns.
-struct Table {
-  int cols = 0;
-  std::vector<double> data;
-  Table() = default;
-  explicit Table(int c) : cols(c) {}
-  int rows() const { return cols ? static_cast<int>(data.size() / cols) : 0; }
-  double operator()(int r, int c) const { return data[static_cast<size_t>(r) * cols + c]; }
-  template <typename V>
-  void append(const V& row) {
-    for (int c = 0; c < cols; ++c) data.push_back(row(c));
-  }
-  void append(double x) { data.push_back(x); }
-  void reserve(int rows) { data.reserve(static_cast<size_t>(rows) * cols); }
-};
 
 constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns (x, y pairs), padded
 
@@ -55,12 +40,36 @@ struct ClipResult {
   Table reference_q, reference_v, reference_a, reference_tau;  // nq, nv, nv, nv
 
   int steps() const { return time.rows(); }
+
+  /// f(Table&) (f(const Table&) on a const record) for every per-step table, in declaration order
+  /// (reserving, chunking a record).
+  template <typename F>
+  void forEachTable(F&& f) { eachTable(*this, f); }
+  template <typename F>
+  void forEachTable(F&& f) const { eachTable(*this, f); }
+
+ private:
+  template <typename Self, typename F>
+  static void eachTable(Self& r, F& f) {
+    for (auto* t : {&r.time, &r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
+                    &r.reference_supported, &r.reference_distance, &r.output_distance, &r.f_net, &r.torso_desired,
+                    &r.torso_modified, &r.delta})
+      f(*t);
+    for (int k = 0; k < 2; ++k)
+      for (auto* t : {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]}) f(*t);
+    for (auto* t : {&r.mode, &r.flight, &r.distribution_status, &r.modification_iterations, &r.residual_paper,
+                    &r.residual_exact, &r.f_t_norm, &r.support, &r.support_count, &r.support_shrunk,
+                    &r.support_shrunk_count, &r.reference_q, &r.reference_v, &r.reference_a, &r.reference_tau})
+      f(*t);
+  }
 };
 
 /// Appends filter steps to a ClipResult.
 class ClipRecorder {
  public:
-  ClipRecorder(const Robot& robot, double rate, int expected_steps);
+  /// reference_motion false: record() leaves reference_q, v, a empty (the caller moves the reference's
+  /// own tables in afterwards: processMotion); reference_tau is recorded either way.
+  ClipRecorder(const Robot& robot, double rate, int expected_steps, bool reference_motion = true);
   /// One step; q_ref, v_ref, a_ref: the reference the filter was given (recorded when the step
   /// carries reference torques).
   void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
@@ -71,6 +80,7 @@ class ClipRecorder {
  private:
   const Robot& robot_;
   Data data_;
+  bool reference_motion_;
   ClipResult r_;
 };
 

@@ -13,7 +13,11 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out) {
+namespace {
+// filterTrajectory; with `adopt` (= &ref), ref's q, v, a tables become out.result's reference_q, v, a
+// (cut to the filter's steps) instead of being copied row by row: the reference is not held twice.
+void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out,
+                     ik::JointTrajectory* adopt) {
   if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
   const auto t0 = std::chrono::steady_clock::now();
   FilterOptions fo = o.filter;
@@ -21,7 +25,7 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
   fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
-  ClipRecorder rec(robot, ref.rate, ref.size());
+  ClipRecorder rec(robot, ref.rate, ref.size(), adopt == nullptr);
   int lost_at = -1;
   std::string lost_reason;
   for (int k = 0; k < ref.size(); ++k) {
@@ -52,6 +56,18 @@ void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const 
     }
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
+  ClipResult& r = out.result;
+  if (adopt && r.reference_tau.rows() == r.steps()) {  // what the recorder copies otherwise
+    r.reference_q = std::move(adopt->q);
+    r.reference_v = std::move(adopt->v);
+    r.reference_a = std::move(adopt->a);
+    for (Table* t : {&r.reference_q, &r.reference_v, &r.reference_a}) t->resizeRows(r.steps());
+  }
+}
+}  // namespace
+
+void filterTrajectory(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out) {
+  filterReference(robot, ref, o, out, nullptr);
 }
 
 ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
@@ -65,23 +81,36 @@ ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
 }
 
 namespace {
+// What processMotion keeps of the IK's per-sample record once ik_summary has it: nothing (0.2 kB per step).
+void releaseIkStatus(ik::JointTrajectory& t) {
+  std::vector<ik::IkFrameStatus>().swap(t.status);
+  std::vector<Pose>().swap(t.torso_target);
+}
+
 // A lost clip: its landmarks cut `back` seconds before the loss, through the IK again (lead-out, return
 // to standing, hold) and the filter. The first cut whose output keeps its balance replaces the output;
 // the report stays the clip's (markStopped). The IK and the filter are causal, so up to the cut
 // (less the landmark smoothing's reach, 3σ) the new output is the old one.
-void stopBeforeLoss(const Robot& robot, const PipelineOptions& o, ClipOutput& out) {
+// The landmarks are made again from the motion (processMotion does not keep them past the IK; the
+// retargeting is deterministic and a small part of the time), and each cut shortens them in place
+// (each is a prefix of the one before).
+void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o, ClipOutput& out) {
   const FeasibilityReport lost = out.report;
   const double lead = out.trajectory.lead_in;
+  const auto t_retarget = std::chrono::steady_clock::now();
+  LandmarkMotion cut = retarget(motion, robot, o.retarget);
+  cut.rate *= o.speed;
+  out.seconds_retarget += since(t_retarget);
   for (double back : {0.5, 1.0, 2.0, 4.0, 8.0}) {
     const double until = std::max(lead, lost.lost_at - back);
-    LandmarkMotion cut = out.landmarks;
     const size_t frames = static_cast<size_t>(std::floor((until - lead) * cut.rate + 1e-9)) + 1;
     cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, out.landmarks.tasks));
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, cut.tasks));
     out.seconds_ik += since(t0);
-    filterTrajectory(robot, stop.trajectory, o, stop);
+    releaseIkStatus(stop.trajectory);
+    filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
     out.seconds_filter += stop.seconds_filter;
     if (!stop.report.lost) {
       markStopped(stop.report, lost, lead + (cut.frames.size() - 1) / cut.rate);
@@ -107,12 +136,15 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
   out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
+  releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
-  filterTrajectory(robot, out.trajectory, o, out);
-  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, o, out);
+  const size_t clip_frames = out.landmarks.frames.size();
+  std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
+  filterReference(robot, out.trajectory, o, out, &out.trajectory);
+  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, motion, o, out);
   FeasibilityReport& rep = out.report;
   rep.clip_start = out.trajectory.lead_in;
-  rep.clip_duration = out.landmarks.frames.empty() ? 0.0 : (out.landmarks.frames.size() - 1) / out.landmarks.rate;
+  rep.clip_duration = clip_frames == 0 ? 0.0 : (clip_frames - 1) / out.landmarks.rate;
   if (!rep.lost) rep.usable_until = rep.clip_start + rep.clip_duration;  // then the return to standing
   out.result.clip_end = clipEnd(rep);
   rep.ik_available = true;
