@@ -55,7 +55,19 @@ std::vector<Distribution> solveWalk(const Walk& w, int* newton_steps = nullptr) 
 }
 }  // namespace
 
+#if defined(__SANITIZE_ADDRESS__)
+#define MRAC_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MRAC_TEST_ASAN 1
+#endif
+#endif
+
 TEST(Optimise, NoLibcSymbolOfItsOwn) {
+#ifdef MRAC_TEST_ASAN
+  GTEST_SKIP() << "AddressSanitizer's interceptors (clock_gettime, times) are linked into the program itself: "
+                  "checked in the normal build";
+#endif
   Dl_info self{};
   ASSERT_TRUE(dladdr(reinterpret_cast<void*>(&definingObject), &self) && self.dli_fname);
   const std::string program = self.dli_fname;  // this program, with every static library of the project
