@@ -9,8 +9,8 @@
 //   h/2, h/4 differ too   → the verdict at h/4, marked not converged
 //
 // A replay that would exceed `max_steps` simulation steps is not run; the check stops there (said in
-// the reasons). "stands" is not rechecked: a finer step makes contacts stiffer and more exact, never
-// looser, in every case measured (docs/verify.md).
+// the reasons). "stands" is not rechecked: in the cases measured (docs/verify.md) a finer step only
+// reduced the slip and the corner lift, so it costs a replay without changing the verdict.
 #pragma once
 
 #include <functional>
