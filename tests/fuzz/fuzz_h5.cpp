@@ -11,8 +11,8 @@
 // output; bit 1: also the .h5 rewrite of verify, writeHdf5 of what was read, the costly part), then
 // up to 16 operations, each an opcode byte and its operands (bytes past the end read as 0):
 //   0 replace a dataset: dataset, rank, rows, cols, one value for all (value 255: declared only, no
-//     storage; over 4096 values, rank 1 or 2 and at most 2^28 values: chunked and deflated, every chunk
-//     the same compressed bytes, so 2·10⁸ rows of a constant fit ~1.5 MB; larger: declared only)
+//     storage; over 4096 values, rank 1 or 2, at most 2^28 values and 2^20 columns: chunked and deflated,
+//     every chunk the same compressed bytes, so 2·10⁸ rows of a constant fit ~1.5 MB; else declared only)
 //   1 set one value: dataset, row (u16), col (u8), value
 //   2 set a number attribute: object, attribute name, value, type (f64 f32 i32 u8 i64), count (1, 0, 2, 4)
 //   3 set a string attribute: object, attribute name, text (u8 length + bytes), fixed length or not
@@ -209,7 +209,10 @@ void apply(hid_t f, Bytes& in, const Variant& s) {
           Bytes v{&vk, 1};
           values = {v.value()};
         }
-        if (!values.empty() && total > 4096 && dims.size() <= 2 && total <= double(1 << 28))
+        // Deflated only while a chunk (one row of cols values at least) stays small: a row of 2·10⁸
+        // columns would be a 1.6 GB chunk buffer here, the harness's memory and not the reader's.
+        const bool narrow = dims.size() == 1 || dims[1] <= (hsize_t(1) << 20);
+        if (!values.empty() && total > 4096 && dims.size() <= 2 && total <= double(1 << 28) && narrow)
           replaceDatasetDeflated(f, ds, dims, values[0]);  // large and compressible: a small file
         else
           replaceDataset(f, ds, dims, total <= 4096 ? values : std::vector<double>{});

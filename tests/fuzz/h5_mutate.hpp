@@ -173,7 +173,8 @@ inline bool replaceDataset(hid_t f, const std::string& name, std::vector<hsize_t
 inline bool replaceDatasetDeflated(hid_t f, const std::string& name, std::vector<hsize_t> dims, double value) {
   if (dims.empty() || dims.size() > 2 || dims[0] == 0) return false;
   const hsize_t cols = dims.size() == 2 ? dims[1] : 1;
-  if (cols == 0 || static_cast<double>(dims[0]) * static_cast<double>(cols) > 2147483648.0) return false;
+  if (cols == 0 || cols > (hsize_t(1) << 20) || static_cast<double>(dims[0]) * static_cast<double>(cols) > 2147483648.0)
+    return false;  // a chunk holds a row at least: 2^20 columns is an 8 MB chunk
   if (H5Lexists(f, name.c_str(), H5P_DEFAULT) > 0 && H5Ldelete(f, name.c_str(), H5P_DEFAULT) < 0) return false;
   const hsize_t chunk_rows = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, (hsize_t(1) << 20) / cols));
   const hsize_t chunk[2] = {chunk_rows, cols};
