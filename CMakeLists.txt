@@ -15,6 +15,8 @@ option(MRAC_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies MR
 option(MRAC_WERROR "Treat the project's warnings as errors (CI: scripts/gcc.sh)" OFF)
 set(MRAC_CORPUS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/corpus" CACHE PATH
     "Third-party test corpus (mocap clips, robot URDFs); tests that need it skip when absent")
+set(MRAC_ROBOT_PATH_DEFAULT "${MRAC_CORPUS_DIR}/robots" CACHE STRING
+    "Folders (colon-separated) searched for package://PACKAGE/PATH robot URDFs after $MRAC_ROBOT_PATH")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

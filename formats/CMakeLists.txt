@@ -25,6 +25,9 @@ add_library(mrac_formats
 )
 add_library(mrac::formats ALIAS mrac_formats)
 target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Robots by name and package:// URDFs (robot_loader.cpp): the bundled models and the default description path.
+target_compile_definitions(mrac_formats PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+                           MRAC_ROBOT_PATH_DEFAULT="${MRAC_ROBOT_PATH_DEFAULT}")
 target_include_directories(mrac_formats SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(mrac_formats PUBLIC mrac::core PRIVATE ${urdfdom_LIBRARIES} ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
                       mrac::warnings)

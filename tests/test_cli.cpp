@@ -1541,6 +1541,26 @@ TEST(Cli, ClearanceReasonNamesTheCapsulePair) {
 }
 
 // `inspect` on a file it does not read (a .c3d) says which formats it takes (was a JSON parse error).
+// Robots by name (issue 14): `mrac robots` lists them, `--robot NAME` and `inspect NAME` take them from
+// any folder; an unknown name is refused with the names there are.
+TEST(Cli, RobotsByName) {
+  const fs::path out = tempDir("robots");
+  std::string log;
+  const std::string cd = "cd " + out.string() + " && ";
+  ASSERT_EQ(runMrac("robots", &log), ::mrac::test::corpusDir().empty() ? 3 : 0) << log;  // 3: a corpus URDF missing
+  EXPECT_NE(log.find("asimo        54.00 kg  34 DoF  urdf "), std::string::npos) << log;
+  for (const char* n : {"  g1 ", "  h1 ", "  talos "}) EXPECT_NE(log.find(n), std::string::npos) << n << log;
+  EXPECT_NE(log.find("package:// URDFs are searched in"), std::string::npos) << log;
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
+  ASSERT_EQ(std::system((cd + MRAC_BINARY " run short.bvh --robot asimo -o o > log.txt 2>&1").c_str()), 0);
+  EXPECT_TRUE(fs::is_regular_file(out / "o" / "short.h5"));
+  EXPECT_EQ(runMrac("inspect asimoo", &log), 3) << log;
+  EXPECT_NE(log.find("no robot named 'asimoo'"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --robot asimoo -o " + (out / "p").string(), &log), 3) << log;
+  EXPECT_NE(log.find("asimo, g1, h1, talos"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
 TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
   const fs::path out = tempDir("c3d");
   std::ofstream(out / "take.c3d", std::ios::binary) << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');

@@ -1,5 +1,12 @@
 // The bundled robot and the corpus robots (Unitree H1, PAL TALOS) load, with their configs.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
 
 #include "mrac/com.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -100,4 +107,113 @@ TEST(Robots, UnitreeG1WithConfig) {
     const ik::CapsuleDistance c = ik::capsulePairClearance(r, d, static_cast<int>(p));
     EXPECT_GT(c.clearance, 0.01) << "capsules " << r.capsule_pairs[p].first << " and " << r.capsule_pairs[p].second;
   }
+}
+
+// --- Robots by name, package:// URDFs (formats/robot_loader.hpp, docs/robot-config.md) --------------
+
+namespace {
+// Sets an environment variable for the scope of a test (restored after).
+struct ScopedEnv {
+  std::string name;
+  bool had = false;
+  std::string old;
+  ScopedEnv(const char* n, const std::string& value) : name(n) {
+    if (const char* v = std::getenv(n)) had = true, old = v;
+    ::setenv(n, value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (had) ::setenv(name.c_str(), old.c_str(), 1);
+    else ::unsetenv(name.c_str());
+  }
+};
+std::string thrown(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Robots, ByName) {
+  namespace fs = std::filesystem;
+  // The bundled robots by name, whatever the current folder.
+  const fs::path here = fs::current_path();
+  fs::current_path(fs::temp_directory_path());
+  EXPECT_EQ(formats::robotConfigPath("asimo"), fs::path(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string());
+  EXPECT_EQ(formats::loadRobot("asimo").model.nj, formats::loadRobot(MRAC_MODELS_DIR "/asimo").model.nj);
+  std::vector<std::string> names;
+  for (const formats::NamedRobot& r : formats::namedRobots()) names.push_back(r.name);
+  for (const char* n : {"asimo", "g1", "h1", "talos"}) EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  // An unknown name lists the known ones; a path-like argument stays a path (its own "cannot read").
+  const std::string e = thrown([] { formats::robotConfigPath("asimoo"); });
+  EXPECT_NE(e.find("no robot named 'asimoo'"), std::string::npos) << e;
+  EXPECT_NE(e.find("asimo, g1, h1, talos"), std::string::npos) << e;
+  EXPECT_EQ(formats::robotConfigPath("./asimoo"), "./asimoo");
+  EXPECT_EQ(formats::robotConfigPath("asimoo.json"), "asimoo.json");
+  // MRAC_MODELS_PATH comes first: a folder of its own shadows a bundled name.
+  const fs::path mine = fs::temp_directory_path() / ("mrac_models_" + std::to_string(::getpid()));
+  fs::create_directories(mine / "asimo");
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.json", mine / "asimo" / "asimo.json", fs::copy_options::overwrite_existing);
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", mine / "asimo" / "asimo.urdf", fs::copy_options::overwrite_existing);
+  {
+    ScopedEnv env("MRAC_MODELS_PATH", mine.string() + ":/nonexistent");
+    EXPECT_EQ(formats::robotConfigPath("asimo"), (mine / "asimo" / "asimo.json").string());
+    EXPECT_EQ(formats::robotModelDirs().front(), mine.string());
+  }
+  fs::remove_all(mine);
+  fs::current_path(here);
+}
+
+TEST(Robots, PackageUrdfsAreFoundOnTheDescriptionPath) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("mrac_pkg_" + std::to_string(::getpid()));
+  fs::create_directories(root / "descriptions" / "my_robot");
+  fs::create_directories(root / "config");
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", root / "descriptions" / "my_robot" / "robot.urdf",
+                fs::copy_options::overwrite_existing);
+  std::string cfg = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo").config.source;
+  std::ifstream in(cfg);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string from = "\"urdf\": \"asimo.urdf\"";
+  ASSERT_NE(text.find(from), std::string::npos);
+  const std::string config = (root / "config" / "my.json").string();
+  auto write = [&](const std::string& urdf_line) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), urdf_line);
+    std::ofstream(config) << t;
+  };
+  write("\"urdf\": \"package://my_robot/robot.urdf\", \"urdf_source\": \"https://example.org/my_robot\"");
+  {
+    ScopedEnv env("MRAC_ROBOT_PATH", "/nonexistent:" + (root / "descriptions").string());
+    EXPECT_EQ(formats::loadRobot(config).model.nj, formats::loadRobot(MRAC_MODELS_DIR "/asimo").model.nj);
+    EXPECT_EQ(formats::resolveUrdf(formats::readRobotFiles(config).config), (root / "descriptions/my_robot/robot.urdf").string());
+  }
+  {
+    ScopedEnv env("MRAC_ROBOT_PATH", "/nonexistent");
+    const std::string e = thrown([&] { formats::loadRobot(config); });
+    EXPECT_NE(e.find(config + ": urdf: package://my_robot/robot.urdf is not in the robot description path (/nonexistent"),
+              std::string::npos) << e;
+    EXPECT_NE(e.find("get it from https://example.org/my_robot"), std::string::npos) << e;
+    EXPECT_NE(e.find("MRAC_ROBOT_PATH"), std::string::npos) << e;
+    EXPECT_NE(e.find("--urdf"), std::string::npos) << e;
+    // --urdf still wins.
+    EXPECT_NO_THROW(formats::loadRobot(config, (root / "descriptions/my_robot/robot.urdf").string()));
+  }
+  for (const char* bad : {"package://", "package://my_robot", "package://my_robot/", "package:///robot.urdf"}) {
+    write(std::string("\"urdf\": \"") + bad + "\"");
+    const std::string e = thrown([&] { formats::loadRobot(config); });
+    EXPECT_NE(e.find("is not package://PACKAGE/PATH"), std::string::npos) << bad << ": " << e;
+  }
+  fs::remove_all(root);
+}
+
+// The bundled H1, TALOS and G1 configs name their URDFs as packages of the corpus folder (the default
+// description path of a checkout beside ../shared).
+TEST(Robots, CorpusRobotsByName) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  EXPECT_EQ(formats::loadRobot("h1").model.nj, 19);
+  EXPECT_EQ(formats::loadRobot("talos").model.nj, 32);
+  EXPECT_EQ(formats::loadRobot("g1").model.nj, 29);
 }

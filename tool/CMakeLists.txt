@@ -14,5 +14,5 @@ target_compile_definitions(mrac_tool_settings PUBLIC MRAC_DEFAULT_ROBOT="${PROJE
 if(MRAC_WITH_MUJOCO)
   target_link_libraries(mrac_tool_settings PUBLIC mrac::verify PRIVATE mujoco::mujoco)
 endif()
-add_executable(mrac main.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_verify.cpp folder_lock.cpp)
+add_executable(mrac main.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_robots.cpp cmd_verify.cpp folder_lock.cpp)
 target_link_libraries(mrac PRIVATE mrac::tool_settings mrac::formats mrac::core mrac::optimise CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads mrac::warnings)

@@ -515,7 +515,7 @@ void setup_batch(CLI::App& app, int& exit_code) {
       "counts are on the last line and in the summary). Writes <out>/summary.csv, summary.json and index.html.\n\n"
       "Examples:\n"
       "  mrac batch ~/cmu-mocap -o out/ --jobs 2\n"
-      "  mrac batch clips.txt -o out/ --robot models/h1");
+      "  mrac batch clips.txt -o out/ --robot h1");
   sub->callback([opt, sub, &exit_code]() { exit_code = run_batch(sub, *opt); });
 }
 

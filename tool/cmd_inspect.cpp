@@ -120,7 +120,7 @@ int run_inspect(const InspectOptions& o) {
                 << (ext == ".c3d" ? std::string("C3D (marker data) is not a format mrac reads (convert it to BVH first)")
                     : ext.empty() ? std::string("a file without an extension is not a format mrac reads")
                                   : "'" + ext + "' is not a format mrac reads")
-                << "; mrac inspect takes a robot (a folder or its .json config), a mocap clip (.bvh, or .amc with its .asf) "
+                << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, or .amc with its .asf) "
                    "or an mrac output (.h5)\n";
       return kBadInput;
     }
@@ -173,9 +173,9 @@ int run_inspect(const InspectOptions& o) {
 void setup_inspect(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<InspectOptions>();
   CLI::App* sub = app.add_subcommand("inspect", "Describe a robot, a mocap clip or an mrac output file");
-  sub->add_option("target", opt->target, "Robot directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
+  sub->add_option("target", opt->target, "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
-  sub->footer("Examples:\n  mrac inspect\n  mrac inspect models/h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
+  sub->footer("Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac robots\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
   sub->callback([opt, &exit_code]() { exit_code = run_inspect(*opt); });
 }
 

@@ -107,7 +107,7 @@ void setup_run(CLI::App& app, int& exit_code) {
       "did not stand (docs/cli.md).\n\n"
       "Examples:\n"
       "  mrac run data/demo_reach_wave.bvh\n"
-      "  mrac run clip.bvh --robot models/talos --speed 1.5 -o out/\n"
+      "  mrac run clip.bvh --robot talos --speed 1.5 -o out/\n"
       "  mrac run clip.bvh --verify            (also replay it in MuJoCo: docs/verify.md)\n"
       "  mrac run 07_05.amc --asf 07.asf --rate 500 --params params.json");
   sub->callback([opt, sub, &exit_code]() { exit_code = run_run(sub, *opt); });

@@ -31,7 +31,7 @@ using nlohmann::json;
 
 void addRunFlags(CLI::App* sub, RunSettings& s) {
   // Every numeric flag has a range (docs/cli.md) and says why a value outside it is refused.
-  sub->add_option("--robot", s.robot, "Robot directory or config JSON")->capture_default_str();
+  sub->add_option("--robot", s.robot, "Robot by name (mrac robots lists them), directory or config JSON")->capture_default_str();
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
   sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()
       ->check(bounded(50, 2000, "Hz",

@@ -31,7 +31,8 @@ struct FootConfig {
 struct RobotConfig {
   std::string source;  // the config file (for messages)
   std::string name;
-  std::string urdf;    // as written in the config (relative to the config file)
+  std::string urdf;    // as written in the config: relative to the config file, or package://PKG/PATH
+  std::string urdf_source;  // where to get a package:// URDF that is missing (free text, for the message)
   std::string base_link;
   std::vector<FrameDescription> extra_frames;
   FootConfig feet[2];  // 0 = right, 1 = left

@@ -1,6 +1,8 @@
 #include "mrac/formats/robot_loader.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -126,7 +128,7 @@ struct KeyCheck {
   }
   void config(const json& root) const {
     object(root, "", "",
-           {"name", "urdf", "base_link", "extra_frames", "feet", "task_frames", "landmark_map", "standing_posture",
+           {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map", "standing_posture",
             "collision_capsules", "collision_ignore", "gains"});
     if (root.contains("extra_frames") && root["extra_frames"].is_object())
       for (const auto& [name, f] : root["extra_frames"].items())
@@ -176,6 +178,7 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   c.source = source;
   c.name = root.contains("name") ? r.str(root["name"], "name") : std::string();
   c.urdf = r.str(r.need(root, "urdf", "urdf"), "urdf");
+  if (root.contains("urdf_source")) c.urdf_source = r.str(root["urdf_source"], "urdf_source");
   c.base_link = r.str(r.need(root, "base_link", "base_link"), "base_link");
   if (root.contains("extra_frames")) {
     const json& ef = root["extra_frames"];
@@ -273,14 +276,96 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   return c;
 }
 
+namespace {
+// The colon-separated folders of the environment variable `var`, then those of `fallback` (compiled in).
+std::vector<std::string> searchPath(const char* var, const char* fallback) {
+  std::vector<std::string> dirs;
+  for (const char* list : {static_cast<const char*>(std::getenv(var)), fallback}) {
+    if (!list) continue;
+    const std::string s = list;
+    for (size_t start = 0; start <= s.size();) {
+      const size_t end = std::min(s.find(':', start), s.size());
+      if (end > start) dirs.push_back(s.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  return dirs;
+}
+std::string joined(const std::vector<std::string>& dirs) {
+  std::string s;
+  for (const std::string& d : dirs) s += (s.empty() ? "" : ":") + d;
+  return s.empty() ? std::string("(empty)") : s;
+}
+// A robot name as `--robot` takes it: letters, digits, '_', '-', '.' (no path separator).
+bool isRobotName(const std::string& s) {
+  if (s.empty() || s == "." || s == "..") return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
+}
+}  // namespace
+
+std::vector<std::string> robotModelDirs() { return searchPath("MRAC_MODELS_PATH", MRAC_MODELS_DIR); }
+
+std::vector<std::string> robotDescriptionPath() { return searchPath("MRAC_ROBOT_PATH", MRAC_ROBOT_PATH_DEFAULT); }
+
+std::vector<NamedRobot> namedRobots() {
+  std::vector<NamedRobot> out;
+  for (const std::string& d : robotModelDirs()) {
+    std::error_code ec;
+    if (!fs::is_directory(d, ec)) continue;
+    std::vector<NamedRobot> here;
+    for (const fs::directory_entry& e : fs::directory_iterator(d, ec)) {
+      const std::string name = e.path().filename().string();
+      const fs::path config = e.path() / (name + ".json");
+      if (!isRobotName(name) || !fs::is_regular_file(config, ec)) continue;
+      const bool shadowed = std::any_of(out.begin(), out.end(), [&](const NamedRobot& r) { return r.name == name; });
+      if (!shadowed) here.push_back({name, config.string()});
+    }
+    std::sort(here.begin(), here.end(), [](const NamedRobot& a, const NamedRobot& b) { return a.name < b.name; });
+    out.insert(out.end(), here.begin(), here.end());
+  }
+  return out;
+}
+
 std::string robotConfigPath(const std::string& arg) {
   const fs::path p(arg);
-  if (fs::is_directory(p)) {
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
     fs::path dir = p;
     if (dir.filename().empty()) dir = dir.parent_path();
     return (dir / (dir.filename().string() + ".json")).string();
   }
-  return arg;
+  if (fs::exists(p, ec) || !isRobotName(arg) || p.extension() == ".json") return arg;
+  // A robot by name: the first models folder that has it.
+  std::string names;
+  for (const NamedRobot& r : namedRobots()) {
+    if (r.name == arg) return r.config;
+    names += (names.empty() ? "" : ", ") + r.name;
+  }
+  throw ConfigError("no robot named '" + arg + "' (and no file or folder of that name here): the robots by name are " +
+                    (names.empty() ? std::string("none") : names) + " (models folders " + joined(robotModelDirs()) +
+                    ", MRAC_MODELS_PATH adds folders); or pass a robot folder or config file");
+}
+
+std::string resolveUrdf(const RobotConfig& config) {
+  const std::string& u = config.urdf;
+  const std::string scheme = "package://";
+  if (u.compare(0, scheme.size(), scheme) != 0)
+    return (fs::path(config.source).parent_path() / u).lexically_normal().string();
+  const std::string rest = u.substr(scheme.size());
+  const size_t slash = rest.find('/');
+  if (slash == 0 || slash == std::string::npos || slash + 1 == rest.size())
+    throw ConfigError(config.source + ": urdf: '" + u + "' is not package://PACKAGE/PATH");
+  const std::vector<std::string> dirs = robotDescriptionPath();
+  std::error_code ec;
+  for (const std::string& d : dirs) {
+    const fs::path f = fs::path(d) / rest;
+    if (fs::is_regular_file(f, ec)) return f.lexically_normal().string();
+  }
+  throw ConfigError(config.source + ": urdf: " + u + " is not in the robot description path (" + joined(dirs) +
+                    "): the folder " + rest.substr(0, slash) + "/ holding " + rest.substr(slash + 1) + " is in none of them" +
+                    (config.urdf_source.empty() ? std::string() : "; get it from " + config.urdf_source) +
+                    ", then set MRAC_ROBOT_PATH to the folder that holds " + rest.substr(0, slash) +
+                    "/ (colon-separated, like ROS_PACKAGE_PATH), or pass --urdf FILE");
 }
 
 RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_override) {
@@ -291,9 +376,7 @@ RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_overri
     throw ConfigError(path + ": cannot read the robot config: " + error + " (a robot config is a regular file of at most 16 MiB)");
   RobotFiles files;
   files.config = parseRobotConfig(text, path);
-  const std::string urdf = urdf_override.empty()
-                               ? (fs::path(path).parent_path() / files.config.urdf).lexically_normal().string()
-                               : urdf_override;
+  const std::string urdf = urdf_override.empty() ? resolveUrdf(files.config) : urdf_override;
   files.urdf = readUrdf(urdf);
   return files;
 }

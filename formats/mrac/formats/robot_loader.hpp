@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "mrac/robot.hpp"
 
@@ -30,7 +31,28 @@ void checkSoles(const Robot& robot);
 /// Throws ModelError / ConfigError.
 Robot loadRobot(const std::string& config_or_dir, const std::string& urdf_override = "");
 
-/// The config file a robot argument refers to (a .json file, or <dir>/<dirname>.json).
+/// The config file a robot argument refers to: a .json file, <dir>/<dirname>.json, or for a bare name
+/// that is no file or folder here (`h1`, `g1`), <models>/<name>/<name>.json from the first models folder
+/// that has it (robotModelDirs). Throws ConfigError for an unknown name, listing the names there are.
 std::string robotConfigPath(const std::string& config_or_dir);
+
+/// Folders searched for robots by name: $MRAC_MODELS_PATH (colon-separated), then the bundled models/.
+std::vector<std::string> robotModelDirs();
+/// Folders searched for package://PACKAGE/PATH URDFs (PACKAGE a folder in one of them):
+/// $MRAC_ROBOT_PATH (colon-separated, as ROS_PACKAGE_PATH), then the compiled-in default
+/// (CMake MRAC_ROBOT_PATH_DEFAULT: ../shared/corpus/robots beside the source tree).
+std::vector<std::string> robotDescriptionPath();
+
+struct NamedRobot {
+  std::string name;    // the folder name, as --robot takes it
+  std::string config;  // its <name>.json
+};
+/// Every robot by name, the first models folder winning a name, sorted by name within a folder.
+std::vector<NamedRobot> namedRobots();
+
+/// The URDF file a config names: a path relative to the config file, or package://PACKAGE/PATH found
+/// in robotDescriptionPath(). Throws ConfigError when a package URDF is in none of the folders (the
+/// message names them, the config's urdf_source and MRAC_ROBOT_PATH).
+std::string resolveUrdf(const RobotConfig& config);
 
 }  // namespace mrac::formats
