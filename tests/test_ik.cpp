@@ -219,6 +219,39 @@ TEST(Cclik, TooFastTargetsAreVelocityLimited) {
   EXPECT_GT(s.max_velocity_ratio, 0.8);  // it does use the range
 }
 
+// A joint whose velocity limit is high (a G1 arm: 37 rad/s) reaching its position limit fast: the
+// damper ζ·distance alone would ask it to decelerate at ζ·q̇ (200 rad/s² at 10 rad/s), beyond ā, and
+// the step would drop its acceleration bound (on G1 and CMU 13_26: arm steps up to 889 rad/s²). The
+// damper gives way to ā instead; the braking curve still keeps the joint inside its limits.
+TEST(Cclik, FastJointsApproachTheirLimitsWithinTheAccelerationBound) {
+  Robot r = asimo();
+  for (int j = 0; j < r.model.nj; ++j) r.model.velocity_limit[j] = 40.0;
+  // The right hand thrown out to 1 m and back at 2.5 Hz: the elbow slams into its straight limit.
+  const LandmarkMotion motion = edited(r, {}, [](double t, LandmarkFrame& f) {
+    const double ramp = std::clamp(std::min(t, 4.0 - t) / 0.8, 0.0, 1.0);  // calm at both ends of the 4 s clip
+    const double s = ramp * 0.5 * (1 - std::cos(2 * M_PI * 2.5 * t));
+    f.p[RH] = f.p[PV] + Vec3(0.15 + 0.85 * s, -0.25, 0.25);
+  });
+  IkOptions opt;
+  opt.collision_avoidance = false;  // the joint limits alone
+  IkSummary s;
+  const JointTrajectory tr = run(r, motion, opt, s, "asimo fast into limits");
+  expectInvariants(r, tr, opt, s, -1.0);
+  int limited = 0, relaxed = 0;
+  for (const IkFrameStatus& st : tr.status) limited += st.limits_active > 0, relaxed += st.acceleration_relaxed;
+  EXPECT_GT(limited, 50);  // the limits act
+  EXPECT_EQ(relaxed, 0);
+  double amax = 0;  // the output (smoothed) accelerations of the upper body
+  for (int k = 0; k < tr.size(); ++k)
+    for (int j = 0; j < r.model.nj; ++j)
+      if (!std::count(r.feet[0].leg_joints.begin(), r.feet[0].leg_joints.end(), j) &&
+          !std::count(r.feet[1].leg_joints.begin(), r.feet[1].leg_joints.end(), j))
+        amax = std::max(amax, std::abs(tr.a[k](6 + j)));
+  EXPECT_LE(amax, opt.max_acceleration * (1 + 1e-6));
+  std::printf("    limits active in %d steps, acceleration relaxed in %d, max upper-body acceleration %.1f rad/s²\n", limited,
+              relaxed, amax);
+}
+
 TEST(Cclik, SelfCollidingTargetsKeepTheMargin) {
   const Robot& r = asimo();
   // Each hand driven through the torso to the opposite hip and back; the elbows across the chest.

@@ -513,7 +513,6 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
   const double beta = dt_ * 1.0;
   status_.limits_active = status_.velocity_limited = status_.collision_active = 0;
   // Step bounds, fixed for the step: velocity, joint-limit damper (safety) and acceleration.
-  bool acc_ok = true;
   const double acc = opt_.max_acceleration * dt_ * dt_;
   for (int c = 0; c < n_u_; ++c) {
     const double q0 = q_local_(7 + ub_joints_[c]);
@@ -522,14 +521,16 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     // Braking: the largest step after which the joint can still stop before the limit with
     // steps shrinking by ā Δt² each: δ(δ + a)/(2a) ≤ d  →  δ ≤ a (√(1/4 + 2d/a) − 1/2).
     auto brake = [acc](double d) { return d <= 0 ? 0.0 : acc * (std::sqrt(0.25 + 2 * d / acc) - 0.5); };
-    double lo = std::max({-budget, -zeta * (dlo - rs), -brake(dlo - rs), -dlo});
-    double hi = std::min({budget, zeta * (dhi - rs), brake(dhi - rs), dhi});
+    // The damper ζ·distance asks a joint coming fast for a deceleration of ζ·q̇ (a G1 shoulder at
+    // 10 rad/s: 200 rad/s²); it never asks for more than ā (the brake above keeps the limit safe), so
+    // it does not empty the acceleration box and make the step drop its acceleration bound.
+    double lo = std::max({-budget, std::min(-zeta * (dlo - rs), dq_last_(c) + acc), -brake(dlo - rs), -dlo});
+    double hi = std::min({budget, std::max(zeta * (dhi - rs), dq_last_(c) - acc), brake(dhi - rs), dhi});
     if (lo > hi) lo = hi = 0.5 * (lo + hi);
     box_lo_(c) = lo;
     box_hi_(c) = hi;
     acc_lo_(c) = std::max(lo, dq_last_(c) - acc);
     acc_hi_(c) = std::min(hi, dq_last_(c) + acc);
-    if (acc_lo_(c) > acc_hi_(c)) acc_ok = false;
   }
   for (int it = 0; it < opt_.max_iters; ++it) {
     forwardKinematics(m, data_, q_local_);
@@ -540,23 +541,31 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     for (int c = 0; c < n_u_; ++c)
       g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
     int rows = buildCollisionRows();
-    // Fallbacks, in order: without the acceleration bound; collision rows only forbidding approach;
-    // no collision rows (each flagged in the status).
+    // Fallbacks, in order (each flagged in the status): the acceleration bound 2, 4 and 8 times ā, then
+    // none (the smallest relaxation that admits the collision rows: a G1 arm's steps on CMU 13_26
+    // peaked at 889 rad/s² when the first fallback was "no bound", 192 with the ladder); collision
+    // rows only forbidding approach; no collision rows.
+    constexpr int kAccelerationLadder = 4;  // attempts 0..3: ā × 1, 2, 4, 8
     QpStatus st = QpStatus::Infeasible;
-    for (int attempt = 0; attempt < 4 && st != QpStatus::Optimal; ++attempt) {
-      if (attempt == 0 && !acc_ok) continue;
-      const bool with_acc = attempt == 0;
-      if (attempt == 2) {
+    for (int attempt = 0; attempt < kAccelerationLadder + 3 && st != QpStatus::Optimal; ++attempt) {
+      const bool with_acc = attempt < kAccelerationLadder;
+      if (attempt == kAccelerationLadder + 1) {
         for (int r = 0; r < rows; ++r) d_(r) = std::min(d_(r), 0.0);
         status_.qp_fallback = rows > 0;
       }
-      if (attempt == 3) rows = 0;
+      if (attempt == kAccelerationLadder + 2) rows = 0;
+      const double widen = static_cast<double>((1 << attempt) - 1) * acc;  // the box grows by (2^k − 1) ā Δt²
+      bool empty = false;
       for (int c = 0; c < n_u_; ++c) {
-        lb_(c) = (with_acc ? acc_lo_(c) : box_lo_(c)) - dq_total_(c);
-        ub_(c) = (with_acc ? acc_hi_(c) : box_hi_(c)) - dq_total_(c);
+        const double lo = with_acc ? std::max(box_lo_(c), acc_lo_(c) - widen) : box_lo_(c);
+        const double hi = with_acc ? std::min(box_hi_(c), acc_hi_(c) + widen) : box_hi_(c);
+        empty |= lo > hi;
+        lb_(c) = lo - dq_total_(c);
+        ub_(c) = hi - dq_total_(c);
       }
+      if (empty) continue;
       st = qp_.solve(H_, g_, lb_, ub_, C_, d_, rows, dq_);
-      if (!with_acc) status_.acceleration_relaxed = true;
+      if (attempt > 0) status_.acceleration_relaxed = true;
       if (st == QpStatus::NotConvex) break;
     }
     status_.qp_ok = status_.qp_ok && st == QpStatus::Optimal;

@@ -83,6 +83,7 @@ struct IkOptions {
   double velocity_scale = 0.95;   // κ: fraction of the URDF velocity limits used
   double max_acceleration = 80.0; // ā (rad/s² or m/s²): joint acceleration bound of the raw steps
   double limit_gain = 10.0;       // ζ (1/s): joints approach their position limits no faster than ζ·distance
+                                  // (decelerating at ā at most when faster; the braking curve keeps them short)
   double limit_security = 0.0;    // ρ_s (rad or m): and stop this far from them
 
   // Self-collision.
