@@ -241,6 +241,12 @@ std::vector<Case> catalogue() {
       {"config: number out of range", K::Config, R(kConfig, "[0.1,-0.05]", "[1e999,-0.05]@@"), E::Config, "number overflow", ""},
       {"config: unknown joint in the standing posture", K::Config, R(kConfig, "\"feet\"", "\"standing_posture\": {\"knee\": 0.3},\n  \"feet\""),
        E::Config, "knee", "standing_posture"},
+      {"config: an unknown joint locked in the IK", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"knee\"],\n  \"feet\""),
+       E::Config, "joint 'knee' is not a moving joint", "ik_locked_joints[0]"},
+      {"config: a leg joint locked in the IK", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"j\"],\n  \"feet\""),
+       E::Config, "is a leg joint", "ik_locked_joints[0]"},
+      {"config: ik_locked_joints not a list", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": \"j\",\n  \"feet\""),
+       E::Config, "expected an array of joint names", "ik_locked_joints"},
       // Unknown keys (issue 13: a misspelt "colision_capsules" silently turned self-collision off) and soles.
       {"config: a misspelt top-level key", K::Config, R(kConfig, "\"base_link\": \"base\",\n", "\"base_link\": \"base\", \"colision_capsules\": [],@@\n"),
        E::Config, "unknown key (did you mean 'collision_capsules'?)", "colision_capsules"},

@@ -1549,7 +1549,7 @@ TEST(Cli, RobotsByName) {
   const std::string cd = "cd " + out.string() + " && ";
   ASSERT_EQ(runMrac("robots", &log), ::mrac::test::corpusDir().empty() ? 3 : 0) << log;  // 3: a corpus URDF missing
   EXPECT_NE(log.find("asimo        54.00 kg  34 DoF  urdf "), std::string::npos) << log;
-  for (const char* n : {"  g1 ", "  h1 ", "  talos "}) EXPECT_NE(log.find(n), std::string::npos) << n << log;
+  for (const char* n : {"  g1 ", "  g1_23dof ", "  h1 ", "  talos "}) EXPECT_NE(log.find(n), std::string::npos) << n << log;
   EXPECT_NE(log.find("package:// URDFs are searched in"), std::string::npos) << log;
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
   ASSERT_EQ(std::system((cd + MRAC_BINARY " run short.bvh --robot asimo -o o > log.txt 2>&1").c_str()), 0);
@@ -1557,7 +1557,7 @@ TEST(Cli, RobotsByName) {
   EXPECT_EQ(runMrac("inspect asimoo", &log), 3) << log;
   EXPECT_NE(log.find("no robot named 'asimoo'"), std::string::npos) << log;
   EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --robot asimoo -o " + (out / "p").string(), &log), 3) << log;
-  EXPECT_NE(log.find("asimo, g1, h1, talos"), std::string::npos) << log;
+  EXPECT_NE(log.find("asimo, g1, g1_23dof, h1, talos"), std::string::npos) << log;
   fs::remove_all(out);
 }
 

@@ -302,6 +302,34 @@ TEST(Cclik, CrouchAndJumpAreClampedToTheLegsReach) {
   EXPECT_LT(z_max, r.standing_q(2) + 0.01);  // but cannot jump
 }
 
+// A config's ik_locked_joints (the Unitree G1's waist roll and pitch, models/g1) stay at the standing
+// posture through a clip whose targets would move them; the other joints still track.
+TEST(Cclik, LockedJointsStayAtTheStandingPosture) {
+  Robot r = asimo();
+  const int neck = r.model.jointIndex("neck_yaw"), elbow = r.model.jointIndex("r_elbow");
+  ASSERT_GE(neck, 0);
+  ASSERT_GE(elbow, 0);
+  test::SyntheticMotionSpec spec;
+  spec.arm_amplitude = 0.5;
+  const LandmarkMotion motion = test::syntheticMotion(r, spec).landmarks;
+  IkOptions opt;
+  IkSummary s;
+  const JointTrajectory free_run = run(r, motion, opt, s, "asimo neck free");
+  r.ik_locked.assign(static_cast<size_t>(r.model.nj), 0);
+  r.ik_locked[static_cast<size_t>(neck)] = 1;
+  const JointTrajectory tr = run(r, motion, opt, s, "asimo neck locked");
+  expectInvariants(r, tr, opt, s, opt.collision_margin);
+  double neck_free = 0, neck_locked = 0, elbow_range = 0;
+  for (int k = 0; k < tr.size(); ++k) {
+    neck_free = std::max(neck_free, std::abs(free_run.q[k](7 + neck) - r.standing_q(7 + neck)));
+    neck_locked = std::max(neck_locked, std::abs(tr.q[k](7 + neck) - r.standing_q(7 + neck)));
+    elbow_range = std::max(elbow_range, std::abs(tr.q[k](7 + elbow) - r.standing_q(7 + elbow)));
+  }
+  EXPECT_GT(neck_free, 0.05);  // the targets do move it
+  EXPECT_LT(neck_locked, 1e-12);
+  EXPECT_GT(elbow_range, 0.05);
+}
+
 TEST(Cclik, MissingLandmarksDisableTheirTasks) {
   const Robot& r = asimo();
   const LandmarkMotion motion = edited(r, {}, [](double, LandmarkFrame& f) {

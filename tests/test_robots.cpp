@@ -109,6 +109,30 @@ TEST(Robots, UnitreeG1WithConfig) {
   }
 }
 
+// Unitree G1, 23 DoF (1-DoF waist, 5-DoF arms): the 29-DoF config with its hand frames moved to the
+// hand link at the wrist roll joint (the 29-DoF chain's wrist pitch, yaw and palm offsets summed): in
+// the standing posture (zero wrists) the hands are where the 29-DoF robot's are.
+TEST(Robots, UnitreeG1_23DofWithConfig) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot r = formats::loadRobot("g1_23dof");
+  const Robot g = formats::loadRobot("g1");
+  EXPECT_EQ(r.model.nj, 23);
+  EXPECT_NEAR(r.model.total_mass, 34.1, 0.1);
+  for (int s = 0; s < 2; ++s) EXPECT_EQ(r.feet[s].leg_joints.size(), 6u);
+  checkStanding(r);
+  Data d(r.model), dg(g.model);
+  forwardKinematics(r.model, d, r.standing_q);
+  forwardKinematics(g.model, dg, g.standing_q);
+  for (const char* hand : {"right_hand", "left_hand"}) {
+    const Vec3 a = framePlacement(r.model, d, r.model.frameId(hand)).p, b = framePlacement(g.model, dg, g.model.frameId(hand)).p;
+    EXPECT_LT((a - b).norm(), 0.005) << hand << " " << a.transpose() << " vs " << b.transpose();
+  }
+  for (size_t p = 0; p < r.capsule_pairs.size(); ++p) {
+    const ik::CapsuleDistance c = ik::capsulePairClearance(r, d, static_cast<int>(p));
+    EXPECT_GT(c.clearance, 0.01) << "capsules " << r.capsule_pairs[p].first << " and " << r.capsule_pairs[p].second;
+  }
+}
+
 // --- Robots by name, package:// URDFs (formats/robot_loader.hpp, docs/robot-config.md) --------------
 
 namespace {
@@ -145,11 +169,11 @@ TEST(Robots, ByName) {
   EXPECT_EQ(formats::loadRobot("asimo").model.nj, formats::loadRobot(MRAC_MODELS_DIR "/asimo").model.nj);
   std::vector<std::string> names;
   for (const formats::NamedRobot& r : formats::namedRobots()) names.push_back(r.name);
-  for (const char* n : {"asimo", "g1", "h1", "talos"}) EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  for (const char* n : {"asimo", "g1", "g1_23dof", "h1", "talos"}) EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
   // An unknown name lists the known ones; a path-like argument stays a path (its own "cannot read").
   const std::string e = thrown([] { formats::robotConfigPath("asimoo"); });
   EXPECT_NE(e.find("no robot named 'asimoo'"), std::string::npos) << e;
-  EXPECT_NE(e.find("asimo, g1, h1, talos"), std::string::npos) << e;
+  EXPECT_NE(e.find("asimo, g1, g1_23dof, h1, talos"), std::string::npos) << e;
   EXPECT_EQ(formats::robotConfigPath("./asimoo"), "./asimoo");
   EXPECT_EQ(formats::robotConfigPath("asimoo.json"), "asimoo.json");
   // MRAC_MODELS_PATH comes first: a folder of its own shadows a bundled name.
@@ -216,4 +240,5 @@ TEST(Robots, CorpusRobotsByName) {
   EXPECT_EQ(formats::loadRobot("h1").model.nj, 19);
   EXPECT_EQ(formats::loadRobot("talos").model.nj, 32);
   EXPECT_EQ(formats::loadRobot("g1").model.nj, 29);
+  EXPECT_EQ(formats::loadRobot("g1_23dof").model.nj, 23);
 }

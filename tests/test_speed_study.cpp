@@ -111,7 +111,7 @@ TEST(SpeedStudy, Cmu13_26UpperBodyThePapersExperiment) {
   EXPECT_EQ(rows[3].time_outside, 0.0);    // ten times slower: inside, and on the CoM projection (95 % of
   EXPECT_LT(rows[3].p95_zmp_com, 0.01);     // the samples; single steps where an arm brakes at a joint
                                             // limit, at the IK's bounded acceleration whatever the speed,
-                                            // reach 4.7 cm)
+                                            // reach 5.3 cm)
   EXPECT_GT(rows[0].p95_zmp_com, 3 * rows[3].p95_zmp_com);
   // 1x with the exact modification: balanced, every step inside the shrunk support, by centimetres.
   EXPECT_FALSE(rows[1].lost);

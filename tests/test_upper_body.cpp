@@ -152,7 +152,11 @@ const RobotCase kRobots[] = {
     {"asimo", "", "BBBBBBBBBBB"},
     {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
     {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BLBBBLLLLBL"},
+    // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
+    // them free it balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them (docs/results.md). The
+    // 23-DoF G1 (waist yaw only, 5-DoF arms) balances 8 as well, not the same 8.
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBBLLLBB"},
+    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBLBLTBB"},
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
@@ -240,6 +244,11 @@ TEST(UpperBodyCorpus, Talos) {
 TEST(UpperBodyCorpus, UnitreeG1) {
   MRAC_REQUIRE_CORPUS(corpus);
   checkRobot(kRobots[3], corpus);
+}
+
+TEST(UpperBodyCorpus, UnitreeG1_23Dof) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  checkRobot(kRobots[4], corpus);
 }
 
 }  // namespace

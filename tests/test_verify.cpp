@@ -404,7 +404,10 @@ TEST(StepCheck, AFinerStepOverTheSimulationCeilingIsNotRun) {
 TEST(Verify, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
   MRAC_REQUIRE_CORPUS(corpus);
   const std::string urdf = corpus + "/robots/unitree_g1/g1_29dof.urdf";
-  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/g1", urdf);
+  Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/g1", urdf);
+  // The waist roll and pitch free in the IK, as before models/g1 locked them: this bow, so converted, is
+  // the case whose creep is a step artefact (with them locked it stands at every step).
+  robot.ik_locked.assign(robot.ik_locked.size(), 0);
   const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/g1", urdf);
   formats::MjcfOptions mo;
   mo.joint_limits = mo.floor = true;

@@ -1,5 +1,6 @@
 #include "mrac/robot.hpp"
 
+#include <algorithm>
 #include <set>
 
 #include "mrac/configuration.hpp"
@@ -67,6 +68,17 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
   }
   for (const auto& [landmark, fname] : cfg.task_frames) r.task_frames.emplace_back(landmark, frame("task_frames." + landmark, fname));
 
+  r.ik_locked.assign(m.nj, 0);
+  for (size_t k = 0; k < cfg.ik_locked_joints.size(); ++k) {
+    const std::string& jn = cfg.ik_locked_joints[k];
+    const std::string field = "ik_locked_joints[" + std::to_string(k) + "]";
+    const int j = m.jointIndex(jn);
+    if (j < 0) fail(cfg, field, "joint '" + jn + "' is not a moving joint of the model");
+    for (const ResolvedFoot& f : r.feet)
+      if (std::find(f.leg_joints.begin(), f.leg_joints.end(), j) != f.leg_joints.end())
+        fail(cfg, field, "joint '" + jn + "' is a leg joint (the legs follow the torso; only upper-body joints can be locked)");
+    r.ik_locked[static_cast<size_t>(j)] = 1;
+  }
   VecX q = neutralConfiguration(m);
   for (const auto& [jn, angle] : cfg.standing_posture) {
     const int j = m.jointIndex(jn);

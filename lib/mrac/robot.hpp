@@ -41,6 +41,7 @@ struct RobotConfig {
   std::vector<std::pair<std::string, double>> standing_posture;  // joint → angle
   std::vector<Capsule> capsules;
   std::vector<std::pair<std::string, std::string>> collision_ignore;
+  std::vector<std::string> ik_locked_joints;  // upper-body joints the IK holds at the standing posture
   Vec6 torso_kp = Vec6::Constant(400.0), torso_kv = Vec6::Constant(40.0);
   double upper_body_kp = 400.0, upper_body_kv = 40.0;
   std::map<std::string, std::pair<double, double>> upper_body_joint_gains;  // joint → (kp, kv)
@@ -72,6 +73,7 @@ struct Robot {
   std::vector<std::pair<int, int>> capsule_pairs;  // pairs checked for self-collision (indices into capsules)
   VecX standing_q;    // standing posture, soles flat on z = 0, feet centred on the origin
   VecX ub_kp, ub_kv;  // per actuated joint (legs included; used for the upper body)
+  std::vector<char> ik_locked;  // per actuated joint: held by the IK at standing_q (config ik_locked_joints)
 
   int taskFrame(const std::string& landmark) const;  // -1 when absent
 };

@@ -129,7 +129,7 @@ struct KeyCheck {
   void config(const json& root) const {
     object(root, "", "",
            {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map", "standing_posture",
-            "collision_capsules", "collision_ignore", "gains"});
+            "collision_capsules", "collision_ignore", "ik_locked_joints", "gains"});
     if (root.contains("extra_frames") && root["extra_frames"].is_object())
       for (const auto& [name, f] : root["extra_frames"].items())
         object(f, "/extra_frames/" + name, "extra_frames." + name, {"parent", "xyz", "rpy"});
@@ -253,6 +253,11 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
       if (!ig[k].is_array() || ig[k].size() != 2) r.fail(fld, "expected [link, link]");
       c.collision_ignore.emplace_back(r.str(ig[k][0], fld), r.str(ig[k][1], fld));
     }
+  }
+  if (root.contains("ik_locked_joints")) {
+    const json& lj = root["ik_locked_joints"];
+    if (!lj.is_array()) r.fail("ik_locked_joints", "expected an array of joint names");
+    for (size_t k = 0; k < lj.size(); ++k) c.ik_locked_joints.push_back(r.str(lj[k], "ik_locked_joints[" + std::to_string(k) + "]"));
   }
   if (root.contains("gains")) {
     const json& g = root["gains"];

@@ -83,6 +83,9 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
     vmax_.push_back(m.velocity_limit[j] > 0 ? m.velocity_limit[j] : 10.0);
   }
   n_u_ = static_cast<int>(ub_joints_.size());
+  locked_.assign(static_cast<size_t>(n_u_), 0);
+  for (int c = 0; c < n_u_; ++c)
+    locked_[static_cast<size_t>(c)] = static_cast<size_t>(ub_joints_[c]) < robot.ik_locked.size() && robot.ik_locked[static_cast<size_t>(ub_joints_[c])];
   q_rest_.resize(n_u_);
   for (int c = 0; c < n_u_; ++c) q_rest_(c) = robot.standing_q(7 + ub_joints_[c]);
 
@@ -527,6 +530,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     double lo = std::max({-budget, std::min(-zeta * (dlo - rs), dq_last_(c) + acc), -brake(dlo - rs), -dlo});
     double hi = std::min({budget, std::max(zeta * (dhi - rs), dq_last_(c) - acc), brake(dhi - rs), dhi});
     if (lo > hi) lo = hi = 0.5 * (lo + hi);
+    if (locked_[static_cast<size_t>(c)]) lo = hi = 0;  // held where it is (the standing posture): ik_locked_joints
     box_lo_(c) = lo;
     box_hi_(c) = hi;
     acc_lo_(c) = std::max(lo, dq_last_(c) - acc);

@@ -205,6 +205,7 @@ class Cclik {
   std::vector<int> col_of_body_; // QP column of each body's joint, −1 for legs and the base
   std::vector<Task> tasks_;
   Pose X_B_pelvis_inv_;          // (placement of the pelvis task frame in the base)⁻¹
+  std::vector<char> locked_;     // per upper-body column: held at the standing posture (robot.ik_locked)
   VecX q_rest_;                  // standing posture of the upper-body joints (n_u)
   std::vector<double> lower_, upper_, vmax_;  // per QP column
 
