@@ -175,7 +175,7 @@ void setup_inspect(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("inspect", "Describe a robot, a mocap clip or an mrac output file");
   sub->add_option("target", opt->target, "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
-  sub->footer("Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac robots\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
+  sub->footer("Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
   sub->callback([opt, &exit_code]() { exit_code = run_inspect(*opt); });
 }
 

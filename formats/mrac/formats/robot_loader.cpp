@@ -290,7 +290,7 @@ std::vector<std::string> searchPath(const char* var, const char* fallback) {
     const std::string s = list;
     for (size_t start = 0; start <= s.size();) {
       const size_t end = std::min(s.find(':', start), s.size());
-      if (end > start) dirs.push_back(s.substr(start, end - start));
+      if (end > start) dirs.push_back(fs::path(s.substr(start, end - start)).lexically_normal().string());
       start = end + 1;
     }
   }
