@@ -253,6 +253,24 @@ TEST(Cli, InspectDescribesRobotsClipsAndOutputs) {
   std::string log;
   ASSERT_EQ(runMrac("inspect", &log), 0) << log;
   EXPECT_NE(log.find("54.000 kg"), std::string::npos) << log;
+  // The standing support, the task frames and the closest capsule pairs (issue 14: a config's traps).
+  EXPECT_NE(log.find("support      4 vertices, x -0.090 to 0.130, y -0.138 to 0.138 m"), std::string::npos) << log;
+  EXPECT_NE(log.find("task frames  chest      chest_frame"), std::string::npos) << log;
+  EXPECT_NE(log.find("closest        3.50 cm  r_foot – l_foot"), std::string::npos) << log;
+  EXPECT_EQ(log.find("under the IK's collision margin"), std::string::npos) << log;
+  {  // A capsule 2 cm fatter: its pair is under the 2 cm margin, and inspect says so.
+    const fs::path dir = tempDir("inspect_capsules") / "fat";
+    fs::create_directories(dir);
+    std::string cfg = fileText(MRAC_MODELS_DIR "/asimo/asimo.json");
+    const std::string from = "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.04}";
+    ASSERT_NE(cfg.find(from), std::string::npos);
+    cfg.replace(cfg.find(from), from.size(), "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.06}");
+    std::ofstream(dir / "fat.json") << cfg;
+    fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", dir / "asimo.urdf");
+    ASSERT_EQ(runMrac("inspect " + dir.string(), &log), 0) << log;
+    EXPECT_NE(log.find("closest        1.50 cm  r_foot – l_foot  (under the IK's collision margin"), std::string::npos) << log;
+    fs::remove_all(dir.parent_path());
+  }
   ASSERT_EQ(runMrac("inspect " MRAC_DATA_DIR "/demo_reach_wave.bvh", &log), 0) << log;
   EXPECT_NE(log.find("1320 at 120.000 Hz"), std::string::npos) << log;
   EXPECT_NE(log.find("cgspeed-daz naming"), std::string::npos) << log;

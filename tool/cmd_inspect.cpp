@@ -5,9 +5,13 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "commands.hpp"
 #include "mrac/com.hpp"
+#include "mrac/filter/support_region.hpp"
+#include "mrac/ik/cclik.hpp"
+#include "mrac/ik/collision_constraint.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -148,7 +152,48 @@ int run_inspect(const InspectOptions& o) {
       std::printf("%-12s sole at (%.4f, %.4f, %.4f), %zu leg joints\n", s == kRight ? "right foot" : "left foot",
                   sole.p.x(), sole.p.y(), sole.p.z(), robot.feet[s].leg_joints.size());
     }
+    // The standing support: the hull of both soles, and how far inside it the standing ZMP is.
+    {
+      std::vector<Vec2> pts;
+      for (int s = 0; s < 2; ++s)
+        for (const Eigen::Vector2d& v : robot.config.feet[s].sole_polygon)
+          pts.push_back(d.oMf[robot.feet[s].sole_frame].act(Vec3(v.x(), v.y(), 0)).head<2>());
+      const ConvexPolygon hull = ConvexPolygon::hull(pts.data(), static_cast<int>(pts.size()));
+      double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+      for (int i = 0; i < hull.size(); ++i) {
+        x0 = std::min(x0, hull.vertex(i).x()), x1 = std::max(x1, hull.vertex(i).x());
+        y0 = std::min(y0, hull.vertex(i).y()), y1 = std::max(y1, hull.vertex(i).y());
+      }
+      std::printf("support      %d vertices, x %.3f to %.3f, y %.3f to %.3f m, %.1f cm², narrowest %.1f cm", hull.size(), x0, x1,
+                  y0, y1, 1e4 * hull.area(), 100 * hull.minimumWidth());
+      if (z.supported) std::printf("; standing ZMP %.1f cm inside its edge", -100 * hull.signedDistance(z.p.head<2>()));
+      std::printf("\n");
+    }
+    // Task frames in the standing posture (what the retargeting scales to and the IK tracks).
+    for (const auto& [landmark, frame] : robot.task_frames) {
+      const Vec3 p = d.oMf[frame].p;
+      std::printf("%-12s %-10s %-24s (%.4f, %.4f, %.4f) m\n", landmark == robot.task_frames.front().first ? "task frames" : "",
+                  landmark.c_str(), m.frames[frame].name.c_str(), p.x(), p.y(), p.z());
+    }
     std::printf("capsules     %zu (%zu pairs checked)\n", robot.capsules.size(), robot.capsule_pairs.size());
+    // The closest capsule pairs standing: a pair under the IK's collision margin is pushed apart (or
+    // frozen) from the first step, whatever the clip (docs/robot-config.md).
+    {
+      std::vector<std::pair<double, int>> pairs;
+      for (int k = 0; k < static_cast<int>(robot.capsule_pairs.size()); ++k)
+        pairs.push_back({ik::capsulePairClearance(robot, d, k).clearance, k});
+      std::sort(pairs.begin(), pairs.end());
+      const double margin = ik::IkOptions().collision_margin;
+      for (size_t i = 0; i < pairs.size() && (i < 3 || pairs[i].first < margin); ++i) {
+        const auto& [a, b] = robot.capsule_pairs[static_cast<size_t>(pairs[i].second)];
+        std::printf("%-12s %6.2f cm  %s – %s%s\n", i == 0 ? "closest" : "", 100 * pairs[i].first,
+                    robot.capsules[static_cast<size_t>(a)].frame >= 0 ? m.frames[robot.capsules[static_cast<size_t>(a)].frame].name.c_str() : "?",
+                    robot.capsules[static_cast<size_t>(b)].frame >= 0 ? m.frames[robot.capsules[static_cast<size_t>(b)].frame].name.c_str() : "?",
+                    pairs[i].first < margin ? "  (under the IK's collision margin: held apart from the first step; move the capsules or add "
+                                              "the pair to collision_ignore)"
+                                            : "");
+      }
+    }
     // Per joint: the standing posture and the URDF limits ("-" where the URDF gives none).
     std::printf("joints       %-26s %9s %9s %9s %9s %9s\n", "name", "standing", "lower", "upper", "velocity", "effort");
     for (int j = 0; j < m.nj; ++j) {
