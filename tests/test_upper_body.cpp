@@ -14,6 +14,7 @@
 #include "mrac/formats/bvh_reader.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/kinematics.hpp"
 #include "mrac/mocap/retarget.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "test_util.hpp"
@@ -101,6 +102,27 @@ TEST(UpperBody, AutoChoosesUpperBodyWhenTheActorSteps) {
   EXPECT_EQ(out.report.tasks_reason, b.tasks_reason);
 }
 
+// The hip that scales the legs is the hip pitch joint whatever the joint order: the Unitree G1's legs go
+// pitch, roll, yaw, knee, and the joint before its knee (the hip yaw) is 12 cm down the thigh.
+TEST(UpperBody, TheHipIsTheHipPitchWhateverTheJointOrder) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot g1 = formats::loadRobot("g1");
+  const RetargetModel M = makeRetargetModel(formats::readBvhFile(kDemo), g1);
+  Data d(g1.model);
+  forwardKinematics(g1.model, d, g1.standing_q);
+  const Vec3 pitch = d.oMi[static_cast<size_t>(g1.model.bodyOfJoint(g1.model.jointIndex("right_hip_pitch_joint")))].p;
+  const Vec3 yaw = d.oMi[static_cast<size_t>(g1.model.bodyOfJoint(g1.model.jointIndex("right_hip_yaw_joint")))].p;
+  const Vec3 hip = M.robot_standing[static_cast<size_t>(Landmark::RHip)].p;
+  EXPECT_LT((hip - pitch).norm(), 1e-9) << hip.transpose() << " vs " << pitch.transpose();
+  EXPECT_GT((pitch - yaw).norm(), 0.08);  // what the old rule took
+  // ASIMO's order (yaw, roll, pitch, knee): the joint before the knee, as before.
+  const RetargetModel A = makeRetargetModel(formats::readBvhFile(kDemo), asimo());
+  Data da(asimo().model);
+  forwardKinematics(asimo().model, da, asimo().standing_q);
+  const Vec3 ap = da.oMi[static_cast<size_t>(asimo().model.bodyOfJoint(asimo().model.jointIndex("r_hip_pitch")))].p;
+  EXPECT_LT((A.robot_standing[static_cast<size_t>(Landmark::RHip)].p - ap).norm(), 1e-9);
+}
+
 TEST(UpperBody, BadCrouchIsRefused) {
   RetargetOptions o;
   o.upper_body_crouch = -0.01;
@@ -153,9 +175,10 @@ const RobotCase kRobots[] = {
     {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
     {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
     // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
-    // them free it balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them (docs/results.md). The
-    // 23-DoF G1 (waist yaw only, 5-DoF arms) balances 8 as well, not the same 8.
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBBLLLBB"},
+    // them free it balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them (docs/results.md); 02_04
+    // needs 107 % of the (locked) waist pitch's torque limit. The 23-DoF G1 (waist yaw only, 5-DoF arms)
+    // balances 8.
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTLLLBB"},
     {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBLBLTBB"},
 };
 
