@@ -72,6 +72,28 @@ TEST(Dynamics, ForwardOfInverseWithExternalForces) {
   }
 }
 
+// The filter's shortcuts: RNEA on the kinematics already in Data (bit for bit the same numbers), and
+// the external wrenches added afterwards along their bodies' paths (the same to rounding).
+TEST(Dynamics, RneaOnHeldKinematicsAndExternalForcesAddedAfterwards) {
+  for (const auto& c : cases()) {
+    Data d(c.model), e(c.model);
+    std::mt19937 rng(11);
+    std::vector<Vec6> fext(c.model.nb, Vec6::Zero());
+    for (int b = 0; b < c.model.nb; b += 3) fext[b] = test::randomVector(6, rng, 10.0);
+    const VecX tau_free = rnea(c.model, d, c.q, c.v, c.a);
+    const VecX tau_ext = rnea(c.model, d, c.q, c.v, c.a, fext);
+    forwardKinematics(c.model, e, c.q);
+    EXPECT_TRUE(rneaAtKinematics(c.model, e, c.v, c.a) == tau_free) << c.model.name;
+    EXPECT_TRUE(rneaAtKinematics(c.model, e, c.v, c.a, fext) == tau_ext) << c.model.name;
+    rneaAtKinematics(c.model, e, c.v, c.a);
+    addExternalForces(c.model, e, fext);
+    EXPECT_LT(relErr(e.tau, tau_ext), kTightRel) << c.model.name;
+    EXPECT_GT(relErr(tau_free, tau_ext), 1e-3);  // the wrenches matter
+  }
+  Data d(cases().front().model);
+  EXPECT_THROW(addExternalForces(cases().front().model, d, std::vector<Vec6>(1)), std::invalid_argument);
+}
+
 TEST(Dynamics, MassMatrixFromRneaColumnsEqualsCrba) {
   for (const auto& c : cases()) {
     Data d(c.model);

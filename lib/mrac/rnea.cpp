@@ -32,11 +32,15 @@ inline void forwardBody(const Transform& X, const Inertia& I, const Vec6& v_p, c
   a_out = ai;
 }
 
-const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
+// q == nullptr: data.Xup (and with fext data.oMi) already hold the transforms (rneaAtKinematics).
+const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX>* q, const Eigen::Ref<const VecX>& v,
                      const Eigen::Ref<const VecX>& a, const std::vector<Vec6>* fext) {
+  if (q && fext) {
+    forwardKinematics(model, data, *q);  // Xup and the world placements oMi, to bring fext into body coordinates
+    q = nullptr;
+  }
   // Base: Xup_0 = 0X_W from the base pose (the world is the base's "parent").
-  const Pose X_WB = basePose(q);
-  data.Xup[0] = Transform::fromPose(X_WB);
+  if (q) data.Xup[0] = Transform::fromPose(basePose(*q));
   Vec6 a_grav;
   a_grav.head<3>().setZero();
   a_grav.tail<3>() = -model.gravity;
@@ -51,14 +55,13 @@ const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX
   for (int i = 1; i < model.nb; ++i) {
     const int p = model.parent[i];
     const double qd = v(model.idx_v[i]), qdd = a(model.idx_v[i]);
-    jointTransform(model, i, q(model.idx_q[i]), data.Xup[i]);
+    if (q) jointTransform(model, i, (*q)(model.idx_q[i]), data.Xup[i]);
     if (model.joint_type[i] == JointType::Prismatic)
       forwardBody<5>(data.Xup[i], model.inertia[i], data.v[p], data.a[p], qd, qdd, data.v[i], data.a[i], data.f[i]);
     else
       forwardBody<2>(data.Xup[i], model.inertia[i], data.v[p], data.a[p], qd, qdd, data.v[i], data.a[i], data.f[i]);
   }
   if (fext) {
-    forwardKinematics(model, data, q);  // world placements oMi, to bring fext into body coordinates
     for (int i = 0; i < model.nb; ++i) {
       const Vec6& fw = (*fext)[i];
       if (fw.isZero(0.0)) continue;
@@ -75,24 +78,53 @@ const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX
   return data.tau;
 }
 
+void checkFext(const Model& model, const std::vector<Vec6>& fext_world) {
+  if (static_cast<int>(fext_world.size()) != model.nb)
+    throw std::invalid_argument("rnea: fext has " + std::to_string(fext_world.size()) + " entries, expected " +
+                                std::to_string(model.nb) + " (one per body)");
+}
+
 }  // namespace
 
 const VecX& rnea(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                  const Eigen::Ref<const VecX>& a) {
-  return rneaImpl(model, data, q, v, a, nullptr);
+  return rneaImpl(model, data, &q, v, a, nullptr);
 }
 
 const VecX& rnea(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                  const Eigen::Ref<const VecX>& a, const std::vector<Vec6>& fext_world) {
-  if (static_cast<int>(fext_world.size()) != model.nb)
-    throw std::invalid_argument("rnea: fext has " + std::to_string(fext_world.size()) + " entries, expected " +
-                                std::to_string(model.nb) + " (one per body)");
-  return rneaImpl(model, data, q, v, a, &fext_world);
+  checkFext(model, fext_world);
+  return rneaImpl(model, data, &q, v, a, &fext_world);
+}
+
+const VecX& rneaAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                             const Eigen::Ref<const VecX>& a) {
+  return rneaImpl(model, data, nullptr, v, a, nullptr);
+}
+
+const VecX& rneaAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                             const Eigen::Ref<const VecX>& a, const std::vector<Vec6>& fext_world) {
+  checkFext(model, fext_world);
+  return rneaImpl(model, data, nullptr, v, a, &fext_world);
+}
+
+void addExternalForces(const Model& model, Data& data, const std::vector<Vec6>& fext_world) {
+  checkFext(model, fext_world);
+  for (int b = 0; b < model.nb; ++b) {
+    const Vec6& fw = fext_world[b];
+    if (fw.isZero(0.0)) continue;
+    Vec6 f = -Transform::fromPose(data.oMi[b]).applyForce(fw);  // body b's coordinates
+    for (int i = b; i >= 1; i = model.parent[i]) {
+      data.tau(model.idx_v[i]) += f(model.joint_type[i] == JointType::Prismatic ? 5 : 2);
+      f = data.Xup[i].applyTransposeForce(f);
+    }
+    data.tau.head<6>() += f;
+  }
 }
 
 const VecX& nonLinearEffects(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
                              const Eigen::Ref<const VecX>& v) {
-  return rneaImpl(model, data, q, v, data.zero_nv, nullptr);
+  return rneaImpl(model, data, &q, v, data.zero_nv, nullptr);
 }
 
 }  // namespace mrac

@@ -23,6 +23,21 @@ const VecX& rnea(const Model& model, Data& data, const Eigen::Ref<const VecX>& q
 const VecX& rnea(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                  const Eigen::Ref<const VecX>& a, const std::vector<Vec6>& fext_world);
 
+/// rnea on the joint transforms data.Xup already holds, for the q of the last forwardKinematics (or rnea)
+/// on this data: the same numbers bit for bit, without recomputing the transforms (the filter evaluates
+/// several accelerations at one state; MuJoCo's mj_rne reads mj_kinematics' results the same way). With
+/// fext, data.oMi must be at that q too: forwardKinematics writes it, rnea without fext does not.
+const VecX& rneaAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                             const Eigen::Ref<const VecX>& a);
+const VecX& rneaAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                             const Eigen::Ref<const VecX>& a, const std::vector<Vec6>& fext_world);
+
+/// Adds the generalised forces of external wrenches to data.tau: τ −= Σ_i J_iᵀ f_ext,i, each loaded
+/// body's wrench carried up its path to the base (a backward pass over those bodies only). After rnea
+/// (or rneaAtKinematics) without fext at the same q, with data.oMi at q: then
+/// data.tau = rnea(q, v, a, fext) to rounding (the sums are taken in another order).
+void addExternalForces(const Model& model, Data& data, const std::vector<Vec6>& fext_world);
+
 /// Generalised gravity-plus-velocity forces C(q, q̇) q̇ + τ_g(q) (rnea with q̈ = 0).
 const VecX& nonLinearEffects(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
                              const Eigen::Ref<const VecX>& v);

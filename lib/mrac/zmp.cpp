@@ -22,4 +22,11 @@ ZmpResult computedZmp(const Model& model, Data& data, const Eigen::Ref<const Vec
   return zmpOfWrench(data.Xup[0].applyTransposeForce(f_t), min_normal_force, ground_z);
 }
 
+ZmpResult computedZmpAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                                  const Eigen::Ref<const VecX>& a, double min_normal_force, double ground_z) {
+  rneaAtKinematics(model, data, v, a);
+  const Vec6 f_t = data.tau.head<6>();
+  return zmpOfWrench(data.Xup[0].applyTransposeForce(f_t), min_normal_force, ground_z);
+}
+
 }  // namespace mrac

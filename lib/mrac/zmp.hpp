@@ -24,6 +24,11 @@ constexpr double kMinNormalForce = 1.0;
 ZmpResult computedZmp(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                       const Eigen::Ref<const VecX>& a, double min_normal_force = kMinNormalForce, double ground_z = 0.0);
 
+/// The same on the joint transforms data already holds (rneaAtKinematics): several accelerations at one q.
+ZmpResult computedZmpAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,
+                                  const Eigen::Ref<const VecX>& a, double min_normal_force = kMinNormalForce,
+                                  double ground_z = 0.0);
+
 /// The ZMP of a net ground wrench about the world origin on the ground plane z = ground_z.
 ZmpResult zmpOfWrench(const Vec6& f_net, double min_normal_force = kMinNormalForce, double ground_z = 0.0);
 

@@ -90,8 +90,8 @@ MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
     Jleg_[s].setZero(6, n);
     L_[s].setZero(n, 6);
     l_[s].setZero(n);
-    lu_[s] = Eigen::PartialPivLU<MatSq>(6);
   }
+  zmp_alpha_.setZero(model_.nv);
   out_.q.setZero(model_.nq);
   out_.v.setZero(model_.nv);
   out_.a.setZero(model_.nv);
@@ -176,6 +176,11 @@ void MracFilter::legAccelerations(VecX& alpha) {
   }
 }
 
+ZmpResult MracFilter::zmpAt(const VecX& alpha) {
+  zmp_alpha_ = alpha;
+  return computedZmpAtKinematics(model_, data_, v_, alpha, opt_.min_normal_force, ground_z_);
+}
+
 const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                                    const Eigen::Ref<const VecX>& a_ref) {
   const Model& m = model_;
@@ -189,8 +194,9 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     return o;
   }
 
-  // Reference motion ZMP (what the IK asked for).
-  o.zmp_reference = computedZmp(m, data_ref_, q_ref, v_ref, a_ref, opt_.min_normal_force, ground_z_);
+  // Reference motion ZMP (what the IK asked for); data_ref_ keeps the reference's kinematics for its torques.
+  forwardKinematics(m, data_ref_, q_ref);
+  o.zmp_reference = computedZmpAtKinematics(m, data_ref_, v_ref, a_ref, opt_.min_normal_force, ground_z_);
   o.reference_distance =
       o.zmp_reference.supported ? support_shrunk_.signedDistance(o.zmp_reference.p.head<2>()) : INFINITY;
 
@@ -235,7 +241,8 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     alpha(iv) = a_ref(iv) + robot_.ub_kv(j) * (v_ref(iv) - v_(iv)) + robot_.ub_kp(j) * (q_ref(iq) - q_(iq));
   }
 
-  // Legs: Jacobians and bias at the current state (19-20).
+  // Legs: Jacobians and bias at the current state (19-20). From here on data_ holds the kinematics at
+  // q_ (crba and baseArticulatedInertia recompute the same): every ZMP and the torques use them.
   forwardKinematics(m, data_, q_, v_, data_.zero_nv);
   for (int s = 0; s < 2; ++s) {
     const int sf = robot_.feet[s].sole_frame;
@@ -249,13 +256,13 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const Eigen::Matrix<double, 6, 6> Jb = J_[s].leftCols<6>();
     bool square = n == 6;
     if (square) {
-      lu_[s].compute(MatSq(Jleg_[s]));
+      lu_[s].compute(Mat6(Jleg_[s]));
       square = lu_[s].rcond() > opt_.leg_rcond;
       o.legs_damped |= !square;
     }
     if (square) {
       L_[s] = -lu_[s].solve(Jb);
-      l_[s] = lu_[s].solve(a_des - bias);
+      l_[s] = lu_[s].solve(Vec6(a_des - bias));
     } else {
       // Fewer than 6 joints, or a near-singular leg (knee straight): damped least squares.
       const double damping = n == 6 ? 1e-4 : opt_.leg_damping;
@@ -272,7 +279,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
   legAccelerations(alpha);
 
-  ZmpResult z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
+  ZmpResult z = zmpAt(alpha);
   if (!u.isZero(0.0) && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
     // The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component of
     // the stance frame, so that one component pushing the ZMP out (say, lateral) does not stop the
@@ -282,7 +289,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     // taken greedily (positions first), each scaled by bisection on the affine wrench (no RNEA).
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
     legAccelerations(alpha);
-    const ZmpResult z0 = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
+    const ZmpResult z0 = zmpAt(alpha);
     if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
       Vec6 u_s = toStance(u);
       Vec6 f_acc = z0.f_net;
@@ -292,7 +299,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
         e_s(j) = u_s(j);
         alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + fromStance(e_s) + xdd_fb));
         legAccelerations(alpha);
-        const Vec6 g = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_).f_net - z0.f_net;
+        const Vec6 g = zmpAt(alpha).f_net - z0.f_net;
         auto inside = [&](double sc) {
           const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force, ground_z_);
           return zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0;
@@ -315,7 +322,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     }
     alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
     legAccelerations(alpha);
-    z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
+    z = zmpAt(alpha);
   }
   o.sync_acceleration = u;
   o.zmp_commanded = z;
@@ -354,7 +361,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
           trial = alpha;
           trial.head<6>() += k == 0 ? da_paper : da_exact;
           legAccelerations(trial);
-          const ZmpResult zt = computedZmp(m, data_, q_, v_, trial, opt_.min_normal_force, ground_z_);
+          const ZmpResult zt = zmpAt(trial);
           (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
         }
         o.v = v_;
@@ -365,7 +372,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
       u.head<3>() += Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
       u.tail<3>() += Xc.R * da.tail<3>();
       ++o.modification_iterations;
-      z = computedZmp(m, data_, q_, v_, alpha, opt_.min_normal_force, ground_z_);
+      z = zmpAt(alpha);
       if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
     }
   }
@@ -374,7 +381,6 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   o.mode = mode;
 
   // Force distribution (31-41).
-  forwardKinematics(m, data_, q_);
   for (int s = 0; s < 2; ++s) feet_[s].ankle = framePlacement(m, data_, robot_.feet[s].ankle_frame);
   if (!z.supported) {
     o.distribution = Distribution();
@@ -404,7 +410,10 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   // Torques: τ = ID(q, q̇, α, f_R, f_L).
   for (auto& f : fext_) f.setZero();
   for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += o.distribution.foot[s].wrench_world();
-  o.tau = rnea(m, data_, q_, v_, alpha, fext_);
+  // τ = ID(q, q̇, α) − Σ J_footᵀ w_foot: the free-space part from the last ZMP evaluation when it was at α.
+  if (zmp_alpha_ != alpha) rneaAtKinematics(m, data_, v_, alpha);
+  addExternalForces(m, data_, fext_);
+  o.tau = data_.tau;
   o.f_t_norm = o.tau.head<6>().norm();
   if (opt_.reference_torques) {  // the feet are fixed: the reference's contacts are feet_
     const ZmpResult& zr = o.zmp_reference;
@@ -412,7 +421,8 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     else reference_distribution_ = Distribution();
     for (auto& f : fext_) f.setZero();
     for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += reference_distribution_.foot[s].wrench_world();
-    o.tau_reference = rnea(m, data_ref_, q_ref, v_ref, a_ref, fext_);
+    addExternalForces(m, data_ref_, fext_);  // data_ref_.tau: the reference ZMP's free-space torques
+    o.tau_reference = data_ref_.tau;
   }
 
   o.torso_desired = Md;

@@ -121,6 +121,9 @@ class MracFilter {
 
  private:
   void legAccelerations(VecX& alpha);
+  // The ZMP of acceleration alpha at the current state (data_ holds its kinematics); data_.tau keeps
+  // the free-space torques of the last alpha asked, which the torques reuse (zmp_alpha_).
+  ZmpResult zmpAt(const VecX& alpha);
   void supportRegion();
   Vec6 toStance(const Vec6& world) const;  // [rotation; position] parts rotated into the stance frame
   Vec6 fromStance(const Vec6& stance) const;
@@ -144,13 +147,13 @@ class MracFilter {
   using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n
   using MatLegT = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 6, 6>;     // n x 6
   using VecLeg = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;      // n
-  using MatSq = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
   Mat6X J_[2];
   MatLeg Jleg_[2];
   MatLegT L_[2];  // q̈_leg = L a_base + l  (for the exact modification map)
   VecLeg l_[2];
-  Eigen::PartialPivLU<MatSq> lu_[2];
+  Eigen::PartialPivLU<Mat6> lu_[2];  // 6-joint legs (fixed size: the solves inline)
   std::vector<Vec6> fext_;
+  VecX zmp_alpha_;  // the alpha of data_.tau
   FilterStep out_;
   std::unique_ptr<GeneralDistributor> general_;
 };
