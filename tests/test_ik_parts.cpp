@@ -334,6 +334,22 @@ void checkDoubleSupportRates(const Robot& robot, bool exact_torso) {
     ds.solve(path.at(t - 1e-6), qm);
     for (int s = 0; s < 2; ++s)
       for (int j : ds.leg(s).joints) EXPECT_NEAR(v(6 + j), (qp(7 + j) - qm(7 + j)) / 2e-6, 1e-5) << robot.config.name;
+    // The leg rate matrix (square legs: one solve with six right-hand sides) column by column against
+    // velocities() for each unit base twist, and L v_B against the rates above.
+    const int nl = ds.leg(0).dof() + ds.leg(1).dof();
+    MatX L(nl, 6);
+    ds.legRateMatrix(q, L);
+    VecX vc = VecX::Zero(m.nv);
+    for (int c = 0; c < 6; ++c) {
+      ds.velocities(q, Vec6::Unit(c), vc);
+      for (int s = 0, row = 0; s < 2; ++s)
+        for (int j : ds.leg(s).joints) EXPECT_NEAR(L(row++, c), vc(6 + j), 1e-10) << robot.config.name << " column " << c;
+    }
+    if (exact_torso) {
+      const VecX lv = L * vB;
+      for (int s = 0, row = 0; s < 2; ++s)
+        for (int j : ds.leg(s).joints) EXPECT_NEAR(lv(row++), v(6 + j), 1e-10) << robot.config.name;
+    }
     if (!exact_torso) continue;
     // Accelerations: soles at zero classical acceleration; leg accelerations = d/dt of the rates.
     ds.accelerations(q, v, path.aB(t), a, data);

@@ -57,6 +57,35 @@ TEST(Spatial, CrossProductsAndInertia) {
   }
 }
 
+// log3 against Eigen's AngleAxisd (quaternion route) over the whole range: random rotations, angles
+// near 0 (down to 1e-12 rad) and near π (within 1e-9 of it), and slightly non-orthonormal matrices as
+// products of many rotations leave them.
+TEST(Spatial, Log3AgainstEigenAngleAxis) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto axis = [&] { return Vec3(u(rng), u(rng), u(rng)).normalized(); };
+  auto eigenLog = [](const Mat3& R) {
+    const Eigen::AngleAxisd aa(R);
+    return Vec3(aa.angle() * aa.axis());
+  };
+  std::vector<double> angles = {0.0, 1e-12, 1e-8, 1e-5, 1e-4, 2e-4, 0.01, 0.5, 1.0, 2.0, 2.6, 2.7, 3.0, 3.1,
+                                M_PI - 1e-4, M_PI - 1e-6, M_PI - 1e-9};
+  for (int k = 0; k < 200; ++k) angles.push_back(M_PI * 0.5 * (1.0 + u(rng)));
+  for (double th : angles) {
+    const Vec3 a = axis();
+    const Mat3 R = Eigen::AngleAxisd(th, a).toRotationMatrix();
+    const Vec3 w = log3(R), we = eigenLog(R);
+    EXPECT_LT((w - we).norm(), 1e-12 * std::max(1.0, th) + (th > M_PI - 1e-4 ? 1e-7 : 0.0)) << "angle " << th;
+    EXPECT_LT(test::relErr(exp3(w), R), 1e-12) << "angle " << th;
+    EXPECT_NEAR(w.norm(), th, 1e-12) << "angle " << th;
+  }
+  EXPECT_EQ(log3(Mat3::Identity()), Vec3::Zero());
+  // A product of 1,000 rotations: not orthonormal to the last bit, still the same log.
+  Mat3 R = Mat3::Identity();
+  for (int k = 0; k < 1000; ++k) R = R * Eigen::AngleAxisd(0.3 * u(rng), axis()).toRotationMatrix();
+  EXPECT_LT((log3(R) - eigenLog(R)).norm(), 1e-10);
+}
+
 TEST(Spatial, ExpLog) {
   std::mt19937 rng(3);
   for (int k = 0; k < 100; ++k) {

@@ -1,5 +1,6 @@
 #include "mrac/spatial.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mrac {
@@ -20,9 +21,18 @@ Mat3 exp3(const Vec3& w) {
   return Eigen::AngleAxisd(t, w / t).toRotationMatrix();
 }
 
-Vec3 log3(const Mat3& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
+Vec3 log3Large(const Mat3& R, const Vec3& s, double c) {
+  const double sn = 0.5 * s.norm();
+  const double theta = std::atan2(sn, c);
+  if (c > -0.9) return 0.5 * (theta / sn) * s;
+  // Near π the antisymmetric part vanishes: the axis from the symmetric part, R + Rᵀ − 2c I = 2(1 − c) a aᵀ,
+  // its largest diagonal entry first, the sign from sin θ a.
+  const Mat3 S = 0.5 * (R + R.transpose()) - c * Mat3::Identity();  // (1 − c) a aᵀ
+  int i = 0;
+  S.diagonal().maxCoeff(&i);
+  Vec3 a = S.col(i) / std::sqrt(std::max(S(i, i), 0.0) * (1.0 - c));
+  if (a.dot(s) < 0) a = -a;
+  return theta * a.normalized();
 }
 
 // Left Jacobian of SO(3): V(ω) with p = V v for the screw motion exp([ω; v]).

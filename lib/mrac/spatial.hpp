@@ -207,8 +207,26 @@ Mat3 rpyToRot(const Vec3& rpy);
 Pose exp6(const Vec6& twist);
 /// Logarithm of a pose as the body twist that reaches it in unit time.
 Vec6 log6(const Pose& X);
-/// Rotation vector (axis * angle) of a rotation matrix.
-Vec3 log3(const Mat3& R);
+Vec3 log3Large(const Mat3& R, const Vec3& s, double c);  // log3 beyond small angles (spatial.cpp)
+
+/// Rotation vector (axis * angle) of a rotation matrix. From R = cos θ I + sin θ [a]× + (1 − cos θ) a aᵀ:
+/// the antisymmetric part gives s = 2 sin θ a, the trace 1 + 2 cos θ. Small angles (most calls: the
+/// landmark smoothing's neighbouring frames, IK errors) inline: θ / sin θ = asin(x) / x with x = sin θ,
+/// its series to x¹⁴ in x² = |s|²/4 (no square root, no atan2; the next term is under 2e-18 at x = 0.1);
+/// larger angles take θ = atan2(sin θ, cos θ), and near π the axis from the symmetric part. The tests
+/// compare it with Eigen::AngleAxisd (which goes through a quaternion and was a tenth of the IK's time).
+inline Vec3 log3(const Mat3& R) {
+  const Vec3 s(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  const double c = 0.5 * (R(0, 0) + R(1, 1) + R(2, 2) - 1.0);
+  const double x2 = 0.25 * s.squaredNorm();
+  if (!(c > 0 && x2 < 0.01)) return log3Large(R, s, std::min(std::max(c, -1.0), 1.0));
+  // Estrin's scheme: the coefficients (2n)! / (4ⁿ (n!)² (2n + 1)) in pairs.
+  const double x4 = x2 * x2, x8 = x4 * x4;
+  const double p01 = 1.0 + x2 * (1.0 / 6), p23 = 3.0 / 40 + x2 * (5.0 / 112);
+  const double p45 = 35.0 / 1152 + x2 * (63.0 / 2816), p67 = 231.0 / 13312 + x2 * (143.0 / 10240);
+  const double k = (p01 + x4 * p23) + x8 * (p45 + x4 * p67);
+  return (0.5 * k) * s;
+}
 /// Rotation matrix of a rotation vector.
 Mat3 exp3(const Vec3& w);
 

@@ -19,6 +19,7 @@ DoubleSupport::DoubleSupport(const Robot& robot, const Eigen::Ref<const VecX>& q
   for (int s = 0; s < 2; ++s) {
     legs_[s] = makeLegChain(robot, s);
     ql_[s].resize(legs_[s].dof());
+    lin_ql_[s].resize(legs_[s].dof());
     dq_[s].resize(legs_[s].dof());
     Jl_[s].resize(6, legs_[s].dof());
     qr_[s] = Eigen::HouseholderQR<LegJacobian>(6, legs_[s].dof());
@@ -50,8 +51,13 @@ void DoubleSupport::soleErrors(const Eigen::Ref<const VecX>& q, double& pe, doub
 
 void DoubleSupport::linearise(const Eigen::Ref<const VecX>& q) {
   const Model& m = robot_.model;
+  for (int s = 0; s < 2; ++s) gatherLeg(legs_[s], q, ql_[s]);
+  // It depends on the leg angles only: the rates, the rate matrix and the accelerations at one state
+  // (the IK asks for them in turn) share one linearisation.
+  if (linearised_ && ql_[0] == lin_ql_[0] && ql_[1] == lin_ql_[1]) return;
+  linearised_ = true;
   for (int s = 0; s < 2; ++s) {
-    gatherLeg(legs_[s], q, ql_[s]);
+    lin_ql_[s] = ql_[s];
     S_B_[s] = legForward(m, legs_[s], ql_[s], &Jl_[s]);
     r_[s] = S_B_[s].p;
     qr_[s].compute(Jl_[s]);
@@ -176,6 +182,16 @@ void DoubleSupport::velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B,
 
 void DoubleSupport::legRateMatrix(const Eigen::Ref<const VecX>& q, Eigen::Ref<MatX> L) {
   linearise(q);
+  if (square_) {
+    // No base constraints: x_B = e_c for column c, so solveLinear's right-hand sides are the columns of
+    // −[I 0; −[r]× I] (rhs = −[x_rot; x_trans + x_rot × r]): one solve per leg with the six at once.
+    for (int s = 0; s < 2; ++s) {
+      Mat6 rhs = -Mat6::Identity();
+      rhs.block<3, 3>(3, 0) = skew(r_[s]);
+      L.middleRows(s == 0 ? 0 : legs_[0].dof(), 6) = qr_[s].solve(rhs);
+    }
+    return;
+  }
   Vec6 x_B;
   for (int c = 0; c < 6; ++c) {
     solveLinear(Vec6::Unit(c), Vec12::Zero(), x_B, 1e-13);

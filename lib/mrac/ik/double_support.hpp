@@ -97,6 +97,8 @@ class DoubleSupport {
   Pose X_WS_[2];
   bool square_ = false;
   LegVector ql_[2], dq_[2];
+  LegVector lin_ql_[2];      // the leg angles of the last linearisation (S_B_, r_, Jl_, qr_, Q_)
+  bool linearised_ = false;
   LegJacobian Jl_[2];
   Eigen::Matrix<double, 6, 6> Q_[2];  // QR of each leg Jacobian: Q (the last 6 − n columns span the left null space)
   Eigen::HouseholderQR<LegJacobian> qr_[2];
