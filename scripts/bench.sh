@@ -63,8 +63,10 @@ print("# machine: %s, %d CPUs at %s MHz, load %s; date %s" % (
 print("# RNEA, the unit: " + ", ".join("%s %.2f us (MuJoCo %.2f us = %.2f RNEA-eq)" % (
     k, rnea[k] * 1e6, mj.get(k, float("nan")) * 1e6, mj.get(k, float("nan")) / rnea[k]) for k in robots))
 print("%-58s %18s %8s %12s" % ("benchmark", "CPU time", "RNEA-eq", "MuJoCo RNEA"))
-# Per item where a benchmark counts items (filter steps, IK steps, mocap frames), else per iteration.
-rates = [("items_per_second", "item"), ("mocap_frames_per_s", "frame"), ("frames/s", "frame")]
+# Per item where a benchmark counts items (filter steps, IK steps, output control steps of the whole
+# pipeline, mocap frames), else per iteration.
+rates = [("items_per_second", "item"), ("output_steps_per_s", "step"), ("mocap_frames_per_s", "frame"),
+         ("frames/s", "frame")]
 for b in bins:
     for r in rows[b]:
         name = base(r["name"])

@@ -30,10 +30,11 @@ void pipeline(benchmark::State& state, const std::string& clip, bool write) {
     state.SkipWithError(("clip not found: " + clip).c_str());
     return;
   }
-  const PipelineOptions o;
+  PipelineOptions o;
+  o.retarget.tasks = TaskMode::Auto;  // as `mrac run` (CMU 13_26: upper-body, the whole clip balanced)
   const fs::path out = fs::temp_directory_path() / "mrac_bench_pipeline";
   fs::create_directories(out);
-  long frames = 0;
+  long frames = 0, steps = 0;
   double mocap_seconds = 0;
   for (auto _ : state) {
     const SkeletonMotion m = formats::readClip(clip);
@@ -46,8 +47,11 @@ void pipeline(benchmark::State& state, const std::string& clip, bool write) {
       formats::writeHtmlReport((out / "clip.html").string(), robot(), r.result, r.report, "clip");
     }
     frames += m.num_frames;
+    steps += r.result.steps();
     mocap_seconds += m.num_frames / m.rate;
   }
+  // Control steps of the output (200 Hz: 1.67 per 120 Hz mocap frame, 6.7 per 30 Hz one): issue 16's unit.
+  state.counters["output_steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
   state.counters["mocap_frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   // Mocap seconds processed per second (real-time factor); 60 / this = seconds per minute of mocap.
   state.counters["mocap_s_per_s"] = benchmark::Counter(mocap_seconds, benchmark::Counter::kIsRate);
