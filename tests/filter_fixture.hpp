@@ -7,11 +7,11 @@
 #include <functional>
 
 #include "mrac/configuration.hpp"
-#include "mrac/jacobian.hpp"
-#include "mrac/kinematics.hpp"
 #include "mrac/filter/force_distribution.hpp"
 #include "mrac/filter/support_region.hpp"
 #include "mrac/filter/torso_motion.hpp"
+#include "mrac/jacobian.hpp"
+#include "mrac/kinematics.hpp"
 #include "mrac/robot.hpp"
 
 namespace mrac::test {

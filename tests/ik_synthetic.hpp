@@ -16,16 +16,16 @@
 namespace mrac::test {
 
 struct SyntheticMotionSpec {
-  double duration = 4.0;     // s
-  double rate = 60.0;        // mocap frames per second
-  double arm_amplitude = 0.4;   // rad, upper-body joints (shrunk near limits)
-  double arm_frequency = 0.4;   // Hz (each joint gets its own, around this)
+  double duration = 4.0;  // s
+  double rate = 60.0;  // mocap frames per second
+  double arm_amplitude = 0.4;  // rad, upper-body joints (shrunk near limits)
+  double arm_frequency = 0.4;  // Hz (each joint gets its own, around this)
   double limit_clearance = 0.2;  // rad: joints stay this far inside their limits
-  Vec3 torso_amplitude = Vec3(0.03, 0.02, 0.02);   // m (x, y, z)
-  Vec3 torso_angles = Vec3(0.1, 0.06, 0.05);       // rad (yaw, pitch, roll)
+  Vec3 torso_amplitude = Vec3(0.03, 0.02, 0.02);  // m (x, y, z)
+  Vec3 torso_angles = Vec3(0.1, 0.06, 0.05);  // rad (yaw, pitch, roll)
   double torso_frequency = 0.3;  // Hz
-  double ramp = 1.0;             // s: amplitudes ramp in and out (starts and ends at rest)
-  double crouch = 0.015;         // m: the torso is lowered by this (ramped) so the knees stay bent
+  double ramp = 1.0;  // s: amplitudes ramp in and out (starts and ends at rest)
+  double crouch = 0.015;  // m: the torso is lowered by this (ramped) so the knees stay bent
   unsigned seed = 1;
 };
 
@@ -71,8 +71,9 @@ inline SyntheticMotion syntheticMotion(const Robot& robot, const SyntheticMotion
                    s.torso_angles(2) * std::sin(0.7 * w * t));
     const Pose X(X0.R * ik::zyxRotation(env * ypr), X0.p + env * dp);
     for (int j = 0; j < m.nj; ++j)
-      if (!is_leg[j]) q(7 + j) = robot.standing_q(7 + j) + env * amp[j] * std::sin(2 * M_PI * freq[j] * t + phase[j]) -
-                                 env * amp[j] * std::sin(phase[j]);
+      if (!is_leg[j])
+        q(7 + j) = robot.standing_q(7 + j) + env * amp[j] * std::sin(2 * M_PI * freq[j] * t + phase[j]) -
+                   env * amp[j] * std::sin(phase[j]);
     ds.solve(X, q);
     out.q.push_back(q);
     out.landmarks.frames.push_back(ik::robotLandmarks(robot, q));
@@ -86,9 +87,9 @@ inline SyntheticMotion syntheticMotion(const Robot& robot, const SyntheticMotion
       const ResolvedCapsule& B = robot.capsules[b];
       const Pose& XA = d.oMi[A.body];
       const Pose& XB = d.oMi[B.body];
-      out.min_clearance = std::min(
-          out.min_clearance,
-          ik::capsuleDistance(XA.act(A.p0_B), XA.act(A.p1_B), A.radius, XB.act(B.p0_B), XB.act(B.p1_B), B.radius).clearance);
+      out.min_clearance = std::min(out.min_clearance, ik::capsuleDistance(XA.act(A.p0_B), XA.act(A.p1_B), A.radius,
+                                                                          XB.act(B.p0_B), XB.act(B.p1_B), B.radius)
+                                                          .clearance);
     }
   }
   return out;

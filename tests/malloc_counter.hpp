@@ -3,6 +3,7 @@
 // global). Set g_counting around the code under test and read g_allocations.
 #pragma once
 
+#include <Eigen/Core>  // before the definitions: its <mm_malloc.h> redeclares posix_memalign
 #include <atomic>
 #include <cstdlib>
 
@@ -39,4 +40,3 @@ extern "C" void* aligned_alloc(size_t a, size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
   return __libc_memalign(a, n);
 }
-

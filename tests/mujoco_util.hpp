@@ -50,8 +50,8 @@ inline MjModelPtr loadMjcf(const std::string& xml) {
 struct MjMap {
   int root_body = -1, root_qpos = -1, root_dof = -1;
   std::vector<int> qpos_of_joint, dof_of_joint;  // per actuated joint j
-  std::vector<int> body_of_frame;                // MuJoCo body of each frame that is a link, else -1
-  std::vector<int> site_of_frame;                // MuJoCo site of each extra frame, else -1
+  std::vector<int> body_of_frame;  // MuJoCo body of each frame that is a link, else -1
+  std::vector<int> site_of_frame;  // MuJoCo site of each extra frame, else -1
 };
 
 inline MjMap mapModels(const Model& model, const mjModel* m) {
@@ -61,8 +61,8 @@ inline MjMap mapModels(const Model& model, const mjModel* m) {
   if (map.root_body < 0 || root_joint < 0 || m->jnt_type[root_joint] != mjJNT_FREE)
     throw std::runtime_error("MuJoCo model: no free joint 'root' on body '" + model.body_name[0] + "'");
   if (m->nv != model.nv || m->nq != model.nq)
-    throw std::runtime_error("MuJoCo model: nq/nv " + std::to_string(m->nq) + "/" + std::to_string(m->nv) +
-                             ", ours " + std::to_string(model.nq) + "/" + std::to_string(model.nv));
+    throw std::runtime_error("MuJoCo model: nq/nv " + std::to_string(m->nq) + "/" + std::to_string(m->nv) + ", ours " +
+                             std::to_string(model.nq) + "/" + std::to_string(model.nv));
   map.root_qpos = m->jnt_qposadr[root_joint];
   map.root_dof = m->jnt_dofadr[root_joint];
   for (int j = 0; j < model.nj; ++j) {

@@ -14,7 +14,7 @@ using formats::AsfSkeleton;
 
 // Reference tips printed by tests/tools/asf_amc_fk_reference.py with 9 significant digits.
 constexpr double kReferenceTol = 1e-8;  // metres
-constexpr double kExact = 1e-12;        // hand-computed positions (metres)
+constexpr double kExact = 1e-12;  // hand-computed positions (metres)
 constexpr double kCmu = 0.0254 / 0.45;  // CMU: lengths are inches / 0.45
 constexpr double kDeg = M_PI / 180.0;
 
@@ -92,7 +92,7 @@ TEST(AsfAmcCorpus, ForwardKinematicsMatchesAnIndependentScript) {
     const SkeletonMotion m = formats::readAsfAmcFiles(dir + "07-walk.asf", dir + "07_05-walk.amc");
     std::vector<Pose> X;
     skeletonForwardKinematics(m, 100 - 1, X);
-    for (const Ref& r : {Ref{"lhand", Vec3(13.3010183, 15.8241703, -18.9600856)},   // tip of lwrist
+    for (const Ref& r : {Ref{"lhand", Vec3(13.3010183, 15.8241703, -18.9600856)},  // tip of lwrist
                          Ref{"rtoes", Vec3(7.59556646, 0.986322023, -18.2502755)},  // tip of rfoot
                          Ref{"head_end", Vec3(9.26568476, 27.2958353, -24.4970022)}}) {
       SCOPED_TRACE(r.joint);
@@ -103,7 +103,7 @@ TEST(AsfAmcCorpus, ForwardKinematicsMatchesAnIndependentScript) {
     const SkeletonMotion m = formats::readAsfAmcFiles(dir + "131-dance.asf", dir + "131_04-dance.amc");
     std::vector<Pose> X;
     skeletonForwardKinematics(m, 500 - 1, X);
-    for (const Ref& r : {Ref{"rhand", Vec3(9.59459011, 17.9422971, -4.28920141)},           // tip of rwrist
+    for (const Ref& r : {Ref{"rhand", Vec3(9.59459011, 17.9422971, -4.28920141)},  // tip of rwrist
                          Ref{"ltoes_end", Vec3(7.97699743, 0.983955448, -4.51317404)}}) {  // tip of ltoes
       SCOPED_TRACE(r.joint);
       EXPECT_LT((X[static_cast<size_t>(m.jointIndex(r.joint))].p - r.tip * kCmu).norm(), kReferenceTol);
@@ -237,14 +237,16 @@ TEST(AsfAmcErrors, EachMalformedInputNamesFileAndLine) {
       {"AMC: frame lacks a bone", asf, replaced(amc, "lower 90\n", ""), 0, "no line for bone 'lower'"},
       {"AMC: frame numbers jump", asf, replaced(amc, "3\n", "5\n"), 0, "does not follow 2"},
       {"AMC: truncated last frame", asf, replaced(amc, "upper 90 90\n", ""), 0, "the file ends inside frame 3"},
-      {"AMC: bone before a frame number", asf, replaced(amc, "1\nroot 1 2 3", "root 1 2 3"), 0, "expected a frame number"},
+      {"AMC: bone before a frame number", asf, replaced(amc, "1\nroot 1 2 3", "root 1 2 3"), 0,
+       "expected a frame number"},
       {"AMC: bone twice in a frame", asf, replaced(amc, "lower 0\nupper", "upper 1 1\nupper"), 0, "appears twice"},
       {"ASF: unknown dof", replaced(asf, "dof rz rx", "dof rz rw"), "", 0, "unknown dof 'rw'"},
       {"ASF: translation dof", replaced(asf, "dof ry", "dof ry tx"), "", 0, "not supported"},
       {"ASF: unknown bone in the hierarchy", replaced(asf, "upper lower", "upper lowr"), "", 0, "unknown bone 'lowr'"},
       {"ASF: bone not connected", replaced(asf, "    upper lower\n", ""), "", 0, "not connected to the root"},
       {"ASF: angle unit", replaced(asf, "angle deg", "angle grad"), "", 0, "expected angle 'deg' or 'rad'"},
-      {"ASF: unclosed bone block", replaced(asf, "     dof ry\n  end\n", "     dof ry\n"), "", 0, "inside the bone block"},
+      {"ASF: unclosed bone block", replaced(asf, "     dof ry\n  end\n", "     dof ry\n"), "", 0,
+       "inside the bone block"},
       {"ASF: root order missing", replaced(asf, "   order TX TY TZ RZ RY RX\n", ""), "", 0, "no :root order"},
       {"ASF: bad axis order", replaced(asf, "axis 0 0 90 XYZ", "axis 0 0 90 XXY"), "", 0, "axis order"},
       {"ASF: bone without length", replaced(asf, "     length 5\n", ""), "", 0, "has no length"},
@@ -254,7 +256,7 @@ TEST(AsfAmcErrors, EachMalformedInputNamesFileAndLine) {
   bad[1].line = lineOf(bad[1].amc, "upper 0 90 4");
   bad[2].line = lineOf(bad[2].amc, "upper 0\n");
   bad[3].line = lineOf(bad[3].amc, "upper nan");
-  bad[4].line = lineOf(bad[4].amc, "2\n");                         // the frame's header line
+  bad[4].line = lineOf(bad[4].amc, "2\n");  // the frame's header line
   bad[5].line = lineOf(bad[5].amc, "5\n");
   bad[6].line = static_cast<long>(std::count(bad[6].amc.begin(), bad[6].amc.end(), '\n'));  // the last line
   bad[7].line = lineOf(bad[7].amc, "root 1 2 3");
@@ -262,12 +264,12 @@ TEST(AsfAmcErrors, EachMalformedInputNamesFileAndLine) {
   bad[9].line = lineOf(bad[9].asf, "dof rz rw");
   bad[10].line = lineOf(bad[10].asf, "dof ry tx");
   bad[11].line = lineOf(bad[11].asf, "upper lowr");
-  bad[12].line = lineOf(bad[12].asf, "name lower") - 2;           // the bone's "begin"
+  bad[12].line = lineOf(bad[12].asf, "name lower") - 2;  // the bone's "begin"
   bad[13].line = lineOf(bad[13].asf, "angle grad");
   bad[14].line = lineOf(bad[14].asf, ":hierarchy");
   bad[15].line = static_cast<long>(std::count(bad[15].asf.begin(), bad[15].asf.end(), '\n'));
   bad[16].line = lineOf(bad[16].asf, "XXY");
-  bad[17].line = lineOf(bad[17].asf, "dof ry") + 1;                // the bone's "end"
+  bad[17].line = lineOf(bad[17].asf, "dof ry") + 1;  // the bone's "end"
   for (const Bad& b : bad) {
     SCOPED_TRACE(b.name);
     const std::string file = b.amc.empty() ? "bad.asf" : "bad.amc";
@@ -288,9 +290,7 @@ TEST(AsfAmcErrors, EachMalformedInputNamesFileAndLine) {
   }
 }
 
-TEST(AsfAmcErrors, MissingFiles) {
-  EXPECT_THROW(formats::readAsfFile("/nonexistent/a.asf"), MocapError);
-}
+TEST(AsfAmcErrors, MissingFiles) { EXPECT_THROW(formats::readAsfFile("/nonexistent/a.asf"), MocapError); }
 
 }  // namespace
 }  // namespace mrac

@@ -18,11 +18,11 @@
 #include <sstream>
 #include <streambuf>
 
-#include "mrac/formats/asf_amc_reader.hpp"
-#include "mrac/formats/bvh_reader.hpp"
 #include "clip_file.hpp"
 #include "fuzz/h5_mutate.hpp"
+#include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/bvh_reader.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/regular_file.hpp"
@@ -58,7 +58,7 @@ struct Case {
   Kind kind;
   std::string text;
   Err err;
-  std::string says;   // a fragment of the message: what is wrong
+  std::string says;  // a fragment of the message: what is wrong
   std::string place;  // for non-mocap errors without a line: the element, field or key named
 };
 
@@ -133,11 +133,16 @@ const std::string kAmc =
     "lower 20\n";
 
 const std::string kLink =
-    "<inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial>";
+    "<inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" "
+    "izz=\"0.01\"/></inertial>";
 const std::string kUrdf =
     "<robot name=\"t\">\n"
-    "  <link name=\"base\">" + kLink + "</link>\n"
-    "  <link name=\"a\">" + kLink + "</link>\n"
+    "  <link name=\"base\">" +
+    kLink +
+    "</link>\n"
+    "  <link name=\"a\">" +
+    kLink +
+    "</link>\n"
     "  <joint name=\"j\" type=\"revolute\">\n"
     "    <parent link=\"base\"/><child link=\"a\"/><origin xyz=\"0 0 -0.1\"/><axis xyz=\"0 1 0\"/>\n"
     "    <limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>\n"
@@ -178,109 +183,163 @@ std::vector<Case> catalogue() {
   std::vector<Case> c = {
       // BVH
       {"bvh: empty file", K::Bvh, "", E::Mocap, "empty file", ""},
-      {"bvh: binary garbage", K::Bvh, std::string("\x7f" "ELF\x02\x01\x01\0\0\0@@\n\0\0", 16), E::Mocap, "expected HIERARCHY", ""},
-      {"bvh: truncated inside the hierarchy", K::Bvh, cut(kBvh, "    CHANNELS 3 Zrotation Xrotation Yrotation") + "@@\n", E::Mocap,
+      {"bvh: binary garbage", K::Bvh,
+       std::string("\x7f"
+                   "ELF\x02\x01\x01\0\0\0@@\n\0\0",
+                   16),
+       E::Mocap, "expected HIERARCHY", ""},
+      {"bvh: truncated inside the hierarchy", K::Bvh,
+       cut(kBvh, "    CHANNELS 3 Zrotation Xrotation Yrotation") + "@@\n", E::Mocap,
        "the file ends inside the hierarchy", ""},
       {"bvh: truncated motion", K::Bvh, cut(kBvh, "0 90 0 0 0 0 0 0 0") + "@@\n", E::Mocap, "truncated motion", ""},
-      {"bvh: too few values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0@@"), E::Mocap, "got 8", ""},
-      {"bvh: too many values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0 0 4@@"), E::Mocap, "got more", ""},
-      {"bvh: NaN value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 nan 5 0 0 10 0 0@@"), E::Mocap, "not a finite number", ""},
-      {"bvh: Inf value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 -inf 0 0@@"), E::Mocap, "not a finite number", ""},
-      {"bvh: number out of range", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 1e999 0 0@@"), E::Mocap, "expected a number", ""},
-      {"bvh: NaN offset", K::Bvh, R(kBvh, "    OFFSET 0 10 0\n", "    OFFSET 0 NaN 0@@\n"), E::Mocap, "not a finite number", ""},
-      {"bvh: duplicate joint names", K::Bvh, R(kBvh, "  JOINT Chest", "  JOINT Hips@@"), E::Mocap, "duplicate joint name 'Hips'", ""},
-      {"bvh: channel count 7", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 7 Zrotation Xrotation Yrotation@@"),
-       E::Mocap, "channel count 0..6", ""},
-      {"bvh: channel count above the names listed", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 4 Zrotation Xrotation Yrotation@@"),
-       E::Mocap, "lists only 3 channel names", ""},
-      {"bvh: unknown channel", K::Bvh, R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Wrotation Yrotation@@"),
-       E::Mocap, "unknown channel 'Wrotation'", ""},
-      {"bvh: zero frame time", K::Bvh, R(kBvh, "Frame Time: 0.0333333", "Frame Time: 0@@"), E::Mocap, "positive frame time", ""},
-      {"bvh: negative frame count", K::Bvh, R(kBvh, "Frames: 2", "Frames: -2@@"), E::Mocap, "expected a frame count", ""},
-      {"bvh: 10^9 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000@@"), E::Mocap, "declares 1000000000 frames", ""},
-      {"bvh: 10^30 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000000000000000000000000@@"), E::Mocap,
-       "expected a frame count", ""},
-      {"bvh: a second ROOT", K::Bvh, R(kBvh, "MOTION\n", "ROOT Other@@\n{\n  OFFSET 0 0 0\n}\nMOTION\n"), E::Mocap, "a second ROOT", ""},
+      {"bvh: too few values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0@@"), E::Mocap,
+       "got 8", ""},
+      {"bvh: too many values on a frame line", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 10 0 0 4@@"),
+       E::Mocap, "got more", ""},
+      {"bvh: NaN value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 nan 5 0 0 10 0 0@@"), E::Mocap,
+       "not a finite number", ""},
+      {"bvh: Inf value", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 -inf 0 0@@"), E::Mocap,
+       "not a finite number", ""},
+      {"bvh: number out of range", K::Bvh, R(kBvh, "1 90 0 5 0 0 10 0 0", "1 90 0 5 0 0 1e999 0 0@@"), E::Mocap,
+       "expected a number", ""},
+      {"bvh: NaN offset", K::Bvh, R(kBvh, "    OFFSET 0 10 0\n", "    OFFSET 0 NaN 0@@\n"), E::Mocap,
+       "not a finite number", ""},
+      {"bvh: duplicate joint names", K::Bvh, R(kBvh, "  JOINT Chest", "  JOINT Hips@@"), E::Mocap,
+       "duplicate joint name 'Hips'", ""},
+      {"bvh: channel count 7", K::Bvh,
+       R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 7 Zrotation Xrotation Yrotation@@"), E::Mocap,
+       "channel count 0..6", ""},
+      {"bvh: channel count above the names listed", K::Bvh,
+       R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 4 Zrotation Xrotation Yrotation@@"), E::Mocap,
+       "lists only 3 channel names", ""},
+      {"bvh: unknown channel", K::Bvh,
+       R(kBvh, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Wrotation Yrotation@@"), E::Mocap,
+       "unknown channel 'Wrotation'", ""},
+      {"bvh: zero frame time", K::Bvh, R(kBvh, "Frame Time: 0.0333333", "Frame Time: 0@@"), E::Mocap,
+       "positive frame time", ""},
+      {"bvh: negative frame count", K::Bvh, R(kBvh, "Frames: 2", "Frames: -2@@"), E::Mocap, "expected a frame count",
+       ""},
+      {"bvh: 10^9 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000@@"), E::Mocap,
+       "declares 1000000000 frames", ""},
+      {"bvh: 10^30 frames declared", K::Bvh, R(kBvh, "Frames: 2", "Frames: 1000000000000000000000000000000@@"),
+       E::Mocap, "expected a frame count", ""},
+      {"bvh: a second ROOT", K::Bvh, R(kBvh, "MOTION\n", "ROOT Other@@\n{\n  OFFSET 0 0 0\n}\nMOTION\n"), E::Mocap,
+       "a second ROOT", ""},
       // ASF
-      {"asf: unknown angle unit", K::Asf, R(kAsf, "angle deg", "angle grad@@"), E::Mocap, "expected angle 'deg' or 'rad'", ""},
+      {"asf: unknown angle unit", K::Asf, R(kAsf, "angle deg", "angle grad@@"), E::Mocap,
+       "expected angle 'deg' or 'rad'", ""},
       {"asf: zero length unit", K::Asf, R(kAsf, "  length 1\n", "  length 0@@\n"), E::Mocap, "must be positive", ""},
-      {"asf: duplicate bone names", K::Asf, R(kAsf, "name lower", "name upper@@"), E::Mocap, "duplicate bone name 'upper'", ""},
-      {"asf: NaN direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 nan 0@@"), E::Mocap, "not a finite number", ""},
-      {"asf: zero direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 0 0@@"), E::Mocap, "direction is zero", ""},
-      {"asf: truncated bone block", K::Asf, cut(kAsf, "     name lower") + "@@\n", E::Mocap, "ends inside the bone block", ""},
-      {"asf: cycle in the hierarchy", K::Asf, R(R(R(kAsf, "    root upper\n", "    root\n"), "    upper lower\n", "    upper lower\n    lower upper\n"),
+      {"asf: duplicate bone names", K::Asf, R(kAsf, "name lower", "name upper@@"), E::Mocap,
+       "duplicate bone name 'upper'", ""},
+      {"asf: NaN direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 nan 0@@"), E::Mocap,
+       "not a finite number", ""},
+      {"asf: zero direction", K::Asf, R(kAsf, "direction 0 -1 0", "direction 0 0 0@@"), E::Mocap, "direction is zero",
+       ""},
+      {"asf: truncated bone block", K::Asf, cut(kAsf, "     name lower") + "@@\n", E::Mocap,
+       "ends inside the bone block", ""},
+      {"asf: cycle in the hierarchy", K::Asf,
+       R(R(R(kAsf, "    root upper\n", "    root\n"), "    upper lower\n", "    upper lower\n    lower upper\n"),
          "  begin\n     id 1", "  begin@@\n     id 1"),
        E::Mocap, "not connected to the root", ""},
-      {"asf: a bone with two parents", K::Asf, R(kAsf, "    upper lower\n", "    upper lower\n    root lower@@\n"), E::Mocap,
-       "already has a parent", ""},
+      {"asf: a bone with two parents", K::Asf, R(kAsf, "    upper lower\n", "    upper lower\n    root lower@@\n"),
+       E::Mocap, "already has a parent", ""},
       // AMC (read with kAsf)
-      {"amc: wrong number of values", K::Amc, R(kAmc, "upper 90 0", "upper 90@@"), E::Mocap, "the line has 1 values", ""},
+      {"amc: wrong number of values", K::Amc, R(kAmc, "upper 90 0", "upper 90@@"), E::Mocap, "the line has 1 values",
+       ""},
       {"amc: Inf value", K::Amc, R(kAmc, "lower 20", "lower inf@@"), E::Mocap, "not a finite number", ""},
       {"amc: truncated frame", K::Amc, cut(kAmc, "upper 90 0") + "@@\n", E::Mocap, "the file ends inside frame 2", ""},
-      {"amc: frame number jumps to 10^9", K::Amc, R(kAmc, "\n2\n", "\n1000000000@@\n"), E::Mocap, "does not follow 1", ""},
+      {"amc: frame number jumps to 10^9", K::Amc, R(kAmc, "\n2\n", "\n1000000000@@\n"), E::Mocap, "does not follow 1",
+       ""},
       {"amc: frame number at the integer limit", K::Amc,
-       R(R(kAmc, "\n1\n", "\n9223372036854775807\n"), "\n2\n", "\n-9223372036854775808@@\n"), E::Mocap, "does not follow", ""},
+       R(R(kAmc, "\n1\n", "\n9223372036854775807\n"), "\n2\n", "\n-9223372036854775808@@\n"), E::Mocap,
+       "does not follow", ""},
       {"amc: unknown bone", K::Amc, R(kAmc, "lower 20", "elbow 20@@"), E::Mocap, "unknown bone 'elbow'", ""},
       // URDF
       {"urdf: truncated XML", K::Urdf, kUrdf.substr(0, kUrdf.size() / 2), E::Model, "malformed URDF", ""},
       {"urdf: duplicate joint names", K::Urdf,
-       R(kUrdf, "</robot>", "  <link name=\"b\">" + kLink + "</link>\n  <joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>"),
+       R(kUrdf, "</robot>",
+         "  <link name=\"b\">" + kLink +
+             "</link>\n  <joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>"),
        E::Model, "malformed URDF", "j"},
       {"urdf: joints form a cycle", K::Urdf,
-       R(kUrdf, "</robot>", "  <joint name=\"back\" type=\"fixed\"><parent link=\"a\"/><child link=\"base\"/></joint>\n</robot>"), E::Model,
-       "not a valid tree", ""},
-      {"urdf: NaN mass", K::Urdf, R(kUrdf, "<link name=\"a\"><inertial><mass value=\"1\"/>", "<link name=\"a\"><inertial><mass value=\"nan\"/>"),
+       R(kUrdf, "</robot>",
+         "  <joint name=\"back\" type=\"fixed\"><parent link=\"a\"/><child link=\"base\"/></joint>\n</robot>"),
+       E::Model, "not a valid tree", ""},
+      {"urdf: NaN mass", K::Urdf,
+       R(kUrdf, "<link name=\"a\"><inertial><mass value=\"1\"/>", "<link name=\"a\"><inertial><mass value=\"nan\"/>"),
        E::Model, "carries no mass", "link 'a'"},
-      {"urdf: Inf in a joint origin", K::Urdf, R(kUrdf, "xyz=\"0 0 -0.1\"", "xyz=\"0 inf -0.1\""), E::Model, "[inf]", "joint [j]"},
-      {"urdf: NaN joint limit", K::Urdf, R(kUrdf, "upper=\"1\"", "upper=\"nan\""), E::Model, "(nan) is not a valid float", "joint [j]"},
-      {"urdf: zero axis", K::Urdf, R(kUrdf, "<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 0 0\"/>"), E::Model, "axis", "joint 'j'"},
-      {"urdf: unknown joint type", K::Urdf, R(kUrdf, "type=\"revolute\"", "type=\"helical\""), E::Model, "malformed URDF", "j"},
+      {"urdf: Inf in a joint origin", K::Urdf, R(kUrdf, "xyz=\"0 0 -0.1\"", "xyz=\"0 inf -0.1\""), E::Model, "[inf]",
+       "joint [j]"},
+      {"urdf: NaN joint limit", K::Urdf, R(kUrdf, "upper=\"1\"", "upper=\"nan\""), E::Model,
+       "(nan) is not a valid float", "joint [j]"},
+      {"urdf: zero axis", K::Urdf, R(kUrdf, "<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 0 0\"/>"), E::Model, "axis",
+       "joint 'j'"},
+      {"urdf: unknown joint type", K::Urdf, R(kUrdf, "type=\"revolute\"", "type=\"helical\""), E::Model,
+       "malformed URDF", "j"},
       // Robot config (its URDF: kUrdf beside it)
-      {"config: malformed JSON", K::Config, R(kConfig, "\"base_link\": \"base\",", "\"base_link\": ,@@"), E::Config, "malformed JSON", ""},
-      {"config: unknown foot link", K::Config, R(kConfig, "\"link\": \"a\"", "\"link\": \"toe\""), E::Config, "toe", "feet.right.link"},
-      {"config: number out of range", K::Config, R(kConfig, "[0.1,-0.05]", "[1e999,-0.05]@@"), E::Config, "number overflow", ""},
-      {"config: unknown joint in the standing posture", K::Config, R(kConfig, "\"feet\"", "\"standing_posture\": {\"knee\": 0.3},\n  \"feet\""),
-       E::Config, "knee", "standing_posture"},
-      {"config: an unknown joint locked in the IK", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"knee\"],\n  \"feet\""),
-       E::Config, "joint 'knee' is not a moving joint", "ik_locked_joints[0]"},
-      {"config: a leg joint locked in the IK", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"j\"],\n  \"feet\""),
-       E::Config, "is a leg joint", "ik_locked_joints[0]"},
-      {"config: ik_locked_joints not a list", K::Config, R(kConfig, "\"feet\"", "\"ik_locked_joints\": \"j\",\n  \"feet\""),
-       E::Config, "expected an array of joint names", "ik_locked_joints"},
+      {"config: malformed JSON", K::Config, R(kConfig, "\"base_link\": \"base\",", "\"base_link\": ,@@"), E::Config,
+       "malformed JSON", ""},
+      {"config: unknown foot link", K::Config, R(kConfig, "\"link\": \"a\"", "\"link\": \"toe\""), E::Config, "toe",
+       "feet.right.link"},
+      {"config: number out of range", K::Config, R(kConfig, "[0.1,-0.05]", "[1e999,-0.05]@@"), E::Config,
+       "number overflow", ""},
+      {"config: unknown joint in the standing posture", K::Config,
+       R(kConfig, "\"feet\"", "\"standing_posture\": {\"knee\": 0.3},\n  \"feet\""), E::Config, "knee",
+       "standing_posture"},
+      {"config: an unknown joint locked in the IK", K::Config,
+       R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"knee\"],\n  \"feet\""), E::Config,
+       "joint 'knee' is not a moving joint", "ik_locked_joints[0]"},
+      {"config: a leg joint locked in the IK", K::Config,
+       R(kConfig, "\"feet\"", "\"ik_locked_joints\": [\"j\"],\n  \"feet\""), E::Config, "is a leg joint",
+       "ik_locked_joints[0]"},
+      {"config: ik_locked_joints not a list", K::Config,
+       R(kConfig, "\"feet\"", "\"ik_locked_joints\": \"j\",\n  \"feet\""), E::Config,
+       "expected an array of joint names", "ik_locked_joints"},
       // Unknown keys (issue 13: a misspelt "colision_capsules" silently turned self-collision off) and soles.
-      {"config: a misspelt top-level key", K::Config, R(kConfig, "\"base_link\": \"base\",\n", "\"base_link\": \"base\", \"colision_capsules\": [],@@\n"),
-       E::Config, "unknown key (did you mean 'collision_capsules'?)", "colision_capsules"},
-      {"config: a misspelt key of a foot", K::Config, R(kConfig, "\"sole_frame\": \"a\",\n", "\"sole_frame\": \"a\", \"sole_polgon\": [],@@\n"),
-       E::Config, "did you mean 'sole_polygon'", "feet.right.sole_polgon"},
+      {"config: a misspelt top-level key", K::Config,
+       R(kConfig, "\"base_link\": \"base\",\n", "\"base_link\": \"base\", \"colision_capsules\": [],@@\n"), E::Config,
+       "unknown key (did you mean 'collision_capsules'?)", "colision_capsules"},
+      {"config: a misspelt key of a foot", K::Config,
+       R(kConfig, "\"sole_frame\": \"a\",\n", "\"sole_frame\": \"a\", \"sole_polgon\": [],@@\n"), E::Config,
+       "did you mean 'sole_polygon'", "feet.right.sole_polgon"},
       {"config: a sole that is not convex", K::Config,
-       R(kConfig, "[[0.1,-0.05],[0.1,0.05],[-0.1,0.05]", "[[0.1,-0.05],[0.1,0.05],[0,0],[-0.1,0.05]"), E::Config, "not convex",
-       "feet.right.sole_polygon[2]"},
+       R(kConfig, "[[0.1,-0.05],[0.1,0.05],[-0.1,0.05]", "[[0.1,-0.05],[0.1,0.05],[0,0],[-0.1,0.05]"), E::Config,
+       "not convex", "feet.right.sole_polygon[2]"},
       {"config: soles at different heights", K::Config,
-       R(R(kConfig, "\"feet\": {", "\"extra_frames\": {\"up\": {\"parent\": \"a\", \"xyz\": [0, 0, 0.02]}},\n  \"feet\": {"),
-         "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"", "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"up\""),
+       R(R(kConfig, "\"feet\": {",
+           "\"extra_frames\": {\"up\": {\"parent\": \"a\", \"xyz\": [0, 0, 0.02]}},\n  \"feet\": {"),
+         "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"",
+         "\"left\":  {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"up\""),
        E::Config, "different heights", "feet.left.sole_frame"},
       {"config: a sole frame upside down", K::Config,
-       R(R(kConfig, "\"feet\": {", "\"extra_frames\": {\"down\": {\"parent\": \"a\", \"rpy\": [3.14159, 0, 0]}},\n  \"feet\": {"),
-         "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"", "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"down\""),
+       R(R(kConfig, "\"feet\": {",
+           "\"extra_frames\": {\"down\": {\"parent\": \"a\", \"rpy\": [3.14159, 0, 0]}},\n  \"feet\": {"),
+         "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"a\"",
+         "\"right\": {\"link\": \"a\", \"ankle_frame\": \"a\", \"sole_frame\": \"down\""),
        E::Config, "upside down", "feet.right.sole_frame"},
-      {"config: a foot polygon of strings", K::Config, R(kConfig, "[0.1,-0.05]", "[\"x\",-0.05]"), E::Config, "expected a number",
-       "feet.right.sole_polygon[0]"},
+      {"config: a foot polygon of strings", K::Config, R(kConfig, "[0.1,-0.05]", "[\"x\",-0.05]"), E::Config,
+       "expected a number", "feet.right.sole_polygon[0]"},
       // --params JSON
-      {"params: unknown key", K::Params, R(kParams, "\"speed\"", "\"speeed\""), E::Params, "unknown parameter", "speeed"},
-      {"params: malformed JSON", K::Params, R(kParams, "\"speed\": 1.5,", "\"speed\": 1.5,,@@"), E::Params, "malformed JSON", ""},
+      {"params: unknown key", K::Params, R(kParams, "\"speed\"", "\"speeed\""), E::Params, "unknown parameter",
+       "speeed"},
+      {"params: malformed JSON", K::Params, R(kParams, "\"speed\": 1.5,", "\"speed\": 1.5,,@@"), E::Params,
+       "malformed JSON", ""},
       {"params: a number as text", K::Params, R(kParams, "100", "\"fast\""), E::Params, "", "rate"},
       {"params: negative rate", K::Params, R(kParams, "100", "-100"), E::Params, "", "rate"},
-      {"params: an object as a value", K::Params, R(kParams, "1.5", "{\"x\": 1}"), E::Params, "expected a string, number or boolean", "speed"},
+      {"params: an object as a value", K::Params, R(kParams, "1.5", "{\"x\": 1}"), E::Params,
+       "expected a string, number or boolean", "speed"},
       {"params: number out of range", K::Params, R(kParams, "1.5", "1e999@@"), E::Params, "number overflow", ""},
       {"params: not an object", K::Params, "[1, 2, 3]", E::Params, "expected a JSON object", ""},
       {"params: a key that is a short flag", K::Params, "{\"-o\": \"x\"}", E::Params, "unknown parameter", "-o"},
       // Every flag's range applies to the file's values too (issue 18, docs/cli.md).
-      {"params: a simulation step of 1e-9 s", K::Params, R(kParams, "\"rate\": 100", "\"sim_timestep\": 1e-9"), E::Params, "take days",
-       "sim_timestep"},
-      {"params: a landmark smoothing of 1e6 s", K::Params, R(kParams, "\"rate\": 100", "\"landmark_smoothing\": 1e6"), E::Params,
-       "above 0.5 s", "landmark_smoothing"},
-      {"params: a negative length unit", K::Params, R(kParams, "\"rate\": 100", "\"units\": -1"), E::Params, "must be positive", "units"},
-      {"params: a 309-digit rate", K::Params, R(kParams, "100", "1" + std::string(308, '0')), E::Params, "above 2000 Hz", "rate"},
+      {"params: a simulation step of 1e-9 s", K::Params, R(kParams, "\"rate\": 100", "\"sim_timestep\": 1e-9"),
+       E::Params, "take days", "sim_timestep"},
+      {"params: a landmark smoothing of 1e6 s", K::Params, R(kParams, "\"rate\": 100", "\"landmark_smoothing\": 1e6"),
+       E::Params, "above 0.5 s", "landmark_smoothing"},
+      {"params: a negative length unit", K::Params, R(kParams, "\"rate\": 100", "\"units\": -1"), E::Params,
+       "must be positive", "units"},
+      {"params: a 309-digit rate", K::Params, R(kParams, "100", "1" + std::string(308, '0')), E::Params,
+       "above 2000 Hz", "rate"},
       {"params: a speed of 1e-6", K::Params, R(kParams, "1.5", "1e-6"), E::Params, "below 0.01", "speed"},
   };
   return c;
@@ -292,7 +351,8 @@ const char* ext(Kind k) {
     case Kind::Asf: return ".asf";
     case Kind::Amc: return ".amc";
     case Kind::Urdf: return ".urdf";
-    case Kind::Config: case Kind::Params: return ".json";
+    case Kind::Config:
+    case Kind::Params: return ".json";
   }
   return "";
 }
@@ -460,7 +520,8 @@ TEST(BadInputs, DeclaredSizesAreRefusedBeforeAllocating) {
   }
   // 50,000 joints without channels and 1,000 frames of the root's 6: 1.6 GB of motion from a 100 kB file.
   {
-    std::string t = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n";
+    std::string t =
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n";
     for (int k = 0; k < 50000; ++k) t += "JOINT j" + std::to_string(k) + "\n{\nOFFSET 0 1 0\n";
     t += "End Site\n{\nOFFSET 0 1 0\n}\n";
     for (int k = 0; k <= 50000; ++k) t += "}\n";
@@ -479,8 +540,7 @@ TEST(BadInputs, DeclaredSizesAreRefusedBeforeAllocating) {
   // 100,001 ASF bones.
   {
     std::string t = ":units\n  length 1\n:root\n  order TX TY TZ RX RY RZ\n:bonedata\n";
-    for (int k = 0; k <= 100000; ++k)
-      t += "begin\nname b" + std::to_string(k) + "\ndirection 1 0 0\nlength 1\nend\n";
+    for (int k = 0; k <= 100000; ++k) t += "begin\nname b" + std::to_string(k) + "\ndirection 1 0 0\nlength 1\nend\n";
     const std::string p = tmp.write("wide.asf", t);
     try {
       formats::readAsfFile(p);
@@ -635,7 +695,7 @@ TEST(BadInputs, MujocoLogIsKeptInTheOutputFolder) {
 struct H5Case {
   std::string name;
   std::function<bool(hid_t)> mutate;  // false: the mutation itself failed (a broken test)
-  std::string says;                   // fragments the message must hold
+  std::string says;  // fragments the message must hold
   std::string place;
 };
 
@@ -669,89 +729,154 @@ TEST(BadInputs, HostileOutputFilesAreRefusedNamingTheDataset) {
   std::vector<H5Case> cases = {
       {"polygon_count 17 (v[16] overflow)", [&](hid_t f) { return setValue(f, "support/polygon_count", 2, 0, 17); },
        "row 2: 17 is not an integer in [0, 16]", "support/polygon_count"},
-      {"polygon_count 1000", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 1000); }, "not an integer in [0, 16]",
-       "support/polygon_count"},
-      {"polygon_count NaN", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, NAN); }, "nan is not an integer",
-       "support/polygon_count"},
-      {"polygon_count -5", [&](hid_t f) { return setValue(f, "support/polygon_count", 7, 0, -5); }, "row 7: -5 is not an integer",
-       "support/polygon_count"},
-      {"polygon_count 2.5", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 2.5); }, "2.5 is not an integer",
-       "support/polygon_count"},
-      {"shrunk_count 17", [&](hid_t f) { return setValue(f, "support/shrunk_count", 0, 0, 17); }, "not an integer in [0, 16]",
-       "support/shrunk_count"},
+      {"polygon_count 1000", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 1000); },
+       "not an integer in [0, 16]", "support/polygon_count"},
+      {"polygon_count NaN", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, NAN); },
+       "nan is not an integer", "support/polygon_count"},
+      {"polygon_count -5", [&](hid_t f) { return setValue(f, "support/polygon_count", 7, 0, -5); },
+       "row 7: -5 is not an integer", "support/polygon_count"},
+      {"polygon_count 2.5", [&](hid_t f) { return setValue(f, "support/polygon_count", 0, 0, 2.5); },
+       "2.5 is not an integer", "support/polygon_count"},
+      {"shrunk_count 17", [&](hid_t f) { return setValue(f, "support/shrunk_count", 0, 0, 17); },
+       "not an integer in [0, 16]", "support/shrunk_count"},
       {"a NaN vertex within the count", [&](hid_t f) { return setValue(f, "support/polygon", 1, 3, NAN); },
        "row 1: vertex 1 of 4 is not finite", "support/polygon"},
-      {"time declared (1, 2^32 + 1)", [&](hid_t f) { return replaceDataset(f, "time", {1, big}, {}); }, "4294967297 columns, expected 1",
-       "'time'"},
-      {"q declared (8, 2^32 + 8)", [&](hid_t f) { return replaceDataset(f, "q", {8, big + 7}, {}); }, "4294967304 columns",
-       "'q'"},
-      {"q of 3 columns", [&](hid_t f) { return replaceDataset(f, "q", {8, 3}, {0.0}); }, "3 columns, expected 7", "'q'"},
-      {"v of nv - 1 columns", [&](hid_t f) { return replaceDataset(f, "v", {8, hsize_t(nv - 1)}, {0.0}); },
+      {"time declared (1, 2^32 + 1)",
+       [&](hid_t f) {
+         return replaceDataset(f, "time", {1, big}, {});
+       },
+       "4294967297 columns, expected 1", "'time'"},
+      {"q declared (8, 2^32 + 8)",
+       [&](hid_t f) {
+         return replaceDataset(f, "q", {8, big + 7}, {});
+       },
+       "4294967304 columns", "'q'"},
+      {"q of 3 columns",
+       [&](hid_t f) {
+         return replaceDataset(f, "q", {8, 3}, {0.0});
+       },
+       "3 columns, expected 7", "'q'"},
+      {"v of nv - 1 columns",
+       [&](hid_t f) {
+         return replaceDataset(f, "v", {8, hsize_t(nv - 1)}, {0.0});
+       },
        std::to_string(nv - 1) + " columns, expected " + std::to_string(nv), "'v'"},
-      {"a row short", [&](hid_t f) { return replaceDataset(f, "a", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8", "'a'"},
-      {"tau a row short", [&](hid_t f) { return replaceDataset(f, "tau", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8", "'tau'"},
-      {"torso/delta a row short", [&](hid_t f) { return replaceDataset(f, "torso/delta", {7, 6}, {0.0}); }, "7 rows, expected 8 (the length of 'time'",
-       "'torso/delta'"},
-      {"feet/left/force 2 rows", [&](hid_t f) { return replaceDataset(f, "feet/left/force", {2, 3}, {0.0}); }, "2 rows, expected 8",
-       "'feet/left/force'"},
-      {"reference/tau a row short", [&](hid_t f) { return replaceDataset(f, "reference/tau", {7, hsize_t(nv)}, {0.0}); }, "7 rows, expected 8",
-       "'reference/tau'"},
-      {"status/residual_exact empty", [&](hid_t f) { return replaceDataset(f, "status/residual_exact", {0}, {}); }, "0 rows, expected 8",
-       "'status/residual_exact'"},
-      {"verify/filtered/cop a row short", [&](hid_t f) { return replaceDataset(f, "verify/filtered/cop", {7, 3}, {0.0}); },
+      {"a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "a", {7, hsize_t(nv)}, {0.0});
+       },
+       "7 rows, expected 8", "'a'"},
+      {"tau a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "tau", {7, hsize_t(nv)}, {0.0});
+       },
+       "7 rows, expected 8", "'tau'"},
+      {"torso/delta a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "torso/delta", {7, 6}, {0.0});
+       },
+       "7 rows, expected 8 (the length of 'time'", "'torso/delta'"},
+      {"feet/left/force 2 rows",
+       [&](hid_t f) {
+         return replaceDataset(f, "feet/left/force", {2, 3}, {0.0});
+       },
+       "2 rows, expected 8", "'feet/left/force'"},
+      {"reference/tau a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "reference/tau", {7, hsize_t(nv)}, {0.0});
+       },
+       "7 rows, expected 8", "'reference/tau'"},
+      {"status/residual_exact empty", [&](hid_t f) { return replaceDataset(f, "status/residual_exact", {0}, {}); },
+       "0 rows, expected 8", "'status/residual_exact'"},
+      {"verify/filtered/cop a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "verify/filtered/cop", {7, 3}, {0.0});
+       },
        "7 rows, expected 8 (the length of 'verify/filtered/time'", "'verify/filtered/cop'"},
       {"verify/closed_loop/tau of nj - 1 columns",
-       [&](hid_t f) { return replaceDataset(f, "verify/closed_loop/tau", {8, hsize_t(nq - 8)}, {0.0}); }, "columns, expected " + std::to_string(nq - 7),
-       "'verify/closed_loop/tau'"},
-      {"verify/closed_loop/delta a row short", [&](hid_t f) { return replaceDataset(f, "verify/closed_loop/delta", {7, 6}, {0.0}); },
+       [&](hid_t f) {
+         return replaceDataset(f, "verify/closed_loop/tau", {8, hsize_t(nq - 8)}, {0.0});
+       },
+       "columns, expected " + std::to_string(nq - 7), "'verify/closed_loop/tau'"},
+      {"verify/closed_loop/delta a row short",
+       [&](hid_t f) {
+         return replaceDataset(f, "verify/closed_loop/delta", {7, 6}, {0.0});
+       },
        "7 rows, expected 8", "'verify/closed_loop/delta'"},
       {"time of 2e8 rows without data (1.6 GB)", [&](hid_t f) { return replaceDataset(f, "time", {200000000}, {}); },
        "declares 200000000 x 1 values but the file holds only 0 bytes", "'time'"},
-      {"q of 2e8 rows without data", [&](hid_t f) { return replaceDataset(f, "q", {200000000, hsize_t(nq)}, {}); },
+      {"q of 2e8 rows without data",
+       [&](hid_t f) {
+         return replaceDataset(f, "q", {200000000, hsize_t(nq)}, {});
+       },
        "200000000 rows, expected 8", "'q'"},
-      {"time of 2e8 constant rows, deflated (1.5 MB)", [&](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
+      {"time of 2e8 constant rows, deflated (1.5 MB)",
+       [&](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
        "dataset 'q' has 8 rows, expected 200000000 (the length of 'time'", "'q'"},
       {"verify/filtered/time of 2e8 constant rows, deflated",
        [&](hid_t f) { return h5test::replaceDatasetDeflated(f, "verify/filtered/time", {200000000}, 1.0); },
-       "dataset 'verify/filtered/cop' has 8 rows, expected 200000000 (the length of 'verify/filtered/time'", "'verify/filtered/cop'"},
-      {"time NaN", [&](hid_t f) { return setValue(f, "time", 3, 0, NAN); }, "row 3: nan is not a finite time", "'time'"},
-      {"time constant", [&](hid_t f) { return replaceDataset(f, "time", {8}, {0.5}); }, "row 1: 0.5 does not follow 0.5", "'time'"},
-      {"time decreasing", [&](hid_t f) { return setValue(f, "time", 5, 0, 0.01); }, "row 5: 0.01 does not follow 0.04", "'time'"},
-      {"rate 0", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 0); }, "is 0, expected a control rate", "attribute 'rate'"},
-      {"rate -200", [&](hid_t f) { return setNumberAttr(f, "/", "rate", -200); }, "is -200, expected a control rate", "attribute 'rate'"},
-      {"rate NaN", [&](hid_t f) { return setNumberAttr(f, "/", "rate", NAN); }, "expected a control rate", "attribute 'rate'"},
-      {"rate 1e300", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 1e300); }, "is 1.0000000000000001e+300, expected", "attribute 'rate'"},
-      {"rate as text", [&](hid_t f) { return setStringAttr(f, "/", "rate", "fast\xff"); }, "is not a number", "attribute 'rate'"},
+       "dataset 'verify/filtered/cop' has 8 rows, expected 200000000 (the length of 'verify/filtered/time'",
+       "'verify/filtered/cop'"},
+      {"time NaN", [&](hid_t f) { return setValue(f, "time", 3, 0, NAN); }, "row 3: nan is not a finite time",
+       "'time'"},
+      {"time constant", [&](hid_t f) { return replaceDataset(f, "time", {8}, {0.5}); },
+       "row 1: 0.5 does not follow 0.5", "'time'"},
+      {"time decreasing", [&](hid_t f) { return setValue(f, "time", 5, 0, 0.01); }, "row 5: 0.01 does not follow 0.04",
+       "'time'"},
+      {"rate 0", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 0); }, "is 0, expected a control rate",
+       "attribute 'rate'"},
+      {"rate -200", [&](hid_t f) { return setNumberAttr(f, "/", "rate", -200); }, "is -200, expected a control rate",
+       "attribute 'rate'"},
+      {"rate NaN", [&](hid_t f) { return setNumberAttr(f, "/", "rate", NAN); }, "expected a control rate",
+       "attribute 'rate'"},
+      {"rate 1e300", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 1e300); },
+       "is 1.0000000000000001e+300, expected", "attribute 'rate'"},
+      {"rate as text", [&](hid_t f) { return setStringAttr(f, "/", "rate", "fast\xff"); }, "is not a number",
+       "attribute 'rate'"},
       {"rate missing", [&](hid_t f) { return h5test::deleteAttr(f, "/", "rate"); }, "is missing", "attribute 'rate'"},
-      {"rate of 4 values (read into one double)", [&](hid_t f) { return setNumberAttr(f, "/", "rate", 100, H5T_IEEE_F64LE, 4); },
-       "holds 4 values, expected one", "attribute 'rate'"},
-      {"lead_in NaN", [&](hid_t f) { return setNumberAttr(f, "/", "lead_in", NAN); }, "expected a duration", "attribute 'lead_in'"},
-      {"status/mode 7", [&](hid_t f) { return setValue(f, "status/mode", 4, 0, 7); }, "row 4: 7 is not an integer in [0, 2]", "status/mode"},
+      {"rate of 4 values (read into one double)",
+       [&](hid_t f) { return setNumberAttr(f, "/", "rate", 100, H5T_IEEE_F64LE, 4); }, "holds 4 values, expected one",
+       "attribute 'rate'"},
+      {"lead_in NaN", [&](hid_t f) { return setNumberAttr(f, "/", "lead_in", NAN); }, "expected a duration",
+       "attribute 'lead_in'"},
+      {"status/mode 7", [&](hid_t f) { return setValue(f, "status/mode", 4, 0, 7); },
+       "row 4: 7 is not an integer in [0, 2]", "status/mode"},
       {"status/distribution NaN (cast to int)", [&](hid_t f) { return setValue(f, "status/distribution", 0, 0, NAN); },
        "not an integer in [0, 5]", "status/distribution"},
       {"unknown verify verdict", [&](hid_t f) { return setStringAttr(f, "verify/filtered", "verdict", "wobbles"); },
        "verify/filtered: attribute 'verdict' is not a replay verdict", "verdict"},
       {"verify verdict missing", [&](hid_t f) { return h5test::deleteAttr(f, "verify/reference", "verdict"); },
        "verify/reference: attribute 'verdict' is missing", "verdict"},
-      {"closed-loop substeps 1e300 (cast to int)", [&](hid_t f) { return setNumberAttr(f, "verify/closed_loop", "substeps", 1e300); },
-       "attribute 'substeps'", "verify/closed_loop"},
-      {"closed-loop distribution unknown", [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "distribution", "random"); },
+      {"closed-loop substeps 1e300 (cast to int)",
+       [&](hid_t f) { return setNumberAttr(f, "verify/closed_loop", "substeps", 1e300); }, "attribute 'substeps'",
+       "verify/closed_loop"},
+      {"closed-loop distribution unknown",
+       [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "distribution", "random"); },
        "attribute 'distribution' is not a distribution mode", "verify/closed_loop"},
-      {"closed-loop median as text", [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "cop_agreement_median", "1 cm"); },
+      {"closed-loop median as text",
+       [&](hid_t f) { return setStringAttr(f, "verify/closed_loop", "cop_agreement_median", "1 cm"); },
        "attribute 'cop_agreement_median' is not a number", "verify/closed_loop"},
-      {"closed-loop mode 3", [&](hid_t f) { return setValue(f, "verify/closed_loop/mode", 0, 0, 3); }, "not an integer in [0, 2]",
-       "verify/closed_loop/mode"},
-      {"joint_names one short", [&](hid_t f) {
+      {"closed-loop mode 3", [&](hid_t f) { return setValue(f, "verify/closed_loop/mode", 0, 0, 3); },
+       "not an integer in [0, 2]", "verify/closed_loop/mode"},
+      {"joint_names one short",
+       [&](hid_t f) {
          return h5test::deleteLink(f, "joint_names") && replaceDataset(f, "joint_names", {hsize_t(nq - 8)}, {0.0});
-       }, "is not a list of strings", "'joint_names'"},
-      {"time of strings", [&](hid_t f) {
+       },
+       "is not a list of strings", "'joint_names'"},
+      {"time of strings",
+       [&](hid_t f) {
          const hid_t t = H5Tcopy(H5T_C_S1);
          H5Tset_size(t, 8);
          const bool ok = replaceDataset(f, "time", {8}, {}, t);
          H5Tclose(t);
          return ok;
-       }, "is not numeric", "'time'"},
-      {"a table of rank 3", [&](hid_t f) { return replaceDataset(f, "com", {8, 3, 1}, {0.0}); }, "rank 3, expected 1 or 2", "'com'"},
+       },
+       "is not numeric", "'time'"},
+      {"a table of rank 3",
+       [&](hid_t f) {
+         return replaceDataset(f, "com", {8, 3, 1}, {0.0});
+       },
+       "rank 3, expected 1 or 2", "'com'"},
   };
   int k = 0;
   for (const H5Case& c : cases) {
@@ -786,11 +911,13 @@ TEST(BadInputs, CompressedTimeIsRefusedBeforeItIsAllocated) {
     std::string says;
   };
   const std::vector<Case> cases = {
-      {"time of 2e8 constant rows, q of 8", [](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
+      {"time of 2e8 constant rows, q of 8",
+       [](hid_t f) { return h5test::replaceDatasetDeflated(f, "time", {200000000}, 1.0); },
        "dataset 'q' has 8 rows, expected 200000000 (the length of 'time'; truncated file?)"},
       {"time and q of 2^23 constant rows",
        [&](hid_t f) {
-         return h5test::replaceDatasetDeflated(f, "time", {rows}, 1.0) && h5test::replaceDatasetDeflated(f, "q", {rows, nq}, 0.0);
+         return h5test::replaceDatasetDeflated(f, "time", {rows}, 1.0) &&
+                h5test::replaceDatasetDeflated(f, "q", {rows, nq}, 0.0);
        },
        "dataset 'time' row 1: 1 does not follow 1 (time must increase)"},
   };
@@ -835,7 +962,8 @@ TEST(BadInputs, OutputFilesWithIntegerOrFixedLengthAttributesAreRead) {
   const std::string seed = (tmp.dir / "seed.h5").string();
   h5test::writeSeed(seed, asimo(), MRAC_MODELS_DIR "/asimo");
   const std::string path = hostileCopy(tmp, seed, 0, [](hid_t f) {
-    return h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE) && h5test::setNumberAttr(f, "/", "lead_in", 0, H5T_STD_U8LE) &&
+    return h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE) &&
+           h5test::setNumberAttr(f, "/", "lead_in", 0, H5T_STD_U8LE) &&
            h5test::setStringAttr(f, "/", "format", "mrac clip output", true) &&
            h5test::setStringAttr(f, "verify/filtered", "verdict", "tips", true);
   });
@@ -869,7 +997,8 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
       {"report", R"({"ik": {"not_converged_steps": 1e300}})", "ik.not_converged_steps is not a step count"},
       {"report", R"({"ik": {"torso_limited_steps": -3}})", "ik.torso_limited_steps is not a step count"},
       {"report", R"({"ik": {"collision_margin_m": "1 cm"}})", "ik.collision_margin_m is not a number"},
-      {"report", R"({"ik": {"min_self_collision_pair": {"links": ["a", "b"], "collision_capsules": [0, 1], "at_s": 1}}})", ""},
+      {"report",
+       R"({"ik": {"min_self_collision_pair": {"links": ["a", "b"], "collision_capsules": [0, 1], "at_s": 1}}})", ""},
       {"report", R"({"ik": {"min_self_collision_pair": 3}})", "ik.min_self_collision_pair is not an object"},
       {"report", R"({"ik": {"min_self_collision_pair": {"links": ["a"], "collision_capsules": [0, 1]}}})",
        "ik.min_self_collision_pair.links is not a pair of link names"},
@@ -893,7 +1022,8 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
   int k = 0;
   for (const JsonCase& c : cases) {
     SCOPED_TRACE(c.text);
-    const std::string path = hostileCopy(tmp, seed, k++, [&](hid_t f) { return h5test::setStringAttr(f, "/", c.attr, c.text); });
+    const std::string path =
+        hostileCopy(tmp, seed, k++, [&](hid_t f) { return h5test::setStringAttr(f, "/", c.attr, c.text); });
     try {
       const tool::ReopenedClip r = tool::reopenClip(path, MRAC_MODELS_DIR "/asimo");
       EXPECT_TRUE(c.says.empty()) << "accepted";

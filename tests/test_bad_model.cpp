@@ -18,7 +18,8 @@ const char* kGoodLinks = R"(
 
 std::string robot(const std::string& body) { return "<robot name=\"t\">" + body + "</robot>"; }
 
-std::string joint(const std::string& name, const std::string& type, const std::string& parent, const std::string& child) {
+std::string joint(const std::string& name, const std::string& type, const std::string& parent,
+                  const std::string& child) {
   return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" + child +
          "\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>";
 }
@@ -31,7 +32,8 @@ void expectError(const std::function<void()>& f, const std::vector<std::string>&
     FAIL() << "no exception";
   } catch (const E& e) {
     const std::string msg = e.what();
-    for (const auto& s : fragments) EXPECT_NE(msg.find(s), std::string::npos) << "message: " << msg << "\nmissing: " << s;
+    for (const auto& s : fragments)
+      EXPECT_NE(msg.find(s), std::string::npos) << "message: " << msg << "\nmissing: " << s;
   }
 }
 
@@ -40,13 +42,15 @@ void compileUrdf(const std::string& xml) { compileModel(formats::parseUrdf(xml, 
 }  // namespace
 
 TEST(BadModel, GoodModelCompiles) {
-  const Model m = compileModel(formats::parseUrdf(robot(std::string(kGoodLinks) + joint("j", "revolute", "base", "a")), "good.urdf"));
+  const Model m = compileModel(
+      formats::parseUrdf(robot(std::string(kGoodLinks) + joint("j", "revolute", "base", "a")), "good.urdf"));
   EXPECT_EQ(m.nj, 1);
   EXPECT_DOUBLE_EQ(m.total_mass, 3.0);
 }
 
 TEST(BadModel, MalformedXml) {
-  expectError<ModelError>([] { compileUrdf("<robot name=\"t\"><link name=\"base\">"); }, {"bad.urdf", "malformed URDF"});
+  expectError<ModelError>([] { compileUrdf("<robot name=\"t\"><link name=\"base\">"); },
+                          {"bad.urdf", "malformed URDF"});
 }
 
 TEST(BadModel, UnknownJointType) {
@@ -60,7 +64,8 @@ TEST(BadModel, PlanarJointNotSupported) {
 }
 
 TEST(BadModel, ZeroMass) {
-  const std::string links = R"(<link name="base"><inertial><mass value="0"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  const std::string links =
+      R"(<link name="base"><inertial><mass value="0"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
     <link name="a"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>)";
   expectError<ModelError>([&] { compileUrdf(robot(links + joint("j", "revolute", "base", "a"))); },
                           {"bad.urdf", "link 'base'", "line 1", "mass must be positive"});
@@ -68,7 +73,8 @@ TEST(BadModel, ZeroMass) {
 
 TEST(BadModel, NegativeMass) {
   const std::string links = std::string(kGoodLinks) +
-      "\n<link name=\"b\"><inertial><mass value=\"-1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
+                            "\n<link name=\"b\"><inertial><mass value=\"-1\"/><inertia ixx=\"0.01\" ixy=\"0\" "
+                            "ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
   expectError<ModelError>(
       [&] { compileUrdf(robot(links + joint("j", "revolute", "base", "a") + joint("k", "revolute", "a", "b"))); },
       {"bad.urdf", "link 'b'", "line 5", "mass must be positive"});
@@ -76,7 +82,8 @@ TEST(BadModel, NegativeMass) {
 
 TEST(BadModel, InertiaNotPositiveDefinite) {
   const std::string links = std::string(kGoodLinks) +
-      "<link name=\"b\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0.02\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
+                            "<link name=\"b\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0.02\" "
+                            "ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
   expectError<ModelError>(
       [&] { compileUrdf(robot(links + joint("j", "revolute", "base", "a") + joint("k", "revolute", "a", "b"))); },
       {"bad.urdf", "link 'b'", "not positive definite"});
@@ -84,7 +91,8 @@ TEST(BadModel, InertiaNotPositiveDefinite) {
 
 TEST(BadModel, InertiaViolatesTriangleInequality) {
   const std::string links = std::string(kGoodLinks) +
-      "<link name=\"b\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.05\"/></inertial></link>";
+                            "<link name=\"b\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" "
+                            "iyy=\"0.01\" iyz=\"0\" izz=\"0.05\"/></inertial></link>";
   expectError<ModelError>(
       [&] { compileUrdf(robot(links + joint("j", "revolute", "base", "a") + joint("k", "revolute", "a", "b"))); },
       {"bad.urdf", "link 'b'", "triangle inequality"});
@@ -92,7 +100,8 @@ TEST(BadModel, InertiaViolatesTriangleInequality) {
 
 TEST(BadModel, NotATreeTwoRoots) {
   const std::string links = std::string(kGoodLinks) +
-      "<link name=\"c\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
+                            "<link name=\"c\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" "
+                            "iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>";
   // urdfdom itself refuses a forest.
   expectError<ModelError>([&] { compileUrdf(robot(links + joint("j", "revolute", "base", "a"))); }, {"bad.urdf"});
 }
@@ -118,12 +127,14 @@ TEST(BadModel, NotATreeInDescription) {
 }
 
 TEST(BadModel, RevoluteWithoutLimits) {
-  const std::string j = R"(<joint name="nolim" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>)";
+  const std::string j =
+      R"(<joint name="nolim" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>)";
   expectError<ModelError>([&] { compileUrdf(robot(std::string(kGoodLinks) + j)); }, {"bad.urdf", "nolim"});
 }
 
 TEST(BadModel, MissingFile) {
-  expectError<ModelError>([] { formats::readUrdf("/nonexistent/robot.urdf"); }, {"/nonexistent/robot.urdf", "cannot open"});
+  expectError<ModelError>([] { formats::readUrdf("/nonexistent/robot.urdf"); },
+                          {"/nonexistent/robot.urdf", "cannot open"});
 }
 
 // Config errors.
@@ -136,7 +147,8 @@ const char* kConfig = R"({
   }
 })";
 Robot buildFromText(const std::string& config_text) {
-  const ModelDescription d = formats::parseUrdf(robot(std::string(kGoodLinks) + joint("j", "revolute", "base", "a")), "t.urdf");
+  const ModelDescription d =
+      formats::parseUrdf(robot(std::string(kGoodLinks) + joint("j", "revolute", "base", "a")), "t.urdf");
   return buildRobot(d, formats::parseRobotConfig(config_text, "t.json"));
 }
 std::string withSole(const std::string& s) {
@@ -162,7 +174,8 @@ TEST(BadConfig, MalformedJsonNamesTheLine) {
 }
 
 TEST(BadConfig, MissingField) {
-  expectError<ConfigError>([] { formats::parseRobotConfig(R"({"urdf": "x.urdf"})", "bad.json"); }, {"bad.json", "base_link", "missing"});
+  expectError<ConfigError>([] { formats::parseRobotConfig(R"({"urdf": "x.urdf"})", "bad.json"); },
+                           {"bad.json", "base_link", "missing"});
 }
 
 TEST(BadConfig, WrongType) {
@@ -195,19 +208,25 @@ TEST(BadConfig, UnknownKeysNameTheLineAndTheNearestKey) {
   const std::vector<Row> rows = {
       {with("\"base_link\": \"base\",", "\"base_link\": \"base\",\n  \"colision_capsules\": [],"),
        "t.json: line 3: colision_capsules: unknown key (did you mean 'collision_capsules'?)"},
-      {with(close, "\n  },\n  \"collision_capsules\": [{\"link\": \"a\", \"p0\": [0,0,0], \"p1\": [0,0,0.1],\n \"raduis\": 0.1}]\n}"),
+      {with(close,
+            "\n  },\n  \"collision_capsules\": [{\"link\": \"a\", \"p0\": [0,0,0], \"p1\": [0,0,0.1],\n \"raduis\": "
+            "0.1}]\n}"),
        "t.json: line 8: collision_capsules[0].raduis: unknown key (did you mean 'radius'?)"},
-      {with(close, "\n  },\n  \"gains\": {\"upper_body\": {\"kp\": 1, \"kv\": 1,\n  \"joints\": {\"j\": {\"kp\": 1, \"kv\": 1, \"kd\": 2}}}}\n}"),
+      {with(close,
+            "\n  },\n  \"gains\": {\"upper_body\": {\"kp\": 1, \"kv\": 1,\n  \"joints\": {\"j\": {\"kp\": 1, \"kv\": "
+            "1, \"kd\": 2}}}}\n}"),
        "t.json: line 8: gains.upper_body.joints.j.kd: unknown key (did you mean 'kp'?)"},
       {with("\"right\": {", "\"rigth\": {"), "t.json: line 4: feet.rigth: unknown key (did you mean 'right'?)"},
-      {with(close, "\n  },\n  \"robot_notes\": \"x\"\n}"), "t.json: line 7: robot_notes: unknown key; the keys of a robot config are name, urdf"},
+      {with(close, "\n  },\n  \"robot_notes\": \"x\"\n}"),
+       "t.json: line 7: robot_notes: unknown key; the keys of a robot config are name, urdf"},
   };
   for (const Row& r : rows) {
     SCOPED_TRACE(r.text);
     expectError<ConfigError>([&] { formats::parseRobotConfig(r.text, "t.json"); }, {r.says});
   }
   // Free-form objects take any name; the shipped robots' configs pass.
-  EXPECT_NO_THROW(formats::parseRobotConfig(with(close, "\n  },\n  \"standing_posture\": {\"anything\": 0.1}\n}"), "t.json"));
+  EXPECT_NO_THROW(
+      formats::parseRobotConfig(with(close, "\n  },\n  \"standing_posture\": {\"anything\": 0.1}\n}"), "t.json"));
   // (their config text alone: H1's and TALOS's URDFs are in the corpus, which may be absent)
   for (const char* r : {"asimo", "h1", "talos"}) {
     const std::string path = std::string(MRAC_MODELS_DIR) + "/" + r + "/" + r + ".json";
@@ -225,5 +244,6 @@ TEST(BadConfig, UnknownLegJoint) {
 }
 
 TEST(BadConfig, MissingConfigFile) {
-  expectError<ConfigError>([] { formats::loadRobot("/nonexistent/robot.json"); }, {"/nonexistent/robot.json", "cannot open"});
+  expectError<ConfigError>([] { formats::loadRobot("/nonexistent/robot.json"); },
+                           {"/nonexistent/robot.json", "cannot open"});
 }

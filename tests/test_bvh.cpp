@@ -54,8 +54,10 @@ const std::vector<Clip>& clips() {
       {"mocap/cmu-bvh/02_01.bvh", 344, 120, 57, 14, 132, "hip", kDazRoot, kZxy, "cm", kCm},
       {"mocap/cmu-bvh/02_04.bvh", 484, 120, 57, 14, 132, "hip", kDazRoot, kZxy, "cm", kCm},
       {"mocap/cmu-bvh/13_26.bvh", 3029, 120, 38, 7, 96, "Hips", kDazRoot, kZyx, "cmu", kCmu},
-      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 187, 30, 27, 5, 132, "joint_Root", kBandai, kBandai, "cm", kCm},
-      {"mocap/bandai/dataset-2_raise-up-both-hands_normal_001.bvh", 51, 30, 27, 5, 132, "joint_Root", kBandai, kBandai, "cm", kCm},
+      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 187, 30, 27, 5, 132, "joint_Root", kBandai, kBandai,
+       "cm", kCm},
+      {"mocap/bandai/dataset-2_raise-up-both-hands_normal_001.bvh", 51, 30, 27, 5, 132, "joint_Root", kBandai, kBandai,
+       "cm", kCm},
       {"mocap/bandai/dataset-1_bow_normal_001.bvh", 138, 30, 27, 5, 132, "joint_Root", kBandai, kBandai, "cm", kCm},
       {"mocap/bandai/dataset-1_punch_normal_001.bvh", 224, 30, 27, 5, 132, "joint_Root", kBandai, kBandai, "cm", kCm},
   };
@@ -113,9 +115,12 @@ TEST(BvhCorpus, ForwardKinematicsMatchesAnIndependentScript) {
       {"mocap/cmu-bvh/13_26.bvh", 500, "RightHand", Vec3(-6.04842568, 28.6557189, -0.330807145), kCmu},
       {"mocap/cmu-bvh/13_26.bvh", 500, "LeftToeBase_end", Vec3(1.13023787, 0.874476061, 7.70357186), kCmu},
       {"mocap/cmu-bvh/13_26.bvh", 500, "Head", Vec3(1.7517309, 24.9012815, 4.90050149), kCmu},
-      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Hand_R", Vec3(-35.9092889, 169.151148, 6.93772054), kCm},
-      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Toes_L_end", Vec3(8.17666513, 4.24840637, 2.48775513), kCm},
-      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Head", Vec3(-0.141719025, 140.768885, -1.1980807), kCm},
+      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Hand_R",
+       Vec3(-35.9092889, 169.151148, 6.93772054), kCm},
+      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Toes_L_end",
+       Vec3(8.17666513, 4.24840637, 2.48775513), kCm},
+      {"mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh", 100, "Head", Vec3(-0.141719025, 140.768885, -1.1980807),
+       kCm},
       {"mocap/cmu-bvh/02_01.bvh", 200, "lHand", Vec3(68.1150299, 111.628696, 49.0283717), kCm},
       {"mocap/cmu-bvh/02_01.bvh", 200, "rFoot", Vec3(50.862685, 15.4719501, 52.4674175), kCm},
       {"mocap/cmu-bvh/14_07.bvh", 1500, "rFoot", Vec3(-1.18816667, 20.4921956, -41.2116788), kCm},
@@ -145,13 +150,13 @@ TEST(BvhCorpus, SkippingTheTPoseFrame) {
   o.skip_frames = 1;
   const SkeletonMotion cut = readBvhFile(f, o);
   ASSERT_EQ(cut.num_frames, all.num_frames - 1);
-  for (int j = 0; j < all.jointCount(); ++j)
-    EXPECT_EQ(cut.rotation(0, j).coeffs(), all.rotation(1, j).coeffs());
+  for (int j = 0; j < all.jointCount(); ++j) EXPECT_EQ(cut.rotation(0, j).coeffs(), all.rotation(1, j).coeffs());
   EXPECT_EQ(cut.rootTranslation(0), all.rootTranslation(1));
   // Frame 0 of the cgspeed clips is the T-pose: arms level with the shoulders.
   std::vector<Pose> X;
   skeletonForwardKinematics(all, 0, X);
-  const Vec3 arm = X[static_cast<size_t>(all.jointIndex("LeftHand"))].p - X[static_cast<size_t>(all.jointIndex("LeftArm"))].p;
+  const Vec3 arm =
+      X[static_cast<size_t>(all.jointIndex("LeftHand"))].p - X[static_cast<size_t>(all.jointIndex("LeftArm"))].p;
   EXPECT_GT(std::abs(arm.x()), 4.0 * std::abs(arm.y()));
 }
 
@@ -168,8 +173,10 @@ void expectSameMotion(const SkeletonMotion& a, const SkeletonMotion& b, double r
     EXPECT_EQ(ja.end_site, jb.end_site);
     EXPECT_EQ(ja.track, jb.track);
     EXPECT_EQ(ja.channels, jb.channels) << ja.name;
-    if (exact_translations) EXPECT_EQ(ja.offset, jb.offset) << ja.name;
-    else EXPECT_LT((ja.offset - jb.offset).norm(), kRoundTripM) << ja.name;
+    if (exact_translations)
+      EXPECT_EQ(ja.offset, jb.offset) << ja.name;
+    else
+      EXPECT_LT((ja.offset - jb.offset).norm(), kRoundTripM) << ja.name;
   }
   double worst_rot = 0, worst_t = 0;
   for (int f = 0; f < a.num_frames; ++f)
@@ -310,7 +317,8 @@ TEST(Bvh, UnitGuessAndOverride) {
     s << "JOINT leg\n{\nOFFSET 0 " << -0.1 * scale << " 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
     s << "End Site\n{\nOFFSET 0 " << -0.9 * scale << " 0\n}\n}\n";
     s << "JOINT arm\n{\nOFFSET 0 " << 0.5 * scale << " 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
-    s << "End Site\n{\nOFFSET " << 0.7 * scale << " 0 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0 0 0 0 0 0 0\n";
+    s << "End Site\n{\nOFFSET " << 0.7 * scale
+      << " 0 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0 0 0 0 0 0 0\n";
     return s.str();
   };
   EXPECT_EQ(readBvhString(skeleton(1.0), "m.bvh").units.length_unit, "m");
@@ -330,22 +338,22 @@ TEST(Bvh, UnitGuessAndOverride) {
 // ---- malformed inputs: each names the file and the line -----------------------------------------
 
 const char* kHeader =
-    "HIERARCHY\n"                                          // 1
-    "ROOT hip\n"                                           // 2
-    "{\n"                                                  // 3
-    "  OFFSET 0 0 0\n"                                     // 4
+    "HIERARCHY\n"  // 1
+    "ROOT hip\n"  // 2
+    "{\n"  // 3
+    "  OFFSET 0 0 0\n"  // 4
     "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"  // 5
-    "  JOINT knee\n"                                       // 6
-    "  {\n"                                                // 7
-    "    OFFSET 0 -40 0\n"                                 // 8
-    "    CHANNELS 3 Zrotation Xrotation Yrotation\n"       // 9
-    "    End Site\n"                                       // 10
-    "    {\n"                                              // 11
-    "      OFFSET 0 -40 0\n"                               // 12
-    "    }\n"                                              // 13
-    "  }\n"                                                // 14
-    "}\n"                                                  // 15
-    "MOTION\n";                                            // 16
+    "  JOINT knee\n"  // 6
+    "  {\n"  // 7
+    "    OFFSET 0 -40 0\n"  // 8
+    "    CHANNELS 3 Zrotation Xrotation Yrotation\n"  // 9
+    "    End Site\n"  // 10
+    "    {\n"  // 11
+    "      OFFSET 0 -40 0\n"  // 12
+    "    }\n"  // 13
+    "  }\n"  // 14
+    "}\n"  // 15
+    "MOTION\n";  // 16
 
 struct Bad {
   const char* name;
@@ -365,10 +373,12 @@ std::vector<Bad> badFiles() {
       {"NaN", h + "Frames: 2\nFrame Time: 0.01\n" + good_frame + "0 90 0 0 nan 0 0 0 0\n", 20, "not a finite number"},
       {"infinity", h + "Frames: 1\nFrame Time: 0.01\n0 90 0 0 0 0 0 -inf 0\n", 19, "not a finite number"},
       {"not a number", h + "Frames: 1\nFrame Time: 0.01\n0 90 0 0 0 x1 0 0 0\n", 19, "expected a number"},
-      {"unknown channel", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Wrotation Yrotation\n}\nMOTION\n", 5,
+      {"unknown channel",
+       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Wrotation Yrotation\n}\nMOTION\n", 5,
        "unknown channel 'Wrotation'"},
       {"hierarchy does not close before MOTION",
-       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT a\n  {\n    OFFSET 0 1 0\n"
+       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT a\n  {\n    OFFSET "
+       "0 1 0\n"
        "MOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n",
        9, "opened at line 7"},
       {"file ends inside the hierarchy", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n", 4, "not closed"},
@@ -376,21 +386,25 @@ std::vector<Bad> badFiles() {
       {"negative frame count", h + "Frames: -5\nFrame Time: 0.01\n", 17, "frame count"},
       {"zero frame time", h + "Frames: 1\nFrame Time: 0\n" + good_frame, 18, "positive frame time"},
       {"missing Frames line", h + "Frame Time: 0.01\n" + good_frame, 17, "expected 'Frames: ...'"},
-      {"OFFSET with two numbers", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n}\n", 4,
+      {"OFFSET with two numbers",
+       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n}\n", 4,
        "OFFSET needs 3 numbers"},
-      {"CHANNELS count larger than the names", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation\n}\n", 5,
-       "lists only 2"},
+      {"CHANNELS count larger than the names",
+       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation\n}\n", 5, "lists only 2"},
       {"CHANNELS count smaller than the names",
-       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 2 Zrotation Xrotation Yrotation\n}\n", 5, "followed by more"},
-      {"duplicate channel", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation Zrotation\n}\n", 5,
-       "appears twice"},
+       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 2 Zrotation Xrotation Yrotation\n}\n", 5,
+       "followed by more"},
+      {"duplicate channel", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Zrotation Xrotation Zrotation\n}\n",
+       5, "appears twice"},
       {"stray closing brace", h.substr(0, h.size() - 7) + "}\nMOTION\n", 16, "unexpected '}'"},
-      {"more frames than declared", h + "Frames: 1\nFrame Time: 0.01\n" + good_frame + good_frame, 20, "more frame lines"},
-      {"duplicate joint names",
-       "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  JOINT hip\n  {\n    OFFSET 0 1 0\n  }\n}\n", 5, "duplicate joint name"},
+      {"more frames than declared", h + "Frames: 1\nFrame Time: 0.01\n" + good_frame + good_frame, 20,
+       "more frame lines"},
+      {"duplicate joint names", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  JOINT hip\n  {\n    OFFSET 0 1 0\n  }\n}\n",
+       5, "duplicate joint name"},
       {"no HIERARCHY", "ROOT hip\n", 1, "expected HIERARCHY"},
       {"empty file", "", 0, "empty file"},
-      {"joint without OFFSET", "HIERARCHY\nROOT hip\n{\n  CHANNELS 3 Zrotation Xrotation Yrotation\n}\n", 5, "has no OFFSET"},
+      {"joint without OFFSET", "HIERARCHY\nROOT hip\n{\n  CHANNELS 3 Zrotation Xrotation Yrotation\n}\n", 5,
+       "has no OFFSET"},
       {"JOINT without a name", "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  JOINT\n", 5, "without a name"},
   };
 }
@@ -422,9 +436,7 @@ TEST(BvhErrors, AbsurdFrameCountOnAStreamOfUnknownSize) {
   }
 }
 
-TEST(BvhErrors, MissingFile) {
-  EXPECT_THROW(readBvhFile("/nonexistent/clip.bvh"), MocapError);
-}
+TEST(BvhErrors, MissingFile) { EXPECT_THROW(readBvhFile("/nonexistent/clip.bvh"), MocapError); }
 
 }  // namespace
 }  // namespace mrac

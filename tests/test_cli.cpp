@@ -8,19 +8,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
-#include <sstream>
-#include <thread>
-#include <cmath>
 #include <functional>
 #include <map>
-#include <cstdio>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
-#include <algorithm>
+#include <sstream>
+#include <thread>
 
 #include <hdf5.h>
 
@@ -123,11 +123,13 @@ TEST(Cli, RunOnTheDemoClip) {
   EXPECT_NE(comments.find("# status: complete"), std::string::npos) << comments;
   EXPECT_NE(comments.find("# verdict: " + rep["verdict"].get<std::string>()), std::string::npos) << comments;
   EXPECT_NE(comments.find("# usable_until_s: " + std::to_string(rep["usable_until_s"].get<double>()).substr(0, 4)),
-            std::string::npos) << comments;
+            std::string::npos)
+      << comments;
   EXPECT_TRUE(rep["trajectory"]["ends_at_rest"].get<bool>()) << rep.dump(2);
   EXPECT_LT(rep["trajectory"]["start_speed"].get<double>(), 1e-2) << rep.dump(2);
   // mrac report regenerates the same verdict.
-  ASSERT_EQ(runMrac("report " + (out / "demo_reach_wave.h5").string(), &log), rep["verdict"] == "infeasible" ? 5 : 0) << log;
+  ASSERT_EQ(runMrac("report " + (out / "demo_reach_wave.h5").string(), &log), rep["verdict"] == "infeasible" ? 5 : 0)
+      << log;
   EXPECT_EQ(readJson(out / "demo_reach_wave.report.json")["verdict"], rep["verdict"]);
   expectNoTemporaries(out);
   fs::remove_all(out);
@@ -147,8 +149,8 @@ TEST(Cli, ParametersFromJsonAndFlags) {
             0)
       << log;
   const json rep = readJson(out / "o" / "short.report.json");
-  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["rate"].get<double>(), 100.0);    // from the file
-  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["margin"].get<double>(), 0.01);   // the flag wins
+  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["rate"].get<double>(), 100.0);  // from the file
+  EXPECT_DOUBLE_EQ(rep["input"]["parameters"]["margin"].get<double>(), 0.01);  // the flag wins
   EXPECT_DOUBLE_EQ(rep["rate_hz"].get<double>(), 100.0);
   {
     std::ofstream p(out / "bad.json");
@@ -163,7 +165,8 @@ TEST(Cli, BadClipGetsAClearError) {
   const fs::path out = tempDir("bad");
   {
     std::ofstream b(out / "broken.bvh");
-    b << "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    b << "HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+         "Yrotation\n"
          "}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 0 0 0 0 0\n0 0 0\n";
   }
   std::string log;
@@ -213,7 +216,8 @@ TEST(Cli, BatchReportsBadClipsAndGoesOn) {
 
 TEST(Cli, BatchKilledMidwayResumesWithoutRedoingOrCorruption) {
   const fs::path in = tempDir("kill_in"), out = tempDir("kill_out");
-  for (int k = 0; k < 6; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 300);
+  for (int k = 0; k < 6; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 300);
   const pid_t pid = fork();
   if (pid == 0) {
     const int devnull = ::open("/dev/null", O_WRONLY);
@@ -262,13 +266,16 @@ TEST(Cli, InspectDescribesRobotsClipsAndOutputs) {
     const fs::path dir = tempDir("inspect_capsules") / "fat";
     fs::create_directories(dir);
     std::string cfg = fileText(MRAC_MODELS_DIR "/asimo/asimo.json");
-    const std::string from = "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.04}";
+    const std::string from =
+        "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.04}";
     ASSERT_NE(cfg.find(from), std::string::npos);
-    cfg.replace(cfg.find(from), from.size(), "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.06}");
+    cfg.replace(cfg.find(from), from.size(),
+                "{\"link\": \"r_foot\", \"p0\": [-0.05, 0.02, -0.04], \"p1\": [0.09, 0.02, -0.04], \"radius\": 0.06}");
     std::ofstream(dir / "fat.json") << cfg;
     fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", dir / "asimo.urdf");
     ASSERT_EQ(runMrac("inspect " + dir.string(), &log), 0) << log;
-    EXPECT_NE(log.find("closest        1.50 cm  r_foot – l_foot  (under the IK's collision margin"), std::string::npos) << log;
+    EXPECT_NE(log.find("closest        1.50 cm  r_foot – l_foot  (under the IK's collision margin"), std::string::npos)
+        << log;
     fs::remove_all(dir.parent_path());
   }
   ASSERT_EQ(runMrac("inspect " MRAC_DATA_DIR "/demo_reach_wave.bvh", &log), 0) << log;
@@ -288,7 +295,9 @@ TEST(Cli, RunOnCorpusClips) {
   const fs::path out = tempDir("corpus");
   std::string log;
   // A standing Bandai clip and a CMU ASF/AMC clip: complete outputs and a verdict either way.
-  EXPECT_EQ(runMrac("run " + corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh -o " + out.string(), &log), 0) << log;
+  EXPECT_EQ(
+      runMrac("run " + corpus + "/mocap/bandai/dataset-2_wave-right-hand_normal_001.bvh -o " + out.string(), &log), 0)
+      << log;
   expectCompleteOutputs(out, "dataset-2_wave-right-hand_normal_001");
   const int rc = runMrac("run " + corpus + "/mocap/cmu-asfamc/07_05-walk.amc -o " + out.string(), &log);
   EXPECT_TRUE(rc == 0 || rc == 5) << log;  // 5: infeasible, with the reason in the report
@@ -425,7 +434,6 @@ TEST(Cli, RunWithVerifyWritesTheSimulation) {
   EXPECT_NE(log.find("short.report.json"), std::string::npos) << log;
 }
 
-
 // `--robot models/asimo` typed in the source folder: report and verify find the robot from any other
 // folder (the outputs record resolved paths).
 TEST(Cli, ARobotGivenByARelativePathIsFoundFromAnotherFolder) {
@@ -437,7 +445,8 @@ TEST(Cli, ARobotGivenByARelativePathIsFoundFromAnotherFolder) {
   std::string log;
   ASSERT_EQ(runMrac("report " + (out / "short.h5").string(), &log), 0) << log;
   ASSERT_EQ(runMrac("inspect " + (out / "short.h5").string(), &log), 0) << log;
-  EXPECT_NE(log.find(fs::absolute(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string()), std::string::npos) << log;
+  EXPECT_NE(log.find(fs::absolute(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string()), std::string::npos)
+      << log;
   fs::remove_all(out);
 }
 
@@ -447,11 +456,11 @@ TEST(Cli, RobotCsvWithEffortsAndTheBasePose) {
   const fs::path out = tempDir("csvcols");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
   std::string log;
-  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --csv-effort --csv-base -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --csv-effort --csv-base -o " + out.string(), &log), 0)
+      << log;
   std::ifstream csv(out / "short.robot.csv");
   std::string header, row;
-  while (std::getline(csv, header) && header.rfind("#", 0) == 0) {
-  }
+  while (std::getline(csv, header) && header.rfind("#", 0) == 0) {}
   std::getline(csv, row);
   auto split = [](const std::string& s) {
     std::vector<std::string> v;
@@ -467,7 +476,7 @@ TEST(Cli, RobotCsvWithEffortsAndTheBasePose) {
   EXPECT_EQ(h[1 + 3 * nj], "base_x");
   EXPECT_EQ(h.back(), "base_qz");
   EXPECT_NEAR(std::stod(r[1 + 3 * nj + 3]), 1.0, 1e-3);  // standing upright: qw = 1
-  EXPECT_GT(std::stod(r[1 + 3 * nj + 2]), 0.3);          // the pelvis above the floor
+  EXPECT_GT(std::stod(r[1 + 3 * nj + 2]), 0.3);  // the pelvis above the floor
   double effort = 0;
   for (size_t j = 0; j < nj; ++j) effort = std::max(effort, std::abs(std::stod(r[1 + 2 * nj + j])));
   EXPECT_GT(effort, 1.0);  // the legs carry the robot
@@ -480,7 +489,8 @@ TEST(Cli, AReplayThatFallsIsExit6NotInfeasible) {
   const fs::path out = tempDir("replayfalls");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 240);
   std::string log;
-  ASSERT_EQ(runMrac("run " + (out / "short.bvh").string() + " --verify --pd-leg-bandwidth 0.1 -o " + out.string(), &log), 6)
+  ASSERT_EQ(
+      runMrac("run " + (out / "short.bvh").string() + " --verify --pd-leg-bandwidth 0.1 -o " + out.string(), &log), 6)
       << log;
   const json rep = readJson(out / "short.report.json");
   EXPECT_NE(rep["verdict"], "infeasible") << rep.dump(2);
@@ -653,8 +663,10 @@ TEST(Cli, BatchKilledAtRandomPointsEndsIdenticalToACleanRun) {
         ++finished;
       }
     }
-    for (const auto& e : fs::directory_iterator(out)) temporaries += e.path().string().find(".tmp-") != std::string::npos;
-    std::printf("kill %d after %.3f s: %d of %d clips finished, %d temporaries\n", kills, delay, finished, kClips, temporaries);
+    for (const auto& e : fs::directory_iterator(out))
+      temporaries += e.path().string().find(".tmp-") != std::string::npos;
+    std::printf("kill %d after %.3f s: %d of %d clips finished, %d temporaries\n", kills, delay, finished, kClips,
+                temporaries);
   }
   EXPECT_GE(kills, 3) << "the kills came too late to interrupt anything";
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
@@ -778,8 +790,10 @@ TEST(Cli, CorpusBatchOutputsHoldNoUndefinedNaNOrInf) {
           declared = std::atoi(line.c_str() + 7);
           break;
         }
-      if (declared <= kFrames) fs::copy_file(e.path(), in / name);  // the Bandai clips (2-9 s) and 02_01
-      else trimBvh(e.path().string(), in / name, kFrames);
+      if (declared <= kFrames)
+        fs::copy_file(e.path(), in / name);  // the Bandai clips (2-9 s) and 02_01
+      else
+        trimBvh(e.path().string(), in / name, kFrames);
       ++clips;
     } else if (ext == ".amc") {
       const fs::path sub = in / e.path().stem();
@@ -902,7 +916,8 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   ASSERT_TRUE(before["lost"]["lost"].get<bool>()) << before.dump(2);
   ASSERT_EQ(runMrac("report " + (out / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
   const json after = readJson(report);
-  for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s", "trajectory"})
+  for (const char* k :
+       {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s", "trajectory"})
     EXPECT_EQ(after[k], before[k]) << k;
   // The trajectory handed out is brought to rest before the loss, and its CSV says so (issue 13).
   EXPECT_TRUE(before["trajectory"]["stopped"].get<bool>()) << before.dump(2);
@@ -947,9 +962,12 @@ std::vector<std::vector<std::string>> parseCsv(const std::string& text) {
   for (size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
     } else if (c == '"') {
       EXPECT_TRUE(field.empty() && !was_quoted) << "a quote inside an unquoted field at byte " << i;
       quoted = was_quoted = true;
@@ -1061,7 +1079,8 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   for (const auto& [v, n] : counts["verdicts"].items()) by_verdict += n.get<int>();
   EXPECT_EQ(by_verdict, 4) << counts.dump();
   ASSERT_EQ(summary["skipped_files"].size(), 2u);
-  EXPECT_NE(summary["skipped_files"][0]["path"].get<std::string>().find("markers.c3d"), std::string::npos) << summary["skipped_files"];
+  EXPECT_NE(summary["skipped_files"][0]["path"].get<std::string>().find("markers.c3d"), std::string::npos)
+      << summary["skipped_files"];
   EXPECT_NE(log.find("markers.c3d"), std::string::npos) << log;
   // The CSV: one header and one row per clip, each with the header's fields; the same names and
   // values as the JSON.
@@ -1109,14 +1128,16 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
 // temporaries of dead processes are removed, and a clip named like a temporary keeps its outputs.
 TEST(Cli, SecondBatchOnAFolderIsRefusedAndOnlyDeadTemporariesAreRemoved) {
   const fs::path in = tempDir("lock_in"), out = tempDir("lock_out");
-  for (int k = 0; k < 4; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 400);
+  for (int k = 0; k < 4; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 400);
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "take.tmp-1.bvh", 120);
   std::string log;
   ASSERT_EQ(runMrac("batch " + (in / "take.tmp-1.bvh").string() + " -o " + out.string(), &log), 0) << log;
   expectCompleteOutputs(out, "take.tmp-1");
   const auto take_time = fs::last_write_time(out / "take.tmp-1.h5");
   // A dead process's temporary, and a live one's (this test's: as another `mrac run` writing here).
-  const std::string dead = "old.h5.tmp-" + std::to_string(deadPid()), live = "busy.h5.tmp-" + std::to_string(::getpid());
+  const std::string dead = "old.h5.tmp-" + std::to_string(deadPid()),
+                    live = "busy.h5.tmp-" + std::to_string(::getpid());
   std::ofstream(out / dead) << "partial";
   std::ofstream(out / live) << "in flight";
 
@@ -1166,10 +1187,13 @@ TEST(Cli, RunRespectsTheBatchLockOfItsOutputFolder) {
     const std::string pid = std::to_string(::getpid()) + "\n";
     ASSERT_EQ(::pwrite(fd, pid.data(), pid.size(), 0), static_cast<ssize_t>(pid.size()));
     EXPECT_EQ(runMrac(run, &log), 4) << log;
-    EXPECT_NE(log.find(out.string() + ": another mrac batch (pid " + std::to_string(::getpid()) + ") is writing to this output folder"),
-              std::string::npos) << log;
+    EXPECT_NE(log.find(out.string() + ": another mrac batch (pid " + std::to_string(::getpid()) +
+                       ") is writing to this output folder"),
+              std::string::npos)
+        << log;
     EXPECT_FALSE(fs::exists(out / "a.h5")) << "nothing written";
-    EXPECT_EQ(runMrac("run " + (dir / "a.bvh").string() + " -o " + (out / "named.h5").string(), &log), 4) << log;  // -o NAME.h5 too
+    EXPECT_EQ(runMrac("run " + (dir / "a.bvh").string() + " -o " + (out / "named.h5").string(), &log), 4)
+        << log;  // -o NAME.h5 too
     ASSERT_EQ(::flock(fd, LOCK_UN), 0);
   }
   {  // a run holds it (shared): another run goes on, a batch is refused
@@ -1198,11 +1222,11 @@ TEST(Cli, BatchFollowsLinksAndReportsBrokenOnes) {
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / "real.bvh", 120);
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", elsewhere / "target.bvh", 120);
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", shared / "deeper" / "inner.bvh", 120);
-  fs::create_symlink(elsewhere / "target.bvh", in / "linked.bvh");   // a clip outside the folder
-  fs::create_directory_symlink(shared, in / "lib");                   // a folder outside
-  fs::create_directory_symlink(in, shared / "deeper" / "up");         // ... with a link back up: a loop
-  fs::create_symlink("self.bvh", in / "self.bvh");                    // a link to itself
-  fs::create_symlink("nowhere.bvh", in / "broken.bvh");               // a broken link
+  fs::create_symlink(elsewhere / "target.bvh", in / "linked.bvh");  // a clip outside the folder
+  fs::create_directory_symlink(shared, in / "lib");  // a folder outside
+  fs::create_directory_symlink(in, shared / "deeper" / "up");  // ... with a link back up: a loop
+  fs::create_symlink("self.bvh", in / "self.bvh");  // a link to itself
+  fs::create_symlink("nowhere.bvh", in / "broken.bvh");  // a broken link
   std::string log;
   const int rc = runMrac("batch " + in.string() + " -o " + (root / "out").string(), &log);
   EXPECT_NE(rc, 0) << log;
@@ -1223,7 +1247,8 @@ TEST(Cli, BatchFollowsLinksAndReportsBrokenOnes) {
   EXPECT_EQ(by_name["broken"]["status"], "failed");
   EXPECT_NE(by_name["broken"]["summary"].get<std::string>().find("broken"), std::string::npos) << by_name["broken"];
   bool loop_listed = false;
-  for (const auto& f : summary["skipped_files"]) loop_listed |= f["path"].get<std::string>().find("up") != std::string::npos;
+  for (const auto& f : summary["skipped_files"])
+    loop_listed |= f["path"].get<std::string>().find("up") != std::string::npos;
   EXPECT_TRUE(loop_listed) << "the link back up is listed as skipped: " << summary["skipped_files"];
   fs::remove_all(root);
 }
@@ -1238,7 +1263,8 @@ TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
   const std::string bin = std::string("timeout 60 ") + MRAC_BINARY + " ";
   std::string log;
   EXPECT_EQ(runShell(bin + "run " + clip + " --params /dev/zero" + o, &log), 2) << log;
-  EXPECT_NE(log.find("/dev/zero: cannot read the parameter file: a device, not a regular file"), std::string::npos) << log;
+  EXPECT_NE(log.find("/dev/zero: cannot read the parameter file: a device, not a regular file"), std::string::npos)
+      << log;
   EXPECT_EQ(runShell(bin + "run " + clip + " --params " + fifo + o, &log), 2) << log;
   EXPECT_NE(log.find("FIFO"), std::string::npos) << log;
   EXPECT_EQ(runShell(bin + "run " + clip + " --robot /dev/zero" + o, &log), 3) << log;
@@ -1262,7 +1288,8 @@ TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
   expectCompleteOutputs(dir / "o", "good");
   const json rows = readJson(dir / "o" / "summary.json")["clips"];
   ASSERT_EQ(rows.size(), 3u);
-  EXPECT_NE(rows[1]["summary"].get<std::string>().find("/dev/zero: a device, not a regular file"), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1]["summary"].get<std::string>().find("/dev/zero: a device, not a regular file"), std::string::npos)
+      << rows[1];
   EXPECT_NE(rows[2]["summary"].get<std::string>().find("FIFO"), std::string::npos) << rows[2];
   fs::remove_all(dir);
 }
@@ -1278,21 +1305,33 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   const std::string bin = std::string(MRAC_BINARY) + " ";
   std::string log;
   // 100 kB: the folder check passes, the first .h5 does not fit.
-  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "o").string(), &log), 4)
+  EXPECT_EQ(
+      runShell("ulimit -f 100; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "o").string(),
+               &log),
+      4)
       << log;
   EXPECT_NE(log.find("File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "o");
-  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " + (dir / "r").string(), &log), 4)
+  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
+                         (dir / "r").string(),
+                     &log),
+            4)
       << log;
   EXPECT_NE(log.find("File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "r");
   // 2 kB: not even the folder check fits, refused before any clip is read.
-  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "p").string(), &log), 4)
+  EXPECT_EQ(
+      runShell("ulimit -f 2; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "p").string(),
+               &log),
+      4)
       << log;
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   EXPECT_EQ(log.find("[1/2]"), std::string::npos) << log;
   expectNoTemporaries(dir / "p");
-  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " + (dir / "q").string(), &log), 4)
+  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
+                         (dir / "q").string(),
+                     &log),
+            4)
       << log;
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "q");
@@ -1301,9 +1340,9 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   const fs::path mnt = dir / "mnt";
   fs::create_directories(mnt);
   if (runShell("unshare -m true") == 0) {
-    const int rc = runShell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin + "batch " +
-                                (dir / "in").string() + " -o " + (mnt / "o").string() + "; echo rc=\\$?; ls -a " + (mnt / "o").string() +
-                                "; }\"",
+    const int rc = runShell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin +
+                                "batch " + (dir / "in").string() + " -o " + (mnt / "o").string() +
+                                "; echo rc=\\$?; ls -a " + (mnt / "o").string() + "; }\"",
                             &log);
     EXPECT_EQ(rc, 0) << log;
     EXPECT_NE(log.find("rc=4"), std::string::npos) << log;
@@ -1354,7 +1393,8 @@ bool signalWhileWriting(const std::vector<std::string>& args, const fs::path& wa
 TEST(Cli, SignalsWhileWritingLeaveNoTemporaries) {
   const fs::path dir = tempDir("signals");
   fs::create_directories(dir / "in");
-  for (int k = 0; k < 3; ++k) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "in" / ("c" + std::to_string(k) + ".bvh"), 600);
+  for (int k = 0; k < 3; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", dir / "in" / ("c" + std::to_string(k) + ".bvh"), 600);
   struct Case {
     const char* what;
     std::vector<std::string> args;
@@ -1362,9 +1402,18 @@ TEST(Cli, SignalsWhileWritingLeaveNoTemporaries) {
     int sig;
   };
   const std::vector<Case> cases = {
-      {"run, SIGTERM", {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run").string()}, dir / "run", SIGTERM},
-      {"run, SIGINT", {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run2").string()}, dir / "run2", SIGINT},
-      {"batch, SIGINT", {"batch", (dir / "in").string(), "-o", (dir / "batch").string(), "--jobs", "2"}, dir / "batch", SIGINT},
+      {"run, SIGTERM",
+       {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run").string()},
+       dir / "run",
+       SIGTERM},
+      {"run, SIGINT",
+       {"run", MRAC_DATA_DIR "/demo_reach_wave.bvh", "-o", (dir / "run2").string()},
+       dir / "run2",
+       SIGINT},
+      {"batch, SIGINT",
+       {"batch", (dir / "in").string(), "-o", (dir / "batch").string(), "--jobs", "2"},
+       dir / "batch",
+       SIGINT},
       {"batch, SIGTERM", {"batch", (dir / "in").string(), "-o", (dir / "batch2").string()}, dir / "batch2", SIGTERM},
   };
   for (const Case& c : cases) {
@@ -1393,14 +1442,17 @@ TEST(Cli, TrajectoryJsonOnlyOnRequest) {
   std::string log;
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
-  EXPECT_FALSE(readJson(dir / "o" / "a.report.json")["input"]["parameters"].contains("json_trajectory"));  // "no": as before
+  EXPECT_FALSE(
+      readJson(dir / "o" / "a.report.json")["input"]["parameters"].contains("json_trajectory"));  // "no": as before
   ASSERT_EQ(runMrac(run + " --json-trajectory yes", &log), 0) << log;
   const json t = readJson(dir / "o" / "a.trajectory.json");
   EXPECT_EQ(t["q"].size(), readJson(dir / "o" / "a.report.json")["steps"].get<size_t>());
   // Recorded with the other parameters (it was not).
   EXPECT_EQ(readJson(dir / "o" / "a.report.json")["input"]["parameters"]["json_trajectory"], "yes");
-  EXPECT_EQ(json::parse(mrac::formats::readClipOutput((dir / "o" / "a.h5").string()).attributes.at("parameters"))["json_trajectory"],
-            "yes");
+  EXPECT_EQ(
+      json::parse(
+          mrac::formats::readClipOutput((dir / "o" / "a.h5").string()).attributes.at("parameters"))["json_trajectory"],
+      "yes");
   ASSERT_EQ(runMrac(run, &log), 0) << log;
   EXPECT_FALSE(fs::exists(dir / "o" / "a.trajectory.json"));
   // A batch redoes an up-to-date clip when it is asked for the JSON now (it skipped it, and wrote none).
@@ -1421,21 +1473,36 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
   const fs::path out = tempDir("bounds");
   const std::string digits309 = "1" + std::string(308, '0');
   const std::vector<std::pair<std::string, std::string>> rows = {
-      {"--sim-timestep 1e-9", "take days"},           {"--sim-timestep 1e-300", "below 1e-05 s"},
-      {"--sim-timestep 0.01", "unstable"},            {"--rate 1e6", "above 2000 Hz"},
-      {"--rate 1", "too coarse"},                     {"--rate " + digits309, "above 2000 Hz"},
-      {"--rate 1e999", "beyond the range"},           {"--rate abc", "expected a number, got 'abc'"},
-      {"--rate nan", "NaN"},                          {"--rate inf", "finite"},
-      {"--landmark-smoothing 1e6", "above 0.5 s"},    {"--landmark-smoothing -1", "negative"},
-      {"--speed 1e-6", "below 0.01"},                 {"--speed 1000", "above 100"},
-      {"--units -1", "must be positive"},             {"--units 1e9", "above 100 m"},
-      {"--margin -0.01", "leave the sole"},           {"--skip-frames 1.5", "whole number"},
-      {"--skip-frames " + digits309, "above 1e+07"},  {"--skip-frames -3", "negative"},
-      {"--amc-rate 0", "below 1 Hz"},                 {"--friction 0", "without friction"},
-      {"--friction 100", "above 5"},                  {"--collision-margin -0.1", "interpenetrate"},
-      {"--collision-margin 5", "above 0.09 m"},        {"--pd-bandwidth 0", "below 0.1 Hz"},
-      {"--pd-leg-bandwidth 1e9", "above 100 Hz"},     {"--sim-contact-timeconst 1e-9", "below 0.0001 s"},
-      {"--slip-limit 0", "below 0.0001 m"},           {"--slip-limit 1e3", "above 1 m"},
+      {"--sim-timestep 1e-9", "take days"},
+      {"--sim-timestep 1e-300", "below 1e-05 s"},
+      {"--sim-timestep 0.01", "unstable"},
+      {"--rate 1e6", "above 2000 Hz"},
+      {"--rate 1", "too coarse"},
+      {"--rate " + digits309, "above 2000 Hz"},
+      {"--rate 1e999", "beyond the range"},
+      {"--rate abc", "expected a number, got 'abc'"},
+      {"--rate nan", "NaN"},
+      {"--rate inf", "finite"},
+      {"--landmark-smoothing 1e6", "above 0.5 s"},
+      {"--landmark-smoothing -1", "negative"},
+      {"--speed 1e-6", "below 0.01"},
+      {"--speed 1000", "above 100"},
+      {"--units -1", "must be positive"},
+      {"--units 1e9", "above 100 m"},
+      {"--margin -0.01", "leave the sole"},
+      {"--skip-frames 1.5", "whole number"},
+      {"--skip-frames " + digits309, "above 1e+07"},
+      {"--skip-frames -3", "negative"},
+      {"--amc-rate 0", "below 1 Hz"},
+      {"--friction 0", "without friction"},
+      {"--friction 100", "above 5"},
+      {"--collision-margin -0.1", "interpenetrate"},
+      {"--collision-margin 5", "above 0.09 m"},
+      {"--pd-bandwidth 0", "below 0.1 Hz"},
+      {"--pd-leg-bandwidth 1e9", "above 100 Hz"},
+      {"--sim-contact-timeconst 1e-9", "below 0.0001 s"},
+      {"--slip-limit 0", "below 0.0001 m"},
+      {"--slip-limit 1e3", "above 1 m"},
   };
   for (const auto& [args, says] : rows) {
     SCOPED_TRACE(args);
@@ -1453,7 +1520,8 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
   EXPECT_EQ(runMrac("verify --sim-timestep 1e-9 " + (out / "some.h5").string(), &log), 2) << log;
   EXPECT_NE(log.find("take days"), std::string::npos) << log;
   // verify's and report's own numeric flags: the "309-digit range" of CLI::PositiveNumber is gone.
-  for (const std::string& args : {"verify --control-rate abc ", "verify --control-rate 1e9 ", "verify --friction -3 ", "report --friction 1e6 "}) {
+  for (const std::string& args : {"verify --control-rate abc ", "verify --control-rate 1e9 ", "verify --friction -3 ",
+                                  "report --friction 1e6 "}) {
     SCOPED_TRACE(args);
     EXPECT_EQ(runMrac(args + (out / "some.h5").string(), &log), 2) << log;
     EXPECT_NE(log.find("(accepted: "), std::string::npos) << log;
@@ -1464,12 +1532,17 @@ TEST(Cli, EveryNumericFlagIsBoundedWithAReason) {
     std::ofstream p(out / "p.json");
     p << R"({"sim_timestep": 1e-9})";
   }
-  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --params " + (out / "p.json").string() + " -o " + out.string(), &log), 2)
+  EXPECT_EQ(
+      runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --params " + (out / "p.json").string() + " -o " + out.string(),
+              &log),
+      2)
       << log;
   EXPECT_NE(log.find("p.json: parameter 'sim_timestep'"), std::string::npos) << log;
   EXPECT_NE(log.find("take days"), std::string::npos) << log;
   // The values at the ends of the ranges are accepted (the run itself is checked elsewhere: --help only).
-  EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log), 0) << log;
+  EXPECT_EQ(runMrac("run --sim-timestep 1e-5 --rate 2000 --speed 0.01 --units 0 --landmark-smoothing 0.5 --help", &log),
+            0)
+      << log;
   EXPECT_NE(log.find("[50 to 2000 Hz]"), std::string::npos) << log;  // the range is in the help
   EXPECT_EQ(runMrac("run --skip-frames 1e3 --help", &log), 0) << log;  // a whole number written as 1e3
   fs::remove_all(out);
@@ -1481,14 +1554,21 @@ TEST(Cli, ControlStepsOfAClipHaveACeilingNamingTheFlags) {
   const fs::path out = tempDir("steps");
   std::string log;
   // The demo clip (11 s) at a hundredth of its speed and 2000 Hz: 2.2 million steps.
-  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.01 --rate 2000 -o " + out.string(), &log), 2) << log;
-  for (const char* s : {"demo_reach_wave.bvh", "10.99", "--speed 0.01", "--rate 2000", "control steps", "ceiling of 1000000"})
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.01 --rate 2000 -o " + out.string(), &log), 2)
+      << log;
+  for (const char* s :
+       {"demo_reach_wave.bvh", "10.99", "--speed 0.01", "--rate 2000", "control steps", "ceiling of 1000000"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   EXPECT_FALSE(fs::exists(out / "demo_reach_wave.h5"));
   // With --verify, the simulation steps: 442,267 control steps (under their ceiling) × 50 per step.
-  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --verify --sim-timestep 1e-5 --speed 0.05 --rate 2000 -o " + out.string(), &log),
-            2) << log;
-  for (const char* s : {"makes 451867 control steps", "--sim-timestep 1e-05 s", "2.25934e+07 simulation steps", "ceiling of 2e+07"})
+  EXPECT_EQ(
+      runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --verify --sim-timestep 1e-5 --speed 0.05 --rate 2000 -o " +
+                  out.string(),
+              &log),
+      2)
+      << log;
+  for (const char* s :
+       {"makes 451867 control steps", "--sim-timestep 1e-05 s", "2.25934e+07 simulation steps", "ceiling of 2e+07"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   // In a batch that clip fails with the same message and the others go on.
   fs::create_directories(out / "in");
@@ -1506,13 +1586,20 @@ TEST(Cli, BatchJobsAreBoundedAndCappedAtTheCores) {
   const fs::path out = tempDir("jobs");
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 24);
   std::string log;
-  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs 10000 -o " + (out / "o").string(), &log), 2) << log;
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs 10000 -o " + (out / "o").string(), &log), 2)
+      << log;
   EXPECT_NE(log.find("--jobs: 10000 is above 256"), std::string::npos) << log;
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   const std::string over = std::to_string(cores + 1);
-  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " -o " + (out / "o").string(), &log), 0) << log;
-  EXPECT_NE(log.find("--jobs " + over + " is more than the " + std::to_string(cores) + " cores"), std::string::npos) << log;
-  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " --jobs-over-cores -o " + (out / "o2").string(), &log), 0)
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " -o " + (out / "o").string(), &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("--jobs " + over + " is more than the " + std::to_string(cores) + " cores"), std::string::npos)
+      << log;
+  ASSERT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --jobs " + over + " --jobs-over-cores -o " +
+                        (out / "o2").string(),
+                    &log),
+            0)
       << log;
   EXPECT_EQ(log.find("cores of this machine"), std::string::npos) << log;
   fs::remove_all(out);
@@ -1567,21 +1654,24 @@ TEST(Cli, RobotsByName) {
   const std::string cd = "cd " + out.string() + " && ";
   ASSERT_EQ(runMrac("robots", &log), ::mrac::test::corpusDir().empty() ? 3 : 0) << log;  // 3: a corpus URDF missing
   EXPECT_NE(log.find("asimo        54.00 kg  34 DoF  urdf "), std::string::npos) << log;
-  for (const char* n : {"  g1 ", "  g1_23dof ", "  h1 ", "  talos "}) EXPECT_NE(log.find(n), std::string::npos) << n << log;
+  for (const char* n : {"  g1 ", "  g1_23dof ", "  h1 ", "  talos "})
+    EXPECT_NE(log.find(n), std::string::npos) << n << log;
   EXPECT_NE(log.find("package:// URDFs are searched in"), std::string::npos) << log;
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
   ASSERT_EQ(std::system((cd + MRAC_BINARY " run short.bvh --robot asimo -o o > log.txt 2>&1").c_str()), 0);
   EXPECT_TRUE(fs::is_regular_file(out / "o" / "short.h5"));
   EXPECT_EQ(runMrac("inspect asimoo", &log), 3) << log;
   EXPECT_NE(log.find("no robot named 'asimoo'"), std::string::npos) << log;
-  EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --robot asimoo -o " + (out / "p").string(), &log), 3) << log;
+  EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --robot asimoo -o " + (out / "p").string(), &log), 3)
+      << log;
   EXPECT_NE(log.find("asimo, g1, g1_23dof, h1, talos"), std::string::npos) << log;
   fs::remove_all(out);
 }
 
 TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
   const fs::path out = tempDir("c3d");
-  std::ofstream(out / "take.c3d", std::ios::binary) << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');
+  std::ofstream(out / "take.c3d", std::ios::binary)
+      << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');
   std::string log;
   EXPECT_EQ(runMrac("inspect " + (out / "take.c3d").string(), &log), 3) << log;
   EXPECT_NE(log.find("take.c3d: C3D (marker data) is not a format mrac reads"), std::string::npos) << log;
@@ -1595,10 +1685,14 @@ TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
 // A binary file named .bvh: the message says it is binary and prints none of its bytes.
 TEST(Cli, BinaryFileNamedBvhIsSaidToBeBinary) {
   const fs::path out = tempDir("binary");
-  std::string bytes = std::string("\x7f" "ELF\x02\x01\x01\x00\x1b[2J\x07\x08", 14);
+  std::string bytes = std::string(
+      "\x7f"
+      "ELF\x02\x01\x01\x00\x1b[2J\x07\x08",
+      14);
   for (int i = 0; i < 256; ++i) bytes += static_cast<char>(i);
   std::ofstream(out / "take.bvh", std::ios::binary) << bytes;
-  for (const std::string& args : {"run " + (out / "take.bvh").string() + " -o " + (out / "o").string(), "inspect " + (out / "take.bvh").string()}) {
+  for (const std::string& args : {"run " + (out / "take.bvh").string() + " -o " + (out / "o").string(),
+                                  "inspect " + (out / "take.bvh").string()}) {
     SCOPED_TRACE(args);
     std::string log;
     EXPECT_EQ(runMrac(args, &log), 3) << log;
@@ -1633,7 +1727,10 @@ TEST(Cli, WrongAsfIsRefusedNamingTheFirstUnknownBone) {
   std::ofstream(out / "wrong.asf") << tinyAsf("elbow");
   std::ofstream(out / "take.amc") << ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 0 0 90\nupper 0 90\nlower 10\n";
   std::string log;
-  EXPECT_EQ(runMrac("run " + (out / "take.amc").string() + " --asf " + (out / "wrong.asf").string() + " -o " + (out / "o").string(), &log), 3)
+  EXPECT_EQ(runMrac("run " + (out / "take.amc").string() + " --asf " + (out / "wrong.asf").string() + " -o " +
+                        (out / "o").string(),
+                    &log),
+            3)
       << log;
   EXPECT_NE(log.find("take.amc:6: unknown bone 'lower'"), std::string::npos) << log;
   EXPECT_NE(log.find("wrong.asf has no bone of that name"), std::string::npos) << log;
@@ -1654,7 +1751,9 @@ TEST(Cli, AsfUsedIsRecordedWithItsHash) {
     std::string line;
     int frame = 0;
     while (std::getline(in, line)) {
-      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find(' ') == std::string::npos && ++frame > 120) break;
+      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find(' ') == std::string::npos &&
+          ++frame > 120)
+        break;
       amc << line << "\n";
     }
   }
@@ -1694,7 +1793,8 @@ TEST(Cli, RunProgressGoesToStderrOnlyWhenAsked) {
   trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "short.bvh", 120);
   auto run = [&](const std::string& flag, std::string& so, std::string& se) {
     const std::string cmd = std::string(MRAC_BINARY) + " run " + (out / "short.bvh").string() + " " + flag + " -o " +
-                            (out / "o").string() + " > " + (out / "stdout").string() + " 2> " + (out / "stderr").string();
+                            (out / "o").string() + " > " + (out / "stdout").string() + " 2> " +
+                            (out / "stderr").string();
     const int rc = std::system(cmd.c_str());
     std::stringstream a, b;
     a << std::ifstream(out / "stdout").rdbuf();
@@ -1717,7 +1817,8 @@ TEST(Cli, RunProgressGoesToStderrOnlyWhenAsked) {
   }
   ASSERT_EQ(run("--progress maybe", so, se), 2) << so << se;
   std::string log;  // batch has its own progress (clips), not this flag
-  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --progress yes -o " + (out / "b").string(), &log), 2) << log;
+  EXPECT_EQ(runMrac("batch " + (out / "short.bvh").string() + " --progress yes -o " + (out / "b").string(), &log), 2)
+      << log;
   fs::remove_all(out);
 }
 
@@ -1727,14 +1828,18 @@ TEST(Cli, LandmarkSmoothingWorkHasACeiling) {
   const fs::path out = tempDir("smoothing_work");
   {
     std::ofstream b(out / "long.bvh");
-    b << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    b << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+         "Yrotation\n"
          "  JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n"
          "      OFFSET 0 10 0\n    }\n  }\n}\nMOTION\nFrames: 60000\nFrame Time: 0.0083333\n";
     for (int i = 0; i < 60000; ++i) b << "0 90 0 0 0 0 0 0 0\n";
   }
   std::string log;
   // 60,000 frames at 120 Hz × speed 100, sigma 0.5 s: a window of 36,001 frames, 2.2e9 > 2e9.
-  EXPECT_EQ(runMrac("run " + (out / "long.bvh").string() + " --speed 100 --landmark-smoothing 0.5 -o " + out.string(), &log), 2) << log;
+  EXPECT_EQ(
+      runMrac("run " + (out / "long.bvh").string() + " --speed 100 --landmark-smoothing 0.5 -o " + out.string(), &log),
+      2)
+      << log;
   for (const char* s : {"long.bvh: 60000 frames", "--speed 100", "--landmark-smoothing 0.5", "ceiling of 2e+09"})
     EXPECT_NE(log.find(s), std::string::npos) << log << "\nmissing: " << s;
   fs::remove_all(out);
@@ -1746,7 +1851,8 @@ TEST(Cli, VerifyRefusesASimulationPastItsCeiling) {
   const fs::path out = tempDir("verify_ceiling");
   std::string log;
   // The demo clip 20 times slower at 50 Hz: 221 s of output in 11,057 steps (about 5 s to compute).
-  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0) << log;
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --speed 0.05 --rate 50 -o " + out.string(), &log) % 5, 0)
+      << log;
   const int rc = runMrac("verify --sim-timestep 1e-5 " + (out / "demo_reach_wave.h5").string(), &log);
   if (log.find("built without MuJoCo") != std::string::npos) GTEST_SKIP() << log;
   EXPECT_EQ(rc, 2) << log;  // a refused bound is a usage error, as every bounded flag (was 3, a bad input file)
@@ -1773,31 +1879,38 @@ TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
   };
   std::string log;
   ASSERT_EQ(runMrac("report " + seed, &log), 0) << log;
-  const std::string count17 = hostile("count17", [](hid_t f) { return mrac::h5test::setValue(f, "support/polygon_count", 3, 0, 17); });
+  const std::string count17 =
+      hostile("count17", [](hid_t f) { return mrac::h5test::setValue(f, "support/polygon_count", 3, 0, 17); });
   for (const char* cmd : {"report ", "inspect "}) {
     EXPECT_EQ(runMrac(cmd + count17, &log), 3) << log;
-    EXPECT_NE(log.find(count17 + ": dataset 'support/polygon_count' row 3: 17 is not an integer in [0, 16]"), std::string::npos) << log;
+    EXPECT_NE(log.find(count17 + ": dataset 'support/polygon_count' row 3: 17 is not an integer in [0, 16]"),
+              std::string::npos)
+        << log;
   }
   const std::string ik = hostile("ik", [](hid_t f) {
     return mrac::h5test::setStringAttr(f, "/", "report", R"({"ik": {"hand_error_median_m": []}})");
   });
   EXPECT_EQ(runMrac("report " + ik, &log), 3) << log;
   EXPECT_NE(log.find(ik + ": attribute 'report': ik.hand_error_median_m is not a pair"), std::string::npos) << log;
-  const std::string bytes = hostile("bytes", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "{\"a\": \"\xff\x1b[2J\"}"); });
+  const std::string bytes = hostile(
+      "bytes", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "{\"a\": \"\xff\x1b[2J\"}"); });
   EXPECT_EQ(runMrac("report " + bytes, &log), 3) << log;
   EXPECT_NE(log.find(bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
   // --overlay reads the recorded speed: the same checks, not nlohmann's raw "[json.exception...]" text.
   const std::string overlay = "report --overlay " + (out / "ov").string() + " ";
   EXPECT_EQ(runMrac(overlay + bytes, &log), 3) << log;
-  EXPECT_NE(log.find("mrac report: " + bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos) << log;
+  EXPECT_NE(log.find("mrac report: " + bytes + ": attribute 'parameters': not valid JSON (at byte"), std::string::npos)
+      << log;
   EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
-  const std::string array = hostile("array", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "[1, 2]"); });
+  const std::string array =
+      hostile("array", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", "[1, 2]"); });
   EXPECT_EQ(runMrac(overlay + array, &log), 3) << log;
   EXPECT_NE(log.find(array + ": attribute 'parameters': not a JSON object"), std::string::npos) << log;
   EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
-  const std::string speed = hostile("speed", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", R"({"speed": "fast"})"); });
+  const std::string speed = hostile(
+      "speed", [](hid_t f) { return mrac::h5test::setStringAttr(f, "/", "parameters", R"({"speed": "fast"})"); });
   EXPECT_EQ(runMrac(overlay + speed, &log), 3) << log;
   EXPECT_NE(log.find(speed + ": attribute 'parameters': speed is not a number"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(out / "ov_x.svg"));
@@ -1806,7 +1919,8 @@ TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
   EXPECT_EQ(runMrac("inspect " + bytes, &log), 0) << log;  // printed with the bytes escaped
   EXPECT_NE(log.find("\\xFF\\x1B[2J"), std::string::npos) << log;
   EXPECT_EQ(log.find('\xff'), std::string::npos) << log;
-  const std::string rate = hostile("rate", [](hid_t f) { return mrac::h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE); });
+  const std::string rate =
+      hostile("rate", [](hid_t f) { return mrac::h5test::setNumberAttr(f, "/", "rate", 100, H5T_STD_I32LE); });
   ASSERT_EQ(runMrac("inspect " + rate, &log), 0) << log;  // was "mrac inspect: stod"
   EXPECT_NE(log.find("8 at 100 Hz"), std::string::npos) << log;
   fs::remove_all(out);

@@ -37,20 +37,20 @@
 namespace mrac {
 namespace {
 
-constexpr double kMaxSeconds = 12.0;        // mocap seconds per clip
-constexpr double kLandmarkSmoothing = 0.04; // s: the landmark pre-filter (the default, stated here on purpose)
-constexpr double kFootPosition = 1e-3;      // m
+constexpr double kMaxSeconds = 12.0;  // mocap seconds per clip
+constexpr double kLandmarkSmoothing = 0.04;  // s: the landmark pre-filter (the default, stated here on purpose)
+constexpr double kFootPosition = 1e-3;  // m
 constexpr double kFootRotation = 0.1 * M_PI / 180.0;  // rad
-constexpr double kHandMedian = 0.03;        // m, reachable samples
-constexpr double kReachFraction = 0.95;     // of the arm's length
-constexpr double kZmpExcursion = 0.8;       // m, beyond the shrunk support: clips without jumps or steps
-                                            // (walks count: the feet stay, the pelvis is held near them)
+constexpr double kHandMedian = 0.03;  // m, reachable samples
+constexpr double kReachFraction = 0.95;  // of the arm's length
+constexpr double kZmpExcursion = 0.8;  // m, beyond the shrunk support: clips without jumps or steps
+                                       // (walks count: the feet stay, the pelvis is held near them)
 
 struct Clip {
   const char* name;
   const char* file;  // BVH or AMC (the ASF beside it)
-  int start;         // leading frames the retargeting must drop (T-pose, artefacts: docs/mocap.md)
-  bool in_place;     // no jump, hop or step: the reference ZMP is bounded by kZmpExcursion
+  int start;  // leading frames the retargeting must drop (T-pose, artefacts: docs/mocap.md)
+  bool in_place;  // no jump, hop or step: the reference ZMP is bounded by kZmpExcursion
 };
 
 const std::vector<Clip>& clips() {
@@ -73,7 +73,8 @@ const std::vector<Clip>& clips() {
 SkeletonMotion loadTrimmed(const std::string& dir, const Clip& c) {
   formats::ClipReadOptions o;
   if (std::string(c.file).find(".amc") != std::string::npos)
-    o.asf = dir + "/" + (std::string(c.name) == "07_05" ? "mocap/cmu-asfamc/07-walk.asf" : "mocap/cmu-asfamc/131-dance.asf");
+    o.asf = dir + "/" +
+            (std::string(c.name) == "07_05" ? "mocap/cmu-asfamc/07-walk.asf" : "mocap/cmu-asfamc/131-dance.asf");
   SkeletonMotion m = formats::readClip(dir + "/" + c.file, o);
   const int keep = std::min(m.num_frames, static_cast<int>(std::lround(kMaxSeconds * m.rate)) + 1);
   if (keep < m.num_frames) {
@@ -92,8 +93,8 @@ double quantile(std::vector<double> x, double p) {
 
 struct Measured {
   double zmp_time_outside = 0, zmp_max = 0;  // reference ZMP vs the support shrunk by the filter's margin
-  double hand_median[2] = {0, 0}, hand_p95[2] = {0, 0};            // world error, all samples
-  double reach_median[2] = {0, 0}, reach_p95[2] = {0, 0};          // base coordinates, reachable samples
+  double hand_median[2] = {0, 0}, hand_p95[2] = {0, 0};  // world error, all samples
+  double reach_median[2] = {0, 0}, reach_p95[2] = {0, 0};  // base coordinates, reachable samples
   double reachable_fraction[2] = {0, 0};
   ik::IkSummary summary;
   double standing_clearance = 0;
@@ -133,8 +134,10 @@ Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string
   std::ofstream dump;
   if (const char* dir = std::getenv("MRAC_CORPUS_DUMP")) {
     dump.open(std::string(dir) + "/" + robot.config.name + "_" + name + ".csv");
-    dump << "k,t,zmp_dist,zmp_x,zmp_y,base_acc,base_angacc,ub_acc_max,jmax,torso_or,torso_pos,torso_h,rate_lim,clear_lim,legs_unr,held,"
-            "err_r,err_l,err_local_r,err_local_l,base_x,base_y,base_z,target_x,target_y,target_z,tyaw,tpitch,troll,byaw,bpitch,broll\n";
+    dump << "k,t,zmp_dist,zmp_x,zmp_y,base_acc,base_angacc,ub_acc_max,jmax,torso_or,torso_pos,torso_h,rate_lim,clear_"
+            "lim,legs_unr,held,"
+            "err_r,err_l,err_local_r,err_local_l,base_x,base_y,base_z,target_x,target_y,target_z,tyaw,tpitch,troll,"
+            "byaw,bpitch,broll\n";
   }
   const int lm_hand[2] = {static_cast<int>(Landmark::RHand), static_cast<int>(Landmark::LHand)};
   for (int k = 0; k < tr.size(); ++k) {
@@ -144,13 +147,20 @@ Measured run(const Robot& robot, const SkeletonMotion& motion, const std::string
     M.zmp_max = std::max(M.zmp_max, dist);
     if (dump.is_open()) {
       const ik::IkFrameStatus& st = tr.status[k];
-      dump << k << ',' << k / tr.rate << ',' << dist << ',' << z.p.x() << ',' << z.p.y() << ',' << tr.a[k].segment<3>(3).norm() << ','
-           << tr.a[k].head<3>().norm() << ',' << tr.a[k].tail(m.nv - 6).cwiseAbs().maxCoeff() << ',' << [&] { Eigen::Index jj = 0; tr.a[k].tail(m.nv - 6).cwiseAbs().maxCoeff(&jj); return m.joint_name[static_cast<size_t>(m.bodyOfJoint(static_cast<int>(jj)))]; }() << ','
-           << st.torso_orientation_limited << ',' << st.torso_position_limited << ',' << st.torso_height_limited << ','
-           << st.torso_rate_limited << ',' << st.torso_clearance_limited << ',' << st.legs_unreachable << ',' << st.torso_held
-           << ',' << st.hand_error[0] << ',' << st.hand_error[1] << ',' << st.hand_error_local[0] << ','
-           << st.hand_error_local[1] << ',' << tr.q[k](0) << ',' << tr.q[k](1) << ',' << tr.q[k](2) << ','
-           << tr.torso_target[k].p.x() << ',' << tr.torso_target[k].p.y() << ',' << tr.torso_target[k].p.z() << ',' << ik::zyxAngles(tr.torso_target[k].R).transpose().format(Eigen::IOFormat(4, 0, ",", ",")) << ','
+      dump << k << ',' << k / tr.rate << ',' << dist << ',' << z.p.x() << ',' << z.p.y() << ','
+           << tr.a[k].segment<3>(3).norm() << ',' << tr.a[k].head<3>().norm() << ','
+           << tr.a[k].tail(m.nv - 6).cwiseAbs().maxCoeff() << ',' <<
+          [&] {
+            Eigen::Index jj = 0;
+            tr.a[k].tail(m.nv - 6).cwiseAbs().maxCoeff(&jj);
+            return m.joint_name[static_cast<size_t>(m.bodyOfJoint(static_cast<int>(jj)))];
+          }()
+           << ',' << st.torso_orientation_limited << ',' << st.torso_position_limited << ',' << st.torso_height_limited
+           << ',' << st.torso_rate_limited << ',' << st.torso_clearance_limited << ',' << st.legs_unreachable << ','
+           << st.torso_held << ',' << st.hand_error[0] << ',' << st.hand_error[1] << ',' << st.hand_error_local[0]
+           << ',' << st.hand_error_local[1] << ',' << tr.q[k](0) << ',' << tr.q[k](1) << ',' << tr.q[k](2) << ','
+           << tr.torso_target[k].p.x() << ',' << tr.torso_target[k].p.y() << ',' << tr.torso_target[k].p.z() << ','
+           << ik::zyxAngles(tr.torso_target[k].R).transpose().format(Eigen::IOFormat(4, 0, ",", ",")) << ','
            << ik::zyxAngles(basePose(tr.q[k]).R).transpose().format(Eigen::IOFormat(4, 0, ",", ",")) << '\n';
     }
     interp.at(k / tr.rate, f);
@@ -191,12 +201,14 @@ void checkRobot(const Robot& robot, const std::string& corpus) {
     EXPECT_EQ(start, c.start) << "leading frames dropped";
     const Measured M = run(robot, motion, c.name);
     const ik::IkSummary& s = M.summary;
-    std::printf("%-8s %-7s %6.2f %7.1f | %5.1f/%-5.1f %5.1f/%-5.1f | %5.1f/%-5.1f %5.1f/%-5.1f %3.0f/%-3.0f | %6d %6d | %6.3f %8.4f %8.4f %6.2f\n",
-                robot.config.name.c_str(), c.name, M.zmp_time_outside, 100 * M.zmp_max, 100 * M.hand_median[0],
-                100 * M.hand_median[1], 100 * M.hand_p95[0], 100 * M.hand_p95[1], 100 * M.reach_median[0],
-                100 * M.reach_median[1], 100 * M.reach_p95[0], 100 * M.reach_p95[1], 100 * M.reachable_fraction[0],
-                100 * M.reachable_fraction[1], s.torso_limited, s.legs_unreachable, s.max_velocity_ratio,
-                1e3 * s.max_foot_position_error, s.max_foot_rotation_error * 180 / M_PI, 100 * s.min_capsule_distance);
+    std::printf(
+        "%-8s %-7s %6.2f %7.1f | %5.1f/%-5.1f %5.1f/%-5.1f | %5.1f/%-5.1f %5.1f/%-5.1f %3.0f/%-3.0f | %6d %6d | %6.3f "
+        "%8.4f %8.4f %6.2f\n",
+        robot.config.name.c_str(), c.name, M.zmp_time_outside, 100 * M.zmp_max, 100 * M.hand_median[0],
+        100 * M.hand_median[1], 100 * M.hand_p95[0], 100 * M.hand_p95[1], 100 * M.reach_median[0],
+        100 * M.reach_median[1], 100 * M.reach_p95[0], 100 * M.reach_p95[1], 100 * M.reachable_fraction[0],
+        100 * M.reachable_fraction[1], s.torso_limited, s.legs_unreachable, s.max_velocity_ratio,
+        1e3 * s.max_foot_position_error, s.max_foot_rotation_error * 180 / M_PI, 100 * s.min_capsule_distance);
     std::fflush(stdout);
     EXPECT_LE(s.max_limit_violation, 1e-9);
     EXPECT_LE(s.max_velocity_ratio, 1.0);
@@ -230,8 +242,9 @@ TEST(CorpusPipeline, UnitreeH1) {
 
 TEST(CorpusPipeline, Talos) {
   MRAC_REQUIRE_CORPUS(corpus);
-  checkRobot(formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/talos", corpus + "/robots/pal_talos/talos_reduced.urdf"),
-             corpus);
+  checkRobot(
+      formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/talos", corpus + "/robots/pal_talos/talos_reduced.urdf"),
+      corpus);
 }
 
 }  // namespace

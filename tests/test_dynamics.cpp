@@ -37,7 +37,8 @@ std::vector<Case> cases() {
     const Model m = compileModel(test::randomTree(4 + 3 * t, 100 + t));
     std::mt19937 rng(1000 + t);
     for (int s = 0; s < kStatesPerTree; ++s)
-      out.push_back({m, randomConfiguration(m, rng), test::randomVector(m.nv, rng, 2.0), test::randomVector(m.nv, rng, 3.0)});
+      out.push_back(
+          {m, randomConfiguration(m, rng), test::randomVector(m.nv, rng, 2.0), test::randomVector(m.nv, rng, 3.0)});
   }
   return out;
 }

@@ -51,8 +51,13 @@ TEST(Support, HullShrinkInsideProject) {
 // standing robot's ZMP outside and drove the torso away.)
 TEST(Support, HullOfFeetWithRoundoffKeepsEveryCorner) {
   const double xr = -0.089999999999999997, xl = -0.090000000000000011;
-  const Vec2 pts[8] = {{xr, -0.1375}, {xr, -0.0175}, {0.13, -0.0175}, {0.13, -0.13750000000000001},
-                       {xl, 0.0175},  {xl, 0.13749999999999998}, {0.13000000000000003, 0.13749999999999998},
+  const Vec2 pts[8] = {{xr, -0.1375},
+                       {xr, -0.0175},
+                       {0.13, -0.0175},
+                       {0.13, -0.13750000000000001},
+                       {xl, 0.0175},
+                       {xl, 0.13749999999999998},
+                       {0.13000000000000003, 0.13749999999999998},
                        {0.13, 0.0175}};
   const ConvexPolygon h = ConvexPolygon::hull(pts, 8);
   EXPECT_EQ(h.size(), 4);
@@ -102,7 +107,8 @@ TEST(Zmp, LinearInvertedPendulum) {
 
 TEST(Synchronisation, BangBangReachesZeroInThePredictedTime) {
   const double dt = 0.005, a_s = 0.5;
-  for (const auto& [x0, v0] : std::vector<std::pair<double, double>>{{0.03, 0.0}, {-0.05, 0.02}, {0.01, 0.1}, {0.04, -0.05}}) {
+  for (const auto& [x0, v0] :
+       std::vector<std::pair<double, double>>{{0.03, 0.0}, {-0.05, 0.02}, {0.01, 0.1}, {0.04, -0.05}}) {
     double x = x0, xd = v0, t = 0;
     bool done = false;
     int steps = 0;
@@ -137,7 +143,7 @@ TEST(ForceDistribution, GeometricSumsToNetAndRemovesRoll) {
   EXPECT_LT(test::relErr(sumWrenches(d), f_net), 1e-12);
   for (int s = 0; s < 2; ++s) {
     EXPECT_NEAR(d.foot[s].ankle_moment.x(), 0.0, 1e-9);  // roll torque removed (41)
-    EXPECT_NEAR(d.foot[s].zmp.x(), 0.02, 1e-12);         // (40)
+    EXPECT_NEAR(d.foot[s].zmp.x(), 0.02, 1e-12);  // (40)
   }
 }
 
@@ -154,7 +160,8 @@ TEST(ForceDistribution, GeometricIsExactForToedOutFeet) {
       feet[s].ankle.R = Rz * feet[s].ankle.R;
       Vec2 v[8];
       int n = 0;
-      for (const auto& c : asimo().config.feet[s].sole_polygon) v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
+      for (const auto& c : asimo().config.feet[s].sole_polygon)
+        v[n++] = feet[s].sole.act(Vec3(c.x(), c.y(), 0)).head<2>();
       feet[s].sole_polygon = ConvexPolygon::hull(v, n);
     }
     ASSERT_FALSE(feetSideBySide(feet));
@@ -227,10 +234,9 @@ struct FilterRun {
 
 FilterRun runFilter(const Robot& r, const FilterOptions& o, double duration, double speed) {
   Data d(r.model);
-  const std::vector<test::Wave> waves = {
-      {r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
-      {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
-      {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
   const Vec3 torso_amp(0.03, 0.02, 0.0);
   MracFilter f(r, o);
   const test::ReferenceStep s0 = test::referenceAt(r, d, waves, torso_amp, 2.0 * M_PI * 0.7 * speed, 0.0);
@@ -254,7 +260,8 @@ FilterRun runFilter(const Robot& r, const FilterOptions& o, double duration, dou
     run.max_ft = std::max(run.max_ft, st.f_t_norm);
     forwardKinematics(r.model, check, st.q);
     for (int k = 0; k < 2; ++k)
-      run.max_foot_drift = std::max(run.max_foot_drift, (framePlacement(r.model, check, r.feet[k].sole_frame).p - sole0[k].p).norm());
+      run.max_foot_drift =
+          std::max(run.max_foot_drift, (framePlacement(r.model, check, r.feet[k].sole_frame).p - sole0[k].p).norm());
     run.max_wrench_err = std::max(run.max_wrench_err, (sumWrenches(st.distribution) - st.zmp_output.f_net).norm());
     run.steps.push_back(st);
   }
@@ -275,11 +282,14 @@ TEST(MracFilter, FastMotionIsKeptInsideTheSupport) {
     FilterOptions o;
     o.modification = mm;
     const FilterRun run = runFilter(asimo(), o, 4.0, 1.0);
-    EXPECT_GT(run.max_reference_distance, 0.02) << "the reference must leave the support for this test to mean anything";
+    EXPECT_GT(run.max_reference_distance, 0.02)
+        << "the reference must leave the support for this test to mean anything";
     EXPECT_GT(run.modifying, 0);
     EXPECT_GT(run.synchronising, 0);
-    if (mm == ModificationMode::Exact) EXPECT_LE(run.max_output_distance, 1e-6);
-    else EXPECT_LE(run.max_output_distance, 0.015) << "paper mode: inside the true support (margin 1.5 cm)";
+    if (mm == ModificationMode::Exact)
+      EXPECT_LE(run.max_output_distance, 1e-6);
+    else
+      EXPECT_LE(run.max_output_distance, 0.015) << "paper mode: inside the true support (margin 1.5 cm)";
     EXPECT_LT(run.max_ft, 1e-6) << "f_t residual bound";
     EXPECT_LT(run.max_wrench_err, 1e-8);
     EXPECT_LT(run.max_foot_drift, 1e-3);
@@ -370,16 +380,45 @@ std::vector<std::string> undefinedNonFinite(const ClipResult& r) {
       for (int c = 0; c < t.cols; ++c) {
         const double x = t(i, c);
         if (std::isfinite(x) || (std::isnan(x) && nan_ok(i, c))) continue;
-        if (bad.size() < 10) bad.push_back(std::string(name) + "[" + std::to_string(i) + "," + std::to_string(c) + "] = " + std::to_string(x));
+        if (bad.size() < 10)
+          bad.push_back(std::string(name) + "[" + std::to_string(i) + "," + std::to_string(c) +
+                        "] = " + std::to_string(x));
       }
   };
   const auto never = [](int, int) { return false; };
-  const Table* plain[] = {&r.time, &r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
-                          &r.reference_supported, &r.f_net, &r.torso_desired, &r.torso_modified, &r.delta,
-                          &r.foot_force[0], &r.foot_force[1], &r.foot_moment_z[0], &r.foot_moment_z[1], &r.foot_zmp[0],
-                          &r.foot_zmp[1], &r.ankle_moment[0], &r.ankle_moment[1], &r.foot_eta[0], &r.foot_eta[1], &r.mode,
-                          &r.flight, &r.distribution_status, &r.modification_iterations, &r.residual_paper,
-                          &r.residual_exact, &r.f_t_norm, &r.support_count, &r.support_shrunk_count};
+  const Table* plain[] = {&r.time,
+                          &r.q,
+                          &r.v,
+                          &r.a,
+                          &r.tau,
+                          &r.com,
+                          &r.zmp_reference,
+                          &r.zmp_commanded,
+                          &r.zmp_output,
+                          &r.reference_supported,
+                          &r.f_net,
+                          &r.torso_desired,
+                          &r.torso_modified,
+                          &r.delta,
+                          &r.foot_force[0],
+                          &r.foot_force[1],
+                          &r.foot_moment_z[0],
+                          &r.foot_moment_z[1],
+                          &r.foot_zmp[0],
+                          &r.foot_zmp[1],
+                          &r.ankle_moment[0],
+                          &r.ankle_moment[1],
+                          &r.foot_eta[0],
+                          &r.foot_eta[1],
+                          &r.mode,
+                          &r.flight,
+                          &r.distribution_status,
+                          &r.modification_iterations,
+                          &r.residual_paper,
+                          &r.residual_exact,
+                          &r.f_t_norm,
+                          &r.support_count,
+                          &r.support_shrunk_count};
   int k = 0;
   for (const Table* t : plain) scan(*t, ("table " + std::to_string(k++)).c_str(), never);
   scan(r.support, "support/polygon", [&](int i, int c) { return c >= 2 * r.support_count(i, 0); });

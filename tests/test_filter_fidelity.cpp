@@ -30,10 +30,9 @@ const Robot& asimo() {
 std::vector<test::ReferenceStep> syntheticReference(const Robot& r, double duration, double speed, double dt,
                                                     double yaw = 0.0, double lift = 0.0) {
   Data d(r.model);
-  const std::vector<test::Wave> waves = {
-      {r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
-      {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
-      {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2.0 * M_PI * 0.8 * speed, 0.0},
+                                         {r.model.jointIndex("waist_yaw"), 0.4, 2.0 * M_PI * 0.5 * speed, 0.3}};
   const Vec3 torso_amp(0.03, 0.02, 0.0);
   const Mat3 Rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
   std::vector<test::ReferenceStep> out;
@@ -186,8 +185,10 @@ TEST(MracFilter, SynchronisationWaitsForTheReferenceZmp) {
       synchronising += active;
     }
   }
-  std::printf("%d steps with the reference ZMP outside: %d of them synchronising; %d synchronising steps with the "
-              "reference inside\n", outside, early, synchronising);
+  std::printf(
+      "%d steps with the reference ZMP outside: %d of them synchronising; %d synchronising steps with the "
+      "reference inside\n",
+      outside, early, synchronising);
   EXPECT_GT(outside, 0);
   EXPECT_EQ(early, 0);
   EXPECT_GT(synchronising, 0);
@@ -217,8 +218,9 @@ TEST(MracFilter, TorsoOffsetDoesNotDependOnHeading) {
     max_b = std::max(max_b, nb);
     worst = std::max(worst, std::abs(na - nb));
   }
-  std::printf("largest torso offset %.4f cm (heading 0), %.4f cm (heading 0.7 rad); largest per-step difference %.3g m\n",
-              100 * max_a, 100 * max_b, worst);
+  std::printf(
+      "largest torso offset %.4f cm (heading 0), %.4f cm (heading 0.7 rad); largest per-step difference %.3g m\n",
+      100 * max_a, 100 * max_b, worst);
   EXPECT_GT(max_a, 1e-3) << "the motion must be modified for this test to mean anything";
   // Per-axis in the world frame they differed by 1.4 cm. With the stance frame the runs differ only by
   // the support hull's 1e-9 m grid, amplified to 1.5e-6 m in the last steps before a leg reaches its
@@ -277,8 +279,8 @@ TEST(ForceDistribution, SingleFootZmpIsClampedToItsSole) {
     Distribution d;
     distributeGeometric(f_net, p, f, d);
     const double outside = right.signedDistance(d.foot[0].zmp.head<2>());
-    std::printf("%s: right foot ZMP %.4f m outside its sole (status %s)\n", single ? "single support" : "double support",
-                outside, distributionStatusName(d.status));
+    std::printf("%s: right foot ZMP %.4f m outside its sole (status %s)\n",
+                single ? "single support" : "double support", outside, distributionStatusName(d.status));
     EXPECT_LE(outside, 1e-9);
     EXPECT_NE(d.status, DistributionStatus::SingleFoot) << "a clamped split is not the exact single-foot one";
   }
@@ -325,10 +327,13 @@ TEST(Feasibility, ReferenceAfterALostStepCountsAgainstBothSupports) {
     out_shrunk += (!z.supported || shrunk.signedDistance(z.p.head<2>()) > 0) * dt;
     if (static_cast<int>(k) >= out.result.steps()) out_true_after += t * dt;
   }
-  std::printf("lost at %.3f s; reference outside the support %.3f s (report %.3f s), outside the shrunk support "
-              "%.3f s (report %.3f s)\n  %s\n", rep.lost_at, out_true, rep.reference_time_outside_true, out_shrunk,
-              rep.reference_time_outside, rep.reasons.empty() ? "" : rep.reasons[0].c_str());
-  ASSERT_GT(out_true_after, 0.0) << "the reference must leave the true support after the loss for this test to mean anything";
+  std::printf(
+      "lost at %.3f s; reference outside the support %.3f s (report %.3f s), outside the shrunk support "
+      "%.3f s (report %.3f s)\n  %s\n",
+      rep.lost_at, out_true, rep.reference_time_outside_true, out_shrunk, rep.reference_time_outside,
+      rep.reasons.empty() ? "" : rep.reasons[0].c_str());
+  ASSERT_GT(out_true_after, 0.0)
+      << "the reference must leave the true support after the loss for this test to mean anything";
   EXPECT_NEAR(rep.reference_time_outside_true, out_true, 1e-9);
   EXPECT_NEAR(rep.reference_time_outside, out_shrunk, 1e-9);
 }
@@ -375,13 +380,16 @@ TEST(MracFilter, RaisedGroundGivesTheSameMotion) {
     zmp = std::max(zmp, (b[k].zmp_output.p - a[k].zmp_output.p - Vec3(0, 0, lift)).norm());
     delta = std::max(delta, (b[k].delta - a[k].delta).norm());
     for (int s = 0; s < 2; ++s) {
-      if (a[k].distribution.foot[s].eta == 0.0 && b[k].distribution.foot[s].eta == 0.0) continue;  // an unloaded foot has no ZMP
+      if (a[k].distribution.foot[s].eta == 0.0 && b[k].distribution.foot[s].eta == 0.0)
+        continue;  // an unloaded foot has no ZMP
       foot = std::max(foot, (b[k].distribution.foot[s].zmp - a[k].distribution.foot[s].zmp - Vec3(0, 0, lift)).norm());
       force = std::max(force, (b[k].distribution.foot[s].force - a[k].distribution.foot[s].force).norm());
     }
   }
-  std::printf("ground at z = %.1f m against z = 0: output ZMP differs by up to %.3g m, torso offset by %.3g m, foot "
-              "ZMPs by %.3g m, foot forces by %.3g N\n", lift, zmp, delta, foot, force);
+  std::printf(
+      "ground at z = %.1f m against z = 0: output ZMP differs by up to %.3g m, torso offset by %.3g m, foot "
+      "ZMPs by %.3g m, foot forces by %.3g N\n",
+      lift, zmp, delta, foot, force);
   EXPECT_LT(zmp, 1e-7);
   EXPECT_LT(delta, 1e-7);
   EXPECT_LT(foot, 1e-7);
@@ -447,10 +455,12 @@ TEST(ForceDistribution, IpoptMinimisesTheSumOfAnkleTorqueNorms) {
     Vec3 p, f;
     double n_z;
   };
-  const Case cases[] = {
-      {0.0, Vec3(0.028828819327875718, 0.039759340822810275, 0), Vec3(-10.901048365855232, 38.355599826548456, 520), -0.82035793155040071},
-      {0.3, Vec3(0.034118514581275239, 0.035723636747879907, 0), Vec3(18.315792943106572, 38.052575101887783, 520), -0.88495057940424404},
-      {0.3, Vec3(0.10382419388813972, -0.059054903171896475, 0), Vec3(2.3199792676688968, -12.170079385776816, 520), -0.53119175262004259}};
+  const Case cases[] = {{0.0, Vec3(0.028828819327875718, 0.039759340822810275, 0),
+                         Vec3(-10.901048365855232, 38.355599826548456, 520), -0.82035793155040071},
+                        {0.3, Vec3(0.034118514581275239, 0.035723636747879907, 0),
+                         Vec3(18.315792943106572, 38.052575101887783, 520), -0.88495057940424404},
+                        {0.3, Vec3(0.10382419388813972, -0.059054903171896475, 0),
+                         Vec3(2.3199792676688968, -12.170079385776816, 520), -0.53119175262004259}};
   GeneralDistributor g{GeneralDistributor::Options()};
   for (const Case& c : cases) {
     FootContact feet[2];
@@ -462,7 +472,8 @@ TEST(ForceDistribution, IpoptMinimisesTheSumOfAnkleTorqueNorms) {
       feet[kLeft].sole = Pose(R * feet[kLeft].sole.R, o);
       Vec2 v[8];
       int n = 0;
-      for (const auto& cc : asimo().config.feet[kLeft].sole_polygon) v[n++] = feet[kLeft].sole.act(Vec3(cc.x(), cc.y(), 0)).head<2>();
+      for (const auto& cc : asimo().config.feet[kLeft].sole_polygon)
+        v[n++] = feet[kLeft].sole.act(Vec3(cc.x(), cc.y(), 0)).head<2>();
       feet[kLeft].sole_polygon = ConvexPolygon::hull(v, n);
     }
     const Vec6 f_net = wrenchAtWorldOrigin(c.p, c.f, Vec3(0, 0, c.n_z));
@@ -472,10 +483,11 @@ TEST(ForceDistribution, IpoptMinimisesTheSumOfAnkleTorqueNorms) {
     Vec3 zg[2];
     const double J_ipopt = ankleTorqueNorms(f_net, c.p, feet, zo), J_grid = gridMinimum(f_net, c.p, feet, zg);
     splitByDistance(f_net, c.p, feet, zg, grid);
-    std::printf("p = (%.3f, %.3f), left foot turned %.1f rad: Ipopt %.4f N m (%.3f + %.3f), grid %.4f N m (%.3f + %.3f)\n",
-                c.p.x(), c.p.y(), c.left_yaw, J_ipopt, opt.foot[0].ankle_moment.head<2>().norm(),
-                opt.foot[1].ankle_moment.head<2>().norm(), J_grid, grid.foot[0].ankle_moment.head<2>().norm(),
-                grid.foot[1].ankle_moment.head<2>().norm());
+    std::printf(
+        "p = (%.3f, %.3f), left foot turned %.1f rad: Ipopt %.4f N m (%.3f + %.3f), grid %.4f N m (%.3f + %.3f)\n",
+        c.p.x(), c.p.y(), c.left_yaw, J_ipopt, opt.foot[0].ankle_moment.head<2>().norm(),
+        opt.foot[1].ankle_moment.head<2>().norm(), J_grid, grid.foot[0].ankle_moment.head<2>().norm(),
+        grid.foot[1].ankle_moment.head<2>().norm());
     // The grid's minimum bounds the true one from above; Ipopt's smoothed objective is within
     // 2 ε f_z = 0.01 N m of the plain norms.
     EXPECT_LE(J_ipopt, J_grid + 2e-3) << "Ipopt's split has a larger sum of ankle-torque norms than the grid's";

@@ -44,7 +44,6 @@ struct MujocoZmp {
 };
 }  // namespace
 
-
 TEST(FilterMujoco, OutputZmpFromMujocoInverseDynamicsIsInsideTheSupport) {
   MujocoZmp mj;
   const Robot& r = mj.r;

@@ -20,10 +20,10 @@ using namespace mrac;
 using namespace mrac::ik;
 
 namespace {
-constexpr double kFootPosition = 1e-3;        // m: soles fixed to under 1 mm
+constexpr double kFootPosition = 1e-3;  // m: soles fixed to under 1 mm
 constexpr double kFootRotation = 0.1 * M_PI / 180;  // rad: and 0.1 degree
-constexpr double kReachableMedian = 0.03;     // m: hand error where reachable (median)
-constexpr double kSoleRate = 1e-6;            // m/s, m/s²: soles at rest in the output's q̇, q̈
+constexpr double kReachableMedian = 0.03;  // m: hand error where reachable (median)
+constexpr double kSoleRate = 1e-6;  // m/s, m/s²: soles at rest in the output's q̇, q̈
 
 const Robot& asimo() {
   static const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
@@ -31,13 +31,14 @@ const Robot& asimo() {
 }
 
 void print(const char* what, const IkSummary& s) {
-  std::printf("[ %-28s ] samples %d, not converged %d, hand error median %.2f/%.2f cm p95 %.2f/%.2f cm, "
-              "min clearance %.4f m, foot %.2e m %.2e rad, limit violation %.2e, max |v|/vmax %.3f, torso limited %d, "
-              "legs unreachable %d, held %d, qp fallback %d\n",
-              what, s.samples, s.not_converged, 100 * s.hand_error_median[0], 100 * s.hand_error_median[1],
-              100 * s.hand_error_p95[0], 100 * s.hand_error_p95[1], s.min_capsule_distance, s.max_foot_position_error,
-              s.max_foot_rotation_error, s.max_limit_violation, s.max_velocity_ratio, s.torso_limited, s.legs_unreachable, s.torso_held,
-              s.qp_fallback);
+  std::printf(
+      "[ %-28s ] samples %d, not converged %d, hand error median %.2f/%.2f cm p95 %.2f/%.2f cm, "
+      "min clearance %.4f m, foot %.2e m %.2e rad, limit violation %.2e, max |v|/vmax %.3f, torso limited %d, "
+      "legs unreachable %d, held %d, qp fallback %d\n",
+      what, s.samples, s.not_converged, 100 * s.hand_error_median[0], 100 * s.hand_error_median[1],
+      100 * s.hand_error_p95[0], 100 * s.hand_error_p95[1], s.min_capsule_distance, s.max_foot_position_error,
+      s.max_foot_rotation_error, s.max_limit_violation, s.max_velocity_ratio, s.torso_limited, s.legs_unreachable,
+      s.torso_held, s.qp_fallback);
 }
 
 // The invariants every output must satisfy, whatever the targets.
@@ -98,8 +99,9 @@ void expectInvariants(const Robot& robot, const JointTrajectory& tr, const IkOpt
       ub_a = std::max(ub_a, std::abs(tr.a[k](6 + j)));
       ub_j = std::max(ub_j, std::abs(tr.a[k + 1](6 + j) - tr.a[k](6 + j)) / dt);
     }
-  std::printf("    upper body: max |q̈| %.1f (bound %.0f), max jerk %.0f (bound %.0f), acceleration bound relaxed in %d steps\n",
-              ub_a, opt.max_acceleration, ub_j, 2 * opt.max_acceleration / h, relaxed);
+  std::printf(
+      "    upper body: max |q̈| %.1f (bound %.0f), max jerk %.0f (bound %.0f), acceleration bound relaxed in %d steps\n",
+      ub_a, opt.max_acceleration, ub_j, 2 * opt.max_acceleration / h, relaxed);
   if (relaxed == 0) {
     EXPECT_LE(ub_a, opt.max_acceleration * (1 + 1e-6));
     EXPECT_LE(ub_j, 2 * opt.max_acceleration / h * (1 + 1e-6));
@@ -128,17 +130,19 @@ JointTrajectory run(const Robot& robot, const LandmarkMotion& motion, const IkOp
     }
     std::sort(worst.rbegin(), worst.rend());
     int relaxed = 0, fallback = 0, notok = 0;
-    for (const IkFrameStatus& st : tr.status) relaxed += st.acceleration_relaxed, fallback += st.qp_fallback, notok += !st.qp_ok;
+    for (const IkFrameStatus& st : tr.status)
+      relaxed += st.acceleration_relaxed, fallback += st.qp_fallback, notok += !st.qp_ok;
     std::printf("    acceleration relaxed in %d steps, qp fallback %d, qp not ok %d\n", relaxed, fallback, notok);
     for (int i = 0; i < 4; ++i) {
       const int j = worst[i].second;
       int km = 0;
-      for (int k = 0; k < tr.size(); ++k) if (std::abs(tr.a[k](j)) == worst[i].first) km = k;
+      for (int k = 0; k < tr.size(); ++k)
+        if (std::abs(tr.a[k](j)) == worst[i].first) km = k;
       const IkFrameStatus& st = tr.status[km];
-      std::printf("    |a| %.1f %s at k %d (vel lim %d, acc relaxed %d, torso rate %d clear %d height %d unreach %d)\n", worst[i].first,
-                  j >= 6 ? m.joint_name[j - 5].c_str() : ("base" + std::to_string(j)).c_str(), km, st.velocity_limited,
-                  st.acceleration_relaxed, st.torso_rate_limited, st.torso_clearance_limited, st.torso_height_limited,
-                  st.legs_unreachable);
+      std::printf("    |a| %.1f %s at k %d (vel lim %d, acc relaxed %d, torso rate %d clear %d height %d unreach %d)\n",
+                  worst[i].first, j >= 6 ? m.joint_name[j - 5].c_str() : ("base" + std::to_string(j)).c_str(), km,
+                  st.velocity_limited, st.acceleration_relaxed, st.torso_rate_limited, st.torso_clearance_limited,
+                  st.torso_height_limited, st.legs_unreachable);
     }
   }
   return tr;
@@ -205,7 +209,7 @@ TEST(Cclik, UnreachableTargetsKeepEveryConstraint) {
 TEST(Cclik, TooFastTargetsAreVelocityLimited) {
   const Robot& r = asimo();
   test::SyntheticMotionSpec spec;
-  spec.arm_frequency = 4.0;   // Hz: ~10 rad/s joint rates, above the 6–8 rad/s limits
+  spec.arm_frequency = 4.0;  // Hz: ~10 rad/s joint rates, above the 6–8 rad/s limits
   spec.arm_amplitude = 0.6;
   spec.torso_frequency = 2.0;
   const test::SyntheticMotion fast = test::syntheticMotion(r, spec);
@@ -248,8 +252,8 @@ TEST(Cclik, FastJointsApproachTheirLimitsWithinTheAccelerationBound) {
           !std::count(r.feet[1].leg_joints.begin(), r.feet[1].leg_joints.end(), j))
         amax = std::max(amax, std::abs(tr.a[k](6 + j)));
   EXPECT_LE(amax, opt.max_acceleration * (1 + 1e-6));
-  std::printf("    limits active in %d steps, acceleration relaxed in %d, max upper-body acceleration %.1f rad/s²\n", limited,
-              relaxed, amax);
+  std::printf("    limits active in %d steps, acceleration relaxed in %d, max upper-body acceleration %.1f rad/s²\n",
+              limited, relaxed, amax);
 }
 
 TEST(Cclik, SelfCollidingTargetsKeepTheMargin) {
@@ -279,7 +283,8 @@ TEST(Cclik, CrouchAndJumpAreClampedToTheLegsReach) {
   spec.arm_amplitude = 0.2;
   // The pelvis drops 45 cm (a deep squat) and then rises 30 cm (a jump).
   const LandmarkMotion motion = edited(r, spec, [](double t, LandmarkFrame& f) {
-    const double dz = t < 3 ? -0.45 * std::pow(std::sin(M_PI * t / 3), 2) : 0.30 * std::pow(std::sin(M_PI * (t - 3) / 3), 2);
+    const double dz =
+        t < 3 ? -0.45 * std::pow(std::sin(M_PI * t / 3), 2) : 0.30 * std::pow(std::sin(M_PI * (t - 3) / 3), 2);
     for (int l = 0; l < kLandmarkCount; ++l) f.p[l].z() += dz;
   });
   IkOptions opt;
@@ -406,7 +411,9 @@ TEST(Cclik, OtherControlRatesAndWorldAnchoredTasks) {
     const JointTrajectory tr = run(r, gt.landmarks, opt, s, rate == 100 ? "asimo at 100 Hz" : "asimo at 500 Hz");
     EXPECT_NEAR(tr.rate, rate, 0);
     // The lead-in, the clip, the lead-out, the return to standing (at least 1 s) and the hold.
-    EXPECT_GE(tr.size(), static_cast<int>(std::floor((opt.lead_in + opt.lead_in_ramp + 4.0 + opt.lead_out + 1.0 + opt.hold) * rate + 1e-9)) + 1);
+    EXPECT_GE(tr.size(), static_cast<int>(std::floor(
+                             (opt.lead_in + opt.lead_in_ramp + 4.0 + opt.lead_out + 1.0 + opt.hold) * rate + 1e-9)) +
+                             1);
     expectInvariants(r, tr, opt, s, opt.collision_margin);
     EXPECT_LT(s.hand_error_median[0], kReachableMedian);
   }
@@ -454,7 +461,8 @@ TEST(Cclik, AdversarialTargetsKeepEveryConstraintOnTalosAndH1) {
       const double s = 0.5 * (1 - std::cos(2.0 * t));
       f.p[RH] = (1 - s) * f.p[RH] + s * (f.p[PV] + Vec3(0.02, 0.12, -0.05));
       f.p[LH] = f.p[PV] + Vec3(1.2, 0.5, 0.5 * std::sin(3 * t));
-      const double dz = t < 2.5 ? -0.35 * std::pow(std::sin(M_PI * t / 2.5), 2) : 0.25 * std::pow(std::sin(M_PI * (t - 2.5) / 2.5), 2);
+      const double dz = t < 2.5 ? -0.35 * std::pow(std::sin(M_PI * t / 2.5), 2)
+                                : 0.25 * std::pow(std::sin(M_PI * (t - 2.5) / 2.5), 2);
       for (int l = 0; l < kLandmarkCount; ++l) f.p[l] += Vec3(0.08 * std::sin(4 * t), 0.06 * std::sin(5 * t), dz);
       f.R[PV] = exp3(Vec3(0.3 * std::sin(3 * t), 0.2 * std::sin(2 * t), 0.5 * std::sin(t))) * f.R[PV];
     });

@@ -4,9 +4,9 @@
 #include <cstdlib>
 
 #include "ik_synthetic.hpp"
+#include "malloc_counter.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/ik/cclik.hpp"
-#include "malloc_counter.hpp"
 #include "test_util.hpp"
 
 using namespace mrac;
@@ -23,7 +23,7 @@ long allocationsDuringSteps(const Robot& robot) {
   for (size_t k = 0; k < m.frames.size(); ++k) {
     const double t = k / m.rate;
     if (t > 1.0) m.frames[k].p[RH] = m.frames[k].p[PV] + Vec3(0.02, 0.10, -0.05);  // through the body
-    if (t > 2.0) m.frames[k].p[RH] = m.frames[k].p[PV] + Vec3(1.5, 0.0, 0.0);      // out of reach
+    if (t > 2.0) m.frames[k].p[RH] = m.frames[k].p[PV] + Vec3(1.5, 0.0, 0.0);  // out of reach
     for (int l = 0; l < kLandmarkCount; ++l) m.frames[k].p[l].z() += 0.3 * std::sin(3 * t);  // crouch / jump
   }
   const LandmarkInterpolator interp(m, robotLandmarks(robot, robot.standing_q), 0.0);

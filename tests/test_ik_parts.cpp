@@ -23,9 +23,9 @@ using namespace mrac;
 using namespace mrac::ik;
 
 namespace {
-constexpr double kExactPose = 1e-9;   // m and rad: leg IK on reachable poses
-constexpr double kRateTol = 1e-9;     // soles' velocity / acceleration with the exact rates
-constexpr double kFdTol = 1e-5;       // central differences, step 1e-6
+constexpr double kExactPose = 1e-9;  // m and rad: leg IK on reachable poses
+constexpr double kRateTol = 1e-9;  // soles' velocity / acceleration with the exact rates
+constexpr double kFdTol = 1e-5;  // central differences, step 1e-6
 
 const Robot& asimo() {
   static const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
@@ -41,8 +41,8 @@ TEST(CapsuleDistance, MatchesBruteForceSampling) {
   constexpr int kGrid = 301;
   for (int c = 0; c < 300; ++c) {
     Vec3 p0(u(rng), u(rng), u(rng)), p1(u(rng), u(rng), u(rng)), q0(u(rng), u(rng), u(rng)), q1(u(rng), u(rng), u(rng));
-    if (c % 5 == 1) q1 = q0 + 0.7 * (p1 - p0);        // parallel
-    if (c % 5 == 2) p1 = p0;                          // a point
+    if (c % 5 == 1) q1 = q0 + 0.7 * (p1 - p0);  // parallel
+    if (c % 5 == 2) p1 = p0;  // a point
     if (c % 5 == 3) q0 = p0 + 0.3 * (p1 - p0), q1 = q0 + Vec3(u(rng), u(rng), u(rng));  // touching
     const SegmentClosest sc = closestPointsSegments(p0, p1, q0, q1);
     double best = 1e9;
@@ -87,7 +87,8 @@ TEST(CapsuleDistance, KnownCases) {
 namespace {
 // KKT check of x for min ½xᵀHx + gᵀx, lb ≤ x ≤ ub, Cx ≥ d: feasible, multipliers of the active
 // constraints (least squares) non-negative, stationarity residual small.
-void expectKkt(const MatX& H, const VecX& g, const VecX& lb, const VecX& ub, const MatX& C, const VecX& d, const VecX& x) {
+void expectKkt(const MatX& H, const VecX& g, const VecX& lb, const VecX& ub, const MatX& C, const VecX& d,
+               const VecX& x) {
   const int n = static_cast<int>(x.size()), m = static_cast<int>(d.size());
   constexpr double kFeas = 1e-9, kAct = 1e-8;
   std::vector<VecX> normals;
@@ -178,8 +179,10 @@ TEST(TrajectorySmoothing, KernelIdentities) {
       // Derivative weights are the kernel's derivatives: central differences of K.
       for (double t : {-0.013, -0.004, 0.0021, 0.009}) {
         const double h = 1e-7;
-        EXPECT_NEAR(k.kernel(1, t), (k.kernel(0, t + h) - k.kernel(0, t - h)) / (2 * h), 1e-4 * std::abs(k.kernel(1, 0.0)) + 1e-3);
-        EXPECT_NEAR(k.kernel(2, t), (k.kernel(1, t + h) - k.kernel(1, t - h)) / (2 * h), 1e-4 * std::abs(k.kernel(2, 0.0)) + 1e-1);
+        EXPECT_NEAR(k.kernel(1, t), (k.kernel(0, t + h) - k.kernel(0, t - h)) / (2 * h),
+                    1e-4 * std::abs(k.kernel(1, 0.0)) + 1e-3);
+        EXPECT_NEAR(k.kernel(2, t), (k.kernel(1, t + h) - k.kernel(1, t - h)) / (2 * h),
+                    1e-4 * std::abs(k.kernel(2, 0.0)) + 1e-1);
       }
     }
 }
@@ -343,7 +346,8 @@ void checkDoubleSupportRates(const Robot& robot, bool exact_torso) {
     for (int c = 0; c < 6; ++c) {
       ds.velocities(q, Vec6::Unit(c), vc);
       for (int s = 0, row = 0; s < 2; ++s)
-        for (int j : ds.leg(s).joints) EXPECT_NEAR(L(row++, c), vc(6 + j), 1e-10) << robot.config.name << " column " << c;
+        for (int j : ds.leg(s).joints)
+          EXPECT_NEAR(L(row++, c), vc(6 + j), 1e-10) << robot.config.name << " column " << c;
     }
     if (exact_torso) {
       const VecX lv = L * vB;

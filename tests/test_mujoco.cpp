@@ -39,7 +39,7 @@ struct Pair {
   test::MjDataPtr d;
   test::MjMap map;
   RobotConfig config;  // robots only
-  VecX standing_q;     // robots only
+  VecX standing_q;  // robots only
 };
 
 Pair makePair(const std::string& name, const ModelDescription& desc, const Model& model,
@@ -318,8 +318,9 @@ TEST(MjcfWriter, SimulationModelHasTheSameMassProperties) {
 TEST(MjcfWriter, WritesTheOracleOptions) {
   const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo");
   const std::string xml = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config));
-  for (const char* s : {"inertiafromgeom=\"false\"", "angle=\"radian\"", "armature=\"0\"", "damping=\"0\"",
-                        "frictionloss=\"0\"", "limited=\"false\"", "gravity=\"0 0 -9.81\"", "<freejoint name=\"root\"/>"})
+  for (const char* s :
+       {"inertiafromgeom=\"false\"", "angle=\"radian\"", "armature=\"0\"", "damping=\"0\"", "frictionloss=\"0\"",
+        "limited=\"false\"", "gravity=\"0 0 -9.81\"", "<freejoint name=\"root\"/>"})
     EXPECT_NE(xml.find(s), std::string::npos) << s;
   EXPECT_EQ(xml.find("range="), std::string::npos);
   EXPECT_EQ(xml.find("<geom name="), std::string::npos);
@@ -352,4 +353,3 @@ TEST(MjcfWriter, RejectsBadDescriptions) {
     EXPECT_NE(std::string(e.what()).find("link 'link1' moves on joint 'joint1'"), std::string::npos) << e.what();
   }
 }
-

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "malloc_counter.hpp"
 #include "mrac/aba.hpp"
 #include "mrac/centroidal.hpp"
 #include "mrac/com.hpp"
@@ -13,7 +14,6 @@
 #include "mrac/kinematics.hpp"
 #include "mrac/rnea.hpp"
 #include "mrac/zmp.hpp"
-#include "malloc_counter.hpp"
 #include "test_util.hpp"
 
 using namespace mrac;
@@ -72,7 +72,8 @@ TEST(NoAlloc, FilterStepDoesNotAllocate) {
                                          {r.model.jointIndex("l_shoulder_pitch"), 0.7, 2 * M_PI * 0.8, 0.0},
                                          {r.model.jointIndex("waist_yaw"), 0.4, 2 * M_PI * 0.5, 0.3}};
   std::vector<test::ReferenceStep> ref;
-  for (int k = 0; k < 800; ++k) ref.push_back(test::referenceAt(r, d, waves, Vec3(0.03, 0.02, 0), 2 * M_PI * 0.7, k / 200.0));
+  for (int k = 0; k < 800; ++k)
+    ref.push_back(test::referenceAt(r, d, waves, Vec3(0.03, 0.02, 0), 2 * M_PI * 0.7, k / 200.0));
   FilterOptions o;
   MracFilter f(r, o);
   f.reset(ref[0].q, ref[0].v);
@@ -80,7 +81,8 @@ TEST(NoAlloc, FilterStepDoesNotAllocate) {
   int modifying = 0;
   g_allocations = 0;
   g_counting = true;
-  for (size_t k = 1; k < ref.size(); ++k) modifying += f.step(ref[k].q, ref[k].v, ref[k].a).mode == FilterMode::Modifying;
+  for (size_t k = 1; k < ref.size(); ++k)
+    modifying += f.step(ref[k].q, ref[k].v, ref[k].a).mode == FilterMode::Modifying;
   g_counting = false;
   EXPECT_GT(modifying, 0) << "the run must include modification steps";
   EXPECT_EQ(g_allocations.load(), 0);

@@ -123,6 +123,7 @@ TEST(Optimise, WarmStartChangesNothingBeyondTolerance) {
     // Ipopt-vs-geometric check, and the warm point is never the worse one.
     const Vec3 zw[2] = {warm[i].foot[0].zmp, warm[i].foot[1].zmp}, zc[2] = {cold.foot[0].zmp, cold.foot[1].zmp};
     EXPECT_LE(ankleTorqueObjective(w.f_net[i], w.p[i], w.feet, zw, 1, 1),
-              ankleTorqueObjective(w.f_net[i], w.p[i], w.feet, zc, 1, 1) + 1e-7) << i;  // N·m, of ~24
+              ankleTorqueObjective(w.f_net[i], w.p[i], w.feet, zc, 1, 1) + 1e-7)
+        << i;  // N·m, of ~24
   }
 }

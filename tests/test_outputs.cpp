@@ -67,7 +67,8 @@ fs::path tempDir(const std::string& name) {
 TEST(Sha256, KnownVectors) {
   EXPECT_EQ(formats::sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(formats::sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  EXPECT_EQ(formats::sha256Hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  EXPECT_EQ(formats::sha256Hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
 // Table rows as vectors (the IK's q, v, a): views into one block; a row of its own appended stays right
@@ -105,7 +106,8 @@ ClipResult rowsOf(const ClipResult& r, int first, int n) {
     Table& c = *to[i++];
     c.cols = t.cols;
     if (t.rows() == r.steps())  // tables not recorded (0 rows) stay empty
-      c.data.assign(t.data.begin() + static_cast<long>(first) * t.cols, t.data.begin() + static_cast<long>(first + n) * t.cols);
+      c.data.assign(t.data.begin() + static_cast<long>(first) * t.cols,
+                    t.data.begin() + static_cast<long>(first + n) * t.cols);
   });
   return chunk;
 }
@@ -128,8 +130,9 @@ TEST(Outputs, FeasibilityFromChunksIsTheWholeRecordsReport) {
   }
   // Nothing added: the empty record's report.
   FeasibilityAccumulator none(asimo(), r.rate, FilterOptions().support_margin);
-  EXPECT_EQ(formats::reportJson(none.finish(), "x", "asimo"),
-            formats::reportJson(assessFeasibility(asimo(), rowsOf(r, 0, 0), FilterOptions().support_margin), "x", "asimo"));
+  EXPECT_EQ(
+      formats::reportJson(none.finish(), "x", "asimo"),
+      formats::reportJson(assessFeasibility(asimo(), rowsOf(r, 0, 0), FilterOptions().support_margin), "x", "asimo"));
 }
 
 TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
@@ -162,15 +165,18 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   EXPECT_EQ(shapeOf(f, "torso/modified"), S({T, 7}));
   EXPECT_EQ(shapeOf(f, "torso/delta"), S({T, 6}));
   EXPECT_EQ(shapeOf(f, "support/polygon"), S({T, 2 * kMaxSupportVertices}));
-  for (const char* n : {"status/mode", "status/flight", "status/distribution", "status/f_t_norm", "feet/right/moment_z"})
+  for (const char* n :
+       {"status/mode", "status/flight", "status/distribution", "status/f_t_norm", "feet/right/moment_z"})
     EXPECT_EQ(shapeOf(f, n), S({T})) << n;
   EXPECT_EQ(shapeOf(f, "robot_trajectory/q"), S({T, static_cast<hsize_t>(m.nj)}));
   EXPECT_EQ(shapeOf(f, "robot_trajectory/v"), S({T, static_cast<hsize_t>(m.nj)}));
-  for (const char* a : {"mrac_version", "robot", "urdf_sha256", "rate", "quaternion_convention", "parameters", "report"})
+  for (const char* a :
+       {"mrac_version", "robot", "urdf_sha256", "rate", "quaternion_convention", "parameters", "report"})
     EXPECT_GT(H5Aexists(f, a), 0) << a;
   // The datasets are chunked; those that compress by 10× and more (padded polygons, status codes)
   // are compressed, the dense doubles not (deflating them cost more than the pipeline).
-  for (const auto& [name, filters] : {std::pair<const char*, int>{"q", 0}, {"tau", 0}, {"support/polygon", 2}, {"status/mode", 2}}) {
+  for (const auto& [name, filters] :
+       {std::pair<const char*, int>{"q", 0}, {"tau", 0}, {"support/polygon", 2}, {"status/mode", 2}}) {
     const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
     const hid_t pl = H5Dget_create_plist(d);
     EXPECT_EQ(H5Pget_layout(pl), H5D_CHUNKED) << name;
@@ -186,7 +192,8 @@ TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
     ASSERT_GE(H5Dread(dj, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, qj.data()), 0);
     H5Dclose(dj);
     for (size_t i = 0; i < T; i += 97)
-      for (size_t c = 0; c < nj; ++c) ASSERT_EQ(qj[i * nj + c], r.q(static_cast<int>(i), 7 + m.source_joint_order[c])) << i << " " << c;
+      for (size_t c = 0; c < nj; ++c)
+        ASSERT_EQ(qj[i * nj + c], r.q(static_cast<int>(i), 7 + m.source_joint_order[c])) << i << " " << c;
     EXPECT_EQ(qj.back(), r.q(static_cast<int>(T) - 1, 7 + m.source_joint_order.back()));
   }
   // Values survive: read q back.
@@ -296,8 +303,9 @@ TEST(Outputs, AtomicWriteIntoMissingFolderNamesThePath) {
 
 namespace {
 // The report's plots over time (each marks the lead-in, the clip's end or the stop, the loss).
-const char* const kTimePlots[] = {"zmp_x", "zmp_y", "torso_x", "torso_y", "torso_delta_shift", "torso_delta_rotation",
-                                  "foot_zmp_x", "foot_zmp_y", "foot_forces"};
+const char* const kTimePlots[] = {
+    "zmp_x",      "zmp_y",      "torso_x",    "torso_y", "torso_delta_shift", "torso_delta_rotation",
+    "foot_zmp_x", "foot_zmp_y", "foot_forces"};
 size_t count(const std::string& s, const std::string& what) {
   size_t n = 0;
   for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
@@ -317,16 +325,18 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
   ASSERT_EQ(rep.verdict, Verdict::FeasibleAfterFiltering);
   const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
-  for (const char* s : {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
-                        "torso fore/aft position", "torso lateral position", "torso modification δ: horizontal shift",
-                        "torso modification δ: rotation", "foot ZMPs x", "foot forces",
-                        "peak position, velocity and torque use per joint (1 = limit)",
-                        "id=\"verdict\" data-verdict=\"feasible_after_filtering\">Feasible after filtering<", "robot snapshots"})
+  for (const char* s :
+       {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
+        "torso fore/aft position", "torso lateral position", "torso modification δ: horizontal shift",
+        "torso modification δ: rotation", "foot ZMPs x", "foot forces",
+        "peak position, velocity and torque use per joint (1 = limit)",
+        "id=\"verdict\" data-verdict=\"feasible_after_filtering\">Feasible after filtering<", "robot snapshots"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   EXPECT_EQ(html.find(">feasible_after_filtering<"), std::string::npos) << "the identifier is not the badge's text";
   EXPECT_EQ(html.find("Stopped before the loss"), std::string::npos);
   EXPECT_EQ(html.find("balance lost"), std::string::npos);
-  EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos, true);
+  EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos,
+            true);
   EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script
   const auto figs = formats::reportFigures(asimo(), r, rep);
   // The ZMP over time with the support's extent along its axis: the true support filled, the shrunk one's bounds.
@@ -345,7 +355,8 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
     EXPECT_EQ(count(svg, "mark lost"), 0u) << id;
   }
   // Position, velocity and torque use per joint, with the 100 % line.
-  EXPECT_EQ(count(html, "<rect class=\"bar pos") + count(html, "<rect class=\"bar rest"), asimo().model.nj + 2u);  // + the two legend entries
+  EXPECT_EQ(count(html, "<rect class=\"bar pos") + count(html, "<rect class=\"bar rest"),
+            asimo().model.nj + 2u);  // + the two legend entries
   EXPECT_EQ(count(html, "<rect class=\"bar vel"), asimo().model.nj + 1u);
   EXPECT_EQ(count(html, "<rect class=\"bar tor"), asimo().model.nj + 1u);
   EXPECT_NE(html.find("<line class=\"limit\""), std::string::npos);
@@ -383,7 +394,9 @@ TEST(Outputs, HtmlReportMarksTheStopAndTheLoss) {
   const std::string page = formats::htmlReport(asimo(), r, moving, "moving");
   EXPECT_EQ(page.find("Stopped before the loss"), std::string::npos);
   EXPECT_NE(page.find("The output ends where the filter lost balance, at t = 2.90 s"), std::string::npos);
-  EXPECT_EQ(count(figure(formats::reportFigures(asimo(), r, moving), "zmp_x"), "<line class=\"mark lost\" data-t=\"2.9000\""), 1u);
+  EXPECT_EQ(
+      count(figure(formats::reportFigures(asimo(), r, moving), "zmp_x"), "<line class=\"mark lost\" data-t=\"2.9000\""),
+      1u);
   // Written for the browser test (tests/browser/), beside the page of HtmlReportHasEveryPlot.
   if (const char* out = std::getenv("MRAC_REPORT_OUT")) {
     std::string path = out;
@@ -422,7 +435,8 @@ TEST(Outputs, JointsRestingAtALimitByDesignAreNotAtTheirLimit) {
   // Past its bound it is a limit reached again.
   Robot tight = robot;
   const int w = tight.model.jointIndex("r_shoulder_pitch");
-  tight.standing_q(7 + w) = tight.model.lower[w] = robot.standing_q(7 + w);  // standing at its bound, the wave goes below it
+  tight.standing_q(7 + w) = tight.model.lower[w] =
+      robot.standing_q(7 + w);  // standing at its bound, the wave goes below it
   const FeasibilityReport t = assessFeasibility(tight, r, 0.015);
   EXPECT_FALSE(t.joints[w].rests_at_limit);
   EXPECT_GT(t.peak.position, 1.0);
@@ -446,7 +460,8 @@ TEST(Outputs, LimitReasonsNameTheThreeWorstJoints) {
       if (why.find(std::string(kind) + " limit") != std::string::npos) found.push_back(why);
     ASSERT_EQ(found.size(), 1u) << kind << ": one reason per kind";
     const std::string& why = found.front();
-    EXPECT_NE(why.find(std::to_string(over.size()) + " joints exceed their " + kind + " limit: "), std::string::npos) << why;
+    EXPECT_NE(why.find(std::to_string(over.size()) + " joints exceed their " + kind + " limit: "), std::string::npos)
+        << why;
     EXPECT_NE(why.find(" and " + std::to_string(over.size() - 3) + " more joint"), std::string::npos) << why;
     int named = 0;
     for (const JointUse* u : over) named += why.find(" " + u->name + " ") != std::string::npos;
@@ -459,7 +474,8 @@ TEST(Outputs, LimitReasonsNameTheThreeWorstJoints) {
   }
   EXPECT_LE(w.reasons.size(), 6u);
   const auto j = nlohmann::json::parse(formats::reportJson(w, "c", "asimo"));
-  EXPECT_EQ(j["limit_use"]["joints"].size(), static_cast<size_t>(asimo().model.nj)) << "the full table stays in the JSON";
+  EXPECT_EQ(j["limit_use"]["joints"].size(), static_cast<size_t>(asimo().model.nj))
+      << "the full table stays in the JSON";
 }
 
 // The batch index shows the verdicts in words too, the identifier in data-verdict.
@@ -470,7 +486,8 @@ TEST(Outputs, HtmlIndexShowsVerdictsInWords) {
   e[2].clip = "c", e[2].verdict = Verdict::Infeasible;
   e[3].clip = "d", e[3].failed = true, e[3].summary = "unreadable";
   const std::string html = formats::htmlIndex(e, "batch");
-  for (const char* s : {"data-verdict=\"feasible_as_is\">Feasible as is<", "data-verdict=\"feasible_after_filtering\">Feasible after filtering<",
+  for (const char* s : {"data-verdict=\"feasible_as_is\">Feasible as is<",
+                        "data-verdict=\"feasible_after_filtering\">Feasible after filtering<",
                         "data-verdict=\"infeasible\">Infeasible<", "data-verdict=\"failed\">Failed<"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   for (const char* s : {">feasible_as_is<", ">feasible_after_filtering<", ">infeasible<", ">failed<"})
@@ -510,7 +527,8 @@ TEST(Outputs, LongClipPlotsAreBoundedAndKeepTheirPeaks) {
     page[k] = formats::htmlReport(asimo(), r, rep, "long").size();
     // The peak is the plot's highest value: y at the top of the plotted range (8 % padding above it).
     const std::vector<std::string> desired = polylinePoints(figure(figs[k], "torso_x"), "#555");
-    EXPECT_NE(std::find_if(desired.begin(), desired.end(), [](const std::string& xy) { return xy.substr(xy.find(',')) == ",41.0"; }),
+    EXPECT_NE(std::find_if(desired.begin(), desired.end(),
+                           [](const std::string& xy) { return xy.substr(xy.find(',')) == ",41.0"; }),
               desired.end())
         << "the one-step peak is drawn";
     for (const char* id : kTimePlots) {

@@ -26,10 +26,10 @@ extern "C" void* malloc(size_t n) {
 namespace mrac {
 namespace {
 
-constexpr double kExact = 1e-12;           // metres / rotation-matrix entries: identities of the construction
-constexpr double kMaxSpeed = 8.0;          // m/s, robot scale: faster than any landmark of these clips (≤ 6.4)
-constexpr double kPlantedDrift = 0.03;     // m: how far a planted foot's ankle target may wander
-constexpr double kArmsDownReach = 0.85;    // shoulder–hand distance / arm length at a relaxed reference pose
+constexpr double kExact = 1e-12;  // metres / rotation-matrix entries: identities of the construction
+constexpr double kMaxSpeed = 8.0;  // m/s, robot scale: faster than any landmark of these clips (≤ 6.4)
+constexpr double kPlantedDrift = 0.03;  // m: how far a planted foot's ankle target may wander
+constexpr double kArmsDownReach = 0.85;  // shoulder–hand distance / arm length at a relaxed reference pose
 
 int L(Landmark l) { return static_cast<int>(l); }
 
@@ -39,12 +39,12 @@ const Robot& asimo() {
 }
 
 struct Clip {
-  const char* file;     // BVH, or ASF with `amc`
+  const char* file;  // BVH, or ASF with `amc`
   const char* amc;
-  int skip;             // frames dropped at the start (cgspeed: T-pose; DAZ: also 7 settling frames)
+  int skip;  // frames dropped at the start (cgspeed: T-pose; DAZ: also 7 settling frames)
   const char* naming;
-  bool planted;         // both feet stay down
-  bool arms_down;       // arms hang at the reference frame
+  bool planted;  // both feet stay down
+  bool arms_down;  // arms hang at the reference frame
 };
 
 // cgspeed DAZ clips: frame 0 is a T-pose and frames 1-4 swing the arms down at 12-28 m/s, 5-7 still
@@ -87,7 +87,8 @@ void checkRetargeting(const SkeletonMotion& m, const Robot& robot, const Clip& c
   EXPECT_EQ(lm.rate, m.rate);
   EXPECT_EQ(lm.source, m.source);
   const LandmarkFrame& f0 = lm.frames[0];
-  for (int l = 0; l < kLandmarkCount; ++l) EXPECT_TRUE(f0.valid[static_cast<size_t>(l)]) << landmarkName(static_cast<Landmark>(l));
+  for (int l = 0; l < kLandmarkCount; ++l)
+    EXPECT_TRUE(f0.valid[static_cast<size_t>(l)]) << landmarkName(static_cast<Landmark>(l));
 
   // Heading: at the reference frame the normalised human faces +x: the feet point forwards and the
   // left hip is on +y.
@@ -104,17 +105,20 @@ void checkRetargeting(const SkeletonMotion& m, const Robot& robot, const Clip& c
     EXPECT_GT(foot.x(), 0.0) << "the foot does not point forwards";
     EXPECT_GT(foot.x(), std::abs(foot.y())) << "the foot points sideways";
   }
-  const Vec3 hips = H(M.joint[static_cast<size_t>(L(Landmark::LHip))]) - H(M.joint[static_cast<size_t>(L(Landmark::RHip))]);
+  const Vec3 hips =
+      H(M.joint[static_cast<size_t>(L(Landmark::LHip))]) - H(M.joint[static_cast<size_t>(L(Landmark::RHip))]);
   EXPECT_GT(hips.y(), 0.0);
   EXPECT_LT(std::abs(hips.x()), 0.5 * hips.y());
   // Ground: the lowest foot joint at z = 0; feet centred on the origin.
   double z_min = 1e9;
   for (Landmark ankle : {Landmark::RAnkle, Landmark::LAnkle}) {
     const int a = M.joint[static_cast<size_t>(L(ankle))];
-    for (int j = a; j < m.jointCount() && (j == a || m.joints[static_cast<size_t>(j)].parent >= a); ++j) z_min = std::min(z_min, H(j).z());
+    for (int j = a; j < m.jointCount() && (j == a || m.joints[static_cast<size_t>(j)].parent >= a); ++j)
+      z_min = std::min(z_min, H(j).z());
   }
   EXPECT_NEAR(z_min, 0.0, kExact);
-  const Vec3 feet = 0.5 * (H(M.joint[static_cast<size_t>(L(Landmark::RAnkle))]) + H(M.joint[static_cast<size_t>(L(Landmark::LAnkle))]));
+  const Vec3 feet = 0.5 * (H(M.joint[static_cast<size_t>(L(Landmark::RAnkle))]) +
+                           H(M.joint[static_cast<size_t>(L(Landmark::LAnkle))]));
   EXPECT_NEAR(feet.x(), 0.0, kExact);
   EXPECT_NEAR(feet.y(), 0.0, kExact);
 
@@ -126,8 +130,10 @@ void checkRetargeting(const SkeletonMotion& m, const Robot& robot, const Clip& c
     EXPECT_LT((f0.p[static_cast<size_t>(L(l))] - P.p).norm(), kExact) << landmarkName(l);
   }
   for (Landmark l : {Landmark::Pelvis, Landmark::Chest, Landmark::Head, Landmark::RHand, Landmark::LHand})
-    EXPECT_LT((f0.R[static_cast<size_t>(L(l))] - M.robot_standing[static_cast<size_t>(L(l))].R).norm(), kExact) << landmarkName(l);
-  EXPECT_LT((f0.R[static_cast<size_t>(L(Landmark::Pelvis))].col(0) - Vec3::UnitX()).norm(), 1e-9) << "the robot does not face +x";
+    EXPECT_LT((f0.R[static_cast<size_t>(L(l))] - M.robot_standing[static_cast<size_t>(L(l))].R).norm(), kExact)
+        << landmarkName(l);
+  EXPECT_LT((f0.R[static_cast<size_t>(L(Landmark::Pelvis))].col(0) - Vec3::UnitX()).norm(), 1e-9)
+      << "the robot does not face +x";
 
   // Robot-scale distances and continuity over the whole clip.
   const double pelvis_z = M.robot_standing[static_cast<size_t>(L(Landmark::Pelvis))].p.z();
@@ -142,17 +148,22 @@ void checkRetargeting(const SkeletonMotion& m, const Robot& robot, const Clip& c
       const Landmark sh = s ? Landmark::LShoulder : Landmark::RShoulder, el = s ? Landmark::LElbow : Landmark::RElbow,
                      ha = s ? Landmark::LHand : Landmark::RHand;
       const double ua = M.robot_upper_arm[static_cast<size_t>(s)], fa = M.robot_forearm[static_cast<size_t>(s)];
-      worst_arm = std::max(worst_arm, std::abs((F.p[static_cast<size_t>(L(el))] - F.p[static_cast<size_t>(L(sh))]).norm() - ua));
-      worst_arm = std::max(worst_arm, std::abs((F.p[static_cast<size_t>(L(ha))] - F.p[static_cast<size_t>(L(el))]).norm() - fa));
+      worst_arm = std::max(worst_arm,
+                           std::abs((F.p[static_cast<size_t>(L(el))] - F.p[static_cast<size_t>(L(sh))]).norm() - ua));
+      worst_arm = std::max(worst_arm,
+                           std::abs((F.p[static_cast<size_t>(L(ha))] - F.p[static_cast<size_t>(L(el))]).norm() - fa));
       EXPECT_LE((F.p[static_cast<size_t>(L(ha))] - F.p[static_cast<size_t>(L(sh))]).norm(), ua + fa + kExact);
       const Landmark an = s ? Landmark::LAnkle : Landmark::RAnkle;
-      worst_planted = std::max(worst_planted, (F.p[static_cast<size_t>(L(an))] - f0.p[static_cast<size_t>(L(an))]).norm());
+      worst_planted =
+          std::max(worst_planted, (F.p[static_cast<size_t>(L(an))] - f0.p[static_cast<size_t>(L(an))]).norm());
     }
     for (int l = 0; l < kLandmarkCount; ++l) {
       const Mat3& R = F.R[static_cast<size_t>(l)];
       worst_ortho = std::max(worst_ortho, (R.transpose() * R - Mat3::Identity()).norm());
       EXPECT_LT((F.p[static_cast<size_t>(l)] - F.p[static_cast<size_t>(L(Landmark::Pelvis))]).norm(), extent);
-      if (k > 0) worst_speed = std::max(worst_speed, (F.p[static_cast<size_t>(l)] - lm.frames[k - 1].p[static_cast<size_t>(l)]).norm() * lm.rate);
+      if (k > 0)
+        worst_speed = std::max(
+            worst_speed, (F.p[static_cast<size_t>(l)] - lm.frames[k - 1].p[static_cast<size_t>(l)]).norm() * lm.rate);
     }
     EXPECT_GT(F.p[static_cast<size_t>(L(Landmark::Pelvis))].z(), 0.5 * pelvis_z);
     EXPECT_LT(F.p[static_cast<size_t>(L(Landmark::Pelvis))].z(), 1.5 * pelvis_z);
@@ -166,8 +177,10 @@ void checkRetargeting(const SkeletonMotion& m, const Robot& robot, const Clip& c
       const int s = sh == Landmark::LShoulder;
       const Landmark ha = s ? Landmark::LHand : Landmark::RHand;
       const double reach = (f0.p[static_cast<size_t>(L(ha))] - f0.p[static_cast<size_t>(L(sh))]).norm();
-      EXPECT_GT(reach, kArmsDownReach * (M.robot_upper_arm[static_cast<size_t>(s)] + M.robot_forearm[static_cast<size_t>(s)]));
-      EXPECT_LT(f0.p[static_cast<size_t>(L(ha))].z(), f0.p[static_cast<size_t>(L(sh))].z() - 0.3) << "the hand does not hang";
+      EXPECT_GT(reach,
+                kArmsDownReach * (M.robot_upper_arm[static_cast<size_t>(s)] + M.robot_forearm[static_cast<size_t>(s)]));
+      EXPECT_LT(f0.p[static_cast<size_t>(L(ha))].z(), f0.p[static_cast<size_t>(L(sh))].z() - 0.3)
+          << "the hand does not hang";
     }
 }
 
@@ -315,8 +328,9 @@ TEST(Retarget, ZUpSourceGivesTheSameLandmarks) {
   double worst = 0;
   for (size_t k = 0; k < a.frames.size(); k += 7)
     for (int l = 0; l < kLandmarkCount; ++l)
-      worst = std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
-                                  (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
+      worst =
+          std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
+                              (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
   EXPECT_LT(worst, 1e-9);
   EXPECT_EQ(makeRetargetModel(y, asimo()).up_origin, "recorded");
   // Recorded as Y up (the BVH default) although it is Z up: detected, same landmarks.
@@ -346,7 +360,9 @@ TEST(Retarget, ReferenceFrameOption) {
   RetargetData D(m);
   LandmarkFrame F;
   retargetFrame(M, D, m, 600, F);
-  EXPECT_LT((F.p[static_cast<size_t>(L(Landmark::Chest))] - M.robot_standing[static_cast<size_t>(L(Landmark::Chest))].p).norm(), kExact);
+  EXPECT_LT((F.p[static_cast<size_t>(L(Landmark::Chest))] - M.robot_standing[static_cast<size_t>(L(Landmark::Chest))].p)
+                .norm(),
+            kExact);
 }
 
 TEST(Retarget, NoAllocationPerFrame) {
@@ -366,7 +382,8 @@ TEST(RobotConfig, LandmarkMapIsParsedAndChecked) {
   const std::string base = R"({"urdf": "x.urdf", "base_link": "torso",
     "feet": {"right": {"link": "a", "ankle_frame": "a", "sole_frame": "a", "sole_polygon": [], "leg_joints": []},
              "left": {"link": "a", "ankle_frame": "a", "sole_frame": "a", "sole_polygon": [], "leg_joints": []}})";
-  const RobotConfig c = formats::parseRobotConfig(base + R"(, "landmark_map": {"chest": "upperback", "r_hand": "rhand"}})", "cfg.json");
+  const RobotConfig c =
+      formats::parseRobotConfig(base + R"(, "landmark_map": {"chest": "upperback", "r_hand": "rhand"}})", "cfg.json");
   ASSERT_EQ(c.landmark_map.size(), 2u);
   EXPECT_EQ(c.landmark_map[0], (std::pair<std::string, std::string>{"chest", "upperback"}));
   try {

@@ -11,9 +11,9 @@
 #include "mrac/com.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/urdf_reader.hpp"
+#include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/zmp.hpp"
-#include "mrac/ik/collision_constraint.hpp"
 #include "test_util.hpp"
 
 using namespace mrac;
@@ -61,7 +61,8 @@ TEST(Robots, BundledAsimo) {
   EXPECT_NEAR(m.total_mass, 54.0, 1e-9);
   EXPECT_EQ(m.body_name[0], "torso");
   for (int s = 0; s < 2; ++s) EXPECT_EQ(r.feet[s].leg_joints.size(), 6u);
-  for (const char* t : {"pelvis", "chest", "head", "r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand"})
+  for (const char* t :
+       {"pelvis", "chest", "head", "r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand"})
     EXPECT_GE(r.taskFrame(t), 0) << t;
   // Every joint has position, velocity and torque limits.
   for (int j = 0; j < m.nj; ++j) {
@@ -124,7 +125,8 @@ TEST(Robots, UnitreeG1_23DofWithConfig) {
   forwardKinematics(r.model, d, r.standing_q);
   forwardKinematics(g.model, dg, g.standing_q);
   for (const char* hand : {"right_hand", "left_hand"}) {
-    const Vec3 a = framePlacement(r.model, d, r.model.frameId(hand)).p, b = framePlacement(g.model, dg, g.model.frameId(hand)).p;
+    const Vec3 a = framePlacement(r.model, d, r.model.frameId(hand)).p,
+               b = framePlacement(g.model, dg, g.model.frameId(hand)).p;
     EXPECT_LT((a - b).norm(), 0.005) << hand << " " << a.transpose() << " vs " << b.transpose();
   }
   for (size_t p = 0; p < r.capsule_pairs.size(); ++p) {
@@ -146,8 +148,10 @@ struct ScopedEnv {
     ::setenv(n, value.c_str(), 1);
   }
   ~ScopedEnv() {
-    if (had) ::setenv(name.c_str(), old.c_str(), 1);
-    else ::unsetenv(name.c_str());
+    if (had)
+      ::setenv(name.c_str(), old.c_str(), 1);
+    else
+      ::unsetenv(name.c_str());
   }
 };
 std::string thrown(const std::function<void()>& f) {
@@ -165,11 +169,13 @@ TEST(Robots, ByName) {
   // The bundled robots by name, whatever the current folder.
   const fs::path here = fs::current_path();
   fs::current_path(fs::temp_directory_path());
-  EXPECT_EQ(formats::robotConfigPath("asimo"), fs::path(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string());
+  EXPECT_EQ(formats::robotConfigPath("asimo"),
+            fs::path(MRAC_MODELS_DIR "/asimo/asimo.json").lexically_normal().string());
   EXPECT_EQ(formats::loadRobot("asimo").model.nj, formats::loadRobot(MRAC_MODELS_DIR "/asimo").model.nj);
   std::vector<std::string> names;
   for (const formats::NamedRobot& r : formats::namedRobots()) names.push_back(r.name);
-  for (const char* n : {"asimo", "g1", "g1_23dof", "h1", "talos"}) EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  for (const char* n : {"asimo", "g1", "g1_23dof", "h1", "talos"})
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
   // An unknown name lists the known ones; a path-like argument stays a path (its own "cannot read").
   const std::string e = thrown([] { formats::robotConfigPath("asimoo"); });
   EXPECT_NE(e.find("no robot named 'asimoo'"), std::string::npos) << e;
@@ -179,8 +185,10 @@ TEST(Robots, ByName) {
   // MRAC_MODELS_PATH comes first: a folder of its own shadows a bundled name.
   const fs::path mine = fs::temp_directory_path() / ("mrac_models_" + std::to_string(::getpid()));
   fs::create_directories(mine / "asimo");
-  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.json", mine / "asimo" / "asimo.json", fs::copy_options::overwrite_existing);
-  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", mine / "asimo" / "asimo.urdf", fs::copy_options::overwrite_existing);
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.json", mine / "asimo" / "asimo.json",
+                fs::copy_options::overwrite_existing);
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", mine / "asimo" / "asimo.urdf",
+                fs::copy_options::overwrite_existing);
   {
     ScopedEnv env("MRAC_MODELS_PATH", mine.string() + ":/nonexistent");
     EXPECT_EQ(formats::robotConfigPath("asimo"), (mine / "asimo" / "asimo.json").string());
@@ -212,13 +220,16 @@ TEST(Robots, PackageUrdfsAreFoundOnTheDescriptionPath) {
   {
     ScopedEnv env("MRAC_ROBOT_PATH", "/nonexistent:" + (root / "descriptions").string());
     EXPECT_EQ(formats::loadRobot(config).model.nj, formats::loadRobot(MRAC_MODELS_DIR "/asimo").model.nj);
-    EXPECT_EQ(formats::resolveUrdf(formats::readRobotFiles(config).config), (root / "descriptions/my_robot/robot.urdf").string());
+    EXPECT_EQ(formats::resolveUrdf(formats::readRobotFiles(config).config),
+              (root / "descriptions/my_robot/robot.urdf").string());
   }
   {
     ScopedEnv env("MRAC_ROBOT_PATH", "/nonexistent");
     const std::string e = thrown([&] { formats::loadRobot(config); });
-    EXPECT_NE(e.find(config + ": urdf: package://my_robot/robot.urdf is not in the robot description path (/nonexistent"),
-              std::string::npos) << e;
+    EXPECT_NE(
+        e.find(config + ": urdf: package://my_robot/robot.urdf is not in the robot description path (/nonexistent"),
+        std::string::npos)
+        << e;
     EXPECT_NE(e.find("get it from https://example.org/my_robot"), std::string::npos) << e;
     EXPECT_NE(e.find("MRAC_ROBOT_PATH"), std::string::npos) << e;
     EXPECT_NE(e.find("--urdf"), std::string::npos) << e;

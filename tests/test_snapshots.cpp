@@ -83,8 +83,9 @@ std::vector<Element> parseSvg(const std::string& text) {
 const Element* point(const std::vector<Element>& els, const std::string& view, const std::string& which,
                      const std::string& landmark, const std::string& t = "") {
   for (const auto& e : els)
-    if (e.name == "circle" && e.attr.count("data-landmark") && e.attr.at("data-landmark") == landmark && e.group.count("data-view") &&
-        e.group.at("data-view") == view && e.group.at("data-which") == which && (t.empty() || e.group.at("data-t") == t))
+    if (e.name == "circle" && e.attr.count("data-landmark") && e.attr.at("data-landmark") == landmark &&
+        e.group.count("data-view") && e.group.at("data-view") == view && e.group.at("data-which") == which &&
+        (t.empty() || e.group.at("data-t") == t))
       return &e;
   ADD_FAILURE() << "no " << landmark << " in the " << view << " view (" << which << ")";
   return nullptr;
@@ -110,7 +111,8 @@ World fk(const Robot& rb, const VecX& q) {
   w.head = framePlacement(rb.model, d, rb.taskFrame("head")).p;
   w.r_hand = framePlacement(rb.model, d, rb.taskFrame("r_hand")).p;
   w.l_hand = framePlacement(rb.model, d, rb.taskFrame("l_hand")).p;
-  w.ground = 0.5 * (framePlacement(rb.model, d, rb.feet[0].sole_frame).p.z() + framePlacement(rb.model, d, rb.feet[1].sole_frame).p.z());
+  w.ground = 0.5 * (framePlacement(rb.model, d, rb.feet[0].sole_frame).p.z() +
+                    framePlacement(rb.model, d, rb.feet[1].sole_frame).p.z());
   return w;
 }
 
@@ -144,7 +146,8 @@ TEST(Snapshots, SvgParsesWithOneFigurePerViewTimeAndMotion) {
   EXPECT_EQ(groups.size(), 2u * 2u * 3u);  // views x (output, reference) x times
   for (const char* k : {"side/output/0.2500", "front/output/1.0000", "side/reference/0.5000", "front/reference/0.2500"})
     EXPECT_EQ(groups[k], 1) << k;
-  for (const char* text : {"t = 0.25 s", "t = 1.00 s", "side (x\u2013z)", "front (y\u2013z)", "reference (IK, unfiltered)"})
+  for (const char* text :
+       {"t = 0.25 s", "t = 1.00 s", "side (x\u2013z)", "front (y\u2013z)", "reference (IK, unfiltered)"})
     EXPECT_NE(svg.find(text), std::string::npos) << text;
   // The standalone file parses too (the page's style inside).
   EXPECT_FALSE(parseSvg(formats::svg::standalone(svg)).empty());
@@ -168,8 +171,10 @@ TEST(Snapshots, PointsAreTheForwardKinematicsAtTheScaleBarsScale) {
         const Element* pb = point(els, view, "output", pts[b].first);
         ASSERT_TRUE(pa && pb);
         const Vec3 d = pts[a].second - pts[b].second;
-        EXPECT_NEAR(pa->num("cx") - pb->num("cx"), s * d[axis], kPixelTol) << view << " " << pts[a].first << "-" << pts[b].first;
-        EXPECT_NEAR(pa->num("cy") - pb->num("cy"), -s * d.z(), kPixelTol) << view << " " << pts[a].first << "-" << pts[b].first;
+        EXPECT_NEAR(pa->num("cx") - pb->num("cx"), s * d[axis], kPixelTol)
+            << view << " " << pts[a].first << "-" << pts[b].first;
+        EXPECT_NEAR(pa->num("cy") - pb->num("cy"), -s * d.z(), kPixelTol)
+            << view << " " << pts[a].first << "-" << pts[b].first;
       }
   }
   // Heights are measured from the ground line under each figure.
@@ -242,7 +247,7 @@ TEST(Snapshots, DefaultTimesSpanTheLargestModificationEpisode) {
   episode(400, 520, 440, 0.01);
   t = formats::defaultSnapshotTimes(r);
   ASSERT_EQ(t.size(), 8u);
-  EXPECT_NEAR(t.front(), 2.0 - 0.25, 1e-9);       // the episode widened by 0.25 s
+  EXPECT_NEAR(t.front(), 2.0 - 0.25, 1e-9);  // the episode widened by 0.25 s
   EXPECT_NEAR(t.back(), 519 / 200.0 + 0.25, 1e-9);
   for (size_t i = 1; i < t.size(); ++i) EXPECT_GT(t[i], t[i - 1]);
   for (double x : t) EXPECT_NEAR(std::round(x * 200) / 200, x, 1e-12) << "a step's time";
@@ -256,7 +261,8 @@ TEST(Snapshots, ChosenTimesSnapToSteps) {
   formats::SnapshotOptions o;
   o.times = {1.0021, 0.0, 1.9968};
   const std::string svg = formats::robotSnapshotsSvg(rb, r, o);
-  for (const char* t : {"data-t=\"1.0000\"", "data-t=\"0.0000\"", "data-t=\"1.9950\""}) EXPECT_NE(svg.find(t), std::string::npos) << t;
+  for (const char* t : {"data-t=\"1.0000\"", "data-t=\"0.0000\"", "data-t=\"1.9950\""})
+    EXPECT_NE(svg.find(t), std::string::npos) << t;
   o.times = {2.5};
   try {
     formats::robotSnapshotsSvg(rb, r, o);
@@ -291,7 +297,8 @@ TEST(Snapshots, TimeSpecifications) {
   EXPECT_EQ(message("1:2:2.5"), "snapshot window \"1:2:2.5\": N must be a whole number from 1 to 200");
   EXPECT_EQ(message("2:1:3"), "snapshot window \"2:1:3\": T1 is before T0");
   EXPECT_EQ(message("1:2:201"), "snapshot window \"1:2:201\": N = 201 is above 200: too many (accepted: 1 to 200)");
-  EXPECT_EQ(message("1:2:1e300"), "snapshot window \"1:2:1e300\": N = 1e+300 is above 200: too many (accepted: 1 to 200)");
+  EXPECT_EQ(message("1:2:1e300"),
+            "snapshot window \"1:2:1e300\": N = 1e+300 is above 200: too many (accepted: 1 to 200)");
   std::string list = "0";
   for (int k = 1; k <= 200; ++k) list += "," + std::to_string(k);  // 201 times
   EXPECT_EQ(message(list), "snapshot times \"" + list.substr(0, 40) + "...(" + std::to_string(list.size()) +
@@ -335,7 +342,8 @@ TEST(Snapshots, InTheReportPageAndItsFigures) {
   }
   EXPECT_GT(largest, 0.0);
   // Chosen times in the page and in the figures.
-  EXPECT_NE(formats::htmlReport(rb, r, rep, "waving reach", nullptr, nullptr, {0.5}).find("data-t=\"0.5000\""), std::string::npos);
+  EXPECT_NE(formats::htmlReport(rb, r, rep, "waving reach", nullptr, nullptr, {0.5}).find("data-t=\"0.5000\""),
+            std::string::npos);
   bool found = false;
   for (const auto& [id, svg] : formats::reportFigures(rb, r, rep, nullptr, nullptr, {0.25, 0.75})) {
     if (id != "snapshots") continue;

@@ -68,8 +68,8 @@ TEST(Spatial, Log3AgainstEigenAngleAxis) {
     const Eigen::AngleAxisd aa(R);
     return Vec3(aa.angle() * aa.axis());
   };
-  std::vector<double> angles = {0.0, 1e-12, 1e-8, 1e-5, 1e-4, 2e-4, 0.01, 0.5, 1.0, 2.0, 2.6, 2.7, 3.0, 3.1,
-                                M_PI - 1e-4, M_PI - 1e-6, M_PI - 1e-9};
+  std::vector<double> angles = {0.0, 1e-12, 1e-8, 1e-5, 1e-4, 2e-4,        0.01,        0.5,        1.0,
+                                2.0, 2.6,   2.7,  3.0,  3.1,  M_PI - 1e-4, M_PI - 1e-6, M_PI - 1e-9};
   for (int k = 0; k < 200; ++k) angles.push_back(M_PI * 0.5 * (1.0 + u(rng)));
   for (double th : angles) {
     const Vec3 a = axis();

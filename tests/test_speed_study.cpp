@@ -26,14 +26,23 @@ struct SpeedRow {
 };
 
 SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, TaskMode tasks = TaskMode::WholeBody,
-              ModificationMode modification = ModificationMode::Exact) {
+               ModificationMode modification = ModificationMode::Exact) {
   PipelineOptions o;
   o.speed = speed;
   o.retarget.tasks = tasks;
   o.filter.modification = modification;
   const ClipOutput out = processMotion(robot, motion, o);
-  SpeedRow r{speed, out.report.reference_time_outside, out.report.reference_max_excursion, out.report.output_min_margin, 0,
-             out.report.verdict, out.report.lost, 0.0, 0.0, 0.0, std::string()};
+  SpeedRow r{speed,
+             out.report.reference_time_outside,
+             out.report.reference_max_excursion,
+             out.report.output_min_margin,
+             0,
+             out.report.verdict,
+             out.report.lost,
+             0.0,
+             0.0,
+             0.0,
+             std::string()};
   // Reference ZMP against the CoM projection of the reference motion.
   Data d(robot.model);
   std::vector<double> dist;
@@ -49,12 +58,14 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, T
   r.torso_shift = out.report.max_torso_shift;
   r.lost_at = out.report.lost_at;
   r.lost_reason = out.report.lost_reason;
-  std::printf("[ speed    ] %-40s x%-6.3f %-7s reference outside %.3f s (max %.1f cm), ZMP-CoM max %.2f cm (p95 %.2f), filtered margin %.2f cm, "
-              "torso moved %.2f cm, %s%s%s\n",
-              motion.source.substr(motion.source.rfind('/') + 1).c_str(), speed,
-              modification == ModificationMode::Exact ? "exact" : "paper", r.time_outside, 100 * r.max_excursion,
-              100 * r.max_zmp_com, 100 * r.p95_zmp_com, 100 * r.min_margin, 100 * r.torso_shift, verdictName(r.verdict), r.lost ? ": lost, " : "",
-              r.lost ? r.lost_reason.c_str() : "");
+  std::printf(
+      "[ speed    ] %-40s x%-6.3f %-7s reference outside %.3f s (max %.1f cm), ZMP-CoM max %.2f cm (p95 %.2f), "
+      "filtered margin %.2f cm, "
+      "torso moved %.2f cm, %s%s%s\n",
+      motion.source.substr(motion.source.rfind('/') + 1).c_str(), speed,
+      modification == ModificationMode::Exact ? "exact" : "paper", r.time_outside, 100 * r.max_excursion,
+      100 * r.max_zmp_com, 100 * r.p95_zmp_com, 100 * r.min_margin, 100 * r.torso_shift, verdictName(r.verdict),
+      r.lost ? ": lost, " : "", r.lost ? r.lost_reason.c_str() : "");
   return r;
 }
 }  // namespace
@@ -63,7 +74,8 @@ TEST(SpeedStudy, BandaiStandingClips) {
   MRAC_REQUIRE_CORPUS(corpus);
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   double outside_fastest = 0;
-  for (const char* clip : {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-2_raise-up-both-hands_normal_001.bvh"}) {
+  for (const char* clip :
+       {"dataset-2_wave-right-hand_normal_001.bvh", "dataset-2_raise-up-both-hands_normal_001.bvh"}) {
     const SkeletonMotion motion = formats::readClip(corpus + "/mocap/bandai/" + clip);
     std::vector<SpeedRow> rows;
     for (double s : {1.5, 1.0, 1.0 / 1.5, 0.1}) rows.push_back(runAt(robot, motion, s));
@@ -106,12 +118,12 @@ TEST(SpeedStudy, Cmu13_26UpperBodyThePapersExperiment) {
     EXPECT_LT(rows[k].max_excursion, rows[k - 1].max_excursion);
     EXPECT_LT(rows[k].max_zmp_com, rows[k - 1].max_zmp_com);
   }
-  EXPECT_GT(rows[1].time_outside, 0.5);    // infeasible at 1x without the filter, as in the paper
+  EXPECT_GT(rows[1].time_outside, 0.5);  // infeasible at 1x without the filter, as in the paper
   EXPECT_GT(rows[1].max_excursion, 0.05);
-  EXPECT_EQ(rows[3].time_outside, 0.0);    // ten times slower: inside, and on the CoM projection (95 % of
-  EXPECT_LT(rows[3].p95_zmp_com, 0.01);     // the samples; single steps where an arm brakes at a joint
-                                            // limit, at the IK's bounded acceleration whatever the speed,
-                                            // reach 5.3 cm)
+  EXPECT_EQ(rows[3].time_outside, 0.0);  // ten times slower: inside, and on the CoM projection (95 % of
+  EXPECT_LT(rows[3].p95_zmp_com, 0.01);  // the samples; single steps where an arm brakes at a joint
+                                         // limit, at the IK's bounded acceleration whatever the speed,
+                                         // reach 5.3 cm)
   EXPECT_GT(rows[0].p95_zmp_com, 3 * rows[3].p95_zmp_com);
   // 1x with the exact modification: balanced, every step inside the shrunk support, by centimetres.
   EXPECT_FALSE(rows[1].lost);

@@ -64,7 +64,7 @@ TEST(TrajectoryEnds, InterpolatorStartsAtRestEntersTheClipAtItsVelocityAndReturn
   const double t0 = ends.lead_in;  // the clip's frame 0
   EXPECT_NEAR(in.leadIn(), opt.lead_in + opt.lead_in_ramp, 1e-12);
   EXPECT_LT((position(in, 0.0, l) - stand.p[l]).norm(), 1e-12);
-  EXPECT_LT(velocity(in, 1e-4, l).norm(), 1e-6);                 // at rest at the start
+  EXPECT_LT(velocity(in, 1e-4, l).norm(), 1e-6);  // at rest at the start
   EXPECT_LT((position(in, t0, l) - m.frames[0].p[l]).norm(), 1e-9);  // frame 0 at T_lead
   EXPECT_LT((velocity(in, t0, l) - v).norm(), 1e-4) << velocity(in, t0, l).transpose();  // entered at its velocity
   // At rest where the blend hands over to the ramp (both sides), no jump in position there.
@@ -98,7 +98,7 @@ TEST(TrajectoryEnds, IkTrajectoryStartsAndEndsAtRestInTheStandingPosture) {
   ik::IkOptions opt;
   test::SyntheticMotion gt = test::collisionFreeMotion(r, spec, opt.collision_influence);
   gt.landmarks.frames.erase(gt.landmarks.frames.begin(), gt.landmarks.frames.begin() + 60);  // start mid-motion
-  gt.landmarks.frames.resize(gt.landmarks.frames.size() - 40);                               // end mid-motion
+  gt.landmarks.frames.resize(gt.landmarks.frames.size() - 40);  // end mid-motion
   const ik::JointTrajectory tr = ik::solveIk(r, gt.landmarks, opt);
   const ik::IkSummary s = ik::summarize(r, tr);
   EXPECT_LE(s.max_velocity_ratio, 1.0);

@@ -51,8 +51,9 @@ double worstDifference(const LandmarkMotion& a, const LandmarkMotion& b) {
   double worst = 0;
   for (size_t k = 0; k < a.frames.size(); ++k)
     for (int l = 0; l < kLandmarkCount; ++l)
-      worst = std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
-                                  (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
+      worst =
+          std::max(worst, (a.frames[k].p[static_cast<size_t>(l)] - b.frames[k].p[static_cast<size_t>(l)]).norm() +
+                              (a.frames[k].R[static_cast<size_t>(l)] - b.frames[k].R[static_cast<size_t>(l)]).norm());
   return worst;
 }
 
@@ -183,7 +184,8 @@ const RobotCase kRobots[] = {
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
-const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, "13_26", nullptr, nullptr, "131_04"};
+const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+                                     nullptr, "13_26", nullptr, nullptr, "131_04"};
 
 bool onlyTorqueLimits(const FeasibilityReport& r) {
   if (r.lost || r.reasons.empty()) return false;
@@ -215,26 +217,31 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/" + c.file, ro), po);
     const FeasibilityReport& r = out.report;
     const char outcome = r.verdict != Verdict::Infeasible ? 'B' : onlyTorqueLimits(r) ? 'T' : 'L';
-    std::printf("[ upper    ] %-6s %-7s %-24s %c (expected %c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm, "
-                "sync %.2f s | %s\n",
-                rc.name, c.name, verdictName(r.verdict), outcome, rc.expected[i], r.reference_time_outside,
-                100 * r.reference_max_excursion, 100 * r.max_torso_shift, r.longest_synchronisation,
-                r.reasons.empty() ? "" : r.reasons.front().c_str());
+    std::printf(
+        "[ upper    ] %-6s %-7s %-24s %c (expected %c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm, "
+        "sync %.2f s | %s\n",
+        rc.name, c.name, verdictName(r.verdict), outcome, rc.expected[i], r.reference_time_outside,
+        100 * r.reference_max_excursion, 100 * r.max_torso_shift, r.longest_synchronisation,
+        r.reasons.empty() ? "" : r.reasons.front().c_str());
     EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
     EXPECT_EQ(r.tasks, "upper-body");
     // What `auto` decides from (docs/mocap.md): the Bandai standing clips move an ankle by under 1 cm,
     // every other corpus clip by more than the 8 cm threshold.
     const std::string n = c.name;
-    if (n == "bow" || n == "raise" || n == "wave") EXPECT_LT(r.actor_foot_travel, 0.01);
-    else EXPECT_GT(r.actor_foot_travel, RetargetOptions().foot_travel_threshold);
+    if (n == "bow" || n == "raise" || n == "wave")
+      EXPECT_LT(r.actor_foot_travel, 0.01);
+    else
+      EXPECT_GT(r.actor_foot_travel, RetargetOptions().foot_travel_threshold);
     EXPECT_TRUE(r.finite);
     if (outcome != 'L') EXPECT_FALSE(r.lost);
 #if MRAC_TEST_WITH_MUJOCO
     if (outcome == 'B' && std::string(rc.name) == "asimo") {
       const ClipResult& cr = out.result;
-      const verify::ReplayResult rep = verify::replay(robot, mjcf, {cr.rate, &cr.q, &cr.v, &cr.tau}, verify::ReplayOptions());
-      std::printf("[ upper    ]        MuJoCo replay: %s, %d/%d steps, slip %.2f/%.2f cm\n", verify::replayVerdictName(rep.verdict),
-                  rep.steps, rep.trajectory_steps, 100 * rep.max_slip[0], 100 * rep.max_slip[1]);
+      const verify::ReplayResult rep =
+          verify::replay(robot, mjcf, {cr.rate, &cr.q, &cr.v, &cr.tau}, verify::ReplayOptions());
+      std::printf("[ upper    ]        MuJoCo replay: %s, %d/%d steps, slip %.2f/%.2f cm\n",
+                  verify::replayVerdictName(rep.verdict), rep.steps, rep.trajectory_steps, 100 * rep.max_slip[0],
+                  100 * rep.max_slip[1]);
       // Open (docs/results.md): the PD replay of 13_26 and 131_04 tips (a foot rocks at the heel while the
       // filter moves the torso by 7 cm); every other balanced clip stands.
       const char* tips = kPdReplayTips[i];

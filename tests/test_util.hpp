@@ -13,8 +13,8 @@
 namespace mrac::test {
 
 // Named tolerances (relative unless said otherwise).
-constexpr double kTightRel = 1e-10;   // two exact algorithms on the same model
-constexpr double kOracleRel = 1e-9;   // against an independent library (MuJoCo)
+constexpr double kTightRel = 1e-10;  // two exact algorithms on the same model
+constexpr double kOracleRel = 1e-9;  // against an independent library (MuJoCo)
 constexpr double kFiniteDiffRel = 1e-6;  // central finite differences, step 1e-6
 
 /// Relative difference ‖a − b‖ / max(1, ‖b‖).
@@ -30,10 +30,11 @@ inline std::string corpusDir() {
   return std::filesystem::is_directory(dir) ? dir : std::string();
 }
 
-#define MRAC_REQUIRE_CORPUS(dir)                                                                      \
-  const std::string dir = ::mrac::test::corpusDir();                                                  \
-  if (dir.empty()) GTEST_SKIP() << "corpus folder not found (" MRAC_CORPUS_DIR                        \
-                                   "; set MRAC_CORPUS_DIR): skipping the test on third-party data"
+#define MRAC_REQUIRE_CORPUS(dir)                              \
+  const std::string dir = ::mrac::test::corpusDir();          \
+  if (dir.empty())                                            \
+  GTEST_SKIP() << "corpus folder not found (" MRAC_CORPUS_DIR \
+                  "; set MRAC_CORPUS_DIR): skipping the test on third-party data"
 
 /// A random tree of `n` links with revolute (random axes), continuous, prismatic and fixed joints,
 /// random inertias (valid), branching at random.

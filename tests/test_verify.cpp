@@ -3,11 +3,11 @@
 #include <cmath>
 #include <cstdio>
 
+#include "mrac/filter/support_region.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/pipeline/process.hpp"
-#include "mrac/filter/support_region.hpp"
 #include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 #include "mrac/verify/step_check.hpp"
@@ -43,15 +43,18 @@ Replays runAndReplay(const Robot& robot, const std::string& mjcf, const std::str
   const auto af = verify::copAgreement(r.filtered.series, c.zmp_output);
   const auto ar = verify::copAgreement(r.reference.series, c.zmp_reference);
   for (const auto* p : {&r.filtered, &r.reference}) {
-    std::printf("[ verify   ] %-45s x%.3f %-9s %-7s steps %d/%d slip %.2f/%.2f cm notflat %.2f/%.2f s base err %.3f track %.3f torque %.2f (%.2f s) %.2fs wall\n",
-                clip.substr(clip.rfind('/') + 1).c_str(), speed, p == &r.filtered ? "filtered" : "reference",
-                verify::replayVerdictName(p->verdict), p->steps, p->trajectory_steps, 100 * p->max_slip[0],
-                100 * p->max_slip[1], p->not_flat_time[0], p->not_flat_time[1], p->max_base_error,
-                p->max_tracking_error, p->max_torque_use, p->saturated_time, p->wall_seconds);
+    std::printf(
+        "[ verify   ] %-45s x%.3f %-9s %-7s steps %d/%d slip %.2f/%.2f cm notflat %.2f/%.2f s base err %.3f track %.3f "
+        "torque %.2f (%.2f s) %.2fs wall\n",
+        clip.substr(clip.rfind('/') + 1).c_str(), speed, p == &r.filtered ? "filtered" : "reference",
+        verify::replayVerdictName(p->verdict), p->steps, p->trajectory_steps, 100 * p->max_slip[0],
+        100 * p->max_slip[1], p->not_flat_time[0], p->not_flat_time[1], p->max_base_error, p->max_tracking_error,
+        p->max_torque_use, p->saturated_time, p->wall_seconds);
     for (const auto& s : p->reasons) std::printf("              %s\n", s.c_str());
   }
-  std::printf("              CoP vs ZMP: filtered median %.2f p95 %.2f max %.2f cm; reference median %.2f p95 %.2f cm\n",
-              100 * af.median, 100 * af.p95, 100 * af.max, 100 * ar.median, 100 * ar.p95);
+  std::printf(
+      "              CoP vs ZMP: filtered median %.2f p95 %.2f max %.2f cm; reference median %.2f p95 %.2f cm\n",
+      100 * af.median, 100 * af.p95, 100 * af.max, 100 * ar.median, 100 * ar.p95);
   return r;
 }
 
@@ -168,7 +171,6 @@ TEST(Verify, ALimpRobotFalls) {
   }
 }
 
-
 // ---- Closed loop: the MRAC filter drives a torque-controlled MuJoCo robot, the measured state fed
 // back every control step (lib/mrac/verify/closed_loop.hpp, docs/verify.md).
 namespace {
@@ -197,14 +199,15 @@ ClosedLoopRun runClosedLoop(const Robot& robot, const std::string& mjcf, const s
   const verify::ReplayResult& p = r.loop.replay;
   const auto& a = r.loop.output_agreement;
   const auto& ar = r.loop.reference_agreement;
-  std::printf("[ closed   ] %-45s x%.3f %s%-7s steps %d/%d slip %.3f/%.3f cm lift %.2f/%.2f mm ub track %.4f rad "
-              "torso %.3f cm modified %.2f s torque %.2f; CoP vs output ZMP median %.4f p95 %.4f max %.3f cm, vs reference "
-              "median %.3f p95 %.3f cm; %.2fs wall\n",
-              clip.substr(clip.rfind('/') + 1).c_str(), speed, max_modification_iterations ? "" : "unmodified ",
-              verify::replayVerdictName(p.verdict), p.steps, p.trajectory_steps, 100 * p.max_slip[0], 100 * p.max_slip[1],
-              1000 * p.max_lift[0], 1000 * p.max_lift[1], p.max_tracking_error, 100 * r.loop.max_torso_error,
-              r.loop.modified_time, p.max_torque_use, 100 * a.median, 100 * a.p95, 100 * a.max, 100 * ar.median,
-              100 * ar.p95, p.wall_seconds);
+  std::printf(
+      "[ closed   ] %-45s x%.3f %s%-7s steps %d/%d slip %.3f/%.3f cm lift %.2f/%.2f mm ub track %.4f rad "
+      "torso %.3f cm modified %.2f s torque %.2f; CoP vs output ZMP median %.4f p95 %.4f max %.3f cm, vs reference "
+      "median %.3f p95 %.3f cm; %.2fs wall\n",
+      clip.substr(clip.rfind('/') + 1).c_str(), speed, max_modification_iterations ? "" : "unmodified ",
+      verify::replayVerdictName(p.verdict), p.steps, p.trajectory_steps, 100 * p.max_slip[0], 100 * p.max_slip[1],
+      1000 * p.max_lift[0], 1000 * p.max_lift[1], p.max_tracking_error, 100 * r.loop.max_torso_error,
+      r.loop.modified_time, p.max_torque_use, 100 * a.median, 100 * a.p95, 100 * a.max, 100 * ar.median, 100 * ar.p95,
+      p.wall_seconds);
   for (const auto& s : p.reasons) std::printf("              %s\n", s.c_str());
   return r;
 }
@@ -370,13 +373,17 @@ TEST(StepCheck, AVerdictOfTheCoarseStepIsReplacedByTheFinerStepsThatAgree) {
   EXPECT_TRUE(r.step_converged);
   ASSERT_EQ(r.step_check.size(), 3u);
   EXPECT_EQ(r.step_check[0].verdict, ReplayVerdict::Slides);
-  EXPECT_NE(r.reasons.back().find("depends on the simulation step: slides at 0.25 ms, stands at 0.125 ms and 0.0625 ms"),
-            std::string::npos)
+  EXPECT_NE(
+      r.reasons.back().find("depends on the simulation step: slides at 0.25 ms, stands at 0.125 ms and 0.0625 ms"),
+      std::string::npos)
       << r.reasons.back();
   EXPECT_EQ(r.reasons.front(), "simulated at " + std::to_string(1.25e-4));  // that replay's own sentences
 
   // Still changing at a quarter step: the finest is kept and marked.
-  ScriptedReplay u{[](double h) { return h > 2e-4 ? ReplayVerdict::Slides : h > 1e-4 ? ReplayVerdict::Tips : ReplayVerdict::Stands; }, {}};
+  ScriptedReplay u{[](double h) {
+                     return h > 2e-4 ? ReplayVerdict::Slides : h > 1e-4 ? ReplayVerdict::Tips : ReplayVerdict::Stands;
+                   },
+                   {}};
   auto run_u = [&](double h) { return u(h); };
   r = mrac::verify::replayWithStepCheck(run_u, 2.5e-4, 10, 2e7);
   EXPECT_EQ(r.verdict, ReplayVerdict::Stands);
@@ -413,7 +420,8 @@ TEST(Verify, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
   mo.joint_limits = mo.floor = true;
   mo.soles = formats::mjcfSoles(files.config);
   const std::string mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
-  const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/mocap/bandai/dataset-1_bow_normal_001.bvh"), PipelineOptions());
+  const ClipOutput out =
+      processMotion(robot, formats::readClip(corpus + "/mocap/bandai/dataset-1_bow_normal_001.bvh"), PipelineOptions());
   const ClipResult& c = out.result;
   ASSERT_NE(out.report.verdict, Verdict::Infeasible);
   std::vector<double> slip;
@@ -425,11 +433,13 @@ TEST(Verify, UnitreeG1BowSlidesOnlyAtTheCoarseStep) {
     slip.push_back(std::max(rr.max_slip[0], rr.max_slip[1]));
     return rr;
   };
-  const verify::ReplayResult r = verify::replayWithStepCheck(at, verify::ReplayOptions().timestep, c.steps() / c.rate + 1, 2e7);
+  const verify::ReplayResult r =
+      verify::replayWithStepCheck(at, verify::ReplayOptions().timestep, c.steps() / c.rate + 1, 2e7);
   ASSERT_EQ(slip.size(), 3u);
   EXPECT_GT(slip[0], 10 * slip[2]) << "the creep at 0.25 ms is no longer a step artefact";
   ASSERT_EQ(r.step_check.size(), 3u);
-  EXPECT_EQ(r.step_check[0].verdict, verify::ReplayVerdict::Slides) << "the coarse step no longer slides: update docs/verify.md";
+  EXPECT_EQ(r.step_check[0].verdict, verify::ReplayVerdict::Slides)
+      << "the coarse step no longer slides: update docs/verify.md";
   EXPECT_EQ(r.step_check[1].verdict, verify::ReplayVerdict::Stands);
   EXPECT_EQ(r.step_check[2].verdict, verify::ReplayVerdict::Stands);
   EXPECT_EQ(r.verdict, verify::ReplayVerdict::Stands);

@@ -64,7 +64,8 @@ int countField(const std::string& path, const char* attr, const json& o, const s
   return static_cast<int>(d);
 }
 
-std::string stringField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key) {
+std::string stringField(const std::string& path, const char* attr, const json& o, const std::string& where,
+                        const char* key) {
   if (!o.contains(key) || o[key].is_null()) return std::string();
   if (!o[key].is_string()) refuse(path, attr, where + key + " is not a string");
   return o[key].get<std::string>();
@@ -90,12 +91,13 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   if (!ik.is_object()) refuse(path, "report", "ik is not an object");
   rep.ik_available = true;
   const std::pair<const char*, double*> pairs[2] = {{"hand_error_median_m", rep.ik_hand_error_median},
-                                                     {"hand_error_p95_m", rep.ik_hand_error_p95}};
+                                                    {"hand_error_p95_m", rep.ik_hand_error_p95}};
   for (const auto& [key, out] : pairs) {
     out[0] = out[1] = NAN;  // absent: not recorded
     if (!ik.contains(key)) continue;
     const json& a = ik[key];
-    if (!a.is_array() || a.size() != 2) refuse(path, "report", std::string("ik.") + key + " is not a pair [right, left]");
+    if (!a.is_array() || a.size() != 2)
+      refuse(path, "report", std::string("ik.") + key + " is not a pair [right, left]");
     for (int k = 0; k < 2; ++k) {
       if (a[k].is_number())
         out[k] = a[k].get<double>();
@@ -118,7 +120,8 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
     if (!links.is_array() || links.size() != 2 || !links[0].is_string() || !links[1].is_string())
       refuse(path, "report", where + "links is not a pair of link names");
     for (int k = 0; k < 2; ++k) {
-      if (!index.is_array() || index.size() != 2) refuse(path, "report", where + "collision_capsules is not a pair of indices");
+      if (!index.is_array() || index.size() != 2)
+        refuse(path, "report", where + "collision_capsules is not a pair of indices");
       const double x = index[k].is_number() ? index[k].get<double>() : -1;
       if (!(x >= 0 && x <= std::numeric_limits<int>::max() && x == std::floor(x)))
         refuse(path, "report", where + "collision_capsules[" + std::to_string(k) + "] is not an index");
@@ -143,8 +146,8 @@ void findRecordedRobot(ReopenedClip& c) {
     c.urdf.clear();  // the bundled config's own URDF
     return;
   }
-  throw std::runtime_error(c.path + ": its robot " + (name.empty() ? std::string("(unnamed)") : name) + " was recorded at " +
-                           c.robot_arg + (c.urdf.empty() ? "" : " (URDF " + c.urdf + ")") +
+  throw std::runtime_error(c.path + ": its robot " + (name.empty() ? std::string("(unnamed)") : name) +
+                           " was recorded at " + c.robot_arg + (c.urdf.empty() ? "" : " (URDF " + c.urdf + ")") +
                            ", which is not there from this folder, and no bundled robot has its config: pass --robot");
 }
 
@@ -184,7 +187,8 @@ void rebuildReport(ReopenedClip& c, double friction) {
     rep.clip_start = numberField(path, "report", t, "trajectory.", "clip_start_s", 0.0);
     rep.clip_duration = numberField(path, "report", t, "trajectory.", "clip_duration_s", 0.0);
     rep.usable_until = numberField(path, "report", t, "trajectory.", "usable_until_s", rep.usable_until);
-    if (t.contains("stopped") && !t["stopped"].is_boolean()) refuse(path, "report", "trajectory.stopped is not true or false");
+    if (t.contains("stopped") && !t["stopped"].is_boolean())
+      refuse(path, "report", "trajectory.stopped is not true or false");
   }
   // A filter that lost balance: the tables end at the lost step, so the reference statistics past that
   // step come from the recorded report (processMotion wrote them), and markLost states the verdict as
@@ -198,10 +202,12 @@ void rebuildReport(ReopenedClip& c, double friction) {
       if (old.contains("reference")) {
         const json& r = old["reference"];
         if (!r.is_object()) refuse(path, "report", "reference is not an object");
-        rep.reference_time_outside = numberField(path, "report", r, "reference.", "time_outside_s", rep.reference_time_outside);
-        rep.reference_max_excursion = numberField(path, "report", r, "reference.", "max_excursion_m", rep.reference_max_excursion);
-        rep.reference_time_outside_true =
-            numberField(path, "report", r, "reference.", "time_outside_true_support_s", rep.reference_time_outside_true);
+        rep.reference_time_outside =
+            numberField(path, "report", r, "reference.", "time_outside_s", rep.reference_time_outside);
+        rep.reference_max_excursion =
+            numberField(path, "report", r, "reference.", "max_excursion_m", rep.reference_max_excursion);
+        rep.reference_time_outside_true = numberField(path, "report", r, "reference.", "time_outside_true_support_s",
+                                                      rep.reference_time_outside_true);
       }
       const double at = numberField(path, "report", l, "lost.", "at_s", 0.0);
       const std::string why = stringField(path, "report", l, "lost.", "reason");
@@ -216,7 +222,8 @@ void rebuildReport(ReopenedClip& c, double friction) {
       }
       if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
         for (const json& x : old["reasons"])
-          if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0) rep.reasons.push_back(x.get<std::string>());
+          if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0)
+            rep.reasons.push_back(x.get<std::string>());
     }
   }
   addClearanceReason(rep);  // as processMotion: the recorded clearance below the recorded margin, the pair named
@@ -257,8 +264,8 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<do
     formats::writeHdf5(c.path, c.robot, c.file.result, meta, v, cl);
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
-  formats::writeHtmlReport(base.string() + ".html", c.robot, c.file.result, c.report, fs::path(c.attr("clip")).filename().string(), v,
-                           cl, snapshot_times);
+  formats::writeHtmlReport(base.string() + ".html", c.robot, c.file.result, c.report,
+                           fs::path(c.attr("clip")).filename().string(), v, cl, snapshot_times);
 }
 
 }  // namespace mrac::tool

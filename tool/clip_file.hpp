@@ -14,7 +14,7 @@ namespace mrac::tool {
 struct ReopenedClip {
   std::string path;  // the .h5
   formats::ClipFile file;
-  nlohmann::json params;       // the recorded parameters
+  nlohmann::json params;  // the recorded parameters
   std::string robot_arg, urdf;  // the robot it was (or is now) judged with
   Robot robot;
   FeasibilityReport report;

@@ -8,21 +8,23 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
-#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "commands.hpp"
+#include "flag_bounds.hpp"
+#include "folder_lock.hpp"
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
@@ -30,8 +32,6 @@
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
-#include "flag_bounds.hpp"
-#include "folder_lock.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
 
@@ -69,11 +69,11 @@ struct Collected {
 // that a clip skipped as up to date gets the same row as when it was processed.
 struct ClipRecord {
   std::string path, name;
-  std::string status;   // done | skipped | failed
+  std::string status;  // done | skipped | failed
   std::string verdict;  // verdict name; empty when failed
   std::string summary;  // the first reason of the report, or the error
-  std::string sim;      // MuJoCo verdict of the filtered output (--verify), else empty
-  std::string tasks;    // the task mode used (whole-body | upper-body)
+  std::string sim;  // MuJoCo verdict of the filtered output (--verify), else empty
+  std::string tasks;  // the task mode used (whole-body | upper-body)
   std::string robot;
   int steps = 0;
   long frames = 0;  // mocap frames read in this run (throughput only)
@@ -101,7 +101,8 @@ std::string textAt(const json& j, std::initializer_list<const char*> keys) {
 void fillFromReport(const json& j, ClipRecord& r) {
   r.verdict = textAt(j, {"verdict"});
   r.summary.clear();
-  if (const json* reasons = member(j, {"reasons"}); reasons && reasons->is_array() && !reasons->empty() && (*reasons)[0].is_string())
+  if (const json* reasons = member(j, {"reasons"});
+      reasons && reasons->is_array() && !reasons->empty() && (*reasons)[0].is_string())
     r.summary = (*reasons)[0].get<std::string>();
   r.sim = textAt(j, {"verify", "filtered", "verdict"});
   r.tasks = textAt(j, {"tasks", "mode"});
@@ -122,7 +123,9 @@ void fillFromReport(const json& j, ClipRecord& r) {
 }
 
 Verdict parseVerdict(const std::string& v) {
-  return v == "infeasible" ? Verdict::Infeasible : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering : Verdict::FeasibleAsIs;
+  return v == "infeasible"                 ? Verdict::Infeasible
+         : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering
+                                           : Verdict::FeasibleAsIs;
 }
 
 std::string flatName(const fs::path& rel) {
@@ -211,7 +214,8 @@ Collected collect(const std::vector<std::string>& inputs, const std::string& out
     } else if (exists) {  // a manifest: one clip per line, '#' comments
       constexpr size_t kMaxManifest = 64u << 20;
       std::string text, error;
-      if (!formats::readRegularFile(in, kMaxManifest, text, error)) throw std::runtime_error(in + ": cannot read the manifest: " + error);
+      if (!formats::readRegularFile(in, kMaxManifest, text, error))
+        throw std::runtime_error(in + ": cannot read the manifest: " + error);
       std::istringstream m(text);
       std::string line;
       while (std::getline(m, line)) {
@@ -338,7 +342,8 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
       try {
         if (!job.error.empty()) throw std::runtime_error(job.error);
         // Before hashing: a device or a FIFO named in a manifest would never end (or never open).
-        if (const std::string why = formats::notRegularFileReason(job.path); !why.empty()) throw std::runtime_error(job.path + ": " + why);
+        if (const std::string why = formats::notRegularFileReason(job.path); !why.empty())
+          throw std::runtime_error(job.path + ": " + why);
         const ClipPaths paths = clipPaths(o.out, job.name);
         ClipInputs in{job.path, formats::sha256File(job.path), params, params_sha};
         if (outputsMatch(paths, in)) {
@@ -375,7 +380,8 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
       if (!tty) {
         std::lock_guard<std::mutex> lock(log_mutex);
         std::cerr << "[" << done << "/" << jobs.size() << "] " << rec.name << ": "
-                  << (rec.status == "failed" ? "FAILED: " + rec.summary : rec.verdict + (rec.status == "skipped" ? " (up to date)" : ""))
+                  << (rec.status == "failed" ? "FAILED: " + rec.summary
+                                             : rec.verdict + (rec.status == "skipped" ? " (up to date)" : ""))
                   << " (" << rec.seconds << " s)\n";
       }
     }
@@ -390,8 +396,9 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
         const double fps = t > 0 ? frames / t : 0;
         const double eta = d > skipped ? t / (d - skipped) * (jobs.size() - d) : 0;
         const int width = 30, fill = jobs.empty() ? width : static_cast<int>(width * d / jobs.size());
-        std::fprintf(stderr, "\r[%s%s] %zu/%zu clips, %zu failed, %.0f frames/s, ETA %s   ", std::string(fill, '#').c_str(),
-                     std::string(width - fill, ' ').c_str(), d, jobs.size(), failed.load(), fps, fmtTime(eta).c_str());
+        std::fprintf(stderr, "\r[%s%s] %zu/%zu clips, %zu failed, %.0f frames/s, ETA %s   ",
+                     std::string(fill, '#').c_str(), std::string(width - fill, ' ').c_str(), d, jobs.size(),
+                     failed.load(), fps, fmtTime(eta).c_str());
         for (int i = 0; i < 5 && !stop_progress; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
       std::fprintf(stderr, "\n");
@@ -412,11 +419,14 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     }
 
   // Counts per status and verdict.
-  std::map<std::string, size_t> verdicts = {{"feasible_as_is", 0}, {"feasible_after_filtering", 0}, {"infeasible", 0}, {"failed", 0}};
+  std::map<std::string, size_t> verdicts = {
+      {"feasible_as_is", 0}, {"feasible_after_filtering", 0}, {"infeasible", 0}, {"failed", 0}};
   size_t not_started = 0;
   for (const auto& r : records) {
-    if (r.status == "not_started") ++not_started;
-    else ++verdicts[r.status == "failed" || r.verdict.empty() ? "failed" : r.verdict];
+    if (r.status == "not_started")
+      ++not_started;
+    else
+      ++verdicts[r.status == "failed" || r.verdict.empty() ? "failed" : r.verdict];
   }
 
   // Summary table (CSV and JSON, the same fields) and index page.
@@ -427,10 +437,11 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   std::vector<formats::IndexEntry> index;
   for (const auto& r : records) {
     const bool ok = r.status == "done" || r.status == "skipped";
-    csv << csvField(r.name) << "," << csvField(r.path) << "," << r.status << "," << r.verdict << "," << r.sim << "," << r.tasks << ","
-        << csvField(r.robot) << "," << (ok ? std::to_string(r.steps) : "") << "," << csvNumber(r.duration) << "," << csvNumber(r.usable)
-        << "," << r.seconds << "," << csvNumber(r.reference_time_outside) << "," << csvNumber(r.max_torso_shift) << ","
-        << csvNumber(r.peak_torque) << "," << csvField(r.summary) << "\n";
+    csv << csvField(r.name) << "," << csvField(r.path) << "," << r.status << "," << r.verdict << "," << r.sim << ","
+        << r.tasks << "," << csvField(r.robot) << "," << (ok ? std::to_string(r.steps) : "") << ","
+        << csvNumber(r.duration) << "," << csvNumber(r.usable) << "," << r.seconds << ","
+        << csvNumber(r.reference_time_outside) << "," << csvNumber(r.max_torso_shift) << "," << csvNumber(r.peak_torque)
+        << "," << csvField(r.summary) << "\n";
     rows.push_back({{"name", r.name},
                     {"clip", r.path},
                     {"status", r.status},
@@ -451,26 +462,28 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   ordered_json skipped_files = ordered_json::array();
   for (const auto& f : collected.skipped) skipped_files.push_back({{"path", f.path}, {"reason", f.reason}});
   ordered_json summary = {{"mrac_version", MRAC_VERSION},
-                  {"robot", robot.model.name},
-                  {"robot_config", formats::robotConfigPath(s.robot)},
-                  {"parameters", ordered_json::parse(params)},
-                  {"parameters_sha256", params_sha},
-                  {"inputs", o.inputs},
-                  {"counts",
-                   {{"clips", jobs.size()},
-                    {"done", jobs.size() - skipped - failed - not_started},
-                    {"up_to_date", skipped.load()},
-                    {"failed", failed.load()},
-                    {"not_started", not_started},
-                    {"verdicts", verdicts},
-                    {"skipped_files", collected.skipped.size()}}},
-                  {"skipped_files", skipped_files},
-                  {"clips", rows}};
+                          {"robot", robot.model.name},
+                          {"robot_config", formats::robotConfigPath(s.robot)},
+                          {"parameters", ordered_json::parse(params)},
+                          {"parameters_sha256", params_sha},
+                          {"inputs", o.inputs},
+                          {"counts",
+                           {{"clips", jobs.size()},
+                            {"done", jobs.size() - skipped - failed - not_started},
+                            {"up_to_date", skipped.load()},
+                            {"failed", failed.load()},
+                            {"not_started", not_started},
+                            {"verdicts", verdicts},
+                            {"skipped_files", collected.skipped.size()}}},
+                          {"skipped_files", skipped_files},
+                          {"clips", rows}};
   bool summary_written = true;
   try {
     formats::writeFileAtomic((fs::path(o.out) / "summary.csv").string(), csv.str());
-    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(), summary.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
-    formats::writeFileAtomic((fs::path(o.out) / "index.html").string(), formats::htmlIndex(index, "mrac batch: " + o.out));
+    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(),
+                             summary.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
+    formats::writeFileAtomic((fs::path(o.out) / "index.html").string(),
+                             formats::htmlIndex(index, "mrac batch: " + o.out));
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     summary_written = false;
@@ -485,10 +498,11 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   const double t = elapsed();
   // The last line: what happened to every clip.
   std::cerr << "mrac batch: " << jobs.size() << " clips (" << skipped << " up to date, " << failed << " failed"
-            << (not_started ? ", " + std::to_string(not_started) + " not started" : std::string()) << ") in " << t << " s, "
-            << (t > 0 ? frames / t : 0) << " mocap frames/s; " << verdicts["feasible_as_is"] << " feasible as is, "
-            << verdicts["feasible_after_filtering"] << " feasible after filtering, " << verdicts["infeasible"] << " infeasible, "
-            << verdicts["failed"] << " failed; " << collected.skipped.size() << " other files skipped"
+            << (not_started ? ", " + std::to_string(not_started) + " not started" : std::string()) << ") in " << t
+            << " s, " << (t > 0 ? frames / t : 0) << " mocap frames/s; " << verdicts["feasible_as_is"]
+            << " feasible as is, " << verdicts["feasible_after_filtering"] << " feasible after filtering, "
+            << verdicts["infeasible"] << " infeasible, " << verdicts["failed"] << " failed; "
+            << collected.skipped.size() << " other files skipped"
             << (summary_written ? "; summary in " + (fs::path(o.out) / "summary.csv").string() : std::string()) << "\n";
   if (output_failed || !summary_written) return kOutput;
   return failed > 0 ? kClipsFailed : kOk;
@@ -498,12 +512,13 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
 void setup_batch(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<BatchOptions>();
   CLI::App* sub = app.add_subcommand("batch", "A whole library of clips in parallel, resumable, with a summary");
-  sub->add_option("inputs", opt->inputs, "Folders (searched recursively for .bvh/.amc), clips, or manifest files")->required();
+  sub->add_option("inputs", opt->inputs, "Folders (searched recursively for .bvh/.amc), clips, or manifest files")
+      ->required();
   sub->add_option("-o,--out", opt->out, "Output folder")->required();
   sub->add_option("-j,--jobs", opt->jobs, "Clips processed in parallel (at most the cores, unless --jobs-over-cores)")
       ->capture_default_str()
       ->transform(bounded(1, 256, "", "at least one clip is processed at a time",
-                      "each job holds a whole clip in memory (100 MB per minute of clip)", true));
+                          "each job holds a whole clip in memory (100 MB per minute of clip)", true));
   sub->add_flag("--jobs-over-cores", opt->jobs_over_cores, "Run --jobs clips at once even beyond the machine's cores");
   addRunFlags(sub, opt->settings);
   sub->footer(

@@ -10,13 +10,13 @@
 #include "commands.hpp"
 #include "mrac/com.hpp"
 #include "mrac/filter/support_region.hpp"
-#include "mrac/ik/cclik.hpp"
-#include "mrac/ik/collision_constraint.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
-#include "mrac/mocap/retarget.hpp"
+#include "mrac/ik/cclik.hpp"
+#include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "mrac/zmp.hpp"
 
 namespace mrac::tool {
@@ -32,12 +32,13 @@ int inspect_clip(const InspectOptions& o) {
   std::printf("clip         %s\n", o.target.c_str());
   std::printf("frames       %d at %.3f Hz (%.2f s)\n", m.num_frames, m.rate, m.num_frames / m.rate);
   std::printf("joints       %d (%d with animated translation)\n", m.jointCount(), m.num_tracks);
-  std::printf("units        %s (%.6g m per unit, %s), up axis %s\n", m.units.length_unit.c_str(), m.units.metres_per_unit,
-              m.units.length_origin.c_str(), m.units.up == UpAxis::Y ? "Y" : "Z");
+  std::printf("units        %s (%.6g m per unit, %s), up axis %s\n", m.units.length_unit.c_str(),
+              m.units.metres_per_unit, m.units.length_origin.c_str(), m.units.up == UpAxis::Y ? "Y" : "Z");
   try {
     const Robot robot = formats::loadRobot(MRAC_DEFAULT_ROBOT);
     const RetargetModel rm = makeRetargetModel(m, robot);
-    std::printf("skeleton     %s naming, up axis used %s (%s)\n", rm.naming.c_str(), rm.up == UpAxis::Y ? "Y" : "Z", rm.up_origin.c_str());
+    std::printf("skeleton     %s naming, up axis used %s (%s)\n", rm.naming.c_str(), rm.up == UpAxis::Y ? "Y" : "Z",
+                rm.up_origin.c_str());
   } catch (const std::exception& e) {
     std::printf("skeleton     not retargetable: %s\n", e.what());
   }
@@ -89,7 +90,8 @@ int inspect_output(const InspectOptions& o) {
   std::printf("output       %s (mrac %s)\n", o.target.c_str(), attr("mrac_version").c_str());
   std::printf("clip         %s (sha256 %s)\n", attr("clip").c_str(), attr("clip_sha256").substr(0, 16).c_str());
   std::printf("robot        %s (%s)\n", attr("robot").c_str(), attr("robot_config").c_str());
-  std::printf("steps        %d at %s Hz, nq %d, nv %d\n", f.result.steps(), attr("rate").c_str(), f.result.q.cols, f.result.v.cols);
+  std::printf("steps        %d at %s Hz, nq %d, nv %d\n", f.result.steps(), attr("rate").c_str(), f.result.q.cols,
+              f.result.v.cols);
   std::printf("parameters   %s\n", attr("parameters").c_str());
   const auto report = f.attributes.find("report");
   if (report == f.attributes.end() || report->second.empty()) {
@@ -118,13 +120,16 @@ int run_inspect(const InspectOptions& o) {
     if (o.target.size() > 3 && o.target.compare(o.target.size() - 3, 3, ".h5") == 0) return inspect_output(o);
     // Any other file must be a robot config (.json): a .c3d read as JSON gave a JSON parse error.
     std::string ext = std::filesystem::path(o.target).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (std::filesystem::is_regular_file(o.target) && ext != ".json") {
       std::cerr << "mrac inspect: " << o.target << ": "
-                << (ext == ".c3d" ? std::string("C3D (marker data) is not a format mrac reads (convert it to BVH first)")
+                << (ext == ".c3d"
+                        ? std::string("C3D (marker data) is not a format mrac reads (convert it to BVH first)")
                     : ext.empty() ? std::string("a file without an extension is not a format mrac reads")
                                   : "'" + ext + "' is not a format mrac reads")
-                << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, or .amc with its .asf) "
+                << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, or .amc "
+                   "with its .asf) "
                    "or an mrac output (.h5)\n";
       return kBadInput;
     }
@@ -164,16 +169,17 @@ int run_inspect(const InspectOptions& o) {
         x0 = std::min(x0, hull.vertex(i).x()), x1 = std::max(x1, hull.vertex(i).x());
         y0 = std::min(y0, hull.vertex(i).y()), y1 = std::max(y1, hull.vertex(i).y());
       }
-      std::printf("support      %d vertices, x %.3f to %.3f, y %.3f to %.3f m, %.1f cm², narrowest %.1f cm", hull.size(), x0, x1,
-                  y0, y1, 1e4 * hull.area(), 100 * hull.minimumWidth());
+      std::printf("support      %d vertices, x %.3f to %.3f, y %.3f to %.3f m, %.1f cm², narrowest %.1f cm",
+                  hull.size(), x0, x1, y0, y1, 1e4 * hull.area(), 100 * hull.minimumWidth());
       if (z.supported) std::printf("; standing ZMP %.1f cm inside its edge", -100 * hull.signedDistance(z.p.head<2>()));
       std::printf("\n");
     }
     // Task frames in the standing posture (what the retargeting scales to and the IK tracks).
     for (const auto& [landmark, frame] : robot.task_frames) {
       const Vec3 p = d.oMf[frame].p;
-      std::printf("%-12s %-10s %-24s (%.4f, %.4f, %.4f) m\n", landmark == robot.task_frames.front().first ? "task frames" : "",
-                  landmark.c_str(), m.frames[frame].name.c_str(), p.x(), p.y(), p.z());
+      std::printf("%-12s %-10s %-24s (%.4f, %.4f, %.4f) m\n",
+                  landmark == robot.task_frames.front().first ? "task frames" : "", landmark.c_str(),
+                  m.frames[frame].name.c_str(), p.x(), p.y(), p.z());
     }
     std::printf("capsules     %zu (%zu pairs checked)\n", robot.capsules.size(), robot.capsule_pairs.size());
     // The closest capsule pairs standing: a pair under the IK's collision margin is pushed apart (or
@@ -186,12 +192,18 @@ int run_inspect(const InspectOptions& o) {
       const double margin = ik::IkOptions().collision_margin;
       for (size_t i = 0; i < pairs.size() && (i < 3 || pairs[i].first < margin); ++i) {
         const auto& [a, b] = robot.capsule_pairs[static_cast<size_t>(pairs[i].second)];
-        std::printf("%-12s %6.2f cm  %s – %s%s\n", i == 0 ? "closest" : "", 100 * pairs[i].first,
-                    robot.capsules[static_cast<size_t>(a)].frame >= 0 ? m.frames[robot.capsules[static_cast<size_t>(a)].frame].name.c_str() : "?",
-                    robot.capsules[static_cast<size_t>(b)].frame >= 0 ? m.frames[robot.capsules[static_cast<size_t>(b)].frame].name.c_str() : "?",
-                    pairs[i].first < margin ? "  (under the IK's collision margin: held apart from the first step; move the capsules or add "
-                                              "the pair to collision_ignore)"
-                                            : "");
+        std::printf(
+            "%-12s %6.2f cm  %s – %s%s\n", i == 0 ? "closest" : "", 100 * pairs[i].first,
+            robot.capsules[static_cast<size_t>(a)].frame >= 0
+                ? m.frames[robot.capsules[static_cast<size_t>(a)].frame].name.c_str()
+                : "?",
+            robot.capsules[static_cast<size_t>(b)].frame >= 0
+                ? m.frames[robot.capsules[static_cast<size_t>(b)].frame].name.c_str()
+                : "?",
+            pairs[i].first < margin
+                ? "  (under the IK's collision margin: held apart from the first step; move the capsules or add "
+                  "the pair to collision_ignore)"
+                : "");
       }
     }
     // Per joint: the standing posture and the URDF limits ("-" where the URDF gives none).
@@ -204,7 +216,8 @@ int run_inspect(const InspectOptions& o) {
       };
       std::printf("             %-26s %9.3f %9s %9s %9s %9s\n", m.joint_name[m.bodyOfJoint(j)].c_str(),
                   robot.standing_q(7 + j), num(m.lower[j], m.bounded[j]).c_str(), num(m.upper[j], m.bounded[j]).c_str(),
-                  num(m.velocity_limit[j], m.velocity_limit[j] > 0).c_str(), num(m.effort_limit[j], m.effort_limit[j] > 0).c_str());
+                  num(m.velocity_limit[j], m.velocity_limit[j] > 0).c_str(),
+                  num(m.effort_limit[j], m.effort_limit[j] > 0).c_str());
     }
     std::printf("             (positions in rad or m, velocities in rad/s or m/s, efforts in N m or N)\n");
     return kOk;
@@ -218,9 +231,13 @@ int run_inspect(const InspectOptions& o) {
 void setup_inspect(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<InspectOptions>();
   CLI::App* sub = app.add_subcommand("inspect", "Describe a robot, a mocap clip or an mrac output file");
-  sub->add_option("target", opt->target, "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
+  sub->add_option(
+      "target", opt->target,
+      "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
-  sub->footer("Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect mrac-out/demo_reach_wave.h5");
+  sub->footer(
+      "Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect "
+      "mrac-out/demo_reach_wave.h5");
   sub->callback([opt, &exit_code]() { exit_code = run_inspect(*opt); });
 }
 

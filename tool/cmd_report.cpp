@@ -58,8 +58,10 @@ void writeOverlay(const ReportOptions& o) {
   if (fastest > 0) add(fast.result, fast.result.zmp_output, fastest, "filtered", true);
   const fs::path dir = fs::path(o.overlay).parent_path();
   if (!dir.empty()) fs::create_directories(dir);
-  formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed", "clip time (s, 0 = first frame)", "x (m)", sx));
-  formats::writeFileAtomic(o.overlay + "_y.svg", formats::overlayFigure("reference ZMP y at each speed", "clip time (s, 0 = first frame)", "y (m)", sy));
+  formats::writeFileAtomic(o.overlay + "_x.svg", formats::overlayFigure("reference ZMP x at each speed",
+                                                                        "clip time (s, 0 = first frame)", "x (m)", sx));
+  formats::writeFileAtomic(o.overlay + "_y.svg", formats::overlayFigure("reference ZMP y at each speed",
+                                                                        "clip time (s, 0 = first frame)", "y (m)", sy));
   std::cout << "overlay: " << o.overlay << "_x.svg, " << o.overlay << "_y.svg\n";
 }
 
@@ -76,8 +78,8 @@ int report_one(const std::string& path, const ReportOptions& o) {
       formats::writeFileAtomic((fs::path(o.figures) / (stem + "." + id + ".svg")).string(), svg);
   }
   const fs::path base = fs::path(path).replace_extension("");
-  std::cout << path << ": " << verdictName(c.report.verdict) << " (report rewritten: " << base.string() << ".report.json, .html"
-            << (o.figures.empty() ? "" : "; figures in " + o.figures) << ")\n";
+  std::cout << path << ": " << verdictName(c.report.verdict) << " (report rewritten: " << base.string()
+            << ".report.json, .html" << (o.figures.empty() ? "" : "; figures in " + o.figures) << ")\n";
   return c.report.verdict == Verdict::Infeasible ? kInfeasible : kOk;
 }
 
@@ -113,15 +115,21 @@ int run_report(const ReportOptions& o) {
 void setup_report(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<ReportOptions>();
   CLI::App* sub = app.add_subcommand("report", "Regenerate the feasibility report (JSON, HTML) of output files");
-  sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")->required()->check(CLI::ExistingFile);
+  sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")
+      ->required()
+      ->check(CLI::ExistingFile);
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
   sub->add_option("--friction", opt->friction, "Friction coefficient for the verdict (default: the recorded one)")
-      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load", false, "the recorded one"));
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force",
+                      "no sole on a floor grips five times its load", false, "the recorded one"));
   sub->add_option("--figures", opt->figures, "Also write every plot as <name>.<plot>.svg into this folder");
-  sub->add_option("--overlay", opt->overlay, "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
+  sub->add_option("--overlay", opt->overlay,
+                  "Also plot the reference ZMP of all files in one figure: PREFIX_x.svg, PREFIX_y.svg (a speed study)");
   sub->add_option_function<std::string>(
          "--snapshots",
-         [opt](const std::string& spec) { opt->snapshot_times = formats::parseSnapshotTimes(spec, kMaxSnapshots, kMaxSnapshotsWhy); },
+         [opt](const std::string& spec) {
+           opt->snapshot_times = formats::parseSnapshotTimes(spec, kMaxSnapshots, kMaxSnapshotsWhy);
+         },
          "Times of the robot snapshots (s): T1,T2,... or T0:T1:N, at most " + std::to_string(kMaxSnapshots) +
              " (default: around the largest torso modification)")
       ->check([](const std::string& spec) {
@@ -132,9 +140,10 @@ void setup_report(CLI::App& app, int& exit_code) {
           return std::string(e.what());
         }
       });
-  sub->footer("Examples:\n  mrac report out/demo_reach_wave.h5\n  mrac report out/*.h5 --friction 0.5\n"
-              "  mrac report out/demo_reach_wave.h5 --figures docs/figures\n"
-              "  mrac report out/demo_reach_wave.h5 --figures fig --snapshots 5:7:8");
+  sub->footer(
+      "Examples:\n  mrac report out/demo_reach_wave.h5\n  mrac report out/*.h5 --friction 0.5\n"
+      "  mrac report out/demo_reach_wave.h5 --figures docs/figures\n"
+      "  mrac report out/demo_reach_wave.h5 --figures fig --snapshots 5:7:8");
   sub->callback([opt, &exit_code]() { exit_code = run_report(*opt); });
 }
 

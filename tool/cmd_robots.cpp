@@ -30,16 +30,18 @@ int run_robots() {
   }
   std::string path;
   for (const std::string& d : formats::robotDescriptionPath()) path += (path.empty() ? "" : ":") + d;
-  std::printf("package:// URDFs are searched in %s (MRAC_ROBOT_PATH first)\n", path.empty() ? "(nothing)" : path.c_str());
+  std::printf("package:// URDFs are searched in %s (MRAC_ROBOT_PATH first)\n",
+              path.empty() ? "(nothing)" : path.c_str());
   return unavailable ? kBadInput : kOk;
 }
 }  // namespace
 
 void setup_robots(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("robots", "List the robots --robot takes by name, with their mass, DoF and URDF");
-  sub->footer("Robots by name are the folders <name>/<name>.json of $MRAC_MODELS_PATH (colon-separated) and the bundled\n"
-              "models/. A config's package://PACKAGE/PATH URDF is found in $MRAC_ROBOT_PATH, then the compiled-in default.\n"
-              "Exit status 3 when a robot cannot be loaded (the line says why and where to get its URDF).");
+  sub->footer(
+      "Robots by name are the folders <name>/<name>.json of $MRAC_MODELS_PATH (colon-separated) and the bundled\n"
+      "models/. A config's package://PACKAGE/PATH URDF is found in $MRAC_ROBOT_PATH, then the compiled-in default.\n"
+      "Exit status 3 when a robot cannot be loaded (the line says why and where to get its URDF).");
   sub->callback([&exit_code]() { exit_code = run_robots(); });
 }
 

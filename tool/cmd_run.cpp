@@ -62,7 +62,8 @@ int run_run(CLI::App* sub, RunOptions& o) {
   try {
     formats::checkWritableFolder(dir);  // a read-only or full folder before the computing, not after
     // Not into a folder a batch is writing to (its lock, held shared until this process ends).
-    if (const std::string busy = lockOutputFolder(dir, FolderLock::Shared); !busy.empty()) throw formats::OutputError(busy);
+    if (const std::string busy = lockOutputFolder(dir, FolderLock::Shared); !busy.empty())
+      throw formats::OutputError(busy);
     const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
     std::optional<verify::Verification> v;
     if (s.verify) {
@@ -96,8 +97,11 @@ int run_run(CLI::App* sub, RunOptions& o) {
 void setup_run(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<RunOptions>();
   CLI::App* sub = app.add_subcommand("run", "One mocap clip through retargeting, IK and the MRAC balance filter");
-  sub->add_option("clip", opt->clip, "Mocap clip (.bvh, or .amc with its .asf beside it)")->required()->check(CLI::ExistingFile);
-  sub->add_option("-o,--out", opt->out, "Output folder, or a path ending in .h5 naming the outputs")->capture_default_str();
+  sub->add_option("clip", opt->clip, "Mocap clip (.bvh, or .amc with its .asf beside it)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("-o,--out", opt->out, "Output folder, or a path ending in .h5 naming the outputs")
+      ->capture_default_str();
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Outputs: <name>.h5 (everything, docs/formats.md), <name>.report.json (feasibility), <name>.html (report\n"

@@ -32,7 +32,8 @@ struct VerifyOptions {
 // an earlier `mrac verify`, and everything else, kept as they are.
 int closed_loop_one(ReopenedClip& c, const std::string& path, const VerifyOptions& o, double mu) {
   const FilterOptions filter = recordedFilterOptions(c.attr("parameters"));
-  verify::ClosedLoopResult cl = closedLoopClip(c.robot_arg, c.urdf, c.robot, c.file.result, filter, o.sim, o.control_rate, mu);
+  verify::ClosedLoopResult cl =
+      closedLoopClip(c.robot_arg, c.urdf, c.robot, c.file.result, filter, o.sim, o.control_rate, mu);
   c.report_json["closed_loop"] = json::parse(formats::closedLoopJson(cl));
   c.file.closed_loop = std::move(cl);
   rewriteOutputs(c, true);
@@ -61,8 +62,9 @@ int verify_one(const std::string& path, const VerifyOptions& o) {
     for (const auto& why : v.reference.reasons) std::cout << "  - reference: " << why << "\n";
   else
     std::cout << "  - no reference trajectory in this file (written before mrac recorded it): reference not replayed\n";
-  std::cout << "  simulated CoP vs filtered ZMP: median " << 100 * v.filtered_agreement.median << " cm, 95th percentile "
-            << 100 * v.filtered_agreement.p95 << " cm; " << v.filtered.wall_seconds + v.reference.wall_seconds << " s\n";
+  std::cout << "  simulated CoP vs filtered ZMP: median " << 100 * v.filtered_agreement.median
+            << " cm, 95th percentile " << 100 * v.filtered_agreement.p95 << " cm; "
+            << v.filtered.wall_seconds + v.reference.wall_seconds << " s\n";
   return v.filtered.verdict == verify::ReplayVerdict::Stands ? kOk : kReplayFell;
 }
 
@@ -95,17 +97,23 @@ int run_verify(const VerifyOptions& o) {
 void setup_verify(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<VerifyOptions>();
   CLI::App* sub = app.add_subcommand("verify", "Replay output files in MuJoCo with contacts: does the robot stay up?");
-  sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")->required()->check(CLI::ExistingFile);
+  sub->add_option("files", opt->files, "Output files (.h5) written by mrac run or batch")
+      ->required()
+      ->check(CLI::ExistingFile);
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
   sub->add_option("--friction", opt->friction, "Floor friction coefficient (default: the recorded --friction)")
-      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load", false, "the recorded one"));
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force",
+                      "no sole on a floor grips five times its load", false, "the recorded one"));
   sub->add_option("--mode", opt->mode,
                   "pd: the output and the reference on a position-controlled robot (joint PD); closed-loop: the MRAC "
                   "filter drives a torque-controlled robot, the measured state fed back")
-      ->capture_default_str()->check(CLI::IsMember({"pd", "closed-loop"}));
-  sub->add_option("--control-rate", opt->control_rate, "Closed loop: the filter's rate [Hz] (the reference is interpolated)")
       ->capture_default_str()
-      ->check(bounded(50, 10000, "Hz", "a control step longer than 20 ms is too coarse for the filter (as run's --rate)",
+      ->check(CLI::IsMember({"pd", "closed-loop"}));
+  sub->add_option("--control-rate", opt->control_rate,
+                  "Closed loop: the filter's rate [Hz] (the reference is interpolated)")
+      ->capture_default_str()
+      ->check(bounded(50, 10000, "Hz",
+                      "a control step longer than 20 ms is too coarse for the filter (as run's --rate)",
                       "the filter runs at most once per simulation step (10 kHz: 0.1 ms)"));
   addVerifyFlags(sub, opt->sim);
   sub->footer(

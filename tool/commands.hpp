@@ -13,9 +13,9 @@ enum Exit {
   kUsage = 2,
   kBadInput = 3,
   kOutput = 4,
-  kInfeasible = 5,    // the clip cannot be balanced (run, report)
-  kReplayFell = 6,    // feasible, but the MuJoCo replay (or closed loop) did not stand (run --verify, verify)
-  kClipsFailed = 7,   // batch: at least one clip could not be read or processed (counts in the summary)
+  kInfeasible = 5,  // the clip cannot be balanced (run, report)
+  kReplayFell = 6,  // feasible, but the MuJoCo replay (or closed loop) did not stand (run --verify, verify)
+  kClipsFailed = 7,  // batch: at least one clip could not be read or processed (counts in the summary)
 };
 
 void setup_inspect(CLI::App& app, int& exit_code);

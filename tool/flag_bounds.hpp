@@ -24,7 +24,8 @@ inline std::string boundText(double x) {
 /// Parses a whole string as a finite double: false (and `why`) for text, trailing characters, NaN, or a
 /// number beyond the range of a double (a 309-digit integer, 1e999).
 inline bool parseFlagNumber(const std::string& text, double& x, std::string& why) {
-  std::string shown = text.size() > 40 ? text.substr(0, 20) + "...(" + std::to_string(text.size()) + " characters)" : text;
+  std::string shown =
+      text.size() > 40 ? text.substr(0, 20) + "...(" + std::to_string(text.size()) + " characters)" : text;
   const size_t a = text.find_first_not_of(" \t");
   if (a == std::string::npos) {
     why = "expected a number, got an empty value";
@@ -65,7 +66,8 @@ inline bool parseFlagNumber(const std::string& text, double& x, std::string& why
 inline CLI::Validator bounded(double lo, double hi, const std::string& unit, const std::string& low_why,
                               const std::string& high_why, bool integer = false, const std::string& zero_means = "") {
   const std::string u = unit.empty() ? "" : " " + unit;
-  const std::string range = (zero_means.empty() ? "" : "0 (" + zero_means + ") or ") + boundText(lo) + " to " + boundText(hi) + u;
+  const std::string range =
+      (zero_means.empty() ? "" : "0 (" + zero_means + ") or ") + boundText(lo) + " to " + boundText(hi) + u;
   CLI::Validator v(
       [=](std::string& in) -> std::string {
         double x = 0;
@@ -73,8 +75,10 @@ inline CLI::Validator bounded(double lo, double hi, const std::string& unit, con
         if (!parseFlagNumber(in, x, why)) return why + " (accepted: " + range + ")";
         if (integer && x != std::floor(x)) return "expected a whole number, got " + in + " (accepted: " + range + ")";
         if (x == 0 && !zero_means.empty()) return std::string();
-        if (x < lo) return boundText(x) + u + " is below " + boundText(lo) + u + ": " + low_why + " (accepted: " + range + ")";
-        if (x > hi) return boundText(x) + u + " is above " + boundText(hi) + u + ": " + high_why + " (accepted: " + range + ")";
+        if (x < lo)
+          return boundText(x) + u + " is below " + boundText(lo) + u + ": " + low_why + " (accepted: " + range + ")";
+        if (x > hi)
+          return boundText(x) + u + " is above " + boundText(hi) + u + ": " + high_why + " (accepted: " + range + ")";
         if (integer) in = std::to_string(static_cast<long long>(x));  // "1e3" → "1000" (with ->transform)
         return std::string();
       },

@@ -17,7 +17,8 @@ std::string lockOutputFolder(const std::string& dir, FolderLock mode) {
   const std::string path = (fs::path(dir) / ".mrac-batch.lock").string();
   const bool exclusive = mode == FolderLock::Exclusive;
   int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0 && errno == EACCES && !exclusive) fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);  // another user's: a shared lock reads
+  if (fd < 0 && errno == EACCES && !exclusive)
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);  // another user's: a shared lock reads
   if (fd < 0) return formats::withSystemReason(path + ": cannot create the lock file", errno);
   if (::flock(fd, (exclusive ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
     const int err = errno;

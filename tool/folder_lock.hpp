@@ -10,7 +10,7 @@ namespace mrac::tool {
 
 enum class FolderLock {
   Exclusive,  // batch: the folder is this process's alone
-  Shared,     // run: no batch may write here meanwhile
+  Shared,  // run: no batch may write here meanwhile
 };
 
 /// Takes the lock of the output folder `dir` (which exists) for the rest of the process. Empty when

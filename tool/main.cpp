@@ -23,13 +23,15 @@ int main(int argc, char** argv) {
   // A first word that is no subcommand: say so (CLI11 alone says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> names;
-    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      names.push_back(sub->get_name());
     if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
       const std::string near = mrac::formats::nearestName(argv[1], names);
-      std::cerr << "mrac: unknown command '" << argv[1] << "'" << (near.empty() ? "" : " (did you mean '" + near + "'?)")
-                << "; the commands are " << list << " (mrac --help)\n";
+      std::cerr << "mrac: unknown command '" << argv[1] << "'"
+                << (near.empty() ? "" : " (did you mean '" + near + "'?)") << "; the commands are " << list
+                << " (mrac --help)\n";
       return mrac::tool::kUsage;
     }
   }

@@ -28,7 +28,7 @@ std::string g_path;
   if (std::FILE* f = std::fopen(g_path.c_str(), "a")) {
     const std::time_t t = std::time(nullptr);
     char when[64] = "";
-    std::tm tm {};
+    std::tm tm{};
     if (::localtime_r(&t, &tm)) std::strftime(when, sizeof when, "%a %b %d %H:%M:%S %Y", &tm);
     std::fprintf(f, "%s\n%s: %s\n\n", when, kind, msg);
     std::fclose(f);

@@ -5,15 +5,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <functional>
-#include <memory>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
+#include <functional>
 #include <limits>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
+#include "flag_bounds.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
@@ -22,7 +23,6 @@
 #include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
-#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
@@ -31,57 +31,87 @@ using nlohmann::json;
 
 void addRunFlags(CLI::App* sub, RunSettings& s) {
   // Every numeric flag has a range (docs/cli.md) and says why a value outside it is refused.
-  sub->add_option("--robot", s.robot, "Robot by name (mrac robots lists them), directory or config JSON")->capture_default_str();
+  sub->add_option("--robot", s.robot, "Robot by name (mrac robots lists them), directory or config JSON")
+      ->capture_default_str();
   sub->add_option("--urdf", s.urdf, "Use this URDF instead of the one the robot config names");
-  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")->capture_default_str()
-      ->check(bounded(50, 2000, "Hz",
-                      "a control step longer than 20 ms is too coarse for the filter: its discretisation alone loses balance "
-                      "(the demo clip, feasible as is at 200 Hz, is lost at 20 Hz)",
-                      "no robot controller runs faster, and the computation and the outputs grow with the rate (about 4.2 kB of memory per step)"));
-  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")->capture_default_str()
-      ->check(bounded(0.01, 100, "", "slower than a hundredth the clip becomes a hundred times longer (control steps grow as 1 / speed)",
-                      "faster than a hundred times leaves less than a control step between mocap frames"));
-  sub->add_option("--tasks", s.tasks,
-                  "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
-                  "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
-      ->capture_default_str()->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
-  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")->capture_default_str()
+  sub->add_option("--rate", s.rate, "Control rate of the output [Hz]")
+      ->capture_default_str()
+      ->check(bounded(
+          50, 2000, "Hz",
+          "a control step longer than 20 ms is too coarse for the filter: its discretisation alone loses balance "
+          "(the demo clip, feasible as is at 200 Hz, is lost at 20 Hz)",
+          "no robot controller runs faster, and the computation and the outputs grow with the rate (about 4.2 kB of "
+          "memory per step)"));
+  sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")
+      ->capture_default_str()
+      ->check(
+          bounded(0.01, 100, "",
+                  "slower than a hundredth the clip becomes a hundred times longer (control steps grow as 1 / speed)",
+                  "faster than a hundred times leaves less than a control step between mocap frames"));
+  sub->add_option(
+         "--tasks", s.tasks,
+         "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
+         "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
+  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")
+      ->capture_default_str()
       ->check(bounded(0, 0.1, "m", "a negative margin lets the ZMP leave the sole",
                       "a margin of more than 10 cm is wider than any robot's half sole"));
   sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
-      ->capture_default_str()->check(CLI::IsMember({"exact", "paper"}));
-  sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
-      ->capture_default_str()->check(CLI::IsMember({"auto", "geometric", "optimised"}));
-  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")->capture_default_str()
-      ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative", "no clip has more frames (the readers' limit)", true));
-  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")->capture_default_str()
-      ->check(bounded(1e-5, 100, "m", "a length unit must be positive (0 takes it from the file); 1e-5 is a hundredth of a millimetre",
-                      "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false, "from the file"));
-  sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
-  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")->capture_default_str()
-      ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture", "no motion capture system records faster"));
-  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")->capture_default_str()
-      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force", "no sole on a floor grips five times its load"));
-  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")->capture_default_str()
-      ->check(bounded(0, 0.09, "m", "a negative clearance lets the links interpenetrate",
-                      "the IK acts on capsule pairs closer than 0.1 m (IkOptions::collision_influence): the clearance it keeps "
-                      "must be less"));
-  sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
-  sub->add_option("--landmark-smoothing", s.landmark_smoothing, "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
       ->capture_default_str()
-      ->check(bounded(0, 0.5, "s", "a width cannot be negative (0 = none)",
-                      "a wider pre-filter blurs the motion itself (the default is 0.04 s) and its window, 6 sigma of frames, grows "
-                      "without bound"));
-  sub->add_option("--json-trajectory", s.json_trajectory, "Also write the trajectory as JSON (large: the .h5 holds the same): no, yes, auto (clips under 60 s)")
-      ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+      ->check(CLI::IsMember({"exact", "paper"}));
+  sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "geometric", "optimised"}));
+  sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")
+      ->capture_default_str()
+      ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative",
+                          "no clip has more frames (the readers' limit)", true));
+  sub->add_option("--units", s.units, "Metres per length unit of the clip (0: from the file)")
+      ->capture_default_str()
+      ->check(bounded(1e-5, 100, "m",
+                      "a length unit must be positive (0 takes it from the file); 1e-5 is a hundredth of a millimetre",
+                      "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false,
+                      "from the file"));
+  sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
+  sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")
+      ->capture_default_str()
+      ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture",
+                      "no motion capture system records faster"));
+  sub->add_option("--friction", s.friction, "Friction coefficient the feet may use")
+      ->capture_default_str()
+      ->check(bounded(0.01, 5, "", "a foot without friction cannot carry any horizontal force",
+                      "no sole on a floor grips five times its load"));
+  sub->add_option("--collision-margin", s.collision_margin, "Self-collision clearance kept by the IK [m]")
+      ->capture_default_str()
+      ->check(bounded(
+          0, 0.09, "m", "a negative clearance lets the links interpenetrate",
+          "the IK acts on capsule pairs closer than 0.1 m (IkOptions::collision_influence): the clearance it keeps "
+          "must be less"));
+  sub->add_flag("--no-collision", s.no_collision, "Turn self-collision avoidance off");
+  sub->add_option("--landmark-smoothing", s.landmark_smoothing,
+                  "Gaussian pre-filter of the retargeted landmarks, sigma [s] (0 = none)")
+      ->capture_default_str()
+      ->check(bounded(
+          0, 0.5, "s", "a width cannot be negative (0 = none)",
+          "a wider pre-filter blurs the motion itself (the default is 0.04 s) and its window, 6 sigma of frames, grows "
+          "without bound"));
+  sub->add_option("--json-trajectory", s.json_trajectory,
+                  "Also write the trajectory as JSON (large: the .h5 holds the same): no, yes, auto (clips under 60 s)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "yes", "no"}));
   sub->add_flag("--csv-effort", s.csv_effort, "robot.csv: also the joint torques (<joint>_effort, N m)");
   sub->add_flag("--csv-base", s.csv_base, "robot.csv: also the floating base pose (base_x..z in m, base_qw..qz)");
-  sub->add_flag("--verify", s.verify, "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
+  sub->add_flag("--verify", s.verify,
+                "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
   if (sub->get_name() == "run")  // batch has its own progress bar (clips); a clip's steps are run's
-    sub->add_option("--progress", s.progress, "Progress of the IK and the filter on stderr: auto (when stderr is a terminal), yes, no")
-        ->capture_default_str()->check(CLI::IsMember({"auto", "yes", "no"}));
+    sub->add_option("--progress", s.progress,
+                    "Progress of the IK and the filter on stderr: auto (when stderr is a terminal), yes, no")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"auto", "yes", "no"}));
   else
     s.progress = "no";
 }
@@ -139,9 +169,11 @@ void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, con
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, e.byte, e.what())) + ": malformed JSON: " + e.what());
+    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, e.byte, e.what())) +
+                      ": malformed JSON: " + e.what());
   } catch (const json::exception& e) {  // out_of_range: a number beyond double (1e999)
-    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, 0, e.what())) + ": malformed JSON: " + e.what());
+    throw ParamsError(source + ": line " + std::to_string(formats::jsonErrorLine(text, 0, e.what())) +
+                      ": malformed JSON: " + e.what());
   }
   if (!j.is_object()) throw ParamsError(source + ": expected a JSON object of parameters");
   for (const auto& [key, value] : j.items()) {
@@ -153,7 +185,8 @@ void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, con
       throw ParamsError(source + ": unknown parameter '" + key + "'");
     if (opt->count() > 0 || flag == "--params") continue;  // the command line wins
     if (!value.is_string() && !value.is_number() && !value.is_boolean())
-      throw ParamsError(source + ": parameter '" + key + "': expected a string, number or boolean, got " + value.type_name());
+      throw ParamsError(source + ": parameter '" + key + "': expected a string, number or boolean, got " +
+                        value.type_name());
     std::string text_value = value.is_string() ? value.get<std::string>() : value.dump();
     if (value.is_boolean()) text_value = value.get<bool>() ? "true" : "false";
     try {
@@ -167,18 +200,32 @@ void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, con
 }
 
 std::string settingsJson(const RunSettings& s) {
-  json j = {{"robot", s.robot}, {"urdf", s.urdf}, {"rate", s.rate}, {"speed", s.speed}, {"tasks", s.tasks}, {"margin", s.margin},
-            {"modification", s.modification}, {"distribution", s.distribution}, {"skip_frames", s.skip_frames},
-            {"units", s.units}, {"asf", s.asf}, {"amc_rate", s.amc_rate}, {"friction", s.friction},
-            {"collision_margin", s.collision_margin}, {"no_collision", s.no_collision},
+  json j = {{"robot", s.robot},
+            {"urdf", s.urdf},
+            {"rate", s.rate},
+            {"speed", s.speed},
+            {"tasks", s.tasks},
+            {"margin", s.margin},
+            {"modification", s.modification},
+            {"distribution", s.distribution},
+            {"skip_frames", s.skip_frames},
+            {"units", s.units},
+            {"asf", s.asf},
+            {"amc_rate", s.amc_rate},
+            {"friction", s.friction},
+            {"collision_margin", s.collision_margin},
+            {"no_collision", s.no_collision},
             {"landmark_smoothing", s.landmark_smoothing}};
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
   if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;  // only when asked, as csv_effort
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
-    j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth}, {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
-                   {"sim_timestep", s.sim.sim_timestep}, {"slip_limit", s.sim.slip_limit},
-                   {"sim_contact_timeconst", s.sim.contact_timeconst}, {"sim_step_check", s.sim.sim_step_check}};
+    j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth},
+                   {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
+                   {"sim_timestep", s.sim.sim_timestep},
+                   {"slip_limit", s.sim.slip_limit},
+                   {"sim_contact_timeconst", s.sim.contact_timeconst},
+                   {"sim_step_check", s.sim.sim_step_check}};
   return j.dump(-1, ' ', false, json::error_handler_t::replace);  // a non-UTF-8 path must not throw
 }
 
@@ -196,7 +243,8 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
   o.feasibility.friction_coefficient = s.friction;
-  if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO))) o.progress = progressPrinter(s.progress == "yes");
+  if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO)))
+    o.progress = progressPrinter(s.progress == "yes");
   return o;
 }
 
@@ -215,12 +263,13 @@ ClipPaths clipPaths(const std::string& dir, const std::string& name) {
           b.string() + ".trajectory.json"};
 }
 
-
 void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
                       const RunSettings& s, const verify::Verification* v) {
   const std::string name = fs::path(in.clip_path).filename().string();
   json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
-  report["input"] = {{"clip", in.clip_path}, {"clip_sha256", in.clip_sha256}, {"parameters", json::parse(in.params_json)},
+  report["input"] = {{"clip", in.clip_path},
+                     {"clip_sha256", in.clip_sha256},
+                     {"parameters", json::parse(in.params_json)},
                      {"parameters_sha256", in.params_sha256}};
   // An AMC clip's skeleton is a second input: the ASF used (--asf, or the one found beside the clip),
   // its resolved path and its SHA-256 (issue 13: a wrong --asf must be visible in the outputs).
@@ -270,7 +319,9 @@ bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
     const json j = json::parse(r);
     const json& input = j.at("input");
     // An AMC clip's ASF is an input too: edited since (or gone), the clip is redone.
-    if (input.contains("asf_sha256") && formats::sha256File(input.at("asf").get<std::string>()) != input.at("asf_sha256")) return false;
+    if (input.contains("asf_sha256") &&
+        formats::sha256File(input.at("asf").get<std::string>()) != input.at("asf_sha256"))
+      return false;
     return input.at("clip_sha256") == in.clip_sha256 && input.at("parameters_sha256") == in.params_sha256;
   } catch (const std::exception&) {
     return false;
@@ -282,7 +333,8 @@ long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
   const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
   // The clip and what the IK adds around it: lead-in and its ramp, lead-out, and at most the longest
   // return to standing and the hold (docs/ik.md).
-  const double ends = ik.lead_in + ik.lead_in_ramp + ik.lead_out + (ik.return_to_standing ? ik::Ends().return_max + ik.hold : 0.0);
+  const double ends =
+      ik.lead_in + ik.lead_in_ramp + ik.lead_out + (ik.return_to_standing ? ik::Ends().return_max + ik.hold : 0.0);
   const double steps = std::floor((duration / s.speed + ends) * s.rate) + 1;
   return steps < 1e18 ? static_cast<long>(steps) : std::numeric_limits<long>::max();
 }
@@ -290,29 +342,33 @@ long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {
 void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
   const long steps = controlSteps(motion, s);
   const double duration = motion.rate > 0 && motion.num_frames > 1 ? (motion.num_frames - 1) / motion.rate : 0.0;
-  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " + boundText(s.speed) +
-                           " (plus the lead-in, the lead-out and the return to standing) at --rate " + boundText(s.rate) + " Hz makes " +
-                           std::to_string(steps) + " control steps";
+  const std::string made = motion.source + ": " + boundText(duration) + " s of motion at --speed " +
+                           boundText(s.speed) +
+                           " (plus the lead-in, the lead-out and the return to standing) at --rate " +
+                           boundText(s.rate) + " Hz makes " + std::to_string(steps) + " control steps";
   if (steps > kMaxControlSteps)
     throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
                                 " (about 4.2 kB of memory each): raise --speed, lower --rate, or cut the clip");
   if (s.landmark_smoothing > 0 && motion.rate > 0) {
-    const double window = std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
+    const double window =
+        std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);
     const double work = window * motion.num_frames;
     if (work > kMaxSmoothingWork)
-      throw std::invalid_argument(motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
-                                  " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
-                                  boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
-                                  " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
-                                  boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
+      throw std::invalid_argument(
+          motion.source + ": " + std::to_string(motion.num_frames) + " frames at " + boundText(motion.rate) +
+          " Hz, replayed at --speed " + boundText(s.speed) + " with --landmark-smoothing " +
+          boundText(s.landmark_smoothing) + " s, make a pre-filter window of " + boundText(window) +
+          " frames: " + boundText(work) + " frame-window products, over the ceiling of " +
+          boundText(kMaxSmoothingWork) + ": lower --landmark-smoothing or --speed, or cut the clip");
   }
   if (s.verify) {
     const double per_step = std::ceil(1.0 / s.rate / s.sim.sim_timestep - 1e-9);
     const double sim_steps = per_step * static_cast<double>(steps);
     if (sim_steps > kMaxSimulationSteps)
-      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) + " s that is " +
-                                  boundText(sim_steps) + " simulation steps, over the ceiling of " +
-                                  boundText(kMaxSimulationSteps) + ": raise --sim-timestep, raise --speed, or cut the clip");
+      throw std::invalid_argument(made + "; replayed with --verify at --sim-timestep " + boundText(s.sim.sim_timestep) +
+                                  " s that is " + boundText(sim_steps) + " simulation steps, over the ceiling of " +
+                                  boundText(kMaxSimulationSteps) +
+                                  ": raise --sim-timestep, raise --speed, or cut the clip");
   }
 }
 

@@ -15,14 +15,14 @@ namespace mrac::tool {
 struct RunSettings {
   std::string robot = MRAC_DEFAULT_ROBOT;
   std::string urdf;
-  double rate = 200.0;       // control rate [Hz]
-  double speed = 1.0;        // clip replay speed
+  double rate = 200.0;  // control rate [Hz]
+  double speed = 1.0;  // clip replay speed
   std::string tasks = "auto";  // whole-body | upper-body | auto (RetargetOptions::tasks)
-  double margin = 0.015;     // support safety margin [m]
-  std::string modification = "exact";   // exact | paper
-  std::string distribution = "auto";    // auto | geometric | optimised
+  double margin = 0.015;  // support safety margin [m]
+  std::string modification = "exact";  // exact | paper
+  std::string distribution = "auto";  // auto | geometric | optimised
   int skip_frames = 0;
-  double units = 0.0;        // metres per file unit (0: from the file)
+  double units = 0.0;  // metres per file unit (0: from the file)
   std::string asf;
   double amc_rate = 120.0;
   double friction = 0.7;
@@ -31,10 +31,11 @@ struct RunSettings {
   bool no_collision = false;
   std::string params_file;
   std::string json_trajectory = "no";  // no | yes | auto (clips under 60 s)
-  bool csv_effort = false;   // robot.csv: also the joint torques
-  bool csv_base = false;     // robot.csv: also the base pose
-  bool verify = false;       // replay the output (and the reference) in MuJoCo
-  std::string progress = "auto";  // run only: auto (when stderr is a terminal) | yes | no; not a parameter of the output
+  bool csv_effort = false;  // robot.csv: also the joint torques
+  bool csv_base = false;  // robot.csv: also the base pose
+  bool verify = false;  // replay the output (and the reference) in MuJoCo
+  std::string progress =
+      "auto";  // run only: auto (when stderr is a terminal) | yes | no; not a parameter of the output
   VerifySettings sim;
 };
 
@@ -48,7 +49,8 @@ class ParamsError : public std::runtime_error {
 /// The readers' frame limit (BvhReadOptions / AsfAmcReadOptions::max_frames): the bound of --skip-frames.
 constexpr int kMaxClipFrames = 10'000'000;
 /// The ceiling of the control steps of one clip, (duration / speed + lead-in + lead-out) × rate: about
-/// 4.2 kB of memory each today (docs/performance.md: peak RSS measured), so about 4.2 GB at the ceiling (83 min at 200 Hz).
+/// 4.2 kB of memory each today (docs/performance.md: peak RSS measured), so about 4.2 GB at the ceiling (83 min at 200
+/// Hz).
 constexpr long kMaxControlSteps = 1'000'000;
 /// The ceiling of the landmark pre-filter's work: mocap frames × its window (2·⌈3σ × frame rate × speed⌉ + 1
 /// frames), each for every landmark.

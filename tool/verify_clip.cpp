@@ -4,10 +4,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "flag_bounds.hpp"
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/verify/step_check.hpp"
-#include "flag_bounds.hpp"
 
 namespace mrac::tool {
 
@@ -15,23 +15,31 @@ void addVerifyFlags(CLI::App* sub, VerifySettings& s) {
   // Ranges and reasons: docs/cli.md (flag_bounds.hpp).
   sub->add_option("--pd-bandwidth", s.pd_bandwidth, "Simulation: joint PD bandwidth of the upper body [Hz]")
       ->capture_default_str()
-      ->check(bounded(0.1, 100, "Hz", "a slower PD does not follow the motion at all", "a stiffer PD is unstable at the simulation step"));
-  sub->add_option("--pd-leg-bandwidth", s.pd_leg_bandwidth, "Simulation: joint PD bandwidth of the legs, on the inertia they carry [Hz]")
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not follow the motion at all",
+                      "a stiffer PD is unstable at the simulation step"));
+  sub->add_option("--pd-leg-bandwidth", s.pd_leg_bandwidth,
+                  "Simulation: joint PD bandwidth of the legs, on the inertia they carry [Hz]")
       ->capture_default_str()
-      ->check(bounded(0.1, 100, "Hz", "a slower PD does not hold the legs up", "a stiffer PD is unstable at the simulation step"));
-  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")->capture_default_str()
-      ->check(bounded(1e-5, 0.002, "s",
-                      "a smaller step multiplies the simulation time (1e-9 s would take days for a clip, and below 2e-12 s "
-                      "the count of steps per control step overflows)",
-                      "MuJoCo's sole contacts are unstable with larger steps (its own default is 0.002 s)"));
+      ->check(bounded(0.1, 100, "Hz", "a slower PD does not hold the legs up",
+                      "a stiffer PD is unstable at the simulation step"));
+  sub->add_option("--sim-timestep", s.sim_timestep, "Simulation time step [s]")
+      ->capture_default_str()
+      ->check(
+          bounded(1e-5, 0.002, "s",
+                  "a smaller step multiplies the simulation time (1e-9 s would take days for a clip, and below 2e-12 s "
+                  "the count of steps per control step overflows)",
+                  "MuJoCo's sole contacts are unstable with larger steps (its own default is 0.002 s)"));
   sub->add_flag("--sim-step-check,!--no-sim-step-check", s.sim_step_check,
                 "Simulation: recheck a verdict other than \"stands\" at half the step (and a quarter if they differ)")
       ->capture_default_str();
-  sub->add_option("--sim-contact-timeconst", s.contact_timeconst, "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
+  sub->add_option("--sim-contact-timeconst", s.contact_timeconst,
+                  "Simulation: time constant of the sole contacts (MuJoCo solref) [s]")
       ->capture_default_str()
-      ->check(bounded(1e-4, 0.1, "s", "MuJoCo needs at least two simulation steps (and stiffer soles are not simulated faithfully)",
+      ->check(bounded(1e-4, 0.1, "s",
+                      "MuJoCo needs at least two simulation steps (and stiffer soles are not simulated faithfully)",
                       "a softer contact lets the feet sink into the floor"));
-  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")->capture_default_str()
+  sub->add_option("--slip-limit", s.slip_limit, "Simulation: foot slip beyond this is sliding [m]")
+      ->capture_default_str()
       ->check(bounded(1e-4, 1, "m", "a tenth of a millimetre is below the simulation's contact noise",
                       "a metre of slip is not standing"));
 }
@@ -73,8 +81,8 @@ namespace {
 void checkSimulationSteps(double seconds, double timestep) {
   const double steps = seconds / timestep;
   if (steps > kMaxSimulationSteps)
-    throw BoundRefused(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " + boundText(steps) +
-                       " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
+    throw BoundRefused(boundText(seconds) + " s of motion at --sim-timestep " + boundText(timestep) + " s is " +
+                       boundText(steps) + " simulation steps, over the ceiling of " + boundText(kMaxSimulationSteps) +
                        " per replay (about 0.13 ms each): raise --sim-timestep");
 }
 
@@ -133,7 +141,8 @@ verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std:
                                         double control_rate, double friction) {
   const int T = r.reference_q.rows();
   if (T == 0 || r.reference_v.rows() != T)
-    throw std::runtime_error("no reference trajectory in this file (written before mrac recorded it): nothing to close the loop on");
+    throw std::runtime_error(
+        "no reference trajectory in this file (written before mrac recorded it): nothing to close the loop on");
   checkSimulationSteps(T / r.rate, s.sim_timestep);
   Table a_fd;
   const Table* a = &r.reference_a;
@@ -148,13 +157,16 @@ verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std:
       a_fd.append(row);
     }
     a = &a_fd;
-    note = "this file has no reference/a (written before mrac recorded it): the reference acceleration is the central difference of reference/v";
+    note =
+        "this file has no reference/a (written before mrac recorded it): the reference acceleration is the central "
+        "difference of reference/v";
   }
   verify::ClosedLoopOptions o;
   o.sim = replayOptions(s, friction);
   o.control_rate = control_rate;
   o.filter = filter;
-  verify::ClosedLoopResult c = verify::closedLoopReplay(robot, simulationMjcf(robot_arg, urdf), {r.rate, &r.reference_q, &r.reference_v, a}, o);
+  verify::ClosedLoopResult c =
+      verify::closedLoopReplay(robot, simulationMjcf(robot_arg, urdf), {r.rate, &r.reference_q, &r.reference_v, a}, o);
   c.note = note;
   return c;
 }
@@ -188,21 +200,24 @@ std::string replayScope(const verify::Verification& v, const FeasibilityReport& 
   std::string s = "simulated " + fixed(simulated, 3) + " s of the " + fixed(output, 3) + " s output";
   if (simulated < output - 0.5 / rate) s += " (the replay stops where the robot fell)";
   if (r.lost && r.stopped)
-    s += "; the output follows the clip until " + fixed(r.usable_until, 3) + " s, then comes to rest: the clip past it (balance is lost at " +
-         fixed(r.lost_at, 3) + " s of " + fixed(r.reference_duration, 3) + " s) was not simulated";
+    s += "; the output follows the clip until " + fixed(r.usable_until, 3) +
+         " s, then comes to rest: the clip past it (balance is lost at " + fixed(r.lost_at, 3) + " s of " +
+         fixed(r.reference_duration, 3) + " s) was not simulated";
   else if (r.lost)
-    s += "; the output ends where balance was lost (" + fixed(r.lost_at, 3) + " s of " + fixed(r.reference_duration, 3) +
-         " s): the rest of the clip was not simulated";
+    s += "; the output ends where balance was lost (" + fixed(r.lost_at, 3) + " s of " +
+         fixed(r.reference_duration, 3) + " s): the rest of the clip was not simulated";
   return s;
 }
 
 std::string closedLoopLine(const verify::ClosedLoopResult& c) {
   const verify::ReplayResult& r = c.replay;
-  std::string s = std::string("MuJoCo closed loop at ") + fixed(c.control_rate, 0) + " Hz: " + verify::replayVerdictName(r.verdict);
+  std::string s =
+      std::string("MuJoCo closed loop at ") + fixed(c.control_rate, 0) + " Hz: " + verify::replayVerdictName(r.verdict);
   if (!r.reasons.empty() && r.verdict != verify::ReplayVerdict::Stands) s += " (" + r.reasons.front() + ")";
   s += "; CoP vs modified ZMP median " + fixed(100 * c.output_agreement.median, 3) + " cm, 95th percentile " +
        fixed(100 * c.output_agreement.p95, 3) + " cm; vs desired-motion ZMP median " +
-       fixed(100 * c.reference_agreement.median, 3) + " cm, 95th percentile " + fixed(100 * c.reference_agreement.p95, 3) + " cm";
+       fixed(100 * c.reference_agreement.median, 3) + " cm, 95th percentile " +
+       fixed(100 * c.reference_agreement.p95, 3) + " cm";
   return s;
 }
 

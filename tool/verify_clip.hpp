@@ -15,11 +15,11 @@
 namespace mrac::tool {
 
 struct VerifySettings {
-  double pd_bandwidth = verify::ReplayOptions().pd_bandwidth;          // Hz
+  double pd_bandwidth = verify::ReplayOptions().pd_bandwidth;  // Hz
   double pd_leg_bandwidth = verify::ReplayOptions().pd_leg_bandwidth;  // Hz
-  double sim_timestep = verify::ReplayOptions().timestep;              // s
+  double sim_timestep = verify::ReplayOptions().timestep;  // s
   bool sim_step_check = true;  // a verdict other than "stands" rechecked at half the step (verify/step_check.hpp)
-  double slip_limit = verify::ReplayOptions().slip_limit;              // m
+  double slip_limit = verify::ReplayOptions().slip_limit;  // m
   double contact_timeconst = verify::ReplayOptions().contact_timeconst;  // s
 };
 

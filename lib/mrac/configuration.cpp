@@ -4,9 +4,7 @@
 
 namespace mrac {
 
-Pose basePose(const Eigen::Ref<const VecX>& q) {
-  return Pose(quatToRot(q(3), q(4), q(5), q(6)), q.head<3>());
-}
+Pose basePose(const Eigen::Ref<const VecX>& q) { return Pose(quatToRot(q(3), q(4), q(5), q(6)), q.head<3>()); }
 
 void setBasePose(const Pose& X_WB, Eigen::Ref<VecX> q) {
   q.head<3>() = X_WB.p;

@@ -39,8 +39,8 @@ void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Ve
   }
 }
 
-void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
-                       const Eigen::Ref<const VecX>& v, const Eigen::Ref<const VecX>& a) {
+void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
+                       const Eigen::Ref<const VecX>& a) {
   positions(model, data, q);
   data.v[0] = v.head<6>();
   data.a[0] = a.head<6>();

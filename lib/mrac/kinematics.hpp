@@ -15,8 +15,8 @@ namespace mrac {
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q);
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
                        const Eigen::Ref<const VecX>& v);
-void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
-                       const Eigen::Ref<const VecX>& v, const Eigen::Ref<const VecX>& a);
+void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
+                       const Eigen::Ref<const VecX>& a);
 
 /// data.oMf from data.oMi (after forwardKinematics).
 void updateFramePlacements(const Model& model, Data& data);

@@ -111,7 +111,8 @@ Model compileModel(const ModelDescription& desc) {
     if (jd.type != JointType::Fixed && jd.type != JointType::Floating) {
       if (!jd.axis.allFinite() || jd.axis.norm() < 1e-9) fail(desc, where + ": axis is zero or not finite");
     }
-    if (jd.has_limits && (std::isnan(jd.lower) || std::isnan(jd.upper) || std::isnan(jd.velocity) || std::isnan(jd.effort)))
+    if (jd.has_limits &&
+        (std::isnan(jd.lower) || std::isnan(jd.upper) || std::isnan(jd.velocity) || std::isnan(jd.effort)))
       fail(desc, where + ": a limit is not a number");
     if (jd.has_limits && jd.type != JointType::Continuous && jd.type != JointType::Fixed && jd.lower > jd.upper)
       fail(desc, where + ": lower limit is above the upper limit");
@@ -123,7 +124,8 @@ Model compileModel(const ModelDescription& desc) {
   for (const auto& l : desc.links)
     if (!parent_joint.count(l.name)) roots.push_back(l.name);
   if (roots.empty()) fail(desc, "every link has a parent joint: the joints form a cycle");
-  if (roots.size() > 1) fail(desc, "the links do not form one tree: '" + roots[0] + "' and '" + roots[1] + "' are both roots");
+  if (roots.size() > 1)
+    fail(desc, "the links do not form one tree: '" + roots[0] + "' and '" + roots[1] + "' are both roots");
 
   // The floating base. If it is below the URDF root, the links above it must be massless and joined
   // by fixed or floating joints (a "world" link): they are dropped.
@@ -146,7 +148,8 @@ Model compileModel(const ModelDescription& desc) {
   std::vector<bool> visited(desc.links.size(), false);
   auto addFrame = [&](const std::string& name, int body, const Pose& X) { m.frames.push_back(Frame{name, body, X}); };
   // body: the moving body currently carrying; X_BL: link frame in the body frame.
-  std::function<void(const std::string&, int, const Pose&)> visit = [&](const std::string& link, int body, const Pose& X_BL) {
+  std::function<void(const std::string&, int, const Pose&)> visit = [&](const std::string& link, int body,
+                                                                        const Pose& X_BL) {
     const int li = link_index[link];
     if (visited[li]) fail(desc, "link '" + link + "' is reached twice: the model is not a tree");
     visited[li] = true;

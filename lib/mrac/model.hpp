@@ -40,7 +40,7 @@ struct JointDescription {
   std::string name;
   JointType type = JointType::Fixed;
   std::string parent, child;
-  Pose origin;              // placement of the child link frame in the parent link frame at q = 0
+  Pose origin;  // placement of the child link frame in the parent link frame at q = 0
   Vec3 axis = Vec3::UnitZ();  // in the child (joint) frame
   double lower = 0, upper = 0, velocity = 0, effort = 0;  // URDF limits (0 = not given)
   bool has_limits = false;
@@ -50,7 +50,7 @@ struct JointDescription {
 struct FrameDescription {
   std::string name;
   std::string parent;  // link or frame name
-  Pose placement;      // in the parent frame
+  Pose placement;  // in the parent frame
 };
 
 struct ModelDescription {
@@ -64,7 +64,7 @@ struct ModelDescription {
 
 struct Frame {
   std::string name;
-  int body = 0;    // moving body the frame is fixed to
+  int body = 0;  // moving body the frame is fixed to
   Pose placement;  // X_BF: the frame in the body frame
 };
 
@@ -78,14 +78,14 @@ struct Model {
 
   // Per body.
   std::vector<int> parent;
-  std::vector<JointType> joint_type;   // body 0: Floating; others Revolute/Continuous/Prismatic
-  std::vector<Transform> X_tree;       // λ(i) body frame → body i frame at q_i = 0
-  std::vector<Inertia> inertia;        // body inertia in the body frame (merged links included)
-  std::vector<Mat6> inertia_matrix;    // the same as a 6x6 matrix
-  std::vector<int> idx_q, idx_v;       // first coordinate of the body's joint
+  std::vector<JointType> joint_type;  // body 0: Floating; others Revolute/Continuous/Prismatic
+  std::vector<Transform> X_tree;  // λ(i) body frame → body i frame at q_i = 0
+  std::vector<Inertia> inertia;  // body inertia in the body frame (merged links included)
+  std::vector<Mat6> inertia_matrix;  // the same as a 6x6 matrix
+  std::vector<int> idx_q, idx_v;  // first coordinate of the body's joint
   std::vector<std::string> body_name;  // the URDF link that carries the joint
   std::vector<std::string> joint_name;
-  std::vector<int> subtree_end;        // bodies i..subtree_end[i]-1 are i's subtree (depth-first)
+  std::vector<int> subtree_end;  // bodies i..subtree_end[i]-1 are i's subtree (depth-first)
 
   // Per actuated joint j (0..nj-1): velocity index 6 + j, position index 7 + j.
   std::vector<double> lower, upper, velocity_limit, effort_limit;
@@ -97,8 +97,8 @@ struct Model {
   double total_mass = 0.0;
   Vec3 gravity = Vec3(0, 0, -9.81);
 
-  int frameId(const std::string& name) const;    // -1 when absent
-  int jointIndex(const std::string& name) const; // actuated-joint index j, -1 when absent
+  int frameId(const std::string& name) const;  // -1 when absent
+  int jointIndex(const std::string& name) const;  // actuated-joint index j, -1 when absent
   int bodyOfJoint(int j) const { return j + 1; }  // body i carries joint j = i - 1
 };
 

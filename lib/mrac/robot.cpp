@@ -4,8 +4,8 @@
 #include <set>
 
 #include "mrac/configuration.hpp"
-#include "mrac/kinematics.hpp"
 #include "mrac/data.hpp"
+#include "mrac/kinematics.hpp"
 
 namespace mrac {
 
@@ -63,10 +63,12 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
     for (int j : rf.leg_joints) {
       bool on_path = false;
       for (int b = rf.body; b > 0; b = m.parent[b]) on_path |= (b == m.bodyOfJoint(j));
-      if (!on_path) fail(cfg, f + ".leg_joints", "joint '" + m.joint_name[m.bodyOfJoint(j)] + "' does not move the foot");
+      if (!on_path)
+        fail(cfg, f + ".leg_joints", "joint '" + m.joint_name[m.bodyOfJoint(j)] + "' does not move the foot");
     }
   }
-  for (const auto& [landmark, fname] : cfg.task_frames) r.task_frames.emplace_back(landmark, frame("task_frames." + landmark, fname));
+  for (const auto& [landmark, fname] : cfg.task_frames)
+    r.task_frames.emplace_back(landmark, frame("task_frames." + landmark, fname));
 
   r.ik_locked.assign(m.nj, 0);
   for (size_t k = 0; k < cfg.ik_locked_joints.size(); ++k) {
@@ -76,7 +78,8 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
     if (j < 0) fail(cfg, field, "joint '" + jn + "' is not a moving joint of the model");
     for (const ResolvedFoot& f : r.feet)
       if (std::find(f.leg_joints.begin(), f.leg_joints.end(), j) != f.leg_joints.end())
-        fail(cfg, field, "joint '" + jn + "' is a leg joint (the legs follow the torso; only upper-body joints can be locked)");
+        fail(cfg, field,
+             "joint '" + jn + "' is a leg joint (the legs follow the torso; only upper-body joints can be locked)");
     r.ik_locked[static_cast<size_t>(j)] = 1;
   }
   VecX q = neutralConfiguration(m);

@@ -25,13 +25,13 @@ struct Capsule {
 struct FootConfig {
   std::string link, ankle_frame, sole_frame;
   std::vector<Eigen::Vector2d> sole_polygon;  // in the sole frame, counter-clockwise
-  std::vector<std::string> leg_joints;        // hip → ankle
+  std::vector<std::string> leg_joints;  // hip → ankle
 };
 
 struct RobotConfig {
   std::string source;  // the config file (for messages)
   std::string name;
-  std::string urdf;    // as written in the config: relative to the config file, or package://PKG/PATH
+  std::string urdf;  // as written in the config: relative to the config file, or package://PKG/PATH
   std::string urdf_source;  // where to get a package:// URDF that is missing (free text, for the message)
   std::string base_link;
   std::vector<FrameDescription> extra_frames;
@@ -50,8 +50,8 @@ struct RobotConfig {
 enum Side { kRight = 0, kLeft = 1 };
 
 struct ResolvedFoot {
-  int body = -1;         // moving body of the foot link
-  int link_frame = -1;   // frame ids
+  int body = -1;  // moving body of the foot link
+  int link_frame = -1;  // frame ids
   int ankle_frame = -1;
   int sole_frame = -1;
   std::vector<int> leg_joints;  // actuated-joint indices, hip → ankle
@@ -71,7 +71,7 @@ struct Robot {
   std::vector<std::pair<std::string, int>> task_frames;  // landmark → frame id
   std::vector<ResolvedCapsule> capsules;
   std::vector<std::pair<int, int>> capsule_pairs;  // pairs checked for self-collision (indices into capsules)
-  VecX standing_q;    // standing posture, soles flat on z = 0, feet centred on the origin
+  VecX standing_q;  // standing posture, soles flat on z = 0, feet centred on the origin
   VecX ub_kp, ub_kv;  // per actuated joint (legs included; used for the upper body)
   std::vector<char> ik_locked;  // per actuated joint: held by the IK at standing_q (config ik_locked_joints)
 

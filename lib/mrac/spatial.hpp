@@ -8,7 +8,8 @@
 // A `Transform` stores (E, r) instead of the 6x6 matrix; the products below are the 6x6 products
 // written out. The ones in RNEA's inner loop (apply, applyTransposeForce, crossForce, Inertia · v)
 // are written per component: Eigen's partly vectorised 3-vector code shuffles and spills, and the
-// scalar form is ~20% faster there (docs/performance.md). A `Pose` is the placement of a frame in another frame (Drake's X_WB: R_WB, p_WB).
+// scalar form is ~20% faster there (docs/performance.md). A `Pose` is the placement of a frame in another frame
+// (Drake's X_WB: R_WB, p_WB).
 #pragma once
 
 #include <Eigen/Core>

@@ -14,7 +14,7 @@ namespace mrac {
 struct ZmpResult {
   Vec3 p = Vec3::Zero();  // ZMP on the ground plane (z = ground height); zero when !supported
   Vec6 f_net = Vec6::Zero();  // net ground wrench [n; f] about the world origin, world coordinates
-  bool supported = false;     // false: f_z <= min_normal_force (flight or pulling ground)
+  bool supported = false;  // false: f_z <= min_normal_force (flight or pulling ground)
 };
 
 /// Default threshold on the normal force below which the ZMP is not defined [N].
@@ -22,7 +22,8 @@ constexpr double kMinNormalForce = 1.0;
 
 /// Runs rnea(q, v, a) and Algorithm 1 with the ground at z = ground_z. Writes data like rnea.
 ZmpResult computedZmp(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
-                      const Eigen::Ref<const VecX>& a, double min_normal_force = kMinNormalForce, double ground_z = 0.0);
+                      const Eigen::Ref<const VecX>& a, double min_normal_force = kMinNormalForce,
+                      double ground_z = 0.0);
 
 /// The same on the joint transforms data already holds (rneaAtKinematics): several accelerations at one q.
 ZmpResult computedZmpAtKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& v,

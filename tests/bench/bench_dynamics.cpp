@@ -97,7 +97,8 @@ Fixture* makeFixture(const std::string& dir, const std::string& urdf) {
   const VecX tau_mj = test::forceFromMujoco(model, f->map, f->q, f->out.data());
   const double err = (f->tau - tau_mj).norm() / std::max(1.0, tau_mj.norm());
   if (!(err < 1e-6)) {
-    std::fprintf(stderr, "mrac_bench: %s: ours and MuJoCo's inverse dynamics differ (rel %.2e)\n", f->name.c_str(), err);
+    std::fprintf(stderr, "mrac_bench: %s: ours and MuJoCo's inverse dynamics differ (rel %.2e)\n", f->name.c_str(),
+                 err);
     std::exit(1);
   }
   // MuJoCo's forward dynamics input: τ in MuJoCo's coordinates (qfrc_applied), T⁻ᵀ τ_ours.
@@ -133,9 +134,7 @@ void oursJacobian(benchmark::State& st, Fixture* f) {
 #if MRAC_WITH_MUJOCO
 // --- MuJoCo ---------------------------------------------------------------------------------------
 // Every benchmark starts from the fixture's state (mj_forward overwrites qacc).
-void reset(Fixture* f) {
-  test::setMujocoState(f->robot.model, f->map, f->m.get(), f->d.get(), f->q, f->v, f->a);
-}
+void reset(Fixture* f) { test::setMujocoState(f->robot.model, f->map, f->m.get(), f->d.get(), f->q, f->v, f->a); }
 void mujocoRnea(benchmark::State& st, Fixture* f) {
   reset(f);
   mjModel* m = f->m.get();

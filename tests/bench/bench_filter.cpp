@@ -4,9 +4,9 @@
 #include <benchmark/benchmark.h>
 
 #include "filter_fixture.hpp"
-#include "mrac/optimise/foot_zmp_solver.hpp"
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/optimise/foot_zmp_solver.hpp"
 
 using namespace mrac;
 

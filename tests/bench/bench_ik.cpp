@@ -1,7 +1,8 @@
 // CCLIK throughput: IK frames (control steps) per second on one core, constraints on.
 //
 // What is measured:
-//   BM_CclikStep/<robot>[_upper_body]   (upper-body mode: plus the CoM balance task) one streaming Cclik::step (torso clamp, leg IK, upper-body QP with joint
+//   BM_CclikStep/<robot>[_upper_body]   (upper-body mode: plus the CoM balance task) one streaming Cclik::step (torso
+//   clamp, leg IK, upper-body QP with joint
 //                          limits, velocity and acceleration bounds, self-collision dampers over all
 //                          checked capsule pairs), on a reachable synthetic clip resampled to 200 Hz
 //   BM_SolveIk/<robot>     the whole batch pipeline per output sample: resampling, the steps above,

@@ -73,8 +73,8 @@ void writeBvh(benchmark::State& state, const std::string& path) {
     benchmark::DoNotOptimize(text.data());
   }
   state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(bytes));
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(m.num_frames) * static_cast<double>(state.iterations()),
-                                                  benchmark::Counter::kIsRate);
+  state.counters["frames/s"] = benchmark::Counter(
+      static_cast<double>(m.num_frames) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void retargetClip(benchmark::State& state, const std::string& path, int skip, TaskMode tasks) {
@@ -113,7 +113,8 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("retarget_frame_upper_body/demo_reach_wave", retargetClip, demo, 0, TaskMode::UpperBody);
   const std::string c = corpusDir();
   if (c.empty()) {
-    std::fprintf(stderr, "corpus folder not found (%s; set MRAC_CORPUS_DIR): measuring the demo clip only\n", MRAC_CORPUS_DIR);
+    std::fprintf(stderr, "corpus folder not found (%s; set MRAC_CORPUS_DIR): measuring the demo clip only\n",
+                 MRAC_CORPUS_DIR);
   } else {
     const std::string daz = c + "/mocap/cmu-bvh/13_10.bvh", mb = c + "/mocap/cmu-bvh/13_26.bvh",
                       bandai = c + "/mocap/bandai/dataset-1_punch_normal_001.bvh";

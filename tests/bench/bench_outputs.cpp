@@ -13,8 +13,8 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -48,7 +48,8 @@ SkeletonMotion looped(const SkeletonMotion& m, double seconds) {
   for (int i = 0; out.num_frames < want; ++i) {
     const int period = 2 * (m.num_frames - 1), k = i % period, f = k < m.num_frames ? k : period - k;
     for (int j = 0; j < nj; ++j) out.rotations.push_back(m.rotation(f, j));
-    for (int t = 0; t < m.num_tracks; ++t) out.translations.push_back(m.translations[static_cast<size_t>(f) * m.num_tracks + t]);
+    for (int t = 0; t < m.num_tracks; ++t)
+      out.translations.push_back(m.translations[static_cast<size_t>(f) * m.num_tracks + t]);
     ++out.num_frames;
   }
   return out;
@@ -114,8 +115,8 @@ void writer(benchmark::State& state, const std::function<void(const Clip&)>& wri
   const Clip& c = clip();
   state.counters["peak_rss_added_MB"] = peakAdded([&] { write(c); });
   for (auto _ : state) write(c);
-  state.counters["share_of_pipeline"] =
-      benchmark::Counter(c.pipeline_s * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["share_of_pipeline"] = benchmark::Counter(c.pipeline_s * static_cast<double>(state.iterations()),
+                                                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["pipeline_cpu_s"] = c.pipeline_s;
   state.counters["pipeline_wall_s"] = c.pipeline_wall_s;
   state.counters["steps"] = c.out.result.steps();
@@ -133,7 +134,9 @@ static void BM_OutputHdf5(benchmark::State& s) {
   writer(s, [](const Clip& c) { formats::writeHdf5(file(c, "clip.h5"), robot(), c.out.result, metadata(c)); });
 }
 static void BM_OutputRobotCsv(benchmark::State& s) {
-  writer(s, [](const Clip& c) { formats::writeRobotCsvFile(file(c, "clip.robot.csv"), robot().model, c.out.result, c.out.report, {}); });
+  writer(s, [](const Clip& c) {
+    formats::writeRobotCsvFile(file(c, "clip.robot.csv"), robot().model, c.out.result, c.out.report, {});
+  });
 }
 static void BM_OutputReportJson(benchmark::State& s) {
   writer(s, [](const Clip& c) {
@@ -146,7 +149,9 @@ static void BM_OutputHtml(benchmark::State& s) {
   });
 }
 static void BM_OutputTrajectoryJson(benchmark::State& s) {
-  writer(s, [](const Clip& c) { formats::writeTrajectoryJsonFile(file(c, "clip.trajectory.json"), robot().model, c.out.result); });
+  writer(s, [](const Clip& c) {
+    formats::writeTrajectoryJsonFile(file(c, "clip.trajectory.json"), robot().model, c.out.result);
+  });
 }
 // What `mrac run` writes (tool::writeClipOutputs: HDF5, HTML, robot.csv, report JSON; with
 // --json-trajectory yes also trajectory.json).

@@ -5,12 +5,12 @@
 
 #include <filesystem>
 
-#include "mrac/optimise/foot_zmp_solver.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/optimise/foot_zmp_solver.hpp"
 #include "mrac/pipeline/process.hpp"
 
 using namespace mrac;

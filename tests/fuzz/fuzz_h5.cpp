@@ -65,9 +65,38 @@ struct Bytes {
     return x;
   }
   double value() {
-    static const double kValues[32] = {0, 1, -1, 2, 0.5, 16, 17, 1000, -5, NAN, INFINITY, -INFINITY, 1e300, -1e300, 1e-300,
-                                       2147483648.0, 4294967296.0, 4294967297.0, 9007199254740992.0, 9.2233720368547758e18,
-                                       DBL_MAX, DBL_MIN, -0.0, 100, 200, 1e5, 100001, 7, 3, 6, 0.01, 1e9};
+    static const double kValues[32] = {0,
+                                       1,
+                                       -1,
+                                       2,
+                                       0.5,
+                                       16,
+                                       17,
+                                       1000,
+                                       -5,
+                                       NAN,
+                                       INFINITY,
+                                       -INFINITY,
+                                       1e300,
+                                       -1e300,
+                                       1e-300,
+                                       2147483648.0,
+                                       4294967296.0,
+                                       4294967297.0,
+                                       9007199254740992.0,
+                                       9.2233720368547758e18,
+                                       DBL_MAX,
+                                       DBL_MIN,
+                                       -0.0,
+                                       100,
+                                       200,
+                                       1e5,
+                                       100001,
+                                       7,
+                                       3,
+                                       6,
+                                       0.01,
+                                       1e9};
     const uint8_t k = u8();
     if (k < 32) return kValues[k];
     if (k < 128) return static_cast<double>(k) - 48;
@@ -82,11 +111,11 @@ struct Bytes {
 };
 
 struct Variant {
-  std::string bytes;                  // the valid output
+  std::string bytes;  // the valid output
   std::vector<std::string> datasets;  // every dataset of it
   std::vector<std::vector<hsize_t>> dims;
-  std::vector<std::string> objects;   // groups and datasets, "/" first (attribute owners)
-  std::string report, parameters;     // the recorded JSON
+  std::vector<std::string> objects;  // groups and datasets, "/" first (attribute owners)
+  std::string report, parameters;  // the recorded JSON
 };
 struct Seed {
   mrac::Robot robot;
@@ -143,20 +172,81 @@ const Seed& seed() {
   return s;
 }
 
-const char* kAttributes[] = {"rate", "lead_in", "format", "report", "parameters", "robot_config", "clip", "verdict", "reasons",
-                             "cop_agreement_median", "cop_agreement_p95", "simulator", "control_rate", "substeps",
-                             "support_margin", "modification", "distribution", "filter_lost", "lost_time", "lost_reason",
-                             "reference_cop_agreement_median", "note", "units", "columns", "mrac_version"};
-const char* kPointers[] = {"/ik", "/ik/hand_error_median_m", "/ik/hand_error_median_m/0", "/ik/hand_error_p95_m/1",
-                           "/ik/min_self_collision_distance_m", "/ik/collision_margin_m", "/ik/not_converged_steps",
-                           "/ik/torso_limited_steps", "/ik/legs_unreachable_steps", "/lost", "/lost/lost", "/lost/at_s",
-                           "/lost/reason", "/lost/reference_duration_s", "/reference", "/reference/time_outside_s",
-                           "/reference/max_excursion_m", "/tasks", "/tasks/mode", "/tasks/actor_turn_rad", "/reasons",
-                           "/reasons/0", "/input", "/verify", "/closed_loop", "/timing_s", "/verdict", "/friction",
-                           "/margin", "/speed", "/rate", "/modification", "/distribution", ""};
-const json kJsonValues[] = {json::array(), json::object(), nullptr, true, "x", 1e300, -1, 0, 1.5, json::array({1}),
-                            json::array({1, 2}), json::array({nullptr, nullptr}), "converted as a whole-body clip",
-                            json::array({"a", 1}), 2147483648.0, -1e300};
+const char* kAttributes[] = {"rate",
+                             "lead_in",
+                             "format",
+                             "report",
+                             "parameters",
+                             "robot_config",
+                             "clip",
+                             "verdict",
+                             "reasons",
+                             "cop_agreement_median",
+                             "cop_agreement_p95",
+                             "simulator",
+                             "control_rate",
+                             "substeps",
+                             "support_margin",
+                             "modification",
+                             "distribution",
+                             "filter_lost",
+                             "lost_time",
+                             "lost_reason",
+                             "reference_cop_agreement_median",
+                             "note",
+                             "units",
+                             "columns",
+                             "mrac_version"};
+const char* kPointers[] = {"/ik",
+                           "/ik/hand_error_median_m",
+                           "/ik/hand_error_median_m/0",
+                           "/ik/hand_error_p95_m/1",
+                           "/ik/min_self_collision_distance_m",
+                           "/ik/collision_margin_m",
+                           "/ik/not_converged_steps",
+                           "/ik/torso_limited_steps",
+                           "/ik/legs_unreachable_steps",
+                           "/lost",
+                           "/lost/lost",
+                           "/lost/at_s",
+                           "/lost/reason",
+                           "/lost/reference_duration_s",
+                           "/reference",
+                           "/reference/time_outside_s",
+                           "/reference/max_excursion_m",
+                           "/tasks",
+                           "/tasks/mode",
+                           "/tasks/actor_turn_rad",
+                           "/reasons",
+                           "/reasons/0",
+                           "/input",
+                           "/verify",
+                           "/closed_loop",
+                           "/timing_s",
+                           "/verdict",
+                           "/friction",
+                           "/margin",
+                           "/speed",
+                           "/rate",
+                           "/modification",
+                           "/distribution",
+                           ""};
+const json kJsonValues[] = {json::array(),
+                            json::object(),
+                            nullptr,
+                            true,
+                            "x",
+                            1e300,
+                            -1,
+                            0,
+                            1.5,
+                            json::array({1}),
+                            json::array({1, 2}),
+                            json::array({nullptr, nullptr}),
+                            "converted as a whole-body clip",
+                            json::array({"a", 1}),
+                            2147483648.0,
+                            -1e300};
 
 template <typename T, size_t N>
 const T& pick(const T (&a)[N], uint8_t k) {
@@ -235,7 +325,8 @@ void apply(hid_t f, Bytes& in, const Variant& s) {
         if (n == 0)
           deleteAttr(f, obj, name);
         else
-          setNumberAttr(f, obj, name, std::isfinite(x) || type == H5T_IEEE_F64LE || type == H5T_IEEE_F32LE ? x : 0, type, n);
+          setNumberAttr(f, obj, name, std::isfinite(x) || type == H5T_IEEE_F64LE || type == H5T_IEEE_F32LE ? x : 0,
+                        type, n);
         break;
       }
       case 3: {
@@ -314,18 +405,42 @@ void checkAccepted(const mrac::formats::ClipFile& c) {
     if (!(r.time(i, 0) > r.time(i - 1, 0))) broken("time increasing");
   if (r.q.cols < 7 || r.v.cols != r.q.cols - 1) broken("nq, nv");
   if (static_cast<int>(r.joint_names.size()) != r.q.cols - 7) broken("joint_names");
-  for (const mrac::Table* t : {&r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
-                               &r.reference_supported, &r.reference_distance, &r.output_distance, &r.f_net, &r.support,
-                               &r.support_count, &r.support_shrunk, &r.support_shrunk_count, &r.torso_desired,
-                               &r.torso_modified, &r.delta, &r.mode, &r.flight, &r.distribution_status,
-                               &r.modification_iterations, &r.residual_paper, &r.residual_exact, &r.f_t_norm})
-    if (t->rows() != T || t->data.size() != static_cast<size_t>(T) * t->cols) broken("a table of another length than time");
+  for (const mrac::Table* t : {&r.q,
+                               &r.v,
+                               &r.a,
+                               &r.tau,
+                               &r.com,
+                               &r.zmp_reference,
+                               &r.zmp_commanded,
+                               &r.zmp_output,
+                               &r.reference_supported,
+                               &r.reference_distance,
+                               &r.output_distance,
+                               &r.f_net,
+                               &r.support,
+                               &r.support_count,
+                               &r.support_shrunk,
+                               &r.support_shrunk_count,
+                               &r.torso_desired,
+                               &r.torso_modified,
+                               &r.delta,
+                               &r.mode,
+                               &r.flight,
+                               &r.distribution_status,
+                               &r.modification_iterations,
+                               &r.residual_paper,
+                               &r.residual_exact,
+                               &r.f_t_norm})
+    if (t->rows() != T || t->data.size() != static_cast<size_t>(T) * t->cols)
+      broken("a table of another length than time");
   for (int k = 0; k < 2; ++k)
-    for (const mrac::Table* t : {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]})
+    for (const mrac::Table* t :
+         {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]})
       if (t->rows() != T) broken("a foot table of another length than time");
   for (int i = 0; i < T; ++i) {
     const double n = r.support_count(i, 0), m = r.support_shrunk_count(i, 0);
-    if (!(n >= 0 && n <= mrac::kMaxSupportVertices && m >= 0 && m <= mrac::kMaxSupportVertices)) broken("polygon counts");
+    if (!(n >= 0 && n <= mrac::kMaxSupportVertices && m >= 0 && m <= mrac::kMaxSupportVertices))
+      broken("polygon counts");
   }
 }
 

@@ -41,7 +41,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (!robot.standing_q.allFinite() || !std::isfinite(robot.model.total_mass)) std::abort();
     mrac::formats::checkSoles(robot);  // what loadRobot does after building
   } catch (const mrac::ModelError&) {
-  } catch (const mrac::ConfigError&) {
-  }
+  } catch (const mrac::ConfigError&) {}
   return 0;
 }

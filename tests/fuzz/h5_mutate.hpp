@@ -55,7 +55,8 @@ inline ClipResult syntheticResult(const Robot& robot, int steps, double rate = 1
   }
   fill(r.support_count, steps, [](int, int) { return 4.0; });
   fill(r.support_shrunk_count, steps, [](int, int) { return 4.0; });
-  for (Table* t : {&r.torso_desired, &r.torso_modified}) fill(*t, steps, [](int, int c) { return c == 3 ? 1.0 : c == 2 ? 0.8 : 0.0; });
+  for (Table* t : {&r.torso_desired, &r.torso_modified})
+    fill(*t, steps, [](int, int c) { return c == 3 ? 1.0 : c == 2 ? 0.8 : 0.0; });
   fill(r.delta, steps, [](int i, int c) { return 0.001 * c * (i % 2); });
   for (int k = 0; k < 2; ++k) {
     fill(r.foot_force[k], steps, [](int, int c) { return c == 2 ? 250.0 : 5.0; });
@@ -120,7 +121,8 @@ inline void writeSeed(const std::string& path, const Robot& robot, const std::st
   cl.substeps = 10;
   cl.support_margin = 0.015;
   verify::ClosedLoopSeries& F = cl.filter;
-  for (Table* t : {&F.zmp_reference, &F.zmp_commanded, &F.zmp_output}) fill(*t, steps, [](int, int c) { return c == 2 ? 0.0 : 0.01; });
+  for (Table* t : {&F.zmp_reference, &F.zmp_commanded, &F.zmp_output})
+    fill(*t, steps, [](int, int c) { return c == 2 ? 0.0 : 0.01; });
   fill(F.output_distance, steps, [](int, int) { return -0.02; });
   fill(F.mode, steps, [](int i, int) { return static_cast<double>(i % 3); });
   fill(F.delta, steps, [](int, int) { return 0.001; });
@@ -142,8 +144,8 @@ inline hid_t openForWriting(const std::string& path) {
 /// Replaces dataset `name` (made when absent; its group must exist) by a float64 dataset of shape
 /// `dims` (rank 1 or 2) holding `values` repeated; `values` empty: declared only, never written (no
 /// storage: HDF5 returns fill values).
-inline bool replaceDataset(hid_t f, const std::string& name, std::vector<hsize_t> dims, const std::vector<double>& values,
-                           hid_t type = H5T_IEEE_F64LE) {
+inline bool replaceDataset(hid_t f, const std::string& name, std::vector<hsize_t> dims,
+                           const std::vector<double>& values, hid_t type = H5T_IEEE_F64LE) {
   if (H5Lexists(f, name.c_str(), H5P_DEFAULT) > 0 && H5Ldelete(f, name.c_str(), H5P_DEFAULT) < 0) return false;
   const hid_t s = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
   if (s < 0) return false;
@@ -237,7 +239,8 @@ inline bool setValue(hid_t f, const std::string& name, hsize_t row, hsize_t col,
   const hid_t s = H5Dget_space(d);
   const int rank = H5Sget_simple_extent_ndims(s);
   hsize_t dims[2] = {0, 1};
-  bool ok = rank >= 1 && rank <= 2 && H5Sget_simple_extent_dims(s, dims, nullptr) >= 0 && row < dims[0] && col < dims[1];
+  bool ok =
+      rank >= 1 && rank <= 2 && H5Sget_simple_extent_dims(s, dims, nullptr) >= 0 && row < dims[0] && col < dims[1];
   if (ok) {
     const hsize_t start[2] = {row, col}, count[2] = {1, 1}, one = 1;
     H5Sselect_hyperslab(s, H5S_SELECT_SET, start, nullptr, count, nullptr);
@@ -270,7 +273,8 @@ inline bool setNumberAttr(hid_t f, const std::string& object, const std::string&
 }
 
 /// Sets attribute `name` of `object` to a variable-length string (`fixed`: a fixed-length one).
-inline bool setStringAttr(hid_t f, const std::string& object, const std::string& name, const std::string& value, bool fixed = false) {
+inline bool setStringAttr(hid_t f, const std::string& object, const std::string& name, const std::string& value,
+                          bool fixed = false) {
   deleteAttr(f, object, name);
   const hid_t t = H5Tcopy(H5T_C_S1);
   H5Tset_size(t, fixed ? std::max<size_t>(1, value.size()) : H5T_VARIABLE);

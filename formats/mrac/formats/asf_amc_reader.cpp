@@ -102,18 +102,26 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
     const std::vector<std::string_view> t = tokens(s);
     if (t.empty()) continue;
     if (t[0].front() == ':') {
-      if (in_bone) r.fail("a new section begins inside the bone block opened at line " + std::to_string(sk.bones.back().line));
-      if (in_hierarchy) r.fail("a new section begins inside :hierarchy (opened at line " + std::to_string(hierarchy_begin) + ")");
+      if (in_bone)
+        r.fail("a new section begins inside the bone block opened at line " + std::to_string(sk.bones.back().line));
+      if (in_hierarchy)
+        r.fail("a new section begins inside :hierarchy (opened at line " + std::to_string(hierarchy_begin) + ")");
       const std::string_view k = t[0];
-      if (iequals(k, ":units")) section = Section::Units;
-      else if (iequals(k, ":documentation")) section = Section::Documentation;
-      else if (iequals(k, ":root")) section = Section::Root;
-      else if (iequals(k, ":bonedata")) section = Section::BoneData;
-      else if (iequals(k, ":hierarchy")) section = Section::Hierarchy;
+      if (iequals(k, ":units"))
+        section = Section::Units;
+      else if (iequals(k, ":documentation"))
+        section = Section::Documentation;
+      else if (iequals(k, ":root"))
+        section = Section::Root;
+      else if (iequals(k, ":bonedata"))
+        section = Section::BoneData;
+      else if (iequals(k, ":hierarchy"))
+        section = Section::Hierarchy;
       else if (iequals(k, ":name")) {
         section = Section::Other;
         if (t.size() > 1) sk.name = std::string(t[1]);
-      } else section = Section::Other;  // :version, :skin and others carry nothing we use
+      } else
+        section = Section::Other;  // :version, :skin and others carry nothing we use
       continue;
     }
     const std::string_view k = t[0];
@@ -128,9 +136,12 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
           sk.mass = r.parseNumber(t[1], "the mass unit");
         } else if (iequals(k, "angle")) {
           if (t.size() < 2) r.fail("angle needs 'deg' or 'rad'");
-          if (iequals(t[1], "deg")) sk.degrees = true;
-          else if (iequals(t[1], "rad")) sk.degrees = false;
-          else r.fail("expected angle 'deg' or 'rad', got " + quoted(t[1]));
+          if (iequals(t[1], "deg"))
+            sk.degrees = true;
+          else if (iequals(t[1], "rad"))
+            sk.degrees = false;
+          else
+            r.fail("expected angle 'deg' or 'rad', got " + quoted(t[1]));
         }
         break;
       case Section::Root:
@@ -142,7 +153,8 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
             const int a = d.size() == 2 ? axisLetter(d[1]) : -1;
             const bool rot = d.size() == 2 && (d[0] == 'r' || d[0] == 'R');
             const bool tra = d.size() == 2 && (d[0] == 't' || d[0] == 'T');
-            if (a < 0 || !(rot || tra)) r.fail("unknown root order token " + quoted(d) + " (expected TX TY TZ RX RY RZ)");
+            if (a < 0 || !(rot || tra))
+              r.fail("unknown root order token " + quoted(d) + " (expected TX TY TZ RX RY RZ)");
             if (seen[(rot ? 3 : 0) + a]) r.fail("root order token " + quoted(d) + " appears twice");
             seen[(rot ? 3 : 0) + a] = true;
             sk.root_order.push_back({rot, a});
@@ -150,7 +162,8 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
           have_order = true;
         } else if (iequals(k, "axis")) {
           if (t.size() < 2 || !parseAxisOrder(t[1], sk.root_axis_order))
-            r.fail("expected a root axis order such as XYZ, got " + (t.size() < 2 ? std::string("nothing") : quoted(t[1])));
+            r.fail("expected a root axis order such as XYZ, got " +
+                   (t.size() < 2 ? std::string("nothing") : quoted(t[1])));
         } else if (iequals(k, "position")) {
           sk.root_position = vec3(r, t, 1, "root position");
         } else if (iequals(k, "orientation")) {
@@ -248,7 +261,8 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
             const int c = slot(t[i]);
             if (c == 0) r.fail("the root cannot be a child");
             if (hierarchy_line[static_cast<size_t>(c)] != 0)
-              r.fail("bone " + quoted(t[i]) + " already has a parent (line " + std::to_string(hierarchy_line[static_cast<size_t>(c)]) + ")");
+              r.fail("bone " + quoted(t[i]) + " already has a parent (line " +
+                     std::to_string(hierarchy_line[static_cast<size_t>(c)]) + ")");
             hierarchy_line[static_cast<size_t>(c)] = r.number();
             children[static_cast<size_t>(p)].push_back(c);
           }
@@ -257,8 +271,7 @@ AsfSkeleton readAsf(std::istream& in, const std::string& source) {
       case Section::None:
         r.fail("expected a ':' keyword (:version, :units, :root, :bonedata, :hierarchy), got " + quoted(k));
       case Section::Documentation:
-      case Section::Other:
-        break;
+      case Section::Other: break;
     }
   }
   if (in_bone) r.fail("the file ends inside the bone block opened at line " + std::to_string(sk.bones.back().line));
@@ -370,8 +383,10 @@ Built build(const AsfSkeleton& sk, const AsfAmcReadOptions& opt) {
 
 SkeletonMotion asfSkeletonMotion(const AsfSkeleton& sk, const AsfAmcReadOptions& opt) { return build(sk, opt).motion; }
 
-SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::string& source, const AsfAmcReadOptions& opt) {
-  if (!(opt.rate > 0) || !std::isfinite(opt.rate)) throw MocapError(source, 0, "the frame rate option must be positive");
+SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::string& source,
+                       const AsfAmcReadOptions& opt) {
+  if (!(opt.rate > 0) || !std::isfinite(opt.rate))
+    throw MocapError(source, 0, "the frame rate option must be positive");
   Built built = build(sk, opt);
   SkeletonMotion& m = built.motion;
   m.source = source;
@@ -402,8 +417,8 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     if (!in_frame) return;
     auto missing = [&](const std::string& bone) {
       if (at_end)
-        r.fail("the file ends inside frame " + std::to_string(frame_number) + " (begun at line " + std::to_string(frame_line) +
-               "): no line for bone '" + bone + "'");
+        r.fail("the file ends inside frame " + std::to_string(frame_number) + " (begun at line " +
+               std::to_string(frame_line) + "): no line for bone '" + bone + "'");
       r.failAt(frame_line, "frame " + std::to_string(frame_number) + " has no line for bone '" + bone + "'");
     };
     if (!seen_line[nb]) missing("root");
@@ -416,8 +431,10 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
       Vec3 t = sk.root_position;
       for (size_t k = 0; k < sk.root_order.size(); ++k) {
         const AsfDof& d = sk.root_order[k];
-        if (d.rotation) M = Eigen::Quaterniond(Eigen::AngleAxisd(root_values[k] * a, Vec3::Unit(d.axis))) * M;
-        else t(d.axis) += root_values[k];
+        if (d.rotation)
+          M = Eigen::Quaterniond(Eigen::AngleAxisd(root_values[k] * a, Vec3::Unit(d.axis))) * M;
+        else
+          t(d.axis) += root_values[k];
       }
       m.rotation(f, 0) = (O * M).normalized();
       m.translations[static_cast<size_t>(f)] = t * mpu;
@@ -440,8 +457,10 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     if (first.empty() || first.front() == '#') continue;
     if (first.front() == ':') {
       if (in_frame || frames_read > 0) r.fail("keyword " + quoted(first) + " after the first frame");
-      if (iequals(first, ":DEGREES")) degrees = true;
-      else if (iequals(first, ":RADIANS")) degrees = false;
+      if (iequals(first, ":DEGREES"))
+        degrees = true;
+      else if (iequals(first, ":RADIANS"))
+        degrees = false;
       continue;  // :FULLY-SPECIFIED and others
     }
     long long number = 0;
@@ -453,8 +472,9 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
       if (frames_read >= opt.max_frames)
         r.fail("more than " + std::to_string(opt.max_frames) + " frames (AsfAmcReadOptions::max_frames)");
       if ((frames_read + 1) * frame_bytes > opt.max_motion_bytes)
-        r.fail("frame " + std::to_string(number) + ": more than " + std::to_string(opt.max_motion_bytes >> 20) + " MiB of motion for " +
-               std::to_string(m.joints.size()) + " joints (AsfAmcReadOptions::max_motion_bytes)");
+        r.fail("frame " + std::to_string(number) + ": more than " + std::to_string(opt.max_motion_bytes >> 20) +
+               " MiB of motion for " + std::to_string(m.joints.size()) +
+               " joints (AsfAmcReadOptions::max_motion_bytes)");
       frame_number = number;
       frame_line = r.number();
       in_frame = true;
@@ -472,7 +492,9 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
       slot = it->second;
       expected = sk.bones[slot].dofs.size();
     }
-    if (seen_line[slot]) r.fail("bone '" + name + "' appears twice in frame " + std::to_string(frame_number) + " (line " + std::to_string(seen_line[slot]) + ")");
+    if (seen_line[slot])
+      r.fail("bone '" + name + "' appears twice in frame " + std::to_string(frame_number) + " (line " +
+             std::to_string(seen_line[slot]) + ")");
     seen_line[slot] = r.number();
     buf.clear();
     for (std::string_view tk = nextToken(rest); !tk.empty(); tk = nextToken(rest)) {
@@ -483,8 +505,10 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
     if (buf.size() != expected)
       r.fail("bone '" + name + "' has " + std::to_string(expected) + " dofs in " + sk.source + ", the line has " +
              std::to_string(buf.size()) + " values" + (slot == nb ? "" : " (is it this clip's skeleton? --asf)"));
-    if (slot == nb) root_values = buf;
-    else values[slot] = buf;
+    if (slot == nb)
+      root_values = buf;
+    else
+      values[slot] = buf;
   }
   finishFrame(true);
   return m;
@@ -496,7 +520,8 @@ SkeletonMotion readAmcString(const AsfSkeleton& skeleton, const std::string& tex
   return readAmc(skeleton, in, source, options);
 }
 
-SkeletonMotion readAsfAmcFiles(const std::string& asf_path, const std::string& amc_path, const AsfAmcReadOptions& options) {
+SkeletonMotion readAsfAmcFiles(const std::string& asf_path, const std::string& amc_path,
+                               const AsfAmcReadOptions& options) {
   const AsfSkeleton sk = readAsfFile(asf_path);
   std::ifstream in(amc_path, std::ios::binary);
   if (!in) throw MocapError(amc_path, 0, "cannot open the AMC file");

@@ -39,37 +39,37 @@ struct AsfDof {
 struct AsfBone {
   std::string name;
   int id = 0;
-  int parent = -1;                // bone index; -1 = the root
-  Vec3 direction = Vec3::UnitX(); // unit, rest-pose global axes
-  double length = 0.0;            // file units
-  Vec3 axis = Vec3::Zero();       // radians
+  int parent = -1;  // bone index; -1 = the root
+  Vec3 direction = Vec3::UnitX();  // unit, rest-pose global axes
+  double length = 0.0;  // file units
+  Vec3 axis = Vec3::Zero();  // radians
   std::array<int, 3> axis_order{0, 1, 2};  // as written ("XYZ" = {0, 1, 2}: R = Rz Ry Rx)
-  std::vector<AsfDof> dofs;       // AMC value order (rotations only)
-  long line = 0;                  // where the bone's block begins
+  std::vector<AsfDof> dofs;  // AMC value order (rotations only)
+  long line = 0;  // where the bone's block begins
 };
 
 /// The ASF description, in file units (angles in radians).
 struct AsfSkeleton {
   std::string source;
   std::string name;
-  double length = 1.0;              // :units length (file lengths are inches / length)
+  double length = 1.0;  // :units length (file lengths are inches / length)
   double mass = 1.0;
-  bool degrees = true;              // :units angle
+  bool degrees = true;  // :units angle
   double metres_per_unit = 0.0254;  // 0.0254 / length
-  std::vector<AsfDof> root_order;   // AMC root values in order (TX TY TZ RX RY RZ)
+  std::vector<AsfDof> root_order;  // AMC root values in order (TX TY TZ RX RY RZ)
   std::array<int, 3> root_axis_order{0, 1, 2};
-  Vec3 root_position = Vec3::Zero();     // file units
+  Vec3 root_position = Vec3::Zero();  // file units
   Vec3 root_orientation = Vec3::Zero();  // radians
-  std::vector<AsfBone> bones;            // file order
-  std::vector<int> dfs;                  // bone indices depth first from the root (hierarchy order)
+  std::vector<AsfBone> bones;  // file order
+  std::vector<int> dfs;  // bone indices depth first from the root (hierarchy order)
 
   int boneIndex(const std::string& name) const;  // -1 when absent
 };
 
 struct AsfAmcReadOptions {
-  double rate = 120.0;           // AMC has no frame rate (CMU: 120 Hz)
+  double rate = 120.0;  // AMC has no frame rate (CMU: 120 Hz)
   double metres_per_unit = 0.0;  // > 0 overrides the ASF :units length
-  int skip_frames = 0;           // frames dropped at the start
+  int skip_frames = 0;  // frames dropped at the start
   long max_frames = 10'000'000;  // a longer AMC is refused
   long long max_motion_bytes = 1LL << 30;  // frames × (joints + 1) × 32 bytes: a longer AMC is refused
                                            // when it reaches this (1 GiB), never an out-of-memory kill

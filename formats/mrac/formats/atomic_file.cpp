@@ -50,7 +50,9 @@ extern "C" void removeTemporariesAndDie(int sig) {
   // and created just after the first pass.
   g_dying.store(true, std::memory_order_seq_cst);
   unlinkRegistered();
-  struct timespec pause {0, 50 * 1000 * 1000};
+  struct timespec pause {
+    0, 50 * 1000 * 1000
+  };
   ::nanosleep(&pause, nullptr);
   unlinkRegistered();
   errno = saved;
@@ -106,9 +108,7 @@ bool endsWith(const std::string& s, const std::string& tail) {
 
 }  // namespace
 
-std::string tempName(const std::string& path) {
-  return path + ".tmp-" + std::to_string(::getpid());
-}
+std::string tempName(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
 
 long temporaryOwner(const std::string& filename) {
   const size_t at = filename.rfind(".tmp-");
@@ -225,7 +225,8 @@ AtomicTextFile::~AtomicTextFile() = default;
 
 void AtomicTextFile::commit() {
   os_.flush();
-  if (const int err = buf_->finish(); err != 0) throw OutputError(withSystemReason(path_ + ": write failed (disk full?)", err));
+  if (const int err = buf_->finish(); err != 0)
+    throw OutputError(withSystemReason(path_ + ": write failed (disk full?)", err));
   tmp_.commit();
 }
 
@@ -246,9 +247,12 @@ void checkWritableFolder(const std::string& dir) {
   int err = 0;
   while (done < sizeof block && err == 0) {  // a short write, then the error of the next one
     const ssize_t n = ::write(fd, block + done, sizeof block - done);
-    if (n > 0) done += static_cast<size_t>(n);
-    else if (n == 0) err = ENOSPC;
-    else if (errno != EINTR) err = errno;
+    if (n > 0)
+      done += static_cast<size_t>(n);
+    else if (n == 0)
+      err = ENOSPC;
+    else if (errno != EINTR)
+      err = errno;
   }
   if (::close(fd) != 0 && err == 0) err = errno;
   if (err != 0) throw OutputError(withSystemReason(dir + ": cannot write in the output folder", err));

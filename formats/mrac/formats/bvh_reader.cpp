@@ -252,13 +252,14 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
       if (stack.empty()) r.fail("unexpected '}': no block is open");
       const int j = stack.back().joint;
       if (!has_offset[static_cast<size_t>(j)])
-        r.fail("joint '" + m.joints[static_cast<size_t>(j)].name + "' (line " + std::to_string(joint_line[static_cast<size_t>(j)]) +
-               ") has no OFFSET");
+        r.fail("joint '" + m.joints[static_cast<size_t>(j)].name + "' (line " +
+               std::to_string(joint_line[static_cast<size_t>(j)]) + ") has no OFFSET");
       stack.pop_back();
     } else if (iequals(t, "OFFSET")) {
       if (stack.empty()) r.fail("OFFSET outside a joint");
       const int j = stack.back().joint;
-      if (has_offset[static_cast<size_t>(j)]) r.fail("a second OFFSET for '" + m.joints[static_cast<size_t>(j)].name + "'");
+      if (has_offset[static_cast<size_t>(j)])
+        r.fail("a second OFFSET for '" + m.joints[static_cast<size_t>(j)].name + "'");
       const long line = r.number();
       Vec3 o;
       for (int k = 0; k < 3; ++k) {
@@ -283,7 +284,8 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
           r.failAt(line, "CHANNELS " + std::to_string(n) + " lists only " + std::to_string(k) + " channel names");
         Channel ch;
         if (!parseChannel(c, ch))
-          r.fail("unknown channel " + quoted(c) + " (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
+          r.fail("unknown channel " + quoted(c) +
+                 " (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
         for (Channel prev : J.channels)
           if (prev == ch) r.fail("channel " + quoted(c) + " appears twice in '" + J.name + "'");
         J.channels.push_back(ch);
@@ -292,13 +294,15 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
       if (!extra.empty()) r.fail("CHANNELS " + std::to_string(n) + " is followed by more names: " + quoted(extra));
     } else if (iequals(t, "MOTION")) {
       if (!stack.empty())
-        r.fail("MOTION before the hierarchy is closed: joint '" + m.joints[static_cast<size_t>(stack.back().joint)].name +
-               "' opened at line " + std::to_string(stack.back().line) + " has no '}'");
+        r.fail("MOTION before the hierarchy is closed: joint '" +
+               m.joints[static_cast<size_t>(stack.back().joint)].name + "' opened at line " +
+               std::to_string(stack.back().line) + " has no '}'");
       if (m.joints.empty()) r.fail("MOTION before any ROOT");
       tok.restOfLine();
       break;
     } else {
-      r.fail("unexpected " + quoted(t) + " in the hierarchy (expected ROOT, JOINT, End Site, OFFSET, CHANNELS, '{', '}' or MOTION)");
+      r.fail("unexpected " + quoted(t) +
+             " in the hierarchy (expected ROOT, JOINT, End Site, OFFSET, CHANNELS, '{', '}' or MOTION)");
     }
   }
 
@@ -364,8 +368,8 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
              " channels, but the " + std::to_string(left) + " bytes left can hold at most " + std::to_string(most));
   }
   if (declared > opt.max_frames)
-    r.fail("the header declares " + std::to_string(declared) + " frames, more than the " + std::to_string(opt.max_frames) +
-           " this reader accepts (BvhReadOptions::max_frames)");
+    r.fail("the header declares " + std::to_string(declared) + " frames, more than the " +
+           std::to_string(opt.max_frames) + " this reader accepts (BvhReadOptions::max_frames)");
   // The frame arrays: one quaternion (32 bytes) per joint and one vector (24, counted as 32) per track.
   const long long frame_bytes = 32LL * static_cast<long long>(m.joints.size() + static_cast<size_t>(m.num_tracks));
   if (declared - opt.skip_frames > opt.max_motion_bytes / frame_bytes)
@@ -406,7 +410,8 @@ SkeletonMotion readBvh(std::istream& in, const std::string& source, const BvhRea
                std::to_string(read) + ", got more");
       double x = 0;
       if (!detail::parseDouble(tk, x))
-        r.fail("frame " + std::to_string(read) + ", value " + std::to_string(k + 1) + ": expected a number, got " + quoted(tk));
+        r.fail("frame " + std::to_string(read) + ", value " + std::to_string(k + 1) + ": expected a number, got " +
+               quoted(tk));
       if (!std::isfinite(x))
         r.fail("frame " + std::to_string(read) + ", value " + std::to_string(k + 1) + " is " + quoted(tk) +
                ", not a finite number");

@@ -25,9 +25,9 @@ namespace mrac::formats {
 
 struct BvhReadOptions {
   double metres_per_unit = 0.0;  // > 0: the file's length unit in metres; 0: guess (recorded in units)
-  UpAxis up = UpAxis::Y;         // the file's vertical axis (recorded, the data are not rotated)
-  int skip_frames = 0;           // frames dropped at the start (1 drops the T-pose of the cgspeed clips)
-  bool snap_rate = true;         // rate 1/Frame Time rounded to an integer when within 1e-4 relative of one
+  UpAxis up = UpAxis::Y;  // the file's vertical axis (recorded, the data are not rotated)
+  int skip_frames = 0;  // frames dropped at the start (1 drops the T-pose of the cgspeed clips)
+  bool snap_rate = true;  // rate 1/Frame Time rounded to an integer when within 1e-4 relative of one
   long max_frames = 10'000'000;  // a larger declared frame count is refused before allocating
   long long max_motion_bytes = 1LL << 30;  // frames × (joints + translated joints) × 32 bytes: more is refused
                                            // before allocating (1 GiB: an hour at 120 Hz of 270 joints)

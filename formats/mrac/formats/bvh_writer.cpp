@@ -59,7 +59,8 @@ void widenForMotion(const SkeletonMotion& m, int j, Layout& L) {
     bool fits = true;
     for (int k = L.n_rot; k < 3; ++k) fits &= std::abs(e(k)) < 1e-12;
     if (!fits) {
-      for (int k = L.n_rot; k < 3; ++k) L.channels.push_back(static_cast<Channel>(3 + L.rot_axes[static_cast<size_t>(k)]));
+      for (int k = L.n_rot; k < 3; ++k)
+        L.channels.push_back(static_cast<Channel>(3 + L.rot_axes[static_cast<size_t>(k)]));
       L.n_rot = 3;
       return;
     }
@@ -100,8 +101,10 @@ void writeBvh(const SkeletonMotion& m, std::ostream& out, const BvhWriteOptions&
       continue;
     }
     const SkeletonJoint& J = m.joints[static_cast<size_t>(it.joint)];
-    if (J.end_site) s += indent + "End Site\n";
-    else s += indent + (J.parent < 0 ? "ROOT " : "JOINT ") + J.name + "\n";
+    if (J.end_site)
+      s += indent + "End Site\n";
+    else
+      s += indent + (J.parent < 0 ? "ROOT " : "JOINT ") + J.name + "\n";
     s += indent + "{\n";
     s += indent + "  OFFSET ";
     for (int k = 0; k < 3; ++k) {

@@ -9,10 +9,10 @@
 namespace mrac::formats {
 
 struct ClipReadOptions {
-  std::string asf;               // the ASF of an AMC clip (empty: found beside it)
+  std::string asf;  // the ASF of an AMC clip (empty: found beside it)
   double metres_per_unit = 0.0;  // > 0 overrides the file's (or guessed) unit
-  int skip_frames = 0;           // frames dropped at the start (a T-pose)
-  double amc_rate = 120.0;       // AMC files carry no rate
+  int skip_frames = 0;  // frames dropped at the start (a T-pose)
+  double amc_rate = 120.0;  // AMC files carry no rate
 };
 
 /// True for the extensions readClip takes.

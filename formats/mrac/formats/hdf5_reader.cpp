@@ -42,7 +42,8 @@ std::string attrText(hid_t a, const std::string& where, const std::string& name)
   const H5T_class_t cls = H5Tget_class(t);
   if (n != 1 && (cls == H5T_STRING || cls == H5T_FLOAT || cls == H5T_INTEGER)) {
     H5Tclose(t);
-    throw std::runtime_error(where + "attribute " + quoted(name) + " holds " + std::to_string(n) + " values, expected one");
+    throw std::runtime_error(where + "attribute " + quoted(name) + " holds " + std::to_string(n) +
+                             " values, expected one");
   }
   if (cls == H5T_STRING && H5Tis_variable_str(t) > 0) {
     char* v = nullptr;
@@ -152,10 +153,12 @@ struct File {
     if (s >= 0) H5Sclose(s);
     return rank;
   }
-  Shape shape(const Dataset& d, const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of) const {
+  Shape shape(const Dataset& d, const std::string& name, int expected_cols, int expected_rows,
+              const std::string& rows_of) const {
     hsize_t dims[2];
     const int rank = declared(d, dims);
-    if (rank < 1 || rank > 2) fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1 or 2");
+    if (rank < 1 || rank > 2)
+      fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1 or 2");
     const hid_t type = H5Dget_type(d.id);
     const H5T_class_t cls = H5Tget_class(type);
     const size_t element = H5Tget_size(type);
@@ -163,15 +166,18 @@ struct File {
     if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail("dataset " + quoted(name) + " is not numeric");
     if (rank == 2 && (dims[1] == 0 || dims[1] > kMaxColumns))
       fail("dataset " + quoted(name) + " has " + std::to_string(dims[1]) + " columns" +
-           (expected_cols >= 0 ? ", expected " + std::to_string(expected_cols) : ", expected 1 to " + std::to_string(kMaxColumns)));
+           (expected_cols >= 0 ? ", expected " + std::to_string(expected_cols)
+                               : ", expected 1 to " + std::to_string(kMaxColumns)));
     const int cols = rank == 1 ? 1 : static_cast<int>(dims[1]);
     if (expected_cols >= 0 && cols != expected_cols)
-      fail("dataset " + quoted(name) + " has " + std::to_string(cols) + " columns, expected " + std::to_string(expected_cols));
+      fail("dataset " + quoted(name) + " has " + std::to_string(cols) + " columns, expected " +
+           std::to_string(expected_cols));
     if (expected_rows >= 0 && dims[0] != static_cast<hsize_t>(expected_rows))
-      fail("dataset " + quoted(name) + " has " + std::to_string(dims[0]) + " rows, expected " + std::to_string(expected_rows) +
-           " (the length of " + quoted(rows_of) + "; truncated file?)");
+      fail("dataset " + quoted(name) + " has " + std::to_string(dims[0]) + " rows, expected " +
+           std::to_string(expected_rows) + " (the length of " + quoted(rows_of) + "; truncated file?)");
     if (dims[0] > static_cast<hsize_t>(std::numeric_limits<int>::max() / cols))
-      fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) + " rows (more than an mrac output can hold)");
+      fail("dataset " + quoted(name) + " declares " + std::to_string(dims[0]) +
+           " rows (more than an mrac output can hold)");
     const double declared_bytes = static_cast<double>(dims[0]) * cols * static_cast<double>(element);
     const double stored = static_cast<double>(H5Dget_storage_size(d.id));
     if (declared_bytes > 0 && declared_bytes > kMaxCompression * stored + 4096)
@@ -180,12 +186,14 @@ struct File {
     return {dims[0], cols};
   }
   /// A per-step table (see shape), read whole once its shape is checked.
-  Table table(const std::string& name, int expected_cols, int expected_rows, const std::string& rows_of = "time") const {
+  Table table(const std::string& name, int expected_cols, int expected_rows,
+              const std::string& rows_of = "time") const {
     const Dataset d(*this, name);
     const Shape sh = shape(d, name, expected_cols, expected_rows, rows_of);
     Table t(sh.cols);
     t.data.resize(static_cast<size_t>(sh.rows) * sh.cols);
-    const herr_t e = t.data.empty() ? 0 : H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
+    const herr_t e =
+        t.data.empty() ? 0 : H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data.data());
     if (e < 0) fail("cannot read dataset " + quoted(name));
     return t;
   }
@@ -202,8 +210,8 @@ struct File {
       hsize_t dims[2];
       const int rank = declared(Dataset(*this, rows_as), dims);
       if (rank >= 1 && rank <= 2 && dims[0] != sh.rows)  // another rank: its own read says so
-        fail("dataset " + quoted(rows_as) + " has " + std::to_string(dims[0]) + " rows, expected " + std::to_string(sh.rows) +
-             " (the length of " + quoted(name) + "; truncated file?)");
+        fail("dataset " + quoted(rows_as) + " has " + std::to_string(dims[0]) + " rows, expected " +
+             std::to_string(sh.rows) + " (the length of " + quoted(name) + "; truncated file?)");
     }
     constexpr hsize_t kTimeBlock = 1 << 16;
     Table t(1);
@@ -226,7 +234,8 @@ struct File {
         const double x = t.data[i];
         if (!std::isfinite(x) || (i > 0 && !(x > t.data[i - 1])))
           fail("dataset " + quoted(name) + " row " + std::to_string(i) + ": " + text(x) +
-               (std::isfinite(x) ? " does not follow " + text(t.data[i - 1]) + " (time must increase)" : " is not a finite time"));
+               (std::isfinite(x) ? " does not follow " + text(t.data[i - 1]) + " (time must increase)"
+                                 : " is not a finite time"));
       }
     }
     return t;
@@ -320,15 +329,18 @@ ClipFile readClipOutput(const std::string& path) {
   if (!out.attributes.count("rate")) f.fail("attribute 'rate' is missing");
   r.rate = f.number(out.attributes["rate"], "attribute 'rate'");
   if (!(r.rate > 0 && r.rate <= kMaxRate))
-    f.fail("attribute 'rate' is " + out.attributes["rate"] + ", expected a control rate in (0, " + File::text(kMaxRate) + "] Hz");
+    f.fail("attribute 'rate' is " + out.attributes["rate"] + ", expected a control rate in (0, " +
+           File::text(kMaxRate) + "] Hz");
   if (out.attributes.count("lead_in")) {
     r.lead_in = f.number(out.attributes["lead_in"], "attribute 'lead_in'");
-    if (!(r.lead_in >= 0 && std::isfinite(r.lead_in))) f.fail("attribute 'lead_in' is " + out.attributes["lead_in"] + ", expected a duration >= 0 s");
+    if (!(r.lead_in >= 0 && std::isfinite(r.lead_in)))
+      f.fail("attribute 'lead_in' is " + out.attributes["lead_in"] + ", expected a duration >= 0 s");
   }
   r.time = f.times("time", "q");  // finite and increasing, as long as q
   const int T = r.time.rows();
   r.q = f.table("q", -1, T);
-  if (r.q.cols < 7) f.fail("dataset 'q' has " + std::to_string(r.q.cols) + " columns, expected 7 (the floating base) + the joints");
+  if (r.q.cols < 7)
+    f.fail("dataset 'q' has " + std::to_string(r.q.cols) + " columns, expected 7 (the floating base) + the joints");
   const int nq = r.q.cols, nv = nq - 1, nj = nq - 7;
   r.joint_names = f.strings("joint_names", nj);
   r.v = f.table("v", nv, T);
@@ -348,7 +360,8 @@ ClipFile readClipOutput(const std::string& path) {
   r.support_shrunk_count = f.table("support/shrunk_count", 1, T);
   // The vertex counts index the polygon rows (feasibility, report page): integers 0..16, and the
   // vertices they count are finite (NaN pads only the columns past the count).
-  const std::pair<const Table*, const Table*> polygons[2] = {{&r.support, &r.support_count}, {&r.support_shrunk, &r.support_shrunk_count}};
+  const std::pair<const Table*, const Table*> polygons[2] = {{&r.support, &r.support_count},
+                                                             {&r.support_shrunk, &r.support_shrunk_count}};
   const char* polygon_names[2] = {"support/polygon", "support/shrunk"};
   for (int p = 0; p < 2; ++p) {
     const Table& poly = *polygons[p].first;
@@ -357,8 +370,8 @@ ClipFile readClipOutput(const std::string& path) {
     for (int i = 0; i < T; ++i)
       for (int c = 0; c < 2 * static_cast<int>(count(i, 0)); ++c)
         if (!std::isfinite(poly(i, c)))
-          f.fail("dataset " + quoted(polygon_names[p]) + " row " + std::to_string(i) + ": vertex " + std::to_string(c / 2) +
-                 " of " + File::text(count(i, 0)) + " is not finite");
+          f.fail("dataset " + quoted(polygon_names[p]) + " row " + std::to_string(i) + ": vertex " +
+                 std::to_string(c / 2) + " of " + File::text(count(i, 0)) + " is not finite");
   }
   r.torso_desired = f.table("torso/desired", 7, T);
   r.torso_modified = f.table("torso/modified", 7, T);
@@ -387,7 +400,9 @@ ClipFile readClipOutput(const std::string& path) {
     if (f.has("reference/a")) r.reference_a = f.table("reference/a", nv, T);  // absent in older files
     r.reference_tau = f.table("reference/tau", nv, T);
   }
-  auto number = [&](const std::string& g, const char* name, double fallback = 0.0) { return f.numberAttr(g, name, fallback); };
+  auto number = [&](const std::string& g, const char* name, double fallback = 0.0) {
+    return f.numberAttr(g, name, fallback);
+  };
   // A replay group: every series as long as the group's own time (the simulated steps).
   auto replay = [&](const std::string& g, verify::ReplayResult& rr, verify::CopAgreement& a) {
     verify::ReplaySeries& S = rr.series;
@@ -439,10 +454,12 @@ ClipFile readClipOutput(const std::string& path) {
       if (ok) {
         char* end = nullptr;
         t.timestep = std::strtod(line.c_str(), &end);
-        ok = end == line.c_str() + sp && std::isfinite(t.timestep) && t.timestep > 0 && parseVerdict(line.substr(sp + 1), t.verdict);
+        ok = end == line.c_str() + sp && std::isfinite(t.timestep) && t.timestep > 0 &&
+             parseVerdict(line.substr(sp + 1), t.verdict);
       }
       if (!ok || rr.step_check.size() >= 8)
-        f.fail(g + ": attribute 'step_check' line '" + line.substr(0, 40) + "' is not 'TIMESTEP VERDICT' (at most 8 lines)");
+        f.fail(g + ": attribute 'step_check' line '" + line.substr(0, 40) +
+               "' is not 'TIMESTEP VERDICT' (at most 8 lines)");
       rr.step_check.push_back(t);
       p = e + 1;
     }
@@ -480,7 +497,8 @@ ClipFile readClipOutput(const std::string& path) {
     bool known = distribution.empty();
     for (auto d : {DistributionMode::Auto, DistributionMode::Geometric, DistributionMode::Optimised})
       if (distribution == verify::distributionName(d)) c.distribution = d, known = true;
-    if (!known) f.fail(g + ": attribute 'distribution' is not a distribution mode (expected auto, geometric or optimised)");
+    if (!known)
+      f.fail(g + ": attribute 'distribution' is not a distribution mode (expected auto, geometric or optimised)");
     c.filter_lost = number(g, "filter_lost") != 0;
     c.lost_time = number(g, "lost_time", -1);
     c.lost_reason = f.stringAttr(g, "lost_reason");

@@ -67,8 +67,8 @@ std::string hdf5Reason() {
 constexpr unsigned kDeflateLevel = 1;
 bool compressible(const std::string& name) {
   for (const char* n : {"time", "polygon", "polygon_count", "shrunk", "shrunk_count", "desired", "modified", "delta",
-                        "reference_supported", "mode", "flight", "distribution", "modification_iterations", "residual_paper",
-                        "residual_exact", "corners"})
+                        "reference_supported", "mode", "flight", "distribution", "modification_iterations",
+                        "residual_paper", "residual_exact", "corners"})
     if (name == n) return true;
   return false;
 }
@@ -135,8 +135,8 @@ class H5 {
     check(e, "dataset " + name);
   }
   /// A (rows x cols) double dataset, chunked and compressed; cols == 1 writes a 1-D dataset.
-  hid_t table(hid_t loc, const std::string& name, const double* data, hsize_t rows, hsize_t cols, const std::string& units,
-              const std::string& description) {
+  hid_t table(hid_t loc, const std::string& name, const double* data, hsize_t rows, hsize_t cols,
+              const std::string& units, const std::string& description) {
     const int rank = cols == 1 ? 1 : 2;
     const hsize_t dims[2] = {rows, cols};
     const hid_t s = H5Screate_simple(rank, dims, nullptr);
@@ -162,8 +162,8 @@ class H5 {
   /// The same, its rows made by `fill(first, count, out)` (row-major, count ≤ 1024 rows at a time) and
   /// written chunk by chunk: a table derived from the clip without a copy of its size.
   template <typename Fill>
-  void rows(hid_t loc, const std::string& name, hsize_t rows, hsize_t cols, const std::string& units, const std::string& description,
-            Fill&& fill) {
+  void rows(hid_t loc, const std::string& name, hsize_t rows, hsize_t cols, const std::string& units,
+            const std::string& description, Fill&& fill) {
     const hsize_t block = 1024;  // the chunk's rows (table())
     const int rank = cols == 1 ? 1 : 2;
     const hsize_t dims[2] = {rows, cols};
@@ -196,7 +196,8 @@ class H5 {
     if (!description.empty()) attr(d, "description", description);
     check(H5Dclose(d), "dataset " + name);
   }
-  void table(hid_t loc, const std::string& name, const Table& t, const std::string& units, const std::string& description) {
+  void table(hid_t loc, const std::string& name, const Table& t, const std::string& units,
+             const std::string& description) {
     table(loc, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
   }
   void check(long e, const std::string& what) const {
@@ -304,7 +305,8 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
     h.table(rf, "q", r.reference_q, "m, -, rad", "the unfiltered reference (IK) motion: generalised positions");
     h.table(rf, "v", r.reference_v, "rad/s, m/s", "the reference's generalised velocities");
     if (r.reference_a.rows() == r.steps())
-      h.table(rf, "a", r.reference_a, "rad/s^2, m/s^2", "the reference's generalised accelerations (what the filter was given)");
+      h.table(rf, "a", r.reference_a, "rad/s^2, m/s^2",
+              "the reference's generalised accelerations (what the filter was given)");
     h.table(rf, "tau", r.reference_tau, "N m, N",
             "the reference's torques: ID with its ground wrench split between the feet (clamped to the soles)");
   }
@@ -319,7 +321,8 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   const auto joints = [&](const Table& tab, int offset) {
     return [&tab, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
       for (hsize_t i = 0; i < count; ++i)
-        for (int c = 0; c < nj; ++c) out[i * nj + c] = tab(static_cast<int>(first + i), offset + m.source_joint_order[c]);
+        for (int c = 0; c < nj; ++c)
+          out[i * nj + c] = tab(static_cast<int>(first + i), offset + m.source_joint_order[c]);
     };
   };
   h.rows(rt, "q", T, nj, "rad", "joint positions at the control rate, URDF joint order", joints(r.q, 7));
@@ -382,10 +385,12 @@ void writeClosedLoop(H5& h, const verify::ClosedLoopResult& c) {
   h.attr(g, "reference_cop_agreement_p95", c.reference_agreement.p95);
   h.attr(g, "note", c.note);
   const verify::ClosedLoopSeries& F = c.filter;
-  h.table(g, "zmp_reference", F.zmp_reference, "m", "ZMP of the reference (desired) motion, from the measured state's filter step");
+  h.table(g, "zmp_reference", F.zmp_reference, "m",
+          "ZMP of the reference (desired) motion, from the measured state's filter step");
   h.table(g, "zmp_commanded", F.zmp_commanded, "m", "ZMP of the filter's command before modification");
   h.table(g, "zmp_output", F.zmp_output, "m", "ZMP of the filter's output (the modified ZMP)");
-  h.table(g, "output_distance", F.output_distance, "m", "signed distance of the output ZMP to the shrunk support (< 0 inside)");
+  h.table(g, "output_distance", F.output_distance, "m",
+          "signed distance of the output ZMP to the shrunk support (< 0 inside)");
   h.table(g, "mode", F.mode, "", "0 tracking, 1 modifying, 2 synchronising");
   h.table(g, "delta", F.delta, "rad, m", "torso modification: rotation vector, position");
   h.table(g, "torso_error", F.torso_error, "m", "measured pelvis position to the filter's modified torso");
@@ -394,8 +399,8 @@ void writeClosedLoop(H5& h, const verify::ClosedLoopResult& c) {
   h.table(g, "tau", F.tau, "N m, N", "applied joint torques (model joint order, joint_names)");
 }
 
-void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
-              const verify::Verification* v, const verify::ClosedLoopResult* closed_loop) {
+void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta, const verify::Verification* v,
+              const verify::ClosedLoopResult* closed_loop) {
   writeAll(h, robot, r, meta);
   if (!v && !closed_loop) return;
   const hid_t g = h.group("verify");

@@ -21,7 +21,7 @@ struct OutputMetadata {
   std::string robot_name, robot_config, urdf_path, urdf_sha256, config_sha256;
   std::string clip_path, clip_sha256;
   std::string parameters_json;  // the exact parameters of the run
-  std::string report_json;      // the feasibility report (also written as its own file)
+  std::string report_json;  // the feasibility report (also written as its own file)
 };
 
 /// `verification` (mrac verify), when given, is written under verify/ (filtered, reference), and

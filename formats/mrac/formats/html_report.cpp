@@ -42,7 +42,7 @@ struct Col {
   Col() = default;
   Col(const double* data, size_t s, size_t count) : p(data), stride(s), n(count) {}
   Col(const std::vector<double>& v) : p(v.data()), n(v.size()) {}  // NOLINT: a view of a vector that outlives it
-  Col(std::vector<double>&&) = delete;                              // never of a temporary
+  Col(std::vector<double>&&) = delete;  // never of a temporary
   double operator[](size_t i) const { return p[i * stride]; }
   size_t size() const { return n; }
   bool empty() const { return n == 0; }
@@ -100,7 +100,7 @@ struct VLine {
 struct Marks {
   std::vector<Band> bands;
   std::vector<Shade> shades;  // clipped to the data's range
-  std::vector<VLine> lines;   // always shown: the range grows to them
+  std::vector<VLine> lines;  // always shown: the range grows to them
 };
 
 // The points a plot draws of a series of n samples. Up to kAllPoints samples, every one. Longer
@@ -115,12 +115,15 @@ constexpr int kColumns = 560;  // the plot area's width in pixels (W − L − R
 constexpr long kSameBucket = -2;  // a bucket() answer: the sample stays in the current bucket
 
 template <typename Bucket, typename Valid, typename Y, typename X>
-std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& valid, Y&& y, X&& x, bool use_x, bool split) {
+std::vector<std::vector<size_t>> decimate(size_t n, Bucket&& bucket, Valid&& valid, Y&& y, X&& x, bool use_x,
+                                          bool split) {
   std::vector<std::vector<size_t>> runs(1);
   if (n < kAllPoints) {
     for (size_t i = 0; i < n; ++i) {
-      if (valid(i)) runs.back().push_back(i);
-      else if (split && !runs.back().empty()) runs.emplace_back();
+      if (valid(i))
+        runs.back().push_back(i);
+      else if (split && !runs.back().empty())
+        runs.emplace_back();
     }
     return runs;
   }
@@ -233,39 +236,54 @@ void svgPlot(std::ostream& o, const std::string& title, const std::string& xlabe
   o << "<rect x=\"" << L << "\" y=\"" << Tm << "\" width=\"" << pw << "\" height=\"" << ph << "\" class=\"frame\"/>\n";
   const double sx = tickStep(x1 - x0), sy = tickStep(y1 - y0);
   for (double t = std::ceil(x0 / sx) * sx; t <= x1; t += sx)
-    o << "<line x1=\"" << X(t) << "\" x2=\"" << X(t) << "\" y1=\"" << Tm << "\" y2=\"" << Tm + ph << "\" class=\"grid\"/><text x=\""
-      << X(t) << "\" y=\"" << Tm + ph + 16 << "\" class=\"tick\" text-anchor=\"middle\">" << num(std::abs(t) < 1e-12 ? 0 : t, sx < 0.01 ? 3 : 2)
+    o << "<line x1=\"" << X(t) << "\" x2=\"" << X(t) << "\" y1=\"" << Tm << "\" y2=\"" << Tm + ph
+      << "\" class=\"grid\"/><text x=\"" << X(t) << "\" y=\"" << Tm + ph + 16
+      << "\" class=\"tick\" text-anchor=\"middle\">" << num(std::abs(t) < 1e-12 ? 0 : t, sx < 0.01 ? 3 : 2)
       << "</text>\n";
   for (double t = std::ceil(y0 / sy) * sy; t <= y1; t += sy)
-    o << "<line x1=\"" << L << "\" x2=\"" << L + pw << "\" y1=\"" << Y(t) << "\" y2=\"" << Y(t) << "\" class=\"grid\"/><text x=\""
-      << L - 6 << "\" y=\"" << Y(t) + 4 << "\" class=\"tick\" text-anchor=\"end\">" << num(std::abs(t) < 1e-12 ? 0 : t, sy < 0.01 ? 3 : 2)
-      << "</text>\n";
-  o << "<text x=\"" << L + pw / 2 << "\" y=\"" << H - 6 << "\" class=\"lab\" text-anchor=\"middle\">" << esc(xlabel) << "</text>\n";
-  o << "<text x=\"14\" y=\"" << Tm + ph / 2 << "\" class=\"lab\" text-anchor=\"middle\" transform=\"rotate(-90 14 " << Tm + ph / 2
-    << ")\">" << esc(ylabel) << "</text>\n";
+    o << "<line x1=\"" << L << "\" x2=\"" << L + pw << "\" y1=\"" << Y(t) << "\" y2=\"" << Y(t)
+      << "\" class=\"grid\"/><text x=\"" << L - 6 << "\" y=\"" << Y(t) + 4 << "\" class=\"tick\" text-anchor=\"end\">"
+      << num(std::abs(t) < 1e-12 ? 0 : t, sy < 0.01 ? 3 : 2) << "</text>\n";
+  o << "<text x=\"" << L + pw / 2 << "\" y=\"" << H - 6 << "\" class=\"lab\" text-anchor=\"middle\">" << esc(xlabel)
+    << "</text>\n";
+  o << "<text x=\"14\" y=\"" << Tm + ph / 2 << "\" class=\"lab\" text-anchor=\"middle\" transform=\"rotate(-90 14 "
+    << Tm + ph / 2 << ")\">" << esc(ylabel) << "</text>\n";
   for (const auto& sh : marks.shades) {
     const double a = std::max(sh.x0, x0), b = std::min(sh.x1, x1);
     if (!(b > a)) continue;
-    o << "<rect class=\"shade " << sh.cls << "\" x=\"" << num(X(a), 1) << "\" y=\"" << Tm << "\" width=\"" << num(X(b) - X(a), 1)
-      << "\" height=\"" << ph << "\"/><text class=\"mark-label\" x=\"" << num(X(a) + 3, 1) << "\" y=\"" << Tm + ph - 5 << "\">"
-      << esc(sh.label) << "</text>\n";
+    o << "<rect class=\"shade " << sh.cls << "\" x=\"" << num(X(a), 1) << "\" y=\"" << Tm << "\" width=\""
+      << num(X(b) - X(a), 1) << "\" height=\"" << ph << "\"/><text class=\"mark-label\" x=\"" << num(X(a) + 3, 1)
+      << "\" y=\"" << Tm + ph - 5 << "\">" << esc(sh.label) << "</text>\n";
   }
   for (const auto& b : marks.bands) {
     // Runs of finite steps (no support in flight), decimated like the series: the upper bound keeps
     // its peaks, the lower bound its troughs.
     const size_t n = b.size();
-    auto valid = [&](size_t i) { double lo, hi; return b.at(i, lo, hi); };
-    auto lo = [&](size_t i) { double l, h; b.at(i, l, h); return l; };
-    auto hi = [&](size_t i) { double l, h; b.at(i, l, h); return h; };
+    auto valid = [&](size_t i) {
+      double lo, hi;
+      return b.at(i, lo, hi);
+    };
+    auto lo = [&](size_t i) {
+      double l, h;
+      b.at(i, l, h);
+      return l;
+    };
+    auto hi = [&](size_t i) {
+      double l, h;
+      b.at(i, l, h);
+      return h;
+    };
     auto none = [](size_t) { return 0.0; };
     const auto bucket = buckets(b.x);
-    const auto up = decimate(n, bucket, valid, hi, none, false, true), down = decimate(n, bucket, valid, lo, none, false, true);
+    const auto up = decimate(n, bucket, valid, hi, none, false, true),
+               down = decimate(n, bucket, valid, lo, none, false, true);
     for (size_t k = 0; k < up.size() && k < down.size(); ++k) {
       if (up[k].empty() || down[k].empty()) continue;
       if (b.cls == "support") {
         o << "<polygon class=\"band support\" points=\"";
         for (size_t i : up[k]) o << num(X(b.x[i]), 1) << "," << num(Y(hi(i)), 1) << " ";
-        for (auto it = down[k].rbegin(); it != down[k].rend(); ++it) o << num(X(b.x[*it]), 1) << "," << num(Y(lo(*it)), 1) << " ";
+        for (auto it = down[k].rbegin(); it != down[k].rend(); ++it)
+          o << num(X(b.x[*it]), 1) << "," << num(Y(lo(*it)), 1) << " ";
         o << "\"/>\n";
       } else {
         for (const auto* run : {&down[k], &up[k]}) {
@@ -284,21 +302,22 @@ void svgPlot(std::ostream& o, const std::string& title, const std::string& xlabe
   double lx = L + 8;
   for (const auto& s : series) {
     const size_t n = std::min(s.x.size(), s.y.size());
-    o << "<polyline fill=\"none\" stroke=\"" << s.color << "\" stroke-width=\"1.4\"" << (s.dashed ? " stroke-dasharray=\"5,3\"" : "")
-      << " points=\"";
+    o << "<polyline fill=\"none\" stroke=\"" << s.color << "\" stroke-width=\"1.4\""
+      << (s.dashed ? " stroke-dasharray=\"5,3\"" : "") << " points=\"";
     auto valid = [&](size_t i) { return std::isfinite(s.x[i]) && std::isfinite(s.y[i]); };
-    const auto runs = decimate(n, buckets(s.x), valid, [&](size_t i) { return s.y[i]; }, [&](size_t i) { return s.x[i]; }, true, false);
+    const auto runs = decimate(
+        n, buckets(s.x), valid, [&](size_t i) { return s.y[i]; }, [&](size_t i) { return s.x[i]; }, true, false);
     for (size_t i : runs.front()) o << num(X(s.x[i]), 1) << "," << num(Y(s.y[i]), 1) << " ";
     o << "\"/>\n";
     if (s.name.empty()) continue;  // a series without a legend entry (e.g. the second support bound)
-    o << "<rect x=\"" << lx << "\" y=\"" << Tm + 6 << "\" width=\"12\" height=\"3\" fill=\"" << s.color << "\"/><text x=\"" << lx + 16
-      << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(s.name) << "</text>\n";
+    o << "<rect x=\"" << lx << "\" y=\"" << Tm + 6 << "\" width=\"12\" height=\"3\" fill=\"" << s.color
+      << "\"/><text x=\"" << lx + 16 << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(s.name) << "</text>\n";
     lx += 24 + 7.0 * s.name.size();
   }
   for (const auto& b : marks.bands) {
     if (b.name.empty()) continue;
-    o << "<rect x=\"" << lx << "\" y=\"" << Tm + 4 << "\" width=\"12\" height=\"7\" class=\"band " << b.cls << "\"/><text x=\""
-      << lx + 16 << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(b.name) << "</text>\n";
+    o << "<rect x=\"" << lx << "\" y=\"" << Tm + 4 << "\" width=\"12\" height=\"7\" class=\"band " << b.cls
+      << "\"/><text x=\"" << lx + 16 << "\" y=\"" << Tm + 11 << "\" class=\"leg\">" << esc(b.name) << "</text>\n";
     lx += 24 + 7.0 * b.name.size();
   }
   for (size_t k = 0; k < marks.lines.size(); ++k) {
@@ -306,16 +325,17 @@ void svgPlot(std::ostream& o, const std::string& title, const std::string& xlabe
     if (!std::isfinite(l.x)) continue;
     const double px = X(l.x), py = Tm + ph - 18 - 13.0 * k;
     const bool left = px > L + pw - 120;  // the label on the line's left near the right edge
-    o << "<line class=\"mark " << l.cls << "\" data-t=\"" << num(l.x, 4) << "\" x1=\"" << num(px, 1) << "\" x2=\"" << num(px, 1)
-      << "\" y1=\"" << Tm << "\" y2=\"" << Tm + ph << "\"/><text class=\"mark-label " << l.cls << "\" x=\"" << num(left ? px - 3 : px + 3, 1)
-      << "\" y=\"" << py << "\"" << (left ? " text-anchor=\"end\"" : "") << ">" << esc(l.label) << "</text>\n";
+    o << "<line class=\"mark " << l.cls << "\" data-t=\"" << num(l.x, 4) << "\" x1=\"" << num(px, 1) << "\" x2=\""
+      << num(px, 1) << "\" y1=\"" << Tm << "\" y2=\"" << Tm + ph << "\"/><text class=\"mark-label " << l.cls
+      << "\" x=\"" << num(left ? px - 3 : px + 3, 1) << "\" y=\"" << py << "\"" << (left ? " text-anchor=\"end\"" : "")
+      << ">" << esc(l.label) << "</text>\n";
   }
   o << "</svg>\n";
 }
 
-std::string svgPlot(const std::string& title, const std::string& xlabel, const std::string& ylabel, const std::vector<Series>& series,
-                    bool equal_axes = false, const std::vector<std::vector<std::pair<double, double>>>& polygons = {},
-                    const Marks& marks = {}) {
+std::string svgPlot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                    const std::vector<Series>& series, bool equal_axes = false,
+                    const std::vector<std::vector<std::pair<double, double>>>& polygons = {}, const Marks& marks = {}) {
   std::ostringstream o;
   svgPlot(o, title, xlabel, ylabel, series, equal_axes, polygons, marks);
   return o.str();
@@ -356,10 +376,12 @@ Marks timeMarks(const ClipResult& r, const FeasibilityReport& rep) {
 std::string lossCaption(const FeasibilityReport& rep) {
   if (!rep.lost) return "";
   if (rep.stopped)
-    return "<p class=\"cap stop-note\">Stopped before the loss: the output follows the clip until t = " + num(rep.usable_until, 2) +
-           " s (\"usable until\"); past it the output, and the reference drawn, is the stop (the clip cut there, brought to rest "
-           "and back to standing), not the clip. The clip itself loses balance at t = " + num(rep.lost_at, 2) +
-           " s (\"balance lost\").</p>\n";
+    return "<p class=\"cap stop-note\">Stopped before the loss: the output follows the clip until t = " +
+           num(rep.usable_until, 2) +
+           " s (\"usable until\"); past it the output, and the reference drawn, is the stop (the clip cut there, "
+           "brought to rest "
+           "and back to standing), not the clip. The clip itself loses balance at t = " +
+           num(rep.lost_at, 2) + " s (\"balance lost\").</p>\n";
   return "<p class=\"cap stop-note\">The output ends where the filter lost balance, at t = " + num(rep.lost_at, 2) +
          " s (\"balance lost\"), still moving: nothing past it is balanced.</p>\n";
 }
@@ -404,12 +426,13 @@ struct Figure {
 // The MuJoCo replays: verdicts, then simulated CoP against the ZMP mrac computed, for the filtered
 // output and the unfiltered reference replayed the same way (paper figs. 8, 9).
 template <typename Fig>
-void verificationSection(std::ostream& o, const ClipResult& r, const verify::Verification& v, const Marks& marks, Fig&& fig) {
+void verificationSection(std::ostream& o, const ClipResult& r, const verify::Verification& v, const Marks& marks,
+                         Fig&& fig) {
   o << "<h2 id=\"verify\">Simulated in MuJoCo " << esc(v.simulator) << "</h2>\n";
   auto verdicts = [&](const char* what, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
     o << "<p>" << what << ": <span class=\"v sim-" << verify::replayVerdictName(rr.verdict) << "\" id=\"verify-" << what
-      << "\">" << verify::replayVerdictName(rr.verdict) << "</span> (simulated CoP vs ZMP: median " << num(100 * a.median, 2)
-      << " cm, 95th percentile " << num(100 * a.p95, 2) << " cm)</p>\n<ul>\n";
+      << "\">" << verify::replayVerdictName(rr.verdict) << "</span> (simulated CoP vs ZMP: median "
+      << num(100 * a.median, 2) << " cm, 95th percentile " << num(100 * a.p95, 2) << " cm)</p>\n<ul>\n";
     for (const auto& why : rr.reasons) o << "<li>" << esc(why) << "</li>\n";
     o << "</ul>\n";
   };
@@ -419,11 +442,11 @@ void verificationSection(std::ostream& o, const ClipResult& r, const verify::Ver
   auto plots = [&](const std::string& id, const char* what, const verify::ReplayResult& rr, const Table& zmp) {
     const Col ts = column(rr.series.time, 0), tz = column(r.time, 0);
     for (int c = 0; c < 2; ++c)
-      o << fig(id + (c ? "_y" : "_x"),
-               svgPlot(std::string(what) + ": simulated CoP vs ZMP " + (c ? "y" : "x"), "time (s)", c ? "y (m)" : "x (m)",
-                       {{"mrac ZMP", "#1565c0", tz, column(zmp, c), true},
-                        {"MuJoCo CoP", "#2e7d32", ts, column(rr.series.cop, c)}},
-                       false, {}, marks));
+      o << fig(id + (c ? "_y" : "_x"), svgPlot(std::string(what) + ": simulated CoP vs ZMP " + (c ? "y" : "x"),
+                                               "time (s)", c ? "y (m)" : "x (m)",
+                                               {{"mrac ZMP", "#1565c0", tz, column(zmp, c), true},
+                                                {"MuJoCo CoP", "#2e7d32", ts, column(rr.series.cop, c)}},
+                                               false, {}, marks));
   };
   plots("sim_filtered_cop", "filtered", v.filtered, r.zmp_output);
   if (v.has_reference) plots("sim_reference_cop", "reference", v.reference, r.zmp_reference);
@@ -440,8 +463,10 @@ void verificationSection(std::ostream& o, const ClipResult& r, const verify::Ver
     o << fig("sim_slip", svgPlot("simulated foot slip", "time (s)", "slip (m)", slip, false, {}, marks));
     std::vector<Series> tilt{{"filtered", "#1565c0", ts, column(v.filtered.series.base_error, 0)}};
     if (v.has_reference)
-      tilt.push_back({"reference", "#ef6c00", column(v.reference.series.time, 0), column(v.reference.series.base_error, 0), true});
-    o << fig("sim_pelvis_error", svgPlot("simulated pelvis orientation error", "time (s)", "error (rad)", tilt, false, {}, marks));
+      tilt.push_back(
+          {"reference", "#ef6c00", column(v.reference.series.time, 0), column(v.reference.series.base_error, 0), true});
+    o << fig("sim_pelvis_error",
+             svgPlot("simulated pelvis orientation error", "time (s)", "error (rad)", tilt, false, {}, marks));
   }
   o << "</div>\n";
 }
@@ -450,18 +475,21 @@ void verificationSection(std::ostream& o, const ClipResult& r, const verify::Ver
 // actual ZMP (MuJoCo's CoP) against the desired-motion ZMP (paper fig. 8) and against the modified
 // ZMP (fig. 9), with the bounds of the support; feet, torso and torques.
 template <typename Fig>
-void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::ClosedLoopResult& c, const Marks& marks, Fig&& fig) {
+void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::ClosedLoopResult& c, const Marks& marks,
+                       Fig&& fig) {
   const verify::ReplayResult& rr = c.replay;
   const char* verdict = verify::replayVerdictName(rr.verdict);
   o << "<h2 id=\"closed-loop\">Closed loop in MuJoCo " << esc(c.simulator) << ": MRAC's torques drive the robot</h2>\n";
   o << "<p>The filter runs at " << num(c.control_rate, 0) << " Hz on the measured state (" << c.substeps
-    << " MuJoCo steps per control step, torques held), " << verify::modificationName(c.modification) << " modification, margin "
-    << num(100 * c.support_margin, 1) << " cm: <span class=\"v sim-" << verdict << "\" id=\"verify-closed-loop\">" << verdict
-    << "</span></p>\n<ul>\n";
+    << " MuJoCo steps per control step, torques held), " << verify::modificationName(c.modification)
+    << " modification, margin " << num(100 * c.support_margin, 1) << " cm: <span class=\"v sim-" << verdict
+    << "\" id=\"verify-closed-loop\">" << verdict << "</span></p>\n<ul>\n";
   for (const auto& why : rr.reasons) o << "<li>" << esc(why) << "</li>\n";
   if (!c.note.empty()) o << "<li>" << esc(c.note) << "</li>\n";
   o << "</ul>\n<table>\n";
-  auto row = [&](const std::string& k, const std::string& v) { o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n"; };
+  auto row = [&](const std::string& k, const std::string& v) {
+    o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n";
+  };
   row("actual ZMP (CoP) vs modified ZMP: median / 95th percentile",
       num(100 * c.output_agreement.median, 3) + " / " + num(100 * c.output_agreement.p95, 3) + " cm");
   row("actual ZMP (CoP) vs desired-motion ZMP: median / 95th percentile",
@@ -480,37 +508,43 @@ void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::Close
   for (int fign = 8; fign <= 9; ++fign)
     for (int a = 0; a < 2; ++a) {
       const Table& z = fign == 8 ? c.filter.zmp_reference : c.filter.zmp_output;
-      std::vector<Series> s{{"actual (MuJoCo CoP)", "#2e7d32", ts, column(rr.series.cop, a)},
-                            {fign == 8 ? "desired motion" : "modified", fign == 8 ? "#ef6c00" : "#1565c0", ts, column(z, a), true}};
+      std::vector<Series> s{
+          {"actual (MuJoCo CoP)", "#2e7d32", ts, column(rr.series.cop, a)},
+          {fign == 8 ? "desired motion" : "modified", fign == 8 ? "#ef6c00" : "#1565c0", ts, column(z, a), true}};
       const std::vector<double> low{lo[a], lo[a]}, high{hi[a], hi[a]};  // outlive s (Series are views)
       if (std::isfinite(lo[a]) && !span.empty()) {
         s.push_back({"support", "#999", span, low, true});
         s.push_back({"", "#999", span, high, true});
       }
       o << fig("closed_loop_fig" + std::to_string(fign) + (a ? "_y" : "_x"),
-               svgPlot(std::string("fig. ") + std::to_string(fign) + ": actual vs " + (fign == 8 ? "desired-motion" : "modified") +
-                           " ZMP " + (a ? "y (lateral)" : "x (fore/aft)"),
+               svgPlot(std::string("fig. ") + std::to_string(fign) + ": actual vs " +
+                           (fign == 8 ? "desired-motion" : "modified") + " ZMP " + (a ? "y (lateral)" : "x (fore/aft)"),
                        "time (s)", a ? "y (m)" : "x (m)", s, false, {}, marks));
     }
   o << fig("closed_loop_feet", svgPlot("closed loop: foot slip and highest sole corner", "time (s)", "m",
-               {{"slip right", "#6a1b9a", ts, column(rr.series.slip[0], 0)},
-                {"slip left", "#00838f", ts, column(rr.series.slip[1], 0)},
-                {"lift right", "#ba68c8", ts, column(c.filter.lift[0], 0), true},
-                {"lift left", "#4dd0e1", ts, column(c.filter.lift[1], 0), true}}, false, {}, marks));
-  o << fig("closed_loop_torso", svgPlot("closed loop: pelvis to the modified torso (m), pelvis orientation error (rad)", "time (s)", "m, rad",
-               {{"position error", "#c62828", ts, column(c.filter.torso_error, 0)},
-                {"orientation error", "#555", ts, column(rr.series.base_error, 0), true}}, false, {}, marks));
-  o << fig("closed_loop_torque", svgPlot("closed loop: largest |torque| / limit", "time (s)", "use",
-               {{"torque use", "#1565c0", ts, column(rr.series.torque_use, 0)}}, false, {}, marks));
+                                       {{"slip right", "#6a1b9a", ts, column(rr.series.slip[0], 0)},
+                                        {"slip left", "#00838f", ts, column(rr.series.slip[1], 0)},
+                                        {"lift right", "#ba68c8", ts, column(c.filter.lift[0], 0), true},
+                                        {"lift left", "#4dd0e1", ts, column(c.filter.lift[1], 0), true}},
+                                       false, {}, marks));
+  o << fig("closed_loop_torso", svgPlot("closed loop: pelvis to the modified torso (m), pelvis orientation error (rad)",
+                                        "time (s)", "m, rad",
+                                        {{"position error", "#c62828", ts, column(c.filter.torso_error, 0)},
+                                         {"orientation error", "#555", ts, column(rr.series.base_error, 0), true}},
+                                        false, {}, marks));
+  o << fig("closed_loop_torque",
+           svgPlot("closed loop: largest |torque| / limit", "time (s)", "use",
+                   {{"torque use", "#1565c0", ts, column(rr.series.torque_use, 0)}}, false, {}, marks));
   o << "</div>\n";
 }
 
 }  // namespace
 
 // The page; every plot is also handed to `figures` (id, SVG) when given.
-static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
-                        const verify::Verification* ver, const verify::ClosedLoopResult* closed_loop,
-                        std::vector<Figure>* figures, const std::vector<double>& snapshot_times = {}) {
+static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
+                        const std::string& clip, const verify::Verification* ver,
+                        const verify::ClosedLoopResult* closed_loop, std::vector<Figure>* figures,
+                        const std::vector<double>& snapshot_times = {}) {
   const Col t = column(r.time, 0);
   auto fig = [&](const std::string& id, const std::string& svg) {
     if (figures) figures->push_back({id, svg});
@@ -520,32 +554,42 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
     << "</title><style>" << kStyle << "</style></head><body>\n";
   o << "<h1>" << esc(clip) << "</h1>\n<p>robot <b>" << esc(robot.model.name) << "</b>, " << rep.steps << " steps at "
     << num(rep.rate, 0) << " Hz (" << num(rep.duration, 2) << " s), mrac " << MRAC_VERSION << "</p>\n";
-  o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\" data-verdict=\"" << verdictName(rep.verdict) << "\">"
-    << verdictLabel(rep.verdict) << "</span>";
-  if (rep.stopped) o << " <span class=\"v stopped\" id=\"stopped\" data-stopped=\"true\">Stopped before the loss</span>";
+  o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\" data-verdict=\""
+    << verdictName(rep.verdict) << "\">" << verdictLabel(rep.verdict) << "</span>";
+  if (rep.stopped)
+    o << " <span class=\"v stopped\" id=\"stopped\" data-stopped=\"true\">Stopped before the loss</span>";
   o << "</p>\n<ul>\n";
   for (const auto& why : rep.reasons) o << "<li>" << esc(why) << "</li>\n";
   o << "</ul>\n";
-  if (!rep.tasks.empty()) o << "<p class=\"tasks\">Task mode <b>" << esc(rep.tasks) << "</b>: " << esc(rep.tasks_reason) << ".</p>\n";
+  if (!rep.tasks.empty())
+    o << "<p class=\"tasks\">Task mode <b>" << esc(rep.tasks) << "</b>: " << esc(rep.tasks_reason) << ".</p>\n";
   o << "<h2>Summary</h2>\n<table>\n";
-  auto row = [&](const std::string& k, const std::string& v) { o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n"; };
+  auto row = [&](const std::string& k, const std::string& v) {
+    o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n";
+  };
   row("reference ZMP outside the shrunk support", num(rep.reference_time_outside, 3) + " s");
   row("largest reference excursion", num(100 * rep.reference_max_excursion, 2) + " cm");
   row("filtered ZMP margin (smallest)", num(100 * rep.output_min_margin, 2) + " cm");
   row("time in modification", num(rep.modified_time, 3) + " s");
-  row("largest torso modification", num(100 * rep.max_torso_shift, 2) + " cm, " + num(rep.max_torso_rotation * 180 / M_PI, 2) + " deg");
+  row("largest torso modification",
+      num(100 * rep.max_torso_shift, 2) + " cm, " + num(rep.max_torso_rotation * 180 / M_PI, 2) + " deg");
   row("longest synchronisation", num(rep.longest_synchronisation, 3) + " s");
   row("flight", num(rep.flight_time, 3) + " s");
-  row("peak joint position / velocity / torque use", num(100 * rep.peak.position, 0) + " / " + num(100 * rep.peak.velocity, 0) + " / " +
-                                                          num(100 * rep.peak.torque, 0) + " % (torque peak: " + esc(rep.peak.name) + ")");
+  row("peak joint position / velocity / torque use",
+      num(100 * rep.peak.position, 0) + " / " + num(100 * rep.peak.velocity, 0) + " / " +
+          num(100 * rep.peak.torque, 0) + " % (torque peak: " + esc(rep.peak.name) + ")");
   row("friction use right / left", num(rep.friction_use[0], 3) + " / " + num(rep.friction_use[1], 3));
   row("max yaw moment right / left", num(rep.max_yaw_moment[0], 2) + " / " + num(rep.max_yaw_moment[1], 2) + " N m");
   row("torso residual f_t (max)", num(rep.max_f_t, 9));
   if (rep.ik_available) {
-    row("IK hand error median right / left", num(100 * rep.ik_hand_error_median[0], 2) + " / " + num(100 * rep.ik_hand_error_median[1], 2) + " cm");
-    row("IK hand error 95th percentile right / left", num(100 * rep.ik_hand_error_p95[0], 2) + " / " + num(100 * rep.ik_hand_error_p95[1], 2) + " cm");
-    row("self-collision clearance (min)", num(100 * rep.ik_min_capsule_distance, 2) + " cm (margin " + num(100 * rep.collision_margin, 1) + " cm)");
-    row("IK steps not converged / torso limited", std::to_string(rep.ik_not_converged) + " / " + std::to_string(rep.ik_torso_limited));
+    row("IK hand error median right / left",
+        num(100 * rep.ik_hand_error_median[0], 2) + " / " + num(100 * rep.ik_hand_error_median[1], 2) + " cm");
+    row("IK hand error 95th percentile right / left",
+        num(100 * rep.ik_hand_error_p95[0], 2) + " / " + num(100 * rep.ik_hand_error_p95[1], 2) + " cm");
+    row("self-collision clearance (min)",
+        num(100 * rep.ik_min_capsule_distance, 2) + " cm (margin " + num(100 * rep.collision_margin, 1) + " cm)");
+    row("IK steps not converged / torso limited",
+        std::to_string(rep.ik_not_converged) + " / " + std::to_string(rep.ik_torso_limited));
   }
   o << "</table>\n";
 
@@ -559,34 +603,38 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
       polys.push_back(polygonRow(r.support_shrunk, r.support_shrunk_count, 0));
     }
     o << fig("zmp_top", svgPlot("ZMP and support from above", "x (m)", "y (m)",
-                 {{"reference", "#ef6c00", column(r.zmp_reference, 0), column(r.zmp_reference, 1), true},
-                  {"filtered", "#1565c0", column(r.zmp_output, 0), column(r.zmp_output, 1)}},
-                 true, polys));
+                                {{"reference", "#ef6c00", column(r.zmp_reference, 0), column(r.zmp_reference, 1), true},
+                                 {"filtered", "#1565c0", column(r.zmp_output, 0), column(r.zmp_output, 1)}},
+                                true, polys));
     for (int a = 0; a < 2; ++a) {
       Marks zm = marks;
       zm.bands = supportBands(r, t, a);
-      o << fig(a ? "zmp_y" : "zmp_x",
-               svgPlot(a ? "ZMP y (lateral) over time" : "ZMP x (fore/aft) over time", "time (s)", a ? "y (m)" : "x (m)",
-                       {{"reference", "#ef6c00", t, column(r.zmp_reference, a), true}, {"filtered", "#1565c0", t, column(r.zmp_output, a)}},
-                       false, {}, zm));
+      o << fig(a ? "zmp_y" : "zmp_x", svgPlot(a ? "ZMP y (lateral) over time" : "ZMP x (fore/aft) over time",
+                                              "time (s)", a ? "y (m)" : "x (m)",
+                                              {{"reference", "#ef6c00", t, column(r.zmp_reference, a), true},
+                                               {"filtered", "#1565c0", t, column(r.zmp_output, a)}},
+                                              false, {}, zm));
     }
   }
   o << "</div>\n<h2>Torso: desired vs modified</h2>\n" << caption << "<div class=\"grid2\">\n";
   o << fig("torso_x", svgPlot("torso fore/aft position", "time (s)", "x (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 0)}, {"modified", "#c62828", t, column(r.torso_modified, 0), true}},
-               false, {}, marks));
+                              {{"desired", "#555", t, column(r.torso_desired, 0)},
+                               {"modified", "#c62828", t, column(r.torso_modified, 0), true}},
+                              false, {}, marks));
   o << fig("torso_y", svgPlot("torso lateral position", "time (s)", "y (m)",
-               {{"desired", "#555", t, column(r.torso_desired, 1)}, {"modified", "#c62828", t, column(r.torso_modified, 1), true}},
-               false, {}, marks));
+                              {{"desired", "#555", t, column(r.torso_desired, 1)},
+                               {"modified", "#c62828", t, column(r.torso_modified, 1), true}},
+                              false, {}, marks));
   // The modification δ itself (torso/delta: modified − desired, rotation vector then position).
   o << fig("torso_delta_shift", svgPlot("torso modification δ: horizontal shift (modified − desired)", "time (s)", "m",
-               {{"δx (fore/aft)", "#c62828", t, column(r.delta, 3)}, {"δy (lateral)", "#1565c0", t, column(r.delta, 4)}},
-               false, {}, marks));
+                                        {{"δx (fore/aft)", "#c62828", t, column(r.delta, 3)},
+                                         {"δy (lateral)", "#1565c0", t, column(r.delta, 4)}},
+                                        false, {}, marks));
   o << fig("torso_delta_rotation", svgPlot("torso modification δ: rotation (rotation vector)", "time (s)", "rad",
-               {{"δ roll (x)", "#c62828", t, column(r.delta, 0)},
-                {"δ pitch (y)", "#1565c0", t, column(r.delta, 1)},
-                {"δ yaw (z)", "#555", t, column(r.delta, 2), true}},
-               false, {}, marks));
+                                           {{"δ roll (x)", "#c62828", t, column(r.delta, 0)},
+                                            {"δ pitch (y)", "#1565c0", t, column(r.delta, 1)},
+                                            {"δ yaw (z)", "#555", t, column(r.delta, 2), true}},
+                                           false, {}, marks));
   o << "</div>\n<h2>Snapshots (the robot drawn from the recorded q)</h2>\n";
   if (r.steps() > 0) {
     SnapshotOptions so;
@@ -595,14 +643,19 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
   }
   o << "<h2>Feet</h2>\n" << caption << "<div class=\"grid2\">\n";
   o << fig("foot_zmp_x", svgPlot("foot ZMPs x", "time (s)", "x (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)}, {"left", "#00838f", t, column(r.foot_zmp[1], 0)}}, false, {}, marks));
+                                 {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 0)},
+                                  {"left", "#00838f", t, column(r.foot_zmp[1], 0)}},
+                                 false, {}, marks));
   o << fig("foot_zmp_y", svgPlot("foot ZMPs y", "time (s)", "y (m)",
-               {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)}, {"left", "#00838f", t, column(r.foot_zmp[1], 1)}}, false, {}, marks));
+                                 {{"right", "#6a1b9a", t, column(r.foot_zmp[0], 1)},
+                                  {"left", "#00838f", t, column(r.foot_zmp[1], 1)}},
+                                 false, {}, marks));
   o << fig("foot_forces", svgPlot("foot forces", "time (s)", "force (N)",
-               {{"right fz", "#6a1b9a", t, column(r.foot_force[0], 2)},
-                {"left fz", "#00838f", t, column(r.foot_force[1], 2)},
-                {"right fx", "#ba68c8", t, column(r.foot_force[0], 0), true},
-                {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}}, false, {}, marks));
+                                  {{"right fz", "#6a1b9a", t, column(r.foot_force[0], 2)},
+                                   {"left fz", "#00838f", t, column(r.foot_force[1], 2)},
+                                   {"right fx", "#ba68c8", t, column(r.foot_force[0], 0), true},
+                                   {"left fx", "#4dd0e1", t, column(r.foot_force[1], 0), true}},
+                                  false, {}, marks));
   o << "</div>\n";
   if (ver) verificationSection(o, r, *ver, marks, fig);
   if (closed_loop) closedLoopSection(o, r, *closed_loop, marks, fig);
@@ -612,44 +665,51 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
     // use, the limit at 1. A joint that rests at a position bound in the standing posture is marked,
     // its position bar grey: that is its design (FeasibilityReport: not a limit reached).
     const int n = static_cast<int>(rep.joints.size());
-    const double bw = 820, rowh = 22, lw = 150, top = 40, bottom = top + 6 + rowh * n, H = bottom + 16, full = 400, scale = 1.2;
-    o << "<svg class=\"plot\" id=\"joint_limit_use\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << bw << " " << H
-      << "\" width=\"" << bw << "\" height=\"" << H
-      << "\" role=\"img\" aria-label=\"joint limit use\">\n<text x=\"4\" y=\"16\" class=\"t\">peak position, velocity and torque use per "
+    const double bw = 820, rowh = 22, lw = 150, top = 40, bottom = top + 6 + rowh * n, H = bottom + 16, full = 400,
+                 scale = 1.2;
+    o << "<svg class=\"plot\" id=\"joint_limit_use\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << bw << " "
+      << H << "\" width=\"" << bw << "\" height=\"" << H
+      << "\" role=\"img\" aria-label=\"joint limit use\">\n<text x=\"4\" y=\"16\" class=\"t\">peak position, velocity "
+         "and torque use per "
          "joint (1 = limit)</text>\n";
     double lx = lw;
-    for (const auto& [cls, name] : {std::pair<const char*, const char*>{"pos", "position"}, {"vel", "velocity"}, {"tor", "torque"},
+    for (const auto& [cls, name] : {std::pair<const char*, const char*>{"pos", "position"},
+                                    {"vel", "velocity"},
+                                    {"tor", "torque"},
                                     {"rest", "rests at its limit (standing posture)"}}) {
-      o << "<rect class=\"bar " << cls << "\" x=\"" << lx << "\" y=\"24\" width=\"12\" height=\"6\"/><text x=\"" << lx + 16
-        << "\" y=\"31\" class=\"leg\">" << name << "</text>\n";
+      o << "<rect class=\"bar " << cls << "\" x=\"" << lx << "\" y=\"24\" width=\"12\" height=\"6\"/><text x=\""
+        << lx + 16 << "\" y=\"31\" class=\"leg\">" << name << "</text>\n";
       lx += 28 + 6.5 * std::string(name).size();
     }
     const char* kinds[3] = {"pos", "vel", "tor"};
     for (int j = 0; j < n; ++j) {
       const JointUse& u = rep.joints[j];
       const double y = top + rowh * j, uses[3] = {u.position, u.velocity, u.torque};
-      o << "<g class=\"joint\" data-joint=\"" << esc(u.name) << "\"" << (u.rests_at_limit ? " data-rests-at-limit=\"true\"" : "")
-        << "><text x=\"" << lw - 6 << "\" y=\"" << y + 14 << "\" class=\"tick\" text-anchor=\"end\">" << esc(u.name) << "</text>";
+      o << "<g class=\"joint\" data-joint=\"" << esc(u.name) << "\""
+        << (u.rests_at_limit ? " data-rests-at-limit=\"true\"" : "") << "><text x=\"" << lw - 6 << "\" y=\"" << y + 14
+        << "\" class=\"tick\" text-anchor=\"end\">" << esc(u.name) << "</text>";
       for (int k = 0; k < 3; ++k) {
         const double w = std::min(scale, uses[k]) / scale * full, by = y + 2 + 6 * k;
         const bool rest = k == 0 && u.rests_at_limit;
-        o << "<rect class=\"bar " << (rest ? "rest" : kinds[k]) << (!rest && uses[k] > 1 + 1e-9 ? " hot" : "") << "\" x=\"" << lw
-          << "\" y=\"" << by << "\" width=\"" << num(w, 1) << "\" height=\"5\" data-use=\"" << num(uses[k], 3) << "\"/>";
+        o << "<rect class=\"bar " << (rest ? "rest" : kinds[k]) << (!rest && uses[k] > 1 + 1e-9 ? " hot" : "")
+          << "\" x=\"" << lw << "\" y=\"" << by << "\" width=\"" << num(w, 1) << "\" height=\"5\" data-use=\""
+          << num(uses[k], 3) << "\"/>";
       }
       const double peak = std::max({u.rests_at_limit ? 0.0 : u.position, u.velocity, u.torque});
-      o << "<text x=\"" << num(lw + std::min(scale, std::max({u.position, u.velocity, u.torque})) / scale * full + 4, 1) << "\" y=\""
-        << y + 14 << "\" class=\"tick\">" << num(100 * peak, 0) << " %"
-        << (u.rests_at_limit ? " · position: rests at its limit (standing posture), not counted" : "") << "</text></g>\n";
+      o << "<text x=\"" << num(lw + std::min(scale, std::max({u.position, u.velocity, u.torque})) / scale * full + 4, 1)
+        << "\" y=\"" << y + 14 << "\" class=\"tick\">" << num(100 * peak, 0) << " %"
+        << (u.rests_at_limit ? " · position: rests at its limit (standing posture), not counted" : "")
+        << "</text></g>\n";
     }
-    o << "<line class=\"limit\" x1=\"" << num(lw + full / scale, 1) << "\" x2=\"" << num(lw + full / scale, 1) << "\" y1=\"" << top - 4
-      << "\" y2=\"" << bottom << "\"/><text x=\"" << num(lw + full / scale, 1) << "\" y=\"" << H - 4
-      << "\" class=\"tick\" text-anchor=\"middle\">100 %</text>\n</svg>\n";
+    o << "<line class=\"limit\" x1=\"" << num(lw + full / scale, 1) << "\" x2=\"" << num(lw + full / scale, 1)
+      << "\" y1=\"" << top - 4 << "\" y2=\"" << bottom << "\"/><text x=\"" << num(lw + full / scale, 1) << "\" y=\""
+      << H - 4 << "\" class=\"tick\" text-anchor=\"middle\">100 %</text>\n</svg>\n";
   }
   o << "<table><tr><th>joint</th><th>position</th><th>velocity</th><th>torque</th><th></th></tr>\n";
   for (const auto& u : rep.joints)
-    o << "<tr><td>" << esc(u.name) << "</td><td class=\"n\">" << num(u.position, 2) << "</td><td class=\"n\">" << num(u.velocity, 2)
-      << "</td><td class=\"n\">" << num(u.torque, 2) << "</td><td>" << (u.rests_at_limit ? "rests at its limit (standing posture)" : "")
-      << "</td></tr>\n";
+    o << "<tr><td>" << esc(u.name) << "</td><td class=\"n\">" << num(u.position, 2) << "</td><td class=\"n\">"
+      << num(u.velocity, 2) << "</td><td class=\"n\">" << num(u.torque, 2) << "</td><td>"
+      << (u.rests_at_limit ? "rests at its limit (standing posture)" : "") << "</td></tr>\n";
   o << "</table>\n</body></html>\n";
 }
 
@@ -662,8 +722,8 @@ std::string htmlReport(const Robot& robot, const ClipResult& r, const Feasibilit
 }
 
 void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
-                     const std::string& clip, const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop,
-                     const std::vector<double>& snapshot_times) {
+                     const std::string& clip, const verify::Verification* verification,
+                     const verify::ClosedLoopResult* closed_loop, const std::vector<double>& snapshot_times) {
   AtomicTextFile f(path);
   buildReport(f.stream(), robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
   f.commit();
@@ -692,18 +752,22 @@ std::string overlayFigure(const std::string& title, const std::string& xlabel, c
 }
 
 std::string htmlIndex(std::vector<IndexEntry> entries, const std::string& title) {
-  auto rank = [](const IndexEntry& e) { return e.failed ? 0 : e.verdict == Verdict::Infeasible ? 1 : e.verdict == Verdict::FeasibleAfterFiltering ? 2 : 3; };
+  auto rank = [](const IndexEntry& e) {
+    return e.failed ? 0 : e.verdict == Verdict::Infeasible ? 1 : e.verdict == Verdict::FeasibleAfterFiltering ? 2 : 3;
+  };
   std::stable_sort(entries.begin(), entries.end(), [&](const IndexEntry& a, const IndexEntry& b) {
     return rank(a) != rank(b) ? rank(a) < rank(b) : a.clip < b.clip;
   });
   std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << esc(title) << "</title><style>" << kStyle
-    << "</style></head><body>\n<h1>" << esc(title) << "</h1>\n<table>\n<tr><th>clip</th><th>verdict</th><th></th></tr>\n";
+  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << esc(title) << "</title><style>"
+    << kStyle << "</style></head><body>\n<h1>" << esc(title)
+    << "</h1>\n<table>\n<tr><th>clip</th><th>verdict</th><th></th></tr>\n";
   for (const auto& e : entries) {
     const std::string v = e.failed ? "failed" : verdictName(e.verdict);
-    o << "<tr><td>" << (e.report_href.empty() ? esc(e.clip) : "<a href=\"" + esc(e.report_href) + "\">" + esc(e.clip) + "</a>")
-      << "</td><td><span class=\"v " << v << "\" data-verdict=\"" << v << "\">" << (e.failed ? "Failed" : verdictLabel(e.verdict))
-      << "</span></td><td>" << esc(e.summary) << "</td></tr>\n";
+    o << "<tr><td>"
+      << (e.report_href.empty() ? esc(e.clip) : "<a href=\"" + esc(e.report_href) + "\">" + esc(e.clip) + "</a>")
+      << "</td><td><span class=\"v " << v << "\" data-verdict=\"" << v << "\">"
+      << (e.failed ? "Failed" : verdictLabel(e.verdict)) << "</span></td><td>" << esc(e.summary) << "</td></tr>\n";
   }
   o << "</table>\n</body></html>\n";
   return o.str();

@@ -27,15 +27,17 @@ std::string htmlReport(const Robot& robot, const ClipResult& result, const Feasi
 
 /// The same page written to `path` as it is made (a temporary renamed into place: AtomicTextFile).
 /// Throws OutputError, and SnapshotError as htmlReport.
-void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& result, const FeasibilityReport& report,
-                     const std::string& clip_name, const verify::Verification* verification = nullptr,
-                     const verify::ClosedLoopResult* closed_loop = nullptr, const std::vector<double>& snapshot_times = {});
+void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& result,
+                     const FeasibilityReport& report, const std::string& clip_name,
+                     const verify::Verification* verification = nullptr,
+                     const verify::ClosedLoopResult* closed_loop = nullptr,
+                     const std::vector<double>& snapshot_times = {});
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
-/// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at `snapshot_times`, robot_snapshots.hpp;
-/// empty: its defaults), with a verification sim_filtered_cop_{x,y}, sim_reference_cop_{x,y}, sim_slip,
-/// sim_pelvis_error, and with a closed loop closed_loop_fig8_{x,y}, closed_loop_fig9_{x,y},
-/// closed_loop_feet, closed_loop_torso, closed_loop_torque. Throws SnapshotError for a snapshot time
-/// outside the clip (htmlReport too).
+/// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at
+/// `snapshot_times`, robot_snapshots.hpp; empty: its defaults), with a verification sim_filtered_cop_{x,y},
+/// sim_reference_cop_{x,y}, sim_slip, sim_pelvis_error, and with a closed loop closed_loop_fig8_{x,y},
+/// closed_loop_fig9_{x,y}, closed_loop_feet, closed_loop_torso, closed_loop_torque. Throws SnapshotError for a snapshot
+/// time outside the clip (htmlReport too).
 std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robot, const ClipResult& result,
                                                                const FeasibilityReport& report,
                                                                const verify::Verification* verification = nullptr,

@@ -1,9 +1,9 @@
 #include "mrac/formats/mjcf_writer.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <Eigen/Eigenvalues>
 #include <functional>
 #include <map>
 #include <sstream>
@@ -156,7 +156,7 @@ std::string writeMjcf(const ModelDescription& desc, const MjcfOptions& opt) {
   {
     std::vector<bool> seen(desc.links.size(), false);
     std::function<void(const std::string&, const JointDescription*)> visit = [&](const std::string& link,
-                                                                                  const JointDescription* jd) {
+                                                                                 const JointDescription* jd) {
       const int li = link_index[link];
       if (seen[li]) fail(desc, "link '" + link + "' is reached twice: the model is not a tree");
       seen[li] = true;
@@ -249,7 +249,8 @@ std::string writeMjcf(const ModelDescription& desc, const MjcfOptions& opt) {
   x << "<mujoco model=\"" << esc(opt.model_name.empty() ? desc.name : opt.model_name) << "\">\n";
   x << "  <!-- written by mrac from " << esc(desc.source) << " -->\n";
   x << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" fusestatic=\""
-    << (opt.fuse_fixed_links ? "true" : "false") << "\" boundmass=\"0\" boundinertia=\"0\" balanceinertia=\"false\" settotalmass=\"-1\"/>\n";
+    << (opt.fuse_fixed_links ? "true" : "false")
+    << "\" boundmass=\"0\" boundinertia=\"0\" balanceinertia=\"false\" settotalmass=\"-1\"/>\n";
   x << "  <option timestep=\"" << num(opt.timestep) << "\" integrator=\"" << opt.integrator
     << "\" gravity=\"0 0 -9.81\">\n";
   x << "    <flag contact=\"" << (opt.floor || !opt.soles.empty() ? "enable" : "disable") << "\""

@@ -29,20 +29,20 @@ namespace mrac::formats {
 /// lowest point is the vertex in the sole plane: the contact points of a flat foot are the polygon's
 /// corners, and the support polygon MuJoCo can produce is exactly the sole polygon.
 struct MjcfSole {
-  std::string frame;                      // a link or an extra frame of the description
-  std::vector<Eigen::Vector2d> polygon;   // in the sole frame (x, y), z = 0 is the sole plane
+  std::string frame;  // a link or an extra frame of the description
+  std::vector<Eigen::Vector2d> polygon;  // in the sole frame (x, y), z = 0 is the sole plane
 };
 
 struct MjcfOptions {
-  std::string model_name;          // empty = desc.name
-  double timestep = 0.002;         // s
+  std::string model_name;  // empty = desc.name
+  double timestep = 0.002;  // s
   std::string integrator = "RK4";  // "Euler", "RK4" (2.2.2 has no "implicitfast")
-  bool joint_limits = false;       // true: limited="true" range="lower upper" from the URDF limits
-  bool floor = false;              // a ground plane at z = 0; false: contacts disabled altogether
-  std::vector<MjcfSole> soles;     // sole corner geoms (the only collision geoms besides the floor)
-  bool fuse_fixed_links = false;   // fusestatic="true": MuJoCo merges fixed links into their moving body
-                                   // (one MuJoCo body per moving body, as our Model; link names are lost,
-                                   // and MuJoCo's re-diagonalised inertias are good to ~1e-7 only)
+  bool joint_limits = false;  // true: limited="true" range="lower upper" from the URDF limits
+  bool floor = false;  // a ground plane at z = 0; false: contacts disabled altogether
+  std::vector<MjcfSole> soles;  // sole corner geoms (the only collision geoms besides the floor)
+  bool fuse_fixed_links = false;  // fusestatic="true": MuJoCo merges fixed links into their moving body
+                                  // (one MuJoCo body per moving body, as our Model; link names are lost,
+                                  // and MuJoCo's re-diagonalised inertias are good to ~1e-7 only)
   double sole_corner_radius = 0.005;  // m
 };
 

@@ -41,19 +41,26 @@ json replayJson(const verify::ReplayResult& r, const verify::CopAgreement& a) {
   j["wall_s"] = num(r.wall_seconds);
   if (!r.step_check.empty()) {  // verify/step_check.hpp: every step tried, coarsest first
     json trials = json::array();
-    for (const auto& t : r.step_check) trials.push_back({{"timestep_s", t.timestep}, {"verdict", verify::replayVerdictName(t.verdict)}});
+    for (const auto& t : r.step_check)
+      trials.push_back({{"timestep_s", t.timestep}, {"verdict", verify::replayVerdictName(t.verdict)}});
     j["step_check"] = {{"trials", trials}, {"converged", r.step_converged}, {"timestep_s", r.options.timestep}};
   }
   return j;
 }
 
 json simulationOptions(const verify::ReplayOptions& o) {
-  return {{"timestep_s", o.timestep},         {"settle_s", o.settle},
-          {"pd_bandwidth_hz", o.pd_bandwidth}, {"pd_leg_bandwidth_hz", o.pd_leg_bandwidth},
-          {"pd_damping_ratio", o.pd_damping_ratio}, {"clamp_torques", o.clamp_torques},
-          {"friction", o.friction},           {"contact_timeconst_s", o.contact_timeconst},
-          {"lift_tolerance_m", o.lift_tolerance}, {"tip_time_s", o.tip_time},
-          {"slip_limit_m", o.slip_limit},     {"fall_height_m", o.fall_height},
+  return {{"timestep_s", o.timestep},
+          {"settle_s", o.settle},
+          {"pd_bandwidth_hz", o.pd_bandwidth},
+          {"pd_leg_bandwidth_hz", o.pd_leg_bandwidth},
+          {"pd_damping_ratio", o.pd_damping_ratio},
+          {"clamp_torques", o.clamp_torques},
+          {"friction", o.friction},
+          {"contact_timeconst_s", o.contact_timeconst},
+          {"lift_tolerance_m", o.lift_tolerance},
+          {"tip_time_s", o.tip_time},
+          {"slip_limit_m", o.slip_limit},
+          {"fall_height_m", o.fall_height},
           {"fall_tilt_rad", o.fall_tilt}};
 }
 }  // namespace
@@ -116,7 +123,8 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                    {"max_residual_exact_m", num(r.max_residual_exact)}};
   json joints = json::array();
   for (const auto& u : r.joints)
-    joints.push_back({{"name", u.name}, {"position", num(u.position)}, {"velocity", num(u.velocity)}, {"torque", num(u.torque)}});
+    joints.push_back(
+        {{"name", u.name}, {"position", num(u.position)}, {"velocity", num(u.velocity)}, {"torque", num(u.torque)}});
   j["limit_use"] = {{"peak_position", num(r.peak.position)},
                     {"peak_velocity", num(r.peak.velocity)},
                     {"peak_torque", num(r.peak.torque)},
@@ -125,17 +133,18 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
   j["feet"] = {{"right", {{"friction_use", num(r.friction_use[0])}, {"max_yaw_moment_nm", num(r.max_yaw_moment[0])}}},
                {"left", {{"friction_use", num(r.friction_use[1])}, {"max_yaw_moment_nm", num(r.max_yaw_moment[1])}}}};
   json dist;
-  for (int k = 0; k < 6; ++k) dist[distributionStatusName(static_cast<DistributionStatus>(k))] = r.distribution_counts[k];
+  for (int k = 0; k < 6; ++k)
+    dist[distributionStatusName(static_cast<DistributionStatus>(k))] = r.distribution_counts[k];
   j["distribution_steps"] = dist;
   j["finite"] = r.finite;
-  j["lost"] = {{"lost", r.lost}, {"at_s", num(r.lost_at)}, {"reason", r.lost_reason}, {"reference_duration_s", num(r.reference_duration)}};
+  j["lost"] = {{"lost", r.lost},
+               {"at_s", num(r.lost_at)},
+               {"reason", r.lost_reason},
+               {"reference_duration_s", num(r.reference_duration)}};
   j["usable_until_s"] = num(r.usable_until);
-  j["trajectory"] = {{"usable_until_s", num(r.usable_until)},
-                     {"clip_start_s", num(r.clip_start)},
-                     {"clip_duration_s", num(r.clip_duration)},
-                     {"stopped", r.stopped},
-                     {"start_speed", num(r.start_speed)},
-                     {"end_speed", num(r.end_speed)},
+  j["trajectory"] = {{"usable_until_s", num(r.usable_until)},   {"clip_start_s", num(r.clip_start)},
+                     {"clip_duration_s", num(r.clip_duration)}, {"stopped", r.stopped},
+                     {"start_speed", num(r.start_speed)},       {"end_speed", num(r.end_speed)},
                      {"ends_at_rest", r.end_speed < 1e-3}};
   if (r.ik_available)
     j["ik"] = {{"hand_error_median_m", {num(r.ik_hand_error_median[0]), num(r.ik_hand_error_median[1])}},
@@ -145,13 +154,18 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                {"not_converged_steps", r.ik_not_converged},
                {"torso_limited_steps", r.ik_torso_limited},
                {"legs_unreachable_steps", r.ik_legs_unreachable}};
-  if (r.ik_available && r.ik_min_capsule_index[0] >= 0 && r.ik_min_capsule_index[1] >= 0)  // where the clearance was smallest
-    j["ik"]["min_self_collision_pair"] = {{"links", {r.ik_min_capsule_links[0], r.ik_min_capsule_links[1]}},
-                                          {"collision_capsules", {r.ik_min_capsule_index[0], r.ik_min_capsule_index[1]}},
-                                          {"at_s", num(r.ik_min_capsule_at)}};
+  if (r.ik_available && r.ik_min_capsule_index[0] >= 0 &&
+      r.ik_min_capsule_index[1] >= 0)  // where the clearance was smallest
+    j["ik"]["min_self_collision_pair"] = {
+        {"links", {r.ik_min_capsule_links[0], r.ik_min_capsule_links[1]}},
+        {"collision_capsules", {r.ik_min_capsule_index[0], r.ik_min_capsule_index[1]}},
+        {"at_s", num(r.ik_min_capsule_at)}};
   if (!r.tasks.empty())
-    j["tasks"] = {{"mode", r.tasks}, {"requested", r.tasks_requested}, {"reason", r.tasks_reason},
-                  {"actor_foot_travel_m", num(r.actor_foot_travel)}, {"actor_turn_rad", num(r.actor_turn)}};
+    j["tasks"] = {{"mode", r.tasks},
+                  {"requested", r.tasks_requested},
+                  {"reason", r.tasks_reason},
+                  {"actor_foot_travel_m", num(r.actor_foot_travel)},
+                  {"actor_turn_rad", num(r.actor_turn)}};
   return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
@@ -193,7 +207,9 @@ void writeTrajectoryJson(std::ostream& o, const Model& m, const ClipResult& r) {
     o << k;
     putTable(o, t);
   };
-  const auto strings = [&](const std::vector<std::string>& v) { o << json(v).dump(-1, ' ', false, json::error_handler_t::replace); };
+  const auto strings = [&](const std::vector<std::string>& v) {
+    o << json(v).dump(-1, ' ', false, json::error_handler_t::replace);
+  };
   key("{\"a\":", r.a);
   key(",\"feet\":{\"left\":{\"force\":", r.foot_force[1]);
   key(",\"zmp\":", r.foot_zmp[1]);

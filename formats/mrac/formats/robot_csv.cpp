@@ -13,20 +13,23 @@ char* put(char* p, char* end, double x) { return std::to_chars(p, end, x, std::c
 }  // namespace
 
 // The header says what the rows are and whether they are safe to play to the end (docs/formats.md).
-void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep, const RobotCsvOptions& s) {
+void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
+                   const RobotCsvOptions& s) {
   o.precision(9);
   o << "# mrac " << MRAC_VERSION << " robot trajectory, robot " << m.name << ", " << r.rate
     << " Hz, joints in URDF order (docs/formats.md)\n";
   o << "# units: time s; joint positions rad (m for prismatic joints); velocities rad/s (m/s)";
   if (s.effort) o << "; efforts N m (N)";
-  if (s.base) o << "; base position m and orientation quaternion w x y z, in the world frame (z up, soles on the floor)";
+  if (s.base)
+    o << "; base position m and orientation quaternion w x y z, in the world frame (z up, soles on the floor)";
   o << "\n";
   const bool moving = rep.end_speed >= 1e-3;
   o << "# status: "
     << (moving ? "ends moving (balance was lost and no stop kept it): do not play past usable_until_s"
-               : rep.stopped ? "stopped (balance is lost later in the clip: the rows follow the clip until usable_until_s, then come "
-                               "to rest and return to standing)"
-                             : "complete (the whole clip, from and back to the standing posture at rest)")
+        : rep.stopped
+            ? "stopped (balance is lost later in the clip: the rows follow the clip until usable_until_s, then come "
+              "to rest and return to standing)"
+            : "complete (the whole clip, from and back to the standing posture at rest)")
     << "\n";
   o << "# usable_until_s: " << rep.usable_until << "\n";
   // The verdict too: a balanced trajectory may still ask a joint for more than its torque limit.

@@ -13,11 +13,12 @@ namespace mrac::formats {
 
 struct RobotCsvOptions {
   bool effort = false;  // also <joint>_effort (the output torques)
-  bool base = false;    // also base_x..z, base_qw..qz
+  bool base = false;  // also base_x..z, base_qw..qz
 };
 
 /// Writes the CSV to `o` row by row (nothing of the size of the clip is held).
-void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep, const RobotCsvOptions& opt);
+void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
+                   const RobotCsvOptions& opt);
 /// The same written to `path` atomically (temporary, then rename), streamed. Throws OutputError.
 void writeRobotCsvFile(const std::string& path, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
                        const RobotCsvOptions& opt);

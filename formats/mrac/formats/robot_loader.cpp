@@ -2,18 +2,18 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "mrac/formats/json_error_line.hpp"
-#include "mrac/formats/regular_file.hpp"
-#include "mrac/formats/nearest_name.hpp"
-#include "mrac/formats/urdf_reader.hpp"
 #include "mrac/data.hpp"
+#include "mrac/formats/json_error_line.hpp"
+#include "mrac/formats/nearest_name.hpp"
+#include "mrac/formats/regular_file.hpp"
+#include "mrac/formats/urdf_reader.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/mocap/landmarks.hpp"
 
@@ -112,7 +112,8 @@ long keyLine(const std::string& text, const std::string& path) {
 struct KeyCheck {
   const std::string& source;
   const std::string& text;
-  void object(const json& obj, const std::string& path, const std::string& field, const std::vector<std::string>& known) const {
+  void object(const json& obj, const std::string& path, const std::string& field,
+              const std::vector<std::string>& known) const {
     if (!obj.is_object()) return;  // a wrong type is the field reader's to report
     for (const auto& [key, value] : obj.items()) {
       if (std::find(known.begin(), known.end(), key) != known.end()) continue;
@@ -128,8 +129,8 @@ struct KeyCheck {
   }
   void config(const json& root) const {
     object(root, "", "",
-           {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map", "standing_posture",
-            "collision_capsules", "collision_ignore", "ik_locked_joints", "gains"});
+           {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map",
+            "standing_posture", "collision_capsules", "collision_ignore", "ik_locked_joints", "gains"});
     if (root.contains("extra_frames") && root["extra_frames"].is_object())
       for (const auto& [name, f] : root["extra_frames"].items())
         object(f, "/extra_frames/" + name, "extra_frames." + name, {"parent", "xyz", "rpy"});
@@ -167,9 +168,11 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, e.byte, e.what())) + ": malformed JSON: " + e.what());
+    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, e.byte, e.what())) +
+                      ": malformed JSON: " + e.what());
   } catch (const json::exception& e) {  // out_of_range: a number beyond double (1e999)
-    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, 0, e.what())) + ": malformed JSON: " + e.what());
+    throw ConfigError(source + ": line " + std::to_string(jsonErrorLine(text, 0, e.what())) +
+                      ": malformed JSON: " + e.what());
   }
   const Reader r{source};
   if (!root.is_object()) r.fail("(top level)", "expected a JSON object");
@@ -223,7 +226,10 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
     for (const auto& [k, v] : root["landmark_map"].items()) {
       bool known = false;
       for (int l = 0; l < kLandmarkCount; ++l) known |= (k == landmarkName(static_cast<Landmark>(l)));
-      if (!known) r.fail("landmark_map." + k, "not a landmark (pelvis, chest, head, r_shoulder, r_elbow, r_hand, l_..., r_hip, r_knee, r_ankle, l_...)");
+      if (!known)
+        r.fail(
+            "landmark_map." + k,
+            "not a landmark (pelvis, chest, head, r_shoulder, r_elbow, r_hand, l_..., r_hip, r_knee, r_ankle, l_...)");
       c.landmark_map.emplace_back(k, r.str(v, "landmark_map." + k));
     }
   }
@@ -257,7 +263,8 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
   if (root.contains("ik_locked_joints")) {
     const json& lj = root["ik_locked_joints"];
     if (!lj.is_array()) r.fail("ik_locked_joints", "expected an array of joint names");
-    for (size_t k = 0; k < lj.size(); ++k) c.ik_locked_joints.push_back(r.str(lj[k], "ik_locked_joints[" + std::to_string(k) + "]"));
+    for (size_t k = 0; k < lj.size(); ++k)
+      c.ik_locked_joints.push_back(r.str(lj[k], "ik_locked_joints[" + std::to_string(k) + "]"));
   }
   if (root.contains("gains")) {
     const json& g = root["gains"];
@@ -304,7 +311,9 @@ std::string joined(const std::vector<std::string>& dirs) {
 // A robot name as `--robot` takes it: letters, digits, '_', '-', '.' (no path separator).
 bool isRobotName(const std::string& s) {
   if (s.empty() || s == "." || s == "..") return false;
-  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  });
 }
 }  // namespace
 
@@ -367,7 +376,8 @@ std::string resolveUrdf(const RobotConfig& config) {
     if (fs::is_regular_file(f, ec)) return f.lexically_normal().string();
   }
   throw ConfigError(config.source + ": urdf: " + u + " is not in the robot description path (" + joined(dirs) +
-                    "): the folder " + rest.substr(0, slash) + "/ holding " + rest.substr(slash + 1) + " is in none of them" +
+                    "): the folder " + rest.substr(0, slash) + "/ holding " + rest.substr(slash + 1) +
+                    " is in none of them" +
                     (config.urdf_source.empty() ? std::string() : "; get it from " + config.urdf_source) +
                     ", then set MRAC_ROBOT_PATH to the folder that holds " + rest.substr(0, slash) +
                     "/ (colon-separated, like ROS_PACKAGE_PATH), or pass --urdf FILE");
@@ -378,7 +388,8 @@ RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_overri
   constexpr size_t kMaxBytes = 16u << 20;  // a config is a few kB: a regular file, never more than this read
   std::string text, error;
   if (!readRegularFile(path, kMaxBytes, text, error))
-    throw ConfigError(path + ": cannot read the robot config: " + error + " (a robot config is a regular file of at most 16 MiB)");
+    throw ConfigError(path + ": cannot read the robot config: " + error +
+                      " (a robot config is a regular file of at most 16 MiB)");
   RobotFiles files;
   files.config = parseRobotConfig(text, path);
   const std::string urdf = urdf_override.empty() ? resolveUrdf(files.config) : urdf_override;
@@ -389,7 +400,9 @@ RobotFiles readRobotFiles(const std::string& arg, const std::string& urdf_overri
 void checkSoles(const Robot& robot) {
   const RobotConfig& cfg = robot.config;
   const char* side_name[2] = {"right", "left"};
-  auto fail = [&](const std::string& field, const std::string& what) { throw ConfigError(cfg.source + ": " + field + ": " + what); };
+  auto fail = [&](const std::string& field, const std::string& what) {
+    throw ConfigError(cfg.source + ": " + field + ": " + what);
+  };
   // Convex: every turn to the left (counter-clockwise, collinear vertices allowed), turning once around.
   for (int s = 0; s < 2; ++s) {
     const auto& poly = cfg.feet[s].sole_polygon;
@@ -408,7 +421,8 @@ void checkSoles(const Robot& robot) {
     }
     if (n >= 3 && std::abs(turning - 2 * M_PI) > 1e-6)
       fail(std::string("feet.") + side_name[s] + ".sole_polygon",
-           "the sole polygon is not convex: its edges wind " + std::to_string(static_cast<int>(std::lround(turning / (2 * M_PI)))) +
+           "the sole polygon is not convex: its edges wind " +
+               std::to_string(static_cast<int>(std::lround(turning / (2 * M_PI)))) +
                " times around (a self-intersecting polygon)");
   }
   // In the standing posture: both sole frames upright and at one height (each on its sole's surface).
@@ -426,7 +440,8 @@ void checkSoles(const Robot& robot) {
                       "normal, up when standing)");
     const double tilt = std::acos(std::min(1.0, up));
     if (tilt > 0.2)
-      fail(field, "the sole frame '" + cfg.feet[s].sole_frame + "' is tilted by " + std::to_string(tilt * 180 / M_PI).substr(0, 5) +
+      fail(field, "the sole frame '" + cfg.feet[s].sole_frame + "' is tilted by " +
+                      std::to_string(tilt * 180 / M_PI).substr(0, 5) +
                       " degrees from the floor in the standing posture (at most 11: its z axis is the sole normal)");
   }
   const double dz = sole[1].p.z() - sole[0].p.z();

@@ -44,7 +44,7 @@ std::vector<std::string> robotModelDirs();
 std::vector<std::string> robotDescriptionPath();
 
 struct NamedRobot {
-  std::string name;    // the folder name, as --robot takes it
+  std::string name;  // the folder name, as --robot takes it
   std::string config;  // its <name>.json
 };
 /// Every robot by name, the first models folder winning a name, sorted by name within a folder.

@@ -74,8 +74,7 @@ Figure2 project(const Robot& robot, Data& d, const Eigen::Ref<const VecX>& q, co
   Figure2 f;
   // In the side view (from the robot's right) the left half is behind.
   auto far = [&](int body) { return side_view && sides[body] > 0; };
-  for (int i = 1; i < m.nb; ++i)
-    f.sticks.push_back({P(d.oMi[m.parent[i]].p), P(d.oMi[i].p), far(i)});
+  for (int i = 1; i < m.nb; ++i) f.sticks.push_back({P(d.oMi[m.parent[i]].p), P(d.oMi[i].p), far(i)});
   for (const auto& [landmark, frame] : robot.task_frames) {
     const Vec3 p = framePlacement(m, d, frame).p;
     const int body = m.frames[frame].body;
@@ -137,7 +136,9 @@ bool modifiedLabels(const ClipResult& r) {
   return false;
 }
 
-Eigen::Map<const VecX> row(const Table& t, int k) { return Eigen::Map<const VecX>(t.data.data() + static_cast<size_t>(k) * t.cols, t.cols); }
+Eigen::Map<const VecX> row(const Table& t, int k) {
+  return Eigen::Map<const VecX>(t.data.data() + static_cast<size_t>(k) * t.cols, t.cols);
+}
 
 std::string pathOf(const std::vector<Segment>& sticks, bool far, const std::function<double(double)>& X,
                    const std::function<double(double)>& Y) {
@@ -145,7 +146,8 @@ std::string pathOf(const std::vector<Segment>& sticks, bool far, const std::func
   std::string last;  // where the pen is: a limb (depth-first bodies) is one chain of L
   for (const auto& s : sticks) {
     if (s.far != far) continue;
-    const std::string a = number(X(s.a.u), 1) + "," + number(Y(s.a.v), 1), b = number(X(s.b.u), 1) + "," + number(Y(s.b.v), 1);
+    const std::string a = number(X(s.a.u), 1) + "," + number(Y(s.a.v), 1),
+                      b = number(X(s.b.u), 1) + "," + number(Y(s.b.v), 1);
     if (a != last) o << "M" << a;
     o << "L" << b;
     last = b;
@@ -186,7 +188,8 @@ std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count) {
 
 std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, const std::string& why) {
   // The spec in a message: a list of thousands of times is cut.
-  const std::string shown = spec.size() > 60 ? spec.substr(0, 40) + "...(" + std::to_string(spec.size()) + " characters)" : spec;
+  const std::string shown =
+      spec.size() > 60 ? spec.substr(0, 40) + "...(" + std::to_string(spec.size()) + " characters)" : spec;
   auto number_of = [&](const std::string& s) {
     size_t used = 0;
     double x = NAN;
@@ -197,7 +200,8 @@ std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, c
     }
     while (used < s.size() && s[used] == ' ') ++used;
     if (s.empty() || used != s.size() || !std::isfinite(x))
-      throw SnapshotError("snapshot times \"" + shown + "\": \"" + s + "\" is not a number (expected T1,T2,... or T0:T1:N)");
+      throw SnapshotError("snapshot times \"" + shown + "\": \"" + s +
+                          "\" is not a number (expected T1,T2,... or T0:T1:N)");
     return x;
   };
   auto split = [](const std::string& s, char sep) {
@@ -218,15 +222,16 @@ std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, c
     std::ostringstream n_text;
     n_text << nd;  // 6 significant digits: 1e+300, not 301 of them
     if (nd > max_count)
-      throw SnapshotError("snapshot window \"" + shown + "\": N = " + n_text.str() + " is above " + max + because + " (accepted: 1 to " + max + ")");
+      throw SnapshotError("snapshot window \"" + shown + "\": N = " + n_text.str() + " is above " + max + because +
+                          " (accepted: 1 to " + max + ")");
     if (t1 < t0) throw SnapshotError("snapshot window \"" + shown + "\": T1 is before T0");
     const int n = static_cast<int>(nd);
     for (int i = 0; i < n; ++i) times.push_back(n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1));
   } else {
     const size_t count = static_cast<size_t>(std::count(spec.begin(), spec.end(), ',')) + 1;  // before any is parsed
     if (count > static_cast<size_t>(max_count))
-      throw SnapshotError("snapshot times \"" + shown + "\": " + std::to_string(count) + " times, above " + max + because +
-                          " (accepted: 1 to " + max + ")");
+      throw SnapshotError("snapshot times \"" + shown + "\": " + std::to_string(count) + " times, above " + max +
+                          because + " (accepted: 1 to " + max + ")");
     for (const auto& s : split(spec, ',')) times.push_back(number_of(s));
   }
   return times;
@@ -242,7 +247,8 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
   const int n = r.steps();
   if (n == 0) throw SnapshotError("no recorded steps to draw");
   if (r.q.cols != m.nq || r.q.rows() != n)
-    throw std::invalid_argument("snapshots: q has " + std::to_string(r.q.cols) + " columns, the robot nq = " + std::to_string(m.nq));
+    throw std::invalid_argument("snapshots: q has " + std::to_string(r.q.cols) +
+                                " columns, the robot nq = " + std::to_string(m.nq));
   const std::vector<double> times = options.times.empty() ? defaultSnapshotTimes(r) : options.times;
   std::vector<int> steps;
   for (double t : times) steps.push_back(nearestStep(r, t));
@@ -251,7 +257,8 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
   // The panel centre and the ground: between the soles at the first step.
   Data d(m);
   forwardKinematics(m, d, row(r.q, 0));
-  const Vec3 centre = 0.5 * (framePlacement(m, d, robot.feet[0].sole_frame).p + framePlacement(m, d, robot.feet[1].sole_frame).p);
+  const Vec3 centre =
+      0.5 * (framePlacement(m, d, robot.feet[0].sole_frame).p + framePlacement(m, d, robot.feet[1].sole_frame).p);
   const std::vector<int> sides = bodySides(robot);
 
   // Every figure, then one scale for all.
@@ -298,8 +305,8 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
     << "\" style=\"max-width:100%;height:auto\" role=\"img\" aria-label=\"robot snapshots\">\n";
   o << "<text x=\"" << L << "\" y=\"18\" class=\"t\">robot snapshots: filtered output"
     << (with_reference ? " over the unfiltered reference" : "") << "</text>\n";
-  o << "<g class=\"leg\"><rect x=\"" << L << "\" y=\"27\" width=\"14\" height=\"3\" fill=\"#1565c0\"/><text x=\"" << L + 18
-    << "\" y=\"32\">filtered output</text>";
+  o << "<g class=\"leg\"><rect x=\"" << L << "\" y=\"27\" width=\"14\" height=\"3\" fill=\"#1565c0\"/><text x=\""
+    << L + 18 << "\" y=\"32\">filtered output</text>";
   if (with_reference)
     o << "<rect x=\"" << L + 120 << "\" y=\"27\" width=\"14\" height=\"3\" fill=\"#f5a25d\"/><text x=\"" << L + 138
       << "\" y=\"32\">reference (IK, unfiltered)</text>";
@@ -316,8 +323,9 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
       const std::function<double(double)> X = [&](double u) { return cx + (u - u_mid) * s; };
       const std::function<double(double)> Y = [&](double vv) { return yg - vv * s; };
       const double t = r.time(steps[c], 0);
-      o << "<line class=\"ground\" x1=\"" << number(cx - 0.5 * panel_w + 4, 1) << "\" x2=\"" << number(cx + 0.5 * panel_w - 4, 1)
-        << "\" y1=\"" << number(yg, 1) << "\" y2=\"" << number(yg, 1) << "\" stroke=\"#888\" stroke-width=\"1\"/>\n";
+      o << "<line class=\"ground\" x1=\"" << number(cx - 0.5 * panel_w + 4, 1) << "\" x2=\""
+        << number(cx + 0.5 * panel_w - 4, 1) << "\" y1=\"" << number(yg, 1) << "\" y2=\"" << number(yg, 1)
+        << "\" stroke=\"#888\" stroke-width=\"1\"/>\n";
       // The output's capsules under both figures, so that the reference's sticks show through.
       auto capsules = [&](const Figure2& f) {
         if (f.capsules.empty()) return;
@@ -326,8 +334,9 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
           o << "<g stroke-opacity=\"" << (far ? "0.25" : "0.4") << "\">";
           for (const auto& cap : f.capsules)
             if (cap.far == far)
-              o << "<line x1=\"" << number(X(cap.a.u), 1) << "\" y1=\"" << number(Y(cap.a.v), 1) << "\" x2=\"" << number(X(cap.b.u), 1)
-                << "\" y2=\"" << number(Y(cap.b.v), 1) << "\" stroke-width=\"" << number(2 * cap.radius * s, 1) << "\"/>";
+              o << "<line x1=\"" << number(X(cap.a.u), 1) << "\" y1=\"" << number(Y(cap.a.v), 1) << "\" x2=\""
+                << number(X(cap.b.u), 1) << "\" y2=\"" << number(Y(cap.b.v), 1) << "\" stroke-width=\""
+                << number(2 * cap.radius * s, 1) << "\"/>";
           o << "</g>";
         }
         o << "</g>\n";
@@ -336,7 +345,8 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
         o << "<g class=\"snapshot\" data-view=\"" << viewName(options.views[v]) << "\" data-t=\"" << number(t, 4)
           << "\" data-which=\"" << (is_out ? "output" : "reference") << "\">";
         const char* color = is_out ? "#1565c0" : "#f5a25d";
-        o << "<g class=\"soles\" fill=\"" << color << "\" fill-opacity=\"0.35\" stroke=\"" << color << "\" stroke-width=\"1.5\">";
+        o << "<g class=\"soles\" fill=\"" << color << "\" fill-opacity=\"0.35\" stroke=\"" << color
+          << "\" stroke-width=\"1.5\">";
         for (const auto& sole : f.soles) {
           o << "<polygon points=\"";
           for (const auto& p : sole) o << number(X(p.u), 1) << "," << number(Y(p.v), 1) << " ";
@@ -348,13 +358,14 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
           const std::string d_attr = pathOf(f.sticks, far, X, Y);
           if (d_attr.empty()) continue;
           o << "<path d=\"" << d_attr << "\" fill=\"none\" stroke=\"" << color << "\" stroke-width=\"" << w
-            << "\" stroke-linecap=\"round\" stroke-linejoin=\"round\"" << (far ? " stroke-opacity=\"0.5\"" : "") << "/>";
+            << "\" stroke-linecap=\"round\" stroke-linejoin=\"round\"" << (far ? " stroke-opacity=\"0.5\"" : "")
+            << "/>";
         }
         o << "<g class=\"points\" fill=\"" << color << "\" stroke=\"" << color << "\" stroke-width=\"1.5\">";
         for (const auto& p : f.points)
-          o << "<circle data-landmark=\"" << svg::escape(p.landmark) << "\" data-frame=\"" << svg::escape(p.frame) << "\" cx=\""
-            << number(X(p.p.u), 1) << "\" cy=\"" << number(Y(p.p.v), 1) << "\" r=\"" << (p.landmark == "head" ? "5\" fill=\"#fff" : "2.5")
-            << "\"/>";
+          o << "<circle data-landmark=\"" << svg::escape(p.landmark) << "\" data-frame=\"" << svg::escape(p.frame)
+            << "\" cx=\"" << number(X(p.p.u), 1) << "\" cy=\"" << number(Y(p.p.v), 1) << "\" r=\""
+            << (p.landmark == "head" ? "5\" fill=\"#fff" : "2.5") << "\"/>";
         o << "</g>";
         o << "</g>\n";
       };
@@ -365,16 +376,17 @@ std::string robotSnapshotsSvg(const Robot& robot, const ClipResult& r, const Sna
         << "\" class=\"tick\" text-anchor=\"middle\">t = " << number(t, 2) << " s</text>\n";
       if (modifiedLabels(r))
         o << "<text x=\"" << number(cx, 1) << "\" y=\"" << number(yg - ext[v].v0 * s + 29, 1)
-          << "\" class=\"tick\" text-anchor=\"middle\">torso \u0394 " << number(100 * std::hypot(r.delta(steps[c], 3), r.delta(steps[c], 4)), 2)
-          << " cm</text>\n";
+          << "\" class=\"tick\" text-anchor=\"middle\">torso \u0394 "
+          << number(100 * std::hypot(r.delta(steps[c], 3), r.delta(steps[c], 4)), 2) << " cm</text>\n";
     }
   }
   // The scale bar: a round length near 40 % of the tallest figure.
   const double bar = svg::tickStep(2 * tallest), yb = H - 18;
-  o << "<line class=\"scalebar\" data-metres=\"" << number(bar, 3) << "\" x1=\"" << L << "\" x2=\"" << number(L + bar * s, 2)
-    << "\" y1=\"" << number(yb, 1) << "\" y2=\"" << number(yb, 1) << "\" stroke=\"#222\" stroke-width=\"3\"/>";
-  o << "<text x=\"" << number(L + bar * s + 6, 1) << "\" y=\"" << number(yb + 4, 1) << "\" class=\"tick\">" << number(bar, bar < 0.1 ? 2 : 1)
-    << " m (same scale in every snapshot; world axes, z up)</text>\n";
+  o << "<line class=\"scalebar\" data-metres=\"" << number(bar, 3) << "\" x1=\"" << L << "\" x2=\""
+    << number(L + bar * s, 2) << "\" y1=\"" << number(yb, 1) << "\" y2=\"" << number(yb, 1)
+    << "\" stroke=\"#222\" stroke-width=\"3\"/>";
+  o << "<text x=\"" << number(L + bar * s + 6, 1) << "\" y=\"" << number(yb + 4, 1) << "\" class=\"tick\">"
+    << number(bar, bar < 0.1 ? 2 : 1) << " m (same scale in every snapshot; world axes, z up)</text>\n";
   o << "</svg>\n";
   return o.str();
 }

@@ -34,8 +34,8 @@ enum class SnapshotView { Side, Front };
 struct SnapshotOptions {
   std::vector<double> times;  // s, on the output's time axis (r.time); empty: defaultSnapshotTimes(r)
   std::vector<SnapshotView> views = {SnapshotView::Side, SnapshotView::Front};  // one row each
-  bool reference = true;       // overlay the reference q when recorded
-  bool capsules = true;        // draw the collision capsules
+  bool reference = true;  // overlay the reference q when recorded
+  bool capsules = true;  // draw the collision capsules
   double pixels_per_metre = 0;  // 0: the tallest figure is about 230 px high
 };
 

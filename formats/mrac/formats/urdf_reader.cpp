@@ -4,12 +4,12 @@
 
 #include <console_bridge/console.h>
 
+#include <urdf_parser/urdf_parser.h>
 #include <algorithm>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
-#include <urdf_parser/urdf_parser.h>
 
 namespace mrac::formats {
 
@@ -80,7 +80,8 @@ ModelDescription parseUrdf(const std::string& xml, const std::string& source) {
     console_bridge::useOutputHandler(previous);
     messages = cap.messages;
   }
-  if (!urdf) throw ModelError(source + ": malformed URDF: " + (messages.empty() ? "urdfdom could not parse it" : messages));
+  if (!urdf)
+    throw ModelError(source + ": malformed URDF: " + (messages.empty() ? "urdfdom could not parse it" : messages));
 
   ModelDescription d;
   d.name = urdf->getName();

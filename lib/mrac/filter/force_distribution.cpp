@@ -23,9 +23,7 @@ Vec6 FootWrench::wrench_world() const {
   return w;
 }
 
-double FootWrench::friction_ratio() const {
-  return force.z() > 0 ? std::hypot(force.x(), force.y()) / force.z() : 0.0;
-}
+double FootWrench::friction_ratio() const { return force.z() > 0 ? std::hypot(force.x(), force.y()) / force.z() : 0.0; }
 
 double verticalMomentAbout(const Vec6& f_net, const Vec3& p) {
   return (f_net.head<3>() - p.cross(Vec3(f_net.tail<3>()))).z();

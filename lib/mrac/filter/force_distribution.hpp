@@ -5,8 +5,8 @@
 //   Ankle moment, ankle frame:  n_A,k = A_R0 ((p_zmp,k − p_A,k) × f_k + n_z,k e_z)   (37, 38)
 //   Geometric solution, side-by-side feet (40, 41), in the frame of the feet's mean heading:
 //     x_zmp,k = x_zmp,   y_zmp,k = −z_A,k f_y / f_z + y_A,k      (removes the ankle roll torque)
-// Foot ZMPs lie on the ground plane of the net ZMP (z = p_zmp.z, the soles' height). The three ZMPs are collinear with the net ZMP between the
-// foot ZMPs, so the foot wrenches sum exactly to the net wrench.
+// Foot ZMPs lie on the ground plane of the net ZMP (z = p_zmp.z, the soles' height). The three ZMPs are collinear with
+// the net ZMP between the foot ZMPs, so the foot wrenches sum exactly to the net wrench.
 #pragma once
 
 #include "mrac/filter/support_region.hpp"
@@ -15,28 +15,28 @@ namespace mrac {
 
 struct FootContact {
   bool in_contact = true;
-  Pose ankle;          // X_WA: ankle frame in the world
-  Pose sole;           // X_WS: sole frame in the world (z up, the sole on its x-y plane)
+  Pose ankle;  // X_WA: ankle frame in the world
+  Pose sole;  // X_WS: sole frame in the world (z up, the sole on its x-y plane)
   ConvexPolygon sole_polygon;  // the sole in world x-y (ground)
 };
 
 struct FootWrench {
-  Vec3 zmp = Vec3::Zero();        // foot ZMP, world (on the ground plane)
-  Vec3 force = Vec3::Zero();      // f_k, world
-  double moment_z = 0.0;          // n_z,k about the foot ZMP
+  Vec3 zmp = Vec3::Zero();  // foot ZMP, world (on the ground plane)
+  Vec3 force = Vec3::Zero();  // f_k, world
+  double moment_z = 0.0;  // n_z,k about the foot ZMP
   Vec3 ankle_moment = Vec3::Zero();  // n_A,k in the ankle frame (x roll, y pitch)
   double eta = 0.0;
-  Vec6 wrench_world() const;      // [n; f] about the world origin (rnea's fext convention)
+  Vec6 wrench_world() const;  // [n; f] about the world origin (rnea's fext convention)
   double friction_ratio() const;  // ‖f_xy‖ / f_z (0 when f_z <= 0)
 };
 
 enum class DistributionStatus {
-  Geometric = 0,      // eq. 40-41, the foot ZMPs inside their soles
-  Optimised,          // general solution (Ipopt), converged
-  SingleFoot,         // one foot carries everything at the net ZMP (single support, or the ZMP beyond one foot's)
-  GeometricClamped,   // a foot ZMP (eq. 40-41, or the net ZMP for a single foot) left its sole and was clamped
-                      // onto it: wrench sum exact only if the clamped ZMPs stay collinear around the net ZMP
-  OptimiserFailed,    // Ipopt did not converge: geometric fallback used
+  Geometric = 0,  // eq. 40-41, the foot ZMPs inside their soles
+  Optimised,  // general solution (Ipopt), converged
+  SingleFoot,  // one foot carries everything at the net ZMP (single support, or the ZMP beyond one foot's)
+  GeometricClamped,  // a foot ZMP (eq. 40-41, or the net ZMP for a single foot) left its sole and was clamped
+                     // onto it: wrench sum exact only if the clamped ZMPs stay collinear around the net ZMP
+  OptimiserFailed,  // Ipopt did not converge: geometric fallback used
   NoContact,
 };
 const char* distributionStatusName(DistributionStatus s);

@@ -31,12 +31,12 @@ class GeneralDistributor {
  public:
   struct Options {
     double roll_weight = 1.0, pitch_weight = 1.0;
-    double smoothing = 1e-4;     // ε of the smooth norm √(‖ℓ‖² + ε²) [m of lever arm]
-    double even_weight = 1e-2;   // w_even [1/m]: among equal sums of norms, the most even torques
-    double tie_weight = 1e-4;    // w_tie [1/m]
+    double smoothing = 1e-4;  // ε of the smooth norm √(‖ℓ‖² + ε²) [m of lever arm]
+    double even_weight = 1e-2;  // w_even [1/m]: among equal sums of norms, the most even torques
+    double tie_weight = 1e-4;  // w_tie [1/m]
     double distance_eps = 1e-6;  // ε_d of the smoothed distance [m]
-    double tolerance = 1e-10;    // Ipopt tol, on the scaled objective (lever arms in metres; 1e-12 took 20
-                                 // iterations per warm-started solve where 1e-10 takes 6-8, same split)
+    double tolerance = 1e-10;  // Ipopt tol, on the scaled objective (lever arms in metres; 1e-12 took 20
+                               // iterations per warm-started solve where 1e-10 takes 6-8, same split)
     int max_iterations = 200;
   };
   explicit GeneralDistributor(const Options& options);

@@ -61,7 +61,8 @@ void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
   for (int j = 0; j < 6; ++j)
     if (!(o.sync_accel(j) > 0) || !std::isfinite(o.sync_accel(j)))
       fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
-  if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance)) fail("sync_tolerance must be non-negative and finite");
+  if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance))
+    fail("sync_tolerance must be non-negative and finite");
   for (int s = 0; s < 2; ++s) {
     const auto& poly = robot.config.feet[s].sole_polygon;
     if (poly.empty()) continue;
@@ -72,9 +73,11 @@ void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
     }
     const double width = ConvexPolygon::hull(poly.data(), static_cast<int>(poly.size())).minimumWidth();
     if (o.support_margin >= 0.5 * width - 1e-9)  // (the hull is on a 1e-9 m grid)
-      fail("support_margin = " + num(o.support_margin) + " m is half the foot or more: the " + (s == 0 ? "right" : "left") +
-           " sole is " + num(hi.x() - lo.x()) + " m x " + num(hi.y() - lo.y()) + " m (smallest width " + num(width) +
-           " m): the support of that foot alone, shrunk by the margin, would collapse to a point; use a margin below " + num(0.5 * width) + " m");
+      fail("support_margin = " + num(o.support_margin) + " m is half the foot or more: the " +
+           (s == 0 ? "right" : "left") + " sole is " + num(hi.x() - lo.x()) + " m x " + num(hi.y() - lo.y()) +
+           " m (smallest width " + num(width) +
+           " m): the support of that foot alone, shrunk by the margin, would collapse to a point; use a margin below " +
+           num(0.5 * width) + " m");
   }
 }
 
@@ -274,8 +277,8 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   }
 
   // Torso (14-16) on the modified motion.
-  const Vec6 xdd_fb = robot_.config.torso_kv.cwiseProduct(Mm.xd - cur.xd) +
-                      robot_.config.torso_kp.cwiseProduct(torsoError(Xc, Mm.X));
+  const Vec6 xdd_fb =
+      robot_.config.torso_kv.cwiseProduct(Mm.xd - cur.xd) + robot_.config.torso_kp.cwiseProduct(torsoError(Xc, Mm.X));
   alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
   legAccelerations(alpha);
 
@@ -352,7 +355,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
         return Vec3(pm.x(), pm.y(), ground_z_);
       }();
       const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, Xc.p) - z.f_net;  // (24, 25), world
-      const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));      // (26, 27)
+      const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));  // (26, 27)
       const Vec6 da_exact = Glu.solve(dF);
       if (it == 0) {
         // Residual ZMP error of each mode, one step from the same command.
@@ -417,8 +420,10 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   o.f_t_norm = o.tau.head<6>().norm();
   if (opt_.reference_torques) {  // the feet are fixed: the reference's contacts are feet_
     const ZmpResult& zr = o.zmp_reference;
-    if (zr.supported) distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);
-    else reference_distribution_ = Distribution();
+    if (zr.supported)
+      distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);
+    else
+      reference_distribution_ = Distribution();
     for (auto& f : fext_) f.setZero();
     for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += reference_distribution_.foot[s].wrench_world();
     addExternalForces(m, data_ref_, fext_);  // data_ref_.tau: the reference ZMP's free-space torques
@@ -436,15 +441,20 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   const double track_err = (Xc.p - Mm.X.p).norm();
   o.lost = false;
   o.lost_reason = "";
-  if (!alpha.allFinite() || !o.tau.allFinite()) o.lost_reason = "non-finite accelerations or torques";
-  else if (delta_.tail<3>().norm() > opt_.max_torso_offset) o.lost_reason = "torso modification beyond the offset limit";
-  else if (delta_.head<3>().norm() > opt_.max_torso_rotation) o.lost_reason = "torso modification beyond the rotation limit";
-  else if (track_err > opt_.max_tracking_error) o.lost_reason = "the torso could not follow the modified motion";
+  if (!alpha.allFinite() || !o.tau.allFinite())
+    o.lost_reason = "non-finite accelerations or torques";
+  else if (delta_.tail<3>().norm() > opt_.max_torso_offset)
+    o.lost_reason = "torso modification beyond the offset limit";
+  else if (delta_.head<3>().norm() > opt_.max_torso_rotation)
+    o.lost_reason = "torso modification beyond the rotation limit";
+  else if (track_err > opt_.max_tracking_error)
+    o.lost_reason = "the torso could not follow the modified motion";
   else
     for (int s = 0; s < 2 && !*o.lost_reason; ++s)
       for (int j : robot_.feet[s].leg_joints)
         if (model_.bounded[j] && (q_(7 + j) < model_.lower[j] - 1e-9 || q_(7 + j) > model_.upper[j] + 1e-9)) {
-          o.lost_reason = "a leg joint reached its position limit: the legs cannot carry the torso where balance needs it";
+          o.lost_reason =
+              "a leg joint reached its position limit: the legs cannot carry the torso where balance needs it";
           break;
         }
   if (*o.lost_reason) {

@@ -41,27 +41,28 @@ const char* filterModeName(FilterMode m);
 
 struct FilterOptions {
   double dt = 1.0 / 200.0;
-  double support_margin = 0.015;          // inward safety margin of the support region [m]
+  double support_margin = 0.015;  // inward safety margin of the support region [m]
   double min_normal_force = kMinNormalForce;  // [N] below: flight status
   ModificationMode modification = ModificationMode::Exact;
   int max_modification_iterations = 8;
   DistributionMode distribution = DistributionMode::Auto;
-  int optimiser_max_iterations = 200;     // Ipopt's limit; on failure the step falls back to the geometric
-                                          // split with status optimiser_failed (tests force it with 0)
-  Vec6 sync_accel = (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
-                                          // stance frame (x along the feet's heading, y left, z up)
+  int optimiser_max_iterations = 200;  // Ipopt's limit; on failure the step falls back to the geometric
+                                       // split with status optimiser_failed (tests force it with 0)
+  Vec6 sync_accel =
+      (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
+                                                            // stance frame (x along the feet's heading, y left, z up)
   SyncStart sync_start = SyncStart::ReferenceInside;
-  double sync_tolerance = 1e-12;          // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
-                                          // bang-bang lands exactly; only roundoff is left to snap)
+  double sync_tolerance = 1e-12;  // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
+                                  // bang-bang lands exactly; only roundoff is left to snap)
   double foot_kp = 400.0, foot_kv = 40.0;  // drift correction of the fixed feet
-  double leg_damping = 1e-6;              // damped pseudo-inverse for legs with fewer than 6 DoF
-  bool contact[2] = {true, true};         // right, left in contact
+  double leg_damping = 1e-6;  // damped pseudo-inverse for legs with fewer than 6 DoF
+  bool contact[2] = {true, true};  // right, left in contact
   // Guards: beyond these the reference cannot be balanced by moving the torso; the filter stops
   // (status `lost`) instead of diverging.
-  double max_torso_offset = 0.15;         // |Δ position| [m]
-  double max_torso_rotation = 0.5;        // |Δ rotation| [rad]
-  double max_tracking_error = 0.10;       // torso position error to the modified motion [m]
-  double leg_rcond = 1e-3;                // below: the leg Jacobian is near singular, damped solve
+  double max_torso_offset = 0.15;  // |Δ position| [m]
+  double max_torso_rotation = 0.5;  // |Δ rotation| [rad]
+  double max_tracking_error = 0.10;  // torso position error to the modified motion [m]
+  double leg_rcond = 1e-3;  // below: the leg Jacobian is near singular, damped solve
   // Also the torques of the unfiltered reference, τ_ref = ID(q_ref, q̇_ref, q̈_ref, f_R, f_L) with its
   // net ground wrench split geometrically (clamped to the soles when its ZMP is outside): what a
   // computed-torque controller would command for the reference (replayed by `mrac verify`).
@@ -75,26 +76,26 @@ struct FilterOptions {
 void validateFilterOptions(const Robot& robot, const FilterOptions& options);
 
 struct FilterStep {
-  VecX q, v, a, tau;                // balanced whole-body state, α, torques (nq, nv, nv, nv)
-  VecX tau_reference;               // FilterOptions::reference_torques: the reference's torques (nv)
-  double f_t_norm = 0.0;            // ‖f_t‖ residual of the final inverse dynamics [N, N·m]
-  ZmpResult zmp_reference;          // ZMP of the reference motion (as the IK produced it)
-  ZmpResult zmp_commanded;          // ZMP of the RAC command before modification
-  ZmpResult zmp_output;             // ZMP of the output motion
+  VecX q, v, a, tau;  // balanced whole-body state, α, torques (nq, nv, nv, nv)
+  VecX tau_reference;  // FilterOptions::reference_torques: the reference's torques (nv)
+  double f_t_norm = 0.0;  // ‖f_t‖ residual of the final inverse dynamics [N, N·m]
+  ZmpResult zmp_reference;  // ZMP of the reference motion (as the IK produced it)
+  ZmpResult zmp_commanded;  // ZMP of the RAC command before modification
+  ZmpResult zmp_output;  // ZMP of the output motion
   double reference_distance = 0.0;  // signed distance of the reference ZMP to the shrunk support (< 0 inside)
-  double output_distance = 0.0;     // same for the output ZMP
-  double residual_paper = 0.0;      // ‖ZMP after one paper step − p_zmp,m‖ when modifying
-  double residual_exact = 0.0;      // ‖ZMP after the exact step − p_zmp,m‖ when modifying
+  double output_distance = 0.0;  // same for the output ZMP
+  double residual_paper = 0.0;  // ‖ZMP after one paper step − p_zmp,m‖ when modifying
+  double residual_exact = 0.0;  // ‖ZMP after the exact step − p_zmp,m‖ when modifying
   int modification_iterations = 0;
   Distribution distribution;
   TorsoMotion torso_desired, torso_modified;
-  Vec6 delta = Vec6::Zero();        // Δ = x_t,m − x_t,d [rotation vector; position]
+  Vec6 delta = Vec6::Zero();  // Δ = x_t,m − x_t,d [rotation vector; position]
   Vec6 sync_acceleration = Vec6::Zero();  // the synchronising Δ̈ of this step (world; after the scaling that
                                           // keeps the ZMP inside); 0 while the reference ZMP is outside
   FilterMode mode = FilterMode::Tracking;
   bool flight = false;
-  bool legs_damped = false;         // a leg Jacobian was near singular (damped solve, feet may slip)
-  bool lost = false;                // the filter gave up at this step (see lost_reason); state frozen
+  bool legs_damped = false;  // a leg Jacobian was near singular (damped solve, feet may slip)
+  bool lost = false;  // the filter gave up at this step (see lost_reason); state frozen
   const char* lost_reason = "";
   ConvexPolygon support, support_shrunk;
 };
@@ -144,9 +145,9 @@ class MracFilter {
   Mat3 stance_R_ = Mat3::Identity();  // R_W,stance: yaw of the feet (x forward, z up)
   std::vector<bool> is_leg_;
   // Per-foot leg solve: J_leg q̈_leg = rhs. Legs have at most 6 joints: fixed-capacity (stack) storage.
-  using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;      // 6 x n
-  using MatLegT = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 6, 6>;     // n x 6
-  using VecLeg = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;      // n
+  using MatLeg = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;  // 6 x n
+  using MatLegT = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 6, 6>;  // n x 6
+  using VecLeg = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;  // n
   Mat6X J_[2];
   MatLeg Jleg_[2];
   MatLegT L_[2];  // q̈_leg = L a_base + l  (for the exact modification map)

@@ -27,10 +27,10 @@ ConvexPolygon ConvexPolygon::hull(const Vec2* pts, int n) {
   std::array<Vec2, 2 * kMaxVertices> p;
   n = std::min(n, 2 * kMaxVertices);
   constexpr double kGrid = 1e-9;  // m
-  for (int i = 0; i < n; ++i) p[i] = Vec2(std::round(pts[i].x() / kGrid) * kGrid, std::round(pts[i].y() / kGrid) * kGrid);
-  std::sort(p.begin(), p.begin() + n, [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  for (int i = 0; i < n; ++i)
+    p[i] = Vec2(std::round(pts[i].x() / kGrid) * kGrid, std::round(pts[i].y() / kGrid) * kGrid);
+  std::sort(p.begin(), p.begin() + n,
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   std::array<Vec2, 4 * kMaxVertices> h;
   int k = 0;
   for (int i = 0; i < n; ++i) {
@@ -84,7 +84,8 @@ double ConvexPolygon::minimumWidth() const {
     const double len = e.norm();
     if (len <= 0) continue;
     double far = 0;
-    for (int k = 0; k < n_; ++k) far = std::max(far, std::abs(e.x() * (v_[k].y() - a.y()) - e.y() * (v_[k].x() - a.x())) / len);
+    for (int k = 0; k < n_; ++k)
+      far = std::max(far, std::abs(e.x() * (v_[k].y() - a.y()) - e.y() * (v_[k].x() - a.x())) / len);
     w = std::min(w, far);
   }
   return w;

@@ -1,6 +1,6 @@
 // Support region on the ground (method.md §3): convex hull of the sole polygons of the feet in
-// contact (world x-y, on the ground plane of the soles), shrunk inwards by a safety margin; inside test, signed distance, projection.
-// Fixed capacity (no allocation after construction): up to kMaxVertices hull vertices.
+// contact (world x-y, on the ground plane of the soles), shrunk inwards by a safety margin; inside test, signed
+// distance, projection. Fixed capacity (no allocation after construction): up to kMaxVertices hull vertices.
 #pragma once
 
 #include <array>

@@ -9,8 +9,8 @@
 namespace mrac {
 
 struct TorsoMotion {
-  Pose X;                   // X_WT
-  Vec6 xd = Vec6::Zero();   // [ω_W; ṗ_WT]
+  Pose X;  // X_WT
+  Vec6 xd = Vec6::Zero();  // [ω_W; ṗ_WT]
   Vec6 xdd = Vec6::Zero();  // [ω̇_W; p̈_WT]
 };
 

@@ -15,19 +15,19 @@
 namespace mrac::ik {
 
 struct SegmentClosest {
-  double s = 0, t = 0;       // parameters of the closest points on P and Q
-  Vec3 cp = Vec3::Zero();    // closest point on P
-  Vec3 cq = Vec3::Zero();    // closest point on Q
-  double distance = 0;       // ‖cp − cq‖
+  double s = 0, t = 0;  // parameters of the closest points on P and Q
+  Vec3 cp = Vec3::Zero();  // closest point on P
+  Vec3 cq = Vec3::Zero();  // closest point on Q
+  double distance = 0;  // ‖cp − cq‖
 };
 
 /// Closest points of the segments [p0, p1] and [q0, q1] (degenerate segments are points).
 SegmentClosest closestPointsSegments(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1);
 
 struct CapsuleDistance {
-  double clearance = 0;     // ‖cp − cq‖ − rp − rq (m)
+  double clearance = 0;  // ‖cp − cq‖ − rp − rq (m)
   Vec3 cp = Vec3::Zero(), cq = Vec3::Zero();  // closest points on the two axes
-  Vec3 normal = Vec3::UnitZ();                // unit, from Q towards P (an arbitrary unit vector when the axes meet)
+  Vec3 normal = Vec3::UnitZ();  // unit, from Q towards P (an arbitrary unit vector when the axes meet)
 };
 
 /// Clearance of capsule P (axis p0–p1, radius rp) and capsule Q (axis q0–q1, radius rq).

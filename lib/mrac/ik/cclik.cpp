@@ -66,8 +66,7 @@ void IkOptions::validate() const {
 
 Cclik::Cclik(const Robot& robot, const IkOptions& options)
     : robot_(robot), opt_((options.validate(), options)), dt_(1.0 / options.rate), data_(robot.model),
-      ds_(robot, robot.standing_q), torso_(ds_, options.torso), data_com_(robot.model),
-      qp_base_(6, 1), qp_(1, 1) {
+      ds_(robot, robot.standing_q), torso_(ds_, options.torso), data_com_(robot.model), qp_base_(6, 1), qp_(1, 1) {
   const Model& m = robot.model;
   // Upper body = every actuated joint that is not a leg joint.
   std::vector<char> is_leg(m.nj, 0);
@@ -85,7 +84,8 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
   n_u_ = static_cast<int>(ub_joints_.size());
   locked_.assign(static_cast<size_t>(n_u_), 0);
   for (int c = 0; c < n_u_; ++c)
-    locked_[static_cast<size_t>(c)] = static_cast<size_t>(ub_joints_[c]) < robot.ik_locked.size() && robot.ik_locked[static_cast<size_t>(ub_joints_[c])];
+    locked_[static_cast<size_t>(c)] = static_cast<size_t>(ub_joints_[c]) < robot.ik_locked.size() &&
+                                      robot.ik_locked[static_cast<size_t>(ub_joints_[c])];
   q_rest_.resize(n_u_);
   for (int c = 0; c < n_u_; ++c) q_rest_(c) = robot.standing_q(7 + ub_joints_[c]);
 
@@ -93,9 +93,9 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
   const struct {
     Landmark l;
     TaskWeight w;
-  } wanted[] = {{Landmark::Chest, opt_.chest},       {Landmark::Head, opt_.head},         {Landmark::RShoulder, opt_.shoulder},
-                {Landmark::RElbow, opt_.elbow},      {Landmark::RHand, opt_.hand},        {Landmark::LShoulder, opt_.shoulder},
-                {Landmark::LElbow, opt_.elbow},      {Landmark::LHand, opt_.hand}};
+  } wanted[] = {{Landmark::Chest, opt_.chest},  {Landmark::Head, opt_.head},  {Landmark::RShoulder, opt_.shoulder},
+                {Landmark::RElbow, opt_.elbow}, {Landmark::RHand, opt_.hand}, {Landmark::LShoulder, opt_.shoulder},
+                {Landmark::LElbow, opt_.elbow}, {Landmark::LHand, opt_.hand}};
   for (const auto& t : wanted) {
     const int id = robot.taskFrame(landmarkName(t.l));
     if (id < 0 || (t.w.position <= 0 && t.w.orientation <= 0)) continue;
@@ -168,7 +168,8 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
 void Cclik::reset(const Eigen::Ref<const VecX>& q0) {
   const Model& m = robot_.model;
   if (q0.size() != m.nq)
-    throw std::invalid_argument("Cclik::reset: expected q of size " + std::to_string(m.nq) + ", got " + std::to_string(q0.size()));
+    throw std::invalid_argument("Cclik::reset: expected q of size " + std::to_string(m.nq) + ", got " +
+                                std::to_string(q0.size()));
   q_ = q0;
   q_prev_ = q0;
   q_local_ = q0;
@@ -184,8 +185,8 @@ void Cclik::reset(const Eigen::Ref<const VecX>& q0) {
   dq_last_.setZero();
   forwardKinematics(m, data_, q0);
   for (size_t i = 0; i < lower_pairs_.size(); ++i)
-    lower_floor_[i] =
-        std::min(opt_.collision_margin + kCollisionBuffer, capsulePairClearance(robot_, data_, lower_pairs_[i]).clearance);
+    lower_floor_[i] = std::min(opt_.collision_margin + kCollisionBuffer,
+                               capsulePairClearance(robot_, data_, lower_pairs_[i]).clearance);
   status_ = IkFrameStatus();
 }
 
@@ -361,11 +362,13 @@ void Cclik::torsoStep() {
       q_ = q_prev_;
       legs = ds_.solve(X0 * exp6(s * xi), q_);
       const double r = legRatio();
-      const bool cl =
-          !legs.feet_exact || (lowerClearanceSlack(q_) >= floor_tol && torso_.slack(q_) >= leg_slack0);
-      if (legs.feet_exact && r <= 1.0 && cl) ok = true;
-      else if (!legs.feet_exact || !cl) s *= 0.5;
-      else s *= 0.98 / r;
+      const bool cl = !legs.feet_exact || (lowerClearanceSlack(q_) >= floor_tol && torso_.slack(q_) >= leg_slack0);
+      if (legs.feet_exact && r <= 1.0 && cl)
+        ok = true;
+      else if (!legs.feet_exact || !cl)
+        s *= 0.5;
+      else
+        s *= 0.98 / r;
     }
     if (ok) {
       status_.torso_rate_limited = ratio > 1.0;
@@ -441,7 +444,8 @@ void Cclik::taskErrors(bool first_iteration) {
 }
 
 void Cclik::updateCapsuleSpheres() {
-  for (size_t c = 0; c < robot_.capsules.size(); ++c) sphere_center_[c] = data_.oMi[robot_.capsules[c].body].act(sphere_local_[c]);
+  for (size_t c = 0; c < robot_.capsules.size(); ++c)
+    sphere_center_[c] = data_.oMi[robot_.capsules[c].body].act(sphere_local_[c]);
 }
 
 double Cclik::sphereBound(int pair) const {
@@ -542,8 +546,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     H_.noalias() = Jt_.transpose() * Jt_;
     H_.diagonal().array() += opt_.damping * opt_.damping + opt_.posture_weight;
     g_.noalias() = -Jt_.transpose() * et_;
-    for (int c = 0; c < n_u_; ++c)
-      g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
+    for (int c = 0; c < n_u_; ++c) g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
     int rows = buildCollisionRows();
     // Fallbacks, in order (each flagged in the status): the acceleration bound 2, 4 and 8 times ā, then
     // none (the smallest relaxation that admits the collision rows: a G1 arm's steps on CMU 13_26
@@ -583,8 +586,10 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
         const bool lo_act = qp_.lowerActive(c), hi_act = qp_.upperActive(c);
         if (!lo_act && !hi_act) continue;
         const double budget = opt_.velocity_scale * vmax_[c] * dt_;
-        if (std::abs(dq_total_(c)) >= budget * (1 - 1e-9)) ++status_.velocity_limited;
-        else if ((lo_act && box_lo_(c) > -budget) || (hi_act && box_hi_(c) < budget)) ++status_.limits_active;
+        if (std::abs(dq_total_(c)) >= budget * (1 - 1e-9))
+          ++status_.velocity_limited;
+        else if ((lo_act && box_lo_(c) > -budget) || (hi_act && box_hi_(c) < budget))
+          ++status_.limits_active;
       }
       for (int r = 0; r < rows; ++r) status_.collision_active += qp_.rowActive(r) ? 1 : 0;
     }
@@ -610,8 +615,11 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
       sq += e * e;
       ++npos;
     }
-    if (task.w_rot > 0) status_.orientation_error = std::max(status_.orientation_error, log3(Rd_[t] * X.R.transpose()).norm());
-    const int side = task.landmark == static_cast<int>(Landmark::RHand) ? 0 : task.landmark == static_cast<int>(Landmark::LHand) ? 1 : -1;
+    if (task.w_rot > 0)
+      status_.orientation_error = std::max(status_.orientation_error, log3(Rd_[t] * X.R.transpose()).norm());
+    const int side = task.landmark == static_cast<int>(Landmark::RHand)   ? 0
+                     : task.landmark == static_cast<int>(Landmark::LHand) ? 1
+                                                                          : -1;
     if (side >= 0) {
       status_.hand_error_local[side] = e;
       status_.hand_error[side] = (X_WB.act(X.p) - f.p[task.landmark]).norm();

@@ -58,7 +58,7 @@
 namespace mrac::ik {
 
 struct TaskWeight {
-  double position = 0;     // 1/m²
+  double position = 0;  // 1/m²
   double orientation = 0;  // 1/rad²
 };
 
@@ -72,49 +72,49 @@ struct IkOptions {
   TaskWeight head{0.01, 0.02};
   TaskWeight chest{0.01, 0.05};
   double posture_weight = 1e-4;  // w_p: pull towards the standing posture (1/rad²)
-  double damping = 1e-2;         // λ
-  double gain = 40;              // K (1/s): feedback of the tracking error
+  double damping = 1e-2;  // λ
+  double gain = 40;  // K (1/s): feedback of the tracking error
   double max_feedback_speed = 0.5;  // v_fb (m/s): the feedback's task speed is saturated here
-  double max_feedback_rate = 2.0;   // ω_fb (rad/s)
-  int max_iters = 1;             // Gauss–Newton iterations per control step
+  double max_feedback_rate = 2.0;  // ω_fb (rad/s)
+  int max_iters = 1;  // Gauss–Newton iterations per control step
   bool tasks_relative_to_pelvis = true;  // X_ref = pelvis landmark (true) or the robot's base (false)
 
   // Joint limits.
-  double velocity_scale = 0.95;   // κ: fraction of the URDF velocity limits used
-  double max_acceleration = 80.0; // ā (rad/s² or m/s²): joint acceleration bound of the raw steps
-  double limit_gain = 10.0;       // ζ (1/s): joints approach their position limits no faster than ζ·distance
-                                  // (decelerating at ā at most when faster; the braking curve keeps them short)
-  double limit_security = 0.0;    // ρ_s (rad or m): and stop this far from them
+  double velocity_scale = 0.95;  // κ: fraction of the URDF velocity limits used
+  double max_acceleration = 80.0;  // ā (rad/s² or m/s²): joint acceleration bound of the raw steps
+  double limit_gain = 10.0;  // ζ (1/s): joints approach their position limits no faster than ζ·distance
+                             // (decelerating at ā at most when faster; the braking curve keeps them short)
+  double limit_security = 0.0;  // ρ_s (rad or m): and stop this far from them
 
   // Self-collision.
   bool collision_avoidance = true;
-  double collision_margin = 0.02;     // (m): minimum clearance of checked capsule pairs
-  double collision_influence = 0.1;   // d_i (m): pairs closer than this are constrained
+  double collision_margin = 0.02;  // (m): minimum clearance of checked capsule pairs
+  double collision_influence = 0.1;  // d_i (m): pairs closer than this are constrained
   double collision_deceleration = 20.0;  // A_c (m/s²): capsules approaching each other brake at most this hard
 
   // Torso and legs (knee margin, tilt, reach).
   TorsoLimits torso;
-  double torso_gain = 20;                  // K_t (1/s): the base's pursuit of its clamped target
-  double torso_max_acceleration = 3;       // A (m/s²): 3 m/s² moves the ZMP by ≈ 20 cm
+  double torso_gain = 20;  // K_t (1/s): the base's pursuit of its clamped target
+  double torso_max_acceleration = 3;  // A (m/s²): 3 m/s² moves the ZMP by ≈ 20 cm
   double torso_max_angular_acceleration = 10;  // A_ω (rad/s²)
   // Balance task (upper-body mode, where the torso's horizontal place is the IK's to choose): the
   // torso target is shifted horizontally by δ, an integral of the CoM projection's error to its place
   // at reset (the standing posture's):  δ ← δ + K_c Δt (c_0 − c(q_k))_xy, clamped to the torso's
   // position limits (max_forward, max_lateral in the feet frame). The arm, chest and head targets move
   // with the torso (they are relative to it). 0 = off: the pelvis landmark alone places the torso.
-  double com_gain = 0;                     // K_c (1/s)
+  double com_gain = 0;  // K_c (1/s)
 
   // Batch solveIk only: resampling and smoothing.
-  double lead_in = 1.0;             // s: minimum-jerk blend from the standing posture (at rest) ...
-  double lead_in_ramp = 0.3;        // s: ... then a ramp entering frame 0 at the clip's own velocity
-                                    // (frame 0 is at t = lead_in + lead_in_ramp)
-  double lead_out = 0.3;            // s: after the last frame the motion decays to rest
-  bool return_to_standing = true;   // then back to the standing posture (minimum jerk, landmarks at
-  double return_speed = 0.4;        //   most return_speed m/s and return_angular_speed rad/s, 1–4 s)
+  double lead_in = 1.0;  // s: minimum-jerk blend from the standing posture (at rest) ...
+  double lead_in_ramp = 0.3;  // s: ... then a ramp entering frame 0 at the clip's own velocity
+                              // (frame 0 is at t = lead_in + lead_in_ramp)
+  double lead_out = 0.3;  // s: after the last frame the motion decays to rest
+  bool return_to_standing = true;  // then back to the standing posture (minimum jerk, landmarks at
+  double return_speed = 0.4;  //   most return_speed m/s and return_angular_speed rad/s, 1–4 s)
   double return_angular_speed = 0.8;
-  double hold = 0.5;                // s: at the end, at rest, the last part blended exactly to standing
-  double landmark_smoothing = 0.04; // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none)
-  double smoothing_width = 0.02;    // s: knot spacing h of the B-spline smoothing kernel (0 = none)
+  double hold = 0.5;  // s: at the end, at rest, the last part blended exactly to standing
+  double landmark_smoothing = 0.04;  // s: σ of the Gaussian pre-filter of the landmarks (batch; 0 = none)
+  double smoothing_width = 0.02;  // s: knot spacing h of the B-spline smoothing kernel (0 = none)
   int smoothing_degree = 3;
 
   double converged_tolerance = 0.01;  // m: hands within this of their targets (base coordinates)
@@ -124,27 +124,28 @@ struct IkOptions {
 };
 
 struct IkFrameStatus {
-  bool converged = false;        // every valid hand within converged_tolerance (base coordinates)
-  double task_error = 0;         // m: RMS position error over the active position tasks (base coordinates)
+  bool converged = false;  // every valid hand within converged_tolerance (base coordinates)
+  double task_error = 0;  // m: RMS position error over the active position tasks (base coordinates)
   double orientation_error = 0;  // rad: max over the active orientation tasks
-  double hand_error[2] = {0, 0};        // m: |hand frame − hand landmark| in world (right, left); −1 if no target
+  double hand_error[2] = {0, 0};  // m: |hand frame − hand landmark| in world (right, left); −1 if no target
   double hand_error_local[2] = {0, 0};  // m: the same in base coordinates (what the IK controls)
-  int limits_active = 0;         // upper-body joints held by their position-limit damper
-  int velocity_limited = 0;      // upper-body joints at their velocity bound
-  int collision_active = 0;      // collision constraints active in the QP
-  double min_capsule_distance = std::numeric_limits<double>::infinity();  // m, over all checked pairs
-                                 // (streaming: exact below collision_influence, else a lower bound)
-  int min_capsule_pair = -1;     // robot.capsule_pairs index of that minimum (set by solveIk's re-evaluation; −1: none)
-  bool qp_ok = true;             // the QP was solved (else: collision rows dropped, see qp_fallback)
-  bool qp_fallback = false;      // collision rows relaxed or dropped
+  int limits_active = 0;  // upper-body joints held by their position-limit damper
+  int velocity_limited = 0;  // upper-body joints at their velocity bound
+  int collision_active = 0;  // collision constraints active in the QP
+  double min_capsule_distance =
+      std::numeric_limits<double>::infinity();  // m, over all checked pairs
+                                                // (streaming: exact below collision_influence, else a lower bound)
+  int min_capsule_pair = -1;  // robot.capsule_pairs index of that minimum (set by solveIk's re-evaluation; −1: none)
+  bool qp_ok = true;  // the QP was solved (else: collision rows dropped, see qp_fallback)
+  bool qp_fallback = false;  // collision rows relaxed or dropped
   bool acceleration_relaxed = false;  // the acceleration bound gave way to safety
   bool torso_orientation_limited = false, torso_position_limited = false, torso_height_limited = false;
   bool torso_rate_limited = false;  // the base step was shortened for the legs' velocity limits
   bool torso_clearance_limited = false;  // ... or to keep leg–leg capsule pairs apart
-  bool legs_unreachable = false;    // the legs could not carry the clamped torso (base held back)
-  bool torso_held = false;          // no admissible base step was found: the base kept its pose
-  double foot_position_error = 0;   // m (max over the soles)
-  double foot_rotation_error = 0;   // rad
+  bool legs_unreachable = false;  // the legs could not carry the clamped torso (base held back)
+  bool torso_held = false;  // no admissible base step was found: the base kept its pose
+  double foot_position_error = 0;  // m (max over the soles)
+  double foot_rotation_error = 0;  // rad
 };
 
 /// Streaming CCLIK: reset(), then step() once per control step. One instance per thread.
@@ -175,7 +176,8 @@ class Cclik {
   /// when `per_pair` is not null (size capsule_pairs), and the index in robot.capsule_pairs of the
   /// minimum in `which` when not null (−1 without pairs). Uses the internal Data (allocates only
   /// when per_pair must grow).
-  double capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair = nullptr, int* which = nullptr);
+  double capsuleClearance(const Eigen::Ref<const VecX>& q, std::vector<double>* per_pair = nullptr,
+                          int* which = nullptr);
 
  private:
   struct Task {
@@ -188,8 +190,8 @@ class Cclik {
   void upperBodyStep(const LandmarkFrame& f);
   int buildCollisionRows();
   // Broad phase: each capsule inside a sphere; sphere distances bound the clearance from below.
-  void updateCapsuleSpheres();          // sphere centres at data_.oMi
-  double sphereBound(int pair) const;   // ≤ the pair's clearance
+  void updateCapsuleSpheres();  // sphere centres at data_.oMi
+  double sphereBound(int pair) const;  // ≤ the pair's clearance
   std::vector<Vec3> sphere_local_, sphere_center_;
   std::vector<double> sphere_radius_;
   double collisionBrake(double distance) const;  // allowed approach per step at this distance above d_s
@@ -201,17 +203,17 @@ class Cclik {
   Data data_;
   DoubleSupport ds_;
   TorsoReference torso_;
-  std::vector<int> ub_joints_;   // actuated-joint indices of the upper body (QP variables)
-  std::vector<int> col_of_body_; // QP column of each body's joint, −1 for legs and the base
+  std::vector<int> ub_joints_;  // actuated-joint indices of the upper body (QP variables)
+  std::vector<int> col_of_body_;  // QP column of each body's joint, −1 for legs and the base
   std::vector<Task> tasks_;
-  Pose X_B_pelvis_inv_;          // (placement of the pelvis task frame in the base)⁻¹
-  std::vector<char> locked_;     // per upper-body column: held at the standing posture (robot.ik_locked)
-  VecX q_rest_;                  // standing posture of the upper-body joints (n_u)
+  Pose X_B_pelvis_inv_;  // (placement of the pelvis task frame in the base)⁻¹
+  std::vector<char> locked_;  // per upper-body column: held at the standing posture (robot.ik_locked)
+  VecX q_rest_;  // standing posture of the upper-body joints (n_u)
   std::vector<double> lower_, upper_, vmax_;  // per QP column
 
-  VecX q_, q_prev_, q_local_;    // q_local_: base at the identity (base coordinates)
+  VecX q_, q_prev_, q_local_;  // q_local_: base at the identity (base coordinates)
   Pose X_T_;
-  Data data_com_;                        // the balance task's CoM (world coordinates)
+  Data data_com_;  // the balance task's CoM (world coordinates)
   Vec3 com_target_ = Vec3::Zero(), com_shift_ = Vec3::Zero();
   bool has_targets_ = false;
   Vec3 torso_v_ = Vec3::Zero(), torso_w_ = Vec3::Zero();  // the base's rate (world)
@@ -224,23 +226,27 @@ class Cclik {
   std::vector<Vec3> carry_p_, carry_r_;  // (1 − α) × last tracking error
 
   int n_u_ = 0;
-  MatX Jt_;  VecX et_;           // weighted task rows
-  MatX H_;   VecX g_, lb_, ub_, dq_, dq_total_, dq_last_, box_lo_, box_hi_, acc_lo_, acc_hi_;
-  MatX C_;   VecX d_;            // collision rows
+  MatX Jt_;
+  VecX et_;  // weighted task rows
+  MatX H_;
+  VecX g_, lb_, ub_, dq_, dq_total_, dq_last_, box_lo_, box_hi_, acc_lo_, acc_hi_;
+  MatX C_;
+  VecX d_;  // collision rows
   std::vector<int> row_pair_;
-  std::vector<int> lower_pairs_;       // capsule pairs no upper-body joint moves (legs and base only)
-  std::vector<double> lower_floor_;    // their clearance floors: min(margin, clearance at reset)
+  std::vector<int> lower_pairs_;  // capsule pairs no upper-body joint moves (legs and base only)
+  std::vector<double> lower_floor_;  // their clearance floors: min(margin, clearance at reset)
   double lowerClearanceSlack(const Eigen::Ref<const VecX>& q);  // min over lower pairs of d − floor
   // The base twist towards X_C, projected so that the lower pairs keep their floors and the legs
   // their knee / limit margins (a QP in 6 variables; returns whether it changed the twist).
   bool torsoClearanceStep(const Pose& X_C, Vec6& delta);
-  std::vector<int> leg_col_of_body_;   // index of each leg body's joint in [right leg, left leg]
-  MatX L_;                             // leg rates per unit base twist
-  VecX leg_rates_;                     // scratch: L_ times a twist
-  MatX Cb_;  VecX db_;                 // rows of the base-twist damper
-  Eigen::RowVectorXd Gl_;              // one pair's gradient in the leg joints
+  std::vector<int> leg_col_of_body_;  // index of each leg body's joint in [right leg, left leg]
+  MatX L_;  // leg rates per unit base twist
+  VecX leg_rates_;  // scratch: L_ times a twist
+  MatX Cb_;
+  VecX db_;  // rows of the base-twist damper
+  Eigen::RowVectorXd Gl_;  // one pair's gradient in the leg joints
   BoxInequalityQp qp_base_;
-  VecX base_lo_, base_hi_;             // the base QP has no bounds (±∞)
+  VecX base_lo_, base_hi_;  // the base QP has no bounds (±∞)
   BoxInequalityQp qp_;
   IkFrameStatus status_;
 };

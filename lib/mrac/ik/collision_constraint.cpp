@@ -11,12 +11,14 @@ CapsuleDistance capsulePairClearance(const Robot& robot, const Data& data, int p
 }
 
 CapsuleDistance capsulePairGradient(const Robot& robot, const Data& data, int pair,
-                                    const std::vector<int>& column_of_body, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> G) {
+                                    const std::vector<int>& column_of_body,
+                                    Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> G) {
   const Model& m = robot.model;
   const CapsuleDistance cd = capsulePairClearance(robot, data, pair);
   G.setZero();
   for (int side = 0; side < 2; ++side) {
-    const int body = robot.capsules[side == 0 ? robot.capsule_pairs[pair].first : robot.capsule_pairs[pair].second].body;
+    const int body =
+        robot.capsules[side == 0 ? robot.capsule_pairs[pair].first : robot.capsule_pairs[pair].second].body;
     const Vec3& c = side == 0 ? cd.cp : cd.cq;
     const double sign = side == 0 ? 1.0 : -1.0;
     for (int b = body; b > 0; b = m.parent[b]) {

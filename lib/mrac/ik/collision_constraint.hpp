@@ -24,6 +24,7 @@ CapsuleDistance capsulePairClearance(const Robot& robot, const Data& data, int p
 
 /// The same, and the gradient row G (G.size() = number of variables).
 CapsuleDistance capsulePairGradient(const Robot& robot, const Data& data, int pair,
-                                    const std::vector<int>& column_of_body, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> G);
+                                    const std::vector<int>& column_of_body,
+                                    Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> G);
 
 }  // namespace mrac::ik

@@ -13,7 +13,7 @@ namespace mrac::ik {
 namespace {
 constexpr double kExact = 1e-9;
 constexpr double kNonSquareFeet = 1e-6;  // m, rad: the soles' tolerance with legs of fewer than 6 DoF
-}
+}  // namespace
 
 DoubleSupport::DoubleSupport(const Robot& robot, const Eigen::Ref<const VecX>& q_feet) : robot_(robot) {
   for (int s = 0; s < 2; ++s) {
@@ -95,8 +95,10 @@ void DoubleSupport::solveLinear(const Vec6& e_B, const Vec12& b, Vec6& x_B, doub
     Vec6 rhs = b.segment<6>(6 * s);
     rhs.head<3>() -= x_B.head<3>();
     rhs.tail<3>() -= x_B.tail<3>() + x_B.head<3>().cross(r_[s]);
-    if (legs_[s].dof() <= 6) dq_[s] = qr_[s].solve(rhs);
-    else dq_[s] = Jl_[s].completeOrthogonalDecomposition().solve(rhs);
+    if (legs_[s].dof() <= 6)
+      dq_[s] = qr_[s].solve(rhs);
+    else
+      dq_[s] = Jl_[s].completeOrthogonalDecomposition().solve(rhs);
   }
 }
 

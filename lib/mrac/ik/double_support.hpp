@@ -36,10 +36,10 @@
 namespace mrac::ik {
 
 struct DoubleSupportResult {
-  bool feet_exact = false;   // both soles within 1e-9 m / 1e-9 rad of their fixed poses
+  bool feet_exact = false;  // both soles within 1e-9 m / 1e-9 rad of their fixed poses
   bool torso_exact = false;  // the base at its target (within 1e-9)
-  bool within_limits = true; // false if a leg joint had to be clamped at its URDF limit
-  double foot_position_error = 0, foot_rotation_error = 0;    // max over the two soles
+  bool within_limits = true;  // false if a leg joint had to be clamped at its URDF limit
+  double foot_position_error = 0, foot_rotation_error = 0;  // max over the two soles
   double torso_position_error = 0, torso_rotation_error = 0;  // base pose minus target
   int iterations = 0;
 };
@@ -78,7 +78,7 @@ class DoubleSupport {
   void soleErrors(const Eigen::Ref<const VecX>& q, double& position_error, double& rotation_error) const;
 
   double rotation_weight = 0.04;  // w_rot (m²/rad²) of the base-pose compromise (legs < 6 DoF)
-  int gn_iterations = 20;          // Gauss–Newton iterations per solve (legs < 6 DoF)
+  int gn_iterations = 20;  // Gauss–Newton iterations per solve (legs < 6 DoF)
   double constraint_damping = 1e-10;  // relative damping of M W⁻¹ Mᵀ (legs < 6 DoF)
 
  private:
@@ -97,7 +97,7 @@ class DoubleSupport {
   Pose X_WS_[2];
   bool square_ = false;
   LegVector ql_[2], dq_[2];
-  LegVector lin_ql_[2];      // the leg angles of the last linearisation (S_B_, r_, Jl_, qr_, Q_)
+  LegVector lin_ql_[2];  // the leg angles of the last linearisation (S_B_, r_, Jl_, qr_, Q_)
   bool linearised_ = false;
   LegJacobian Jl_[2];
   Eigen::Matrix<double, 6, 6> Q_[2];  // QR of each leg Jacobian: Q (the last 6 − n columns span the left null space)

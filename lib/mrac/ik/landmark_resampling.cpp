@@ -135,7 +135,10 @@ void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
     return;
   }
   const double blend = lead_in_ - ramp_;  // the blend from the start frame ends where the ramp begins
-  if (ramp_ > 0) rampAt(std::max(tau, -ramp_), out); else clipAt(0.0, out);
+  if (ramp_ > 0)
+    rampAt(std::max(tau, -ramp_), out);
+  else
+    clipAt(0.0, out);
   if (t >= blend) return;
   const double sg = blend > 0 ? minimumJerk(t / blend) : 1.0;
   for (int l = 0; l < kLandmarkCount; ++l) {

@@ -40,14 +40,14 @@ namespace mrac::ik {
 
 /// How the resampled motion begins and ends (the defaults: no ramp, no return).
 struct Ends {
-  double lead_in = 0;        // T_lead (s): from the start frame to the clip's frame 0 (ramp included)
-  double ramp = 0;           // T_r (s, ≤ T_lead): the last part of the lead-in, entering the clip at its velocity
-  double lead_out = 0;       // T_out (s): after the last frame the motion decays to rest
+  double lead_in = 0;  // T_lead (s): from the start frame to the clip's frame 0 (ramp included)
+  double ramp = 0;  // T_r (s, ≤ T_lead): the last part of the lead-in, entering the clip at its velocity
+  double lead_out = 0;  // T_out (s): after the last frame the motion decays to rest
   bool return_to_start = false;  // then back to the start frame, and held
-  double return_speed = 0.4;     // v_ret (m/s): the landmarks' peak speed on the way back
+  double return_speed = 0.4;  // v_ret (m/s): the landmarks' peak speed on the way back
   double return_angular_speed = 0.8;  // ω_ret (rad/s)
   double return_min = 1.0, return_max = 4.0;  // T_ret bounds (s)
-  double hold = 0.5;         // T_hold (s): at the start frame, at rest, at the very end
+  double hold = 0.5;  // T_hold (s): at the start frame, at rest, at the very end
 };
 
 class LandmarkInterpolator {

@@ -20,7 +20,8 @@ LegChain makeLegChain(const Robot& robot, int side) {
     const int j = b - 1;
     if (std::find(foot.leg_joints.begin(), foot.leg_joints.end(), j) == foot.leg_joints.end())
       throw ConfigError(robot.config.source + ": " + field + ": joint '" + m.joint_name[b] +
-                        "' moves the foot but is not a leg joint (the leg IK needs the feet hung from the base by the leg joints only)");
+                        "' moves the foot but is not a leg joint (the leg IK needs the feet hung from the base by the "
+                        "leg joints only)");
     leg.bodies.push_back(b);
   }
   std::reverse(leg.bodies.begin(), leg.bodies.end());

@@ -26,15 +26,15 @@ using LegJacobian = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxLegDof>;
 using LegVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxLegDof, 1>;
 
 struct LegChain {
-  int side = 0;                 // kRight / kLeft
+  int side = 0;  // kRight / kLeft
   int foot_body = -1;
   int sole_frame = -1;
-  Pose X_foot_sole;             // the sole frame in the foot body
-  std::vector<int> bodies;      // chain bodies, base side first (body i carries joint i − 1)
-  std::vector<int> joints;      // actuated-joint indices, same order: q index 7 + j, v index 6 + j
+  Pose X_foot_sole;  // the sole frame in the foot body
+  std::vector<int> bodies;  // chain bodies, base side first (body i carries joint i − 1)
+  std::vector<int> joints;  // actuated-joint indices, same order: q index 7 + j, v index 6 + j
   std::vector<double> lower, upper, velocity_limit;
-  int knee = -1;                // index in the chain of the knee ("knee" in its name, else the middle joint)
-  double knee_sign = 1.0;       // + when the knee bends with positive angles (sign of the standing angle)
+  int knee = -1;  // index in the chain of the knee ("knee" in its name, else the middle joint)
+  double knee_sign = 1.0;  // + when the knee bends with positive angles (sign of the standing angle)
   int dof() const { return static_cast<int>(bodies.size()); }
 };
 
@@ -47,10 +47,10 @@ Pose legForward(const Model& model, const LegChain& leg, const LegVector& q, Leg
 
 struct LegIkOptions {
   int max_iterations = 30;
-  double tolerance = 1e-12;   // on ‖e_position‖ (m) and ‖e_rotation‖ (rad)
+  double tolerance = 1e-12;  // on ‖e_position‖ (m) and ‖e_rotation‖ (rad)
   double rotation_weight = 0.01;  // w_rot (m²/rad²): 1 rad weighs like 0.1 m
-  double max_step = 0.4;      // rad per iteration (each joint)
-  double damping = 1e-12;     // μ₀
+  double max_step = 0.4;  // rad per iteration (each joint)
+  double damping = 1e-12;  // μ₀
 };
 
 struct LegIkResult {

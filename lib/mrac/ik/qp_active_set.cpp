@@ -189,7 +189,7 @@ QpStatus BoxInequalityQp::solve(const Eigen::Ref<const MatX>& H, const Eigen::Re
         }
         d_.noalias() = J_.transpose() * np_;
         z_.noalias() = J_.rightCols(n - iq_) * d_.tail(n - iq_);  // primal direction
-        for (int i = iq_ - 1; i >= 0; --i) {                        // dual direction r = R⁻¹ d₁
+        for (int i = iq_ - 1; i >= 0; --i) {  // dual direction r = R⁻¹ d₁
           double s = d_(i);
           for (int j = i + 1; j < iq_; ++j) s -= R_(i, j) * r_(j);
           r_(i) = s / R_(i, i);
@@ -241,8 +241,10 @@ QpStatus BoxInequalityQp::solve(const Eigen::Ref<const MatX>& H, const Eigen::Re
 
   x = xv;
   for (int i = 0; i < iq_; ++i) {
-    if (A_[i] < 2 * n) ++active_bounds_;
-    else ++active_rows_;
+    if (A_[i] < 2 * n)
+      ++active_bounds_;
+    else
+      ++active_rows_;
   }
   return status;
 }

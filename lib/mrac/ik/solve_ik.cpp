@@ -35,7 +35,8 @@ Ends resamplingEnds(const IkOptions& options) {
   return ends;
 }
 
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options, const StepProgress& progress) {
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options,
+                        const StepProgress& progress) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
@@ -106,8 +107,9 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     double blend = 0.6 * options.hold;
     for (int c = 0; c < 6 + nu; ++c) {
       const double d = std::abs(c == 3 ? wrapPi(yst(c) - y[k0](c)) : yst(c) - y[k0](c));
-      const double amax = 0.5 * (c < 3 ? options.torso_max_acceleration
-                                       : c < 6 ? options.torso_max_angular_acceleration : options.max_acceleration);
+      const double amax = 0.5 * (c < 3   ? options.torso_max_acceleration
+                                 : c < 6 ? options.torso_max_angular_acceleration
+                                         : options.max_acceleration);
       blend = std::max(blend, std::sqrt(5.78 * d / amax));
       if (c >= 6) {
         const double vmax = m.velocity_limit[ub[c - 6]];
@@ -152,8 +154,8 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     const Vec3 e1 = Vec3::UnitZ(), e2(-spsi, cpsi, 0), e3(cpsi * cth, spsi * cth, -sth);
     const Vec3 w = dypr(0) * e1 + dypr(1) * e2 + dypr(2) * e3;
     const Vec3 wzy = dypr(0) * e1 + dypr(1) * e2;
-    const Vec3 wd = ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) +
-                    dypr(2) * wzy.cross(e3);
+    const Vec3 wd =
+        ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) + dypr(2) * wzy.cross(e3);
     const Pose X(zyxRotation(ypr), ysk.head<3>());
     Eigen::Map<VecX> q = out.q[k];
     q = raw[k];
@@ -185,7 +187,8 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
   for (int k = 0; k < N; ++k) {
     IkFrameStatus& s = out.status[k];
     interp.at(k * dt, frame);
-    s.min_capsule_distance = ik.capsuleClearance(out.q[k], nullptr, &s.min_capsule_pair);  // runs forwardKinematics on ik's Data
+    s.min_capsule_distance =
+        ik.capsuleClearance(out.q[k], nullptr, &s.min_capsule_pair);  // runs forwardKinematics on ik's Data
     ds.soleErrors(out.q[k], s.foot_position_error, s.foot_rotation_error);
     forwardKinematics(m, data, out.q[k]);
     const Pose X_WB = basePose(out.q[k]);
@@ -229,7 +232,8 @@ IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
     for (int j = 0; j < m.nj; ++j) {
       const double q = tr.q[k](7 + j);
       if (m.bounded[j]) s.max_limit_violation = std::max({s.max_limit_violation, m.lower[j] - q, q - m.upper[j]});
-      if (m.velocity_limit[j] > 0) s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](6 + j)) / m.velocity_limit[j]);
+      if (m.velocity_limit[j] > 0)
+        s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](6 + j)) / m.velocity_limit[j]);
     }
   }
   for (int h = 0; h < 2; ++h) {

@@ -27,12 +27,12 @@
 namespace mrac::ik {
 
 struct JointTrajectory {
-  std::string robot;   // robot name
+  std::string robot;  // robot name
   std::string source;  // the clip
-  double rate = 0;     // Hz; sample k is at t = k / rate
+  double rate = 0;  // Hz; sample k is at t = k / rate
   double lead_in = 0;  // s: the clip's frame 0 is at t = lead_in
-  Table q, v, a;                      // rows: samples; nq, nv, nv columns (v, a: base in body coordinates)
-  std::vector<Pose> torso_target;     // the base pose the pelvis landmark asked for (before limits)
+  Table q, v, a;  // rows: samples; nq, nv, nv columns (v, a: base in body coordinates)
+  std::vector<Pose> torso_target;  // the base pose the pelvis landmark asked for (before limits)
   std::vector<IkFrameStatus> status;  // per sample
   int size() const { return static_cast<int>(q.size()); }
 };
@@ -51,13 +51,13 @@ struct IkSummary {
   int samples = 0;
   int not_converged = 0;
   double hand_error_median[2] = {0, 0}, hand_error_p95[2] = {0, 0};  // m, world, over samples with a target
-  double min_capsule_distance = 0;       // m
-  int min_capsule_pair = -1;             // robot.capsule_pairs index of that minimum (−1: no pairs)
-  int min_capsule_sample = -1;           // the sample where it was reached
-  double max_foot_position_error = 0;    // m
-  double max_foot_rotation_error = 0;    // rad
-  double max_limit_violation = 0;        // rad (m): how far any joint went past a position limit
-  double max_velocity_ratio = 0;         // max |q̇_j| / velocity limit_j (≤ 1 honours the URDF)
+  double min_capsule_distance = 0;  // m
+  int min_capsule_pair = -1;  // robot.capsule_pairs index of that minimum (−1: no pairs)
+  int min_capsule_sample = -1;  // the sample where it was reached
+  double max_foot_position_error = 0;  // m
+  double max_foot_rotation_error = 0;  // rad
+  double max_limit_violation = 0;  // rad (m): how far any joint went past a position limit
+  double max_velocity_ratio = 0;  // max |q̇_j| / velocity limit_j (≤ 1 honours the URDF)
   int torso_limited = 0, legs_unreachable = 0, torso_held = 0, qp_fallback = 0;  // samples
 };
 

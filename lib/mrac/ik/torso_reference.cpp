@@ -34,7 +34,8 @@ Mat3 zyxRotation(const Vec3& ypr) {
 }
 
 TorsoReference::TorsoReference(DoubleSupport& legs, const TorsoLimits& limits)
-    : legs_(legs), limits_(limits), q_at_(legs.robot().standing_q), q_work_(legs.robot().standing_q), v_eval_(VecX::Zero(legs.robot().model.nv)) {
+    : legs_(legs), limits_(limits), q_at_(legs.robot().standing_q), q_work_(legs.robot().standing_q),
+      v_eval_(VecX::Zero(legs.robot().model.nv)) {
   updateFeetFrame();
 }
 
@@ -121,9 +122,12 @@ double TorsoReference::findBound(const Mat3& R, double dx, double dy, const Eval
     if (e.ok && std::isfinite(c) && dc != 0.0) z_next = e.z - c / dc;  // Newton
     const double lo = std::min(z_in, z_out), hi = std::max(z_in, z_out);
     if (!(z_next > lo && z_next < hi)) {
-      if (std::isfinite(z_in) && std::isfinite(z_out)) z_next = 0.5 * (z_in + z_out);
-      else if (std::isfinite(z_in)) z_next = z_in + dir * 0.01;
-      else z_next = z_out - dir * 0.01;
+      if (std::isfinite(z_in) && std::isfinite(z_out))
+        z_next = 0.5 * (z_in + z_out);
+      else if (std::isfinite(z_in))
+        z_next = z_in + dir * 0.01;
+      else
+        z_next = z_out - dir * 0.01;
     }
     const Eval n = evaluate(R, dx, dy, z_next, q_work_);
     if (!n.ok) {
@@ -133,8 +137,10 @@ double TorsoReference::findBound(const Mat3& R, double dx, double dy, const Eval
       continue;
     }
     const double cn = dir > 0 ? n.up : n.down;
-    if (!std::isfinite(cn) || cn >= 0) z_in = z_next;
-    else z_out = z_next;
+    if (!std::isfinite(cn) || cn >= 0)
+      z_in = z_next;
+    else
+      z_out = z_next;
     e = n;
     if (std::isfinite(z_in) && std::isfinite(z_out) && std::abs(z_out - z_in) < 1e-7) break;
   }
@@ -181,8 +187,10 @@ TorsoClampResult TorsoReference::clamp(const Pose& X_target, Eigen::Ref<VecX> q)
   res.z_lo = z_lo;
   double z = d.z();
   if (std::isfinite(z_hi) || std::isfinite(z_lo)) {
-    if (z_lo > z_hi - 4 * w) z = 0.5 * (z_lo + z_hi);
-    else z = softClamp(d.z(), z_lo, z_hi, w);
+    if (z_lo > z_hi - 4 * w)
+      z = 0.5 * (z_lo + z_hi);
+    else
+      z = softClamp(d.z(), z_lo, z_hi, w);
   }
   res.height_limited = std::abs(z - d.z()) > 1e-3 * w;
   res.X = poseAt(R, dx, dy, z);

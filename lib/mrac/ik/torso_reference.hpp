@@ -24,23 +24,23 @@
 namespace mrac::ik {
 
 struct TorsoLimits {
-  double max_tilt = 0.35;       // rad: roll and pitch of the base relative to the feet frame
-  double max_yaw = 0.6;         // rad: yaw of the base relative to the feet frame
-  double max_forward = 0.12;    // m: base origin ahead of / behind the feet centre
-  double max_lateral = 0.10;    // m: base origin to either side of the feet centre
-  double knee_margin = 0.15;    // rad: knees never straighter than this
+  double max_tilt = 0.35;  // rad: roll and pitch of the base relative to the feet frame
+  double max_yaw = 0.6;  // rad: yaw of the base relative to the feet frame
+  double max_forward = 0.12;  // m: base origin ahead of / behind the feet centre
+  double max_lateral = 0.10;  // m: base origin to either side of the feet centre
+  double knee_margin = 0.15;  // rad: knees never straighter than this
   double leg_limit_margin = 0.02;  // rad: leg joints kept this far inside their URDF limits
   double position_softness = 0.01;  // m: w
-  double height_softness = 0.001;   // m: w_z (the height saturates within a few mm of full reach)
-  double angle_softness = 0.03;     // rad: w_ang
+  double height_softness = 0.001;  // m: w_z (the height saturates within a few mm of full reach)
+  double angle_softness = 0.03;  // rad: w_ang
 };
 
 struct TorsoClampResult {
-  Pose X;                       // the clamped base pose (what the legs carry)
+  Pose X;  // the clamped base pose (what the legs carry)
   bool orientation_limited = false, position_limited = false, height_limited = false;
-  double z_lo = 0, z_hi = 0;    // height bounds in the feet frame (m)
-  double slack = 0;             // min_i c_i at X (rad)
-  DoubleSupportResult legs;     // the double-support solve at X
+  double z_lo = 0, z_hi = 0;  // height bounds in the feet frame (m)
+  double slack = 0;  // min_i c_i at X (rad)
+  DoubleSupportResult legs;  // the double-support solve at X
 };
 
 /// Smooth saturations (softness w > 0).
@@ -73,10 +73,10 @@ class TorsoReference {
   struct Eval {
     bool ok = false;
     double z = 0;
-    double up = 0, down = 0;        // min c_i over constraints tightening upwards (c' < 0) / downwards (c' > 0)
-    double dup = 0, ddown = 0;      // their derivatives dc/dz
+    double up = 0, down = 0;  // min c_i over constraints tightening upwards (c' < 0) / downwards (c' > 0)
+    double dup = 0, ddown = 0;  // their derivatives dc/dz
     double reach_up = 0, reach_down = 0;  // linear estimates of the distance to the bounds (m, ≥ 0 when feasible)
-    double slack = 0;               // min over all c_i
+    double slack = 0;  // min over all c_i
   };
   Eval evaluate(const Mat3& R, double dx, double dy, double z, Eigen::Ref<VecX> q);
   double findBound(const Mat3& R, double dx, double dy, const Eval& start, int dir);

@@ -32,8 +32,11 @@ double cardinalBspline(int p, int r, double u) {
 }  // namespace
 
 BsplineKernel::BsplineKernel(int degree, int knot_samples, double dt) : p_(degree), m_(knot_samples), dt_(dt) {
-  if (degree < 3 || degree > 7) throw std::invalid_argument("B-spline smoothing: degree must be in [3, 7], got " + std::to_string(degree));
-  if (knot_samples < 1) throw std::invalid_argument("B-spline smoothing: knot spacing must be at least 1 sample, got " + std::to_string(knot_samples));
+  if (degree < 3 || degree > 7)
+    throw std::invalid_argument("B-spline smoothing: degree must be in [3, 7], got " + std::to_string(degree));
+  if (knot_samples < 1)
+    throw std::invalid_argument("B-spline smoothing: knot spacing must be at least 1 sample, got " +
+                                std::to_string(knot_samples));
   if (!(dt > 0)) throw std::invalid_argument("B-spline smoothing: the sample period must be positive");
   L_ = (p_ + 1) * m_ / 2;
   for (int r = 0; r < 3; ++r) {
@@ -60,8 +63,8 @@ void StreamingSmoother::reset(const Eigen::Ref<const VecX>& first) {
 
 bool StreamingSmoother::push(const Eigen::Ref<const VecX>& x) {
   if (x.size() != dim_)
-    throw std::invalid_argument("StreamingSmoother::push: expected a sample of size " + std::to_string(dim_) + ", got " +
-                                std::to_string(x.size()));
+    throw std::invalid_argument("StreamingSmoother::push: expected a sample of size " + std::to_string(dim_) +
+                                ", got " + std::to_string(x.size()));
   const int W = static_cast<int>(ring_.cols());
   if (count_ > 0) head_ = (head_ + 1) % W;
   ring_.col(head_) = x;

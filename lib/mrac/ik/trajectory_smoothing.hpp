@@ -59,8 +59,8 @@ class StreamingSmoother {
   const BsplineKernel& k_;
   int dim_, L_;
   MatX ring_;  // dim x (2L + 1)
-  int head_ = 0;   // slot of the newest sample
-  long count_ = 0; // samples pushed since reset (the held start counts as L)
+  int head_ = 0;  // slot of the newest sample
+  long count_ = 0;  // samples pushed since reset (the held start counts as L)
   VecX last_, x_, v_, a_;
 };
 

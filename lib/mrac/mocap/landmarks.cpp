@@ -3,9 +3,9 @@
 namespace mrac {
 
 const char* landmarkName(Landmark l) {
-  static const char* names[kLandmarkCount] = {"pelvis",     "chest",   "head",   "r_shoulder", "r_elbow",
-                                              "r_hand",     "l_shoulder", "l_elbow", "l_hand",     "r_hip",
-                                              "r_knee",     "r_ankle", "l_hip",  "l_knee",     "l_ankle"};
+  static const char* names[kLandmarkCount] = {"pelvis", "chest",      "head",    "r_shoulder", "r_elbow",
+                                              "r_hand", "l_shoulder", "l_elbow", "l_hand",     "r_hip",
+                                              "r_knee", "r_ankle",    "l_hip",   "l_knee",     "l_ankle"};
   return names[static_cast<int>(l)];
 }
 

@@ -15,11 +15,21 @@ namespace mrac {
 
 /// Semantic human landmarks (method.md §6). Order is fixed; names are the robot config's task_frames keys.
 enum class Landmark : int {
-  Pelvis = 0, Chest, Head,
-  RShoulder, RElbow, RHand,
-  LShoulder, LElbow, LHand,
-  RHip, RKnee, RAnkle,
-  LHip, LKnee, LAnkle,
+  Pelvis = 0,
+  Chest,
+  Head,
+  RShoulder,
+  RElbow,
+  RHand,
+  LShoulder,
+  LElbow,
+  LHand,
+  RHip,
+  RKnee,
+  RAnkle,
+  LHip,
+  LKnee,
+  LAnkle,
   Count
 };
 constexpr int kLandmarkCount = static_cast<int>(Landmark::Count);
@@ -28,8 +38,8 @@ constexpr int kLandmarkCount = static_cast<int>(Landmark::Count);
 const char* landmarkName(Landmark l);
 
 struct LandmarkFrame {
-  std::array<Vec3, kLandmarkCount> p;       // positions, world, robot scale
-  std::array<Mat3, kLandmarkCount> R;       // orientations (meaningful for pelvis, chest, head, hands)
+  std::array<Vec3, kLandmarkCount> p;  // positions, world, robot scale
+  std::array<Mat3, kLandmarkCount> R;  // orientations (meaningful for pelvis, chest, head, hands)
   std::array<bool, kLandmarkCount> valid{};  // false: the skeleton has no such landmark
 };
 
@@ -51,10 +61,10 @@ struct LandmarkMotion {
   std::string source;  // clip file
   TaskMode tasks = TaskMode::WholeBody;  // the mode the landmarks were made in (never Auto)
   TaskMode tasks_requested = TaskMode::WholeBody;
-  std::string tasks_reason;              // one sentence: why this mode (what the actor's feet do)
-  double actor_foot_travel = 0.0;        // m, robot scale: largest horizontal ankle displacement
-  double actor_foot_travel_at = 0.0;     // s from the first frame kept: when it happened
-  double actor_turn = 0.0;               // rad: largest change of the actor's pelvis heading
+  std::string tasks_reason;  // one sentence: why this mode (what the actor's feet do)
+  double actor_foot_travel = 0.0;  // m, robot scale: largest horizontal ankle displacement
+  double actor_foot_travel_at = 0.0;  // s from the first frame kept: when it happened
+  double actor_turn = 0.0;  // rad: largest change of the actor's pelvis heading
 };
 
 }  // namespace mrac

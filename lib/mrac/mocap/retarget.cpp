@@ -32,7 +32,8 @@ int findJoint(const SkeletonMotion& m, const std::string& name) {
   const int exact = m.jointIndex(name);
   if (exact >= 0) return exact;
   for (int j = 0; j < m.jointCount(); ++j)
-    if (!m.joints[static_cast<size_t>(j)].end_site && iequal(m.joints[static_cast<size_t>(j)].name, name.c_str())) return j;
+    if (!m.joints[static_cast<size_t>(j)].end_site && iequal(m.joints[static_cast<size_t>(j)].name, name.c_str()))
+      return j;
   return -1;
 }
 
@@ -79,14 +80,14 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
        {"root", "thorax", "head", "rhumerus", "rradius", "rwrist", "lhumerus", "lradius", "lwrist", "rfemur", "rtibia",
         "rfoot", "lfemur", "ltibia", "lfoot"}},
       {"cgspeed-daz",
-       {"hip", "chest", "head", "rShldr", "rForeArm", "rHand", "lShldr", "lForeArm", "lHand", "rThigh", "rShin", "rFoot",
-        "lThigh", "lShin", "lFoot"}},
+       {"hip", "chest", "head", "rShldr", "rForeArm", "rHand", "lShldr", "lForeArm", "lHand", "rThigh", "rShin",
+        "rFoot", "lThigh", "lShin", "lFoot"}},
       {"cgspeed-motionbuilder",
        {"Hips", "Spine1", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
         "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
       {"bandai-namco",
-       {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L", "UpperLeg_R",
-        "LowerLeg_R", "Foot_R", "UpperLeg_L", "LowerLeg_L", "Foot_L"}},
+       {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L",
+        "UpperLeg_R", "LowerLeg_R", "Foot_R", "UpperLeg_L", "LowerLeg_L", "Foot_L"}},
   };
   return tables;
 }
@@ -102,14 +103,16 @@ int detectClipStart(const SkeletonMotion& m, const std::array<int, kLandmarkCoun
   for (int f = 0; f <= last; ++f) {
     skeletonForwardKinematics(m, f, X);
     for (int l = 0; l < kLandmarkCount; ++l)
-      x[static_cast<size_t>(f)][static_cast<size_t>(l)] = joint[static_cast<size_t>(l)] >= 0 ? X[static_cast<size_t>(joint[static_cast<size_t>(l)])].p : Vec3::Zero();
+      x[static_cast<size_t>(f)][static_cast<size_t>(l)] =
+          joint[static_cast<size_t>(l)] >= 0 ? X[static_cast<size_t>(joint[static_cast<size_t>(l)])].p : Vec3::Zero();
   }
   auto at = [&](int f, Landmark l) -> const Vec3& { return x[static_cast<size_t>(f)][static_cast<size_t>(idx(l))]; };
   auto tpose = [&](int f) {  // both arms straight, out to the side, horizontal
     const Vec3 down = unitOr(at(f, Landmark::Pelvis) - at(f, Landmark::Chest), Vec3::Zero());
     for (int s = 0; s < 2; ++s) {
       const Vec3 d = at(f, kHand[s]) - at(f, kShoulder[s]);
-      const double length = (at(f, kElbow[s]) - at(f, kShoulder[s])).norm() + (at(f, kHand[s]) - at(f, kElbow[s])).norm();
+      const double length =
+          (at(f, kElbow[s]) - at(f, kShoulder[s])).norm() + (at(f, kHand[s]) - at(f, kElbow[s])).norm();
       const Vec3 arm = unitOr(d, down), out = unitOr(at(f, kShoulder[s]) - at(f, kShoulder[1 - s]), down);
       if (!(d.norm() > 0.9 * length && std::abs(arm.dot(down)) < 0.35 && arm.dot(out) > 0.7)) return false;
     }
@@ -123,8 +126,11 @@ int detectClipStart(const SkeletonMotion& m, const std::array<int, kLandmarkCoun
     double a = 0;
     for (int l = 0; l < kLandmarkCount; ++l)
       if (joint[static_cast<size_t>(l)] >= 0)
-        a = std::max(a, (x[static_cast<size_t>(f + 1)][static_cast<size_t>(l)] - 2 * x[static_cast<size_t>(f)][static_cast<size_t>(l)] +
-                         x[static_cast<size_t>(f - 1)][static_cast<size_t>(l)]).norm() * m.rate * m.rate);
+        a = std::max(a, (x[static_cast<size_t>(f + 1)][static_cast<size_t>(l)] -
+                         2 * x[static_cast<size_t>(f)][static_cast<size_t>(l)] +
+                         x[static_cast<size_t>(f - 1)][static_cast<size_t>(l)])
+                                .norm() *
+                            m.rate * m.rate);
     return a;
   };
   for (int f = start; f <= horizon; ++f) {
@@ -142,7 +148,8 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
       m.translations.size() != static_cast<size_t>(m.num_frames) * static_cast<size_t>(m.num_tracks))
     fail("the skeleton motion's arrays do not match its frame and joint counts (validateSkeletonMotion)");
   for (size_t j = 0; j < m.joints.size(); ++j)
-    if (m.joints[j].parent >= static_cast<int>(j) || (j > 0 && m.joints[j].parent < 0) || m.joints[j].track >= m.num_tracks)
+    if (m.joints[j].parent >= static_cast<int>(j) || (j > 0 && m.joints[j].parent < 0) ||
+        m.joints[j].track >= m.num_tracks)
       fail("joint '" + m.joints[j].name + "' breaks the skeleton's order (validateSkeletonMotion)");
   if (opt.reference_frame < 0 || opt.reference_frame >= m.num_frames)
     fail("reference frame " + std::to_string(opt.reference_frame) + " is outside the clip's " +
@@ -254,7 +261,8 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
     for (double len : {M.human_upper_arm[s], M.human_forearm[s], M.human_thigh[s], M.human_shank[s]})
       if (!(len > 1e-6)) fail("a limb segment of the skeleton has zero length (check the landmark joints)");
     for (double len : {M.robot_upper_arm[s], M.robot_forearm[s], M.robot_thigh[s], M.robot_shank[s]})
-      if (!(len > 1e-6)) throw ConfigError(robot.config.source + ": a limb segment between task frames has zero length");
+      if (!(len > 1e-6))
+        throw ConfigError(robot.config.source + ": a limb segment between task frames has zero length");
   }
   const double human_leg = 0.5 * (M.human_thigh[0] + M.human_shank[0] + M.human_thigh[1] + M.human_shank[1]);
   const double robot_leg = 0.5 * (M.robot_thigh[0] + M.robot_shank[0] + M.robot_thigh[1] + M.robot_shank[1]);
@@ -267,7 +275,8 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   auto normalisation = [&](UpAxis up) {
     const Mat3 A = up == UpAxis::Y ? Mat3(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX())) : Mat3::Identity();
     Vec3 left = Vec3::Zero();
-    for (const auto& pair : {std::make_pair(Landmark::LHip, Landmark::RHip), std::make_pair(Landmark::LShoulder, Landmark::RShoulder)}) {
+    for (const auto& pair :
+         {std::make_pair(Landmark::LHip, Landmark::RHip), std::make_pair(Landmark::LShoulder, Landmark::RShoulder)}) {
       const Vec3 h = horizontal(A * (hp(X, pair.first) - hp(X, pair.second)));
       if (h.norm() > 1e-6) left += h.normalized();
     }
@@ -304,11 +313,13 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   }
   if (!N)
     fail(std::string("the skeleton is not upright at the reference frame with ") + (recorded == UpAxis::Y ? "Y" : "Z") +
-         (opt.up ? "" : (recorded == UpAxis::Y ? " or Z" : " or Y")) + " up (chest above pelvis above ankles): set the up axis (RetargetOptions::up) "
+         (opt.up ? "" : (recorded == UpAxis::Y ? " or Z" : " or Y")) +
+         " up (chest above pelvis above ankles): set the up axis (RetargetOptions::up) "
          "or another reference frame");
   M.N = *N;
   auto H = [&](Landmark l) {
-    const int j = M.joint[static_cast<size_t>(idx(l == Landmark::Head && M.joint[static_cast<size_t>(idx(l))] < 0 ? Landmark::Chest : l))];
+    const int j = M.joint[static_cast<size_t>(
+        idx(l == Landmark::Head && M.joint[static_cast<size_t>(idx(l))] < 0 ? Landmark::Chest : l))];
     return M.N * X[static_cast<size_t>(j)];
   };
   M.human_pelvis_ref = H(Landmark::Pelvis).p;
@@ -316,12 +327,16 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
 
   // 4. Orientation offsets and the robot's torso vectors.
   for (int l = 0; l < kLandmarkCount; ++l)
-    M.C[static_cast<size_t>(l)] = H(static_cast<Landmark>(l)).R.transpose() * M.robot_standing[static_cast<size_t>(l)].R;
+    M.C[static_cast<size_t>(l)] =
+        H(static_cast<Landmark>(l)).R.transpose() * M.robot_standing[static_cast<size_t>(l)].R;
   for (auto& v : M.rigid) v.setZero();
-  M.rigid[static_cast<size_t>(idx(Landmark::Chest))] = R0(Landmark::Chest).transpose() * (P(Landmark::Chest) - P(Landmark::Pelvis));
-  M.rigid[static_cast<size_t>(idx(Landmark::Head))] = R0(Landmark::Head).transpose() * (P(Landmark::Head) - P(Landmark::Chest));
+  M.rigid[static_cast<size_t>(idx(Landmark::Chest))] =
+      R0(Landmark::Chest).transpose() * (P(Landmark::Chest) - P(Landmark::Pelvis));
+  M.rigid[static_cast<size_t>(idx(Landmark::Head))] =
+      R0(Landmark::Head).transpose() * (P(Landmark::Head) - P(Landmark::Chest));
   for (int s = 0; s < 2; ++s) {
-    M.rigid[static_cast<size_t>(idx(kShoulder[s]))] = R0(Landmark::Chest).transpose() * (P(kShoulder[s]) - P(Landmark::Chest));
+    M.rigid[static_cast<size_t>(idx(kShoulder[s]))] =
+        R0(Landmark::Chest).transpose() * (P(kShoulder[s]) - P(Landmark::Chest));
     M.rigid[static_cast<size_t>(idx(kHip[s]))] = R0(Landmark::Pelvis).transpose() * (P(kHip[s]) - P(Landmark::Pelvis));
   }
 
@@ -337,7 +352,9 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
     for (int f = M.first_frame; f < m.num_frames; ++f) {
       skeletonForwardKinematics(m, f, X);
       for (int s = 0; s < 2; ++s) {
-        const double travel = M.leg_scale * horizontal(M.N.act(X[static_cast<size_t>(ja[s])].p) - M.human_ankle_ref[static_cast<size_t>(s)]).norm();
+        const double travel =
+            M.leg_scale *
+            horizontal(M.N.act(X[static_cast<size_t>(ja[s])].p) - M.human_ankle_ref[static_cast<size_t>(s)]).norm();
         if (travel > M.actor_foot_travel) {
           M.actor_foot_travel = travel;
           M.actor_foot_travel_at = (f - M.first_frame) / m.rate;
@@ -355,8 +372,8 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   M.upper_body_crouch = opt.upper_body_crouch;
   auto cm = [](double x) { return std::to_string(static_cast<int>(std::lround(100 * x))) + " cm"; };
   auto deg = [](double x) { return std::to_string(static_cast<int>(std::lround(x * 180 / M_PI))) + "°"; };
-  const std::string feet = "the actor's feet move by up to " + cm(M.actor_foot_travel) + " (robot scale) and the trunk turns by up to " +
-                           deg(M.actor_turn);
+  const std::string feet = "the actor's feet move by up to " + cm(M.actor_foot_travel) +
+                           " (robot scale) and the trunk turns by up to " + deg(M.actor_turn);
   if (opt.tasks == TaskMode::Auto) {
     const bool steps = M.actor_foot_travel > opt.foot_travel_threshold;
     M.tasks = steps ? TaskMode::UpperBody : TaskMode::WholeBody;
@@ -397,7 +414,8 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
   auto P = [&](Landmark l) -> const Vec3& { return M.robot_standing[static_cast<size_t>(idx(l))].p; };
   auto rigid = [&](Landmark l) -> const Vec3& { return M.rigid[static_cast<size_t>(idx(l))]; };
 
-  for (int l = 0; l < kLandmarkCount; ++l) out.R[static_cast<size_t>(l)] = D.H[static_cast<size_t>(l)].R * M.C[static_cast<size_t>(l)];
+  for (int l = 0; l < kLandmarkCount; ++l)
+    out.R[static_cast<size_t>(l)] = D.H[static_cast<size_t>(l)].R * M.C[static_cast<size_t>(l)];
 
   p(Landmark::Pelvis) = P(Landmark::Pelvis) + M.leg_scale * (Hp(Landmark::Pelvis) - M.human_pelvis_ref);
   if (M.pelvis_over_feet) {  // minus the horizontal motion of the ankle midpoint since the reference
@@ -417,7 +435,8 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
     // is not: with R_pelvis R°ᵀ = Rz(ψ) Ry(θ) Rx(φ) in the world, R_pelvis = Ry(θ) R°.
     const Mat3 rel = R(Landmark::Pelvis) * M.robot_standing[static_cast<size_t>(idx(Landmark::Pelvis))].R.transpose();
     const double theta = std::asin(std::clamp(-rel(2, 0), -1.0, 1.0));
-    R(Landmark::Pelvis) = Eigen::AngleAxisd(theta, Vec3::UnitY()).toRotationMatrix() * M.robot_standing[static_cast<size_t>(idx(Landmark::Pelvis))].R;
+    R(Landmark::Pelvis) = Eigen::AngleAxisd(theta, Vec3::UnitY()).toRotationMatrix() *
+                          M.robot_standing[static_cast<size_t>(idx(Landmark::Pelvis))].R;
   }
   p(Landmark::Chest) = p(Landmark::Pelvis) + R(Landmark::Chest) * rigid(Landmark::Chest);
   p(Landmark::Head) = p(Landmark::Chest) + R(Landmark::Head) * rigid(Landmark::Head);

@@ -49,33 +49,33 @@ const std::vector<SkeletonNaming>& skeletonNamings();
 
 struct RetargetOptions {
   std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → joint, over everything else
-  int reference_frame = 0;     // the neutral pose (normalisation, offsets, anchors), counted from the
-                               // first frame kept (after the frames trim_start drops)
-  bool trim_start = true;      // drop a leading T-pose and conversion artefacts (detectClipStart)
+  int reference_frame = 0;  // the neutral pose (normalisation, offsets, anchors), counted from the
+                            // first frame kept (after the frames trim_start drops)
+  bool trim_start = true;  // drop a leading T-pose and conversion artefacts (detectClipStart)
   bool pelvis_over_feet = false;  // pelvis sway measured from the human's current ankle midpoint
                                   // (horizontally) instead of the world: steps and walks become
                                   // upper-body motion over fixed feet
-  std::optional<UpAxis> up;    // the source's up axis; unset: motion.units.up, or the other axis when
-                               // only that one leaves the skeleton upright at the reference frame
+  std::optional<UpAxis> up;  // the source's up axis; unset: motion.units.up, or the other axis when
+                             // only that one leaves the skeleton upright at the reference frame
   TaskMode tasks = TaskMode::WholeBody;  // landmarks.hpp; the CLI's default is auto
-  double foot_travel_threshold = 0.08;   // m, robot scale: auto chooses upper-body when an ankle of the
-                                         // actor moves farther than this horizontally from where it stood
-                                         // at the reference frame (standing clips: ≤ 4 cm, docs/mocap.md)
-  double upper_body_crouch = 0.03;       // m: upper-body mode keeps the pelvis this far below its standing
-                                         // height or lower (knee room for the filter's torso shifts)
+  double foot_travel_threshold = 0.08;  // m, robot scale: auto chooses upper-body when an ankle of the
+                                        // actor moves farther than this horizontally from where it stood
+                                        // at the reference frame (standing clips: ≤ 4 cm, docs/mocap.md)
+  double upper_body_crouch = 0.03;  // m: upper-body mode keeps the pelvis this far below its standing
+                                    // height or lower (knee room for the filter's torso shifts)
 };
 
 /// Everything fixed for one clip and one robot.
 struct RetargetModel {
-  std::string naming;                      // the table used, "+overrides" when some were overridden
-  std::array<int, kLandmarkCount> joint;   // skeleton joint of each landmark, -1: none (head only)
-  int first_frame = 0;                     // leading frames dropped (T-pose, artefacts); retarget() starts here
-  int reference_frame = 0;                 // absolute frame index of the reference pose
-  UpAxis up = UpAxis::Y;                   // the source's up axis used
-  std::string up_origin;                   // "option", "recorded" (motion.units.up) or "detected"
-  Pose N;                                  // source coordinates → normalised human world
+  std::string naming;  // the table used, "+overrides" when some were overridden
+  std::array<int, kLandmarkCount> joint;  // skeleton joint of each landmark, -1: none (head only)
+  int first_frame = 0;  // leading frames dropped (T-pose, artefacts); retarget() starts here
+  int reference_frame = 0;  // absolute frame index of the reference pose
+  UpAxis up = UpAxis::Y;  // the source's up axis used
+  std::string up_origin;  // "option", "recorded" (motion.units.up) or "detected"
+  Pose N;  // source coordinates → normalised human world
   std::array<Pose, kLandmarkCount> robot_standing;  // P_l, R°_l
-  std::array<Mat3, kLandmarkCount> C;      // orientation offsets R_H,l(r)ᵀ R°_l
+  std::array<Mat3, kLandmarkCount> C;  // orientation offsets R_H,l(r)ᵀ R°_l
   std::array<Vec3, kLandmarkCount> rigid;  // robot torso vectors in their rotating frame (chest, head, shoulders, hips)
   Vec3 human_pelvis_ref = Vec3::Zero();
   std::array<Vec3, 2> human_ankle_ref{Vec3::Zero(), Vec3::Zero()};  // [right, left]
@@ -91,12 +91,12 @@ struct RetargetModel {
   TaskMode tasks = TaskMode::WholeBody;  // resolved (never Auto)
   TaskMode tasks_requested = TaskMode::WholeBody;
   std::string tasks_reason;
-  Vec3 heading_ref_p = Vec3::Zero();       // G_r: horizontal pelvis position and yaw at the reference
+  Vec3 heading_ref_p = Vec3::Zero();  // G_r: horizontal pelvis position and yaw at the reference
   double heading_ref_yaw = 0.0;
-  double actor_foot_travel = 0.0;          // m, robot scale (s times the human's)
-  double actor_foot_travel_at = 0.0;       // s after the first frame kept
-  double actor_turn = 0.0;                 // rad: largest |yaw(t) − yaw_r| of the trunk heading
-  double upper_body_crouch = 0.0;          // m (RetargetOptions)
+  double actor_foot_travel = 0.0;  // m, robot scale (s times the human's)
+  double actor_foot_travel_at = 0.0;  // s after the first frame kept
+  double actor_turn = 0.0;  // rad: largest |yaw(t) − yaw_r| of the trunk heading
+  double upper_body_crouch = 0.0;  // m (RetargetOptions)
 };
 
 /// Per-thread workspace of retargetFrame.

@@ -33,8 +33,9 @@ int SkeletonMotion::addFrame() {
 
 void SkeletonMotion::keepFrames(int first, int count) {
   if (first < 0 || count < 0 || first + count > num_frames)
-    throw MocapError(source, 0, "frames [" + std::to_string(first) + ", " + std::to_string(first + count) +
-                                    ") are outside the clip's " + std::to_string(num_frames) + " frames");
+    throw MocapError(source, 0,
+                     "frames [" + std::to_string(first) + ", " + std::to_string(first + count) +
+                         ") are outside the clip's " + std::to_string(num_frames) + " frames");
   const size_t nj = joints.size(), nt = static_cast<size_t>(num_tracks);
   rotations.erase(rotations.begin(), rotations.begin() + static_cast<long>(first * nj));
   rotations.resize(static_cast<size_t>(count) * nj);
@@ -64,7 +65,8 @@ void validateSkeletonMotion(const SkeletonMotion& m) {
   }
   for (size_t j = 0; j < m.joints.size(); ++j)
     if (m.joints[j].end_site && children[j] > 0) fail("end site '" + m.joints[j].name + "' has children");
-  if (tracks != m.num_tracks) fail("num_tracks is " + std::to_string(m.num_tracks) + ", the joints have " + std::to_string(tracks));
+  if (tracks != m.num_tracks)
+    fail("num_tracks is " + std::to_string(m.num_tracks) + ", the joints have " + std::to_string(tracks));
   if (m.rotations.size() != static_cast<size_t>(m.num_frames) * m.joints.size())
     fail("expected " + std::to_string(m.num_frames) + " x " + std::to_string(m.joints.size()) + " rotations, got " +
          std::to_string(m.rotations.size()));
@@ -76,7 +78,8 @@ void validateSkeletonMotion(const SkeletonMotion& m) {
       fail("frame " + std::to_string(k / m.joints.size()) + ", joint '" + m.joints[k % m.joints.size()].name +
            "': rotation is not a unit quaternion");
   for (size_t k = 0; k < m.translations.size(); ++k)
-    if (!m.translations[k].allFinite()) fail("frame " + std::to_string(k / static_cast<size_t>(m.num_tracks)) + ": translation is not finite");
+    if (!m.translations[k].allFinite())
+      fail("frame " + std::to_string(k / static_cast<size_t>(m.num_tracks)) + ": translation is not finite");
 }
 
 Eigen::Quaterniond eulerToQuaternion(const std::array<int, 3>& axes, const Vec3& angles) {

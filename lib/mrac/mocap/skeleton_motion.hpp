@@ -39,9 +39,9 @@ enum class UpAxis { Y, Z };
 /// What the reader knew or guessed about the source's units and axes.
 struct SkeletonUnits {
   double metres_per_unit = 1.0;  // one source length unit in metres (already applied to the data)
-  std::string length_unit = "m"; // "m", "cm", "mm", "inch", "cmu" (1/0.45 inch) or "x<factor>"
-  std::string length_origin;     // "declared" (ASF :units), "option" (the caller said) or "guessed" (BVH size)
-  UpAxis up = UpAxis::Y;         // the source's vertical axis
+  std::string length_unit = "m";  // "m", "cm", "mm", "inch", "cmu" (1/0.45 inch) or "x<factor>"
+  std::string length_origin;  // "declared" (ASF :units), "option" (the caller said) or "guessed" (BVH size)
+  UpAxis up = UpAxis::Y;  // the source's vertical axis
 };
 
 /// BVH channel kinds (the source layout, kept so a writer can reproduce it).
@@ -52,22 +52,22 @@ inline int channelAxis(Channel c) { return static_cast<int>(c) % 3; }  // 0 = x,
 
 struct SkeletonJoint {
   std::string name;
-  int parent = -1;            // index of the parent joint (< this joint's index), -1 for the root
-  Vec3 offset = Vec3::Zero(); // rest translation from the parent joint, metres, parent frame
-  bool end_site = false;      // a leaf marker with no motion of its own (BVH End Site, ASF bone tip)
-  int track = -1;             // index of this joint's animated translation in a frame; -1 = fixed offset
+  int parent = -1;  // index of the parent joint (< this joint's index), -1 for the root
+  Vec3 offset = Vec3::Zero();  // rest translation from the parent joint, metres, parent frame
+  bool end_site = false;  // a leaf marker with no motion of its own (BVH End Site, ASF bone tip)
+  int track = -1;  // index of this joint's animated translation in a frame; -1 = fixed offset
   std::vector<Channel> channels;  // the source's channel layout (BVH); empty when the source had none
 };
 
 struct SkeletonMotion {
   std::string source;  // the file the motion came from (for messages)
-  double rate = 0.0;   // frames per second
+  double rate = 0.0;  // frames per second
   SkeletonUnits units;
   std::vector<SkeletonJoint> joints;
   int num_tracks = 0;  // joints with an animated translation
   int num_frames = 0;
   std::vector<Eigen::Quaterniond> rotations;  // num_frames × joints, frame-major: R_parent,j (unit)
-  std::vector<Vec3> translations;             // num_frames × num_tracks, frame-major, metres
+  std::vector<Vec3> translations;  // num_frames × num_tracks, frame-major, metres
 
   int jointCount() const { return static_cast<int>(joints.size()); }
   /// Index of the joint named exactly `name`, -1 when absent.

@@ -73,8 +73,8 @@ void ma27ad(ipfint* N, ipfint* NZ, const ipfint* irn, const ipfint* icn, ipfint*
   *ops = static_cast<double>(*N) * *N * *N / 3.0;
 }
 
-void ma27bd(ipfint* N, ipfint* NZ, const ipfint* irn, const ipfint* icn, double* a, ipfint* la, ipfint* iw,
-            ipfint* liw, ipfint*, ipfint*, ipfint* maxfrt, ipfint*, ipfint*, double*, ipfint* info) {
+void ma27bd(ipfint* N, ipfint* NZ, const ipfint* irn, const ipfint* icn, double* a, ipfint* la, ipfint* iw, ipfint* liw,
+            ipfint*, ipfint*, ipfint* maxfrt, ipfint*, ipfint*, double*, ipfint* info) {
   std::fill(info, info + 20, 0);
   const int n = *N, nz = *NZ;
   if (*la < realSpace(n, nz)) {
@@ -403,7 +403,7 @@ class Nlp : public Ipopt::TNLP {
       xu[i] = 1e19;
     }
     gl[0] = gu[0] = 0.0;  // collinear
-    gl[1] = -1e19;        // between
+    gl[1] = -1e19;  // between
     gu[1] = 0.0;
     for (int k = 2; k < m; ++k) {
       gl[k] = -1e19;
@@ -502,8 +502,8 @@ class Nlp : public Ipopt::TNLP {
     return true;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number,
-                         const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities*) override {
+                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*, const Ipopt::Number* lambda,
+                         Ipopt::Number, const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities*) override {
     ok = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
     iterations = ip_data ? ip_data->iter_count() : 0;
     for (int i = 0; i < 4; ++i) xs[i] = x[i];

@@ -22,9 +22,9 @@ namespace mrac::optimise {
 struct FootZmpProblem {
   static constexpr int kMaxEdges = 2 * ConvexPolygon::kMaxVertices;
   Vec6 f_net = Vec6::Zero();  // net wrench [n; f] about the world origin
-  Vec3 p = Vec3::Zero();      // net ZMP (its z is the ground plane's)
-  double n_z = 0.0;           // vertical moment of f_net about p
-  Pose ankle[2];              // X_WA of the right (0) and left (1) ankle
+  Vec3 p = Vec3::Zero();  // net ZMP (its z is the ground plane's)
+  double n_z = 0.0;  // vertical moment of f_net about p
+  Pose ankle[2];  // X_WA of the right (0) and left (1) ankle
   // Sole k's half-planes n·x <= d: edges[0] for the right sole, then edges[1] for the left.
   std::array<Vec2, kMaxEdges> n;
   std::array<double, kMaxEdges> d;

@@ -39,7 +39,8 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool r
   // Every table at its final size up front: a table grown by doubling holds up to twice its rows, and
   // three times while it is copied to its next block (docs/performance.md "Memory per control step").
   r_.forEachTable([&](Table& t) {
-    if (reference_motion_ || (&t != &r_.reference_q && &t != &r_.reference_v && &t != &r_.reference_a)) t.reserve(expected);
+    if (reference_motion_ || (&t != &r_.reference_q && &t != &r_.reference_v && &t != &r_.reference_a))
+      t.reserve(expected);
   });
 }
 

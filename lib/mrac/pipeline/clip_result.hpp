@@ -15,10 +15,11 @@ constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns 
 struct ClipResult {
   double rate = 0.0;
   double lead_in = 0.0;  // s of output before the clip's first frame (the blend from standing)
-  double clip_end = 0.0;  // s of output at the clip's last frame followed (then lead-out, return to standing, hold); 0: unknown
+  double clip_end =
+      0.0;  // s of output at the clip's last frame followed (then lead-out, return to standing, hold); 0: unknown
   std::vector<std::string> joint_names;  // nj, URDF joint order of the compiled model
   Table time{1};
-  Table q, v, a, tau;                    // nq, nv, nv, nv
+  Table q, v, a, tau;  // nq, nv, nv, nv
   Table com{3};
   Table zmp_reference{3}, zmp_commanded{3}, zmp_output{3};
   Table reference_supported{1}, reference_distance{1}, output_distance{1};
@@ -44,9 +45,13 @@ struct ClipResult {
   /// f(Table&) (f(const Table&) on a const record) for every per-step table, in declaration order
   /// (reserving, chunking a record).
   template <typename F>
-  void forEachTable(F&& f) { eachTable(*this, f); }
+  void forEachTable(F&& f) {
+    eachTable(*this, f);
+  }
   template <typename F>
-  void forEachTable(F&& f) const { eachTable(*this, f); }
+  void forEachTable(F&& f) const {
+    eachTable(*this, f);
+  }
 
  private:
   template <typename Self, typename F>
@@ -72,8 +77,8 @@ class ClipRecorder {
   ClipRecorder(const Robot& robot, double rate, int expected_steps, bool reference_motion = true);
   /// One step; q_ref, v_ref, a_ref: the reference the filter was given (recorded when the step
   /// carries reference torques).
-  void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
-              const Eigen::Ref<const VecX>& a_ref);
+  void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref,
+              const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref);
   ClipResult& result() { return r_; }
   const ClipResult& result() const { return r_; }
 

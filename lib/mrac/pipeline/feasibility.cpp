@@ -100,12 +100,14 @@ void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double u
   markLost(rep, lost.lost_at, lost.lost_reason);
   rep.usable_until = until;
   rep.stopped = true;
-  rep.reasons.insert(rep.reasons.begin() + 1, "the output follows the clip until t = " + fmt(until) +
-                                                  " s, then comes to rest and returns to standing, balanced: it is safe to play "
-                                                  "to its end, but it is not the whole clip");
+  rep.reasons.insert(rep.reasons.begin() + 1,
+                     "the output follows the clip until t = " + fmt(until) +
+                         " s, then comes to rest and returns to standing, balanced: it is safe to play "
+                         "to its end, but it is not the whole clip");
 }
 
-FeasibilityAccumulator::FeasibilityAccumulator(const Robot& robot, double rate, double margin, const FeasibilityOptions& o)
+FeasibilityAccumulator::FeasibilityAccumulator(const Robot& robot, double rate, double margin,
+                                               const FeasibilityOptions& o)
     : robot_(robot), options_(o), dt_(1.0 / rate) {
   const Model& m = robot.model;
   FeasibilityReport& rep = rep_;
@@ -134,7 +136,8 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
     for (int c = 0; c < r.v.cols; ++c) rep.start_speed = std::max(rep.start_speed, std::abs(r.v(0, c)));
   last_v_ = r.v[n - 1];
   rep.steps += n;
-  finite_ = finite_ && allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
+  finite_ =
+      finite_ && allFinite(r.q) && allFinite(r.v) && allFinite(r.a) && allFinite(r.tau) && allFinite(r.zmp_output);
   for (int i = 0; i < n; ++i) {
     const ConvexPolygon support = polygonAt(r.support, r.support_count, i);
     const int mode = static_cast<int>(r.mode(i, 0));
@@ -158,7 +161,9 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
     sync_run_ = mode == static_cast<int>(FilterMode::Synchronising) ? sync_run_ + dt : 0.0;
     rep.longest_synchronisation = std::max(rep.longest_synchronisation, sync_run_);
     rep.max_torso_shift = std::max(rep.max_torso_shift, std::hypot(r.delta(i, 3), r.delta(i, 4)));
-    rep.max_torso_rotation = std::max(rep.max_torso_rotation, std::sqrt(r.delta(i, 0) * r.delta(i, 0) + r.delta(i, 1) * r.delta(i, 1) + r.delta(i, 2) * r.delta(i, 2)));
+    rep.max_torso_rotation = std::max(
+        rep.max_torso_rotation,
+        std::sqrt(r.delta(i, 0) * r.delta(i, 0) + r.delta(i, 1) * r.delta(i, 1) + r.delta(i, 2) * r.delta(i, 2)));
     rep.max_f_t = std::max(rep.max_f_t, r.f_t_norm(i, 0));
     rep.max_residual_paper = std::max(rep.max_residual_paper, r.residual_paper(i, 0));
     rep.max_residual_exact = std::max(rep.max_residual_exact, r.residual_exact(i, 0));
@@ -167,7 +172,8 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
     for (int k = 0; k < 2; ++k) {
       const double fz = r.foot_force[k](i, 2);
       if (fz > 1e-9) {
-        rep.friction_use[k] = std::max(rep.friction_use[k], std::hypot(r.foot_force[k](i, 0), r.foot_force[k](i, 1)) / fz);
+        rep.friction_use[k] =
+            std::max(rep.friction_use[k], std::hypot(r.foot_force[k](i, 0), r.foot_force[k](i, 1)) / fz);
         rep.max_yaw_moment[k] = std::max(rep.max_yaw_moment[k], std::abs(r.foot_moment_z[k](i, 0)));
       }
     }
@@ -243,14 +249,15 @@ FeasibilityReport FeasibilityAccumulator::finish() {
   overLimits(&JointUse::torque, "torque");
   for (int k = 0; k < 2; ++k)
     if (rep.friction_use[k] > o.friction_coefficient)
-      bad(std::string(k == 0 ? "right" : "left") + " foot needs a friction coefficient of " + fmt(rep.friction_use[k], 2) +
-          " (allowed " + fmt(o.friction_coefficient, 2) + ")");
+      bad(std::string(k == 0 ? "right" : "left") + " foot needs a friction coefficient of " +
+          fmt(rep.friction_use[k], 2) + " (allowed " + fmt(o.friction_coefficient, 2) + ")");
   if (rep.verdict != Verdict::Infeasible) {
     if (rep.reference_time_outside > 0 || rep.modified_time > 0) {
       rep.verdict = Verdict::FeasibleAfterFiltering;
       rep.reasons.push_back("the reference ZMP leaves the support (shrunk by " + fmt(100 * margin, 1) + " cm) for " +
-                            fmt(rep.reference_time_outside) + " s, by up to " + fmt(100 * rep.reference_max_excursion, 1) +
-                            " cm; the filter moved the torso by up to " + lengthText(rep.max_torso_shift));
+                            fmt(rep.reference_time_outside) + " s, by up to " +
+                            fmt(100 * rep.reference_max_excursion, 1) + " cm; the filter moved the torso by up to " +
+                            lengthText(rep.max_torso_shift));
     } else {
       rep.reasons.push_back("the reference ZMP stays inside the support with its safety margin");
     }
@@ -258,7 +265,8 @@ FeasibilityReport FeasibilityAccumulator::finish() {
   return rep;
 }
 
-FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin, const FeasibilityOptions& o) {
+FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& r, double margin,
+                                    const FeasibilityOptions& o) {
   FeasibilityAccumulator acc(robot, r.rate, margin, o);
   acc.add(r);
   return acc.finish();

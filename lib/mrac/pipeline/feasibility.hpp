@@ -14,12 +14,13 @@ const char* verdictName(Verdict v);  // "feasible_as_is", "feasible_after_filter
 
 struct FeasibilityOptions {
   double friction_coefficient = 0.7;  // μ the feet may use (friction use above it is infeasible)
-  double zmp_tolerance = 1e-6;        // [m] output ZMP this far outside the true support still counts as inside
+  double zmp_tolerance = 1e-6;  // [m] output ZMP this far outside the true support still counts as inside
 };
 
 struct JointUse {
   std::string name;
-  double position = 0, velocity = 0, torque = 0;  // peak fraction of the limit (position: of the half range from the centre)
+  double position = 0, velocity = 0,
+         torque = 0;  // peak fraction of the limit (position: of the half range from the centre)
   // The joint rests at a position limit in the standing posture, by design (robot.standing_q at a bound,
   // e.g. a finger with lower = upper): its position use is not a limit reached, and is left out of
   // peak.position and of the reasons.
@@ -33,26 +34,26 @@ struct FeasibilityReport {
   double duration = 0, rate = 0;
   double support_margin = 0;
   // Reference motion.
-  double reference_time_outside = 0;    // [s] reference ZMP outside the shrunk support
-  double reference_max_excursion = 0;   // [m] largest distance outside the shrunk support
+  double reference_time_outside = 0;  // [s] reference ZMP outside the shrunk support
+  double reference_max_excursion = 0;  // [m] largest distance outside the shrunk support
   double reference_time_outside_true = 0;  // [s] outside the support itself
   // Filtered motion.
-  double output_min_margin = 0;         // [m] smallest distance of the output ZMP inside the true support (< 0: outside)
-  double output_time_outside = 0;       // [s] output ZMP outside the true support
-  double modified_time = 0;             // [s] steps in modifying mode
-  double max_torso_shift = 0;           // [m] largest horizontal torso modification
-  double max_torso_rotation = 0;        // [rad]
-  double longest_synchronisation = 0;   // [s]
-  double flight_time = 0;               // [s]
-  double max_f_t = 0;                   // torso residual
+  double output_min_margin = 0;  // [m] smallest distance of the output ZMP inside the true support (< 0: outside)
+  double output_time_outside = 0;  // [s] output ZMP outside the true support
+  double modified_time = 0;  // [s] steps in modifying mode
+  double max_torso_shift = 0;  // [m] largest horizontal torso modification
+  double max_torso_rotation = 0;  // [rad]
+  double longest_synchronisation = 0;  // [s]
+  double flight_time = 0;  // [s]
+  double max_f_t = 0;  // torso residual
   double max_residual_paper = 0, max_residual_exact = 0;  // [m]
   // Limits.
   std::vector<JointUse> joints;
-  JointUse peak;                        // the largest fraction of each kind over all joints (name of the torque peak)
-  double friction_use[2] = {0, 0};      // max tangential / normal force per foot
-  double max_yaw_moment[2] = {0, 0};    // [N m]
+  JointUse peak;  // the largest fraction of each kind over all joints (name of the torque peak)
+  double friction_use[2] = {0, 0};  // max tangential / normal force per foot
+  double max_yaw_moment[2] = {0, 0};  // [N m]
   int distribution_counts[6] = {0, 0, 0, 0, 0, 0};
-  bool finite = true;                   // no NaN/Inf in the trajectories
+  bool finite = true;  // no NaN/Inf in the trajectories
   // The filter gave up (MracFilter::lost): the output ends at lost_at.
   bool lost = false;
   double lost_at = 0, reference_duration = 0;  // [s]
@@ -63,14 +64,15 @@ struct FeasibilityReport {
   // output is the clip up to some time before the loss, then brought to rest and back to standing by
   // the IK and balanced by the filter (processMotion: stopped); where no such stop balances, the output
   // ends where balance was lost, moving (stopped false, usable_until 0).
-  double usable_until = 0;              // [s]
-  double clip_start = 0, clip_duration = 0;  // [s] the clip's frame 0 in output time (the lead-in), its length as replayed
+  double usable_until = 0;  // [s]
+  double clip_start = 0,
+         clip_duration = 0;  // [s] the clip's frame 0 in output time (the lead-in), its length as replayed
   bool stopped = false;
   double start_speed = 0, end_speed = 0;  // max |v| (rad/s, m/s) over the joints and the base, first and last step
   // Upstream IK (filled by processMotion; absent when the filter ran on a given trajectory).
   bool ik_available = false;
   double ik_hand_error_median[2] = {0, 0}, ik_hand_error_p95[2] = {0, 0};  // [m] right, left
-  double ik_min_capsule_distance = 0, collision_margin = 0;               // [m]
+  double ik_min_capsule_distance = 0, collision_margin = 0;  // [m]
   // Where that smallest clearance was (ik::IkSummary): the two capsules' links and their indices in the
   // config's collision_capsules, and the time [s]; index −1 when no pair was checked. Recorded in the
   // report (ik.min_self_collision_pair) so that mrac report and verify state the clearance reason again.
@@ -80,7 +82,7 @@ struct FeasibilityReport {
   int ik_not_converged = 0, ik_torso_limited = 0, ik_legs_unreachable = 0;  // samples
   // Task mode (mocap/landmarks.hpp; filled by processMotion, empty when the filter ran on a given trajectory).
   std::string tasks, tasks_requested, tasks_reason;  // "whole-body" | "upper-body"; requested may be "auto"
-  double actor_foot_travel = 0, actor_turn = 0;      // [m] robot scale, [rad]
+  double actor_foot_travel = 0, actor_turn = 0;  // [m] robot scale, [rad]
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,
@@ -93,7 +95,8 @@ FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result
 /// one chunk: the report is identical whatever the chunks. Holds nothing per step (one row of v).
 class FeasibilityAccumulator {
  public:
-  FeasibilityAccumulator(const Robot& robot, double rate, double support_margin, const FeasibilityOptions& options = {});
+  FeasibilityAccumulator(const Robot& robot, double rate, double support_margin,
+                         const FeasibilityOptions& options = {});
   void add(const ClipResult& rows);
   FeasibilityReport finish();
 
@@ -110,7 +113,8 @@ class FeasibilityAccumulator {
 /// the shrunk and to the true support (a step without ZMP, `supported` false, is outside both).
 /// assessFeasibility calls it for every recorded step; the steps past a lost one, which are not in the
 /// record, go through it too, so that both supports are counted the same way over the whole clip.
-void addReferenceStep(FeasibilityReport& report, bool supported, double distance_shrunk, double distance_true, double dt);
+void addReferenceStep(FeasibilityReport& report, bool supported, double distance_shrunk, double distance_true,
+                      double dt);
 
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.

@@ -49,7 +49,8 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     // The reference past the lost step still counts for the reference statistics, against both supports.
     Data d(robot.model);
     for (int k = lost_at; k < ref.size(); ++k) {
-      const ZmpResult z = computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force, filter.groundHeight());
+      const ZmpResult z =
+          computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force, filter.groundHeight());
       const Vec2 p = z.p.head<2>();
       addReferenceStep(rep, z.supported, z.supported ? filter.supportShrunk().signedDistance(p) : INFINITY,
                        z.supported ? filter.support().signedDistance(p) : INFINITY, fo.dt);
@@ -154,8 +155,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.actor_foot_travel = out.landmarks.actor_foot_travel;
   rep.actor_turn = out.landmarks.actor_turn;
   if (rep.lost && out.landmarks.tasks == TaskMode::WholeBody)
-    rep.reasons.push_back("converted as a whole-body motion (the torso follows the actor's pelvis): --tasks upper-body "
-                          "keeps the torso over the planted feet and the arms relative to the trunk");
+    rep.reasons.push_back(
+        "converted as a whole-body motion (the torso follows the actor's pelvis): --tasks upper-body "
+        "keeps the torso over the planted feet and the arms relative to the trunk");
   const ik::IkSummary& s = out.ik_summary;
   rep.ik_hand_error_median[0] = s.hand_error_median[0];
   rep.ik_hand_error_median[1] = s.hand_error_median[1];

@@ -17,7 +17,7 @@ struct PipelineOptions {
   ik::IkOptions ik;
   FilterOptions filter;  // filter.dt is set from ik.rate
   FeasibilityOptions feasibility;
-  double speed = 1.0;    // > 1 replays the clip faster (the paper's speed study)
+  double speed = 1.0;  // > 1 replays the clip faster (the paper's speed study)
   // A clip whose filter loses balance: its output is the clip up to a time before the loss, brought
   // to rest and back to standing (the first of 0.5, 1, 2, 4, 8 s before that balances), so that no
   // output ends moving (FeasibilityReport::stopped, usable_until). false: the output ends at the loss.
@@ -28,16 +28,16 @@ struct PipelineOptions {
   // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
   // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
   struct UpperBody {
-    double com_gain = 4.0;                       // IkOptions::com_gain (1/s)
-    double torso_max_acceleration = 1.0;         // IkOptions::torso_max_acceleration (m/s²)
-    double torso_max_angular_acceleration = 2.0; // IkOptions::torso_max_angular_acceleration (rad/s²):
-                                                 // a 0.5 rad bow in 1 s
+    double com_gain = 4.0;  // IkOptions::com_gain (1/s)
+    double torso_max_acceleration = 1.0;  // IkOptions::torso_max_acceleration (m/s²)
+    double torso_max_angular_acceleration = 2.0;  // IkOptions::torso_max_angular_acceleration (rad/s²):
+                                                  // a 0.5 rad bow in 1 s
   } upper_body;
 };
 
 struct ClipOutput {
-  LandmarkMotion landmarks;        // processMotion: rate, source and task mode only (the frames are
-                                   // released once the IK has them: 0.9 kB per control step)
+  LandmarkMotion landmarks;  // processMotion: rate, source and task mode only (the frames are
+                             // released once the IK has them: 0.9 kB per control step)
   ik::JointTrajectory trajectory;  // the IK reference the filter balanced; processMotion keeps its rate,
                                    // lead-in and names only: its q, v, a become result.reference_q, v, a
                                    // (moved, not copied), its status and torso targets go once ik_summary

@@ -30,9 +30,9 @@
 namespace mrac::verify {
 
 struct ClosedLoopOptions {
-  ReplayOptions sim;            // time step, settle, contacts, friction, verdict thresholds (PD gains unused)
+  ReplayOptions sim;  // time step, settle, contacts, friction, verdict thresholds (PD gains unused)
   double control_rate = 1000.0;  // Hz: the filter's rate in the loop (dt = 1 / control_rate); docs/verify.md
-  FilterOptions filter;         // the filter's settings (dt is set from control_rate)
+  FilterOptions filter;  // the filter's settings (dt is set from control_rate)
 };
 
 /// The reference (IK) trajectory at the output rate (row k at time k / rate).
@@ -45,34 +45,34 @@ struct ClosedLoopInput {
 
 /// Per control step, what the filter computed from the measured state (nj = actuated joints).
 struct ClosedLoopSeries {
-  Table zmp_reference{3};   // ZMP of the reference (desired) motion (paper fig. 8, dotted)
-  Table zmp_commanded{3};   // ZMP of the command before modification
-  Table zmp_output{3};      // ZMP of the filter's output, the modified ZMP (fig. 9, dotted)
+  Table zmp_reference{3};  // ZMP of the reference (desired) motion (paper fig. 8, dotted)
+  Table zmp_commanded{3};  // ZMP of the command before modification
+  Table zmp_output{3};  // ZMP of the filter's output, the modified ZMP (fig. 9, dotted)
   Table output_distance{1};  // signed distance of the output ZMP to the shrunk support [m] (< 0 inside)
-  Table mode{1};            // FilterMode
-  Table delta{6};           // torso modification Δ [rotation vector; position]
-  Table torso_error{1};     // |p_pelvis,measured − p_torso,modified| [m]
+  Table mode{1};  // FilterMode
+  Table delta{6};  // torso modification Δ [rotation vector; position]
+  Table torso_error{1};  // |p_pelvis,measured − p_torso,modified| [m]
   Table lift[2] = {Table(1), Table(1)};  // highest sole corner above the floor, per foot [m]
-  Table tau;                // applied joint torques (nj, model joint order) [N m or N]
+  Table tau;  // applied joint torques (nj, model joint order) [N m or N]
 };
 
 struct ClosedLoopResult {
-  ReplayResult replay;       // measured series at the control rate, verdict, reasons, summary figures
-  ClosedLoopSeries filter;   // same rows as replay.series
-  CopAgreement output_agreement;     // measured CoP vs the filter's output (modified) ZMP
+  ReplayResult replay;  // measured series at the control rate, verdict, reasons, summary figures
+  ClosedLoopSeries filter;  // same rows as replay.series
+  CopAgreement output_agreement;  // measured CoP vs the filter's output (modified) ZMP
   CopAgreement reference_agreement;  // measured CoP vs the reference (desired motion) ZMP
-  std::string simulator;     // MuJoCo's version
-  double control_rate = 0;   // Hz
-  int substeps = 0;          // MuJoCo steps per control step
+  std::string simulator;  // MuJoCo's version
+  double control_rate = 0;  // Hz
+  int substeps = 0;  // MuJoCo steps per control step
   double support_margin = 0;
   ModificationMode modification = ModificationMode::Exact;
   DistributionMode distribution = DistributionMode::Auto;
   bool filter_lost = false;
-  double lost_time = -1;     // s, −1 never
+  double lost_time = -1;  // s, −1 never
   std::string lost_reason;
   double modified_time = 0;  // s the filter was modifying
   double max_torso_error = 0;  // m
-  std::string note;          // how the reference was obtained when not as recorded (empty otherwise)
+  std::string note;  // how the reference was obtained when not as recorded (empty otherwise)
 };
 
 /// Names as in the CLI and the outputs: "exact", "paper"; "auto", "geometric", "optimised".

@@ -63,9 +63,9 @@ std::string fmt(double x, int prec = 3) {
 // Everything the simulation loop needs about where our coordinates live in MuJoCo.
 struct Layout {
   int root_qpos = 0, root_dof = 0, base_body = 0, floor = -1;
-  std::vector<int> qpos, dof;           // per actuated joint
-  std::vector<int> corner_geoms[2];     // per foot
-  std::vector<int> foot_of_geom;        // −1 or the foot
+  std::vector<int> qpos, dof;  // per actuated joint
+  std::vector<int> corner_geoms[2];  // per foot
+  std::vector<int> foot_of_geom;  // −1 or the foot
 };
 
 Layout layout(const Robot& robot, const mjModel* m) {
@@ -94,7 +94,8 @@ Layout layout(const Robot& robot, const mjModel* m) {
     for (size_t k = 0; k < f.sole_polygon.size(); ++k) {
       const std::string name = soleCornerGeom(f.sole_frame, static_cast<int>(k));
       const int g = mj_name2id(m, mjOBJ_GEOM, name.c_str());
-      if (g < 0) throw std::runtime_error("MuJoCo model: no sole corner geom '" + name + "' (write the MJCF with the soles)");
+      if (g < 0)
+        throw std::runtime_error("MuJoCo model: no sole corner geom '" + name + "' (write the MJCF with the soles)");
       L.corner_geoms[s].push_back(g);
       L.foot_of_geom[g] = s;
     }
@@ -141,7 +142,6 @@ void setMjState(const Model& model, const Layout& L, mjData* d, const double* q,
     d->qvel[L.dof[j]] = v[6 + j];
   }
 }
-
 
 // Our (q, v) from MuJoCo's state (the inverse of setMjState).
 void getMjState(const Model& model, const Layout& L, const mjData* d, VecX& q, VecX& v) {
@@ -238,8 +238,12 @@ class StepMeter {
       const mjContact& con = d->contact[c];
       int g = -1;
       double sign = 1.0;
-      if (con.geom2 >= 0 && L.foot_of_geom[con.geom2] >= 0) g = con.geom2;
-      else if (con.geom1 >= 0 && L.foot_of_geom[con.geom1] >= 0) { g = con.geom1; sign = -1.0; }
+      if (con.geom2 >= 0 && L.foot_of_geom[con.geom2] >= 0)
+        g = con.geom2;
+      else if (con.geom1 >= 0 && L.foot_of_geom[con.geom1] >= 0) {
+        g = con.geom1;
+        sign = -1.0;
+      }
       if (g < 0 || (con.geom1 != L.floor && con.geom2 != L.floor)) continue;
       mjtNum f6[6];
       mj_contactForce(m, d, c, f6);
@@ -272,7 +276,8 @@ class StepMeter {
       if (n < res_.corners_per_foot[s]) {
         res_.not_flat_time[s] += period;
         not_flat_run_[s] += period;
-        if (not_flat_run_[s] >= opt_.tip_time - 1e-12 && res_.tip_time < 0) res_.tip_time = t - not_flat_run_[s] + period;
+        if (not_flat_run_[s] >= opt_.tip_time - 1e-12 && res_.tip_time < 0)
+          res_.tip_time = t - not_flat_run_[s] + period;
       } else {
         not_flat_run_[s] = 0;
       }
@@ -291,7 +296,8 @@ class StepMeter {
     const bool diverged = d->warning[mjWARN_BADQACC].number > 0 || !std::isfinite(z_sim_);
     if (diverged || z_ref - z_sim_ > opt_.fall_height || base_err > opt_.fall_tilt) {
       res_.fall_time = t;
-      if (diverged) res_.reasons.push_back("the simulation diverged at t = " + fmt(t) + " s (MuJoCo: bad acceleration)");
+      if (diverged)
+        res_.reasons.push_back("the simulation diverged at t = " + fmt(t) + " s (MuJoCo: bad acceleration)");
       return true;
     }
     return false;
@@ -315,23 +321,25 @@ class StepMeter {
 
 // The verdict and its sentences from the summary figures. `z_ref_last`: the reference pelvis height
 // at the last step simulated; `stop_reason`, when given, replaces the pelvis sentence of a fall.
-void judge(ReplayResult& res, const ReplayOptions& opt, double weight, double z_ref_last, const std::string& stop_reason = "") {
+void judge(ReplayResult& res, const ReplayOptions& opt, double weight, double z_ref_last,
+           const std::string& stop_reason = "") {
   const ReplaySeries& S = res.series;
   if (res.fall_time >= 0) {
     res.verdict = ReplayVerdict::Falls;
-    res.reasons.insert(res.reasons.begin(),
-                       !stop_reason.empty()
-                           ? "falls at t = " + fmt(res.fall_time) + " s: " + stop_reason
-                           : "falls at t = " + fmt(res.fall_time) + " s (pelvis " +
-                                 fmt(100 * (z_ref_last - S.base_height(res.steps - 1, 0)), 1) + " cm below and " +
-                                 fmt(S.base_error(res.steps - 1, 0), 2) + " rad from its reference)");
+    res.reasons.insert(res.reasons.begin(), !stop_reason.empty()
+                                                ? "falls at t = " + fmt(res.fall_time) + " s: " + stop_reason
+                                                : "falls at t = " + fmt(res.fall_time) + " s (pelvis " +
+                                                      fmt(100 * (z_ref_last - S.base_height(res.steps - 1, 0)), 1) +
+                                                      " cm below and " + fmt(S.base_error(res.steps - 1, 0), 2) +
+                                                      " rad from its reference)");
   } else if (res.tip_time >= 0) {
     res.verdict = ReplayVerdict::Tips;
   } else if (res.slide_time >= 0) {
     res.verdict = ReplayVerdict::Slides;
   }
   if (res.tip_time >= 0)
-    res.reasons.push_back("a foot tips at t = " + fmt(res.tip_time) + " s (a sole corner more than " + fmt(1000 * opt.lift_tolerance, 1) + " mm above the floor; right " +
+    res.reasons.push_back("a foot tips at t = " + fmt(res.tip_time) + " s (a sole corner more than " +
+                          fmt(1000 * opt.lift_tolerance, 1) + " mm above the floor; right " +
                           fmt(res.not_flat_time[0], 2) + " s, left " + fmt(res.not_flat_time[1], 2) + " s not flat)");
   if (res.slide_time >= 0)
     res.reasons.push_back("a foot slides at t = " + fmt(res.slide_time) + " s (largest slip right " +
@@ -417,13 +425,14 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
       const double total = std::clamp(cmd - kd(j) * qd, -effort(j), effort(j));
       if (total != cmd - kd(j) * qd) saturated = true;
       d->qfrc_applied[L.dof[j]] = total + kd(j) * qd;
-      if (model.effort_limit[j] > 0)
-        torque_use = std::max(torque_use, std::abs(total) / model.effort_limit[j]);
+      if (model.effort_limit[j] > 0) torque_use = std::max(torque_use, std::abs(total) / model.effort_limit[j]);
     }
   };
   auto reference = [&](int k, double s) {  // linear interpolation between rows k and k + 1
     const int k1 = std::min(k + 1, T - 1);
-    auto row = [](const Table& t, int r) { return Eigen::Map<const VecX>(&t.data[static_cast<size_t>(r) * t.cols], t.cols); };
+    auto row = [](const Table& t, int r) {
+      return Eigen::Map<const VecX>(&t.data[static_cast<size_t>(r) * t.cols], t.cols);
+    };
     vr = (1 - s) * row(*in.v, k) + s * row(*in.v, k1);
     tr = row(*in.tau, k);  // zero-order hold: τ_k produced α_k over the whole step
     qr.tail(model.nj) = (1 - s) * row(*in.q, k).tail(model.nj) + s * row(*in.q, k1).tail(model.nj);
@@ -495,8 +504,8 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
   if (T < 1) throw std::invalid_argument("closed loop: the reference is empty");
   if (in.q->cols != model.nq || in.v->cols != model.nv || in.a->cols != model.nv || in.v->rows() != T ||
       in.a->rows() != T)
-    throw std::invalid_argument("closed loop: the reference tables do not fit the robot (nq " + std::to_string(model.nq) +
-                                ", nv " + std::to_string(model.nv) + ")");
+    throw std::invalid_argument("closed loop: the reference tables do not fit the robot (nq " +
+                                std::to_string(model.nq) + ", nv " + std::to_string(model.nv) + ")");
   if (!(in.rate > 0) || !(opt.control_rate > 0) || !(opt.sim.timestep > 0) || !(opt.sim.settle >= 0))
     throw std::invalid_argument("closed loop: rates and time step must be positive, settle >= 0");
 
@@ -521,10 +530,11 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
   F.tau = Table(model.nj);
   const int N = static_cast<int>(std::floor((T - 1) / in.rate * opt.control_rate + 1e-9)) + 1;  // control steps
   res.trajectory_steps = N;
-  for (Table* t : {&S.time, &S.cop, &S.foot_cop[0], &S.foot_cop[1], &S.foot_force[0], &S.foot_force[1], &S.corners[0],
-                   &S.corners[1], &S.slip[0], &S.slip[1], &S.base_height, &S.base_tilt, &S.base_error,
-                   &S.tracking_error, &S.torque_use, &F.zmp_reference, &F.zmp_commanded, &F.zmp_output,
-                   &F.output_distance, &F.mode, &F.delta, &F.torso_error, &F.lift[0], &F.lift[1], &F.tau})
+  for (Table* t : {&S.time,          &S.cop,           &S.foot_cop[0], &S.foot_cop[1],     &S.foot_force[0],
+                   &S.foot_force[1], &S.corners[0],    &S.corners[1],  &S.slip[0],         &S.slip[1],
+                   &S.base_height,   &S.base_tilt,     &S.base_error,  &S.tracking_error,  &S.torque_use,
+                   &F.zmp_reference, &F.zmp_commanded, &F.zmp_output,  &F.output_distance, &F.mode,
+                   &F.delta,         &F.torso_error,   &F.lift[0],     &F.lift[1],         &F.tau})
     t->reserve(N);
   for (int s = 0; s < 2; ++s) res.corners_per_foot[s] = static_cast<int>(L.corner_geoms[s].size());
 
@@ -536,7 +546,9 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     effort(j) = so.clamp_torques && model.effort_limit[j] > 0 ? model.effort_limit[j] : INFINITY;
 
   // The reference at time t: linear between output rows (the base orientation normalised).
-  auto row = [](const Table& t, int r) { return Eigen::Map<const VecX>(&t.data[static_cast<size_t>(r) * t.cols], t.cols); };
+  auto row = [](const Table& t, int r) {
+    return Eigen::Map<const VecX>(&t.data[static_cast<size_t>(r) * t.cols], t.cols);
+  };
   VecX qr(model.nq), vr(model.nv), ar(model.nv);
   auto reference = [&](double t) {
     const double x = std::min(t * in.rate, static_cast<double>(T - 1));

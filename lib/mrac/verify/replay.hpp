@@ -28,28 +28,28 @@
 namespace mrac::verify {
 
 struct ReplayOptions {
-  double timestep = 0.00025;      // simulation step [s]
-  double settle = 0.3;            // hold the first state this long before the clip starts [s]
-  double pd_bandwidth = 10.0;     // f_pd, upper body [Hz]
+  double timestep = 0.00025;  // simulation step [s]
+  double settle = 0.3;  // hold the first state this long before the clip starts [s]
+  double pd_bandwidth = 10.0;  // f_pd, upper body [Hz]
   double pd_leg_bandwidth = 1.5;  // f_pd,leg [Hz] (on the carried inertia: ankle pitch k_p ≈ 6 m g h)
   double pd_damping_ratio = 1.0;  // ζ
   double pd_min_inertia = 0.005;  // m_min [kg m²]
-  bool clamp_torques = true;      // saturate at the URDF effort limits (joints without one: unclamped)
-  double friction = 0.7;          // floor and sole sliding friction μ
+  bool clamp_torques = true;  // saturate at the URDF effort limits (joints without one: unclamped)
+  double friction = 0.7;  // floor and sole sliding friction μ
   double contact_timeconst = 0.001;  // MuJoCo solref time constant of the sole contacts [s] (4 steps)
   // Verdict thresholds.
   double lift_tolerance = 0.001;  // a sole corner is on the floor when its lowest point is this close [m]
-  double tip_time = 0.02;         // a foot not flat this long (continuously) tips [s]
-  double slip_limit = 0.01;       // horizontal sole displacement beyond this slides [m]
-  double fall_height = 0.15;      // pelvis this far below its reference height: fallen [m]
-  double fall_tilt = 0.5;         // pelvis orientation this far from its reference: fallen [rad]
+  double tip_time = 0.02;  // a foot not flat this long (continuously) tips [s]
+  double slip_limit = 0.01;  // horizontal sole displacement beyond this slides [m]
+  double fall_height = 0.15;  // pelvis this far below its reference height: fallen [m]
+  double fall_tilt = 0.5;  // pelvis orientation this far from its reference: fallen [rad]
 };
 
 /// The trajectory to replay, at the output rate (row k at time k / rate).
 struct ReplayInput {
   double rate = 200.0;
-  const Table* q = nullptr;    // T × nq
-  const Table* v = nullptr;    // T × nv
+  const Table* q = nullptr;  // T × nq
+  const Table* v = nullptr;  // T × nv
   const Table* tau = nullptr;  // T × nv (the first six columns are ignored: the base is not actuated)
 };
 
@@ -64,28 +64,28 @@ const char* replayVerdictName(ReplayVerdict v);
 /// Per output step, measured in the simulation (feet: 0 right, 1 left).
 struct ReplaySeries {
   Table time{1};
-  Table cop{3};                          // centre of pressure of all sole contacts, world (z = 0)
+  Table cop{3};  // centre of pressure of all sole contacts, world (z = 0)
   Table foot_cop[2] = {Table(3), Table(3)};  // per foot (NaN-free: the foot's sole centre when unloaded)
   Table foot_force[2] = {Table(3), Table(3)};  // contact force on each foot, world
-  Table corners[2] = {Table(1), Table(1)};     // sole corners on the floor (within lift_tolerance)
-  Table slip[2] = {Table(1), Table(1)};        // horizontal sole displacement since the start [m]
-  Table base_height{1}, base_tilt{1};          // pelvis height [m]; angle of its z axis to the vertical [rad]
-  Table base_error{1};                         // pelvis orientation error to the reference [rad]
-  Table tracking_error{1};                     // max_j |q_j − q_j,ref| [rad or m]
-  Table torque_use{1};                         // max_j |τ_j| / effort limit_j of the applied torques
+  Table corners[2] = {Table(1), Table(1)};  // sole corners on the floor (within lift_tolerance)
+  Table slip[2] = {Table(1), Table(1)};  // horizontal sole displacement since the start [m]
+  Table base_height{1}, base_tilt{1};  // pelvis height [m]; angle of its z axis to the vertical [rad]
+  Table base_error{1};  // pelvis orientation error to the reference [rad]
+  Table tracking_error{1};  // max_j |q_j − q_j,ref| [rad or m]
+  Table torque_use{1};  // max_j |τ_j| / effort limit_j of the applied torques
 };
 
 struct ReplayResult {
   ReplaySeries series;
   ReplayVerdict verdict = ReplayVerdict::Stands;
   std::vector<std::string> reasons;  // sentences
-  int steps = 0;                     // output steps simulated (< the trajectory's when it fell)
+  int steps = 0;  // output steps simulated (< the trajectory's when it fell)
   int trajectory_steps = 0;
   double fall_time = -1, tip_time = -1, slide_time = -1;  // first time [s], −1 never
   int corners_per_foot[2] = {0, 0};
   double max_slip[2] = {0, 0};
   double not_flat_time[2] = {0, 0};  // total time each foot had a corner off the floor [s]
-  double max_lift[2] = {0, 0};       // highest sole corner above the floor, per foot [m]
+  double max_lift[2] = {0, 0};  // highest sole corner above the floor, per foot [m]
   double max_base_error = 0, max_tracking_error = 0, rms_tracking_error = 0;
   double max_torque_use = 0, saturated_time = 0;  // saturated_time: some joint at its limit [s]
   double min_total_normal_force = 0, max_total_normal_force = 0;
@@ -115,7 +115,7 @@ struct Verification {
   ReplayResult filtered;
   bool has_reference = false;
   ReplayResult reference;
-  CopAgreement filtered_agreement;   // simulated CoP vs the filtered ZMP (zmp/output)
+  CopAgreement filtered_agreement;  // simulated CoP vs the filtered ZMP (zmp/output)
   CopAgreement reference_agreement;  // simulated CoP of the reference replay vs the reference ZMP
 };
 
