@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "ik_synthetic.hpp"
 #include "mrac/configuration.hpp"
@@ -229,7 +232,7 @@ TEST(Cclik, TooFastTargetsAreVelocityLimited) {
 // damper gives way to ā instead; the braking curve still keeps the joint inside its limits.
 TEST(Cclik, FastJointsApproachTheirLimitsWithinTheAccelerationBound) {
   Robot r = asimo();
-  for (int j = 0; j < r.model.nj; ++j) r.model.velocity_limit[j] = 40.0;
+  for (int j = 0; j < r.model.nj; ++j) r.model.velocity_limit[j] = r.velocity_bound[j] = 40.0;
   // The right hand thrown out to 1 m and back at 2.5 Hz: the elbow slams into its straight limit.
   const LandmarkMotion motion = edited(r, {}, [](double t, LandmarkFrame& f) {
     const double ramp = std::clamp(std::min(t, 4.0 - t) / 0.8, 0.0, 1.0);  // calm at both ends of the 4 s clip
@@ -254,6 +257,42 @@ TEST(Cclik, FastJointsApproachTheirLimitsWithinTheAccelerationBound) {
   EXPECT_LE(amax, opt.max_acceleration * (1 + 1e-6));
   std::printf("    limits active in %d steps, acceleration relaxed in %d, max upper-body acceleration %.1f rad/s²\n",
               limited, relaxed, amax);
+}
+
+// A URDF without velocity limits (velocity="0", which urdfdom reads as none, or a continuous joint without
+// a <limit>): the robot resolves the fallback once
+// (Robot::velocity_bound = kFallbackVelocityLimit, docs/ik.md) and the IK keeps every joint under it,
+// legs included; the feasibility check has no URDF limit to judge. The arms are driven at ~30 rad/s.
+TEST(Cclik, JointsWithoutUrdfVelocityLimitsKeepToTheFallback) {
+  std::ifstream in(MRAC_MODELS_DIR "/asimo/asimo.urdf");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string urdf = std::regex_replace(text.str(), std::regex(R"(velocity="[^"]*")"), "velocity=\"0\"");
+  ASSERT_NE(urdf, text.str());
+  const std::string path = ::testing::TempDir() + "asimo_no_velocity_limits.urdf";
+  std::ofstream(path) << urdf;
+  const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo", path);
+  for (int j = 0; j < r.model.nj; ++j) {
+    EXPECT_FALSE(std::isfinite(r.model.velocity_limit[j]));
+    EXPECT_EQ(r.velocity_bound[j], kFallbackVelocityLimit);
+  }
+  for (int s = 0; s < 2; ++s)
+    for (double v : makeLegChain(r, s).velocity_limit) EXPECT_EQ(v, kFallbackVelocityLimit);
+  test::SyntheticMotionSpec spec;
+  spec.arm_frequency = 8.0;
+  spec.arm_amplitude = 0.6;
+  IkOptions opt;
+  opt.max_acceleration = 2000;  // rad/s²: not what holds them (at 80, 8 Hz swings stay under 6 rad/s)
+  IkSummary sum;
+  const JointTrajectory tr =
+      run(r, test::syntheticMotion(r, spec).landmarks, opt, sum, "asimo, no URDF velocity limits");
+  double vmax = 0;
+  for (int k = 0; k < tr.size(); ++k)
+    for (int j = 0; j < r.model.nj; ++j) vmax = std::max(vmax, std::abs(tr.v[k](6 + j)));
+  EXPECT_LE(vmax, opt.velocity_scale * kFallbackVelocityLimit * (1 + 1e-6));
+  EXPECT_GT(vmax, 0.8 * kFallbackVelocityLimit);  // the bound is what holds them
+  EXPECT_EQ(sum.max_velocity_ratio, 0.0);  // no URDF limit to compare with
+  std::remove(path.c_str());
 }
 
 TEST(Cclik, SelfCollidingTargetsKeepTheMargin) {

@@ -1,6 +1,7 @@
 // mrac inspect: describe a robot (config or directory).
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -154,8 +155,11 @@ int run_inspect(const InspectOptions& o) {
       std::printf("standing ZMP undefined (normal force %.3f N)\n", z.f_net(5));
     for (int s = 0; s < 2; ++s) {
       const Pose sole = d.oMf[robot.feet[s].sole_frame];
-      std::printf("%-12s sole at (%.4f, %.4f, %.4f), %zu leg joints\n", s == kRight ? "right foot" : "left foot",
-                  sole.p.x(), sole.p.y(), sole.p.z(), robot.feet[s].leg_joints.size());
+      const ResolvedFoot& f = robot.feet[s];
+      auto jointName = [&](int k) { return m.joint_name[m.bodyOfJoint(f.leg_joints[static_cast<size_t>(k)])].c_str(); };
+      std::printf("%-12s sole at (%.4f, %.4f, %.4f), %zu leg joints, hip %s, knee %s\n",
+                  s == kRight ? "right foot" : "left foot", sole.p.x(), sole.p.y(), sole.p.z(), f.leg_joints.size(),
+                  jointName(f.hip), jointName(f.knee));
     }
     // The standing support: the hull of both soles, and how far inside it the standing ZMP is.
     {
@@ -208,6 +212,7 @@ int run_inspect(const InspectOptions& o) {
     }
     // Per joint: the standing posture and the URDF limits ("-" where the URDF gives none).
     std::printf("joints       %-26s %9s %9s %9s %9s %9s\n", "name", "standing", "lower", "upper", "velocity", "effort");
+    int unlimited = 0;
     for (int j = 0; j < m.nj; ++j) {
       auto num = [](double x, bool given) {
         char b[32];
@@ -216,10 +221,16 @@ int run_inspect(const InspectOptions& o) {
       };
       std::printf("             %-26s %9.3f %9s %9s %9s %9s\n", m.joint_name[m.bodyOfJoint(j)].c_str(),
                   robot.standing_q(7 + j), num(m.lower[j], m.bounded[j]).c_str(), num(m.upper[j], m.bounded[j]).c_str(),
-                  num(m.velocity_limit[j], m.velocity_limit[j] > 0).c_str(),
-                  num(m.effort_limit[j], m.effort_limit[j] > 0).c_str());
+                  std::isfinite(m.velocity_limit[j]) ? num(m.velocity_limit[j], true).c_str() : "-*",
+                  num(m.effort_limit[j], std::isfinite(m.effort_limit[j])).c_str());
+      unlimited += std::isfinite(m.velocity_limit[j]) ? 0 : 1;
     }
     std::printf("             (positions in rad or m, velocities in rad/s or m/s, efforts in N m or N)\n");
+    if (unlimited > 0)
+      std::printf(
+          "             * %d joints without a URDF velocity limit: the IK keeps them under %.0f rad/s "
+          "(docs/ik.md)\n",
+          unlimited, kFallbackVelocityLimit);
     return kOk;
   } catch (const std::exception& e) {
     std::cerr << "mrac inspect: " << e.what() << "\n";

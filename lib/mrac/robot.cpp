@@ -1,6 +1,8 @@
 #include "mrac/robot.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <set>
 
 #include "mrac/configuration.hpp"
@@ -101,6 +103,35 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
     q(2) = -std::min(sr.p.z(), sl.p.z());
   }
   r.standing_q = q;
+
+  // The knee and the hip of each leg (retargeting scales the legs from them, the IK keeps the knee bent).
+  {
+    Data d(m);
+    forwardKinematics(m, d, q);
+    for (int s = 0; s < 2; ++s) {
+      ResolvedFoot& f = r.feet[s];
+      const int n = static_cast<int>(f.leg_joints.size());
+      f.knee = n / 2;
+      for (int k = 0; k < n; ++k) {
+        std::string jn = m.joint_name[m.bodyOfJoint(f.leg_joints[k])];
+        std::transform(jn.begin(), jn.end(), jn.begin(),
+                       [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        if (jn.find("knee") != std::string::npos) {
+          f.knee = k;
+          break;
+        }
+      }
+      f.hip = f.knee > 0 ? f.knee - 1 : 0;
+      double lateral = -1;
+      for (int k = 0; k < f.knee; ++k) {
+        const double a = std::abs(d.oMi[m.bodyOfJoint(f.leg_joints[k])].R.col(2).y());
+        if (a >= lateral - 1e-9) lateral = a, f.hip = k;
+      }
+    }
+  }
+  r.velocity_bound.resize(m.nj);
+  for (int j = 0; j < m.nj; ++j)
+    r.velocity_bound[j] = std::isfinite(m.velocity_limit[j]) ? m.velocity_limit[j] : kFallbackVelocityLimit;
 
   std::set<std::pair<int, int>> ignore;
   for (const auto& c : cfg.capsules) {

@@ -55,6 +55,10 @@ struct ResolvedFoot {
   int ankle_frame = -1;
   int sole_frame = -1;
   std::vector<int> leg_joints;  // actuated-joint indices, hip → ankle
+  // Indices into leg_joints, resolved once (buildRobot): the knee is the first joint whose name holds
+  // "knee" (any case), else the middle one; the hip, of the joints before the knee, the one whose axis
+  // is the most lateral standing (the hip pitch, the last on a tie), whatever the joint order.
+  int knee = -1, hip = -1;
 };
 
 struct ResolvedCapsule {
@@ -63,6 +67,9 @@ struct ResolvedCapsule {
   Vec3 p0_B, p1_B;  // end points in the body frame
   double radius = 0.0;
 };
+
+/// The IK's velocity bound for a joint whose URDF has no velocity limit [rad/s] (docs/ik.md).
+constexpr double kFallbackVelocityLimit = 10.0;
 
 struct Robot {
   Model model;
@@ -74,6 +81,10 @@ struct Robot {
   VecX standing_q;  // standing posture, soles flat on z = 0, feet centred on the origin
   VecX ub_kp, ub_kv;  // per actuated joint (legs included; used for the upper body)
   std::vector<char> ik_locked;  // per actuated joint: held by the IK at standing_q (config ik_locked_joints)
+  // Per actuated joint: the speed the IK and the smoothing keep to, the URDF velocity limit or, where
+  // the URDF gives none (model.velocity_limit infinite), kFallbackVelocityLimit. The feasibility check
+  // judges against the URDF's limits only.
+  std::vector<double> velocity_bound;
 
   int taskFrame(const std::string& landmark) const;  // -1 when absent
 };

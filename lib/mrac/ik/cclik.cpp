@@ -79,7 +79,7 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
     ub_joints_.push_back(j);
     lower_.push_back(m.bounded[j] ? m.lower[j] : -kInf);
     upper_.push_back(m.bounded[j] ? m.upper[j] : kInf);
-    vmax_.push_back(m.velocity_limit[j] > 0 ? m.velocity_limit[j] : 10.0);
+    vmax_.push_back(robot.velocity_bound[j]);
   }
   n_u_ = static_cast<int>(ub_joints_.size());
   locked_.assign(static_cast<size_t>(n_u_), 0);

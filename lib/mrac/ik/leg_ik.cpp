@@ -33,11 +33,9 @@ LegChain makeLegChain(const Robot& robot, int side) {
     leg.joints.push_back(j);
     leg.lower.push_back(m.bounded[j] ? m.lower[j] : -1e10);
     leg.upper.push_back(m.bounded[j] ? m.upper[j] : 1e10);
-    leg.velocity_limit.push_back(m.velocity_limit[j] > 0 ? m.velocity_limit[j] : 1e10);
+    leg.velocity_limit.push_back(robot.velocity_bound[j]);
   }
-  for (int k = 0; k < leg.dof(); ++k)
-    if (m.joint_name[leg.bodies[k]].find("knee") != std::string::npos) leg.knee = k;
-  if (leg.knee < 0) leg.knee = leg.dof() / 2;
+  leg.knee = foot.knee;
   const double standing = robot.standing_q(7 + leg.joints[leg.knee]);
   leg.knee_sign = standing < 0 ? -1.0 : 1.0;
   return leg;

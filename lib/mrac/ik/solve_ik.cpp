@@ -112,8 +112,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
                                          : options.max_acceleration);
       blend = std::max(blend, std::sqrt(5.78 * d / amax));
       if (c >= 6) {
-        const double vmax = m.velocity_limit[ub[c - 6]];
-        if (std::isfinite(vmax) && vmax > 0) blend = std::max(blend, 1.875 * d / (0.5 * vmax));
+        blend = std::max(blend, 1.875 * d / (0.5 * robot.velocity_bound[ub[c - 6]]));
       }
     }
     const int need = static_cast<int>(std::ceil((t0 + blend + 0.4 * options.hold) / dt)) + 1;

@@ -212,25 +212,7 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   }
   for (int s = 0; s < 2; ++s) {
     const auto& legs = robot.feet[s].leg_joints;
-    size_t knee = legs.size() / 2;
-    for (size_t k = 0; k < legs.size(); ++k) {
-      std::string n = rm.joint_name[static_cast<size_t>(rm.bodyOfJoint(legs[k]))];
-      std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-      if (n.find("knee") != std::string::npos) {
-        knee = k;
-        break;
-      }
-    }
-    // The hip: of the joints before the knee, the one whose axis is the most lateral standing (the
-    // hip pitch), the last on a tie. Joint orders differ: yaw, roll, pitch (ASIMO, H1, TALOS) puts it
-    // just before the knee; pitch, roll, yaw (Unitree G1) first, where the joint before the knee (the
-    // hip yaw) sits 12 cm down the thigh.
-    size_t hip = knee > 0 ? knee - 1 : 0;
-    double lateral = -1;
-    for (size_t k = 0; k < knee; ++k) {
-      const double a = std::abs(d.oMi[static_cast<size_t>(rm.bodyOfJoint(legs[k]))].R.col(2).y());
-      if (a >= lateral - 1e-9) lateral = a, hip = k;
-    }
+    const size_t knee = static_cast<size_t>(robot.feet[s].knee), hip = static_cast<size_t>(robot.feet[s].hip);
     auto linkPose = [&](int j) {
       const int body = rm.bodyOfJoint(j);
       const int f = rm.frameId(rm.body_name[static_cast<size_t>(body)]);
