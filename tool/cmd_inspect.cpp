@@ -220,7 +220,8 @@ int run_inspect(const InspectOptions& o) {
         return given ? std::string(b) : std::string("-");
       };
       std::printf("             %-26s %9.3f %9s %9s %9s %9s\n", m.joint_name[m.bodyOfJoint(j)].c_str(),
-                  robot.standing_q(7 + j), num(m.lower[j], m.bounded[j]).c_str(), num(m.upper[j], m.bounded[j]).c_str(),
+                  robot.standing_q(m.jointQ(j)), num(m.lower[j], m.bounded[j]).c_str(),
+                  num(m.upper[j], m.bounded[j]).c_str(),
                   std::isfinite(m.velocity_limit[j]) ? num(m.velocity_limit[j], true).c_str() : "-*",
                   num(m.effort_limit[j], std::isfinite(m.effort_limit[j])).c_str());
       unlimited += std::isfinite(m.velocity_limit[j]) ? 0 : 1;

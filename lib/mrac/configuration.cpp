@@ -20,7 +20,7 @@ void setBasePose(const Pose& X_WB, Eigen::Ref<VecX> q) {
 VecX neutralConfiguration(const Model& model) {
   VecX q = VecX::Zero(model.nq);
   q(3) = 1.0;
-  for (int j = 0; j < model.nj; ++j) q(7 + j) = std::min(std::max(0.0, model.lower[j]), model.upper[j]);
+  for (int j = 0; j < model.nj; ++j) q(model.jointQ(j)) = std::min(std::max(0.0, model.lower[j]), model.upper[j]);
   return q;
 }
 
@@ -42,7 +42,7 @@ VecX randomConfiguration(const Model& model, std::mt19937& rng, double base_radi
   for (int j = 0; j < model.nj; ++j) {
     const double lo = model.bounded[j] ? model.lower[j] : -M_PI;
     const double hi = model.bounded[j] ? model.upper[j] : M_PI;
-    q(7 + j) = lo + (hi - lo) * 0.5 * (u(rng) + 1.0);
+    q(model.jointQ(j)) = lo + (hi - lo) * 0.5 * (u(rng) + 1.0);
   }
   return q;
 }

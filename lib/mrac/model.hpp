@@ -87,7 +87,7 @@ struct Model {
   std::vector<std::string> joint_name;
   std::vector<int> subtree_end;  // bodies i..subtree_end[i]-1 are i's subtree (depth-first)
 
-  // Per actuated joint j (0..nj-1): velocity index 6 + j, position index 7 + j.
+  // Per actuated joint j (0..nj-1); its entries in q and v (τ, Jacobian columns): jointQ(j), jointV(j).
   std::vector<double> lower, upper, velocity_limit, effort_limit;
   std::vector<bool> bounded;  // false for continuous joints
 
@@ -100,6 +100,8 @@ struct Model {
   int frameId(const std::string& name) const;  // -1 when absent
   int jointIndex(const std::string& name) const;  // actuated-joint index j, -1 when absent
   int bodyOfJoint(int j) const { return j + 1; }  // body i carries joint j = i - 1
+  int jointQ(int j) const { return idx_q[bodyOfJoint(j)]; }  // joint j's entry in q (MuJoCo's jnt_qposadr)
+  int jointV(int j) const { return idx_v[bodyOfJoint(j)]; }  // in v, a, τ and the Jacobians' columns (jnt_dofadr)
 };
 
 /// Validates `desc` and compiles it. Throws ModelError naming desc.source, the element and the fault.

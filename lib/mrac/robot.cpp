@@ -90,7 +90,7 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
     if (j < 0) fail(cfg, "standing_posture." + jn, "not a moving joint of the model");
     if (m.bounded[j] && (angle < m.lower[j] || angle > m.upper[j]))
       fail(cfg, "standing_posture." + jn, "angle " + std::to_string(angle) + " is outside the joint limits");
-    q(7 + j) = angle;
+    q(m.jointQ(j)) = angle;
   }
   {
     // Put the soles on z = 0, centred on the origin, the base upright.

@@ -51,10 +51,10 @@ void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const F
   char* const end = begin + line.size();
   for (int i = 0; i < r.steps() && o; ++i) {
     char* p = put(begin, end, r.time(i, 0));
-    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.q(i, 7 + j));
-    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.v(i, 6 + j));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.q(i, m.jointQ(j)));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.v(i, m.jointV(j)));
     if (s.effort)
-      for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.tau(i, 6 + j));
+      for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.tau(i, m.jointV(j)));
     if (s.base)  // q = [p_WB (3), quaternion w x y z (4), joints] (docs/notation.md)
       for (int c = 0; c < 7; ++c) *p++ = ',', p = put(p, end, r.q(i, c));
     *p++ = '\n';

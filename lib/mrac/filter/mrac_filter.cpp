@@ -175,7 +175,7 @@ void MracFilter::legAccelerations(VecX& alpha) {
   for (int s = 0; s < 2; ++s) {
     const auto& legs = robot_.feet[s].leg_joints;
     const VecLeg ql = L_[s] * alpha.head<6>() + l_[s];
-    for (size_t k = 0; k < legs.size(); ++k) alpha(6 + legs[k]) = ql(static_cast<int>(k));
+    for (size_t k = 0; k < legs.size(); ++k) alpha(model_.jointV(legs[k])) = ql(static_cast<int>(k));
   }
 }
 
@@ -240,7 +240,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   alpha.setZero();
   for (int j = 0; j < m.nj; ++j) {
     if (is_leg_[j]) continue;
-    const int iv = 6 + j, iq = 7 + j;
+    const int iv = m.jointV(j), iq = m.jointQ(j);
     alpha(iv) = a_ref(iv) + robot_.ub_kv(j) * (v_ref(iv) - v_(iv)) + robot_.ub_kp(j) * (q_ref(iq) - q_(iq));
   }
 
@@ -255,7 +255,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     const Vec6 a_des = opt_.foot_kp * torsoError(Xs, foot_target_[s]) - opt_.foot_kv * frameVelocity(m, data_, sf);
     const auto& legs = robot_.feet[s].leg_joints;
     const int n = static_cast<int>(legs.size());
-    for (int k = 0; k < n; ++k) Jleg_[s].col(k) = J_[s].col(6 + legs[k]);
+    for (int k = 0; k < n; ++k) Jleg_[s].col(k) = J_[s].col(m.jointV(legs[k]));
     const Eigen::Matrix<double, 6, 6> Jb = J_[s].leftCols<6>();
     bool square = n == 6;
     if (square) {
@@ -342,7 +342,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
       Mat6 Mb = data_.M.topLeftCorner<6, 6>();
       for (int s = 0; s < 2; ++s) {
         const auto& legs = robot_.feet[s].leg_joints;
-        for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, 6 + legs[k]) * L_[s].row(k);
+        for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, m.jointV(legs[k])) * L_[s].row(k);
       }
       G = T * Mb;
     }
@@ -452,7 +452,8 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   else
     for (int s = 0; s < 2 && !*o.lost_reason; ++s)
       for (int j : robot_.feet[s].leg_joints)
-        if (model_.bounded[j] && (q_(7 + j) < model_.lower[j] - 1e-9 || q_(7 + j) > model_.upper[j] + 1e-9)) {
+        if (model_.bounded[j] &&
+            (q_(model_.jointQ(j)) < model_.lower[j] - 1e-9 || q_(model_.jointQ(j)) > model_.upper[j] + 1e-9)) {
           o.lost_reason =
               "a leg joint reached its position limit: the legs cannot carry the torso where balance needs it";
           break;

@@ -87,7 +87,7 @@ Cclik::Cclik(const Robot& robot, const IkOptions& options)
     locked_[static_cast<size_t>(c)] = static_cast<size_t>(ub_joints_[c]) < robot.ik_locked.size() &&
                                       robot.ik_locked[static_cast<size_t>(ub_joints_[c])];
   q_rest_.resize(n_u_);
-  for (int c = 0; c < n_u_; ++c) q_rest_(c) = robot.standing_q(7 + ub_joints_[c]);
+  for (int c = 0; c < n_u_; ++c) q_rest_(c) = robot.standing_q(m.jointQ(ub_joints_[c]));
 
   // Tasks: the landmarks with a task frame moved by the upper body.
   const struct {
@@ -250,7 +250,7 @@ bool Cclik::torsoClearanceStep(const Pose& X_C, Vec6& delta) {
   for (int side = 0; side < 2; ++side) {
     const LegChain& leg = ds_.leg(side);
     for (int k = 0; k < leg.dof(); ++k, ++col) {
-      const double qk = q_prev_(7 + leg.joints[k]);
+      const double qk = q_prev_(leg.q_index[k]);
       const double c[3] = {qk - leg.lower[k] - T.leg_limit_margin, leg.upper[k] - qk - T.leg_limit_margin,
                            k == leg.knee ? leg.knee_sign * qk - T.knee_margin : 1e9};
       const double sgn[3] = {1.0, -1.0, leg.knee_sign};
@@ -336,7 +336,7 @@ void Cclik::torsoStep() {
     for (int s = 0; s < 2; ++s) {
       const LegChain& leg = ds_.leg(s);
       for (int k = 0; k < leg.dof(); ++k) {
-        const int i = 7 + leg.joints[k];
+        const int i = leg.q_index[k];
         r = std::max(r, std::abs(q_(i) - q_prev_(i)) / (opt_.velocity_scale * leg.velocity_limit[k] * dt_));
       }
     }
@@ -522,7 +522,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
   // Step bounds, fixed for the step: velocity, joint-limit damper (safety) and acceleration.
   const double acc = opt_.max_acceleration * dt_ * dt_;
   for (int c = 0; c < n_u_; ++c) {
-    const double q0 = q_local_(7 + ub_joints_[c]);
+    const double q0 = q_local_(m.jointQ(ub_joints_[c]));
     const double budget = opt_.velocity_scale * vmax_[c] * dt_;
     const double dlo = q0 - lower_[c], dhi = upper_[c] - q0;
     // Braking: the largest step after which the joint can still stop before the limit with
@@ -546,7 +546,8 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     H_.noalias() = Jt_.transpose() * Jt_;
     H_.diagonal().array() += opt_.damping * opt_.damping + opt_.posture_weight;
     g_.noalias() = -Jt_.transpose() * et_;
-    for (int c = 0; c < n_u_; ++c) g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(7 + ub_joints_[c]));
+    for (int c = 0; c < n_u_; ++c)
+      g_(c) -= opt_.posture_weight * beta * (q_rest_(c) - q_local_(m.jointQ(ub_joints_[c])));
     int rows = buildCollisionRows();
     // Fallbacks, in order (each flagged in the status): the acceleration bound 2, 4 and 8 times ā, then
     // none (the smallest relaxation that admits the collision rows: a G1 arm's steps on CMU 13_26
@@ -579,7 +580,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     if (st == QpStatus::NotConvex || !dq_.allFinite()) dq_.setZero();
     // Enforce the box exactly (the QP meets it to rounding).
     for (int c = 0; c < n_u_; ++c) dq_(c) = std::min(ub_(c), std::max(lb_(c), dq_(c)));
-    for (int c = 0; c < n_u_; ++c) q_local_(7 + ub_joints_[c]) += dq_(c);
+    for (int c = 0; c < n_u_; ++c) q_local_(m.jointQ(ub_joints_[c])) += dq_(c);
     dq_total_ += dq_;
     if (it == opt_.max_iters - 1) {
       for (int c = 0; c < n_u_; ++c) {
@@ -595,7 +596,7 @@ void Cclik::upperBodyStep(const LandmarkFrame& f) {
     }
   }
   dq_last_ = dq_total_;
-  for (int c = 0; c < n_u_; ++c) q_(7 + ub_joints_[c]) = q_local_(7 + ub_joints_[c]);
+  for (int c = 0; c < n_u_; ++c) q_(m.jointQ(ub_joints_[c])) = q_local_(m.jointQ(ub_joints_[c]));
 
   // Status at the new configuration.
   forwardKinematics(m, data_, q_local_);

@@ -179,7 +179,7 @@ void DoubleSupport::velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B,
   solveLinear(v_B, Vec12::Zero(), x_B, 1e-13);
   v.head<6>() = x_B;
   for (int s = 0; s < 2; ++s)
-    for (int k = 0; k < legs_[s].dof(); ++k) v(6 + legs_[s].joints[k]) = dq_[s](k);
+    for (int k = 0; k < legs_[s].dof(); ++k) v(legs_[s].v_index[k]) = dq_[s](k);
 }
 
 void DoubleSupport::legRateMatrix(const Eigen::Ref<const VecX>& q, Eigen::Ref<MatX> L) {
@@ -208,7 +208,7 @@ void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::
   // Bias: the soles' classical accelerations with zero base and leg accelerations (J̇q̇).
   a.head<6>().setZero();
   for (int s = 0; s < 2; ++s)
-    for (int j : legs_[s].joints) a(6 + j) = 0.0;
+    for (int iv : legs_[s].v_index) a(iv) = 0.0;
   forwardKinematics(m, data, q, v, a);
   const Mat3& R = data.oMi[0].R;
   Vec12 b;
@@ -222,7 +222,7 @@ void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::
   solveLinear(a_B, b, x_B, 1e-13);
   a.head<6>() = x_B;
   for (int s = 0; s < 2; ++s)
-    for (int k = 0; k < legs_[s].dof(); ++k) a(6 + legs_[s].joints[k]) = dq_[s](k);
+    for (int k = 0; k < legs_[s].dof(); ++k) a(legs_[s].v_index[k]) = dq_[s](k);
 }
 
 }  // namespace mrac::ik

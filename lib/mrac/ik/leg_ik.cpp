@@ -31,12 +31,14 @@ LegChain makeLegChain(const Robot& robot, int side) {
   for (int b : leg.bodies) {
     const int j = b - 1;
     leg.joints.push_back(j);
+    leg.q_index.push_back(m.jointQ(j));
+    leg.v_index.push_back(m.jointV(j));
     leg.lower.push_back(m.bounded[j] ? m.lower[j] : -1e10);
     leg.upper.push_back(m.bounded[j] ? m.upper[j] : 1e10);
     leg.velocity_limit.push_back(robot.velocity_bound[j]);
   }
   leg.knee = foot.knee;
-  const double standing = robot.standing_q(7 + leg.joints[leg.knee]);
+  const double standing = robot.standing_q(leg.q_index[leg.knee]);
   leg.knee_sign = standing < 0 ? -1.0 : 1.0;
   return leg;
 }
@@ -110,11 +112,11 @@ LegIkResult solveLegIk(const Model& model, const LegChain& leg, const Pose& X_BS
 
 void gatherLeg(const LegChain& leg, const Eigen::Ref<const VecX>& q, LegVector& q_leg) {
   q_leg.resize(leg.dof());  // fixed maximum size: no allocation
-  for (int k = 0; k < leg.dof(); ++k) q_leg(k) = q(7 + leg.joints[k]);
+  for (int k = 0; k < leg.dof(); ++k) q_leg(k) = q(leg.q_index[k]);
 }
 
 void scatterLeg(const LegChain& leg, const LegVector& q_leg, Eigen::Ref<VecX> q) {
-  for (int k = 0; k < leg.dof(); ++k) q(7 + leg.joints[k]) = q_leg(k);
+  for (int k = 0; k < leg.dof(); ++k) q(leg.q_index[k]) = q_leg(k);
 }
 
 }  // namespace mrac::ik

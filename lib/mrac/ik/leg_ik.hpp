@@ -31,7 +31,8 @@ struct LegChain {
   int sole_frame = -1;
   Pose X_foot_sole;  // the sole frame in the foot body
   std::vector<int> bodies;  // chain bodies, base side first (body i carries joint i − 1)
-  std::vector<int> joints;  // actuated-joint indices, same order: q index 7 + j, v index 6 + j
+  std::vector<int> joints;  // actuated-joint indices, same order
+  std::vector<int> q_index, v_index;  // their entries in q and in v (Model::jointQ, jointV)
   std::vector<double> lower, upper, velocity_limit;
   int knee = -1;  // index in the chain of the knee ("knee" in its name, else the middle joint)
   double knee_sign = 1.0;  // + when the knee bends with positive angles (sign of the standing angle)

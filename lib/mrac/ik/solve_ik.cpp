@@ -79,7 +79,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     Vec3 ypr = zyxAngles(X.R);
     if (k > 0) ypr(0) = y[k - 1](3) + wrapPi(ypr(0) - y[k - 1](3));
     y[k].segment<3>(3) = ypr;
-    for (int c = 0; c < nu; ++c) y[k](6 + c) = raw[k](7 + ub[c]);
+    for (int c = 0; c < nu; ++c) y[k](6 + c) = raw[k](m.jointQ(ub[c]));
   }
   // The hold: the CCLIK's posture blended to the standing posture exactly (minimum jerk, then standing),
   // so every trajectory ends at rest where it started. The blend takes at least 60 % of the hold, and
@@ -90,7 +90,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     const Pose X = basePose(robot.standing_q);
     yst.head<3>() = X.p;
     yst.segment<3>(3) = zyxAngles(X.R);
-    for (int c = 0; c < nu; ++c) yst(6 + c) = robot.standing_q(7 + ub[c]);
+    for (int c = 0; c < nu; ++c) yst(6 + c) = robot.standing_q(m.jointQ(ub[c]));
     // The start likewise: the first 0.1 s blends from the standing posture exactly, so the trajectory
     // starts at rest (4 mrad/s at the first sample otherwise: the smoothing kernel at the boundary). The
     // lead-in has hardly begun then (its minimum jerk is at 0.9 % of its way at 0.1 s of 1 s): a longer
@@ -159,7 +159,7 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     Eigen::Map<VecX> q = out.q[k];
     q = raw[k];
     raw[k] = VecX();
-    for (int c = 0; c < nu; ++c) q(7 + ub[c]) = ysk(6 + c);
+    for (int c = 0; c < nu; ++c) q(m.jointQ(ub[c])) = ysk(6 + c);
     ds.solve(X, q);
     const Pose Xq = basePose(q);  // = X for square legs
     Vec6 vB, aB;
@@ -171,8 +171,8 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
     v.setZero();
     a.setZero();
     for (int c = 0; c < nu; ++c) {
-      v(6 + ub[c]) = ydk(6 + c);
-      a(6 + ub[c]) = yddk(6 + c);
+      v(m.jointV(ub[c])) = ydk(6 + c);
+      a(m.jointV(ub[c])) = yddk(6 + c);
     }
     ds.velocities(q, vB, v);
     ds.accelerations(q, v, aB, a, data);
@@ -229,10 +229,10 @@ IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
     s.torso_held += st.torso_held ? 1 : 0;
     s.qp_fallback += st.qp_fallback ? 1 : 0;
     for (int j = 0; j < m.nj; ++j) {
-      const double q = tr.q[k](7 + j);
+      const double q = tr.q[k](m.jointQ(j));
       if (m.bounded[j]) s.max_limit_violation = std::max({s.max_limit_violation, m.lower[j] - q, q - m.upper[j]});
       if (m.velocity_limit[j] > 0)
-        s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](6 + j)) / m.velocity_limit[j]);
+        s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](m.jointV(j))) / m.velocity_limit[j]);
     }
   }
   for (int h = 0; h < 2; ++h) {

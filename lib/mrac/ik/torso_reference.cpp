@@ -59,7 +59,7 @@ double TorsoReference::slack(const Eigen::Ref<const VecX>& q) const {
   for (int side = 0; side < 2; ++side) {
     const LegChain& leg = legs_.leg(side);
     for (int k = 0; k < leg.dof(); ++k) {
-      const double qk = q(7 + leg.joints[k]);
+      const double qk = q(leg.q_index[k]);
       s = std::min({s, qk - leg.lower[k] - limits_.leg_limit_margin, leg.upper[k] - qk - limits_.leg_limit_margin});
       if (k == leg.knee) s = std::min(s, leg.knee_sign * qk - limits_.knee_margin);
     }
@@ -96,7 +96,7 @@ TorsoReference::Eval TorsoReference::evaluate(const Mat3& R, double dx, double d
   for (int side = 0; side < 2; ++side) {
     const LegChain& leg = legs_.leg(side);
     for (int k = 0; k < leg.dof(); ++k) {
-      const double qk = q(7 + leg.joints[k]), dq = v_eval_(6 + leg.joints[k]) * scale;
+      const double qk = q(leg.q_index[k]), dq = v_eval_(leg.v_index[k]) * scale;
       consider(qk - leg.lower[k] - limits_.leg_limit_margin, dq);
       consider(leg.upper[k] - qk - limits_.leg_limit_margin, -dq);
       if (k == leg.knee) consider(leg.knee_sign * qk - limits_.knee_margin, leg.knee_sign * dq);

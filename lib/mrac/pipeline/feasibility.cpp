@@ -118,7 +118,7 @@ FeasibilityAccumulator::FeasibilityAccumulator(const Robot& robot, double rate, 
     rep.joints[j].name = m.joint_name[m.bodyOfJoint(j)];
     // Standing at a position bound by design (a finger closed on its stop, a joint with lower = upper).
     if (m.bounded[j] && robot.standing_q.size() == m.nq) {
-      const double qs = robot.standing_q(7 + j), tol = 1e-6 * std::max(1.0, m.upper[j] - m.lower[j]);
+      const double qs = robot.standing_q(m.jointQ(j)), tol = 1e-6 * std::max(1.0, m.upper[j] - m.lower[j]);
       rep.joints[j].rests_at_limit = std::abs(qs - m.lower[j]) <= tol || std::abs(m.upper[j] - qs) <= tol;
     }
   }
@@ -179,7 +179,7 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
     }
     for (int j = 0; j < m.nj; ++j) {
       JointUse& u = rep.joints[j];
-      const double q = r.q(i, 7 + j), v = r.v(i, 6 + j), tau = r.tau(i, 6 + j);
+      const double q = r.q(i, m.jointQ(j)), v = r.v(i, m.jointV(j)), tau = r.tau(i, m.jointV(j));
       if (m.bounded[j] && m.upper[j] > m.lower[j]) {
         const double mid = 0.5 * (m.upper[j] + m.lower[j]), half = 0.5 * (m.upper[j] - m.lower[j]);
         u.position = std::max(u.position, std::abs(q - mid) / half);

@@ -12,7 +12,7 @@
 //   filter.setState(q, q̇)
 //   step     = filter.step(q_ref(t_n), q̇_ref(t_n), q̈_ref(t_n))     reference interpolated from the
 //                                                                    output rate (linear, base nlerp)
-//   τ_j      = step.tau(6 + j), clamped to the URDF effort limit, held for the control period
+//   τ_j      = step.tau(model.jointV(j)), clamped to the URDF effort limit, held for the control period
 //              (zero-order hold over several MuJoCo steps); the base is not actuated, no PD, no damping
 //
 // Measured per control step (at its first MuJoCo step, the contact forces that τ_n produces at the

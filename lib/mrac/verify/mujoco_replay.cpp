@@ -138,8 +138,8 @@ void setMjState(const Model& model, const Layout& L, mjData* d, const double* q,
     d->qvel[L.root_dof + 3 + k] = v[k];
   }
   for (int j = 0; j < model.nj; ++j) {
-    d->qpos[L.qpos[j]] = q[7 + j];
-    d->qvel[L.dof[j]] = v[6 + j];
+    d->qpos[L.qpos[j]] = q[model.jointQ(j)];
+    d->qvel[L.dof[j]] = v[model.jointV(j)];
   }
 }
 
@@ -151,8 +151,8 @@ void getMjState(const Model& model, const Layout& L, const mjData* d, VecX& q, V
   v.head<3>() = Vec3(d->qvel[L.root_dof + 3], d->qvel[L.root_dof + 4], d->qvel[L.root_dof + 5]);
   v.segment<3>(3) = R.transpose() * lin;
   for (int j = 0; j < model.nj; ++j) {
-    q(7 + j) = d->qpos[L.qpos[j]];
-    v(6 + j) = d->qvel[L.dof[j]];
+    q(model.jointQ(j)) = d->qpos[L.qpos[j]];
+    v(model.jointV(j)) = d->qvel[L.dof[j]];
   }
 }
 
@@ -420,7 +420,8 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
   auto control = [&]() {
     for (int j = 0; j < model.nj; ++j) {
       const double qd = d->qvel[L.dof[j]];
-      const double cmd = tr(6 + j) + kp(j) * (qr(7 + j) - d->qpos[L.qpos[j]]) + kd(j) * vr(6 + j);
+      const double cmd =
+          tr(model.jointV(j)) + kp(j) * (qr(model.jointQ(j)) - d->qpos[L.qpos[j]]) + kd(j) * vr(model.jointV(j));
       // Implicit damping adds −k_d q̇: the joint's total torque is cmd − k_d q̇, clamped to the limit.
       const double total = std::clamp(cmd - kd(j) * qd, -effort(j), effort(j));
       if (total != cmd - kd(j) * qd) saturated = true;
@@ -469,7 +470,7 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
       const Mat3 R_ref = Eigen::Quaterniond(qref_k(3), qref_k(4), qref_k(5), qref_k(6)).normalized().toRotationMatrix();
       double track = 0;
       for (int j = 0; j < model.nj; ++j) {
-        const double e = std::abs(d->qpos[L.qpos[j]] - qref_k(7 + j));
+        const double e = std::abs(d->qpos[L.qpos[j]] - qref_k(model.jointQ(j)));
         track = std::max(track, e);
         sq_track += e * e;
         ++n_track;
@@ -582,8 +583,8 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     saturated = false;
     if (st.lost) return st;
     for (int j = 0; j < model.nj; ++j) {
-      tau(j) = std::clamp(st.tau(6 + j), -effort(j), effort(j));
-      saturated |= tau(j) != st.tau(6 + j);
+      tau(j) = std::clamp(st.tau(model.jointV(j)), -effort(j), effort(j));
+      saturated |= tau(j) != st.tau(model.jointV(j));
       if (model.effort_limit[j] > 0) torque_use = std::max(torque_use, std::abs(tau(j)) / model.effort_limit[j]);
       d->qfrc_applied[L.dof[j]] = tau(j);
     }
@@ -640,7 +641,7 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     double track = 0;
     for (int j = 0; j < model.nj; ++j) {
       if (leg[j]) continue;
-      const double e = std::abs(q(7 + j) - qr(7 + j));
+      const double e = std::abs(q(model.jointQ(j)) - qr(model.jointQ(j)));
       track = std::max(track, e);
       sq_track += e * e;
       ++n_track;
