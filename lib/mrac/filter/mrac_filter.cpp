@@ -184,10 +184,11 @@ ZmpResult MracFilter::zmpAt(const VecX& alpha) {
   return computedZmpAtKinematics(model_, data_, v_, alpha, opt_.min_normal_force, ground_z_);
 }
 
+// One control step, as its stages (style: MuJoCo's mj_forward): the reference ZMP, the
+// synchronisation, the RAC command on the modified torso motion, the synchronisation kept from pushing
+// the ZMP out, the modification, the force distribution, the torques, the guards, the integration.
 const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                                    const Eigen::Ref<const VecX>& a_ref) {
-  const Model& m = model_;
-  const double dt = opt_.dt;
   FilterStep& o = out_;
   o.q = q_;
   o.v = v_;
@@ -196,32 +197,83 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     o.lost = true;
     return o;
   }
+  referenceZmp(q_ref, v_ref, a_ref);
+  StepContext c;
+  c.Md = torsoFromBase(basePose(q_ref), v_ref.head<6>(), a_ref.head<6>());
+  c.Xc = basePose(q_);
+  c.vB = v_.head<6>();
+  c.cur = torsoFromBase(c.Xc, c.vB, Vec6::Zero());
+  c.mode = synchronise(c.u);
+  c.Mm.X = Pose(exp3(delta_.head<3>()) * c.Md.X.R, c.Md.X.p + delta_.tail<3>());
+  c.Mm.xd = c.Md.xd + delta_dot_;
 
-  // Reference motion ZMP (what the IK asked for); data_ref_ keeps the reference's kinematics for its torques.
-  forwardKinematics(m, data_ref_, q_ref);
-  o.zmp_reference = computedZmpAtKinematics(m, data_ref_, v_ref, a_ref, opt_.min_normal_force, ground_z_);
+  VecX& alpha = o.a;
+  upperBodyAccelerations(q_ref, v_ref, a_ref, alpha);
+  legJacobians();
+  // Torso (14-16) on the modified motion.
+  c.xdd_fb = robot_.config.torso_kv.cwiseProduct(c.Mm.xd - c.cur.xd) +
+             robot_.config.torso_kp.cwiseProduct(torsoError(c.Xc, c.Mm.X));
+  setTorsoAcceleration(c, c.u, alpha);
+  ZmpResult z = zmpAt(alpha);
+  if (!c.u.isZero(0.0) && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol)
+    z = limitSynchronisation(c, alpha);
+  o.sync_acceleration = c.u;
+  o.zmp_commanded = z;
+  o.flight = !z.supported;
+  o.modification_iterations = 0;
+  o.residual_paper = o.residual_exact = 0.0;
+  if (z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
+    c.mode = FilterMode::Modifying;
+    modify(c, alpha, z);
+  }
+  o.zmp_output = z;
+  o.output_distance = z.supported ? support_shrunk_.signedDistance(z.p.head<2>()) : INFINITY;
+  o.mode = c.mode;
+
+  distribute(z);
+  torques(alpha);
+  o.torso_desired = c.Md;
+  o.torso_modified = c.Mm;
+  o.torso_modified.xdd = c.Md.xdd + c.u;
+  o.delta = delta_;
+  o.support = support_;
+  o.support_shrunk = support_shrunk_;
+  if (guards(c)) return o;
+
+  // Integrate Δ (semi-implicit Euler) and the robot state.
+  const double dt = opt_.dt;
+  delta_dot_ += c.u * dt;
+  delta_ += delta_dot_ * dt;
+  v_ += alpha * dt;
+  integrate(model_, q_, v_, dt, q_);
+  return o;
+}
+
+// Reference motion ZMP (what the IK asked for); data_ref_ keeps the reference's kinematics for its torques.
+void MracFilter::referenceZmp(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                              const Eigen::Ref<const VecX>& a_ref) {
+  FilterStep& o = out_;
+  forwardKinematics(model_, data_ref_, q_ref);
+  o.zmp_reference = computedZmpAtKinematics(model_, data_ref_, v_ref, a_ref, opt_.min_normal_force, ground_z_);
   o.reference_distance =
       o.zmp_reference.supported ? support_shrunk_.signedDistance(o.zmp_reference.p.head<2>()) : INFINITY;
+}
 
-  const TorsoMotion Md = torsoFromBase(basePose(q_ref), v_ref.head<6>(), a_ref.head<6>());
-  const Pose Xc = basePose(q_);
-  const Vec6 vB = v_.head<6>();
-  const TorsoMotion cur = torsoFromBase(Xc, vB, Vec6::Zero());
-
-  // Synchronisation (eq. 30) while Δ ≠ 0, from when the reference ZMP is back inside the shrunk
-  // support (paper §V-C, §VII); until then Δ̈ = 0 unless the modification acts. Per component in the
-  // stance frame (x along the feet's heading, y left, z up): the result does not depend on which way
-  // the robot faces.
-  Vec6 u = Vec6::Zero();
+// Synchronisation (eq. 30) while Δ ≠ 0, from when the reference ZMP is back inside the shrunk support
+// (paper §V-C, §VII); until then Δ̈ = 0 unless the modification acts. Per component in the stance frame
+// (x along the feet's heading, y left, z up): the result does not depend on which way the robot faces.
+// Writes u (Δ̈, world) and snaps the components that arrived.
+FilterMode MracFilter::synchronise(Vec6& u) {
+  u.setZero();
   FilterMode mode = FilterMode::Tracking;
-  const bool reference_inside = opt_.sync_start == SyncStart::Always || o.reference_distance <= kInsideTol;
+  const bool reference_inside = opt_.sync_start == SyncStart::Always || out_.reference_distance <= kInsideTol;
   if (!delta_.isZero(0.0) || !delta_dot_.isZero(0.0)) mode = FilterMode::Synchronising;
   if (mode == FilterMode::Synchronising && reference_inside) {
     Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_), u_s;
     bool snapped = false;
     for (int j = 0; j < 6; ++j) {
       bool done = false;
-      u_s(j) = bangBang(d_s(j), dd_s(j), opt_.sync_accel(j), dt, opt_.sync_tolerance, done);
+      u_s(j) = bangBang(d_s(j), dd_s(j), opt_.sync_accel(j), opt_.dt, opt_.sync_tolerance, done);
       if (done) d_s(j) = dd_s(j) = 0.0, snapped = true;
     }
     if (snapped) {
@@ -231,21 +283,26 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     u = fromStance(u_s);
     if (delta_.isZero(0.0) && delta_dot_.isZero(0.0)) mode = FilterMode::Tracking;
   }
-  TorsoMotion Mm;
-  Mm.X = Pose(exp3(delta_.head<3>()) * Md.X.R, Md.X.p + delta_.tail<3>());
-  Mm.xd = Md.xd + delta_dot_;
+  return mode;
+}
 
-  // Upper body (21-23).
-  VecX& alpha = o.a;
+// Upper body (21-23): computed-torque tracking of the reference; the base and leg entries zero.
+void MracFilter::upperBodyAccelerations(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                                        const Eigen::Ref<const VecX>& a_ref, VecX& alpha) {
+  const Model& m = model_;
   alpha.setZero();
   for (int j = 0; j < m.nj; ++j) {
     if (is_leg_[j]) continue;
     const int iv = m.jointV(j), iq = m.jointQ(j);
     alpha(iv) = a_ref(iv) + robot_.ub_kv(j) * (v_ref(iv) - v_(iv)) + robot_.ub_kp(j) * (q_ref(iq) - q_(iq));
   }
+}
 
-  // Legs: Jacobians and bias at the current state (19-20). From here on data_ holds the kinematics at
-  // q_ (crba and baseArticulatedInertia recompute the same): every ZMP and the torques use them.
+// Legs: Jacobians and bias at the current state (19-20): q̈_leg = L a_base + l per foot. From here on
+// data_ holds the kinematics at q_ (crba and baseArticulatedInertia recompute the same): every ZMP and
+// the torques use them.
+void MracFilter::legJacobians() {
+  const Model& m = model_;
   forwardKinematics(m, data_, q_, v_, data_.zero_nv);
   for (int s = 0; s < 2; ++s) {
     const int sf = robot_.feet[s].sole_frame;
@@ -261,7 +318,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     if (square) {
       lu_[s].compute(Mat6(Jleg_[s]));
       square = lu_[s].rcond() > opt_.leg_rcond;
-      o.legs_damped |= !square;
+      out_.legs_damped |= !square;
     }
     if (square) {
       L_[s] = -lu_[s].solve(Jb);
@@ -275,173 +332,171 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
       l_[s] = Jleg_[s].transpose() * ldlt.solve(Vec6(a_des - bias));
     }
   }
+}
 
-  // Torso (14-16) on the modified motion.
-  const Vec6 xdd_fb =
-      robot_.config.torso_kv.cwiseProduct(Mm.xd - cur.xd) + robot_.config.torso_kp.cwiseProduct(torsoError(Xc, Mm.X));
-  alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
+// The base acceleration for the torso command ẍ_d + u + feedback (world), and the legs' (19-20).
+void MracFilter::setTorsoAcceleration(const StepContext& c, const Vec6& u, VecX& alpha) {
+  alpha.head<6>() = baseAccelerationFromWorld(c.Xc, c.vB, Vec6(c.Md.xdd + u + c.xdd_fb));
   legAccelerations(alpha);
+}
 
-  ZmpResult z = zmpAt(alpha);
-  if (!u.isZero(0.0) && z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
-    // The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component of
-    // the stance frame, so that one component pushing the ZMP out (say, lateral) does not stop the
-    // others from braking (fore/aft): with the whole vector scaled, a torso still moving after a
-    // modification kept drifting until a leg reached its limit (CMU 13_26 in upper-body mode). f_net
-    // is affine in u: f(u) = f0 + Σ u_j g_j, g_j from one evaluation per component; the components are
-    // taken greedily (positions first), each scaled by bisection on the affine wrench (no RNEA).
-    alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + xdd_fb));
-    legAccelerations(alpha);
-    const ZmpResult z0 = zmpAt(alpha);
-    if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
-      Vec6 u_s = toStance(u);
-      Vec6 f_acc = z0.f_net;
-      for (int j : {3, 4, 5, 0, 1, 2}) {
-        if (u_s(j) == 0.0) continue;
-        Vec6 e_s = Vec6::Zero();
-        e_s(j) = u_s(j);
-        alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + fromStance(e_s) + xdd_fb));
-        legAccelerations(alpha);
-        const Vec6 g = zmpAt(alpha).f_net - z0.f_net;
-        auto inside = [&](double sc) {
-          const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force, ground_z_);
-          return zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0;
-        };
-        double lo = 0.0, hi = 1.0;
-        if (inside(1.0)) {
-          lo = 1.0;
-        } else {
-          for (int it = 0; it < 20; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (inside(mid) ? lo : hi) = mid;
-          }
+// The synchronising acceleration must not push the ZMP out (§V-C): scale it down, per component of the
+// stance frame, so that one component pushing the ZMP out (say, lateral) does not stop the others from
+// braking (fore/aft): with the whole vector scaled, a torso still moving after a modification kept
+// drifting until a leg reached its limit (CMU 13_26 in upper-body mode). f_net is affine in u:
+// f(u) = f0 + Σ u_j g_j, g_j from one evaluation per component; the components are taken greedily
+// (positions first), each scaled by bisection on the affine wrench (no RNEA). Returns the ZMP at c.u.
+ZmpResult MracFilter::limitSynchronisation(StepContext& c, VecX& alpha) {
+  Vec6& u = c.u;
+  setTorsoAcceleration(c, Vec6::Zero(), alpha);
+  const ZmpResult z0 = zmpAt(alpha);
+  if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
+    Vec6 u_s = toStance(u);
+    Vec6 f_acc = z0.f_net;
+    for (int j : {3, 4, 5, 0, 1, 2}) {
+      if (u_s(j) == 0.0) continue;
+      Vec6 e_s = Vec6::Zero();
+      e_s(j) = u_s(j);
+      setTorsoAcceleration(c, fromStance(e_s), alpha);
+      const Vec6 g = zmpAt(alpha).f_net - z0.f_net;
+      auto inside = [&](double sc) {
+        const ZmpResult zm = zmpOfWrench(f_acc + sc * g, opt_.min_normal_force, ground_z_);
+        return zm.supported && support_shrunk_.signedDistance(zm.p.head<2>()) <= 0.0;
+      };
+      double lo = 0.0, hi = 1.0;
+      if (inside(1.0)) {
+        lo = 1.0;
+      } else {
+        for (int it = 0; it < 20; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (inside(mid) ? lo : hi) = mid;
         }
-        u_s(j) *= lo;
-        f_acc += lo * g;
       }
-      u = fromStance(u_s);
-    } else {
-      u.setZero();
+      u_s(j) *= lo;
+      f_acc += lo * g;
     }
-    alpha.head<6>() = baseAccelerationFromWorld(Xc, vB, Vec6(Md.xdd + u + xdd_fb));
+    u = fromStance(u_s);
+  } else {
+    u.setZero();
+  }
+  setTorsoAcceleration(c, u, alpha);
+  return zmpAt(alpha);
+}
+
+// Acceleration modification (§V-B, 24-29) while the commanded ZMP is outside the shrunk support: the
+// net wrench with its ZMP projected, the torso acceleration that gives it (exact map or the paper's
+// eq. 27), iterated; c.u collects Δẍ. Writes z (the output ZMP) and the residual statistics.
+void MracFilter::modify(StepContext& c, VecX& alpha, ZmpResult& z) {
+  const Model& m = model_;
+  FilterStep& o = out_;
+  // World ← base force transform (f_net = T f_t) and, for the exact map, G = T (M_bb + Σ M_b,leg L).
+  const Mat6 T = data_.Xup[0].matrix().transpose();
+  Mat6 G;
+  {
+    crba(m, data_, q_);
+    Mat6 Mb = data_.M.topLeftCorner<6, 6>();
+    for (int s = 0; s < 2; ++s) {
+      const auto& legs = robot_.feet[s].leg_joints;
+      for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, m.jointV(legs[k])) * L_[s].row(k);
+    }
+    G = T * Mb;
+  }
+  const Mat6 IA = baseArticulatedInertia(m, data_, q_);
+  const Eigen::PartialPivLU<Mat6> Glu(G);
+  const Eigen::LDLT<Mat6> IAldlt(IA);
+  for (int it = 0; it < opt_.max_modification_iterations; ++it) {
+    const Vec3 p_m3 = [&] {
+      const Vec2 pm = support_shrunk_.project(z.p.head<2>());
+      return Vec3(pm.x(), pm.y(), ground_z_);
+    }();
+    const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, c.Xc.p) - z.f_net;  // (24, 25), world
+    const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));  // (26, 27)
+    const Vec6 da_exact = Glu.solve(dF);
+    if (it == 0) {
+      // Residual ZMP error of each mode, one step from the same command.
+      for (int k = 0; k < 2; ++k) {
+        VecX& trial = o.v;  // scratch of size nv (restored below)
+        trial = alpha;
+        trial.head<6>() += k == 0 ? da_paper : da_exact;
+        legAccelerations(trial);
+        const ZmpResult zt = zmpAt(trial);
+        (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
+      }
+      o.v = v_;
+    }
+    const Vec6 da = opt_.modification == ModificationMode::Paper ? da_paper : da_exact;
+    alpha.head<6>() += da;
     legAccelerations(alpha);
+    c.u.head<3>() += c.Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
+    c.u.tail<3>() += c.Xc.R * da.tail<3>();
+    ++o.modification_iterations;
     z = zmpAt(alpha);
+    if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
   }
-  o.sync_acceleration = u;
-  o.zmp_commanded = z;
-  o.flight = !z.supported;
-  o.modification_iterations = 0;
-  o.residual_paper = o.residual_exact = 0.0;
-  if (z.supported && support_shrunk_.signedDistance(z.p.head<2>()) > kInsideTol) {
-    mode = FilterMode::Modifying;
-    // World ← base force transform (f_net = T f_t) and, for the exact map, G = T (M_bb + Σ M_b,leg L).
-    const Mat6 T = data_.Xup[0].matrix().transpose();
-    Mat6 G;
-    {
-      crba(m, data_, q_);
-      Mat6 Mb = data_.M.topLeftCorner<6, 6>();
-      for (int s = 0; s < 2; ++s) {
-        const auto& legs = robot_.feet[s].leg_joints;
-        for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, m.jointV(legs[k])) * L_[s].row(k);
-      }
-      G = T * Mb;
-    }
-    const Mat6 IA = baseArticulatedInertia(m, data_, q_);
-    const Eigen::PartialPivLU<Mat6> Glu(G);
-    const Eigen::LDLT<Mat6> IAldlt(IA);
-    for (int it = 0; it < opt_.max_modification_iterations; ++it) {
-      const Vec3 p_m3 = [&] {
-        const Vec2 pm = support_shrunk_.project(z.p.head<2>());
-        return Vec3(pm.x(), pm.y(), ground_z_);
-      }();
-      const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, Xc.p) - z.f_net;  // (24, 25), world
-      const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));  // (26, 27)
-      const Vec6 da_exact = Glu.solve(dF);
-      if (it == 0) {
-        // Residual ZMP error of each mode, one step from the same command.
-        for (int k = 0; k < 2; ++k) {
-          VecX& trial = o.v;  // scratch of size nv (restored below)
-          trial = alpha;
-          trial.head<6>() += k == 0 ? da_paper : da_exact;
-          legAccelerations(trial);
-          const ZmpResult zt = zmpAt(trial);
-          (k == 0 ? o.residual_paper : o.residual_exact) = (zt.p - p_m3).norm();
-        }
-        o.v = v_;
-      }
-      const Vec6 da = opt_.modification == ModificationMode::Paper ? da_paper : da_exact;
-      alpha.head<6>() += da;
-      legAccelerations(alpha);
-      u.head<3>() += Xc.R * da.head<3>();  // (28, 29): Δẍ = blockdiag(R, R) Δa
-      u.tail<3>() += Xc.R * da.tail<3>();
-      ++o.modification_iterations;
-      z = zmpAt(alpha);
-      if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
-    }
-  }
-  o.zmp_output = z;
-  o.output_distance = z.supported ? support_shrunk_.signedDistance(z.p.head<2>()) : INFINITY;
-  o.mode = mode;
+}
 
-  // Force distribution (31-41).
-  for (int s = 0; s < 2; ++s) feet_[s].ankle = framePlacement(m, data_, robot_.feet[s].ankle_frame);
+// Force distribution (31-41): geometric, or the general (Ipopt) split when asked or, in auto, when the
+// feet are not side by side and the geometric one had to clamp.
+void MracFilter::distribute(const ZmpResult& z) {
+  FilterStep& o = out_;
+  for (int s = 0; s < 2; ++s) feet_[s].ankle = framePlacement(model_, data_, robot_.feet[s].ankle_frame);
   if (!z.supported) {
     o.distribution = Distribution();
-  } else {
-    const bool both = feet_[0].in_contact && feet_[1].in_contact;
-    bool optimise = both && opt_.distribution == DistributionMode::Optimised;
-    if (!optimise) {
-      distributeGeometric(z.f_net, z.p, feet_, o.distribution);
-      // Auto, feet not side by side (toed out, staggered): the geometric split where it is exact (each
-      // foot ZMP on its sole where the equations put it), the general one where it had to clamp.
-      optimise = both && opt_.distribution == DistributionMode::Auto &&
-                 o.distribution.status == DistributionStatus::GeometricClamped && !feetSideBySide(feet_);
+    return;
+  }
+  const bool both = feet_[0].in_contact && feet_[1].in_contact;
+  bool optimise = both && opt_.distribution == DistributionMode::Optimised;
+  if (!optimise) {
+    distributeGeometric(z.f_net, z.p, feet_, o.distribution);
+    // Auto, feet not side by side (toed out, staggered): the geometric split where it is exact (each
+    // foot ZMP on its sole where the equations put it), the general one where it had to clamp.
+    optimise = both && opt_.distribution == DistributionMode::Auto &&
+               o.distribution.status == DistributionStatus::GeometricClamped && !feetSideBySide(feet_);
+  }
+  if (optimise) {
+    if (!general_) {  // on first use
+      GeneralDistributor::Options go;
+      go.max_iterations = opt_.optimiser_max_iterations;
+      general_ = std::make_unique<GeneralDistributor>(go);
     }
-    if (optimise) {
-      if (!general_) {  // on first use
-        GeneralDistributor::Options go;
-        go.max_iterations = opt_.optimiser_max_iterations;
-        general_ = std::make_unique<GeneralDistributor>(go);
-      }
-      if (!general_->solve(z.f_net, z.p, feet_, o.distribution)) {
-        distributeGeometric(z.f_net, z.p, feet_, o.distribution);
-        o.distribution.status = DistributionStatus::OptimiserFailed;
-      }
+    if (!general_->solve(z.f_net, z.p, feet_, o.distribution)) {
+      distributeGeometric(z.f_net, z.p, feet_, o.distribution);
+      o.distribution.status = DistributionStatus::OptimiserFailed;
     }
   }
+}
 
-  // Torques: τ = ID(q, q̇, α, f_R, f_L).
+// Torques: τ = ID(q, q̇, α, f_R, f_L) = ID(q, q̇, α) − Σ J_footᵀ w_foot, the free-space part from the last
+// ZMP evaluation when it was at α; the reference's with its own geometric split on the same feet.
+void MracFilter::torques(const VecX& alpha) {
+  const Model& m = model_;
+  FilterStep& o = out_;
   for (auto& f : fext_) f.setZero();
   for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += o.distribution.foot[s].wrench_world();
-  // τ = ID(q, q̇, α) − Σ J_footᵀ w_foot: the free-space part from the last ZMP evaluation when it was at α.
   if (zmp_alpha_ != alpha) rneaAtKinematics(m, data_, v_, alpha);
   addExternalForces(m, data_, fext_);
   o.tau = data_.tau;
   o.f_t_norm = o.tau.head<6>().norm();
-  if (opt_.reference_torques) {  // the feet are fixed: the reference's contacts are feet_
-    const ZmpResult& zr = o.zmp_reference;
-    if (zr.supported)
-      distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);
-    else
-      reference_distribution_ = Distribution();
-    for (auto& f : fext_) f.setZero();
-    for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += reference_distribution_.foot[s].wrench_world();
-    addExternalForces(m, data_ref_, fext_);  // data_ref_.tau: the reference ZMP's free-space torques
-    o.tau_reference = data_ref_.tau;
-  }
+  if (!opt_.reference_torques) return;
+  const ZmpResult& zr = o.zmp_reference;  // the feet are fixed: the reference's contacts are feet_
+  if (zr.supported)
+    distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);
+  else
+    reference_distribution_ = Distribution();
+  for (auto& f : fext_) f.setZero();
+  for (int s = 0; s < 2; ++s) fext_[robot_.feet[s].body] += reference_distribution_.foot[s].wrench_world();
+  addExternalForces(m, data_ref_, fext_);  // data_ref_.tau: the reference ZMP's free-space torques
+  o.tau_reference = data_ref_.tau;
+}
 
-  o.torso_desired = Md;
-  o.torso_modified = Mm;
-  o.torso_modified.xdd = Md.xdd + u;
-  o.delta = delta_;
-  o.support = support_;
-  o.support_shrunk = support_shrunk_;
-
-  // Guards: stop rather than diverge when the torso would have to go beyond what can be balanced.
-  const double track_err = (Xc.p - Mm.X.p).norm();
+// Guards: stop rather than diverge when the torso would have to go beyond what can be balanced. True
+// when this step is lost (the state is not integrated).
+bool MracFilter::guards(const StepContext& c) {
+  FilterStep& o = out_;
+  const double track_err = (c.Xc.p - c.Mm.X.p).norm();
   o.lost = false;
   o.lost_reason = "";
-  if (!alpha.allFinite() || !o.tau.allFinite())
+  if (!o.a.allFinite() || !o.tau.allFinite())
     o.lost_reason = "non-finite accelerations or torques";
   else if (delta_.tail<3>().norm() > opt_.max_torso_offset)
     o.lost_reason = "torso modification beyond the offset limit";
@@ -458,17 +513,9 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
               "a leg joint reached its position limit: the legs cannot carry the torso where balance needs it";
           break;
         }
-  if (*o.lost_reason) {
-    o.lost = lost_ = true;
-    return o;
-  }
-
-  // Integrate Δ (semi-implicit Euler) and the robot state.
-  delta_dot_ += u * dt;
-  delta_ += delta_dot_ * dt;
-  v_ += alpha * dt;
-  integrate(m, q_, v_, dt, q_);
-  return o;
+  if (!*o.lost_reason) return false;
+  o.lost = lost_ = true;
+  return true;
 }
 
 }  // namespace mrac

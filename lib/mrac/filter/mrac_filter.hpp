@@ -121,6 +121,27 @@ class MracFilter {
   double groundHeight() const { return ground_z_; }
 
  private:
+  // The stages of step(), in order (mrac_filter.cpp), and what they share within one step.
+  struct StepContext {
+    TorsoMotion Md, Mm, cur;  // desired (the reference's base), modified (desired + Δ), current torso motion
+    Pose Xc;  // current base pose
+    Vec6 vB = Vec6::Zero();  // current base twist (body coordinates)
+    Vec6 xdd_fb = Vec6::Zero();  // torso feedback on the modified motion (14-16), world
+    Vec6 u = Vec6::Zero();  // Δ̈: synchronising plus modifying torso acceleration, world
+    FilterMode mode = FilterMode::Tracking;
+  };
+  void referenceZmp(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                    const Eigen::Ref<const VecX>& a_ref);
+  FilterMode synchronise(Vec6& u);
+  void upperBodyAccelerations(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
+                              const Eigen::Ref<const VecX>& a_ref, VecX& alpha);
+  void legJacobians();
+  void setTorsoAcceleration(const StepContext& c, const Vec6& u, VecX& alpha);
+  ZmpResult limitSynchronisation(StepContext& c, VecX& alpha);
+  void modify(StepContext& c, VecX& alpha, ZmpResult& z);
+  void distribute(const ZmpResult& z);
+  void torques(const VecX& alpha);
+  bool guards(const StepContext& c);
   void legAccelerations(VecX& alpha);
   // The ZMP of acceleration alpha at the current state (data_ holds its kinematics); data_.tau keeps
   // the free-space torques of the last alpha asked, which the torques reuse (zmp_alpha_).
