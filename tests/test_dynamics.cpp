@@ -95,6 +95,42 @@ TEST(Dynamics, RneaOnHeldKinematicsAndExternalForcesAddedAfterwards) {
   EXPECT_THROW(addExternalForces(cases().front().model, d, std::vector<Vec6>(1)), std::invalid_argument);
 }
 
+// Vectors of the wrong size and a Data of another model are refused at the entry points with what was
+// expected (Pinocchio's argument checks), not read past their ends.
+TEST(Dynamics, WrongSizesAreRefusedAtTheEntryPoints) {
+  const auto all = cases();
+  const Case& c = all.front();
+  const Model& m = c.model;
+  Data d(m);
+  const VecX q = c.q, v = c.v, a = c.a;
+  const VecX q_short = q.head(m.nq - 1), v_long = VecX::Zero(m.nv + 1);
+  auto expectRefused = [](auto&& call, const std::string& what) {
+    try {
+      call();
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("expected"), std::string::npos) << e.what();
+    }
+  };
+  expectRefused([&] { rnea(m, d, q_short, v, a); }, "rnea: q has");
+  expectRefused([&] { rnea(m, d, q, v_long, a); }, "rnea: v has");
+  expectRefused([&] { rnea(m, d, q, v, v_long); }, "rnea: a has");
+  expectRefused([&] { rneaAtKinematics(m, d, v, v_long); }, "rnea: a has");
+  expectRefused([&] { forwardKinematics(m, d, q_short); }, "forwardKinematics: q has");
+  expectRefused([&] { forwardKinematics(m, d, q, v_long); }, "forwardKinematics: v has");
+  expectRefused([&] { crba(m, d, q_short); }, "forwardKinematics: q has");
+  expectRefused([&] { aba(m, d, q, v, v_long); }, "aba: tau has");
+  expectRefused([&] { computedZmp(m, d, q, v_long, a); }, "rnea: v has");
+  Mat6X J = Mat6X::Zero(6, m.nv);
+  forwardKinematics(m, d, q);
+  expectRefused([&] { frameJacobian(m, d, static_cast<int>(m.frames.size()), J); }, "is not a frame");
+  const Model other = all.back().model;  // a larger tree
+  ASSERT_NE(other.nb, m.nb);
+  expectRefused([&] { rnea(other, d, all.back().q, all.back().v, all.back().a); }, "made for another model");
+  EXPECT_NO_THROW(rnea(m, d, q, v, a));
+}
+
 TEST(Dynamics, MassMatrixFromRneaColumnsEqualsCrba) {
   for (const auto& c : cases()) {
     Data d(c.model);

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "mrac/argument_checks.hpp"
 #include "mrac/crba.hpp"
 #include "mrac/kinematics.hpp"
 
@@ -13,6 +14,7 @@ inline int axisOf(const Model& model, int i) { return model.joint_type[i] == Joi
 
 const VecX& abaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                     const Eigen::Ref<const VecX>& tau, const std::vector<Vec6>* fext) {
+  detail::checkSize("aba", "tau", tau.size(), model.nv);
   forwardKinematics(model, data, q, v);
   for (int i = 0; i < model.nb; ++i) {
     const Vec6& vi = data.v[i];

@@ -1,10 +1,20 @@
 #include "mrac/jacobian.hpp"
 
+#include <stdexcept>
+#include <string>
+
+#include "mrac/argument_checks.hpp"
 #include "mrac/kinematics.hpp"
 
 namespace mrac {
 
 void frameJacobian(const Model& model, const Data& data, int frame, Eigen::Ref<Mat6X> J) {
+  if (frame < 0 || frame >= static_cast<int>(model.frames.size()))
+    throw std::invalid_argument("frameJacobian: frame " + std::to_string(frame) +
+                                " is not a frame of the model, expected 0 to " +
+                                std::to_string(model.frames.size() - 1));
+  detail::checkSize("frameJacobian", "J (columns)", J.cols(), model.nv);
+  detail::checkData("frameJacobian", model, data);
   J.setZero();
   const Frame& fr = model.frames[frame];
   const Vec3 p = (data.oMi[fr.body] * fr.placement).p;

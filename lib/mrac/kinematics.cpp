@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "mrac/argument_checks.hpp"
 #include "mrac/configuration.hpp"
 
 namespace mrac {
@@ -14,6 +15,8 @@ Data::Data(const Model& model)
       Ag(Mat6X::Zero(6, model.nv)), zero_nv(VecX::Zero(model.nv)) {}
 
 static void positions(const Model& model, Data& data, const Eigen::Ref<const VecX>& q) {
+  detail::checkData("forwardKinematics", model, data);
+  detail::checkSize("forwardKinematics", "q", q.size(), model.nq);
   const Pose X_WB = basePose(q);
   data.oMi[0] = X_WB;
   data.Xup[0] = Transform::fromPose(X_WB);
@@ -31,6 +34,7 @@ void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Ve
 
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q,
                        const Eigen::Ref<const VecX>& v) {
+  detail::checkSize("forwardKinematics", "v", v.size(), model.nv);
   positions(model, data, q);
   data.v[0] = v.head<6>();
   for (int i = 1; i < model.nb; ++i) {
@@ -41,6 +45,8 @@ void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Ve
 
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v,
                        const Eigen::Ref<const VecX>& a) {
+  detail::checkSize("forwardKinematics", "v", v.size(), model.nv);
+  detail::checkSize("forwardKinematics", "a", a.size(), model.nv);
   positions(model, data, q);
   data.v[0] = v.head<6>();
   data.a[0] = a.head<6>();

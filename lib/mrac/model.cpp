@@ -1,12 +1,23 @@
 #include "mrac/model.hpp"
 
+#include "mrac/argument_checks.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 namespace mrac {
+
+namespace detail {
+void argumentSizeError(const char* function, const char* argument, long got, long expected) {
+  throw std::invalid_argument(std::string(function) + ": " + argument + " has " + std::to_string(got) +
+                              " entries, expected " + std::to_string(expected));
+}
+}  // namespace detail
 
 int Model::frameId(const std::string& n) const {
   for (size_t i = 0; i < frames.size(); ++i)

@@ -1,5 +1,6 @@
 #include "mrac/rnea.hpp"
 
+#include "mrac/argument_checks.hpp"
 #include "mrac/configuration.hpp"
 #include "mrac/kinematics.hpp"
 
@@ -35,6 +36,10 @@ inline void forwardBody(const Transform& X, const Inertia& I, const Vec6& v_p, c
 // q == nullptr: data.Xup (and with fext data.oMi) already hold the transforms (rneaAtKinematics).
 const VecX& rneaImpl(const Model& model, Data& data, const Eigen::Ref<const VecX>* q, const Eigen::Ref<const VecX>& v,
                      const Eigen::Ref<const VecX>& a, const std::vector<Vec6>* fext) {
+  detail::checkData("rnea", model, data);
+  if (q) detail::checkSize("rnea", "q", q->size(), model.nq);
+  detail::checkSize("rnea", "v", v.size(), model.nv);
+  detail::checkSize("rnea", "a", a.size(), model.nv);
   if (q && fext) {
     forwardKinematics(model, data, *q);  // Xup and the world placements oMi, to bring fext into body coordinates
     q = nullptr;
@@ -109,6 +114,7 @@ const VecX& rneaAtKinematics(const Model& model, Data& data, const Eigen::Ref<co
 }
 
 void addExternalForces(const Model& model, Data& data, const std::vector<Vec6>& fext_world) {
+  detail::checkData("addExternalForces", model, data);
   checkFext(model, fext_world);
   for (int b = 0; b < model.nb; ++b) {
     const Vec6& fw = fext_world[b];

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mrac/aba.hpp"
+#include "mrac/argument_checks.hpp"
 #include "mrac/configuration.hpp"
 #include "mrac/crba.hpp"
 #include "mrac/filter/force_distribution_optimal.hpp"
@@ -106,6 +107,8 @@ MracFilter::MracFilter(const Robot& robot, const FilterOptions& options)
 MracFilter::~MracFilter() = default;
 
 void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const VecX>& v0) {
+  detail::checkSize("MracFilter::reset", "q0", q0.size(), model_.nq);
+  detail::checkSize("MracFilter::reset", "v0", v0.size(), model_.nv);
   q_ = q0;
   v_ = v0;
   lost_ = false;
@@ -118,6 +121,8 @@ void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const 
 }
 
 void MracFilter::setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v) {
+  detail::checkSize("MracFilter::setState", "q", q.size(), model_.nq);
+  detail::checkSize("MracFilter::setState", "v", v.size(), model_.nv);
   q_ = q;
   v_ = v;
 }
@@ -189,6 +194,9 @@ ZmpResult MracFilter::zmpAt(const VecX& alpha) {
 // the ZMP out, the modification, the force distribution, the torques, the guards, the integration.
 const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                                    const Eigen::Ref<const VecX>& a_ref) {
+  detail::checkSize("MracFilter::step", "q_ref", q_ref.size(), model_.nq);
+  detail::checkSize("MracFilter::step", "v_ref", v_ref.size(), model_.nv);
+  detail::checkSize("MracFilter::step", "a_ref", a_ref.size(), model_.nv);
   FilterStep& o = out_;
   o.q = q_;
   o.v = v_;
