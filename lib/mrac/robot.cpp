@@ -121,6 +121,10 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
           break;
         }
       }
+      // The hip: of the joints before the knee, the one whose axis is the most lateral standing (the hip
+      // pitch), the last on a tie. Joint orders differ: yaw, roll, pitch (ASIMO, H1, TALOS) puts it just
+      // before the knee; pitch, roll, yaw (Unitree G1) first, where the joint before the knee (the hip
+      // yaw) sits 12 cm down the thigh.
       f.hip = f.knee > 0 ? f.knee - 1 : 0;
       double lateral = -1;
       for (int k = 0; k < f.knee; ++k) {
