@@ -12,6 +12,7 @@ add_library(mrac_formats
   mrac/formats/hdf5_writer.cpp
   mrac/formats/hdf5_reader.cpp
   mrac/formats/report_writer.cpp
+  mrac/formats/report_reader.cpp
   mrac/formats/robot_csv.cpp
   mrac/formats/html_report.cpp
   mrac/formats/robot_snapshots.cpp

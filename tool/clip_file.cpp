@@ -6,6 +6,7 @@
 
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
+#include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
@@ -21,116 +22,6 @@ std::string ReopenedClip::attr(const char* k) const {
 }
 
 namespace {
-
-// The recorded JSON attributes (parameters, report) are read from files users pass around: any
-// malformed text, type or value is refused naming the file, the attribute and the field, and never
-// echoes the raw bytes (nlohmann's messages quote the invalid input).
-[[noreturn]] void refuse(const std::string& path, const char* attr, const std::string& what) {
-  throw std::runtime_error(path + ": attribute '" + std::string(attr) + "': " + what);
-}
-
-json parseObject(const std::string& path, const char* attr, const std::string& text) {
-  if (text.empty()) return json::object();
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    refuse(path, attr, "not valid JSON (at byte " + std::to_string(e.byte) + ")");
-  } catch (const json::exception&) {
-    refuse(path, attr, "not valid JSON");
-  }
-  if (!j.is_object()) refuse(path, attr, "not a JSON object");
-  return j;
-}
-
-// A number field of a recorded object: `fallback` when absent, NaN when null (the writers write
-// non-finite figures as null); any other type is refused.
-double numberField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key,
-                   double fallback) {
-  if (!o.contains(key)) return fallback;
-  const json& x = o[key];
-  if (x.is_null()) return NAN;
-  if (!x.is_number()) refuse(path, attr, where + key + " is not a number");
-  return x.get<double>();
-}
-
-// A step count: an integer in [0, INT_MAX] (a double of 1e300 would overflow the conversion).
-int countField(const std::string& path, const char* attr, const json& o, const std::string& where, const char* key) {
-  if (!o.contains(key)) return 0;
-  const json& x = o[key];
-  const double d = x.is_number() ? x.get<double>() : -1;
-  if (!(d >= 0 && d <= std::numeric_limits<int>::max() && d == std::floor(d)))
-    refuse(path, attr, where + key + " is not a step count");
-  return static_cast<int>(d);
-}
-
-std::string stringField(const std::string& path, const char* attr, const json& o, const std::string& where,
-                        const char* key) {
-  if (!o.contains(key) || o[key].is_null()) return std::string();
-  if (!o[key].is_string()) refuse(path, attr, where + key + " is not a string");
-  return o[key].get<std::string>();
-}
-
-// The recorded parameters report and verify use (here, recordedFilterOptions, the overlay): numbers
-// in range and strings, when present.
-void checkParameters(const std::string& path, const json& p) {
-  for (const char* k : {"friction", "margin", "speed", "rate"}) {
-    const double x = numberField(path, "parameters", p, "", k, 0.0);
-    const bool zero_ok = std::string(k) == "margin";
-    if (p.contains(k) && !(std::isfinite(x) && (x > 0 || (zero_ok && x == 0))))
-      refuse(path, "parameters", std::string(k) + (std::isfinite(x) ? " is out of range" : " is not a number"));
-  }
-  for (const char* k : {"modification", "distribution", "robot", "urdf"})
-    if (p.contains(k) && !p[k].is_string()) refuse(path, "parameters", std::string(k) + " is not a string");
-}
-
-// The IK figures are not in the per-step tables: carried over from the recorded report.
-void carryOverIk(const std::string& path, const json& old, FeasibilityReport& rep) {
-  if (!old.contains("ik")) return;
-  const json& ik = old["ik"];
-  if (!ik.is_object()) refuse(path, "report", "ik is not an object");
-  rep.ik_available = true;
-  const std::pair<const char*, double*> pairs[2] = {{"hand_error_median_m", rep.ik_hand_error_median},
-                                                    {"hand_error_p95_m", rep.ik_hand_error_p95}};
-  for (const auto& [key, out] : pairs) {
-    out[0] = out[1] = NAN;  // absent: not recorded
-    if (!ik.contains(key)) continue;
-    const json& a = ik[key];
-    if (!a.is_array() || a.size() != 2)
-      refuse(path, "report", std::string("ik.") + key + " is not a pair [right, left]");
-    for (int k = 0; k < 2; ++k) {
-      if (a[k].is_number())
-        out[k] = a[k].get<double>();
-      else if (!a[k].is_null())
-        refuse(path, "report", std::string("ik.") + key + "[" + std::to_string(k) + "] is not a number");
-    }
-  }
-  rep.ik_min_capsule_distance = numberField(path, "report", ik, "ik.", "min_self_collision_distance_m", 0.0);
-  rep.collision_margin = numberField(path, "report", ik, "ik.", "collision_margin_m", 0.0);
-  rep.ik_not_converged = countField(path, "report", ik, "ik.", "not_converged_steps");
-  rep.ik_torso_limited = countField(path, "report", ik, "ik.", "torso_limited_steps");
-  rep.ik_legs_unreachable = countField(path, "report", ik, "ik.", "legs_unreachable_steps");
-  if (ik.contains("min_self_collision_pair")) {  // the capsule pair the clearance reason names (absent before)
-    const json& p = ik["min_self_collision_pair"];
-    const std::string where = "ik.min_self_collision_pair.";
-    if (!p.is_object()) refuse(path, "report", "ik.min_self_collision_pair is not an object");
-    const json none = json::array();
-    const json& links = p.contains("links") ? p["links"] : none;
-    const json& index = p.contains("collision_capsules") ? p["collision_capsules"] : none;
-    if (!links.is_array() || links.size() != 2 || !links[0].is_string() || !links[1].is_string())
-      refuse(path, "report", where + "links is not a pair of link names");
-    for (int k = 0; k < 2; ++k) {
-      if (!index.is_array() || index.size() != 2)
-        refuse(path, "report", where + "collision_capsules is not a pair of indices");
-      const double x = index[k].is_number() ? index[k].get<double>() : -1;
-      if (!(x >= 0 && x <= std::numeric_limits<int>::max() && x == std::floor(x)))
-        refuse(path, "report", where + "collision_capsules[" + std::to_string(k) + "] is not an index");
-      rep.ik_min_capsule_index[k] = static_cast<int>(x);
-      rep.ik_min_capsule_links[k] = links[k].get<std::string>();
-    }
-    rep.ik_min_capsule_at = numberField(path, "report", p, where, "at_s", 0.0);
-  }
-}
 
 // The recorded robot, found again: its config and URDF as recorded (absolute paths since issue 13;
 // files written before recorded them as typed, relative to the folder mrac ran in). Where the
@@ -155,9 +46,7 @@ void findRecordedRobot(ReopenedClip& c) {
 
 json recordedParameters(const std::string& path, const formats::ClipFile& file) {
   const auto it = file.attributes.find("parameters");
-  json p = parseObject(path, "parameters", it == file.attributes.end() ? std::string() : it->second);
-  checkParameters(path, p);
-  return p;
+  return formats::recordedParameters(path, it == file.attributes.end() ? std::string() : it->second);
 }
 
 void rebuildReport(ReopenedClip& c, double friction) {
@@ -169,63 +58,8 @@ void rebuildReport(ReopenedClip& c, double friction) {
   FeasibilityOptions fo;
   fo.friction_coefficient = friction > 0 ? friction : c.params.value("friction", fo.friction_coefficient);
   c.report = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
-  const json old = parseObject(path, "report", c.attr("report"));
+  const json old = formats::mergeRecordedReport(path, c.attr("report"), c.report);
   FeasibilityReport& rep = c.report;
-  carryOverIk(path, old, rep);
-  if (old.contains("tasks")) {  // the task mode is not in the tables either
-    const json& t = old["tasks"];
-    if (!t.is_object()) refuse(path, "report", "tasks is not an object");
-    rep.tasks = stringField(path, "report", t, "tasks.", "mode");
-    rep.tasks_requested = stringField(path, "report", t, "tasks.", "requested");
-    rep.tasks_reason = stringField(path, "report", t, "tasks.", "reason");
-    rep.actor_foot_travel = numberField(path, "report", t, "tasks.", "actor_foot_travel_m", 0.0);
-    rep.actor_turn = numberField(path, "report", t, "tasks.", "actor_turn_rad", 0.0);
-  }
-  if (old.contains("trajectory")) {  // where the clip lies in the output (issue 13)
-    const json& t = old["trajectory"];
-    if (!t.is_object()) refuse(path, "report", "trajectory is not an object");
-    rep.clip_start = numberField(path, "report", t, "trajectory.", "clip_start_s", 0.0);
-    rep.clip_duration = numberField(path, "report", t, "trajectory.", "clip_duration_s", 0.0);
-    rep.usable_until = numberField(path, "report", t, "trajectory.", "usable_until_s", rep.usable_until);
-    if (t.contains("stopped") && !t["stopped"].is_boolean())
-      refuse(path, "report", "trajectory.stopped is not true or false");
-  }
-  // A filter that lost balance: the tables end at the lost step, so the reference statistics past that
-  // step come from the recorded report (processMotion wrote them), and markLost states the verdict as
-  // processMotion did: a regenerated report must not turn an infeasible clip feasible.
-  if (old.contains("lost")) {
-    const json& l = old["lost"];
-    if (!l.is_object()) refuse(path, "report", "lost is not an object");
-    if (l.contains("lost") && !l["lost"].is_boolean()) refuse(path, "report", "lost.lost is not true or false");
-    if (l.value("lost", false)) {
-      rep.reference_duration = numberField(path, "report", l, "lost.", "reference_duration_s", 0.0);
-      if (old.contains("reference")) {
-        const json& r = old["reference"];
-        if (!r.is_object()) refuse(path, "report", "reference is not an object");
-        rep.reference_time_outside =
-            numberField(path, "report", r, "reference.", "time_outside_s", rep.reference_time_outside);
-        rep.reference_max_excursion =
-            numberField(path, "report", r, "reference.", "max_excursion_m", rep.reference_max_excursion);
-        rep.reference_time_outside_true = numberField(path, "report", r, "reference.", "time_outside_true_support_s",
-                                                      rep.reference_time_outside_true);
-      }
-      const double at = numberField(path, "report", l, "lost.", "at_s", 0.0);
-      const std::string why = stringField(path, "report", l, "lost.", "reason");
-      const json t = old.contains("trajectory") ? old["trajectory"] : json::object();
-      if (t.value("stopped", false) && rep.usable_until >= 0) {  // the output was brought to rest before the loss
-        FeasibilityReport lost = rep;
-        lost.lost_at = at;
-        lost.lost_reason = why;
-        markStopped(rep, lost, rep.usable_until);
-      } else {
-        markLost(rep, at, why);
-      }
-      if (old.contains("reasons") && old["reasons"].is_array())  // processMotion's task-mode hint
-        for (const json& x : old["reasons"])
-          if (x.is_string() && x.get<std::string>().rfind("converted as a whole-body", 0) == 0)
-            rep.reasons.push_back(x.get<std::string>());
-    }
-  }
   addClearanceReason(rep);  // as processMotion: the recorded clearance below the recorded margin, the pair named
   c.file.result.clip_end = clipEnd(rep);  // not in the tables: from the recorded report, for the page's marks
   c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
