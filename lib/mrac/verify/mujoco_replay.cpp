@@ -356,6 +356,43 @@ void judge(ReplayResult& res, const ReplayOptions& opt, double weight, double z_
                           " body weights");
 }
 
+// The replay's input: the three tables of the robot's sizes, as many rows each, and positive rates.
+void checkReplayInput(const Model& model, const ReplayInput& in, const ReplayOptions& opt) {
+  if (!in.q || !in.v || !in.tau) throw std::invalid_argument("replay: the trajectory tables are missing");
+  const int T = in.q->rows();
+  if (T < 1) throw std::invalid_argument("replay: the trajectory is empty");
+  if (in.q->cols != model.nq || in.v->cols != model.nv || in.tau->cols != model.nv || in.v->rows() != T ||
+      in.tau->rows() != T)
+    throw std::invalid_argument("replay: the trajectory tables do not fit the robot (nq " + std::to_string(model.nq) +
+                                ", nv " + std::to_string(model.nv) + ")");
+  if (!(in.rate > 0) || !(opt.timestep > 0) || !(opt.pd_bandwidth > 0) || opt.settle < 0)
+    throw std::invalid_argument("replay: rate, timestep and PD bandwidth must be positive, settle >= 0");
+}
+
+// The joint PD of the position-controlled robot: gains scaled by each joint's inertia at the first
+// state q0 (legs at their own bandwidth), the damping set in MuJoCo as implicit joint damping, and the
+// torque limits (infinite unless clamp_torques).
+struct PdGains {
+  VecX kp, kd, effort;
+};
+PdGains pdGains(const Robot& robot, Simulation& sim, const Eigen::Ref<const VecX>& q0, const ReplayOptions& opt) {
+  const Model& model = robot.model;
+  std::vector<bool> leg(model.nj, false);
+  for (const ResolvedFoot& foot : robot.feet)
+    for (int j : foot.leg_joints) leg[j] = true;
+  const VecX inertia = jointInertia(robot, q0);
+  PdGains g{VecX(model.nj), VecX(model.nj), VecX(model.nj)};
+  for (int j = 0; j < model.nj; ++j) {
+    const double w = 2.0 * M_PI * (leg[j] ? opt.pd_leg_bandwidth : opt.pd_bandwidth);
+    const double mj = inertia(j) + opt.pd_min_inertia;
+    g.kp(j) = w * w * mj;
+    g.kd(j) = 2.0 * opt.pd_damping_ratio * w * mj;
+    sim.model->dof_damping[sim.L.dof[j]] = g.kd(j);
+    g.effort(j) = opt.clamp_torques && model.effort_limit[j] > 0 ? model.effort_limit[j] : INFINITY;
+  }
+  return g;
+}
+
 double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -367,15 +404,8 @@ std::string simulatorVersion() { return mj_versionString(); }
 ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInput& in, const ReplayOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   const Model& model = robot.model;
-  if (!in.q || !in.v || !in.tau) throw std::invalid_argument("replay: the trajectory tables are missing");
+  checkReplayInput(model, in, opt);
   const int T = in.q->rows();
-  if (T < 1) throw std::invalid_argument("replay: the trajectory is empty");
-  if (in.q->cols != model.nq || in.v->cols != model.nv || in.tau->cols != model.nv || in.v->rows() != T ||
-      in.tau->rows() != T)
-    throw std::invalid_argument("replay: the trajectory tables do not fit the robot (nq " + std::to_string(model.nq) +
-                                ", nv " + std::to_string(model.nv) + ")");
-  if (!(in.rate > 0) || !(opt.timestep > 0) || !(opt.pd_bandwidth > 0) || opt.settle < 0)
-    throw std::invalid_argument("replay: rate, timestep and PD bandwidth must be positive, settle >= 0");
 
   const double period = 1.0 / in.rate;
   Simulation sim = openSimulation(robot, mjcf, period, opt);
@@ -384,20 +414,8 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
   const Layout& L = sim.L;
   const int nsub = sim.nsub;
 
-  // Gains scaled by each joint's inertia at the first state.
-  std::vector<bool> leg(model.nj, false);
-  for (const ResolvedFoot& foot : robot.feet)
-    for (int j : foot.leg_joints) leg[j] = true;
-  const VecX inertia = jointInertia(robot, Eigen::Map<const VecX>(&in.q->data[0], model.nq));
-  VecX kp(model.nj), kd(model.nj), effort(model.nj);
-  for (int j = 0; j < model.nj; ++j) {
-    const double w = 2.0 * M_PI * (leg[j] ? opt.pd_leg_bandwidth : opt.pd_bandwidth);
-    const double mj = inertia(j) + opt.pd_min_inertia;
-    kp(j) = w * w * mj;
-    kd(j) = 2.0 * opt.pd_damping_ratio * w * mj;
-    m->dof_damping[L.dof[j]] = kd(j);
-    effort(j) = opt.clamp_torques && model.effort_limit[j] > 0 ? model.effort_limit[j] : INFINITY;
-  }
+  const PdGains g = pdGains(robot, sim, Eigen::Map<const VecX>(&in.q->data[0], model.nq), opt);
+  const VecX &kp = g.kp, &kd = g.kd, &effort = g.effort;
 
   ReplayResult res;
   res.options = opt;
