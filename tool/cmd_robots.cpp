@@ -19,10 +19,9 @@ int run_robots() {
   int unavailable = 0;
   for (const formats::NamedRobot& r : robots) {
     try {
-      const formats::RobotFiles files = formats::readRobotFiles(r.config);
-      const Robot robot = formats::loadRobot(r.config);
+      const Robot robot = formats::loadRobot(r.config);  // model.source: the URDF it resolved to
       std::printf("  %-10s %7.2f kg %3d DoF  urdf %s\n", r.name.c_str(), robot.model.total_mass, robot.model.nj,
-                  formats::resolveUrdf(files.config).c_str());
+                  robot.model.source.c_str());
     } catch (const std::exception& e) {
       ++unavailable;
       std::printf("  %-10s unavailable: %s\n", r.name.c_str(), e.what());
