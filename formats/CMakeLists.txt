@@ -4,6 +4,7 @@ find_package(urdfdom REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 find_package(HDF5 REQUIRED COMPONENTS C)
+set(MRAC_HDF5_VERSION "${HDF5_VERSION}" CACHE INTERNAL "HDF5 version found (mrac --version)")
 
 add_library(mrac_formats
   mrac/formats/sha256.cpp

@@ -24,6 +24,9 @@ add_library(mrac::optimise ALIAS mrac_optimise)
 target_include_directories(mrac_optimise PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrac_optimise PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT mrac::warnings mrac::build_flags)
 target_compile_definitions(mrac_optimise PRIVATE MRAC_IPOPT_HSL_LOADER=${_mrac_hsl})
+# For mrac --version (tool/version.cpp).
+set(MRAC_IPOPT_VERSION "${IPOPT_VERSION}" CACHE INTERNAL "Ipopt version found")
+set(MRAC_IPOPT_HSL ${_mrac_hsl} CACHE INTERNAL "Ipopt with the HSL loader (dense MA27)")
 if(_mrac_hsl)
   # LAPACK (dsytrf/dsytrs): the dense MA27; already a dependency of Debian's Ipopt, named because we call it.
   find_package(LAPACK REQUIRED)

@@ -74,7 +74,8 @@ endif()
 # The built binary end to end.
 mrac_add_test(test_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
 target_include_directories(test_cli SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})  # the NaN/Inf scan of every dataset
-target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>")
+target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>"
+                           MRAC_TEST_WITH_MUJOCO=$<BOOL:${MRAC_WITH_MUJOCO}>)
 add_dependencies(test_cli mrac)
 
 # The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.

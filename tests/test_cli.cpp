@@ -99,6 +99,21 @@ void expectNoTemporaries(const fs::path& dir) {
 
 }  // namespace
 
+// --version: the version, the commit built from, the compiler, and the optional parts with versions.
+TEST(Cli, VersionNamesTheCommitAndTheOptionalParts) {
+  std::string log;
+  ASSERT_EQ(runMrac("--version", &log), 0) << log;
+  EXPECT_NE(log.find("mrac " MRAC_VERSION " (commit "), std::string::npos) << log;
+  EXPECT_EQ(log.find("(commit )"), std::string::npos) << log;  // a commit, or "unknown" outside a checkout
+  for (const char* part : {"built with ", "Eigen 3.", "HDF5 1.", "Ipopt 3."})
+    EXPECT_NE(log.find(part), std::string::npos) << part << "\n" << log;
+#if MRAC_TEST_WITH_MUJOCO
+  EXPECT_NE(log.find("MuJoCo 2."), std::string::npos) << log;
+#else
+  EXPECT_NE(log.find("without MuJoCo"), std::string::npos) << log;
+#endif
+}
+
 TEST(Cli, RunOnTheDemoClip) {
   const fs::path out = tempDir("run");
   std::string log;

@@ -14,5 +14,16 @@ target_compile_definitions(mrac_tool_settings PUBLIC MRAC_DEFAULT_ROBOT="${PROJE
 if(MRAC_WITH_MUJOCO)
   target_link_libraries(mrac_tool_settings PUBLIC mrac::verify PRIVATE mujoco::mujoco)
 endif()
-add_executable(mrac main.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_robots.cpp cmd_verify.cpp folder_lock.cpp)
+# --version: the commit (regenerated at every build, rewritten only when it changes), the compiler and
+# build type, and the optional parts with their versions (tool/version.cpp).
+add_custom_target(mrac_build_info
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_commit.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_commit.hpp
+  COMMENT "mrac: the commit for --version")
+add_executable(mrac main.cpp version.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_robots.cpp cmd_verify.cpp folder_lock.cpp)
+add_dependencies(mrac mrac_build_info)
+target_include_directories(mrac PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS
+  "MRAC_BUILD_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\";MRAC_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\";MRAC_BUILD_HDF5=\"${MRAC_HDF5_VERSION}\";MRAC_BUILD_IPOPT=\"${MRAC_IPOPT_VERSION}\";MRAC_BUILD_IPOPT_HSL=${MRAC_IPOPT_HSL}")
 target_link_libraries(mrac PRIVATE mrac::tool_settings mrac::formats mrac::core mrac::optimise CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads mrac::warnings)

@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "mrac/formats/nearest_name.hpp"
 #include "mrac/optimise/foot_zmp_solver.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
   // The program's choice, made once before any thread starts: Ipopt (the general force distribution)
@@ -12,7 +13,7 @@ int main(int argc, char** argv) {
   mrac::optimise::registerDenseMa27();
   CLI::App app{"mrac " MRAC_VERSION ": retarget mocap to a humanoid and filter it into balanced motion"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("mrac ") + MRAC_VERSION);
+  app.set_version_flag("--version", mrac::tool::versionText());
   int exit_code = mrac::tool::kOk;
   mrac::tool::setup_run(app, exit_code);
   mrac::tool::setup_batch(app, exit_code);
