@@ -150,8 +150,8 @@ double guessMetresPerUnit(const std::vector<SkeletonJoint>& joints, std::string*
 // (frame count and time, checked against the limits before anything is allocated), the frames.
 class BvhParser {
  public:
-  BvhParser(std::istream& in, const std::string& source, const BvhReadOptions& opt, long long size_hint)
-      : r(in, source), tok(r), opt(opt), size_hint(size_hint) {
+  BvhParser(std::istream& in, const std::string& source, const BvhReadOptions& options, long long bytes_hint)
+      : r(in, source), tok(r), opt(options), size_hint(bytes_hint) {
     m.source = source;
   }
   SkeletonMotion run() {
