@@ -931,8 +931,8 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   ASSERT_TRUE(before["lost"]["lost"].get<bool>()) << before.dump(2);
   ASSERT_EQ(runMrac("report " + (out / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
   const json after = readJson(report);
-  for (const char* k :
-       {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s", "trajectory"})
+  for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s",
+                        "trajectory", "limit_use"})
     EXPECT_EQ(after[k], before[k]) << k;
   // The trajectory handed out is brought to rest before the loss, and its CSV says so (issue 13).
   EXPECT_TRUE(before["trajectory"]["stopped"].get<bool>()) << before.dump(2);
@@ -941,6 +941,18 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   const std::string csv = fileText(out / "dataset-1_punch_normal_001.robot.csv");
   EXPECT_NE(csv.find("# status: stopped"), std::string::npos) << csv.substr(0, 600);
   EXPECT_NE(csv.find("# usable_until_s: "), std::string::npos);
+  // On TALOS in upper-body mode the reference itself needs more than the arms' torque limits, past the
+  // lost step too (not in the tables): the reason naming them, and each joint's figure, are kept.
+  const fs::path talos = out / "talos";
+  ASSERT_EQ(runMrac("run " + clip + " --robot talos --tasks upper-body -o " + talos.string(), &log), 5) << log;
+  const fs::path treport = talos / "dataset-1_punch_normal_001.report.json";
+  const json tb = readJson(treport);
+  bool named = false;
+  for (const json& why : tb["reasons"]) named |= why.get<std::string>().rfind("the reference itself", 0) == 0;
+  EXPECT_TRUE(named) << tb["reasons"].dump(2);
+  ASSERT_EQ(runMrac("report " + (talos / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
+  const json ta = readJson(treport);
+  for (const char* k : {"verdict", "lost", "reference", "reasons", "limit_use"}) EXPECT_EQ(ta[k], tb[k]) << k;
   fs::remove_all(out);
 }
 

@@ -338,6 +338,56 @@ TEST(Feasibility, ReferenceAfterALostStepCountsAgainstBothSupports) {
   EXPECT_NEAR(rep.reference_time_outside, out_shrunk, 1e-9);
 }
 
+// What the reference asks of the joints off the legs is counted over the whole clip, past the lost step
+// too, and a lost clip names the joints whose torque limit it exceeds. Independently: their torques are
+// the free-space inverse dynamics of the reference (the subtree of a joint off the legs holds no foot,
+// so the ground wrench does not reach it), here with the torque limits lowered so that the shoulders
+// exceed theirs and the legs (whose reference torques depend on a split the filter changes) are not named.
+TEST(Feasibility, ReferenceTorquesPastALostStepAndTheJointsTheyBreak) {
+  Robot r = asimo();
+  for (int j = 0; j < r.model.nj; ++j) r.model.effort_limit[j] = 1.0;  // every joint over: only the off-leg ones named
+  PipelineOptions po;
+  po.filter.max_torso_offset = 0.002;  // lost early, at the first large modification
+  const double dt = po.filter.dt;
+  const auto ref = syntheticReference(r, 4.0, 1.2, dt);
+  ClipOutput out;
+  filterTrajectory(r, trajectoryOf(ref, 1.0 / dt), po, out);
+  const FeasibilityReport& rep = out.report;
+  ASSERT_TRUE(rep.lost);
+  const int lost_step = out.result.steps();
+  Data d(r.model);
+  std::vector<double> before(r.model.nj, 0.0), whole(r.model.nj, 0.0);
+  for (size_t k = 0; k < ref.size(); ++k) {
+    rnea(r.model, d, ref[k].q, ref[k].v, ref[k].a);
+    for (int j = 0; j < r.model.nj; ++j) {
+      const double use = std::abs(d.tau(r.model.jointV(j))) / r.model.effort_limit[j];
+      whole[j] = std::max(whole[j], use);
+      if (static_cast<int>(k) < lost_step) before[j] = std::max(before[j], use);
+    }
+  }
+  int later = 0, legs = 0;
+  for (int j = 0; j < r.model.nj; ++j) {
+    const JointUse& u = rep.joints[j];
+    if (u.leg) {
+      ++legs;
+      continue;
+    }
+    EXPECT_NEAR(u.reference_torque, whole[j], 1e-9 * std::max(1.0, whole[j])) << u.name;
+    later += whole[j] > before[j] * (1 + 1e-6);
+  }
+  EXPECT_EQ(legs, 12);  // ASIMO's two 6-joint legs
+  ASSERT_GT(later, 0) << "some joint must ask more after the loss than before for this test to mean anything";
+  std::string said;
+  for (const std::string& why : rep.reasons)
+    if (why.rfind("the reference itself, before any balancing", 0) == 0) said = why;
+  std::printf("lost at step %d of %zu; %d joints off the legs peak after the loss\n  %s\n", lost_step, ref.size(),
+              later, said.c_str());
+  EXPECT_NE(said.find("joints off the legs"), std::string::npos) << said;
+  EXPECT_NE(said.find("shoulder"), std::string::npos) << said;
+  for (const ResolvedFoot& f : r.feet)
+    for (int j : f.leg_joints) EXPECT_EQ(said.find(rep.joints[j].name + " "), std::string::npos) << rep.joints[j].name;
+}
+
 // ---- 7. The ground is where the standing soles are, not at z = 0.
 
 // The linear inverted pendulum on a ground at height h: x_zmp = x_com − (z_com − h) a / g, on z = h.

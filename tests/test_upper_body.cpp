@@ -4,9 +4,9 @@
 //     (the travel and the heading are removed exactly), the pelvis stays over the feet, never above
 //     its standing height less the crouch; `auto` tells a stepping clip from a standing one.
 //   - Every corpus clip, whole length, at 1× on ASIMO, H1 and TALOS: the outcome per clip is the
-//     table below (balanced, or infeasible for a named joint's torque limit, or an open case stated
-//     with its reason); every balanced ASIMO output replayed in MuJoCo (PD replay) stands but two,
-//     stated below (tests/test_verify.cpp holds the replay's own checks).
+//     table below (balanced, or infeasible for a named joint's torque limit in the output or in the
+//     reference itself, or an open case stated with its reason); every balanced ASIMO output replayed in MuJoCo (PD
+//     replay) stands but two, stated below (tests/test_verify.cpp holds the replay's own checks).
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -164,8 +164,11 @@ const CorpusClip kClips[] = {
 
 // Expected outcome per robot, in kClips order: 'B' balanced (feasible as is or after filtering), 'T'
 // infeasible only because joints need more than their URDF torque limit (named in the reasons, the
-// filter kept balance over the whole clip), 'L' open: the filter loses balance (the torso would have
-// to move beyond its offset limit; reported with the reason, docs/results.md).
+// filter kept balance over the whole clip), 'J' the filter loses balance and the reference itself, before
+// any balancing, needs more than the torque limit of joints off the legs, which the filter (moving the
+// torso only) cannot change: infeasible for named joint limits at this speed, 'L' open: the filter loses
+// balance with the reference within the limits of the joints off the legs (reported with the reason,
+// docs/results.md).
 struct RobotCase {
   const char* name;
   const char* urdf;  // in the corpus, "" for the bundled robot
@@ -174,18 +177,30 @@ struct RobotCase {
 const RobotCase kRobots[] = {
     {"asimo", "", "BBBBBBBBBBB"},
     {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
-    {"talos", "robots/pal_talos/talos_reduced.urdf", "BLTTBTLLLBL"},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "BJTTBTJJJBJ"},
     // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
     // them free it balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them (docs/results.md); 02_04
     // needs 107 % of the (locked) waist pitch's torque limit. The 23-DoF G1 (waist yaw only, 5-DoF arms)
     // balances 8.
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTLLLBB"},
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTJJLBB"},
     {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBLBLTBB"},
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
 const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
                                      nullptr, "13_26", nullptr, nullptr, "131_04"};
+
+// A reason of a lost clip (after the loss and the stop) names the joints off the legs whose torque limit the reference
+// exceeds; checked against the per-joint figures it is made from.
+bool referenceBreaksJointLimits(const FeasibilityReport& r) {
+  if (!r.lost) return false;
+  bool over = false;
+  for (const JointUse& u : r.joints) over |= !u.leg && u.reference_torque > 1;
+  bool said = false;
+  for (const std::string& s : r.reasons) said |= s.rfind("the reference itself, before any balancing", 0) == 0;
+  EXPECT_EQ(over, said);
+  return over && said;
+}
 
 bool onlyTorqueLimits(const FeasibilityReport& r) {
   if (r.lost || r.reasons.empty()) return false;
@@ -216,7 +231,10 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     po.retarget.tasks = TaskMode::UpperBody;
     const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/" + c.file, ro), po);
     const FeasibilityReport& r = out.report;
-    const char outcome = r.verdict != Verdict::Infeasible ? 'B' : onlyTorqueLimits(r) ? 'T' : 'L';
+    const char outcome = r.verdict != Verdict::Infeasible ? 'B'
+                         : onlyTorqueLimits(r)            ? 'T'
+                         : referenceBreaksJointLimits(r)  ? 'J'
+                                                          : 'L';
     std::printf(
         "[ upper    ] %-6s %-7s %-24s %c (expected %c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm, "
         "sync %.2f s | %s\n",
@@ -233,7 +251,7 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     else
       EXPECT_GT(r.actor_foot_travel, RetargetOptions().foot_travel_threshold);
     EXPECT_TRUE(r.finite);
-    if (outcome != 'L') EXPECT_FALSE(r.lost);
+    if (outcome == 'B' || outcome == 'T') EXPECT_FALSE(r.lost);
 #if MRAC_TEST_WITH_MUJOCO
     if (outcome == 'B' && std::string(rc.name) == "asimo") {
       const ClipResult& cr = out.result;

@@ -1,5 +1,6 @@
 #include "mrac/formats/report_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -120,6 +121,28 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   }
 }
 
+// What the reference asks of each joint past a lost step is not in the tables either: the recorded
+// limit_use.joints[].reference_torque (absent in files written before it was recorded), matched by name.
+void mergeReferenceTorques(const std::string& path, const json& old, FeasibilityReport& rep) {
+  if (!old.contains("limit_use")) return;
+  const json& u = old["limit_use"];
+  if (!u.is_object()) refuse(path, "report", "limit_use is not an object");
+  if (!u.contains("joints")) return;
+  const json& joints = u["joints"];
+  if (!joints.is_array()) refuse(path, "report", "limit_use.joints is not an array");
+  for (size_t k = 0; k < joints.size(); ++k) {
+    const json& x = joints[k];
+    const std::string where = "limit_use.joints[" + std::to_string(k) + "].";
+    if (!x.is_object()) refuse(path, "report", where.substr(0, where.size() - 1) + " is not an object");
+    const std::string name = stringField(path, "report", x, where, "name");
+    const double t = numberField(path, "report", x, where, "reference_torque", 0.0);
+    if (std::isnan(t)) continue;  // null: written as such when not finite
+    if (!(t >= 0) || std::isinf(t)) refuse(path, "report", where + "reference_torque is not a non-negative number");
+    for (JointUse& j : rep.joints)
+      if (j.name == name) j.reference_torque = std::max(j.reference_torque, t);
+  }
+}
+
 }  // namespace
 
 json recordedParameters(const std::string& path, const std::string& text) {
@@ -168,6 +191,7 @@ json mergeRecordedReport(const std::string& path, const std::string& text, Feasi
         rep.reference_time_outside_true = numberField(path, "report", r, "reference.", "time_outside_true_support_s",
                                                       rep.reference_time_outside_true);
       }
+      mergeReferenceTorques(path, old, rep);
       const double at = numberField(path, "report", l, "lost.", "at_s", 0.0);
       const std::string why = stringField(path, "report", l, "lost.", "reason");
       const json t = old.contains("trajectory") ? old["trajectory"] : json::object();

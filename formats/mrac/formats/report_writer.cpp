@@ -123,8 +123,11 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                    {"max_residual_exact_m", num(r.max_residual_exact)}};
   json joints = json::array();
   for (const auto& u : r.joints)
-    joints.push_back(
-        {{"name", u.name}, {"position", num(u.position)}, {"velocity", num(u.velocity)}, {"torque", num(u.torque)}});
+    joints.push_back({{"name", u.name},
+                      {"position", num(u.position)},
+                      {"velocity", num(u.velocity)},
+                      {"torque", num(u.torque)},
+                      {"reference_torque", num(u.reference_torque)}});
   j["limit_use"] = {{"peak_position", num(r.peak.position)},
                     {"peak_velocity", num(r.peak.velocity)},
                     {"peak_torque", num(r.peak.torque)},

@@ -201,11 +201,12 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   o.q = q_;
   o.v = v_;
   o.legs_damped = false;
-  if (lost_) {  // frozen: the caller should stop here (the clip's output ends at the lost step)
+  referenceZmp(q_ref, v_ref, a_ref);
+  if (lost_) {  // frozen: the output ends at the lost step; the reference's ZMP and torques go on
     o.lost = true;
+    if (opt_.reference_torques) referenceTorques();
     return o;
   }
-  referenceZmp(q_ref, v_ref, a_ref);
   StepContext c;
   c.Md = torsoFromBase(basePose(q_ref), v_ref.head<6>(), a_ref.head<6>());
   c.Xc = basePose(q_);
@@ -485,7 +486,14 @@ void MracFilter::torques(const VecX& alpha) {
   addExternalForces(m, data_, fext_);
   o.tau = data_.tau;
   o.f_t_norm = o.tau.head<6>().norm();
-  if (!opt_.reference_torques) return;
+  if (opt_.reference_torques) referenceTorques();
+}
+
+// The reference's torques, its net ground wrench split geometrically on the fixed feet (clamped to the
+// soles when its ZMP is outside); data_ref_ holds its free-space torques (referenceZmp).
+void MracFilter::referenceTorques() {
+  const Model& m = model_;
+  FilterStep& o = out_;
   const ZmpResult& zr = o.zmp_reference;  // the feet are fixed: the reference's contacts are feet_
   if (zr.supported)
     distributeGeometric(zr.f_net, zr.p, feet_, reference_distribution_);

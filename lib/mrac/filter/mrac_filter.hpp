@@ -109,7 +109,10 @@ class MracFilter {
   void reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const VecX>& v0);
   /// Replaces the integrated state by a measured one (closing the loop with a simulator).
   void setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v);
-  /// One control step. The returned reference stays valid until the next call.
+  /// One control step. The returned reference stays valid until the next call. Once lost, the state is
+  /// frozen (q, v and the output as at the lost step, `lost` set), but each call still computes the
+  /// reference's ZMP, its distance to the support and (reference_torques) its torques: what the motion
+  /// asks for past the point where balance was lost.
   const FilterStep& step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                          const Eigen::Ref<const VecX>& a_ref);
 
@@ -141,6 +144,7 @@ class MracFilter {
   void modify(StepContext& c, VecX& alpha, ZmpResult& z);
   void distribute(const ZmpResult& z);
   void torques(const VecX& alpha);
+  void referenceTorques();
   bool guards(const StepContext& c);
   void legAccelerations(VecX& alpha);
   // The ZMP of acceleration alpha at the current state (data_ holds its kinematics); data_.tau keeps

@@ -47,7 +47,32 @@ bool allFinite(const Table& t) {
     if (!std::isfinite(x)) return false;
   return true;
 }
+// The joints whose `use` is over 1, worst first: the worst kWorst named with their figure, the rest
+// counted ("arm_2 190 %, arm_4 146 % and 3 more joints"), so that a reason does not list 30 torques
+// (every joint's figure is in the JSON's limit_use). Empty when none is over.
+std::string jointsOver(const std::vector<JointUse>& joints, double JointUse::*use, size_t* count,
+                       bool (*counts)(const JointUse&) = nullptr) {
+  std::vector<const JointUse*> over;
+  for (const JointUse& u : joints)
+    if (u.*use > 1 + 1e-9 && (!counts || counts(u))) over.push_back(&u);
+  *count = over.size();
+  std::stable_sort(over.begin(), over.end(), [&](const JointUse* a, const JointUse* b) { return a->*use > b->*use; });
+  constexpr size_t kWorst = 3;
+  std::string list;
+  for (size_t k = 0; k < std::min(kWorst, over.size()); ++k)
+    list += (k ? ", " : "") + over[k]->name + " " + fmt(100 * (over[k]->*use), 0) + " %";
+  if (over.size() > kWorst)
+    list += " and " + std::to_string(over.size() - kWorst) + " more joint" + (over.size() - kWorst > 1 ? "s" : "");
+  return list;
+}
 }  // namespace
+
+void addReferenceTorques(FeasibilityReport& rep, const Model& m, const Eigen::Ref<const VecX>& tau) {
+  for (int j = 0; j < m.nj && j < static_cast<int>(rep.joints.size()); ++j)
+    if (std::isfinite(m.effort_limit[j]))
+      rep.joints[j].reference_torque =
+          std::max(rep.joints[j].reference_torque, std::abs(tau(m.jointV(j))) / m.effort_limit[j]);
+}
 
 void addReferenceStep(FeasibilityReport& rep, bool supported, double d_shrunk, double d_true, double dt) {
   if (!supported) {  // no ZMP (the reference needs the ground to pull): outside both
@@ -74,6 +99,16 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          " s, outside the support shrunk by " + fmt(100 * rep.support_margin, 1) + " cm for " +
                          fmt(rep.reference_time_outside) + " s, up to " + lengthText(rep.reference_max_excursion) +
                          " beyond it: this motion cannot be balanced standing in place)");
+  // What the reference breaks whatever the filter does (it moves only the torso): the torque limits of
+  // joints off the legs. The legs' reference torques depend on a ground wrench the filter changes.
+  size_t n = 0;
+  const std::string over =
+      jointsOver(rep.joints, &JointUse::reference_torque, &n, [](const JointUse& u) { return !u.leg; });
+  if (n == 0) return;
+  const std::string list = n == 1 ? "joint " + over : std::to_string(n) + " joints off the legs (" + over + ")";
+  rep.reasons.insert(rep.reasons.begin() + 1,
+                     "the reference itself, before any balancing, exceeds the torque limit of " + list +
+                         ": at this speed the motion asks more of this robot's joints than they give, balanced or not");
 }
 
 void addClearanceReason(FeasibilityReport& rep) {
@@ -97,6 +132,8 @@ void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double u
   rep.reference_time_outside = lost.reference_time_outside;
   rep.reference_time_outside_true = lost.reference_time_outside_true;
   rep.reference_max_excursion = lost.reference_max_excursion;
+  for (size_t j = 0; j < rep.joints.size() && j < lost.joints.size(); ++j)
+    rep.joints[j].reference_torque = std::max(rep.joints[j].reference_torque, lost.joints[j].reference_torque);
   markLost(rep, lost.lost_at, lost.lost_reason);
   rep.usable_until = until;
   rep.stopped = true;
@@ -122,6 +159,8 @@ FeasibilityAccumulator::FeasibilityAccumulator(const Robot& robot, double rate, 
       rep.joints[j].rests_at_limit = std::abs(qs - m.lower[j]) <= tol || std::abs(m.upper[j] - qs) <= tol;
     }
   }
+  for (const ResolvedFoot& f : robot.feet)
+    for (int j : f.leg_joints) rep.joints[j].leg = true;
   rep.output_min_margin = INFINITY;
 }
 
@@ -187,6 +226,7 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
       if (std::isfinite(m.velocity_limit[j])) u.velocity = std::max(u.velocity, std::abs(v) / m.velocity_limit[j]);
       if (std::isfinite(m.effort_limit[j])) u.torque = std::max(u.torque, std::abs(tau) / m.effort_limit[j]);
     }
+    if (r.reference_tau.rows() > i) addReferenceTorques(rep, m, r.reference_tau[i]);
   }
 }
 
@@ -223,26 +263,19 @@ FeasibilityReport FeasibilityAccumulator::finish() {
   // counted: every joint's figure is in the JSON's limit_use), so that a filter's diverging last
   // steps do not list 30 torques.
   auto overLimits = [&](double JointUse::*use, const std::string& kind) {
-    std::vector<const JointUse*> over;
-    for (const JointUse& u : rep.joints)
-      if (u.*use > 1 + 1e-9) over.push_back(&u);
-    if (over.empty()) return;
-    if (over.size() == 1) {
-      const JointUse& u = *over.front();
+    size_t n = 0;
+    const std::string list = jointsOver(rep.joints, use, &n);
+    if (n == 0) return;
+    if (n == 1) {
+      const JointUse& u = *std::max_element(rep.joints.begin(), rep.joints.end(),
+                                            [&](const JointUse& a, const JointUse& b) { return a.*use < b.*use; });
       const std::string pct = fmt(100 * (u.*use), 0) + " %";
       bad(kind == "torque"     ? "joint " + u.name + " needs " + pct + " of its torque limit"
           : kind == "position" ? "joint " + u.name + " exceeds its position limit (" + pct + " of the range)"
                                : "joint " + u.name + " exceeds its velocity limit (" + pct + ")");
       return;
     }
-    std::stable_sort(over.begin(), over.end(), [&](const JointUse* a, const JointUse* b) { return a->*use > b->*use; });
-    constexpr size_t kWorst = 3;
-    std::string why = std::to_string(over.size()) + " joints exceed their " + kind + " limit: ";
-    for (size_t k = 0; k < std::min(kWorst, over.size()); ++k)
-      why += (k ? ", " : "") + over[k]->name + " " + fmt(100 * (over[k]->*use), 0) + " %";
-    if (over.size() > kWorst)
-      why += " and " + std::to_string(over.size() - kWorst) + " more joint" + (over.size() - kWorst > 1 ? "s" : "");
-    bad(why);
+    bad(std::to_string(n) + " joints exceed their " + kind + " limit: " + list);
   };
   overLimits(&JointUse::position, "position");
   overLimits(&JointUse::velocity, "velocity");

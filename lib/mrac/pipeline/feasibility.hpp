@@ -25,6 +25,13 @@ struct JointUse {
   // e.g. a finger with lower = upper): its position use is not a limit reached, and is left out of
   // peak.position and of the reasons.
   bool rests_at_limit = false;
+  // What the reference (the IK's motion, before the filter) asks of the joint: the peak fraction of its
+  // torque limit over the whole clip, past a lost step too (a leg joint's with the reference's ground
+  // wrench clamped to the soles, which the filter changes). A joint that is not a leg joint keeps this
+  // torque whatever the filter does, which moves only the torso: beyond 1 it is a limit the motion itself
+  // breaks on this robot, balanced or not.
+  double reference_torque = 0;
+  bool leg = false;  // on a chain from the base to a foot
 };
 
 struct FeasibilityReport {
@@ -115,6 +122,10 @@ class FeasibilityAccumulator {
 /// record, go through it too, so that both supports are counted the same way over the whole clip.
 void addReferenceStep(FeasibilityReport& report, bool supported, double distance_shrunk, double distance_true,
                       double dt);
+
+/// Adds one step of the reference's torques `tau` (nv) to each joint's reference_torque: the steps past
+/// a lost one (the recorded ones come from the record's reference_tau).
+void addReferenceTorques(FeasibilityReport& report, const Model& model, const Eigen::Ref<const VecX>& tau);
 
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.

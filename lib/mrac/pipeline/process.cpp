@@ -46,14 +46,15 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
   FeasibilityReport& rep = out.report;
   rep.reference_duration = ref.size() / ref.rate;
   if (lost_at >= 0) {
-    // The reference past the lost step still counts for the reference statistics, against both supports.
-    Data d(robot.model);
+    // The reference past the lost step still counts for the reference statistics, against both supports,
+    // and for what it asks of the joints (the lost filter goes on computing the reference's ZMP and torques).
     for (int k = lost_at; k < ref.size(); ++k) {
-      const ZmpResult z =
-          computedZmp(robot.model, d, ref.q[k], ref.v[k], ref.a[k], fo.min_normal_force, filter.groundHeight());
+      const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);  // lost_at again: the same reference
+      const ZmpResult& z = st.zmp_reference;
       const Vec2 p = z.p.head<2>();
-      addReferenceStep(rep, z.supported, z.supported ? filter.supportShrunk().signedDistance(p) : INFINITY,
+      addReferenceStep(rep, z.supported, st.reference_distance,
                        z.supported ? filter.support().signedDistance(p) : INFINITY, fo.dt);
+      addReferenceTorques(rep, robot.model, st.tau_reference);
     }
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
