@@ -1008,6 +1008,14 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
       {"report", R"({"lost": {"lost": true, "at_s": "soon"}})", "lost.at_s is not a number"},
       {"report", R"({"lost": []})", "lost is not an object"},
       {"report", R"({"tasks": {"mode": 3}})", "tasks.mode is not a string"},
+      {"report", R"({"input": 3})", "attribute 'report': input is not an object"},
+      {"report", R"({"input": {"clip": 3}})", "attribute 'report': input.clip is not a string"},
+      {"report", R"({"input": {"parameters": [1]}})", "attribute 'report': input.parameters is not an object"},
+      {"report", R"({"timing_s": []})", "attribute 'report': timing_s is not an object"},
+      {"report", R"({"timing_s": {"ik": "slow"}})", "attribute 'report': timing_s.ik is not a number"},
+      {"report", R"({"verify": "stands"})", "attribute 'report': verify is not an object"},
+      {"report", R"({"closed_loop": [1]})", "attribute 'report': closed_loop is not an object"},
+      {"report", R"({"ik": {}, "input": {}, "timing_s": {"verify": null}, "verify": {}, "closed_loop": {}})", ""},
       {"report", "[1, 2]", "attribute 'report': not a JSON object"},
       {"report", "{\"verdict\": \"\xff\xfe\"}", "attribute 'report': not valid JSON (at byte"},
       {"report", "{\"ik\": ", "attribute 'report': not valid JSON (at byte 8)"},
@@ -1027,7 +1035,7 @@ TEST(BadInputs, HostileRecordedReportJsonIsRefusedOrTolerated) {
     try {
       const tool::ReopenedClip r = tool::reopenClip(path, MRAC_MODELS_DIR "/asimo");
       EXPECT_TRUE(c.says.empty()) << "accepted";
-      if (std::string(c.attr) == "report") EXPECT_TRUE(r.report.ik_available);
+      if (std::string(c.attr) == "report") EXPECT_TRUE(r.report.feasibility.ik_available);
     } catch (const std::runtime_error& e) {
       const std::string msg = e.what();
       EXPECT_FALSE(c.says.empty()) << msg;

@@ -14,9 +14,11 @@
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
+#include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 #include "test_util.hpp"
 
@@ -133,6 +135,50 @@ TEST(Outputs, FeasibilityFromChunksIsTheWholeRecordsReport) {
   EXPECT_EQ(
       formats::reportJson(none.finish(), "x", "asimo"),
       formats::reportJson(assessFeasibility(asimo(), rowsOf(r, 0, 0), FilterOptions().support_margin), "x", "asimo"));
+}
+
+// The whole report (ClipReport): the feasibility part as its own writer gives it, the input, timings
+// and simulations' sections beside it, and a recorded report read back (mrac report, mrac verify)
+// written again to the byte.
+TEST(Outputs, ClipReportIsWrittenWholeAndReadBack) {
+  const ClipResult r = runClip(1.0, 6.0);
+  ClipReport c;
+  c.feasibility = assessFeasibility(asimo(), r, FilterOptions().support_margin);
+  c.clip = "take.amc";
+  c.robot = "asimo";
+  const std::string feasibility = formats::reportJson(c.feasibility, c.clip, c.robot);
+  EXPECT_EQ(formats::reportJson(c), feasibility) << "no section recorded: none written";
+  c.input = ClipInput{"take.amc", "ab12", R"({"rate":200.0,"robot":"asimo"})", "cd34", "/mocap/take.asf", "ef56"};
+  c.timing = ClipTimings{0.5, 1.25, 2.0, 3.5};
+  c.verify_json = R"({"scope":"simulated 1.000 s","filtered":{"verdict":"stands","wall_s":1.5}})";
+  c.closed_loop_json = R"({"verdict":"falls","steps":12})";
+  const std::string text = formats::reportJson(c);
+  ASSERT_EQ(text.back(), '\n');
+  nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["input"]["parameters"]["rate"], 200.0);
+  EXPECT_EQ(j["input"]["asf"], "/mocap/take.asf");
+  EXPECT_EQ(j["input"]["asf_sha256"], "ef56");
+  EXPECT_EQ(j["timing_s"]["verify"], 3.5);
+  EXPECT_EQ(j["verify"]["scope"], "simulated 1.000 s");
+  EXPECT_EQ(j["closed_loop"]["steps"], 12);
+  for (const char* k : {"input", "timing_s", "verify", "closed_loop"}) j.erase(k);
+  EXPECT_EQ(j, nlohmann::json::parse(feasibility));
+
+  ClipReport back;
+  back.feasibility = c.feasibility;
+  back.clip = c.clip;
+  back.robot = c.robot;
+  formats::mergeRecordedReport("take.h5", text, back);
+  ASSERT_TRUE(back.input && back.timing);
+  EXPECT_EQ(back.input->asf_sha256, "ef56");
+  EXPECT_EQ(back.timing->verify, 3.5);
+  EXPECT_EQ(formats::reportJson(back), text);
+  // Not an AMC clip, not verified: no asf, no verify timing.
+  c.input->asf.clear();
+  c.input->asf_sha256.clear();
+  c.timing->verify.reset();
+  j = nlohmann::json::parse(formats::reportJson(c));
+  EXPECT_FALSE(j["input"].contains("asf") || j["input"].contains("asf_sha256") || j["timing_s"].contains("verify"));
 }
 
 TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {

@@ -57,14 +57,14 @@ void rebuildReport(ReopenedClip& c, double friction) {
                              c.robot_arg + " has nq = " + std::to_string(c.robot.model.nq));
   FeasibilityOptions fo;
   fo.friction_coefficient = friction > 0 ? friction : c.params.value("friction", fo.friction_coefficient);
-  c.report = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
-  const json old = formats::mergeRecordedReport(path, c.attr("report"), c.report);
-  FeasibilityReport& rep = c.report;
+  c.report = ClipReport();
+  c.report.feasibility = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
+  c.report.clip = c.attr("clip");
+  c.report.robot = c.robot.model.name;
+  formats::mergeRecordedReport(path, c.attr("report"), c.report);
+  FeasibilityReport& rep = c.report.feasibility;
   addClearanceReason(rep);  // as processMotion: the recorded clearance below the recorded margin, the pair named
   c.file.result.clip_end = clipEnd(rep);  // not in the tables: from the recorded report, for the page's marks
-  c.report_json = json::parse(formats::reportJson(c.report, c.attr("clip"), c.robot.model.name));
-  for (const char* k : {"input", "verify", "closed_loop", "timing_s"})
-    if (old.contains(k)) c.report_json[k] = old[k];
 }
 
 ReopenedClip reopenClip(const std::string& path, const std::string& robot, double friction) {
@@ -83,7 +83,7 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<do
   const fs::path base = fs::path(c.path).replace_extension("");
   const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
   const verify::ClosedLoopResult* cl = c.file.closed_loop ? &*c.file.closed_loop : nullptr;
-  const std::string report_text = c.report_json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  const std::string report_text = formats::reportJson(c.report);
   if (rewrite_h5) {
     formats::OutputMetadata meta;
     meta.robot_name = c.attr("robot");
@@ -98,7 +98,7 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<do
     formats::writeHdf5(c.path, c.robot, c.file.result, meta, v, cl);
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);
-  formats::writeHtmlReport(base.string() + ".html", c.robot, c.file.result, c.report,
+  formats::writeHtmlReport(base.string() + ".html", c.robot, c.file.result, c.report.feasibility,
                            fs::path(c.attr("clip")).filename().string(), v, cl, snapshot_times);
 }
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "mrac/formats/hdf5_reader.hpp"
-#include "mrac/pipeline/feasibility.hpp"
+#include "mrac/pipeline/clip_report.hpp"
 
 namespace mrac::tool {
 
@@ -17,8 +17,9 @@ struct ReopenedClip {
   nlohmann::json params;  // the recorded parameters
   std::string robot_arg, urdf;  // the robot it was (or is now) judged with
   Robot robot;
-  FeasibilityReport report;
-  nlohmann::json report_json;  // report JSON with the recorded input, IK, verify and closed_loop sections kept
+  // Assessed again from the tables, with the recorded IK figures, task mode and lost balance merged in
+  // and the recorded input, timings, verify and closed_loop sections kept (formats/report_reader).
+  ClipReport report;
 
   std::string attr(const char* key) const;
 };

@@ -74,13 +74,14 @@ int report_one(const std::string& path, const ReportOptions& o) {
     const std::string stem = fs::path(path).stem().string();
     const verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
     const verify::ClosedLoopResult* cl = c.file.closed_loop ? &*c.file.closed_loop : nullptr;
-    for (const auto& [id, svg] : formats::reportFigures(c.robot, c.file.result, c.report, v, cl, o.snapshot_times))
+    for (const auto& [id, svg] :
+         formats::reportFigures(c.robot, c.file.result, c.report.feasibility, v, cl, o.snapshot_times))
       formats::writeFileAtomic((fs::path(o.figures) / (stem + "." + id + ".svg")).string(), svg);
   }
   const fs::path base = fs::path(path).replace_extension("");
-  std::cout << path << ": " << verdictName(c.report.verdict) << " (report rewritten: " << base.string()
+  std::cout << path << ": " << verdictName(c.report.feasibility.verdict) << " (report rewritten: " << base.string()
             << ".report.json, .html" << (o.figures.empty() ? "" : "; figures in " + o.figures) << ")\n";
-  return c.report.verdict == Verdict::Infeasible ? kInfeasible : kOk;
+  return c.report.feasibility.verdict == Verdict::Infeasible ? kInfeasible : kOk;
 }
 
 int run_report(const ReportOptions& o) {

@@ -16,7 +16,6 @@
 namespace mrac::tool {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 namespace {
 struct VerifyOptions {
@@ -34,7 +33,7 @@ int closed_loop_one(ReopenedClip& c, const std::string& path, const VerifyOption
   const FilterOptions filter = recordedFilterOptions(c.attr("parameters"));
   verify::ClosedLoopResult cl =
       closedLoopClip(c.robot_arg, c.urdf, c.robot, c.file.result, filter, o.sim, o.control_rate, mu);
-  c.report_json["closed_loop"] = json::parse(formats::closedLoopJson(cl));
+  c.report.closed_loop_json = formats::closedLoopJson(cl);
   c.file.closed_loop = std::move(cl);
   rewriteOutputs(c, true);
   const verify::ClosedLoopResult& r = *c.file.closed_loop;
@@ -52,9 +51,8 @@ int verify_one(const std::string& path, const VerifyOptions& o) {
   if (o.mode == "closed-loop") return closed_loop_one(c, path, o, mu);
   const verify::Verification v = verifyClip(c.robot_arg, c.urdf, c.robot, c.file.result, o.sim, mu);
   c.file.verification = v;
-  c.report_json["verify"] = json::parse(formats::verificationJson(v));
-  const std::string scope = replayScope(v, c.report, c.file.result.rate);
-  c.report_json["verify"]["scope"] = scope;
+  const std::string scope = replayScope(v, c.report.feasibility, c.file.result.rate);
+  c.report.verify_json = formats::verificationJson(v, scope);
   rewriteOutputs(c, true);
   std::cout << path << ": " << verificationLine(v) << "\n  " << scope << "\n";
   for (const auto& why : v.filtered.reasons) std::cout << "  - filtered: " << why << "\n";

@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -19,6 +20,7 @@
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
 #include "mrac/formats/regular_file.hpp"
+#include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -266,27 +268,33 @@ ClipPaths clipPaths(const std::string& dir, const std::string& name) {
 void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
                       const RunSettings& s, const verify::Verification* v) {
   const std::string name = fs::path(in.clip_path).filename().string();
-  json report = json::parse(formats::reportJson(out.report, in.clip_path, robot.model.name));
-  report["input"] = {{"clip", in.clip_path},
-                     {"clip_sha256", in.clip_sha256},
-                     {"parameters", json::parse(in.params_json)},
-                     {"parameters_sha256", in.params_sha256}};
+  ClipReport report;
+  report.feasibility = out.report;
+  report.clip = in.clip_path;
+  report.robot = robot.model.name;
+  ClipInput& input = report.input.emplace();
+  input.clip = in.clip_path;
+  input.clip_sha256 = in.clip_sha256;
+  input.parameters_json = in.params_json;
+  input.parameters_sha256 = in.params_sha256;
   // An AMC clip's skeleton is a second input: the ASF used (--asf, or the one found beside the clip),
   // its resolved path and its SHA-256 (issue 13: a wrong --asf must be visible in the outputs).
   if (fs::path(in.clip_path).extension() == ".amc" || fs::path(in.clip_path).extension() == ".AMC") {
     std::error_code ec;
     const std::string asf = s.asf.empty() ? formats::asfFor(in.clip_path) : s.asf;
     const fs::path resolved = fs::weakly_canonical(fs::absolute(asf, ec), ec);
-    report["input"]["asf"] = ec ? asf : resolved.string();
-    report["input"]["asf_sha256"] = formats::sha256File(asf);
+    input.asf = ec ? asf : resolved.string();
+    input.asf_sha256 = formats::sha256File(asf);
   }
-  report["timing_s"] = {{"retarget", out.seconds_retarget}, {"ik", out.seconds_ik}, {"filter", out.seconds_filter}};
+  ClipTimings& timing = report.timing.emplace();
+  timing.retarget = out.seconds_retarget;
+  timing.ik = out.seconds_ik;
+  timing.filter = out.seconds_filter;
   if (v) {
-    report["verify"] = json::parse(formats::verificationJson(*v));
-    report["verify"]["scope"] = replayScope(*v, out.report, out.result.rate);
-    report["timing_s"]["verify"] = v->filtered.wall_seconds + (v->has_reference ? v->reference.wall_seconds : 0.0);
+    report.verify_json = formats::verificationJson(*v, replayScope(*v, out.report, out.result.rate));
+    timing.verify = v->filtered.wall_seconds + (v->has_reference ? v->reference.wall_seconds : 0.0);
   }
-  const std::string report_text = report.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  const std::string report_text = formats::reportJson(report);
 
   formats::OutputMetadata meta;
   meta.robot_name = robot.model.name;
@@ -314,18 +322,15 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
 bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
   for (const std::string& f : {p.h5, p.report, p.html, p.csv})
     if (!fs::exists(f)) return false;
-  std::ifstream r(p.report);
+  const std::optional<ClipInput> input = formats::recordedInput(p.report);
+  if (!input) return false;
   try {
-    const json j = json::parse(r);
-    const json& input = j.at("input");
     // An AMC clip's ASF is an input too: edited since (or gone), the clip is redone.
-    if (input.contains("asf_sha256") &&
-        formats::sha256File(input.at("asf").get<std::string>()) != input.at("asf_sha256"))
-      return false;
-    return input.at("clip_sha256") == in.clip_sha256 && input.at("parameters_sha256") == in.params_sha256;
+    if (!input->asf_sha256.empty() && formats::sha256File(input->asf) != input->asf_sha256) return false;
   } catch (const std::exception&) {
     return false;
   }
+  return input->clip_sha256 == in.clip_sha256 && input->parameters_sha256 == in.params_sha256;
 }
 
 long controlSteps(const SkeletonMotion& motion, const RunSettings& s) {

@@ -480,16 +480,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (verbose) std::fprintf(stderr, "refused: %s\n", e.what());
     return 0;
   }
-  if (verbose) std::fprintf(stderr, "accepted: %s\n", verdictName(c.report.verdict));
+  if (verbose) std::fprintf(stderr, "accepted: %s\n", verdictName(c.report.feasibility.verdict));
   // What report and verify write from it (rewriteOutputs, without the files but the .h5).
-  (void)c.report_json.dump(2, ' ', false, json::error_handler_t::replace);
+  const std::string report_text = mrac::formats::reportJson(c.report);
   const mrac::verify::Verification* v = c.file.verification ? &*c.file.verification : nullptr;
   const mrac::verify::ClosedLoopResult* cl = c.file.closed_loop ? &*c.file.closed_loop : nullptr;
-  (void)mrac::formats::htmlReport(c.robot, c.file.result, c.report, "case.bvh", v, cl, {});
+  (void)mrac::formats::htmlReport(c.robot, c.file.result, c.report.feasibility, "case.bvh", v, cl, {});
   if (!(header & 2)) return 0;
   mrac::formats::OutputMetadata meta;
   meta.parameters_json = c.attr("parameters");
-  meta.report_json = c.report_json.dump();
+  meta.report_json = report_text;
   mrac::formats::writeHdf5(s.dir + "/rewritten.h5", c.robot, c.file.result, meta, v, cl);
   return 0;
 }

@@ -1,7 +1,9 @@
 #include "mrac/formats/report_reader.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace mrac::formats {
@@ -120,6 +122,47 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   }
 }
 
+// An object section, absent (nullptr) when not recorded.
+const json* sectionOf(const std::string& path, const char* attr, const json& old, const char* key) {
+  if (!old.contains(key)) return nullptr;
+  if (!old[key].is_object()) refuse(path, attr, std::string(key) + " is not an object");
+  return &old[key];
+}
+
+// The run's input record: strings, and the parameters an object (written again as recorded).
+ClipInput readInput(const std::string& path, const char* attr, const json& in) {
+  ClipInput r;
+  r.clip = stringField(path, attr, in, "input.", "clip");
+  r.clip_sha256 = stringField(path, attr, in, "input.", "clip_sha256");
+  r.parameters_sha256 = stringField(path, attr, in, "input.", "parameters_sha256");
+  r.asf = stringField(path, attr, in, "input.", "asf");
+  r.asf_sha256 = stringField(path, attr, in, "input.", "asf_sha256");
+  if (in.contains("parameters")) {
+    if (!in["parameters"].is_object()) refuse(path, attr, "input.parameters is not an object");
+    r.parameters_json = in["parameters"].dump();  // parsed, hence valid UTF-8: no error handler needed
+  }
+  return r;
+}
+
+ClipTimings readTimings(const std::string& path, const json& t) {
+  ClipTimings r;
+  r.retarget = numberField(path, "report", t, "timing_s.", "retarget", NAN);
+  r.ik = numberField(path, "report", t, "timing_s.", "ik", NAN);
+  r.filter = numberField(path, "report", t, "timing_s.", "filter", NAN);
+  if (t.contains("verify")) r.verify = numberField(path, "report", t, "timing_s.", "verify", NAN);
+  return r;
+}
+
+// The sections the tables do not hold and the report does not assess: kept as recorded.
+void readSections(const std::string& path, const json& old, ClipReport& report) {
+  if (const json* in = sectionOf(path, "report", old, "input")) report.input = readInput(path, "report", *in);
+  if (const json* t = sectionOf(path, "report", old, "timing_s")) report.timing = readTimings(path, *t);
+  // The simulations' figures the .h5 does not store (the simulator's version, step checks, wall
+  // times, the scope): the sections as recorded, written again verbatim.
+  if (const json* v = sectionOf(path, "report", old, "verify")) report.verify_json = v->dump();
+  if (const json* c = sectionOf(path, "report", old, "closed_loop")) report.closed_loop_json = c->dump();
+}
+
 }  // namespace
 
 json recordedParameters(const std::string& path, const std::string& text) {
@@ -128,8 +171,10 @@ json recordedParameters(const std::string& path, const std::string& text) {
   return p;
 }
 
-json mergeRecordedReport(const std::string& path, const std::string& text, FeasibilityReport& rep) {
+void mergeRecordedReport(const std::string& path, const std::string& text, ClipReport& report) {
   const json old = parseObject(path, "report", text);
+  readSections(path, old, report);
+  FeasibilityReport& rep = report.feasibility;
   carryOverIk(path, old, rep);
   if (old.contains("tasks")) {  // the task mode is not in the tables either
     const json& t = old["tasks"];
@@ -185,7 +230,21 @@ json mergeRecordedReport(const std::string& path, const std::string& text, Feasi
             rep.reasons.push_back(x.get<std::string>());
     }
   }
-  return old;
+}
+
+std::optional<ClipInput> recordedInput(const std::string& report_path) {
+  std::ifstream f(report_path, std::ios::binary);
+  std::ostringstream text;
+  text << f.rdbuf();
+  if (!f) return std::nullopt;
+  try {
+    const json old = parseObject(report_path, "input", text.str());
+    const json* in = sectionOf(report_path, "input", old, "input");
+    if (!in) return std::nullopt;
+    return readInput(report_path, "input", *in);
+  } catch (const std::runtime_error&) {  // malformed: the clip is done again
+    return std::nullopt;
+  }
 }
 
 }  // namespace mrac::formats

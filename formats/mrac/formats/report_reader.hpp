@@ -1,13 +1,16 @@
 // The recorded JSON attributes of an output file read back (mrac report, mrac verify): the run's
 // parameters, and what the recorded report holds beyond the per-step tables, merged into a report
-// assessed from them (the writer: report_writer.hpp; the schema: docs/formats.md). These files are
-// passed around: any malformed text, type or value is refused (std::runtime_error) naming the file,
-// the attribute and the field, and never echoes the raw bytes (nlohmann's messages quote the input).
+// assessed from them, in a ClipReport (lib/mrac/pipeline/clip_report.hpp; the writer: report_writer.hpp;
+// the schema: docs/formats.md). These files are passed around: any malformed text, type or value is
+// refused (std::runtime_error) naming the file, the attribute and the field, and never echoes the raw
+// bytes (nlohmann's messages quote the input).
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
+#include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 
 namespace mrac::formats {
@@ -17,11 +20,17 @@ namespace mrac::formats {
 /// distribution, robot, urdf) are in range when present.
 nlohmann::json recordedParameters(const std::string& path, const std::string& text);
 
-/// Merges into `rep` (assessed from the tables) what the recorded report `text` (the `report`
-/// attribute) holds and the tables do not: the IK figures, the task mode, where the clip lies in the
-/// output, and a lost balance (the reference statistics past the lost step, the verdict stated as
-/// processMotion did: a regenerated report must not turn an infeasible clip feasible). Returns the
-/// recorded report, whose other sections (input, verify, closed_loop, timing_s) the caller carries over.
-nlohmann::json mergeRecordedReport(const std::string& path, const std::string& text, FeasibilityReport& rep);
+/// Merges into `report.feasibility` (assessed from the tables) what the recorded report `text` (the
+/// `report` attribute) holds and the tables do not: the IK figures, the task mode, where the clip lies
+/// in the output, and a lost balance (the reference statistics past the lost step, the verdict stated
+/// as processMotion did: a regenerated report must not turn an infeasible clip feasible). Reads into
+/// `report` the recorded sections beyond the feasibility part (input, timing_s; verify and closed_loop
+/// as recorded JSON text, for they hold figures the .h5 does not), each left as it is when not recorded.
+void mergeRecordedReport(const std::string& path, const std::string& text, ClipReport& report);
+
+/// The input record of the report file `report_path` (NAME.report.json), for batch to tell a finished
+/// clip whose inputs are unchanged; none when the file cannot be read, is malformed or has no input
+/// (the clip is then done again).
+std::optional<ClipInput> recordedInput(const std::string& report_path);
 
 }  // namespace mrac::formats

@@ -65,13 +65,14 @@ json simulationOptions(const verify::ReplayOptions& o) {
 }
 }  // namespace
 
-std::string verificationJson(const verify::Verification& v) {
+std::string verificationJson(const verify::Verification& v, const std::string& scope) {
   json j;
+  j["scope"] = scope;
   j["simulator"] = "MuJoCo " + v.simulator;
   j["filtered"] = replayJson(v.filtered, v.filtered_agreement);
   if (v.has_reference) j["reference"] = replayJson(v.reference, v.reference_agreement);
   j["options"] = simulationOptions(v.filtered.options);
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";  // as the report: a URDF name need not be UTF-8
 }
 
 std::string closedLoopJson(const verify::ClosedLoopResult& c) {
@@ -94,10 +95,11 @@ std::string closedLoopJson(const verify::ClosedLoopResult& c) {
   json o = simulationOptions(c.replay.options);
   for (const char* k : {"pd_bandwidth_hz", "pd_leg_bandwidth_hz", "pd_damping_ratio"}) o.erase(k);  // no PD in the loop
   j["options"] = o;
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";  // as the report: a URDF name need not be UTF-8
 }
 
-std::string reportJson(const FeasibilityReport& r, const std::string& clip, const std::string& robot) {
+namespace {
+json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const std::string& robot) {
   json j;
   j["mrac_version"] = MRAC_VERSION;
   j["clip"] = clip;
@@ -166,7 +168,40 @@ std::string reportJson(const FeasibilityReport& r, const std::string& clip, cons
                   {"reason", r.tasks_reason},
                   {"actor_foot_travel_m", num(r.actor_foot_travel)},
                   {"actor_turn_rad", num(r.actor_turn)}};
-  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  return j;
+}
+
+json inputJson(const ClipInput& in) {
+  json j = {{"clip", in.clip}, {"clip_sha256", in.clip_sha256}, {"parameters_sha256", in.parameters_sha256}};
+  if (!in.parameters_json.empty()) j["parameters"] = json::parse(in.parameters_json);
+  if (!in.asf.empty()) j["asf"] = in.asf;
+  if (!in.asf_sha256.empty()) j["asf_sha256"] = in.asf_sha256;
+  return j;
+}
+
+// The timings as measured: not num(), though a non-finite one dumps as null all the same.
+json timingJson(const ClipTimings& t) {
+  json j = {{"retarget", t.retarget}, {"ik", t.ik}, {"filter", t.filter}};
+  if (t.verify) j["verify"] = *t.verify;
+  return j;
+}
+
+std::string dumpReport(const json& j) { return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n"; }
+}  // namespace
+
+std::string reportJson(const FeasibilityReport& r, const std::string& clip, const std::string& robot) {
+  return dumpReport(feasibilityJson(r, clip, robot));
+}
+
+// The sections as one document: json's object keeps its keys sorted, so the text does not depend on
+// the order they are set in here.
+std::string reportJson(const ClipReport& r) {
+  json j = feasibilityJson(r.feasibility, r.clip, r.robot);
+  if (r.input) j["input"] = inputJson(*r.input);
+  if (r.timing) j["timing_s"] = timingJson(*r.timing);
+  if (!r.verify_json.empty()) j["verify"] = json::parse(r.verify_json);
+  if (!r.closed_loop_json.empty()) j["closed_loop"] = json::parse(r.closed_loop_json);
+  return dumpReport(j);
 }
 
 namespace {

@@ -1,20 +1,27 @@
-// The feasibility report as JSON (always written beside the HDF5) and the trajectory as JSON for
-// small clips (docs/formats.md).
+// The clip's report as JSON (always written beside the HDF5, and stored in it) and the trajectory as
+// JSON for small clips (docs/formats.md).
 #pragma once
 
 #include <ostream>
 #include <string>
 
+#include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 #include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
 
 namespace mrac::formats {
 
+/// The whole report document (NAME.report.json, the .h5's report attribute): the feasibility report
+/// and the sections `report` holds (input, timing_s, verify, closed_loop; each only when present),
+/// keys sorted, two-space indented, a final newline; invalid UTF-8 in a path written as U+FFFD.
+std::string reportJson(const ClipReport& report);
+/// The feasibility part alone (no input, timings nor simulations): tests and benchmarks.
 std::string reportJson(const FeasibilityReport& report, const std::string& clip, const std::string& robot);
 
-/// The "verify" section of a report (docs/formats.md): verdict, reasons and figures of each replay.
-std::string verificationJson(const verify::Verification& v);
+/// The "verify" section of a report (docs/formats.md): verdict, reasons and figures of each replay,
+/// and `scope` (what the replays stand for, verify_clip's replayScope).
+std::string verificationJson(const verify::Verification& v, const std::string& scope);
 
 /// The "closed_loop" section of a report (docs/formats.md): the closed-loop replay's verdict, reasons,
 /// figures, CoP agreement with the output and the reference ZMP, and the filter's settings.
