@@ -181,6 +181,52 @@ TEST(Outputs, ClipReportIsWrittenWholeAndReadBack) {
   EXPECT_FALSE(j["input"].contains("asf") || j["input"].contains("asf_sha256") || j["timing_s"].contains("verify"));
 }
 
+// What a batch row and `mrac inspect` read of a report: the writer's figures back, and older or
+// hand-edited reports read leniently (a missing or mistyped field empty or NaN), only a text that is not
+// a JSON object refused.
+TEST(Outputs, ReportDigestReadsTheWritersFiguresAndOlderReports) {
+  const ClipResult r = runClip(1.0, 6.0);
+  ClipReport c;
+  c.feasibility = assessFeasibility(asimo(), r, FilterOptions().support_margin);
+  c.feasibility.clip_start = 1.0;
+  c.feasibility.clip_duration = 2.5;
+  c.feasibility.usable_until = 2.0;
+  c.feasibility.tasks = "upper-body";
+  c.clip = "take.bvh";
+  c.robot = "asimo";
+  c.verify_json = R"({"filtered":{"verdict":"tips"}})";
+  const formats::ReportDigest d = formats::reportDigest("take.report.json", formats::reportJson(c));
+  EXPECT_EQ(d.verdict, verdictName(c.feasibility.verdict));
+  EXPECT_EQ(d.reasons, c.feasibility.reasons);
+  EXPECT_EQ(d.simulated, "tips");
+  EXPECT_EQ(d.tasks, "upper-body");
+  EXPECT_EQ(d.robot, "asimo");
+  EXPECT_EQ(d.steps, c.feasibility.steps);
+  EXPECT_DOUBLE_EQ(d.duration, 2.5);
+  EXPECT_DOUBLE_EQ(d.usable, 1.0);  // usable_until from the clip's first frame
+  EXPECT_DOUBLE_EQ(d.reference_time_outside, c.feasibility.reference_time_outside);
+  EXPECT_DOUBLE_EQ(d.max_torso_shift, c.feasibility.max_torso_shift);
+  EXPECT_DOUBLE_EQ(d.peak_torque, c.feasibility.peak.torque);
+  // Before the trajectory section: the output's duration; mistyped fields empty or NaN.
+  const formats::ReportDigest old = formats::reportDigest(
+      "old.json", R"({"verdict": 3, "reasons": ["a", 7, "b"], "steps": -4, "duration_s": 4.5, "filtered": []})");
+  EXPECT_EQ(old.verdict, "");
+  EXPECT_EQ(old.reasons, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(old.steps, 0);
+  EXPECT_DOUBLE_EQ(old.duration, 4.5);
+  EXPECT_DOUBLE_EQ(old.usable, 4.5);
+  EXPECT_TRUE(std::isnan(old.max_torso_shift) && std::isnan(old.peak_torque));
+  for (const char* bad : {"[1, 2]", "{\"verdict\": ", "\xff\xfe"}) {
+    try {
+      formats::reportDigest("bad.json", bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(formats::readReportDigest("/nonexistent/x.report.json"), std::runtime_error);
+}
+
 TEST(Outputs, Hdf5HasEveryDatasetWithTheRightShape) {
   const ClipResult r = runClip(1.0, 6.0);  // more than one chunk (1024 rows)
   const Model& m = asimo().model;

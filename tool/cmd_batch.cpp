@@ -30,6 +30,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/regular_file.hpp"
+#include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "mujoco_log.hpp"
@@ -81,45 +82,18 @@ struct ClipRecord {
   double duration = NAN, usable = NAN, reference_time_outside = NAN, max_torso_shift = NAN, peak_torque = NAN;
 };
 
-const json* member(const json& j, std::initializer_list<const char*> keys) {
-  const json* p = &j;
-  for (const char* k : keys) {
-    if (!p->is_object() || !p->contains(k)) return nullptr;
-    p = &(*p)[k];
-  }
-  return p;
-}
-double numberAt(const json& j, std::initializer_list<const char*> keys) {
-  const json* p = member(j, keys);
-  return p && p->is_number() ? p->get<double>() : NAN;
-}
-std::string textAt(const json& j, std::initializer_list<const char*> keys) {
-  const json* p = member(j, keys);
-  return p && p->is_string() ? p->get<std::string>() : std::string();
-}
-
-void fillFromReport(const json& j, ClipRecord& r) {
-  r.verdict = textAt(j, {"verdict"});
-  r.summary.clear();
-  if (const json* reasons = member(j, {"reasons"});
-      reasons && reasons->is_array() && !reasons->empty() && (*reasons)[0].is_string())
-    r.summary = (*reasons)[0].get<std::string>();
-  r.sim = textAt(j, {"verify", "filtered", "verdict"});
-  r.tasks = textAt(j, {"tasks", "mode"});
-  r.robot = textAt(j, {"robot"});
-  const double steps = numberAt(j, {"steps"});
-  r.steps = std::isfinite(steps) ? static_cast<int>(steps) : 0;
-  // The clip's duration as replayed (after a dropped T-pose, at --speed), and how much of it the output
-  // follows (usable_until_s from the clip's first frame); reports from before these fields: the
-  // output's duration, as far as the filter ran.
-  const double output = numberAt(j, {"duration_s"}), clip = numberAt(j, {"trajectory", "clip_duration_s"});
-  const double start = numberAt(j, {"trajectory", "clip_start_s"}), until = numberAt(j, {"usable_until_s"});
-  const bool recorded = std::isfinite(clip) && clip > 0 && std::isfinite(start) && std::isfinite(until);
-  r.duration = recorded ? clip : output;
-  r.usable = recorded ? std::clamp(until - start, 0.0, clip) : output;
-  r.reference_time_outside = numberAt(j, {"reference", "time_outside_s"});
-  r.max_torso_shift = numberAt(j, {"filtered", "max_torso_shift_m"});
-  r.peak_torque = numberAt(j, {"limit_use", "peak_torque"});
+void fillFromReport(const formats::ReportDigest& d, ClipRecord& r) {
+  r.verdict = d.verdict;
+  r.summary = d.reasons.empty() ? std::string() : d.reasons.front();
+  r.sim = d.simulated;
+  r.tasks = d.tasks;
+  r.robot = d.robot;
+  r.steps = d.steps;
+  r.duration = d.duration;
+  r.usable = d.usable;
+  r.reference_time_outside = d.reference_time_outside;
+  r.max_torso_shift = d.max_torso_shift;
+  r.peak_torque = d.peak_torque;
 }
 
 Verdict parseVerdict(const std::string& v) {
@@ -361,8 +335,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           frames += motion.num_frames;
         }
         // The row from the report, for a clip done now as for one done before.
-        std::ifstream rf(paths.report);
-        fillFromReport(json::parse(rf), rec);
+        fillFromReport(formats::readReportDigest(paths.report), rec);
       } catch (const formats::OutputError& e) {
         rec.status = "failed";
         rec.verdict.clear();

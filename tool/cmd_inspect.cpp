@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "commands.hpp"
@@ -13,6 +12,7 @@
 #include "mrac/filter/support_region.hpp"
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
+#include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/collision_constraint.hpp"
@@ -99,19 +99,17 @@ int inspect_output(const InspectOptions& o) {
     std::printf("verdict      (no report recorded)\n");
     return kOk;
   }
-  nlohmann::json rep;
+  formats::ReportDigest rep;
   try {
-    rep = nlohmann::json::parse(report->second);
-  } catch (const nlohmann::json::exception&) {
-    std::printf("verdict      (the recorded report, attribute 'report', is not valid JSON)\n");
+    rep = formats::reportDigest(o.target, report->second);
+  } catch (const std::runtime_error&) {
+    std::printf("verdict      (the recorded report, attribute 'report', is not a JSON object)\n");
     return kOk;
   }
-  const bool has_verdict = rep.is_object() && rep.contains("verdict") && rep["verdict"].is_string();
-  std::printf("verdict      %s\n", has_verdict ? printable(rep["verdict"].get<std::string>()).c_str()
-                                               : "? (the recorded report, attribute 'report', has no verdict)");
-  if (rep.is_object() && rep.contains("reasons") && rep["reasons"].is_array())
-    for (const auto& why : rep["reasons"])
-      if (why.is_string()) std::printf("             - %s\n", printable(why.get<std::string>()).c_str());
+  std::printf("verdict      %s\n", !rep.verdict.empty()
+                                       ? printable(rep.verdict).c_str()
+                                       : "? (the recorded report, attribute 'report', has no verdict)");
+  for (const std::string& why : rep.reasons) std::printf("             - %s\n", printable(why).c_str());
   return kOk;
 }
 

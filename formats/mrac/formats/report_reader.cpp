@@ -1,5 +1,7 @@
 #include "mrac/formats/report_reader.hpp"
 
+#include "mrac/formats/regular_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -269,6 +271,55 @@ std::optional<ClipInput> recordedInput(const std::string& report_path) {
   } catch (const std::runtime_error&) {  // malformed: the clip is done again
     return std::nullopt;
   }
+}
+
+namespace {
+const json* member(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = &j;
+  for (const char* k : keys) {
+    if (!p->is_object() || !p->contains(k)) return nullptr;
+    p = &(*p)[k];
+  }
+  return p;
+}
+double numberAt(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = member(j, keys);
+  return p && p->is_number() ? p->get<double>() : NAN;
+}
+std::string textAt(const json& j, std::initializer_list<const char*> keys) {
+  const json* p = member(j, keys);
+  return p && p->is_string() ? p->get<std::string>() : std::string();
+}
+}  // namespace
+
+ReportDigest reportDigest(const std::string& path, const std::string& text) {
+  const json j = parseObject(path, "report", text);
+  ReportDigest r;
+  r.verdict = textAt(j, {"verdict"});
+  if (const json* reasons = member(j, {"reasons"}); reasons && reasons->is_array())
+    for (const json& x : *reasons)
+      if (x.is_string()) r.reasons.push_back(x.get<std::string>());
+  r.simulated = textAt(j, {"verify", "filtered", "verdict"});
+  r.tasks = textAt(j, {"tasks", "mode"});
+  r.robot = textAt(j, {"robot"});
+  const double steps = numberAt(j, {"steps"});
+  r.steps = steps >= 0 && steps <= std::numeric_limits<int>::max() ? static_cast<int>(steps) : 0;
+  const double output = numberAt(j, {"duration_s"}), clip = numberAt(j, {"trajectory", "clip_duration_s"});
+  const double start = numberAt(j, {"trajectory", "clip_start_s"}), until = numberAt(j, {"usable_until_s"});
+  const bool recorded = std::isfinite(clip) && clip > 0 && std::isfinite(start) && std::isfinite(until);
+  r.duration = recorded ? clip : output;
+  r.usable = recorded ? std::clamp(until - start, 0.0, clip) : output;
+  r.reference_time_outside = numberAt(j, {"reference", "time_outside_s"});
+  r.max_torso_shift = numberAt(j, {"filtered", "max_torso_shift_m"});
+  r.peak_torque = numberAt(j, {"limit_use", "peak_torque"});
+  return r;
+}
+
+ReportDigest readReportDigest(const std::string& path) {
+  std::string text, error;
+  if (!readRegularFile(path, std::size_t(64) << 20, text, error))
+    throw std::runtime_error(path + ": cannot read the report: " + error);
+  return reportDigest(path, text);
 }
 
 }  // namespace mrac::formats

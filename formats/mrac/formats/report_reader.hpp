@@ -6,9 +6,11 @@
 // bytes (nlohmann's messages quote the input).
 #pragma once
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
@@ -32,5 +34,24 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
 /// clip whose inputs are unchanged; none when the file cannot be read, is malformed or has no input
 /// (the clip is then done again).
 std::optional<ClipInput> recordedInput(const std::string& report_path);
+
+/// What a batch summary row and `mrac inspect` show of a finished report (`text`: the .report.json or
+/// the .h5's attribute), read leniently: these files may predate a field, so a missing or mistyped field
+/// is empty, 0 or NaN. Throws std::runtime_error only when `text` is not a JSON object.
+struct ReportDigest {
+  std::string verdict;  // "" when not recorded
+  std::vector<std::string> reasons;  // the string ones, in order
+  std::string simulated;  // the PD replay's verdict of the filtered output (verify.filtered.verdict), or ""
+  std::string tasks, robot;
+  int steps = 0;
+  // The clip's duration as replayed and how much of it the output follows (from its first frame); for
+  // reports written before these were recorded, the output's duration, as far as the filter ran.
+  double duration = NAN, usable = NAN;
+  double reference_time_outside = NAN, max_torso_shift = NAN, peak_torque = NAN;
+};
+ReportDigest reportDigest(const std::string& path, const std::string& text);
+/// The same from the report file `path` (a regular file of at most 64 MiB); throws std::runtime_error
+/// naming the file when it cannot be read.
+ReportDigest readReportDigest(const std::string& path);
 
 }  // namespace mrac::formats
