@@ -61,6 +61,7 @@ add_library(mrac_core
   mrac/mocap/skeleton_motion.cpp
   mrac/mocap/skeleton_kinematics.cpp
   mrac/mocap/retarget.cpp
+  mrac/mocap/contact_phases.cpp
   mrac/ik/capsule_distance.cpp
   mrac/ik/collision_constraint.cpp
   mrac/ik/qp_active_set.cpp

@@ -48,6 +48,8 @@ mrac_add_test(test_filter SOURCES test_filter.cpp)
 mrac_add_test(test_optimise SOURCES test_optimise.cpp NO_DENSE_MA27)
 # Issue 11 item 3: regression tests of the filter's fidelity to the paper.
 mrac_add_test(test_filter_fidelity SOURCES test_filter_fidelity.cpp)
+# Issue 12 item 1: the actor's contact phases (synthetic walks, the corpus).
+mrac_add_test(test_contact_phases SOURCES test_contact_phases.cpp)
 # Issue 13: trajectories that start and end at rest; lost clips brought to rest before the loss.
 mrac_add_test(test_trajectory_ends SOURCES test_trajectory_ends.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)

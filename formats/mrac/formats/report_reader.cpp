@@ -125,6 +125,39 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   }
 }
 
+// The actor's contact phases (tasks.actor_contacts): made from the mocap, not in the tables.
+void readActorContacts(const std::string& path, const json& c, FeasibilityReport& rep) {
+  const std::string where = "tasks.actor_contacts.";
+  if (!c.is_object()) refuse(path, "report", "tasks.actor_contacts is not an object");
+  rep.actor_contacts = stringField(path, "report", c, where, "summary");
+  rep.actor_flight = numberField(path, "report", c, where, "flight_s", 0.0);
+  if (c.contains("steps")) {
+    const json& n = c["steps"];
+    if (!n.is_array() || n.size() != 2) refuse(path, "report", where + "steps is not a pair of step counts");
+    for (int s = 0; s < 2; ++s) {
+      const char* key = s == 0 ? "[0]" : "[1]";
+      rep.actor_steps[s] = countField(path, "report", json{{key, n[static_cast<size_t>(s)]}}, where + "steps", key);
+    }
+  }
+  if (!c.contains("stance_s")) return;
+  const json& st = c["stance_s"];
+  if (!st.is_object()) refuse(path, "report", where + "stance_s is not an object");
+  const char* foot[2] = {"right", "left"};
+  for (int s = 0; s < 2; ++s) {
+    rep.actor_stance[s].clear();
+    if (!st.contains(foot[s])) continue;
+    const json& a = st[foot[s]];
+    const std::string w = where + "stance_s." + foot[s];
+    if (!a.is_array()) refuse(path, "report", w + " is not an array");
+    for (size_t k = 0; k < a.size(); ++k) {
+      const json& x = a[k];
+      if (!x.is_array() || x.size() != 2 || !x[0].is_number() || !x[1].is_number())
+        refuse(path, "report", w + "[" + std::to_string(k) + "] is not a [begin, end] pair of seconds");
+      rep.actor_stance[s].push_back({x[0].get<double>(), x[1].get<double>()});
+    }
+  }
+}
+
 // What the reference asks of each joint past a lost step is not in the tables either: the recorded
 // limit_use.joints[].reference_torque (absent in files written before it was recorded), matched by name.
 void mergeReferenceTorques(const std::string& path, const json& old, FeasibilityReport& rep) {
@@ -209,6 +242,7 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
     rep.tasks_reason = stringField(path, "report", t, "tasks.", "reason");
     rep.actor_foot_travel = numberField(path, "report", t, "tasks.", "actor_foot_travel_m", 0.0);
     rep.actor_turn = numberField(path, "report", t, "tasks.", "actor_turn_rad", 0.0);
+    if (t.contains("actor_contacts")) readActorContacts(path, t["actor_contacts"], rep);  // absent before
   }
   if (old.contains("trajectory")) {  // where the clip lies in the output (issue 13)
     const json& t = old["trajectory"];

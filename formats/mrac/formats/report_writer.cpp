@@ -48,6 +48,12 @@ json replayJson(const verify::ReplayResult& r, const verify::CopAgreement& a) {
   return j;
 }
 
+json stanceJson(const std::vector<std::pair<double, double>>& phases) {
+  json a = json::array();
+  for (const auto& [begin, end] : phases) a.push_back({num(begin), num(end)});
+  return a;
+}
+
 json simulationOptions(const verify::ReplayOptions& o) {
   return {{"timestep_s", o.timestep},
           {"settle_s", o.settle},
@@ -166,11 +172,17 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
         {"collision_capsules", {r.ik_min_capsule_index[0], r.ik_min_capsule_index[1]}},
         {"at_s", num(r.ik_min_capsule_at)}};
   if (!r.tasks.empty())
-    j["tasks"] = {{"mode", r.tasks},
-                  {"requested", r.tasks_requested},
-                  {"reason", r.tasks_reason},
-                  {"actor_foot_travel_m", num(r.actor_foot_travel)},
-                  {"actor_turn_rad", num(r.actor_turn)}};
+    j["tasks"] = {
+        {"mode", r.tasks},
+        {"requested", r.tasks_requested},
+        {"reason", r.tasks_reason},
+        {"actor_foot_travel_m", num(r.actor_foot_travel)},
+        {"actor_turn_rad", num(r.actor_turn)},
+        {"actor_contacts",
+         {{"summary", r.actor_contacts},
+          {"steps", {r.actor_steps[0], r.actor_steps[1]}},
+          {"flight_s", num(r.actor_flight)},
+          {"stance_s", {{"right", stanceJson(r.actor_stance[0])}, {"left", stanceJson(r.actor_stance[1])}}}}}};
   return j;
 }
 

@@ -442,6 +442,28 @@ void retargetFrame(const RetargetModel& M, RetargetData& D, const SkeletonMotion
   }
 }
 
+namespace {
+// The toe point of each foot: of the ankle's descendants (parents precede children), the farthest from
+// it in the rest pose.
+std::array<int, 2> toeJoints(const SkeletonMotion& m, const RetargetModel& M) {
+  std::vector<Pose> rest;
+  skeletonRestPose(m, rest);
+  std::array<int, 2> toe{};
+  for (int s = 0; s < 2; ++s) {
+    const int ankle = M.joint[static_cast<size_t>(idx(kAnkle[s]))];
+    toe[static_cast<size_t>(s)] = ankle;
+    double far = 0;
+    for (int j = ankle + 1; j < m.jointCount(); ++j) {
+      int a = j;
+      while (a > ankle) a = m.joints[static_cast<size_t>(a)].parent;
+      const double d = (rest[static_cast<size_t>(j)].p - rest[static_cast<size_t>(ankle)].p).norm();
+      if (a == ankle && d > far) far = d, toe[static_cast<size_t>(s)] = j;
+    }
+  }
+  return toe;
+}
+}  // namespace
+
 LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options) {
   const RetargetModel model = makeRetargetModel(motion, robot, options);
   RetargetData data(motion);
@@ -455,8 +477,17 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   out.actor_foot_travel_at = model.actor_foot_travel_at;
   out.actor_turn = model.actor_turn;
   out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
-  for (int f = model.first_frame; f < motion.num_frames; ++f)
+  const std::array<int, 2> toe = toeJoints(motion, model);
+  std::array<FootTrack, 2> feet;
+  for (int f = model.first_frame; f < motion.num_frames; ++f) {
     retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);
+    for (int s = 0; s < 2; ++s) {  // data.X: the skeleton's placements at f (retargetFrame's FK)
+      feet[s].heel.push_back(
+          model.N.act(data.X[static_cast<size_t>(model.joint[static_cast<size_t>(idx(kAnkle[s]))])].p));
+      feet[s].toe.push_back(model.N.act(data.X[static_cast<size_t>(toe[static_cast<size_t>(s)])].p));
+    }
+  }
+  out.actor_contacts = detectContacts(feet, motion.rate, options.contacts);
   return out;
 }
 

@@ -33,6 +33,7 @@
 #include <utility>
 #include <vector>
 
+#include "mrac/mocap/contact_phases.hpp"
 #include "mrac/mocap/landmarks.hpp"
 #include "mrac/mocap/skeleton_motion.hpp"
 #include "mrac/robot.hpp"
@@ -58,6 +59,7 @@ struct RetargetOptions {
   std::optional<UpAxis> up;  // the source's up axis; unset: motion.units.up, or the other axis when
                              // only that one leaves the skeleton upright at the reference frame
   TaskMode tasks = TaskMode::WholeBody;  // landmarks.hpp; the CLI's default is auto
+  ContactOptions contacts;  // the actor's contact phases (LandmarkMotion::actor_contacts)
   double foot_travel_threshold = 0.08;  // m, robot scale: auto chooses upper-body when an ankle of the
                                         // actor moves farther than this horizontally from where it stood
                                         // at the reference frame (standing clips: ≤ 4 cm, docs/mocap.md)
@@ -129,7 +131,10 @@ double trunkHeadingYaw(const Mat3& R_pelvis);
 void retargetFrame(const RetargetModel& model, RetargetData& data, const SkeletonMotion& motion, int frame,
                    LandmarkFrame& out);
 
-/// The whole clip.
+/// The whole clip. Its actor_contacts: detectContacts (options.contacts) on the actor's feet, per foot
+/// the heel (the ankle joint) and the toe (of the joints below the ankle, the one farthest from it in the
+/// rest pose: a toe joint or end site; the ankle itself when there is none), in the normalised human
+/// world (z up, metres, human scale), over the frames kept (from first_frame).
 LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
 
 }  // namespace mrac

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mrac/pipeline/clip_result.hpp"
@@ -90,6 +91,13 @@ struct FeasibilityReport {
   // Task mode (mocap/landmarks.hpp; filled by processMotion, empty when the filter ran on a given trajectory).
   std::string tasks, tasks_requested, tasks_reason;  // "whole-body" | "upper-body"; requested may be "auto"
   double actor_foot_travel = 0, actor_turn = 0;  // [m] robot scale, [rad]
+  // The actor's contact phases (mocap/contact_phases.hpp; filled by processMotion): steps per foot
+  // [right, left], time with both feet off the ground, the sentence, and each foot's stance phases as
+  // [begin, end) in seconds of the clip (its first frame kept = 0).
+  int actor_steps[2] = {0, 0};
+  double actor_flight = 0;  // [s]
+  std::string actor_contacts;
+  std::vector<std::pair<double, double>> actor_stance[2];
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,

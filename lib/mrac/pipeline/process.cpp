@@ -155,6 +155,14 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.tasks_reason = out.landmarks.tasks_reason;
   rep.actor_foot_travel = out.landmarks.actor_foot_travel;
   rep.actor_turn = out.landmarks.actor_turn;
+  const ContactSchedule& contacts = out.landmarks.actor_contacts;
+  rep.actor_contacts = contactSummary(contacts);
+  rep.actor_flight = contacts.rate > 0 ? contacts.flightFrames() / contacts.rate : 0.0;
+  for (int s = 0; s < 2; ++s) {
+    rep.actor_steps[s] = contacts.steps(s);
+    for (const ContactPhase& c : contacts.phases[s])
+      if (c.stance) rep.actor_stance[s].push_back({c.begin / contacts.rate, c.end / contacts.rate});
+  }
   if (rep.lost && out.landmarks.tasks == TaskMode::WholeBody)
     rep.reasons.push_back(
         "converted as a whole-body motion (the torso follows the actor's pelvis): --tasks upper-body "
