@@ -42,7 +42,8 @@ Walk makeWalk(int steps, double stance, double swing, double lift, double stride
     const double offset = s == 0 ? 0.0 : 0.5 * cycle;  // the left foot starts its first swing later
     for (int k = 0; k < steps; ++k) {
       const double t0 = offset + stance + k * cycle;
-      w.truth[s].push_back({static_cast<int>(std::ceil(t0 * kRate)), static_cast<int>(std::ceil((t0 + swing) * kRate))});
+      w.truth[s].push_back(
+          {static_cast<int>(std::ceil(t0 * kRate)), static_cast<int>(std::ceil((t0 + swing) * kRate))});
     }
     for (int f = 0; f < n; ++f) {
       const double t = f / kRate;

@@ -302,14 +302,26 @@ TEST(ForceDistribution, SingleFootZmpIsClampedToItsSole) {
 
 // ---- 6. After a lost step the reference is counted against both the true and the shrunk support.
 
+// The synthetic reference at 1.2x through a filter whose offset guard loses it early, at the first
+// large modification (2.2 s of 4 s).
+struct LostEarly {
+  PipelineOptions po;
+  std::vector<test::ReferenceStep> ref;
+  ClipOutput out;
+  explicit LostEarly(const Robot& r) {
+    po.filter.max_torso_offset = 0.002;
+    ref = syntheticReference(r, 4.0, 1.2, po.filter.dt);
+    filterTrajectory(r, trajectoryOf(ref, 1.0 / po.filter.dt), po, out);
+  }
+};
+
 TEST(Feasibility, ReferenceAfterALostStepCountsAgainstBothSupports) {
   const Robot& r = asimo();
-  PipelineOptions po;
-  po.filter.max_torso_offset = 0.002;  // lost early, at the first large modification
+  const LostEarly lost(r);
+  const PipelineOptions& po = lost.po;
   const double dt = po.filter.dt;
-  const auto ref = syntheticReference(r, 4.0, 1.2, dt);
-  ClipOutput out;
-  filterTrajectory(r, trajectoryOf(ref, 1.0 / dt), po, out);
+  const auto& ref = lost.ref;
+  const ClipOutput& out = lost.out;
   const FeasibilityReport& rep = out.report;
   ASSERT_TRUE(rep.lost);
   ASSERT_GT(out.result.steps(), 0);
@@ -346,12 +358,9 @@ TEST(Feasibility, ReferenceAfterALostStepCountsAgainstBothSupports) {
 TEST(Feasibility, ReferenceTorquesPastALostStepAndTheJointsTheyBreak) {
   Robot r = asimo();
   for (int j = 0; j < r.model.nj; ++j) r.model.effort_limit[j] = 1.0;  // every joint over: only the off-leg ones named
-  PipelineOptions po;
-  po.filter.max_torso_offset = 0.002;  // lost early, at the first large modification
-  const double dt = po.filter.dt;
-  const auto ref = syntheticReference(r, 4.0, 1.2, dt);
-  ClipOutput out;
-  filterTrajectory(r, trajectoryOf(ref, 1.0 / dt), po, out);
+  const LostEarly lost(r);
+  const auto& ref = lost.ref;
+  const ClipOutput& out = lost.out;
   const FeasibilityReport& rep = out.report;
   ASSERT_TRUE(rep.lost);
   const int lost_step = out.result.steps();
