@@ -456,6 +456,26 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   if (const char* out = std::getenv("MRAC_REPORT_OUT")) formats::writeFileAtomic(out, html);
 }
 
+// The actor's contact phases (issue 12): the sentence and one filled bar per stance phase, placed in
+// output time over the clip's span; no strip when the report has none (a filter run on a given trajectory).
+TEST(Outputs, HtmlReportDrawsTheActorsContactPhases) {
+  const ClipResult r = runClip(1.0, 3.0);
+  FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
+  EXPECT_EQ(formats::htmlReport(asimo(), r, rep, "no contacts").find("actor-contacts"), std::string::npos);
+  rep.clip_start = 0.5;
+  rep.clip_duration = 2.0;
+  rep.actor_contacts = "the actor takes 1 step with the right foot and 0 with the left";
+  rep.actor_stance[0] = {{0.0, 0.5}, {1.0, 2.0}};
+  rep.actor_stance[1] = {{0.0, 2.0}};
+  const std::string svg = figure(formats::reportFigures(asimo(), r, rep), "actor_contacts");
+  EXPECT_EQ(count(svg, "<rect class=\"stance\""), 3u);
+  // x = L + (W − L − R) t / span: the right foot's second stance starts at half the 600 px bar.
+  EXPECT_NE(svg.find("<rect class=\"stance\" x=\"360.0\""), std::string::npos) << svg;
+  EXPECT_NE(svg.find(">0.5</text>"), std::string::npos) << "the axis in output time, from clip_start";
+  const std::string html = formats::htmlReport(asimo(), r, rep, "contacts");
+  EXPECT_NE(html.find("Contact phases: the actor takes 1 step"), std::string::npos);
+}
+
 // A clip that lost balance and was stopped before the loss: its badge, the loss and the stop marked on
 // every time plot, the caption saying that past usable_until the output is the stop.
 TEST(Outputs, HtmlReportMarksTheStopAndTheLoss) {

@@ -409,8 +409,38 @@ svg.plot{background:#fff;border:1px solid #ddd}.t{font-weight:600;font-size:13px
 .mark.lost{stroke:#c62828;stroke-width:1.6}.mark-label{font-size:10px;fill:#555}.mark-label.lost{fill:#c62828;font-weight:600}
 .mark-label.usable{fill:#ef6c00}.cap{color:#444;max-width:1300px}.stopped{background:#ef6c00}
 .bar{fill:#1565c0}.bar.pos{fill:#2e7d32}.bar.vel{fill:#ef6c00}.bar.tor{fill:#1565c0}.bar.rest{fill:#bdbdbd}.bar.hot{fill:#c62828}
-.limit{stroke:#c62828}
+.limit{stroke:#c62828}.stance{fill:#6a1b9a;fill-opacity:.7}
 .sim-stands{background:#2e7d32}.sim-tips{background:#ef6c00}.sim-slides{background:#ef6c00}.sim-falls{background:#c62828})";
+
+// The actor's contact phases (FeasibilityReport::actor_stance) as two bars in output time, stance
+// filled, over the clip's span (from clip_start): when the actor stands on each foot while the robot,
+// in upper-body mode, keeps both planted.
+std::string contactStrip(const FeasibilityReport& rep) {
+  const double W = 680, L = 60, R = 20, row = 18, top = 24, span = std::max(rep.clip_duration, 1e-9);
+  const double H = top + 2 * row + 30;
+  auto x = [&](double ts) { return L + (W - L - R) * std::clamp(ts / span, 0.0, 1.0); };
+  std::ostringstream o;
+  o << "<svg class=\"plot contacts\" id=\"actor-contacts\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W
+    << "\" height=\"" << H << "\" viewBox=\"0 0 " << W << " " << H << "\">";
+  o << "<text class=\"t\" x=\"" << L << "\" y=\"16\">the actor's feet: stance (filled) and swing</text>";
+  const char* name[2] = {"right", "left"};
+  for (int s = 0; s < 2; ++s) {
+    const double y = top + s * row;
+    o << "<text class=\"lab\" x=\"" << L - 6 << "\" y=\"" << num(y + 12, 1) << "\" text-anchor=\"end\">" << name[s]
+      << "</text><rect class=\"frame\" x=\"" << L << "\" y=\"" << y << "\" width=\"" << W - L - R << "\" height=\""
+      << row - 4 << "\"/>";
+    for (const auto& [b, e] : rep.actor_stance[s])
+      o << "<rect class=\"stance\" x=\"" << num(x(b), 1) << "\" y=\"" << y << "\" width=\""
+        << num(std::max(0.5, x(e) - x(b)), 1) << "\" height=\"" << row - 4 << "\"/>";
+  }
+  const double step = tickStep(span), ya = top + 2 * row + 2;
+  for (double ts = 0; ts <= span + 1e-9; ts += step)
+    o << "<text class=\"tick\" x=\"" << num(x(ts), 1) << "\" y=\"" << num(ya + 10, 1) << "\" text-anchor=\"middle\">"
+      << num(rep.clip_start + ts, step < 1 ? 1 : 0) << "</text>";
+  o << "<text class=\"lab\" x=\"" << num(0.5 * (L + W - R), 1) << "\" y=\"" << num(ya + 24, 1)
+    << "\" text-anchor=\"middle\">time (s)</text></svg>\n";
+  return o.str();
+}
 
 // An inline plot as a file of its own: the page's style goes inside the <svg>.
 std::string standaloneSvg(const std::string& svg) {
@@ -563,6 +593,9 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
   o << "</ul>\n";
   if (!rep.tasks.empty())
     o << "<p class=\"tasks\">Task mode <b>" << esc(rep.tasks) << "</b>: " << esc(rep.tasks_reason) << ".</p>\n";
+  if (!rep.actor_contacts.empty())
+    o << "<p class=\"contacts\">Contact phases: " << esc(rep.actor_contacts) << ".</p>\n"
+      << fig("actor_contacts", contactStrip(rep));
   o << "<h2>Summary</h2>\n<table>\n";
   auto row = [&](const std::string& k, const std::string& v) {
     o << "<tr><td>" << esc(k) << "</td><td class=\"n\">" << v << "</td></tr>\n";

@@ -479,6 +479,10 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
   const std::array<int, 2> toe = toeJoints(motion, model);
   std::array<FootTrack, 2> feet;
+  for (FootTrack& t : feet) {
+    t.heel.reserve(out.frames.size());
+    t.toe.reserve(out.frames.size());
+  }
   for (int f = model.first_frame; f < motion.num_frames; ++f) {
     retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);
     for (int s = 0; s < 2; ++s) {  // data.X: the skeleton's placements at f (retargetFrame's FK)

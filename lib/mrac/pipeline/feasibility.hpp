@@ -93,7 +93,8 @@ struct FeasibilityReport {
   double actor_foot_travel = 0, actor_turn = 0;  // [m] robot scale, [rad]
   // The actor's contact phases (mocap/contact_phases.hpp; filled by processMotion): steps per foot
   // [right, left], time with both feet off the ground, the sentence, and each foot's stance phases as
-  // [begin, end) in seconds of the clip (its first frame kept = 0).
+  // [begin, end) in seconds of the clip as replayed (at the speed asked; its first frame kept = 0, which
+  // is clip_start in output time).
   int actor_steps[2] = {0, 0};
   double actor_flight = 0;  // [s]
   std::string actor_contacts;

@@ -155,7 +155,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.tasks_reason = out.landmarks.tasks_reason;
   rep.actor_foot_travel = out.landmarks.actor_foot_travel;
   rep.actor_turn = out.landmarks.actor_turn;
-  const ContactSchedule& contacts = out.landmarks.actor_contacts;
+  // The actor's contact phases in seconds of the clip as replayed (at --speed), as clip_duration.
+  ContactSchedule contacts = out.landmarks.actor_contacts;
+  contacts.rate *= o.speed;
   rep.actor_contacts = contactSummary(contacts);
   rep.actor_flight = contacts.rate > 0 ? contacts.flightFrames() / contacts.rate : 0.0;
   for (int s = 0; s < 2; ++s) {
