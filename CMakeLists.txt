@@ -22,6 +22,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)  # the install layout (bin/, lib/, include/, share/): also what share_dir.cpp looks for
 
 add_library(mrac_warnings INTERFACE)
 add_library(mrac::warnings ALIAS mrac_warnings)

@@ -10,6 +10,7 @@ add_library(mrac_formats
   mrac/formats/sha256.cpp
   mrac/formats/atomic_file.cpp
   mrac/formats/regular_file.cpp
+  mrac/formats/share_dir.cpp
   mrac/formats/hdf5_writer.cpp
   mrac/formats/hdf5_reader.cpp
   mrac/formats/report_writer.cpp
@@ -27,9 +28,14 @@ add_library(mrac_formats
 )
 add_library(mrac::formats ALIAS mrac_formats)
 target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# Robots by name and package:// URDFs (robot_loader.cpp): the bundled models and the default description path.
-target_compile_definitions(mrac_formats PRIVATE MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
-                           MRAC_ROBOT_PATH_DEFAULT="${MRAC_ROBOT_PATH_DEFAULT}")
+# package:// URDFs (robot_loader.cpp): the default description path after $MRAC_ROBOT_PATH.
+target_compile_definitions(mrac_formats PRIVATE MRAC_ROBOT_PATH_DEFAULT="${MRAC_ROBOT_PATH_DEFAULT}")
+# mrac's own models/ and data/ at run time (share_dir.cpp, the one place that knows them): the install
+# layout relative to the executable, then the source tree (run from the build tree), then the configured
+# install location.
+file(RELATIVE_PATH _mrac_share_from_bindir "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/mrac")
+set_source_files_properties(mrac/formats/share_dir.cpp PROPERTIES COMPILE_DEFINITIONS
+  "MRAC_SHARE_FROM_BINDIR=\"${_mrac_share_from_bindir}\";MRAC_SOURCE_SHARE_DIR=\"${PROJECT_SOURCE_DIR}\";MRAC_INSTALL_SHARE_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/mrac\"")
 target_include_directories(mrac_formats SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(mrac_formats PUBLIC mrac::core PRIVATE ${urdfdom_LIBRARIES} ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
                       mrac::warnings)

@@ -112,6 +112,8 @@ TEST(Cli, VersionNamesTheCommitAndTheOptionalParts) {
 #else
   EXPECT_NE(log.find("without MuJoCo"), std::string::npos) << log;
 #endif
+  // Run from the build tree, the bundled robots are the source tree's (tests/install_check.sh: installed).
+  EXPECT_NE(log.find("models and data in " MRAC_SOURCE_DIR " ("), std::string::npos) << log;
 }
 
 TEST(Cli, RunOnTheDemoClip) {

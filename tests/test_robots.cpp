@@ -10,6 +10,7 @@
 
 #include "mrac/com.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/share_dir.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
@@ -196,6 +197,32 @@ TEST(Robots, ByName) {
   }
   fs::remove_all(mine);
   fs::current_path(here);
+}
+
+// mrac's own models/ and data/ (formats/share_dir.hpp): from a build tree the source tree's; MRAC_SHARE_DIR
+// replaces it for the default robot and the robots by name. (Installed: tests/install_check.sh.)
+TEST(Robots, TheShareFolderAndItsOverride) {
+  namespace fs = std::filesystem;
+  ASSERT_EQ(std::getenv("MRAC_SHARE_DIR"), nullptr) << "the test expects MRAC_SHARE_DIR unset";
+  EXPECT_EQ(formats::shareDir(), MRAC_SOURCE_DIR);
+  EXPECT_EQ(formats::defaultRobot(), MRAC_MODELS_DIR "/asimo");
+  const fs::path share = fs::temp_directory_path() / ("mrac_share_" + std::to_string(::getpid()));
+  fs::create_directories(share / "models" / "mine");
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.json", share / "models" / "mine" / "mine.json",
+                fs::copy_options::overwrite_existing);
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", share / "models" / "mine" / "asimo.urdf",
+                fs::copy_options::overwrite_existing);
+  {
+    ScopedEnv env("MRAC_SHARE_DIR", share.string() + "/");
+    EXPECT_EQ(formats::shareDir(), share.string() + "/");  // as given, lexically normal
+    EXPECT_EQ(formats::defaultRobot(), (share / "models" / "asimo").string());
+    EXPECT_EQ(formats::robotModelDirs().back(), (share / "models").string());
+    EXPECT_EQ(formats::robotConfigPath("mine"), (share / "models" / "mine" / "mine.json").string());
+    const std::string e = thrown([] { formats::robotConfigPath("talos"); });  // not in this share folder
+    EXPECT_NE(e.find("models folders " + (share / "models").string()), std::string::npos) << e;
+  }
+  EXPECT_EQ(formats::shareDir(), MRAC_SOURCE_DIR);
+  fs::remove_all(share);
 }
 
 TEST(Robots, PackageUrdfsAreFoundOnTheDescriptionPath) {

@@ -10,7 +10,6 @@ add_library(mrac::tool_settings ALIAS mrac_tool_settings)
 target_include_directories(mrac_tool_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrac_tool_settings PUBLIC mrac::formats mrac::core CLI11::CLI11 nlohmann_json::nlohmann_json
                       PRIVATE mrac::warnings)
-target_compile_definitions(mrac_tool_settings PUBLIC MRAC_DEFAULT_ROBOT="${PROJECT_SOURCE_DIR}/models/asimo")
 if(MRAC_WITH_MUJOCO)
   target_link_libraries(mrac_tool_settings PUBLIC mrac::verify PRIVATE mujoco::mujoco)
 endif()

@@ -10,6 +10,7 @@
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/formats/share_dir.hpp"
 
 namespace mrac::tool {
 
@@ -31,7 +32,7 @@ void findRecordedRobot(ReopenedClip& c) {
   const bool there = fs::is_regular_file(c.robot_arg) || fs::is_directory(c.robot_arg);  // a config or its folder
   if (there && (c.urdf.empty() || fs::is_regular_file(c.urdf))) return;
   const std::string name = c.attr("robot"), sha = c.attr("robot_config_sha256");
-  const fs::path bundled = fs::path(MRAC_DEFAULT_ROBOT).parent_path() / name / (name + ".json");
+  const fs::path bundled = fs::path(formats::bundledModelsDir()) / name / (name + ".json");
   if (!name.empty() && fs::is_regular_file(bundled) && !sha.empty() && formats::sha256File(bundled.string()) == sha) {
     c.robot_arg = bundled.string();
     c.urdf.clear();  // the bundled config's own URDF

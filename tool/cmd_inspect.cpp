@@ -14,6 +14,7 @@
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/share_dir.hpp"
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
@@ -24,7 +25,7 @@ namespace mrac::tool {
 
 namespace {
 struct InspectOptions {
-  std::string target = MRAC_DEFAULT_ROBOT;
+  std::string target = formats::defaultRobot();
   std::string urdf;
 };
 
@@ -36,7 +37,7 @@ int inspect_clip(const InspectOptions& o) {
   std::printf("units        %s (%.6g m per unit, %s), up axis %s\n", m.units.length_unit.c_str(),
               m.units.metres_per_unit, m.units.length_origin.c_str(), m.units.up == UpAxis::Y ? "Y" : "Z");
   try {
-    const Robot robot = formats::loadRobot(MRAC_DEFAULT_ROBOT);
+    const Robot robot = formats::loadRobot(formats::defaultRobot());
     const RetargetModel rm = makeRetargetModel(m, robot);
     std::printf("skeleton     %s naming, up axis used %s (%s)\n", rm.naming.c_str(), rm.up == UpAxis::Y ? "Y" : "Z",
                 rm.up_origin.c_str());

@@ -39,7 +39,9 @@ void setup_robots(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("robots", "List the robots --robot takes by name, with their mass, DoF and URDF");
   sub->footer(
       "Robots by name are the folders <name>/<name>.json of $MRAC_MODELS_PATH (colon-separated) and the bundled\n"
-      "models/. A config's package://PACKAGE/PATH URDF is found in $MRAC_ROBOT_PATH, then the compiled-in default.\n"
+      "models/ (in share/mrac/ beside an installed mrac, the source tree from a build tree; $MRAC_SHARE_DIR\n"
+      "overrides: mrac --version names it). A config's package://PACKAGE/PATH URDF is found in $MRAC_ROBOT_PATH,\n"
+      "then the compiled-in default.\n"
       "Exit status 3 when a robot cannot be loaded (the line says why and where to get its URDF).");
   sub->callback([&exit_code]() { exit_code = run_robots(); });
 }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mrac/formats/clip_reader.hpp"
+#include "mrac/formats/share_dir.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/robot.hpp"
 #include "verify_clip.hpp"
@@ -13,7 +14,7 @@
 namespace mrac::tool {
 
 struct RunSettings {
-  std::string robot = MRAC_DEFAULT_ROBOT;
+  std::string robot = formats::defaultRobot();
   std::string urdf;
   double rate = 200.0;  // control rate [Hz]
   double speed = 1.0;  // clip replay speed

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 
 #include "build_commit.hpp"  // generated at build time (build_info.cmake): MRAC_GIT_COMMIT
+#include "mrac/formats/share_dir.hpp"
 #ifdef MRAC_HAVE_VERIFY
 #include "mrac/verify/replay.hpp"
 #endif
@@ -22,6 +23,8 @@ std::string versionText() {
 #else
   s += "without MuJoCo (-DMRAC_WITH_MUJOCO=OFF): no mrac verify, --verify or closed loop";
 #endif
+  // Where this mrac found its bundled robots and demo clip (installed, build tree, or the override).
+  s += "\nmodels and data in " + formats::shareDir() + " ($MRAC_SHARE_DIR overrides)";
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include "mrac/formats/json_error_line.hpp"
 #include "mrac/formats/nearest_name.hpp"
 #include "mrac/formats/regular_file.hpp"
+#include "mrac/formats/share_dir.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/mocap/landmarks.hpp"
@@ -317,7 +318,7 @@ bool isRobotName(const std::string& s) {
 }
 }  // namespace
 
-std::vector<std::string> robotModelDirs() { return searchPath("MRAC_MODELS_PATH", MRAC_MODELS_DIR); }
+std::vector<std::string> robotModelDirs() { return searchPath("MRAC_MODELS_PATH", bundledModelsDir().c_str()); }
 
 std::vector<std::string> robotDescriptionPath() { return searchPath("MRAC_ROBOT_PATH", MRAC_ROBOT_PATH_DEFAULT); }
 
