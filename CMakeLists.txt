@@ -64,16 +64,7 @@ if(MRAC_WITH_MUJOCO)
   if(NOT mujoco_FOUND)
     message(FATAL_ERROR "MuJoCo not found (Debian: libmujoco-dev); configure with -DMRAC_WITH_MUJOCO=OFF to build without it")
   endif()
-  # Debian's mujocoConfig lists /usr/include/libqhull_r/, which the -dev package does not install:
-  # keep only the include folders that exist, or CMake refuses the imported target.
-  get_target_property(_mrac_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
-  set(_mrac_mj_inc_ok "")
-  foreach(_dir IN LISTS _mrac_mj_inc)
-    if(EXISTS "${_dir}")
-      list(APPEND _mrac_mj_inc_ok "${_dir}")
-    endif()
-  endforeach()
-  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mrac_mj_inc_ok}")
+  include(cmake/mrac_mujoco_includes.cmake)  # Debian: drop the include folders it lists but lacks
   message(STATUS "mrac: MuJoCo ${mujoco_VERSION} (verify, tests, benchmarks)")
 endif()
 
@@ -91,3 +82,27 @@ endif()
 if(MRAC_BUILD_BENCH)
   add_subdirectory(tests/bench)
 endif()
+
+# Install (README "Install"): the mrac tool, the bundled robots and demo clip (share/mrac/: found
+# again relative to the executable, formats/mrac/formats/share_dir.hpp), the libraries with their
+# public headers, and a CMake package: find_package(mrac) gives mrac::core, mrac::formats, ...
+include(CMakePackageConfigHelpers)
+set(MRAC_INSTALL_SHARE "${CMAKE_INSTALL_DATADIR}/mrac")
+set(MRAC_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/mrac")
+install(TARGETS mrac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY models data DESTINATION ${MRAC_INSTALL_SHARE})
+install(DIRECTORY lib/mrac formats/mrac DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+set(_mrac_exported mrac_core mrac_optimise mrac_formats)
+if(MRAC_WITH_MUJOCO)
+  list(APPEND _mrac_exported mrac_verify)
+endif()
+install(TARGETS ${_mrac_exported} EXPORT mracTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT mracTargets NAMESPACE mrac:: DESTINATION ${MRAC_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/mracConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/mracConfig.cmake
+                              INSTALL_DESTINATION ${MRAC_INSTALL_CMAKEDIR} PATH_VARS MRAC_INSTALL_SHARE)
+# 0.x: a minor version may change the API.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mracConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mracConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/mracConfigVersion.cmake
+              cmake/mrac_mujoco_includes.cmake DESTINATION ${MRAC_INSTALL_CMAKEDIR})

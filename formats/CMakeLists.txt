@@ -27,7 +27,9 @@ add_library(mrac_formats
   mrac/formats/asf_amc_reader.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
-target_include_directories(mrac_formats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(mrac_formats PROPERTIES EXPORT_NAME formats)
+target_include_directories(mrac_formats PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # package:// URDFs (robot_loader.cpp): the default description path after $MRAC_ROBOT_PATH.
 target_compile_definitions(mrac_formats PRIVATE MRAC_ROBOT_PATH_DEFAULT="${MRAC_ROBOT_PATH_DEFAULT}")
 # mrac's own models/ and data/ at run time (share_dir.cpp, the one place that knows them): the install
@@ -36,6 +38,9 @@ target_compile_definitions(mrac_formats PRIVATE MRAC_ROBOT_PATH_DEFAULT="${MRAC_
 file(RELATIVE_PATH _mrac_share_from_bindir "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/mrac")
 set_source_files_properties(mrac/formats/share_dir.cpp PROPERTIES COMPILE_DEFINITIONS
   "MRAC_SHARE_FROM_BINDIR=\"${_mrac_share_from_bindir}\";MRAC_SOURCE_SHARE_DIR=\"${PROJECT_SOURCE_DIR}\";MRAC_INSTALL_SHARE_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/mrac\"")
-target_include_directories(mrac_formats SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(mrac_formats PUBLIC mrac::core PRIVATE ${urdfdom_LIBRARIES} ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
-                      mrac::warnings)
+target_include_directories(mrac_formats SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+# report_reader.hpp shows nlohmann::json; urdfdom and HDF5 stay inside. urdfdom as its target, found
+# again by the installed mracConfig.cmake; HDF5 as the library files found here (its target would need
+# FindHDF5 again, which probes with a C compiler: a C++-only project could not find_package(mrac)).
+target_link_libraries(mrac_formats PUBLIC mrac::core nlohmann_json::nlohmann_json
+                      PRIVATE urdfdom::urdfdom_model ${HDF5_C_LIBRARIES} $<BUILD_INTERFACE:mrac::warnings>)

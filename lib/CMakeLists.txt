@@ -21,8 +21,12 @@ else()
 endif()
 add_library(mrac_optimise STATIC mrac/optimise/foot_zmp_solver.cpp)
 add_library(mrac::optimise ALIAS mrac_optimise)
-target_include_directories(mrac_optimise PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrac_optimise PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT mrac::warnings mrac::build_flags)
+set_target_properties(mrac_optimise PROPERTIES EXPORT_NAME optimise)
+target_include_directories(mrac_optimise PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The project's warning and build-flag targets are for its own build (not exported): BUILD_INTERFACE.
+target_link_libraries(mrac_optimise PUBLIC Eigen3::Eigen
+                      PRIVATE PkgConfig::IPOPT $<BUILD_INTERFACE:mrac::warnings> $<BUILD_INTERFACE:mrac::build_flags>)
 target_compile_definitions(mrac_optimise PRIVATE MRAC_IPOPT_HSL_LOADER=${_mrac_hsl})
 # For mrac --version (tool/version.cpp).
 set(MRAC_IPOPT_VERSION "${IPOPT_VERSION}" CACHE INTERNAL "Ipopt version found")
@@ -73,14 +77,24 @@ add_library(mrac_core
   mrac/ik/solve_ik.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
-target_include_directories(mrac_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrac_core PUBLIC Eigen3::Eigen PRIVATE mrac::warnings mrac::build_flags mrac::optimise)
+set_target_properties(mrac_core PROPERTIES EXPORT_NAME core)
+target_include_directories(mrac_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(mrac_core PUBLIC Eigen3::Eigen
+                      PRIVATE $<BUILD_INTERFACE:mrac::warnings> $<BUILD_INTERFACE:mrac::build_flags> mrac::optimise)
 target_compile_definitions(mrac_core PUBLIC MRAC_VERSION="${PROJECT_VERSION}")
+if(MRAC_NATIVE)
+  # Eigen's alignment of fixed-size types is part of the ABI (CMakeLists.txt): a program of another
+  # project using the installed library must be compiled for the same instruction set.
+  target_compile_options(mrac_core INTERFACE $<INSTALL_INTERFACE:-march=native>)
+endif()
 
 # mrac_verify: replay in MuJoCo (lib/mrac/verify/replay.hpp shows no MuJoCo type).
 if(MRAC_WITH_MUJOCO)
   add_library(mrac_verify mrac/verify/mujoco_replay.cpp)
   add_library(mrac::verify ALIAS mrac_verify)
-  target_link_libraries(mrac_verify PUBLIC mrac::core PRIVATE mujoco::mujoco mrac::warnings mrac::build_flags)
+  set_target_properties(mrac_verify PROPERTIES EXPORT_NAME verify)
+  target_link_libraries(mrac_verify PUBLIC mrac::core
+                        PRIVATE mujoco::mujoco $<BUILD_INTERFACE:mrac::warnings> $<BUILD_INTERFACE:mrac::build_flags>)
   target_compile_definitions(mrac_verify PUBLIC MRAC_HAVE_VERIFY=1)
 endif()

@@ -123,3 +123,13 @@ add_test(NAME h5py_reads_the_output_run
 add_test(NAME h5py_reads_the_output
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_h5py.py ${CMAKE_CURRENT_BINARY_DIR}/h5py_check/demo_reach_wave.h5)
 set_tests_properties(h5py_reads_the_output PROPERTIES DEPENDS h5py_reads_the_output_run SKIP_RETURN_CODE 77)
+
+# Issue 14: `cmake --install` of this build to a temporary prefix (then moved), the installed mrac run
+# from outside the source tree, and a consumer project built on find_package(mrac) (tests/install_check.sh).
+# Not in the sanitizer builds: their libraries need the sanitizer runtimes, which a consumer does not link.
+if(NOT MRAC_SANITIZER_BUILD)
+  add_test(NAME Install.PrefixRunAndConsumer
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_check
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_COMPILER_LAUNCHER}")
+  set_tests_properties(Install.PrefixRunAndConsumer PROPERTIES LABELS install TIMEOUT 600)
+endif()
