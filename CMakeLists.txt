@@ -91,7 +91,9 @@ set(MRAC_INSTALL_SHARE "${CMAKE_INSTALL_DATADIR}/mrac")
 set(MRAC_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/mrac")
 install(TARGETS mrac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY models data DESTINATION ${MRAC_INSTALL_SHARE})
-install(DIRECTORY lib/mrac formats/mrac DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+# The headers formats/ keeps to itself stay out (hdf5_quiet.hpp needs HDF5's, which the package does not give).
+install(DIRECTORY lib/mrac formats/mrac DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp"
+        PATTERN "hdf5_quiet.hpp" EXCLUDE PATTERN "mocap_text.hpp" EXCLUDE)
 set(_mrac_exported mrac_core mrac_optimise mrac_formats)
 if(MRAC_WITH_MUJOCO)
   list(APPEND _mrac_exported mrac_verify)

@@ -4,7 +4,7 @@
 #  - the installed mrac runs the installed demo clip (bundled robot and clip found from the executable);
 #  - `mrac robots` and `--help` name the installed share folder, not the source tree; MRAC_SHARE_DIR overrides it;
 #  - a consumer project (tests/install_consumer) finds the package with find_package(mrac), links
-#    mrac::formats and mrac::core and runs RNEA on the installed robot.
+#    mrac::formats and mrac::core, compiles every installed header and runs RNEA on the installed robot.
 # Usage: install_check.sh BUILD_DIR WORK_DIR SOURCE_DIR CXX_COMPILER [CXX_COMPILER_LAUNCHER]
 set -euo pipefail
 build=$1 work=$2 src=$3 cxx=$4 launcher=${5:-}
@@ -48,9 +48,12 @@ if sed "s|$work|<work>|g" help.log robots.log version.log | grep -q "$src"; then
 MRAC_SHARE_DIR=$work/no-share "$mrac" robots > override.log || true
 grep -q "from $work/no-share/models:" override.log || { cat override.log; fail "MRAC_SHARE_DIR not used"; }
 
-# (b) a project of its own: find_package(mrac), the exported targets, one call into the libraries.
+# (b) a project of its own: find_package(mrac), the exported targets, one call into the libraries; and
+# every installed header compiled there, with only what the package gives (one file including them all).
+find "$prefix/include" -name '*.hpp' | sort | sed "s|^$prefix/include/\(.*\)|#include \"\1\"|" > "$work/all_headers.cpp"
+[ "$(wc -l < "$work/all_headers.cpp")" -gt 50 ] || fail "the headers are not installed"
 cfg=(-S "$src/tests/install_consumer" -B "$work/consumer" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix"
-     -DCMAKE_CXX_COMPILER="$cxx")
+     -DCMAKE_CXX_COMPILER="$cxx" -DCONSUMER_ALL_HEADERS="$work/all_headers.cpp")
 [ -n "$launcher" ] && cfg+=(-DCMAKE_CXX_COMPILER_LAUNCHER="$launcher")
 cmake "${cfg[@]}" > consumer-configure.log 2>&1 || { cat consumer-configure.log; fail "consumer: configure"; }
 cmake --build "$work/consumer" > consumer-build.log 2>&1 || { cat consumer-build.log; fail "consumer: build"; }

@@ -9,3 +9,6 @@ find_package(mrac 0.1 REQUIRED)
 add_executable(consumer consumer.cpp)
 target_link_libraries(consumer PRIVATE mrac::formats mrac::core)
 target_compile_definitions(consumer PRIVATE CONSUMER_SHARE_DIR="${mrac_SHARE_DIR}")
+if(CONSUMER_ALL_HEADERS)
+  target_sources(consumer PRIVATE ${CONSUMER_ALL_HEADERS})  # install_check.sh: every installed header, once
+endif()
