@@ -1,9 +1,9 @@
 // Contact phases of the actor's feet from the mocap (issue 12 item 1, docs/mocap.md "Contact phases"):
 // when each foot stands on the ground and when it swings, the first input of stepping.
 //
-// Each foot is seen through two points per frame, the heel (the ankle joint) and the toe (the lowest
-// point of the skeleton's foot below the ankle: toe joint or end site), in the normalised human world
-// (z up, metres). Per point:
+// Each foot is seen through two points per frame, the heel (the ankle joint) and the toe (of the
+// skeleton's joints below the ankle, the one farthest from it in the rest pose: a toe joint or end
+// site), in the normalised human world (z up, metres). Per point:
 //   h(f) = z(f) − g(f), g(f) = the point's own ground level under it: min(the lowest z within ±W of f,
 //          g_clip + D), g_clip the 5th percentile of z over the clip (a mocap floor is not at z = 0 and
 //          may slope, CMU 07_05's by 5 cm over its 4 m walk; the heel joint stands centimetres above it;
@@ -66,8 +66,9 @@ struct ContactSchedule {
 /// for tracks of different lengths, a non-positive rate, or bad options.
 ContactSchedule detectContacts(const std::array<FootTrack, 2>& feet, double rate, const ContactOptions& options = {});
 
-/// One sentence for reports: "the actor takes 7 steps with the right foot and 6 with the left, 2.4 s in
-/// flight" or "the actor's feet stay on the ground".
+/// One sentence for reports: "the actor takes 7 steps with the right foot and 6 with the left, 0.62 s
+/// with both feet off the ground" (the flight only when there is some) or "the actor's feet stay on the
+/// ground".
 std::string contactSummary(const ContactSchedule& schedule);
 
 }  // namespace mrac
