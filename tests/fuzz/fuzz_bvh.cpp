@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   mrac::validateSkeletonMotion(m);  // throws (an uncaught exception: a finding) when the reader lied
   std::vector<mrac::Pose> X;
   for (int f : {0, m.num_frames - 1}) {
-    if (f < 0) continue;
+    if (f < 0 || f >= m.num_frames) continue;  // no frame kept (skip_frames = all of them): nothing to pose
     mrac::skeletonForwardKinematics(m, f, X);
     for (const mrac::Pose& p : X)
       if (!p.R.allFinite()) std::abort();  // rotations are unit quaternions: always finite
