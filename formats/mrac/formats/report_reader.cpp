@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 
 namespace mrac::formats {
@@ -292,13 +290,15 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
   }
 }
 
+namespace {
+constexpr std::size_t kMaxReportBytes = std::size_t(64) << 20;  // per-joint and per-phase figures, none per step
+}  // namespace
+
 std::optional<ClipInput> recordedInput(const std::string& report_path) {
-  std::ifstream f(report_path, std::ios::binary);
-  std::ostringstream text;
-  text << f.rdbuf();
-  if (!f) return std::nullopt;
+  std::string text, error;  // a regular file, bounded: a FIFO or device named NAME.report.json must not block
+  if (!readRegularFile(report_path, kMaxReportBytes, text, error)) return std::nullopt;
   try {
-    const json old = parseObject(report_path, "input", text.str());
+    const json old = parseObject(report_path, "input", text);
     const json* in = sectionOf(report_path, "input", old, "input");
     if (!in) return std::nullopt;
     return readInput(report_path, "input", *in);
@@ -351,7 +351,7 @@ ReportDigest reportDigest(const std::string& path, const std::string& text) {
 
 ReportDigest readReportDigest(const std::string& path) {
   std::string text, error;
-  if (!readRegularFile(path, std::size_t(64) << 20, text, error))
+  if (!readRegularFile(path, kMaxReportBytes, text, error))
     throw std::runtime_error(path + ": cannot read the report: " + error);
   return reportDigest(path, text);
 }

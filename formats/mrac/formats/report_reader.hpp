@@ -31,8 +31,8 @@ nlohmann::json recordedParameters(const std::string& path, const std::string& te
 void mergeRecordedReport(const std::string& path, const std::string& text, ClipReport& report);
 
 /// The input record of the report file `report_path` (NAME.report.json), for batch to tell a finished
-/// clip whose inputs are unchanged; none when the file cannot be read, is malformed or has no input
-/// (the clip is then done again).
+/// clip whose inputs are unchanged; none when the file is not a regular file of at most 64 MiB, cannot be
+/// read, is malformed or has no input (the clip is then done again).
 std::optional<ClipInput> recordedInput(const std::string& report_path);
 
 /// What a batch summary row and `mrac inspect` show of a finished report (`text`: the .report.json or
