@@ -54,6 +54,7 @@ add_library(mrac_core
   mrac/filter/support_region.cpp
   mrac/filter/torso_motion.cpp
   mrac/filter/synchronisation.cpp
+  mrac/filter/zmp_preview.cpp
   mrac/filter/force_distribution.cpp
   mrac/filter/force_distribution_optimal.cpp
   mrac/filter/mrac_filter.cpp

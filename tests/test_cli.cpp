@@ -921,7 +921,8 @@ TEST(Cli, ReportSnapshots) {
 // A clip on which the filter loses balance keeps its verdict when the report is regenerated (issue 13:
 // `mrac report` and `mrac verify` rebuilt it from the tables, which end at the lost step, and CMU 14_07
 // on ASIMO turned from infeasible into feasible after filtering). The Bandai punch as a whole-body
-// motion loses balance at 2.2 s.
+// motion loses balance at 2.2 s, with the torso preview too; on TALOS in upper-body mode the filter
+// without the preview loses it (with it the clip is balanced, torque-limited).
 TEST(Cli, ReportKeepsALostBalanceVerdict) {
   MRAC_REQUIRE_CORPUS(corpus);
   const fs::path out = tempDir("lost");
@@ -946,7 +947,8 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   // On TALOS in upper-body mode the reference itself needs more than the arms' torque limits, past the
   // lost step too (not in the tables): the reason naming them, and each joint's figure, are kept.
   const fs::path talos = out / "talos";
-  ASSERT_EQ(runMrac("run " + clip + " --robot talos --tasks upper-body -o " + talos.string(), &log), 5) << log;
+  ASSERT_EQ(runMrac("run " + clip + " --robot talos --tasks upper-body --preview off -o " + talos.string(), &log), 5)
+      << log;
   const fs::path treport = talos / "dataset-1_punch_normal_001.report.json";
   const json tb = readJson(treport);
   bool named = false;

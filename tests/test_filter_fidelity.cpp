@@ -7,10 +7,13 @@
 #include <sstream>
 
 #include "filter_fixture.hpp"
+#include "mrac/com.hpp"
 #include "mrac/filter/force_distribution_optimal.hpp"
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/filter/synchronisation.hpp"
+#include "mrac/filter/zmp_preview.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/ik/double_support.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/rnea.hpp"
 #include "mrac/zmp.hpp"
@@ -157,7 +160,9 @@ TEST(MracFilter, ModifyingStepsKeepTheirTorsoOffset) {
     EXPECT_GT(modifying, 0) << "the motion must need modification for this test to mean anything";
     EXPECT_EQ(zero, 0);
     ClipOutput out;
-    filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), PipelineOptions(), out);
+    PipelineOptions po;
+    po.preview = PreviewMode::Off;  // the filter's own modification (the preview would spare it at 1×)
+    filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), po, out);
     ASSERT_GT(out.report.modified_time, 0.0);
     EXPECT_GT(out.report.max_torso_shift, 0.0);
     for (const auto& why : out.report.reasons) {
@@ -554,4 +559,137 @@ TEST(ForceDistribution, IpoptMinimisesTheSumOfAnkleTorqueNorms) {
     for (int s = 0; s < 2; ++s) EXPECT_TRUE(feet[s].sole_polygon.contains(opt.foot[s].zmp.head<2>(), 1e-7)) << s;
     EXPECT_LT(test::relErr(sumWrenches(opt), f_net), 1e-8);
   }
+}
+
+// --- The torso preview (filter/zmp_preview.hpp, beyond the paper) ---------------------------------
+
+namespace {
+// A box support [-0.1, 0.1] x [-0.15, 0.15] and a reference ZMP that leaves it along x by `e` for
+// `duration` seconds from t0, inside the rest of the time.
+std::vector<Vec2> excursion(int n, double dt, double t0, double duration, double e) {
+  std::vector<Vec2> z(n, Vec2(0.02, 0.01));
+  for (int k = 0; k < n; ++k)
+    if (k * dt >= t0 && k * dt < t0 + duration) z[k] = Vec2(0.1 + e, 0.01);
+  return z;
+}
+ConvexPolygon box() {
+  const Vec2 v[4] = {{-0.1, -0.15}, {0.1, -0.15}, {0.1, 0.15}, {-0.1, 0.15}};
+  return ConvexPolygon::hull(v, 4);
+}
+}  // namespace
+
+// The plan solves its discrete pendulum equation exactly, so the pendulum's ZMP with the planned CoM
+// offset lands on the target (the support shrunk by the preview margin) during the excursion and on
+// the reference's elsewhere; and it is the continuous bounded solution of c − T² c̈ = d to O(Δt²):
+// for a rectangular d of height e and length D centred at t_m, c = e (1 − e^{−D/2T} cosh((t − t_m)/T))
+// inside and e sinh(D/2T) e^{−|t − t_m|/T} outside. It starts ahead of the excursion and never exceeds it.
+TEST(TorsoPreview, SolvesThePendulumAndMatchesItsBoundedSolution) {
+  const Robot& r = asimo();
+  const double dt = 0.001, t0 = 2.0, D = 0.6, e = 0.05;
+  const int n = 6000;
+  const std::vector<Vec2> z = excursion(n, dt, t0, D, e);
+  const std::vector<char> sup(n, 1);
+  ZmpPreviewOptions po;
+  po.margin = 0.01;
+  const TorsoPreview p = planTorsoPreview(r, z, sup, box(), 0.0, dt, po);
+  ASSERT_EQ(p.p.size(), static_cast<size_t>(n));
+  EXPECT_EQ(p.steps_corrected, static_cast<int>(std::lround(D / dt)));
+  EXPECT_NEAR(p.max_correction, e + po.margin, 1e-12);
+  EXPECT_GT(p.rho, 0.5);
+  EXPECT_LT(p.rho, 1.0);  // the legs take part of the torso's motion
+  const double T2 = p.com_height / po.gravity, T = std::sqrt(T2);
+  EXPECT_GT(p.com_height, 0.4);  // ASIMO's CoM
+  const ConvexPolygon target = box().shrunk(po.margin);
+  double worst_zmp = 0, worst_ref = 0;
+  for (int k = 0; k < n; ++k) {
+    const Vec2 c = p.rho * p.p[k].head<2>(), ca = p.rho * p.a[k].head<2>();
+    const Vec2 zmp = z[k] + c - T2 * ca;  // the pendulum's ZMP with the offset
+    const Vec2 want = target.signedDistance(z[k]) > 0 ? target.project(z[k]) : z[k];
+    worst_zmp = std::max(worst_zmp, (zmp - want).norm());
+    // Against the continuous solution (x only; y is not corrected).
+    const double t = k * dt + 0.5 * dt, tm = t0 + 0.5 * D, d = -(e + po.margin);  // inwards: −x
+    const double exact = std::abs(t - tm) < 0.5 * D ? d * (1 - std::exp(-D / (2 * T)) * std::cosh((t - tm) / T))
+                                                    : d * std::sinh(D / (2 * T)) * std::exp(-std::abs(t - tm) / T);
+    worst_ref = std::max(worst_ref, std::abs(c.x() - exact));
+    EXPECT_NEAR(p.p[k].y(), 0.0, 1e-15);
+    EXPECT_LE(c.norm(), std::abs(d) + 1e-12);
+  }
+  std::printf("T = %.3f s, rho = %.3f: pendulum ZMP on the target to %.2e m; continuous solution to %.2e m\n", T, p.rho,
+              worst_zmp, worst_ref);
+  EXPECT_LT(worst_zmp, 1e-9);
+  EXPECT_LT(worst_ref, 5e-5);  // the sampled rectangle and the discrete second difference: O(Δt)
+  // Ahead: a T before the excursion the torso is already moving (inwards, −x), by about e^{−1} of its
+  // offset when the excursion starts.
+  const int k_before = static_cast<int>((t0 - T) / dt), k_start = static_cast<int>(t0 / dt);
+  EXPECT_LT(p.p[k_start].x(), -0.01);
+  EXPECT_NEAR(p.p[k_before].x() / p.p[k_start].x(), std::exp(-1.0), 0.01);
+  EXPECT_LT(p.v[k_before].x(), 0.0);
+  // Far from it (2 s, 7 T, before), almost nothing.
+  EXPECT_LT(std::abs(p.p[100].x()), 1e-3 * p.max_offset);
+  // Inside everywhere, or in flight: no preview at all.
+  const TorsoPreview none = planTorsoPreview(r, std::vector<Vec2>(n, Vec2(0.02, 0.01)), sup, box(), 0.0, dt, po);
+  EXPECT_EQ(none.steps_corrected, 0);
+  EXPECT_EQ(none.max_offset, 0.0);
+  const TorsoPreview flight = planTorsoPreview(r, z, std::vector<char>(n, 0), box(), 0.0, dt, po);
+  EXPECT_EQ(flight.max_offset, 0.0);
+  EXPECT_THROW(planTorsoPreview(r, z, std::vector<char>(3, 1), box(), 0.0, dt, po), std::invalid_argument);
+  EXPECT_THROW(planTorsoPreview(r, z, sup, box(), 0.0, 0.0, po), std::invalid_argument);
+}
+
+// ρ, the CoM's displacement per torso displacement with the soles fixed, by finite differences of the
+// double-support solve, against the linearisation from the CoM Jacobian and the legs' rate matrix
+// (q̇_legs = L v_B): ∂c/∂p_B = J_c,base + J_c,legs L, its linear-velocity columns.
+TEST(TorsoPreview, ComPerTorsoDisplacementMatchesTheLinearisation) {
+  const Robot& r = asimo();
+  const Model& m = r.model;
+  Data d(m);
+  const Mat3X& Jc = comJacobian(m, d, r.standing_q);
+  ik::DoubleSupport ds(r, r.standing_q);
+  int nl = 0;
+  for (int s = 0; s < 2; ++s) nl += static_cast<int>(r.feet[s].leg_joints.size());
+  MatX L(nl, 6);
+  ds.legRateMatrix(r.standing_q, L);
+  Mat3X dc = Jc.leftCols<6>();
+  int row = 0;
+  for (int s = 0; s < 2; ++s)
+    for (int j : r.feet[s].leg_joints) dc += Jc.col(m.jointV(j)) * L.row(row++);
+  const Mat3 R = basePose(r.standing_q).R;  // body-frame linear velocity → world
+  const Mat3 dc_dp = dc.block<3, 3>(0, 3) * R.transpose();
+  const double lin = 0.5 * (dc_dp(0, 0) + dc_dp(1, 1));
+  const double rho = comPerTorsoDisplacement(r);
+  std::printf("rho: %.6f by finite differences, %.6f linearised\n", rho, lin);
+  EXPECT_NEAR(rho, lin, 1e-4);
+}
+
+// On the fast synthetic motion the filter alone loses balance at speed 1.2; with the preview (auto) the
+// clip is balanced, the report says so and when the filter alone lost it, every output ZMP is inside
+// the support, and Δ (recorded) includes the preview.
+TEST(TorsoPreview, AutoBalancesWhatTheFilterAloneLoses) {
+  const Robot& r = asimo();
+  FilterOptions o;
+  const auto ref = syntheticReference(r, 6.0, 1.2, o.dt);
+  PipelineOptions off;
+  off.preview = PreviewMode::Off;
+  ClipOutput a;
+  filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), off, a);
+  ASSERT_TRUE(a.report.lost) << "the motion must defeat the filter alone for this test to mean anything";
+  EXPECT_FALSE(a.report.preview_used);
+  PipelineOptions on;
+  ClipOutput b;
+  filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), on, b);
+  std::printf("filter alone lost at %.3f s (%s); with the preview: %s, torso moved %.2f cm (preview %.2f cm)\n",
+              a.report.lost_at, a.report.lost_reason.c_str(), verdictName(b.report.verdict),
+              100 * b.report.max_torso_shift, 100 * b.report.preview_max_offset);
+  EXPECT_FALSE(b.report.lost);
+  EXPECT_TRUE(b.report.preview_used);
+  EXPECT_EQ(b.report.preview_mode, "auto");
+  EXPECT_DOUBLE_EQ(b.report.preview_lost_without_at, a.report.lost_at);
+  EXPECT_EQ(b.report.preview_lost_without_reason, a.report.lost_reason);
+  ASSERT_FALSE(b.report.reasons.empty());
+  EXPECT_EQ(b.report.reasons.back().rfind("balanced with the torso preview", 0), 0u) << b.report.reasons.back();
+  EXPECT_EQ(b.report.output_time_outside, 0.0);
+  EXPECT_GE(b.report.max_torso_shift, b.report.preview_max_offset - 1e-3);
+  EXPECT_EQ(b.result.steps(), static_cast<int>(ref.size()));
+  // Off keeps the paper's filter: the same lost report as before the preview existed.
+  EXPECT_EQ(a.report.preview_mode, "off");
 }

@@ -31,6 +31,7 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, T
   o.speed = speed;
   o.retarget.tasks = tasks;
   o.filter.modification = modification;
+  o.preview = PreviewMode::Off;  // the paper's time-local filter (the preview would plan ahead of it)
   const ClipOutput out = processMotion(robot, motion, o);
   SpeedRow r{speed,
              out.report.reference_time_outside,

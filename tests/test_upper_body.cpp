@@ -173,17 +173,20 @@ struct RobotCase {
   const char* name;
   const char* urdf;  // in the corpus, "" for the bundled robot
   const char* expected;
+  const char* previewed;  // 'p' balanced with the torso preview where the filter alone lost balance, 'x'
+                          // lost with and without it, '.' the filter alone kept balance
 };
 const RobotCase kRobots[] = {
-    {"asimo", "", "BBBBBBBBBBB"},
-    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBL"},
-    {"talos", "robots/pal_talos/talos_reduced.urdf", "BJTTBTJJJBJ"},
+    {"asimo", "", "BBBBBBBBBBB", "..........."},
+    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBT", "..........p"},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "BTTTBTTTTBT", ".p....ppp.p"},
     // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
-    // them free it balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them (docs/results.md); 02_04
-    // needs 107 % of the (locked) waist pitch's torque limit. The 23-DoF G1 (waist yaw only, 5-DoF arms)
-    // balances 8.
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTJJLBB"},
-    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBLBLTBB"},
+    // them free the filter alone balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them
+    // (docs/results.md); 02_04 needs 107 % of the (locked) waist pitch's torque limit. Without the torso
+    // preview (the paper's filter alone) the tables were: H1 "BTBBBTTTTBL", TALOS "BJTTBTJJJBJ", G1
+    // "BBBBBTJJLBB", G1 23-DoF "BBBBBLBLTBB" (the clips marked 'p').
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTBTBBB", "......ppp.."},
+    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBBBTTBB", ".....p.p..."},
 };
 
 // ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
@@ -205,7 +208,7 @@ bool referenceBreaksJointLimits(const FeasibilityReport& r) {
 bool onlyTorqueLimits(const FeasibilityReport& r) {
   if (r.lost || r.reasons.empty()) return false;
   for (const std::string& s : r.reasons)
-    if (s.find("torque limit") == std::string::npos) return false;
+    if (s.find("torque limit") == std::string::npos && s.rfind("balanced with the torso preview", 0) != 0) return false;
   return true;
 }
 
@@ -222,6 +225,7 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
   }
 #endif
+  std::string got[2];
   for (size_t i = 0; i < std::size(kClips); ++i) {
     const CorpusClip& c = kClips[i];
     SCOPED_TRACE(std::string(rc.name) + " " + c.name);
@@ -235,13 +239,24 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
                          : onlyTorqueLimits(r)            ? 'T'
                          : referenceBreaksJointLimits(r)  ? 'J'
                                                           : 'L';
+    // The torso preview (auto): used when the filter alone lost balance, kept when it then balances.
+    const char previewed = r.preview_used ? 'p' : r.preview_lost_without_at >= 0 || r.lost ? 'x' : '.';
+    got[0] += outcome;
+    got[1] += previewed;
     std::printf(
-        "[ upper    ] %-6s %-7s %-24s %c (expected %c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm, "
-        "sync %.2f s | %s\n",
-        rc.name, c.name, verdictName(r.verdict), outcome, rc.expected[i], r.reference_time_outside,
-        100 * r.reference_max_excursion, 100 * r.max_torso_shift, r.longest_synchronisation,
-        r.reasons.empty() ? "" : r.reasons.front().c_str());
+        "[ upper    ] %-6s %-7s %-24s %c%c (expected %c%c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm "
+        "(preview %.1f cm), sync %.2f s | %s\n",
+        rc.name, c.name, verdictName(r.verdict), outcome, previewed, rc.expected[i], rc.previewed[i],
+        r.reference_time_outside, 100 * r.reference_max_excursion, 100 * r.max_torso_shift, 100 * r.preview_max_offset,
+        r.longest_synchronisation, r.reasons.empty() ? "" : r.reasons.front().c_str());
     EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
+    EXPECT_EQ(previewed, rc.previewed[i]) << (r.reasons.empty() ? "" : r.reasons.back());
+    if (previewed == 'p') {  // said, with when the filter alone lost
+      EXPECT_GE(r.preview_lost_without_at, 0.0);
+      EXPECT_EQ(r.reasons.back().rfind("balanced with the torso preview", 0), 0u) << r.reasons.back();
+      EXPECT_GT(r.preview_max_offset, 0.0);
+      EXPECT_LT(r.preview_max_offset, FilterOptions().max_torso_offset);
+    }
     EXPECT_EQ(r.tasks, "upper-body");
     // What `auto` decides from (docs/mocap.md): the Bandai standing clips move an ankle by under 1 cm,
     // every other corpus clip by more than the 8 cm threshold.
@@ -272,6 +287,7 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
 #endif
     std::fflush(stdout);
   }
+  std::printf("[ upper    ] %s: %s %s\n", rc.name, got[0].c_str(), got[1].c_str());
 }
 
 TEST(UpperBodyCorpus, Asimo) {

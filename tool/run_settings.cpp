@@ -66,6 +66,11 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--distribution", s.distribution, "Force distribution: auto, geometric or optimised (Ipopt)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "geometric", "optimised"}));
+  sub->add_option("--preview", s.preview,
+                  "Torso preview (beyond the paper, docs/filter.md): off (the paper's time-local filter alone), "
+                  "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"off", "auto", "on"}));
   sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")
       ->capture_default_str()
       ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative",
@@ -210,6 +215,7 @@ std::string settingsJson(const RunSettings& s) {
             {"margin", s.margin},
             {"modification", s.modification},
             {"distribution", s.distribution},
+            {"preview", s.preview},
             {"skip_frames", s.skip_frames},
             {"units", s.units},
             {"asf", s.asf},
@@ -244,6 +250,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   o.filter.distribution = s.distribution == "geometric"   ? DistributionMode::Geometric
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
+  o.preview = parsePreviewMode(s.preview);  // checked by the flag (IsMember)
   o.feasibility.friction_coefficient = s.friction;
   if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO)))
     o.progress = progressPrinter(s.progress == "yes");

@@ -22,6 +22,7 @@ struct RunSettings {
   double margin = 0.015;  // support safety margin [m]
   std::string modification = "exact";  // exact | paper
   std::string distribution = "auto";  // auto | geometric | optimised
+  std::string preview = "auto";  // off | auto | on (PipelineOptions::preview)
   int skip_frames = 0;
   double units = 0.0;  // metres per file unit (0: from the file)
   std::string asf;

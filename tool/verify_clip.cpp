@@ -165,8 +165,9 @@ verify::ClosedLoopResult closedLoopClip(const std::string& robot_arg, const std:
   o.sim = replayOptions(s, friction);
   o.control_rate = control_rate;
   o.filter = filter;
-  verify::ClosedLoopResult c =
-      verify::closedLoopReplay(robot, simulationMjcf(robot_arg, urdf), {r.rate, &r.reference_q, &r.reference_v, a}, o);
+  verify::ClosedLoopResult c = verify::closedLoopReplay(
+      robot, simulationMjcf(robot_arg, urdf),
+      {r.rate, &r.reference_q, &r.reference_v, a, r.preview.rows() == T ? &r.preview : nullptr}, o);
   c.note = note;
   return c;
 }

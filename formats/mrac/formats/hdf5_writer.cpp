@@ -67,7 +67,7 @@ std::string hdf5Reason() {
 constexpr unsigned kDeflateLevel = 1;
 bool compressible(const std::string& name) {
   for (const char* n : {"time", "polygon", "polygon_count", "shrunk", "shrunk_count", "desired", "modified", "delta",
-                        "reference_supported", "mode", "flight", "distribution", "modification_iterations",
+                        "preview", "reference_supported", "mode", "flight", "distribution", "modification_iterations",
                         "residual_paper", "residual_exact", "corners"})
     if (name == n) return true;
   return false;
@@ -277,6 +277,8 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.table(t, "desired", r.torso_desired, "m, -", "desired torso pose: x y z qw qx qy qz");
   h.table(t, "modified", r.torso_modified, "m, -", "modified torso pose tracked by the filter");
   h.table(t, "delta", r.delta, "rad, m", "modified minus desired: rotation vector, position");
+  if (r.preview.rows() == r.steps())  // a record made without it (by hand) has none
+    h.table(t, "preview", r.preview, "m", "the torso preview's part of delta's position (zero without the preview)");
 
   const hid_t f = h.group("feet");
   const char* side[2] = {"right", "left"};

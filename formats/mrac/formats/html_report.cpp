@@ -658,11 +658,23 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
                               {{"desired", "#555", t, column(r.torso_desired, 1)},
                                {"modified", "#c62828", t, column(r.torso_modified, 1), true}},
                               false, {}, marks));
-  // The modification δ itself (torso/delta: modified − desired, rotation vector then position).
-  o << fig("torso_delta_shift", svgPlot("torso modification δ: horizontal shift (modified − desired)", "time (s)", "m",
-                                        {{"δx (fore/aft)", "#c62828", t, column(r.delta, 3)},
-                                         {"δy (lateral)", "#1565c0", t, column(r.delta, 4)}},
-                                        false, {}, marks));
+  // The modification δ itself (torso/delta: modified − desired, rotation vector then position), and of
+  // it the torso preview's part (torso/preview) when the output was filtered with one.
+  {
+    std::vector<Series> shift = {{"δx (fore/aft)", "#c62828", t, column(r.delta, 3)},
+                                 {"δy (lateral)", "#1565c0", t, column(r.delta, 4)}};
+    bool previewed = r.preview.rows() == r.steps();
+    if (previewed) {
+      previewed = false;
+      for (double x : r.preview.data) previewed |= x != 0.0;
+    }
+    if (previewed) {
+      shift.push_back({"of it the preview, x", "#c62828", t, column(r.preview, 0), true});
+      shift.push_back({"of it the preview, y", "#1565c0", t, column(r.preview, 1), true});
+    }
+    o << fig("torso_delta_shift", svgPlot("torso modification δ: horizontal shift (modified − desired)", "time (s)",
+                                          "m", shift, false, {}, marks));
+  }
   o << fig("torso_delta_rotation", svgPlot("torso modification δ: rotation (rotation vector)", "time (s)", "rad",
                                            {{"δ roll (x)", "#c62828", t, column(r.delta, 0)},
                                             {"δ pitch (y)", "#1565c0", t, column(r.delta, 1)},

@@ -242,6 +242,23 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
     rep.actor_turn = numberField(path, "report", t, "tasks.", "actor_turn_rad", 0.0);
     if (t.contains("actor_contacts")) readActorContacts(path, t["actor_contacts"], rep);  // absent before
   }
+  if (old.contains("preview")) {  // the torso preview: how the output was filtered, not in the tables
+    const json& p = old["preview"];
+    if (!p.is_object()) refuse(path, "report", "preview is not an object");
+    rep.preview_mode = stringField(path, "report", p, "preview.", "mode");
+    if (!p.contains("used") || !p["used"].is_boolean()) refuse(path, "report", "preview.used is not true or false");
+    rep.preview_used = p["used"].get<bool>();
+    rep.preview_max_offset = numberField(path, "report", p, "preview.", "max_torso_offset_m", 0.0);
+    rep.preview_max_correction = numberField(path, "report", p, "preview.", "max_zmp_correction_m", 0.0);
+    rep.preview_com_height = numberField(path, "report", p, "preview.", "com_height_m", 0.0);
+    rep.preview_rho = numberField(path, "report", p, "preview.", "com_per_torso", 0.0);
+    if (p.contains("without_preview_lost")) {
+      const json& l = p["without_preview_lost"];
+      if (!l.is_object()) refuse(path, "report", "preview.without_preview_lost is not an object");
+      rep.preview_lost_without_at = numberField(path, "report", l, "preview.without_preview_lost.", "at_s", 0.0);
+      rep.preview_lost_without_reason = stringField(path, "report", l, "preview.without_preview_lost.", "reason");
+    }
+  }
   if (old.contains("trajectory")) {  // where the clip lies in the output (issue 13)
     const json& t = old["trajectory"];
     if (!t.is_object()) refuse(path, "report", "trajectory is not an object");
@@ -258,8 +275,10 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
     const json& l = old["lost"];
     if (!l.is_object()) refuse(path, "report", "lost is not an object");
     if (l.contains("lost") && !l["lost"].is_boolean()) refuse(path, "report", "lost.lost is not true or false");
+    // The reference's length, which the tables do not give past a lost step (nor the report's own
+    // figure, processMotion's, before it: written for every clip).
+    rep.reference_duration = numberField(path, "report", l, "lost.", "reference_duration_s", rep.reference_duration);
     if (l.value("lost", false)) {
-      rep.reference_duration = numberField(path, "report", l, "lost.", "reference_duration_s", 0.0);
       if (old.contains("reference")) {
         const json& r = old["reference"];
         if (!r.is_object()) refuse(path, "report", "reference is not an object");
@@ -288,6 +307,7 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
             rep.reasons.push_back(x.get<std::string>());
     }
   }
+  if (rep.preview_used && !rep.lost) markPreviewed(rep);  // as filterTrajectory says it
 }
 
 namespace {

@@ -152,6 +152,17 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
                {"at_s", num(r.lost_at)},
                {"reason", r.lost_reason},
                {"reference_duration_s", num(r.reference_duration)}};
+  if (!r.preview_mode.empty()) {
+    j["preview"] = {{"mode", r.preview_mode},
+                    {"used", r.preview_used},
+                    {"max_torso_offset_m", num(r.preview_max_offset)},
+                    {"max_zmp_correction_m", num(r.preview_max_correction)},
+                    {"com_height_m", num(r.preview_com_height)},
+                    {"com_per_torso", num(r.preview_rho)}};
+    if (r.preview_lost_without_at >= 0)
+      j["preview"]["without_preview_lost"] = {{"at_s", num(r.preview_lost_without_at)},
+                                              {"reason", r.preview_lost_without_reason}};
+  }
   j["usable_until_s"] = num(r.usable_until);
   j["trajectory"] = {{"usable_until_s", num(r.usable_until)},   {"clip_start_s", num(r.clip_start)},
                      {"clip_duration_s", num(r.clip_duration)}, {"stopped", r.stopped},

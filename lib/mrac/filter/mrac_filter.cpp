@@ -114,6 +114,9 @@ void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const 
   lost_ = false;
   delta_.setZero();
   delta_dot_.setZero();
+  preview_p_.setZero();
+  preview_v_.setZero();
+  preview_a_.setZero();
   forwardKinematics(model_, data_, q_);
   for (int s = 0; s < 2; ++s) foot_target_[s] = framePlacement(model_, data_, robot_.feet[s].sole_frame);
   supportRegion();
@@ -125,6 +128,12 @@ void MracFilter::setState(const Eigen::Ref<const VecX>& q, const Eigen::Ref<cons
   detail::checkSize("MracFilter::setState", "v", v.size(), model_.nv);
   q_ = q;
   v_ = v;
+}
+
+void MracFilter::setTorsoPreview(const Vec3& p, const Vec3& v, const Vec3& a) {
+  preview_p_ = p;
+  preview_v_ = v;
+  preview_a_ = a;
 }
 
 void MracFilter::supportRegion() {
@@ -213,8 +222,10 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   c.vB = v_.head<6>();
   c.cur = torsoFromBase(c.Xc, c.vB, Vec6::Zero());
   c.mode = synchronise(c.u);
-  c.Mm.X = Pose(exp3(delta_.head<3>()) * c.Md.X.R, c.Md.X.p + delta_.tail<3>());
+  c.Mm.X = Pose(exp3(delta_.head<3>()) * c.Md.X.R, c.Md.X.p + delta_.tail<3>() + preview_p_);
   c.Mm.xd = c.Md.xd + delta_dot_;
+  c.Mm.xd.tail<3>() += preview_v_;
+  c.xdd_preview.tail<3>() = preview_a_;
 
   VecX& alpha = o.a;
   upperBodyAccelerations(q_ref, v_ref, a_ref, alpha);
@@ -243,8 +254,10 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   torques(alpha);
   o.torso_desired = c.Md;
   o.torso_modified = c.Mm;
-  o.torso_modified.xdd = c.Md.xdd + c.u;
+  o.torso_modified.xdd = c.Md.xdd + c.xdd_preview + c.u;
   o.delta = delta_;
+  o.delta.tail<3>() += preview_p_;
+  o.preview = preview_p_;
   o.support = support_;
   o.support_shrunk = support_shrunk_;
   if (guards(c)) return o;
@@ -345,7 +358,7 @@ void MracFilter::legJacobians() {
 
 // The base acceleration for the torso command ẍ_d + u + feedback (world), and the legs' (19-20).
 void MracFilter::setTorsoAcceleration(const StepContext& c, const Vec6& u, VecX& alpha) {
-  alpha.head<6>() = baseAccelerationFromWorld(c.Xc, c.vB, Vec6(c.Md.xdd + u + c.xdd_fb));
+  alpha.head<6>() = baseAccelerationFromWorld(c.Xc, c.vB, Vec6(c.Md.xdd + c.xdd_preview + u + c.xdd_fb));
   legAccelerations(alpha);
 }
 
@@ -514,7 +527,7 @@ bool MracFilter::guards(const StepContext& c) {
   o.lost_reason = "";
   if (!o.a.allFinite() || !o.tau.allFinite())
     o.lost_reason = "non-finite accelerations or torques";
-  else if (delta_.tail<3>().norm() > opt_.max_torso_offset)
+  else if ((delta_.tail<3>() + preview_p_).norm() > opt_.max_torso_offset)
     o.lost_reason = "torso modification beyond the offset limit";
   else if (delta_.head<3>().norm() > opt_.max_torso_rotation)
     o.lost_reason = "torso modification beyond the rotation limit";

@@ -89,7 +89,8 @@ struct FilterStep {
   int modification_iterations = 0;
   Distribution distribution;
   TorsoMotion torso_desired, torso_modified;
-  Vec6 delta = Vec6::Zero();  // Δ = x_t,m − x_t,d [rotation vector; position]
+  Vec6 delta = Vec6::Zero();  // Δ = x_t,m − x_t,d [rotation vector; position], the preview included
+  Vec3 preview = Vec3::Zero();  // the torso preview's part of Δ's position (setTorsoPreview)
   Vec6 sync_acceleration = Vec6::Zero();  // the synchronising Δ̈ of this step (world; after the scaling that
                                           // keeps the ZMP inside); 0 while the reference ZMP is outside
   FilterMode mode = FilterMode::Tracking;
@@ -115,6 +116,10 @@ class MracFilter {
   /// asks for past the point where balance was lost.
   const FilterStep& step(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                          const Eigen::Ref<const VecX>& a_ref);
+  /// The torso preview of the next step (zmp_preview.hpp; world, horizontal position, velocity and
+  /// acceleration): the torso tracks the reference's plus this offset, the modification Δ on top of
+  /// both. Kept until set again; zero after construction and reset().
+  void setTorsoPreview(const Vec3& p, const Vec3& v, const Vec3& a);
 
   const FilterOptions& options() const { return opt_; }
   bool lost() const { return lost_; }
@@ -131,6 +136,7 @@ class MracFilter {
     Vec6 vB = Vec6::Zero();  // current base twist (body coordinates)
     Vec6 xdd_fb = Vec6::Zero();  // torso feedback on the modified motion (14-16), world
     Vec6 u = Vec6::Zero();  // Δ̈: synchronising plus modifying torso acceleration, world
+    Vec6 xdd_preview = Vec6::Zero();  // the preview's acceleration [0; p̈_preview], world
     FilterMode mode = FilterMode::Tracking;
   };
   void referenceZmp(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
@@ -161,6 +167,7 @@ class MracFilter {
   Data data_ref_;
   VecX q_, v_;
   Vec6 delta_ = Vec6::Zero(), delta_dot_ = Vec6::Zero();
+  Vec3 preview_p_ = Vec3::Zero(), preview_v_ = Vec3::Zero(), preview_a_ = Vec3::Zero();
   bool lost_ = false;
   Pose foot_target_[2];
   FootContact feet_[2];

@@ -71,6 +71,7 @@ void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const 
   r.torso_desired.append(poseRow(s.torso_desired.X));
   r.torso_modified.append(poseRow(s.torso_modified.X));
   r.delta.append(s.delta);
+  r.preview.append(s.preview);
   for (int k = 0; k < 2; ++k) {
     const FootWrench& w = s.distribution.foot[k];
     r.foot_force[k].append(w.force);

@@ -26,6 +26,7 @@ struct ClipResult {
   Table f_net{6};
   Table torso_desired{7}, torso_modified{7};  // [p (3), quaternion w x y z]
   Table delta{6};
+  Table preview{3};  // the torso preview's part of delta's position (zero without it; empty in older files)
   Table foot_force[2] = {Table(3), Table(3)};
   Table foot_moment_z[2] = {Table(1), Table(1)};
   Table foot_zmp[2] = {Table(3), Table(3)};
@@ -58,7 +59,7 @@ struct ClipResult {
   static void eachTable(Self& r, F& f) {
     for (auto* t : {&r.time, &r.q, &r.v, &r.a, &r.tau, &r.com, &r.zmp_reference, &r.zmp_commanded, &r.zmp_output,
                     &r.reference_supported, &r.reference_distance, &r.output_distance, &r.f_net, &r.torso_desired,
-                    &r.torso_modified, &r.delta})
+                    &r.torso_modified, &r.delta, &r.preview})
       f(*t);
     for (int k = 0; k < 2; ++k)
       for (auto* t : {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]}) f(*t);

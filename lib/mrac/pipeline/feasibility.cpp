@@ -111,6 +111,17 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          ": at this speed the motion asks more of this robot's joints than they give, balanced or not");
 }
 
+void markPreviewed(FeasibilityReport& rep) {
+  std::string why = "balanced with the torso preview (beyond the paper, docs/filter.md): the torso moves up to " +
+                    lengthText(rep.preview_max_offset) +
+                    " ahead of the reference ZMP's excursions (a pendulum of height " +
+                    fmt(100 * rep.preview_com_height, 0) + " cm planned over the whole clip), the filter on top";
+  if (rep.preview_lost_without_at >= 0)
+    why += "; the paper's time-local filter alone lost balance at t = " + fmt(rep.preview_lost_without_at) + " s (" +
+           rep.preview_lost_without_reason + ")";
+  rep.reasons.push_back(why);
+}
+
 void addClearanceReason(FeasibilityReport& rep) {
   if (!(rep.ik_min_capsule_distance < rep.collision_margin - 1e-6) || rep.verdict == Verdict::Infeasible) return;
   // Name the pair (issue 13): which capsules, and when, so the config or the clip can be fixed.

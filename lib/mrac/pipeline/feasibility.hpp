@@ -99,6 +99,15 @@ struct FeasibilityReport {
   double actor_flight = 0;  // [s]
   std::string actor_contacts;
   std::vector<std::pair<double, double>> actor_stance[2];
+  // The torso preview (filter/zmp_preview.hpp; filled by processMotion and filterTrajectory): the mode
+  // asked ("off", "auto", "on"), whether the output was filtered with it, its figures, and when and why
+  // the filter without it (the paper's) lost balance (lost_without_at −1: it did not, or was not run).
+  std::string preview_mode;
+  bool preview_used = false;
+  double preview_max_offset = 0, preview_max_correction = 0;  // [m] torso offset, ZMP correction asked
+  double preview_com_height = 0, preview_rho = 0;  // [m] pendulum height; CoM per torso displacement
+  double preview_lost_without_at = -1;  // [s]
+  std::string preview_lost_without_reason;
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,
@@ -139,6 +148,9 @@ void addReferenceTorques(FeasibilityReport& report, const Model& model, const Ei
 /// The filter gave up at `lost_at` [s] (reference_duration set): the verdict becomes infeasible and the
 /// first reason says when, why, and how long the reference ZMP is outside each support.
 void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
+/// The output was filtered with the torso preview (report.preview_used and its figures set): a reason
+/// saying so, with the figures, and when the filter without it lost balance (preview_lost_without_at).
+void markPreviewed(FeasibilityReport& report);
 /// The IK's self-collision clearance (ik_min_capsule_distance) fell below the margin it keeps
 /// (collision_margin): a reason naming the capsule pair and the time, added to a verdict that is not
 /// already infeasible (processMotion for a run; mrac report and verify from the recorded figures).

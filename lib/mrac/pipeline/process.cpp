@@ -13,35 +13,60 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
+const char* previewModeName(PreviewMode m) {
+  switch (m) {
+    case PreviewMode::Off: return "off";
+    case PreviewMode::Auto: return "auto";
+    case PreviewMode::On: return "on";
+  }
+  return "?";
+}
+
+PreviewMode parsePreviewMode(const std::string& name) {
+  for (PreviewMode m : {PreviewMode::Off, PreviewMode::Auto, PreviewMode::On})
+    if (name == previewModeName(m)) return m;
+  throw std::invalid_argument("preview mode '" + name + "': expected off, auto or on");
+}
+
 namespace {
-// filterTrajectory; with `adopt` (= &ref), ref's q, v, a tables become out.result's reference_q, v, a
-// (cut to the filter's steps) instead of being copied row by row: the reference is not held twice.
-void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out,
-                     ik::JointTrajectory* adopt) {
-  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
+// One run of the filter over ref (with the torso preview when given): out.result, out.report (the
+// reference statistics past a lost step included). zmp, supported: the reference ZMP of every step
+// (for planning a preview). record_reference false: the reference's q, v, a are not copied into the
+// record (the caller moves them in).
+void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o,
+               const TorsoPreview* preview, ClipOutput& out, bool record_reference, std::vector<Vec2>* zmp,
+               std::vector<char>* supported) {
   const auto t0 = std::chrono::steady_clock::now();
   FilterOptions fo = o.filter;
   fo.dt = 1.0 / ref.rate;
   fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
-  ClipRecorder rec(robot, ref.rate, ref.size(), adopt == nullptr);
+  ClipRecorder rec(robot, ref.rate, ref.size(), record_reference);
   int lost_at = -1;
   std::string lost_reason;
+  if (zmp) zmp->assign(ref.size(), Vec2::Zero()), supported->assign(ref.size(), 0);
+  auto keep = [&](int k, const FilterStep& st) {
+    if (!zmp) return;
+    (*zmp)[k] = st.zmp_reference.p.head<2>();
+    (*supported)[k] = st.zmp_reference.supported;
+  };
   for (int k = 0; k < ref.size(); ++k) {
+    if (preview) filter.setTorsoPreview(preview->p[k], preview->v[k], preview->a[k]);
     const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
     if (st.lost) {  // the output ends here: nothing past this step is balanced
       lost_at = k;
       lost_reason = st.lost_reason;
       break;
     }
+    keep(k, st);
     rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
     if (o.progress) o.progress("filter", k + 1, ref.size());
   }
   if (o.progress) o.progress("filter", ref.size(), ref.size());
   out.result = std::move(rec.result());
   out.result.lead_in = ref.lead_in;
-  out.seconds_filter = since(t0);
+  out.seconds_filter += since(t0);
   out.report = assessFeasibility(robot, out.result, fo.support_margin, o.feasibility);
   FeasibilityReport& rep = out.report;
   rep.reference_duration = ref.size() / ref.rate;
@@ -50,6 +75,7 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     // and for what it asks of the joints (the lost filter goes on computing the reference's ZMP and torques).
     for (int k = lost_at; k < ref.size(); ++k) {
       const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);  // lost_at again: the same reference
+      keep(k, st);
       const ZmpResult& z = st.zmp_reference;
       const Vec2 p = z.p.head<2>();
       addReferenceStep(rep, z.supported, st.reference_distance,
@@ -57,6 +83,48 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
       addReferenceTorques(rep, robot.model, st.tau_reference);
     }
     markLost(rep, lost_at / ref.rate, lost_reason);
+  }
+  if (preview) {
+    rep.preview_used = true;
+    rep.preview_max_offset = preview->max_offset;
+    rep.preview_max_correction = preview->max_correction;
+    rep.preview_com_height = preview->com_height;
+    rep.preview_rho = preview->rho;
+  }
+}
+
+// filterTrajectory: the filter over ref, and with the torso preview as o.preview asks (auto: planned
+// from the first run's reference ZMP when that run lost balance, kept when the second run balances).
+void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out,
+                     ik::JointTrajectory* adopt) {
+  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
+  const bool plan = o.preview != PreviewMode::Off;
+  std::vector<Vec2> zmp;
+  std::vector<char> supported;
+  runFilter(robot, ref, o, nullptr, out, adopt == nullptr, plan ? &zmp : nullptr, &supported);
+  out.report.preview_mode = previewModeName(o.preview);
+  if (plan && (o.preview == PreviewMode::On || out.report.lost)) {
+    FilterOptions fo = o.filter;
+    fo.dt = 1.0 / ref.rate;
+    MracFilter probe(robot, fo);  // the support and the ground the filter has at the first reference state
+    probe.reset(ref.q[0], ref.v[0]);
+    const TorsoPreview preview =
+        planTorsoPreview(robot, zmp, supported, probe.supportShrunk(), probe.groundHeight(), fo.dt, o.preview_options);
+    std::vector<Vec2>().swap(zmp);
+    ClipOutput second;
+    runFilter(robot, ref, o, &preview, second, adopt == nullptr, nullptr, nullptr);
+    out.seconds_filter += second.seconds_filter;
+    if (o.preview == PreviewMode::On || !second.report.lost) {
+      const FeasibilityReport first = std::move(out.report);
+      out.result = std::move(second.result);
+      out.report = std::move(second.report);
+      out.report.preview_mode = previewModeName(o.preview);
+      if (first.lost) {
+        out.report.preview_lost_without_at = first.lost_at;
+        out.report.preview_lost_without_reason = first.lost_reason;
+      }
+      if (!out.report.lost) markPreviewed(out.report);
+    }
   }
   ClipResult& r = out.result;
   if (adopt && r.reference_tau.rows() == r.steps()) {  // what the recorder copies otherwise

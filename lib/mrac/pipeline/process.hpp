@@ -6,11 +6,20 @@
 
 #include <functional>
 
+#include "mrac/filter/zmp_preview.hpp"
 #include "mrac/ik/solve_ik.hpp"
 #include "mrac/mocap/retarget.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 
 namespace mrac {
+
+/// The torso preview (zmp_preview.hpp, beyond the paper): off (the paper's time-local filter alone),
+/// auto (only for a clip the filter alone loses: planned from its reference ZMP, the filter run again
+/// with it, kept when it balances), on (always planned and used).
+enum class PreviewMode { Off, Auto, On };
+const char* previewModeName(PreviewMode m);
+/// "off", "auto", "on"; throws std::invalid_argument otherwise.
+PreviewMode parsePreviewMode(const std::string& name);
 
 struct PipelineOptions {
   RetargetOptions retarget;
@@ -22,6 +31,8 @@ struct PipelineOptions {
   // to rest and back to standing (the first of 0.5, 1, 2, 4, 8 s before that balances), so that no
   // output ends moving (FeasibilityReport::stopped, usable_until). false: the output ends at the loss.
   bool stop_before_loss = true;
+  PreviewMode preview = PreviewMode::Auto;
+  ZmpPreviewOptions preview_options;
   // When set, told of the progress of the IK and the filter ("IK", "filter"; done of total steps), often:
   // the callee throttles (mrac run --progress).
   std::function<void(const char* phase, int done, int total)> progress;

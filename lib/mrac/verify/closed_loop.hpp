@@ -41,6 +41,9 @@ struct ClosedLoopInput {
   const Table* q = nullptr;  // T × nq
   const Table* v = nullptr;  // T × nv
   const Table* a = nullptr;  // T × nv
+  const Table* preview = nullptr;  // T × 3 (torso/preview), or none: the torso preview the output was
+                                   // filtered with, its velocity and acceleration the central differences
+                                   // of the plan (MracFilter::setTorsoPreview), interpolated as the reference
 };
 
 /// Per control step, what the filter computed from the measured state (nj = actuated joints).

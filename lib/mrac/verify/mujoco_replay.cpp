@@ -569,6 +569,23 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     return Eigen::Map<const VecX>(&t.data[static_cast<size_t>(r) * t.cols], t.cols);
   };
   VecX qr(model.nq), vr(model.nv), ar(model.nv);
+  // The torso preview's velocity and acceleration per output row: its plan's central differences (zero
+  // beyond the ends), zmp_preview.cpp.
+  const bool has_preview = in.preview && in.preview->rows() == T && in.preview->cols == 3;
+  Table preview_v(3), preview_a(3);
+  if (has_preview) {
+    auto at = [&](int k, int c) { return k < 0 || k >= T ? 0.0 : (*in.preview)(k, c); };
+    Vec3 dv, da;
+    for (int k = 0; k < T; ++k) {
+      for (int c = 0; c < 3; ++c) {
+        dv(c) = (at(k + 1, c) - at(k - 1, c)) * in.rate / 2;
+        da(c) = (at(k + 1, c) - 2 * at(k, c) + at(k - 1, c)) * in.rate * in.rate;
+      }
+      preview_v.append(dv);
+      preview_a.append(da);
+    }
+  }
+  Vec3 pr = Vec3::Zero(), pv = Vec3::Zero(), pa = Vec3::Zero();
   auto reference = [&](double t) {
     const double x = std::min(t * in.rate, static_cast<double>(T - 1));
     const int k = std::clamp(static_cast<int>(std::floor(x + 1e-9)), 0, T - 1), k1 = std::min(k + 1, T - 1);
@@ -579,6 +596,12 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     qr.segment<4>(3) = ((1 - s) * q0 + s * q1).normalized();
     vr = (1 - s) * row(*in.v, k) + s * row(*in.v, k1);
     ar = (1 - s) * row(*in.a, k) + s * row(*in.a, k1);
+    if (has_preview)
+      for (int c = 0; c < 3; ++c) {
+        pr(c) = (1 - s) * (*in.preview)(k, c) + s * (*in.preview)(k1, c);
+        pv(c) = (1 - s) * preview_v(k, c) + s * preview_v(k1, c);
+        pa(c) = (1 - s) * preview_a(k, c) + s * preview_a(k1, c);
+      }
   };
 
   FilterOptions fo = opt.filter;
@@ -596,6 +619,7 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
   auto control = [&](const VecX& q_ref, const VecX& v_ref, const VecX& a_ref) -> const FilterStep& {
     getMjState(model, L, d, q, v);
     filter.setState(q, v);
+    filter.setTorsoPreview(pr, pv, pa);  // zero without one (and while settling)
     const FilterStep& st = filter.step(q_ref, v_ref, a_ref);
     torque_use = 0;
     saturated = false;
