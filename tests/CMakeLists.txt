@@ -91,6 +91,7 @@ set_tests_properties(report_page_loads_in_chromium PROPERTIES DEPENDS report_pag
 mrac_add_test(test_skeleton_motion SOURCES test_skeleton_motion.cpp)
 mrac_add_test(test_bvh SOURCES test_bvh.cpp)
 mrac_add_test(test_asf_amc SOURCES test_asf_amc.cpp)
+mrac_add_test(test_c3d SOURCES test_c3d.cpp)
 # Not in the sanitizer build: this one executable dies in ASan's own start-up, before main (clang 14's
 # runtime with Debian 12's glibc 2.36: "CHECK failed: asan_posix.cpp:124 tsd_key_inited" while it
 # installs its interceptors, inside dlsym; deterministic for this binary, independent of its code

@@ -1,0 +1,446 @@
+// C3D reader: synthetic files in every storage format (written by tests/c3d_writer.hpp) read back,
+// gaps and residuals, analog data skipped, every malformed case with its message, and the CMU
+// corpus trial (skipped without the corpus).
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "c3d_writer.hpp"
+#include "mrac/formats/c3d_reader.hpp"
+#include "test_util.hpp"
+
+namespace mrac {
+namespace {
+
+using formats::C3dMarkers;
+using formats::C3dPoint;
+using formats::C3dProcessor;
+using formats::C3dReadOptions;
+using formats::readC3dBytes;
+using formats::readC3dFile;
+using test::C3dPointSample;
+using test::C3dWriteSpec;
+using test::writeC3d;
+
+constexpr int kFrames = 30, kMarkers = 3;
+
+/// A known marker position (mm): smooth, different per marker and axis, within ±2000 mm. As floats
+/// (exact in float storage).
+C3dPointSample knownPoint(int f, int m) {
+  C3dPointSample p;
+  p.x = static_cast<float>(1000.0 * std::sin(0.1 * f + m) + 100.0 * m);
+  p.y = static_cast<float>(-800.0 * std::cos(0.07 * f + 2 * m));
+  p.z = static_cast<float>(900.0 + 50.0 * m + 10.0 * f);
+  p.residual = 1.5 + m;
+  return p;
+}
+
+C3dWriteSpec knownSpec(int processor, bool floats) {
+  C3dWriteSpec s;
+  s.processor = processor;
+  s.floats = floats;
+  s.scale = 0.1;
+  s.rate = 100.0;
+  s.labels = {"LASI", "RASI", "LPSI"};
+  s.frames.assign(kFrames, std::vector<C3dPointSample>(kMarkers));
+  for (int f = 0; f < kFrames; ++f)
+    for (int m = 0; m < kMarkers; ++m) s.frames[f][m] = knownPoint(f, m);
+  return s;
+}
+
+struct Storage {
+  int processor;
+  bool floats;
+  C3dProcessor expect;
+};
+
+class C3dStorage : public ::testing::TestWithParam<Storage> {};
+
+TEST_P(C3dStorage, KnownMarkersReadBack) {
+  const Storage st = GetParam();
+  const C3dMarkers c = readC3dBytes(writeC3d(knownSpec(st.processor, st.floats)), "known.c3d");
+  EXPECT_EQ(c.processor, st.expect);
+  EXPECT_EQ(c.float_storage, st.floats);
+  EXPECT_EQ(c.num_markers, kMarkers);
+  EXPECT_EQ(c.num_frames, kFrames);
+  EXPECT_EQ(c.first_frame, 1);
+  EXPECT_EQ(c.last_frame, kFrames);
+  EXPECT_EQ(c.rate, 100.0);  // exact in every float format
+  EXPECT_EQ(c.units, "mm");
+  EXPECT_EQ(c.metres_per_unit, 0.001);
+  EXPECT_EQ(c.scale, (st.floats ? -1.0 : 1.0) * static_cast<double>(0.1f));
+  EXPECT_EQ(c.labels, (std::vector<std::string>{"LASI", "RASI", "LPSI"}));
+  EXPECT_EQ(c.interpolatedCount(), 0);
+  const double scale = static_cast<double>(0.1f);
+  for (int f = 0; f < kFrames; ++f)
+    for (int m = 0; m < kMarkers; ++m) {
+      ASSERT_EQ(c.pointState(f, m), C3dPoint::Measured);
+      const C3dPointSample p = knownPoint(f, m);
+      const Vec3 want(p.x, p.y, p.z);
+      if (st.floats) {
+        // Floats are exact: the reader multiplies by the same metres per unit.
+        EXPECT_EQ(c.position(f, m), Vec3(want * 0.001)) << f << " " << m;
+      } else {
+        // int16 × scale: the writer rounds to the nearest multiple of 0.1 mm, the reader multiplies
+        // back by the float scale; within half a step (and the float scale's relative error).
+        const Vec3 ints = (want / 0.1).array().round().matrix();
+        EXPECT_EQ(c.position(f, m), Vec3(ints * (scale * 0.001))) << f << " " << m;
+        EXPECT_LE((c.position(f, m) - want * 0.001).cwiseAbs().maxCoeff(), 0.5 * scale * 0.001 + 1e-9);
+      }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, C3dStorage,
+                         ::testing::Values(Storage{84, false, C3dProcessor::Intel},
+                                           Storage{84, true, C3dProcessor::Intel},
+                                           Storage{85, false, C3dProcessor::Dec}, Storage{85, true, C3dProcessor::Dec},
+                                           Storage{86, true, C3dProcessor::Mips},
+                                           Storage{86, false, C3dProcessor::Mips}),
+                         [](const ::testing::TestParamInfo<Storage>& i) {
+                           return std::string(i.param.processor == 84   ? "Intel"
+                                              : i.param.processor == 85 ? "Dec"
+                                                                        : "Mips") +
+                                  (i.param.floats ? "Float" : "Int16");
+                         });
+
+TEST(C3d, DecFloatIsTheVaxFormat) {
+  // Hand-made bytes: 120.0 as a VAX F-float is 0x43f0 0x0000 stored as f0 43 00 00 (the CMU file's
+  // rate); 0.5 is f = 0, e = 128: 0x4000 → 00 40 00 00; -2.0 is 0xc100 → 00 c1 00 00.
+  C3dWriteSpec s = knownSpec(85, true);
+  s.rate = 120.0;
+  std::string bytes = writeC3d(s);
+  EXPECT_EQ(bytes.substr(20, 4), std::string("\xf0\x43\x00\x00", 4));
+  EXPECT_EQ(readC3dBytes(bytes, "dec.c3d").rate, 120.0);
+  test::C3dBytes w(85);
+  w.f32(0.5);
+  w.f32(-2.0);
+  EXPECT_EQ(w.out, std::string("\x00\x40\x00\x00\x00\xc1\x00\x00", 8));
+}
+
+TEST(C3d, ResidualsMakeGapsAndShortGapsAreInterpolated) {
+  for (const bool floats : {false, true}) {
+    SCOPED_TRACE(floats ? "float" : "int16");
+    C3dWriteSpec s = knownSpec(84, floats);
+    // 100 Hz, max gap 0.1 s = 10 frames. Marker 0: frames 0-1 missing (an end: stays missing);
+    // marker 1: frames 5-7 (3: interpolated) and 20-29 (an end); marker 2: 10-25 (16: too long).
+    auto drop = [&](int m, int a, int b) {
+      for (int f = a; f <= b; ++f) s.frames[f][m].residual = -1;
+    };
+    drop(0, 0, 1);
+    drop(1, 5, 7);
+    drop(1, 20, 29);
+    drop(2, 10, 25);
+    const C3dMarkers c = readC3dBytes(writeC3d(s), "gaps.c3d");
+    EXPECT_EQ(c.max_gap_frames, 10);
+    EXPECT_EQ(c.interpolated, (std::vector<int>{0, 3, 0}));
+    EXPECT_EQ(c.missing, (std::vector<int>{2, 10, 16}));
+    EXPECT_EQ(c.interpolatedCount(), 3);
+    EXPECT_FALSE(c.valid(0, 0));
+    EXPECT_FALSE(c.valid(1, 0));
+    EXPECT_TRUE(c.valid(2, 0));
+    EXPECT_EQ(c.position(0, 0), Vec3::Zero());  // missing positions are zero, flagged
+    for (int f = 5; f <= 7; ++f) {
+      EXPECT_EQ(c.pointState(f, 1), C3dPoint::Interpolated);
+      const double t = (f - 4) / 4.0;
+      const Vec3 want = c.position(4, 1) + t * (c.position(8, 1) - c.position(4, 1));
+      EXPECT_LE((c.position(f, 1) - want).norm(), 1e-15);
+    }
+    for (int f = 10; f <= 25; ++f) EXPECT_EQ(c.pointState(f, 2), C3dPoint::Missing);
+    // A longer allowed gap fills marker 2 too; none fills nothing.
+    C3dReadOptions o;
+    o.max_gap_seconds = 0.2;
+    EXPECT_EQ(readC3dBytes(writeC3d(s), "gaps.c3d", o).interpolated, (std::vector<int>{0, 3, 16}));
+    o.max_gap_seconds = 0;
+    EXPECT_EQ(readC3dBytes(writeC3d(s), "gaps.c3d", o).interpolatedCount(), 0);
+  }
+}
+
+TEST(C3d, NonFiniteFloatCoordinatesAreGaps) {
+  C3dWriteSpec s = knownSpec(84, true);
+  s.frames[3][0].x = std::nan("");
+  s.frames[4][0].y = HUGE_VAL;
+  const C3dMarkers c = readC3dBytes(writeC3d(s), "nan.c3d");
+  EXPECT_EQ(c.pointState(3, 0), C3dPoint::Interpolated);
+  EXPECT_EQ(c.pointState(4, 0), C3dPoint::Interpolated);
+  EXPECT_TRUE(c.position(3, 0).allFinite());
+}
+
+TEST(C3d, AnalogDataIsSkipped) {
+  for (const int proc : {84, 85, 86})
+    for (const bool floats : {false, true}) {
+      SCOPED_TRACE(std::to_string(proc) + (floats ? " float" : " int16"));
+      C3dWriteSpec s = knownSpec(proc, floats);
+      s.analog_channels = 3;
+      s.analog_ratio = 4;
+      const C3dMarkers with = readC3dBytes(writeC3d(s), "analog.c3d");
+      const C3dMarkers without = readC3dBytes(writeC3d(knownSpec(proc, floats)), "plain.c3d");
+      EXPECT_EQ(with.analog_channels, 3);
+      EXPECT_EQ(with.analog_ratio, 4);
+      EXPECT_EQ(with.positions, without.positions);
+      EXPECT_EQ(with.num_frames, kFrames);
+    }
+}
+
+TEST(C3d, LabelsFromLabels2AndDefaults) {
+  C3dWriteSpec s = knownSpec(84, false);
+  s.labels_split = 2;
+  EXPECT_EQ(readC3dBytes(writeC3d(s), "l2.c3d").labels, (std::vector<std::string>{"LASI", "RASI", "LPSI"}));
+  s.labels = {"A"};
+  s.labels_split = -1;
+  EXPECT_EQ(readC3dBytes(writeC3d(s), "few.c3d").labels, (std::vector<std::string>{"A", "POINT2", "POINT3"}));
+}
+
+TEST(C3d, UnitsAndFirstFrame) {
+  C3dWriteSpec s = knownSpec(86, true);
+  s.units = "cm";
+  s.first_frame = 187;
+  const C3dMarkers c = readC3dBytes(writeC3d(s), "cm.c3d");
+  EXPECT_EQ(c.metres_per_unit, 0.01);
+  EXPECT_EQ(c.first_frame, 187);
+  EXPECT_EQ(c.last_frame, 187 + kFrames - 1);
+  EXPECT_EQ(c.position(0, 0).z(), static_cast<double>(knownPoint(0, 0).z) * 0.01);
+  s.units = "m";
+  EXPECT_EQ(readC3dBytes(writeC3d(s), "m.c3d").metres_per_unit, 1.0);
+  C3dReadOptions o;
+  o.metres_per_unit = 0.5;
+  s.units = "furlong";  // the option overrides an unknown unit
+  EXPECT_EQ(readC3dBytes(writeC3d(s), "f.c3d", o).metres_per_unit, 0.5);
+}
+
+TEST(C3d, ParametersAreDecoded) {
+  C3dWriteSpec s = knownSpec(86, false);
+  s.extra.push_back({"TRIAL", "CAMERA_RATE", 4, {}, {120.0}, ""});
+  s.extra.push_back({"POINT", "X_SCREEN", -1, {2}, {}, "+X"});
+  s.extra.push_back({"POINT", "LIMITS", 2, {2, 2}, {-3, 4, 300, -32768}, ""});
+  s.extra.push_back({"POINT", "FLAGS", 1, {3}, {0, 7, 255}, ""});
+  const C3dMarkers c = readC3dBytes(writeC3d(s), "params.c3d");
+  ASSERT_NE(c.parameter("trial", "camera_rate"), nullptr);
+  EXPECT_EQ(c.parameter("TRIAL", "CAMERA_RATE")->numbers, std::vector<double>{120.0});
+  EXPECT_EQ(c.parameter("POINT", "X_SCREEN")->strings, std::vector<std::string>{"+X"});
+  EXPECT_EQ(c.parameter("POINT", "LIMITS")->numbers, (std::vector<double>{-3, 4, 300, -32768}));
+  EXPECT_EQ(c.parameter("POINT", "LIMITS")->dims, (std::vector<int>{2, 2}));
+  EXPECT_EQ(c.parameter("POINT", "FLAGS")->numbers, (std::vector<double>{0, 7, 255}));
+  EXPECT_EQ(c.parameter("POINT", "NOPE"), nullptr);
+}
+
+// ---- malformed files ----
+
+/// The byte offset of the parameter item `name` of group `gid` (its name-length byte).
+size_t itemAt(const std::string& bytes, int gid, const std::string& name) {
+  const std::string key = std::string(1, static_cast<char>(name.size())) + static_cast<char>(gid) + name;
+  const size_t at = bytes.find(key, 512);
+  if (at == std::string::npos) ADD_FAILURE() << "no parameter " << name;
+  return at;
+}
+
+void put16le(std::string& b, size_t at, int v) {
+  b[at] = static_cast<char>(v & 0xff);
+  b[at + 1] = static_cast<char>((v >> 8) & 0xff);
+}
+
+struct Bad {
+  const char* name;
+  std::string bytes;
+  long long offset;  // the byte the message names
+  const char* says;
+};
+
+std::vector<Bad> badFiles() {
+  const std::string good = writeC3d(knownSpec(84, false));  // Intel int16, parameters at 512
+  std::vector<Bad> v;
+  auto mutate = [&](const char* name, auto&& f, long long offset, const char* says) {
+    std::string b = good;
+    f(b);
+    v.push_back({name, b, offset, says});
+  };
+  v.push_back({"empty", "", 0, "expected a 512-byte C3D header"});
+  v.push_back({"truncated header", good.substr(0, 300), 0, "the file ends (300 bytes)"});
+  mutate(
+      "no key", [](std::string& b) { b[1] = 0x51; }, 1, "expected 0x50");
+  mutate(
+      "parameter block 0", [](std::string& b) { b[0] = 0; }, 0, "2 or more");
+  mutate(
+      "parameter pointer past the end", [](std::string& b) { b[0] = static_cast<char>(200); }, 0,
+      "past the end of the file");
+  mutate(
+      "unknown processor", [](std::string& b) { b[515] = 99; }, 515, "processor type 84 (Intel)");
+  const size_t scale = itemAt(good, 1, "SCALE");
+  const size_t scale_link = scale + 2 + 5;
+  mutate(
+      "a chain pointing backwards", [&](std::string& b) { put16le(b, scale_link, -20); },
+      static_cast<long long>(scale_link), "points backwards");
+  mutate(
+      "a chain pointing at itself (a loop)", [&](std::string& b) { put16le(b, scale_link, -7); },
+      static_cast<long long>(scale_link), "points backwards");
+  mutate(
+      "a chain pointing into its own data", [&](std::string& b) { put16le(b, scale_link, 3); },
+      static_cast<long long>(scale_link), "points backwards");
+  mutate(
+      "a chain pointing past the end", [&](std::string& b) { put16le(b, scale_link, 30000); },
+      static_cast<long long>(scale_link), "points past the end of the file");
+  mutate(
+      "bad parameter type", [&](std::string& b) { b[scale_link + 2] = 3; }, static_cast<long long>(scale_link + 2),
+      "expected the type -1 (char)");
+  mutate(
+      "too many dimensions", [&](std::string& b) { b[scale_link + 3] = 9; }, static_cast<long long>(scale_link + 3),
+      "expected 0 to 7 dimensions, got 9");
+  mutate(
+      "absurd dimensions",
+      [&](std::string& b) {
+        b[scale_link + 3] = 4;
+        for (int k = 0; k < 4; ++k) b[scale_link + 4 + k] = static_cast<char>(255);
+      },
+      static_cast<long long>(scale_link + 8), "4228250625 float values (dimensions [255 255 255 255]) run past");
+  mutate(
+      "group id 0", [&](std::string& b) { b[scale + 1] = 0; }, static_cast<long long>(scale + 1), "non-zero group id");
+  mutate(
+      "non-finite scale",
+      [&](std::string& b) {
+        const size_t data = scale_link + 4;
+        b[data] = 0, b[data + 1] = 0, b[data + 2] = static_cast<char>(0xc0), b[data + 3] = 0x7f;  // NaN
+      },
+      static_cast<long long>(scale), "expected a finite, non-zero POINT:SCALE");
+  mutate(
+      "zero scale", [&](std::string& b) { b.replace(scale_link + 4, 4, std::string(4, '\0')); },
+      static_cast<long long>(scale), "non-zero POINT:SCALE");
+  const size_t rate = itemAt(good, 1, "RATE");
+  mutate(
+      "zero rate", [&](std::string& b) { b.replace(rate + 2 + 4 + 2 + 2, 4, std::string(4, '\0')); },
+      static_cast<long long>(rate), "expected a positive frame rate");
+  mutate(
+      "absurd point count", [](std::string& b) { put16le(b, 2, 60000); },
+      static_cast<long long>(itemAt(good, 1, "USED")), "POINT:USED is 3, the header (byte 2) says 60000");
+  mutate(
+      "no points",
+      [&](std::string& b) {
+        put16le(b, 2, 0);
+        put16le(b, itemAt(good, 1, "USED") + 2 + 4 + 2 + 2, 0);
+      },
+      2, "expected at least one 3-D point");
+  mutate(
+      "absurd frame count", [](std::string& b) { put16le(b, 8, 65000); }, 1024, "the file is truncated: 65000 frames");
+  mutate(
+      "last frame before the first", [](std::string& b) { put16le(b, 6, 40); }, 6, "expected first <= last");
+  mutate(
+      "data start past the end", [](std::string& b) { put16le(b, 16, 5000); }, 16,
+      "the data section starts at block 5000");
+  mutate(
+      "data start in the header", [](std::string& b) { put16le(b, 16, 1); }, 16, "2 or more");
+  v.push_back({"truncated data", good.substr(0, good.size() - 5), 1024, "the file is truncated: 30 frames"});
+  mutate(
+      "analog counts disagree", [](std::string& b) { put16le(b, 4, 6); }, 4, "6 analog samples per frame");
+  mutate(
+      "unknown units",
+      [&](std::string& b) {
+        const size_t u = itemAt(good, 1, "UNITS");
+        b[u + 2 + 5 + 2 + 4] = 'q';
+      },
+      static_cast<long long>(itemAt(good, 1, "UNITS")), "POINT:UNITS is \"mq\"");
+  {
+    // A parameter whose data run past the largest parameter section (255 blocks), in a large file.
+    std::string b = good;
+    b[scale_link + 3] = 2;
+    b[scale_link + 4] = static_cast<char>(255);
+    b[scale_link + 5] = static_cast<char>(255);
+    b.resize(600000, '\0');
+    v.push_back({"parameters past 255 blocks", b, static_cast<long long>(scale_link + 6),
+                 "run past the end of the parameter section (255 blocks"});
+  }
+  return v;
+}
+
+TEST(C3dErrors, EachMalformedFileNamesFileOffsetAndExpectation) {
+  for (const Bad& b : badFiles()) {
+    SCOPED_TRACE(b.name);
+    try {
+      readC3dBytes(b.bytes, "bad.c3d");
+      ADD_FAILURE() << "no error for: " << b.name;
+    } catch (const MocapError& e) {
+      const std::string where = "bad.c3d: byte " + std::to_string(b.offset) + ": ";
+      EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
+      EXPECT_NE(std::string(e.what()).find(b.says), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(C3dErrors, EveryTruncationIsAnError) {
+  // Every prefix of a valid file (with analog data) is refused with a MocapError, never a crash.
+  C3dWriteSpec s = knownSpec(85, true);
+  s.analog_channels = 1;
+  s.analog_ratio = 2;
+  const std::string good = writeC3d(s);
+  for (size_t n = 0; n < good.size(); n += 7) EXPECT_THROW(readC3dBytes(good.substr(0, n), "cut.c3d"), MocapError) << n;
+}
+
+TEST(C3dErrors, FilesThatCannotBeRead) {
+  try {
+    readC3dFile("/nonexistent/clip.c3d");
+    ADD_FAILURE();
+  } catch (const MocapError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/clip.c3d: cannot open"), std::string::npos) << e.what();
+  }
+  const std::string dir = ::testing::TempDir();
+  EXPECT_THROW(readC3dFile(dir), MocapError);
+  const std::string big = dir + "/big.c3d";
+  { std::ofstream(big, std::ios::binary) << writeC3d(knownSpec(84, false)); }
+  C3dReadOptions o;
+  o.max_file_bytes = 1000;
+  try {
+    readC3dFile(big, o);
+    ADD_FAILURE();
+  } catch (const MocapError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the 1000"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(readC3dFile(big).num_frames, kFrames);
+  std::filesystem::remove(big);
+}
+
+// ---- the CMU corpus trial ----
+
+TEST(C3dCorpus, CmuBasketballTrial) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const std::string path = corpus + "/mocap/cmu-c3d/cmu_dribble_shoot_basketball.c3d";
+  const auto t0 = std::chrono::steady_clock::now();
+  const C3dMarkers c = readC3dFile(path);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("read %s: %d markers, %d frames at %g Hz in %.2f ms\n", path.c_str(), c.num_markers, c.num_frames, c.rate,
+              ms);
+  EXPECT_EQ(c.processor, C3dProcessor::Dec);
+  EXPECT_FALSE(c.float_storage);
+  EXPECT_NEAR(c.scale, 0.0980213, 1e-6);
+  EXPECT_EQ(c.num_markers, 41);
+  EXPECT_EQ(c.num_frames, 494);  // the corpus README: 494 @ 120
+  EXPECT_EQ(c.first_frame, 187);
+  EXPECT_EQ(c.last_frame, 680);
+  EXPECT_EQ(c.rate, 120.0);
+  EXPECT_EQ(c.units, "mm");
+  ASSERT_EQ(c.labels.size(), 41u);
+  EXPECT_EQ(c.labels.front(), "Justin:LFHD");
+  EXPECT_EQ(c.labels.back(), "Justin:RMT5");
+  EXPECT_GE(c.markerIndex("Justin:LKNE"), 0);
+  EXPECT_EQ(c.parameter("POINT", "Y_SCREEN")->strings[0], "+Z");  // Z up
+  for (int f = 0; f < c.num_frames; ++f)
+    for (int m = 0; m < c.num_markers; ++m)
+      if (c.valid(f, m)) {
+        const Vec3& p = c.position(f, m);
+        ASSERT_LT(p.head<2>().norm(), 4.0) << c.labels[m] << " frame " << f;  // inside the capture volume
+        ASSERT_GT(p.z(), -0.05) << c.labels[m] << " frame " << f;
+        ASSERT_LT(p.z(), 3.5) << c.labels[m] << " frame " << f;  // the ball is shot: hands go high
+      }
+  // The pelvis markers (CMU names: front / back waist) at about hip height in the first frame
+  // (the actor stands dribbling).
+  for (const char* l : {"Justin:LFWT", "Justin:RFWT", "Justin:LBWT", "Justin:RBWT"}) {
+    const int m = c.markerIndex(l);
+    ASSERT_GE(m, 0) << l;
+    ASSERT_TRUE(c.valid(0, m)) << l;
+    EXPECT_GT(c.position(0, m).z(), 0.8) << l;
+    EXPECT_LT(c.position(0, m).z(), 1.25) << l;
+  }
+  // Head above the pelvis, toes near the floor.
+  EXPECT_GT(c.position(0, c.markerIndex("Justin:LFHD")).z(), 1.5);
+  EXPECT_LT(c.position(0, c.markerIndex("Justin:LTOE")).z(), 0.2);
+}
+
+}  // namespace
+}  // namespace mrac
