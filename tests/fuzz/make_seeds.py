@@ -9,7 +9,9 @@ the first frames (the Frames: line rewritten), AMC files their first frames.
 usage: make_seeds.py OUT PROJECT_DIR [CORPUS_DIR]
 """
 import json
+import math
 import os
+import struct
 import sys
 
 
@@ -51,6 +53,96 @@ def read(path):
         return f.read()
 
 
+def write_bytes(out, harness, name, data):
+    d = os.path.join(out, harness)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, name), "wb") as f:
+        f.write(data)
+
+
+def c3d_file(proc, floats, frames=4, analog=(0, 0), gap=False, labels2=False):
+    """A small C3D file (3 markers) as tests/c3d_writer.hpp writes it: proc 84 Intel, 85 DEC, 86 MIPS."""
+    big = proc == 86
+
+    def i16(v):
+        return struct.pack(">h" if big else "<h", int(v))
+
+    def f32(v):
+        if proc != 85:
+            return struct.pack(">f" if big else "<f", v)
+        w = 0
+        if v != 0:
+            m, e = math.frexp(abs(v))
+            frac = int(round(m * 16777216))
+            if frac == 16777216:
+                frac, e = 8388608, e + 1
+            w = (0x80000000 if v < 0 else 0) | ((e + 128) << 23) | (frac & 0x7FFFFF)
+        return bytes([(w >> 16) & 255, w >> 24, w & 255, (w >> 8) & 255])
+
+    scale = -0.1 if floats else 0.1
+    channels, ratio = analog
+    labels = ["LASI", "RASI", "LPSI"]
+    p = bytearray(b"\x01\x50\x00" + bytes([proc]))
+
+    def group(gid, name):
+        p.extend(bytes([len(name), 256 - gid]) + name.encode() + i16(3) + b"\x00")
+
+    def param(gid, name, typ, dims, data):
+        p.extend(bytes([len(name), gid]) + name.encode() + i16(2 + 2 + len(dims) + len(data) + 1))
+        p.extend(bytes([typ & 255, len(dims)]) + bytes(dims) + data + b"\x00")
+
+    def strs(gid, name, v):
+        param(gid, name, -1, [8, len(v)], b"".join(x.ljust(8).encode() for x in v))
+
+    group(1, "POINT")
+    group(2, "ANALOG")
+    param(1, "USED", 2, [], i16(3))
+    param(1, "SCALE", 4, [], f32(scale))
+    param(1, "RATE", 4, [], f32(100.0))
+    param(1, "UNITS", -1, [2], b"mm")
+    if labels2:
+        strs(1, "LABELS", labels[:2])
+        strs(1, "LABELS2", labels[2:])
+    else:
+        strs(1, "LABELS", labels)
+    param(2, "USED", 2, [], i16(channels))
+    p.extend(b"\x00\x00")
+    blocks = (len(p) + 511) // 512
+    p.extend(bytes(blocks * 512 - len(p)))
+    p[2] = blocks
+    h = bytes([2, 0x50]) + i16(3) + i16(channels * ratio) + i16(1) + i16(frames) + i16(10) + f32(scale)
+    h += i16(2 + blocks) + i16(ratio) + f32(100.0)
+    h += bytes(512 - len(h))
+    d = bytearray()
+    for f in range(frames):
+        for m in range(3):
+            xyz = (1000 * math.sin(0.1 * f + m), -800 * math.cos(0.07 * f), 900 + 10 * f)
+            r = -1 if gap and m == 1 and 0 < f < frames - 1 else 2
+            if floats:
+                d.extend(b"".join(f32(v) for v in xyz) + f32(r))
+            else:
+                d.extend(b"".join(i16(round(v / 0.1)) for v in xyz) + i16(r))
+        d.extend((f32(-1.0) if floats else i16(-32768)) * (channels * ratio))
+    return h + bytes(p) + bytes(d)
+
+
+def c3d_head(data, frames):
+    """A C3D file cut to its first frames: the header's and TRIAL's last frame rewritten (Intel and DEC only)."""
+    b = bytearray(data)
+    first = struct.unpack("<H", b[6:8])[0]
+    points, analog = struct.unpack("<HH", b[2:6])
+    proc = b[(b[0] - 1) * 512 + 3]
+    word = 4 if b[13 if proc == 85 else 15] & 0x80 else 2  # the header scale's sign bit: float storage
+    b[8:10] = struct.pack("<H", first + frames - 1)
+    at = b.find(b"ACTUAL_END_FIELD")
+    if at > 0:
+        link = at + 16
+        b[link + 5:link + 7] = struct.pack("<H", first + frames - 1)
+        b[link + 7:link + 9] = b"\x00\x00"
+    start = (struct.unpack("<H", b[16:18])[0] - 1) * 512
+    return bytes(b[:start + frames * (4 * points + analog) * word])
+
+
 def main():
     out, project = sys.argv[1], sys.argv[2]
     corpus = sys.argv[3] if len(sys.argv) > 3 and os.path.isdir(sys.argv[3]) else None
@@ -66,6 +158,19 @@ def main():
                     asfs.append(p)
                 elif f.endswith(".amc"):
                     amcs.append(p)
+    # C3D (tests/fuzz/fuzz_c3d.cpp): every storage format, analog samples, gaps, LABELS2; the corpus
+    # trials cut to 4 frames.
+    for proc, pname in ((84, "intel"), (85, "dec"), (86, "mips")):
+        for floats in (False, True):
+            kind = pname + ("_float" if floats else "_int16")
+            write_bytes(out, "c3d", kind + ".c3d", c3d_file(proc, floats))
+            write_bytes(out, "c3d", kind + "_analog_gap.c3d", c3d_file(proc, floats, 6, (2, 3), True, True))
+    if corpus:
+        for root, _, files in sorted(os.walk(os.path.join(corpus, "mocap"))):
+            for f in sorted(files):
+                if f.lower().endswith(".c3d"):
+                    with open(os.path.join(root, f), "rb") as fh:
+                        write_bytes(out, "c3d", f, c3d_head(fh.read(), 4))
     for p in bvhs:
         name = os.path.basename(p)
         text = read(p)
