@@ -8,6 +8,10 @@
 
 #include "c3d_writer.hpp"
 #include "mrac/formats/c3d_reader.hpp"
+#include "mrac/formats/marker_skeleton.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/mocap/retarget.hpp"
+#include "mrac/mocap/skeleton_kinematics.hpp"
 #include "test_util.hpp"
 
 namespace mrac {
@@ -440,6 +444,83 @@ TEST(C3dCorpus, CmuBasketballTrial) {
   // Head above the pelvis, toes near the floor.
   EXPECT_GT(c.position(0, c.markerIndex("Justin:LFHD")).z(), 1.5);
   EXPECT_LT(c.position(0, c.markerIndex("Justin:LTOE")).z(), 0.2);
+}
+
+}  // namespace
+}  // namespace mrac
+
+namespace mrac {
+namespace {
+
+// ---- joint centres from markers (marker_skeleton.hpp) and retargeting ----
+
+TEST(C3dSkeleton, MissingMarkersAreNamed) {
+  const C3dMarkers c = readC3dBytes(writeC3d(knownSpec(84, false)), "three.c3d");
+  try {
+    formats::markerSkeleton(c);
+    ADD_FAILURE();
+  } catch (const MocapError& e) {
+    const std::string w = e.what();
+    EXPECT_EQ(w.rfind("three.c3d: no marker for RPSI (or RBWT), LKNE, RKNE", 0), 0u) << w;
+    EXPECT_NE(w.find("labels in the file: LASI RASI LPSI"), std::string::npos) << w;
+  }
+}
+
+TEST(C3dCorpus, CmuBasketballJointCentresRetarget) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const C3dMarkers c = readC3dFile(corpus + "/mocap/cmu-c3d/cmu_dribble_shoot_basketball.c3d");
+  formats::MarkerSkeletonInfo info;
+  const SkeletonMotion m = formats::markerSkeleton(c, {}, &info);
+  validateSkeletonMotion(m);
+  EXPECT_EQ(info.held_frames, 0);
+  EXPECT_EQ(m.num_frames, 494);
+  EXPECT_EQ(m.units.up, UpAxis::Z);
+  bool pelvis_alias = false;
+  for (const auto& [role, label] : info.used) pelvis_alias |= role == "LASI" && label == "Justin:LFWT";
+  EXPECT_TRUE(pelvis_alias);
+  std::vector<Pose> X;
+  auto at = [&](const char* j) { return X[static_cast<size_t>(m.jointIndex(j))].p; };
+  for (int f = 0; f < m.num_frames; f += 50) {
+    SCOPED_TRACE(f);
+    skeletonForwardKinematics(m, f, X);
+    for (const char* side : {"r_", "l_"}) {
+      const std::string s = side;
+      const double thigh = (at((s + "hip").c_str()) - at((s + "knee").c_str())).norm();
+      const double shank = (at((s + "knee").c_str()) - at((s + "ankle").c_str())).norm();
+      const double upper = (at((s + "shoulder").c_str()) - at((s + "elbow").c_str())).norm();
+      const double fore = (at((s + "elbow").c_str()) - at((s + "hand").c_str())).norm();
+      EXPECT_GT(thigh, 0.33);
+      EXPECT_LT(thigh, 0.55);
+      EXPECT_GT(shank, 0.33);
+      EXPECT_LT(shank, 0.52);
+      EXPECT_GT(upper, 0.22);
+      EXPECT_LT(upper, 0.40);
+      EXPECT_GT(fore, 0.20);
+      EXPECT_LT(fore, 0.35);
+    }
+    const double hips = (at("r_hip") - at("l_hip")).norm();
+    EXPECT_GT(hips, 0.12);
+    EXPECT_LT(hips, 0.25);
+    EXPECT_GT(at("head").z(), at("chest").z());
+    EXPECT_GT(at("chest").z(), at("pelvis").z());
+  }
+  skeletonForwardKinematics(m, 0, X);
+  EXPECT_GT(at("pelvis").z(), 0.75);
+  EXPECT_LT(at("pelvis").z(), 1.15);
+
+  // Retargeting takes it (naming "c3d-markers"); the actor travels, so auto picks upper-body.
+  const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/asimo");
+  RetargetOptions ro;
+  ro.tasks = TaskMode::Auto;
+  const RetargetModel model = makeRetargetModel(m, robot, ro);
+  EXPECT_EQ(model.naming, "c3d-markers");
+  const LandmarkMotion lm = retarget(m, robot, ro);
+  EXPECT_EQ(static_cast<int>(lm.frames.size()), m.num_frames - model.first_frame);
+  EXPECT_EQ(lm.tasks, TaskMode::UpperBody) << lm.tasks_reason;
+  std::printf("c3d retarget: leg scale %.3f, first frame %d, %s (%s)\n", model.leg_scale, model.first_frame,
+              taskModeName(lm.tasks), lm.tasks_reason.c_str());
+  for (const LandmarkFrame& fr : lm.frames)
+    for (int l = 0; l < kLandmarkCount; ++l) ASSERT_TRUE(fr.p[static_cast<size_t>(l)].allFinite());
 }
 
 }  // namespace

@@ -1091,7 +1091,7 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   const fs::path in = tempDir("summary_in"), out = tempDir("summary_out");
   const std::vector<std::string> names = {"plain", "we,ird \"quoted\"", "two\nlines", "per%cent#hash?"};
   for (const auto& n : names) trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / (n + ".bvh"), 150);
-  std::ofstream(in / "markers.c3d") << "not a clip";
+  std::ofstream(in / "scene.fbx") << "not a clip";
   std::ofstream(in / "notes.txt") << "not a clip";
   std::string log;
   ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --jobs 2", &log), 0) << log;
@@ -1108,9 +1108,11 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   for (const auto& [v, n] : counts["verdicts"].items()) by_verdict += n.get<int>();
   EXPECT_EQ(by_verdict, 4) << counts.dump();
   ASSERT_EQ(summary["skipped_files"].size(), 2u);
-  EXPECT_NE(summary["skipped_files"][0]["path"].get<std::string>().find("markers.c3d"), std::string::npos)
+  EXPECT_NE(summary["skipped_files"][0]["path"].get<std::string>().find("notes.txt"), std::string::npos)
       << summary["skipped_files"];
-  EXPECT_NE(log.find("markers.c3d"), std::string::npos) << log;
+  EXPECT_NE(summary["skipped_files"][1]["path"].get<std::string>().find("scene.fbx"), std::string::npos)
+      << summary["skipped_files"];
+  EXPECT_NE(log.find("scene.fbx"), std::string::npos) << log;
   // The CSV: one header and one row per clip, each with the header's fields; the same names and
   // values as the JSON.
   const auto csv = parseCsv(fileText(out / "summary.csv"));
@@ -1697,15 +1699,20 @@ TEST(Cli, RobotsByName) {
   fs::remove_all(out);
 }
 
-TEST(Cli, InspectOfAC3dSaysTheFormatIsNotRead) {
+// A .c3d is a clip (issue 17): a broken one is refused with the byte offset; an .fbx is not a format.
+TEST(Cli, InspectOfABrokenC3dOrAnFbx) {
   const fs::path out = tempDir("c3d");
   std::ofstream(out / "take.c3d", std::ios::binary)
-      << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(500, '\0');
+      << std::string("\x02\x50\x00\x00\x01\x0b", 6) << std::string(506, '\0');
   std::string log;
   EXPECT_EQ(runMrac("inspect " + (out / "take.c3d").string(), &log), 3) << log;
-  EXPECT_NE(log.find("take.c3d: C3D (marker data) is not a format mrac reads"), std::string::npos) << log;
+  EXPECT_NE(log.find("take.c3d: byte 0: the parameter section starts at block 2"), std::string::npos) << log;
+  std::ofstream(out / "scene.fbx") << "{}";
+  EXPECT_EQ(runMrac("inspect " + (out / "scene.fbx").string(), &log), 3) << log;
+  EXPECT_NE(log.find("scene.fbx: '.fbx' is not a format mrac reads"), std::string::npos) << log;
   EXPECT_NE(log.find(".bvh"), std::string::npos) << log;
   EXPECT_NE(log.find(".amc"), std::string::npos) << log;
+  EXPECT_NE(log.find(".c3d"), std::string::npos) << log;
   EXPECT_EQ(log.find("JSON"), std::string::npos) << log;
   EXPECT_EQ(log.find("json.exception"), std::string::npos) << log;
   fs::remove_all(out);

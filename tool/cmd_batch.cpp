@@ -164,7 +164,7 @@ void collectFolder(const fs::path& root, const fs::path& out, Collected& c) {
       } else if (formats::isClipFile(p.string())) {
         clips.push_back({r, p, ""});  // a FIFO or device named .bvh fails as a clip, with the reason
       } else if (lowerExtension(p) != ".asf") {  // skeletons of the AMC clips beside them
-        c.skipped.push_back({p.string(), "not a clip (.bvh or .amc)"});
+        c.skipped.push_back({p.string(), "not a clip (.bvh, .amc or .c3d)"});
       }
     }
     for (auto f = folders.rbegin(); f != folders.rend(); ++f) stack.push_back(*f);

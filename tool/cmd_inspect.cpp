@@ -118,18 +118,16 @@ int run_inspect(const InspectOptions& o) {
   try {
     if (formats::isClipFile(o.target)) return inspect_clip(o);
     if (o.target.size() > 3 && o.target.compare(o.target.size() - 3, 3, ".h5") == 0) return inspect_output(o);
-    // Any other file must be a robot config (.json): a .c3d read as JSON gave a JSON parse error.
+    // Any other file must be a robot config (.json): a .fbx read as JSON gave a JSON parse error.
     std::string ext = std::filesystem::path(o.target).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (std::filesystem::is_regular_file(o.target) && ext != ".json") {
       std::cerr << "mrac inspect: " << o.target << ": "
-                << (ext == ".c3d"
-                        ? std::string("C3D (marker data) is not a format mrac reads (convert it to BVH first)")
-                    : ext.empty() ? std::string("a file without an extension is not a format mrac reads")
-                                  : "'" + ext + "' is not a format mrac reads")
-                << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, or .amc "
-                   "with its .asf) "
+                << (ext.empty() ? std::string("a file without an extension is not a format mrac reads")
+                                : "'" + ext + "' is not a format mrac reads")
+                << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, .amc "
+                   "with its .asf, or .c3d markers) "
                    "or an mrac output (.h5)\n";
       return kBadInput;
     }

@@ -6,6 +6,8 @@
 
 #include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/c3d_reader.hpp"
+#include "mrac/formats/marker_skeleton.hpp"
 #include "mrac/formats/regular_file.hpp"
 
 namespace mrac::formats {
@@ -22,7 +24,7 @@ std::string lowerExt(const std::string& path) {
 
 bool isClipFile(const std::string& path) {
   const std::string e = lowerExt(path);
-  return e == ".bvh" || e == ".amc";
+  return e == ".bvh" || e == ".amc" || e == ".c3d";
 }
 
 std::string asfFor(const std::string& amc) {
@@ -64,7 +66,20 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     if (const std::string why = notRegularFileReason(asf); !why.empty()) throw std::runtime_error(asf + ": " + why);
     return readAsfAmcFiles(asf, path, a);
   }
-  throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh or .amc)");
+  if (e == ".c3d") {
+    C3dReadOptions c;
+    c.metres_per_unit = o.metres_per_unit;
+    SkeletonMotion m = markerSkeleton(readC3dFile(path, c));
+    if (o.skip_frames > 0) {
+      if (o.skip_frames >= m.num_frames)
+        throw MocapError(path, 0,
+                         "skip_frames " + std::to_string(o.skip_frames) + " drops every one of the " +
+                             std::to_string(m.num_frames) + " frames");
+      m.keepFrames(o.skip_frames, m.num_frames - o.skip_frames);
+    }
+    return m;
+  }
+  throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh, .amc or .c3d)");
 }
 
 }  // namespace mrac::formats

@@ -1,5 +1,6 @@
 // Any supported mocap clip → SkeletonMotion, by extension: .bvh (BVH), .amc (CMU AMC with its ASF:
-// the --asf file, else the only .asf in the folder, else <subject>.asf / <subject>-*.asf).
+// the --asf file, else the only .asf in the folder, else <subject>.asf / <subject>-*.asf), .c3d (C3D
+// markers → joint centres, marker_skeleton.hpp).
 #pragma once
 
 #include <string>

@@ -85,6 +85,10 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
       {"cgspeed-motionbuilder",
        {"Hips", "Spine1", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
         "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
+      // Joint centres from C3D markers (formats/mrac/formats/marker_skeleton.hpp): the landmark names.
+      {"c3d-markers",
+       {"pelvis", "chest", "head", "r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand", "r_hip",
+        "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle"}},
       {"bandai-namco",
        {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L",
         "UpperLeg_R", "LowerLeg_R", "Foot_R", "UpperLeg_L", "LowerLeg_L", "Foot_L"}},
