@@ -346,7 +346,8 @@ class C3dParser {
       if (channels < 0) b.fail(used->offset, "expected a non-negative ANALOG:USED");
       if (ratio == 0 && channels > 0) {
         const double ar = number("ANALOG", "RATE", 0);
-        if (std::isfinite(ar) && ar > 0) ratio = std::lround(ar / m.rate);
+        const double q = ar / m.rate;  // samples per point frame; a huge or NaN ratio stays 0
+        if (std::isfinite(q) && q > 0 && q < 65536) ratio = std::lround(q);
       }
       if (channels * ratio != header_analog)
         b.fail(4, "the header says " + std::to_string(header_analog) + " analog samples per frame, ANALOG:USED (" +
