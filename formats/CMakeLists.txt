@@ -4,6 +4,10 @@ find_package(urdfdom REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 find_package(HDF5 REQUIRED COMPONENTS C)
+# zlib's crc32 for the zip container of the .npz exports (npz_writer.cpp: stored entries need their
+# CRC-32). HDF5 links zlib already (Debian zlib1g-dev is a dependency of libhdf5-dev); named here because
+# formats calls it itself and must not rely on HDF5's link line.
+find_package(ZLIB REQUIRED)
 set(MRAC_HDF5_VERSION "${HDF5_VERSION}" CACHE INTERNAL "HDF5 version found (mrac --version)")
 
 add_library(mrac_formats
@@ -27,6 +31,11 @@ add_library(mrac_formats
   mrac/formats/asf_amc_reader.cpp
   mrac/formats/c3d_reader.cpp
   mrac/formats/marker_skeleton.cpp
+  mrac/formats/npz_writer.cpp
+  mrac/formats/export_motion.cpp
+  mrac/formats/export_npz.cpp
+  mrac/formats/export_mujoco.cpp
+  mrac/formats/export_ros2.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 set_target_properties(mrac_formats PROPERTIES EXPORT_NAME formats)
@@ -45,4 +54,4 @@ target_include_directories(mrac_formats SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # again by the installed mracConfig.cmake; HDF5 as the library files found here (its target would need
 # FindHDF5 again, which probes with a C compiler: a C++-only project could not find_package(mrac)).
 target_link_libraries(mrac_formats PUBLIC mrac::core nlohmann_json::nlohmann_json
-                      PRIVATE urdfdom::urdfdom_model ${HDF5_C_LIBRARIES} $<BUILD_INTERFACE:mrac::warnings>)
+                      PRIVATE urdfdom::urdfdom_model ${HDF5_C_LIBRARIES} ZLIB::ZLIB $<BUILD_INTERFACE:mrac::warnings>)

@@ -1,0 +1,77 @@
+// Exports of a recorded output for other tools (docs/formats.md "Exports"), read by `mrac export`:
+//   npz     GMR-style motion file for RL imitation (export_npz.cpp)
+//   mujoco  MuJoCo qpos / qvel in MuJoCo's conventions for the MJCF written beside (export_mujoco.cpp)
+//   ros2    trajectory_msgs/msg/JointTrajectory YAML, the base as a nav_msgs/msg/Path YAML (export_ros2.cpp)
+// All take the output resampled to the export's rate (ExportMotion, export_motion.cpp), the lead-in
+// from standing and the return to standing kept, their times recorded (clip_start, usable_until).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/pipeline/clip_result.hpp"
+#include "mrac/pipeline/feasibility.hpp"
+
+namespace mrac::formats {
+
+/// The highest export rate: 1 kHz (the closed loop's control rate); --fps above it is refused.
+constexpr double kMaxExportFps = 1000.0;
+
+/// The output at the export's rate: the rows of the recorded q, v, a, tau (model joint order, base as
+/// docs/notation.md), resampled. Joints, base position and every velocity, acceleration and torque
+/// linearly, the base quaternion by slerp; the base parts of v, a, tau (body coordinates) are
+/// interpolated in world-aligned coordinates and expressed again in the interpolated base frame. A row
+/// at one of the recorded samples is that sample exactly.
+struct ExportMotion {
+  double fps = 0;  // Hz of the rows
+  double source_rate = 0;  // the recorded output's control rate
+  double lead_in = 0;  // s of output before the clip's first frame
+  double clip_start = 0;  // output time of the clip's first frame (the report's trajectory.clip_start_s)
+  double usable_until = 0;  // the report's usable_until_s: do not play past it when it is before the end
+  double clip_end = 0;  // output time of the clip's last frame followed (0: unknown)
+  bool stopped = false;  // the output leaves the clip at usable_until and is brought to rest
+  std::vector<std::string> joint_names;  // model joint order (the recorded joint_names)
+  Table time{1}, q, v, a, tau;  // T × 1, nq, nv, nv, nv
+
+  int frames() const { return time.rows(); }
+};
+
+/// `fps` 0: the recorded rate. Throws std::invalid_argument when fps is outside (0, kMaxExportFps] or
+/// not finite, or the output has no steps or tables of the wrong width.
+ExportMotion exportMotion(const ClipResult& r, const FeasibilityReport& rep, double fps = 0);
+
+/// GMR-style .npz (docs/formats.md "npz"): fps, root_pos, root_rot (x y z w), dof_pos, dof_names,
+/// local_body_pos, local_body_rot, link_body_list, joint_vel, root_lin_vel, root_ang_vel (world),
+/// time, clip_start, usable_until, clip_end, meta (JSON). Bodies: every URDF link of the robot in model
+/// order. Throws OutputError naming `path`.
+void writeGmrNpz(const std::string& path, const Robot& robot, const ExportMotion& m);
+
+/// The MJCF of the mujoco export: the robot's configured description as MuJoCo reads it (free joint
+/// "root", joint limits, a floor and the sole corner geoms, as `mrac verify` simulates it).
+std::string exportMjcf(const RobotFiles& files);
+/// MuJoCo joint names in qpos order: the hinge and slide <joint> elements of `mjcf` in document order
+/// (bodies are numbered depth-first in document order; the free joint comes first).
+std::vector<std::string> mjcfJointOrder(const std::string& mjcf);
+/// .npz of MuJoCo's qpos (T × 7 + nj: x y z qw qx qy qz, joints in MJCF order), qvel (T × 6 + nj:
+/// linear velocity in world coordinates, angular velocity in body coordinates), qacc, qfrc_inverse,
+/// time, fps, joint_names (MJCF order), mjcf (the MJCF's file name), clip_start, usable_until,
+/// clip_end; and the MJCF itself at `mjcf_path`. Throws OutputError naming the file; ModelError when
+/// the MJCF's joints are not the model's.
+void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path, const std::string& mjcf,
+                       const Model& model, const ExportMotion& m);
+
+/// trajectory_msgs/msg/JointTrajectory as YAML at `path` (joint_names in model order, one point per
+/// row with positions, velocities, accelerations, effort and time_from_start {sec, nanosec}); the
+/// floating base as nav_msgs/msg/Path YAML at `base_path` (frame "world", stamps = time from the
+/// start). Both begin with '#' comment lines (the robot, the rate, clip_start, usable_until). Throws
+/// OutputError naming the file.
+void writeRos2Trajectory(const std::string& path, const std::string& base_path, const std::string& robot_name,
+                         const ExportMotion& m);
+
+/// A number as the YAML exports write it: the shortest text that reads back as the same double,
+/// always with a '.' in the mantissa and a signed exponent (YAML 1.1 floats, as PyYAML and so
+/// `ros2 topic pub` read them: "1e-05" would be a string there): "1.0e-05", "2.0", ".nan".
+std::string yamlNumber(double x);
+
+}  // namespace mrac::formats

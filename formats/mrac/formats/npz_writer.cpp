@@ -1,0 +1,199 @@
+#include "mrac/formats/npz_writer.hpp"
+
+#include <zlib.h>
+
+#include <cstring>
+#include <limits>
+
+#include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/hdf5_writer.hpp"
+
+namespace mrac::formats {
+
+namespace {
+
+static_assert(std::numeric_limits<double>::is_iec559, "npy '<f8' is IEEE 754 binary64");
+
+bool littleEndian() {
+  const uint16_t one = 1;
+  unsigned char b;
+  std::memcpy(&b, &one, 1);
+  return b == 1;
+}
+
+void put16(std::string& s, uint32_t x) {
+  s += static_cast<char>(x & 0xff);
+  s += static_cast<char>((x >> 8) & 0xff);
+}
+void put32(std::string& s, uint32_t x) {
+  put16(s, x & 0xffff);
+  put16(s, x >> 16);
+}
+
+// A Python tuple: (), (3,), (3, 4).
+std::string shapeText(const std::vector<size_t>& shape) {
+  std::string s = "(";
+  for (size_t k = 0; k < shape.size(); ++k) s += (k ? ", " : "") + std::to_string(shape[k]);
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+// Magic, version 1.0, header length, the header dict padded so that the data starts at a multiple of 64.
+std::string npyHeader(const std::string& descr, const std::vector<size_t>& shape) {
+  std::string dict = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shapeText(shape) + ", }";
+  const size_t preamble = 10;  // magic (6), version (2), header length (2)
+  size_t total = preamble + dict.size() + 1;  // + '\n'
+  total = (total + 63) / 64 * 64;
+  dict.append(total - preamble - dict.size() - 1, ' ');
+  dict += '\n';
+  if (dict.size() > 0xffff) throw OutputError("npy: header too long (" + std::to_string(dict.size()) + " bytes)");
+  std::string h("\x93NUMPY\x01\x00", 8);
+  put16(h, static_cast<uint32_t>(dict.size()));
+  return h + dict;
+}
+
+// UTF-8 → code points (an invalid byte becomes U+FFFD).
+std::u32string utf32(const std::string& s) {
+  std::u32string out;
+  for (size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const int n = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : -1;
+    char32_t cp = n == 0 ? c : n == 1 ? (c & 0x1f) : n == 2 ? (c & 0x0f) : (c & 0x07);
+    bool ok = n >= 0;
+    for (int k = 1; ok && k <= n; ++k) {
+      if (i + k >= s.size() || (static_cast<unsigned char>(s[i + k]) >> 6) != 2)
+        ok = false;
+      else
+        cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3f);
+    }
+    if (!ok) {
+      out += U'\uFFFD';
+      ++i;
+      continue;
+    }
+    out += cp;
+    i += static_cast<size_t>(n) + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string npyDoubles(const std::vector<size_t>& shape, const double* data) {
+  size_t n = 1;
+  for (size_t d : shape) n *= d;
+  std::string s = npyHeader("<f8", shape);
+  const size_t at = s.size();
+  s.resize(at + 8 * n);
+  if (n == 0) return s;
+  if (littleEndian()) {
+    std::memcpy(&s[at], data, 8 * n);
+  } else {
+    for (size_t k = 0; k < n; ++k) {
+      unsigned char b[8];
+      std::memcpy(b, data + k, 8);
+      for (int i = 0; i < 8; ++i) s[at + 8 * k + i] = static_cast<char>(b[7 - i]);
+    }
+  }
+  return s;
+}
+
+std::string npyStrings(const std::vector<std::string>& strings) {
+  std::vector<std::u32string> u;
+  size_t width = 1;  // numpy's '<U0' is legal but odd: at least one code point
+  for (const auto& s : strings) {
+    u.push_back(utf32(s));
+    width = std::max(width, u.back().size());
+  }
+  std::string s = npyHeader("<U" + std::to_string(width), {strings.size()});
+  for (const auto& w : u)
+    for (size_t k = 0; k < width; ++k) put32(s, k < w.size() ? static_cast<uint32_t>(w[k]) : 0u);
+  return s;
+}
+
+void NpzWriter::add(const std::string& name, const std::vector<size_t>& shape, const double* data) {
+  entries_.push_back({name + ".npy", npyDoubles(shape, data)});
+}
+
+void NpzWriter::addStrings(const std::string& name, const std::vector<std::string>& strings) {
+  entries_.push_back({name + ".npy", npyStrings(strings)});
+}
+
+// Zip (APPNOTE 6.3): per entry a local file header (method 0, stored) and the bytes; then the central
+// directory and the end of central directory record. Time and date: 1980-01-01 00:00 (reproducible files).
+std::string NpzWriter::archive() const {
+  constexpr uint64_t kMax = 0xffffffffu;
+  std::string out, central;
+  for (const Entry& e : entries_) {
+    if (e.bytes.size() >= kMax || out.size() >= kMax)
+      throw OutputError("npz: entry " + e.name + " (" + std::to_string(e.bytes.size()) +
+                        " bytes) makes the archive 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
+    uLong crc = crc32(0L, Z_NULL, 0);
+    for (size_t at = 0; at < e.bytes.size();) {  // crc32 takes a uInt length
+      const size_t n = std::min<size_t>(e.bytes.size() - at, 1u << 30);
+      crc = crc32(crc, reinterpret_cast<const Bytef*>(e.bytes.data() + at), static_cast<uInt>(n));
+      at += n;
+    }
+    const auto offset = static_cast<uint32_t>(out.size());
+    const auto size = static_cast<uint32_t>(e.bytes.size());
+    const auto name_len = static_cast<uint32_t>(e.name.size());
+    // Local file header.
+    put32(out, 0x04034b50);
+    put16(out, 20);  // version needed: 2.0
+    put16(out, 0);  // flags
+    put16(out, 0);  // method: stored
+    put16(out, 0);  // time
+    put16(out, 0x21);  // date: 1980-01-01
+    put32(out, static_cast<uint32_t>(crc));
+    put32(out, size);
+    put32(out, size);
+    put16(out, name_len);
+    put16(out, 0);  // extra
+    out += e.name;
+    out += e.bytes;
+    // Its central directory header.
+    put32(central, 0x02014b50);
+    put16(central, 20);  // version made by
+    put16(central, 20);
+    put16(central, 0);
+    put16(central, 0);
+    put16(central, 0);
+    put16(central, 0x21);
+    put32(central, static_cast<uint32_t>(crc));
+    put32(central, size);
+    put32(central, size);
+    put16(central, name_len);
+    put16(central, 0);  // extra
+    put16(central, 0);  // comment
+    put16(central, 0);  // disk
+    put16(central, 0);  // internal attributes
+    put32(central, 0);  // external attributes
+    put32(central, offset);
+    central += e.name;
+  }
+  if (entries_.size() > 0xffff || out.size() + central.size() >= kMax)
+    throw OutputError("npz: the archive would be 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
+  const auto cd_offset = static_cast<uint32_t>(out.size());
+  const auto cd_size = static_cast<uint32_t>(central.size());
+  out += central;
+  put32(out, 0x06054b50);
+  put16(out, 0);
+  put16(out, 0);
+  put16(out, static_cast<uint32_t>(entries_.size()));
+  put16(out, static_cast<uint32_t>(entries_.size()));
+  put32(out, cd_size);
+  put32(out, cd_offset);
+  put16(out, 0);  // comment
+  return out;
+}
+
+void NpzWriter::write(const std::string& path) const {
+  std::string bytes;
+  try {
+    bytes = archive();
+  } catch (const OutputError& e) {
+    throw OutputError(path + ": " + e.what());
+  }
+  writeFileAtomic(path, bytes);
+}
+
+}  // namespace mrac::formats

@@ -1,0 +1,103 @@
+// mrac export: an output file as the files RL, MuJoCo and ROS 2 users load directly (formats/export.hpp,
+// docs/formats.md "Exports").
+#include <filesystem>
+#include <iostream>
+
+#include "clip_file.hpp"
+#include "commands.hpp"
+#include "flag_bounds.hpp"
+#include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/export.hpp"
+#include "mrac/formats/hdf5_writer.hpp"
+
+namespace mrac::tool {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ExportOptions {
+  std::string file;  // the .h5
+  std::string format;  // npz | mujoco | ros2
+  double fps = 0;  // 0: the recorded rate
+  std::string out;  // empty: beside the .h5
+  std::string robot;  // overrides the recorded robot config
+};
+
+// The default name beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml.
+std::string defaultOutput(const ExportOptions& o) {
+  const std::string base = fs::path(o.file).replace_extension("").string();
+  if (o.format == "npz") return base + ".npz";
+  if (o.format == "mujoco") return base + ".mujoco.npz";
+  return base + ".ros2.yaml";
+}
+
+int run_export(const ExportOptions& o) {
+  const std::string out = o.out.empty() ? defaultOutput(o) : o.out;
+  try {
+    const ReopenedClip c = reopenClip(o.file, o.robot);
+    formats::ExportMotion m;
+    try {
+      m = formats::exportMotion(c.file.result, c.report.feasibility, o.fps);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(o.file + ": " + e.what());
+    }
+    const fs::path dir = fs::path(out).parent_path();
+    formats::checkWritableFolder(dir.empty() ? "." : dir.string());
+    std::string also;
+    if (o.format == "npz") {
+      formats::writeGmrNpz(out, c.robot, m);
+    } else if (o.format == "mujoco") {
+      const std::string mjcf_path = fs::path(out).replace_extension(".xml").string();
+      const std::string mjcf = formats::exportMjcf(formats::readRobotFiles(c.robot_arg, c.urdf));
+      formats::writeMujocoExport(out, mjcf_path, mjcf, c.robot.model, m);
+      also = ", MJCF " + mjcf_path;
+    } else {
+      const std::string base_path = fs::path(out).replace_extension(".base_path.yaml").string();
+      formats::writeRos2Trajectory(out, base_path, c.robot.model.name, m);
+      also = ", base " + base_path;
+    }
+    std::cout << o.file << ": " << o.format << " export, " << m.frames() << " frames at " << m.fps << " Hz (clip from "
+              << m.clip_start << " s, usable until " << m.usable_until << " s): " << out << also << "\n";
+    return kOk;
+  } catch (const formats::OutputError& e) {
+    std::cerr << "mrac export: " << e.what() << "\n";
+    return kOutput;
+  } catch (const std::exception& e) {
+    std::cerr << "mrac export: " << e.what() << "\n";
+    return kBadInput;
+  }
+}
+
+}  // namespace
+
+void setup_export(CLI::App& app, int& exit_code) {
+  auto opt = std::make_shared<ExportOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "export", "Export an output file for RL (GMR-style npz), MuJoCo (qpos/qvel + MJCF) or ROS 2 (JointTrajectory)");
+  sub->add_option("file", opt->file, "Output file (.h5) written by mrac run or batch")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--format", opt->format,
+                  "npz: GMR-style motion (root_pos, root_rot x y z w, dof_pos, local_body_pos, ...); mujoco: qpos, "
+                  "qvel in MuJoCo's conventions and joint order, with the MJCF written beside (.xml); ros2: "
+                  "trajectory_msgs/JointTrajectory YAML, the base as a nav_msgs/Path YAML beside (.base_path.yaml)")
+      ->required()
+      ->check(CLI::IsMember({"npz", "mujoco", "ros2"}));
+  sub->add_option("--fps", opt->fps, "Rate of the export (Hz), resampled from the output (default: its own rate)")
+      ->check(bounded(1, formats::kMaxExportFps, "Hz", "fewer than one frame a second cannot follow a motion",
+                      "above the closed loop's 1 kHz control rate the rows only interpolate", false,
+                      "the output's own rate"));
+  sub->add_option("-o,--output", opt->out,
+                  "Export file (default beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml)");
+  sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
+  sub->footer(
+      "The rows keep the lead-in from standing and the return to standing: cut at clip_start and usable_until\n"
+      "(recorded in every export) for the clip alone (docs/formats.md \"Exports\").\n"
+      "Examples:\n  mrac export out/demo_reach_wave.h5 --format npz --fps 30\n"
+      "  mrac export out/demo_reach_wave.h5 --format mujoco -o demo.npz   (and demo.xml)\n"
+      "  mrac export out/demo_reach_wave.h5 --format ros2 --fps 50");
+  sub->callback([opt, &exit_code]() { exit_code = run_export(*opt); });
+}
+
+}  // namespace mrac::tool
