@@ -4,9 +4,10 @@ set -euo pipefail
 pkgs=(cmake g++ clang-14 libclang-rt-14-dev make pkg-config libeigen3-dev liburdfdom-dev libcli11-dev nlohmann-json3-dev
       coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
 # --test: also what the test suite needs beyond the build (headless Chromium for the report page
-# test, h5py to read the HDF5 output with a reader we did not write, clang-format for CI's layout
-# check: scripts/format.sh).
-[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py clang-format-14)
+# test, h5py to read the HDF5 output with a reader we did not write, numpy and PyYAML to read the
+# npz and ROS 2 exports the same way (tests/test_export.cpp), clang-format for CI's layout check:
+# scripts/format.sh).
+[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py python3-numpy python3-yaml clang-format-14)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -80,6 +80,17 @@ target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>"
                            MRAC_TEST_WITH_MUJOCO=$<BOOL:${MRAC_WITH_MUJOCO}>)
 add_dependencies(test_cli mrac)
 
+# Issue 14 item 4: mrac export (the binary end to end; the npz read by numpy and the ROS 2 YAML by PyYAML,
+# skipped without them; the mujoco export loaded into MuJoCo when built with it).
+mrac_add_test(test_export SOURCES test_export.cpp LIBS nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
+target_include_directories(test_export SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})  # fuzz/h5_mutate.hpp: an output without q
+target_compile_definitions(test_export PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>"
+                           MRAC_TEST_WITH_MUJOCO=$<BOOL:${MRAC_WITH_MUJOCO}>)
+if(MRAC_WITH_MUJOCO)
+  target_link_libraries(test_export PRIVATE mujoco::mujoco)
+endif()
+add_dependencies(test_export mrac)
+
 # The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.
 add_test(NAME report_page_renders_in_chromium
   COMMAND ${CMAKE_COMMAND} -E env MRAC_REPORT_OUT=${CMAKE_CURRENT_BINARY_DIR}/report_page.html

@@ -86,8 +86,7 @@ void setup_export(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"npz", "mujoco", "ros2"}));
   sub->add_option("--fps", opt->fps, "Rate of the export (Hz), resampled from the output (default: its own rate)")
       ->check(bounded(1, formats::kMaxExportFps, "Hz", "fewer than one frame a second cannot follow a motion",
-                      "above the closed loop's 1 kHz control rate the rows only interpolate", false,
-                      "the output's own rate"));
+                      "above the closed loop's 1 kHz control rate the rows only interpolate"));
   sub->add_option("-o,--output", opt->out,
                   "Export file (default beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml)");
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");

@@ -1,0 +1,499 @@
+// Issue 14 item 4: mrac export (formats/export.hpp). The demo clip's output exported by the built binary
+// and read back by independent readers: numpy for the .npz (the GMR keys against the HDF5 and our
+// forward kinematics), MuJoCo for the mujoco export (its body positions and velocities from the
+// exported qpos / qvel against ours, the feet on its floor), PyYAML for the ROS 2 YAML; --fps resampling
+// exact at the recorded samples; bad inputs refused naming the file; outputs written atomically.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "fuzz/h5_mutate.hpp"
+#include "mrac/configuration.hpp"
+#include "mrac/formats/export.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
+#include "mrac/formats/npz_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/kinematics.hpp"
+#include "test_util.hpp"
+#if MRAC_TEST_WITH_MUJOCO
+#include "mrac/verify/replay.hpp"
+#include "mujoco_util.hpp"
+#endif
+
+namespace fs = std::filesystem;
+using namespace mrac;
+using nlohmann::json;
+
+namespace {
+
+std::string fileText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Runs `command` through the shell, its output (stdout and stderr) into *output; the exit code.
+int shell(const std::string& command, std::string* output = nullptr) {
+  const fs::path log = fs::temp_directory_path() / ("mrac_export_" + std::to_string(::getpid()) + ".log");
+  const int rc = std::system((command + " > " + log.string() + " 2>&1").c_str());
+  if (output) *output = fileText(log);
+  fs::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+int runMrac(const std::string& args, std::string* output = nullptr) {
+  return shell(std::string(MRAC_BINARY) + " " + args, output);
+}
+
+// The Python with numpy / yaml: Debian's (/usr/bin/python3, where python3-numpy installs), else the
+// first on PATH. Empty when none imports `module`.
+std::string pythonWith(const std::string& module) {
+  for (const char* py : {"/usr/bin/python3", "python3"})
+    if (shell(std::string(py) + " -c 'import " + module + "'") == 0) return py;
+  return "";
+}
+
+// The demo clip run once for every test: its output folder and .h5.
+struct Demo {
+  fs::path dir, h5;
+  formats::ClipFile file;
+  Robot robot;
+};
+const Demo& demo() {
+  static const Demo d = [] {
+    Demo x;
+    x.dir = fs::temp_directory_path() / ("mrac_export_" + std::to_string(::getpid()));
+    fs::remove_all(x.dir);
+    fs::create_directories(x.dir);
+    std::string log;
+    const int rc = runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh -o " + x.dir.string(), &log);
+    if (rc != 0) throw std::runtime_error("mrac run failed (" + std::to_string(rc) + "): " + log);
+    x.h5 = x.dir / "demo_reach_wave.h5";
+    x.file = formats::readClipOutput(x.h5.string());
+    x.robot = formats::loadRobot(x.file.attributes.at("robot_config"));
+    return x;
+  }();
+  struct Remover {
+    fs::path dir;
+    ~Remover() { fs::remove_all(dir); }
+  };
+  static const Remover remover{d.dir};
+  return d;
+}
+
+// The rows every check looks at: first, a quarter, a half, three quarters, last.
+std::vector<int> someRows(int T) { return {0, T / 4, T / 2, 3 * T / 4, T - 1}; }
+
+// A minimal .npz reader for the tests (stored entries, '<f8' and '<U' arrays): name → shape, values.
+struct NpyArray {
+  std::vector<size_t> shape;
+  std::vector<double> f8;
+  std::vector<std::string> strings;
+};
+std::map<std::string, NpyArray> readNpz(const fs::path& path) {
+  const std::string z = fileText(path);
+  auto u16 = [&](size_t at) {
+    return static_cast<uint32_t>(static_cast<unsigned char>(z[at])) |
+           static_cast<uint32_t>(static_cast<unsigned char>(z[at + 1])) << 8;
+  };
+  auto u32 = [&](size_t at) { return u16(at) | u16(at + 2) << 16; };
+  std::map<std::string, NpyArray> out;
+  for (size_t at = 0; at + 30 <= z.size() && u32(at) == 0x04034b50;) {
+    const uint32_t size = u32(at + 18), name_len = u16(at + 26), extra = u16(at + 28);
+    std::string name = z.substr(at + 30, name_len);
+    const std::string npy = z.substr(at + 30 + name_len + extra, size);
+    at += 30 + name_len + extra + size;
+    const size_t header_len =
+        static_cast<unsigned char>(npy[8]) | static_cast<size_t>(static_cast<unsigned char>(npy[9])) << 8;
+    const std::string header = npy.substr(10, header_len);
+    NpyArray a;
+    const size_t s0 = header.find("'shape': (") + 10, s1 = header.find(')', s0);
+    std::stringstream shape(header.substr(s0, s1 - s0));
+    for (std::string d; std::getline(shape, d, ',');)
+      if (d.find_first_not_of(' ') != std::string::npos) a.shape.push_back(std::stoul(d));
+    size_t n = 1;
+    for (size_t d : a.shape) n *= d;
+    const char* data = npy.data() + 10 + header_len;
+    if (header.find("'<f8'") != std::string::npos) {
+      a.f8.resize(n);
+      std::memcpy(a.f8.data(), data, 8 * n);
+    } else {
+      const size_t u = header.find("'<U") + 3, width = std::stoul(header.substr(u));
+      for (size_t k = 0; k < n; ++k) {
+        std::string s;
+        for (size_t c = 0; c < width; ++c) {
+          uint32_t cp;
+          std::memcpy(&cp, data + 4 * (k * width + c), 4);
+          if (cp) s += static_cast<char>(cp);  // the tests' names are ASCII
+        }
+        a.strings.push_back(s);
+      }
+    }
+    out[name.substr(0, name.size() - 4)] = a;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Export, NpyHeaderIsPaddedTo64Bytes) {
+  const double x[6] = {1, 2, 3, 4, 5, 6};
+  for (const std::vector<size_t>& shape : {std::vector<size_t>{}, {6}, {2, 3}, {1, 2, 3}}) {
+    const std::string npy = formats::npyDoubles(shape, x);
+    ASSERT_EQ(npy.compare(0, 6, "\x93NUMPY"), 0);
+    const size_t header_len =
+        static_cast<unsigned char>(npy[8]) | static_cast<size_t>(static_cast<unsigned char>(npy[9])) << 8;
+    EXPECT_EQ((10 + header_len) % 64, 0u);
+    EXPECT_EQ(npy[10 + header_len - 1], '\n');
+  }
+  EXPECT_NE(formats::npyDoubles({2, 3}, x).find("'shape': (2, 3)"), std::string::npos);
+  EXPECT_NE(formats::npyDoubles({6}, x).find("'shape': (6,)"), std::string::npos);
+  EXPECT_NE(formats::npyDoubles({}, x).find("'shape': ()"), std::string::npos);
+  EXPECT_NE(formats::npyStrings({"a", "abc"}).find("'descr': '<U3'"), std::string::npos);
+}
+
+TEST(Export, YamlNumbersAreYaml11Floats) {
+  EXPECT_EQ(formats::yamlNumber(1e-05), "1.0e-05");
+  EXPECT_EQ(formats::yamlNumber(2), "2.0");
+  EXPECT_EQ(formats::yamlNumber(-0.25), "-0.25");
+  EXPECT_EQ(formats::yamlNumber(1e22), "1.0e+22");
+  EXPECT_EQ(formats::yamlNumber(0.1 + 0.2), "0.30000000000000004");
+}
+
+// --fps: a row at a recorded sample is that sample exactly; between them the joints are interpolated
+// linearly and the base quaternion stays a unit quaternion between its neighbours.
+TEST(Export, ResamplingIsExactAtTheRecordedSamples) {
+  const Demo& d = demo();
+  const ClipResult& r = d.file.result;
+  const FeasibilityReport rep;
+  const int T = r.steps();
+  ASSERT_EQ(r.rate, 200);
+  const formats::ExportMotion same = formats::exportMotion(r, rep);
+  EXPECT_EQ(same.frames(), T);
+  EXPECT_EQ(same.q.data, r.q.data);
+  EXPECT_EQ(same.v.data, r.v.data);
+  for (double fps : {100.0, 30.0, 400.0, 1000.0, 7.0}) {
+    SCOPED_TRACE(fps);
+    const formats::ExportMotion m = formats::exportMotion(r, rep, fps);
+    EXPECT_EQ(m.fps, fps);
+    EXPECT_EQ(m.frames(), static_cast<int>(std::floor((T - 1) * fps / 200 + 1e-9)) + 1);
+    int exact = 0;
+    for (int k = 0; k < m.frames(); ++k) {
+      EXPECT_NEAR(m.time(k, 0), r.time(0, 0) + k / fps, 1e-9);
+      const double u = k * 200.0 / fps;
+      if (u == std::floor(u)) {  // a recorded sample
+        const int i = static_cast<int>(u);
+        ++exact;
+        for (const auto& [got, want] : {std::pair{&m.q, &r.q}, {&m.v, &r.v}, {&m.a, &r.a}, {&m.tau, &r.tau}})
+          ASSERT_TRUE(got->operator[](k) == want->operator[](i)) << "row " << k << " vs sample " << i;
+        continue;
+      }
+      const int i = static_cast<int>(std::floor(u));
+      const double f = u - i;
+      const auto q = m.q[k];
+      EXPECT_NEAR(q.segment<4>(3).norm(), 1.0, 1e-12);
+      EXPECT_LT((q.tail(q.size() - 7) - ((1 - f) * r.q[i] + f * r.q[i + 1]).tail(q.size() - 7)).norm(), 1e-12);
+      EXPECT_LT((m.v[k].tail(q.size() - 7) - ((1 - f) * r.v[i] + f * r.v[i + 1]).tail(q.size() - 7)).norm(), 1e-9);
+      const Eigen::Quaterniond Q(q(3), q(4), q(5), q(6)), Q0(r.q(i, 3), r.q(i, 4), r.q(i, 5), r.q(i, 6)),
+          Q1(r.q(i + 1, 3), r.q(i + 1, 4), r.q(i + 1, 5), r.q(i + 1, 6));
+      EXPECT_LE(Q.angularDistance(Q0), Q0.angularDistance(Q1) + 1e-12);
+      EXPECT_LE(Q.angularDistance(Q1), Q0.angularDistance(Q1) + 1e-12);
+    }
+    EXPECT_GT(exact, 0);
+  }
+  for (double bad : {0.0 - 1, 1e9, std::nan("")})
+    EXPECT_THROW(formats::exportMotion(r, rep, bad), std::invalid_argument);
+}
+
+// The npz read by numpy: every GMR key, its dtype and shape, and the values against the HDF5 and our
+// forward kinematics (exactly: float64 written and read back bit for bit).
+TEST(Export, NpzReadByNumpy) {
+  const std::string py = pythonWith("numpy");
+  if (py.empty()) GTEST_SKIP() << "python3 with numpy not found (Debian: apt-get install python3-numpy)";
+  const Demo& d = demo();
+  const fs::path out = d.dir / "numpy_check.npz", dump = d.dir / "numpy_check.json";
+  std::string log;
+  ASSERT_EQ(runMrac("export " + d.h5.string() + " --format npz -o " + out.string(), &log), 0) << log;
+  const std::string script =
+      "import json, sys, numpy\n"
+      "d = numpy.load(sys.argv[1])\n"
+      "rows = [int(r) for r in sys.argv[3].split(',')]\n"
+      "o = {'files': sorted(d.files), 'dtype': {k: d[k].dtype.str for k in d.files},\n"
+      "     'shape': {k: list(d[k].shape) for k in d.files}, 'fps': float(d['fps']),\n"
+      "     'clip_start': float(d['clip_start']), 'usable_until': float(d['usable_until']),\n"
+      "     'dof_names': [str(s) for s in d['dof_names']], 'link_body_list': [str(s) for s in d['link_body_list']],\n"
+      "     'meta': json.loads(str(d['meta'][0]))}\n"
+      "for k in ['root_pos', 'root_rot', 'dof_pos', 'joint_vel', 'root_lin_vel', 'root_ang_vel', 'local_body_pos', "
+      "'local_body_rot', 'time']:\n"
+      "    o[k] = [d[k][r].tolist() for r in rows]\n"
+      "json.dump(o, open(sys.argv[2], 'w'))\n";
+  const fs::path script_path = d.dir / "numpy_check.py";
+  std::ofstream(script_path) << script;
+  const ClipResult& r = d.file.result;
+  const std::vector<int> rows = someRows(r.steps());
+  std::string row_list;
+  for (int k : rows) row_list += (row_list.empty() ? "" : ",") + std::to_string(k);
+  ASSERT_EQ(shell(py + " " + script_path.string() + " " + out.string() + " " + dump.string() + " " + row_list, &log), 0)
+      << log;
+  const json o = json::parse(fileText(dump));
+  const Model& model = d.robot.model;
+  const size_t nj = static_cast<size_t>(model.nj), T = static_cast<size_t>(r.steps());
+  const size_t B = model.frames.size() - d.robot.config.extra_frames.size();
+  for (const char* k : {"fps", "root_pos", "root_rot", "dof_pos", "dof_names", "local_body_pos", "link_body_list",
+                        "joint_vel", "root_lin_vel", "root_ang_vel", "usable_until", "clip_start"})
+    EXPECT_NE(std::find(o["files"].begin(), o["files"].end(), k), o["files"].end()) << k;
+  EXPECT_EQ(o["dtype"]["root_pos"], "<f8");
+  EXPECT_EQ(o["shape"]["root_pos"], json({T, 3}));
+  EXPECT_EQ(o["shape"]["root_rot"], json({T, 4}));
+  EXPECT_EQ(o["shape"]["dof_pos"], json({T, nj}));
+  EXPECT_EQ(o["shape"]["local_body_pos"], json({T, B, 3}));
+  EXPECT_EQ(o["shape"]["link_body_list"], json({B}));
+  EXPECT_EQ(o["fps"], 200.0);
+  EXPECT_EQ(o["dof_names"].get<std::vector<std::string>>(), r.joint_names);
+  EXPECT_EQ(o["meta"]["robot"], model.name);
+  const json report = json::parse(fileText(d.dir / "demo_reach_wave.report.json"));
+  EXPECT_EQ(o["clip_start"], report["trajectory"]["clip_start_s"]);
+  EXPECT_EQ(o["usable_until"], report["usable_until_s"]);
+  EXPECT_GT(o["clip_start"].get<double>(), 0);  // the lead-in is kept
+  Data data(model);
+  for (size_t n = 0; n < rows.size(); ++n) {
+    const int k = rows[n];
+    SCOPED_TRACE(k);
+    const auto q = r.q[k];
+    const auto v = r.v[k];
+    EXPECT_EQ(o["time"][n], r.time(k, 0));
+    EXPECT_EQ(o["root_pos"][n], json({q(0), q(1), q(2)}));
+    EXPECT_EQ(o["root_rot"][n], json({q(4), q(5), q(6), q(3)}));  // x y z w
+    for (size_t j = 0; j < nj; ++j) {
+      EXPECT_EQ(o["dof_pos"][n][j], q(7 + j));
+      EXPECT_EQ(o["joint_vel"][n][j], v(6 + j));
+    }
+    forwardKinematics(model, data, q);
+    const Pose X_WB = basePose(q);
+    const Vec3 w = X_WB.R * v.head<3>(), lin = X_WB.R * v.segment<3>(3);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(o["root_ang_vel"][n][c].get<double>(), w(c), 1e-12);
+      EXPECT_NEAR(o["root_lin_vel"][n][c].get<double>(), lin(c), 1e-12);
+    }
+    for (size_t b = 0; b < B; ++b) {
+      EXPECT_EQ(o["link_body_list"][b], model.frames[b].name);
+      const Pose X_WF = framePlacement(model, data, static_cast<int>(b));
+      // The body in the world again from its root-frame pose.
+      const Vec3 p(o["local_body_pos"][n][b][0], o["local_body_pos"][n][b][1], o["local_body_pos"][n][b][2]);
+      const auto& qb = o["local_body_rot"][n][b];
+      const Mat3 R = quatToRot(qb[3], qb[0], qb[1], qb[2]);
+      EXPECT_LT((X_WB.act(p) - X_WF.p).norm(), 1e-12) << model.frames[b].name;
+      EXPECT_LT((X_WB.R * R - X_WF.R).norm(), 1e-12) << model.frames[b].name;
+    }
+  }
+  // --fps 30: every third row is a recorded sample (row 3 is sample 20).
+  ASSERT_EQ(runMrac("export " + d.h5.string() + " --format npz --fps 30 -o " + out.string(), &log), 0) << log;
+  ASSERT_EQ(shell(py + " " + script_path.string() + " " + out.string() + " " + dump.string() + " 0,1,3", &log), 0)
+      << log;
+  const json o30 = json::parse(fileText(dump));
+  EXPECT_EQ(o30["fps"], 30.0);
+  EXPECT_EQ(o30["shape"]["dof_pos"][0], (T - 1) * 30 / 200 + 1);
+  EXPECT_EQ(o30["dof_pos"][2][0], r.q(20, 7));
+  EXPECT_EQ(o30["time"][2], r.time(20, 0));
+}
+
+// The ROS 2 YAML read by PyYAML (the parser `ros2 topic pub` uses): the JointTrajectory's fields and
+// the base path against the HDF5, exactly. At --fps 50 (every fourth recorded row: pure-Python PyYAML
+// takes 6 s for the 8 MB of the full rate).
+TEST(Export, Ros2YamlReadByPyYaml) {
+  const std::string py = pythonWith("yaml");
+  if (py.empty()) GTEST_SKIP() << "python3 with yaml not found (Debian: apt-get install python3-yaml)";
+  const Demo& d = demo();
+  const fs::path out = d.dir / "ros2_check.yaml", base = d.dir / "ros2_check.base_path.yaml",
+                 dump = d.dir / "ros2_check.json";
+  std::string log;
+  ASSERT_EQ(runMrac("export " + d.h5.string() + " --format ros2 --fps 50 -o " + out.string(), &log), 0) << log;
+  ASSERT_TRUE(fs::exists(base)) << log;
+  const std::string script =
+      "import json, sys, yaml\n"
+      "load = lambda p: yaml.load(open(p), Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))\n"
+      "t = load(sys.argv[1])\n"
+      "b = load(sys.argv[2])\n"
+      "rows = [int(r) for r in sys.argv[4].split(',')]\n"
+      "o = {'joint_names': t['joint_names'], 'points': len(t['points']), 'poses': len(b['poses']),\n"
+      "     'frame_id': b['header']['frame_id'], 'p': [t['points'][r] for r in rows],\n"
+      "     'pose': [b['poses'][r]['pose'] for r in rows]}\n"
+      "json.dump(o, open(sys.argv[3], 'w'))\n";
+  const fs::path script_path = d.dir / "ros2_check.py";
+  std::ofstream(script_path) << script;
+  const ClipResult& r = d.file.result;
+  const int T = (r.steps() - 1) / 4 + 1;
+  const std::vector<int> rows = someRows(T);
+  std::string row_list;
+  for (int k : rows) row_list += (row_list.empty() ? "" : ",") + std::to_string(k);
+  ASSERT_EQ(shell(py + " " + script_path.string() + " " + out.string() + " " + base.string() + " " + dump.string() +
+                      " " + row_list,
+                  &log),
+            0)
+      << log;
+  const json o = json::parse(fileText(dump));
+  EXPECT_EQ(o["joint_names"].get<std::vector<std::string>>(), r.joint_names);
+  EXPECT_EQ(o["points"], T);
+  EXPECT_EQ(o["poses"], T);
+  EXPECT_EQ(o["frame_id"], "world");
+  const size_t nj = r.joint_names.size();
+  for (size_t n = 0; n < rows.size(); ++n) {
+    const int k = 4 * rows[n];  // the recorded sample
+    SCOPED_TRACE(k);
+    const json& p = o["p"][n];
+    for (size_t j = 0; j < nj; ++j) {
+      ASSERT_TRUE(p["positions"][j].is_number_float());
+      EXPECT_EQ(p["positions"][j], r.q(k, 7 + j));
+      EXPECT_EQ(p["velocities"][j], r.v(k, 6 + j));
+      EXPECT_EQ(p["accelerations"][j], r.a(k, 6 + j));
+      EXPECT_EQ(p["effort"][j], r.tau(k, 6 + j));
+    }
+    const long long ns = std::llround((r.time(k, 0) - r.time(0, 0)) * 1e9);
+    EXPECT_EQ(p["time_from_start"]["sec"], ns / 1000000000);
+    EXPECT_EQ(p["time_from_start"]["nanosec"], ns % 1000000000);
+    const json& pose = o["pose"][n];
+    EXPECT_EQ(pose["position"]["x"], r.q(k, 0));
+    EXPECT_EQ(pose["position"]["y"], r.q(k, 1));
+    EXPECT_EQ(pose["position"]["z"], r.q(k, 2));
+    EXPECT_EQ(pose["orientation"]["w"], r.q(k, 3));
+    EXPECT_EQ(pose["orientation"]["x"], r.q(k, 4));
+    EXPECT_EQ(pose["orientation"]["y"], r.q(k, 5));
+    EXPECT_EQ(pose["orientation"]["z"], r.q(k, 6));
+  }
+}
+
+#if MRAC_TEST_WITH_MUJOCO
+// The mujoco export in MuJoCo: the written MJCF loaded, qpos and qvel set from the export, and its body
+// positions and velocities (mj_objectVelocity of each body frame, world-aligned) against our forward
+// kinematics of the same recorded q, v; the soles on MuJoCo's floor at the first and last rows.
+TEST(Export, MujocoExportMatchesOwnKinematics) {
+  const Demo& d = demo();
+  const fs::path out = d.dir / "mujoco_check.npz", xml = d.dir / "mujoco_check.xml";
+  std::string log;
+  ASSERT_EQ(runMrac("export " + d.h5.string() + " --format mujoco -o " + out.string(), &log), 0) << log;
+  ASSERT_TRUE(fs::exists(xml)) << log;
+  const auto z = readNpz(out);
+  const test::MjModelPtr m = test::loadMjcf(fileText(xml));
+  const test::MjDataPtr md(mj_makeData(m.get()));
+  const Model& model = d.robot.model;
+  const ClipResult& r = d.file.result;
+  const size_t T = static_cast<size_t>(r.steps());
+  ASSERT_EQ(z.at("qpos").shape, (std::vector<size_t>{T, static_cast<size_t>(m->nq)}));
+  ASSERT_EQ(z.at("qvel").shape, (std::vector<size_t>{T, static_cast<size_t>(m->nv)}));
+  // joint_names: MuJoCo's joints after the free joint, in qpos order.
+  const auto& names = z.at("joint_names").strings;
+  ASSERT_EQ(names.size(), static_cast<size_t>(model.nj));
+  for (size_t k = 0; k < names.size(); ++k) {
+    const int id = mj_name2id(m.get(), mjOBJ_JOINT, names[k].c_str());
+    ASSERT_GE(id, 0) << names[k];
+    EXPECT_EQ(m->jnt_qposadr[id], static_cast<int>(7 + k)) << names[k];
+  }
+  Data data(model);
+  double worst_p = 0, worst_v = 0;
+  for (int k : someRows(r.steps())) {
+    for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[k * m->nq + i];
+    for (int i = 0; i < m->nv; ++i) md->qvel[i] = z.at("qvel").f8[k * m->nv + i];
+    mj_forward(m.get(), md.get());
+    forwardKinematics(model, data, r.q[k], r.v[k]);
+    for (size_t f = 0; f < model.frames.size(); ++f) {
+      const int body = mj_name2id(m.get(), mjOBJ_BODY, model.frames[f].name.c_str());
+      if (body < 0) continue;  // an extra frame (a site)
+      const Pose X = framePlacement(model, data, static_cast<int>(f));
+      worst_p = std::max(worst_p, (test::mujocoBodyPose(md.get(), body).p - X.p).norm());
+      // Ours: the body's velocity (body coordinates) at the frame's origin, world-aligned.
+      const Frame& fr = model.frames[f];
+      const Mat3 R_WB = data.oMi[fr.body].R;
+      const Vec3 w = data.v[fr.body].head<3>(), vb = data.v[fr.body].tail<3>() + w.cross(fr.placement.p);
+      mjtNum res[6];
+      mj_objectVelocity(m.get(), md.get(), mjOBJ_XBODY, body, res, 0);
+      worst_v = std::max(worst_v, (Vec3(res[0], res[1], res[2]) - R_WB * w).norm());
+      worst_v = std::max(worst_v, (Vec3(res[3], res[4], res[5]) - R_WB * vb).norm());
+    }
+  }
+  std::printf("MuJoCo vs ours over %zu rows: body positions %.3g m, velocities %.3g\n", someRows(r.steps()).size(),
+              worst_p, worst_v);
+  EXPECT_LT(worst_p, 1e-9) << "m";
+  EXPECT_LT(worst_v, 1e-9) << "m/s, rad/s";
+  // The soles' corner spheres touch MuJoCo's floor (within 2 mm) standing at the start and the end.
+  for (int k : {0, r.steps() - 1}) {
+    for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[k * m->nq + i];
+    mj_forward(m.get(), md.get());
+    for (const auto& foot : d.robot.config.feet)
+      for (size_t c = 0; c < foot.sole_polygon.size(); ++c) {
+        const int g =
+            mj_name2id(m.get(), mjOBJ_GEOM, verify::soleCornerGeom(foot.sole_frame, static_cast<int>(c)).c_str());
+        ASSERT_GE(g, 0);
+        EXPECT_NEAR(md->geom_xpos[3 * g + 2] - m->geom_size[3 * g], 0.0, 2e-3) << foot.sole_frame << " corner " << c;
+      }
+  }
+}
+#endif
+
+// Bad inputs: refused with the file named and the usage or input exit code; nothing written.
+TEST(Export, BadInputsAreRefusedNamingTheFile) {
+  const Demo& d = demo();
+  const fs::path dir = d.dir / "bad";
+  fs::create_directories(dir);
+  std::string log;
+  // Not an HDF5 file.
+  const fs::path text = dir / "not_h5.h5";
+  std::ofstream(text) << "this is not an HDF5 file\n";
+  EXPECT_EQ(runMrac("export " + text.string() + " --format npz", &log), 3) << log;
+  EXPECT_NE(log.find(text.string()), std::string::npos) << log;
+  // An output without q.
+  const fs::path no_q = dir / "no_q.h5";
+  fs::copy_file(d.h5, no_q, fs::copy_options::overwrite_existing);
+  {
+    const hid_t f = h5test::openForWriting(no_q.string());
+    ASSERT_GE(f, 0);
+    ASSERT_TRUE(h5test::deleteLink(f, "q"));
+    H5Fclose(f);
+  }
+  EXPECT_EQ(runMrac("export " + no_q.string() + " --format mujoco", &log), 3) << log;
+  EXPECT_NE(log.find(no_q.string()), std::string::npos) << log;
+  EXPECT_NE(log.find("q"), std::string::npos) << log;
+  // Rates and formats.
+  for (const char* fps : {"0", "-5", "1e9", "nan", "abc", "0.5", "1001"}) {
+    EXPECT_EQ(
+        runMrac("export " + d.h5.string() + " --format npz --fps " + fps + " -o " + (dir / "x.npz").string(), &log), 2)
+        << fps << ": " << log;
+    EXPECT_NE(log.find("--fps"), std::string::npos) << log;
+  }
+  EXPECT_EQ(runMrac("export " + d.h5.string() + " --format csv", &log), 2) << log;
+  EXPECT_EQ(runMrac("export " + d.h5.string(), &log), 2) << log;  // --format is required
+  EXPECT_EQ(runMrac("export " + (dir / "absent.h5").string() + " --format npz", &log), 2) << log;
+  // An output that cannot be written: a folder in the way. Nothing left behind.
+  fs::create_directories(dir / "in_the_way.npz");
+  EXPECT_EQ(runMrac("export " + d.h5.string() + " --format npz -o " + (dir / "in_the_way.npz").string(), &log), 4)
+      << log;
+  EXPECT_NE(log.find("in_the_way.npz"), std::string::npos) << log;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+    if (e.is_regular_file()) EXPECT_NE(e.path().extension(), ".npz") << e.path() << " written by a refused export";
+  }
+  fs::remove(dir / "in_the_way.npz");
+}
+
+// Default names beside the .h5, written through temporaries (none left).
+TEST(Export, DefaultNamesBesideTheOutput) {
+  const Demo& d = demo();
+  std::string log;
+  for (const char* f : {"npz", "mujoco", "ros2"})
+    ASSERT_EQ(runMrac("export " + d.h5.string() + " --format " + f, &log), 0) << log;
+  for (const char* name : {"demo_reach_wave.npz", "demo_reach_wave.mujoco.npz", "demo_reach_wave.mujoco.xml",
+                           "demo_reach_wave.ros2.yaml", "demo_reach_wave.ros2.base_path.yaml"})
+    EXPECT_TRUE(fs::is_regular_file(d.dir / name)) << name;
+  for (const auto& e : fs::directory_iterator(d.dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
