@@ -15,6 +15,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "fuzz/h5_mutate.hpp"
@@ -169,6 +170,52 @@ TEST(Export, YamlNumbersAreYaml11Floats) {
   EXPECT_EQ(formats::yamlNumber(-0.25), "-0.25");
   EXPECT_EQ(formats::yamlNumber(1e22), "1.0e+22");
   EXPECT_EQ(formats::yamlNumber(0.1 + 0.2), "0.30000000000000004");
+}
+
+// A given MJCF's joints in document order (comments skipped, bodies tracked), and the refusals.
+TEST(Export, MjcfJointsInDocumentOrder) {
+  const std::string xml =
+      "<mujoco><default><joint name='not_a_joint'/></default><worldbody>\n"
+      "<!-- <joint name='commented'/> -->\n"
+      "<body name='base'><freejoint name='root'/><body name=\"a\"><joint name=\"j&amp;1\" axis='0 0 1'/></body>\n"
+      "<body name='b'><joint type='slide' name='j2'/><body name='c'/></body></body></worldbody></mujoco>";
+  const auto joints = formats::mjcfJoints(xml, "t.xml");
+  ASSERT_EQ(joints.size(), 3u);
+  EXPECT_EQ(joints[0].type, "free");
+  EXPECT_EQ(joints[0].body, "base");
+  EXPECT_EQ(joints[1].name, "j&1");
+  EXPECT_EQ(joints[1].type, "hinge");
+  EXPECT_EQ(joints[1].body, "a");
+  EXPECT_EQ(joints[2].type, "slide");
+  EXPECT_EQ(joints[2].body, "b");
+  auto refused = [](const std::string& text, const std::string& what) {
+    try {
+      formats::mjcfJoints(text, "t.xml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find("t.xml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  refused("<mujoco><worldbody><body name='b'><joint name='x' type='ball'/></body></worldbody></mujoco>", "ball");
+  refused("<mujoco><worldbody><include file='robot.xml'/></worldbody></mujoco>", "include");
+  refused("<mujoco></mujoco>", "no <worldbody>");
+  refused("<mujoco><worldbody><body name='b'><joint name='x'", "not closed");
+  // Mapped onto the demo's robot: the first joint must be a free joint on its base link.
+  const Model& model = demo().robot.model;
+  EXPECT_THROW(formats::mjcfJointMap(joints, model, "t.xml"), ModelError);
+  std::vector<formats::MjcfJoint> ours{{"root", "free", model.body_name[0]}};
+  for (int j = model.nj - 1; j >= 0; --j) ours.push_back({model.joint_name[model.bodyOfJoint(j)], "hinge", "x"});
+  const std::vector<int> col = formats::mjcfJointMap(ours, model, "t.xml");
+  ASSERT_EQ(static_cast<int>(col.size()), model.nj);
+  EXPECT_EQ(col.front(), model.nj - 1);  // reversed order, mapped by name
+  ours.pop_back();
+  try {
+    formats::mjcfJointMap(ours, model, "t.xml");
+    ADD_FAILURE() << "a joint missing was accepted";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no joint for"), std::string::npos) << e.what();
+  }
 }
 
 // --fps: a row at a recorded sample is that sample exactly; between them the joints are interpolated
@@ -438,6 +485,132 @@ TEST(Export, MujocoExportMatchesOwnKinematics) {
       }
   }
 }
+
+// Issue 14 "Proof": the mujoco export of the demo on the corpus H1 and G1 in MuJoCo, every frame:
+// mj_kinematics from the exported qpos puts every body where our forward kinematics does, and the
+// soles' corner spheres on the floor (within 2 mm: the feet stay planted in the demo).
+TEST(Export, MujocoExportOfH1AndG1KeepsTheFeetOnTheFloor) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  for (const char* name : {"h1", "g1"}) {
+    SCOPED_TRACE(name);
+    const fs::path dir = demo().dir / name;
+    std::string log;
+    ASSERT_EQ(
+        runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --robot " + std::string(name) + " -o " + dir.string(), &log),
+        0)
+        << log;
+    const fs::path h5 = dir / "demo_reach_wave.h5", out = dir / "mj.npz", xml = dir / "mj.xml";
+    ASSERT_EQ(runMrac("export " + h5.string() + " --format mujoco -o " + out.string(), &log), 0) << log;
+    const formats::ClipFile file = formats::readClipOutput(h5.string());
+    const Robot robot = formats::loadRobot(file.attributes.at("robot_config"));
+    const auto z = readNpz(out);
+    const test::MjModelPtr m = test::loadMjcf(fileText(xml));
+    const test::MjDataPtr md(mj_makeData(m.get()));
+    Data data(robot.model);
+    const int T = file.result.steps();
+    double worst_p = 0, worst_sole = 0;
+    for (int k = 0; k < T; ++k) {
+      for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[static_cast<size_t>(k) * m->nq + i];
+      mj_kinematics(m.get(), md.get());
+      forwardKinematics(robot.model, data, file.result.q[k]);
+      for (size_t f = 0; f < robot.model.frames.size(); ++f) {
+        const int body = mj_name2id(m.get(), mjOBJ_BODY, robot.model.frames[f].name.c_str());
+        if (body >= 0)
+          worst_p = std::max(worst_p, (test::mujocoBodyPose(md.get(), body).p -
+                                       framePlacement(robot.model, data, static_cast<int>(f)).p)
+                                          .norm());
+      }
+      for (const auto& foot : robot.config.feet)
+        for (size_t c = 0; c < foot.sole_polygon.size(); ++c) {
+          const int g =
+              mj_name2id(m.get(), mjOBJ_GEOM, verify::soleCornerGeom(foot.sole_frame, static_cast<int>(c)).c_str());
+          ASSERT_GE(g, 0);
+          worst_sole = std::max(worst_sole, std::abs(md->geom_xpos[3 * g + 2] - m->geom_size[3 * g]));
+        }
+    }
+    std::printf(
+        "%s: %d frames in MuJoCo: body positions within %.3g m of ours, sole corners within %.3g m of the floor\n",
+        name, T, worst_p, worst_sole);
+    EXPECT_LT(worst_p, 1e-9);
+    EXPECT_LT(worst_sole, 2e-3);
+  }
+}
+
+// A given MJCF (MuJoCo Menagerie's H1 and G1, its meshes left out since the corpus has none): the
+// export's joint order is MuJoCo's qpos order for it, the names mapped (H1's lack URDF's "_joint"), and
+// qpos put into it places the bodies as our kinematics does (Menagerie's H1 numbers are rounded: 1e-5 m;
+// its G1 is 1 cm off at the waist, below).
+// The actuators, sensors, keyframes, options and the joints' actuatorfrcrange are left out too (G1's
+// use attributes and an integrator newer than MuJoCo 2.2.2).
+TEST(Export, MujocoExportInAGivenMjcfsJointOrder) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  // Menagerie's G1 is not the corpus URDF's G1 at the waist: waist_roll_link 0.044 m above waist_yaw_link
+  // and torso_link at it, the URDF 0.035 m and 0.019 m above that: the torso and arms 1 cm apart.
+  struct Given {
+    const char* robot;
+    const char* mjcf;
+    double tolerance;  // m
+  };
+  for (auto [name, mjcf, tolerance] :
+       {Given{"h1", "unitree_h1/h1_menagerie.xml", 1e-5}, Given{"g1", "unitree_g1/g1_menagerie.xml", 0.0101}}) {
+    SCOPED_TRACE(name);
+    const fs::path dir = demo().dir / (std::string(name) + "_given");
+    const fs::path given = fs::path(corpus) / "robots" / mjcf;
+    std::string log;
+    ASSERT_EQ(
+        runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --robot " + std::string(name) + " -o " + dir.string(), &log),
+        0)
+        << log;
+    const fs::path h5 = dir / "demo_reach_wave.h5", out = dir / "given.npz";
+    ASSERT_EQ(
+        runMrac("export " + h5.string() + " --format mujoco --mjcf " + given.string() + " -o " + out.string(), &log), 0)
+        << log;
+    EXPECT_FALSE(fs::exists(dir / "given.xml"));  // the given MJCF is only read
+    const auto z = readNpz(out);
+    // The MJCF without its meshes.
+    std::string text = fileText(given);
+    text = std::regex_replace(text, std::regex("<mesh [^>]*/>"), "");
+    text = std::regex_replace(text, std::regex("<geom [^>]*mesh=\"[^\"]*\"[^>]*/>"), "");
+    text = std::regex_replace(text, std::regex("<geom class=\"visual\"[^>]*/>"), "");
+    // Actuators (G1's use dampratio and inheritrange, newer than MuJoCo 2.2.2): not needed here.
+    text = std::regex_replace(text, std::regex("<actuator>[\\s\\S]*?</actuator>"), "");
+    text = std::regex_replace(text, std::regex("<position [^>]*/>"), "");
+    text = std::regex_replace(text, std::regex(" actuatorfrcrange=\"[^\"]*\""), "");
+    for (const char* block : {"sensor", "keyframe"})
+      text = std::regex_replace(text, std::regex("<" + std::string(block) + ">[\\s\\S]*?</" + block + ">"), "");
+    text = std::regex_replace(text, std::regex("<option [^>]*/>"), "");
+    text = std::regex_replace(text, std::regex(" range=\"[^\"]*\""), "");  // G1: ranges without autolimits
+    const test::MjModelPtr m = test::loadMjcf(text);
+    const test::MjDataPtr md(mj_makeData(m.get()));
+    const auto& names = z.at("joint_names").strings;
+    ASSERT_EQ(static_cast<int>(names.size()) + 7, m->nq);
+    for (size_t k = 0; k < names.size(); ++k) {
+      const int id = mj_name2id(m.get(), mjOBJ_JOINT, names[k].c_str());
+      ASSERT_GE(id, 0) << names[k];
+      EXPECT_EQ(m->jnt_qposadr[id], static_cast<int>(7 + k)) << names[k];
+    }
+    const formats::ClipFile file = formats::readClipOutput(h5.string());
+    const Robot robot = formats::loadRobot(file.attributes.at("robot_config"));
+    EXPECT_EQ(z.at("model_joint_names").strings.size(), names.size());
+    Data data(robot.model);
+    double worst = 0;
+    int compared = 0;
+    for (int k : someRows(file.result.steps())) {
+      for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[static_cast<size_t>(k) * m->nq + i];
+      mj_kinematics(m.get(), md.get());
+      forwardKinematics(robot.model, data, file.result.q[k]);
+      for (int b = 1; b < m->nbody; ++b) {
+        const int f = robot.model.frameId(mj_id2name(m.get(), mjOBJ_BODY, b));
+        if (f < 0) continue;
+        ++compared;
+        worst = std::max(worst, (test::mujocoBodyPose(md.get(), b).p - framePlacement(robot.model, data, f).p).norm());
+      }
+    }
+    std::printf("%s in %s: %d body positions within %.3g m of ours\n", name, mjcf, compared, worst);
+    EXPECT_GT(compared, 10 * 5);
+    EXPECT_LT(worst, tolerance);
+  }
+}
 #endif
 
 // Bad inputs: refused with the file named and the usage or input exit code; nothing written.
@@ -471,6 +644,16 @@ TEST(Export, BadInputsAreRefusedNamingTheFile) {
     EXPECT_NE(log.find("--fps"), std::string::npos) << log;
   }
   EXPECT_EQ(runMrac("export " + d.h5.string() + " --format csv", &log), 2) << log;
+  EXPECT_EQ(runMrac("export " + d.h5.string() + " --format npz --mjcf " + text.string(), &log), 2) << log;
+  // A given MJCF that is not the robot's.
+  const fs::path other = dir / "other.xml";
+  std::ofstream(other) << "<mujoco><worldbody><body name='x'><freejoint/></body></worldbody></mujoco>";
+  EXPECT_EQ(runMrac("export " + d.h5.string() + " --format mujoco --mjcf " + other.string() + " -o " +
+                        (dir / "m.npz").string(),
+                    &log),
+            3)
+      << log;
+  EXPECT_NE(log.find(other.string()), std::string::npos) << log;
   EXPECT_EQ(runMrac("export " + d.h5.string(), &log), 2) << log;  // --format is required
   EXPECT_EQ(runMrac("export " + (dir / "absent.h5").string() + " --format npz", &log), 2) << log;
   // An output that cannot be written: a folder in the way. Nothing left behind.

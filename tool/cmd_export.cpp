@@ -9,6 +9,7 @@
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/export.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/regular_file.hpp"
 
 namespace mrac::tool {
 
@@ -22,6 +23,7 @@ struct ExportOptions {
   double fps = 0;  // 0: the recorded rate
   std::string out;  // empty: beside the .h5
   std::string robot;  // overrides the recorded robot config
+  std::string mjcf;  // mujoco: the user's MJCF (its joint order and names) instead of the one mrac writes
 };
 
 // The default name beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml.
@@ -34,6 +36,10 @@ std::string defaultOutput(const ExportOptions& o) {
 
 int run_export(const ExportOptions& o) {
   const std::string out = o.out.empty() ? defaultOutput(o) : o.out;
+  if (!o.mjcf.empty() && o.format != "mujoco") {
+    std::cerr << "mrac export: --mjcf goes with --format mujoco\n";
+    return kUsage;
+  }
   try {
     const ReopenedClip c = reopenClip(o.file, o.robot);
     formats::ExportMotion m;
@@ -47,6 +53,12 @@ int run_export(const ExportOptions& o) {
     std::string also;
     if (o.format == "npz") {
       formats::writeGmrNpz(out, c.robot, m);
+    } else if (o.format == "mujoco" && !o.mjcf.empty()) {
+      std::string mjcf, why;
+      if (!formats::readRegularFile(o.mjcf, 64u << 20, mjcf, why))  // Menagerie's MJCFs: 10-30 kB
+        throw std::runtime_error(o.mjcf + ": " + why);
+      formats::writeMujocoExport(out, o.mjcf, mjcf, c.robot.model, m, false);
+      also = ", in the joint order of " + o.mjcf;
     } else if (o.format == "mujoco") {
       const std::string mjcf_path = fs::path(out).replace_extension(".xml").string();
       const std::string mjcf = formats::exportMjcf(formats::readRobotFiles(c.robot_arg, c.urdf));
@@ -90,11 +102,16 @@ void setup_export(CLI::App& app, int& exit_code) {
   sub->add_option("-o,--output", opt->out,
                   "Export file (default beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml)");
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
+  sub->add_option("--mjcf", opt->mjcf,
+                  "mujoco: qpos/qvel in the joint order of this MJCF (e.g. MuJoCo Menagerie's; joints matched by "
+                  "name, '_joint' added or removed) instead of the MJCF mrac writes")
+      ->check(CLI::ExistingFile);
   sub->footer(
       "The rows keep the lead-in from standing and the return to standing: cut at clip_start and usable_until\n"
       "(recorded in every export) for the clip alone (docs/formats.md \"Exports\").\n"
       "Examples:\n  mrac export out/demo_reach_wave.h5 --format npz --fps 30\n"
       "  mrac export out/demo_reach_wave.h5 --format mujoco -o demo.npz   (and demo.xml)\n"
+      "  mrac export out/h1/demo_reach_wave.h5 --format mujoco --mjcf mujoco_menagerie/unitree_h1/h1.xml\n"
       "  mrac export out/demo_reach_wave.h5 --format ros2 --fps 50");
   sub->callback([opt, &exit_code]() { exit_code = run_export(*opt); });
 }

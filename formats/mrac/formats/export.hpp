@@ -50,16 +50,30 @@ void writeGmrNpz(const std::string& path, const Robot& robot, const ExportMotion
 /// The MJCF of the mujoco export: the robot's configured description as MuJoCo reads it (free joint
 /// "root", joint limits, a floor and the sole corner geoms, as `mrac verify` simulates it).
 std::string exportMjcf(const RobotFiles& files);
-/// MuJoCo joint names in qpos order: the hinge and slide <joint> elements of `mjcf` in document order
-/// (bodies are numbered depth-first in document order; the free joint comes first).
-std::vector<std::string> mjcfJointOrder(const std::string& mjcf);
+/// The joints of an MJCF in qpos order: the <joint> and <freejoint> elements inside <worldbody> in
+/// document order (MuJoCo numbers bodies depth-first in document order, a body's joints in order),
+/// each with the body it is in. Comments are skipped; <include> is not followed (refused), nor are
+/// joint types set by default classes (a joint without `type` is a hinge). Throws ModelError naming
+/// `source` for a ball joint, an <include> inside <worldbody> or malformed tags.
+struct MjcfJoint {
+  std::string name, type, body;  // type: free, hinge, slide
+};
+std::vector<MjcfJoint> mjcfJoints(const std::string& mjcf, const std::string& source);
+
+/// Our joint for each of an MJCF's 1-DoF joints, in its qpos order: the same name, else the name with
+/// "_joint" added or removed (MuJoCo Menagerie's H1 drops URDF's suffix). Throws ModelError naming
+/// `source` when the first joint is not a free joint on our base link, a joint has no match, or one
+/// of our joints is not in the MJCF.
+std::vector<int> mjcfJointMap(const std::vector<MjcfJoint>& joints, const Model& model, const std::string& source);
+
 /// .npz of MuJoCo's qpos (T × 7 + nj: x y z qw qx qy qz, joints in MJCF order), qvel (T × 6 + nj:
 /// linear velocity in world coordinates, angular velocity in body coordinates), qacc, qfrc_inverse,
-/// time, fps, joint_names (MJCF order), mjcf (the MJCF's file name), clip_start, usable_until,
-/// clip_end; and the MJCF itself at `mjcf_path`. Throws OutputError naming the file; ModelError when
-/// the MJCF's joints are not the model's.
+/// time, fps, joint_names (the MJCF's, in qpos order), model_joint_names (ours, the same order), mjcf
+/// (the MJCF's file name), clip_start, usable_until, clip_end. `write_mjcf`: the MJCF text is written
+/// at `mjcf_path` too (the MJCF mrac writes); else `mjcf_path` is the user's MJCF, only read. Throws
+/// OutputError naming the file; ModelError when the MJCF's joints are not the model's.
 void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path, const std::string& mjcf,
-                       const Model& model, const ExportMotion& m);
+                       const Model& model, const ExportMotion& m, bool write_mjcf = true);
 
 /// trajectory_msgs/msg/JointTrajectory as YAML at `path` (joint_names in model order, one point per
 /// row with positions, velocities, accelerations, effort and time_from_start {sec, nanosec}); the

@@ -7,6 +7,7 @@
 //   qvel_lin = R v_B,  qvel_ang = ω_B;  qacc_lin = R (v̇_B + ω_B × v_B),  qacc_ang = ω̇_B;
 //   the generalised force dual to qvel: qfrc_lin = R f_B, qfrc_ang = n_B (τ_ours = Tᵀ qfrc, qvel = T v).
 // The same map as tests/mujoco_util.hpp, which checks it against MuJoCo.
+#include <cctype>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -28,46 +29,139 @@ std::string exportMjcf(const RobotFiles& files) {
   return writeMjcf(configuredDescription(files.urdf, files.config), mo);
 }
 
-std::vector<std::string> mjcfJointOrder(const std::string& mjcf) {
-  // writeMjcf writes each joint as `<joint name="NAME" type="hinge|slide" ...` (names XML-escaped).
-  std::vector<std::string> names;
-  const std::string tag = "<joint name=\"";
-  for (size_t at = mjcf.find(tag); at != std::string::npos; at = mjcf.find(tag, at + 1)) {
-    const size_t b = at + tag.size(), e = mjcf.find('"', b);
-    if (e == std::string::npos) break;
-    std::string raw = mjcf.substr(b, e - b), name;
-    for (size_t i = 0; i < raw.size(); ++i) {
-      bool replaced = false;
-      for (auto [ent, c] : {std::pair<const char*, char>{"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}})
-        if (raw.compare(i, std::strlen(ent), ent) == 0) {
-          name += c;
-          i += std::strlen(ent) - 1;
-          replaced = true;
-          break;
-        }
-      if (!replaced) name += raw[i];
-    }
-    names.push_back(name);
+namespace {
+
+std::string unescape(const std::string& raw) {
+  std::string out;
+  for (size_t i = 0; i < raw.size(); ++i) {
+    bool replaced = false;
+    for (auto [ent, c] :
+         {std::pair<const char*, char>{"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}})
+      if (raw.compare(i, std::strlen(ent), ent) == 0) {
+        out += c;
+        i += std::strlen(ent) - 1;
+        replaced = true;
+        break;
+      }
+    if (!replaced) out += raw[i];
   }
-  return names;
+  return out;
+}
+
+// Attribute `key` of the start tag `tag` (its text between '<' and '>'), "" when absent.
+std::string attribute(const std::string& tag, const std::string& key) {
+  for (size_t at = tag.find(key); at != std::string::npos; at = tag.find(key, at + 1)) {
+    if (at == 0 || !std::isspace(static_cast<unsigned char>(tag[at - 1]))) continue;
+    size_t k = at + key.size();
+    while (k < tag.size() && std::isspace(static_cast<unsigned char>(tag[k]))) ++k;
+    if (k >= tag.size() || tag[k] != '=') continue;
+    ++k;
+    while (k < tag.size() && std::isspace(static_cast<unsigned char>(tag[k]))) ++k;
+    if (k >= tag.size() || (tag[k] != '"' && tag[k] != '\'')) continue;
+    const size_t e = tag.find(tag[k], k + 1);
+    if (e == std::string::npos) return "";
+    return unescape(tag.substr(k + 1, e - k - 1));
+  }
+  return "";
+}
+
+}  // namespace
+
+std::vector<MjcfJoint> mjcfJoints(const std::string& mjcf, const std::string& source) {
+  auto fail = [&](const std::string& what) { throw ModelError(source + ": MJCF: " + what); };
+  std::vector<MjcfJoint> joints;
+  std::vector<std::string> bodies;  // the open <body> elements
+  bool in_world = false, seen_world = false;
+  for (size_t at = mjcf.find('<'); at != std::string::npos; at = mjcf.find('<', at + 1)) {
+    if (mjcf.compare(at, 4, "<!--") == 0) {
+      at = mjcf.find("-->", at);
+      if (at == std::string::npos) fail("a comment is not closed");
+      continue;
+    }
+    const size_t end = mjcf.find('>', at);
+    if (end == std::string::npos) fail("a tag is not closed");
+    const std::string tag = mjcf.substr(at + 1, end - at - 1);
+    const bool closing = !tag.empty() && tag[0] == '/', empty = !tag.empty() && tag.back() == '/';
+    size_t n = closing ? 1 : 0;
+    while (n < tag.size() && !std::isspace(static_cast<unsigned char>(tag[n])) && tag[n] != '/') ++n;
+    const std::string name = tag.substr(closing ? 1 : 0, n - (closing ? 1 : 0));
+    at = end;
+    if (name == "worldbody") {
+      if (closing)
+        in_world = false;
+      else if (!empty)
+        in_world = seen_world = true;
+      continue;
+    }
+    if (!in_world) continue;
+    if (name == "include") fail("<include> inside <worldbody> is not followed: pass the MJCF with the file included");
+    if (name == "body") {
+      if (closing) {
+        if (bodies.empty()) fail("</body> without <body>");
+        bodies.pop_back();
+      } else if (!empty) {
+        bodies.push_back(attribute(tag, "name"));
+      }
+      continue;
+    }
+    if (closing || (name != "joint" && name != "freejoint")) continue;
+    MjcfJoint j;
+    j.name = attribute(tag, "name");
+    j.type = name == "freejoint" ? "free" : attribute(tag, "type");
+    if (j.type.empty()) j.type = "hinge";
+    j.body = bodies.empty() ? std::string() : bodies.back();
+    if (j.type == "ball") fail("joint '" + j.name + "' is a ball joint: mrac's robots have 1-DoF joints");
+    if (j.type != "free" && j.type != "hinge" && j.type != "slide")
+      fail("joint '" + j.name + "' has type '" + j.type + "'");
+    if (bodies.empty()) fail("joint '" + j.name + "' is not inside a <body>");
+    joints.push_back(j);
+  }
+  if (!seen_world) fail("no <worldbody>");
+  return joints;
+}
+
+std::vector<int> mjcfJointMap(const std::vector<MjcfJoint>& joints, const Model& model, const std::string& source) {
+  auto fail = [&](const std::string& what) { throw ModelError(source + ": MJCF: " + what); };
+  if (joints.empty() || joints[0].type != "free")
+    fail("the first joint is not a free joint (mrac exports a floating base)");
+  if (joints[0].body != model.body_name[0])
+    fail("the free joint is on body '" + joints[0].body + "', " + model.name + "'s base link is '" +
+         model.body_name[0] + "'");
+  std::vector<int> col;
+  std::vector<bool> used(static_cast<size_t>(model.nj), false);
+  const std::string suffix = "_joint";
+  for (size_t k = 1; k < joints.size(); ++k) {
+    const std::string& n = joints[k].name;
+    if (joints[k].type == "free") fail("joint '" + n + "': a second free joint");
+    int j = model.jointIndex(n);
+    if (j < 0) j = model.jointIndex(n + suffix);
+    if (j < 0 && n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+      j = model.jointIndex(n.substr(0, n.size() - suffix.size()));
+    if (j < 0) fail("joint '" + n + "' is not a joint of " + model.name + " (nor with '_joint' added or removed)");
+    if (used[static_cast<size_t>(j)])
+      fail("joints '" + n + "' and an earlier one are both " + model.name + "'s '" +
+           model.joint_name[model.bodyOfJoint(j)] + "'");
+    used[static_cast<size_t>(j)] = true;
+    col.push_back(j);
+  }
+  std::string missing;
+  for (int j = 0; j < model.nj; ++j)
+    if (!used[static_cast<size_t>(j)])
+      missing += (missing.empty() ? "" : ", ") + model.joint_name[model.bodyOfJoint(j)];
+  if (!missing.empty()) fail("has no joint for " + model.name + "'s " + missing);
+  return col;
 }
 
 void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path, const std::string& mjcf,
-                       const Model& model, const ExportMotion& m) {
-  const std::vector<std::string> order = mjcfJointOrder(mjcf);
-  // MuJoCo's joint k is our joint col[k].
-  std::vector<int> col;
-  std::set<std::string> seen;
-  for (const auto& name : order) {
-    const int j = model.jointIndex(name);
-    if (j < 0 || !seen.insert(name).second)
-      throw ModelError(mjcf_path + ": MJCF joint '" + name + "' is " + (j < 0 ? "not a joint of " : "twice in ") +
-                       model.name);
-    col.push_back(j);
+                       const Model& model, const ExportMotion& m, bool write_mjcf) {
+  const std::vector<MjcfJoint> joints = mjcfJoints(mjcf, mjcf_path);
+  const std::vector<int> col = mjcfJointMap(joints, model, mjcf_path);
+  if (m.q.cols != model.nq) throw ModelError(npz_path + ": the motion is not of " + model.name);
+  std::vector<std::string> order, ours;
+  for (size_t k = 0; k < col.size(); ++k) {
+    order.push_back(joints[k + 1].name);
+    ours.push_back(model.joint_name[model.bodyOfJoint(col[k])]);
   }
-  if (static_cast<int>(col.size()) != model.nj || m.q.cols != model.nq)
-    throw ModelError(mjcf_path + ": the MJCF has " + std::to_string(col.size()) + " joints, " + model.name + " " +
-                     std::to_string(model.nj));
   const size_t T = static_cast<size_t>(m.frames()), nj = col.size();
   std::vector<double> qpos, qvel, qacc, qfrc;
   qpos.reserve((7 + nj) * T);
@@ -102,11 +196,12 @@ void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path
   z.add("time", {T}, m.time.data.data());
   z.addScalar("fps", m.fps);
   z.addStrings("joint_names", order);
+  z.addStrings("model_joint_names", ours);
   z.addStrings("mjcf", {std::filesystem::path(mjcf_path).filename().string()});
   z.addScalar("clip_start", m.clip_start);
   z.addScalar("usable_until", m.usable_until);
   z.addScalar("clip_end", m.clip_end);
-  writeFileAtomic(mjcf_path, mjcf);
+  if (write_mjcf) writeFileAtomic(mjcf_path, mjcf);
   z.write(npz_path);
 }
 
