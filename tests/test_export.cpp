@@ -25,6 +25,7 @@
 #include "mrac/formats/npz_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/kinematics.hpp"
+#include "mrac/rnea.hpp"
 #include "test_util.hpp"
 #if MRAC_TEST_WITH_MUJOCO
 #include "mrac/verify/replay.hpp"
@@ -472,6 +473,30 @@ TEST(Export, MujocoExportMatchesOwnKinematics) {
               worst_p, worst_v);
   EXPECT_LT(worst_p, 1e-9) << "m";
   EXPECT_LT(worst_v, 1e-9) << "m/s, rad/s";
+  // qacc: MuJoCo's M qacc + c (mj_rne) at the exported state is our inverse dynamics of the recorded
+  // (q, v, a) without contact, mapped to qvel's coordinates (lin = R_WB τ_lin, ang = τ_ang).
+  double worst_id = 0;
+  std::vector<mjtNum> rne(static_cast<size_t>(m->nv));
+  for (int k : someRows(r.steps())) {
+    for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[k * m->nq + i];
+    for (int i = 0; i < m->nv; ++i) md->qvel[i] = z.at("qvel").f8[k * m->nv + i];
+    mj_forward(m.get(), md.get());
+    for (int i = 0; i < m->nv; ++i) md->qacc[i] = z.at("qacc").f8[k * m->nv + i];
+    mj_rne(m.get(), md.get(), 1, rne.data());
+    VecX ours = rnea(model, data, r.q[k], r.v[k], r.a[k]);
+    const Mat3 R = basePose(r.q[k]).R;
+    VecX mapped(model.nv);
+    mapped.head<3>() = R * ours.segment<3>(3);
+    mapped.segment<3>(3) = ours.head<3>();
+    for (size_t j = 0; j < names.size(); ++j) mapped(6 + j) = ours(model.jointV(model.jointIndex(names[j])));
+    worst_id = std::max(worst_id, test::relErr(Eigen::Map<const VecX>(rne.data(), m->nv), mapped));
+    // qfrc_actuator: the recorded torques in the same coordinates.
+    const double* f = &z.at("qfrc_actuator").f8[static_cast<size_t>(k) * m->nv];
+    EXPECT_LT((Eigen::Map<const Vec3>(f) - R * r.tau[k].segment<3>(3)).norm(), 1e-12);
+    for (size_t j = 0; j < names.size(); ++j) EXPECT_EQ(f[6 + j], r.tau(k, model.jointV(model.jointIndex(names[j]))));
+  }
+  std::printf("MuJoCo's inverse dynamics of the exported qacc vs ours: %.3g relative\n", worst_id);
+  EXPECT_LT(worst_id, 1e-9);
   // The soles' corner spheres touch MuJoCo's floor (within 2 mm) standing at the start and the end.
   for (int k : {0, r.steps() - 1}) {
     for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[k * m->nq + i];

@@ -67,7 +67,7 @@ std::vector<MjcfJoint> mjcfJoints(const std::string& mjcf, const std::string& so
 std::vector<int> mjcfJointMap(const std::vector<MjcfJoint>& joints, const Model& model, const std::string& source);
 
 /// .npz of MuJoCo's qpos (T × 7 + nj: x y z qw qx qy qz, joints in MJCF order), qvel (T × 6 + nj:
-/// linear velocity in world coordinates, angular velocity in body coordinates), qacc, qfrc_inverse,
+/// linear velocity in world coordinates, angular velocity in body coordinates), qacc, qfrc_actuator,
 /// time, fps, joint_names (the MJCF's, in qpos order), model_joint_names (ours, the same order), mjcf
 /// (the MJCF's file name), clip_start, usable_until, clip_end. `write_mjcf`: the MJCF text is written
 /// at `mjcf_path` too (the MJCF mrac writes); else `mjcf_path` is the user's MJCF, only read. Throws

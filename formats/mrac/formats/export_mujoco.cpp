@@ -1,5 +1,5 @@
 // The MuJoCo export (export.hpp writeMujocoExport, docs/formats.md "mujoco"): qpos / qvel / qacc /
-// qfrc_inverse in MuJoCo's conventions and joint order for the MJCF written beside.
+// qfrc_actuator in MuJoCo's conventions and joint order for the MJCF written beside.
 //
 // MuJoCo's free joint: qpos = [p_WB, quat_WB (w, x, y, z)], qvel = [ṗ_WB in world coordinates, ω_B in
 // body coordinates]. Ours (docs/notation.md): v = [ω_B; v_B], both in body coordinates, and the base
@@ -192,7 +192,7 @@ void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path
   z.add("qpos", {T, 7 + nj}, qpos.data());
   z.add("qvel", {T, 6 + nj}, qvel.data());
   z.add("qacc", {T, 6 + nj}, qacc.data());
-  z.add("qfrc_inverse", {T, 6 + nj}, qfrc.data());
+  z.add("qfrc_actuator", {T, 6 + nj}, qfrc.data());
   z.add("time", {T}, m.time.data.data());
   z.addScalar("fps", m.fps);
   z.addStrings("joint_names", order);
