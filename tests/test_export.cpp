@@ -20,6 +20,7 @@
 
 #include "fuzz/h5_mutate.hpp"
 #include "mrac/configuration.hpp"
+#include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/export.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/npz_writer.hpp"
@@ -262,6 +263,38 @@ TEST(Export, ResamplingIsExactAtTheRecordedSamples) {
   }
   for (double bad : {0.0 - 1, 1e9, std::nan("")})
     EXPECT_THROW(formats::exportMotion(r, rep, bad), std::invalid_argument);
+}
+
+// --clip-only: the rows from clip_start to usable_until, as recorded; refused when none is usable.
+TEST(Export, ClipOnlyKeepsTheClipsRows) {
+  const Demo& d = demo();
+  const ClipResult& r = d.file.result;
+  const json report = json::parse(fileText(d.dir / "demo_reach_wave.report.json"));
+  FeasibilityReport rep;
+  rep.clip_start = report["trajectory"]["clip_start_s"];
+  rep.usable_until = report["usable_until_s"];
+  ASSERT_GT(rep.clip_start, 0);
+  ASSERT_LT(rep.usable_until, r.time(r.steps() - 1, 0));
+  formats::ExportMotion m = formats::exportMotion(r, rep);
+  formats::cutToClip(m);
+  EXPECT_TRUE(m.clip_only);
+  const int first = static_cast<int>(std::ceil(rep.clip_start * r.rate - 1e-6));
+  ASSERT_GT(m.frames(), 0);
+  EXPECT_EQ(m.time(0, 0), r.time(first, 0));
+  EXPECT_LE(m.time(m.frames() - 1, 0), rep.usable_until + 1e-6);
+  EXPECT_GT(m.time(m.frames() - 1, 0), rep.usable_until - 1 / r.rate);
+  for (int k : someRows(m.frames())) EXPECT_TRUE(m.q[k] == r.q[first + k]) << k;
+  // Through the binary: the npz's first row is the clip's first frame.
+  std::string log;
+  const fs::path out = d.dir / "clip_only.npz";
+  ASSERT_EQ(runMrac("export " + d.h5.string() + " --format npz --clip-only -o " + out.string(), &log), 0) << log;
+  const auto z = readNpz(out);
+  EXPECT_EQ(z.at("time").f8.front(), r.time(first, 0));
+  EXPECT_EQ(z.at("dof_pos").shape[0], static_cast<size_t>(m.frames()));
+  // An output usable nowhere.
+  rep.usable_until = 0;
+  formats::ExportMotion none = formats::exportMotion(r, rep);
+  EXPECT_THROW(formats::cutToClip(none), std::invalid_argument);
 }
 
 // The npz read by numpy: every GMR key, its dtype and shape, and the values against the HDF5 and our
@@ -693,7 +726,8 @@ TEST(Export, BadInputsAreRefusedNamingTheFile) {
   fs::remove(dir / "in_the_way.npz");
 }
 
-// Default names beside the .h5, written through temporaries (none left).
+// Default names beside the .h5, written through temporaries (none left; a killed export's are
+// recognised as mrac's by the batch's clean-up).
 TEST(Export, DefaultNamesBesideTheOutput) {
   const Demo& d = demo();
   std::string log;
@@ -704,4 +738,6 @@ TEST(Export, DefaultNamesBesideTheOutput) {
     EXPECT_TRUE(fs::is_regular_file(d.dir / name)) << name;
   for (const auto& e : fs::directory_iterator(d.dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  for (const char* name : {"a.npz.tmp-12", "a.mujoco.xml.tmp-12", "a.ros2.base_path.yaml.tmp-12"})
+    EXPECT_EQ(formats::temporaryOwner(name), 12) << name;
 }

@@ -23,6 +23,7 @@ struct ExportOptions {
   double fps = 0;  // 0: the recorded rate
   std::string out;  // empty: beside the .h5
   std::string robot;  // overrides the recorded robot config
+  bool clip_only = false;  // the rows from clip_start to usable_until
   std::string mjcf;  // mujoco: the user's MJCF (its joint order and names) instead of the one mrac writes
 };
 
@@ -45,6 +46,7 @@ int run_export(const ExportOptions& o) {
     formats::ExportMotion m;
     try {
       m = formats::exportMotion(c.file.result, c.report.feasibility, o.fps);
+      if (o.clip_only) formats::cutToClip(m);
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(o.file + ": " + e.what());
     }
@@ -101,14 +103,17 @@ void setup_export(CLI::App& app, int& exit_code) {
                       "above the closed loop's 1 kHz control rate the rows only interpolate"));
   sub->add_option("-o,--output", opt->out,
                   "Export file (default beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml)");
+  sub->add_flag("--clip-only", opt->clip_only,
+                "Only the rows from clip_start to usable_until: without the lead-in from standing and the return to "
+                "standing (the first row is then not at rest)");
   sub->add_option("--robot", opt->robot, "Robot to use instead of the recorded one");
   sub->add_option("--mjcf", opt->mjcf,
                   "mujoco: qpos/qvel in the joint order of this MJCF (e.g. MuJoCo Menagerie's; joints matched by "
                   "name, '_joint' added or removed) instead of the MJCF mrac writes")
       ->check(CLI::ExistingFile);
   sub->footer(
-      "The rows keep the lead-in from standing and the return to standing: cut at clip_start and usable_until\n"
-      "(recorded in every export) for the clip alone (docs/formats.md \"Exports\").\n"
+      "The rows keep the lead-in from standing and the return to standing unless --clip-only: clip_start and\n"
+      "usable_until are recorded in every export (docs/formats.md \"Exports\").\n"
       "Examples:\n  mrac export out/demo_reach_wave.h5 --format npz --fps 30\n"
       "  mrac export out/demo_reach_wave.h5 --format mujoco -o demo.npz   (and demo.xml)\n"
       "  mrac export out/h1/demo_reach_wave.h5 --format mujoco --mjcf mujoco_menagerie/unitree_h1/h1.xml\n"

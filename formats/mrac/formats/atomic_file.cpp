@@ -116,7 +116,7 @@ long temporaryOwner(const std::string& filename) {
   const std::string pid = filename.substr(at + 5), base = filename.substr(0, at);
   if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) return -1;
   bool output = false;
-  for (const char* ext : {".h5", ".json", ".html", ".csv"})
+  for (const char* ext : {".h5", ".json", ".html", ".csv", ".npz", ".yaml", ".xml"})  // outputs, exports (mrac export)
     output = output || (endsWith(base, ext) && base.size() > std::strlen(ext));
   return output ? std::stol(pid) : -1;
 }

@@ -14,8 +14,8 @@ namespace mrac::formats {
 std::string tempName(const std::string& path);
 
 /// The PID in `filename` when it is the temporary of an atomic write of an mrac output
-/// (`NAME.EXT.tmp-PID`, EXT one of h5, json, html, csv, PID all digits), else -1. `take.tmp-1.bvh`,
-/// a clip, and `take.tmp-1.h5`, its output, are not temporaries.
+/// (`NAME.EXT.tmp-PID`, EXT one of h5, json, html, csv and the exports' npz, yaml, xml, PID all digits), else -1.
+/// `take.tmp-1.bvh`, a clip, and `take.tmp-1.h5`, its output, are not temporaries.
 long temporaryOwner(const std::string& filename);
 
 /// True when no process has this PID (kill(pid, 0) fails with ESRCH).

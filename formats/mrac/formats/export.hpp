@@ -31,6 +31,7 @@ struct ExportMotion {
   double usable_until = 0;  // the report's usable_until_s: do not play past it when it is before the end
   double clip_end = 0;  // output time of the clip's last frame followed (0: unknown)
   bool stopped = false;  // the output leaves the clip at usable_until and is brought to rest
+  bool clip_only = false;  // cut to [clip_start, usable_until] (cutToClip)
   std::vector<std::string> joint_names;  // model joint order (the recorded joint_names)
   Table time{1}, q, v, a, tau;  // T × 1, nq, nv, nv, nv
 
@@ -40,6 +41,12 @@ struct ExportMotion {
 /// `fps` 0: the recorded rate. Throws std::invalid_argument when fps is outside (0, kMaxExportFps] or
 /// not finite, or the output has no steps or tables of the wrong width.
 ExportMotion exportMotion(const ClipResult& r, const FeasibilityReport& rep, double fps = 0);
+
+/// Keeps the rows from clip_start to usable_until (within a microsecond): the clip alone, without the
+/// lead-in from standing and the return to standing (the first row is then not at rest). The times
+/// stay output times. Throws std::invalid_argument when no row is left (an output that ends moving:
+/// usable_until 0).
+void cutToClip(ExportMotion& m);
 
 /// GMR-style .npz (docs/formats.md "npz"): fps, root_pos, root_rot (x y z w), dof_pos, dof_names,
 /// local_body_pos, local_body_rot, link_body_list, joint_vel, root_lin_vel, root_ang_vel (world),

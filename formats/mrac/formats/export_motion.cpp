@@ -93,4 +93,24 @@ ExportMotion exportMotion(const ClipResult& r, const FeasibilityReport& rep, dou
   return m;
 }
 
+void cutToClip(ExportMotion& m) {
+  const double from = m.clip_start - 1e-6, to = m.usable_until + 1e-6;
+  ExportMotion c = m;
+  for (Table* t : {&c.time, &c.q, &c.v, &c.a, &c.tau}) t->data.clear();
+  for (int k = 0; k < m.frames(); ++k) {
+    if (m.time(k, 0) < from || m.time(k, 0) > to) continue;
+    c.time.append(m.time(k, 0));
+    c.q.push_back(m.q[k]);
+    c.v.push_back(m.v[k]);
+    c.a.push_back(m.a[k]);
+    c.tau.push_back(m.tau[k]);
+  }
+  if (c.frames() == 0)
+    throw std::invalid_argument("no row between clip_start " + std::to_string(m.clip_start) + " s and usable_until " +
+                                std::to_string(m.usable_until) +
+                                " s (an output that lost balance and ends moving is usable nowhere)");
+  c.clip_only = true;
+  m = std::move(c);
+}
+
 }  // namespace mrac::formats

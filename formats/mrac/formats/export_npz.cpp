@@ -67,6 +67,7 @@ void writeGmrNpz(const std::string& path, const Robot& robot, const ExportMotion
                          {"fps", m.fps},
                          {"lead_in", m.lead_in},
                          {"stopped", m.stopped},
+                         {"clip_only", m.clip_only},
                          {"root_rot", "quaternion x y z w, world frame (z up)"},
                          {"local_body_pos", "m, body origins in the root (base link) frame"},
                          {"local_body_rot", "quaternion x y z w of each body in the root frame"},

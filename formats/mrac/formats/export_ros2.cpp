@@ -59,9 +59,13 @@ void list(std::ostream& o, const Eigen::Ref<const VecX>& x, int from) {
 void comments(std::ostream& o, const std::string& what, const std::string& robot, const ExportMotion& m) {
   o << "# mrac " << MRAC_VERSION << ": " << what << ", robot " << robot << ", " << m.frames() << " points at "
     << yamlNumber(m.fps) << " Hz (recorded at " << yamlNumber(m.source_rate) << " Hz; docs/formats.md \"ros2\")\n";
-  o << "# time_from_start 0 is the output's first row, standing: the clip's first frame is at clip_start_s "
-    << yamlNumber(m.clip_start) << ", its last followed at clip_end_s " << yamlNumber(m.clip_end) << "; usable_until_s "
-    << yamlNumber(m.usable_until) << (m.stopped ? " (stopped: brought to rest there)" : "") << "\n";
+  o << (m.clip_only ? "# --clip-only: the rows from clip_start_s to usable_until_s; time_from_start 0 is the first, "
+                      "at output time "
+                    : "# time_from_start 0 is the output's first row, standing: the clip's first frame is at ")
+    << (m.clip_only ? yamlNumber(m.time(0, 0)) + "; clip_start_s " : std::string("clip_start_s "))
+    << yamlNumber(m.clip_start) << ", the clip's last frame followed at clip_end_s " << yamlNumber(m.clip_end)
+    << "; usable_until_s " << yamlNumber(m.usable_until) << (m.stopped ? " (stopped: brought to rest there)" : "")
+    << "\n";
 }
 
 }  // namespace
