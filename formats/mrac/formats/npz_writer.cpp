@@ -2,11 +2,12 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
 #include "mrac/formats/atomic_file.hpp"
-#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/hdf5_writer.hpp"  // OutputError
 
 namespace mrac::formats {
 
@@ -119,81 +120,69 @@ void NpzWriter::addStrings(const std::string& name, const std::vector<std::strin
 }
 
 // Zip (APPNOTE 6.3): per entry a local file header (method 0, stored) and the bytes; then the central
-// directory and the end of central directory record. Time and date: 1980-01-01 00:00 (reproducible files).
-std::string NpzWriter::archive() const {
+// directory and the end of central directory record. Time and date: 1980-01-01 00:00 (reproducible
+// files). Streamed to the temporary file entry by entry (no second copy of the arrays).
+void NpzWriter::write(const std::string& path) const {
   constexpr uint64_t kMax = 0xffffffffu;
-  std::string out, central;
+  uint64_t total = 0;
+  for (const Entry& e : entries_) total += 30 + e.name.size() + e.bytes.size() + 46 + e.name.size();
+  if (entries_.size() > 0xffff || total + 22 >= kMax)
+    throw OutputError(path + ": the archive would be " + std::to_string(total) +
+                      " bytes, 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
+  AtomicTextFile f(path);
+  std::string central;
+  uint32_t offset = 0;
   for (const Entry& e : entries_) {
-    if (e.bytes.size() >= kMax || out.size() >= kMax)
-      throw OutputError("npz: entry " + e.name + " (" + std::to_string(e.bytes.size()) +
-                        " bytes) makes the archive 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
     uLong crc = crc32(0L, Z_NULL, 0);
     for (size_t at = 0; at < e.bytes.size();) {  // crc32 takes a uInt length
       const size_t n = std::min<size_t>(e.bytes.size() - at, 1u << 30);
       crc = crc32(crc, reinterpret_cast<const Bytef*>(e.bytes.data() + at), static_cast<uInt>(n));
       at += n;
     }
-    const auto offset = static_cast<uint32_t>(out.size());
     const auto size = static_cast<uint32_t>(e.bytes.size());
     const auto name_len = static_cast<uint32_t>(e.name.size());
-    // Local file header.
-    put32(out, 0x04034b50);
-    put16(out, 20);  // version needed: 2.0
-    put16(out, 0);  // flags
-    put16(out, 0);  // method: stored
-    put16(out, 0);  // time
-    put16(out, 0x21);  // date: 1980-01-01
-    put32(out, static_cast<uint32_t>(crc));
-    put32(out, size);
-    put32(out, size);
-    put16(out, name_len);
-    put16(out, 0);  // extra
-    out += e.name;
-    out += e.bytes;
-    // Its central directory header.
+    // The fields a local header and its central directory header share.
+    std::string common;
+    put16(common, 0);  // flags
+    put16(common, 0);  // method: stored
+    put16(common, 0);  // time
+    put16(common, 0x21);  // date: 1980-01-01
+    put32(common, static_cast<uint32_t>(crc));
+    put32(common, size);  // compressed
+    put32(common, size);  // uncompressed
+    put16(common, name_len);
+    put16(common, 0);  // extra field length
+    std::string local;
+    put32(local, 0x04034b50);
+    put16(local, 20);  // version needed: 2.0
+    local += common;
+    local += e.name;
+    f.write(local);
+    f.write(e.bytes);
     put32(central, 0x02014b50);
     put16(central, 20);  // version made by
-    put16(central, 20);
-    put16(central, 0);
-    put16(central, 0);
-    put16(central, 0);
-    put16(central, 0x21);
-    put32(central, static_cast<uint32_t>(crc));
-    put32(central, size);
-    put32(central, size);
-    put16(central, name_len);
-    put16(central, 0);  // extra
-    put16(central, 0);  // comment
+    put16(central, 20);  // version needed
+    central += common;
+    put16(central, 0);  // comment length
     put16(central, 0);  // disk
     put16(central, 0);  // internal attributes
     put32(central, 0);  // external attributes
     put32(central, offset);
     central += e.name;
+    offset += static_cast<uint32_t>(local.size()) + size;
   }
-  if (entries_.size() > 0xffff || out.size() + central.size() >= kMax)
-    throw OutputError("npz: the archive would be 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
-  const auto cd_offset = static_cast<uint32_t>(out.size());
-  const auto cd_size = static_cast<uint32_t>(central.size());
-  out += central;
-  put32(out, 0x06054b50);
-  put16(out, 0);
-  put16(out, 0);
-  put16(out, static_cast<uint32_t>(entries_.size()));
-  put16(out, static_cast<uint32_t>(entries_.size()));
-  put32(out, cd_size);
-  put32(out, cd_offset);
-  put16(out, 0);  // comment
-  return out;
-}
-
-void NpzWriter::write(const std::string& path) const {
-  std::string bytes;
-  try {
-    bytes = archive();
-  } catch (const OutputError& e) {
-    throw OutputError(path + ": " + e.what());
-  }
-  writeFileAtomic(path, bytes);
+  std::string end;
+  put32(end, 0x06054b50);
+  put16(end, 0);  // this disk
+  put16(end, 0);  // the central directory's disk
+  put16(end, static_cast<uint32_t>(entries_.size()));
+  put16(end, static_cast<uint32_t>(entries_.size()));
+  put32(end, static_cast<uint32_t>(central.size()));
+  put32(end, offset);
+  put16(end, 0);  // comment length
+  f.write(central);
+  f.write(end);
+  f.commit();
 }
 
 }  // namespace mrac::formats

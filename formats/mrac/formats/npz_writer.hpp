@@ -16,16 +16,15 @@ namespace mrac::formats {
 std::string npyDoubles(const std::vector<size_t>& shape, const double* data);
 std::string npyStrings(const std::vector<std::string>& strings);  // UTF-8 in, '<U<n>' of shape (count,)
 
-/// An .npz being built in memory entry by entry, written atomically (temporary, then rename).
+/// An .npz whose entries are built in memory one by one, then written atomically (temporary, then rename).
 class NpzWriter {
  public:
   /// `data` holds the product of `shape` doubles, row-major; shape {} is a scalar.
   void add(const std::string& name, const std::vector<size_t>& shape, const double* data);
   void addScalar(const std::string& name, double x) { add(name, {}, &x); }
   void addStrings(const std::string& name, const std::vector<std::string>& strings);
-  /// The archive's bytes (local headers, entries, central directory, end record).
-  std::string archive() const;
-  /// Throws OutputError naming `path`.
+  /// Streams the archive (local headers and entries, central directory, end record) to a temporary
+  /// renamed to `path` when complete. Throws OutputError naming `path`.
   void write(const std::string& path) const;
 
  private:
