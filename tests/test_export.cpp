@@ -702,6 +702,12 @@ TEST(Export, BadInputsAreRefusedNamingTheFile) {
     EXPECT_NE(log.find("--fps"), std::string::npos) << log;
   }
   EXPECT_EQ(runMrac("export " + d.h5.string() + " --format csv", &log), 2) << log;
+  const fs::path copy = dir / "copy.h5";
+  fs::copy_file(d.h5, copy, fs::copy_options::overwrite_existing);
+  EXPECT_EQ(runMrac("export " + copy.string() + " --format npz -o " + copy.string(), &log), 2) << log;
+  EXPECT_NE(log.find("is the input file"), std::string::npos) << log;
+  EXPECT_EQ(fileText(copy), fileText(d.h5));  // untouched
+  fs::remove(copy);
   EXPECT_EQ(runMrac("export " + d.h5.string() + " --format npz --mjcf " + text.string(), &log), 2) << log;
   // A given MJCF that is not the robot's.
   const fs::path other = dir / "other.xml";

@@ -41,6 +41,13 @@ int run_export(const ExportOptions& o) {
     std::cerr << "mrac export: --mjcf goes with --format mujoco\n";
     return kUsage;
   }
+  std::error_code ec;
+  for (const std::string& p : {out, fs::path(out).replace_extension(".xml").string(),
+                               fs::path(out).replace_extension(".base_path.yaml").string()})
+    if (fs::equivalent(p, o.file, ec)) {
+      std::cerr << "mrac export: " << p << " is the input file: choose another -o\n";
+      return kUsage;
+    }
   try {
     const ReopenedClip c = reopenClip(o.file, o.robot);
     formats::ExportMotion m;
