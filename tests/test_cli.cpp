@@ -935,7 +935,7 @@ TEST(Cli, ReportKeepsALostBalanceVerdict) {
   ASSERT_EQ(runMrac("report " + (out / "dataset-1_punch_normal_001.h5").string(), &log), 5) << log;
   const json after = readJson(report);
   for (const char* k : {"verdict", "lost", "reference", "reasons", "tasks", "timing_s", "input", "usable_until_s",
-                        "trajectory", "limit_use"})
+                        "trajectory", "limit_use", "playback", "preview"})
     EXPECT_EQ(after[k], before[k]) << k;
   // The trajectory handed out is brought to rest before the loss, and its CSV says so (issue 13).
   EXPECT_TRUE(before["trajectory"]["stopped"].get<bool>()) << before.dump(2);

@@ -129,6 +129,15 @@ TEST(ContactPhases, AGlitchIsNotAStepAndAJumpIsFlight) {
   const double flight = c.flightFrames() / kRate;
   EXPECT_GT(flight, 0.25);  // the feet above 5 cm: sin > 0.2, all but the first and last 0.026 s
   EXPECT_LE(flight, 0.4);
+  // One flight phase, within the jump, counted frame by frame as the intersection of both swings.
+  const std::vector<ContactPhase> jumps = c.flightPhases();
+  ASSERT_EQ(jumps.size(), 1u);
+  EXPECT_GE(jumps[0].begin / kRate, 1.0);
+  EXPECT_LE(jumps[0].end / kRate, 1.4 + 1e-9);
+  EXPECT_EQ(jumps[0].end - jumps[0].begin, c.flightFrames());
+  int both_up = 0;
+  for (int f = 0; f < c.frames; ++f) both_up += !c.stance(0, f) && !c.stance(1, f);
+  EXPECT_EQ(both_up, c.flightFrames());
 }
 
 TEST(ContactPhases, BadInputsAreRefused) {

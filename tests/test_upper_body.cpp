@@ -315,5 +315,36 @@ TEST(UpperBodyCorpus, UnitreeG1_23Dof) {
   checkRobot(kRobots[4], corpus);
 }
 
+// Froude timing (issue 12 item 5): the clip's frames played at speed / √s, s the retargeting's leg
+// scale, so the clip's output duration is its recorded one times √s (the same frames, the same
+// landmarks); with --speed on top, the two multiply. The report records both.
+TEST(FroudeTiming, TheClipIsRetimedBySqrtOfTheLegScale) {
+  const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/asimo");
+  const SkeletonMotion motion = formats::readBvhFile(MRAC_DATA_DIR "/demo_reach_wave.bvh");
+  PipelineOptions plain;
+  const ClipOutput a = processMotion(robot, motion, plain);
+  PipelineOptions froude;
+  froude.froude_timing = true;
+  froude.speed = 1.5;
+  const ClipOutput b = processMotion(robot, motion, froude);
+  const double s = b.report.leg_scale;
+  std::printf("leg scale %.4f: clip %.4f s as recorded, %.4f s with Froude timing at 1.5x (playback %.4f)\n", s,
+              a.report.clip_duration, b.report.clip_duration, b.report.playback_speed);
+  EXPECT_GT(s, 0.3);
+  EXPECT_LT(s, 1.0);  // ASIMO's legs are shorter than the actor's: the clip plays faster
+  EXPECT_DOUBLE_EQ(a.report.leg_scale, s);
+  EXPECT_FALSE(a.report.froude_timing);
+  EXPECT_DOUBLE_EQ(a.report.playback_speed, 1.0);
+  EXPECT_TRUE(b.report.froude_timing);
+  EXPECT_DOUBLE_EQ(b.report.speed, 1.5);
+  EXPECT_NEAR(b.report.playback_speed, 1.5 / std::sqrt(s), 1e-12);
+  EXPECT_NEAR(b.report.clip_duration, a.report.clip_duration * std::sqrt(s) / 1.5, 1e-9);
+  EXPECT_NEAR(b.landmarks.rate, a.landmarks.rate * 1.5 / std::sqrt(s), 1e-9);
+  PipelineOptions bad = froude;
+  EXPECT_THROW(playbackSpeed(bad, 0.0), std::invalid_argument);
+  EXPECT_THROW(playbackSpeed(bad, NAN), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(playbackSpeed(plain, 0.25), 1.0);  // off: the leg scale plays no part
+}
+
 }  // namespace
 }  // namespace mrac

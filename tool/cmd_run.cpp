@@ -78,6 +78,9 @@ int run_run(CLI::App* sub, RunOptions& o) {
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
     for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
     if (!r.tasks.empty()) std::cout << "  task mode " << r.tasks << ": " << r.tasks_reason << "\n";
+    if (r.froude_timing)
+      std::cout << "  Froude timing: the robot's legs are " << r.leg_scale << " of the actor's, the clip played at "
+                << r.playback_speed << "x\n";
     if (v) std::cout << "  " << verificationLine(*v) << "\n  " << replayScope(*v, r, out.result.rate) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";

@@ -71,6 +71,11 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                   "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "auto", "on"}));
+  sub->add_option("--timing", s.timing,
+                  "Clip timing: clip (as recorded, times --speed) or froude (retimed for the robot's size, "
+                  "t * sqrt(l_robot / l_actor) with l the leg lengths; beyond the paper)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"clip", "froude"}));
   sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")
       ->capture_default_str()
       ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative",
@@ -226,7 +231,9 @@ std::string settingsJson(const RunSettings& s) {
             {"landmark_smoothing", s.landmark_smoothing}};
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
-  if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;  // only when asked, as csv_effort
+  if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;
+  if (s.timing != "clip")
+    j["timing"] = s.timing;  // only when asked: earlier outputs keep their hash  // only when asked, as csv_effort
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth},
                    {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
@@ -251,6 +258,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
   o.preview = parsePreviewMode(s.preview);  // checked by the flag (IsMember)
+  o.froude_timing = s.timing == "froude";
   o.feasibility.friction_coefficient = s.friction;
   if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO)))
     o.progress = progressPrinter(s.progress == "yes");

@@ -123,6 +123,19 @@ void carryOverIk(const std::string& path, const json& old, FeasibilityReport& re
   }
 }
 
+// A list of [begin, end] pairs of seconds at `w` (the stance and flight phases).
+std::vector<std::pair<double, double>> phaseList(const std::string& path, const json& a, const std::string& w) {
+  if (!a.is_array()) refuse(path, "report", w + " is not an array");
+  std::vector<std::pair<double, double>> out;
+  for (size_t k = 0; k < a.size(); ++k) {
+    const json& x = a[k];
+    if (!x.is_array() || x.size() != 2 || !x[0].is_number() || !x[1].is_number())
+      refuse(path, "report", w + "[" + std::to_string(k) + "] is not a [begin, end] pair of seconds");
+    out.push_back({x[0].get<double>(), x[1].get<double>()});
+  }
+  return out;
+}
+
 // The actor's contact phases (tasks.actor_contacts): made from the mocap, not in the tables.
 void readActorContacts(const std::string& path, const json& c, FeasibilityReport& rep) {
   const std::string where = "tasks.actor_contacts.";
@@ -137,22 +150,16 @@ void readActorContacts(const std::string& path, const json& c, FeasibilityReport
       rep.actor_steps[s] = countField(path, "report", json{{key, n[static_cast<size_t>(s)]}}, where + "steps", key);
     }
   }
+  rep.actor_flight_phases.clear();
+  if (c.contains("flight_phases_s"))  // absent before
+    rep.actor_flight_phases = phaseList(path, c["flight_phases_s"], where + "flight_phases_s");
   if (!c.contains("stance_s")) return;
   const json& st = c["stance_s"];
   if (!st.is_object()) refuse(path, "report", where + "stance_s is not an object");
   const char* foot[2] = {"right", "left"};
   for (int s = 0; s < 2; ++s) {
     rep.actor_stance[s].clear();
-    if (!st.contains(foot[s])) continue;
-    const json& a = st[foot[s]];
-    const std::string w = where + "stance_s." + foot[s];
-    if (!a.is_array()) refuse(path, "report", w + " is not an array");
-    for (size_t k = 0; k < a.size(); ++k) {
-      const json& x = a[k];
-      if (!x.is_array() || x.size() != 2 || !x[0].is_number() || !x[1].is_number())
-        refuse(path, "report", w + "[" + std::to_string(k) + "] is not a [begin, end] pair of seconds");
-      rep.actor_stance[s].push_back({x[0].get<double>(), x[1].get<double>()});
-    }
+    if (st.contains(foot[s])) rep.actor_stance[s] = phaseList(path, st[foot[s]], where + "stance_s." + foot[s]);
   }
 }
 
@@ -241,6 +248,16 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
     rep.actor_foot_travel = numberField(path, "report", t, "tasks.", "actor_foot_travel_m", 0.0);
     rep.actor_turn = numberField(path, "report", t, "tasks.", "actor_turn_rad", 0.0);
     if (t.contains("actor_contacts")) readActorContacts(path, t["actor_contacts"], rep);  // absent before
+  }
+  if (old.contains("playback")) {  // the clip's timing: how it was played, not in the tables
+    const json& p = old["playback"];
+    if (!p.is_object()) refuse(path, "report", "playback is not an object");
+    rep.speed = numberField(path, "report", p, "playback.", "speed", 1.0);
+    if (!p.contains("froude_timing") || !p["froude_timing"].is_boolean())
+      refuse(path, "report", "playback.froude_timing is not true or false");
+    rep.froude_timing = p["froude_timing"].get<bool>();
+    rep.leg_scale = numberField(path, "report", p, "playback.", "leg_scale", 1.0);
+    rep.playback_speed = numberField(path, "report", p, "playback.", "playback_speed", rep.speed);
   }
   if (old.contains("preview")) {  // the torso preview: how the output was filtered, not in the tables
     const json& p = old["preview"];

@@ -48,7 +48,7 @@ json replayJson(const verify::ReplayResult& r, const verify::CopAgreement& a) {
   return j;
 }
 
-json stanceJson(const std::vector<std::pair<double, double>>& phases) {
+json phasesJson(const std::vector<std::pair<double, double>>& phases) {
   json a = json::array();
   for (const auto& [begin, end] : phases) a.push_back({num(begin), num(end)});
   return a;
@@ -193,7 +193,13 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
          {{"summary", r.actor_contacts},
           {"steps", {r.actor_steps[0], r.actor_steps[1]}},
           {"flight_s", num(r.actor_flight)},
-          {"stance_s", {{"right", stanceJson(r.actor_stance[0])}, {"left", stanceJson(r.actor_stance[1])}}}}}};
+          {"flight_phases_s", phasesJson(r.actor_flight_phases)},
+          {"stance_s", {{"right", phasesJson(r.actor_stance[0])}, {"left", phasesJson(r.actor_stance[1])}}}}}};
+  if (!r.tasks.empty())  // run from a clip (processMotion)
+    j["playback"] = {{"speed", num(r.speed)},
+                     {"froude_timing", r.froude_timing},
+                     {"leg_scale", num(r.leg_scale)},
+                     {"playback_speed", num(r.playback_speed)}};
   return j;
 }
 

@@ -38,8 +38,27 @@ int ContactSchedule::steps(int foot) const {
 
 int ContactSchedule::flightFrames() const {
   int n = 0;
-  for (int f = 0; f < frames; ++f) n += !stance(0, f) && !stance(1, f);
+  for (const ContactPhase& p : flightPhases()) n += p.end - p.begin;
   return n;
+}
+
+std::vector<ContactPhase> ContactSchedule::flightPhases() const {
+  // The intersection of the two feet's swing phases (each list is sorted and covers [0, frames)).
+  std::vector<ContactPhase> out;
+  const auto& a = phases[0];
+  const auto& b = phases[1];
+  size_t i = 0, k = 0;
+  while (i < a.size() && k < b.size()) {
+    const int lo = std::max(a[i].begin, b[k].begin), hi = std::min(a[i].end, b[k].end);
+    if (!a[i].stance && !b[k].stance && lo < hi) {
+      if (!out.empty() && out.back().end == lo)
+        out.back().end = hi;
+      else
+        out.push_back({lo, hi, false});
+    }
+    (a[i].end < b[k].end ? i : k)++;
+  }
+  return out;
 }
 
 namespace {

@@ -60,6 +60,8 @@ struct ContactSchedule {
   int steps(int foot) const;
   /// Frames during which neither foot stands (running, jumping).
   int flightFrames() const;
+  /// Those frames as runs [begin, end) (flight phases: each leap of a run, each jump), in order.
+  std::vector<ContactPhase> flightPhases() const;
 };
 
 /// The schedule of both feet ([right, left], the same frame count each). Throws std::invalid_argument

@@ -66,6 +66,7 @@ struct LandmarkMotion {
   double actor_foot_travel = 0.0;  // m, robot scale: largest horizontal ankle displacement
   double actor_foot_travel_at = 0.0;  // s from the first frame kept: when it happened
   double actor_turn = 0.0;  // rad: largest change of the actor's pelvis heading
+  double leg_scale = 1.0;  // robot leg length / actor leg length (retargeting's s)
   ContactSchedule actor_contacts;  // when the actor's feet stand and swing (contact_phases.hpp), per frame
 };
 

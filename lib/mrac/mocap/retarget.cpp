@@ -480,6 +480,7 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   out.actor_foot_travel = model.actor_foot_travel;
   out.actor_foot_travel_at = model.actor_foot_travel_at;
   out.actor_turn = model.actor_turn;
+  out.leg_scale = model.leg_scale;
   out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
   const std::array<int, 2> toe = toeJoints(motion, model);
   std::array<FootTrack, 2> feet;

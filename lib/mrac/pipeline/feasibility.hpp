@@ -99,6 +99,11 @@ struct FeasibilityReport {
   double actor_flight = 0;  // [s]
   std::string actor_contacts;
   std::vector<std::pair<double, double>> actor_stance[2];
+  std::vector<std::pair<double, double>> actor_flight_phases;  // [begin, end) s, both feet off the ground
+  // Timing (processMotion): the speed asked, Froude timing on or off, the retargeting's leg scale
+  // (robot / actor leg length) and the playback speed used (speed / √leg_scale with Froude timing).
+  double speed = 1, leg_scale = 1, playback_speed = 1;
+  bool froude_timing = false;
   // The torso preview (filter/zmp_preview.hpp; filled by processMotion and filterTrajectory): the mode
   // asked ("off", "auto", "on"), whether the output was filtered with it, its figures, and when and why
   // the filter without it (the paper's) lost balance (lost_without_at −1: it did not, or was not run).

@@ -169,7 +169,7 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
   const double lead = out.trajectory.lead_in;
   const auto t_retarget = std::chrono::steady_clock::now();
   LandmarkMotion cut = retarget(motion, robot, o.retarget);
-  cut.rate *= o.speed;
+  cut.rate *= playbackSpeed(o, cut.leg_scale);
   out.seconds_retarget += since(t_retarget);
   for (double back : {0.5, 1.0, 2.0, 4.0, 8.0}) {
     const double until = std::max(lead, lost.lost_at - back);
@@ -194,12 +194,20 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
 }
 }  // namespace
 
+double playbackSpeed(const PipelineOptions& o, double leg_scale) {
+  if (!o.froude_timing) return o.speed;
+  if (!(leg_scale > 0) || !std::isfinite(leg_scale))
+    throw std::invalid_argument("Froude timing: the leg scale " + std::to_string(leg_scale) + " is not positive");
+  return o.speed / std::sqrt(leg_scale);
+}
+
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o) {
   if (!(o.speed > 0)) throw std::invalid_argument("speed must be positive");
   ClipOutput out;
   auto t0 = std::chrono::steady_clock::now();
   out.landmarks = retarget(motion, robot, o.retarget);
-  out.landmarks.rate *= o.speed;  // the same frames, played faster or slower
+  const double playback = playbackSpeed(o, out.landmarks.leg_scale);
+  out.landmarks.rate *= playback;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
   t0 = std::chrono::steady_clock::now();
   ik::StepProgress ik_progress;
@@ -225,9 +233,15 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   rep.actor_turn = out.landmarks.actor_turn;
   // The actor's contact phases in seconds of the clip as replayed (at --speed), as clip_duration.
   ContactSchedule contacts = out.landmarks.actor_contacts;
-  contacts.rate *= o.speed;
+  contacts.rate *= playback;
   rep.actor_contacts = contactSummary(contacts);
   rep.actor_flight = contacts.rate > 0 ? contacts.flightFrames() / contacts.rate : 0.0;
+  for (const ContactPhase& f : contacts.flightPhases())
+    rep.actor_flight_phases.push_back({f.begin / contacts.rate, f.end / contacts.rate});
+  rep.speed = o.speed;
+  rep.froude_timing = o.froude_timing;
+  rep.leg_scale = out.landmarks.leg_scale;
+  rep.playback_speed = playback;
   for (int s = 0; s < 2; ++s) {
     rep.actor_steps[s] = contacts.steps(s);
     for (const ContactPhase& c : contacts.phases[s])

@@ -27,6 +27,11 @@ struct PipelineOptions {
   FilterOptions filter;  // filter.dt is set from ik.rate
   FeasibilityOptions feasibility;
   double speed = 1.0;  // > 1 replays the clip faster (the paper's speed study)
+  // Froude timing (beyond the paper, issue 12): the clip retimed for the robot's size, t_robot =
+  // t_actor √(l_robot / l_actor) with l the leg lengths (retargeting's leg_scale s): a robot with legs
+  // half the actor's plays the clip √2 times faster, dynamically similar (the same Froude number
+  // v²/(g l)). On top of `speed`: the playback speed is speed / √s.
+  bool froude_timing = false;
   // A clip whose filter loses balance: its output is the clip up to a time before the loss, brought
   // to rest and back to standing (the first of 0.5, 1, 2, 4, 8 s before that balances), so that no
   // output ends moving (FeasibilityReport::stopped, usable_until). false: the output ends at the loss.
@@ -62,6 +67,10 @@ struct ClipOutput {
 /// The IK options processMotion uses for landmarks made in `tasks` mode: o.ik, with o.upper_body's
 /// balance task and torso bounds in upper-body mode.
 ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks);
+
+/// The factor by which the clip's frame rate is multiplied: o.speed, divided by √leg_scale with
+/// froude_timing.
+double playbackSpeed(const PipelineOptions& o, double leg_scale);
 
 /// Throws std::invalid_argument for bad options, MocapError for an unusable motion.
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& options);
