@@ -51,6 +51,7 @@ add_library(mrac_core
   mrac/robot.cpp
   mrac/zmp.cpp
   mrac/mocap/landmarks.cpp
+  mrac/mocap/footsteps.cpp
   mrac/filter/support_region.cpp
   mrac/filter/torso_motion.cpp
   mrac/filter/synchronisation.cpp

@@ -12,6 +12,7 @@
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/mocap/contact_phases.hpp"
+#include "mrac/mocap/footsteps.hpp"
 #include "mrac/mocap/retarget.hpp"
 #include "test_util.hpp"
 
@@ -190,5 +191,121 @@ TEST(ContactPhases, CorpusClips) {
     }
     EXPECT_LE(flight, k.max_flight) << k.file;
     EXPECT_GE(flight, k.min_flight) << k.file;
+  }
+}
+
+// --- Footstep retargeting (mocap/footsteps.hpp) -------------------------------------------------
+
+namespace {
+// What every plan must satisfy: the sole fixed and flat on the ground through each stance (drift 0),
+// one foothold per stance phase, never below the ground, continuous where phases meet (no frame-to-frame
+// jump larger than the actor's own sole moves plus `slack`), the clearance reached at mid-swing.
+void checkPlan(const FootPlan& plan, const LandmarkMotion& lm, const FootstepOptions& o, double slack,
+               const std::string& what) {
+  const ContactSchedule& c = lm.actor_contacts;
+  for (int s = 0; s < 2; ++s) {
+    SCOPED_TRACE(what + (s == 0 ? " right" : " left"));
+    int stance_phases = 0;
+    for (const ContactPhase& p : c.phases[s]) stance_phases += p.stance;
+    ASSERT_EQ(static_cast<int>(plan.holds[s].size()), stance_phases);
+    double drift = 0, below = 0, jump = 0, actor_jump = 0;
+    for (const Foothold& h : plan.holds[s]) {
+      EXPECT_EQ(h.p.z(), 0.0);
+      for (int f = h.begin; f < h.end; ++f) {
+        drift = std::max(drift, (plan.sole[s][f].p - h.p).norm());
+        EXPECT_TRUE(plan.stance[s][f]);
+        EXPECT_NEAR(plan.sole[s][f].R(2, 2), 1.0, 1e-15);  // flat
+      }
+    }
+    const Landmark ankle = s == 0 ? Landmark::RAnkle : Landmark::LAnkle;
+    for (size_t f = 0; f < plan.sole[s].size(); ++f) {
+      below = std::min(below, plan.sole[s][f].p.z());
+      if (f == 0) continue;
+      jump = std::max(jump, (plan.sole[s][f].p - plan.sole[s][f - 1].p).norm());
+      actor_jump = std::max(
+          actor_jump,
+          (lm.frames[f].p[static_cast<size_t>(ankle)] - lm.frames[f - 1].p[static_cast<size_t>(ankle)]).norm());
+    }
+    std::printf(
+        "%s %s: %zu footholds, stance drift %.1e m, largest step between frames %.2f cm (the actor's "
+        "ankle %.2f cm), reach up to %.2f of the leg, %d frames beyond\n",
+        what.c_str(), s == 0 ? "right" : "left", plan.holds[s].size(), drift, 100 * jump, 100 * actor_jump,
+        plan.max_reach[s], plan.unreachable_frames[s]);
+    EXPECT_EQ(drift, 0.0);  // below 1 mm: exactly 0 by construction
+    EXPECT_GE(below, 0.0);
+    EXPECT_LE(jump, actor_jump + slack);
+  }
+  // The bump's peak on the frame nearest mid-swing: 4σ(1 − σ) ≥ 0.99 for swings of 12 frames or more.
+  if (c.steps(0) + c.steps(1) > 0) EXPECT_GE(plan.min_swing_peak, 0.99 * o.clearance);
+}
+}  // namespace
+
+// A synthetic walk (the contact test's, landmarks built from its tracks at robot scale 1): footholds
+// at the mean of each stance, swings from one to the next, the actor's lift kept where it clears more
+// than the bump.
+TEST(Footsteps, SyntheticWalkHasFixedFootholdsAndContinuousSwings) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const Walk w = makeWalk(5, 0.6, 0.4, 0.08, 0.6, 0.0, 0.001);  // 8 cm lift, 0.6 m strides, flat floor
+  LandmarkMotion lm;
+  lm.rate = kRate;
+  const int n = static_cast<int>(w.feet[0].heel.size());
+  lm.frames.resize(n);
+  for (int f = 0; f < n; ++f) {
+    LandmarkFrame& fr = lm.frames[f];
+    fr.p.fill(Vec3::Zero());
+    fr.valid.fill(true);
+    for (int s = 0; s < 2; ++s) {
+      fr.p[static_cast<size_t>(s == 0 ? Landmark::RAnkle : Landmark::LAnkle)] = w.feet[s].heel[f] + Vec3(0, 0, 0.08);
+      fr.p[static_cast<size_t>(s == 0 ? Landmark::RHip : Landmark::LHip)] =
+          0.5 * (w.feet[0].heel[f] + w.feet[1].heel[f]) + Vec3(0, s == 0 ? -0.08 : 0.08, 0.6);
+    }
+  }
+  lm.actor_contacts = detectContacts(w.feet, kRate);
+  for (int s = 0; s < 2; ++s) {
+    lm.actor_foot_yaw[s].assign(n, 0.0);
+    lm.robot_leg_length[s] = 0.65;
+  }
+  const FootstepOptions o;
+  const FootPlan plan = planFootsteps(lm, robot, o);
+  checkPlan(plan, lm, o, 0.01, "synthetic walk");
+  // Each foothold is the mean sole point of its stance: the ankle track on the ground, offset by the
+  // robot's sole-from-ankle vector (here in the walk's heading, yaw 0).
+  for (int s = 0; s < 2; ++s)
+    for (const Foothold& h : plan.holds[s]) {
+      Vec3 mean = Vec3::Zero();
+      for (int f = h.begin; f < h.end; ++f) mean += w.feet[s].heel[f];
+      mean /= h.end - h.begin;
+      EXPECT_LT((h.p.head<2>() - mean.head<2>()).norm(), 0.05) << "the robot's sole is near its ankle";
+    }
+  // Bad inputs.
+  LandmarkMotion bad = lm;
+  bad.actor_foot_yaw[1].pop_back();
+  EXPECT_THROW(planFootsteps(bad, robot), std::invalid_argument);
+  bad = lm;
+  bad.frames.pop_back();
+  EXPECT_THROW(planFootsteps(bad, robot), std::invalid_argument);
+  FootstepOptions bo;
+  bo.clearance = -0.01;
+  EXPECT_THROW(planFootsteps(lm, robot, bo), std::invalid_argument);
+  bo = FootstepOptions();
+  bo.max_reach = 0;
+  EXPECT_THROW(bo.validate(), std::invalid_argument);
+}
+
+// The corpus walks and the jump in whole-body mode on the bundled robot: the same properties on real
+// clips, and the legs' reach of each foothold.
+TEST(Footsteps, CorpusWalks) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  for (const char* file : {"mocap/cmu-bvh/02_01.bvh", "mocap/cmu-asfamc/07_05-walk.amc", "mocap/cmu-bvh/02_04.bvh"}) {
+    formats::ClipReadOptions ro;
+    if (std::string(file).find(".amc") != std::string::npos) ro.asf = corpus + "/mocap/cmu-asfamc/07-walk.asf";
+    RetargetOptions opt;
+    opt.tasks = TaskMode::WholeBody;
+    const LandmarkMotion lm = retarget(formats::readClip(corpus + "/" + file, ro), robot, opt);
+    const FootstepOptions o;
+    const FootPlan plan = planFootsteps(lm, robot, o);
+    checkPlan(plan, lm, o, 0.02, file);
+    for (int s = 0; s < 2; ++s) EXPECT_GT(plan.leg_length[s], 0.3);
   }
 }

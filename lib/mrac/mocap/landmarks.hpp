@@ -67,6 +67,10 @@ struct LandmarkMotion {
   double actor_foot_travel_at = 0.0;  // s from the first frame kept: when it happened
   double actor_turn = 0.0;  // rad: largest change of the actor's pelvis heading
   double leg_scale = 1.0;  // robot leg length / actor leg length (retargeting's s)
+  std::array<double, 2> robot_leg_length{};  // thigh + shank of the robot standing, [right, left] [m]
+  // The actor's foot headings per frame [right, left]: the horizontal direction heel → toe in the
+  // normalised human world (the robot's in whole-body mode), unwrapped [rad] (footsteps.hpp).
+  std::array<std::vector<double>, 2> actor_foot_yaw;
   ContactSchedule actor_contacts;  // when the actor's feet stand and swing (contact_phases.hpp), per frame
 };
 

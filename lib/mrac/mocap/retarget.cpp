@@ -481,6 +481,7 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   out.actor_foot_travel_at = model.actor_foot_travel_at;
   out.actor_turn = model.actor_turn;
   out.leg_scale = model.leg_scale;
+  for (int s = 0; s < 2; ++s) out.robot_leg_length[s] = model.robot_thigh[s] + model.robot_shank[s];
   out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
   const std::array<int, 2> toe = toeJoints(motion, model);
   std::array<FootTrack, 2> feet;
@@ -497,6 +498,15 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
     }
   }
   out.actor_contacts = detectContacts(feet, motion.rate, options.contacts);
+  for (int s = 0; s < 2; ++s) {
+    std::vector<double>& yaw = out.actor_foot_yaw[s];
+    yaw.resize(feet[s].heel.size());
+    for (size_t f = 0; f < yaw.size(); ++f) {
+      const Vec3 d = feet[s].toe[f] - feet[s].heel[f];
+      const double y = std::atan2(d.y(), d.x());
+      yaw[f] = f == 0 ? y : yaw[f - 1] + std::remainder(y - yaw[f - 1], 2 * M_PI);  // unwrapped
+    }
+  }
   return out;
 }
 
