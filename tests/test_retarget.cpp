@@ -1,10 +1,15 @@
 // Retargeting: every corpus clip (skipped without the corpus) and the project's demo clip onto the
 // bundled ASIMO-class robot (and H1 / TALOS for one clip): naming tables, heading, ground, centring,
 // robot-scale distances, continuity, the reference pose, overrides, the up axis, no allocation.
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 
 #include "mrac/formats/asf_amc_reader.hpp"
 #include "mrac/formats/bvh_reader.hpp"
@@ -306,12 +311,201 @@ TEST(Retarget, UnknownNamingSaysWhatIsMissing) {
     makeRetargetModel(m, asimo());
     ADD_FAILURE() << "no error";
   } catch (const MocapError& e) {
-    EXPECT_NE(std::string(e.what()).find("r_elbow"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("landmark_map"), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("no skeleton joint for r_elbow (rForeArm): the naming table matching the most, cgspeed-daz, "
+                        "lacks it (the tables tried, with the landmarks each finds: cmu-asf 3, cgspeed-daz 14, "),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("closest joints: r_elbow: right_elbow, "), std::string::npos) << what;
+    EXPECT_NE(what.find("--skeleton-map"), std::string::npos) << what;
+    EXPECT_NE(what.find("landmark_map"), std::string::npos) << what;
   }
   RetargetOptions o;
   o.landmark_map = {{"r_elbow", "right_elbow"}};
   EXPECT_NO_THROW(makeRetargetModel(m, asimo(), o));
+}
+
+// ---- other namings: the demo clip (cgspeed DAZ naming) with its joints renamed --------------------
+
+/// The demo BVH's text with its joints renamed (`names`: DAZ name → new name; the rest kept).
+std::string renamedDemo(const std::map<std::string, std::string>& names) {
+  std::ifstream in(kDemo);
+  std::ostringstream text;
+  std::string line;
+  while (std::getline(in, line)) {
+    for (const char* kw : {"ROOT ", "JOINT "}) {
+      const size_t at = line.find(kw);
+      if (at == std::string::npos) continue;
+      const size_t from = at + std::string(kw).size();
+      const size_t to = line.find_first_of(" \t\r{", from);
+      const auto it = names.find(line.substr(from, to == std::string::npos ? std::string::npos : to - from));
+      if (it != names.end())
+        line = line.substr(0, from) + it->second + (to == std::string::npos ? "" : line.substr(to));
+    }
+    text << line << "\n";
+  }
+  return text.str();
+}
+
+/// DAZ names → LAFAN1 names, each under `prefix` (Mixamo: "mixamorig:").
+std::map<std::string, std::string> lafanNames(const std::string& prefix) {
+  std::map<std::string, std::string> n = {
+      {"hip", "Hips"}, {"abdomen", "Spine1"}, {"chest", "Spine2"}, {"neck", "Neck"}, {"head", "Head"}};
+  for (const auto& [s, side] : {std::pair<std::string, std::string>{"r", "Right"}, {"l", "Left"}}) {
+    n[s + "Collar"] = side + "Shoulder";
+    n[s + "Shldr"] = side + "Arm";
+    n[s + "ForeArm"] = side + "ForeArm";
+    n[s + "Hand"] = side + "Hand";
+    n[s + "Thigh"] = side + "UpLeg";
+    n[s + "Shin"] = side + "Leg";
+    n[s + "Foot"] = side + "Foot";
+  }
+  for (auto& [daz, name] : n) name = prefix + name;
+  return n;
+}
+
+/// Writes `text` as a BVH file of the test's temporary folder and reads it back.
+SkeletonMotion writeAndRead(const std::string& name, const std::string& text) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("mrac_naming_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / name).string();
+  std::ofstream(path) << text;
+  SkeletonMotion m = formats::readBvhFile(path);
+  std::filesystem::remove_all(dir);
+  return m;
+}
+
+/// The largest landmark difference (position + rotation-matrix entries) between two retargetings.
+double landmarkDifference(const LandmarkMotion& a, const LandmarkMotion& b) {
+  if (a.frames.size() != b.frames.size()) return INFINITY;
+  double worst = 0;
+  for (size_t k = 0; k < a.frames.size(); ++k)
+    for (size_t l = 0; l < static_cast<size_t>(kLandmarkCount); ++l)
+      worst =
+          std::max(worst, (a.frames[k].p[l] - b.frames[k].p[l]).norm() + (a.frames[k].R[l] - b.frames[k].R[l]).norm());
+  return worst;
+}
+
+TEST(RetargetNaming, Lafan1MixamoAndXsensSkeletonsRetargetLikeTheCgspeedOne) {
+  const SkeletonMotion daz = formats::readBvhFile(kDemo);
+  const LandmarkMotion expected = retarget(daz, asimo());
+  std::map<std::string, std::string> xsens = {
+      {"hip", "Hips"}, {"abdomen", "Chest"}, {"chest", "Chest4"}, {"neck", "Neck"}, {"head", "Head"}};
+  for (const auto& [s, side] : {std::pair<std::string, std::string>{"r", "Right"}, {"l", "Left"}}) {
+    xsens[s + "Collar"] = side + "Collar";
+    xsens[s + "Shldr"] = side + "Shoulder";
+    xsens[s + "ForeArm"] = side + "Elbow";
+    xsens[s + "Hand"] = side + "Wrist";
+    xsens[s + "Thigh"] = side + "Hip";
+    xsens[s + "Shin"] = side + "Knee";
+    xsens[s + "Foot"] = side + "Ankle";
+  }
+  const struct {
+    const char* file;
+    std::map<std::string, std::string> names;
+    const char* naming;
+  } cases[] = {
+      {"lafan1.bvh", lafanNames(""), "lafan1"},
+      {"mixamo.bvh", lafanNames("mixamorig:"), "mixamo"},
+      {"mixamo1.bvh", lafanNames("mixamorig1:"), "mixamo"},
+      {"namespace.bvh", lafanNames("Character1:"), "lafan1"},  // an exporter's namespace
+      {"xsens.bvh", xsens, "xsens-mvn"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.file);
+    const SkeletonMotion m = writeAndRead(c.file, renamedDemo(c.names));
+    ASSERT_EQ(m.jointCount(), daz.jointCount());
+    EXPECT_EQ(m.joints[1].name, c.names.at("abdomen"));
+    const RetargetModel M = makeRetargetModel(m, asimo());
+    EXPECT_EQ(M.naming, c.naming);
+    EXPECT_EQ(M.joint, makeRetargetModel(daz, asimo()).joint);
+    EXPECT_LT(landmarkDifference(retarget(m, asimo()), expected), kExact);
+  }
+  // The cgspeed MotionBuilder skeleton has no Spine2: still its own table, not LAFAN1's.
+  std::map<std::string, std::string> mb = lafanNames("");
+  mb["abdomen"] = "Spine", mb["chest"] = "Spine1";
+  EXPECT_EQ(makeRetargetModel(writeAndRead("mb.bvh", renamedDemo(mb)), asimo()).naming, "cgspeed-motionbuilder");
+}
+
+TEST(RetargetNaming, JointNamesMatch) {
+  EXPECT_TRUE(jointHasName("mixamorig:Hips", "mixamorig:Hips"));
+  EXPECT_TRUE(jointHasName("mixamorig12:LeftToeBase", "mixamorig:lefttoebase"));
+  EXPECT_TRUE(jointHasName("Char:Hips", "Hips"));
+  EXPECT_TRUE(jointHasName("HIPS", "Hips"));
+  EXPECT_FALSE(jointHasName("mixamorigX:Hips", "mixamorig:Hips"));
+  EXPECT_FALSE(jointHasName("Hips", "mixamorig:Hips"));
+  EXPECT_FALSE(jointHasName("other:Hips", "mixamorig:Hips"));
+  EXPECT_FALSE(jointHasName("Hips2", "Hips"));
+  EXPECT_FALSE(jointHasName("a:", "Hips"));
+}
+
+TEST(RetargetNaming, SkeletonMapOnARenamedSkeleton) {
+  const SkeletonMotion daz = formats::readBvhFile(kDemo);
+  // Names no table knows.
+  std::map<std::string, std::string> names = {{"hip", "Becken"},           {"chest", "Brust"},   {"head", "Kopf"},
+                                              {"rShldr", "SchulterR"},     {"rForeArm", "EllR"}, {"rHand", "HandR"},
+                                              {"lShldr", "SchulterL"},     {"lForeArm", "EllL"}, {"lHand", "HandL"},
+                                              {"rThigh", "OberschenkelR"}, {"rShin", "KnieR"},   {"rFoot", "FussR"},
+                                              {"lThigh", "OberschenkelL"}, {"lShin", "KnieL"},   {"lFoot", "FussL"}};
+  const SkeletonMotion m = writeAndRead("renamed.bvh", renamedDemo(names));
+  try {
+    makeRetargetModel(m, asimo());
+    ADD_FAILURE() << "no error";
+  } catch (const MocapError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("no naming table knows this skeleton"), std::string::npos) << what;
+    EXPECT_NE(what.find("cmu-asf 0, cgspeed-daz 0, mixamo 0"), std::string::npos) << what;
+    EXPECT_NE(what.find("xsens-mvn 0)"), std::string::npos) << what;
+    EXPECT_NE(what.find("the skeleton's joints: Becken, abdomen, Brust"), std::string::npos) << what;
+    EXPECT_NE(what.find("--skeleton-map"), std::string::npos) << what;
+  }
+  RetargetOptions o;
+  o.skeleton_map.source = "map.json";
+  const std::map<std::string, std::string> landmark = {
+      {"hip", "pelvis"},       {"chest", "chest"},  {"head", "head"},         {"rShldr", "r_shoulder"},
+      {"rForeArm", "r_elbow"}, {"rHand", "r_hand"}, {"lShldr", "l_shoulder"}, {"lForeArm", "l_elbow"},
+      {"lHand", "l_hand"},     {"rThigh", "r_hip"}, {"rShin", "r_knee"},      {"rFoot", "r_ankle"},
+      {"lThigh", "l_hip"},     {"lShin", "l_knee"}, {"lFoot", "l_ankle"}};
+  for (const auto& [daz_name, lm] : landmark)  // a candidate the clip lacks first, then its name
+    o.skeleton_map.entries.push_back({lm, {"Missing_" + lm, names.at(daz_name)}, 2});
+  const RetargetModel M = makeRetargetModel(m, asimo(), o);
+  EXPECT_EQ(M.naming, "skeleton-map");
+  EXPECT_EQ(M.joint, makeRetargetModel(daz, asimo()).joint);
+  EXPECT_LT(landmarkDifference(retarget(m, asimo(), o), retarget(daz, asimo())), kExact);
+
+  // Partly: the rest from the table.
+  RetargetOptions part;
+  part.skeleton_map = {"map.json", {{"chest", {"abdomen"}, 3}}};
+  EXPECT_EQ(makeRetargetModel(daz, asimo(), part).naming, "cgspeed-daz+skeleton-map");
+  EXPECT_EQ(makeRetargetModel(daz, asimo(), part).joint[static_cast<size_t>(L(Landmark::Chest))],
+            daz.jointIndex("abdomen"));
+  // A robot config's landmark_map gives way to the clip's map.
+  Robot r = asimo();
+  r.config.landmark_map = {{"chest", "neck"}};
+  EXPECT_EQ(makeRetargetModel(daz, r, part).joint[static_cast<size_t>(L(Landmark::Chest))], daz.jointIndex("abdomen"));
+
+  // Errors name the map's file and line.
+  auto error = [&](const SkeletonMap& map) -> std::string {
+    RetargetOptions bad;
+    bad.skeleton_map = map;
+    try {
+      makeRetargetModel(daz, asimo(), bad);
+    } catch (const MocapError& e) {
+      EXPECT_EQ(e.file(), "map.json");
+      EXPECT_EQ(e.line(), 4);
+      return e.what();
+    }
+    return "no error";
+  };
+  std::string what = error({"map.json", {{"r_hnd", {"rHand"}, 4}}});
+  EXPECT_NE(what.find("'r_hnd' is not a landmark (did you mean r_hand? the landmarks: pelvis, chest"),
+            std::string::npos)
+      << what;
+  what = error({"map.json", {{"r_hand", {"RightHand", "rHnd"}, 4}}});
+  EXPECT_NE(what.find("r_hand: none of 'RightHand', 'rHnd' is in the skeleton of " + daz.source), std::string::npos)
+      << what;
+  EXPECT_NE(what.find("closest joints: rHand"), std::string::npos) << what;
 }
 
 TEST(Retarget, ZUpSourceGivesTheSameLandmarks) {

@@ -1,40 +1,13 @@
 // The known name nearest to a misspelt one, for "did you mean" in messages (robot config keys,
-// subcommands).
+// subcommands): lib/mrac/nearest_name.hpp, which the core's messages use too.
 #pragma once
 
-#include <algorithm>
-#include <string>
-#include <vector>
+#include "mrac/nearest_name.hpp"
 
 namespace mrac::formats {
 
-/// Edit distance (insertions, deletions, substitutions, transpositions of neighbours) between a and b.
-inline size_t editDistance(const std::string& a, const std::string& b) {
-  const size_t n = a.size(), m = b.size();
-  std::vector<size_t> d((n + 1) * (m + 1));
-  auto at = [&](size_t i, size_t j) -> size_t& { return d[i * (m + 1) + j]; };
-  for (size_t i = 0; i <= n; ++i) at(i, 0) = i;
-  for (size_t j = 0; j <= m; ++j) at(0, j) = j;
-  for (size_t i = 1; i <= n; ++i)
-    for (size_t j = 1; j <= m; ++j) {
-      at(i, j) = std::min({at(i - 1, j) + 1, at(i, j - 1) + 1, at(i - 1, j - 1) + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        at(i, j) = std::min(at(i, j), at(i - 2, j - 2) + 1);
-    }
-  return at(n, m);
-}
-
-/// The name of `known` nearest to `name` when it is close (at most a third of its letters differ,
-/// at least one), else empty.
-inline std::string nearestName(const std::string& name, const std::vector<std::string>& known) {
-  if (name.size() > 200) return {};
-  std::string best;
-  size_t best_d = std::max<size_t>(1, (name.size() + 2) / 3) + 1;
-  for (const std::string& k : known) {
-    const size_t d = editDistance(name, k);
-    if (d < best_d) best_d = d, best = k;
-  }
-  return best;
-}
+using mrac::closestNames;
+using mrac::editDistance;
+using mrac::nearestName;
 
 }  // namespace mrac::formats

@@ -8,6 +8,7 @@
 #include "mrac/data.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/mocap/skeleton_kinematics.hpp"
+#include "mrac/nearest_name.hpp"
 
 namespace mrac {
 
@@ -21,18 +22,20 @@ constexpr Landmark kHip[2] = {Landmark::RHip, Landmark::LHip};
 constexpr Landmark kKnee[2] = {Landmark::RKnee, Landmark::LKnee};
 constexpr Landmark kAnkle[2] = {Landmark::RAnkle, Landmark::LAnkle};
 
-bool iequal(const std::string& a, const char* b) {
-  size_t k = 0;
-  for (; k < a.size() && b[k]; ++k)
+bool iequal(const char* a, size_t n, const char* b, size_t m) {
+  if (n != m) return false;
+  for (size_t k = 0; k < n; ++k)
     if (std::tolower(static_cast<unsigned char>(a[k])) != std::tolower(static_cast<unsigned char>(b[k]))) return false;
-  return k == a.size() && b[k] == 0;
+  return true;
 }
 
+/// The skeleton's joint with the name `name` (jointHasName): an exact match first, then the first
+/// other joint (end sites excluded) that has it.
 int findJoint(const SkeletonMotion& m, const std::string& name) {
   const int exact = m.jointIndex(name);
   if (exact >= 0) return exact;
   for (int j = 0; j < m.jointCount(); ++j)
-    if (!m.joints[static_cast<size_t>(j)].end_site && iequal(m.joints[static_cast<size_t>(j)].name, name.c_str()))
+    if (!m.joints[static_cast<size_t>(j)].end_site && jointHasName(m.joints[static_cast<size_t>(j)].name, name))
       return j;
   return -1;
 }
@@ -41,6 +44,31 @@ int landmarkIndex(const std::string& name) {
   for (int l = 0; l < kLandmarkCount; ++l)
     if (name == landmarkName(static_cast<Landmark>(l))) return l;
   return -1;
+}
+
+std::string landmarkList() {
+  std::string s;
+  for (int l = 0; l < kLandmarkCount; ++l) s += std::string(l ? ", " : "") + landmarkName(static_cast<Landmark>(l));
+  return s;
+}
+
+/// "'torso' is not a landmark (did you mean ...? the landmarks: ...)".
+std::string notALandmark(const std::string& name) {
+  std::vector<std::string> known;
+  for (int l = 0; l < kLandmarkCount; ++l) known.emplace_back(landmarkName(static_cast<Landmark>(l)));
+  const std::string near = nearestName(name, known);
+  return "'" + name + "' is not a landmark (" + (near.empty() ? "" : "did you mean " + near + "? ") +
+         "the landmarks: " + landmarkList() + ")";
+}
+
+/// The skeleton's joints (end sites excluded) closest to `names`, as "A, B, C".
+std::string closestJoints(const SkeletonMotion& m, const std::vector<std::string>& names) {
+  std::vector<std::string> known;
+  for (const SkeletonJoint& j : m.joints)
+    if (!j.end_site) known.push_back(j.name);
+  std::string s;
+  for (const std::string& n : closestNames(names, known, 3)) s += (s.empty() ? "" : ", ") + n;
+  return s.empty() ? "none" : s;
 }
 
 Vec3 unitOr(const Vec3& v, const Vec3& fallback) {
@@ -75,25 +103,62 @@ Vec3 twoLink(const Vec3& a, const Vec3& b, double l1, double l2, const Vec3& hin
 const std::vector<SkeletonNaming>& skeletonNamings() {
   // Order: pelvis, chest, head, r_shoulder, r_elbow, r_hand, l_shoulder, l_elbow, l_hand,
   //        r_hip, r_knee, r_ankle, l_hip, l_knee, l_ankle.
+  // On a tie the first is chosen: Mixamo and LAFAN1 before MotionBuilder (their chest is Spine2, which
+  // MotionBuilder skeletons lack), Mixamo before LAFAN1 (the same names under mixamorig:).
   static const std::vector<SkeletonNaming> tables = {
       {"cmu-asf",
+       "CMU ASF/AMC (root, thorax, rhumerus, rradius, rwrist, rfemur, rtibia, rfoot)",
        {"root", "thorax", "head", "rhumerus", "rradius", "rwrist", "lhumerus", "lradius", "lwrist", "rfemur", "rtibia",
         "rfoot", "lfemur", "ltibia", "lfoot"}},
       {"cgspeed-daz",
+       "CMU BVH of cgspeed, DAZ-friendly release (hip, chest, rShldr, rForeArm, rThigh, rShin)",
        {"hip", "chest", "head", "rShldr", "rForeArm", "rHand", "lShldr", "lForeArm", "lHand", "rThigh", "rShin",
         "rFoot", "lThigh", "lShin", "lFoot"}},
+      {"mixamo",
+       "Mixamo (mixamorig:Hips, mixamorig:Spine2, mixamorig:LeftArm; mixamorig1: ... too)",
+       {"mixamorig:Hips", "mixamorig:Spine2", "mixamorig:Head", "mixamorig:RightArm", "mixamorig:RightForeArm",
+        "mixamorig:RightHand", "mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand",
+        "mixamorig:RightUpLeg", "mixamorig:RightLeg", "mixamorig:RightFoot", "mixamorig:LeftUpLeg", "mixamorig:LeftLeg",
+        "mixamorig:LeftFoot"}},
+      {"lafan1",
+       "LAFAN1 (Ubisoft La Forge) and 100STYLE-like BVH (Hips, Spine2, LeftArm, LeftForeArm, LeftUpLeg, LeftToe)",
+       {"Hips", "Spine2", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
+        "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
       {"cgspeed-motionbuilder",
+       "CMU BVH of cgspeed, MotionBuilder-friendly release (Hips, Spine1, RightArm, RightUpLeg)",
        {"Hips", "Spine1", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
         "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
       // Joint centres from C3D markers (formats/mrac/formats/marker_skeleton.hpp): the landmark names.
       {"c3d-markers",
+       "joint centres from C3D markers (named after the landmarks)",
        {"pelvis", "chest", "head", "r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand", "r_hip",
         "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle"}},
       {"bandai-namco",
+       "Bandai-Namco research motion dataset (Hips, Chest, UpperArm_R, UpperLeg_R)",
        {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L",
         "UpperLeg_R", "LowerLeg_R", "Foot_R", "UpperLeg_L", "LowerLeg_L", "Foot_L"}},
+      {"xsens-mvn",
+       "Xsens MVN BVH export (Hips, Chest4, RightShoulder, RightElbow, RightWrist, RightHip, RightKnee)",
+       {"Hips", "Chest4", "Head", "RightShoulder", "RightElbow", "RightWrist", "LeftShoulder", "LeftElbow", "LeftWrist",
+        "RightHip", "RightKnee", "RightAnkle", "LeftHip", "LeftKnee", "LeftAnkle"}},
   };
   return tables;
+}
+
+bool jointHasName(const std::string& joint, const std::string& name) {
+  if (iequal(joint.data(), joint.size(), name.data(), name.size())) return true;
+  const size_t nc = name.rfind(':'), jc = joint.rfind(':');
+  if (jc == std::string::npos) return false;
+  const char* jrest = joint.data() + jc + 1;
+  const size_t jrest_n = joint.size() - jc - 1;
+  if (nc == std::string::npos) return iequal(jrest, jrest_n, name.data(), name.size());  // any namespace
+  // "ns:rest" names "ns<digits>:rest".
+  if (!iequal(jrest, jrest_n, name.data() + nc + 1, name.size() - nc - 1) || jc < nc ||
+      !iequal(joint.data(), nc, name.data(), nc))
+    return false;
+  for (size_t k = nc; k < jc; ++k)
+    if (!std::isdigit(static_cast<unsigned char>(joint[k]))) return false;
+  return true;
 }
 
 int detectClipStart(const SkeletonMotion& m, const std::array<int, kLandmarkCount>& joint) {
@@ -161,42 +226,97 @@ RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, con
   RetargetModel M;
 
   // 1. Names.
-  int best = -1, best_count = -1;
   const auto& tables = skeletonNamings();
+  std::vector<int> matched(tables.size(), 0);
+  int best = 0;
   for (size_t t = 0; t < tables.size(); ++t) {
-    int count = 0;
-    for (const char* n : tables[t].joints) count += (n && findJoint(m, n) >= 0);
-    if (count > best_count) {
-      best_count = count;
-      best = static_cast<int>(t);
-    }
+    for (const char* n : tables[t].joints) matched[t] += (n && findJoint(m, n) >= 0);
+    if (matched[t] > matched[static_cast<size_t>(best)]) best = static_cast<int>(t);
   }
-  M.naming = tables[static_cast<size_t>(best)].name;
+  const SkeletonNaming& table = tables[static_cast<size_t>(best)];
+  M.naming = table.name;
   for (int l = 0; l < kLandmarkCount; ++l) {
-    const char* n = tables[static_cast<size_t>(best)].joints[static_cast<size_t>(l)];
+    const char* n = table.joints[static_cast<size_t>(l)];
     M.joint[static_cast<size_t>(l)] = n ? findJoint(m, n) : -1;
   }
+  // Every table's names of a landmark: what the closest skeleton joints are measured against.
+  auto tableNames = [&](int l) {
+    std::vector<std::string> names;
+    for (const SkeletonNaming& t : tables)
+      if (const char* n = t.joints[static_cast<size_t>(l)]) names.emplace_back(n);
+    return names;
+  };
   bool overridden = false;
   auto applyOverrides = [&](const std::vector<std::pair<std::string, std::string>>& map, const std::string& where) {
     for (const auto& [lm, jn] : map) {
       const int l = landmarkIndex(lm);
-      if (l < 0) fail(where + ": '" + lm + "' is not a landmark");
+      if (l < 0) fail(where + ": " + notALandmark(lm));
       const int j = findJoint(m, jn);
-      if (j < 0) fail(where + ": joint '" + jn + "' (for " + lm + ") is not in the skeleton");
+      if (j < 0)
+        fail(where + ": joint '" + jn + "' (for " + lm +
+             ") is not in the skeleton (its closest joints: " + closestJoints(m, {jn}) + ")");
       M.joint[static_cast<size_t>(l)] = j;
       overridden = true;
     }
   };
   applyOverrides(robot.config.landmark_map, robot.config.source + " landmark_map");
+  // The clip's skeleton map: errors name the map's file and line.
+  std::array<bool, kLandmarkCount> by_map{};
+  for (const SkeletonMapEntry& e : opt.skeleton_map.entries) {
+    auto mapFail = [&](const std::string& what) {
+      throw MocapError(opt.skeleton_map.source, e.line, "skeleton map: " + what);
+    };
+    const int l = landmarkIndex(e.landmark);
+    if (l < 0) mapFail(notALandmark(e.landmark));
+    if (e.joints.empty()) mapFail(e.landmark + ": no joint name given");
+    int j = -1;
+    for (size_t k = 0; j < 0 && k < e.joints.size(); ++k) j = findJoint(m, e.joints[k]);
+    if (j < 0) {
+      std::string tried;
+      for (const std::string& n : e.joints) tried += (tried.empty() ? "'" : ", '") + n + "'";
+      mapFail(e.landmark + ": " + (e.joints.size() == 1 ? "joint " + tried + " is not" : "none of " + tried + " is") +
+              " in the skeleton of " + m.source + " (its closest joints: " + closestJoints(m, e.joints) + ")");
+    }
+    M.joint[static_cast<size_t>(l)] = j;
+    by_map[static_cast<size_t>(l)] = true;
+  }
+  if (!opt.skeleton_map.empty())
+    M.naming = std::all_of(by_map.begin(), by_map.end(), [](bool b) { return b; }) ? "skeleton-map"
+                                                                                   : M.naming + "+skeleton-map";
   applyOverrides(opt.landmark_map, "RetargetOptions::landmark_map");
   if (overridden) M.naming += "+overrides";
-  std::string missing;
+  std::vector<int> missing;
   for (int l = 0; l < kLandmarkCount; ++l)
-    if (M.joint[static_cast<size_t>(l)] < 0 && l != idx(Landmark::Head))
-      missing += std::string(missing.empty() ? "" : ", ") + landmarkName(static_cast<Landmark>(l));
-  if (!missing.empty())
-    fail("no skeleton joint for " + missing + " (best naming table: " + M.naming +
-         "; give them in the robot config's landmark_map or RetargetOptions::landmark_map)");
+    if (M.joint[static_cast<size_t>(l)] < 0 && l != idx(Landmark::Head)) missing.push_back(l);
+  if (!missing.empty()) {
+    // The landmarks without a joint, every table tried with the landmarks it finds, and the skeleton's
+    // joints: those closest to any table's name of each landmark missing, or (many missing) the list.
+    std::string what, tried, joints;
+    for (int l : missing) {
+      const char* n = table.joints[static_cast<size_t>(l)];
+      what += std::string(what.empty() ? "" : ", ") + landmarkName(static_cast<Landmark>(l)) +
+              (n && matched[static_cast<size_t>(best)] > 0 ? std::string(" (") + n + ")" : std::string());
+    }
+    for (size_t t = 0; t < tables.size(); ++t)
+      tried += std::string(t ? ", " : "") + tables[t].name + " " + std::to_string(matched[t]);
+    if (missing.size() <= 4) {
+      for (int l : missing)
+        joints += std::string(joints.empty() ? "the skeleton's closest joints: " : "; ") +
+                  landmarkName(static_cast<Landmark>(l)) + ": " + closestJoints(m, tableNames(l));
+    } else {
+      int listed = 0, all = 0;
+      for (const SkeletonJoint& j : m.joints)
+        if (!j.end_site && all++ < 30) joints += (listed++ ? ", " : "") + j.name;
+      joints = "the skeleton's joints: " + joints + (all > listed ? ", ... (" + std::to_string(all) + ")" : "");
+    }
+    fail("no skeleton joint for " + what + ": " +
+         (matched[static_cast<size_t>(best)] > 0 ? std::string("the naming table matching the most, ") + table.name +
+                                                       (missing.size() == 1 ? ", lacks it" : ", lacks them")
+                                                 : std::string("no naming table knows this skeleton")) +
+         " (the tables tried, with the landmarks each finds: " + tried + "); " + joints +
+         ". Name the joints with a skeleton map (mrac --skeleton-map FILE: a JSON object landmark -> joint name, "
+         "docs/mocap.md) or the robot config's landmark_map");
+  }
 
   // Leading T-pose and artefact frames; the reference counts from the first frame kept.
   M.first_frame = opt.trim_start ? detectClipStart(m, M.joint) : 0;

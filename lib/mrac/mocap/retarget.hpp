@@ -4,8 +4,10 @@
 // Built once per clip and robot (RetargetModel, immutable), then applied frame by frame
 // (retargetFrame: no allocation, needs no other frame):
 //   1. names: each landmark is a skeleton joint, from the built-in naming table that matches the most
-//      joint names (CMU ASF, cgspeed DAZ, cgspeed MotionBuilder, Bandai-Namco), overridden by the robot
-//      config's landmark_map, overridden by RetargetOptions::landmark_map;
+//      joint names (CMU ASF, cgspeed DAZ, Mixamo, LAFAN1, cgspeed MotionBuilder, C3D joint centres,
+//      Bandai-Namco, Xsens MVN), overridden by the robot config's landmark_map, overridden by the clip's
+//      skeleton map (RetargetOptions::skeleton_map, mrac --skeleton-map), overridden by
+//      RetargetOptions::landmark_map;
 //   2. normalisation, one rigid map N fixed at the reference frame r: source axes → z up (Y up: Rx(+90°);
 //      the recorded up axis, or the other one if only that leaves the skeleton upright),
 //      heading (facing f = l × z along +x, l = left − right of the hip line plus the shoulder line,
@@ -43,13 +45,35 @@ namespace mrac {
 /// A built-in skeleton naming: landmark → joint name (nullptr: the skeleton has no such joint).
 struct SkeletonNaming {
   const char* name;
+  const char* source;  // the convention, for listings (mrac formats) and docs
   std::array<const char*, kLandmarkCount> joints;
 };
-/// "cmu-asf", "cgspeed-daz", "cgspeed-motionbuilder", "bandai-namco".
+/// In the order tried (the first of those matching the most landmarks is chosen): "cmu-asf",
+/// "cgspeed-daz", "mixamo", "lafan1", "cgspeed-motionbuilder", "c3d-markers", "bandai-namco",
+/// "xsens-mvn". A joint has a table's name when the two are equal ignoring case; besides, a table name
+/// "ns:rest" also names a joint "ns<digits>:rest" (Mixamo's mixamorig1:Hips ...), and a table name
+/// without ':' a joint "anything:rest" (an exporter's namespace, e.g. Character1:Hips).
 const std::vector<SkeletonNaming>& skeletonNamings();
+
+/// Whether the skeleton joint named `joint` has the table (or map) name `name` (skeletonNamings).
+bool jointHasName(const std::string& joint, const std::string& name);
+
+/// A clip's skeleton map (mrac --skeleton-map FILE; formats/mrac/formats/skeleton_map.hpp reads it):
+/// per landmark the joint names to try, the first the skeleton has wins.
+struct SkeletonMapEntry {
+  std::string landmark;  // a landmark name (landmarkName)
+  std::vector<std::string> joints;  // candidates, in order
+  long line = 0;  // where the file gives it (messages), 0: unknown
+};
+struct SkeletonMap {
+  std::string source;  // the file (messages)
+  std::vector<SkeletonMapEntry> entries;
+  bool empty() const { return entries.empty(); }
+};
 
 struct RetargetOptions {
   std::vector<std::pair<std::string, std::string>> landmark_map;  // landmark → joint, over everything else
+  SkeletonMap skeleton_map;  // the clip's map: over the tables and the robot config's landmark_map
   int reference_frame = 0;  // the neutral pose (normalisation, offsets, anchors), counted from the
                             // first frame kept (after the frames trim_start drops)
   bool trim_start = true;  // drop a leading T-pose and conversion artefacts (detectClipStart)
@@ -69,7 +93,8 @@ struct RetargetOptions {
 
 /// Everything fixed for one clip and one robot.
 struct RetargetModel {
-  std::string naming;  // the table used, "+overrides" when some were overridden
+  std::string naming;  // the table used, then "+skeleton-map" and "+overrides" when a skeleton map or a
+                       // landmark_map gave some joints; "skeleton-map" when the map gave every landmark
   std::array<int, kLandmarkCount> joint;  // skeleton joint of each landmark, -1: none (head only)
   int first_frame = 0;  // leading frames dropped (T-pose, artefacts); retarget() starts here
   int reference_frame = 0;  // absolute frame index of the reference pose
@@ -117,9 +142,11 @@ struct RetargetData {
 /// does not start with a T-pose is kept whole. Never drops every frame.
 int detectClipStart(const SkeletonMotion& motion, const std::array<int, kLandmarkCount>& joint);
 
-/// Throws MocapError (no joint for a landmark, a bad override, a reference frame out of range, a
-/// skeleton that is not upright at the reference frame) or ConfigError (a robot without the task
-/// frames retargeting needs).
+/// Throws MocapError (no joint for a landmark: naming the tables tried and the skeleton's closest
+/// joints; a bad override; a reference frame out of range; a skeleton that is not upright at the
+/// reference frame) or ConfigError (a robot without the task frames retargeting needs). A skeleton map
+/// entry that is not a landmark, or none of whose joints the skeleton has, throws MocapError naming the
+/// map's file and line.
 RetargetModel makeRetargetModel(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
 
 /// The actor's trunk heading yaw: of the pelvis landmark's robot-frame orientation R (R_H,pelvis C), from
