@@ -27,6 +27,7 @@ add_library(mrac_formats
   mrac/formats/asf_amc_reader.cpp
   mrac/formats/c3d_reader.cpp
   mrac/formats/marker_skeleton.cpp
+  mrac/formats/skeleton_map.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 set_target_properties(mrac_formats PROPERTIES EXPORT_NAME formats)

@@ -27,6 +27,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/skeleton_map.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
@@ -41,7 +42,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-enum class Kind { Bvh, Asf, Amc, Urdf, Config, Params };
+enum class Kind { Bvh, Asf, Amc, Urdf, Config, Params, SkeletonMap };
 enum class Err { Mocap, Model, Config, Params };
 const char* errName(Err e) {
   switch (e) {
@@ -161,6 +162,14 @@ const std::string kConfig =
     "}\n";
 
 const std::string kParams = "{\n  \"rate\": 100,\n  \"speed\": 1.5,\n  \"modification\": \"paper\"\n}\n";
+
+// A skeleton map for the demo clip (cgspeed DAZ naming), read and applied to it (docs/mocap.md).
+const std::string kMap =
+    "{\n"
+    "  \"pelvis\": \"hip\",\n"
+    "  \"r_hand\": [\"RightHand\", \"rHand\"],\n"
+    "  \"chest\": \"chest\"\n"
+    "}\n";
 
 /// `s` with the first `from` replaced by `to` (the test fails when `from` is absent).
 std::string R(std::string s, const std::string& from, const std::string& to) {
@@ -341,6 +350,33 @@ std::vector<Case> catalogue() {
       {"params: a 309-digit rate", K::Params, R(kParams, "100", "1" + std::string(308, '0')), E::Params,
        "above 2000 Hz", "rate"},
       {"params: a speed of 1e-6", K::Params, R(kParams, "1.5", "1e-6"), E::Params, "below 0.01", "speed"},
+      // --skeleton-map JSON (read, then applied to the demo clip)
+      {"skeleton map: malformed JSON", K::SkeletonMap, R(kMap, "\"chest\"\n}", "\"chest\",\n}@@"), E::Mocap,
+       "malformed JSON", "column 1"},
+      {"skeleton map: number out of range", K::SkeletonMap, R(kMap, "\"hip\",", "1e999,@@"), E::Mocap, "malformed JSON",
+       ""},
+      {"skeleton map: not an object", K::SkeletonMap, "[\"hip\", \"chest\"]", E::Mocap, "expected a JSON object", ""},
+      {"skeleton map: no landmark", K::SkeletonMap, "{}", E::Mocap, "maps no landmark", "the landmarks: pelvis, chest"},
+      {"skeleton map: an unknown landmark", K::SkeletonMap, R(kMap, "\"chest\": \"chest\"", "\"chst\": \"chest\"@@"),
+       E::Mocap, "'chst' is not a landmark (did you mean chest?", "the landmarks: pelvis, chest, head, r_shoulder"},
+      {"skeleton map: a landmark given twice", K::SkeletonMap,
+       R(kMap, "\"chest\": \"chest\"", "\"chest\": \"chest\",\n  \"pelvis\": \"abdomen\"@@"), E::Mocap,
+       "landmark 'pelvis' given twice", ""},
+      {"skeleton map: a number as a joint name", K::SkeletonMap, R(kMap, "\"hip\",", "3,@@"), E::Mocap,
+       "pelvis: expected a joint name (a string), got number", ""},
+      {"skeleton map: a number in a list of names", K::SkeletonMap, R(kMap, "\"rHand\"],", "1],@@"), E::Mocap,
+       "r_hand[1]: expected a joint name", ""},
+      {"skeleton map: an empty list", K::SkeletonMap, R(kMap, "[\"RightHand\", \"rHand\"],", "[],@@"), E::Mocap,
+       "r_hand: an empty list of joint names", ""},
+      {"skeleton map: an empty name", K::SkeletonMap, R(kMap, "\"hip\",", "\"\",@@"), E::Mocap, "an empty joint name",
+       ""},
+      {"skeleton map: a 300-character name", K::SkeletonMap,
+       R(kMap, "\"hip\",", "\"" + std::string(300, 'h') + "\",@@"), E::Mocap,
+       "a joint name of 300 characters (at most 256)", ""},
+      {"skeleton map: a joint the clip lacks", K::SkeletonMap, R(kMap, "\"rHand\"],", "\"rHnd\"],@@"), E::Mocap,
+       "r_hand: none of 'RightHand', 'rHnd' is in the skeleton of", "its closest joints: rHand"},
+      {"skeleton map: one joint the clip lacks", K::SkeletonMap, R(kMap, "\"hip\",", "\"hips_joint\",@@"), E::Mocap,
+       "pelvis: joint 'hips_joint' is not in the skeleton", "its closest joints: hip"},
   };
   return c;
 }
@@ -352,7 +388,8 @@ const char* ext(Kind k) {
     case Kind::Amc: return ".amc";
     case Kind::Urdf: return ".urdf";
     case Kind::Config:
-    case Kind::Params: return ".json";
+    case Kind::Params:
+    case Kind::SkeletonMap: return ".json";
   }
   return "";
 }
@@ -405,6 +442,14 @@ void readInput(const Case& c, const std::string& path, const TempDir& tmp) {
       tool::addRunFlags(sub, s);
       s.params_file = path;
       tool::applyParamsFile(sub, s);
+      return;
+    }
+    case Kind::SkeletonMap: {
+      static const SkeletonMotion demo = formats::readBvhFile(std::string(MRAC_DATA_DIR) + "/demo_reach_wave.bvh");
+      static const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/asimo");
+      RetargetOptions o;
+      o.skeleton_map = formats::readSkeletonMapFile(path);
+      makeRetargetModel(demo, robot, o);
       return;
     }
   }

@@ -27,6 +27,8 @@
 #include "fuzz/h5_mutate.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/sha256.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -176,6 +178,97 @@ TEST(Cli, ParametersFromJsonAndFlags) {
   EXPECT_EQ(runMrac("run " + (out / "short.bvh").string() + " --params " + (out / "bad.json").string(), &log), 2);
   EXPECT_NE(log.find("no_such_parameter"), std::string::npos) << log;
   fs::remove_all(out);
+}
+
+// --skeleton-map (and "skeleton_map" in --params): a skeleton no table names retargets with it; the
+// map's path and SHA-256 are in the recorded parameters, so a batch redoes its clips when it changes;
+// a bad map is a bad input (exit 3) naming the file and the line; a map joint a clip lacks fails that clip.
+TEST(Cli, SkeletonMapNamesASkeletonNoTableKnows) {
+  const fs::path out = tempDir("skeleton_map");
+  trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", out / "demo.bvh", 150);
+  {  // the pelvis and the hands renamed
+    std::string text = fileText(out / "demo.bvh");
+    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+             {"ROOT hip", "ROOT Becken"}, {"JOINT rHand", "JOINT HandR"}, {"JOINT lHand", "JOINT HandL"}}) {
+      ASSERT_NE(text.find(from), std::string::npos) << from;
+      text.replace(text.find(from), from.size(), to);
+    }
+    std::ofstream(out / "renamed.bvh") << text;
+  }
+  const std::string clip = (out / "renamed.bvh").string(), map = (out / "map.json").string();
+  std::string log;
+  EXPECT_EQ(runMrac("run " + clip + " -o " + (out / "none").string(), &log), 3) << log;
+  EXPECT_NE(log.find("no skeleton joint for pelvis (hip), r_hand (rHand), l_hand (lHand)"), std::string::npos) << log;
+  EXPECT_NE(log.find("r_hand: HandR, HandL"), std::string::npos) << log;  // the closest joints
+  EXPECT_NE(log.find("--skeleton-map"), std::string::npos) << log;
+  std::ofstream(map)
+      << "{\n  \"pelvis\": \"Becken\",\n  \"r_hand\": [\"RightHand\", \"HandR\"],\n  \"l_hand\": \"HandL\"\n}\n";
+  ASSERT_EQ(runMrac("run " + clip + " --skeleton-map " + map + " -o " + (out / "a").string(), &log), 0) << log;
+  const json params = readJson(out / "a" / "renamed.report.json")["input"]["parameters"];
+  EXPECT_EQ(params["skeleton_map"], map);
+  EXPECT_EQ(params["skeleton_map_sha256"], mrac::formats::sha256File(map));
+  // The same clip with its own names and no map: the same trajectory.
+  ASSERT_EQ(runMrac("run " + (out / "demo.bvh").string() + " -o " + (out / "a").string(), &log), 0) << log;
+  const auto a = mrac::formats::readClipOutput((out / "a" / "renamed.h5").string());
+  const auto b = mrac::formats::readClipOutput((out / "a" / "demo.h5").string());
+  ASSERT_EQ(a.result.q.rows(), b.result.q.rows());
+  EXPECT_EQ(a.result.q.data, b.result.q.data);
+  // From a parameter file.
+  std::ofstream(out / "params.json") << "{\"skeleton_map\": \"" + map + "\"}";
+  ASSERT_EQ(
+      runMrac("run " + clip + " --params " + (out / "params.json").string() + " -o " + (out / "p").string(), &log), 0)
+      << log;
+  EXPECT_EQ(readJson(out / "p" / "renamed.report.json")["input"]["parameters"]["skeleton_map"], map);
+
+  // Batch: up to date with the same map, redone when it changes.
+  const fs::path in = out / "in";
+  fs::create_directories(in);
+  fs::copy_file(clip, in / "renamed.bvh");
+  const std::string batch = "batch " + in.string() + " -o " + (out / "b").string() + " --skeleton-map " + map;
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_EQ(readJson(out / "b" / "summary.json")["counts"]["up_to_date"], 1) << log;
+  std::ofstream(map) << "{\"pelvis\": \"Becken\", \"r_hand\": \"HandR\", \"l_hand\": \"HandL\"}";
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_EQ(readJson(out / "b" / "summary.json")["counts"]["done"], 1) << log;
+  // A map joint the clip lacks: that clip fails, naming the map and the closest joints.
+  std::ofstream(map) << "{\"pelvis\": \"Becken\",\n \"r_hand\": \"Hand_R\", \"l_hand\": \"HandL\"}";
+  EXPECT_EQ(runMrac(batch, &log), 7) << log;
+  EXPECT_NE(log.find(map + ":2: skeleton map: r_hand: joint 'Hand_R' is not in the skeleton of"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("its closest joints: HandR"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("run " + clip + " --skeleton-map " + map + " -o " + (out / "c").string(), &log), 3) << log;
+  // Bad map files: exit 3 before any clip, with the file and the line.
+  std::ofstream(map) << "{\n  \"pelvis\": \"Becken\",\n  \"torso\": \"chest\"\n}\n";
+  EXPECT_EQ(runMrac("run " + clip + " --skeleton-map " + map + " -o " + (out / "c").string(), &log), 3) << log;
+  EXPECT_NE(log.find(map + ":3: skeleton map: 'torso' is not a landmark"), std::string::npos) << log;
+  EXPECT_EQ(runMrac(batch, &log), 3) << log;
+  EXPECT_NE(log.find("'torso' is not a landmark"), std::string::npos) << log;
+  std::ofstream(map) << "{\n  \"pelvis\": \"Becken\"\n  \"r_hand\": \"HandR\"\n}\n";
+  EXPECT_EQ(runMrac("run " + clip + " --skeleton-map " + map + " -o " + (out / "c").string(), &log), 3) << log;
+  EXPECT_NE(log.find(map + ":3: skeleton map: malformed JSON"), std::string::npos) << log;
+  EXPECT_NE(log.find("at line 3, column "), std::string::npos) << log;
+  EXPECT_EQ(runMrac("run " + clip + " --skeleton-map " + (out / "missing.json").string(), &log), 3) << log;
+  EXPECT_NE(log.find("missing.json: cannot read the skeleton map"), std::string::npos) << log;
+  // inspect shows each landmark's joint.
+  std::ofstream(map) << "{\"pelvis\": \"Becken\", \"r_hand\": \"HandR\", \"l_hand\": \"HandL\"}";
+  ASSERT_EQ(runMrac("inspect " + clip + " --skeleton-map " + map, &log), 0) << log;
+  EXPECT_NE(log.find("cgspeed-daz+skeleton-map naming"), std::string::npos) << log;
+  EXPECT_NE(log.find("pelvis=Becken, chest=chest"), std::string::npos) << log;
+  fs::remove_all(out);
+}
+
+// mrac formats: every input format with what it needs, every naming table with its joints.
+TEST(Cli, FormatsListsTheInputFormatsAndTheNamingTables) {
+  std::string log;
+  ASSERT_EQ(runMrac("formats", &log), 0) << log;
+  for (const char* s : {".bvh", ".amc", ".c3d", "BVH", "ASF/AMC", "C3D", "--asf", "--amc-rate", "--skeleton-map"})
+    EXPECT_NE(log.find(s), std::string::npos) << s << "\n" << log;
+  for (const mrac::SkeletonNaming& t : mrac::skeletonNamings())
+    EXPECT_NE(log.find(t.name), std::string::npos) << t.name;
+  EXPECT_NE(log.find("pelvis=mixamorig:Hips chest=mixamorig:Spine2"), std::string::npos) << log;
+  EXPECT_NE(log.find("pelvis=Hips chest=Spine2 head=Head r_shoulder=RightArm"), std::string::npos) << log;  // lafan1
+  EXPECT_NE(log.find("landmarks (the keys of a skeleton map"), std::string::npos) << log;
 }
 
 TEST(Cli, BadClipGetsAClearError) {
@@ -1115,6 +1208,11 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   EXPECT_NE(summary["skipped_files"][1]["path"].get<std::string>().find("scene.fbx"), std::string::npos)
       << summary["skipped_files"];
   EXPECT_NE(log.find("scene.fbx"), std::string::npos) << log;
+  // The log names every skipped file with its reason (the first 20).
+  for (const char* f : {"notes.txt", "scene.fbx"})
+    EXPECT_NE(log.find("  skipped: " + (in / f).string() + ": not a clip (.bvh, .amc, .c3d: mrac formats)"),
+              std::string::npos)
+        << log;
   // The CSV: one header and one row per clip, each with the header's fields; the same names and
   // values as the JSON.
   const auto csv = parseCsv(fileText(out / "summary.csv"));

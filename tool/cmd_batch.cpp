@@ -117,6 +117,13 @@ std::string lowerExtension(const fs::path& p) {
   return e;
 }
 
+// The reason a file in a folder is skipped: the extensions read (mrac formats lists them).
+std::string notAClip() {
+  std::string e;
+  for (const formats::ClipFormat& f : formats::clipFormats()) e += std::string(e.empty() ? "" : ", ") + f.extension;
+  return "not a clip (" + e + ": mrac formats)";
+}
+
 // A folder, searched recursively: symbolic links to folders are followed, each folder (by its
 // canonical path) searched once, so a link loop ends; outputs are named from the path relative to
 // the folder as given, never from a link's target. A link that is broken or loops is a bad clip when
@@ -164,7 +171,7 @@ void collectFolder(const fs::path& root, const fs::path& out, Collected& c) {
       } else if (formats::isClipFile(p.string())) {
         clips.push_back({r, p, ""});  // a FIFO or device named .bvh fails as a clip, with the reason
       } else if (lowerExtension(p) != ".asf") {  // skeletons of the AMC clips beside them
-        c.skipped.push_back({p.string(), "not a clip (.bvh, .amc or .c3d)"});
+        c.skipped.push_back({p.string(), notAClip()});
       }
     }
     for (auto f = folders.rbegin(); f != folders.rend(); ++f) stack.push_back(*f);
@@ -274,6 +281,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   try {
     collected = collect(o.inputs, o.out);
     robot = formats::loadRobot(s.robot, s.urdf);
+    loadSkeletonMap(o.settings);
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kBadInput;

@@ -15,6 +15,7 @@
 #include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/share_dir.hpp"
+#include "mrac/formats/skeleton_map.hpp"
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/collision_constraint.hpp"
 #include "mrac/kinematics.hpp"
@@ -27,9 +28,12 @@ namespace {
 struct InspectOptions {
   std::string target = formats::defaultRobot();
   std::string urdf;
+  std::string skeleton_map;  // a clip's (--skeleton-map)
 };
 
 int inspect_clip(const InspectOptions& o) {
+  RetargetOptions ro;
+  if (!o.skeleton_map.empty()) ro.skeleton_map = formats::readSkeletonMapFile(o.skeleton_map);
   const SkeletonMotion m = formats::readClip(o.target);
   std::printf("clip         %s\n", o.target.c_str());
   std::printf("frames       %d at %.3f Hz (%.2f s)\n", m.num_frames, m.rate, m.num_frames / m.rate);
@@ -38,9 +42,16 @@ int inspect_clip(const InspectOptions& o) {
               m.units.metres_per_unit, m.units.length_origin.c_str(), m.units.up == UpAxis::Y ? "Y" : "Z");
   try {
     const Robot robot = formats::loadRobot(formats::defaultRobot());
-    const RetargetModel rm = makeRetargetModel(m, robot);
+    const RetargetModel rm = makeRetargetModel(m, robot, ro);
     std::printf("skeleton     %s naming, up axis used %s (%s)\n", rm.naming.c_str(), rm.up == UpAxis::Y ? "Y" : "Z",
                 rm.up_origin.c_str());
+    std::string joints;  // landmark=joint, what the naming gave
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      const int j = rm.joint[static_cast<size_t>(l)];
+      joints += std::string(l ? ", " : "") + landmarkName(static_cast<Landmark>(l)) + "=" +
+                (j >= 0 ? m.joints[static_cast<size_t>(j)].name : std::string("(none)"));
+    }
+    std::printf("landmarks    %s\n", joints.c_str());
   } catch (const std::exception& e) {
     std::printf("skeleton     not retargetable: %s\n", e.what());
   }
@@ -244,9 +255,12 @@ void setup_inspect(CLI::App& app, int& exit_code) {
       "target", opt->target,
       "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
+  sub->add_option("--skeleton-map", opt->skeleton_map,
+                  "A clip's skeleton map: landmark -> joint name(s), JSON (docs/mocap.md)");
   sub->footer(
+      "A clip: its frames, units, the naming table its skeleton matches and each landmark's joint.\n\n"
       "Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect "
-      "mrac-out/demo_reach_wave.h5");
+      "clip.bvh --skeleton-map map.json\n  mrac inspect mrac-out/demo_reach_wave.h5");
   sub->callback([opt, &exit_code]() { exit_code = run_inspect(*opt); });
 }
 

@@ -43,6 +43,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   ClipInputs in;
   try {
     robot = formats::loadRobot(s.robot, s.urdf);
+    loadSkeletonMap(o.settings);
     motion = formats::readClip(o.clip, clipReadOptions(s));
     in.clip_path = o.clip;
     in.clip_sha256 = formats::sha256File(o.clip);
@@ -87,6 +88,9 @@ int run_run(CLI::App* sub, RunOptions& o) {
   } catch (const formats::OutputError& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kOutput;
+  } catch (const MocapError& e) {  // a clip retargeting refuses (a skeleton no table or map names): the input
+    std::cerr << "mrac run: " << e.what() << "\n";  // names the clip (or the skeleton map) and the fault
+    return kBadInput;
   } catch (const std::exception& e) {
     std::cerr << "mrac run: " << o.clip << ": " << e.what() << "\n";
     return kFailure;

@@ -24,5 +24,6 @@ void setup_batch(CLI::App& app, int& exit_code);
 void setup_report(CLI::App& app, int& exit_code);
 void setup_verify(CLI::App& app, int& exit_code);
 void setup_robots(CLI::App& app, int& exit_code);
+void setup_formats(CLI::App& app, int& exit_code);
 
 }  // namespace mrac::tool

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
   mrac::tool::setup_robots(app, exit_code);
+  mrac::tool::setup_formats(app, exit_code);
   // A first word that is no subcommand: say so (CLI11 alone says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> names;

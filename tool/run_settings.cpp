@@ -25,6 +25,7 @@
 #include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/formats/skeleton_map.hpp"
 
 namespace mrac::tool {
 
@@ -82,6 +83,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                       "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false,
                       "from the file"));
   sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
+  sub->add_option("--skeleton-map", s.skeleton_map,
+                  "JSON map of the clip's skeleton: landmark -> joint name or list of names, over the naming "
+                  "tables (docs/mocap.md; mrac formats lists the tables)");
   sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")
       ->capture_default_str()
       ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture",
@@ -224,6 +228,10 @@ std::string settingsJson(const RunSettings& s) {
             {"collision_margin", s.collision_margin},
             {"no_collision", s.no_collision},
             {"landmark_smoothing", s.landmark_smoothing}};
+  if (!s.skeleton_map.empty()) {  // only when given, as csv_effort: the map's bytes by their hash
+    j["skeleton_map"] = s.skeleton_map;
+    j["skeleton_map_sha256"] = s.skeleton_map_sha256;
+  }
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
   if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;  // only when asked, as csv_effort
@@ -237,9 +245,19 @@ std::string settingsJson(const RunSettings& s) {
   return j.dump(-1, ' ', false, json::error_handler_t::replace);  // a non-UTF-8 path must not throw
 }
 
+void loadSkeletonMap(RunSettings& s) {
+  s.skeleton_map_loaded = {};
+  s.skeleton_map_sha256.clear();
+  if (s.skeleton_map.empty()) return;
+  std::string text;
+  s.skeleton_map_loaded = formats::readSkeletonMapFile(s.skeleton_map, &text);
+  s.skeleton_map_sha256 = formats::sha256Hex(text);
+}
+
 PipelineOptions pipelineOptions(const RunSettings& s) {
   PipelineOptions o;
   o.speed = s.speed;
+  o.retarget.skeleton_map = s.skeleton_map_loaded;
   parseTaskMode(s.tasks, o.retarget.tasks);  // checked by the flag (IsMember)
   o.ik.rate = s.rate;
   o.ik.collision_margin = s.collision_margin;

@@ -7,6 +7,7 @@
 
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/share_dir.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "mrac/pipeline/process.hpp"
 #include "mrac/robot.hpp"
 #include "verify_clip.hpp"
@@ -27,6 +28,9 @@ struct RunSettings {
   double units = 0.0;  // metres per file unit (0: from the file)
   std::string asf;
   double amc_rate = 120.0;
+  std::string skeleton_map;  // --skeleton-map FILE (loadSkeletonMap reads it)
+  SkeletonMap skeleton_map_loaded;  // its landmarks (RetargetOptions::skeleton_map)
+  std::string skeleton_map_sha256;  // its bytes' hash, recorded in the parameters
   double friction = 0.7;
   double collision_margin = 0.02;
   double landmark_smoothing = 0.04;  // s: σ of the IK's landmark pre-filter (0 = none)
@@ -64,6 +68,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s);
 /// on the command line win. Throws ParamsError naming the file and the key (a value out of its flag's
 /// range included: the flags' validators run on the file's values too).
 void applyParamsFile(CLI::App* sub, RunSettings& s);
+/// Reads --skeleton-map (when given) into skeleton_map_loaded and skeleton_map_sha256. Throws MocapError
+/// naming the file (and the line) of a map that cannot be read or used (formats/skeleton_map.hpp).
+void loadSkeletonMap(RunSettings& s);
 /// The control steps a clip makes with these settings: (its duration / speed + lead-in + lead-out) × rate.
 long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
 /// Refuses a clip whose control steps (or the landmark pre-filter's work, or, with --verify, the

@@ -40,8 +40,8 @@ inline std::string nearestName(const std::string& name, const std::vector<std::s
 
 /// The (at most) `count` names of `known` nearest to any of `names`, ignoring case, nearest first (ties
 /// in the order of `known`); names longer than 200 characters are not compared.
-inline std::vector<std::string> closestNames(const std::vector<std::string>& names, const std::vector<std::string>& known,
-                                             size_t count) {
+inline std::vector<std::string> closestNames(const std::vector<std::string>& names,
+                                             const std::vector<std::string>& known, size_t count) {
   auto lower = [](std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return s;
@@ -57,8 +57,7 @@ inline std::vector<std::string> closestNames(const std::vector<std::string>& nam
     for (const std::string& w : wanted) d = std::min(d, editDistance(w, kl));
     ranked.emplace_back(d, k);
   }
-  std::stable_sort(ranked.begin(), ranked.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<std::string> out;
   for (size_t i = 0; i < ranked.size() && out.size() < count; ++i) out.push_back(known[ranked[i].second]);
   return out;

@@ -22,9 +22,31 @@ std::string lowerExt(const std::string& path) {
 }
 }  // namespace
 
+const std::vector<ClipFormat>& clipFormats() {
+  static const std::vector<ClipFormat> formats = {
+      {".bvh", "BVH (Biovision hierarchy)",
+       "any hierarchy, 0 to 6 channels per joint in any order; the length unit guessed from the skeleton's size "
+       "(or --units); Y up, or Z up when only that leaves the skeleton upright",
+       "any naming table (cgspeed DAZ and MotionBuilder, Mixamo, LAFAN1, Bandai-Namco, Xsens MVN), or "
+       "--skeleton-map"},
+      {".amc", "ASF/AMC (Acclaim, CMU)",
+       "the ASF skeleton: --asf, else the only .asf in the clip's folder, else <subject>.asf or <subject>-*.asf "
+       "(07_05.amc: 07.asf); the frame rate from --amc-rate (AMC files carry none, 120 Hz by default)",
+       "cmu-asf, or --skeleton-map"},
+      {".c3d", "C3D (marker trials)",
+       "labelled 3-D markers of a Vicon plug-in-gait-like set (CMU labels too: docs/mocap.md has the table); "
+       "int16 or float storage, Intel, DEC or MIPS; short gaps interpolated, analog data skipped; joint centres "
+       "computed from the markers",
+       "c3d-markers (joints named after the landmarks)"},
+  };
+  return formats;
+}
+
 bool isClipFile(const std::string& path) {
   const std::string e = lowerExt(path);
-  return e == ".bvh" || e == ".amc" || e == ".c3d";
+  for (const ClipFormat& f : clipFormats())
+    if (e == f.extension) return true;
+  return false;
 }
 
 std::string asfFor(const std::string& amc) {

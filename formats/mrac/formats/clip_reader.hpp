@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "mrac/mocap/skeleton_motion.hpp"
 
@@ -16,7 +17,17 @@ struct ClipReadOptions {
   double amc_rate = 120.0;  // AMC files carry no rate
 };
 
-/// True for the extensions readClip takes.
+/// An input format readClip takes (mrac formats lists them; docs/mocap.md describes them).
+struct ClipFormat {
+  const char* extension;  // lower case, with the dot; matched ignoring case
+  const char* name;
+  const char* needs;  // what the file must hold, and what else reading it takes
+  const char* naming;  // the joint names it gives: naming tables of retargeting (retarget.hpp)
+};
+/// .bvh, .amc, .c3d.
+const std::vector<ClipFormat>& clipFormats();
+
+/// True for the extensions readClip takes (clipFormats).
 bool isClipFile(const std::string& path);
 /// Throws MocapError (bad content, names file and line) or std::runtime_error (unknown kind, no ASF).
 SkeletonMotion readClip(const std::string& path, const ClipReadOptions& options = {});

@@ -121,7 +121,8 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
         "mixamorig:RightUpLeg", "mixamorig:RightLeg", "mixamorig:RightFoot", "mixamorig:LeftUpLeg", "mixamorig:LeftLeg",
         "mixamorig:LeftFoot"}},
       {"lafan1",
-       "LAFAN1 (Ubisoft La Forge) and 100STYLE-like BVH (Hips, Spine2, LeftArm, LeftForeArm, LeftUpLeg, LeftToe)",
+       "LAFAN1 (Ubisoft La Forge) and BVH named like it (Hips, Spine..Spine2, LeftArm, LeftForeArm, LeftUpLeg, "
+       "LeftToe)",
        {"Hips", "Spine2", "Head", "RightArm", "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand",
         "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"}},
       {"cgspeed-motionbuilder",
