@@ -1234,7 +1234,9 @@ TEST(Cli, RunRespectsTheBatchLockOfItsOutputFolder) {
     ASSERT_EQ(runMrac(run, &log), 0) << log;
     expectCompleteOutputs(out, "a");
     EXPECT_EQ(runMrac("batch " + (dir / "a.bvh").string() + " -o " + out.string(), &log), 4) << log;
-    EXPECT_NE(log.find(out.string() + ": an mrac run is writing to this output folder"), std::string::npos) << log;
+    EXPECT_NE(log.find(out.string() + ": an mrac run or a batch shard (--shard) is writing to this output folder"),
+              std::string::npos)
+        << log;
     ASSERT_EQ(::flock(fd, LOCK_UN), 0);
   }
   ::close(fd);

@@ -20,7 +20,7 @@ add_custom_target(mrac_build_info
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_commit.hpp
   COMMENT "mrac: the commit for --version")
-add_executable(mrac main.cpp version.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_robots.cpp cmd_verify.cpp folder_lock.cpp)
+add_executable(mrac main.cpp version.cpp cmd_run.cpp cmd_batch.cpp cmd_report.cpp cmd_inspect.cpp cmd_robots.cpp cmd_verify.cpp cmd_merge.cpp folder_lock.cpp batch_summary.cpp slurm_jobs.cpp)
 add_dependencies(mrac mrac_build_info)
 target_include_directories(mrac PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS

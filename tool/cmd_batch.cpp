@@ -22,6 +22,7 @@
 #include <sstream>
 #include <thread>
 
+#include "batch_summary.hpp"
 #include "commands.hpp"
 #include "flag_bounds.hpp"
 #include "folder_lock.hpp"
@@ -35,6 +36,7 @@
 #include "mrac/formats/sha256.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
+#include "slurm_jobs.hpp"
 
 namespace mrac::tool {
 
@@ -49,11 +51,14 @@ struct BatchOptions {
   std::string out;
   int jobs = 1;
   bool jobs_over_cores = false;
+  std::string shard;  // --shard K/N (docs/cluster.md)
+  SlurmOptions slurm;  // --slurm: the sbatch scripts instead of the clips
   RunSettings settings;
 };
 
 struct ClipJob {
   std::string path, name;
+  std::string key;  // what its shard is drawn from: its path relative to the folder given, or as listed
   std::string error;  // set when the clip cannot be looked at (a broken or looping symbolic link)
 };
 
@@ -64,22 +69,6 @@ struct SkippedFile {
 struct Collected {
   std::vector<ClipJob> jobs;
   std::vector<SkippedFile> skipped;  // files in the folders that are not clips, folders not searched twice
-};
-
-// One row of the summary: everything but status and seconds comes from the clip's report JSON, so
-// that a clip skipped as up to date gets the same row as when it was processed.
-struct ClipRecord {
-  std::string path, name;
-  std::string status;  // done | skipped | failed
-  std::string verdict;  // verdict name; empty when failed
-  std::string summary;  // the first reason of the report, or the error
-  std::string sim;  // MuJoCo verdict of the filtered output (--verify), else empty
-  std::string tasks;  // the task mode used (whole-body | upper-body)
-  std::string robot;
-  int steps = 0;
-  long frames = 0;  // mocap frames read in this run (throughput only)
-  double seconds = 0;
-  double duration = NAN, usable = NAN, reference_time_outside = NAN, max_torso_shift = NAN, peak_torque = NAN;
 };
 
 void fillFromReport(const formats::ReportDigest& d, ClipRecord& r) {
@@ -94,12 +83,6 @@ void fillFromReport(const formats::ReportDigest& d, ClipRecord& r) {
   r.reference_time_outside = d.reference_time_outside;
   r.max_torso_shift = d.max_torso_shift;
   r.peak_torque = d.peak_torque;
-}
-
-Verdict parseVerdict(const std::string& v) {
-  return v == "infeasible"                 ? Verdict::Infeasible
-         : v == "feasible_after_filtering" ? Verdict::FeasibleAfterFiltering
-                                           : Verdict::FeasibleAsIs;
 }
 
 std::string flatName(const fs::path& rel) {
@@ -170,13 +153,15 @@ void collectFolder(const fs::path& root, const fs::path& out, Collected& c) {
     for (auto f = folders.rbegin(); f != folders.rend(); ++f) stack.push_back(*f);
   }
   std::sort(clips.begin(), clips.end(), [](const Found& a, const Found& b) { return a.rel < b.rel; });
-  for (const Found& f : clips) c.jobs.push_back({f.path.string(), flatName(f.rel), f.error});
+  for (const Found& f : clips) c.jobs.push_back({f.path.string(), flatName(f.rel), f.rel.generic_string(), f.error});
 }
 
 // Clips from the inputs, in a stable order, with unique output names.
 Collected collect(const std::vector<std::string>& inputs, const std::string& out) {
   Collected c;
-  auto add = [&](const fs::path& p) { c.jobs.push_back({p.string(), flatName(p.filename()), ""}); };
+  auto add = [&](const fs::path& p, const std::string& key) {
+    c.jobs.push_back({p.string(), flatName(p.filename()), key, ""});
+  };
   for (const auto& in : inputs) {
     const fs::path p(in);
     struct stat st {};
@@ -184,7 +169,7 @@ Collected collect(const std::vector<std::string>& inputs, const std::string& out
     if (exists && S_ISDIR(st.st_mode)) {
       collectFolder(p, out, c);
     } else if (formats::isClipFile(in)) {
-      add(p);  // checked when its turn comes: a bad clip does not stop the batch
+      add(p, in);  // checked when its turn comes: a bad clip does not stop the batch
     } else if (exists) {  // a manifest: one clip per line, '#' comments
       constexpr size_t kMaxManifest = 64u << 20;
       std::string text, error;
@@ -196,9 +181,10 @@ Collected collect(const std::vector<std::string>& inputs, const std::string& out
         const size_t a = line.find_first_not_of(" \t\r");
         if (a == std::string::npos || line[a] == '#') continue;
         const size_t b = line.find_last_not_of(" \t\r");
-        fs::path clip = line.substr(a, b - a + 1);
+        const std::string listed = line.substr(a, b - a + 1);
+        fs::path clip = listed;
         if (clip.is_relative()) clip = p.parent_path() / clip;
-        add(clip);
+        add(clip, listed);
       }
     } else {
       throw std::runtime_error(in + ": " + formats::notRegularFileReason(in));
@@ -212,47 +198,30 @@ Collected collect(const std::vector<std::string>& inputs, const std::string& out
   return c;
 }
 
-// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-  return q + "\"";
-}
-
-std::string csvNumber(double x) {
-  if (!std::isfinite(x)) return "";
-  std::ostringstream o;
-  o << x;
-  return o.str();
-}
-
-ordered_json jsonNumber(double x) { return std::isfinite(x) ? ordered_json(x) : ordered_json(nullptr); }
-
-// A relative URL of a file name: every byte but the unreserved ones percent-encoded (RFC 3986).
-std::string urlEncode(const std::string& s) {
-  static const char* hex = "0123456789ABCDEF";
-  std::string out;
-  for (unsigned char ch : s) {
-    if (std::isalnum(ch) || ch == '-' || ch == '.' || ch == '_' || ch == '~') {
-      out += static_cast<char>(ch);
-    } else {
-      out += '%';
-      out += hex[ch >> 4];
-      out += hex[ch & 15];
-    }
-  }
-  return out;
-}
-
 // Temporaries of earlier runs whose process has ended (outputs are written as NAME.EXT.tmp-PID, then
 // renamed): a live process's (another `mrac run` into this folder) are left alone.
-void removeDeadTemporaries(const std::string& out) {
+// A shard (`only`: the final names of its outputs) removes only its own: the others' may be written on
+// other hosts, where a PID means nothing here.
+void removeDeadTemporaries(const std::string& out, const std::set<std::string>* only = nullptr) {
   std::error_code ec;
   for (fs::directory_iterator it(out, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
-    const long pid = formats::temporaryOwner(it->path().filename().string());
+    const std::string file = it->path().filename().string();
+    const long pid = formats::temporaryOwner(file);
+    if (only && (pid <= 0 || !only->count(file.substr(0, file.rfind(".tmp-"))))) continue;
     if (pid > 0 && pid != ::getpid() && formats::processIsDead(pid)) fs::remove(it->path(), ec), ec.clear();
   }
+}
+
+// The clips of shard K/N of the library (all of them without --shard), and their positions in it.
+std::vector<ClipJob> shardJobs(const std::vector<ClipJob>& all, const std::optional<Shard>& shard,
+                               std::vector<size_t>& positions) {
+  std::vector<ClipJob> jobs;
+  for (size_t i = 0; i < all.size(); ++i)
+    if (!shard || shardOfClip(all[i].key, shard->n) == shard->k) {
+      jobs.push_back(all[i]);
+      positions.push_back(i);
+    }
+  return jobs;
 }
 
 std::string fmtTime(double s) {
@@ -269,6 +238,15 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     return kUsage;
   }
   const RunSettings& s = o.settings;
+  std::optional<Shard> shard;
+  try {
+    if (!o.shard.empty()) shard = parseShard(o.shard);
+    if (shard && o.slurm.enabled) throw std::invalid_argument("--shard and --slurm: --slurm writes the shards' jobs");
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "mrac batch: " << e.what() << "\n";
+    return kUsage;
+  }
+  const std::string who = shard ? "mrac batch (shard " + o.shard + ")" : "mrac batch";
   Collected collected;
   Robot robot;
   try {
@@ -278,17 +256,36 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kBadInput;
   }
+  if (o.slurm.enabled) return writeSlurmJobs(sub, o.out, collected.jobs.size(), o.slurm);
+  std::vector<size_t> positions;  // of this batch's clips in the library's list
+  const std::vector<ClipJob> jobs = shardJobs(collected.jobs, shard, positions);
+  const std::string shard_summary = shard ? (fs::path(o.out) / shardSummaryName(*shard)).string() : std::string();
   try {  // before hours of computing: the folder exists, takes a file, and is this batch's alone
     formats::checkWritableFolder(o.out);
-    const std::string busy = lockOutputFolder(o.out, FolderLock::Exclusive);  // and refused beside a running `mrac run`
+    // and refused beside a running `mrac run`; a shard's, beside the same shard (others write side by side)
+    const std::string busy =
+        shard ? lockShardOfFolder(o.out, shard->k, shard->n) : lockOutputFolder(o.out, FolderLock::Exclusive);
     if (!busy.empty()) throw formats::OutputError(busy);
-    removeDeadTemporaries(o.out);
+    if (shard) {
+      std::set<std::string> mine{fs::path(shard_summary).filename().string()};
+      for (const ClipJob& j : jobs) {
+        const ClipPaths p = clipPaths(o.out, j.name);
+        for (const std::string* f : {&p.h5, &p.report, &p.html, &p.csv, &p.json})
+          mine.insert(fs::path(*f).filename().string());
+      }
+      removeDeadTemporaries(o.out, &mine);
+      // An earlier summary of this shard goes: until this run ends, `mrac merge` finds the shard missing.
+      std::error_code ec;
+      if (fs::remove(shard_summary, ec); ec)
+        throw formats::OutputError(formats::withSystemReason(shard_summary + ": cannot remove", ec.value()));
+    } else {
+      removeDeadTemporaries(o.out);
+    }
     keepMujocoLogIn(o.out);
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kOutput;
   }
-  const std::vector<ClipJob>& jobs = collected.jobs;
   const std::string params = settingsJson(s), params_sha = formats::sha256Hex(params);
   const PipelineOptions popt = pipelineOptions(s);
   try {  // options the robot makes invalid (a margin of half its foot) are a usage error, before any clip
@@ -391,72 +388,25 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
       r.summary = "not started: an output could not be written";
     }
 
-  // Counts per status and verdict.
-  std::map<std::string, size_t> verdicts = {
-      {"feasible_as_is", 0}, {"feasible_after_filtering", 0}, {"infeasible", 0}, {"failed", 0}};
-  size_t not_started = 0;
-  for (const auto& r : records) {
-    if (r.status == "not_started")
-      ++not_started;
-    else
-      ++verdicts[r.status == "failed" || r.verdict.empty() ? "failed" : r.verdict];
-  }
-
-  // Summary table (CSV and JSON, the same fields) and index page.
-  ordered_json rows = ordered_json::array();
-  std::ostringstream csv;
-  csv << "name,clip,status,verdict,sim_verdict,tasks,robot,steps,duration_s,usable_s,seconds,reference_time_outside_s,"
-         "max_torso_shift_m,peak_torque_use,summary\n";
-  std::vector<formats::IndexEntry> index;
-  for (const auto& r : records) {
-    const bool ok = r.status == "done" || r.status == "skipped";
-    csv << csvField(r.name) << "," << csvField(r.path) << "," << r.status << "," << r.verdict << "," << r.sim << ","
-        << r.tasks << "," << csvField(r.robot) << "," << (ok ? std::to_string(r.steps) : "") << ","
-        << csvNumber(r.duration) << "," << csvNumber(r.usable) << "," << r.seconds << ","
-        << csvNumber(r.reference_time_outside) << "," << csvNumber(r.max_torso_shift) << "," << csvNumber(r.peak_torque)
-        << "," << csvField(r.summary) << "\n";
-    rows.push_back({{"name", r.name},
-                    {"clip", r.path},
-                    {"status", r.status},
-                    {"verdict", r.verdict},
-                    {"sim_verdict", r.sim},
-                    {"tasks", r.tasks},
-                    {"robot", r.robot},
-                    {"steps", ok ? ordered_json(r.steps) : ordered_json(nullptr)},
-                    {"duration_s", jsonNumber(r.duration)},
-                    {"usable_s", jsonNumber(r.usable)},
-                    {"seconds", r.seconds},
-                    {"reference_time_outside_s", jsonNumber(r.reference_time_outside)},
-                    {"max_torso_shift_m", jsonNumber(r.max_torso_shift)},
-                    {"peak_torque_use", jsonNumber(r.peak_torque)},
-                    {"summary", r.summary}});
-    index.push_back({r.name, ok ? urlEncode(r.name + ".html") : "", parseVerdict(r.verdict), r.summary, !ok});
-  }
-  ordered_json skipped_files = ordered_json::array();
-  for (const auto& f : collected.skipped) skipped_files.push_back({{"path", f.path}, {"reason", f.reason}});
-  ordered_json summary = {{"mrac_version", MRAC_VERSION},
-                          {"robot", robot.model.name},
-                          {"robot_config", formats::robotConfigPath(s.robot)},
-                          {"parameters", ordered_json::parse(params)},
-                          {"parameters_sha256", params_sha},
-                          {"inputs", o.inputs},
-                          {"counts",
-                           {{"clips", jobs.size()},
-                            {"done", jobs.size() - skipped - failed - not_started},
-                            {"up_to_date", skipped.load()},
-                            {"failed", failed.load()},
-                            {"not_started", not_started},
-                            {"verdicts", verdicts},
-                            {"skipped_files", collected.skipped.size()}}},
-                          {"skipped_files", skipped_files},
-                          {"clips", rows}};
+  // Summary table (CSV and JSON, the same fields) and index page; a shard's, for `mrac merge`.
+  SummaryHead head{robot.model.name, formats::robotConfigPath(s.robot), params, params_sha, o.inputs};
+  for (const auto& f : collected.skipped) head.skipped_files.push_back({{"path", f.path}, {"reason", f.reason}});
+  const SummaryCounts counts = countRecords(records);
+  const size_t not_started = counts.not_started;
+  std::map<std::string, size_t> verdicts = counts.verdicts;
   bool summary_written = true;
   try {
-    formats::writeFileAtomic((fs::path(o.out) / "summary.csv").string(), csv.str());
-    formats::writeFileAtomic((fs::path(o.out) / "summary.json").string(),
-                             summary.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
-    formats::writeFileAtomic((fs::path(o.out) / "index.html").string(),
-                             formats::htmlIndex(index, "mrac batch: " + o.out));
+    if (shard) {
+      ordered_json j = summaryJson(head, records);
+      j["shard"] = {{"k", shard->k},
+                    {"n", shard->n},
+                    {"out", o.out},
+                    {"library_clips", collected.jobs.size()},
+                    {"positions", positions}};
+      formats::writeFileAtomic(shard_summary, j.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
+    } else {
+      writeSummaryFiles(o.out, o.out, head, records);
+    }
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     summary_written = false;
@@ -470,13 +420,15 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     std::cerr << "  ... and " << collected.skipped.size() - kListed << " more skipped files (listed in summary.json)\n";
   const double t = elapsed();
   // The last line: what happened to every clip.
-  std::cerr << "mrac batch: " << jobs.size() << " clips (" << skipped << " up to date, " << failed << " failed"
+  std::cerr << who << ": " << jobs.size() << " clips (" << skipped << " up to date, " << failed << " failed"
             << (not_started ? ", " + std::to_string(not_started) + " not started" : std::string()) << ") in " << t
             << " s, " << (t > 0 ? frames / t : 0) << " mocap frames/s; " << verdicts["feasible_as_is"]
             << " feasible as is, " << verdicts["feasible_after_filtering"] << " feasible after filtering, "
             << verdicts["infeasible"] << " infeasible, " << verdicts["failed"] << " failed; "
             << collected.skipped.size() << " other files skipped"
-            << (summary_written ? "; summary in " + (fs::path(o.out) / "summary.csv").string() : std::string()) << "\n";
+            << (summary_written ? "; summary in " + (shard ? shard_summary : (fs::path(o.out) / "summary.csv").string())
+                                : std::string())
+            << "\n";
   if (output_failed || !summary_written) return kOutput;
   return failed > 0 ? kClipsFailed : kOk;
 }
@@ -493,6 +445,10 @@ void setup_batch(CLI::App& app, int& exit_code) {
       ->transform(bounded(1, 256, "", "at least one clip is processed at a time",
                           "each job holds a whole clip in memory (100 MB per minute of clip)", true));
   sub->add_flag("--jobs-over-cores", opt->jobs_over_cores, "Run --jobs clips at once even beyond the machine's cores");
+  sub->add_option("--shard", opt->shard,
+                  "K/N: only the clips of shard K of N (drawn from a hash of each clip's path), its summary in "
+                  "<out>/summary.shard-K-of-N.json for mrac merge; shards run side by side into one folder");
+  addSlurmFlags(sub, opt->slurm);
   addRunFlags(sub, opt->settings);
   sub->footer(
       "Clips whose outputs exist for the same input and parameters are skipped (resume after an interruption).\n"
@@ -503,7 +459,9 @@ void setup_batch(CLI::App& app, int& exit_code) {
       "counts are on the last line and in the summary). Writes <out>/summary.csv, summary.json and index.html.\n\n"
       "Examples:\n"
       "  mrac batch ~/cmu-mocap -o out/ --jobs 2\n"
-      "  mrac batch clips.txt -o out/ --robot h1");
+      "  mrac batch clips.txt -o out/ --robot h1\n"
+      "  mrac batch ~/cmu-mocap -o out/ --shard 3/8          (then: mrac merge out/)\n"
+      "  mrac batch ~/cmu-mocap -o out/ --slurm --array-size 64 --sbatch-option=--time=2:00:00 --submit");
   sub->callback([opt, sub, &exit_code]() { exit_code = run_batch(sub, *opt); });
 }
 

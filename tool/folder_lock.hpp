@@ -17,4 +17,10 @@ enum class FolderLock {
 /// taken; else the message (the folder, who holds it, what to do): the caller refuses with exit 4.
 std::string lockOutputFolder(const std::string& dir, FolderLock mode);
 
+/// The locks of shard `k` of `n` of a batch (docs/cluster.md): the folder's lock shared (shards of
+/// one batch write side by side, a whole batch is refused beside them) and OUT/.mrac-batch.shard-K-of-N.lock
+/// exclusively (the same shard twice is refused; its PID and host are in the file). Empty when taken,
+/// else the message.
+std::string lockShardOfFolder(const std::string& dir, int k, int n);
+
 }  // namespace mrac::tool

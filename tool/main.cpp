@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   int exit_code = mrac::tool::kOk;
   mrac::tool::setup_run(app, exit_code);
   mrac::tool::setup_batch(app, exit_code);
+  mrac::tool::setup_merge(app, exit_code);
   mrac::tool::setup_report(app, exit_code);
   mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
