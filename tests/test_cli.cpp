@@ -24,6 +24,7 @@
 
 #include <hdf5.h>
 
+#include "batch_compare.hpp"
 #include "fuzz/h5_mutate.hpp"
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -1964,4 +1965,189 @@ TEST(Cli, HostileOutputFilesGetAClearErrorNotACrash) {
   ASSERT_EQ(runMrac("inspect " + rate, &log), 0) << log;  // was "mrac inspect: stod"
   EXPECT_NE(log.find("8 at 100 Hz"), std::string::npos) << log;
   fs::remove_all(out);
+}
+
+// Issue 15: `mrac batch --shard K/N`, `mrac merge`, `mrac batch --slurm` (docs/cluster.md).
+namespace {
+
+// The clip names in each shard summary of OUT (shard k of n → names).
+std::map<int, std::set<std::string>> shardNames(const fs::path& out, int n) {
+  std::map<int, std::set<std::string>> m;
+  for (int k = 1; k <= n; ++k) {
+    const json j = readJson(out / ("summary.shard-" + std::to_string(k) + "-of-" + std::to_string(n) + ".json"));
+    for (const auto& c : j["clips"]) m[k].insert(c["name"].get<std::string>());
+    EXPECT_EQ(j["shard"]["k"], k);
+    EXPECT_EQ(j["shard"]["positions"].size(), j["clips"].size());
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(Cli, BatchShardsPartitionTheLibraryStably) {
+  // 60 clips (unreadable ones: they fail at once, each in its shard's summary) in nested folders.
+  const fs::path in = tempDir("shard_in"), out = tempDir("shard_out"), out2 = tempDir("shard_out2"),
+                 whole = tempDir("shard_whole");
+  std::set<std::string> all;
+  for (int k = 0; k < 60; ++k) {
+    const fs::path dir = in / ("set" + std::to_string(k % 3)) / (k % 2 ? "a" : "b");
+    fs::create_directories(dir);
+    std::ofstream(dir / ("take" + std::to_string(k) + ".bvh")) << "HIERARCHY\nnot a skeleton\n";
+    all.insert("set" + std::to_string(k % 3) + "_" + (k % 2 ? "a" : "b") + "_take" + std::to_string(k));
+  }
+  constexpr int kShards = 4;
+  std::string log;
+  for (int k = 1; k <= kShards; ++k)
+    ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --shard " + std::to_string(k) + "/4", &log), 7)
+        << log;  // 7: its clips failed, as a whole batch of them would
+  const auto shards = shardNames(out, kShards);
+  std::map<std::string, int> shard_of;
+  for (const auto& [k, names] : shards) {
+    EXPECT_GT(names.size(), 5u) << "shard " << k << " of 60 clips in 4";  // a hash, not a degenerate cut
+    for (const auto& n : names) EXPECT_TRUE(shard_of.emplace(n, k).second) << n << " in two shards";
+  }
+  EXPECT_EQ(shard_of.size(), all.size());
+  for (const auto& n : all) EXPECT_TRUE(shard_of.count(n)) << n << " in no shard";
+
+  // The merge is the whole batch's summary (timings aside), failures included: exit 7 as the batch.
+  ASSERT_EQ(runMrac("merge " + out.string(), &log), 7) << log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + whole.string(), &log), 7) << log;
+  EXPECT_EQ(mrac::test::csvWithoutSeconds(out / "summary.csv"), mrac::test::csvWithoutSeconds(whole / "summary.csv"));
+  EXPECT_EQ(mrac::test::jsonWithoutSeconds(out / "summary.json"),
+            mrac::test::jsonWithoutSeconds(whole / "summary.json"));
+  EXPECT_EQ(mrac::test::csvWithoutSeconds(out / "summary.csv").size(), 61u);
+  EXPECT_EQ(mrac::test::textReplacing(out / "index.html", out.string(), "OUT"),
+            mrac::test::textReplacing(whole / "index.html", whole.string(), "OUT"));
+
+  // Clips added elsewhere in the library (a new folder, one beside the others) move no other clip.
+  fs::create_directories(in / "new");
+  std::ofstream(in / "new" / "extra.bvh") << "HIERARCHY\n";
+  std::ofstream(in / "set0" / "a" / "aaa_first.bvh") << "HIERARCHY\n";
+  for (int k = 1; k <= kShards; ++k)
+    ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out2.string() + " --shard " + std::to_string(k) + "/4", &log),
+              7)
+        << log;
+  size_t seen = 0;
+  for (const auto& [k, names] : shardNames(out2, kShards))
+    for (const auto& n : names) {
+      ++seen;
+      if (shard_of.count(n)) EXPECT_EQ(shard_of[n], k) << n << " moved from shard " << shard_of[n] << " to " << k;
+    }
+  EXPECT_EQ(seen, all.size() + 2);
+
+  // Malformed shards are a usage error naming what is expected.
+  for (const char* bad : {"0/4", "5/4", "4", "a/b", "1/0", "-1/4"}) {
+    EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --shard=" + bad, &log), 2) << bad << log;
+    EXPECT_NE(log.find("expected K/N with 1 <= K <= N"), std::string::npos) << log;
+  }
+  for (const auto& d : {in, out, out2, whole}) fs::remove_all(d);
+}
+
+TEST(Cli, ShardsWriteSideBySideAndMergeIntoTheOneMachineSummary) {
+  const fs::path in = tempDir("shards2_in"), out = tempDir("shards2_out"), whole = tempDir("shards2_whole");
+  for (int k = 0; k < 6; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 200 + 20 * k);
+  std::ofstream(in / "broken.bvh") << "HIERARCHY\n";
+  std::string log;
+  // Three shards at once into one folder: none refused, none disturbed.
+  const std::string shard = std::string(MRAC_BINARY) + " batch " + in.string() + " -o " + out.string() + " --shard ";
+  const std::string both = "(" + shard + "1/3 > /dev/null 2>&1; echo $? > " + (out / "rc1").string() + ") & (" + shard +
+                           "2/3 > /dev/null 2>&1; echo $? > " + (out / "rc2").string() + ") & (" + shard +
+                           "3/3 > /dev/null 2>&1; echo $? > " + (out / "rc3").string() + ") & wait";
+  ASSERT_EQ(std::system(("bash -c '" + both + "'").c_str()), 0);
+  int failed_shard = 0;
+  for (int k = 1; k <= 3; ++k) {
+    const std::string rc = fileText(out / ("rc" + std::to_string(k)));
+    EXPECT_TRUE(rc == "0\n" || rc == "7\n") << "shard " << k << ": exit " << rc;  // 7: the one with broken.bvh
+    failed_shard += rc == "7\n";
+    fs::remove(out / ("rc" + std::to_string(k)));
+  }
+  EXPECT_EQ(failed_shard, 1);
+  for (int k = 0; k < 6; ++k) expectCompleteOutputs(out, "clip" + std::to_string(k));
+  expectNoTemporaries(out);
+  EXPECT_FALSE(fs::exists(out / "summary.csv")) << "a shard writes only its own summary";
+
+  // A shard missing: named, with how to rerun it, and nothing merged (exit 8).
+  const fs::path second = out / "summary.shard-2-of-3.json";
+  const std::string kept = fileText(second);
+  fs::remove(second);
+  EXPECT_EQ(runMrac("merge " + out.string(), &log), 8) << log;
+  EXPECT_NE(log.find("shard 2/3: missing"), std::string::npos) << log;
+  EXPECT_NE(log.find("rerun shards 2"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "summary.csv"));
+  // Another batch's summary (other parameters) in its place: named too.
+  json other = json::parse(kept);
+  other["parameters_sha256"] = "0123456789abcdef";
+  std::ofstream(second) << other.dump();
+  EXPECT_EQ(runMrac("merge " + out.string(), &log), 8) << log;
+  EXPECT_NE(log.find("shard 2/3: other parameters"), std::string::npos) << log;
+  // The shard rerun (its clips up to date): the merge goes through.
+  const int rc2 = runMrac("batch " + in.string() + " -o " + out.string() + " --shard 2/3", &log);
+  EXPECT_TRUE(rc2 == 0 || rc2 == 7) << log;
+  EXPECT_NE(log.find("shard 2/3"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("merge " + out.string(), &log), 7) << log;  // broken.bvh failed, as in one batch
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + whole.string(), &log), 7) << log;
+  EXPECT_EQ(mrac::test::csvWithoutSeconds(out / "summary.csv"), mrac::test::csvWithoutSeconds(whole / "summary.csv"));
+  EXPECT_EQ(mrac::test::jsonWithoutSeconds(out / "summary.json"),
+            mrac::test::jsonWithoutSeconds(whole / "summary.json"));
+  EXPECT_EQ(mrac::test::textReplacing(out / "index.html", out.string(), "OUT"),
+            mrac::test::textReplacing(whole / "index.html", whole.string(), "OUT"));
+
+  // The same shard twice is refused (its own lock), and a whole batch beside shards.
+  {
+    const int fd = ::open((out / ".mrac-batch.shard-1-of-3.lock").c_str(), O_RDWR);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --shard 1/3", &log), 4) << log;
+    EXPECT_NE(log.find("shard 1/3 of this batch is already running"), std::string::npos) << log;
+    const int rc_other =
+        runMrac("batch " + in.string() + " -o " + out.string() + " --shard 3/3", &log);  // another shard
+    EXPECT_TRUE(rc_other == 0 || rc_other == 7) << log;
+    ::close(fd);
+    const int shared = ::open((out / ".mrac-batch.lock").c_str(), O_RDWR);
+    ASSERT_EQ(::flock(shared, LOCK_SH | LOCK_NB), 0);  // as a running shard holds it
+    EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string(), &log), 4) << log;
+    EXPECT_NE(log.find("a batch shard (--shard) is writing"), std::string::npos) << log;
+    ::close(shared);
+  }
+  for (const auto& d : {in, out, whole}) fs::remove_all(d);
+}
+
+TEST(Cli, BatchSlurmWritesAnArrayOfShardsAndADependentMerge) {
+  const fs::path in = tempDir("slurmjobs_in"), out = tempDir("slurmjobs_out"), whole = tempDir("slurmjobs_whole");
+  for (int k = 0; k < 5; ++k)
+    trimBvh(MRAC_DATA_DIR "/demo_reach_wave.bvh", in / ("clip" + std::to_string(k) + ".bvh"), 200);
+  std::string log;
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + out.string() +
+                        " --rate 100 --no-collision --slurm --array-size 3 --sbatch-option time=0:05:00 "
+                        "--sbatch-option=--mem=500M",
+                    &log),
+            0)
+      << log;
+  const std::string batch = fileText(out / "slurm" / "mrac-batch.sbatch"),
+                    merge = fileText(out / "slurm" / "mrac-merge.sbatch"),
+                    submit = fileText(out / "slurm" / "submit.sh");
+  EXPECT_NE(batch.find("#SBATCH --array=1-3\n"), std::string::npos) << batch;
+  EXPECT_NE(batch.find("#SBATCH --requeue\n"), std::string::npos) << batch;
+  EXPECT_NE(batch.find("#SBATCH --time=0:05:00\n#SBATCH --mem=500M\n"), std::string::npos) << batch;
+  EXPECT_NE(batch.find("--shard \"${SLURM_ARRAY_TASK_ID}/3\""), std::string::npos) << batch;
+  EXPECT_EQ(batch.find("'--slurm"), std::string::npos) << batch;  // not among the arguments
+  EXPECT_NE(merge.find(" merge '" + out.string() + "'"), std::string::npos) << merge;
+  EXPECT_NE(submit.find("--dependency=afterany:"), std::string::npos) << submit;
+  EXPECT_FALSE(fs::exists(out / "clip0.h5")) << "--slurm processes no clip";
+  // Each task as Slurm would run it, then the merge: the one-machine batch's summary.
+  for (int k = 1; k <= 3; ++k) {
+    const std::string cmd = "SLURM_ARRAY_TASK_ID=" + std::to_string(k) + " bash " +
+                            (out / "slurm" / "mrac-batch.sbatch").string() + " > /dev/null 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << "task " << k;
+  }
+  EXPECT_EQ(std::system(("bash " + (out / "slurm" / "mrac-merge.sbatch").string() + " > /dev/null 2>&1").c_str()), 0);
+  ASSERT_EQ(runMrac("batch " + in.string() + " -o " + whole.string() + " --rate 100 --no-collision", &log), 0) << log;
+  EXPECT_EQ(mrac::test::csvWithoutSeconds(out / "summary.csv"), mrac::test::csvWithoutSeconds(whole / "summary.csv"));
+  EXPECT_EQ(mrac::test::jsonWithoutSeconds(out / "summary.json"),
+            mrac::test::jsonWithoutSeconds(whole / "summary.json"));
+  EXPECT_EQ(readJson(out / "summary.json")["parameters"]["rate"], 100);
+  // --shard with --slurm, and an sbatch option over two lines, are usage errors.
+  EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --slurm --shard 1/2", &log), 2) << log;
+  for (const auto& d : {in, out, whole}) fs::remove_all(d);
 }

@@ -65,11 +65,11 @@ const ordered_json& field(const ordered_json& j, const char* key, json::value_t 
   const bool number = type == json::value_t::number_float;
   if (it == j.end() || !(it->type() == type || (number && it->is_number())))
     throw std::runtime_error(source + ": expected the field '" + key + "' (" +
-                             (number                              ? "a number"
-                              : type == json::value_t::string     ? "a string"
-                              : type == json::value_t::array      ? "an array"
-                              : type == json::value_t::object     ? "an object"
-                                                                  : "a whole number") +
+                             (number                          ? "a number"
+                              : type == json::value_t::string ? "a string"
+                              : type == json::value_t::array  ? "an array"
+                              : type == json::value_t::object ? "an object"
+                                                              : "a whole number") +
                              ")");
   return *it;
 }
@@ -167,9 +167,9 @@ std::string summaryIndex(const std::vector<ClipRecord>& records, const std::stri
 void writeSummaryFiles(const std::string& dir, const std::string& out, const SummaryHead& head,
                        const std::vector<ClipRecord>& records) {
   formats::writeFileAtomic((fs::path(dir) / "summary.csv").string(), summaryCsv(records));
-  formats::writeFileAtomic((fs::path(dir) / "summary.json").string(),
-                           summaryJson(head, records).dump(2, ' ', false, ordered_json::error_handler_t::replace) +
-                               "\n");
+  formats::writeFileAtomic(
+      (fs::path(dir) / "summary.json").string(),
+      summaryJson(head, records).dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n");
   formats::writeFileAtomic((fs::path(dir) / "index.html").string(), summaryIndex(records, out));
 }
 
@@ -178,7 +178,8 @@ SummaryHead summaryHeadFromJson(const ordered_json& j, const std::string& source
   SummaryHead h;
   h.robot = field(j, "robot", json::value_t::string, source).get<std::string>();
   h.robot_config = field(j, "robot_config", json::value_t::string, source).get<std::string>();
-  h.params_json = field(j, "parameters", json::value_t::object, source).dump(-1, ' ', false, json::error_handler_t::replace);
+  h.params_json =
+      field(j, "parameters", json::value_t::object, source).dump(-1, ' ', false, json::error_handler_t::replace);
   h.params_sha256 = field(j, "parameters_sha256", json::value_t::string, source).get<std::string>();
   for (const auto& in : field(j, "inputs", json::value_t::array, source)) {
     if (!in.is_string()) throw std::runtime_error(source + ": expected strings in 'inputs'");

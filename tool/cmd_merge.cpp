@@ -36,7 +36,8 @@ struct ShardSummary {
 ShardSummary readShard(const std::string& path, const Shard& s) {
   constexpr size_t kMaxSummary = 1u << 30;
   std::string text, error;
-  if (!formats::readRegularFile(path, kMaxSummary, text, error)) throw std::runtime_error(path + ": cannot read: " + error);
+  if (!formats::readRegularFile(path, kMaxSummary, text, error))
+    throw std::runtime_error(path + ": cannot read: " + error);
   ordered_json j;
   try {
     j = ordered_json::parse(text);
@@ -162,10 +163,11 @@ int run_merge(const MergeOptions& o) {
     for (int k : to_rerun) list += (list.empty() ? "" : ",") + std::to_string(k);
     std::cerr << "mrac merge: " << out << ": " << problems.size() << " problem" << (problems.size() > 1 ? "s" : "")
               << " in " << n << " shards; nothing merged"
-              << (list.empty() ? std::string()
-                               : "; rerun shards " + list + " (mrac batch ... --shard K/" + std::to_string(n) +
-                                     ", or sbatch --array=" + list + " " + (fs::path(out) / "slurm" / "mrac-batch.sbatch").string() +
-                                     "), then mrac merge again")
+              << (list.empty()
+                      ? std::string()
+                      : "; rerun shards " + list + " (mrac batch ... --shard K/" + std::to_string(n) +
+                            ", or sbatch --array=" + list + " " +
+                            (fs::path(out) / "slurm" / "mrac-batch.sbatch").string() + "), then mrac merge again")
               << "\n";
     return kShardsMissing;
   }
@@ -181,10 +183,11 @@ int run_merge(const MergeOptions& o) {
   SummaryCounts c = countRecords(records);
   for (const auto& r : records)
     if (r.status == "failed") std::cerr << "  failed: " << r.path << ": " << r.summary << "\n";
-  std::cerr << "mrac merge: " << n << " shards, " << c.clips << " clips (" << c.up_to_date << " up to date, " << c.failed
-            << " failed); " << c.verdicts["feasible_as_is"] << " feasible as is, " << c.verdicts["feasible_after_filtering"]
-            << " feasible after filtering, " << c.verdicts["infeasible"] << " infeasible, " << c.verdicts["failed"]
-            << " failed; summary in " << (fs::path(out) / "summary.csv").string() << "\n";
+  std::cerr << "mrac merge: " << n << " shards, " << c.clips << " clips (" << c.up_to_date << " up to date, "
+            << c.failed << " failed); " << c.verdicts["feasible_as_is"] << " feasible as is, "
+            << c.verdicts["feasible_after_filtering"] << " feasible after filtering, " << c.verdicts["infeasible"]
+            << " infeasible, " << c.verdicts["failed"] << " failed; summary in "
+            << (fs::path(out) / "summary.csv").string() << "\n";
   return c.failed > 0 ? kClipsFailed : kOk;
 }
 

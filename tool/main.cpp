@@ -17,11 +17,11 @@ int main(int argc, char** argv) {
   int exit_code = mrac::tool::kOk;
   mrac::tool::setup_run(app, exit_code);
   mrac::tool::setup_batch(app, exit_code);
-  mrac::tool::setup_merge(app, exit_code);
   mrac::tool::setup_report(app, exit_code);
   mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
   mrac::tool::setup_robots(app, exit_code);
+  mrac::tool::setup_merge(app, exit_code);
   // A first word that is no subcommand: say so (CLI11 alone says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> names;

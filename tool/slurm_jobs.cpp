@@ -41,8 +41,9 @@ void addSlurmFlags(CLI::App* sub, SlurmOptions& o) {
   sub->add_flag("--slurm", o.enabled,
                 "Write the Slurm jobs of this batch (an array of --shard K/N tasks, then mrac merge) into OUT/slurm/ "
                 "instead of processing the clips (docs/cluster.md)");
-  sub->add_option("--array-size", o.array_size, "--slurm: the shards, one array task each (default: one per clip, at most " +
-                                                    std::to_string(kDefaultArraySize) + ")")
+  sub->add_option("--array-size", o.array_size,
+                  "--slurm: the shards, one array task each (default: one per clip, at most " +
+                      std::to_string(kDefaultArraySize) + ")")
       ->transform(bounded(1, 100000, "", "at least one shard", "more array tasks than a Slurm cluster takes", true));
   sub->add_option("--sbatch-option", o.sbatch_options,
                   "--slurm: an sbatch option for both jobs, e.g. --sbatch-option=--time=1:00:00 or "
@@ -81,8 +82,9 @@ int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, co
     directives.push_back("#SBATCH " + (opt[0] == '-' ? opt : "--" + opt));
   }
   if (dir.string().find_first_of(" \t%\"'\\") != std::string::npos) {
-    std::cerr << "mrac batch: " << dir.string()
-              << ": the jobs' log path goes on an #SBATCH line, which takes no spaces, quotes or '%': give another --out\n";
+    std::cerr
+        << "mrac batch: " << dir.string()
+        << ": the jobs' log path goes on an #SBATCH line, which takes no spaces, quotes or '%': give another --out\n";
     return kUsage;
   }
   try {
@@ -97,29 +99,28 @@ int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, co
   std::string head = "#!/bin/bash\n";
   std::string extra;
   for (const auto& d : directives) extra += d + "\n";
-  const std::string batch_script = (dir / "mrac-batch.sbatch").string(), merge_script = (dir / "mrac-merge.sbatch").string(),
-                    submit_script = (dir / "submit.sh").string();
+  const std::string batch_script = (dir / "mrac-batch.sbatch").string(),
+                    merge_script = (dir / "mrac-merge.sbatch").string(), submit_script = (dir / "submit.sh").string();
   const std::string batch =
-      head +
-      "# Written by `mrac batch --slurm` (docs/cluster.md): array task K runs shard K/" + std::to_string(n) +
+      head + "# Written by `mrac batch --slurm` (docs/cluster.md): array task K runs shard K/" + std::to_string(n) +
       " of the batch into\n# " + out +
       ". A task killed, preempted or requeued resumes where it stopped (finished clips are skipped);\n"
-      "# resubmit shard K alone with: sbatch --array=K " + batch_script +
-      "\n#SBATCH --job-name=mrac-batch\n#SBATCH --array=1-" + std::to_string(n) +
-      "\n#SBATCH --output=" + (dir / "batch-%A_%a.log").string() +
-      "\n#SBATCH --open-mode=append\n#SBATCH --requeue\n" + extra + "cd " + shellQuote(cwd.string()) + " || exit 1\n" +
-      task;
-  const std::string merge = head +
-                            "# Written by `mrac batch --slurm`: after the array (afterany), merges the shards' "
-                            "summaries; names the shards missing (exit 8).\n#SBATCH --job-name=mrac-merge\n#SBATCH --output=" +
-                            (dir / "merge-%j.log").string() + "\n" + extra + "cd " + shellQuote(cwd.string()) +
-                            " || exit 1\nexec " + shellQuote(selfPath()) + " merge " + shellQuote(out) + "\n";
+      "# resubmit shard K alone with: sbatch --array=K " +
+      batch_script + "\n#SBATCH --job-name=mrac-batch\n#SBATCH --array=1-" + std::to_string(n) +
+      "\n#SBATCH --output=" + (dir / "batch-%A_%a.log").string() + "\n#SBATCH --open-mode=append\n#SBATCH --requeue\n" +
+      extra + "cd " + shellQuote(cwd.string()) + " || exit 1\n" + task;
+  const std::string merge =
+      head +
+      "# Written by `mrac batch --slurm`: after the array (afterany), merges the shards' "
+      "summaries; names the shards missing (exit 8).\n#SBATCH --job-name=mrac-merge\n#SBATCH --output=" +
+      (dir / "merge-%j.log").string() + "\n" + extra + "cd " + shellQuote(cwd.string()) + " || exit 1\nexec " +
+      shellQuote(selfPath()) + " merge " + shellQuote(out) + "\n";
   const std::string submit =
       head +
       "# Written by `mrac batch --slurm`: submits the array of shards, then the merge after it (afterany:\n"
-      "# it runs however the tasks end).\nset -euo pipefail\narray=$(sbatch --parsable " + shellQuote(batch_script) +
-      ")\narray=${array%%;*}\nmerge=$(sbatch --parsable --dependency=afterany:\"$array\" " + shellQuote(merge_script) +
-      ")\nmerge=${merge%%;*}\necho \"mrac: array job $array (shards 1-" + std::to_string(n) +
+      "# it runs however the tasks end).\nset -euo pipefail\narray=$(sbatch --parsable " +
+      shellQuote(batch_script) + ")\narray=${array%%;*}\nmerge=$(sbatch --parsable --dependency=afterany:\"$array\" " +
+      shellQuote(merge_script) + ")\nmerge=${merge%%;*}\necho \"mrac: array job $array (shards 1-" + std::to_string(n) +
       "), merge job $merge\"\n";
   try {
     formats::writeFileAtomic(batch_script, batch);

@@ -1,0 +1,76 @@
+// Batch summaries compared timings aside (tests of `mrac batch --shard`, `mrac merge`, the Slurm jobs):
+// summary.csv without its seconds column, summary.json without the clips' seconds.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace mrac::test {
+
+/// The fields of CSV text (RFC 4180: quoted fields may hold commas, doubled quotes, line breaks), row by row.
+inline std::vector<std::vector<std::string>> csvRows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows(1);
+  std::string field;
+  bool quoted = false, any = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      rows.back().push_back(field), field.clear();
+    } else if (c == '\n') {
+      rows.back().push_back(field), field.clear();
+      rows.emplace_back();
+    } else {
+      field += c;
+    }
+    any = true;
+  }
+  if (!field.empty()) rows.back().push_back(field);
+  if (rows.back().empty()) rows.pop_back();
+  if (!any) rows.clear();
+  return rows;
+}
+
+/// summary.csv's rows without the "seconds" column.
+inline std::vector<std::vector<std::string>> csvWithoutSeconds(const std::filesystem::path& csv) {
+  std::ifstream in(csv, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  auto rows = csvRows(ss.str());
+  if (rows.empty()) return rows;
+  const auto& head = rows.front();
+  const auto col = std::find(head.begin(), head.end(), "seconds") - head.begin();
+  for (auto& r : rows)
+    if (static_cast<size_t>(col) < r.size()) r.erase(r.begin() + col);
+  return rows;
+}
+
+/// summary.json without the clips' "seconds".
+inline nlohmann::ordered_json jsonWithoutSeconds(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(in);
+  for (auto& c : j["clips"]) c.erase("seconds");
+  return j;
+}
+
+/// A file's bytes with every `from` replaced by `to` (index pages titled after their --out).
+inline std::string textReplacing(const std::filesystem::path& p, const std::string& from, const std::string& to) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string s = ss.str();
+  for (size_t at = 0; !from.empty() && (at = s.find(from, at)) != std::string::npos; at += to.size())
+    s.replace(at, from.size(), to);
+  return s;
+}
+
+}  // namespace mrac::test
