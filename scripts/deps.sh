@@ -5,8 +5,9 @@ pkgs=(cmake g++ clang-14 libclang-rt-14-dev make pkg-config libeigen3-dev liburd
       coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
 # --test: also what the test suite needs beyond the build (headless Chromium for the report page
 # test, h5py to read the HDF5 output with a reader we did not write, clang-format for CI's layout
-# check: scripts/format.sh).
-[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py clang-format-14)
+# check: scripts/format.sh; Slurm and munge for the sharded batch on a real single-node Slurm the test
+# starts itself: tests/test_slurm.cpp, docs/cluster.md).
+[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py clang-format-14 slurm-wlm munge)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -7,7 +7,7 @@ target_link_libraries(mrac_test_dense_ma27 PRIVATE mrac::optimise)
 
 # One helper for every test executable: links the libraries, passes the model and corpus folders.
 function(mrac_add_test name)
-  cmake_parse_arguments(T "NO_DENSE_MA27" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NO_DENSE_MA27" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   if(NOT T_NO_DENSE_MA27)
     list(APPEND T_SOURCES $<TARGET_OBJECTS:mrac_test_dense_ma27>)  # the program's choice, as the CLI's
   endif()
@@ -19,7 +19,11 @@ function(mrac_add_test name)
     MRAC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     MRAC_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     MRAC_CORPUS_DIR="${MRAC_CORPUS_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(T_PROPERTIES)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${T_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 mrac_add_test(test_spatial SOURCES test_spatial.cpp)
@@ -79,6 +83,11 @@ target_include_directories(test_cli SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})  # the 
 target_compile_definitions(test_cli PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>"
                            MRAC_TEST_WITH_MUJOCO=$<BOOL:${MRAC_WITH_MUJOCO}>)
 add_dependencies(test_cli mrac)
+# Issue 15: a sharded batch on a real single-node Slurm the test starts (skipped without Slurm or the
+# corpus); a hard timeout, the daemons dying with the test (tests/test_slurm.cpp).
+mrac_add_test(test_slurm SOURCES test_slurm.cpp LIBS nlohmann_json::nlohmann_json PROPERTIES LABELS slurm TIMEOUT 600)
+target_compile_definitions(test_slurm PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>")
+add_dependencies(test_slurm mrac)
 
 # The report page in headless Chromium (skipped when Chromium is absent): test_outputs writes the page.
 add_test(NAME report_page_renders_in_chromium

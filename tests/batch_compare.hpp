@@ -2,6 +2,7 @@
 // summary.csv without its seconds column, summary.json without the clips' seconds.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -19,9 +20,12 @@ inline std::vector<std::vector<std::string>> csvRows(const std::string& text) {
   for (size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
     } else if (c == '"') {
       quoted = true;
     } else if (c == ',') {
@@ -59,6 +63,25 @@ inline nlohmann::ordered_json jsonWithoutSeconds(const std::filesystem::path& p)
   std::ifstream in(p);
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(in);
   for (auto& c : j["clips"]) c.erase("seconds");
+  return j;
+}
+
+/// Rows of a resumed batch as if every clip had been processed in this run: a clip done before an
+/// interruption is "skipped" (up to date) in the run that resumes, "done" in one uninterrupted run.
+inline std::vector<std::vector<std::string>> asIfAllDone(std::vector<std::vector<std::string>> rows) {
+  if (rows.empty()) return rows;
+  const auto& head = rows.front();
+  const size_t col = static_cast<size_t>(std::find(head.begin(), head.end(), "status") - head.begin());
+  for (size_t i = 1; i < rows.size(); ++i)
+    if (col < rows[i].size() && rows[i][col] == "skipped") rows[i][col] = "done";
+  return rows;
+}
+inline nlohmann::ordered_json asIfAllDone(nlohmann::ordered_json j) {
+  for (auto& c : j["clips"])
+    if (c["status"] == "skipped") c["status"] = "done";
+  auto& n = j["counts"];
+  n["done"] = n["done"].get<size_t>() + n["up_to_date"].get<size_t>();
+  n["up_to_date"] = 0;
   return j;
 }
 
