@@ -3,8 +3,9 @@
 // (root in CI), each a child of this process (killed with it: PR_SET_PDEATHSIG; killed by PID at the
 // end, pass or fail). A 4-task array over corpus clips then the dependent merge: the merged summary is
 // a local batch's, row for row (timings aside); one task cancelled mid-run (scancel), the merge naming
-// it, the task resubmitted: nothing lost or duplicated. Skipped with the reason where Slurm or the
-// corpus is absent or Slurm does not start. ctest: label slurm, timeout 600 s (tests/CMakeLists.txt).
+// it, the task resubmitted, another requeued mid-run (as preemption does): nothing lost or duplicated. Skipped with the
+// reason where Slurm or the corpus is absent or Slurm does not start. ctest: label slurm, timeout 600 s
+// (tests/CMakeLists.txt).
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -118,11 +119,11 @@ class LocalSlurm {
     const std::string user = pw ? pw->pw_name : "";
     std::ofstream(dir_ / "slurm.conf")
         << "ClusterName=mractest\nSlurmctldHost=" << node << "(127.0.0.1)\n"
-        << (user.empty() ? "" : "SlurmUser=" + user + "\nSlurmdUser=" + user + "\n")
-        << "SlurmctldPort=" << freePort() << "\nSlurmdPort=" << freePort() << "\nAuthType=auth/munge\nAuthInfo=socket=" << d
+        << (user.empty() ? "" : "SlurmUser=" + user + "\nSlurmdUser=" + user + "\n") << "SlurmctldPort=" << freePort()
+        << "\nSlurmdPort=" << freePort() << "\nAuthType=auth/munge\nAuthInfo=socket=" << d
         << "/munge.socket\nCredType=cred/munge\nStateSaveLocation=" << d << "/state\nSlurmdSpoolDir=" << d
-        << "/spool\nSlurmctldPidFile=" << d << "/slurmctld.pid\nSlurmdPidFile=" << d << "/slurmd.pid\nSlurmctldLogFile=" << d
-        << "/slurmctld.log\nSlurmdLogFile=" << d
+        << "/spool\nSlurmctldPidFile=" << d << "/slurmctld.pid\nSlurmdPidFile=" << d
+        << "/slurmd.pid\nSlurmctldLogFile=" << d << "/slurmctld.log\nSlurmdLogFile=" << d
         << "/slurmd.log\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\n"
            "SelectTypeParameters=CR_Core\nReturnToService=2\nMpiDefault=none\nJobAcctGatherType=jobacct_gather/none\n"
            "AccountingStorageType=accounting_storage/none\nSwitchType=switch/none\nSchedulerType=sched/backfill\n"
@@ -144,10 +145,12 @@ class LocalSlurm {
   void stop() {
     if (pids_.empty()) return;
     shell("scancel --full --quiet -p mrac");
-    waitFor([] {
-      std::string q;
-      return shell("squeue -h", &q) != 0 || q.empty();
-    }, 15);
+    waitFor(
+        [] {
+          std::string q;
+          return shell("squeue -h", &q) != 0 || q.empty();
+        },
+        15);
     for (auto it = pids_.rbegin(); it != pids_.rend(); ++it) {
       ::kill(*it, SIGTERM);
       int status = 0;
@@ -176,10 +179,12 @@ class LocalSlurm {
   }
   // Waits until the jobs (ids, or array ids) are neither pending nor running.
   static bool waitJobs(const std::string& ids, double seconds) {
-    return waitFor([&] {
-      std::string q;
-      return shell("squeue -h -j " + ids, &q) == 0 && q.find_first_not_of(" \n") == std::string::npos;
-    }, seconds, 200);
+    return waitFor(
+        [&] {
+          std::string q;
+          return shell("squeue -h -j " + ids, &q) == 0 && q.find_first_not_of(" \n") == std::string::npos;
+        },
+        seconds, 200);
   }
 
  private:
@@ -237,7 +242,7 @@ void expectSameSummary(const fs::path& merged, const fs::path& local, bool resum
 
 }  // namespace
 
-TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancelledTask) {
+TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesCancelledAndRequeuedTasks) {
   MRAC_REQUIRE_CORPUS(corpus);
   for (const char* p : {"munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "scontrol", "sinfo"})
     if (findProgram(p).empty())
@@ -253,7 +258,8 @@ TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancel
   const std::string bandai = corpus + "/mocap/bandai";
   const fs::path out = root / "out", local = root / "local";
   int rc = 0;
-  std::string log = runMrac("batch " + bandai + " -o " + out.string() + " --rate 100 --slurm --array-size 4 --submit", &rc);
+  std::string log =
+      runMrac("batch " + bandai + " -o " + out.string() + " --rate 100 --slurm --array-size 4 --submit", &rc);
   ASSERT_EQ(rc, 0) << log;
   const auto [array, merge] = submittedJobs(log);
   ASSERT_FALSE(merge.empty()) << log;
@@ -264,37 +270,70 @@ TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancel
   expectSameSummary(out, local);
   EXPECT_EQ(mrac::test::csvWithoutSeconds(out / "summary.csv").size(), 5u);
 
-  // 2. 24 clips (the four, six times over, by links), the task with the most clips cancelled once one
-  // of its clips is done; the merge (afterany) names it; resubmitted alone, then merged again.
+  // 2. 24 clips (the four, six times over, by links): a task cancelled once one of its clips is done, the
+  // merge (afterany) naming it; another requeued mid-run, resuming; the first resubmitted alone, merged again.
   const fs::path lib = root / "lib", out2 = root / "out2", local2 = root / "local2";
   for (int c = 1; c <= 6; ++c) {
     fs::create_directories(lib / ("copy" + std::to_string(c)));
     for (const auto& e : fs::directory_iterator(bandai))
-      if (e.path().extension() == ".bvh") fs::create_symlink(e.path(), lib / ("copy" + std::to_string(c)) / e.path().filename());
+      if (e.path().extension() == ".bvh")
+        fs::create_symlink(e.path(), lib / ("copy" + std::to_string(c)) / e.path().filename());
   }
   log = runMrac("batch " + lib.string() + " -o " + out2.string() + " --slurm --array-size 4 --submit", &rc);
   ASSERT_EQ(rc, 0) << log;
   const auto jobs2 = submittedJobs(log);
   const std::string array2 = jobs2.first, merge2 = jobs2.second;
   ASSERT_FALSE(merge2.empty()) << log;
-  // A task's log: "[i/n] clip: verdict" per clip done; cancel the first seen with n >= 4 and i <= n - 2.
-  int cancelled = 0;
+  // A task's log: "[i/n] clip: verdict" per clip done. The first task seen mid-run (n >= 4, 1 <= i <= n - 2)
+  // is cancelled (scancel); the next, another, requeued (scontrol requeue: what preemption does with
+  // PreemptMode=REQUEUE), made eligible at once (Slurm holds a requeued job for 2 minutes).
+  int cancelled = 0, requeued = 0;
   const std::regex progress("\\[([0-9]+)/([0-9]+)\\] ");
-  waitFor([&] {
-    for (int k = 1; k <= 4 && !cancelled; ++k) {
-      const std::string t = fileText(out2 / "slurm" / ("batch-" + array2 + "_" + std::to_string(k) + ".log"));
-      int done = 0, total = 0;
-      for (auto it = std::sregex_iterator(t.begin(), t.end(), progress); it != std::sregex_iterator(); ++it)
-        done = std::stoi((*it)[1]), total = std::stoi((*it)[2]);
-      if (total >= 4 && done >= 1 && done <= total - 2 && shell("scancel " + array2 + "_" + std::to_string(k)) == 0)
-        cancelled = k;
-    }
-    return cancelled > 0 || LocalSlurm::waitJobs(array2, 0);
-  }, 120, 20);
+  waitFor(
+      [&] {
+        for (int k = 1; k <= 4 && !requeued; ++k) {
+          if (k == cancelled) continue;
+          const std::string t = fileText(out2 / "slurm" / ("batch-" + array2 + "_" + std::to_string(k) + ".log"));
+          int done = 0, total = 0;
+          for (auto it = std::sregex_iterator(t.begin(), t.end(), progress); it != std::sregex_iterator(); ++it)
+            done = std::stoi((*it)[1]), total = std::stoi((*it)[2]);
+          if (total < 4 || done < 1 || done > total - 2) continue;
+          const std::string id = array2 + "_" + std::to_string(k);
+          if (!cancelled && shell("scancel " + id) == 0) {
+            cancelled = k;
+          } else if (cancelled && shell("scontrol requeue " + id) == 0) {
+            requeued = k;
+            shell("scontrol update JobId=" + id + " StartTime=now");
+          }
+        }
+        return requeued > 0 || LocalSlurm::waitJobs(array2, 0);
+      },
+      120, 20);
   ASSERT_GT(cancelled, 0) << "no task was caught mid-run";
+  ASSERT_GT(requeued, 0) << "no second task was caught mid-run";
+  const std::string requeued_id = array2 + "_" + std::to_string(requeued);
+  EXPECT_TRUE(waitFor(
+      [&] {
+        std::string reason;
+        if (shell("squeue -h -o %r -j " + requeued_id, &reason) == 0 && reason.find("BeginTime") != std::string::npos)
+          shell("scontrol update JobId=" + requeued_id + " StartTime=now");  // once it is pending again
+        const std::string t = fileText(out2 / "slurm" / ("batch-" + requeued_id + ".log"));
+        const size_t again = t.find("DUE TO JOB REQUEUE");
+        return again != std::string::npos && t.find("mrac batch (shard", again) != std::string::npos;
+      },
+      120, 250))
+      << "the requeued task did not run again";
   const std::string task = array2 + "_" + std::to_string(cancelled), shard = std::to_string(cancelled) + "/4";
   ASSERT_TRUE(LocalSlurm::waitJobs(array2 + "," + merge2, 120));
   EXPECT_EQ(LocalSlurm::jobState(task).rfind("CANCELLED", 0), 0u) << LocalSlurm::jobState(task);
+  // The requeued task ran again into its log (appended) and resumed: its finished clips up to date.
+  const std::string requeued_log =
+      fileText(out2 / "slurm" / ("batch-" + array2 + "_" + std::to_string(requeued) + ".log"));
+  EXPECT_NE(requeued_log.find("DUE TO JOB REQUEUE"), std::string::npos) << requeued_log;
+  EXPECT_NE(requeued_log.find("up to date) ("), std::string::npos) << requeued_log;
+  EXPECT_NE(requeued_log.find("mrac batch (shard " + std::to_string(requeued) + "/4)"), std::string::npos)
+      << requeued_log;
+  EXPECT_TRUE(fs::exists(out2 / ("summary.shard-" + std::to_string(requeued) + "-of-4.json")));
   const std::string merge_log = fileText(out2 / "slurm" / ("merge-" + merge2 + ".log"));
   EXPECT_EQ(LocalSlurm::jobState(merge2), "FAILED 8:0") << merge_log;
   EXPECT_NE(merge_log.find("shard " + shard + ": missing"), std::string::npos) << merge_log;
@@ -302,7 +341,8 @@ TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancel
   const std::string killed_log = fileText(out2 / "slurm" / ("batch-" + task + ".log"));
   std::set<std::string> done_before;  // the clips the cancelled task finished
   const std::regex finished("\\] ([^:\\n]+): feasible");
-  for (auto it = std::sregex_iterator(killed_log.begin(), killed_log.end(), finished); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(killed_log.begin(), killed_log.end(), finished); it != std::sregex_iterator();
+       ++it)
     done_before.insert((*it)[1]);
   ASSERT_FALSE(done_before.empty()) << killed_log;
   std::map<std::string, fs::file_time_type> mtimes;
@@ -316,10 +356,10 @@ TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancel
             0)
       << sub;
   const std::string again = sub.substr(0, sub.find_first_of(";\n"));
-  ASSERT_EQ(shell("sbatch --parsable --dependency=afterany:" + again + " " +
-                      (out2 / "slurm" / "mrac-merge.sbatch").string(),
-                  &sub),
-            0)
+  ASSERT_EQ(
+      shell("sbatch --parsable --dependency=afterany:" + again + " " + (out2 / "slurm" / "mrac-merge.sbatch").string(),
+            &sub),
+      0)
       << sub;
   const std::string merge3 = sub.substr(0, sub.find_first_of(";\n"));
   ASSERT_TRUE(LocalSlurm::waitJobs(again + "," + merge3, 120));
@@ -328,7 +368,8 @@ TEST(Slurm, ShardedBatchOnASingleNodeSlurmMergesLikeOneMachineAndSurvivesACancel
   std::smatch up;  // the clips done before the cancel (at least those it logged) skipped as up to date
   ASSERT_TRUE(std::regex_search(resumed, up, std::regex("\\(([0-9]+) up to date"))) << resumed;
   EXPECT_GE(std::stoul(up[1]), done_before.size()) << resumed;
-  for (const auto& [n, t] : mtimes) EXPECT_EQ(fs::last_write_time(out2 / (n + ".report.json")), t) << n << " was redone";
+  for (const auto& [n, t] : mtimes)
+    EXPECT_EQ(fs::last_write_time(out2 / (n + ".report.json")), t) << n << " was redone";
   for (const auto& e : fs::directory_iterator(out2))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << "left behind: " << e.path();
   // Nothing lost or duplicated: 24 rows, 24 names, the local batch's summary.
