@@ -2147,7 +2147,9 @@ TEST(Cli, BatchSlurmWritesAnArrayOfShardsAndADependentMerge) {
   EXPECT_EQ(mrac::test::jsonWithoutSeconds(out / "summary.json"),
             mrac::test::jsonWithoutSeconds(whole / "summary.json"));
   EXPECT_EQ(readJson(out / "summary.json")["parameters"]["rate"], 100);
-  // --shard with --slurm, and an sbatch option over two lines, are usage errors.
+  // --shard with --slurm is a usage error; --jobs 2 asks each task for 2 CPUs.
   EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --slurm --shard 1/2", &log), 2) << log;
+  EXPECT_EQ(runMrac("batch " + in.string() + " -o " + out.string() + " --slurm --jobs 2", &log), 0) << log;
+  EXPECT_NE(fileText(out / "slurm" / "mrac-batch.sbatch").find("#SBATCH --cpus-per-task=2\n"), std::string::npos);
   for (const auto& d : {in, out, whole}) fs::remove_all(d);
 }

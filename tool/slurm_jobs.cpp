@@ -68,7 +68,7 @@ std::vector<std::string> batchArguments(const CLI::App* sub) {
   return args;
 }
 
-int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, const SlurmOptions& o) {
+int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, int jobs, const SlurmOptions& o) {
   const int n = o.array_size > 0 ? o.array_size : static_cast<int>(std::clamp<size_t>(clips, 1, kDefaultArraySize));
   std::error_code ec;
   const fs::path cwd = fs::current_path(ec);
@@ -81,6 +81,10 @@ int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, co
     }
     directives.push_back("#SBATCH " + (opt[0] == '-' ? opt : "--" + opt));
   }
+  const bool cpus_given = std::any_of(o.sbatch_options.begin(), o.sbatch_options.end(), [](const std::string& opt) {
+    return opt.find("cpus-per-task") != std::string::npos || opt.rfind("-c", 0) == 0;
+  });
+  if (jobs > 1 && !cpus_given) directives.insert(directives.begin(), "#SBATCH --cpus-per-task=" + std::to_string(jobs));
   if (dir.string().find_first_of(" \t%\"'\\") != std::string::npos) {
     std::cerr
         << "mrac batch: " << dir.string()

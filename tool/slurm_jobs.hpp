@@ -25,7 +25,8 @@ void addSlurmFlags(CLI::App* sub, SlurmOptions& o);
 std::vector<std::string> batchArguments(const CLI::App* sub);
 
 /// Writes OUT/slurm/mrac-batch.sbatch, mrac-merge.sbatch and submit.sh (the two sbatch calls), and
-/// with --submit runs those calls; prints what to do next. Returns the exit code.
-int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, const SlurmOptions& o);
+/// with --submit runs those calls; prints what to do next. `jobs` (the batch's --jobs) above 1 asks
+/// each task for as many CPUs unless an --sbatch-option sets cpus-per-task. Returns the exit code.
+int writeSlurmJobs(const CLI::App* sub, const std::string& out, size_t clips, int jobs, const SlurmOptions& o);
 
 }  // namespace mrac::tool
