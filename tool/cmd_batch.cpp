@@ -256,7 +256,15 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kBadInput;
   }
-  if (o.slurm.enabled) return writeSlurmJobs(sub, o.out, collected.jobs.size(), o.jobs, o.slurm);
+  if (o.slurm.enabled) {  // the tasks' options checked here, not in every task
+    try {
+      validateFilterOptions(robot, pipelineOptions(s).filter);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "mrac batch: " << e.what() << "\n";
+      return kUsage;
+    }
+    return writeSlurmJobs(sub, o.out, collected.jobs.size(), o.jobs, o.slurm);
+  }
   std::vector<size_t> positions;  // of this batch's clips in the library's list
   const std::vector<ClipJob> jobs = shardJobs(collected.jobs, shard, positions);
   const std::string shard_summary = shard ? (fs::path(o.out) / shardSummaryName(*shard)).string() : std::string();
