@@ -26,7 +26,8 @@ int run_formats() {
     std::printf("  %-22s %s\n", "", joints.c_str());
   }
   std::string landmarks;
-  for (int l = 0; l < kLandmarkCount; ++l) landmarks += std::string(l ? ", " : "") + landmarkName(static_cast<Landmark>(l));
+  for (int l = 0; l < kLandmarkCount; ++l)
+    landmarks += std::string(l ? ", " : "") + landmarkName(static_cast<Landmark>(l));
   std::printf("\nlandmarks (the keys of a skeleton map; every one but head needs a joint): %s\n", landmarks.c_str());
   return kOk;
 }

@@ -95,9 +95,9 @@ SkeletonMap parseSkeletonMap(const std::string& text, const std::string& source)
 SkeletonMap readSkeletonMapFile(const std::string& path, std::string* text_out) {
   std::string text, error;
   if (!readRegularFile(path, kMaxSkeletonMapBytes, text, error))
-    throw MocapError(path, 0,
-                     "cannot read the skeleton map: " + error + " (at most " +
-                         std::to_string(kMaxSkeletonMapBytes >> 20) + " MiB)");
+    throw MocapError(
+        path, 0,
+        "cannot read the skeleton map: " + error + " (at most " + std::to_string(kMaxSkeletonMapBytes >> 20) + " MiB)");
   SkeletonMap map = parseSkeletonMap(text, path);
   if (text_out) *text_out = std::move(text);
   return map;
