@@ -31,6 +31,7 @@ add_library(mrac_formats
   mrac/formats/asf_amc_reader.cpp
   mrac/formats/c3d_reader.cpp
   mrac/formats/marker_skeleton.cpp
+  mrac/formats/skeleton_map.cpp
   mrac/formats/npz_writer.cpp
   mrac/formats/export_motion.cpp
   mrac/formats/export_npz.cpp

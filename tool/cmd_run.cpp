@@ -43,6 +43,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   ClipInputs in;
   try {
     robot = formats::loadRobot(s.robot, s.urdf);
+    loadSkeletonMap(o.settings);
     motion = formats::readClip(o.clip, clipReadOptions(s));
     in.clip_path = o.clip;
     in.clip_sha256 = formats::sha256File(o.clip);
@@ -78,6 +79,9 @@ int run_run(CLI::App* sub, RunOptions& o) {
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
     for (const auto& why : r.reasons) std::cout << "  - " << why << "\n";
     if (!r.tasks.empty()) std::cout << "  task mode " << r.tasks << ": " << r.tasks_reason << "\n";
+    if (r.froude_timing)
+      std::cout << "  Froude timing: the robot's legs are " << r.leg_scale << " of the actor's, the clip played at "
+                << r.playback_speed << "x\n";
     if (v) std::cout << "  " << verificationLine(*v) << "\n  " << replayScope(*v, r, out.result.rate) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
@@ -87,6 +91,9 @@ int run_run(CLI::App* sub, RunOptions& o) {
   } catch (const formats::OutputError& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kOutput;
+  } catch (const MocapError& e) {  // a clip retargeting refuses (a skeleton no table or map names): the input
+    std::cerr << "mrac run: " << e.what() << "\n";  // names the clip (or the skeleton map) and the fault
+    return kBadInput;
   } catch (const std::exception& e) {
     std::cerr << "mrac run: " << o.clip << ": " << e.what() << "\n";
     return kFailure;

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   mrac::tool::setup_verify(app, exit_code);
   mrac::tool::setup_inspect(app, exit_code);
   mrac::tool::setup_robots(app, exit_code);
+  mrac::tool::setup_formats(app, exit_code);
+  mrac::tool::setup_merge(app, exit_code);
   mrac::tool::setup_export(app, exit_code);
   // A first word that is no subcommand: say so (CLI11 alone says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {

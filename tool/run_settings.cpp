@@ -25,6 +25,7 @@
 #include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/formats/skeleton_map.hpp"
 
 namespace mrac::tool {
 
@@ -71,6 +72,11 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                   "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "auto", "on"}));
+  sub->add_option("--timing", s.timing,
+                  "Clip timing: clip (as recorded, times --speed) or froude (retimed for the robot's size, "
+                  "t * sqrt(l_robot / l_actor) with l the leg lengths; beyond the paper)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"clip", "froude"}));
   sub->add_option("--skip-frames", s.skip_frames, "Drop this many frames at the start (a T-pose)")
       ->capture_default_str()
       ->transform(bounded(0, kMaxClipFrames, "frames", "a frame count cannot be negative",
@@ -82,6 +88,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                       "a length unit over 100 m is no mocap unit (1 = metres, 0.01 = cm, 0.0254 = inches)", false,
                       "from the file"));
   sub->add_option("--asf", s.asf, "ASF skeleton of an AMC clip (default: found beside it)");
+  sub->add_option("--skeleton-map", s.skeleton_map,
+                  "JSON map of the clip's skeleton: landmark -> joint name or list of names, over the naming "
+                  "tables (docs/mocap.md; mrac formats lists the tables)");
   sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")
       ->capture_default_str()
       ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture",
@@ -224,9 +233,15 @@ std::string settingsJson(const RunSettings& s) {
             {"collision_margin", s.collision_margin},
             {"no_collision", s.no_collision},
             {"landmark_smoothing", s.landmark_smoothing}};
+  if (!s.skeleton_map.empty()) {  // only when given, as csv_effort: the map's bytes by their hash
+    j["skeleton_map"] = s.skeleton_map;
+    j["skeleton_map_sha256"] = s.skeleton_map_sha256;
+  }
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
-  if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;  // only when asked, as csv_effort
+  if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;
+  if (s.timing != "clip")
+    j["timing"] = s.timing;  // only when asked: earlier outputs keep their hash  // only when asked, as csv_effort
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth},
                    {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
@@ -237,9 +252,19 @@ std::string settingsJson(const RunSettings& s) {
   return j.dump(-1, ' ', false, json::error_handler_t::replace);  // a non-UTF-8 path must not throw
 }
 
+void loadSkeletonMap(RunSettings& s) {
+  s.skeleton_map_loaded = {};
+  s.skeleton_map_sha256.clear();
+  if (s.skeleton_map.empty()) return;
+  std::string text;
+  s.skeleton_map_loaded = formats::readSkeletonMapFile(s.skeleton_map, &text);
+  s.skeleton_map_sha256 = formats::sha256Hex(text);
+}
+
 PipelineOptions pipelineOptions(const RunSettings& s) {
   PipelineOptions o;
   o.speed = s.speed;
+  o.retarget.skeleton_map = s.skeleton_map_loaded;
   parseTaskMode(s.tasks, o.retarget.tasks);  // checked by the flag (IsMember)
   o.ik.rate = s.rate;
   o.ik.collision_margin = s.collision_margin;
@@ -251,6 +276,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
                           : s.distribution == "optimised" ? DistributionMode::Optimised
                                                           : DistributionMode::Auto;
   o.preview = parsePreviewMode(s.preview);  // checked by the flag (IsMember)
+  o.froude_timing = s.timing == "froude";
   o.feasibility.friction_coefficient = s.friction;
   if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO)))
     o.progress = progressPrinter(s.progress == "yes");
