@@ -270,11 +270,22 @@ class C3dParser {
     return v;
   }
 
+  // A count or block number from a parameter that may be stored as a float: a whole number within
+  // ±2³¹, else the file is refused (a float beyond long long's range cannot even be converted).
+  long long wholeNumber(const char* group, const char* name, long long fallback, bool unsigned16 = false) const {
+    const C3dParameter* p = param(group, name);
+    if (!p || p->numbers.empty()) return fallback;
+    const double v = number(group, name, 0, unsigned16);
+    if (!std::isfinite(v) || v != std::floor(v) || std::abs(v) > 2147483647.0)
+      b.fail(p->offset, std::string(group) + ":" + name + " is " + std::to_string(v) + ": expected a whole number");
+    return static_cast<long long>(v);
+  }
+
   // Counts, rate, scale, units, frames, data start and the analog samples to skip.
   void layout() {
     m.num_markers = static_cast<int>(b.u16(2));
     if (const C3dParameter* used = param("POINT", "USED"); used && !used->numbers.empty()) {
-      const long long u = static_cast<long long>(number("POINT", "USED", 0, true));
+      const long long u = wholeNumber("POINT", "USED", 0, true);
       if (u != m.num_markers)
         b.fail(used->offset, "POINT:USED is " + std::to_string(u) + ", the header (byte 2) says " +
                                  std::to_string(m.num_markers) + " points: expected the same count");
@@ -342,7 +353,7 @@ class C3dParser {
     const C3dParameter* used = param("ANALOG", "USED");
     long long analog = header_analog;
     if (used && !used->numbers.empty()) {
-      const long long channels = static_cast<long long>(number("ANALOG", "USED", 0, true));
+      const long long channels = wholeNumber("ANALOG", "USED", 0, true);
       if (channels < 0) b.fail(used->offset, "expected a non-negative ANALOG:USED");
       if (ratio == 0 && channels > 0) {
         const double ar = number("ANALOG", "RATE", 0);
@@ -362,7 +373,7 @@ class C3dParser {
     long long block = b.u16(16);
     long long block_at = 16;
     if (block == 0) {
-      block = static_cast<long long>(number("POINT", "DATA_START", 0, true));
+      block = wholeNumber("POINT", "DATA_START", 0, true);
       if (const C3dParameter* ds = param("POINT", "DATA_START")) block_at = ds->offset;
     }
     if (block < 2)
