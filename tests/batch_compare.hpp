@@ -10,46 +10,13 @@
 #include <string>
 #include <vector>
 
-namespace mrac::test {
+#include "test_util.hpp"  // csvRows, fileText
 
-/// The fields of CSV text (RFC 4180: quoted fields may hold commas, doubled quotes, line breaks), row by row.
-inline std::vector<std::vector<std::string>> csvRows(const std::string& text) {
-  std::vector<std::vector<std::string>> rows(1);
-  std::string field;
-  bool quoted = false, any = false;
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
-        field += '"', ++i;
-      else if (c == '"')
-        quoted = false;
-      else
-        field += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      rows.back().push_back(field), field.clear();
-    } else if (c == '\n') {
-      rows.back().push_back(field), field.clear();
-      rows.emplace_back();
-    } else {
-      field += c;
-    }
-    any = true;
-  }
-  if (!field.empty()) rows.back().push_back(field);
-  if (rows.back().empty()) rows.pop_back();
-  if (!any) rows.clear();
-  return rows;
-}
+namespace mrac::test {
 
 /// summary.csv's rows without the "seconds" column.
 inline std::vector<std::vector<std::string>> csvWithoutSeconds(const std::filesystem::path& csv) {
-  std::ifstream in(csv, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  auto rows = csvRows(ss.str());
+  auto rows = csvRows(fileText(csv));
   if (rows.empty()) return rows;
   const auto& head = rows.front();
   const auto col = std::find(head.begin(), head.end(), "seconds") - head.begin();

@@ -48,12 +48,7 @@ int runMrac(const std::string& args, std::string* output = nullptr) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-std::string fileText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using mrac::test::fileText;
 
 fs::path tempDir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("mrac_cli_" + name + "_" + std::to_string(::getpid()));
@@ -1069,46 +1064,14 @@ TEST(Cli, MarginOfHalfTheFootIsAUsageError) {
 
 namespace {
 
-// `command` through the shell (for ulimit, trap, timeout), its output in `output`; the exit status,
-// or 128 + the signal that ended it.
-int runShell(const std::string& command, std::string* output = nullptr) {
-  const std::string log = (fs::temp_directory_path() / ("mrac_cli_sh_" + std::to_string(::getpid()) + ".log")).string();
-  const int rc = std::system(("( " + command + " ) > " + log + " 2>&1").c_str());
-  if (output) *output = fileText(log);
-  fs::remove(log);
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+// `command` through the shell (for ulimit, trap, timeout), its output in `output`: test_util.hpp.
+using mrac::test::shell;
 
-// RFC 4180: fields separated by commas, a quoted field may hold commas, doubled quotes and line breaks.
+// RFC 4180 (test_util.hpp), its malformations a test failure.
 std::vector<std::vector<std::string>> parseCsv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows(1);
-  std::string field;
-  bool quoted = false, was_quoted = false;
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
-        field += '"', ++i;
-      else if (c == '"')
-        quoted = false;
-      else
-        field += c;
-    } else if (c == '"') {
-      EXPECT_TRUE(field.empty() && !was_quoted) << "a quote inside an unquoted field at byte " << i;
-      quoted = was_quoted = true;
-    } else if (c == ',') {
-      rows.back().push_back(field), field.clear(), was_quoted = false;
-    } else if (c == '\n') {
-      rows.back().push_back(field), field.clear(), was_quoted = false;
-      rows.emplace_back();
-    } else {
-      EXPECT_FALSE(was_quoted) << "text after a closing quote at byte " << i;
-      field += c;
-    }
-  }
-  EXPECT_FALSE(quoted) << "unterminated quoted field";
-  if (!field.empty() || !rows.back().empty()) rows.back().push_back(field);
-  if (rows.back().empty()) rows.pop_back();
+  std::string problem;
+  auto rows = mrac::test::csvRows(text, &problem);
+  EXPECT_TRUE(problem.empty()) << problem;
   return rows;
 }
 
@@ -1396,27 +1359,27 @@ TEST(Cli, DevicesAndFifosAreRefusedAsFiles) {
   const std::string clip = MRAC_DATA_DIR "/demo_reach_wave.bvh", o = " -o " + (dir / "o").string();
   const std::string bin = std::string("timeout 60 ") + MRAC_BINARY + " ";
   std::string log;
-  EXPECT_EQ(runShell(bin + "run " + clip + " --params /dev/zero" + o, &log), 2) << log;
+  EXPECT_EQ(shell(bin + "run " + clip + " --params /dev/zero" + o, &log), 2) << log;
   EXPECT_NE(log.find("/dev/zero: cannot read the parameter file: a device, not a regular file"), std::string::npos)
       << log;
-  EXPECT_EQ(runShell(bin + "run " + clip + " --params " + fifo + o, &log), 2) << log;
+  EXPECT_EQ(shell(bin + "run " + clip + " --params " + fifo + o, &log), 2) << log;
   EXPECT_NE(log.find("FIFO"), std::string::npos) << log;
-  EXPECT_EQ(runShell(bin + "run " + clip + " --robot /dev/zero" + o, &log), 3) << log;
+  EXPECT_EQ(shell(bin + "run " + clip + " --robot /dev/zero" + o, &log), 3) << log;
   EXPECT_NE(log.find("/dev/zero: cannot read the robot config: a device"), std::string::npos) << log;
-  EXPECT_EQ(runShell(bin + "run " + clip + " --urdf /dev/zero" + o, &log), 3) << log;
+  EXPECT_EQ(shell(bin + "run " + clip + " --urdf /dev/zero" + o, &log), 3) << log;
   EXPECT_NE(log.find("/dev/zero: cannot read the URDF file: a device"), std::string::npos) << log;
   std::ofstream(dir / "take.amc") << ":FULLY-SPECIFIED\n1\n";
-  EXPECT_EQ(runShell(bin + "run " + (dir / "take.amc").string() + " --asf " + fifo + o, &log), 3) << log;
+  EXPECT_EQ(shell(bin + "run " + (dir / "take.amc").string() + " --asf " + fifo + o, &log), 3) << log;
   EXPECT_NE(log.find(fifo + ": a FIFO"), std::string::npos) << log;
   // An output file to report on or verify that is a FIFO (H5Fopen blocked).
-  EXPECT_EQ(runShell(bin + "report " + fifo, &log), 3) << log;
+  EXPECT_EQ(shell(bin + "report " + fifo, &log), 3) << log;
   EXPECT_NE(log.find(fifo + ": a FIFO"), std::string::npos) << log;
   // A manifest naming a device and a FIFO among good clips: those two fail, the batch goes on.
   trimBvh(clip, dir / "good.bvh", 120);
   const std::string clip_fifo = (dir / "pipe.bvh").string();
   ASSERT_EQ(::mkfifo(clip_fifo.c_str(), 0600), 0);
   std::ofstream(dir / "list.txt") << "good.bvh\n/dev/zero\npipe.bvh\n";
-  const int rc = runShell(bin + "batch " + (dir / "list.txt").string() + o, &log);
+  const int rc = shell(bin + "batch " + (dir / "list.txt").string() + o, &log);
   EXPECT_NE(rc, 124) << "timed out: " << log;
   EXPECT_NE(rc, 0) << log;
   expectCompleteOutputs(dir / "o", "good");
@@ -1440,31 +1403,31 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   std::string log;
   // 100 kB: the folder check passes, the first .h5 does not fit.
   EXPECT_EQ(
-      runShell("ulimit -f 100; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "o").string(),
-               &log),
+      shell("ulimit -f 100; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "o").string(),
+            &log),
       4)
       << log;
   EXPECT_NE(log.find("File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "o");
-  EXPECT_EQ(runShell("ulimit -f 100; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
-                         (dir / "r").string(),
-                     &log),
+  EXPECT_EQ(shell("ulimit -f 100; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
+                      (dir / "r").string(),
+                  &log),
             4)
       << log;
   EXPECT_NE(log.find("File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "r");
   // 2 kB: not even the folder check fits, refused before any clip is read.
   EXPECT_EQ(
-      runShell("ulimit -f 2; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "p").string(),
-               &log),
+      shell("ulimit -f 2; trap '' XFSZ; " + bin + "batch " + (dir / "in").string() + " -o " + (dir / "p").string(),
+            &log),
       4)
       << log;
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   EXPECT_EQ(log.find("[1/2]"), std::string::npos) << log;
   expectNoTemporaries(dir / "p");
-  EXPECT_EQ(runShell("ulimit -f 2; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
-                         (dir / "q").string(),
-                     &log),
+  EXPECT_EQ(shell("ulimit -f 2; trap '' XFSZ; " + bin + "run " + (dir / "in" / "a.bvh").string() + " -o " +
+                      (dir / "q").string(),
+                  &log),
             4)
       << log;
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
@@ -1473,11 +1436,11 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   // with the shell): a 300 kB tmpfs, ENOSPC.
   const fs::path mnt = dir / "mnt";
   fs::create_directories(mnt);
-  if (runShell("unshare -m true") == 0) {
-    const int rc = runShell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin +
-                                "batch " + (dir / "in").string() + " -o " + (mnt / "o").string() +
-                                "; echo rc=\\$?; ls -a " + (mnt / "o").string() + "; }\"",
-                            &log);
+  if (shell("unshare -m true") == 0) {
+    const int rc = shell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin +
+                             "batch " + (dir / "in").string() + " -o " + (mnt / "o").string() +
+                             "; echo rc=\\$?; ls -a " + (mnt / "o").string() + "; }\"",
+                         &log);
     EXPECT_EQ(rc, 0) << log;
     EXPECT_NE(log.find("rc=4"), std::string::npos) << log;
     EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;

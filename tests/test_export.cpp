@@ -39,21 +39,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string fileText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs `command` through the shell, its output (stdout and stderr) into *output; the exit code.
-int shell(const std::string& command, std::string* output = nullptr) {
-  const fs::path log = fs::temp_directory_path() / ("mrac_export_" + std::to_string(::getpid()) + ".log");
-  const int rc = std::system((command + " > " + log.string() + " 2>&1").c_str());
-  if (output) *output = fileText(log);
-  fs::remove(log);
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using mrac::test::fileText;
+using mrac::test::shell;
 
 int runMrac(const std::string& args, std::string* output = nullptr) {
   return shell(std::string(MRAC_BINARY) + " " + args, output);

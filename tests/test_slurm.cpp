@@ -39,21 +39,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string fileText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// A command's exit code and its stdout + stderr.
-int shell(const std::string& cmd, std::string* output = nullptr) {
-  const std::string cap = "/tmp/mrac_slurm_cmd_" + std::to_string(::getpid()) + ".log";
-  const int rc = std::system((cmd + " > " + cap + " 2>&1").c_str());
-  if (output) *output = fileText(cap);
-  fs::remove(cap);
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using mrac::test::fileText;
+using mrac::test::shell;
 
 // A program on the PATH, or in /usr/sbin (Debian's daemons, off a user's PATH); empty when absent.
 std::string findProgram(const std::string& program) {

@@ -1,12 +1,18 @@
-// Shared test helpers: named tolerances, seeded random trees, corpus lookup.
+// Shared test helpers: named tolerances, seeded random trees, corpus lookup, files and shell commands, CSV.
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "mrac/model.hpp"
 
@@ -35,6 +41,66 @@ inline std::string corpusDir() {
   if (dir.empty())                                            \
   GTEST_SKIP() << "corpus folder not found (" MRAC_CORPUS_DIR \
                   "; set MRAC_CORPUS_DIR): skipping the test on third-party data"
+
+/// A file's bytes ("" when it cannot be read).
+inline std::string fileText(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// `command` through the shell (in a subshell: ulimit, trap and timeout stay inside), its stdout and
+/// stderr into *output; the exit status, or -1 when a signal ended the shell.
+inline int shell(const std::string& command, std::string* output = nullptr) {
+  static std::atomic<int> calls{0};
+  const std::filesystem::path log =
+      std::filesystem::temp_directory_path() /
+      ("mrac_test_sh_" + std::to_string(::getpid()) + "_" + std::to_string(calls++) + ".log");
+  const int rc = std::system(("( " + command + " ) > " + log.string() + " 2>&1").c_str());
+  if (output) *output = fileText(log);
+  std::error_code ec;
+  std::filesystem::remove(log, ec);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// The fields of CSV text (RFC 4180: quoted fields may hold commas, doubled quotes, line breaks), row
+/// by row. A quote inside an unquoted field, text after a closing quote or an unterminated quoted
+/// field is described in *problem (the first one; left empty when the text is well formed).
+inline std::vector<std::vector<std::string>> csvRows(const std::string& text, std::string* problem = nullptr) {
+  auto flag = [&](const std::string& what) {
+    if (problem && problem->empty()) *problem = what;
+  };
+  std::vector<std::vector<std::string>> rows(1);
+  std::string field;
+  bool quoted = false, was_quoted = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
+    } else if (c == '"') {
+      if (!field.empty() || was_quoted) flag("a quote inside an unquoted field at byte " + std::to_string(i));
+      quoted = was_quoted = true;
+    } else if (c == ',') {
+      rows.back().push_back(field), field.clear(), was_quoted = false;
+    } else if (c == '\n') {
+      rows.back().push_back(field), field.clear(), was_quoted = false;
+      rows.emplace_back();
+    } else {
+      if (was_quoted) flag("text after a closing quote at byte " + std::to_string(i));
+      field += c;
+    }
+  }
+  if (quoted) flag("unterminated quoted field");
+  if (!field.empty() || !rows.back().empty()) rows.back().push_back(field);
+  if (rows.back().empty()) rows.pop_back();
+  return rows;
+}
 
 /// A random tree of `n` links with revolute (random axes), continuous, prismatic and fixed joints,
 /// random inertias (valid), branching at random.
