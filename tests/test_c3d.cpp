@@ -5,8 +5,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "c3d_writer.hpp"
+#include "mrac/formats/bvh_reader.hpp"
+#include "mrac/formats/bvh_writer.hpp"
 #include "mrac/formats/c3d_reader.hpp"
 #include "mrac/formats/marker_skeleton.hpp"
 #include "mrac/formats/robot_loader.hpp"
@@ -521,6 +524,212 @@ TEST(C3dCorpus, CmuBasketballJointCentresRetarget) {
               taskModeName(lm.tasks), lm.tasks_reason.c_str());
   for (const LandmarkFrame& fr : lm.frames)
     for (int l = 0; l < kLandmarkCount; ++l) ASSERT_TRUE(fr.p[static_cast<size_t>(l)].allFinite());
+}
+
+}  // namespace
+}  // namespace mrac
+
+// ---- one known motion written as C3D markers and as BVH: the same landmarks (docs/mocap.md) ----
+
+namespace mrac {
+namespace {
+
+// Tolerances of the pair (docs/mocap.md "C3D and BVH of one motion"): the C3D holds float32
+// millimetres (a relative rounding of 6e-8, 0.1 µm at 1.5 m), which the joint-centre rules carry
+// through marker baselines of 10 cm; the BVH's numbers read back exactly.
+constexpr double kPairPosition = 1e-6;  // m (measured 1.7e-7)
+constexpr double kPairAngle = 1e-5;  // rad (measured 1.2e-6)
+
+// A standing skeleton named like LAFAN1, Z up, metres, facing +x, arms hanging with bent elbows; per
+// frame a sway, a yaw, hip and knee flexion, an arm swing, a chest twist and a head nod.
+SkeletonMotion knownPairMotion() {
+  SkeletonMotion m;
+  m.source = "pair";
+  m.rate = 100.0;
+  m.units.up = UpAxis::Z;
+  auto add = [&](const char* name, int parent, Vec3 offset) {
+    SkeletonJoint j;
+    j.name = name;
+    j.parent = parent;
+    j.offset = offset;
+    m.joints.push_back(j);
+    return m.jointCount() - 1;
+  };
+  const int hips = add("Hips", -1, Vec3(0, 0, 0.95));
+  m.joints[0].track = 0;
+  m.num_tracks = 1;
+  int leg[2][4], arm[2][3];
+  for (int s = 0; s < 2; ++s) {
+    const double y = s == 0 ? -1 : 1;  // right, left
+    const std::string side = s == 0 ? "Right" : "Left";
+    leg[s][0] = add((side + "UpLeg").c_str(), hips, Vec3(0, 0.09 * y, 0));
+    leg[s][1] = add((side + "Leg").c_str(), leg[s][0], Vec3(0.0, 0.0, -0.42));
+    leg[s][2] = add((side + "Foot").c_str(), leg[s][1], Vec3(0.0, 0.0, -0.40));
+    leg[s][3] = add((side + "Toe").c_str(), leg[s][2], Vec3(0.14, 0.0, -0.07));
+  }
+  const int chest = add("Spine2", hips, Vec3(0, 0, 0.30));
+  add("Head", chest, Vec3(0.02, 0, 0.30));
+  for (int s = 0; s < 2; ++s) {
+    const double y = s == 0 ? -1 : 1;
+    const std::string side = s == 0 ? "Right" : "Left";
+    arm[s][0] = add((side + "Arm").c_str(), chest, Vec3(0, 0.18 * y, 0.20));
+    arm[s][1] = add((side + "ForeArm").c_str(), arm[s][0], Vec3(0, 0, -0.28));
+    arm[s][2] = add((side + "Hand").c_str(), arm[s][1], Vec3(0, 0, -0.25));
+  }
+  const int frames = 100;
+  for (int f = 0; f < frames; ++f) {
+    m.addFrame();
+    const double t = f / m.rate, w = 2 * M_PI * 0.8 * t, s = std::sin(w);
+    auto rot = [](double rx, double ry, double rz) {
+      return Eigen::Quaterniond(Eigen::AngleAxisd(rz, Vec3::UnitZ()) * Eigen::AngleAxisd(ry, Vec3::UnitY()) *
+                                Eigen::AngleAxisd(rx, Vec3::UnitX()));
+    };
+    m.translations[static_cast<size_t>(f)] = Vec3(0.03 * s, 0.02 * std::cos(w), 0.95 - 0.02 * (1 - std::cos(w)));
+    m.rotation(f, hips) = rot(0.03 * s, 0.05, 0.2 * s);
+    for (int k = 0; k < 2; ++k) {
+      const double sign = k == 0 ? 1 : -1;
+      m.rotation(f, leg[k][0]) = rot(0.02 * sign, -0.3 - 0.2 * sign * s, 0.05 * sign);
+      m.rotation(f, leg[k][1]) = rot(0, 0.4 + 0.2 * sign * s, 0);
+      m.rotation(f, leg[k][2]) = rot(0.05, -0.1, 0.1 * sign);
+      m.rotation(f, arm[k][0]) = rot(0.15 * sign, -0.4 * sign * s, 0.1);
+      m.rotation(f, arm[k][1]) = rot(0, -0.5 - 0.3 * s, 0);
+      m.rotation(f, arm[k][2]) = rot(0.2 * s, 0.1, -0.1);
+    }
+    m.rotation(f, chest) = rot(0.05 * s, 0.1, 0.25 * s);
+    m.rotation(f, m.jointIndex("Head")) = rot(0, 0.2 * s, 0.1);
+  }
+  validateSkeletonMotion(m);
+  return m;
+}
+
+// Plug-in-gait markers (mm) of the motion, placed so that the joint-centre rules of
+// marker_skeleton.cpp give back the motion's joints and segment frames: the pelvis markers by
+// Bell's regression run backwards (hip centres ±0.36 W across, W = 0.25 m), the thorax, head and
+// wrist markers symmetric about their joints in the joint's frame, and the lateral knee, ankle and
+// elbow markers, whose medial directions depend on the markers themselves, by fixed-point iteration
+// of "joint = marker + offset × direction(marker)" (a contraction: 100 rounds reach rounding).
+C3dWriteSpec pairMarkers(const SkeletonMotion& m) {
+  const std::vector<std::string> labels = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK",
+                                           "LHEE", "RHEE", "LTOE", "RTOE", "LSHO", "RSHO", "LELB", "RELB",
+                                           "LWRA", "LWRB", "RWRA", "RWRB", "LFIN", "RFIN", "LFHD", "RFHD",
+                                           "LBHD", "RBHD", "C7",   "T10",  "CLAV", "STRN"};
+  C3dWriteSpec s;
+  s.processor = 84;
+  s.floats = true;
+  s.scale = 0.1;
+  s.rate = m.rate;
+  s.labels = labels;
+  const formats::MarkerSkeletonOptions o;
+  const double r = o.marker_diameter / 2;
+  std::vector<Pose> X;
+  auto P = [&](const char* j) -> const Pose& { return X[static_cast<size_t>(m.jointIndex(j))]; };
+  for (int f = 0; f < m.num_frames; ++f) {
+    skeletonForwardKinematics(m, f, X);
+    std::map<std::string, Vec3> k;
+    const Mat3 Rp = P("Hips").R;
+    const Vec3 pelvis = P("Hips").p, left = Rp.col(1);
+    const double W = 0.09 / 0.36;
+    const Vec3 O = pelvis + Rp * Vec3(0.19 * W, 0, 0.30 * W);
+    k["LASI"] = O + Rp * Vec3(0, W / 2, 0);
+    k["RASI"] = O - Rp * Vec3(0, W / 2, 0);
+    k["LPSI"] = O + Rp * Vec3(-0.15, 0.05, 0);
+    k["RPSI"] = O + Rp * Vec3(-0.15, -0.05, 0);
+    for (int side = 0; side < 2; ++side) {
+      const std::string S = side == 0 ? "R" : "L", name = side == 0 ? "Right" : "Left";
+      const Vec3 medial = (side == 0 ? 1.0 : -1.0) * left;
+      const Vec3 hip = P((name + "UpLeg").c_str()).p, knee = P((name + "Leg").c_str()).p;
+      const Vec3 ankle = P((name + "Foot").c_str()).p, toe = P((name + "Toe").c_str()).p;
+      const Mat3 Rf = P((name + "Foot").c_str()).R;
+      k[S + "TOE"] = toe;
+      k[S + "HEE"] = ankle + Rf * Vec3(-0.06, 0, -0.06);
+      Vec3 M = knee - (o.knee_width / 2 + r) * medial;  // knee: M + d · across(medial, M − hip) = knee
+      for (int it = 0; it < 100; ++it) {
+        const Vec3 thigh = (M - hip).normalized(), a = (medial - medial.dot(thigh) * thigh).normalized();
+        M = knee - (o.knee_width / 2 + r) * a;
+      }
+      k[S + "KNE"] = M;
+      Vec3 A = ankle - (o.ankle_width / 2 + r) * medial;  // ankle: along unit(shank × (toe − heel)), medial
+      for (int it = 0; it < 100; ++it) {
+        Vec3 ma = (A - knee).normalized().cross(k[S + "TOE"] - k[S + "HEE"]).normalized();
+        if (ma.dot(medial) < 0) ma = -ma;
+        A = ankle - (o.ankle_width / 2 + r) * ma;
+      }
+      k[S + "ANK"] = A;
+      const Vec3 shoulder = P((name + "Arm").c_str()).p, elbow = P((name + "ForeArm").c_str()).p;
+      const Pose& hand = P((name + "Hand").c_str());
+      k[S + "SHO"] = shoulder + o.shoulder_offset * P("Spine2").R.col(2);
+      k[S + "WRA"] = hand.p + hand.R * Vec3(0, 0.03, 0);
+      k[S + "WRB"] = hand.p - hand.R * Vec3(0, 0.03, 0);
+      k[S + "FIN"] = hand.p + hand.R * Vec3(0.08, 0, 0);
+      const Vec3 line = (hand.p - shoulder).normalized();
+      const Vec3 out = (elbow - shoulder) - (elbow - shoulder).dot(line) * line;  // from the line to the elbow
+      Vec3 E = elbow + (o.elbow_width / 2 + r) * out.normalized();
+      for (int it = 0; it < 100; ++it) {  // elbow: E + d · (towards the shoulder–wrist line) = elbow
+        const Vec3 towards = (shoulder + (E - shoulder).dot(line) * line - E).normalized();
+        E = elbow - (o.elbow_width / 2 + r) * towards;
+      }
+      k[S + "ELB"] = E;
+    }
+    const Pose& T = P("Spine2");
+    k["C7"] = T.p + T.R * Vec3(-0.08, 0, 0.10);
+    k["CLAV"] = T.p + T.R * Vec3(0.08, 0, 0.10);
+    k["T10"] = T.p + T.R * Vec3(-0.08, 0, -0.10);
+    k["STRN"] = T.p + T.R * Vec3(0.08, 0, -0.10);
+    const Pose& H = P("Head");
+    k["LFHD"] = H.p + H.R * Vec3(0.08, 0.07, 0);
+    k["RFHD"] = H.p + H.R * Vec3(0.08, -0.07, 0);
+    k["LBHD"] = H.p + H.R * Vec3(-0.08, 0.07, 0);
+    k["RBHD"] = H.p + H.R * Vec3(-0.08, -0.07, 0);
+    std::vector<C3dPointSample> row;
+    for (const std::string& l : labels) {
+      C3dPointSample p;
+      p.x = 1000 * k.at(l).x();
+      p.y = 1000 * k.at(l).y();
+      p.z = 1000 * k.at(l).z();
+      p.residual = 1;
+      row.push_back(p);
+    }
+    s.frames.push_back(row);
+  }
+  return s;
+}
+
+TEST(C3dBvhPair, OneMotionGivesTheSameLandmarks) {
+  const SkeletonMotion truth = knownPairMotion();
+  const SkeletonMotion bvh = formats::readBvhString(formats::writeBvhString(truth), "pair.bvh");
+  const SkeletonMotion c3d = formats::markerSkeleton(readC3dBytes(writeC3d(pairMarkers(truth)), "pair.c3d"));
+  const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/asimo");
+  RetargetOptions ro;
+  ro.tasks = TaskMode::WholeBody;
+  const RetargetModel mb = makeRetargetModel(bvh, robot, ro), mc = makeRetargetModel(c3d, robot, ro);
+  EXPECT_EQ(mb.naming, "lafan1");
+  EXPECT_EQ(mc.naming, "c3d-markers");
+  EXPECT_EQ(mb.first_frame, mc.first_frame);
+  EXPECT_NEAR(mb.leg_scale, mc.leg_scale, 1e-6);
+  const LandmarkMotion lb = retarget(bvh, robot, ro), lc = retarget(c3d, robot, ro);
+  ASSERT_EQ(lb.frames.size(), lc.frames.size());
+  ASSERT_EQ(lb.frames.size(), 100u);
+  double dp = 0, dr = 0;
+  for (size_t f = 0; f < lb.frames.size(); ++f)
+    for (int l = 0; l < kLandmarkCount; ++l) {
+      dp = std::max(dp, (lb.frames[f].p[static_cast<size_t>(l)] - lc.frames[f].p[static_cast<size_t>(l)]).norm());
+      const Landmark L = static_cast<Landmark>(l);
+      if (L == Landmark::Pelvis || L == Landmark::Chest || L == Landmark::Head || L == Landmark::RHand ||
+          L == Landmark::LHand)
+        dr = std::max(dr, Eigen::AngleAxisd(lb.frames[f].R[static_cast<size_t>(l)].transpose() *
+                                            lc.frames[f].R[static_cast<size_t>(l)])
+                              .angle());
+    }
+  std::printf("C3D vs BVH of one motion: landmarks differ by at most %.3g m, orientations by %.3g rad\n", dp, dr);
+  EXPECT_LT(dp, kPairPosition);
+  EXPECT_LT(dr, kPairAngle);
+  // The motion moves the landmarks (the agreement is not of two still clips): the right hand travels.
+  double travel = 0;
+  for (const LandmarkFrame& fr : lb.frames)
+    travel = std::max(
+        travel,
+        (fr.p[static_cast<size_t>(Landmark::RHand)] - lb.frames[0].p[static_cast<size_t>(Landmark::RHand)]).norm());
+  EXPECT_GT(travel, 0.05);
 }
 
 }  // namespace
