@@ -32,7 +32,9 @@ add_library(mrac_formats
   mrac/formats/c3d_reader.cpp
   mrac/formats/marker_skeleton.cpp
   mrac/formats/skeleton_map.cpp
+  mrac/formats/npz_reader.cpp
   mrac/formats/npz_writer.cpp
+  mrac/formats/smpl_reader.cpp
   mrac/formats/export_motion.cpp
   mrac/formats/export_npz.cpp
   mrac/formats/export_mujoco.cpp

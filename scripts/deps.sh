@@ -5,7 +5,8 @@ pkgs=(cmake g++ clang-14 libclang-rt-14-dev make pkg-config libeigen3-dev liburd
       coinor-libipopt-dev libhdf5-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev)
 # --test: also what the test suite needs beyond the build (headless Chromium for the report page
 # test, h5py to read the HDF5 output with a reader we did not write, numpy and PyYAML to read the
-# npz and ROS 2 exports the same way (tests/test_export.cpp), clang-format for CI's layout check:
+# npz and ROS 2 exports the same way (tests/test_export.cpp) and to write the synthetic SMPL-H body
+# model and AMASS motions with their FK (tests/tools/smpl_fixture.py, tests/test_amass.cpp), clang-format for CI's layout check:
 # scripts/format.sh; Slurm and munge for the sharded batch on a real single-node Slurm the test
 # starts itself: tests/test_slurm.cpp, docs/cluster.md).
 [ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py python3-numpy python3-yaml clang-format-14 slurm-wlm munge)

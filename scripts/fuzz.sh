@@ -14,7 +14,7 @@ build="${1:-build-asan}"
 shift || true
 [ $# -gt 0 ] || set -- -max_total_time=30
 corpus="${MRAC_CORPUS_DIR:-$(pwd)/../shared/corpus}"
-harnesses="${MRAC_FUZZ_HARNESSES:-bvh asf amc c3d robot params h5}"
+harnesses="${MRAC_FUZZ_HARNESSES:-bvh asf amc c3d npz robot params h5}"
 seeds="$build/fuzz/seeds"
 rm -rf "$seeds"
 python3 tests/fuzz/make_seeds.py "$seeds" . "$corpus"

@@ -112,6 +112,10 @@ mrac_add_test(test_skeleton_motion SOURCES test_skeleton_motion.cpp)
 mrac_add_test(test_bvh SOURCES test_bvh.cpp)
 mrac_add_test(test_asf_amc SOURCES test_asf_amc.cpp)
 mrac_add_test(test_c3d SOURCES test_c3d.cpp)
+# AMASS / SMPL-family .npz: the fixture and its numpy FK from tests/tools/smpl_fixture.py; mrac run and batch.
+mrac_add_test(test_amass SOURCES test_amass.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_amass PRIVATE MRAC_BINARY="$<TARGET_FILE:mrac>")
+add_dependencies(test_amass mrac)
 # Not in the sanitizer build: this one executable dies in ASan's own start-up, before main (clang 14's
 # runtime with Debian 12's glibc 2.36: "CHECK failed: asan_posix.cpp:124 tsd_key_inited" while it
 # installs its interceptors, inside dlsym; deterministic for this binary, independent of its code

@@ -1174,7 +1174,7 @@ TEST(Cli, BatchSummaryHeaderQuotingAndSkippedFiles) {
   EXPECT_NE(log.find("scene.fbx"), std::string::npos) << log;
   // The log names every skipped file with its reason (the first 20).
   for (const char* f : {"notes.txt", "scene.fbx"})
-    EXPECT_NE(log.find("  skipped: " + (in / f).string() + ": not a clip (.bvh, .amc, .c3d: mrac formats)"),
+    EXPECT_NE(log.find("  skipped: " + (in / f).string() + ": not a clip (.bvh, .amc, .c3d, .npz: mrac formats)"),
               std::string::npos)
         << log;
   // The CSV: one header and one row per clip, each with the header's fields; the same names and

@@ -260,6 +260,21 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     collected = collect(o.inputs, o.out);
     robot = formats::loadRobot(s.robot, s.urdf);
     loadSkeletonMap(o.settings);
+    loadBodyModel(o.settings);
+    if (!s.body_model.empty()) {  // the body model in a folder of .npz motions is no clip
+      std::error_code ec;
+      const fs::path model = fs::weakly_canonical(s.body_model, ec);
+      auto& jobs = collected.jobs;
+      for (auto j = jobs.begin(); j != jobs.end();) {
+        std::error_code e2;
+        if (!ec && fs::weakly_canonical(j->path, e2) == model && !e2) {
+          collected.skipped.push_back({j->path, "the body model (--body-model), not a clip"});
+          j = jobs.erase(j);
+        } else {
+          ++j;
+        }
+      }
+    }
   } catch (const std::exception& e) {
     std::cerr << "mrac batch: " << e.what() << "\n";
     return kBadInput;

@@ -29,12 +29,15 @@ struct InspectOptions {
   std::string target = formats::defaultRobot();
   std::string urdf;
   std::string skeleton_map;  // a clip's (--skeleton-map)
+  std::string body_model;  // an .npz clip's SMPL-family model (--body-model)
 };
 
 int inspect_clip(const InspectOptions& o) {
   RetargetOptions ro;
   if (!o.skeleton_map.empty()) ro.skeleton_map = formats::readSkeletonMapFile(o.skeleton_map);
-  const SkeletonMotion m = formats::readClip(o.target);
+  formats::ClipReadOptions co;
+  co.body_model = o.body_model;
+  const SkeletonMotion m = formats::readClip(o.target, co);
   std::printf("clip         %s\n", o.target.c_str());
   std::printf("frames       %d at %.3f Hz (%.2f s)\n", m.num_frames, m.rate, m.num_frames / m.rate);
   std::printf("joints       %d (%d with animated translation)\n", m.jointCount(), m.num_tracks);
@@ -138,7 +141,7 @@ int run_inspect(const InspectOptions& o) {
                 << (ext.empty() ? std::string("a file without an extension is not a format mrac reads")
                                 : "'" + ext + "' is not a format mrac reads")
                 << "; mrac inspect takes a robot (a name, a folder or its .json config), a mocap clip (.bvh, .amc "
-                   "with its .asf, or .c3d markers) "
+                   "with its .asf, .c3d markers, or an AMASS .npz with --body-model) "
                    "or an mrac output (.h5)\n";
       return kBadInput;
     }
@@ -253,10 +256,13 @@ void setup_inspect(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("inspect", "Describe a robot, a mocap clip or an mrac output file");
   sub->add_option(
       "target", opt->target,
-      "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc clip, or an output .h5");
+      "Robot by name, directory or config JSON (default: the bundled robot), a .bvh/.amc/.c3d/.npz clip, or an "
+      "output .h5");
   sub->add_option("--urdf", opt->urdf, "Use this URDF instead of the one the config names");
   sub->add_option("--skeleton-map", opt->skeleton_map,
                   "A clip's skeleton map: landmark -> joint name(s), JSON (docs/mocap.md)");
+  sub->add_option("--body-model", opt->body_model,
+                  "The SMPL, SMPL-H or SMPL-X body model .npz of an AMASS / SMPL-family .npz clip (docs/mocap.md)");
   sub->footer(
       "A clip: its frames, units, the naming table its skeleton matches and each landmark's joint.\n\n"
       "Examples:\n  mrac inspect\n  mrac inspect h1\n  mrac inspect data/demo_reach_wave.bvh\n  mrac inspect "

@@ -44,6 +44,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   try {
     robot = formats::loadRobot(s.robot, s.urdf);
     loadSkeletonMap(o.settings);
+    loadBodyModel(o.settings);
     motion = formats::readClip(o.clip, clipReadOptions(s));
     in.clip_path = o.clip;
     in.clip_sha256 = formats::sha256File(o.clip);
@@ -104,7 +105,8 @@ int run_run(CLI::App* sub, RunOptions& o) {
 void setup_run(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<RunOptions>();
   CLI::App* sub = app.add_subcommand("run", "One mocap clip through retargeting, IK and the MRAC balance filter");
-  sub->add_option("clip", opt->clip, "Mocap clip (.bvh, or .amc with its .asf beside it)")
+  sub->add_option("clip", opt->clip,
+                  "Mocap clip (.bvh, .amc with its .asf beside it, .c3d, or an AMASS .npz with --body-model)")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--out", opt->out, "Output folder, or a path ending in .h5 naming the outputs")
@@ -120,7 +122,8 @@ void setup_run(CLI::App& app, int& exit_code) {
       "  mrac run data/demo_reach_wave.bvh\n"
       "  mrac run clip.bvh --robot talos --speed 1.5 -o out/\n"
       "  mrac run clip.bvh --verify            (also replay it in MuJoCo: docs/verify.md)\n"
-      "  mrac run 07_05.amc --asf 07.asf --rate 500 --params params.json");
+      "  mrac run 07_05.amc --asf 07.asf --rate 500 --params params.json\n"
+      "  mrac run walk_poses.npz --body-model smplh/male/model.npz   (AMASS: docs/mocap.md)");
   sub->callback([opt, sub, &exit_code]() { exit_code = run_run(sub, *opt); });
 }
 

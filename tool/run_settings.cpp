@@ -26,6 +26,7 @@
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "mrac/formats/skeleton_map.hpp"
+#include "mrac/formats/smpl_reader.hpp"
 
 namespace mrac::tool {
 
@@ -91,6 +92,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option("--skeleton-map", s.skeleton_map,
                   "JSON map of the clip's skeleton: landmark -> joint name or list of names, over the naming "
                   "tables (docs/mocap.md; mrac formats lists the tables)");
+  sub->add_option("--body-model", s.body_model,
+                  "SMPL, SMPL-H or SMPL-X body model .npz of AMASS / SMPL-family .npz clips (your own download: "
+                  "docs/mocap.md)");
   sub->add_option("--amc-rate", s.amc_rate, "Frame rate of AMC clips [Hz]")
       ->capture_default_str()
       ->check(bounded(1, 2000, "Hz", "a frame rate below 1 Hz is no motion capture",
@@ -237,6 +241,10 @@ std::string settingsJson(const RunSettings& s) {
     j["skeleton_map"] = s.skeleton_map;
     j["skeleton_map_sha256"] = s.skeleton_map_sha256;
   }
+  if (!s.body_model.empty()) {  // only when given, as skeleton_map
+    j["body_model"] = s.body_model;
+    j["body_model_sha256"] = s.body_model_sha256;
+  }
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
   if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;
@@ -259,6 +267,16 @@ void loadSkeletonMap(RunSettings& s) {
   std::string text;
   s.skeleton_map_loaded = formats::readSkeletonMapFile(s.skeleton_map, &text);
   s.skeleton_map_sha256 = formats::sha256Hex(text);
+}
+
+void loadBodyModel(RunSettings& s) {
+  s.body_model_loaded.reset();
+  s.body_model_sha256.clear();
+  if (s.body_model.empty()) return;
+  if (const std::string why = formats::notRegularFileReason(s.body_model); !why.empty())
+    throw std::runtime_error(s.body_model + ": " + why);
+  s.body_model_loaded = std::make_shared<const formats::SmplModel>(formats::readSmplModelFile(s.body_model));
+  s.body_model_sha256 = formats::sha256File(s.body_model);
 }
 
 PipelineOptions pipelineOptions(const RunSettings& s) {
@@ -289,6 +307,8 @@ formats::ClipReadOptions clipReadOptions(const RunSettings& s) {
   ro.metres_per_unit = s.units;
   ro.skip_frames = s.skip_frames;
   ro.amc_rate = s.amc_rate;
+  ro.body_model = s.body_model;
+  ro.body_model_loaded = s.body_model_loaded;
   return ro;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <memory>
 #include <string>
 
 #include "mrac/formats/clip_reader.hpp"
@@ -32,6 +33,9 @@ struct RunSettings {
   std::string skeleton_map;  // --skeleton-map FILE (loadSkeletonMap reads it)
   SkeletonMap skeleton_map_loaded;  // its landmarks (RetargetOptions::skeleton_map)
   std::string skeleton_map_sha256;  // its bytes' hash, recorded in the parameters
+  std::string body_model;  // --body-model FILE: the SMPL-family model of .npz motions (loadBodyModel reads it)
+  std::shared_ptr<const formats::SmplModel> body_model_loaded;
+  std::string body_model_sha256;  // its bytes' hash, recorded in the parameters
   double friction = 0.7;
   double collision_margin = 0.02;
   double landmark_smoothing = 0.04;  // s: σ of the IK's landmark pre-filter (0 = none)
@@ -72,6 +76,9 @@ void applyParamsFile(CLI::App* sub, RunSettings& s);
 /// Reads --skeleton-map (when given) into skeleton_map_loaded and skeleton_map_sha256. Throws MocapError
 /// naming the file (and the line) of a map that cannot be read or used (formats/skeleton_map.hpp).
 void loadSkeletonMap(RunSettings& s);
+/// Reads --body-model (when given) into body_model_loaded and body_model_sha256, once for every clip.
+/// Throws MocapError naming the file and the missing key or bad shape (formats/smpl_reader.hpp).
+void loadBodyModel(RunSettings& s);
 /// The control steps a clip makes with these settings: (its duration / speed + lead-in + lead-out) × rate.
 long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
 /// Refuses a clip whose control steps (or the landmark pre-filter's work, or, with --verify, the

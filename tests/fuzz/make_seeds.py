@@ -143,6 +143,45 @@ def c3d_head(data, frames):
     return bytes(b[:start + frames * (4 * points + analog) * word])
 
 
+def npy(shape, values, descr="<f8", fortran=False):
+    """A .npy file (v1.0) as numpy writes it: magic, the header dict padded to 64 bytes, the data."""
+    shape_text = "(" + ", ".join(str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
+    head = "{'descr': '%s', 'fortran_order': %s, 'shape': %s, }" % (descr, fortran, shape_text)
+    head += " " * (63 - (10 + len(head)) % 64) + "\n"
+    fmt = {"<f8": "<%dd", "<f4": "<%df", "<i8": "<%dq", "<u4": "<%dI"}[descr]
+    return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(head)) + head.encode() + struct.pack(fmt % len(values), *values)
+
+
+def npz(arrays, compressed):
+    """An .npz (zip of NAME.npy), stored (np.savez) or deflated (np.savez_compressed)."""
+    import io
+    import zipfile
+    b = io.BytesIO()
+    with zipfile.ZipFile(b, "w", zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED) as z:
+        for name, data in arrays:
+            z.writestr(zipfile.ZipInfo(name + ".npy", (1980, 1, 1, 0, 0, 0)), data,
+                       zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED)
+    return b.getvalue()
+
+
+def smpl_seeds():
+    """AMASS-like motions for tests/fuzz/fuzz_npz.cpp's 22-joint model, and a tiny body model."""
+    frames = 3
+    poses = [0.01 * (k % 7) for k in range(frames * 66)]
+    motion = [("poses", npy((frames, 66), poses)), ("trans", npy((frames, 3), [0.0] * 9)),
+              ("betas", npy((2,), [0.5, -0.5])), ("mocap_framerate", npy((), [60.0]))]
+    split = [("root_orient", npy((frames, 3), poses[:9])), ("pose_body", npy((frames, 63), poses[:189])),
+             ("trans", npy((frames, 3), [0.1] * 9)), ("betas", npy((1, 2), [0.0, 1.0])),
+             ("mocap_frame_rate", npy((), [30.0], "<f4"))]
+    parents = [4294967295, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19]
+    model = [("v_template", npy((22, 3), [0.1 * k for k in range(66)])),
+             ("J_regressor", npy((22, 22), [1.0 if i == j else 0.0 for i in range(22) for j in range(22)])),
+             ("shapedirs", npy((22, 3, 1), [0.01] * 66, "<f4", True)),
+             ("kintree_table", npy((2, 22), parents + list(range(22)), "<u4"))]
+    return {"motion_stored.npz": npz(motion, False), "motion_deflated.npz": npz(motion, True),
+            "motion_split.npz": npz(split, False), "model.npz": npz(model, True)}
+
+
 def main():
     out, project = sys.argv[1], sys.argv[2]
     corpus = sys.argv[3] if len(sys.argv) > 3 and os.path.isdir(sys.argv[3]) else None
@@ -171,6 +210,9 @@ def main():
                 if f.lower().endswith(".c3d"):
                     with open(os.path.join(root, f), "rb") as fh:
                         write_bytes(out, "c3d", f, c3d_head(fh.read(), 4))
+    # NumPy .npz (tests/fuzz/fuzz_npz.cpp): AMASS-like motions stored and deflated, SMPL-X keys, a model.
+    for name, data in smpl_seeds().items():
+        write_bytes(out, "npz", name, data)
     for p in bvhs:
         name = os.path.basename(p)
         text = read(p)

@@ -9,6 +9,7 @@
 #include "mrac/formats/c3d_reader.hpp"
 #include "mrac/formats/marker_skeleton.hpp"
 #include "mrac/formats/regular_file.hpp"
+#include "mrac/formats/smpl_reader.hpp"
 
 namespace mrac::formats {
 
@@ -19,6 +20,16 @@ std::string lowerExt(const std::string& path) {
   std::string e = fs::path(path).extension().string();
   std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return e;
+}
+
+// The readers without a skip option of their own (C3D, SMPL): frames dropped after reading.
+void skipLeadingFrames(SkeletonMotion& m, int skip) {
+  if (skip <= 0) return;
+  if (skip >= m.num_frames)
+    throw MocapError(
+        m.source, 0,
+        "skip_frames " + std::to_string(skip) + " drops every one of the " + std::to_string(m.num_frames) + " frames");
+  m.keepFrames(skip, m.num_frames - skip);
 }
 }  // namespace
 
@@ -38,6 +49,11 @@ const std::vector<ClipFormat>& clipFormats() {
        "int16 or float storage, Intel, DEC or MIPS; short gaps interpolated, analog data skipped; joint centres "
        "computed from the markers",
        "c3d-markers (joints named after the landmarks)"},
+      {".npz", "AMASS / SMPL-family pose parameters (NumPy .npz)",
+       "poses (or root_orient + pose_body), trans, betas, mocap_framerate (or mocap_frame_rate); stored or "
+       "compressed; the joints through your own SMPL, SMPL-H or SMPL-X body model: --body-model FILE (mrac ships "
+       "none: docs/mocap.md says where to get one); Z up",
+       "smpl (pelvis, spine3, left_shoulder, left_wrist, left_hip, left_ankle, ...)"},
   };
   return formats;
 }
@@ -92,16 +108,25 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     C3dReadOptions c;
     c.metres_per_unit = o.metres_per_unit;
     SkeletonMotion m = markerSkeleton(readC3dFile(path, c));
-    if (o.skip_frames > 0) {
-      if (o.skip_frames >= m.num_frames)
-        throw MocapError(path, 0,
-                         "skip_frames " + std::to_string(o.skip_frames) + " drops every one of the " +
-                             std::to_string(m.num_frames) + " frames");
-      m.keepFrames(o.skip_frames, m.num_frames - o.skip_frames);
-    }
+    skipLeadingFrames(m, o.skip_frames);
     return m;
   }
-  throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh, .amc or .c3d)");
+  if (e == ".npz") {
+    std::shared_ptr<const SmplModel> model = o.body_model_loaded;
+    if (!model) {
+      if (o.body_model.empty())
+        throw std::runtime_error(path +
+                                 ": an AMASS / SMPL-family motion needs its body model: --body-model FILE (the SMPL, "
+                                 "SMPL-H or SMPL-X .npz of the model's website; docs/mocap.md)");
+      if (const std::string why = notRegularFileReason(o.body_model); !why.empty())
+        throw std::runtime_error(o.body_model + ": " + why);
+      model = std::make_shared<const SmplModel>(readSmplModelFile(o.body_model));
+    }
+    SkeletonMotion m = readSmplMotionFile(path, *model, o.metres_per_unit);
+    skipLeadingFrames(m, o.skip_frames);
+    return m;
+  }
+  throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh, .amc, .c3d or .npz)");
 }
 
 }  // namespace mrac::formats

@@ -1,13 +1,12 @@
 #include "mrac/formats/npz_writer.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cstring>
 #include <limits>
 
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_writer.hpp"  // OutputError
+#include "mrac/formats/npz_format.hpp"
 
 namespace mrac::formats {
 
@@ -15,21 +14,9 @@ namespace {
 
 static_assert(std::numeric_limits<double>::is_iec559, "npy '<f8' is IEEE 754 binary64");
 
-bool littleEndian() {
-  const uint16_t one = 1;
-  unsigned char b;
-  std::memcpy(&b, &one, 1);
-  return b == 1;
-}
-
-void put16(std::string& s, uint32_t x) {
-  s += static_cast<char>(x & 0xff);
-  s += static_cast<char>((x >> 8) & 0xff);
-}
-void put32(std::string& s, uint32_t x) {
-  put16(s, x & 0xffff);
-  put16(s, x >> 16);
-}
+using npz::littleEndian;
+using npz::put16;
+using npz::put32;
 
 // A Python tuple: (), (3,), (3, 4).
 std::string shapeText(const std::vector<size_t>& shape) {
@@ -47,7 +34,7 @@ std::string npyHeader(const std::string& descr, const std::vector<size_t>& shape
   dict.append(total - preamble - dict.size() - 1, ' ');
   dict += '\n';
   if (dict.size() > 0xffff) throw OutputError("npy: header too long (" + std::to_string(dict.size()) + " bytes)");
-  std::string h("\x93NUMPY\x01\x00", 8);
+  std::string h = npz::npyMagic() + std::string("\x01\x00", 2);
   put16(h, static_cast<uint32_t>(dict.size()));
   return h + dict;
 }
@@ -125,41 +112,37 @@ void NpzWriter::addStrings(const std::string& name, const std::vector<std::strin
 void NpzWriter::write(const std::string& path) const {
   constexpr uint64_t kMax = 0xffffffffu;
   uint64_t total = 0;
-  for (const Entry& e : entries_) total += 30 + e.name.size() + e.bytes.size() + 46 + e.name.size();
-  if (entries_.size() > 0xffff || total + 22 >= kMax)
+  for (const Entry& e : entries_)
+    total += npz::kLocalHeaderBytes + e.name.size() + e.bytes.size() + npz::kCentralHeaderBytes + e.name.size();
+  if (entries_.size() > 0xffff || total + npz::kEndOfCentralBytes >= kMax)
     throw OutputError(path + ": the archive would be " + std::to_string(total) +
                       " bytes, 4 GiB or more (ZIP64 is not written): export fewer frames (--fps)");
   AtomicTextFile f(path);
   std::string central;
   uint32_t offset = 0;
   for (const Entry& e : entries_) {
-    uLong crc = crc32(0L, Z_NULL, 0);
-    for (size_t at = 0; at < e.bytes.size();) {  // crc32 takes a uInt length
-      const size_t n = std::min<size_t>(e.bytes.size() - at, 1u << 30);
-      crc = crc32(crc, reinterpret_cast<const Bytef*>(e.bytes.data() + at), static_cast<uInt>(n));
-      at += n;
-    }
+    const uint32_t crc = npz::crc32Of(e.bytes.data(), e.bytes.size());
     const auto size = static_cast<uint32_t>(e.bytes.size());
     const auto name_len = static_cast<uint32_t>(e.name.size());
     // The fields a local header and its central directory header share.
     std::string common;
     put16(common, 0);  // flags
-    put16(common, 0);  // method: stored
+    put16(common, npz::kStored);  // method
     put16(common, 0);  // time
     put16(common, 0x21);  // date: 1980-01-01
-    put32(common, static_cast<uint32_t>(crc));
+    put32(common, crc);
     put32(common, size);  // compressed
     put32(common, size);  // uncompressed
     put16(common, name_len);
     put16(common, 0);  // extra field length
     std::string local;
-    put32(local, 0x04034b50);
+    put32(local, npz::kLocalHeader);
     put16(local, 20);  // version needed: 2.0
     local += common;
     local += e.name;
     f.write(local);
     f.write(e.bytes);
-    put32(central, 0x02014b50);
+    put32(central, npz::kCentralHeader);
     put16(central, 20);  // version made by
     put16(central, 20);  // version needed
     central += common;
@@ -172,7 +155,7 @@ void NpzWriter::write(const std::string& path) const {
     offset += static_cast<uint32_t>(local.size()) + size;
   }
   std::string end;
-  put32(end, 0x06054b50);
+  put32(end, npz::kEndOfCentral);
   put16(end, 0);  // this disk
   put16(end, 0);  // the central directory's disk
   put16(end, static_cast<uint32_t>(entries_.size()));

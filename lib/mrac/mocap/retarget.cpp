@@ -134,6 +134,12 @@ const std::vector<SkeletonNaming>& skeletonNamings() {
        "joint centres from C3D markers (named after the landmarks)",
        {"pelvis", "chest", "head", "r_shoulder", "r_elbow", "r_hand", "l_shoulder", "l_elbow", "l_hand", "r_hip",
         "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle"}},
+      // SMPL-family joints (AMASS .npz through a body model, formats/mrac/formats/smpl_reader.hpp): the
+      // smplx package's names; the chest is the top spine joint, the hand the wrist.
+      {"smpl",
+       "SMPL, SMPL-H, SMPL-X joints (AMASS .npz: pelvis, spine3, left_shoulder, left_wrist, left_hip, left_ankle)",
+       {"pelvis", "spine3", "head", "right_shoulder", "right_elbow", "right_wrist", "left_shoulder", "left_elbow",
+        "left_wrist", "right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle"}},
       {"bandai-namco",
        "Bandai-Namco research motion dataset (Hips, Chest, UpperArm_R, UpperLeg_R)",
        {"Hips", "Chest", "Head", "UpperArm_R", "LowerArm_R", "Hand_R", "UpperArm_L", "LowerArm_L", "Hand_L",

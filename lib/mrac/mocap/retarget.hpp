@@ -5,7 +5,7 @@
 // (retargetFrame: no allocation, needs no other frame):
 //   1. names: each landmark is a skeleton joint, from the built-in naming table that matches the most
 //      joint names (CMU ASF, cgspeed DAZ, Mixamo, LAFAN1, cgspeed MotionBuilder, C3D joint centres,
-//      Bandai-Namco, Xsens MVN), overridden by the robot config's landmark_map, overridden by the clip's
+//      SMPL, Bandai-Namco, Xsens MVN), overridden by the robot config's landmark_map, overridden by the clip's
 //      skeleton map (RetargetOptions::skeleton_map, mrac --skeleton-map), overridden by
 //      RetargetOptions::landmark_map;
 //   2. normalisation, one rigid map N fixed at the reference frame r: source axes → z up (Y up: Rx(+90°);
@@ -49,7 +49,7 @@ struct SkeletonNaming {
   std::array<const char*, kLandmarkCount> joints;
 };
 /// In the order tried (the first of those matching the most landmarks is chosen): "cmu-asf",
-/// "cgspeed-daz", "mixamo", "lafan1", "cgspeed-motionbuilder", "c3d-markers", "bandai-namco",
+/// "cgspeed-daz", "mixamo", "lafan1", "cgspeed-motionbuilder", "c3d-markers", "smpl", "bandai-namco",
 /// "xsens-mvn". A joint has a table's name when the two are equal ignoring case; besides, a table name
 /// "ns:rest" also names a joint "ns<digits>:rest" (Mixamo's mixamorig1:Hips ...), and a table name
 /// without ':' a joint "anything:rest" (an exporter's namespace, e.g. Character1:Hips).
