@@ -39,7 +39,7 @@ const mrac::formats::SmplModel& model() {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const bool verbose = std::getenv("MRAC_FUZZ_VERBOSE") != nullptr;
   mrac::formats::NpzReadOptions o;
-  o.max_member_bytes = std::size_t{64} << 20;  // within libFuzzer's RSS limit
+  o.max_member_bytes = std::size_t{16} << 20;  // 128 MB as doubles at most: within libFuzzer's RSS limit
   mrac::formats::NpzArchive a;
   try {
     a = mrac::formats::NpzArchive::fromBytes(std::string(reinterpret_cast<const char*>(data), size), "fuzz.npz", o);

@@ -196,10 +196,10 @@ NpyArray parseNpy(const std::string& bytes, const std::string& where) {
   HeaderParser(bytes.substr(8 + len_bytes, header_len), where).parse(a.descr, fortran, a.shape);
   // dtype: byte order ('<', '>', '|'), kind, width.
   const std::string& d = a.descr;
+  if (d.size() >= 2 && d[1] == 'O') fail("dtype '" + d + "': an object array (a pickle) is not read");
   if (d.size() < 3 || (d[0] != '<' && d[0] != '>' && d[0] != '|') ||
       !std::all_of(d.begin() + 2, d.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
     fail("dtype '" + d + "' is not read (expected bool, int, uint, float32/64 or a fixed-width string)");
-  if (d[1] == 'O') fail("dtype 'O': an object array (a pickle) is not read");
   a.kind = d[1];
   const bool big = d[0] == '>';
   if (d.size() > 12) fail("dtype '" + d + "': width too large");

@@ -8,6 +8,8 @@ namespace {
 
 constexpr int kBodyJoints = 22;
 constexpr long kMaxFrames = 10'000'000;  // as the other readers
+constexpr long kMaxJoints = 1000;  // SMPL-X has 55
+constexpr double kMaxReduceWork = 1e9;  // J × V × S of the reduction (SMPL-X: 55 × 10475 × 400 = 2.3e8)
 
 std::string arrayList(const NpzArchive& a) {
   std::string s;
@@ -93,6 +95,14 @@ SmplModel readSmplModel(const NpzArchive& a) {
                      "'J_regressor' has " + std::to_string(J) + " joints, an SMPL-family model at least 22");
   const NpyArray sd = required(a, "shapedirs", {V, 3, -1}, "the shape blend shapes, V × 3 × S", kind);
   const long S = static_cast<long>(sd.shape[2]);
+  if (J > kMaxJoints)
+    throw MocapError(a.source(), 0,
+                     "'J_regressor' has " + std::to_string(J) + " joints, more than " + std::to_string(kMaxJoints) +
+                         " (SMPL-X has 55)");
+  if (static_cast<double>(J) * static_cast<double>(V) * static_cast<double>(S) > kMaxReduceWork)
+    throw MocapError(a.source(), 0,
+                     std::to_string(J) + " joints × " + std::to_string(V) + " vertices × " + std::to_string(S) +
+                         " shape directions: more than 1e9 (SMPL-X: 2.3e8), not an SMPL-family model");
   const NpyArray kt = required(a, "kintree_table", {2, J}, "parents and joint ids, 2 × J", kind);
   m.num_vertices = static_cast<int>(V);
   m.num_shapes = static_cast<int>(S);

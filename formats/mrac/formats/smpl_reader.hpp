@@ -9,7 +9,8 @@
 // (joint<k> beyond 21). Read once, reduced to its joints (the vertices are not kept):
 //   J_template = J_regressor · v_template                 (J × 3)
 //   J_shapedirs = J_regressor · shapedirs                  (J × 3 × S)
-// so that the rest joints of shape β (B ≤ S values) are exactly J_regressor · (v_template + shapedirs · β):
+// (at most 1000 joints and J × V × S ≤ 1e9, 4× SMPL-X's), so that the rest joints of shape β (B ≤ S
+// values) are exactly J_regressor · (v_template + shapedirs · β):
 //   J_rest(β) = J_template + J_shapedirs · β
 //
 // Motion (AMASS): `trans` (N × 3, metres), `betas` (B or 1 × B), `mocap_framerate` (SMPL-H) or
