@@ -11,6 +11,7 @@
 #include "mrac/ik/capsule_distance.hpp"
 #include "mrac/ik/collision_constraint.hpp"
 #include "mrac/ik/double_support.hpp"
+#include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/ik/leg_ik.hpp"
 #include "mrac/ik/qp_active_set.hpp"
 #include "mrac/ik/torso_reference.hpp"
@@ -32,6 +33,66 @@ const Robot& asimo() {
   return r;
 }
 }  // namespace
+
+// --- Landmark pre-filter ---------------------------------------------------------------------------
+
+// The in-place pre-filter (a ring of the ⌈3σ·rate⌉ + 1 input frames it reaches back to, issue 18) gives
+// the whole-clip Gaussian's numbers bit for bit: against the formula evaluated here on an untouched
+// copy of the clip, for a window shorter than the clip, one longer than it (the ring holds the whole
+// clip), and landmarks missing in some frames.
+TEST(LandmarkSmoothing, InPlaceRingEqualsTheWholeClipGaussianBitForBit) {
+  std::mt19937 rng(18);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (const auto& [n, sigma] : {std::pair<int, double>{400, 0.04}, {40, 0.5}, {2, 0.04}, {7, 0.04}}) {
+    LandmarkMotion in;
+    in.rate = 120;
+    in.frames.resize(static_cast<size_t>(n));
+    Vec3 w = Vec3::Zero();
+    for (int i = 0; i < n; ++i) {
+      LandmarkFrame& f = in.frames[static_cast<size_t>(i)];
+      w += 0.05 * Vec3(g(rng), g(rng), g(rng));
+      for (int l = 0; l < kLandmarkCount; ++l) {
+        f.valid[l] = l != 3 && !(l == 5 && i % 11 == 4);  // one landmark never there, one missing at times
+        f.p[l] = Vec3(l + 0.01 * g(rng), 0.3 * std::sin(i / 17.0) + 0.01 * g(rng), 0.9 + 0.01 * g(rng));
+        f.R[l] = exp3(w + 0.02 * Vec3(g(rng), g(rng), g(rng)));
+      }
+    }
+    // The Gaussian over the whole clip, every input frame read from the untouched copy.
+    LandmarkMotion want = in;
+    const double sf = sigma * in.rate;
+    const int half = static_cast<int>(std::ceil(3 * sf));
+    for (int i = 0; i < n; ++i)
+      for (int l = 0; l < kLandmarkCount; ++l) {
+        const LandmarkFrame& a = in.frames[static_cast<size_t>(i)];
+        if (!a.valid[l]) continue;
+        Vec3 p = Vec3::Zero(), r = Vec3::Zero();
+        double W = 0;
+        for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j) {
+          const LandmarkFrame& b = in.frames[static_cast<size_t>(j)];
+          if (!b.valid[l]) continue;
+          const double wj = std::exp(-0.5 * (j - i) * (j - i) / (sf * sf));
+          p += wj * b.p[l];
+          r += wj * log3(a.R[l].transpose() * b.R[l]);
+          W += wj;
+        }
+        want.frames[static_cast<size_t>(i)].p[l] = p / W;
+        want.frames[static_cast<size_t>(i)].R[l] = a.R[l] * exp3(r / W);
+      }
+    LandmarkMotion got = in;
+    smoothLandmarksInPlace(got, sigma);
+    const LandmarkMotion copied = smoothLandmarks(in, sigma);
+    int differing = 0, moved = 0;
+    for (int i = 0; i < n; ++i)
+      for (int l = 0; l < kLandmarkCount; ++l) {
+        const LandmarkFrame &a = want.frames[static_cast<size_t>(i)], &b = got.frames[static_cast<size_t>(i)],
+                            &c = copied.frames[static_cast<size_t>(i)];
+        differing += (a.p[l] != b.p[l] || a.R[l] != b.R[l] || b.p[l] != c.p[l] || b.R[l] != c.R[l]) ? 1 : 0;
+        moved += n > 2 && a.valid[l] && a.p[l] != in.frames[static_cast<size_t>(i)].p[l] ? 1 : 0;
+      }
+    EXPECT_EQ(differing, 0) << n << " frames, sigma " << sigma;
+    if (n > 2) EXPECT_GT(moved, 0) << "the filter must change the landmarks for this test to mean anything";
+  }
+}
 
 // --- Capsule distance ------------------------------------------------------------------------------
 

@@ -148,23 +148,28 @@ void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
   }
 }
 
-LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma) {
-  LandmarkMotion out = motion;
+void smoothLandmarksInPlace(LandmarkMotion& motion, double sigma) {
   const int n = static_cast<int>(motion.frames.size());
   const double sf = sigma * motion.rate;  // σ in frames
-  if (!(sf > 0.1) || n < 2) return out;
+  if (!(sf > 0.1) || n < 2) return;
   const int half = static_cast<int>(std::ceil(3 * sf));
   std::vector<double> w(static_cast<size_t>(2 * half + 1));
   for (int d = -half; d <= half; ++d) w[static_cast<size_t>(d + half)] = std::exp(-0.5 * d * d / (sf * sf));
+  // The input frames i − half .. i, kept before frame i is overwritten (frames past i are still the
+  // input): a ring of half + 1 frames whatever the clip's length.
+  const int ring_size = std::min(n, half + 1);
+  std::vector<LandmarkFrame> ring(static_cast<size_t>(ring_size));
+  auto input = [&](int j) -> const LandmarkFrame& { return ring[static_cast<size_t>(j % ring_size)]; };
   for (int i = 0; i < n; ++i) {
-    const LandmarkFrame& a = motion.frames[static_cast<size_t>(i)];
-    LandmarkFrame& o = out.frames[static_cast<size_t>(i)];
+    ring[static_cast<size_t>(i % ring_size)] = motion.frames[static_cast<size_t>(i)];
+    const LandmarkFrame& a = input(i);
+    LandmarkFrame& o = motion.frames[static_cast<size_t>(i)];
     for (int l = 0; l < kLandmarkCount; ++l) {
       if (!a.valid[l]) continue;
       Vec3 p = Vec3::Zero(), r = Vec3::Zero();
       double W = 0;
       for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j) {
-        const LandmarkFrame& b = motion.frames[static_cast<size_t>(j)];
+        const LandmarkFrame& b = j <= i ? input(j) : motion.frames[static_cast<size_t>(j)];
         if (!b.valid[l]) continue;
         const double wj = w[static_cast<size_t>(j - i + half)];
         p += wj * b.p[l];
@@ -175,6 +180,11 @@ LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma) {
       o.R[l] = a.R[l] * exp3(r / W);
     }
   }
+}
+
+LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma) {
+  LandmarkMotion out = motion;
+  smoothLandmarksInPlace(out, sigma);
   return out;
 }
 

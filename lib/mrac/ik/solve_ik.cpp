@@ -38,9 +38,17 @@ Ends resamplingEnds(const IkOptions& options) {
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options,
                         const StepProgress& progress) {
   options.validate();
+  LandmarkMotion filtered = motion;
+  return solveIkInPlace(robot, filtered, options, progress);
+}
+
+JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options,
+                               const StepProgress& progress) {
+  options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
-  const LandmarkMotion filtered = smoothLandmarks(motion, options.landmark_smoothing);
+  smoothLandmarksInPlace(motion, options.landmark_smoothing);
+  const LandmarkMotion& filtered = motion;
   const LandmarkInterpolator interp(filtered, robotLandmarks(robot, robot.standing_q), resamplingEnds(options));
   int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
 

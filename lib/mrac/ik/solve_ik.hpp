@@ -46,6 +46,11 @@ using StepProgress = std::function<void(int done, int total)>;
 /// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
                         const StepProgress& progress = {});
+/// The same trajectory (bit for bit), with motion's own frames low-passed in place by the pre-filter
+/// (smoothLandmarksInPlace): they are the landmarks the IK tracked afterwards. No copy of the clip's
+/// landmarks (0.9 kB per control step at 120 Hz mocap and 200 Hz control; issue 18).
+JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options = {},
+                               const StepProgress& progress = {});
 
 struct IkSummary {
   int samples = 0;

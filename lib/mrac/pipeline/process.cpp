@@ -212,7 +212,8 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   t0 = std::chrono::steady_clock::now();
   ik::StepProgress ik_progress;
   if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
-  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
+  // The landmarks are low-passed in place (no copy of the clip's; they are released after the IK).
+  out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
