@@ -4,12 +4,12 @@
 # MINUTES, run with the default settings; GNU time's maximum resident set size of the process, the
 # wall time, the control steps (from mrac's own summary line), and a least-squares line through
 # (steps, peak): the bytes per control step and the fixed part.
-# Usage: scripts/memory_bench.sh [BUILD_DIR]   (default build; needs the target mrac)
-# MINUTES="1 10" by default (MINUTES="1 10 60": an hour at 200 Hz needs ~3 GB and ~2 min today).
+# Usage: scripts/memory_bench.sh [BUILD_DIR]   (default build; needs the target mrac; MRAC=PATH: another binary)
+# MINUTES="1 10" by default (MINUTES="1 10 60": an hour at 200 Hz needs ~2.6 GB and 3-4 min today).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-mrac=$build/tool/mrac
+mrac=${MRAC:-$build/tool/mrac}
 [ -x "$mrac" ] || { echo "memory_bench.sh: $mrac not built (cmake --build $build -j1 --target mrac)" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

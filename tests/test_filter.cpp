@@ -421,8 +421,8 @@ std::vector<std::string> undefinedNonFinite(const ClipResult& r) {
                           &r.support_shrunk_count};
   int k = 0;
   for (const Table* t : plain) scan(*t, ("table " + std::to_string(k++)).c_str(), never);
-  scan(r.support, "support/polygon", [&](int i, int c) { return c >= 2 * r.support_count(i, 0); });
-  scan(r.support_shrunk, "support/shrunk", [&](int i, int c) { return c >= 2 * r.support_shrunk_count(i, 0); });
+  scan(r.support.dense(), "support/polygon", [&](int i, int c) { return c >= 2 * r.support_count(i, 0); });
+  scan(r.support_shrunk.dense(), "support/shrunk", [&](int i, int c) { return c >= 2 * r.support_shrunk_count(i, 0); });
   scan(r.reference_distance, "zmp/reference_distance", [&](int i, int) { return r.reference_supported(i, 0) < 0.5; });
   scan(r.output_distance, "zmp/output_distance", [&](int i, int) { return r.flight(i, 0) > 0.5; });
   return bad;

@@ -3,6 +3,7 @@
 // after each fix.
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "mrac/filter/mrac_filter.hpp"
 #include "mrac/filter/synchronisation.hpp"
 #include "mrac/filter/zmp_preview.hpp"
+#include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/ik/double_support.hpp"
 #include "mrac/pipeline/process.hpp"
@@ -692,4 +694,46 @@ TEST(TorsoPreview, AutoBalancesWhatTheFilterAloneLoses) {
   EXPECT_EQ(b.result.steps(), static_cast<int>(ref.size()));
   // Off keeps the paper's filter: the same lost report as before the preview existed.
   EXPECT_EQ(a.report.preview_mode, "off");
+}
+
+// A motion the preview does not save either (auto): the first run's record, released while the second
+// run was made (issue 18: two records of a long clip at once otherwise), is made again: the output is
+// the filter alone's to the bit (every table, the polygons, the report but for its preview mode).
+TEST(TorsoPreview, AutoKeepsTheFilterAlonesOutputToTheBitWhenThePreviewLosesToo) {
+  const Robot& r = asimo();
+  FilterOptions o;
+  for (double speed : {2.0, 2.5, 3.0, 4.0}) {
+    const auto ref = syntheticReference(r, 6.0, speed, o.dt);
+    PipelineOptions off;
+    off.preview = PreviewMode::Off;
+    ClipOutput a, b;
+    filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), off, a);
+    filterTrajectory(r, trajectoryOf(ref, 1.0 / o.dt), PipelineOptions(), b);
+    if (!b.report.lost) continue;
+    ASSERT_TRUE(a.report.lost);
+    std::printf("speed %.1f: lost at %.3f s alone, the preview lost too; %d steps kept\n", speed, a.report.lost_at,
+                a.result.steps());
+    std::vector<const Table*> ta, tb;
+    a.result.forEachTable([&](const Table& t) { ta.push_back(&t); });
+    b.result.forEachTable([&](const Table& t) { tb.push_back(&t); });
+    ASSERT_EQ(ta.size(), tb.size());
+    for (size_t k = 0; k < ta.size(); ++k) {
+      ASSERT_EQ(ta[k]->cols, tb[k]->cols) << "table " << k;
+      ASSERT_EQ(ta[k]->data.size(), tb[k]->data.size()) << "table " << k;
+      EXPECT_EQ(std::memcmp(ta[k]->data.data(), tb[k]->data.data(), ta[k]->data.size() * sizeof(double)), 0)
+          << "table " << k;
+    }
+    for (auto [pa, pb] : {std::pair{&a.result.support, &b.result.support},
+                          std::pair{&a.result.support_shrunk, &b.result.support_shrunk}}) {
+      const Table da = pa->dense(), db = pb->dense();
+      ASSERT_EQ(da.data.size(), db.data.size());
+      EXPECT_EQ(std::memcmp(da.data.data(), db.data.data(), da.data.size() * sizeof(double)), 0);
+    }
+    EXPECT_EQ(b.report.preview_mode, "auto");
+    EXPECT_FALSE(b.report.preview_used);
+    b.report.preview_mode = a.report.preview_mode;
+    EXPECT_EQ(formats::reportJson(b.report, "synthetic", "asimo"), formats::reportJson(a.report, "synthetic", "asimo"));
+    return;
+  }
+  FAIL() << "no speed of the synthetic motion defeats the preview too: the test means nothing";
 }

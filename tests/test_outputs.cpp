@@ -1,6 +1,7 @@
 // Outputs of one clip: HDF5 datasets and shapes (read back with the HDF5 library), the feasibility
 // verdict against the numbers, JSON, atomic writes, SHA-256.
 #include <hdf5.h>
+#include <cstring>
 
 #include <algorithm>
 #include <filesystem>
@@ -95,6 +96,41 @@ TEST(Outputs, TableRowsAreViewsAndTakeTheirOwnRows) {
   EXPECT_EQ(t.cols, 3);
 }
 
+// The polygons' storage (issue 18): rows in runs of bit-equal rows (NaN padding equal to itself, −0 not
+// equal to +0), read back row by row and densely as the rows appended, truncated at any row.
+TEST(Outputs, RunTableReadsAsTheDenseRowsItWasGiven) {
+  Table dense(3);
+  const double rows[][3] = {{1, 2, NAN},   {1, 2, NAN}, {1, 2, NAN}, {1, -0.0, NAN}, {1, 0.0, NAN},
+                            {1, 0.0, NAN}, {5, 6, 7},   {1, 2, NAN}, {1, 2, NAN}};
+  for (const auto& r : rows) dense.append(Vec3(r[0], r[1], r[2]));
+  RunTable t(3);
+  for (int i = 0; i < dense.rows(); ++i) t.append(dense[i]);
+  EXPECT_EQ(t.rows(), 9);
+  EXPECT_EQ(t.runs(), 5);  // {0, 1, 2}, {3}, {4, 5}, {6}, {7, 8}
+  EXPECT_EQ(RunTable(dense).runs(), 5);
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  const Table back = t.dense();
+  ASSERT_EQ(back.rows(), 9);
+  for (int i = 0; i < 9; ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_TRUE(same(t(i, c), dense(i, c))) << i << "," << c;
+      EXPECT_TRUE(same(back(i, c), dense(i, c))) << i << "," << c;
+      EXPECT_TRUE(same(t[i](c), dense(i, c))) << i << "," << c;
+    }
+  double part[4 * 3];
+  t.copyRows(2, 4, part);  // across three runs
+  for (int i = 0; i < 4; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(same(part[i * 3 + c], dense(2 + i, c))) << i << "," << c;
+  t.truncate(5);  // inside the run {4, 5}
+  EXPECT_EQ(t.rows(), 5);
+  EXPECT_EQ(t.runs(), 3);
+  t.append(Vec3(1, 0.0, NAN));  // continues that run
+  EXPECT_EQ(t.runs(), 3);
+  t.truncate(0);
+  EXPECT_EQ(t.rows(), 0);
+  EXPECT_EQ(t.runs(), 0);
+}
+
 // Rows [first, first + n) of a record, as the next chunk a streaming pipeline would hand on.
 ClipResult rowsOf(const ClipResult& r, int first, int n) {
   ClipResult chunk;
@@ -111,6 +147,8 @@ ClipResult rowsOf(const ClipResult& r, int first, int n) {
       c.data.assign(t.data.begin() + static_cast<long>(first) * t.cols,
                     t.data.begin() + static_cast<long>(first + n) * t.cols);
   });
+  for (auto [from, to_poly] : {std::pair{&r.support, &chunk.support}, {&r.support_shrunk, &chunk.support_shrunk}})
+    for (int row = first; row < first + n; ++row) to_poly->append((*from)[row]);
   return chunk;
 }
 

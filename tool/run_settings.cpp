@@ -43,7 +43,7 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
           50, 2000, "Hz",
           "a control step longer than 20 ms is too coarse for the filter: its discretisation alone loses balance "
           "(the demo clip, feasible as is at 200 Hz, is lost at 20 Hz)",
-          "no robot controller runs faster, and the computation and the outputs grow with the rate (about 4.2 kB of "
+          "no robot controller runs faster, and the computation and the outputs grow with the rate (about 3.7 kB of "
           "memory per step)"));
   sub->add_option("--speed", s.speed, "Replay speed of the clip (2 = twice as fast)")
       ->capture_default_str()
@@ -386,7 +386,7 @@ void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
                            boundText(s.rate) + " Hz makes " + std::to_string(steps) + " control steps";
   if (steps > kMaxControlSteps)
     throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
-                                " (about 4.2 kB of memory each): raise --speed, lower --rate, or cut the clip");
+                                " (about 3.7 kB of memory each): raise --speed, lower --rate, or cut the clip");
   if (s.landmark_smoothing > 0 && motion.rate > 0) {
     const double window =
         std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);

@@ -56,7 +56,7 @@ class ParamsError : public std::runtime_error {
 /// The readers' frame limit (BvhReadOptions / AsfAmcReadOptions::max_frames): the bound of --skip-frames.
 constexpr int kMaxClipFrames = 10'000'000;
 /// The ceiling of the control steps of one clip, (duration / speed + lead-in + lead-out) × rate: about
-/// 4.2 kB of memory each today (docs/performance.md: peak RSS measured), so about 4.2 GB at the ceiling (83 min at 200
+/// 3.7 kB of memory each today (docs/performance.md: peak RSS measured), so about 3.7 GB at the ceiling (83 min at 200
 /// Hz).
 constexpr long kMaxControlSteps = 1'000'000;
 /// The ceiling of the landmark pre-filter's work: mocap frames × its window (2·⌈3σ × frame rate × speed⌉ + 1

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstring>
 #include <functional>
 #include <vector>
 
@@ -52,6 +53,73 @@ struct Table {
   void resizeRows(int n) { data.resize(static_cast<size_t>(n) * cols); }
   /// Frees the storage (the columns stay).
   void release() { std::vector<double>().swap(data); }
+};
+
+/// A table whose rows come in runs of equal rows (the support polygons: the same for every step the
+/// feet stay where they are): each run's row stored once, with the row it begins at (issue 18: 512 B
+/// per control step for the two polygons of the filter's record otherwise). Reads as a Table does;
+/// rows are compared bit for bit when appended (NaN padding included).
+struct RunTable {
+  int cols = 0;
+  Table values;  // one row per run
+  std::vector<int> begins;  // the first row of each run, increasing (begins[0] = 0)
+  int count = 0;  // rows
+
+  RunTable() = default;
+  explicit RunTable(int c) : cols(c), values(c) {}
+  /// The runs of a dense table.
+  explicit RunTable(const Table& dense) : RunTable(dense.cols) {
+    for (int r = 0; r < dense.rows(); ++r) append(dense[r]);
+  }
+  int rows() const { return count; }
+  int runs() const { return static_cast<int>(begins.size()); }
+  /// The run holding row r (0 <= r < rows()).
+  int runOf(int r) const {
+    return static_cast<int>(std::upper_bound(begins.begin(), begins.end(), r) - begins.begin()) - 1;
+  }
+  double operator()(int r, int c) const { return values(runOf(r), c); }
+  Eigen::Map<const VecX> operator[](int r) const { return values[runOf(r)]; }
+  template <typename V>
+  void append(const V& row) {
+    assert(row.size() == cols);
+    bool same = !begins.empty();
+    if (same) {
+      const double* last = values.data.data() + values.data.size() - static_cast<size_t>(cols);
+      for (int c = 0; c < cols && same; ++c) {
+        const double a = last[c], b = row(c);
+        same = std::memcmp(&a, &b, sizeof a) == 0;
+      }
+    }
+    if (!same) {
+      for (int c = 0; c < cols; ++c) values.append(static_cast<double>(row(c)));
+      begins.push_back(count);
+    }
+    ++count;
+  }
+  /// Rows [first, first + n) written densely to out (n × cols doubles, row-major).
+  void copyRows(int first, int n, double* out) const {
+    if (n <= 0) return;
+    int run = runOf(first);
+    for (int r = first; r < first + n; ++r, out += cols) {
+      while (run + 1 < runs() && begins[static_cast<size_t>(run + 1)] <= r) ++run;
+      std::copy_n(values.data.data() + static_cast<size_t>(run) * cols, cols, out);
+    }
+  }
+  /// The whole table, densely.
+  Table dense() const {
+    Table t(cols);
+    t.resizeRows(count);
+    copyRows(0, count, t.data.data());
+    return t;
+  }
+  /// rows() becomes n <= rows() (the runs past it dropped).
+  void truncate(int n) {
+    if (n >= count) return;
+    const int keep = n > 0 ? runOf(n - 1) + 1 : 0;
+    begins.resize(static_cast<size_t>(keep));
+    values.resizeRows(keep);
+    count = n;
+  }
 };
 
 }  // namespace mrac

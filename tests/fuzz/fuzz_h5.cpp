@@ -417,9 +417,7 @@ void checkAccepted(const mrac::formats::ClipFile& c) {
                                &r.reference_distance,
                                &r.output_distance,
                                &r.f_net,
-                               &r.support,
                                &r.support_count,
-                               &r.support_shrunk,
                                &r.support_shrunk_count,
                                &r.torso_desired,
                                &r.torso_modified,
@@ -437,6 +435,9 @@ void checkAccepted(const mrac::formats::ClipFile& c) {
     for (const mrac::Table* t :
          {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]})
       if (t->rows() != T) broken("a foot table of another length than time");
+  for (const mrac::RunTable* t : {&r.support, &r.support_shrunk})
+    if (t->rows() != T || t->cols != 2 * mrac::kMaxSupportVertices)
+      broken("a polygon table of another length than time");
   for (int i = 0; i < T; ++i) {
     const double n = r.support_count(i, 0), m = r.support_shrunk_count(i, 0);
     if (!(n >= 0 && n <= mrac::kMaxSupportVertices && m >= 0 && m <= mrac::kMaxSupportVertices))

@@ -48,10 +48,11 @@ inline ClipResult syntheticResult(const Robot& robot, int steps, double rate = 1
   fill(r.output_distance, steps, [](int, int) { return -0.03; });
   fill(r.f_net, steps, [](int, int c) { return c == 5 ? 500.0 : 0.0; });
   const double square[8] = {-0.1, -0.05, 0.1, -0.05, 0.1, 0.05, -0.1, 0.05};
-  for (Table* t : {&r.support, &r.support_shrunk}) {
-    t->data.clear();
-    for (int i = 0; i < steps; ++i)
-      for (int c = 0; c < 2 * kMaxSupportVertices; ++c) t->data.push_back(c < 8 ? square[c] : NAN);
+  for (RunTable* t : {&r.support, &r.support_shrunk}) {
+    *t = RunTable(2 * kMaxSupportVertices);
+    VecX row(2 * kMaxSupportVertices);
+    for (int c = 0; c < 2 * kMaxSupportVertices; ++c) row(c) = c < 8 ? square[c] : NAN;
+    for (int i = 0; i < steps; ++i) t->append(row);
   }
   fill(r.support_count, steps, [](int, int) { return 4.0; });
   fill(r.support_shrunk_count, steps, [](int, int) { return 4.0; });

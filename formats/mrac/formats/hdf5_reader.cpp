@@ -354,17 +354,17 @@ ClipFile readClipOutput(const std::string& path) {
   r.reference_distance = f.table("zmp/reference_distance", 1, T);
   r.output_distance = f.table("zmp/output_distance", 1, T);
   r.f_net = f.table("zmp/net_wrench", 6, T);
-  r.support = f.table("support/polygon", 2 * kMaxSupportVertices, T);
+  r.support = RunTable(f.table("support/polygon", 2 * kMaxSupportVertices, T));
   r.support_count = f.table("support/polygon_count", 1, T);
-  r.support_shrunk = f.table("support/shrunk", 2 * kMaxSupportVertices, T);
+  r.support_shrunk = RunTable(f.table("support/shrunk", 2 * kMaxSupportVertices, T));
   r.support_shrunk_count = f.table("support/shrunk_count", 1, T);
   // The vertex counts index the polygon rows (feasibility, report page): integers 0..16, and the
   // vertices they count are finite (NaN pads only the columns past the count).
-  const std::pair<const Table*, const Table*> polygons[2] = {{&r.support, &r.support_count},
-                                                             {&r.support_shrunk, &r.support_shrunk_count}};
+  const std::pair<const RunTable*, const Table*> polygons[2] = {{&r.support, &r.support_count},
+                                                                {&r.support_shrunk, &r.support_shrunk_count}};
   const char* polygon_names[2] = {"support/polygon", "support/shrunk"};
   for (int p = 0; p < 2; ++p) {
-    const Table& poly = *polygons[p].first;
+    const RunTable& poly = *polygons[p].first;
     const Table& count = *polygons[p].second;
     f.integers(count, std::string(polygon_names[p]) + "_count", 0, kMaxSupportVertices);
     for (int i = 0; i < T; ++i)

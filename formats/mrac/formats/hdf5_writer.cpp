@@ -200,6 +200,15 @@ class H5 {
              const std::string& description) {
     table(loc, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
   }
+  /// A table of runs (ClipResult's polygons), written densely a block of rows at a time: the same
+  /// dataset, chunks and values as the dense table's.
+  void table(hid_t loc, const std::string& name, const RunTable& t, const std::string& units,
+             const std::string& description) {
+    rows(loc, name, static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description,
+         [&](hsize_t first, hsize_t count, double* out) {
+           t.copyRows(static_cast<int>(first), static_cast<int>(count), out);
+         });
+  }
   void check(long e, const std::string& what) const {
     if (e < 0) throw OutputError(shown_ + ": HDF5 could not write " + what + ": " + hdf5Reason());
   }

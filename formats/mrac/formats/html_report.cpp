@@ -71,7 +71,7 @@ double tickStep(double range) {
 struct Band {
   std::string name, cls;  // cls "support": filled; "shrunk": the two bounds dashed
   Col x;
-  const Table* poly = nullptr;
+  const RunTable* poly = nullptr;
   const Table* count = nullptr;
   int axis = 0;
   size_t size() const { return x.size(); }
@@ -345,7 +345,7 @@ Col column(const Table& t, int c) {
   return t.cols > c ? Col(t.data.data() + c, static_cast<size_t>(t.cols), static_cast<size_t>(t.rows())) : Col();
 }
 
-std::vector<std::pair<double, double>> polygonRow(const Table& t, const Table& n, int row) {
+std::vector<std::pair<double, double>> polygonRow(const RunTable& t, const Table& n, int row) {
   std::vector<std::pair<double, double>> p;
   for (int k = 0; k < static_cast<int>(n(row, 0)); ++k) p.emplace_back(t(row, 2 * k), t(row, 2 * k + 1));
   return p;

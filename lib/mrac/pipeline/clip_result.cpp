@@ -13,12 +13,14 @@ Eigen::Matrix<double, 7, 1> poseRow(const Pose& X) {
   r << X.p, q.w(), q.x(), q.y(), q.z();
   return r;
 }
-void appendPolygon(Table& t, Table& count, const ConvexPolygon& p) {
+void appendPolygon(RunTable& t, Table& count, const ConvexPolygon& p) {
   const int n = std::min(p.size(), kMaxSupportVertices);
+  Eigen::Matrix<double, 2 * kMaxSupportVertices, 1> row;
   for (int k = 0; k < kMaxSupportVertices; ++k) {
-    t.append(k < n ? p.vertex(k).x() : NAN);
-    t.append(k < n ? p.vertex(k).y() : NAN);
+    row(2 * k) = k < n ? p.vertex(k).x() : NAN;
+    row(2 * k + 1) = k < n ? p.vertex(k).y() : NAN;
   }
+  t.append(row);
   count.append(static_cast<double>(n));
 }
 }  // namespace

@@ -34,8 +34,12 @@ struct ClipResult {
   Table foot_eta[2] = {Table(1), Table(1)};
   Table mode{1}, flight{1}, distribution_status{1}, modification_iterations{1};
   Table residual_paper{1}, residual_exact{1}, f_t_norm{1};
-  Table support{2 * kMaxSupportVertices}, support_count{1};
-  Table support_shrunk{2 * kMaxSupportVertices}, support_shrunk_count{1};
+  // The polygons as runs of equal rows (they change only when the support does; RunTable): read as
+  // Tables are, written densely (formats/hdf5_writer: support/polygon, support/shrunk).
+  RunTable support{2 * kMaxSupportVertices};
+  Table support_count{1};
+  RunTable support_shrunk{2 * kMaxSupportVertices};
+  Table support_shrunk_count{1};
   // The unfiltered reference (the IK motion: positions, velocities, accelerations) and its torques
   // (FilterOptions::reference_torques); empty (0 rows) when not recorded. reference_a is also empty
   // in files written before it was recorded (formats/hdf5_reader).
@@ -44,7 +48,7 @@ struct ClipResult {
   int steps() const { return time.rows(); }
 
   /// f(Table&) (f(const Table&) on a const record) for every per-step table, in declaration order
-  /// (reserving, chunking a record).
+  /// (reserving, chunking a record); the two polygons (RunTable) are not among them.
   template <typename F>
   void forEachTable(F&& f) {
     eachTable(*this, f);
@@ -64,8 +68,8 @@ struct ClipResult {
     for (int k = 0; k < 2; ++k)
       for (auto* t : {&r.foot_force[k], &r.foot_moment_z[k], &r.foot_zmp[k], &r.ankle_moment[k], &r.foot_eta[k]}) f(*t);
     for (auto* t : {&r.mode, &r.flight, &r.distribution_status, &r.modification_iterations, &r.residual_paper,
-                    &r.residual_exact, &r.f_t_norm, &r.support, &r.support_count, &r.support_shrunk,
-                    &r.support_shrunk_count, &r.reference_q, &r.reference_v, &r.reference_a, &r.reference_tau})
+                    &r.residual_exact, &r.f_t_norm, &r.support_count, &r.support_shrunk_count, &r.reference_q,
+                    &r.reference_v, &r.reference_a, &r.reference_tau})
       f(*t);
   }
 };

@@ -20,7 +20,7 @@ namespace {
 // The support polygon of a step. The count comes from a file (formats/hdf5_reader checks it is an
 // integer in [0, 16]); here too anything else (NaN, negative, past the padded columns) is no polygon
 // rather than a write past v[].
-ConvexPolygon polygonAt(const Table& t, const Table& count, int row) {
+ConvexPolygon polygonAt(const RunTable& t, const Table& count, int row) {
   Vec2 v[kMaxSupportVertices];
   const double c = count(row, 0);
   const int n = c >= 0 && c <= kMaxSupportVertices && 2 * kMaxSupportVertices <= t.cols ? static_cast<int>(c) : 0;

@@ -111,6 +111,10 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     const TorsoPreview preview =
         planTorsoPreview(robot, zmp, supported, probe.supportShrunk(), probe.groundHeight(), fo.dt, o.preview_options);
     std::vector<Vec2>().swap(zmp);
+    // The first run's record goes before the second is made (two records of a long clip at once
+    // otherwise, issue 18); in the rare case it is kept after all (auto, and the preview loses too),
+    // it is made again: the filter is deterministic, the same bits (Pipeline.PreviewRerunKeepsTheFirstRun).
+    out.result = ClipResult();
     ClipOutput second;
     runFilter(robot, ref, o, &preview, second, adopt == nullptr, nullptr, nullptr);
     out.seconds_filter += second.seconds_filter;
@@ -124,6 +128,10 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
         out.report.preview_lost_without_reason = first.lost_reason;
       }
       if (!out.report.lost) markPreviewed(out.report);
+    } else {
+      second = ClipOutput();
+      runFilter(robot, ref, o, nullptr, out, adopt == nullptr, nullptr, nullptr);
+      out.report.preview_mode = previewModeName(o.preview);
     }
   }
   ClipResult& r = out.result;
