@@ -62,6 +62,7 @@ add_library(mrac_core
   mrac/pipeline/clip_result.cpp
   mrac/pipeline/feasibility.cpp
   mrac/pipeline/process.cpp
+  mrac/pipeline/stepping.cpp
   mrac/verify/replay_result.cpp
   mrac/verify/step_check.cpp
   mrac/mocap/skeleton_motion.cpp
@@ -78,6 +79,7 @@ add_library(mrac_core
   mrac/ik/trajectory_smoothing.cpp
   mrac/ik/cclik.cpp
   mrac/ik/solve_ik.cpp
+  mrac/ik/stepping_ik.cpp
 )
 add_library(mrac::core ALIAS mrac_core)
 set_target_properties(mrac_core PROPERTIES EXPORT_NAME core)

@@ -54,9 +54,11 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_option(
          "--tasks", s.tasks,
          "Task specification: upper-body (the paper's: feet planted, torso over them, arms relative to the trunk), "
-         "whole-body (the torso follows the actor's pelvis) or auto (upper-body when the actor's feet move)")
+         "whole-body (the torso follows the actor's pelvis), stepping (the feet step: footholds from the actor's "
+         "contact phases, the filter on the changing support; docs/stepping.md) or auto (upper-body when the "
+         "actor's feet move)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "upper-body", "whole-body"}));
+      ->check(CLI::IsMember({"auto", "upper-body", "whole-body", "stepping"}));
   sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")
       ->capture_default_str()
       ->check(bounded(0, 0.1, "m", "a negative margin lets the ZMP leave the sole",

@@ -118,7 +118,12 @@ void MracFilter::reset(const Eigen::Ref<const VecX>& q0, const Eigen::Ref<const 
   preview_v_.setZero();
   preview_a_.setZero();
   forwardKinematics(model_, data_, q_);
-  for (int s = 0; s < 2; ++s) foot_target_[s] = framePlacement(model_, data_, robot_.feet[s].sole_frame);
+  for (int s = 0; s < 2; ++s) {
+    foot_target_[s] = framePlacement(model_, data_, robot_.feet[s].sole_frame);
+    foot_twist_[s].setZero();
+    foot_accel_[s].setZero();
+  }
+  moving_feet_ = false;
   supportRegion();
   if (general_) general_->resetWarmStart();
 }
@@ -134,6 +139,17 @@ void MracFilter::setTorsoPreview(const Vec3& p, const Vec3& v, const Vec3& a) {
   preview_p_ = p;
   preview_v_ = v;
   preview_a_ = a;
+}
+
+void MracFilter::setFeet(const bool stance[2], const Pose sole[2], const Vec6 twist[2], const Vec6 acceleration[2]) {
+  for (int s = 0; s < 2; ++s) {
+    opt_.contact[s] = stance[s];
+    foot_target_[s] = sole[s];
+    foot_twist_[s] = twist[s];
+    foot_accel_[s] = acceleration[s];
+  }
+  moving_feet_ = true;
+  supportRegion();
 }
 
 void MracFilter::supportRegion() {
@@ -213,6 +229,12 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
   referenceZmp(q_ref, v_ref, a_ref);
   if (lost_) {  // frozen: the output ends at the lost step; the reference's ZMP and torques go on
     o.lost = true;
+    if (opt_.reference_torques) referenceTorques();
+    return o;
+  }
+  if (!feet_[0].in_contact && !feet_[1].in_contact) {  // stepping: no foot on the ground
+    o.lost = lost_ = true;
+    o.lost_reason = "flight: neither foot stands on the ground (the filter balances on a support only)";
     if (opt_.reference_torques) referenceTorques();
     return o;
   }
@@ -331,7 +353,12 @@ void MracFilter::legJacobians() {
     frameJacobian(m, data_, sf, J_[s]);
     const Vec6 bias = frameClassicalAcceleration(m, data_, sf);
     const Pose Xs = framePlacement(m, data_, sf);
-    const Vec6 a_des = opt_.foot_kp * torsoError(Xs, foot_target_[s]) - opt_.foot_kv * frameVelocity(m, data_, sf);
+    Vec6 a_des = opt_.foot_kp * torsoError(Xs, foot_target_[s]) - opt_.foot_kv * frameVelocity(m, data_, sf);
+    // A moving target: its acceleration fed forward, and its velocity half a step back, the instant the
+    // state's velocity stands for under the semi-implicit integration below (v_{k+1} = v_k + α dt,
+    // q_{k+1} = q_k + v_{k+1} dt: the velocities live between the positions). With the velocity at t_k
+    // the sole lags its target by ṗ dt / 2 (1.2 mm at 0.5 m/s and 200 Hz), carried into the stance.
+    if (moving_feet_) a_des += foot_accel_[s] + opt_.foot_kv * (foot_twist_[s] - 0.5 * opt_.dt * foot_accel_[s]);
     const auto& legs = robot_.feet[s].leg_joints;
     const int n = static_cast<int>(legs.size());
     for (int k = 0; k < n; ++k) Jleg_[s].col(k) = J_[s].col(m.jointV(legs[k]));
@@ -473,7 +500,8 @@ void MracFilter::distribute(const ZmpResult& z) {
     // Auto, feet not side by side (toed out, staggered): the geometric split where it is exact (each
     // foot ZMP on its sole where the equations put it), the general one where it had to clamp.
     optimise = both && opt_.distribution == DistributionMode::Auto &&
-               o.distribution.status == DistributionStatus::GeometricClamped && !feetSideBySide(feet_);
+               (o.distribution.status == DistributionStatus::GeometricClamped || opt_.optimise_staggered) &&
+               !feetSideBySide(feet_);
   }
   if (optimise) {
     if (!general_) {  // on first use

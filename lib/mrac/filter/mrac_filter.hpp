@@ -46,6 +46,9 @@ struct FilterOptions {
   ModificationMode modification = ModificationMode::Exact;
   int max_modification_iterations = 8;
   DistributionMode distribution = DistributionMode::Auto;
+  // Stepping: in double support with the feet not side by side, always the general (Ipopt) split, not
+  // only where the geometric one clamps (docs/stepping.md).
+  bool optimise_staggered = false;
   int optimiser_max_iterations = 200;  // Ipopt's limit; on failure the step falls back to the geometric
                                        // split with status optimiser_failed (tests force it with 0)
   Vec6 sync_accel =
@@ -120,6 +123,13 @@ class MracFilter {
   /// acceleration): the torso tracks the reference's plus this offset, the modification Δ on top of
   /// both. Kept until set again; zero after construction and reset().
   void setTorsoPreview(const Vec3& p, const Vec3& v, const Vec3& a);
+  /// Stepping (issue 12, docs/stepping.md): the feet of the next step. stance[k]: whether foot k stands
+  /// (the support is the hull of the standing soles, shrunk by the margin; single support: the stance
+  /// sole alone); sole[k], twist[k] = [ω; ṗ], acceleration[k] = [ω̇; p̈] (world): where its sole is to
+  /// be, the legs' drift correction tracking it (a standing sole: its foothold at rest; a swinging one:
+  /// its planned swing). Kept until set again; reset() fixes both feet where they are, at rest, in
+  /// contact as the options say. No foot standing: the step is lost ("flight"). No allocation.
+  void setFeet(const bool stance[2], const Pose sole[2], const Vec6 twist[2], const Vec6 acceleration[2]);
 
   const FilterOptions& options() const { return opt_; }
   bool lost() const { return lost_; }
@@ -170,6 +180,8 @@ class MracFilter {
   Vec3 preview_p_ = Vec3::Zero(), preview_v_ = Vec3::Zero(), preview_a_ = Vec3::Zero();
   bool lost_ = false;
   Pose foot_target_[2];
+  Vec6 foot_twist_[2] = {Vec6::Zero(), Vec6::Zero()}, foot_accel_[2] = {Vec6::Zero(), Vec6::Zero()};
+  bool moving_feet_ = false;  // setFeet since reset(): the feet's targets carry rates
   FootContact feet_[2];
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;

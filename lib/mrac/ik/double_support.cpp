@@ -36,6 +36,11 @@ void DoubleSupport::setFeet(const Eigen::Ref<const VecX>& q_feet) {
   }
 }
 
+void DoubleSupport::setSoles(const Pose& right, const Pose& left) {
+  X_WS_[0] = right;
+  X_WS_[1] = left;
+}
+
 void DoubleSupport::soleErrors(const Eigen::Ref<const VecX>& q, double& pe, double& re) const {
   const Model& m = robot_.model;
   const Pose X_WB = basePose(q);
@@ -174,9 +179,21 @@ DoubleSupportResult DoubleSupport::solveNonSquare(const Pose& X_T, Eigen::Ref<Ve
 }
 
 void DoubleSupport::velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B, Eigen::Ref<VecX> v) {
+  const Vec6 rest[2] = {Vec6::Zero(), Vec6::Zero()};
+  velocities(q, v_B, rest, v);
+}
+
+void DoubleSupport::velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B, const Vec6 sole_twist[2],
+                               Eigen::Ref<VecX> v) {
   linearise(q);
+  const Mat3 R = basePose(q).R;
+  Vec12 b;
+  for (int s = 0; s < 2; ++s) {
+    b.segment<3>(6 * s) = R.transpose() * sole_twist[s].head<3>();
+    b.segment<3>(6 * s + 3) = R.transpose() * sole_twist[s].tail<3>();
+  }
   Vec6 x_B;
-  solveLinear(v_B, Vec12::Zero(), x_B, 1e-13);
+  solveLinear(v_B, b, x_B, 1e-13);
   v.head<6>() = x_B;
   for (int s = 0; s < 2; ++s)
     for (int k = 0; k < legs_[s].dof(); ++k) v(legs_[s].v_index[k]) = dq_[s](k);
@@ -204,6 +221,12 @@ void DoubleSupport::legRateMatrix(const Eigen::Ref<const VecX>& q, Eigen::Ref<Ma
 
 void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
                                   Eigen::Ref<VecX> a, Data& data) {
+  const Vec6 rest[2] = {Vec6::Zero(), Vec6::Zero()};
+  accelerations(q, v, a_B, rest, a, data);
+}
+
+void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
+                                  const Vec6 sole_acceleration[2], Eigen::Ref<VecX> a, Data& data) {
   const Model& m = robot_.model;
   // Bias: the soles' classical accelerations with zero base and leg accelerations (J̇q̇).
   a.head<6>().setZero();
@@ -214,8 +237,8 @@ void DoubleSupport::accelerations(const Eigen::Ref<const VecX>& q, const Eigen::
   Vec12 b;
   for (int s = 0; s < 2; ++s) {
     const Vec6 bias = frameClassicalAcceleration(m, data, legs_[s].sole_frame);
-    b.segment<3>(6 * s) = -(R.transpose() * bias.head<3>());
-    b.segment<3>(6 * s + 3) = -(R.transpose() * bias.tail<3>());
+    b.segment<3>(6 * s) = R.transpose() * (sole_acceleration[s].head<3>() - bias.head<3>());
+    b.segment<3>(6 * s + 3) = R.transpose() * (sole_acceleration[s].tail<3>() - bias.tail<3>());
   }
   linearise(q);
   Vec6 x_B;

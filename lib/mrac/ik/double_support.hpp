@@ -51,6 +51,9 @@ class DoubleSupport {
 
   /// Fixes the feet where q_feet places them.
   void setFeet(const Eigen::Ref<const VecX>& q_feet);
+  /// Fixes the soles at given world poses (stepping: the stance soles at their footholds, a swinging
+  /// sole at its planned pose of this instant).
+  void setSoles(const Pose& right, const Pose& left);
 
   const LegChain& leg(int side) const { return legs_[side]; }
   const Pose& sole(int side) const { return X_WS_[side]; }
@@ -64,11 +67,17 @@ class DoubleSupport {
   /// Base and leg entries of v (nv) with both soles at rest and the base twist nearest to v_B
   /// (body coordinates [ω_B; v_B]); for square legs the base twist is v_B.
   void velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B, Eigen::Ref<VecX> v);
+  /// The same with the soles moving: sole_twist[k] = [ω; ṗ] of sole k (world) instead of at rest
+  /// (b_k = [R_Bᵀ ω_k; R_Bᵀ ṗ_k]).
+  void velocities(const Eigen::Ref<const VecX>& q, const Vec6& v_B, const Vec6 sole_twist[2], Eigen::Ref<VecX> v);
 
   /// Base and leg entries of a (nv) with both soles' accelerations zero and the base acceleration
   /// nearest to a_B; the upper-body entries of a are kept. `data`: scratch for the kinematics.
   void accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
                      Eigen::Ref<VecX> a, Data& data);
+  /// The same with the soles accelerating: sole_acceleration[k] = [ω̇; p̈] of sole k (world, classical).
+  void accelerations(const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v, const Vec6& a_B,
+                     const Vec6 sole_acceleration[2], Eigen::Ref<VecX> a, Data& data);
 
   /// L ((n_R + n_L) x 6): the leg rates (right leg then left, chain order) for each unit base twist
   /// (body coordinates) with both soles at rest: q̇_legs = L v_B (legs < 6 DoF: of the projected twist).

@@ -14,12 +14,13 @@ const char* taskModeName(TaskMode m) {
     case TaskMode::WholeBody: return "whole-body";
     case TaskMode::UpperBody: return "upper-body";
     case TaskMode::Auto: return "auto";
+    case TaskMode::Stepping: return "stepping";
   }
   return "?";
 }
 
 bool parseTaskMode(const std::string& text, TaskMode& out) {
-  for (TaskMode m : {TaskMode::WholeBody, TaskMode::UpperBody, TaskMode::Auto})
+  for (TaskMode m : {TaskMode::WholeBody, TaskMode::UpperBody, TaskMode::Auto, TaskMode::Stepping})
     if (text == taskModeName(m)) {
       out = m;
       return true;

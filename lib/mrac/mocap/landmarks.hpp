@@ -50,10 +50,12 @@ struct LandmarkFrame {
 ///              horizontal position and yaw), so the robot's torso keeps its standing place and heading
 ///              (the IK moves it horizontally to keep the CoM over the feet), height and tilt follow the
 ///              actor, the arms, chest and head follow the actor relative to the trunk;
-///  auto:       upper-body when the actor's feet move (TaskModeOptions), else whole-body.
-enum class TaskMode { WholeBody = 0, UpperBody = 1, Auto = 2 };
-const char* taskModeName(TaskMode m);  // "whole-body", "upper-body", "auto"
-/// Parses "whole-body" | "upper-body" | "auto"; false for anything else.
+///  auto:       upper-body when the actor's feet move (TaskModeOptions), else whole-body;
+///  stepping:   whole-body landmarks whose feet step (issue 12, docs/stepping.md): the footsteps planned
+///              from the actor's contact phases, the IK per phase, the filter on the changing support.
+enum class TaskMode { WholeBody = 0, UpperBody = 1, Auto = 2, Stepping = 3 };
+const char* taskModeName(TaskMode m);  // "whole-body", "upper-body", "auto", "stepping"
+/// Parses "whole-body" | "upper-body" | "auto" | "stepping"; false for anything else.
 bool parseTaskMode(const std::string& text, TaskMode& out);
 
 struct LandmarkMotion {

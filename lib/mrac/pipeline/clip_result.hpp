@@ -40,6 +40,9 @@ struct ClipResult {
   // (FilterOptions::reference_torques); empty (0 rows) when not recorded. reference_a is also empty
   // in files written before it was recorded (formats/hdf5_reader).
   Table reference_q, reference_v, reference_a, reference_tau;  // nq, nv, nv, nv
+  // Stepping (--tasks stepping): per step [right, left] 1 when the foot stands (the support is its sole,
+  // or the hull of both); empty (0 rows) otherwise. Not among forEachTable's (filled after the record).
+  Table stance{2};
 
   int steps() const { return time.rows(); }
 

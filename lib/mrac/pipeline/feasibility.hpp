@@ -113,6 +113,19 @@ struct FeasibilityReport {
   double preview_com_height = 0, preview_rho = 0;  // [m] pendulum height; CoM per torso displacement
   double preview_lost_without_at = -1;  // [s]
   std::string preview_lost_without_reason;
+  // Stepping (--tasks stepping, docs/stepping.md; filled by processMotion): the footstep plan, the IK
+  // per phase and the output's stance feet.
+  struct Stepping {
+    bool used = false;
+    int footholds[2] = {0, 0};  // [right, left]
+    int unreachable_frames[2] = {0, 0};  // plan frames whose foothold is beyond the leg (FootPlan)
+    double max_reach[2] = {0, 0};  // fraction of the leg
+    int torso_lowered = 0;  // IK samples where reach lowered or brought in the torso
+    double max_torso_lowering = 0;  // [m]
+    int legs_unreachable = 0;  // IK samples whose legs missed a sole target by more than 1 mm
+    double max_stance_drift = 0;  // [m] the output's stance soles from their footholds, largest
+    double single_support_time = 0, double_support_time = 0;  // [s] of the output
+  } stepping;
 };
 
 FeasibilityReport assessFeasibility(const Robot& robot, const ClipResult& result, double support_margin,

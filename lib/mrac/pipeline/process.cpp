@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "mrac/pipeline/stepping.hpp"
+
 namespace mrac {
 
 namespace {
@@ -212,14 +214,23 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   t0 = std::chrono::steady_clock::now();
   ik::StepProgress ik_progress;
   if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
-  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
+  const bool stepping = out.landmarks.tasks == TaskMode::Stepping;  // pipeline/stepping.hpp
+  ik::SteppingSchedule schedule;
+  FeasibilityReport::Stepping stepping_figures;
+  if (stepping)
+    schedule = steppingIk(robot, out, ikOptionsFor(o, out.landmarks.tasks), ik_progress, stepping_figures);
+  else
+    out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();
   std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
-  filterReference(robot, out.trajectory, o, out, &out.trajectory);
-  if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, motion, o, out);
+  if (stepping)
+    filterStepping(robot, out.trajectory, schedule, o, stepping_figures, out, &out.trajectory);
+  else
+    filterReference(robot, out.trajectory, o, out, &out.trajectory);
+  if (out.report.lost && o.stop_before_loss && !stepping) stopBeforeLoss(robot, motion, o, out);
   FeasibilityReport& rep = out.report;
   rep.clip_start = out.trajectory.lead_in;
   rep.clip_duration = clip_frames == 0 ? 0.0 : (clip_frames - 1) / out.landmarks.rate;

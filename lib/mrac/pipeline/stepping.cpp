@@ -1,0 +1,117 @@
+#include "mrac/pipeline/stepping.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "mrac/kinematics.hpp"
+
+namespace mrac {
+
+ik::SteppingSchedule steppingIk(const Robot& robot, ClipOutput& out, const ik::IkOptions& ik_options,
+                                const ik::StepProgress& progress, FeasibilityReport::Stepping& figures) {
+  const FootPlan plan = planFootsteps(out.landmarks, robot);
+  ik::SteppingSchedule schedule;
+  out.trajectory = ik::solveSteppingIk(robot, out.landmarks, plan, ik_options, ik::SteppingOptions(), schedule, progress);
+  figures = FeasibilityReport::Stepping();
+  figures.used = true;
+  for (int s = 0; s < 2; ++s) {
+    figures.footholds[s] = static_cast<int>(plan.holds[s].size());
+    figures.unreachable_frames[s] = plan.unreachable_frames[s];
+    figures.max_reach[s] = plan.max_reach[s];
+  }
+  figures.torso_lowered = schedule.lowered;
+  figures.max_torso_lowering = schedule.max_lowering;
+  figures.legs_unreachable = schedule.unreachable;
+  return schedule;
+}
+
+double stanceDrift(const Robot& robot, const ClipResult& r, const ik::SteppingSchedule& schedule) {
+  const Model& m = robot.model;
+  Data data(m);
+  double drift = 0;
+  const int n = std::min(r.steps(), schedule.size());
+  for (int k = 0; k < n; ++k) {
+    if (!schedule.stance[0][k] && !schedule.stance[1][k]) continue;
+    forwardKinematics(m, data, r.q[k]);
+    for (int s = 0; s < 2; ++s)
+      if (schedule.stance[s][k])
+        drift = std::max(drift, (framePlacement(m, data, robot.feet[s].sole_frame).p - schedule.sole[s][k].p).norm());
+  }
+  return drift;
+}
+
+void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::SteppingSchedule& schedule,
+                    const PipelineOptions& o, const FeasibilityReport::Stepping& figures, ClipOutput& out,
+                    ik::JointTrajectory* adopt) {
+  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
+  if (schedule.size() != ref.size())
+    throw std::invalid_argument("the stepping schedule has " + std::to_string(schedule.size()) +
+                                " samples for a reference of " + std::to_string(ref.size()));
+  const auto t0 = std::chrono::steady_clock::now();
+  FilterOptions fo = o.filter;
+  fo.dt = 1.0 / ref.rate;
+  fo.reference_torques = true;
+  fo.optimise_staggered = true;
+  MracFilter filter(robot, fo);
+  filter.reset(ref.q[0], ref.v[0]);
+  ClipRecorder rec(robot, ref.rate, ref.size(), adopt == nullptr);
+  auto feet = [&](int k) {
+    const bool stance[2] = {schedule.stance[0][k] != 0, schedule.stance[1][k] != 0};
+    const Pose sole[2] = {schedule.sole[0][k], schedule.sole[1][k]};
+    const Vec6 tw[2] = {schedule.sole_velocity[0][k], schedule.sole_velocity[1][k]};
+    const Vec6 ac[2] = {schedule.sole_acceleration[0][k], schedule.sole_acceleration[1][k]};
+    filter.setFeet(stance, sole, tw, ac);
+  };
+  int lost_at = -1;
+  std::string lost_reason;
+  for (int k = 0; k < ref.size(); ++k) {
+    feet(k);
+    const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
+    if (st.lost) {
+      lost_at = k;
+      lost_reason = st.lost_reason;
+      break;
+    }
+    rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
+    if (o.progress) o.progress("filter", k + 1, ref.size());
+  }
+  if (o.progress) o.progress("filter", ref.size(), ref.size());
+  out.result = std::move(rec.result());
+  ClipResult& r = out.result;
+  r.lead_in = ref.lead_in;
+  r.stance = Table(2);
+  r.stance.resizeRows(r.steps());
+  for (int k = 0; k < r.steps(); ++k)
+    for (int s = 0; s < 2; ++s) r.stance[k](s) = schedule.stance[s][k];
+  out.seconds_filter += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.report = assessFeasibility(robot, r, fo.support_margin, o.feasibility);
+  FeasibilityReport& rep = out.report;
+  rep.reference_duration = ref.size() / ref.rate;
+  rep.preview_mode = previewModeName(PreviewMode::Off);
+  if (lost_at >= 0) {
+    for (int k = lost_at; k < ref.size(); ++k) {  // the reference past the loss, on its own supports
+      feet(k);
+      const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
+      const ZmpResult& z = st.zmp_reference;
+      addReferenceStep(rep, z.supported, st.reference_distance,
+                       z.supported ? filter.support().signedDistance(z.p.head<2>()) : INFINITY, fo.dt);
+      addReferenceTorques(rep, robot.model, st.tau_reference);
+    }
+    markLost(rep, lost_at / ref.rate, lost_reason);
+  }
+  rep.stepping = figures;
+  rep.stepping.max_stance_drift = stanceDrift(robot, r, schedule);
+  for (int k = 0; k < r.steps(); ++k) {
+    const int n = schedule.stance[0][k] + schedule.stance[1][k];
+    (n == 2 ? rep.stepping.double_support_time : rep.stepping.single_support_time) += n > 0 ? fo.dt : 0.0;
+  }
+  if (adopt && r.reference_tau.rows() == r.steps()) {
+    r.reference_q = std::move(adopt->q);
+    r.reference_v = std::move(adopt->v);
+    r.reference_a = std::move(adopt->a);
+    for (Table* t : {&r.reference_q, &r.reference_v, &r.reference_a}) t->resizeRows(r.steps());
+  }
+}
+
+}  // namespace mrac

@@ -1,0 +1,307 @@
+// Stepping (issue 12 items 3 and 4, docs/stepping.md): the IK per contact phase and the filter on the
+// time-varying support.
+//   - A synthetic walk on the bundled robot (landmarks made from the robot's standing landmarks: the
+//     feet step with a known schedule, the pelvis sways over the stance foot): the contact schedule
+//     found, every stance sole at its foothold in the output (forward kinematics of the output q:
+//     drift < 1 mm), the support of each step the stance sole alone in single support and the hull of
+//     both in double support, the swing foot carrying no force, and the output ZMP recomputed by
+//     MuJoCo's inverse dynamics (mj_rne, when built with MuJoCo; else our RNEA) inside that step's
+//     support on every step.
+//   - The moving-soles rates of DoubleSupport against finite differences of its positions.
+#include <cmath>
+#include <cstdio>
+
+#include "mrac/configuration.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "mrac/ik/landmark_resampling.hpp"
+#include "mrac/ik/leg_ik.hpp"
+#include "mrac/jacobian.hpp"
+#include "mrac/kinematics.hpp"
+#include "mrac/mocap/contact_phases.hpp"
+#include "mrac/pipeline/stepping.hpp"
+#include "mrac/zmp.hpp"
+#include "test_util.hpp"
+#if MRAC_TEST_WITH_MUJOCO
+#include "mrac/formats/mjcf_writer.hpp"
+#include "mujoco_util.hpp"
+#endif
+
+using namespace mrac;
+
+namespace {
+
+constexpr double kRate = 120.0;
+double minimumJerk(double u) { return u * u * u * (10 - 15 * u + 6 * u * u); }
+
+// The walk: right and left swings of `swing` s alternating with `ds` s of double support, strides per
+// foot given; each swing lifts the ankle by `lift` (sin) and carries it forward (minimum jerk). The
+// pelvis follows the stance foot laterally and the feet's mean fore and aft (the support point, blended
+// through double support, smoothed by a Gaussian of 0.15 s); the other landmarks move with it.
+struct SyntheticWalk {
+  LandmarkMotion lm;
+  std::array<int, 2> swings{};
+};
+
+SyntheticWalk makeWalk(const Robot& robot, double swing, double ds, double lift) {
+  const std::vector<double> strides[2] = {{0.1, 0.2, 0.2, 0.1}, {0.2, 0.2, 0.2}};
+  LandmarkFrame L0 = ik::robotLandmarks(robot, robot.standing_q);
+  const size_t ankle[2] = {static_cast<size_t>(Landmark::RAnkle), static_cast<size_t>(Landmark::LAnkle)};
+  {  // the legs' landmarks (not IK tasks: robotLandmarks leaves them) from the robot standing
+    Data d(robot.model);
+    forwardKinematics(robot.model, d, robot.standing_q);
+    for (int s = 0; s < 2; ++s) {
+      const ik::LegChain chain = ik::makeLegChain(robot, s);
+      auto jointAt = [&](int leg_index) {
+        const int j = robot.feet[s].leg_joints[static_cast<size_t>(leg_index)];
+        for (int c = 0; c < chain.dof(); ++c)
+          if (chain.joints[static_cast<size_t>(c)] == j) return d.oMi[static_cast<size_t>(chain.bodies[static_cast<size_t>(c)])].p;
+        return Vec3(Vec3::Zero());
+      };
+      L0.p[static_cast<size_t>(s == 0 ? Landmark::RHip : Landmark::LHip)] = jointAt(robot.feet[s].hip);
+      L0.p[static_cast<size_t>(s == 0 ? Landmark::RKnee : Landmark::LKnee)] = jointAt(robot.feet[s].knee);
+      L0.p[ankle[s]] = framePlacement(robot.model, d, robot.feet[s].ankle_frame).p;
+    }
+  }
+  const double half = swing + ds, t_first = 1.0;
+  std::vector<double> start[2];  // swing start times per foot
+  for (size_t k = 0; k < strides[0].size(); ++k) start[0].push_back(t_first + 2 * k * half);
+  for (size_t k = 0; k < strides[1].size(); ++k) start[1].push_back(t_first + (2 * k + 1) * half);
+  const double duration = start[0].back() + swing + 1.0;
+  const int n = static_cast<int>(duration * kRate);
+  SyntheticWalk w;
+  w.lm.rate = kRate;
+  w.lm.source = "synthetic walk";
+  w.lm.tasks = w.lm.tasks_requested = TaskMode::Stepping;
+  w.lm.frames.assign(n, L0);
+  std::array<FootTrack, 2> tracks;
+  std::vector<Vec3> foot[2];
+  for (int s = 0; s < 2; ++s) {
+    w.swings[s] = static_cast<int>(strides[s].size());
+    for (int f = 0; f < n; ++f) {
+      const double t = f / kRate;
+      double x = 0, z = 0;
+      for (size_t k = 0; k < strides[s].size(); ++k) {
+        if (t >= start[s][k] + swing) x += strides[s][k];
+        if (t >= start[s][k] && t < start[s][k] + swing) {
+          const double u = (t - start[s][k]) / swing;
+          x += strides[s][k] * minimumJerk(u);
+          z = lift * std::sin(M_PI * u);
+        }
+      }
+      const Vec3 p = L0.p[ankle[s]] + Vec3(x, 0, z);
+      foot[s].push_back(p);
+      tracks[s].heel.push_back(p);
+      tracks[s].toe.push_back(p + Vec3(0.12, 0, 0.02 - L0.p[ankle[s]].z()));
+    }
+  }
+  // The support point: the stance foot in single support, blended from one to the other in double support.
+  std::vector<Vec3> support(n);
+  for (int f = 0; f < n; ++f) {
+    const double t = f / kRate;
+    double wl = 0.5;  // weight of the left foot
+    for (int s = 0; s < 2; ++s)
+      for (size_t k = 0; k < start[s].size(); ++k) {
+        const double b = start[s][k], e = b + swing;
+        if (t >= b && t < e) wl = s == 0 ? 1.0 : 0.0;  // the other foot stands
+        if (t >= e && t < e + ds) {  // double support after foot s landed: towards it
+          const double u = minimumJerk((t - e) / ds);
+          const bool last = (s == 0 && k + 1 == start[0].size());
+          const double to = last ? 0.5 : (s == 0 ? 0.0 : 1.0);
+          wl = (s == 0 ? 1.0 : 0.0) * (1 - u) + to * u;
+        }
+        if (t >= b - ds && t < b && k == 0 && s == 0) wl = 0.5 + 0.5 * minimumJerk((t - (b - ds)) / ds);
+      }
+    support[f] = (1 - wl) * foot[0][f] + wl * foot[1][f];
+  }
+  const int sig = static_cast<int>(0.15 * kRate);
+  for (int f = 0; f < n; ++f) {
+    Vec3 c = Vec3::Zero();
+    double ws = 0;
+    for (int j = -3 * sig; j <= 3 * sig; ++j) {
+      const int i = std::clamp(f + j, 0, n - 1);
+      const double g = std::exp(-0.5 * j * j / (sig * sig));
+      c += g * support[i];
+      ws += g;
+    }
+    c /= ws;
+    Vec3 shift = c - 0.5 * (L0.p[ankle[0]] + L0.p[ankle[1]]);
+    shift.z() = 0;
+    LandmarkFrame& fr = w.lm.frames[f];
+    for (int l = 0; l < kLandmarkCount; ++l) fr.p[l] = L0.p[l] + shift;
+    for (int s = 0; s < 2; ++s) fr.p[ankle[s]] = foot[s][f];
+  }
+  w.lm.actor_contacts = detectContacts(tracks, kRate);
+  for (int s = 0; s < 2; ++s) {
+    w.lm.actor_foot_yaw[s].assign(n, 0.0);
+    const size_t hip = static_cast<size_t>(s == 0 ? Landmark::RHip : Landmark::LHip);
+    const size_t knee = static_cast<size_t>(s == 0 ? Landmark::RKnee : Landmark::LKnee);
+    w.lm.robot_leg_length[s] = (L0.p[hip] - L0.p[knee]).norm() + (L0.p[knee] - L0.p[ankle[s]]).norm();
+  }
+  return w;
+}
+
+#if MRAC_TEST_WITH_MUJOCO
+// The ZMP of a motion from MuJoCo's inverse dynamics (as test_filter_mujoco's).
+struct Oracle {
+  const Robot& r;
+  test::MjModelPtr mm;
+  test::MjDataPtr md;
+  test::MjMap map;
+  std::vector<mjtNum> rne;
+  explicit Oracle(const Robot& robot) : r(robot) {
+    const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo", "");
+    mm = test::loadMjcf(formats::writeMjcf(formats::configuredDescription(files.urdf, files.config)));
+    md.reset(mj_makeData(mm.get()));
+    map = test::mapModels(r.model, mm.get());
+    rne.resize(mm->nv);
+  }
+  Vec2 zmp(const VecX& q, const VecX& v, const VecX& a) {
+    test::setMujocoState(r.model, map, mm.get(), md.get(), q, v, a);
+    mj_kinematics(mm.get(), md.get());
+    mj_comPos(mm.get(), md.get());
+    mj_comVel(mm.get(), md.get());
+    mj_rne(mm.get(), md.get(), 1, rne.data());
+    const VecX tau = test::forceFromMujoco(r.model, map, q, rne.data());
+    const Pose X = basePose(q);
+    const Vec3 force = X.R * tau.segment<3>(3);
+    Vec6 f_net;
+    f_net << X.R * tau.head<3>() + X.p.cross(force), force;
+    return zmpOfWrench(f_net).p.head<2>();
+  }
+  static const char* name() { return "MuJoCo's mj_rne"; }
+};
+#else
+struct Oracle {
+  const Robot& r;
+  Data d;
+  explicit Oracle(const Robot& robot) : r(robot), d(robot.model) {}
+  Vec2 zmp(const VecX& q, const VecX& v, const VecX& a) { return computedZmp(r.model, d, q, v, a).p.head<2>(); }
+  static const char* name() { return "mrac's RNEA (built without MuJoCo)"; }
+};
+#endif
+
+ConvexPolygon rowPolygon(const ClipResult& r, int k) {
+  Vec2 v[kMaxSupportVertices];
+  const int n = static_cast<int>(r.support_count(k, 0));
+  for (int i = 0; i < n; ++i) v[i] = Vec2(r.support(k, 2 * i), r.support(k, 2 * i + 1));
+  return ConvexPolygon::hull(v, n);
+}
+
+}  // namespace
+
+TEST(Stepping, SyntheticWalkKeepsItsFootholdsAndItsZmpInTheCurrentSupport) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const SyntheticWalk w = makeWalk(robot, 0.6, 0.4, 0.08);
+  const ContactSchedule& c = w.lm.actor_contacts;
+  ASSERT_EQ(c.steps(0), w.swings[0]);
+  ASSERT_EQ(c.steps(1), w.swings[1]);
+  ASSERT_EQ(c.flightFrames(), 0);
+
+  ClipOutput out;
+  out.landmarks = w.lm;
+  FeasibilityReport::Stepping figures;
+  const ik::SteppingSchedule sched = steppingIk(robot, out, ik::IkOptions(), {}, figures);
+  const ik::JointTrajectory& ref = out.trajectory;
+  ASSERT_EQ(sched.size(), ref.size());
+  EXPECT_EQ(figures.footholds[0], w.swings[0] + 1);
+  EXPECT_EQ(figures.footholds[1], w.swings[1] + 1);
+  EXPECT_EQ(sched.unreachable, 0);
+  EXPECT_LT(sched.max_stance_error, 1e-9) << "the IK's stance soles at their footholds";
+
+  PipelineOptions po;
+  filterStepping(robot, ref, sched, po, figures, out, nullptr);
+  const ClipResult& r = out.result;
+  const FeasibilityReport& rep = out.report;
+  ASSERT_FALSE(rep.lost) << rep.lost_reason << " at " << rep.lost_at << " s";
+  ASSERT_EQ(r.steps(), ref.size());
+  ASSERT_EQ(r.stance.rows(), r.steps());
+
+  // Independently of the filter: the output's soles by forward kinematics, its ZMP by the oracle.
+  Oracle oracle(robot);
+  Data d(robot.model);
+  double drift = 0, worst = -INFINITY, sole_area = 0, hull_area = 0;
+  int single = 0, both = 0, swing_force = 0;
+  for (int k = 0; k < r.steps(); ++k) {
+    forwardKinematics(robot.model, d, r.q[k]);
+    const bool st[2] = {r.stance(k, 0) > 0.5, r.stance(k, 1) > 0.5};
+    for (int s = 0; s < 2; ++s)
+      if (st[s]) {
+        const double e = (framePlacement(robot.model, d, robot.feet[s].sole_frame).p - sched.sole[s][k].p).norm();
+        drift = std::max(drift, e);
+      }
+    const ConvexPolygon support = rowPolygon(r, k);
+    if (st[0] && st[1]) {
+      ++both;
+      hull_area = std::max(hull_area, support.area());
+    } else {
+      ++single;
+      sole_area = std::max(sole_area, support.area());
+      for (int s = 0; s < 2; ++s)
+        if (!st[s] && r.foot_force[s](k, 2) != 0.0) ++swing_force;
+    }
+    worst = std::max(worst, support.signedDistance(oracle.zmp(r.q[k], r.v[k], r.a[k])));
+  }
+  std::printf(
+      "synthetic walk: %d steps (%d single support, %d double), torso lowered on %d samples (up to %.1f mm), "
+      "stance drift %.2e m (the report's %.2e), output ZMP (%s) at worst %.2f mm inside the current support, "
+      "modified %.2f s, largest torso shift %.1f cm, verdict %s\n",
+      r.steps(), single, both, figures.torso_lowered, 1e3 * figures.max_torso_lowering, drift,
+      rep.stepping.max_stance_drift, Oracle::name(), -1e3 * worst, rep.modified_time, 100 * rep.max_torso_shift,
+      verdictName(rep.verdict));
+  EXPECT_LT(drift, 1e-3) << "stance-foot drift in the output";
+  EXPECT_NEAR(drift, rep.stepping.max_stance_drift, 1e-12);
+  EXPECT_LT(worst, 1e-6) << "the output ZMP inside the current support on every step";
+  EXPECT_GT(single, 0);
+  EXPECT_GT(both, 0);
+  EXPECT_LT(sole_area, 0.6 * hull_area) << "single support is one sole, double support the hull of both";
+  EXPECT_EQ(swing_force, 0) << "the swing foot carries no force";
+  EXPECT_GT(rep.reference_time_outside, 0) << "the reference must leave the support for the filter to matter";
+  EXPECT_NE(rep.verdict, Verdict::Infeasible) << (rep.reasons.empty() ? "" : rep.reasons.front());
+}
+
+// DoubleSupport with moving soles: the leg rates it gives (and the accelerations) are the derivatives of
+// the leg angles it solves for soles moving along a known path (central differences).
+TEST(Stepping, MovingSoleRatesMatchFiniteDifferences) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  ik::DoubleSupport ds(robot, robot.standing_q);
+  const Pose S0 = ds.sole(0), S1 = ds.sole(1);
+  const Pose B0 = basePose(robot.standing_q);
+  // Right sole lifting and moving forward and turning, base moving: p(t), yaw(t) smooth.
+  auto sole = [&](double t, Vec6* tw, Vec6* ac) {
+    const Vec3 p = S0.p + Vec3(0.05 * t * t, 0.01 * t, 0.03 * std::sin(t));
+    const double yaw = 0.2 * t * t;
+    if (tw) *tw << 0, 0, 0.4 * t, 0.1 * t, 0.01, 0.03 * std::cos(t);
+    if (ac) *ac << 0, 0, 0.4, 0.1, 0, -0.03 * std::sin(t);
+    return Pose(Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix() * S0.R, p);
+  };
+  auto base = [&](double t) { return Pose(B0.R, B0.p + Vec3(0.02 * t, 0.01 * t * t, -0.02 * t)); };
+  const double t = 0.5, h = 1e-4;
+  VecX qm = robot.standing_q, q = robot.standing_q, qp = robot.standing_q;
+  for (int it = 0; it < 3; ++it)
+    for (auto [tt, qq] : {std::pair<double, VecX*>{t - h, &qm}, {t, &q}, {t + h, &qp}}) {
+      ds.setSoles(sole(tt, nullptr, nullptr), S1);
+      ds.solve(base(tt), *qq);
+    }
+  Vec6 tw[2] = {Vec6::Zero(), Vec6::Zero()}, ac[2] = {Vec6::Zero(), Vec6::Zero()};
+  sole(t, &tw[0], &ac[0]);
+  const Pose Bt = base(t);
+  Vec6 vB, aB;
+  vB << 0, 0, 0, Bt.R.transpose() * Vec3(0.02, 0.02 * t, -0.02);
+  aB << 0, 0, 0, Bt.R.transpose() * Vec3(0, 0.02, 0);
+  VecX v = VecX::Zero(robot.model.nv), a = VecX::Zero(robot.model.nv);
+  Data data(robot.model);
+  ds.setSoles(sole(t, nullptr, nullptr), S1);
+  ds.velocities(q, vB, tw, v);
+  ds.accelerations(q, v, aB, ac, a, data);
+  double ev = 0, ea = 0;
+  for (int s = 0; s < 2; ++s)
+    for (int k = 0; k < ds.leg(s).dof(); ++k) {
+      const int iq = ds.leg(s).q_index[k], iv = ds.leg(s).v_index[k];
+      ev = std::max(ev, std::abs((qp(iq) - qm(iq)) / (2 * h) - v(iv)));
+      ea = std::max(ea, std::abs((qp(iq) - 2 * q(iq) + qm(iq)) / (h * h) - a(iv)));
+    }
+  std::printf("moving soles: leg rates within %.1e rad/s, accelerations within %.1e rad/s² of finite differences\n",
+              ev, ea);
+  EXPECT_LT(ev, 1e-6);
+  EXPECT_LT(ea, 1e-3);
+}
