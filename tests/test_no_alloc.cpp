@@ -87,3 +87,43 @@ TEST(NoAlloc, FilterStepDoesNotAllocate) {
   EXPECT_GT(modifying, 0) << "the run must include modification steps";
   EXPECT_EQ(g_allocations.load(), 0);
 }
+
+#include "mrac/kinematics.hpp"
+
+// Stepping (MracFilter::setFeet): a new contact set and moving sole targets every step, the support
+// switching between both soles and one: no allocation per step either.
+TEST(NoAlloc, FilterStepWithChangingFeetDoesNotAllocate) {
+  const Robot r = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  Data d(r.model);
+  const std::vector<test::Wave> waves = {{r.model.jointIndex("r_shoulder_pitch"), 0.7, 2 * M_PI * 0.8, 0.0}};
+  std::vector<test::ReferenceStep> ref;
+  for (int k = 0; k < 400; ++k)
+    ref.push_back(test::referenceAt(r, d, waves, Vec3(0.01, 0.0, 0), 2 * M_PI * 0.7, k / 200.0));
+  forwardKinematics(r.model, d, ref[0].q);
+  const Pose sole0[2] = {framePlacement(r.model, d, r.feet[0].sole_frame),
+                         framePlacement(r.model, d, r.feet[1].sole_frame)};
+  FilterOptions o;
+  MracFilter f(r, o);
+  f.reset(ref[0].q, ref[0].v);
+  f.step(ref[0].q, ref[0].v, ref[0].a);
+  const double both = f.support().area();
+  int single = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (size_t k = 1; k < ref.size(); ++k) {
+    const bool lifted = (k / 50) % 2 == 1;  // the left foot stands, then lifts 1 mm per step, and so on
+    const bool stance[2] = {true, !lifted};
+    Pose sole[2] = {sole0[0], sole0[1]};
+    Vec6 tw[2] = {Vec6::Zero(), Vec6::Zero()}, ac[2] = {Vec6::Zero(), Vec6::Zero()};
+    if (lifted) {
+      sole[1].p.z() += 0.001 * static_cast<double>(k % 50);
+      tw[1](5) = 0.2;
+    }
+    f.setFeet(stance, sole, tw, ac);
+    f.step(ref[k].q, ref[k].v, ref[k].a);
+    single += lifted && f.support().area() < 0.6 * both;
+  }
+  g_counting = false;
+  EXPECT_GT(single, 0) << "the run must include single-support steps";
+  EXPECT_EQ(g_allocations.load(), 0);
+}

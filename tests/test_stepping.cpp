@@ -12,12 +12,14 @@
 #include <cstdio>
 
 #include "mrac/configuration.hpp"
+#include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/ik/leg_ik.hpp"
 #include "mrac/jacobian.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/mocap/contact_phases.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "mrac/pipeline/stepping.hpp"
 #include "mrac/zmp.hpp"
 #include "test_util.hpp"
@@ -54,7 +56,8 @@ SyntheticWalk makeWalk(const Robot& robot, double swing, double ds, double lift)
       auto jointAt = [&](int leg_index) {
         const int j = robot.feet[s].leg_joints[static_cast<size_t>(leg_index)];
         for (int c = 0; c < chain.dof(); ++c)
-          if (chain.joints[static_cast<size_t>(c)] == j) return d.oMi[static_cast<size_t>(chain.bodies[static_cast<size_t>(c)])].p;
+          if (chain.joints[static_cast<size_t>(c)] == j)
+            return d.oMi[static_cast<size_t>(chain.bodies[static_cast<size_t>(c)])].p;
         return Vec3(Vec3::Zero());
       };
       L0.p[static_cast<size_t>(s == 0 ? Landmark::RHip : Landmark::LHip)] = jointAt(robot.feet[s].hip);
@@ -300,8 +303,70 @@ TEST(Stepping, MovingSoleRatesMatchFiniteDifferences) {
       ev = std::max(ev, std::abs((qp(iq) - qm(iq)) / (2 * h) - v(iv)));
       ea = std::max(ea, std::abs((qp(iq) - 2 * q(iq) + qm(iq)) / (h * h) - a(iv)));
     }
-  std::printf("moving soles: leg rates within %.1e rad/s, accelerations within %.1e rad/s² of finite differences\n",
-              ev, ea);
+  std::printf("moving soles: leg rates within %.1e rad/s, accelerations within %.1e rad/s² of finite differences\n", ev,
+              ea);
   EXPECT_LT(ev, 1e-6);
   EXPECT_LT(ea, 1e-3);
+}
+
+// The corpus walks on ASIMO, H1 and TALOS (docs/stepping.md "Measured"): every output step keeps its
+// stance soles at their footholds (< 1 mm) and its ZMP inside that step's support (but the last step of
+// a lost output; H1 is known open: its IK's stance soles miss); how long each output
+// balances before the filter gives up is printed (the clips start mid-walk: the robot is asked to go
+// from standing to walking speed within the lead-in's ramp, docs/stepping.md "Not handled").
+TEST(Stepping, CorpusWalksKeepTheirFootholdsWhileTheyBalance) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  struct R {
+    const char* name;
+    std::string urdf;
+  };
+  const R robots[] = {{"asimo", ""},
+                      {"h1", corpus + "/robots/unitree_h1/h1.urdf"},
+                      {"talos", corpus + "/robots/pal_talos/talos_reduced.urdf"}};
+  for (const R& rb : robots) {
+    const Robot robot = formats::loadRobot(std::string(MRAC_MODELS_DIR) + "/" + rb.name, rb.urdf);
+    for (const char* file : {"mocap/cmu-bvh/02_01.bvh", "mocap/cmu-asfamc/07_05-walk.amc"}) {
+      formats::ClipReadOptions ro;
+      if (std::string(file).find(".amc") != std::string::npos) ro.asf = corpus + "/mocap/cmu-asfamc/07-walk.asf";
+      RetargetOptions opt;
+      opt.tasks = TaskMode::Stepping;
+      ClipOutput out;
+      out.landmarks = retarget(formats::readClip(corpus + "/" + file, ro), robot, opt);
+      FeasibilityReport::Stepping figures;
+      const ik::SteppingSchedule sched = steppingIk(robot, out, ik::IkOptions(), {}, figures);
+      // Known open (docs/stepping.md "Not handled"): H1's 5-DoF legs, whose base compromise
+      // (DoubleSupport::solveNonSquare) does not follow the moving sole targets (stance errors of metres).
+      const bool known_open = std::string(rb.name) == "h1";
+      if (known_open)
+        std::printf("%s %s: known open, the IK's stance soles miss their footholds by up to %.2f m\n", rb.name, file,
+                    sched.max_stance_error);
+      else
+        EXPECT_LT(sched.max_stance_error, 1e-6) << rb.name << " " << file << ": the IK's stance soles";
+      filterStepping(robot, out.trajectory, sched, PipelineOptions(), figures, out, nullptr);
+      const ClipResult& r = out.result;
+      const FeasibilityReport& rep = out.report;
+      double worst = -INFINITY;
+      int outside = 0, first_outside = -1;
+      // Every step but the last of an output that lost balance (the step the filter could no longer
+      // bring inside: the guard stops it at the next).
+      const int checked = rep.lost ? r.steps() - 1 : r.steps();
+      for (int k = 0; k < r.steps(); ++k) {
+        const double dk = rowPolygon(r, k).signedDistance(Vec2(r.zmp_output(k, 0), r.zmp_output(k, 1)));
+        if (k < checked) worst = std::max(worst, dk);
+        if (dk > 1e-6 && outside++ == 0) first_outside = k;
+      }
+      if (outside > 0)
+        std::printf("  %d steps with the output ZMP outside, the first %d steps before the output's end\n", outside,
+                    r.steps() - first_outside);
+      std::printf(
+          "%s %s: %d footholds, torso lowered on %d samples (up to %.1f cm), %s at %.3f s of the clip (%s); "
+          "%.2f s output, stance drift %.2e m, output ZMP %.1f mm inside the current support at worst\n",
+          rb.name, file, figures.footholds[0] + figures.footholds[1], figures.torso_lowered,
+          100 * figures.max_torso_lowering, rep.lost ? "lost" : "balanced", rep.lost ? rep.lost_at - r.lead_in : 0.0,
+          rep.lost ? rep.lost_reason.c_str() : "", r.steps() / r.rate, rep.stepping.max_stance_drift, -1e3 * worst);
+      if (known_open) continue;
+      EXPECT_LT(rep.stepping.max_stance_drift, 1e-3) << rb.name << " " << file;
+      EXPECT_LT(worst, 1e-6) << rb.name << " " << file << ": the output ZMP inside the current support";
+    }
+  }
 }

@@ -377,6 +377,10 @@ ClipFile readClipOutput(const std::string& path) {
   r.torso_modified = f.table("torso/modified", 7, T);
   r.delta = f.table("torso/delta", 6, T);
   if (f.has("torso/preview")) r.preview = f.table("torso/preview", 3, T);  // absent in older files
+  if (f.has("support/stance")) {  // --tasks stepping only
+    r.stance = f.table("support/stance", 2, T);
+    f.integers(r.stance, "support/stance", 0, 1);
+  }
   const char* side[2] = {"right", "left"};
   for (int k = 0; k < 2; ++k) {
     const std::string g = std::string("feet/") + side[k] + "/";

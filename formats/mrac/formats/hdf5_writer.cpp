@@ -68,7 +68,7 @@ constexpr unsigned kDeflateLevel = 1;
 bool compressible(const std::string& name) {
   for (const char* n : {"time", "polygon", "polygon_count", "shrunk", "shrunk_count", "desired", "modified", "delta",
                         "preview", "reference_supported", "mode", "flight", "distribution", "modification_iterations",
-                        "residual_paper", "residual_exact", "corners"})
+                        "residual_paper", "residual_exact", "corners", "stance"})
     if (name == n) return true;
   return false;
 }
@@ -272,6 +272,8 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.table(s, "polygon_count", r.support_count, "", "vertices of the support polygon");
   h.table(s, "shrunk", r.support_shrunk, "m", "support polygon shrunk by the safety margin (NaN padded)");
   h.table(s, "shrunk_count", r.support_shrunk_count, "", "vertices of the shrunk polygon");
+  if (r.stance.rows() == r.steps() && r.steps() > 0)  // --tasks stepping: the contact schedule
+    h.table(s, "stance", r.stance, "", "1 when the foot stands: right, left (the support is their soles' hull)");
 
   const hid_t t = h.group("torso");
   h.table(t, "desired", r.torso_desired, "m, -", "desired torso pose: x y z qw qx qy qz");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace mrac::formats {
 
@@ -258,6 +259,30 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
     rep.froude_timing = p["froude_timing"].get<bool>();
     rep.leg_scale = numberField(path, "report", p, "playback.", "leg_scale", 1.0);
     rep.playback_speed = numberField(path, "report", p, "playback.", "playback_speed", rep.speed);
+  }
+  if (old.contains("stepping")) {  // --tasks stepping: the plan's and the IK's figures, not in the tables
+    const json& p = old["stepping"];
+    if (!p.is_object()) refuse(path, "report", "stepping is not an object");
+    FeasibilityReport::Stepping& st = rep.stepping;
+    st.used = true;
+    auto pair = [&](const char* key, auto* out, bool count) {
+      if (!p.contains(key)) return;
+      const json& a = p[key];
+      if (!a.is_array() || a.size() != 2 || !a[0].is_number() || !a[1].is_number() ||
+          (count && (!a[0].is_number_integer() || !a[1].is_number_integer())))
+        refuse(path, "report",
+               std::string("stepping.") + key + " is not a [right, left] pair of " + (count ? "counts" : "numbers"));
+      for (size_t k = 0; k < 2; ++k) out[k] = a[k].get<std::remove_pointer_t<decltype(out)>>();
+    };
+    pair("footholds", st.footholds, true);
+    pair("unreachable_frames", st.unreachable_frames, true);
+    pair("max_reach", st.max_reach, false);
+    st.torso_lowered = countField(path, "report", p, "stepping.", "torso_lowered_steps");
+    st.max_torso_lowering = numberField(path, "report", p, "stepping.", "max_torso_lowering_m", 0.0);
+    st.legs_unreachable = countField(path, "report", p, "stepping.", "legs_unreachable_steps");
+    st.max_stance_drift = numberField(path, "report", p, "stepping.", "max_stance_drift_m", 0.0);
+    st.single_support_time = numberField(path, "report", p, "stepping.", "single_support_s", 0.0);
+    st.double_support_time = numberField(path, "report", p, "stepping.", "double_support_s", 0.0);
   }
   if (old.contains("preview")) {  // the torso preview: how the output was filtered, not in the tables
     const json& p = old["preview"];

@@ -195,6 +195,18 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
           {"flight_s", num(r.actor_flight)},
           {"flight_phases_s", phasesJson(r.actor_flight_phases)},
           {"stance_s", {{"right", phasesJson(r.actor_stance[0])}, {"left", phasesJson(r.actor_stance[1])}}}}}};
+  if (r.stepping.used) {  // --tasks stepping (docs/stepping.md)
+    const FeasibilityReport::Stepping& st = r.stepping;
+    j["stepping"] = {{"footholds", {st.footholds[0], st.footholds[1]}},
+                     {"unreachable_frames", {st.unreachable_frames[0], st.unreachable_frames[1]}},
+                     {"max_reach", {num(st.max_reach[0]), num(st.max_reach[1])}},
+                     {"torso_lowered_steps", st.torso_lowered},
+                     {"max_torso_lowering_m", num(st.max_torso_lowering)},
+                     {"legs_unreachable_steps", st.legs_unreachable},
+                     {"max_stance_drift_m", num(st.max_stance_drift)},
+                     {"single_support_s", num(st.single_support_time)},
+                     {"double_support_s", num(st.double_support_time)}};
+  }
   if (!r.tasks.empty())  // run from a clip (processMotion)
     j["playback"] = {{"speed", num(r.speed)},
                      {"froude_timing", r.froude_timing},

@@ -17,6 +17,12 @@ void SteppingOptions::validate() const {
   if (!(min_knee_bend >= 0 && min_knee_bend < 1.5))
     throw std::invalid_argument("stepping options: min_knee_bend = " + std::to_string(min_knee_bend) +
                                 " rad must be in [0, 1.5)");
+  if (!(min_end_swing >= 0 && min_end_swing <= 2))
+    throw std::invalid_argument("stepping options: min_end_swing = " + std::to_string(min_end_swing) +
+                                " s must be in [0, 2]");
+  if (!(max_flight_bridge >= 0 && max_flight_bridge <= 1))
+    throw std::invalid_argument("stepping options: max_flight_bridge = " + std::to_string(max_flight_bridge) +
+                                " s must be in [0, 1]");
 }
 
 namespace {
@@ -99,7 +105,16 @@ JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion
   VecX q0 = robot.standing_q;
   {
     const Pose S0 = ds.sole(0), S1 = ds.sole(1);
-    const Pose T0 = plan.sole[0][0], T1 = plan.sole[1][0];
+    Pose T[2];  // a swinging foot: where it stands before the clip (1.)
+    for (int s = 0; s < 2; ++s) {
+      T[s] = plan.sole[s][0];
+      if (plan.stance[s][0]) continue;
+      if (!plan.holds[s].empty() && plan.holds[s].front().begin <= stepping.min_end_swing * motion.rate)
+        T[s] = plan.sole[s][plan.holds[s].front().begin];
+      else
+        T[s] = Pose(rotZ(yawOf(T[s].R)), Vec3(T[s].p.x(), T[s].p.y(), 0.0));
+    }
+    const Pose T0 = T[0], T1 = T[1];
     const double yaw_st = std::atan2(S0.R(1, 0) + S1.R(1, 0), S0.R(0, 0) + S1.R(0, 0));
     const double yaw_tg = std::atan2(T0.R(1, 0) + T1.R(1, 0), T0.R(0, 0) + T1.R(0, 0));
     const Mat3 Rz = rotZ(yaw_tg - yaw_st);
@@ -119,13 +134,46 @@ JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion
   // 1. Sole targets per sample.
   sched = SteppingSchedule();
   sched.rate = options.rate;
+  std::array<std::vector<VecX>, 2> ys;
+  std::array<std::vector<Pose>, 2> holds;  // the foothold of a standing sample
   for (int s = 0; s < 2; ++s) {
-    std::vector<VecX> y(N, VecX(4));
+    std::vector<VecX>& y = ys[s];
+    y.assign(N, VecX(4));
     sched.stance[s].assign(N, 0);
-    std::vector<int> hold(N, -1);  // the plan frame of a standing sample
+    std::vector<Pose>& hold = holds[s];
+    hold.resize(N);
     double yaw_prev = yawOf(plan.sole[s][0].R);
+    // Before the clip and after it a foot that swings there stands: on its first (last) foothold when
+    // that swing is shorter than min_end_swing (too short to step from anywhere else), else on the
+    // ground below its first (last) sole target; the lead-in starts in double support.
+    double stand_until = 0, stand_from = F - 1;  // clip frames
+    Pose first = plan.sole[s][0], last = plan.sole[s][F - 1];
+    first = Pose(rotZ(yawOf(first.R)), Vec3(first.p.x(), first.p.y(), 0.0));
+    last = Pose(rotZ(yawOf(last.R)), Vec3(last.p.x(), last.p.y(), 0.0));
+    if (!plan.stance[s][0] && !plan.holds[s].empty() &&
+        plan.holds[s].front().begin <= stepping.min_end_swing * motion.rate) {
+      stand_until = plan.holds[s].front().begin;
+      first = plan.sole[s][plan.holds[s].front().begin];
+    }
+    if (!plan.stance[s][F - 1] && !plan.holds[s].empty() &&
+        F - plan.holds[s].back().end <= stepping.min_end_swing * motion.rate) {
+      stand_from = plan.holds[s].back().end - 1;
+      last = plan.sole[s][plan.holds[s].back().end - 1];
+    }
     for (int k = 0; k < N; ++k) {
-      const double f = std::clamp((k * dt - lead) * motion.rate, 0.0, static_cast<double>(F - 1));
+      const double f_clip = (k * dt - lead) * motion.rate;
+      const double f = std::clamp(f_clip, 0.0, static_cast<double>(F - 1));
+      const bool before = f_clip < stand_until || (f_clip < 0 && !plan.stance[s][0]);
+      const bool after = f_clip > stand_from || (f_clip > F - 1 && !plan.stance[s][F - 1]);
+      if (before || after) {
+        const Pose& E = before ? first : last;
+        y[k].head<3>() = E.p;
+        y[k](3) = yaw_prev + wrapPi(yawOf(E.R) - yaw_prev);
+        yaw_prev = y[k](3);
+        sched.stance[s][k] = 1;
+        hold[k] = E;
+        continue;
+      }
       const int i = std::min(F - 1, static_cast<int>(std::floor(f)));
       const int j = std::min(F - 1, i + 1);
       const double u = f - i;
@@ -138,16 +186,39 @@ JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion
       yaw_prev = y[k](3);
       if (plan.stance[s][i] && (u == 0 || plan.stance[s][j])) {
         sched.stance[s][k] = 1;
-        hold[k] = i;
+        hold[k] = plan.sole[s][i];
       }
     }
+  }
+  // A short flight between a lift-off and the other foot's landing (a walk's, seen by the thresholds'
+  // hysteresis: tens of ms) is bridged: the foot that lifted stands on until the other lands.
+  for (int kb = 1; kb < N;) {
+    if (sched.stance[0][kb] || sched.stance[1][kb]) {
+      ++kb;
+      continue;
+    }
+    int ke = kb;
+    while (ke < N && !sched.stance[0][ke] && !sched.stance[1][ke]) ++ke;
+    const int s = sched.stance[0][kb - 1] ? 0 : 1;
+    if ((ke - kb) * dt <= stepping.max_flight_bridge && ke < N) {
+      for (int k = kb; k < ke; ++k) {
+        sched.stance[s][k] = 1;
+        holds[s][k] = holds[s][kb - 1];
+      }
+      ++sched.bridged;
+    }
+    kb = ke;
+  }
+  for (int s = 0; s < 2; ++s) {
+    std::vector<VecX>& y = ys[s];
+    const std::vector<Pose>& hold = holds[s];
     sched.sole[s].resize(N);
     sched.sole_velocity[s].assign(N, Vec6::Zero());
     sched.sole_acceleration[s].assign(N, Vec6::Zero());
     VecX ys, yd, ydd;
     for (int k = 0; k < N; ++k) {
-      if (hold[k] >= 0) {
-        sched.sole[s][k] = plan.sole[s][hold[k]];
+      if (sched.stance[s][k]) {
+        sched.sole[s][k] = hold[k];
         continue;
       }
       smoothSample(kernel, y, k, ys, yd, ydd);
@@ -285,16 +356,29 @@ JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion
     q = q_prev;
     for (int c2 = 0; c2 < nu; ++c2) q(m.jointQ(ub[c2])) = ysk(6 + c2);
     ds.setSoles(sched.sole[0][k], sched.sole[1][k]);
+    const VecX q_start = q;  // the warm start (the last sample's legs)
     DoubleSupportResult r = ds.solve(X, q);
     // Where smoothing carried the base past the legs' reach: lowered until they reach (the rates stay
-    // the smoothed ones; counted).
-    for (double drop = 0.002; !r.feet_exact && drop <= 0.1; drop += 0.002) {
-      Pose Xl = X;
-      Xl.p.z() -= drop;
-      r = ds.solve(Xl, q);
-      if (r.feet_exact) {
-        ++sched.lowered;
-        sched.max_lowering = std::max(sched.max_lowering, drop);
+    // the smoothed ones; counted), each try from the same warm start; none reaching: the first kept.
+    if (!r.feet_exact) {
+      const VecX q_first = q;
+      const DoubleSupportResult r_first = r;
+      bool reached = false;
+      for (double drop = 0.002; drop <= 0.1 + 1e-12; drop += 0.002) {
+        Pose Xl = X;
+        Xl.p.z() -= drop;
+        q = q_start;
+        r = ds.solve(Xl, q);
+        if (r.feet_exact) {
+          ++sched.lowered;
+          sched.max_lowering = std::max(sched.max_lowering, drop);
+          reached = true;
+          break;
+        }
+      }
+      if (!reached) {
+        q = q_first;
+        r = r_first;
       }
     }
     if (r.foot_position_error > 1e-3) ++sched.unreachable;

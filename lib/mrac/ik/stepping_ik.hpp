@@ -8,7 +8,13 @@
 //      footholds A and B goes from rest to rest, C² with the stances around it: minimum jerk from A to
 //      B (position and yaw) plus a vertical bump H·64σ³(1 − σ)³, H the plan's swing height over the line
 //      A–B (stepping_ik.cpp). A swing cut by the clip's start or end: the plan's sole pose interpolated
-//      at f(t), smoothed with solve_ik's B-spline kernel (pose, twist and classical acceleration).
+//      at f(t), smoothed with solve_ik's B-spline kernel (pose, twist and classical acceleration). Before
+//      the clip (the lead-in) and after it (lead-out, hold) both feet stand: a foot that swings at the
+//      clip's first (last) frame stands on that swing's foothold when the swing is shorter than
+//      min_end_swing (it is not stepped), else on the ground below that frame's target (the swing then
+//      starts or ends there). A flight of at most max_flight_bridge
+//      (both feet off for a few frames between a lift-off and a landing: the contact thresholds'
+//      hysteresis on a walk) is bridged: the foot that lifted stands on until the other lands.
 //   2. Start: the standing posture carried onto the frame-0 sole targets (base moved by the feet
 //      frame's shift and yaw, legs by leg IK): the lead-in blends from there.
 //   3. Torso target: the pelvis landmark (as the base link's pose), roll and pitch soft-limited to
@@ -37,6 +43,10 @@ namespace mrac::ik {
 
 struct SteppingOptions {
   double min_knee_bend = 0.3;  // θ_min [rad]: the knee bend at the reach limit of the torso placement
+  double min_end_swing = 0.25;  // [s]: a swing cut by the clip's start or end and shorter than this is
+                                // not stepped (the foot stands on that swing's foothold throughout)
+  double max_flight_bridge = 0.15;  // [s]: a flight this short (a walk's, seen by the contact thresholds'
+                                    // hysteresis) is bridged, the foot that lifted standing on
   /// Throws std::invalid_argument naming the option (min_knee_bend in [0, 1.5)).
   void validate() const;
 };
@@ -51,13 +61,14 @@ struct SteppingSchedule {
   double max_lowering = 0;  // m: the largest such move
   double max_stance_error = 0;  // m: the stance soles' largest position error in the output
   int unreachable = 0;  // samples whose legs missed a sole target by more than 1 mm
+  int bridged = 0;  // short flights bridged (SteppingOptions::max_flight_bridge)
   int size() const { return static_cast<int>(stance[0].size()); }
 };
 
 /// The stepping trajectory of `motion` (whole-body landmarks) with the footstep plan `plan` (made from
 /// the same motion). Throws std::invalid_argument for bad options or a plan of another length.
 JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion, const FootPlan& plan,
-                                const IkOptions& options, const SteppingOptions& stepping,
-                                SteppingSchedule& schedule, const StepProgress& progress = {});
+                                const IkOptions& options, const SteppingOptions& stepping, SteppingSchedule& schedule,
+                                const StepProgress& progress = {});
 
 }  // namespace mrac::ik

@@ -12,7 +12,8 @@ ik::SteppingSchedule steppingIk(const Robot& robot, ClipOutput& out, const ik::I
                                 const ik::StepProgress& progress, FeasibilityReport::Stepping& figures) {
   const FootPlan plan = planFootsteps(out.landmarks, robot);
   ik::SteppingSchedule schedule;
-  out.trajectory = ik::solveSteppingIk(robot, out.landmarks, plan, ik_options, ik::SteppingOptions(), schedule, progress);
+  out.trajectory =
+      ik::solveSteppingIk(robot, out.landmarks, plan, ik_options, ik::SteppingOptions(), schedule, progress);
   figures = FeasibilityReport::Stepping();
   figures.used = true;
   for (int s = 0; s < 2; ++s) {
