@@ -56,6 +56,7 @@ add_library(mrac_core
   mrac/filter/torso_motion.cpp
   mrac/filter/synchronisation.cpp
   mrac/filter/zmp_preview.cpp
+  mrac/filter/yaw_friction.cpp
   mrac/filter/force_distribution.cpp
   mrac/filter/force_distribution_optimal.cpp
   mrac/filter/mrac_filter.cpp

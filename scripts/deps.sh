@@ -8,7 +8,7 @@ pkgs=(cmake g++ clang-14 libclang-rt-14-dev make pkg-config libeigen3-dev liburd
 # npz and ROS 2 exports the same way (tests/test_export.cpp), clang-format for CI's layout check:
 # scripts/format.sh; Slurm and munge for the sharded batch on a real single-node Slurm the test
 # starts itself: tests/test_slurm.cpp, docs/cluster.md).
-[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py python3-numpy python3-yaml clang-format-14 slurm-wlm munge)
+[ "${1:-}" = "--test" ] && pkgs+=(chromium python3-h5py python3-numpy python3-scipy python3-yaml clang-format-14 slurm-wlm munge)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

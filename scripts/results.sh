@@ -20,7 +20,7 @@ clip=$CMU/13_26.bvh
 files=()
 for s in 1.5 1 0.6667 0.1; do
   for m in exact paper; do
-    "$MRAC" run "$clip" --tasks upper-body --speed "$s" --modification "$m" --preview off -o "$OUT/13_26_${m}_x$s.h5" > /dev/null || true  # exit 5 = infeasible, still written
+    "$MRAC" run "$clip" --tasks upper-body --speed "$s" --modification "$m" --preview off --yaw-limit off -o "$OUT/13_26_${m}_x$s.h5" > /dev/null || true  # exit 5 = infeasible, still written
   done
   files+=("$OUT/13_26_exact_x$s.h5")
 done

@@ -48,6 +48,7 @@ if(NOT MRAC_SANITIZER_BUILD)
   mrac_add_test(test_no_alloc SOURCES test_no_alloc.cpp)
 endif()
 mrac_add_test(test_filter SOURCES test_filter.cpp)
+mrac_add_test(test_yaw_friction SOURCES test_yaw_friction.cpp)
 # Ipopt's linear solver is the program's choice: this one starts without the dense MA27 (MUMPS).
 mrac_add_test(test_optimise SOURCES test_optimise.cpp NO_DENSE_MA27)
 # Issue 11 item 3: regression tests of the filter's fidelity to the paper.

@@ -32,6 +32,7 @@ SpeedRow runAt(const Robot& robot, const SkeletonMotion& motion, double speed, T
   o.retarget.tasks = tasks;
   o.filter.modification = modification;
   o.preview = PreviewMode::Off;  // the paper's time-local filter (the preview would plan ahead of it)
+  o.filter.friction = 0.0;  // nor the yaw limit (beyond the paper)
   const ClipOutput out = processMotion(robot, motion, o);
   SpeedRow r{speed,
              out.report.reference_time_outside,

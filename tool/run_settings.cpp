@@ -72,6 +72,11 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                   "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "auto", "on"}));
+  sub->add_option("--yaw-limit", s.yaw_limit,
+                  "Keep the ground wrench's vertical moment within what friction lets the feet carry, by turning "
+                  "the torso (beyond the paper, experimental, docs/filter.md): on, or off (the paper)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"on", "off"}));
   sub->add_option("--timing", s.timing,
                   "Clip timing: clip (as recorded, times --speed) or froude (retimed for the robot's size, "
                   "t * sqrt(l_robot / l_actor) with l the leg lengths; beyond the paper)")
@@ -237,6 +242,7 @@ std::string settingsJson(const RunSettings& s) {
     j["skeleton_map"] = s.skeleton_map;
     j["skeleton_map_sha256"] = s.skeleton_map_sha256;
   }
+  if (s.yaw_limit != "off") j["yaw_limit"] = s.yaw_limit;  // only when on: earlier outputs keep their hash
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
   if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;
@@ -278,6 +284,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   o.preview = parsePreviewMode(s.preview);  // checked by the flag (IsMember)
   o.froude_timing = s.timing == "froude";
   o.feasibility.friction_coefficient = s.friction;
+  o.filter.friction = s.yaw_limit == "on" ? s.friction : 0.0;
   if (s.progress == "yes" || (s.progress == "auto" && ::isatty(STDERR_FILENO)))
     o.progress = progressPrinter(s.progress == "yes");
   return o;

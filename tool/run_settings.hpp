@@ -24,6 +24,7 @@ struct RunSettings {
   std::string modification = "exact";  // exact | paper
   std::string distribution = "auto";  // auto | geometric | optimised
   std::string preview = "auto";  // off | auto | on (PipelineOptions::preview)
+  std::string yaw_limit = "off";  // on | off (FilterOptions::friction: the yaw moment kept within friction)
   std::string timing = "clip";  // clip | froude (PipelineOptions::froude_timing)
   int skip_frames = 0;
   double units = 0.0;  // metres per file unit (0: from the file)

@@ -61,6 +61,7 @@ FilterOptions recordedFilterOptions(const std::string& parameters_json) {
   f.distribution = dist == "geometric"   ? DistributionMode::Geometric
                    : dist == "optimised" ? DistributionMode::Optimised
                                          : DistributionMode::Auto;
+  if (p.value("yaw_limit", std::string("off")) == "on") f.friction = p.value("friction", 0.7);
   return f;
 }
 

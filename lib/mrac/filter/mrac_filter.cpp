@@ -64,6 +64,8 @@ void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
       fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
   if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance))
     fail("sync_tolerance must be non-negative and finite");
+  if (!(o.friction >= 0) || !std::isfinite(o.friction))
+    fail("friction = " + num(o.friction) + " must be non-negative and finite (0: the yaw moment is not limited)");
   for (int s = 0; s < 2; ++s) {
     const auto& poly = robot.config.feet[s].sole_polygon;
     if (poly.empty()) continue;
@@ -161,6 +163,7 @@ void MracFilter::supportRegion() {
   for (int s = 0; s < 2; ++s)
     if (feet_[s].in_contact || (!feet_[0].in_contact && !feet_[1].in_contact)) x += feet_[s].sole.R.col(0);
   stance_R_ = Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Vec3::UnitZ()).toRotationMatrix();
+  yaw_rect_ = inscribedRectangle(support_, stance_R_);
   // The ground is where the soles stand (the mean height of the soles in contact; of both when none is).
   int nc = 0;
   double z = 0;
@@ -246,6 +249,7 @@ const FilterStep& MracFilter::step(const Eigen::Ref<const VecX>& q_ref, const Ei
     c.mode = FilterMode::Modifying;
     modify(c, alpha, z);
   }
+  limitYawMoment(c, alpha, z);
   o.zmp_output = z;
   o.output_distance = z.supported ? support_shrunk_.signedDistance(z.p.head<2>()) : INFINITY;
   o.mode = c.mode;
@@ -408,32 +412,40 @@ ZmpResult MracFilter::limitSynchronisation(StepContext& c, VecX& alpha) {
 // Acceleration modification (§V-B, 24-29) while the commanded ZMP is outside the shrunk support: the
 // net wrench with its ZMP projected, the torso acceleration that gives it (exact map or the paper's
 // eq. 27), iterated; c.u collects Δẍ. Writes z (the output ZMP) and the residual statistics.
-void MracFilter::modify(StepContext& c, VecX& alpha, ZmpResult& z) {
+void MracFilter::modificationMaps(StepContext& c) {
+  if (c.maps) return;
   const Model& m = model_;
-  FilterStep& o = out_;
   // World ← base force transform (f_net = T f_t) and, for the exact map, G = T (M_bb + Σ M_b,leg L).
   const Mat6 T = data_.Xup[0].matrix().transpose();
-  Mat6 G;
-  {
-    crba(m, data_, q_);
-    Mat6 Mb = data_.M.topLeftCorner<6, 6>();
-    for (int s = 0; s < 2; ++s) {
-      const auto& legs = robot_.feet[s].leg_joints;
-      for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, m.jointV(legs[k])) * L_[s].row(k);
-    }
-    G = T * Mb;
+  crba(m, data_, q_);
+  Mat6 Mb = data_.M.topLeftCorner<6, 6>();
+  for (int s = 0; s < 2; ++s) {
+    const auto& legs = robot_.feet[s].leg_joints;
+    for (size_t k = 0; k < legs.size(); ++k) Mb += data_.M.block<6, 1>(0, m.jointV(legs[k])) * L_[s].row(k);
   }
-  const Mat6 IA = baseArticulatedInertia(m, data_, q_);
-  const Eigen::PartialPivLU<Mat6> Glu(G);
-  const Eigen::LDLT<Mat6> IAldlt(IA);
+  c.Glu.compute(T * Mb);
+  c.IAldlt.compute(baseArticulatedInertia(m, data_, q_));
+  c.maps = true;
+}
+
+// Δa_t for a net wrench change ΔF (world, about the origin): the exact map or the paper's (26, 27).
+Vec6 MracFilter::baseAccelerationFor(StepContext& c, const Vec6& dF) {
+  modificationMaps(c);
+  return opt_.modification == ModificationMode::Paper ? Vec6(c.IAldlt.solve(data_.Xup[0].applyForce(dF)))
+                                                      : Vec6(c.Glu.solve(dF));
+}
+
+void MracFilter::modify(StepContext& c, VecX& alpha, ZmpResult& z) {
+  FilterStep& o = out_;
+  modificationMaps(c);
   for (int it = 0; it < opt_.max_modification_iterations; ++it) {
     const Vec3 p_m3 = [&] {
       const Vec2 pm = support_shrunk_.project(z.p.head<2>());
       return Vec3(pm.x(), pm.y(), ground_z_);
     }();
     const Vec6 dF = modifiedNetWrench(z.f_net, z.p, p_m3, c.Xc.p) - z.f_net;  // (24, 25), world
-    const Vec6 da_paper = IAldlt.solve(data_.Xup[0].applyForce(dF));  // (26, 27)
-    const Vec6 da_exact = Glu.solve(dF);
+    const Vec6 da_paper = c.IAldlt.solve(data_.Xup[0].applyForce(dF));  // (26, 27)
+    const Vec6 da_exact = c.Glu.solve(dF);
     if (it == 0) {
       // Residual ZMP error of each mode, one step from the same command.
       for (int k = 0; k < 2; ++k) {
@@ -455,6 +467,37 @@ void MracFilter::modify(StepContext& c, VecX& alpha, ZmpResult& z) {
     z = zmpAt(alpha);
     if (!z.supported || support_shrunk_.signedDistance(z.p.head<2>()) <= kInsideTol) break;
   }
+}
+
+// Beyond the paper (yaw_friction.hpp): the ground wrench's vertical moment about the ZMP brought into
+// what friction carries there, by a pure couple Δf_t = [Δn_z e_z; 0]: the net force and the ZMP stay
+// (exactly with the exact map), the torso's angular acceleration (mostly its yaw) takes the change, and
+// the synchronisation brings the torso back afterwards. Nothing when no moment can be carried (the ZMP
+// beyond the inscribed rectangle, or the tangential force beyond friction: the report's friction use).
+void MracFilter::limitYawMoment(StepContext& c, VecX& alpha, ZmpResult& z) {
+  FilterStep& o = out_;
+  o.yaw_limited = false;
+  o.yaw_moment = 0.0;
+  o.yaw_interval = YawInterval();
+  if (!(opt_.friction > 0) || !z.supported) return;
+  const double n_z = verticalMomentAbout(z.f_net, z.p);
+  const YawInterval I = yawMomentInterval(yaw_rect_, z.f_net.tail<3>(), z.p, opt_.friction);
+  o.yaw_moment = n_z;
+  o.yaw_interval = I;
+  if (!I.carried) return;
+  const double target = std::clamp(n_z, I.lo, I.hi);
+  if (std::abs(target - n_z) <= 1e-9 * (1.0 + std::abs(n_z))) return;
+  Vec6 dF = Vec6::Zero();
+  dF(2) = target - n_z;
+  const Vec6 da = baseAccelerationFor(c, dF);
+  alpha.head<6>() += da;
+  legAccelerations(alpha);
+  c.u.head<3>() += c.Xc.R * da.head<3>();
+  c.u.tail<3>() += c.Xc.R * da.tail<3>();
+  c.mode = FilterMode::Modifying;
+  o.yaw_limited = true;
+  z = zmpAt(alpha);
+  o.yaw_moment = verticalMomentAbout(z.f_net, z.p);
 }
 
 // Force distribution (31-41): geometric, or the general (Ipopt) split when asked or, in auto, when the

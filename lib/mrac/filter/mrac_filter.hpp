@@ -12,6 +12,8 @@
 //      exact affine map (legs following), iterated; Δ̈ += E Δa_t (28, 29)
 //   5. otherwise, while Δ ≠ 0 and the reference ZMP is inside: synchronisation Δ̈ = ±ẍ_s (30), per axis of
 //      the stance frame (the feet's yaw); while the reference ZMP is still outside, Δ̈ = 0
+//   5b. beyond the paper: the vertical moment of the ground wrench kept within what friction lets the
+//      support carry (yaw_friction.hpp): a pure couple Δf_t, its Δa_t by the same map as in 4
 //   6. force distribution (31-41), torques τ = ID(q, q̇, α, f_R, f_L), f_t residual
 //   7. integrate Δ and the robot state (or take a measured state from outside: setState)
 // Δ = x_t,m − x_t,d is kept as [rotation vector; position] in world coordinates.
@@ -23,6 +25,7 @@
 #include "mrac/filter/force_distribution.hpp"
 #include "mrac/filter/support_region.hpp"
 #include "mrac/filter/torso_motion.hpp"
+#include "mrac/filter/yaw_friction.hpp"
 #include "mrac/robot.hpp"
 #include "mrac/zmp.hpp"
 
@@ -67,6 +70,11 @@ struct FilterOptions {
   // net ground wrench split geometrically (clamped to the soles when its ZMP is outside): what a
   // computed-torque controller would command for the reference (replayed by `mrac verify`).
   bool reference_torques = false;
+  // Beyond the paper (yaw_friction.hpp), off by default (docs/filter.md "The yaw moment": measured, it
+  // does not yet make the replays stand): the friction coefficient μ of the floor; the vertical moment of
+  // the output's ground wrench is kept within what the support's inscribed rectangle carries with it.
+  // 0: not limited (the paper).
+  double friction = 0.0;
 };
 
 /// Checks the options against the robot; throws std::invalid_argument naming the option: dt, the
@@ -87,6 +95,9 @@ struct FilterStep {
   double residual_paper = 0.0;  // ‖ZMP after one paper step − p_zmp,m‖ when modifying
   double residual_exact = 0.0;  // ‖ZMP after the exact step − p_zmp,m‖ when modifying
   int modification_iterations = 0;
+  double yaw_moment = 0.0;  // n_z of the output's ground wrench about its ZMP [N·m], after the limit
+  YawInterval yaw_interval;  // what friction carries at that ZMP and force (lo > hi: nothing)
+  bool yaw_limited = false;  // the torso's acceleration was changed to bring n_z into yaw_interval
   Distribution distribution;
   TorsoMotion torso_desired, torso_modified;
   Vec6 delta = Vec6::Zero();  // Δ = x_t,m − x_t,d [rotation vector; position], the preview included
@@ -138,6 +149,11 @@ class MracFilter {
     Vec6 u = Vec6::Zero();  // Δ̈: synchronising plus modifying torso acceleration, world
     Vec6 xdd_preview = Vec6::Zero();  // the preview's acceleration [0; p̈_preview], world
     FilterMode mode = FilterMode::Tracking;
+    // The maps from a base acceleration change to the net wrench change, built on first use in a step
+    // (modificationMaps): the exact one G (legs following) and the paper's articulated inertia.
+    bool maps = false;
+    Eigen::PartialPivLU<Mat6> Glu;
+    Eigen::LDLT<Mat6> IAldlt;
   };
   void referenceZmp(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& v_ref,
                     const Eigen::Ref<const VecX>& a_ref);
@@ -147,7 +163,10 @@ class MracFilter {
   void legJacobians();
   void setTorsoAcceleration(const StepContext& c, const Vec6& u, VecX& alpha);
   ZmpResult limitSynchronisation(StepContext& c, VecX& alpha);
+  void modificationMaps(StepContext& c);
+  Vec6 baseAccelerationFor(StepContext& c, const Vec6& dF);
   void modify(StepContext& c, VecX& alpha, ZmpResult& z);
+  void limitYawMoment(StepContext& c, VecX& alpha, ZmpResult& z);
   void distribute(const ZmpResult& z);
   void torques(const VecX& alpha);
   void referenceTorques();
@@ -173,6 +192,7 @@ class MracFilter {
   FootContact feet_[2];
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
+  SupportRectangle yaw_rect_;  // the support's inscribed stance rectangle (limitYawMoment)
   double ground_z_ = 0.0;
   Mat3 stance_R_ = Mat3::Identity();  // R_W,stance: yaw of the feet (x forward, z up)
   std::vector<bool> is_leg_;

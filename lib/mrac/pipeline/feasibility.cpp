@@ -301,7 +301,10 @@ FeasibilityReport FeasibilityAccumulator::finish() {
       rep.reasons.push_back("the reference ZMP leaves the support (shrunk by " + fmt(100 * margin, 1) + " cm) for " +
                             fmt(rep.reference_time_outside) + " s, by up to " +
                             fmt(100 * rep.reference_max_excursion, 1) + " cm; the filter moved the torso by up to " +
-                            lengthText(rep.max_torso_shift));
+                            lengthText(rep.max_torso_shift) +
+                            (rep.max_torso_rotation * 180.0 / M_PI >= 0.1
+                                 ? " and turned it by up to " + fmt(rep.max_torso_rotation * 180.0 / M_PI, 1) + " deg"
+                                 : std::string()));
     } else {
       rep.reasons.push_back("the reference ZMP stays inside the support with its safety margin");
     }
