@@ -37,6 +37,8 @@ add_library(mrac_formats
   mrac/formats/export_npz.cpp
   mrac/formats/export_mujoco.cpp
   mrac/formats/export_ros2.cpp
+  mrac/formats/export_files.cpp
+  mrac/formats/robot_viewer.cpp
 )
 add_library(mrac::formats ALIAS mrac_formats)
 set_target_properties(mrac_formats PROPERTIES EXPORT_NAME formats)

@@ -77,6 +77,7 @@ add_library(mrac_core
   mrac/ik/landmark_resampling.cpp
   mrac/ik/trajectory_smoothing.cpp
   mrac/ik/cclik.cpp
+  mrac/ik/ik_settings.cpp
   mrac/ik/solve_ik.cpp
 )
 add_library(mrac::core ALIAS mrac_core)

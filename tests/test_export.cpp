@@ -297,6 +297,56 @@ TEST(Export, ClipOnlyKeepsTheClipsRows) {
   EXPECT_THROW(formats::cutToClip(none), std::invalid_argument);
 }
 
+// links/ of the HDF5 read back: the model's URDF links in order, each step's world pose from our forward
+// kinematics of the recorded q (MuJoCo checks them on H1 and G1 below); a file without it is refused.
+TEST(Export, LinkPosesInTheHdf5ReadBack) {
+  const Demo& d = demo();
+  EXPECT_FALSE(d.file.has_link_poses);  // opt-in (--link-poses): +74 % on this file
+  const fs::path dir = d.dir / "link_poses", h5 = dir / "demo_reach_wave.h5";
+  std::string log;
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --link-poses --progress no -o " + dir.string(), &log), 0)
+      << log;
+  const formats::ClipFile file = formats::readClipOutput(h5.string());
+  EXPECT_TRUE(file.has_link_poses);
+  EXPECT_EQ(json::parse(file.attributes.at("parameters"))["link_poses"], true);
+  const formats::LinkPoses links = formats::readLinkPoses(h5.string());
+  const Model& model = d.robot.model;
+  const ClipResult& r = file.result;
+  EXPECT_EQ(r.q.data, d.file.result.q.data);  // the same output, with the poses beside it
+  const size_t B = model.frames.size() - d.robot.config.extra_frames.size();
+  ASSERT_EQ(links.names.size(), B);
+  for (size_t b = 0; b < B; ++b) EXPECT_EQ(links.names[b], model.frames[b].name);
+  ASSERT_EQ(links.position.rows(), r.steps());
+  ASSERT_EQ(links.orientation.cols, static_cast<int>(4 * B));
+  Data data(model);
+  double worst = 0;
+  for (int k : someRows(r.steps())) {
+    forwardKinematics(model, data, r.q[k]);
+    for (size_t b = 0; b < B; ++b) {
+      const Pose X = framePlacement(model, data, static_cast<int>(b));
+      const double* q = &links.orientation.data[static_cast<size_t>(k) * 4 * B + 4 * b];
+      EXPECT_NEAR(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3], 1.0, 1e-14);
+      worst = std::max(worst, (quatToRot(q[0], q[1], q[2], q[3]) - X.R).norm());
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(links.position(k, static_cast<int>(3 * b) + c) - X.p(c)));
+    }
+  }
+  EXPECT_LT(worst, 1e-14);
+  // The base link's position is q's base position (the root of the FK).
+  const int base = model.frameId(model.body_name[0]);
+  ASSERT_GE(base, 0);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(links.position(0, 3 * base + c), r.q(0, c), 1e-15);
+  // An output without links/ (written before it): refused naming the file and the group.
+  const fs::path old = d.h5;
+  try {
+    formats::readLinkPoses(old.string());
+    ADD_FAILURE() << "a file without links/ was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(old.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'links'"), std::string::npos) << e.what();
+  }
+}
+
 // The npz read by numpy: every GMR key, its dtype and shape, and the values against the HDF5 and our
 // forward kinematics (exactly: float64 written and read back bit for bit).
 TEST(Export, NpzReadByNumpy) {
@@ -553,9 +603,10 @@ TEST(Export, MujocoExportOfH1AndG1KeepsTheFeetOnTheFloor) {
     SCOPED_TRACE(name);
     const fs::path dir = demo().dir / name;
     std::string log;
-    ASSERT_EQ(
-        runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --robot " + std::string(name) + " -o " + dir.string(), &log),
-        0)
+    ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --link-poses --robot " + std::string(name) + " -o " +
+                          dir.string(),
+                      &log),
+              0)
         << log;
     const fs::path h5 = dir / "demo_reach_wave.h5", out = dir / "mj.npz", xml = dir / "mj.xml";
     ASSERT_EQ(runMrac("export " + h5.string() + " --format mujoco -o " + out.string(), &log), 0) << log;
@@ -566,11 +617,33 @@ TEST(Export, MujocoExportOfH1AndG1KeepsTheFeetOnTheFloor) {
     const test::MjDataPtr md(mj_makeData(m.get()));
     Data data(robot.model);
     const int T = file.result.steps();
-    double worst_p = 0, worst_sole = 0;
+    // The HDF5's links/ read back: every link is a body of the MJCF (fixed joints included).
+    const formats::LinkPoses links = formats::readLinkPoses(h5.string());
+    const int B = static_cast<int>(links.names.size());
+    ASSERT_EQ(links.position.rows(), T);
+    ASSERT_EQ(links.orientation.rows(), T);
+    std::vector<int> link_body(B);
+    for (int b = 0; b < B; ++b) {
+      link_body[b] = mj_name2id(m.get(), mjOBJ_BODY, links.names[b].c_str());
+      ASSERT_GE(link_body[b], 0) << links.names[b] << " is not a body of the MJCF";
+    }
+    EXPECT_EQ(B + 1, m->nbody);  // every body but MuJoCo's world
+    double worst_p = 0, worst_sole = 0, worst_link_p = 0, worst_link_q = 0;
     for (int k = 0; k < T; ++k) {
       for (int i = 0; i < m->nq; ++i) md->qpos[i] = z.at("qpos").f8[static_cast<size_t>(k) * m->nq + i];
       mj_kinematics(m.get(), md.get());
       forwardKinematics(robot.model, data, file.result.q[k]);
+      for (int b = 0; b < B; ++b) {  // MuJoCo's xpos, xquat (w x y z) on the same qpos
+        const mjtNum* xp = md->xpos + 3 * link_body[b];
+        const mjtNum* xq = md->xquat + 4 * link_body[b];
+        const double* p = &links.position.data[static_cast<size_t>(k) * 3 * B + 3 * b];
+        const double* q = &links.orientation.data[static_cast<size_t>(k) * 4 * B + 4 * b];
+        EXPECT_GE(q[0], 0);
+        worst_link_p = std::max(worst_link_p, Vec3(p[0] - xp[0], p[1] - xp[1], p[2] - xp[2]).norm());
+        double dot = 0;
+        for (int c = 0; c < 4; ++c) dot += q[c] * xq[c];
+        worst_link_q = std::max(worst_link_q, 1 - std::abs(dot));  // the same rotation: q = ±xquat
+      }
       for (size_t f = 0; f < robot.model.frames.size(); ++f) {
         const int body = mj_name2id(m.get(), mjOBJ_BODY, robot.model.frames[f].name.c_str());
         if (body >= 0)
@@ -591,6 +664,10 @@ TEST(Export, MujocoExportOfH1AndG1KeepsTheFeetOnTheFloor) {
         name, T, worst_p, worst_sole);
     EXPECT_LT(worst_p, 1e-9);
     EXPECT_LT(worst_sole, 2e-3);
+    std::printf("%s: links/ of the HDF5, %d links x %d steps, vs MuJoCo's xpos %.3g m, xquat 1-|<q, xquat>| %.3g\n",
+                name, B, T, worst_link_p, worst_link_q);
+    EXPECT_LT(worst_link_p, 1e-9);
+    EXPECT_LT(worst_link_q, 1e-12);
   }
 }
 
@@ -730,6 +807,84 @@ TEST(Export, BadInputsAreRefusedNamingTheFile) {
     if (e.is_regular_file()) EXPECT_NE(e.path().extension(), ".npz") << e.path() << " written by a refused export";
   }
   fs::remove(dir / "in_the_way.npz");
+}
+
+// `run --export` (repeatable) with --output-fps and --clip-only: the files `mrac export` writes from the
+// .h5 with the same options, byte for byte, beside the .h5; recorded in the parameters. `batch --export`:
+// a clip whose export is missing (deleted, or asked for now) is made again, then up to date.
+TEST(Export, RunAndBatchWriteTheExportsBesideTheOutput) {
+  const Demo& d = demo();
+  const fs::path dir = d.dir / "run_export", again = d.dir / "run_export_again";
+  fs::create_directories(again);
+  std::string log, run_log;
+  ASSERT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --export npz --export mujoco --export ros2 "
+                    "--output-fps 50 --clip-only --progress no -o " +
+                        dir.string(),
+                    &run_log),
+            0)
+      << run_log;
+  const fs::path h5 = dir / "demo_reach_wave.h5";
+  for (const char* f : {"npz", "mujoco", "ros2"}) {
+    SCOPED_TRACE(f);
+    const std::string out = formats::exportPathBeside((again / "demo_reach_wave.h5").string(), f);
+    ASSERT_EQ(runMrac("export " + h5.string() + " --format " + f + " --fps 50 --clip-only -o " + out, &log), 0) << log;
+    const std::vector<std::string> mine = formats::exportFiles(out, f);
+    const std::vector<std::string> run = formats::exportFiles(formats::exportPathBeside(h5.string(), f), f);
+    ASSERT_EQ(mine.size(), run.size());
+    for (size_t k = 0; k < run.size(); ++k) {
+      ASSERT_TRUE(fs::is_regular_file(run[k])) << run[k] << " not written by run --export\n" << run_log;
+      EXPECT_NE(run_log.find(run[k]), std::string::npos) << run[k] << " not named in: " << run_log;
+      EXPECT_TRUE(fileText(run[k]) == fileText(mine[k])) << run[k] << " differs from " << mine[k];
+    }
+  }
+  const auto z = readNpz(dir / "demo_reach_wave.npz");
+  EXPECT_EQ(z.at("fps").f8.at(0), 50.0);
+  EXPECT_GT(z.at("time").f8.at(0), 0.0);  // --clip-only: from clip_start
+  const formats::ClipFile file = formats::readClipOutput(h5.string());
+  const json params = json::parse(file.attributes.at("parameters"));
+  EXPECT_EQ(params["export"], json({"npz", "mujoco", "ros2"}));
+  EXPECT_EQ(params["output_fps"], 50.0);
+  EXPECT_EQ(params["clip_only"], true);
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  // Refused: an unknown format, --output-fps out of range.
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --export csv -o " + dir.string(), &log), 2) << log;
+  EXPECT_NE(log.find("--export"), std::string::npos) << log;
+  EXPECT_EQ(runMrac("run " MRAC_DATA_DIR "/demo_reach_wave.bvh --output-fps 0 -o " + dir.string(), &log), 2) << log;
+  EXPECT_NE(log.find("--output-fps"), std::string::npos) << log;
+
+  // batch: a library of one short clip (the demo's first 120 frames).
+  const fs::path lib = d.dir / "batch_lib", out = d.dir / "batch_out";
+  fs::create_directories(lib);
+  {
+    std::ifstream in(MRAC_DATA_DIR "/demo_reach_wave.bvh");
+    std::ofstream o(lib / "short.bvh");
+    int k = -1;
+    for (std::string line; std::getline(in, line);) {
+      const bool header = line.rfind("Frames:", 0) == 0 || line.rfind("Frame Time", 0) == 0;
+      if (line.rfind("Frames:", 0) == 0) line = "Frames: 120";
+      if (k >= 0 && !header && k++ >= 120) break;
+      if (line.rfind("MOTION", 0) == 0) k = 0;
+      o << line << "\n";
+    }
+  }
+  const std::string batch = "batch " + lib.string() + " -o " + out.string() + " --export ros2 --output-fps 25";
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  const fs::path yaml = out / "short.ros2.yaml", base = out / "short.ros2.base_path.yaml";
+  ASSERT_TRUE(fs::is_regular_file(yaml)) << log;
+  ASSERT_TRUE(fs::is_regular_file(base)) << log;
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_NE(log.find("1 up to date"), std::string::npos) << log;
+  fs::remove(base);  // one file of the export missing: the clip is not done
+  ASSERT_EQ(runMrac(batch, &log), 0) << log;
+  EXPECT_NE(log.find("(0 up to date"), std::string::npos) << log;
+  EXPECT_TRUE(fs::is_regular_file(base)) << log;
+  // Another export asked for: not done either (the parameters record the exports).
+  ASSERT_EQ(runMrac(batch + " --export npz", &log), 0) << log;
+  EXPECT_NE(log.find("(0 up to date"), std::string::npos) << log;
+  EXPECT_TRUE(fs::is_regular_file(out / "short.npz")) << log;
+  ASSERT_EQ(runMrac(batch + " --export npz", &log), 0) << log;
+  EXPECT_NE(log.find("1 up to date"), std::string::npos) << log;
 }
 
 // Default names beside the .h5, written through temporaries (none left; a killed export's are

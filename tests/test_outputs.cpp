@@ -18,6 +18,7 @@
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/kinematics.hpp"
 #include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 #include "test_util.hpp"
@@ -416,7 +417,25 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   r.lead_in = 0.5, r.clip_end = 2.5;  // as processMotion records them
   const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
   ASSERT_EQ(rep.verdict, Verdict::FeasibleAfterFiltering);
-  const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
+  // The actor beside the robot in the viewer: the robot's own task frames (a landmark track of the
+  // frames' positions every 8th step from the clip's start).
+  LandmarkTrack actor;
+  actor.start = r.lead_in;
+  actor.rate = r.rate / 8;
+  {
+    Data d(asimo().model);
+    for (int i = static_cast<int>(r.lead_in * r.rate); i < r.steps(); i += 8) {
+      forwardKinematics(asimo().model, d, r.q[i]);
+      std::array<Vec3, kLandmarkCount> p{};
+      for (int l = 0; l < kLandmarkCount; ++l) {
+        const int f = asimo().taskFrame(landmarkName(static_cast<Landmark>(l)));
+        actor.valid[l] = f >= 0;
+        if (f >= 0) p[l] = framePlacement(asimo().model, d, f).p;
+      }
+      actor.p.push_back(p);
+    }
+  }
+  const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach", nullptr, nullptr, {}, &actor);
   for (const char* s :
        {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
         "torso fore/aft position", "torso lateral position", "torso modification δ: horizontal shift",
@@ -429,7 +448,15 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   EXPECT_EQ(html.find("balance lost"), std::string::npos);
   EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos,
             true);
-  EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script
+  // Self-contained: the viewer's data and its one inline script, nothing fetched (the policy forbids it).
+  EXPECT_EQ(count(html, "<script"), 2u);
+  EXPECT_EQ(count(html, "<script id=\"viewer_data\" type=\"application/json\">"), 1u);
+  EXPECT_EQ(count(html, "<script>"), 1u);
+  EXPECT_NE(html.find("content=\"default-src 'none'"), std::string::npos);
+  for (const char* s : {"fetch(", "XMLHttpRequest", "WebSocket", "import(", "src=\""})
+    EXPECT_EQ(html.find(s), std::string::npos) << s;
+  EXPECT_NE(html.find("<canvas id=\"viewer_canvas\""), std::string::npos);
+  EXPECT_NE(html.find("\"actor\":{\"count\":15"), std::string::npos);
   const auto figs = formats::reportFigures(asimo(), r, rep);
   // The ZMP over time with the support's extent along its axis: the true support filled, the shrunk one's bounds.
   for (const char* id : {"zmp_x", "zmp_y"}) {

@@ -9,11 +9,16 @@
 #include <iterator>
 
 #include "mrac/com.hpp"
+#include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/share_dir.hpp"
 #include "mrac/formats/urdf_reader.hpp"
 #include "mrac/ik/collision_constraint.hpp"
+#include "mrac/ik/ik_settings.hpp"
+#include "mrac/ik/solve_ik.hpp"
 #include "mrac/kinematics.hpp"
+#include "mrac/mocap/retarget.hpp"
+#include "mrac/pipeline/process.hpp"
 #include "mrac/zmp.hpp"
 #include "test_util.hpp"
 
@@ -279,4 +284,92 @@ TEST(Robots, CorpusRobotsByName) {
   EXPECT_EQ(formats::loadRobot("talos").model.nj, 32);
   EXPECT_EQ(formats::loadRobot("g1").model.nj, 29);
   EXPECT_EQ(formats::loadRobot("g1_23dof").model.nj, 23);
+}
+
+// Issue 14 item 3: the IK's bounds and task weights in the config ("ik"): a config without it gives the
+// defaults; max_acceleration 40 rad/s^2 (of 80) bounds the upper body's accelerations of the demo clip
+// at 40 where the default lets them reach 80 (at 10 the bound gives way to safety in 36 steps, cclik's
+// acceleration_relaxed: 27 rad/s^2); bad settings refused naming the file, the line, the key and what
+// is expected.
+TEST(Robots, IkSettingsInTheConfig) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("mrac_ik_settings_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "asimo_ik");
+  fs::copy_file(MRAC_MODELS_DIR "/asimo/asimo.urdf", dir / "asimo_ik" / "asimo.urdf");
+  std::string config;
+  {
+    std::ifstream in(MRAC_MODELS_DIR "/asimo/asimo.json");
+    config.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const size_t close = config.rfind('}');
+  auto withIk = [&](const std::string& ik) {
+    const fs::path p = dir / "asimo_ik" / "asimo_ik.json";
+    std::ofstream(p) << config.substr(0, close) << ",\n  \"ik\": " << ik << "\n}\n";
+    return p.string();
+  };
+  const Robot def = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  EXPECT_TRUE(def.config.ik_settings.empty());
+  const Robot set =
+      formats::loadRobot(withIk("{\"max_acceleration\": 40, \"hand_orientation_weight\": 0.5, \"knee_margin\": 0.2}"));
+  const PipelineOptions o;
+  for (TaskMode mode : {TaskMode::WholeBody, TaskMode::UpperBody}) {
+    const ik::IkOptions a = ikOptionsFor(def, o, mode), b = ikOptionsFor(set, o, mode), c = ikOptionsFor(o, mode);
+    for (const ik::IkSetting& k : ik::ikSettings()) {  // without "ik": the options of before
+      ik::IkOptions x = a, y = c;
+      EXPECT_EQ(k.field(x), k.field(y)) << k.key;
+    }
+    EXPECT_EQ(a.max_acceleration, 80.0);
+    EXPECT_EQ(b.max_acceleration, 40.0);
+    EXPECT_EQ(b.hand.orientation, 0.5);
+    EXPECT_EQ(b.hand.position, a.hand.position);
+    EXPECT_EQ(b.torso.knee_margin, 0.2);
+    EXPECT_EQ(b.torso.max_tilt, a.torso.max_tilt);
+  }
+  // The IK of the demo clip with each: the upper body's largest |q''| (the smoothed output keeps the
+  // raw steps' bound, docs/ik.md) at most 40 rad/s^2 with the setting, above it without.
+  const SkeletonMotion clip = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh");
+  auto upperBodyPeak = [&](const Robot& r, int* relaxed) {
+    LandmarkMotion lm = retarget(clip, r);
+    const ik::JointTrajectory tr = ik::solveIk(r, lm, ikOptionsFor(r, o, lm.tasks));
+    std::vector<char> leg(r.model.nj, 0);
+    for (int side = 0; side < 2; ++side)
+      for (int j : r.feet[side].leg_joints) leg[j] = 1;
+    double peak = 0;
+    *relaxed = 0;
+    for (const ik::IkFrameStatus& st : tr.status) *relaxed += st.acceleration_relaxed ? 1 : 0;
+    for (int k = 0; k < tr.size(); ++k)
+      for (int j = 0; j < r.model.nj; ++j)
+        if (!leg[j]) peak = std::max(peak, std::abs(tr.a[k](6 + j)));
+    return peak;
+  };
+  int relaxed_def = 0, relaxed_set = 0;
+  const double peak_def = upperBodyPeak(def, &relaxed_def), peak_set = upperBodyPeak(set, &relaxed_set);
+  std::printf(
+      "demo clip, upper body: max |q''| %.2f rad/s^2 by default (80), %.2f with ik.max_acceleration 40 "
+      "(relaxed in %d and %d steps)\n",
+      peak_def, peak_set, relaxed_def, relaxed_set);
+  EXPECT_GT(peak_def, 40.0 * 1.2);
+  EXPECT_EQ(relaxed_set, 0);
+  EXPECT_LE(peak_set, 40.0 * (1 + 1e-6));
+  // Refused: the file, the line, the key and what is expected.
+  auto refused = [&](const std::string& ik, const std::vector<std::string>& said) {
+    const std::string p = withIk(ik);
+    try {
+      formats::loadRobot(p);
+      ADD_FAILURE() << "accepted: " << ik;
+    } catch (const ConfigError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(p), std::string::npos) << m;
+      for (const std::string& w : said) EXPECT_NE(m.find(w), std::string::npos) << w << " not in: " << m;
+    }
+  };
+  const std::string line = "line " + std::to_string(std::count(config.begin(), config.begin() + close, '\n') + 2);
+  refused("{\"max_acceleraton\": 10}", {line, "ik.max_acceleraton: unknown key", "did you mean 'max_acceleration'"});
+  refused("{\"max_acceleration\": -1}", {line, "ik.max_acceleration", "expected a number in (0, 10000] rad/s^2"});
+  refused("{\"max_acceleration\": \"fast\"}", {"ik.max_acceleration", "expected a number", "got string"});
+  refused("{\"velocity_scale\": 1.5}", {"ik.velocity_scale", "(0, 1]"});
+  refused("{\"collision_influence\": 0.05}", {"ik.collision_influence", "(0.09, 1]"});
+  refused("[1, 2]", {"ik", "expected an object of IK settings"});
+  fs::remove_all(dir);
 }

@@ -96,6 +96,7 @@ void rewriteOutputs(const ReopenedClip& c, bool rewrite_h5, const std::vector<do
     meta.clip_sha256 = c.attr("clip_sha256");
     meta.parameters_json = c.attr("parameters");
     meta.report_json = report_text;
+    meta.link_poses = c.file.has_link_poses;  // kept as written
     formats::writeHdf5(c.path, c.robot, c.file.result, meta, v, cl);
   }
   formats::writeFileAtomic(base.string() + ".report.json", report_text);

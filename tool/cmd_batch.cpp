@@ -285,9 +285,10 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
     if (shard) {
       std::set<std::string> mine{fs::path(shard_summary).filename().string()};
       for (const ClipJob& j : jobs) {
-        const ClipPaths p = clipPaths(o.out, j.name);
+        const ClipPaths p = clipPaths(o.out, j.name, o.settings.exports);
         for (const std::string* f : {&p.h5, &p.report, &p.html, &p.csv, &p.json})
           mine.insert(fs::path(*f).filename().string());
+        for (const std::string& f : p.exportFiles()) mine.insert(fs::path(f).filename().string());
       }
       removeDeadTemporaries(o.out, &mine);
       // An earlier summary of this shard goes: until this run ends, `mrac merge` finds the shard missing.
@@ -331,7 +332,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
         // Before hashing: a device or a FIFO named in a manifest would never end (or never open).
         if (const std::string why = formats::notRegularFileReason(job.path); !why.empty())
           throw std::runtime_error(job.path + ": " + why);
-        const ClipPaths paths = clipPaths(o.out, job.name);
+        const ClipPaths paths = clipPaths(o.out, job.name, s.exports);
         ClipInputs in{job.path, formats::sha256File(job.path), params, params_sha};
         if (outputsMatch(paths, in)) {
           rec.status = "skipped";

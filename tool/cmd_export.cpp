@@ -9,7 +9,6 @@
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/export.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
-#include "mrac/formats/regular_file.hpp"
 
 namespace mrac::tool {
 
@@ -27,23 +26,14 @@ struct ExportOptions {
   std::string mjcf;  // mujoco: the user's MJCF (its joint order and names) instead of the one mrac writes
 };
 
-// The default name beside the .h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml.
-std::string defaultOutput(const ExportOptions& o) {
-  const std::string base = fs::path(o.file).replace_extension("").string();
-  if (o.format == "npz") return base + ".npz";
-  if (o.format == "mujoco") return base + ".mujoco.npz";
-  return base + ".ros2.yaml";
-}
-
 int run_export(const ExportOptions& o) {
-  const std::string out = o.out.empty() ? defaultOutput(o) : o.out;
+  const std::string out = o.out.empty() ? formats::exportPathBeside(o.file, o.format) : o.out;
   if (!o.mjcf.empty() && o.format != "mujoco") {
     std::cerr << "mrac export: --mjcf goes with --format mujoco\n";
     return kUsage;
   }
   std::error_code ec;
-  for (const std::string& p : {out, fs::path(out).replace_extension(".xml").string(),
-                               fs::path(out).replace_extension(".base_path.yaml").string()})
+  for (const std::string& p : formats::exportFiles(out, o.format, !o.mjcf.empty()))
     if (fs::equivalent(p, o.file, ec)) {
       std::cerr << "mrac export: " << p << " is the input file: choose another -o\n";
       return kUsage;
@@ -59,25 +49,7 @@ int run_export(const ExportOptions& o) {
     }
     const fs::path dir = fs::path(out).parent_path();
     formats::checkWritableFolder(dir.empty() ? "." : dir.string());
-    std::string also;
-    if (o.format == "npz") {
-      formats::writeGmrNpz(out, c.robot, m);
-    } else if (o.format == "mujoco" && !o.mjcf.empty()) {
-      std::string mjcf, why;
-      if (!formats::readRegularFile(o.mjcf, 64u << 20, mjcf, why))  // Menagerie's MJCFs: 10-30 kB
-        throw std::runtime_error(o.mjcf + ": " + why);
-      formats::writeMujocoExport(out, o.mjcf, mjcf, c.robot.model, m, false);
-      also = ", in the joint order of " + o.mjcf;
-    } else if (o.format == "mujoco") {
-      const std::string mjcf_path = fs::path(out).replace_extension(".xml").string();
-      const std::string mjcf = formats::exportMjcf(formats::readRobotFiles(c.robot_arg, c.urdf));
-      formats::writeMujocoExport(out, mjcf_path, mjcf, c.robot.model, m);
-      also = ", MJCF " + mjcf_path;
-    } else {
-      const std::string base_path = fs::path(out).replace_extension(".base_path.yaml").string();
-      formats::writeRos2Trajectory(out, base_path, c.robot.model.name, m);
-      also = ", base " + base_path;
-    }
+    const std::string also = formats::writeExport(o.format, out, c.robot, c.robot_arg, c.urdf, m, o.mjcf);
     std::cout << o.file << ": " << o.format << " export, " << m.frames() << " frames at " << m.fps << " Hz (clip from "
               << m.clip_start << " s, usable until " << m.usable_until << " s): " << out << also << "\n";
     return kOk;

@@ -73,7 +73,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
     }
     std::error_code ec;
     fs::create_directories(dir, ec);
-    const ClipPaths paths = clipPaths(dir, name);
+    const ClipPaths paths = clipPaths(dir, name, s.exports);
     writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
     const FeasibilityReport& r = out.report;
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";
@@ -85,7 +85,9 @@ int run_run(CLI::App* sub, RunOptions& o) {
     if (v) std::cout << "  " << verificationLine(*v) << "\n  " << replayScope(*v, r, out.result.rate) << "\n";
     std::cout << "  " << out.result.steps() << " steps at " << s.rate << " Hz; retarget " << out.seconds_retarget
               << " s, IK " << out.seconds_ik << " s, filter " << out.seconds_filter << " s\n";
-    std::cout << "  wrote " << paths.h5 << ", " << paths.report << ", " << paths.html << ", " << paths.csv << "\n";
+    std::cout << "  wrote " << paths.h5 << ", " << paths.report << ", " << paths.html << ", " << paths.csv;
+    for (const std::string& f : paths.exportFiles()) std::cout << ", " << f;
+    std::cout << "\n";
     const bool fell = v && v->filtered.verdict != verify::ReplayVerdict::Stands;
     return r.verdict == Verdict::Infeasible ? kInfeasible : fell ? kReplayFell : kOk;
   } catch (const formats::OutputError& e) {
@@ -113,7 +115,9 @@ void setup_run(CLI::App& app, int& exit_code) {
   sub->footer(
       "Outputs: <name>.h5 (everything, docs/formats.md), <name>.report.json (feasibility), <name>.html (report\n"
       "with plots), <name>.robot.csv (joint positions and velocities, URDF order; '#' lines give the units, the\n"
-      "status and usable_until_s), and with --json-trajectory yes <name>.trajectory.json. Every trajectory starts\n"
+      "status and usable_until_s), with --json-trajectory yes <name>.trajectory.json, and with --export "
+      "npz|mujoco|ros2\n"
+      "the exports of mrac export beside them (--output-fps, --clip-only). Every trajectory starts\n"
       "and ends at rest in the standing posture. Exit status: 0 feasible, 5 infeasible, 6 the --verify replay\n"
       "did not stand (docs/cli.md).\n\n"
       "Examples:\n"

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "flag_bounds.hpp"
+#include "mrac/formats/export.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
@@ -122,6 +123,23 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
   sub->add_flag("--verify", s.verify,
                 "Replay the output and the unfiltered reference in MuJoCo with contacts (docs/verify.md)");
   addVerifyFlags(sub, s.sim);
+  sub->add_option(
+         "--export", s.exports,
+         "Also export the output beside the .h5 (repeatable; docs/formats.md \"Exports\", as mrac export): npz "
+         "(GMR-style NAME.npz), mujoco (qpos/qvel NAME.mujoco.npz and its MJCF NAME.mujoco.xml), ros2 "
+         "(JointTrajectory NAME.ros2.yaml and NAME.ros2.base_path.yaml)")
+      ->allow_extra_args(false)
+      ->check(CLI::IsMember(formats::exportFormats()));
+  sub->add_option("--output-fps", s.output_fps,
+                  "Rate of the exports (Hz), resampled from the filtered output (default: the control rate --rate)")
+      ->check(bounded(1, formats::kMaxExportFps, "Hz", "fewer than one frame a second cannot follow a motion",
+                      "above the closed loop's 1 kHz control rate the rows only interpolate"));
+  sub->add_flag("--clip-only", s.clip_only,
+                "The exports only from clip_start to usable_until: without the lead-in from standing and the return "
+                "to standing");
+  sub->add_flag("--link-poses", s.link_poses,
+                "Also record every link's world pose at every step in the .h5 (links/: position, orientation w x y "
+                "z; 7 doubles per link and step, +74 % on the demo clip's file)");
   sub->add_option("--params", s.params_file, "JSON file of parameters (keys as the flags: rate, speed, margin, ...)");
   if (sub->get_name() == "run")  // batch has its own progress bar (clips); a clip's steps are run's
     sub->add_option("--progress", s.progress,
@@ -200,14 +218,26 @@ void applyParamsText(CLI::App* sub, RunSettings& s, const std::string& text, con
     if (!opt || key.empty() || key[0] == '-' || key[0] == '_' || !opt->check_lname(flag.substr(2)))
       throw ParamsError(source + ": unknown parameter '" + key + "'");
     if (opt->count() > 0 || flag == "--params") continue;  // the command line wins
-    if (!value.is_string() && !value.is_number() && !value.is_boolean())
-      throw ParamsError(source + ": parameter '" + key + "': expected a string, number or boolean, got " +
+    // A repeatable flag (--export) takes a list of strings too: one result for each.
+    const bool list = flag == "--export" && value.is_array();
+    if (list) {
+      for (const auto& x : value)
+        if (!x.is_string())
+          throw ParamsError(source + ": parameter '" + key + "': expected a string or a list of strings, got a " +
+                            x.type_name() + " in the list");
+    } else if (!value.is_string() && !value.is_number() && !value.is_boolean()) {
+      throw ParamsError(source + ": parameter '" + key + "': expected a string, number or boolean" +
+                        (flag == "--export" ? std::string(" (or a list of strings)") : "") + ", got " +
                         value.type_name());
+    }
     std::string text_value = value.is_string() ? value.get<std::string>() : value.dump();
     if (value.is_boolean()) text_value = value.get<bool>() ? "true" : "false";
     try {
       opt->clear();
-      opt->add_result(text_value);
+      if (list)
+        for (const auto& x : value) opt->add_result(x.get<std::string>());
+      else
+        opt->add_result(text_value);
       opt->run_callback();
     } catch (const CLI::Error& e) {
       throw ParamsError(source + ": parameter '" + key + "': " + e.what());
@@ -239,9 +269,15 @@ std::string settingsJson(const RunSettings& s) {
   }
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
+  if (s.link_poses) j["link_poses"] = true;  // only when set: earlier outputs keep their hash
   if (s.json_trajectory != "no") j["json_trajectory"] = s.json_trajectory;
   if (s.timing != "clip")
     j["timing"] = s.timing;  // only when asked: earlier outputs keep their hash  // only when asked, as csv_effort
+  if (!s.exports.empty()) {  // only then, as verify: a change of the exports makes the clip again (batch)
+    j["export"] = s.exports;
+    if (s.output_fps > 0) j["output_fps"] = s.output_fps;
+    if (s.clip_only) j["clip_only"] = true;
+  }
   if (s.verify)  // only then: outputs of runs without it keep their parameter hash
     j["verify"] = {{"pd_bandwidth", s.sim.pd_bandwidth},
                    {"pd_leg_bandwidth", s.sim.pd_leg_bandwidth},
@@ -292,10 +328,25 @@ formats::ClipReadOptions clipReadOptions(const RunSettings& s) {
   return ro;
 }
 
-ClipPaths clipPaths(const std::string& dir, const std::string& name) {
+ClipPaths clipPaths(const std::string& dir, const std::string& name, const std::vector<std::string>& exports) {
   const fs::path b = fs::path(dir) / name;
-  return {b.string() + ".h5", b.string() + ".report.json", b.string() + ".html", b.string() + ".robot.csv",
-          b.string() + ".trajectory.json"};
+  ClipPaths p;
+  p.h5 = b.string() + ".h5";
+  p.report = b.string() + ".report.json";
+  p.html = b.string() + ".html";
+  p.csv = b.string() + ".robot.csv";
+  p.json = b.string() + ".trajectory.json";
+  for (const std::string& f : exports)
+    if (std::none_of(p.exports.begin(), p.exports.end(), [&](const auto& e) { return e.first == f; }))
+      p.exports.emplace_back(f, formats::exportPathBeside(p.h5, f));  // --export npz --export npz: once
+  return p;
+}
+
+std::vector<std::string> ClipPaths::exportFiles() const {
+  std::vector<std::string> files;
+  for (const auto& [format, file] : exports)
+    for (const std::string& f : formats::exportFiles(file, format)) files.push_back(f);
+  return files;
 }
 
 void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
@@ -340,9 +391,20 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   meta.clip_sha256 = in.clip_sha256;
   meta.parameters_json = in.params_json;
   meta.report_json = report_text;
+  meta.link_poses = s.link_poses;
   // The report JSON is written last: its presence marks a finished clip (batch resume).
   formats::writeHdf5(p.h5, robot, out.result, meta, v);
-  formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v);
+  if (!p.exports.empty()) {  // from the record just written to the .h5, as mrac export would read it back
+    formats::ExportMotion m;
+    try {
+      m = formats::exportMotion(out.result, out.report, s.output_fps);
+      if (s.clip_only) formats::cutToClip(m);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(p.h5 + ": the exports: " + e.what());
+    }
+    for (const auto& [format, file] : p.exports) formats::writeExport(format, file, robot, s.robot, s.urdf, m);
+  }
+  formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v, nullptr, {}, &out.actor);
   formats::writeRobotCsvFile(p.csv, robot.model, out.result, out.report, {s.csv_effort, s.csv_base});
   const bool small = out.result.steps() / out.result.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
@@ -354,6 +416,8 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
 
 bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {
   for (const std::string& f : {p.h5, p.report, p.html, p.csv})
+    if (!fs::exists(f)) return false;
+  for (const std::string& f : p.exportFiles())  // an export missing (deleted, or asked for now): not done
     if (!fs::exists(f)) return false;
   const std::optional<ClipInput> input = formats::recordedInput(p.report);
   if (!input) return false;

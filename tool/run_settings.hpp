@@ -41,6 +41,10 @@ struct RunSettings {
   bool csv_effort = false;  // robot.csv: also the joint torques
   bool csv_base = false;  // robot.csv: also the base pose
   bool verify = false;  // replay the output (and the reference) in MuJoCo
+  std::vector<std::string> exports;  // --export npz | mujoco | ros2 (repeatable): written beside the .h5
+  double output_fps = 0;  // --output-fps: the exports' rate (0: the control rate)
+  bool clip_only = false;  // --clip-only: the exports without the lead-in and the return to standing
+  bool link_poses = false;  // --link-poses: every link's world pose per step in the .h5 (links/)
   std::string progress =
       "auto";  // run only: auto (when stderr is a terminal) | yes | no; not a parameter of the output
   VerifySettings sim;
@@ -93,19 +97,24 @@ formats::ClipReadOptions clipReadOptions(const RunSettings& s);
 
 struct ClipPaths {
   std::string h5, report, html, csv, json;
+  std::vector<std::pair<std::string, std::string>> exports;  // format, file (formats::exportPathBeside)
+  std::vector<std::string> exportFiles() const;  // every file the exports write (the MJCF, base path beside)
 };
-ClipPaths clipPaths(const std::string& out_dir, const std::string& name);
+/// `exports`: the --export formats, their files beside the .h5.
+ClipPaths clipPaths(const std::string& out_dir, const std::string& name, const std::vector<std::string>& exports = {});
 
 struct ClipInputs {
   std::string clip_path, clip_sha256, params_json, params_sha256;
 };
 
-/// Writes the HDF5, report JSON, HTML report, robot CSV and (small clips) trajectory JSON, each atomically.
+/// Writes the HDF5, the exports (--export, resampled to --output-fps, --clip-only: formats::writeExport),
+/// the HTML report, robot CSV and (small clips) trajectory JSON, and last the report JSON, each atomically.
 /// `verification`, when given, goes into the HDF5 (verify/), the report JSON ("verify") and the page.
 void writeClipOutputs(const ClipPaths& paths, const Robot& robot, const ClipOutput& out, const ClipInputs& in,
                       const RunSettings& s, const verify::Verification* verification = nullptr);
 
-/// The input record written in a report (used by batch to skip finished clips).
+/// The input record written in a report matches `in` and every output (the exports included) exists (used
+/// by batch to skip finished clips).
 bool outputsMatch(const ClipPaths& paths, const ClipInputs& in);
 
 }  // namespace mrac::tool

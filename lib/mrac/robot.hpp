@@ -45,6 +45,9 @@ struct RobotConfig {
   Vec6 torso_kp = Vec6::Constant(400.0), torso_kv = Vec6::Constant(40.0);
   double upper_body_kp = 400.0, upper_body_kv = 40.0;
   std::map<std::string, std::pair<double, double>> upper_body_joint_gains;  // joint → (kp, kv)
+  // Config "ik": IK bounds and task weights by name (mrac/ik/ik_settings.hpp), applied over IkOptions'
+  // defaults by the pipeline (ikOptionsFor); empty: the defaults.
+  std::vector<std::pair<std::string, double>> ik_settings;
 };
 
 enum Side { kRight = 0, kLeft = 1 };

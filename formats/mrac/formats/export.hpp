@@ -90,6 +90,24 @@ void writeMujocoExport(const std::string& npz_path, const std::string& mjcf_path
 void writeRos2Trajectory(const std::string& path, const std::string& base_path, const std::string& robot_name,
                          const ExportMotion& m);
 
+/// The export formats by name: npz, mujoco, ros2.
+const std::vector<std::string>& exportFormats();
+/// An export's default file beside an output NAME.h5: NAME.npz, NAME.mujoco.npz, NAME.ros2.yaml. Throws
+/// std::invalid_argument for another format.
+std::string exportPathBeside(const std::string& h5, const std::string& format);
+/// Every file an export at `out` writes: `out`, and beside it the MJCF (mujoco, unless `given_mjcf`: the
+/// user's is only read) or the base path (ros2), each with `out`'s extension replaced (.xml,
+/// .base_path.yaml).
+std::vector<std::string> exportFiles(const std::string& out, const std::string& format, bool given_mjcf = false);
+/// Writes the `format` export of `m` at `out` (and the files beside it, exportFiles), each atomically.
+/// mujoco: the MJCF made from the robot's files (`robot_arg`, `urdf` as loadRobot takes them), or the
+/// joint order of `given_mjcf` (a file, only read). Returns what else it wrote, for a message (", MJCF
+/// X.xml"; empty for npz). Throws OutputError naming a file that cannot be written, ModelError for an
+/// MJCF that is not the robot's, std::invalid_argument for an unknown format.
+std::string writeExport(const std::string& format, const std::string& out, const Robot& robot,
+                        const std::string& robot_arg, const std::string& urdf, const ExportMotion& m,
+                        const std::string& given_mjcf = "");
+
 /// A number as the YAML exports write it: the shortest text that reads back as the same double,
 /// always with a '.' in the mantissa and a signed exponent (YAML 1.1 floats, as PyYAML and so
 /// `ros2 topic pub` read them: "1e-05" would be a string there): "1.0e-05", "2.0", ".nan".

@@ -241,7 +241,8 @@ struct File {
     return t;
   }
   /// A 1-D dataset of variable-length strings with `expected` entries (checked before reading).
-  std::vector<std::string> strings(const std::string& name, int expected) const {
+  std::vector<std::string> strings(const std::string& name, int expected,
+                                   const std::string& expected_of = "the joints of 'v'") const {
     const Dataset dataset(*this, name);
     const hid_t d = dataset.id;
     const hid_t type = H5Dget_type(d);
@@ -255,9 +256,10 @@ struct File {
     if (rank == 1) H5Sget_simple_extent_dims(s, &n, nullptr);
     if (s >= 0) H5Sclose(s);
     if (rank != 1) fail("dataset " + quoted(name) + " has rank " + std::to_string(rank) + ", expected 1");
-    if (n != static_cast<hsize_t>(expected))
-      fail("dataset " + quoted(name) + " has " + std::to_string(n) + " entries, expected " + std::to_string(expected) +
-           " (the joints of 'v')");
+    if (expected < 0 ? n > kMaxColumns : n != static_cast<hsize_t>(expected))
+      fail("dataset " + quoted(name) + " has " + std::to_string(n) + " entries, expected " +
+           (expected < 0 ? "at most " + std::to_string(kMaxColumns) : std::to_string(expected)) + " (" + expected_of +
+           ")");
     std::vector<char*> p(n, nullptr);
     const hid_t mt = H5Tcopy(H5T_C_S1);
     H5Tset_size(mt, H5T_VARIABLE);
@@ -376,6 +378,7 @@ ClipFile readClipOutput(const std::string& path) {
   r.torso_desired = f.table("torso/desired", 7, T);
   r.torso_modified = f.table("torso/modified", 7, T);
   r.delta = f.table("torso/delta", 6, T);
+  out.has_link_poses = f.has("links");
   if (f.has("torso/preview")) r.preview = f.table("torso/preview", 3, T);  // absent in older files
   const char* side[2] = {"right", "left"};
   for (int k = 0; k < 2; ++k) {
@@ -523,6 +526,24 @@ ClipFile readClipOutput(const std::string& path) {
     F.tau = f.table(g + "/tau", nj, n, len);
     out.closed_loop = std::move(c);
   }
+  return out;
+}
+
+LinkPoses readLinkPoses(const std::string& path) {
+  const Hdf5QuietErrors quiet;
+  File f;
+  f.path = path;
+  if (const std::string why = notRegularFileReason(path); !why.empty()) f.fail(why);
+  f.id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f.id < 0) f.fail("cannot open as HDF5");
+  if (!f.has("links")) f.fail("group 'links' is missing (an output written before mrac recorded link poses)");
+  LinkPoses out;
+  out.names = f.strings("links/names", -1, "the links");
+  const int B = static_cast<int>(out.names.size());
+  if (B == 0) f.fail("dataset 'links/names' is empty");
+  const int T = f.times("time", "q").rows();
+  out.position = f.table("links/position", 3 * B, T);
+  out.orientation = f.table("links/orientation", 4 * B, T);
   return out;
 }
 

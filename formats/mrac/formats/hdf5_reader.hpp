@@ -19,9 +19,20 @@ struct ClipFile {
   std::optional<verify::Verification> verification;
   /// verify/closed_loop when the file was verified in closed loop (mrac verify --mode closed-loop).
   std::optional<verify::ClosedLoopResult> closed_loop;
+  bool has_link_poses = false;  // links/ is in the file (readLinkPoses reads it)
 };
 
 /// Throws std::runtime_error naming the file and the missing or malformed dataset.
 ClipFile readClipOutput(const std::string& path);
+
+/// links/ of an output (docs/formats.md): B link names, each step's world positions (T x 3B: x y z per
+/// link) and orientations (T x 4B: w x y z per link). Read on its own (readClipOutput leaves it: 7 B
+/// doubles a step that only a few readers need). Throws std::runtime_error naming the file and the
+/// missing or malformed dataset (a file written before link poses were recorded has none).
+struct LinkPoses {
+  std::vector<std::string> names;
+  Table position, orientation;
+};
+LinkPoses readLinkPoses(const std::string& path);
 
 }  // namespace mrac::formats

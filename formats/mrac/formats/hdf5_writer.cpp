@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 #include <unistd.h>
+#include <Eigen/Geometry>
 
 #include <fcntl.h>
 
@@ -12,6 +13,7 @@
 
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_quiet.hpp"
+#include "mrac/kinematics.hpp"
 
 namespace mrac::formats {
 
@@ -217,6 +219,44 @@ std::string joinColumns(const std::vector<std::string>& c) {
   return s;
 }
 
+// links/: the world pose of every URDF link (the model's bodies and the links merged into them by fixed
+// joints; the config's extra frames left out) at every step, from the forward kinematics of q; B links,
+// position T x 3B (x y z of link 0, of link 1, ...), orientation T x 4B (w x y z, w >= 0). Written a
+// block of rows at a time (the FK again per row for each dataset: 2 FK per step, no copy of the clip).
+void writeLinkPoses(H5& h, const Robot& robot, const ClipResult& r) {
+  const Model& m = robot.model;
+  const int B = static_cast<int>(m.frames.size() - robot.config.extra_frames.size()), T = r.steps();
+  if (B <= 0 || r.q.cols != m.nq) return;  // a record made by hand for another model
+  const hid_t g = h.group("links");
+  std::vector<std::string> names;
+  for (int b = 0; b < B; ++b) names.push_back(m.frames[b].name);
+  h.strings(g, "names", names);
+  Data data(m);
+  h.rows(g, "position", T, 3 * B, "m", "world position of each link in 'names': x y z per link (T x 3B)",
+         [&](hsize_t first, hsize_t count, double* out) {
+           for (hsize_t i = 0; i < count; ++i) {
+             forwardKinematics(m, data, r.q[static_cast<int>(first + i)]);
+             for (int b = 0; b < B; ++b) {
+               const Vec3 p = framePlacement(m, data, b).p;
+               for (int c = 0; c < 3; ++c) *out++ = p(c);
+             }
+           }
+         });
+  h.rows(g, "orientation", T, 4 * B, "-",
+         "world orientation of each link in 'names': quaternion w x y z (Hamilton, w >= 0) per link (T x 4B)",
+         [&](hsize_t first, hsize_t count, double* out) {
+           for (hsize_t i = 0; i < count; ++i) {
+             forwardKinematics(m, data, r.q[static_cast<int>(first + i)]);
+             for (int b = 0; b < B; ++b) {
+               Eigen::Quaterniond Q(framePlacement(m, data, b).R);
+               Q.normalize();
+               if (Q.w() < 0) Q.coeffs() *= -1.0;
+               *out++ = Q.w(), *out++ = Q.x(), *out++ = Q.y(), *out++ = Q.z();
+             }
+           }
+         });
+}
+
 void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
   const Model& m = robot.model;
   const hid_t root = h.root();
@@ -330,6 +370,7 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.rows(rt, "q", T, nj, "rad", "joint positions at the control rate, URDF joint order", joints(r.q, 7));
   h.rows(rt, "v", T, nj, "rad/s", "joint velocities at the control rate, URDF joint order", joints(r.v, 6));
   h.attr(rt, "rate", r.rate);
+  if (meta.link_poses) writeLinkPoses(h, robot, r);
 }
 
 hid_t writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr, const verify::CopAgreement& a) {

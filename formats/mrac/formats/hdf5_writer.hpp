@@ -22,6 +22,10 @@ struct OutputMetadata {
   std::string clip_path, clip_sha256;
   std::string parameters_json;  // the exact parameters of the run
   std::string report_json;  // the feasibility report (also written as its own file)
+  // links/: every link's world pose at every step (docs/formats.md): 7 doubles per link and step, +74 %
+  // on the demo clip's file (8.1 of 18.9 MB on ASIMO's 41 links): written only when asked
+  // (--link-poses; the exports compute the bodies' poses from q themselves).
+  bool link_poses = false;
 };
 
 /// `verification` (mrac verify), when given, is written under verify/ (filtered, reference), and

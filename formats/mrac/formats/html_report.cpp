@@ -7,6 +7,7 @@
 
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/robot_snapshots.hpp"
+#include "mrac/formats/robot_viewer.hpp"
 #include "mrac/formats/svg_common.hpp"
 
 namespace mrac::formats {
@@ -574,14 +575,14 @@ void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::Close
 static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
                         const std::string& clip, const verify::Verification* ver,
                         const verify::ClosedLoopResult* closed_loop, std::vector<Figure>* figures,
-                        const std::vector<double>& snapshot_times = {}) {
+                        const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr) {
   const Col t = column(r.time, 0);
   auto fig = [&](const std::string& id, const std::string& svg) {
     if (figures) figures->push_back({id, svg});
     return svg;
   };
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>mrac report: " << esc(clip)
-    << "</title><style>" << kStyle << "</style></head><body>\n";
+  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">" << kReportCsp
+    << "<title>mrac report: " << esc(clip) << "</title><style>" << kStyle << "</style></head><body>\n";
   o << "<h1>" << esc(clip) << "</h1>\n<p>robot <b>" << esc(robot.model.name) << "</b>, " << rep.steps << " steps at "
     << num(rep.rate, 0) << " Hz (" << num(rep.duration, 2) << " s), mrac " << MRAC_VERSION << "</p>\n";
   o << "<p><span class=\"v " << verdictName(rep.verdict) << "\" id=\"verdict\" data-verdict=\""
@@ -625,6 +626,10 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
         std::to_string(rep.ik_not_converged) + " / " + std::to_string(rep.ik_torso_limited));
   }
   o << "</table>\n";
+  if (!figures && r.steps() > 0) {  // the robot in motion (robot_viewer.hpp): the page only, not a figure
+    o << "<h2>The robot in motion</h2>\n";
+    writeRobotViewer(o, robot, r, actor);
+  }
 
   const Marks marks = timeMarks(r, rep);
   const std::string caption = lossCaption(rep);
@@ -760,17 +765,18 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
 
 std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
                        const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop,
-                       const std::vector<double>& snapshot_times) {
+                       const std::vector<double>& snapshot_times, const LandmarkTrack* actor) {
   std::ostringstream o;
-  buildReport(o, robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
+  buildReport(o, robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times, actor);
   return o.str();
 }
 
 void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
                      const std::string& clip, const verify::Verification* verification,
-                     const verify::ClosedLoopResult* closed_loop, const std::vector<double>& snapshot_times) {
+                     const verify::ClosedLoopResult* closed_loop, const std::vector<double>& snapshot_times,
+                     const LandmarkTrack* actor) {
   AtomicTextFile f(path);
-  buildReport(f.stream(), robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times);
+  buildReport(f.stream(), robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times, actor);
   f.commit();
 }
 

@@ -1,15 +1,17 @@
-// The per-clip report as one self-contained HTML page with SVG plots drawn by mrac (no script, no
-// network): ZMP and support from above, ZMP x/y over time with the support's bounds (reference vs
-// filtered: paper figs. 5, 8, 9), torso desired vs modified and the modification δ (fig. 6), snapshots
-// of the robot (fig. 7), foot ZMPs (fig. 10), foot forces (fig. 11), joint limit use (position,
-// velocity, torque). Every time plot marks the lead-in, the clip's end or the stop, and a loss of
-// balance (docs/formats.md "Report page").
+// The per-clip report as one self-contained HTML page with SVG plots drawn by mrac (nothing fetched: a
+// Content-Security-Policy forbids it; one inline script, the robot viewer's, robot_viewer.hpp, with
+// `actor` the retargeted landmarks beside the robot): ZMP and support from above, ZMP x/y over time with the support's
+// bounds (reference vs filtered: paper figs. 5, 8, 9), torso desired vs modified and the modification δ (fig. 6),
+// snapshots of the robot (fig. 7), foot ZMPs (fig. 10), foot forces (fig. 11), joint limit use (position, velocity,
+// torque). Every time plot marks the lead-in, the clip's end or the stop, and a loss of balance (docs/formats.md
+// "Report page").
 #pragma once
 
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "mrac/mocap/landmarks.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 #include "mrac/verify/closed_loop.hpp"
 #include "mrac/verify/replay.hpp"
@@ -23,7 +25,7 @@ namespace mrac::formats {
 std::string htmlReport(const Robot& robot, const ClipResult& result, const FeasibilityReport& report,
                        const std::string& clip_name, const verify::Verification* verification = nullptr,
                        const verify::ClosedLoopResult* closed_loop = nullptr,
-                       const std::vector<double>& snapshot_times = {});
+                       const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr);
 
 /// The same page written to `path` as it is made (a temporary renamed into place: AtomicTextFile).
 /// Throws OutputError, and SnapshotError as htmlReport.
@@ -31,7 +33,7 @@ void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResu
                      const FeasibilityReport& report, const std::string& clip_name,
                      const verify::Verification* verification = nullptr,
                      const verify::ClosedLoopResult* closed_loop = nullptr,
-                     const std::vector<double>& snapshot_times = {});
+                     const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr);
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
 /// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at
 /// `snapshot_times`, robot_snapshots.hpp; empty: its defaults), with a verification sim_filtered_cop_{x,y},

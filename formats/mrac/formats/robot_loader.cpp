@@ -1,5 +1,7 @@
 #include "mrac/formats/robot_loader.hpp"
 
+#include "mrac/ik/ik_settings.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -131,7 +133,12 @@ struct KeyCheck {
   void config(const json& root) const {
     object(root, "", "",
            {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map",
-            "standing_posture", "collision_capsules", "collision_ignore", "ik_locked_joints", "gains"});
+            "standing_posture", "collision_capsules", "collision_ignore", "ik_locked_joints", "gains", "ik"});
+    if (root.contains("ik")) {
+      std::vector<std::string> keys;
+      for (const ik::IkSetting& s : ik::ikSettings()) keys.push_back(s.key);
+      object(root["ik"], "/ik", "ik", keys);
+    }
     if (root.contains("extra_frames") && root["extra_frames"].is_object())
       for (const auto& [name, f] : root["extra_frames"].items())
         object(f, "/extra_frames/" + name, "extra_frames." + name, {"parent", "xyz", "rpy"});
@@ -284,6 +291,20 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
                                           r.num(r.need(jg, "kv", fld + ".kv"), fld + ".kv")};
         }
       }
+    }
+  }
+  if (root.contains("ik")) {  // IK bounds and task weights (mrac/ik/ik_settings.hpp): keys checked above
+    const json& ikj = root["ik"];
+    if (!ikj.is_object()) r.fail("ik", "expected an object of IK settings (docs/robot-config.md \"ik\")");
+    for (const auto& [key, value] : ikj.items()) {
+      const ik::IkSetting& setting = *ik::findIkSetting(key);
+      const long at = keyLine(text, "/ik/" + key);
+      const std::string field = (at > 0 ? "line " + std::to_string(at) + ": " : std::string()) + "ik." + key;
+      if (!value.is_number()) r.fail(field, ik::ikSettingExpected(setting) + ", got " + value.type_name());
+      const double x = value.get<double>();
+      if (!(std::isfinite(x) && (setting.lo_open ? x > setting.lo : x >= setting.lo) && x <= setting.hi))
+        r.fail(field, value.dump() + ": " + ik::ikSettingExpected(setting));
+      c.ik_settings.emplace_back(key, x);
     }
   }
   return c;

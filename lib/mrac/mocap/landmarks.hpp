@@ -74,4 +74,17 @@ struct LandmarkMotion {
   ContactSchedule actor_contacts;  // when the actor's feet stand and swing (contact_phases.hpp), per frame
 };
 
+/// The landmarks' positions kept for a picture of the actor (the report's viewer, formats/robot_viewer):
+/// every `stride`-th frame of a LandmarkMotion, frame k at output time start + k / rate. Bounded: at most
+/// `max_frames` frames and `max_rate` frames a second, whatever the clip's length (decimateLandmarks).
+struct LandmarkTrack {
+  double start = 0;  // s: output time of the first kept frame (the clip's frame 0: the IK's lead-in)
+  double rate = 0;  // kept frames per second (0: no track)
+  std::array<bool, kLandmarkCount> valid{};  // of the first frame
+  std::vector<std::array<Vec3, kLandmarkCount>> p;  // positions, world, robot scale
+
+  bool empty() const { return p.empty(); }
+};
+LandmarkTrack decimateLandmarks(const LandmarkMotion& m, double start, int max_frames = 1500, double max_rate = 30.0);
+
 }  // namespace mrac

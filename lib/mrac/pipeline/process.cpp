@@ -1,5 +1,7 @@
 #include "mrac/pipeline/process.hpp"
 
+#include "mrac/ik/ik_settings.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -150,6 +152,12 @@ ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
   return ik;
 }
 
+ik::IkOptions ikOptionsFor(const Robot& robot, const PipelineOptions& o, TaskMode tasks) {
+  ik::IkOptions ik = ikOptionsFor(o, tasks);
+  ik::applyIkSettings(robot.config.ik_settings, ik);
+  return ik;
+}
+
 namespace {
 // What processMotion keeps of the IK's per-sample record once ik_summary has it: nothing (0.2 kB per step).
 void releaseIkStatus(ik::JointTrajectory& t) {
@@ -177,7 +185,7 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, cut.tasks));
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks));
     out.seconds_ik += since(t0);
     releaseIkStatus(stop.trajectory);
     filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
@@ -212,11 +220,12 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   t0 = std::chrono::steady_clock::now();
   ik::StepProgress ik_progress;
   if (o.progress) ik_progress = [&o](int done, int total) { o.progress("IK", done, total); };
-  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
+  out.trajectory = ik::solveIk(robot, out.landmarks, ikOptionsFor(robot, o, out.landmarks.tasks), ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();
+  out.actor = decimateLandmarks(out.landmarks, out.trajectory.lead_in);  // bounded: for the report's viewer
   std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
   filterReference(robot, out.trajectory, o, out, &out.trajectory);
   if (out.report.lost && o.stop_before_loss) stopBeforeLoss(robot, motion, o, out);

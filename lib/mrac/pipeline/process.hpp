@@ -59,6 +59,7 @@ struct ClipOutput {
                                    // (moved, not copied), its status and torso targets go once ik_summary
                                    // has them (docs/performance.md "Memory per control step")
   ik::IkSummary ik_summary;
+  LandmarkTrack actor;  // the retargeted landmarks, decimated (the report's viewer draws the actor)
   ClipResult result;
   FeasibilityReport report;
   double seconds_retarget = 0, seconds_ik = 0, seconds_filter = 0;
@@ -67,6 +68,9 @@ struct ClipOutput {
 /// The IK options processMotion uses for landmarks made in `tasks` mode: o.ik, with o.upper_body's
 /// balance task and torso bounds in upper-body mode.
 ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks);
+/// The same, then the robot config's IK settings over them (RobotConfig::ik_settings, config "ik"):
+/// what processMotion runs. Throws std::invalid_argument naming a setting out of its range.
+ik::IkOptions ikOptionsFor(const Robot& robot, const PipelineOptions& o, TaskMode tasks);
 
 /// The factor by which the clip's frame rate is multiplied: o.speed, divided by √leg_scale with
 /// froude_timing.
