@@ -457,6 +457,26 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
     EXPECT_EQ(html.find(s), std::string::npos) << s;
   EXPECT_NE(html.find("<canvas id=\"viewer_canvas\""), std::string::npos);
   EXPECT_NE(html.find("\"actor\":{\"count\":15"), std::string::npos);
+  {  // The viewer's data decoded (deltas of whole mm) against our FK of the step at each frame's time.
+    const size_t b = html.find("<script id=\"viewer_data\" type=\"application/json\">") + 49;
+    const nlohmann::json D = nlohmann::json::parse(html.substr(b, html.find("</script>", b) - b));
+    const Model& m = asimo().model;
+    const int P = D["points"], n = static_cast<int>(D["time"].size());
+    ASSERT_GE(P, m.nb);
+    ASSERT_EQ(D["robot"].size(), static_cast<size_t>(n) * P * 3);
+    std::vector<long> acc(static_cast<size_t>(P) * 3, 0);
+    Data d(m);
+    double worst = 0;
+    for (int k = 0; k < n; ++k) {
+      for (size_t c = 0; c < acc.size(); ++c) acc[c] += D["robot"][k * acc.size() + c].get<long>();
+      const int i = static_cast<int>(std::lround((D["time"][k].get<double>() - r.time(0, 0)) * r.rate));
+      forwardKinematics(m, d, r.q[i]);
+      for (int body = 0; body < m.nb; ++body)
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(acc[3 * body + c] / 1000.0 - d.oMi[body].p(c)));
+    }
+    EXPECT_LE(worst, 0.0005 + 1e-12) << "m: the bodies as drawn vs the FK";
+    EXPECT_EQ(n, static_cast<int>(std::floor((r.steps() - 1) / 8.0 + 1e-9)) + 1);  // 25 of 200 Hz
+  }
   const auto figs = formats::reportFigures(asimo(), r, rep);
   // The ZMP over time with the support's extent along its axis: the true support filled, the shrunk one's bounds.
   for (const char* id : {"zmp_x", "zmp_y"}) {
@@ -663,7 +683,13 @@ TEST(Outputs, LongClipPlotsAreBoundedAndKeepTheirPeaks) {
     r.torso_desired.data[2001 * r.torso_desired.cols + 0] += 1.0;  // one step, an odd index: 1 m above everything else
     const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
     figs[k] = formats::reportFigures(asimo(), r, rep);
-    page[k] = formats::htmlReport(asimo(), r, rep, "long").size();
+    const std::string html = formats::htmlReport(asimo(), r, rep, "long");
+    page[k] = html.size();
+    // The viewer's frames: 25 a second, at most 600 (40 s: sampled sparser).
+    const size_t at = html.find("<section id=\"viewer\" data-frames=\"");
+    ASSERT_NE(at, std::string::npos);
+    const int frames = std::stoi(html.substr(at + 34));
+    EXPECT_EQ(frames, k ? 600 : static_cast<int>(std::floor((r.steps() - 1) / 8.0 + 1e-9)) + 1) << r.steps();
     // The peak is the plot's highest value: y at the top of the plotted range (8 % padding above it).
     const std::vector<std::string> desired = polylinePoints(figure(figs[k], "torso_x"), "#555");
     EXPECT_NE(std::find_if(desired.begin(), desired.end(),

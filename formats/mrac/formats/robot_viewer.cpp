@@ -150,8 +150,9 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
   const Model& m = robot.model;
   const int T = r.steps();
   if (T == 0) return;
-  if (r.q.cols != m.nq) throw std::invalid_argument("the viewer: q has " + std::to_string(r.q.cols) + " columns, " +
-                                                    m.name + " " + std::to_string(m.nq));
+  if (r.q.cols != m.nq)
+    throw std::invalid_argument("the viewer: q has " + std::to_string(r.q.cols) + " columns, " + m.name + " " +
+                                std::to_string(m.nq));
   // The frames: every `stride` steps, at most max_frames of them and max_fps a second.
   const double stride =
       std::max({1.0, r.rate / opt.max_fps, opt.max_frames > 1 ? (T - 1) / static_cast<double>(opt.max_frames - 1) : T});
@@ -202,7 +203,8 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
     }
     std::string poly = "[";
     for (int v = 0; v < count; ++v)
-      poly += (v ? "," : "") + std::to_string(mm(r.support(i, 2 * v))) + "," + std::to_string(mm(r.support(i, 2 * v + 1)));
+      poly +=
+          (v ? "," : "") + std::to_string(mm(r.support(i, 2 * v))) + "," + std::to_string(mm(r.support(i, 2 * v + 1)));
     poly += "]";
     auto [it, added] = support_id.emplace(poly, static_cast<int>(supports.size()));
     if (added) supports.push_back(poly);
@@ -224,11 +226,11 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
                    : "; the actor's landmarks are not recorded in the .h5: the page of mrac run shows them")
     << ". On the floor the support polygon (green), the ZMP of the output (blue dot) and of the reference (orange "
        "ring). Drag to turn the view; #t=SECONDS in the address shows that time.</p>\n</section>\n";
-  o << "<script id=\"viewer_data\" type=\"application/json\">{\"fps\":" << svg::number(fps, 6) << ",\"points\":" << points
-    << ",\"height\":" << svg::number(height, 4) << ",\"floor\":" << svg::number(floor, 4) << ",\"centre\":["
-    << svg::number(centre.x(), 4) << "," << svg::number(centre.y(), 4) << "," << svg::number(centre.z(), 4)
-    << "],\"clip_start\":" << svg::number(r.lead_in, 4) << ",\"clip_end\":"
-    << svg::number(r.clip_end > 0 ? r.clip_end : time.back(), 4) << ",\"time\":[";
+  o << "<script id=\"viewer_data\" type=\"application/json\">{\"fps\":" << svg::number(fps, 6)
+    << ",\"points\":" << points << ",\"height\":" << svg::number(height, 4) << ",\"floor\":" << svg::number(floor, 4)
+    << ",\"centre\":[" << svg::number(centre.x(), 4) << "," << svg::number(centre.y(), 4) << ","
+    << svg::number(centre.z(), 4) << "],\"clip_start\":" << svg::number(r.lead_in, 4)
+    << ",\"clip_end\":" << svg::number(r.clip_end > 0 ? r.clip_end : time.back(), 4) << ",\"time\":[";
   for (int k = 0; k < n; ++k) o << (k ? "," : "") << svg::number(time[k], 4);
   o << "],\"edges\":[";
   for (size_t e = 0; e < edges.size(); ++e) o << (e ? "," : "") << edges[e];
@@ -260,16 +262,15 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
       for (int l = 0; l < kLandmarkCount; ++l)
         for (int c = 0; c < 3; ++c) ap.push_back(actor->valid[l] ? mm(f[l](c)) : 0);
     }
-    static const Landmark E[][2] = {
-        {Landmark::Pelvis, Landmark::Chest},         {Landmark::Chest, Landmark::Head},
-        {Landmark::Chest, Landmark::RShoulder},      {Landmark::RShoulder, Landmark::RElbow},
-        {Landmark::RElbow, Landmark::RHand},         {Landmark::Chest, Landmark::LShoulder},
-        {Landmark::LShoulder, Landmark::LElbow},     {Landmark::LElbow, Landmark::LHand},
-        {Landmark::Pelvis, Landmark::RHip},          {Landmark::RHip, Landmark::RKnee},
-        {Landmark::RKnee, Landmark::RAnkle},         {Landmark::Pelvis, Landmark::LHip},
-        {Landmark::LHip, Landmark::LKnee},           {Landmark::LKnee, Landmark::LAnkle}};
-    o << ",\"actor\":{\"count\":" << kLandmarkCount << ",\"frames\":" << an << ",\"start\":"
-      << svg::number(actor->start, 6) << ",\"rate\":" << svg::number(actor->rate / astride, 6)
+    static const Landmark E[][2] = {{Landmark::Pelvis, Landmark::Chest},     {Landmark::Chest, Landmark::Head},
+                                    {Landmark::Chest, Landmark::RShoulder},  {Landmark::RShoulder, Landmark::RElbow},
+                                    {Landmark::RElbow, Landmark::RHand},     {Landmark::Chest, Landmark::LShoulder},
+                                    {Landmark::LShoulder, Landmark::LElbow}, {Landmark::LElbow, Landmark::LHand},
+                                    {Landmark::Pelvis, Landmark::RHip},      {Landmark::RHip, Landmark::RKnee},
+                                    {Landmark::RKnee, Landmark::RAnkle},     {Landmark::Pelvis, Landmark::LHip},
+                                    {Landmark::LHip, Landmark::LKnee},       {Landmark::LKnee, Landmark::LAnkle}};
+    o << ",\"actor\":{\"count\":" << kLandmarkCount << ",\"frames\":" << an
+      << ",\"start\":" << svg::number(actor->start, 6) << ",\"rate\":" << svg::number(actor->rate / astride, 6)
       << ",\"offset\":" << svg::number(offset, 4) << ",\"valid\":[";
     for (int l = 0; l < kLandmarkCount; ++l) o << (l ? "," : "") << (actor->valid[l] ? 1 : 0);
     o << "],\"edges\":[";
