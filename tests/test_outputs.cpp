@@ -19,6 +19,7 @@
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/sha256.hpp"
+#include "mrac/kinematics.hpp"
 #include "mrac/pipeline/clip_report.hpp"
 #include "mrac/pipeline/feasibility.hpp"
 #include "test_util.hpp"
@@ -454,7 +455,25 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   r.lead_in = 0.5, r.clip_end = 2.5;  // as processMotion records them
   const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
   ASSERT_EQ(rep.verdict, Verdict::FeasibleAfterFiltering);
-  const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach");
+  // The actor beside the robot in the viewer: the robot's own task frames (a landmark track of the
+  // frames' positions every 8th step from the clip's start).
+  LandmarkTrack actor;
+  actor.start = r.lead_in;
+  actor.rate = r.rate / 8;
+  {
+    Data d(asimo().model);
+    for (int i = static_cast<int>(r.lead_in * r.rate); i < r.steps(); i += 8) {
+      forwardKinematics(asimo().model, d, r.q[i]);
+      std::array<Vec3, kLandmarkCount> p{};
+      for (int l = 0; l < kLandmarkCount; ++l) {
+        const int f = asimo().taskFrame(landmarkName(static_cast<Landmark>(l)));
+        actor.valid[l] = f >= 0;
+        if (f >= 0) p[l] = framePlacement(asimo().model, d, f).p;
+      }
+      actor.p.push_back(p);
+    }
+  }
+  const std::string html = formats::htmlReport(asimo(), r, rep, "synthetic reach", nullptr, nullptr, {}, &actor);
   for (const char* s :
        {"ZMP and support from above", "ZMP x (fore/aft) over time", "ZMP y (lateral) over time",
         "torso fore/aft position", "torso lateral position", "torso modification δ: horizontal shift",
@@ -467,7 +486,35 @@ TEST(Outputs, HtmlReportHasEveryPlot) {
   EXPECT_EQ(html.find("balance lost"), std::string::npos);
   EXPECT_EQ(html.find("http://") == std::string::npos || html.find("http://www.w3.org/2000/svg") != std::string::npos,
             true);
-  EXPECT_EQ(html.find("<script"), std::string::npos);  // self-contained, no script
+  // Self-contained: the viewer's data and its one inline script, nothing fetched (the policy forbids it).
+  EXPECT_EQ(count(html, "<script"), 2u);
+  EXPECT_EQ(count(html, "<script id=\"viewer_data\" type=\"application/json\">"), 1u);
+  EXPECT_EQ(count(html, "<script>"), 1u);
+  EXPECT_NE(html.find("content=\"default-src 'none'"), std::string::npos);
+  for (const char* s : {"fetch(", "XMLHttpRequest", "WebSocket", "import(", "src=\""})
+    EXPECT_EQ(html.find(s), std::string::npos) << s;
+  EXPECT_NE(html.find("<canvas id=\"viewer_canvas\""), std::string::npos);
+  EXPECT_NE(html.find("\"actor\":{\"count\":15"), std::string::npos);
+  {  // The viewer's data decoded (deltas of whole mm) against our FK of the step at each frame's time.
+    const size_t b = html.find("<script id=\"viewer_data\" type=\"application/json\">") + 49;
+    const nlohmann::json D = nlohmann::json::parse(html.substr(b, html.find("</script>", b) - b));
+    const Model& m = asimo().model;
+    const int P = D["points"], n = static_cast<int>(D["time"].size());
+    ASSERT_GE(P, m.nb);
+    ASSERT_EQ(D["robot"].size(), static_cast<size_t>(n) * P * 3);
+    std::vector<long> acc(static_cast<size_t>(P) * 3, 0);
+    Data d(m);
+    double worst = 0;
+    for (int k = 0; k < n; ++k) {
+      for (size_t c = 0; c < acc.size(); ++c) acc[c] += D["robot"][k * acc.size() + c].get<long>();
+      const int i = static_cast<int>(std::lround((D["time"][k].get<double>() - r.time(0, 0)) * r.rate));
+      forwardKinematics(m, d, r.q[i]);
+      for (int body = 0; body < m.nb; ++body)
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(acc[3 * body + c] / 1000.0 - d.oMi[body].p(c)));
+    }
+    EXPECT_LE(worst, 0.0005 + 1e-12) << "m: the bodies as drawn vs the FK";
+    EXPECT_EQ(n, static_cast<int>(std::floor((r.steps() - 1) / 8.0 + 1e-9)) + 1);  // 25 of 200 Hz
+  }
   const auto figs = formats::reportFigures(asimo(), r, rep);
   // The ZMP over time with the support's extent along its axis: the true support filled, the shrunk one's bounds.
   for (const char* id : {"zmp_x", "zmp_y"}) {
@@ -674,7 +721,13 @@ TEST(Outputs, LongClipPlotsAreBoundedAndKeepTheirPeaks) {
     r.torso_desired.data[2001 * r.torso_desired.cols + 0] += 1.0;  // one step, an odd index: 1 m above everything else
     const FeasibilityReport rep = assessFeasibility(asimo(), r, 0.015);
     figs[k] = formats::reportFigures(asimo(), r, rep);
-    page[k] = formats::htmlReport(asimo(), r, rep, "long").size();
+    const std::string html = formats::htmlReport(asimo(), r, rep, "long");
+    page[k] = html.size();
+    // The viewer's frames: 25 a second, at most 600 (40 s: sampled sparser).
+    const size_t at = html.find("<section id=\"viewer\" data-frames=\"");
+    ASSERT_NE(at, std::string::npos);
+    const int frames = std::stoi(html.substr(at + 34));
+    EXPECT_EQ(frames, k ? 600 : static_cast<int>(std::floor((r.steps() - 1) / 8.0 + 1e-9)) + 1) << r.steps();
     // The peak is the plot's highest value: y at the top of the plotted range (8 % padding above it).
     const std::vector<std::string> desired = polylinePoints(figure(figs[k], "torso_x"), "#555");
     EXPECT_NE(std::find_if(desired.begin(), desired.end(),

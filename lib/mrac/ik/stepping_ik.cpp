@@ -215,14 +215,14 @@ JointTrajectory solveSteppingIk(const Robot& robot, const LandmarkMotion& motion
     sched.sole[s].resize(N);
     sched.sole_velocity[s].assign(N, Vec6::Zero());
     sched.sole_acceleration[s].assign(N, Vec6::Zero());
-    VecX ys, yd, ydd;
+    VecX y0, yd, ydd;
     for (int k = 0; k < N; ++k) {
       if (sched.stance[s][k]) {
         sched.sole[s][k] = hold[k];
         continue;
       }
-      smoothSample(kernel, y, k, ys, yd, ydd);
-      sched.sole[s][k] = Pose(rotZ(ys(3)), ys.head<3>());
+      smoothSample(kernel, y, k, y0, yd, ydd);
+      sched.sole[s][k] = Pose(rotZ(y0(3)), y0.head<3>());
       sched.sole_velocity[s][k] << 0, 0, yd(3), yd.head<3>();
       sched.sole_acceleration[s][k] << 0, 0, ydd(3), ydd.head<3>();
     }

@@ -1,5 +1,7 @@
 #include "mrac/pipeline/process.hpp"
 
+#include "mrac/ik/ik_settings.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -160,6 +162,12 @@ ik::IkOptions ikOptionsFor(const PipelineOptions& o, TaskMode tasks) {
   return ik;
 }
 
+ik::IkOptions ikOptionsFor(const Robot& robot, const PipelineOptions& o, TaskMode tasks) {
+  ik::IkOptions ik = ikOptionsFor(o, tasks);
+  ik::applyIkSettings(robot.config.ik_settings, ik);
+  return ik;
+}
+
 namespace {
 // What processMotion keeps of the IK's per-sample record once ik_summary has it: nothing (0.2 kB per step).
 void releaseIkStatus(ik::JointTrajectory& t) {
@@ -187,7 +195,7 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(o, cut.tasks));
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks));
     out.seconds_ik += since(t0);
     releaseIkStatus(stop.trajectory);
     filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
@@ -225,14 +233,16 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   const bool stepping = out.landmarks.tasks == TaskMode::Stepping;  // pipeline/stepping.hpp
   ik::SteppingSchedule schedule;
   FeasibilityReport::Stepping stepping_figures;
+  const ik::IkOptions ik_options = ikOptionsFor(robot, o, out.landmarks.tasks);
   if (stepping)
-    schedule = steppingIk(robot, out, ikOptionsFor(o, out.landmarks.tasks), ik_progress, stepping_figures);
+    schedule = steppingIk(robot, out, ik_options, ik_progress, stepping_figures);
   else  // the landmarks are low-passed in place (no copy of the clip's; they are released after the IK)
-    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ikOptionsFor(o, out.landmarks.tasks), ik_progress);
+    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress);
   out.ik_summary = ik::summarize(robot, out.trajectory);
   releaseIkStatus(out.trajectory);
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();
+  out.actor = decimateLandmarks(out.landmarks, out.trajectory.lead_in);  // bounded: for the report's viewer
   std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
   if (stepping)
     filterStepping(robot, out.trajectory, schedule, o, stepping_figures, out, &out.trajectory);
