@@ -49,8 +49,8 @@ TEST(YawFriction, IntervalEqualsTheLinearProgrammeOverTheCorners) {
     r.half_x = 0.08 + 0.05 * u(rng);
     r.half_y = 0.06 + 0.04 * u(rng);
     const double mu = 0.5 + 0.3 * u(rng), fz = 300 + 250 * u(rng);
-    // The ZMP up to 10 % beyond the rectangle, the tangential force up to 1.1 μ f_z per axis: no vertical moment fits when
-    // either is beyond (the interval is empty then only).
+    // The ZMP up to 10 % beyond the rectangle, the tangential force up to 1.1 μ f_z per axis: no vertical moment fits
+    // when either is beyond (the interval is empty then only).
     const Vec2 p = r.centre + r.R * Vec2(1.1 * r.half_x * u(rng), 1.1 * r.half_y * u(rng));
     const Vec2 ft = r.R * Vec2(1.1 * mu * fz * u(rng), 1.1 * mu * fz * u(rng));
     const Vec3 f(ft.x(), ft.y(), fz);
