@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The project's C++ layout (.clang-format, clang-format 14 as Debian 12 ships it).
-#   scripts/format.sh           reformat every tracked C++ file in place
+#   scripts/format.sh           reformat every C++ file of the tree in place (tracked, and new files
+#                               not yet added that .gitignore does not exclude)
 #   scripts/format.sh --check   list the files that differ and exit 1 (CI: .ci/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,7 +11,7 @@ if ! command -v "$CF" >/dev/null; then
   exit 2
 fi
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
-  mapfile -t files < <(git ls-files '*.cpp' '*.hpp' '*.h' '*.cc')
+  mapfile -t files < <(git ls-files --cached --others --exclude-standard '*.cpp' '*.hpp' '*.h' '*.cc' | sort -u)
 else  # a copy without .git: the source folders
   mapfile -t files < <(find lib formats tool tests \( -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.cc' \) | sort)
 fi
