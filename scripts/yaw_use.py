@@ -12,6 +12,11 @@ verdict and PD replay verdict. The support is the first step's polygon (the feet
 inscribed rectangle is taken along the world axes, which is the stance frame of the corpus outputs
 (feet facing x). Friction 0.7 unless --mu. --lp: the largest multiple of the moment that the support's
 corners can carry with a friction cone of 8 sides inscribed in Coulomb's (SciPy's HiGHS), every 2nd step.
+--feet W: each foot its own rectangle (the sole W m wide, at the hull's outer edges, facing x: the corpus
+outputs' planted feet), at the loads and foot ZMPs of the output's distribution: the feet's use (each foot's
+vertical moment over its own bound: what the paper's η split asks) and the two-foot use (the net moment
+over what the eight corners carry with those loads, the tangential force split freely: SciPy's HiGHS,
+every 2nd step; the bound of twoFootYawInterval in yaw_friction.hpp).
 """
 import argparse, json, os
 import h5py
@@ -72,10 +77,61 @@ def lp_multiple(corners, f, p, nz, mu, sides=8):
     return res.x[-1] if res.status == 0 else 0.0
 
 
+def foot_rects(poly, width):
+    lo, hi = poly.min(0), poly.max(0)
+    return [(lo[0], hi[0], lo[1], lo[1] + width), (lo[0], hi[0], hi[1] - width, hi[1])]  # right, left
+
+
+def rect_interval(b, F, Z, mu):
+    c = np.array([(b[0] + b[1]) / 2, (b[2] + b[3]) / 2])
+    X, Y = (b[1] - b[0]) / 2, (b[3] - b[2]) / 2
+    dx, dy = Z[..., 0] - c[0], Z[..., 1] - c[1]
+    fx, fy, fz = F[..., 0], F[..., 1], F[..., 2]
+    tx, ty, lever = dy * fz, -dx * fz, dx * fy - dy * fx
+    lo = -mu * (X + Y) * fz + np.abs(Y * fx - mu * tx) + np.abs(X * fy - mu * ty) - lever
+    hi = mu * (X + Y) * fz - np.abs(Y * fx + mu * tx) - np.abs(X * fy + mu * ty) - lever
+    return lo, hi
+
+
+def feet_use(f, rects, mu):
+    use = 0.0
+    for side, b in zip(("right", "left"), rects):
+        F, Z, m = f["feet/%s/force" % side][:], f["feet/%s/zmp" % side][:], f["feet/%s/moment_z" % side][:]
+        lo, hi = rect_interval(b, F, Z, mu)
+        u = np.where(m > 0, m / np.maximum(hi, 1e-9), m / np.minimum(lo, -1e-9))
+        use = np.maximum(use, np.where(F[:, 2] > 1, u, 0.0))
+    return use
+
+
+def two_feet_bound(rects, fz, zk, fxy, p, mu, sign):
+    from scipy.optimize import linprog
+    C = [(k, (x, y)) for k, b in enumerate(rects) for x in b[:2] for y in b[2:]]
+    n = 3 * len(C)
+    A_eq, b_eq, A_ub, b_ub, bounds, obj = [], [], [], [], [], np.zeros(n)
+    for k in range(2):
+        rows = np.zeros((3, n))
+        for i, (kk, (x, y)) in enumerate(C):
+            if kk == k:
+                rows[:, 3 * i + 2] = [1.0, x - zk[k][0], y - zk[k][1]]
+        A_eq += list(rows); b_eq += [fz[k], 0.0, 0.0]
+    for j in range(2):
+        r = np.zeros(n); r[j::3] = 1.0; A_eq.append(r); b_eq.append(fxy[j])
+    for i, (k, (x, y)) in enumerate(C):
+        for j in range(2):
+            for sg in (1, -1):
+                a = np.zeros(n); a[3 * i + j] = sg; a[3 * i + 2] = -mu; A_ub.append(a); b_ub.append(0.0)
+        obj[3 * i], obj[3 * i + 1] = -(y - p[1]), x - p[0]
+        bounds += [(None, None), (None, None), (0, None if fz[k] > 1e-9 else 0)]
+    r = linprog(-sign * obj, A_ub=np.array(A_ub), b_ub=b_ub, A_eq=np.array(A_eq), b_eq=b_eq, bounds=bounds,
+                method="highs")
+    return None if r.status else -sign * r.fun
+
+
 ap = argparse.ArgumentParser()
 ap.add_argument("outputs", nargs="+")
 ap.add_argument("--mu", type=float, default=0.7)
 ap.add_argument("--lp", action="store_true")
+ap.add_argument("--feet", type=float, default=0.0, metavar="W")
 a = ap.parse_args()
 for path in a.outputs:
     f = h5py.File(path, "r")
@@ -93,4 +149,19 @@ for path in a.outputs:
         worst = min(((lp_multiple(poly, F[k], Z[k], nz[k], a.mu), t[k]) for k in range(0, len(t), 2)
                      if F[k, 2] > 1 and abs(nz[k]) > 1e-6), default=(np.inf, 0.0))
         line += "; LP: %.2f of the moment carried at %.2f s" % worst
+    if a.feet > 0:
+        rects = foot_rects(poly, a.feet)
+        fu = feet_use(f, rects, a.mu)
+        j = int(np.argmax(fu))
+        line += "; feet (eta split) %.2f at %.2f s, %.3f s above 1" % (fu[j], t[j], (fu > 1).sum() * (t[1] - t[0]))
+        two = np.zeros(len(t))
+        for k in range(0, len(t), 2):
+            fz = [f["feet/right/force"][k, 2], f["feet/left/force"][k, 2]]
+            if F[k, 2] <= 1 or abs(nz[k]) < 1e-6:
+                continue
+            zk = [f["feet/right/zmp"][k], f["feet/left/zmp"][k]]
+            b = two_feet_bound(rects, fz, zk, F[k, :2], Z[k], a.mu, 1 if nz[k] > 0 else -1)
+            two[k] = abs(nz[k]) / max(abs(b), 1e-9) if b is not None and b * nz[k] > 0 else (np.inf if b is None else np.inf)
+        j = int(np.argmax(two))
+        line += "; two feet %.2f at %.2f s, %.3f s above 1" % (two[j], t[j], 2 * (two > 1).sum() * (t[1] - t[0]))
     print(line)

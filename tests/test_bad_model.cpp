@@ -163,6 +163,25 @@ TEST(BadConfig, GoodConfigBuilds) {
   EXPECT_EQ(r.feet[kLeft].leg_joints.size(), 1u);
 }
 
+// The support margin a robot config asks for (docs/robot-config.md support_margin_fraction): that
+// fraction of its shortest sole's length (here 0.2 m), 1.5 cm without it; out of (0, 0.5) refused.
+TEST(BadConfig, SupportMarginFractionOfTheSole) {
+  std::string c = withSole("a");
+  EXPECT_DOUBLE_EQ(robotSupportMargin(formats::parseRobotConfig(c, "t.json")), kDefaultSupportMargin);
+  const std::string at = "\"base_link\": \"base\",";
+  auto with = [&](const std::string& v) {
+    std::string t = c;
+    t.replace(t.find(at), at.size(), at + " \"support_margin_fraction\": " + v + ",");
+    return t;
+  };
+  EXPECT_NEAR(robotSupportMargin(formats::parseRobotConfig(with("0.15"), "t.json")), 0.03, 1e-15);
+  for (const char* bad : {"0", "0.5", "-0.1"})
+    expectError<ConfigError>([&] { formats::parseRobotConfig(with(bad), "t.json"); },
+                             {"t.json", "support_margin_fraction", "below 0.5"});
+  expectError<ConfigError>([&] { formats::parseRobotConfig(with("\"x\""), "t.json"); },
+                           {"t.json", "support_margin_fraction", "expected a number"});
+}
+
 TEST(BadConfig, MissingFrame) {
   expectError<ConfigError>([] { buildFromText(withSole("no_such_frame")); },
                            {"t.json", "feet.left.sole_frame", "no_such_frame"});

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -923,8 +924,18 @@ TEST(Cli, CorpusBatchOutputsHoldNoUndefinedNaNOrInf) {
       ++scanned;
       for (const std::string& b : undefinedNonFinite(e.path())) ADD_FAILURE() << b;
     } else if (p.size() > 10 && p.substr(p.size() - 10) == ".robot.csv") {
-      const std::string t = fileText(e.path());
-      for (const char* s : {"nan", "inf", "NaN", "Inf"}) EXPECT_EQ(t.find(s), std::string::npos) << p << " holds " << s;
+      // The values (the rows below the '#' header, whose verdict may say "infeasible"): none nan or inf.
+      std::istringstream rows(fileText(e.path()));
+      for (std::string line; std::getline(rows, line);) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream cells(line);
+        for (std::string c; std::getline(cells, c, ',');) {
+          std::string low;
+          for (char ch : c) low += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+          EXPECT_TRUE(low.find("nan") == std::string::npos && low.find("inf") == std::string::npos)
+              << p << " holds " << c;
+        }
+      }
     } else if (p.size() > 12 && p.substr(p.size() - 12) == ".report.json") {
       const json j = readJson(e.path());
       EXPECT_TRUE(j["finite"].get<bool>()) << p;

@@ -9,6 +9,7 @@
 //     replay) stands but two, stated below (tests/test_verify.cpp holds the replay's own checks).
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "mrac/formats/bvh_reader.hpp"
@@ -21,6 +22,7 @@
 #if MRAC_TEST_WITH_MUJOCO
 #include "mrac/formats/mjcf_writer.hpp"
 #include "mrac/verify/replay.hpp"
+#include "mrac/verify/step_check.hpp"
 #endif
 
 namespace mrac {
@@ -175,23 +177,33 @@ struct RobotCase {
   const char* expected;
   const char* previewed;  // 'p' balanced with the torso preview where the filter alone lost balance, 'x'
                           // lost with and without it, '.' the filter alone kept balance
+  // The PD replay in MuJoCo (the position-controlled robot, as `mrac run --verify` judges it: at 0.25 ms,
+  // a failure checked at half the step) of each balanced output: 's' stands, 't' tips, 'l' slides, 'f'
+  // falls, '.' not balanced (not replayed). Every balanced output stands with the yaw limit (the CLI's
+  // default). Without it (MRAC_TEST_YAW_LIMIT=off, one run 2026-12-25) the tables were ASIMO
+  // "BBBBBBBBBBB" "..........." "ssssssstsst", H1 "BTBBBTTTTBT" "..........p" "s.sss....s.", TALOS
+  // "BTTTBTTTTBT" ".p....ppp.p" "s...s....s.", G1 "BBBBBTBBBBB" ".....pppp.." "stsss.stssf", G1 23-DoF
+  // "BBBBBBBBBBB" ".....pppp.." "ssssssstsst": 7 of 40 balanced outputs tip or fall (docs/results.md).
+  const char* replay;
 };
 const RobotCase kRobots[] = {
-    {"asimo", "", "BBBBBBBBBBB", "..........."},
-    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBT", "..........p"},
-    {"talos", "robots/pal_talos/talos_reduced.urdf", "BTTTBTTTTBT", ".p....ppp.p"},
+    {"asimo", "", "BBBBBBBBBBL", ".......p..x", "ssssssssss."},
+    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTLTBT", ".......x..p", "s.sss....s."},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "BJTTBTTJTBJ", ".x....pxp.x", "s...s....s."},
     // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
     // them free the filter alone balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them
     // (docs/results.md); 02_04 needs 107 % of the (locked) waist pitch's torque limit. Without the torso
-    // preview (the paper's filter alone) the tables were: H1 "BTBBBTTTTBL", TALOS "BJTTBTJJJBJ", G1
+    // preview (the paper's filter alone) the tables were, with a 1.5 cm margin on every robot (before TALOS's
+    // and the G1s' own, support_margin_fraction): H1 "BTBBBTTTTBL", TALOS "BJTTBTJJJBJ", G1
     // "BBBBBTJJLBB", G1 23-DoF "BBBBBLBLTBB" (the clips marked 'p').
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTBTBBB", "......ppp.."},
-    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBBBTTBB", ".....p.p..."},
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTBJBBL", ".....pppp.x", "sssss.s.ss."},
+    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBBBBBBB", ".....pppp.p", "sssssssssss"},
 };
 
-// ASIMO's balanced clips whose PD replay (the position-controlled robot) tips, in kClips order.
-const char* const kPdReplayTips[] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
-                                     nullptr, "13_26", nullptr, nullptr, "131_04"};
+bool yawStudy() {
+  const char* e = std::getenv("MRAC_TEST_YAW_LIMIT");
+  return e && std::string(e) == "off";
+}
 
 // A reason of a lost clip (after the loss and the stop) names the joints off the legs whose torque limit the reference
 // exceeds; checked against the per-joint figures it is made from.
@@ -217,15 +229,16 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
                                          *rc.urdf ? corpus + "/" + rc.urdf : std::string());
 #if MRAC_TEST_WITH_MUJOCO
   std::string mjcf;
-  if (std::string(rc.name) == "asimo") {
-    const formats::RobotFiles files = formats::readRobotFiles(std::string(MRAC_MODELS_DIR) + "/asimo");
+  {  // the simulation model as `mrac run --verify` writes it
+    const formats::RobotFiles files = formats::readRobotFiles(std::string(MRAC_MODELS_DIR) + "/" + rc.name,
+                                                              *rc.urdf ? corpus + "/" + rc.urdf : std::string());
     formats::MjcfOptions mo;
     mo.joint_limits = mo.floor = true;
     mo.soles = formats::mjcfSoles(files.config);
     mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
   }
 #endif
-  std::string got[2];
+  std::string got[3];
   for (size_t i = 0; i < std::size(kClips); ++i) {
     const CorpusClip& c = kClips[i];
     SCOPED_TRACE(std::string(rc.name) + " " + c.name);
@@ -233,6 +246,10 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     if (c.asf) ro.asf = corpus + "/" + c.asf;
     PipelineOptions po;
     po.retarget.tasks = TaskMode::UpperBody;
+    po.filter.support_margin = robotSupportMargin(robot.config);  // as the CLI's default: the robot's
+    // As the CLI's default `--yaw-limit on` (friction 0.7, docs/filter.md "The yaw moment");
+    // MRAC_TEST_YAW_LIMIT=off: the same study without it, its tables printed, not checked.
+    po.filter.friction = yawStudy() ? 0.0 : 0.7;
     const ClipOutput out = processMotion(robot, formats::readClip(corpus + "/" + c.file, ro), po);
     const FeasibilityReport& r = out.report;
     const char outcome = r.verdict != Verdict::Infeasible ? 'B'
@@ -249,11 +266,14 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
         rc.name, c.name, verdictName(r.verdict), outcome, previewed, rc.expected[i], rc.previewed[i],
         r.reference_time_outside, 100 * r.reference_max_excursion, 100 * r.max_torso_shift, 100 * r.preview_max_offset,
         r.longest_synchronisation, r.reasons.empty() ? "" : r.reasons.front().c_str());
-    EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
-    EXPECT_EQ(previewed, rc.previewed[i]) << (r.reasons.empty() ? "" : r.reasons.back());
+    if (!yawStudy()) {
+      EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
+      EXPECT_EQ(previewed, rc.previewed[i]) << (r.reasons.empty() ? "" : r.reasons.back());
+    }
     if (previewed == 'p') {  // said, with when the filter alone lost
       EXPECT_GE(r.preview_lost_without_at, 0.0);
-      EXPECT_EQ(r.reasons.back().rfind("balanced with the torso preview", 0), 0u) << r.reasons.back();
+      if (outcome == 'B' || outcome == 'T')
+        EXPECT_EQ(r.reasons.back().rfind("balanced with the torso preview", 0), 0u) << r.reasons.back();
       EXPECT_GT(r.preview_max_offset, 0.0);
       EXPECT_LT(r.preview_max_offset, FilterOptions().max_torso_offset);
     }
@@ -268,26 +288,35 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     EXPECT_TRUE(r.finite);
     if (outcome == 'B' || outcome == 'T') EXPECT_FALSE(r.lost);
 #if MRAC_TEST_WITH_MUJOCO
-    if (outcome == 'B' && std::string(rc.name) == "asimo") {
+    if (outcome == 'B') {
       const ClipResult& cr = out.result;
-      const verify::ReplayResult rep =
-          verify::replay(robot, mjcf, {cr.rate, &cr.q, &cr.v, &cr.tau}, verify::ReplayOptions());
-      std::printf("[ upper    ]        MuJoCo replay: %s, %d/%d steps, slip %.2f/%.2f cm\n",
+      // As `mrac run --verify` judges it: at the default step, and a verdict other than standing checked at
+      // half (and a quarter of) the step (verify::replayWithStepCheck).
+      const verify::ReplayOptions replay_options;
+      const verify::ReplayResult rep = verify::replayWithStepCheck(
+          [&](double h) {
+            verify::ReplayOptions oh = replay_options;
+            oh.timestep = h;
+            return verify::replay(robot, mjcf, {cr.rate, &cr.q, &cr.v, &cr.tau}, oh);
+          },
+          replay_options.timestep, cr.steps() / cr.rate + replay_options.settle, 2e7);
+      const char v = rep.verdict == verify::ReplayVerdict::Stands  ? 's'
+                     : rep.verdict == verify::ReplayVerdict::Tips  ? 't'
+                     : rep.verdict == verify::ReplayVerdict::Falls ? 'f'
+                                                                   : 'l';  // slides
+      got[2] += v;
+      std::printf("[ upper    ]        MuJoCo replay: %s, %d/%d steps, slip %.2f/%.2f cm%s%s\n",
                   verify::replayVerdictName(rep.verdict), rep.steps, rep.trajectory_steps, 100 * rep.max_slip[0],
-                  100 * rep.max_slip[1]);
-      // Open (docs/results.md): the PD replay of 13_26 and 131_04 tips (a foot rocks at the heel while the
-      // filter moves the torso by 7 cm); every other balanced clip stands.
-      const char* tips = kPdReplayTips[i];
-      if (tips) {
-        EXPECT_EQ(rep.verdict, verify::ReplayVerdict::Tips) << "now stands: update the table and docs/results.md";
-      } else {
-        EXPECT_EQ(rep.verdict, verify::ReplayVerdict::Stands) << (rep.reasons.empty() ? "" : rep.reasons.front());
-      }
+                  100 * rep.max_slip[1], rep.reasons.empty() ? "" : ": ",
+                  rep.reasons.empty() ? "" : rep.reasons.back().c_str());
+      if (!yawStudy()) EXPECT_EQ(v, rc.replay[i]) << (rep.reasons.empty() ? "" : rep.reasons.front());
+    } else {
+      got[2] += '.';
     }
 #endif
     std::fflush(stdout);
   }
-  std::printf("[ upper    ] %s: %s %s\n", rc.name, got[0].c_str(), got[1].c_str());
+  std::printf("[ upper    ] %s: %s %s %s\n", rc.name, got[0].c_str(), got[1].c_str(), got[2].c_str());
 }
 
 TEST(UpperBodyCorpus, Asimo) {

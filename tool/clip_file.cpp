@@ -59,7 +59,7 @@ void rebuildReport(ReopenedClip& c, double friction) {
   FeasibilityOptions fo;
   fo.friction_coefficient = friction > 0 ? friction : c.params.value("friction", fo.friction_coefficient);
   c.report = ClipReport();
-  c.report.feasibility = assessFeasibility(c.robot, c.file.result, c.params.value("margin", 0.015), fo);
+  c.report.feasibility = assessFeasibility(c.robot, c.file.result, c.params.value("margin", kDefaultSupportMargin), fo);
   c.report.clip = c.attr("clip");
   c.report.robot = c.robot.model.name;
   formats::mergeRecordedReport(path, c.attr("report"), c.report);

@@ -259,6 +259,7 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
   try {
     collected = collect(o.inputs, o.out);
     robot = formats::loadRobot(s.robot, s.urdf);
+    resolveRobotDefaults(o.settings, robot);
     loadSkeletonMap(o.settings);
     loadBodyModel(o.settings);
     if (!s.body_model.empty()) {  // the body model in a folder of .npz motions is no clip

@@ -43,6 +43,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
   ClipInputs in;
   try {
     robot = formats::loadRobot(s.robot, s.urdf);
+    resolveRobotDefaults(o.settings, robot);
     loadSkeletonMap(o.settings);
     loadBodyModel(o.settings);
     motion = formats::readClip(o.clip, clipReadOptions(s));

@@ -61,8 +61,9 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
          "actor's feet move)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "upper-body", "whole-body", "stepping"}));
-  sub->add_option("--margin", s.margin, "Safety margin of the support polygon [m]")
-      ->capture_default_str()
+  sub->add_option("--margin", s.margin,
+                  "Safety margin of the support polygon [m] (default: the robot config's support_margin_fraction "
+                  "of its sole's length, else 0.015)")
       ->check(bounded(0, 0.1, "m", "a negative margin lets the ZMP leave the sole",
                       "a margin of more than 10 cm is wider than any robot's half sole"));
   sub->add_option("--modification", s.modification, "Acceleration modification: exact or paper")
@@ -76,9 +77,10 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
                   "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "auto", "on"}));
-  sub->add_option("--yaw-limit", s.yaw_limit,
-                  "Keep the ground wrench's vertical moment within what friction lets the feet carry, by turning "
-                  "the torso (beyond the paper, experimental, docs/filter.md): on, or off (the paper)")
+  sub->add_option(
+         "--yaw-limit", s.yaw_limit,
+         "Keep the ground wrench's vertical moment within what friction lets the feet carry, by turning "
+         "the torso and sharing it between the feet (beyond the paper, docs/filter.md): on, or off (the paper)")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   sub->add_option("--timing", s.timing,
@@ -282,7 +284,8 @@ std::string settingsJson(const RunSettings& s) {
     j["body_model"] = s.body_model;
     j["body_model_sha256"] = s.body_model_sha256;
   }
-  if (s.yaw_limit != "off") j["yaw_limit"] = s.yaw_limit;  // only when on: earlier outputs keep their hash
+  // Only when on: an output made with it off has the hash of one made before the option (off then).
+  if (s.yaw_limit != "off") j["yaw_limit"] = s.yaw_limit;
   if (s.csv_effort) j["csv_effort"] = true;  // only when set, as verify: earlier outputs keep their hash
   if (s.csv_base) j["csv_base"] = true;
   if (s.link_poses) j["link_poses"] = true;  // only when set: earlier outputs keep their hash
@@ -313,6 +316,10 @@ void loadSkeletonMap(RunSettings& s) {
   s.skeleton_map_sha256 = formats::sha256Hex(text);
 }
 
+void resolveRobotDefaults(RunSettings& s, const Robot& robot) {
+  if (s.margin < 0) s.margin = robotSupportMargin(robot.config);
+}
+
 void loadBodyModel(RunSettings& s) {
   s.body_model_loaded.reset();
   s.body_model_sha256.clear();
@@ -332,7 +339,7 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   o.ik.collision_margin = s.collision_margin;
   o.ik.collision_avoidance = !s.no_collision;
   o.ik.landmark_smoothing = s.landmark_smoothing;
-  o.filter.support_margin = s.margin;
+  o.filter.support_margin = s.margin >= 0 ? s.margin : kDefaultSupportMargin;  // resolved by then
   o.filter.modification = s.modification == "paper" ? ModificationMode::Paper : ModificationMode::Exact;
   o.filter.distribution = s.distribution == "geometric"   ? DistributionMode::Geometric
                           : s.distribution == "optimised" ? DistributionMode::Optimised

@@ -21,11 +21,11 @@ struct RunSettings {
   double rate = 200.0;  // control rate [Hz]
   double speed = 1.0;  // clip replay speed
   std::string tasks = "auto";  // whole-body | upper-body | auto (RetargetOptions::tasks)
-  double margin = 0.015;  // support safety margin [m]
+  double margin = -1;  // support safety margin [m]; < 0 until given or resolved: the robot's (resolveRobotDefaults)
   std::string modification = "exact";  // exact | paper
   std::string distribution = "auto";  // auto | geometric | optimised
   std::string preview = "auto";  // off | auto | on (PipelineOptions::preview)
-  std::string yaw_limit = "off";  // on | off (FilterOptions::friction: the yaw moment kept within friction)
+  std::string yaw_limit = "on";  // on | off (FilterOptions::friction: the yaw moment kept within friction)
   std::string timing = "clip";  // clip | froude (PipelineOptions::froude_timing)
   int skip_frames = 0;
   double units = 0.0;  // metres per file unit (0: from the file)
@@ -81,6 +81,10 @@ void applyParamsFile(CLI::App* sub, RunSettings& s);
 /// Reads --skeleton-map (when given) into skeleton_map_loaded and skeleton_map_sha256. Throws MocapError
 /// naming the file (and the line) of a map that cannot be read or used (formats/skeleton_map.hpp).
 void loadSkeletonMap(RunSettings& s);
+/// Settings whose default is the robot's, once it is loaded: the support margin, when --margin (or the
+/// params file) gave none, robotSupportMargin (its config's support_margin_fraction of the sole's
+/// length, else 1.5 cm). Before settingsJson and pipelineOptions, so the outputs record the value used.
+void resolveRobotDefaults(RunSettings& s, const Robot& robot);
 /// Reads --body-model (when given) into body_model_loaded and body_model_sha256, once for every clip.
 /// Throws MocapError naming the file and the missing key or bad shape (formats/smpl_reader.hpp).
 void loadBodyModel(RunSettings& s);

@@ -171,4 +171,19 @@ Robot buildRobot(ModelDescription desc, const RobotConfig& cfg) {
   return r;
 }
 
+double robotSupportMargin(const RobotConfig& config) {
+  if (config.support_margin_fraction <= 0) return kDefaultSupportMargin;
+  double length = INFINITY;
+  for (const FootConfig& f : config.feet) {
+    if (f.sole_polygon.empty()) continue;
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Eigen::Vector2d& v : f.sole_polygon) {
+      lo = std::min(lo, v.x());
+      hi = std::max(hi, v.x());
+    }
+    length = std::min(length, hi - lo);
+  }
+  return std::isfinite(length) ? config.support_margin_fraction * length : kDefaultSupportMargin;
+}
+
 }  // namespace mrac

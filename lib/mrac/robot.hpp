@@ -42,6 +42,9 @@ struct RobotConfig {
   std::vector<Capsule> capsules;
   std::vector<std::pair<std::string, std::string>> collision_ignore;
   std::vector<std::string> ik_locked_joints;  // upper-body joints the IK holds at the standing posture
+  // The support margin as a fraction of the shortest sole's length (config support_margin_fraction,
+  // docs/robot-config.md); 0: none given, the filter's absolute default (kDefaultSupportMargin).
+  double support_margin_fraction = 0.0;
   Vec6 torso_kp = Vec6::Constant(400.0), torso_kv = Vec6::Constant(40.0);
   double upper_body_kp = 400.0, upper_body_kv = 40.0;
   std::map<std::string, std::pair<double, double>> upper_body_joint_gains;  // joint → (kp, kv)
@@ -70,6 +73,14 @@ struct ResolvedCapsule {
   Vec3 p0_B, p1_B;  // end points in the body frame
   double radius = 0.0;
 };
+
+/// The support margin when neither the robot config nor the user gives one [m] (docs/filter.md step 5).
+constexpr double kDefaultSupportMargin = 0.015;
+
+/// The support margin this robot's config asks for: support_margin_fraction times the length of its
+/// shortest sole (the extent of the sole polygon along the sole's x axis), or kDefaultSupportMargin
+/// when the config gives no fraction.
+double robotSupportMargin(const RobotConfig& config);
 
 /// The IK's velocity bound for a joint whose URDF has no velocity limit [rad/s] (docs/ik.md).
 constexpr double kFallbackVelocityLimit = 10.0;

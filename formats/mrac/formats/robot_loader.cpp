@@ -133,7 +133,8 @@ struct KeyCheck {
   void config(const json& root) const {
     object(root, "", "",
            {"name", "urdf", "urdf_source", "base_link", "extra_frames", "feet", "task_frames", "landmark_map",
-            "standing_posture", "collision_capsules", "collision_ignore", "ik_locked_joints", "gains", "ik"});
+            "standing_posture", "collision_capsules", "collision_ignore", "ik_locked_joints", "gains", "ik",
+            "support_margin_fraction"});
     if (root.contains("ik")) {
       std::vector<std::string> keys;
       for (const ik::IkSetting& s : ik::ikSettings()) keys.push_back(s.key);
@@ -273,6 +274,13 @@ RobotConfig parseRobotConfig(const std::string& text, const std::string& source)
     if (!lj.is_array()) r.fail("ik_locked_joints", "expected an array of joint names");
     for (size_t k = 0; k < lj.size(); ++k)
       c.ik_locked_joints.push_back(r.str(lj[k], "ik_locked_joints[" + std::to_string(k) + "]"));
+  }
+  if (root.contains("support_margin_fraction")) {
+    c.support_margin_fraction = r.num(root["support_margin_fraction"], "support_margin_fraction");
+    if (!(c.support_margin_fraction > 0 && c.support_margin_fraction < 0.5))
+      r.fail(
+          "support_margin_fraction",
+          "expected a fraction of the sole's length above 0 and below 0.5 (half the sole or more leaves no support)");
   }
   if (root.contains("gains")) {
     const json& g = root["gains"];

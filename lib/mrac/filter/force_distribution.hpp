@@ -44,6 +44,9 @@ const char* distributionStatusName(DistributionStatus s);
 struct Distribution {
   FootWrench foot[2];
   DistributionStatus status = DistributionStatus::NoContact;
+  // The vertical moment shared between the feet within their friction (yaw_friction.hpp
+  // assignYawMoment), the tangential forces no longer η f_net.
+  bool yaw_assigned = false;
 };
 
 /// The vertical moment of a net wrench (about the world origin) about the point p on the ground.

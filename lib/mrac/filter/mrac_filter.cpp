@@ -179,7 +179,11 @@ void MracFilter::supportRegion() {
   for (int s = 0; s < 2; ++s)
     if (feet_[s].in_contact || (!feet_[0].in_contact && !feet_[1].in_contact)) x += feet_[s].sole.R.col(0);
   stance_R_ = Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Vec3::UnitZ()).toRotationMatrix();
-  yaw_rect_ = inscribedRectangle(support_, stance_R_);
+  for (int s = 0; s < 2; ++s) {
+    const Mat3& R = feet_[s].sole.R;
+    foot_rect_[s] = inscribedRectangle(
+        feet_[s].sole_polygon, Eigen::AngleAxisd(std::atan2(R(1, 0), R(0, 0)), Vec3::UnitZ()).toRotationMatrix());
+  }
   // The ground is where the soles stand (the mean height of the soles in contact; of both when none is).
   int nc = 0;
   double z = 0;
@@ -497,10 +501,12 @@ void MracFilter::modify(StepContext& c, VecX& alpha, ZmpResult& z) {
 }
 
 // Beyond the paper (yaw_friction.hpp): the ground wrench's vertical moment about the ZMP brought into
-// what friction carries there, by a pure couple Δf_t = [Δn_z e_z; 0]: the net force and the ZMP stay
-// (exactly with the exact map), the torso's angular acceleration (mostly its yaw) takes the change, and
-// the synchronisation brings the torso back afterwards. Nothing when no moment can be carried (the ZMP
-// beyond the inscribed rectangle, or the tangential force beyond friction: the report's friction use).
+// what friction lets the two feet carry there (each foot its own rectangle, loaded as the geometric split
+// loads it: twoFootYawInterval), by a pure couple Δf_t = [Δn_z e_z; 0]: the net force and the ZMP stay
+// (exactly with the exact map, and with them the split's loads), the torso's angular acceleration (mostly
+// its yaw) takes the change, and the synchronisation brings the torso back afterwards. Nothing when no
+// moment can be carried (a foot ZMP beyond its rectangle, or the tangential force beyond friction: the
+// report's friction use). distribute() then shares the moment between the feet (assignYawMoment).
 void MracFilter::limitYawMoment(StepContext& c, VecX& alpha, ZmpResult& z) {
   FilterStep& o = out_;
   o.yaw_limited = false;
@@ -508,7 +514,13 @@ void MracFilter::limitYawMoment(StepContext& c, VecX& alpha, ZmpResult& z) {
   o.yaw_interval = YawInterval();
   if (!(opt_.friction > 0) || !z.supported) return;
   const double n_z = verticalMomentAbout(z.f_net, z.p);
-  const YawInterval I = yawMomentInterval(yaw_rect_, z.f_net.tail<3>(), z.p, opt_.friction);
+  for (int s = 0; s < 2; ++s) feet_[s].ankle = framePlacement(model_, data_, robot_.feet[s].ankle_frame);
+  distributeGeometric(z.f_net, z.p, feet_, yaw_split_);
+  const double fz[2] = {yaw_split_.foot[0].force.z(), yaw_split_.foot[1].force.z()};
+  const Vec3 zmp[2] = {yaw_split_.foot[0].zmp, yaw_split_.foot[1].zmp};
+  const TwoFootYaw T =
+      twoFootYawInterval(foot_rect_, fz, zmp, z.f_net.segment<2>(3), z.p, pyramidFriction(opt_.friction));
+  const YawInterval I{T.lo, T.hi, T.carried};
   o.yaw_moment = n_z;
   o.yaw_interval = I;
   if (!I.carried) return;
@@ -557,6 +569,9 @@ void MracFilter::distribute(const ZmpResult& z) {
       o.distribution.status = DistributionStatus::OptimiserFailed;
     }
   }
+  o.distribution.yaw_assigned = false;
+  if (opt_.friction > 0 && both)
+    assignYawMoment(z.f_net, z.p, foot_rect_, pyramidFriction(opt_.friction), feet_, o.distribution);
 }
 
 // Torques: τ = ID(q, q̇, α, f_R, f_L) = ID(q, q̇, α) − Σ J_footᵀ w_foot, the free-space part from the last

@@ -73,10 +73,10 @@ struct FilterOptions {
   // net ground wrench split geometrically (clamped to the soles when its ZMP is outside): what a
   // computed-torque controller would command for the reference (replayed by `mrac verify`).
   bool reference_torques = false;
-  // Beyond the paper (yaw_friction.hpp), off by default (docs/filter.md "The yaw moment": measured, it
-  // does not yet make the replays stand): the friction coefficient μ of the floor; the vertical moment of
-  // the output's ground wrench is kept within what the support's inscribed rectangle carries with it.
-  // 0: not limited (the paper).
+  // Beyond the paper (yaw_friction.hpp; docs/filter.md "The yaw moment"; the CLI's default --yaw-limit on
+  // sets 0.7): the friction coefficient μ of the floor; the vertical moment of the output's ground wrench
+  // is kept within what the two soles' inscribed rectangles carry (a pyramid of μ/√2) and shared between
+  // the feet within each one's. 0: not limited (the paper, this struct's default).
   double friction = 0.0;
 };
 
@@ -145,6 +145,8 @@ class MracFilter {
   const FilterOptions& options() const { return opt_; }
   bool lost() const { return lost_; }
   const ConvexPolygon& support() const { return support_; }
+  /// Each sole's inscribed rectangle in its own frame, the contacts of the yaw bound (twoFootYawInterval).
+  const SupportRectangle& footRectangle(int side) const { return foot_rect_[side]; }
   const ConvexPolygon& supportShrunk() const { return support_shrunk_; }
   /// The ground plane's height: where the soles stood at reset() (every ZMP lies on it).
   double groundHeight() const { return ground_z_; }
@@ -204,7 +206,8 @@ class MracFilter {
   FootContact feet_[2];
   Distribution reference_distribution_;
   ConvexPolygon support_, support_shrunk_;
-  SupportRectangle yaw_rect_;  // the support's inscribed stance rectangle (limitYawMoment)
+  SupportRectangle foot_rect_[2];  // each sole's inscribed rectangle in its own frame (the yaw bound)
+  Distribution yaw_split_;  // the geometric split the yaw bound takes the feet's loads from
   double ground_z_ = 0.0;
   Mat3 stance_R_ = Mat3::Identity();  // R_W,stance: yaw of the feet (x forward, z up)
   std::vector<bool> is_leg_;

@@ -15,6 +15,9 @@
 // X, Y the half-lengths. The inscribed rectangle holds less than the whole support (conservative).
 #pragma once
 
+#include <cmath>
+
+#include "mrac/filter/force_distribution.hpp"
 #include "mrac/filter/support_region.hpp"
 
 namespace mrac {
@@ -42,5 +45,37 @@ struct YawInterval {
   bool carried = false;
 };
 YawInterval yawMomentInterval(const SupportRectangle& rect, const Vec3& f, const Vec3& p, double mu);
+
+/// The friction pyramid's coefficient inscribed in Coulomb's cone of coefficient mu (|f_x|, |f_y| ≤ μ/√2 f_z
+/// keeps |f_t| ≤ μ f_z, what the report checks per foot): the filter's yaw bound and moment sharing use it.
+inline double pyramidFriction(double mu) { return mu / std::sqrt(2.0); }
+
+/// Two feet, each its own friction rectangle (its sole's inscribed rectangle in the sole's frame), with
+/// the normal forces fz_k and foot ZMPs p_k a force distribution gave them: the interval of vertical
+/// moments about p (the net ZMP) that the two contacts carry together, the net tangential force f_xy
+/// split freely between them (the contact wrench cone of both feet at those loads: opposed tangential
+/// forces at the feet make a couple). n_z(f_R) = Σ_k [τ_k(f_k) + ((p_k − p) × f_k)_z], f_L = f_xy − f_R,
+/// τ_k Caron's bound of foot k: concave (upper) and convex (lower) piecewise linear in f_R, so the
+/// extremes lie where two of the lines bounding the feet's friction or kinking the bounds cross; all
+/// (16 lines, 120 crossings) are tried. A foot with fz_k ≤ 0 carries nothing (f_k = 0). `f_lo`, `f_hi`:
+/// the right foot's tangential force at each extreme. `carried` false when no split is feasible (a foot
+/// ZMP beyond its rectangle, or the tangential force beyond both feet's friction).
+struct TwoFootYaw {
+  double lo = 0.0, hi = 0.0;
+  bool carried = false;
+  Vec2 f_lo = Vec2::Zero(), f_hi = Vec2::Zero();
+};
+TwoFootYaw twoFootYawInterval(const SupportRectangle rect[2], const double fz[2], const Vec3 zmp[2], const Vec2& f_xy,
+                              const Vec3& p, double mu);
+
+/// Shares the vertical moment between the feet within their friction: when a two-foot distribution's
+/// foot wrenches (the paper's η split gives each foot the same moment per newton, eq. 31-32) ask a foot
+/// for more vertical moment than its rectangle carries, and the net moment is within twoFootYawInterval,
+/// the tangential forces are moved from the η split along the straight line towards the extreme's split,
+/// as little as needed (bisection), and each foot's moment set at the same fraction of its own interval.
+/// Normal forces and foot ZMPs are kept, so the foot wrenches still sum exactly to the net wrench; the
+/// ankle moments are recomputed (eq. 37-38). Returns true when it changed the distribution.
+bool assignYawMoment(const Vec6& f_net, const Vec3& p, const SupportRectangle rect[2], double mu,
+                     const FootContact feet[2], Distribution& d);
 
 }  // namespace mrac
