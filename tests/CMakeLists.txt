@@ -60,6 +60,10 @@ mrac_add_test(test_trajectory_ends SOURCES test_trajectory_ends.cpp)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3 REQUIRED)
 mrac_add_test(test_speed_study SOURCES test_speed_study.cpp)
+# The streamed record against the whole record in memory (mrac run's outputs: tool/run_settings).
+mrac_add_test(test_streaming SOURCES test_streaming.cpp LIBS mrac::tool_settings ${HDF5_C_LIBRARIES}
+              nlohmann_json::nlohmann_json)
+target_include_directories(test_streaming SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 mrac_add_test(test_outputs SOURCES test_outputs.cpp LIBS ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 target_include_directories(test_outputs SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 # The robot snapshots, parsed with TinyXML (Debian's libtinyxml-dev, a dependency of liburdfdom-dev).

@@ -697,7 +697,7 @@ TEST(BadInputs, OnlyRegularFilesAndNeverPastTheLimit) {
   EXPECT_THROW(formats::loadRobot(fifo), ConfigError);
 }
 
-// Only NAME.EXT.tmp-PID of an output is a temporary: a clip named like one keeps its outputs.
+// Only NAME.EXT.tmp-PID (and NAME.EXT.tmp-PID.N) of an output is a temporary: a clip named like one keeps its outputs.
 TEST(BadInputs, TemporaryNamesAreMatchedExactly) {
   EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-123"), 123);
   EXPECT_EQ(formats::temporaryOwner("summary.csv.tmp-9"), 9);
@@ -709,7 +709,14 @@ TEST(BadInputs, TemporaryNamesAreMatchedExactly) {
   EXPECT_EQ(formats::temporaryOwner(".h5.tmp-1"), -1);
   EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-"), -1);
   EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-12x"), -1);
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-123.2"), 123);  // TempFile(path, 2): a streamed record's rerun
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-123."), -1);
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-123.2x"), -1);
+  EXPECT_EQ(formats::temporaryOwner("a.h5.tmp-.2"), -1);
+  EXPECT_EQ(formats::temporaryOwner("take.h5.tmp-1.h5"), -1);
   EXPECT_EQ(formats::tempName("d/a.h5"), "d/a.h5.tmp-" + std::to_string(::getpid()));
+  EXPECT_EQ(formats::TempFile("d/a.h5", 2).path(), "d/a.h5.tmp-" + std::to_string(::getpid()) + ".2");
+  EXPECT_EQ(formats::TempFile("d/a.h5", 0).path(), formats::tempName("d/a.h5"));
   EXPECT_FALSE(formats::processIsDead(::getpid()));
 }
 

@@ -355,7 +355,9 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
         } else {
           const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
           checkClipWorkload(motion, s);  // its work under its ceilings (else the clip fails, the batch goes on)
-          const ClipOutput out = processMotion(robot, motion, popt);
+          PipelineOptions po = popt;
+          streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary (issue 18)
+          const ClipOutput out = processMotion(robot, motion, po);
           std::optional<verify::Verification> v;
           if (s.verify) v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
           writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);

@@ -66,15 +66,19 @@ int run_run(CLI::App* sub, RunOptions& o) {
     // Not into a folder a batch is writing to (its lock, held shared until this process ends).
     if (const std::string busy = lockOutputFolder(dir, FolderLock::Shared); !busy.empty())
       throw formats::OutputError(busy);
-    const ClipOutput out = processMotion(robot, motion, pipelineOptions(s));
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    const ClipPaths paths = clipPaths(dir, name, s.exports);
+    PipelineOptions po = pipelineOptions(s);
+    streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary as it is made (issue 18)
+    const ClipOutput out = processMotion(robot, motion, po);
+    std::vector<Eigen::Quaterniond>().swap(motion.rotations);  // the frames are not needed past the pipeline
+    std::vector<Vec3>().swap(motion.translations);
     std::optional<verify::Verification> v;
     if (s.verify) {
       keepMujocoLogIn(dir);  // MUJOCO_LOG.TXT beside the outputs, not in the current folder
       v = verifyClip(s.robot, s.urdf, robot, out.result, s.sim, s.friction);
     }
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    const ClipPaths paths = clipPaths(dir, name, s.exports);
     writeClipOutputs(paths, robot, out, in, s, v ? &*v : nullptr);
     const FeasibilityReport& r = out.report;
     std::cout << o.clip << ": " << verdictName(r.verdict) << "\n";

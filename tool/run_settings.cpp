@@ -17,6 +17,7 @@
 
 #include "flag_bounds.hpp"
 #include "mrac/formats/export.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
@@ -435,12 +436,26 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
   }
   formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v, nullptr, {}, &out.actor);
   formats::writeRobotCsvFile(p.csv, robot.model, out.result, out.report, {s.csv_effort, s.csv_base});
-  const bool small = out.result.steps() / out.result.rate < 60.0;
-  if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small))
-    formats::writeTrajectoryJsonFile(p.json, robot.model, out.result);
-  else if (std::error_code ec; !fs::remove(p.json, ec) && ec)  // an earlier run's would describe another output
+  const ClipResult& r = out.result;
+  const bool small = r.steps() / r.rate < 60.0;
+  if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small)) {
+    if (r.a.rows() == r.steps() && r.tau.rows() == r.steps())
+      formats::writeTrajectoryJsonFile(p.json, robot.model, r);
+    else  // streamed without a and tau (streamRecord): from the .h5 just written, the same values
+      formats::writeTrajectoryJsonFile(p.json, robot.model, formats::readClipOutput(p.h5).result);
+  } else if (std::error_code ec; !fs::remove(p.json, ec) && ec)  // an earlier run's would describe another output
     throw formats::OutputError(p.json + ": cannot remove the earlier trajectory JSON: " + ec.message());
   formats::writeFileAtomic(p.report, report_text);
+}
+
+void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot, const RunSettings& s) {
+  if (s.verify) return;
+  // The exports read a and tau, robot.csv's effort columns tau; the trajectory JSON reads them back
+  // from the .h5 (writeClipOutputs: an output under 60 s, or --json-trajectory yes).
+  formats::StreamKeep keep;
+  keep.a = !s.exports.empty();
+  keep.tau = keep.a || s.csv_effort;
+  o.record_sink = formats::hdf5RecordSinks(h5, robot, s.link_poses, keep);
 }
 
 bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {

@@ -111,6 +111,12 @@ struct ClipPaths {
 /// `exports`: the --export formats, their files beside the .h5.
 ClipPaths clipPaths(const std::string& out_dir, const std::string& name, const std::vector<std::string>& exports = {});
 
+/// Streams the record of `motion` to the temporary of `h5` (PipelineOptions::record_sink, issue 18)
+/// unless the settings need the whole record in memory: --verify (the replays read every table).
+/// What the other outputs read is kept (formats::StreamKeep: a and tau for the exports, tau for
+/// --csv-effort); the trajectory JSON, when written, reads a and tau back from the finished .h5.
+void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot, const RunSettings& s);
+
 struct ClipInputs {
   std::string clip_path, clip_sha256, params_json, params_sha256;
 };

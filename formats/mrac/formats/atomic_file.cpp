@@ -113,8 +113,16 @@ std::string tempName(const std::string& path) { return path + ".tmp-" + std::to_
 long temporaryOwner(const std::string& filename) {
   const size_t at = filename.rfind(".tmp-");
   if (at == std::string::npos) return -1;
-  const std::string pid = filename.substr(at + 5), base = filename.substr(0, at);
-  if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) return -1;
+  std::string pid = filename.substr(at + 5);
+  const std::string base = filename.substr(0, at);
+  const auto digits = [](const std::string& x) {
+    return !x.empty() && x.size() <= 9 && x.find_first_not_of("0123456789") == std::string::npos;
+  };
+  if (const size_t dot = pid.find('.'); dot != std::string::npos) {  // PID.N: TempFile(path, n)
+    if (!digits(pid.substr(dot + 1))) return -1;
+    pid.resize(dot);
+  }
+  if (!digits(pid)) return -1;
   bool output = false;
   for (const char* ext : {".h5", ".json", ".html", ".csv", ".npz", ".yaml", ".xml"})  // outputs, exports (mrac export)
     output = output || (endsWith(base, ext) && base.size() > std::strlen(ext));
@@ -127,6 +135,11 @@ bool processIsDead(long pid) {
 }
 
 TempFile::TempFile(const std::string& final_path) : final_(final_path), tmp_(tempName(final_path)) {
+  slot_ = registerTemporary(tmp_);
+}
+
+TempFile::TempFile(const std::string& final_path, int n)
+    : final_(final_path), tmp_(tempName(final_path) + (n > 0 ? "." + std::to_string(n) : std::string())) {
   slot_ = registerTemporary(tmp_);
 }
 

@@ -14,7 +14,8 @@ namespace mrac::formats {
 std::string tempName(const std::string& path);
 
 /// The PID in `filename` when it is the temporary of an atomic write of an mrac output
-/// (`NAME.EXT.tmp-PID`, EXT one of h5, json, html, csv and the exports' npz, yaml, xml, PID all digits), else -1.
+/// (`NAME.EXT.tmp-PID` or `NAME.EXT.tmp-PID.N`, EXT one of h5, json, html, csv and the exports' npz, yaml,
+/// xml, PID and N all digits), else -1.
 /// `take.tmp-1.bvh`, a clip, and `take.tmp-1.h5`, its output, are not temporaries.
 long temporaryOwner(const std::string& filename);
 
@@ -27,6 +28,9 @@ bool processIsDead(long pid);
 class TempFile {
  public:
   explicit TempFile(const std::string& final_path);
+  /// The same with the temporary `tempName(final_path) + "." + n` for n > 0 (n = 0: the usual name):
+  /// several temporaries of one output alive at once (the filter runs of a streamed record).
+  TempFile(const std::string& final_path, int n);
   ~TempFile();
   TempFile(const TempFile&) = delete;
   TempFile& operator=(const TempFile&) = delete;

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 
 #include "mrac/formats/atomic_file.hpp"
 #include "mrac/formats/hdf5_quiet.hpp"
@@ -77,7 +78,10 @@ bool compressible(const std::string& name) {
 
 class H5 {
  public:
-  H5(const std::string& path, const std::string& shown) : shown_(shown) {
+  /// quiet false: the caller keeps HDF5 quiet around each use instead (a file open across other work,
+  /// Hdf5Stream: the settings put back in the order they were taken).
+  H5(const std::string& path, const std::string& shown, bool quiet = true) : shown_(shown) {
+    if (quiet) quiet_.emplace();
     file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file_ < 0) throw OutputError(shown + ": cannot create the HDF5 file: " + hdf5Reason());
   }
@@ -88,6 +92,7 @@ class H5 {
   void close() {
     for (auto it = groups_.rbegin(); it != groups_.rend(); ++it) H5Gclose(*it);
     groups_.clear();
+    paths_.clear();
     const herr_t e = H5Fclose(file_);
     file_ = -1;  // closed or not, never closed again (the destructor)
     if (e < 0) throw OutputError(shown_ + ": cannot close the HDF5 file: " + hdf5Reason());
@@ -99,6 +104,17 @@ class H5 {
     return g;
   }
   hid_t root() const { return file_; }
+  /// The group at `path` ("" the root; "feet/right"), created with its parents on first use.
+  hid_t at(const std::string& path) {
+    if (path.empty()) return file_;
+    for (const auto& [p, g] : paths_)
+      if (p == path) return g;
+    const size_t slash = path.rfind('/');
+    if (slash != std::string::npos) at(path.substr(0, slash));
+    const hid_t g = group(path);
+    paths_.emplace_back(path, g);
+    return g;
+  }
 
   void attr(hid_t obj, const std::string& name, const std::string& value) {
     const hid_t t = H5Tcopy(H5T_C_S1);
@@ -216,10 +232,11 @@ class H5 {
   }
 
  private:
-  Hdf5QuietErrors quiet_;  // first: quiet from the file's creation to its last close (hdf5_quiet.hpp)
+  std::optional<Hdf5QuietErrors> quiet_;  // first: quiet from the file's creation to its last close (hdf5_quiet.hpp)
   std::string shown_;
   hid_t file_ = -1;
   std::vector<hid_t> groups_;
+  std::vector<std::pair<std::string, hid_t>> paths_;  // at()'s groups (also in groups_)
 };
 
 std::string joinColumns(const std::vector<std::string>& c) {
@@ -228,20 +245,103 @@ std::string joinColumns(const std::vector<std::string>& c) {
   return s;
 }
 
+// The per-step tables of a record, in the file's layout: e.table(group, name, table, units, description)
+// and e.rows(group, name, rows, cols, units, description, fill) for each dataset, from the record `r`
+// (the whole clip: WholeTables; or the next rows of a streamed one: Hdf5Stream). The datasets derived
+// from q are made a block at a time:
 // links/: the world pose of every URDF link (the model's bodies and the links merged into them by fixed
 // joints; the config's extra frames left out) at every step, from the forward kinematics of q; B links,
 // position T x 3B (x y z of link 0, of link 1, ...), orientation T x 4B (w x y z, w >= 0). Written a
 // block of rows at a time (the FK again per row for each dataset: 2 FK per step, no copy of the clip).
-void writeLinkPoses(H5& h, const Robot& robot, const ClipResult& r) {
+// robot_trajectory/q, v: copied a block of rows at a time from q and v (not a second copy of the clip).
+int linkCount(const Robot& robot, const ClipResult& r) {
   const Model& m = robot.model;
-  const int B = static_cast<int>(m.frames.size() - robot.config.extra_frames.size()), T = r.steps();
-  if (B <= 0 || r.q.cols != m.nq) return;  // a record made by hand for another model
-  const hid_t g = h.group("links");
-  std::vector<std::string> names;
-  for (int b = 0; b < B; ++b) names.push_back(m.frames[b].name);
-  h.strings(g, "names", names);
+  const int B = static_cast<int>(m.frames.size() - robot.config.extra_frames.size());
+  return B > 0 && r.q.cols == m.nq ? B : 0;  // 0: a record made by hand for another model
+}
+
+template <typename E>
+void recordTables(E& e, const Robot& robot, const ClipResult& r, bool link_poses) {
+  const Model& m = robot.model;
+  e.table("", "time", r.time, "s", "time of each control step");
+  e.table("", "q", r.q, "m, -, rad", "generalised positions; columns in attribute 'columns'");
+  e.table("", "v", r.v, "rad/s, m/s", "generalised velocities (base twist in base coordinates)");
+  e.table("", "a", r.a, "rad/s^2, m/s^2", "generalised accelerations (base spatial acceleration, base coordinates)");
+  e.table("", "tau", r.tau, "N m, N", "joint torques; the first six entries are the base residual f_t");
+  e.table("", "com", r.com, "m", "centre of mass, world");
+
+  e.table("zmp", "reference", r.zmp_reference, "m", "ZMP of the reference motion (Algorithm 1)");
+  e.table("zmp", "commanded", r.zmp_commanded, "m", "ZMP of the RAC command before modification");
+  e.table("zmp", "output", r.zmp_output, "m", "ZMP of the output motion");
+  e.table("zmp", "reference_supported", r.reference_supported, "",
+          "1 when the reference needs a positive normal force");
+  e.table("zmp", "reference_distance", r.reference_distance, "m", "signed distance to the shrunk support (< 0 inside)");
+  e.table("zmp", "output_distance", r.output_distance, "m", "signed distance to the shrunk support (< 0 inside)");
+  e.table("zmp", "net_wrench", r.f_net, "N m, N", "net ground wrench [n; f] about the world origin");
+
+  e.table("support", "polygon", r.support, "m", "support polygon per step: x0, y0, x1, y1, ... (NaN padded)");
+  e.table("support", "polygon_count", r.support_count, "", "vertices of the support polygon");
+  e.table("support", "shrunk", r.support_shrunk, "m", "support polygon shrunk by the safety margin (NaN padded)");
+  e.table("support", "shrunk_count", r.support_shrunk_count, "", "vertices of the shrunk polygon");
+  if (r.stance.rows() == r.steps() && r.steps() > 0)  // --tasks stepping: the contact schedule
+    e.table("support", "stance", r.stance, "",
+            "1 when the foot stands: right, left (the support is their soles' hull)");
+
+  e.table("torso", "desired", r.torso_desired, "m, -", "desired torso pose: x y z qw qx qy qz");
+  e.table("torso", "modified", r.torso_modified, "m, -", "modified torso pose tracked by the filter");
+  e.table("torso", "delta", r.delta, "rad, m", "modified minus desired: rotation vector, position");
+  if (r.preview.rows() == r.steps())  // a record made without it (by hand) has none
+    e.table("torso", "preview", r.preview, "m",
+            "the torso preview's part of delta's position (zero without the preview)");
+
+  const char* side[2] = {"right", "left"};
+  for (int k = 0; k < 2; ++k) {
+    const std::string g = std::string("feet/") + side[k];
+    e.table(g, "force", r.foot_force[k], "N", "foot force, world");
+    e.table(g, "moment_z", r.foot_moment_z[k], "N m", "vertical moment about the foot ZMP");
+    e.table(g, "zmp", r.foot_zmp[k], "m", "foot ZMP, world");
+    e.table(g, "ankle_moment", r.ankle_moment[k], "N m", "ankle moment in the ankle frame (x roll, y pitch)");
+    e.table(g, "eta", r.foot_eta[k], "", "share of the net force");
+  }
+
+  e.table("status", "mode", r.mode, "", "0 tracking, 1 modifying, 2 synchronising");
+  e.table("status", "flight", r.flight, "", "1 when the motion needs the ground to pull");
+  e.table("status", "distribution", r.distribution_status, "",
+          "0 geometric, 1 optimised, 2 single_foot, 3 geometric_clamped, 4 optimiser_failed, 5 no_contact");
+  e.table("status", "modification_iterations", r.modification_iterations, "", "");
+  e.table("status", "residual_paper", r.residual_paper, "m", "ZMP error of one paper step (eq. 27)");
+  e.table("status", "residual_exact", r.residual_exact, "m", "ZMP error of one exact step");
+  e.table("status", "f_t_norm", r.f_t_norm, "N, N m", "torso residual of the final inverse dynamics");
+
+  if (r.reference_q.rows() == r.steps() && r.steps() > 0) {
+    e.table("reference", "q", r.reference_q, "m, -, rad",
+            "the unfiltered reference (IK) motion: generalised positions");
+    e.table("reference", "v", r.reference_v, "rad/s, m/s", "the reference's generalised velocities");
+    if (r.reference_a.rows() == r.steps())
+      e.table("reference", "a", r.reference_a, "rad/s^2, m/s^2",
+              "the reference's generalised accelerations (what the filter was given)");
+    e.table("reference", "tau", r.reference_tau, "N m, N",
+            "the reference's torques: ID with its ground wrench split between the feet (clamped to the soles)");
+  }
+
+  // Robot-ready trajectory: joint positions and velocities in URDF joint order.
+  const int T = r.steps(), nj = static_cast<int>(m.source_joint_order.size());
+  const auto joints = [&](const Table& tab, int offset) {
+    return [&tab, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
+      for (hsize_t i = 0; i < count; ++i)
+        for (int c = 0; c < nj; ++c)
+          out[i * nj + c] = tab(static_cast<int>(first + i), offset + m.source_joint_order[c]);
+    };
+  };
+  e.rows("robot_trajectory", "q", T, nj, "rad", "joint positions at the control rate, URDF joint order",
+         joints(r.q, 7));
+  e.rows("robot_trajectory", "v", T, nj, "rad/s", "joint velocities at the control rate, URDF joint order",
+         joints(r.v, 6));
+
+  const int B = link_poses ? linkCount(robot, r) : 0;
+  if (B == 0) return;
   Data data(m);
-  h.rows(g, "position", T, 3 * B, "m", "world position of each link in 'names': x y z per link (T x 3B)",
+  e.rows("links", "position", T, 3 * B, "m", "world position of each link in 'names': x y z per link (T x 3B)",
          [&](hsize_t first, hsize_t count, double* out) {
            for (hsize_t i = 0; i < count; ++i) {
              forwardKinematics(m, data, r.q[static_cast<int>(first + i)]);
@@ -251,7 +351,7 @@ void writeLinkPoses(H5& h, const Robot& robot, const ClipResult& r) {
              }
            }
          });
-  h.rows(g, "orientation", T, 4 * B, "-",
+  e.rows("links", "orientation", T, 4 * B, "-",
          "world orientation of each link in 'names': quaternion w x y z (Hamilton, w >= 0) per link (T x 4B)",
          [&](hsize_t first, hsize_t count, double* out) {
            for (hsize_t i = 0; i < count; ++i) {
@@ -266,7 +366,23 @@ void writeLinkPoses(H5& h, const Robot& robot, const ClipResult& r) {
          });
 }
 
-void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
+// recordTables of a whole record, each dataset written at once.
+struct WholeTables {
+  H5& h;
+  template <typename T>
+  void table(const std::string& g, const std::string& name, const T& t, const std::string& units,
+             const std::string& description) {
+    h.table(h.at(g), name, t, units, description);
+  }
+  template <typename Fill>
+  void rows(const std::string& g, const std::string& name, hsize_t rows, hsize_t cols, const std::string& units,
+            const std::string& description, Fill&& fill) {
+    h.rows(h.at(g), name, rows, cols, units, description, fill);
+  }
+};
+
+// What is not a per-step table: the root's attributes, the names, the columns of q, v, a, tau.
+void writeRest(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
   const Model& m = robot.model;
   const hid_t root = h.root();
   h.attr(root, "format", "mrac clip output");
@@ -285,103 +401,30 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   h.attr(root, "spatial_convention", "Featherstone: angular first; base velocity in base coordinates");
   h.attr(root, "parameters", meta.parameters_json);
   h.attr(root, "report", meta.report_json);
-
-  h.table(root, "time", r.time, "s", "time of each control step");
   h.strings(root, "joint_names", r.joint_names);
-  h.table(root, "q", r.q, "m, -, rad", "generalised positions; columns in attribute 'columns'");
-  h.table(root, "v", r.v, "rad/s, m/s", "generalised velocities (base twist in base coordinates)");
-  h.table(root, "a", r.a, "rad/s^2, m/s^2", "generalised accelerations (base spatial acceleration, base coordinates)");
-  h.table(root, "tau", r.tau, "N m, N", "joint torques; the first six entries are the base residual f_t");
-  {
-    const std::string qc = joinColumns(positionColumns(m)), vc = joinColumns(velocityColumns(m));
-    for (const char* n : {"q"}) {
-      const hid_t d = H5Dopen2(root, n, H5P_DEFAULT);
-      h.attr(d, "columns", qc);
-      H5Dclose(d);
-    }
-    for (const char* n : {"v", "a", "tau"}) {
-      const hid_t d = H5Dopen2(root, n, H5P_DEFAULT);
-      h.attr(d, "columns", vc);
-      H5Dclose(d);
-    }
+  const std::string qc = joinColumns(positionColumns(m)), vc = joinColumns(velocityColumns(m));
+  for (const char* n : {"q", "v", "a", "tau"}) {
+    const hid_t d = H5Dopen2(root, n, H5P_DEFAULT);
+    h.check(d, std::string("dataset ") + n);
+    h.attr(d, "columns", n[0] == 'q' ? qc : vc);
+    H5Dclose(d);
   }
-  h.table(root, "com", r.com, "m", "centre of mass, world");
-
-  const hid_t z = h.group("zmp");
-  h.table(z, "reference", r.zmp_reference, "m", "ZMP of the reference motion (Algorithm 1)");
-  h.table(z, "commanded", r.zmp_commanded, "m", "ZMP of the RAC command before modification");
-  h.table(z, "output", r.zmp_output, "m", "ZMP of the output motion");
-  h.table(z, "reference_supported", r.reference_supported, "", "1 when the reference needs a positive normal force");
-  h.table(z, "reference_distance", r.reference_distance, "m", "signed distance to the shrunk support (< 0 inside)");
-  h.table(z, "output_distance", r.output_distance, "m", "signed distance to the shrunk support (< 0 inside)");
-  h.table(z, "net_wrench", r.f_net, "N m, N", "net ground wrench [n; f] about the world origin");
-
-  const hid_t s = h.group("support");
-  h.table(s, "polygon", r.support, "m", "support polygon per step: x0, y0, x1, y1, ... (NaN padded)");
-  h.table(s, "polygon_count", r.support_count, "", "vertices of the support polygon");
-  h.table(s, "shrunk", r.support_shrunk, "m", "support polygon shrunk by the safety margin (NaN padded)");
-  h.table(s, "shrunk_count", r.support_shrunk_count, "", "vertices of the shrunk polygon");
-  if (r.stance.rows() == r.steps() && r.steps() > 0)  // --tasks stepping: the contact schedule
-    h.table(s, "stance", r.stance, "", "1 when the foot stands: right, left (the support is their soles' hull)");
-
-  const hid_t t = h.group("torso");
-  h.table(t, "desired", r.torso_desired, "m, -", "desired torso pose: x y z qw qx qy qz");
-  h.table(t, "modified", r.torso_modified, "m, -", "modified torso pose tracked by the filter");
-  h.table(t, "delta", r.delta, "rad, m", "modified minus desired: rotation vector, position");
-  if (r.preview.rows() == r.steps())  // a record made without it (by hand) has none
-    h.table(t, "preview", r.preview, "m", "the torso preview's part of delta's position (zero without the preview)");
-
-  const hid_t f = h.group("feet");
-  const char* side[2] = {"right", "left"};
-  for (int k = 0; k < 2; ++k) {
-    const hid_t g = h.group(std::string("feet/") + side[k]);
-    h.table(g, "force", r.foot_force[k], "N", "foot force, world");
-    h.table(g, "moment_z", r.foot_moment_z[k], "N m", "vertical moment about the foot ZMP");
-    h.table(g, "zmp", r.foot_zmp[k], "m", "foot ZMP, world");
-    h.table(g, "ankle_moment", r.ankle_moment[k], "N m", "ankle moment in the ankle frame (x roll, y pitch)");
-    h.table(g, "eta", r.foot_eta[k], "", "share of the net force");
-  }
-  (void)f;
-
-  const hid_t st = h.group("status");
-  h.table(st, "mode", r.mode, "", "0 tracking, 1 modifying, 2 synchronising");
-  h.table(st, "flight", r.flight, "", "1 when the motion needs the ground to pull");
-  h.table(st, "distribution", r.distribution_status, "",
-          "0 geometric, 1 optimised, 2 single_foot, 3 geometric_clamped, 4 optimiser_failed, 5 no_contact");
-  h.table(st, "modification_iterations", r.modification_iterations, "", "");
-  h.table(st, "residual_paper", r.residual_paper, "m", "ZMP error of one paper step (eq. 27)");
-  h.table(st, "residual_exact", r.residual_exact, "m", "ZMP error of one exact step");
-  h.table(st, "f_t_norm", r.f_t_norm, "N, N m", "torso residual of the final inverse dynamics");
-
-  if (r.reference_q.rows() == r.steps() && r.steps() > 0) {
-    const hid_t rf = h.group("reference");
-    h.table(rf, "q", r.reference_q, "m, -, rad", "the unfiltered reference (IK) motion: generalised positions");
-    h.table(rf, "v", r.reference_v, "rad/s, m/s", "the reference's generalised velocities");
-    if (r.reference_a.rows() == r.steps())
-      h.table(rf, "a", r.reference_a, "rad/s^2, m/s^2",
-              "the reference's generalised accelerations (what the filter was given)");
-    h.table(rf, "tau", r.reference_tau, "N m, N",
-            "the reference's torques: ID with its ground wrench split between the feet (clamped to the soles)");
-  }
-
-  // Robot-ready trajectory: joint positions and velocities in URDF joint order.
-  const hid_t rt = h.group("robot_trajectory");
+  const hid_t rt = h.at("robot_trajectory");
   std::vector<std::string> names;
   for (int j : m.source_joint_order) names.push_back(m.joint_name[m.bodyOfJoint(j)]);
   h.strings(rt, "joint_names", names);
-  const int T = r.steps(), nj = static_cast<int>(m.source_joint_order.size());
-  // Copied a block of rows at a time from q and v (not a second copy of the clip).
-  const auto joints = [&](const Table& tab, int offset) {
-    return [&tab, offset, nj, &m](hsize_t first, hsize_t count, double* out) {
-      for (hsize_t i = 0; i < count; ++i)
-        for (int c = 0; c < nj; ++c)
-          out[i * nj + c] = tab(static_cast<int>(first + i), offset + m.source_joint_order[c]);
-    };
-  };
-  h.rows(rt, "q", T, nj, "rad", "joint positions at the control rate, URDF joint order", joints(r.q, 7));
-  h.rows(rt, "v", T, nj, "rad/s", "joint velocities at the control rate, URDF joint order", joints(r.v, 6));
   h.attr(rt, "rate", r.rate);
-  if (meta.link_poses) writeLinkPoses(h, robot, r);
+  if (const int B = meta.link_poses ? linkCount(robot, r) : 0; B > 0) {
+    std::vector<std::string> links;
+    for (int b = 0; b < B; ++b) links.push_back(m.frames[b].name);
+    h.strings(h.at("links"), "names", links);
+  }
+}
+
+void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta) {
+  WholeTables e{h};
+  recordTables(e, robot, r, meta.link_poses);
+  writeRest(h, robot, r, meta);
 }
 
 hid_t writeReplay(H5& h, const std::string& group, const verify::ReplayResult& rr, const verify::CopAgreement& a) {
@@ -453,9 +496,7 @@ void writeClosedLoop(H5& h, const verify::ClosedLoopResult& c) {
   h.table(g, "tau", F.tau, "N m, N", "applied joint torques (model joint order, joint_names)");
 }
 
-void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta, const verify::Verification* v,
-              const verify::ClosedLoopResult* closed_loop) {
-  writeAll(h, robot, r, meta);
+void writeVerify(H5& h, const verify::Verification* v, const verify::ClosedLoopResult* closed_loop) {
   if (!v && !closed_loop) return;
   const hid_t g = h.group("verify");
   if (v) {
@@ -466,10 +507,172 @@ void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetada
   if (closed_loop) writeClosedLoop(h, *closed_loop);
 }
 
+void writeAll(H5& h, const Robot& robot, const ClipResult& r, const OutputMetadata& meta, const verify::Verification* v,
+              const verify::ClosedLoopResult* closed_loop) {
+  writeAll(h, robot, r, meta);
+  writeVerify(h, v, closed_loop);
+}
+
+// A record streamed into the temporary of its output (issue 18): the datasets of recordTables made
+// extendible (chunks of kRecordChunk rows, the same filters) and each chunk of rows appended as the
+// filter makes it; finish() writes the rest (writeRest, verify/) and renames the file into place.
+class Hdf5Stream final : public RecordSink {
+ public:
+  Hdf5Stream(const std::string& path, int n, const Robot& robot, bool link_poses, StreamKeep keep)
+      : path_(path), tmp_(path, n), robot_(robot), link_poses_(link_poses), keep_(keep) {
+    Hdf5QuietErrors quiet;  // around each call, not for the record's lifetime: several records are alive at once
+    h_ = std::make_unique<H5>(tmp_.path(), path, false);
+  }
+  // A record not written (a discarded filter run, an error before writeHdf5): its temporary removed
+  // (tmp_, after h_ closed the file); nothing thrown from here.
+  ~Hdf5Stream() override {
+    Hdf5QuietErrors quiet;
+    for (const Set& x : sets_) H5Dclose(x.d);
+    h_.reset();
+  }
+
+  void append(const ClipResult& rows) override {
+    if (!h_) throw OutputError(path_ + ": the streamed record was written already");
+    Hdf5QuietErrors quiet;
+    recordTables(*this, robot_, rows, link_poses_);
+    steps_ += rows.steps();
+  }
+  bool keeps(const ClipResult& r, const Table& t) const override {
+    for (const Table* k : {&r.time, &r.q, &r.v, &r.zmp_reference, &r.zmp_output, &r.torso_desired, &r.torso_modified,
+                           &r.delta, &r.preview, &r.foot_force[0], &r.foot_force[1], &r.foot_zmp[0], &r.foot_zmp[1],
+                           &r.mode, &r.support_count, &r.support_shrunk_count, &r.reference_q})
+      if (&t == k) return true;
+    return (keep_.a && &t == &r.a) || (keep_.tau && &t == &r.tau);
+  }
+  const std::string& path() const { return path_; }
+
+  // recordTables' emitter: each dataset made on the first chunk, then extended by each.
+  void table(const std::string& g, const std::string& name, const Table& t, const std::string& units,
+             const std::string& description) {
+    add(g, name, t.data.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
+  }
+  void table(const std::string& g, const std::string& name, const RunTable& t, const std::string& units,
+             const std::string& description) {
+    buf_.resize(static_cast<size_t>(t.rows()) * static_cast<size_t>(t.cols));
+    t.copyRows(0, t.rows(), buf_.data());
+    add(g, name, buf_.data(), static_cast<hsize_t>(t.rows()), static_cast<hsize_t>(t.cols), units, description);
+  }
+  template <typename Fill>
+  void rows(const std::string& g, const std::string& name, hsize_t rows, hsize_t cols, const std::string& units,
+            const std::string& description, Fill&& fill) {
+    buf_.resize(static_cast<size_t>(rows * cols));
+    fill(0, rows, buf_.data());
+    add(g, name, buf_.data(), rows, cols, units, description);
+  }
+
+  void finish(const ClipResult& r, const OutputMetadata& meta, const verify::Verification* v,
+              const verify::ClosedLoopResult* closed_loop) {
+    if (!h_) throw OutputError(path_ + ": the streamed record was written already");
+    Hdf5QuietErrors quiet;
+    if (steps_ != r.steps())
+      throw std::logic_error(path_ + ": the streamed record has " + std::to_string(steps_) + " rows, the record " +
+                             std::to_string(r.steps()));
+    if (steps_ == 0) {  // nothing streamed (lost at the first step): the empty datasets, as writeAll's
+      WholeTables e{*h_};
+      recordTables(e, robot_, r, link_poses_ && meta.link_poses);
+    }
+    closeSets();
+    writeRest(*h_, robot_, r, meta);
+    writeVerify(*h_, v, closed_loop);
+    h_->close();
+    h_.reset();
+    tmp_.commit();
+  }
+
+ private:
+  struct Set {
+    std::string key;
+    hid_t d;
+    hsize_t rows;
+  };
+  void add(const std::string& g, const std::string& name, const double* data, hsize_t rows, hsize_t cols,
+           const std::string& units, const std::string& description) {
+    const std::string key = g + "/" + name;
+    const int rank = cols == 1 ? 1 : 2;
+    Set* set = nullptr;
+    for (Set& x : sets_)
+      if (x.key == key) set = &x;
+    if (!set) {
+      const hsize_t dims[2] = {0, cols}, max[2] = {H5S_UNLIMITED, cols}, chunk[2] = {kRecordChunk, cols};
+      const hid_t s = H5Screate_simple(rank, dims, max);
+      const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_chunk(pl, rank, chunk);
+      if (compressible(name)) {
+        H5Pset_shuffle(pl);
+        H5Pset_deflate(pl, kDeflateLevel);
+      }
+      // No chunk cache: each append is whole chunks (the last one partial, once), written through; a
+      // cache of the default 1 MB per dataset would hold up to 3 chunks of each of the ~50 datasets.
+      const hid_t ap = H5Pcreate(H5P_DATASET_ACCESS);
+      H5Pset_chunk_cache(ap, H5D_CHUNK_CACHE_NSLOTS_DEFAULT, 0, H5D_CHUNK_CACHE_W0_DEFAULT);
+      const hid_t d = H5Dcreate2(h_->at(g), name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, pl, ap);
+      const std::string why = d < 0 ? hdf5Reason() : "";  // before the next call clears HDF5's error stack
+      H5Pclose(ap);
+      H5Pclose(pl);
+      H5Sclose(s);
+      if (d < 0) throw OutputError(path_ + ": HDF5 could not write dataset " + name + ": " + why);
+      sets_.push_back({key, d, 0});
+      set = &sets_.back();
+      if (!units.empty()) h_->attr(d, "units", units);
+      if (!description.empty()) h_->attr(d, "description", description);
+    }
+    if (rows == 0) return;
+    const hsize_t size[2] = {set->rows + rows, cols}, start[2] = {set->rows, 0}, count[2] = {rows, cols};
+    herr_t e = H5Dset_extent(set->d, size);
+    const hid_t fs = e < 0 ? -1 : H5Dget_space(set->d);
+    const hid_t mem = H5Screate_simple(rank, count, nullptr);
+    if (fs < 0) e = -1;
+    if (e >= 0) e = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    if (e >= 0) e = H5Dwrite(set->d, H5T_NATIVE_DOUBLE, mem, fs, H5P_DEFAULT, data);
+    const std::string why = e < 0 ? hdf5Reason() : "";  // before the next call clears HDF5's error stack
+    H5Sclose(mem);
+    if (fs >= 0) H5Sclose(fs);
+    if (e < 0) throw OutputError(path_ + ": HDF5 could not write dataset " + name + ": " + why);
+    set->rows += rows;
+  }
+  void closeSets() {
+    std::string why;
+    for (const Set& x : sets_)
+      if (H5Dclose(x.d) < 0 && why.empty()) why = hdf5Reason();  // the first failure's reason
+    sets_.clear();
+    if (!why.empty()) throw OutputError(path_ + ": HDF5 could not write the streamed datasets: " + why);
+  }
+
+  std::string path_;
+  TempFile tmp_;
+  std::unique_ptr<H5> h_;
+  const Robot& robot_;
+  bool link_poses_;
+  StreamKeep keep_;
+  std::vector<Set> sets_;
+  std::vector<double> buf_;
+  int steps_ = 0;
+};
+
 }  // namespace
+
+std::function<std::shared_ptr<RecordSink>()> hdf5RecordSinks(const std::string& path, const Robot& robot,
+                                                             bool link_poses, StreamKeep keep) {
+  auto made = std::make_shared<int>(0);
+  return [path, &robot, link_poses, keep, made]() -> std::shared_ptr<RecordSink> {
+    return std::make_shared<Hdf5Stream>(path, (*made)++, robot, link_poses, keep);
+  };
+}
 
 void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& r, const OutputMetadata& meta,
                const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop) {
+  if (r.sink) {  // streamed: the tables are in the sink's temporary already
+    auto* stream = dynamic_cast<Hdf5Stream*>(r.sink.get());
+    if (!stream || stream->path() != path)
+      throw std::logic_error(path + ": the record was streamed elsewhere: its tables are not all in memory");
+    stream->finish(r, meta, verification, closed_loop);
+    return;
+  }
   TempFile tmp(path);  // removed on an error, and on SIGINT/SIGTERM/SIGHUP
   {
     H5 h(tmp.path(), path);

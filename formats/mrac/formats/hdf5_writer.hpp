@@ -2,6 +2,8 @@
 // temporary name and renamed, so a crash never leaves a half-written file.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -28,11 +30,28 @@ struct OutputMetadata {
   bool link_poses = false;
 };
 
+/// A streamed record (result.sink, from hdf5RecordSinks(path, ...)) is finished in its temporary instead.
 /// `verification` (mrac verify), when given, is written under verify/ (filtered, reference), and
 /// `closed_loop` (mrac verify --mode closed-loop) under verify/closed_loop.
 void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& result, const OutputMetadata& meta,
                const verify::Verification* verification = nullptr,
                const verify::ClosedLoopResult* closed_loop = nullptr);
+
+/// What a streamed record keeps in memory besides the report page's and robot.csv's tables (time, q, v,
+/// the ZMPs, torso poses and delta, preview, feet forces and ZMPs, mode, support, reference q): a for
+/// the exports, tau for those and robot.csv's effort columns (the trajectory JSON reads the .h5 back).
+struct StreamKeep {
+  bool a = false, tau = false;
+};
+
+/// PipelineOptions::record_sink for the output `path` (issue 18, docs/formats.md "Streamed writing"):
+/// each filter run's record goes to its own temporary of `path` (NAME.h5.tmp-PID for the first run,
+/// NAME.h5.tmp-PID.N for the N-th rerun), as extendible datasets chunked by kRecordChunk rows, appended a
+/// chunk at a time; a discarded run's temporary is removed with its record. writeHdf5 of the kept
+/// record writes the rest (attributes, names, verify/) into it and renames it to `path`. `robot` must
+/// outlive the records.
+std::function<std::shared_ptr<RecordSink>()> hdf5RecordSinks(const std::string& path, const Robot& robot,
+                                                             bool link_poses, StreamKeep keep);
 
 /// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
 void writeFileAtomic(const std::string& path, const std::string& text);

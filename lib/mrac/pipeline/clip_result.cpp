@@ -1,6 +1,7 @@
 #include "mrac/pipeline/clip_result.hpp"
 
 #include "mrac/com.hpp"
+#include "mrac/pipeline/feasibility.hpp"
 
 namespace mrac {
 
@@ -46,9 +47,60 @@ ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool r
   });
 }
 
+ClipRecorder::ClipRecorder(const Robot& robot, double rate, int expected, bool reference_motion,
+                           std::shared_ptr<RecordSink> sink, double support_margin,
+                           const FeasibilityOptions& feasibility)
+    : ClipRecorder(robot, rate, 0, true) {
+  // The chunk is the recorder's record (every table, kRecordChunk rows reserved); the kept tables of
+  // the record proper are reserved at the clip's steps, the others stay empty.
+  std::swap(chunk_, r_);
+  r_.rate = rate;
+  r_.joint_names = chunk_.joint_names;
+  chunk_.forEachTable([](Table& t) { t.reserve(kRecordChunk); });
+  std::vector<const Table*> from;
+  chunk_.forEachTable([&](const Table& t) { from.push_back(&t); });
+  size_t i = 0;
+  r_.forEachTable([&](Table& t) {
+    t.cols = from[i]->cols;
+    const bool kept = sink->keeps(r_, t) && (reference_motion || &t != &r_.reference_q);
+    if (kept) {
+      t.reserve(expected);
+      kept_.emplace_back(from[i], &t);
+    }
+    ++i;
+  });
+  r_.sink = std::move(sink);
+  report_ = std::make_unique<FeasibilityAccumulator>(robot, rate, support_margin, feasibility);
+}
+
+ClipRecorder::~ClipRecorder() = default;
+
+void ClipRecorder::flush() {
+  if (chunk_.steps() == 0) return;
+  report_->add(chunk_);
+  r_.sink->append(chunk_);
+  for (const auto& [from, to] : kept_) to->data.insert(to->data.end(), from->data.begin(), from->data.end());
+  for (int i = 0; i < chunk_.steps(); ++i) {  // the polygons: their runs (a run across chunks stays one)
+    r_.support.append(chunk_.support[i]);
+    r_.support_shrunk.append(chunk_.support_shrunk[i]);
+  }
+  chunk_.forEachTable([](Table& t) { t.data.clear(); });  // the capacity kept
+  for (RunTable* t : {&chunk_.support, &chunk_.support_shrunk}) {
+    t->values.data.clear();
+    t->begins.clear();
+    t->count = 0;
+  }
+}
+
+FeasibilityReport ClipRecorder::finish() {
+  flush();
+  return report_->finish();
+}
+
 void ClipRecorder::record(double t, const FilterStep& s, const Eigen::Ref<const VecX>& q_ref,
                           const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref) {
-  ClipResult& r = r_;
+  if (r_.sink && chunk_.steps() == kRecordChunk) flush();
+  ClipResult& r = r_.sink ? chunk_ : r_;
   if (s.tau_reference.size() == robot_.model.nv && r.reference_tau.rows() == r.time.rows()) {
     if (reference_motion_) {
       r.reference_q.append(q_ref);

@@ -2,6 +2,7 @@
 // JSON writers and the feasibility report read). Filled by ClipRecorder, one row per control step.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,25 @@
 namespace mrac {
 
 constexpr int kMaxSupportVertices = 2 * 8;  // per-step support polygon columns (x, y pairs), padded
+constexpr int kRecordChunk = 1024;  // rows of a streamed record's chunk (RecordSink)
+
+struct ClipResult;
+struct FeasibilityOptions;
+struct FeasibilityReport;
+class FeasibilityAccumulator;
+
+/// Where a streamed record's rows go as they are made (issue 18, docs/architecture.md "Streaming a long
+/// clip"): formats/ appends them to the output's temporary HDF5 file. The record then holds in memory
+/// only the tables keeps() names (what the report page and robot.csv read); its report is accumulated
+/// chunk by chunk (FeasibilityAccumulator). Made by PipelineOptions::record_sink, one per filter run.
+class RecordSink {
+ public:
+  virtual ~RecordSink() = default;
+  /// The next rows of every table (a ClipResult of 1 to kRecordChunk rows, the polygons included).
+  virtual void append(const ClipResult& rows) = 0;
+  /// Whether the in-memory record keeps table `t` of `r` (a ClipResult's own member).
+  virtual bool keeps(const ClipResult& r, const Table& t) const = 0;
+};
 
 struct ClipResult {
   double rate = 0.0;
@@ -47,6 +67,9 @@ struct ClipResult {
   // Stepping (--tasks stepping): per step [right, left] 1 when the foot stands (the support is its sole,
   // or the hull of both); empty (0 rows) otherwise. Not among forEachTable's (filled after the record).
   Table stance{2};
+  // Streamed (PipelineOptions::record_sink): every table is in the sink's file, and in memory only those
+  // it keeps (the others have 0 rows); null: every table is here.
+  std::shared_ptr<RecordSink> sink;
 
   int steps() const { return time.rows(); }
 
@@ -83,18 +106,34 @@ class ClipRecorder {
   /// reference_motion false: record() leaves reference_q, v, a empty (the caller moves the reference's
   /// own tables in afterwards: processMotion); reference_tau is recorded either way.
   ClipRecorder(const Robot& robot, double rate, int expected_steps, bool reference_motion = true);
+  /// Streamed: every row goes to `sink` a chunk of kRecordChunk rows at a time (reference q, v, a
+  /// included), the report is accumulated over the chunks, and result() keeps only the sink's tables
+  /// (reference_q not when !reference_motion: the caller moves it in). finish() before reading it.
+  ClipRecorder(const Robot& robot, double rate, int expected_steps, bool reference_motion,
+               std::shared_ptr<RecordSink> sink, double support_margin, const FeasibilityOptions& feasibility);
+  ~ClipRecorder();
+  ClipRecorder(const ClipRecorder&) = delete;
+  ClipRecorder& operator=(const ClipRecorder&) = delete;
   /// One step; q_ref, v_ref, a_ref: the reference the filter was given (recorded when the step
   /// carries reference torques).
   void record(double t, const FilterStep& step, const Eigen::Ref<const VecX>& q_ref,
               const Eigen::Ref<const VecX>& v_ref, const Eigen::Ref<const VecX>& a_ref);
   ClipResult& result() { return r_; }
   const ClipResult& result() const { return r_; }
+  bool streamed() const { return r_.sink != nullptr; }
+  /// Streamed: the last rows to the sink, and the report of every row (assessFeasibility's, to the bit).
+  FeasibilityReport finish();
 
  private:
+  void flush();
+
   const Robot& robot_;
   Data data_;
   bool reference_motion_;
   ClipResult r_;
+  ClipResult chunk_;  // streamed: the rows not yet in the sink (every table)
+  std::vector<std::pair<const Table*, Table*>> kept_;  // streamed: chunk table → the record's, kept ones
+  std::unique_ptr<FeasibilityAccumulator> report_;
 };
 
 }  // namespace mrac

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
 #include "mrac/pipeline/stepping.hpp"
@@ -46,7 +47,11 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
   fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
-  ClipRecorder rec(robot, ref.rate, ref.size(), record_reference);
+  std::optional<ClipRecorder> rec;
+  if (o.record_sink)  // streamed (issue 18): the rows to the sink a chunk at a time, the report as they go
+    rec.emplace(robot, ref.rate, ref.size(), record_reference, o.record_sink(), fo.support_margin, o.feasibility);
+  else
+    rec.emplace(robot, ref.rate, ref.size(), record_reference);
   int lost_at = -1;
   std::string lost_reason;
   if (zmp) zmp->assign(ref.size(), Vec2::Zero()), supported->assign(ref.size(), 0);
@@ -64,14 +69,15 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
       break;
     }
     keep(k, st);
-    rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
+    rec->record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
     if (o.progress) o.progress("filter", k + 1, ref.size());
   }
   if (o.progress) o.progress("filter", ref.size(), ref.size());
-  out.result = std::move(rec.result());
+  if (rec->streamed()) out.report = rec->finish();
+  out.result = std::move(rec->result());
   out.result.lead_in = ref.lead_in;
   out.seconds_filter += since(t0);
-  out.report = assessFeasibility(robot, out.result, fo.support_margin, o.feasibility);
+  if (!out.result.sink) out.report = assessFeasibility(robot, out.result, fo.support_margin, o.feasibility);
   FeasibilityReport& rep = out.report;
   rep.reference_duration = ref.size() / ref.rate;
   if (lost_at >= 0) {
@@ -139,11 +145,15 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     }
   }
   ClipResult& r = out.result;
-  if (adopt && r.reference_tau.rows() == r.steps()) {  // what the recorder copies otherwise
+  if (adopt && (r.sink || r.reference_tau.rows() == r.steps())) {  // what the recorder copies otherwise
     r.reference_q = std::move(adopt->q);
     r.reference_v = std::move(adopt->v);
     r.reference_a = std::move(adopt->a);
-    for (Table* t : {&r.reference_q, &r.reference_v, &r.reference_a}) t->resizeRows(r.steps());
+    for (Table* t : {&r.reference_q, &r.reference_v, &r.reference_a})
+      if (r.sink && !r.sink->keeps(r, *t))  // streamed: in the sink's file already
+        t->release();
+      else
+        t->resizeRows(r.steps());
   }
 }
 }  // namespace

@@ -41,6 +41,11 @@ struct PipelineOptions {
   // When set, told of the progress of the IK and the filter ("IK", "filter"; done of total steps), often:
   // the callee throttles (mrac run --progress).
   std::function<void(const char* phase, int done, int total)> progress;
+  // When set, each filter run's record is streamed to a sink it makes (ClipResult::sink: mrac run's
+  // temporary HDF5, issue 18): the record keeps in memory only the sink's tables, the report is
+  // accumulated chunk by chunk (the same bits as assessFeasibility). Not in stepping mode (--tasks
+  // stepping records in memory).
+  std::function<std::shared_ptr<RecordSink>()> record_sink;
   // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
   // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
   struct UpperBody {

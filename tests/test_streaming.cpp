@@ -1,0 +1,260 @@
+// The streamed record (issue 18, docs/architecture.md "Streaming a long clip"): `mrac run` appends the
+// filter's record to the .h5's temporary a chunk at a time and keeps in memory only what the report
+// page and robot.csv read. Its outputs are those of the whole record in memory: every HDF5 dataset
+// and attribute (read back with the HDF5 library, compared bit for bit), the report, the page and
+// robot.csv byte for byte; on the demo clip and on a corpus clip whose filter loses balance (reruns
+// with the preview and the stops before the loss: several temporaries alive at once).
+#include <hdf5.h>
+
+#include <sys/resource.h>
+
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "mrac/formats/clip_reader.hpp"
+#include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/report_writer.hpp"
+#include "mrac/formats/robot_loader.hpp"
+#include "run_settings.hpp"
+#include "test_util.hpp"
+
+using namespace mrac;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Every object's attributes and every dataset's values, as bytes: name → bytes (strings as text).
+using Contents = std::map<std::string, std::string>;
+
+std::string attrBytes(hid_t a) {
+  const hid_t t = H5Aget_type(a), s = H5Aget_space(a);
+  std::string out;
+  if (H5Tget_class(t) == H5T_STRING) {
+    char* p = nullptr;  // the writer's variable-length UTF-8 strings, read as they are stored
+    EXPECT_TRUE(H5Tis_variable_str(t) > 0);
+    if (H5Aread(a, t, &p) >= 0 && p) out = p;
+    if (p) H5free_memory(p);
+  } else {
+    double x = 0;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &x);
+    out.assign(reinterpret_cast<const char*>(&x), sizeof x);
+  }
+  H5Sclose(s);
+  H5Tclose(t);
+  return out;
+}
+
+herr_t eachAttr(hid_t obj, const char* name, const H5A_info_t*, void* data) {
+  auto& [c, prefix] = *static_cast<std::pair<Contents*, std::string>*>(data);
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  std::string bytes = attrBytes(a);
+  if (prefix == "." && std::strcmp(name, "report") == 0) {  // the report JSON without its timings (run to run)
+    nlohmann::json j = nlohmann::json::parse(bytes);
+    j.erase("timing_s");
+    bytes = j.dump();
+  }
+  (*c)[prefix + "@" + name] = bytes;
+  H5Aclose(a);
+  return 0;
+}
+
+herr_t eachObject(hid_t file, const char* name, const H5O_info_t* info, void* data) {
+  Contents& c = *static_cast<Contents*>(data);
+  const hid_t o = H5Oopen(file, name, H5P_DEFAULT);
+  std::pair<Contents*, std::string> at{&c, name};
+  hsize_t idx = 0;
+  H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_INC, &idx, eachAttr, &at);
+  if (info->type == H5O_TYPE_DATASET) {
+    const hid_t t = H5Dget_type(o), s = H5Dget_space(o);
+    const hssize_t n = H5Sget_simple_extent_npoints(s);
+    hsize_t dims[4] = {0, 0, 0, 0};
+    const int rank = H5Sget_simple_extent_dims(s, dims, nullptr);
+    std::string v = "shape";
+    for (int k = 0; k < rank; ++k) v += " " + std::to_string(dims[k]);
+    v += ":";
+    if (H5Tget_class(t) == H5T_STRING) {
+      std::vector<char*> p(static_cast<size_t>(n));
+      EXPECT_TRUE(H5Tis_variable_str(t) > 0);
+      if (n > 0 && H5Dread(o, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) >= 0)
+        for (char* x : p) v += std::string(x ? x : "") + "\n";
+      if (n > 0) H5Dvlen_reclaim(t, s, H5P_DEFAULT, p.data());
+    } else {
+      std::vector<double> x(static_cast<size_t>(n));
+      if (n > 0) H5Dread(o, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data());
+      v.append(reinterpret_cast<const char*>(x.data()), x.size() * sizeof(double));
+    }
+    c[name] = v;
+    H5Sclose(s);
+    H5Tclose(t);
+  } else {
+    c[std::string(name) + "/"] = "group";
+  }
+  H5Oclose(o);
+  return 0;
+}
+
+Contents contents(const std::string& path) {
+  Contents c;
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  EXPECT_GE(f, 0) << path;
+  if (f < 0) return c;
+  H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_INC, eachObject, &c, H5O_INFO_BASIC);
+  H5Fclose(f);
+  return c;
+}
+
+// The temporaries (NAME.EXT.tmp-PID[.N]) in `dir`.
+std::vector<std::string> temporaries(const fs::path& dir) {
+  std::vector<std::string> t;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) t.push_back(e.path().filename().string());
+  return t;
+}
+
+// The report JSON with its timings left out (they differ run to run).
+std::string reportWithoutTimings(const std::string& path) {
+  nlohmann::json j = nlohmann::json::parse(test::fileText(path));
+  j.erase("timing_s");
+  return j.dump();
+}
+
+// One clip through the pipeline and mrac run's outputs, with the record in memory or streamed.
+void runOutputs(const Robot& robot, const SkeletonMotion& motion, const tool::RunSettings& s, const fs::path& dir,
+                bool streamed) {
+  fs::create_directories(dir);
+  const tool::ClipPaths paths = tool::clipPaths(dir.string(), "clip");
+  PipelineOptions po = tool::pipelineOptions(s);
+  if (streamed) tool::streamRecord(po, paths.h5, robot, s);
+  const ClipOutput out = processMotion(robot, motion, po);
+  EXPECT_EQ(out.result.sink != nullptr, streamed);
+  if (streamed) {  // in memory: only what the page and robot.csv read
+    EXPECT_EQ(out.result.reference_tau.rows(), 0);
+    EXPECT_EQ(out.result.com.rows(), 0);
+    EXPECT_EQ(out.result.q.rows(), out.result.steps());
+    EXPECT_EQ(out.result.tau.rows(), s.csv_effort ? out.result.steps() : 0);
+    // One temporary: the kept run's; those of the runs discarded (the first run of a clip the preview
+    // balances, the stops tried before the loss) went with their records.
+    const std::vector<std::string> t = temporaries(dir);
+    EXPECT_EQ(t.size(), 1u) << (t.empty() ? "" : t[0]);
+  }
+  tool::ClipInputs in;
+  in.clip_path = motion.source;
+  tool::writeClipOutputs(paths, robot, out, in, s, nullptr);
+}
+
+// The outputs in memory and streamed compared; the report of the clip returned.
+nlohmann::json expectSameOutputs(const Robot& robot, const SkeletonMotion& motion, const tool::RunSettings& s,
+                                 const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("mrac_test_stream_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  runOutputs(robot, motion, s, dir / "memory", false);
+  runOutputs(robot, motion, s, dir / "streamed", true);
+  for (const char* sub : {"memory", "streamed"})  // no temporary left, the same files
+    for (const auto& e : fs::directory_iterator(dir / sub))
+      EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+  const Contents a = contents((dir / "memory" / "clip.h5").string()),
+                 b = contents((dir / "streamed" / "clip.h5").string());
+  EXPECT_GT(a.size(), 60u);
+  for (const auto& [k, v] : a) {
+    const auto it = b.find(k);
+    if (it == b.end()) {
+      ADD_FAILURE() << name << ": " << k << " missing in the streamed file";
+      continue;
+    }
+    EXPECT_TRUE(it->second == v) << name << ": " << k << " differs";
+  }
+  for (const auto& [k, v] : b) EXPECT_TRUE(a.count(k)) << name << ": " << k << " only in the streamed file";
+  EXPECT_EQ(reportWithoutTimings((dir / "memory" / "clip.report.json").string()),
+            reportWithoutTimings((dir / "streamed" / "clip.report.json").string()));
+  std::vector<std::string> texts = {"clip.html", "clip.robot.csv"};
+  if (s.json_trajectory == "yes") {  // streamed: read back from the .h5 (a and tau not kept)
+    EXPECT_TRUE(fs::exists(dir / "streamed" / "clip.trajectory.json"));
+    texts.push_back("clip.trajectory.json");
+  }
+  for (const std::string& f : texts)
+    EXPECT_TRUE(test::fileText(dir / "memory" / f) == test::fileText(dir / "streamed" / f)) << name << ": " << f;
+  nlohmann::json report = nlohmann::json::parse(test::fileText(dir / "memory" / "clip.report.json"));
+  fs::remove_all(dir);
+  return report;
+}
+
+}  // namespace
+
+TEST(Streaming, DemoClipOutputsAreTheWholeRecords) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  const SkeletonMotion motion = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh", tool::clipReadOptions(s));
+  s.json_trajectory = "yes";
+  expectSameOutputs(robot, motion, s, "demo");
+  s.json_trajectory = "no";
+  s.link_poses = true;  // links/ streamed too; robot.csv with the torques and the base (tau kept)
+  s.csv_effort = s.csv_base = true;
+  expectSameOutputs(robot, motion, s, "demo_links");
+}
+
+// CMU 13_26 at 1.5x with the paper's modification: the filter alone loses balance at 2.265 s, the
+// preview is planned and the filter run again (balanced); with --preview off the output is stopped
+// before the loss (the lost run's record alive while each stop is tried: several temporaries at once).
+TEST(Streaming, LostClipOutputsAreTheWholeRecords) {
+  MRAC_REQUIRE_CORPUS(corpus);
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  s.speed = 1.5;
+  s.modification = "paper";
+  s.json_trajectory = "yes";
+  const SkeletonMotion motion = formats::readClip(corpus + "/mocap/cmu-bvh/13_26.bvh", tool::clipReadOptions(s));
+  const nlohmann::json previewed = expectSameOutputs(robot, motion, s, "13_26");
+  EXPECT_TRUE(previewed["preview"]["used"].get<bool>());
+  EXPECT_FALSE(previewed["lost"]["lost"].get<bool>());
+  s.preview = "off";
+  const nlohmann::json stopped = expectSameOutputs(robot, motion, s, "13_26_stopped");
+  EXPECT_TRUE(stopped["trajectory"]["stopped"].get<bool>());
+}
+
+// A streamed record that is never written (an error before the outputs, or a full disk while the
+// filter appends) leaves no temporary: the temporary goes with the record, and a failed append is an
+// OutputError naming the file.
+TEST(Streaming, TemporaryIsRemovedWhenTheRecordIsDiscardedOrAWriteFails) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  const SkeletonMotion motion = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh", tool::clipReadOptions(s));
+  const fs::path dir = fs::temp_directory_path() / ("mrac_test_stream_discard_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const tool::ClipPaths paths = tool::clipPaths(dir.string(), "clip");
+  {
+    PipelineOptions po = tool::pipelineOptions(s);
+    tool::streamRecord(po, paths.h5, robot, s);
+    const ClipOutput out = processMotion(robot, motion, po);
+    EXPECT_GT(out.result.steps(), 2 * kRecordChunk);  // appended in several chunks
+    EXPECT_EQ(temporaries(dir).size(), 1u);
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+  // Full: a file-size limit makes the appends fail as on a full disk (SIGXFSZ ignored: EFBIG).
+  struct rlimit old {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  auto* previous = ::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 64 * 1024;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string msg;
+  try {
+    PipelineOptions po = tool::pipelineOptions(s);
+    tool::streamRecord(po, paths.h5, robot, s);
+    const ClipOutput out = processMotion(robot, motion, po);
+    tool::ClipInputs in;
+    in.clip_path = motion.source;
+    tool::writeClipOutputs(paths, robot, out, in, s, nullptr);
+  } catch (const formats::OutputError& e) {
+    msg = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  ::signal(SIGXFSZ, previous);
+  EXPECT_EQ(msg.rfind(paths.h5, 0), 0u) << msg;
+  EXPECT_NE(msg.find("File too large"), std::string::npos) << msg;  // the system's reason (EFBIG)
+  EXPECT_TRUE(fs::is_empty(dir)) << (temporaries(dir).empty() ? "" : temporaries(dir)[0]);
+  fs::remove_all(dir);
+}
