@@ -204,6 +204,7 @@ TEST(Streaming, LostClipOutputsAreTheWholeRecords) {
   tool::RunSettings s;
   s.speed = 1.5;
   s.modification = "paper";
+  s.yaw_limit = "off";  // the scenario above is the paper's filter's (with the yaw limit the clip is lost)
   s.json_trajectory = "yes";
   const SkeletonMotion motion = formats::readClip(corpus + "/mocap/cmu-bvh/13_26.bvh", tool::clipReadOptions(s));
   const nlohmann::json previewed = expectSameOutputs(robot, motion, s, "13_26");
