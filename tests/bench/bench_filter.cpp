@@ -1,6 +1,7 @@
 // MRAC filter throughput: steps per second per core on the bundled robot, over a reference whose ZMP
 // leaves the support (so modification, synchronisation and tracking steps are all measured), with the
-// geometric distribution and with Ipopt forced on every step.
+// geometric distribution, with the yaw limit (the CLI's default --yaw-limit on: friction 0.7), and with
+// Ipopt forced on every step.
 #include <benchmark/benchmark.h>
 
 #include "filter_fixture.hpp"
@@ -33,28 +34,37 @@ const Clip& clip() {
   return c;
 }
 
-void runFilter(benchmark::State& state, DistributionMode dm) {
+void runFilter(benchmark::State& state, DistributionMode dm, double friction = 0.0) {
   const Clip& c = clip();
   FilterOptions o;
   o.distribution = dm;
+  o.friction = friction;
   MracFilter f(c.robot, o);
-  int modifying = 0;
+  int modifying = 0, yaw_limited = 0, yaw_assigned = 0;
   for (auto _ : state) {
     f.reset(c.ref[0].q, c.ref[0].v);
     for (const auto& s : c.ref) {
       const FilterStep& st = f.step(s.q, s.v, s.a);
       modifying += st.mode == FilterMode::Modifying;
+      yaw_limited += st.yaw_limited;
+      yaw_assigned += st.distribution.yaw_assigned;
       benchmark::DoNotOptimize(st.tau.data());
     }
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(c.ref.size()));
-  state.counters["modifying_share"] =
-      static_cast<double>(modifying) / (static_cast<double>(state.iterations()) * static_cast<double>(c.ref.size()));
+  const double steps = static_cast<double>(state.iterations()) * static_cast<double>(c.ref.size());
+  state.counters["modifying_share"] = modifying / steps;
+  if (friction > 0) {
+    state.counters["yaw_limited_share"] = yaw_limited / steps;
+    state.counters["yaw_shared_share"] = yaw_assigned / steps;
+  }
 }
 }  // namespace
 
 static void BM_FilterGeometric(benchmark::State& s) { runFilter(s, DistributionMode::Auto); }
+static void BM_FilterGeometricYawLimit(benchmark::State& s) { runFilter(s, DistributionMode::Auto, 0.7); }
 static void BM_FilterIpopt(benchmark::State& s) { runFilter(s, DistributionMode::Optimised); }
 BENCHMARK(BM_FilterGeometric)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FilterGeometricYawLimit)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilterIpopt)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
