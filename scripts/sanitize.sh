@@ -14,11 +14,11 @@ fi
 cmake --build build-asan -j "${MRAC_JOBS:-$(nproc)}"
 echo "mrac sanitize: built in $(( $(date +%s) - start )) s"
 # Not under the sanitizers (they run in the normal job): the MuJoCo oracle and replay suites (third-party code)
-# and the two corpus studies (~12 s in the normal build, ~35x that instrumented: beyond this job's
-# time budget), and the sharded batch on a real Slurm (Slurm.*: the same mrac code runs instrumented in
+# and the corpus studies (~12 s in the normal build, ~35x that instrumented: beyond this job's
+# time budget; Stepping.CorpusWalks* took 526 s of this job's 1,446 s on 2026-12-25), and the sharded batch on a real Slurm (Slurm.*: the same mrac code runs instrumented in
 # Cli.BatchShards*, Cli.Shards*, Cli.BatchSlurm*). The allocation-counting tests and test_retarget are not even built here
 # (tests/CMakeLists.txt says why).
-exclude='^(MuJoCoOracle|MjcfWriter|FilterMujoco|Verify|SpeedStudy|CorpusPipeline|UpperBodyCorpus|Slurm)\.|report_page|h5py'
+exclude='^(MuJoCoOracle|MjcfWriter|FilterMujoco|Verify|SpeedStudy|CorpusPipeline|UpperBodyCorpus|Slurm)\.|^Stepping\.Corpus|report_page|h5py'
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:strict_string_checks=1:check_initialization_order=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 (cd build-asan && ctest --output-on-failure -j "$(nproc)" --timeout 1500 -E "$exclude")

@@ -409,6 +409,31 @@ TEST(Outputs, VerdictsFollowTheNumbers) {
   EXPECT_NE(w.reasons.front().find("torque limit"), std::string::npos);
 }
 
+// A foot standing but carrying (nearly) nothing: the ZMP on the support's edge beyond its sole (the PD
+// replay tips it; the torso preview's auto mode plans for it, docs/filter.md). Counted from the split.
+TEST(Outputs, AFootUnloadedIsCountedFromTheSplit) {
+  ClipResult r = runClip(1.0, 3.0);
+  const FeasibilityReport a = assessFeasibility(asimo(), r, 0.015);
+  auto unloaded = [&](int i) {
+    const double f0 = r.foot_force[0](i, 2), f1 = r.foot_force[1](i, 2);
+    return r.flight(i, 0) < 0.5 && f0 + f1 > 0 && std::min(f0, f1) < 0.01 * (f0 + f1);
+  };
+  int n = 0;
+  for (int i = 0; i < r.steps(); ++i) n += unloaded(i);
+  EXPECT_DOUBLE_EQ(a.foot_unloaded_time, n / r.rate);
+  int moved = 0;  // the left foot's load moved onto the right one at 10 steps where it carried some
+  for (int i = 100; moved < 10; ++i) {
+    if (unloaded(i)) continue;
+    r.foot_force[0][i](2) += r.foot_force[1](i, 2);
+    r.foot_force[1][i](2) = 0.0;
+    ++moved;
+  }
+  const FeasibilityReport b = assessFeasibility(asimo(), r, 0.015);
+  EXPECT_NEAR(b.foot_unloaded_time, a.foot_unloaded_time + 10 / r.rate, 1e-12);
+  const auto j = nlohmann::json::parse(formats::reportJson(b, "c", "asimo"));
+  EXPECT_DOUBLE_EQ(j["filtered"]["foot_unloaded_s"].get<double>(), b.foot_unloaded_time);
+}
+
 TEST(Outputs, AtomicWriteIntoReadOnlyFolderFailsCleanly) {
   if (::geteuid() == 0) GTEST_SKIP() << "root ignores folder permissions";
   const fs::path dir = tempDir("ro");

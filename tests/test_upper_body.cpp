@@ -170,34 +170,37 @@ const CorpusClip kClips[] = {
 // any balancing, needs more than the torque limit of joints off the legs, which the filter (moving the
 // torso only) cannot change: infeasible for named joint limits at this speed, 'L' open: the filter loses
 // balance with the reference within the limits of the joints off the legs (reported with the reason,
-// docs/results.md).
+// docs/results.md; none left since the yaw's own synchronisation, FilterOptions::yaw_sync_accel).
 struct RobotCase {
   const char* name;
   const char* urdf;  // in the corpus, "" for the bundled robot
   const char* expected;
-  const char* previewed;  // 'p' balanced with the torso preview where the filter alone lost balance, 'x'
-                          // lost with and without it, '.' the filter alone kept balance
+  const char* previewed;  // 'p' balanced with the torso preview where the filter alone lost balance or
+                          // left a foot unloaded longer (FeasibilityReport::foot_unloaded_time: the
+                          // position-controlled robot tips it), 'x' lost with and without it, '.' the
+                          // filter alone
   // The PD replay in MuJoCo (the position-controlled robot, as `mrac run --verify` judges it: at 0.25 ms,
   // a failure checked at half the step) of each balanced output: 's' stands, 't' tips, 'l' slides, 'f'
   // falls, '.' not balanced (not replayed). Every balanced output stands with the yaw limit (the CLI's
-  // default). Without it (MRAC_TEST_YAW_LIMIT=off, one run 2026-12-25) the tables were ASIMO
-  // "BBBBBBBBBBB" "..........." "ssssssstsst", H1 "BTBBBTTTTBT" "..........p" "s.sss....s.", TALOS
-  // "BTTTBTTTTBT" ".p....ppp.p" "s...s....s.", G1 "BBBBBTBBBBB" ".....pppp.." "stsss.stssf", G1 23-DoF
-  // "BBBBBBBBBBB" ".....pppp.." "ssssssstsst": 7 of 40 balanced outputs tip or fall (docs/results.md).
+  // default). Without it (MRAC_TEST_YAW_LIMIT=off, one run 2026-12-25) the outcomes are the same but
+  // TALOS 13_26 and 131_04 torque-limited ('T': the filter keeps balance), the previews ASIMO
+  // ".p....ppp.p", H1 ".....p.p..p", TALOS ".pppppppppp", G1 ".p...pppp.p", G1 23-DoF "...p.pppp.p",
+  // and the replays ASIMO "ssssssstsst", H1 "s.sss....s.", TALOS "s...s....s.", G1 "sssss.stsst",
+  // G1 23-DoF "ssssssstsst": 6 of 40 balanced outputs tip (docs/results.md).
   const char* replay;
 };
 const RobotCase kRobots[] = {
-    {"asimo", "", "BBBBBBBBBBL", ".......p..x", "ssssssssss."},
-    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTLTBT", ".......x..p", "s.sss....s."},
-    {"talos", "robots/pal_talos/talos_reduced.urdf", "BJTTBTTJTBJ", ".x....pxp.x", "s...s....s."},
+    {"asimo", "", "BBBBBBBBBBB", ".p....pp..p", "sssssssssss"},
+    {"h1", "robots/unitree_h1/h1.urdf", "BTBBBTTTTBT", ".......p..p", "s.sss....s."},
+    {"talos", "robots/pal_talos/talos_reduced.urdf", "BTTTBTTJTBJ", ".ppppppxp.p", "s...s....s."},
     // The 29-DoF G1 with its waist roll and pitch locked in the IK (models/g1: ik_locked_joints): with
     // them free the filter alone balanced 5 of the 11 ("BLBBBLLLLBL"), the IK swinging them
     // (docs/results.md); 02_04 needs 107 % of the (locked) waist pitch's torque limit. Without the torso
     // preview (the paper's filter alone) the tables were, with a 1.5 cm margin on every robot (before TALOS's
     // and the G1s' own, support_margin_fraction): H1 "BTBBBTTTTBL", TALOS "BJTTBTJJJBJ", G1
     // "BBBBBTJJLBB", G1 23-DoF "BBBBBLBLTBB" (the clips marked 'p').
-    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTBJBBL", ".....pppp.x", "sssss.s.ss."},
-    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBBBBBBB", ".....pppp.p", "sssssssssss"},
+    {"g1", "robots/unitree_g1/g1_29dof.urdf", "BBBBBTBBBBB", ".p...pppp.p", "sssss.sssss"},
+    {"g1_23dof", "robots/unitree_g1/g1_23dof.urdf", "BBBBBBBBBBB", "..pp.pppp.p", "sssssssssss"},
 };
 
 bool yawStudy() {
@@ -262,16 +265,17 @@ void checkRobot(const RobotCase& rc, const std::string& corpus) {
     got[1] += previewed;
     std::printf(
         "[ upper    ] %-6s %-7s %-24s %c%c (expected %c%c) ref outside %.2f s up to %.1f cm, torso moved %.1f cm "
-        "(preview %.1f cm), sync %.2f s | %s\n",
+        "(preview %.1f cm; without it lost at %.2f s, a foot unloaded %.3f s; with it %.3f s), sync %.2f s | %s\n",
         rc.name, c.name, verdictName(r.verdict), outcome, previewed, rc.expected[i], rc.previewed[i],
         r.reference_time_outside, 100 * r.reference_max_excursion, 100 * r.max_torso_shift, 100 * r.preview_max_offset,
-        r.longest_synchronisation, r.reasons.empty() ? "" : r.reasons.front().c_str());
+        r.preview_lost_without_at, r.preview_unloaded_without, r.foot_unloaded_time, r.longest_synchronisation,
+        r.reasons.empty() ? "" : r.reasons.front().c_str());
     if (!yawStudy()) {
       EXPECT_EQ(outcome, rc.expected[i]) << (r.reasons.empty() ? "" : r.reasons.front());
       EXPECT_EQ(previewed, rc.previewed[i]) << (r.reasons.empty() ? "" : r.reasons.back());
     }
-    if (previewed == 'p') {  // said, with when the filter alone lost
-      EXPECT_GE(r.preview_lost_without_at, 0.0);
+    if (previewed == 'p') {  // said, with when the filter alone lost or how long it left a foot unloaded
+      EXPECT_TRUE(r.preview_lost_without_at >= 0 || r.preview_unloaded_without > r.foot_unloaded_time);
       if (outcome == 'B' || outcome == 'T')
         EXPECT_EQ(r.reasons.back().rfind("balanced with the torso preview", 0), 0u) << r.reasons.back();
       EXPECT_GT(r.preview_max_offset, 0.0);

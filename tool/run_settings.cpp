@@ -75,7 +75,8 @@ void addRunFlags(CLI::App* sub, RunSettings& s) {
       ->check(CLI::IsMember({"auto", "geometric", "optimised"}));
   sub->add_option("--preview", s.preview,
                   "Torso preview (beyond the paper, docs/filter.md): off (the paper's time-local filter alone), "
-                  "auto (planned when the filter alone loses balance, kept when it then balances) or on (always)")
+                  "auto (planned when the filter alone loses balance or leaves a foot unloaded, kept when it then "
+                  "balances with less unloading) or on (always)")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "auto", "on"}));
   sub->add_option(

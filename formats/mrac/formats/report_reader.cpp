@@ -300,6 +300,7 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
       rep.preview_lost_without_at = numberField(path, "report", l, "preview.without_preview_lost.", "at_s", 0.0);
       rep.preview_lost_without_reason = stringField(path, "report", l, "preview.without_preview_lost.", "reason");
     }
+    rep.preview_unloaded_without = numberField(path, "report", p, "preview.", "without_preview_unloaded_s", 0.0);
   }
   if (old.contains("trajectory")) {  // where the clip lies in the output (issue 13)
     const json& t = old["trajectory"];

@@ -126,6 +126,7 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
                    {"max_torso_rotation_deg", num(r.max_torso_rotation * 180.0 / M_PI)},
                    {"longest_synchronisation_s", num(r.longest_synchronisation)},
                    {"flight_time_s", num(r.flight_time)},
+                   {"foot_unloaded_s", num(r.foot_unloaded_time)},
                    {"max_torso_residual", num(r.max_f_t)},
                    {"max_residual_paper_m", num(r.max_residual_paper)},
                    {"max_residual_exact_m", num(r.max_residual_exact)}};
@@ -162,6 +163,7 @@ json feasibilityJson(const FeasibilityReport& r, const std::string& clip, const 
     if (r.preview_lost_without_at >= 0)
       j["preview"]["without_preview_lost"] = {{"at_s", num(r.preview_lost_without_at)},
                                               {"reason", r.preview_lost_without_reason}};
+    if (r.preview_unloaded_without > 0) j["preview"]["without_preview_unloaded_s"] = num(r.preview_unloaded_without);
   }
   j["usable_until_s"] = num(r.usable_until);
   j["trajectory"] = {{"usable_until_s", num(r.usable_until)},   {"clip_start_s", num(r.clip_start)},

@@ -1,5 +1,7 @@
 #include "mrac/filter/mrac_filter.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -62,6 +64,8 @@ void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
   for (int j = 0; j < 6; ++j)
     if (!(o.sync_accel(j) > 0) || !std::isfinite(o.sync_accel(j)))
       fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
+  if (!(o.yaw_sync_accel > 0) || !std::isfinite(o.yaw_sync_accel))
+    fail("yaw_sync_accel = " + num(o.yaw_sync_accel) + " rad/s^2 must be positive and finite");
   if (!(o.sync_tolerance >= 0) || !std::isfinite(o.sync_tolerance))
     fail("sync_tolerance must be non-negative and finite");
   if (!(o.friction >= 0) || !std::isfinite(o.friction))
@@ -325,7 +329,7 @@ FilterMode MracFilter::synchronise(Vec6& u) {
     bool snapped = false;
     for (int j = 0; j < 6; ++j) {
       bool done = false;
-      u_s(j) = bangBang(d_s(j), dd_s(j), opt_.sync_accel(j), opt_.dt, opt_.sync_tolerance, done);
+      u_s(j) = bangBang(d_s(j), dd_s(j), syncAccel(j), opt_.dt, opt_.sync_tolerance, done);
       if (done) d_s(j) = dd_s(j) = 0.0, snapped = true;
     }
     if (snapped) {
@@ -336,6 +340,10 @@ FilterMode MracFilter::synchronise(Vec6& u) {
     if (delta_.isZero(0.0) && delta_dot_.isZero(0.0)) mode = FilterMode::Tracking;
   }
   return mode;
+}
+
+double MracFilter::syncAccel(int j) const {
+  return j == 2 && opt_.friction > 0 ? opt_.yaw_sync_accel : opt_.sync_accel(j);
 }
 
 // Upper body (21-23): computed-torque tracking of the reference; the base and leg entries zero.
@@ -401,8 +409,13 @@ void MracFilter::setTorsoAcceleration(const StepContext& c, const Vec6& u, VecX&
 // stance frame, so that one component pushing the ZMP out (say, lateral) does not stop the others from
 // braking (fore/aft): with the whole vector scaled, a torso still moving after a modification kept
 // drifting until a leg reached its limit (CMU 13_26 in upper-body mode). f_net is affine in u:
-// f(u) = f0 + Σ u_j g_j, g_j from one evaluation per component; the components are taken greedily
-// (positions first), each scaled by bisection on the affine wrench (no RNEA). Returns the ZMP at c.u.
+// f(u) = f0 + Σ u_j g_j, g_j from one evaluation per component; the components are taken greedily,
+// each scaled by bisection on the affine wrench (no RNEA): positions first, and with the yaw limit the
+// most urgent first, the one whose stopping point |Δ_j| + Δ̇_j²/(2 ẍ_s) is nearest its guard
+// (max_torso_rotation, max_torso_offset). Positions first let a torso the yaw limit set turning keep
+// turning at 2 rad/s with the ZMP on the edge until the rotation guard (CMU 131_04 on the G1); without
+// the limit nothing sets the yaw turning, and the paper's filter keeps its order (docs/results.md §VII
+// is unchanged). Returns the ZMP at c.u.
 ZmpResult MracFilter::limitSynchronisation(StepContext& c, VecX& alpha) {
   Vec6& u = c.u;
   setTorsoAcceleration(c, Vec6::Zero(), alpha);
@@ -410,7 +423,16 @@ ZmpResult MracFilter::limitSynchronisation(StepContext& c, VecX& alpha) {
   if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
     Vec6 u_s = toStance(u);
     Vec6 f_acc = z0.f_net;
-    for (int j : {3, 4, 5, 0, 1, 2}) {
+    const Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_);
+    std::array<int, 6> order = {3, 4, 5, 0, 1, 2};
+    std::array<double, 6> urgency;
+    for (int j = 0; j < 6; ++j)
+      urgency[j] = (std::abs(d_s(j)) + dd_s(j) * dd_s(j) / (2.0 * syncAccel(j))) /
+                   (j < 3 ? opt_.max_torso_rotation : opt_.max_torso_offset);
+    if (opt_.friction > 0)  // insertion sort, stable and without allocation (std::stable_sort's buffer)
+      for (int a = 1; a < 6; ++a)
+        for (int b = a; b > 0 && urgency[order[b]] > urgency[order[b - 1]]; --b) std::swap(order[b], order[b - 1]);
+    for (int j : order) {
       if (u_s(j) == 0.0) continue;
       Vec6 e_s = Vec6::Zero();
       e_s(j) = u_s(j);

@@ -57,6 +57,13 @@ struct FilterOptions {
   Vec6 sync_accel =
       (Vec6() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0).finished();  // ẍ_s [rad/s², m/s²], per axis of the
                                                             // stance frame (x along the feet's heading, y left, z up)
+  // With the yaw limit (friction > 0): the yaw component's ẍ_s [rad/s²]. The limit keeps the ground's
+  // vertical moment within what friction carries, the synchronisation's included (limitYawMoment clamps
+  // it), so the yaw may come back faster than sync_accel(2): a torso the limit set turning at 2 rad/s
+  // stops within 0.4 rad at 5 rad/s², within 2 rad at 1 rad/s² (beyond the rotation guard: CMU 131_04 on
+  // ASIMO and the G1, 13_26 on H1 lost balance). 10 rad/s² asked TALOS's arm 102 % of its torque limit
+  // on CMU 02_01 (docs/filter.md "The yaw moment").
+  double yaw_sync_accel = 5.0;
   SyncStart sync_start = SyncStart::ReferenceInside;
   double sync_tolerance = 1e-12;  // [m, rad] Δ_j is done when |Δx_j| and |Δẋ_j| dt are below this (the
                                   // bang-bang lands exactly; only roundoff is left to snap)
@@ -190,6 +197,7 @@ class MracFilter {
   void supportRegion();
   Vec6 toStance(const Vec6& world) const;  // [rotation; position] parts rotated into the stance frame
   Vec6 fromStance(const Vec6& stance) const;
+  double syncAccel(int j) const;  // ẍ_s of stance component j (yaw_sync_accel for the yaw with the limit)
 
   const Robot& robot_;
   const Model& model_;

@@ -119,6 +119,10 @@ void markPreviewed(FeasibilityReport& rep) {
   if (rep.preview_lost_without_at >= 0)
     why += "; the paper's time-local filter alone lost balance at t = " + fmt(rep.preview_lost_without_at) + " s (" +
            rep.preview_lost_without_reason + ")";
+  else if (rep.preview_unloaded_without > 0)
+    why += "; the paper's time-local filter alone kept balance but left a foot unloaded for " +
+           fmt(rep.preview_unloaded_without) + " s (the ZMP on the support's edge beyond that sole: a " +
+           "position-controlled robot tips it), " + fmt(rep.foot_unloaded_time) + " s with the preview";
   rep.reasons.push_back(why);
 }
 
@@ -201,6 +205,9 @@ void FeasibilityAccumulator::add(const ClipResult& r) {
     if (flight) {
       rep.flight_time += dt;
     } else {
+      const double f0 = r.foot_force[0](i, 2), f1 = r.foot_force[1](i, 2);
+      const bool both = r.stance.rows() > i ? r.stance(i, 0) > 0.5 && r.stance(i, 1) > 0.5 : true;
+      if (both && f0 + f1 > 0 && std::min(f0, f1) < o.unloaded_fraction * (f0 + f1)) rep.foot_unloaded_time += dt;
       const Vec2 po(r.zmp_output(i, 0), r.zmp_output(i, 1));
       const double d = support.signedDistance(po);
       rep.output_min_margin = std::min(rep.output_min_margin, -d);

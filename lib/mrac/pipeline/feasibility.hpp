@@ -16,6 +16,8 @@ const char* verdictName(Verdict v);  // "feasible_as_is", "feasible_after_filter
 struct FeasibilityOptions {
   double friction_coefficient = 0.7;  // μ the feet may use (friction use above it is infeasible)
   double zmp_tolerance = 1e-6;  // [m] output ZMP this far outside the true support still counts as inside
+  // A standing foot carrying less than this fraction of the normal force is unloaded (foot_unloaded_time).
+  double unloaded_fraction = 0.01;
 };
 
 struct JointUse {
@@ -53,6 +55,10 @@ struct FeasibilityReport {
   double max_torso_rotation = 0;  // [rad]
   double longest_synchronisation = 0;  // [s]
   double flight_time = 0;  // [s]
+  // [s] both feet standing and one of them carrying under unloaded_fraction of the normal force: the ZMP
+  // on the support's edge beyond that sole. A position-controlled robot (the PD replay) tips or lifts
+  // such a foot (CMU 13_26 on ASIMO: 0.15 s unloaded by the filter alone, the left sole tips in MuJoCo).
+  double foot_unloaded_time = 0;
   double max_f_t = 0;  // torso residual
   double max_residual_paper = 0, max_residual_exact = 0;  // [m]
   // Limits.
@@ -113,6 +119,9 @@ struct FeasibilityReport {
   double preview_com_height = 0, preview_rho = 0;  // [m] pendulum height; CoM per torso displacement
   double preview_lost_without_at = -1;  // [s]
   std::string preview_lost_without_reason;
+  // [s] the filter without the preview kept balance but left a foot unloaded this long (foot_unloaded_time),
+  // which auto then planned the preview for; 0: it did not, or was not run.
+  double preview_unloaded_without = 0;
   // Stepping (--tasks stepping, docs/stepping.md; filled by processMotion): the footstep plan, the IK
   // per phase and the output's stance feet.
   struct Stepping {

@@ -104,7 +104,8 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
 }
 
 // filterTrajectory: the filter over ref, and with the torso preview as o.preview asks (auto: planned
-// from the first run's reference ZMP when that run lost balance, kept when the second run balances).
+// from the first run's reference ZMP when that run lost balance or left a foot unloaded, kept when the
+// second run balances, and unloads a foot for less time when the first balanced).
 void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const PipelineOptions& o, ClipOutput& out,
                      ik::JointTrajectory* adopt) {
   if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
@@ -113,7 +114,7 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
   std::vector<char> supported;
   runFilter(robot, ref, o, nullptr, out, adopt == nullptr, plan ? &zmp : nullptr, &supported);
   out.report.preview_mode = previewModeName(o.preview);
-  if (plan && (o.preview == PreviewMode::On || out.report.lost)) {
+  if (plan && (o.preview == PreviewMode::On || out.report.lost || out.report.foot_unloaded_time > 0)) {
     FilterOptions fo = o.filter;
     fo.dt = 1.0 / ref.rate;
     MracFilter probe(robot, fo);  // the support and the ground the filter has at the first reference state
@@ -128,7 +129,9 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     ClipOutput second;
     runFilter(robot, ref, o, &preview, second, adopt == nullptr, nullptr, nullptr);
     out.seconds_filter += second.seconds_filter;
-    if (o.preview == PreviewMode::On || !second.report.lost) {
+    if (o.preview == PreviewMode::On ||
+        (!second.report.lost &&
+         (out.report.lost || second.report.foot_unloaded_time < out.report.foot_unloaded_time))) {
       const FeasibilityReport first = std::move(out.report);
       out.result = std::move(second.result);
       out.report = std::move(second.report);
@@ -136,6 +139,8 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
       if (first.lost) {
         out.report.preview_lost_without_at = first.lost_at;
         out.report.preview_lost_without_reason = first.lost_reason;
+      } else {
+        out.report.preview_unloaded_without = first.foot_unloaded_time;
       }
       if (!out.report.lost) markPreviewed(out.report);
     } else {
