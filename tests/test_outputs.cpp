@@ -434,6 +434,45 @@ TEST(Outputs, AFootUnloadedIsCountedFromTheSplit) {
   EXPECT_DOUBLE_EQ(j["filtered"]["foot_unloaded_s"].get<double>(), b.foot_unloaded_time);
 }
 
+// A clip brought to rest before its loss whose output up to the stop used the torso preview (TALOS on
+// CMU 131_04 in upper-body mode): the preview's sentence says it is about that output, in the order the
+// pipeline writes it (preview, then the stop) and the order `mrac report` rebuilds it (the stop alone).
+TEST(Outputs, PreviewOfAStoppedOutputSaysSo) {
+  FeasibilityReport lost;
+  lost.lost = true;
+  lost.lost_at = 2.97;
+  lost.lost_reason = "a leg joint reached its position limit";
+  // The output up to the stop infeasible for torque limits (its reasons kept by the loss's) or feasible.
+  for (const Verdict v : {Verdict::Infeasible, Verdict::FeasibleAfterFiltering}) {
+    SCOPED_TRACE(verdictName(v));
+    auto previewed = [v] {
+      FeasibilityReport r;
+      r.verdict = v;
+      r.reasons = {v == Verdict::Infeasible ? "2 joints exceed their torque limit" : "the reference ZMP leaves"};
+      r.preview_used = true;
+      r.preview_max_offset = 0.0105;
+      r.preview_com_height = 0.90;
+      r.preview_unloaded_without = 0.04;
+      r.foot_unloaded_time = 0.035;
+      return r;
+    };
+    FeasibilityReport pipeline = previewed();
+    markPreviewed(pipeline);
+    ASSERT_EQ(pipeline.reasons.back().rfind("balanced with the torso preview", 0), 0u);
+    EXPECT_NE(pipeline.reasons.back().find("left a foot unloaded for 0.040 s"), std::string::npos)
+        << pipeline.reasons.back();
+    markStopped(pipeline, lost, 2.467);
+    FeasibilityReport rebuilt = previewed();
+    markStopped(rebuilt, lost, 2.467);
+    EXPECT_EQ(pipeline.reasons, rebuilt.reasons);
+    EXPECT_EQ(pipeline.reasons.back().rfind("the output up to the stop is balanced with the torso preview", 0), 0u)
+        << pipeline.reasons.back();
+    int said = 0;
+    for (const std::string& s : pipeline.reasons) said += s.find("torso preview") != std::string::npos;
+    EXPECT_EQ(said, 1);
+  }
+}
+
 TEST(Outputs, AtomicWriteIntoReadOnlyFolderFailsCleanly) {
   if (::geteuid() == 0) GTEST_SKIP() << "root ignores folder permissions";
   const fs::path dir = tempDir("ro");

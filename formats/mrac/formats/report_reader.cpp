@@ -350,7 +350,7 @@ void mergeRecordedReport(const std::string& path, const std::string& text, ClipR
             rep.reasons.push_back(x.get<std::string>());
     }
   }
-  if (rep.preview_used && !rep.lost) markPreviewed(rep);  // as filterTrajectory says it
+  if (rep.preview_used && !rep.lost) markPreviewed(rep);  // as filterTrajectory says it (markStopped: stopped)
 }
 
 namespace {

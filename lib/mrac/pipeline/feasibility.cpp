@@ -111,6 +111,11 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          ": at this speed the motion asks more of this robot's joints than they give, balanced or not");
 }
 
+namespace {
+// A clip brought to rest before its loss (markStopped) whose output was filtered with the preview.
+constexpr const char kStoppedPreviewed[] = "the output up to the stop is ";
+}  // namespace
+
 void markPreviewed(FeasibilityReport& rep) {
   std::string why = "balanced with the torso preview (beyond the paper, docs/filter.md): the torso moves up to " +
                     lengthText(rep.preview_max_offset) +
@@ -123,7 +128,7 @@ void markPreviewed(FeasibilityReport& rep) {
     why += "; the paper's time-local filter alone kept balance but left a foot unloaded for " +
            fmt(rep.preview_unloaded_without) + " s (the ZMP on the support's edge beyond that sole: a " +
            "position-controlled robot tips it), " + fmt(rep.foot_unloaded_time) + " s with the preview";
-  rep.reasons.push_back(why);
+  rep.reasons.push_back(rep.stopped ? std::string(kStoppedPreviewed) + why : why);
 }
 
 void addClearanceReason(FeasibilityReport& rep) {
@@ -152,6 +157,12 @@ void markStopped(FeasibilityReport& rep, const FeasibilityReport& lost, double u
   markLost(rep, lost.lost_at, lost.lost_reason);
   rep.usable_until = until;
   rep.stopped = true;
+  // The preview's sentence (markPreviewed, before the stop) is about the output brought to rest; said
+  // again when markLost cleared it (the output up to the stop was feasible).
+  bool said = false;
+  for (std::string& s : rep.reasons)
+    if (s.rfind("balanced with the torso preview", 0) == 0) s = std::string(kStoppedPreviewed) + s, said = true;
+  if (rep.preview_used && !said) markPreviewed(rep);
   rep.reasons.insert(rep.reasons.begin() + 1,
                      "the output follows the clip until t = " + fmt(until) +
                          " s, then comes to rest and returns to standing, balanced: it is safe to play "

@@ -57,7 +57,8 @@ struct FeasibilityReport {
   double flight_time = 0;  // [s]
   // [s] both feet standing and one of them carrying under unloaded_fraction of the normal force: the ZMP
   // on the support's edge beyond that sole. A position-controlled robot (the PD replay) tips or lifts
-  // such a foot (CMU 13_26 on ASIMO: 0.15 s unloaded by the filter alone, the left sole tips in MuJoCo).
+  // such a foot (CMU 13_26 on ASIMO: the filter alone unloaded the left sole for 0.15 s at once, and it
+  // tipped in MuJoCo).
   double foot_unloaded_time = 0;
   double max_f_t = 0;  // torso residual
   double max_residual_paper = 0, max_residual_exact = 0;  // [m]
@@ -176,7 +177,9 @@ void addReferenceTorques(FeasibilityReport& report, const Model& model, const Ei
 /// first reason says when, why, and how long the reference ZMP is outside each support.
 void markLost(FeasibilityReport& report, double lost_at, const std::string& reason);
 /// The output was filtered with the torso preview (report.preview_used and its figures set): a reason
-/// saying so, with the figures, and when the filter without it lost balance (preview_lost_without_at).
+/// saying so, with the figures, and when the filter without it lost balance (preview_lost_without_at) or
+/// left a foot unloaded (preview_unloaded_without); on a stopped output (markStopped, before or after)
+/// it begins "the output up to the stop is balanced with the torso preview".
 void markPreviewed(FeasibilityReport& report);
 /// The IK's self-collision clearance (ik_min_capsule_distance) fell below the margin it keeps
 /// (collision_margin): a reason naming the capsule pair and the time, added to a verdict that is not
