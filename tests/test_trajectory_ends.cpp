@@ -115,6 +115,64 @@ TEST(TrajectoryEnds, IkTrajectoryStartsAndEndsAtRestInTheStandingPosture) {
   EXPECT_GT((tk.q.back() - r.standing_q).lpNorm<Eigen::Infinity>(), 0.05);
 }
 
+// The IK is streamed (issue 18): the hold's extension is found at the hold's first sample, while the
+// output is L samples behind, and the summary is built as the samples are made. A hold too short for
+// the blend back to standing (0.05 s) makes the trajectory longer than the CCLIK's samples; it still
+// ends at rest in the standing posture, and the summary form gives the same trajectory to the bit and
+// the summary summarize() gives of the kept status.
+TEST(TrajectoryEnds, AShortHoldIsExtendedAndTheSummaryFormIsTheSameTrajectory) {
+  const Robot& r = asimo();
+  test::SyntheticMotionSpec spec;
+  spec.duration = 3.0;
+  spec.ramp = 0.3;
+  spec.arm_amplitude = 0.6;
+  ik::IkOptions opt;
+  opt.hold = 0.2;
+  opt.max_acceleration = 0.05;  // rad/s²: the blend's acceleration bound makes it longer than the hold
+  test::SyntheticMotion gt = test::collisionFreeMotion(r, spec, opt.collision_influence);
+  gt.landmarks.frames.resize(gt.landmarks.frames.size() - 40);  // end mid-motion, away from standing
+  LandmarkMotion smoothed = gt.landmarks;  // what the IK resamples (the return's length depends on it)
+  ik::smoothLandmarksInPlace(smoothed, opt.landmark_smoothing);
+  const ik::LandmarkInterpolator interp(smoothed, ik::robotLandmarks(r, r.standing_q), ik::resamplingEnds(opt));
+  const int cclik = static_cast<int>(std::floor(interp.duration() * opt.rate + 1e-9)) + 1;
+  const ik::JointTrajectory tr = ik::solveIk(r, gt.landmarks, opt);
+  const int n = tr.size();
+  EXPECT_GT(n, cclik + 10) << "the blend back to standing needs more than the 0.2 s hold";
+  EXPECT_EQ(static_cast<int>(tr.status.size()), n);
+  EXPECT_EQ(static_cast<int>(tr.torso_target.size()), n);
+  EXPECT_LT(tr.v[n - 1].lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LT(tr.a[n - 1].lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LT((tr.q[n - 1] - r.standing_q).lpNorm<Eigen::Infinity>(), 1e-6);
+  const ik::IkSummary kept = ik::summarize(r, tr);
+  EXPECT_LE(kept.max_velocity_ratio, 1.0);
+
+  ik::IkSummary streamed;
+  const ik::JointTrajectory ts = ik::solveIk(r, gt.landmarks, opt, {}, &streamed);
+  EXPECT_TRUE(ts.status.empty());
+  EXPECT_TRUE(ts.torso_target.empty());
+  ASSERT_EQ(ts.size(), n);
+  EXPECT_EQ(ts.q.data, tr.q.data);
+  EXPECT_EQ(ts.v.data, tr.v.data);
+  EXPECT_EQ(ts.a.data, tr.a.data);
+  EXPECT_EQ(streamed.samples, kept.samples);
+  EXPECT_EQ(streamed.not_converged, kept.not_converged);
+  for (int h = 0; h < 2; ++h) {
+    EXPECT_EQ(streamed.hand_error_median[h], kept.hand_error_median[h]);
+    EXPECT_EQ(streamed.hand_error_p95[h], kept.hand_error_p95[h]);
+  }
+  EXPECT_EQ(streamed.min_capsule_distance, kept.min_capsule_distance);
+  EXPECT_EQ(streamed.min_capsule_pair, kept.min_capsule_pair);
+  EXPECT_EQ(streamed.min_capsule_sample, kept.min_capsule_sample);
+  EXPECT_EQ(streamed.max_foot_position_error, kept.max_foot_position_error);
+  EXPECT_EQ(streamed.max_foot_rotation_error, kept.max_foot_rotation_error);
+  EXPECT_EQ(streamed.max_limit_violation, kept.max_limit_violation);
+  EXPECT_EQ(streamed.max_velocity_ratio, kept.max_velocity_ratio);
+  EXPECT_EQ(streamed.torso_limited, kept.torso_limited);
+  EXPECT_EQ(streamed.legs_unreachable, kept.legs_unreachable);
+  EXPECT_EQ(streamed.torso_held, kept.torso_held);
+  EXPECT_EQ(streamed.qp_fallback, kept.qp_fallback);
+}
+
 // The punch as a whole-body motion loses balance (the actor steps): the output is cut before the loss,
 // brought to rest and back to standing, and balanced.
 TEST(TrajectoryEnds, ALostClipIsBroughtToRestBeforeTheLoss) {

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "mrac/configuration.hpp"
 #include "mrac/ik/landmark_resampling.hpp"
@@ -36,21 +38,21 @@ Ends resamplingEnds(const IkOptions& options) {
 }
 
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options,
-                        const StepProgress& progress) {
+                        const StepProgress& progress, IkSummary* summary) {
   options.validate();
   LandmarkMotion filtered = motion;
-  return solveIkInPlace(robot, filtered, options, progress);
+  return solveIkInPlace(robot, filtered, options, progress, summary);
 }
 
 JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options,
-                               const StepProgress& progress) {
+                               const StepProgress& progress, IkSummary* summary) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
   smoothLandmarksInPlace(motion, options.landmark_smoothing);
   const LandmarkMotion& filtered = motion;
   const LandmarkInterpolator interp(filtered, robotLandmarks(robot, robot.standing_q), resamplingEnds(options));
-  int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;
+  const int N = static_cast<int>(std::floor(interp.duration() * options.rate + 1e-9)) + 1;  // CCLIK samples
 
   JointTrajectory out;
   out.robot = robot.config.name;
@@ -58,104 +60,135 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
   out.rate = options.rate;
   out.lead_in = interp.leadIn();
 
-  // 1–2. CCLIK at the control rate.
   Cclik ik(robot, options);
   ik.reset(robot.standing_q);
-  std::vector<VecX> raw(N);
-  out.status.resize(N);
-  out.torso_target.resize(N);
-  LandmarkFrame frame;
-  raw[0] = robot.standing_q;
-  out.torso_target[0] = basePose(robot.standing_q);
-  for (int k = 1; k < N; ++k) {
-    interp.at(k * dt, frame);
-    raw[k] = ik.step(frame);
-    out.status[k] = ik.status();
-    out.torso_target[k] = ik.torsoTarget();
-    if (progress) progress(k, N);
-  }
-  if (N > 1) out.status[0] = out.status[1];
-
-  // 3. Smoothing of [p_B, ψθφ, upper body].
   const std::vector<int>& ub = ik.upperBodyJoints();
   const int nu = static_cast<int>(ub.size());
-  std::vector<VecX> y(N);
-  for (int k = 0; k < N; ++k) {
-    y[k].resize(6 + nu);
-    const Pose X = basePose(raw[k]);
-    y[k].head<3>() = X.p;
-    Vec3 ypr = zyxAngles(X.R);
-    if (k > 0) ypr(0) = y[k - 1](3) + wrapPi(ypr(0) - y[k - 1](3));
-    y[k].segment<3>(3) = ypr;
-    for (int c = 0; c < nu; ++c) y[k](6 + c) = raw[k](m.jointQ(ub[c]));
-  }
+  const int knots = std::max(1, static_cast<int>(std::lround(options.smoothing_width * options.rate)));
+  const BsplineKernel kernel(options.smoothing_degree, knots, dt);
+  const int L = kernel.halfWidth();
+
+  // The rings: sample k in slot k mod W, W = 2L + 1 (the kernel's reach).
+  struct Slot {
+    VecX raw, y;  // the CCLIK's q; y = [p_B, ψθφ (yaw unwrapped), upper body], blended
+    IkFrameStatus status;
+    Pose torso_target;
+  };
+  const int W = 2 * L + 1;
+  std::vector<Slot> ring(static_cast<size_t>(W));
+  for (Slot& s : ring) s.raw.resize(m.nq), s.y.resize(6 + nu);
+  auto slot = [&](int k) -> Slot& { return ring[static_cast<size_t>(k % W)]; };
+
   // The hold: the CCLIK's posture blended to the standing posture exactly (minimum jerk, then standing),
   // so every trajectory ends at rest where it started. The blend takes at least 60 % of the hold, and
   // long enough that its peak rates (1.875 d/T, 5.77 d/T²) stay within half of each joint's velocity
   // limit and of the acceleration bounds; the trajectory is extended when the hold is too short for it.
-  if (options.return_to_standing && options.hold > 0) {
-    VecX yst(6 + nu);
+  // The start likewise: the first 0.1 s blends from the standing posture exactly, so the trajectory
+  // starts at rest (4 mrad/s at the first sample otherwise: the smoothing kernel at the boundary). The
+  // lead-in has hardly begun then (its minimum jerk is at 0.9 % of its way at 0.1 s of 1 s): a longer
+  // blend compresses the IK's motion and then releases it faster (v/vmax 1.24 on the punch at 0.39 s).
+  const bool hold = options.return_to_standing && options.hold > 0;
+  VecX yst(6 + nu);
+  {
     const Pose X = basePose(robot.standing_q);
     yst.head<3>() = X.p;
     yst.segment<3>(3) = zyxAngles(X.R);
     for (int c = 0; c < nu; ++c) yst(6 + c) = robot.standing_q(m.jointQ(ub[c]));
-    // The start likewise: the first 0.1 s blends from the standing posture exactly, so the trajectory
-    // starts at rest (4 mrad/s at the first sample otherwise: the smoothing kernel at the boundary). The
-    // lead-in has hardly begun then (its minimum jerk is at 0.9 % of its way at 0.1 s of 1 s): a longer
-    // blend compresses the IK's motion and then releases it faster (v/vmax 1.24 on the punch at 0.39 s).
-    const double ts = std::min(0.1, 0.3 * interp.leadIn());
-    for (int k = 0; k < N && k * dt < ts; ++k) {
-      const double x = k * dt / ts, sg = x * x * x * (10 - 15 * x + 6 * x * x);
-      VecX start = yst;
-      start(3) = y[k](3) + wrapPi(yst(3) - y[k](3));
-      y[k] = start + sg * (y[k] - start);
-    }
-    const double t0 = interp.holdStart();
-    const int k0 = std::min(N - 1, static_cast<int>(std::ceil(t0 / dt)));
-    double blend = 0.6 * options.hold;
-    for (int c = 0; c < 6 + nu; ++c) {
-      const double d = std::abs(c == 3 ? wrapPi(yst(c) - y[k0](c)) : yst(c) - y[k0](c));
-      const double amax = 0.5 * (c < 3   ? options.torso_max_acceleration
-                                 : c < 6 ? options.torso_max_angular_acceleration
-                                         : options.max_acceleration);
-      blend = std::max(blend, std::sqrt(5.78 * d / amax));
-      if (c >= 6) {
-        blend = std::max(blend, 1.875 * d / (0.5 * robot.velocity_bound[ub[c - 6]]));
-      }
-    }
-    const int need = static_cast<int>(std::ceil((t0 + blend + 0.4 * options.hold) / dt)) + 1;
-    for (int k = N; k < need; ++k) {  // the hold made longer: the last sample repeated
-      y.push_back(y.back());
-      raw.push_back(raw.back());
-      out.status.push_back(out.status.back());
-      out.torso_target.push_back(out.torso_target.back());
-    }
-    N = std::max(N, need);
-    for (int k = 0; k < N; ++k) {
-      const double t = k * dt;
-      if (t <= t0) continue;
-      const double x = std::min(1.0, (t - t0) / blend), sg = x * x * x * (10 - 15 * x + 6 * x * x);
-      VecX target = yst;
-      target(3) = y[k](3) + wrapPi(yst(3) - y[k](3));  // the standing yaw, unwrapped next to this sample's
-      y[k] = (1 - sg) * y[k] + sg * target;
-    }
   }
-  const int knots = std::max(1, static_cast<int>(std::lround(options.smoothing_width * options.rate)));
-  const BsplineKernel kernel(options.smoothing_degree, knots, dt);
+  const double ts = std::min(0.1, 0.3 * interp.leadIn());
+  const double t0 = interp.holdStart();
+  const int k0 = std::min(N - 1, static_cast<int>(std::ceil(t0 / dt)));
+  double blend = 0;
+  int total = N;  // samples of the output: N, or more when the hold is extended (known at k0)
+  Slot last;  // sample N − 1 before the hold's blend (the extension repeats it)
+  double yaw_before = 0;  // the unwrapped yaw of the previous sample, before the blends
 
-  // 4–5. Base from the smoothed angles, legs from double support. Each sample is smoothed where it is
-  // used (no smoothed copy of the whole clip), and each raw sample becomes its output's q.
-  DoubleSupport ds(robot, robot.standing_q);
-  Data data(m);
+  // Sample k into its slot: the CCLIK's (k < N) or the last one repeated (the extension), then blended.
+  LandmarkFrame frame;
+  auto produce = [&](int k) {
+    Slot& s = slot(k);
+    if (k < N) {
+      if (k == 0) {
+        s.raw = robot.standing_q;
+        s.status = IkFrameStatus();
+        s.torso_target = basePose(robot.standing_q);
+      } else {
+        interp.at(k * dt, frame);
+        s.raw = ik.step(frame);
+        s.status = ik.status();
+        s.torso_target = ik.torsoTarget();
+        if (k == 1) slot(0).status = s.status;
+        if (progress) progress(k, N);
+      }
+      const Pose X = basePose(s.raw);
+      s.y.head<3>() = X.p;
+      Vec3 ypr = zyxAngles(X.R);
+      if (k > 0) ypr(0) = yaw_before + wrapPi(ypr(0) - yaw_before);
+      yaw_before = ypr(0);
+      s.y.segment<3>(3) = ypr;
+      for (int c = 0; c < nu; ++c) s.y(6 + c) = s.raw(m.jointQ(ub[c]));
+      if (hold && k * dt < ts) {
+        const double x = k * dt / ts, sg = x * x * x * (10 - 15 * x + 6 * x * x);
+        VecX start = yst;
+        start(3) = s.y(3) + wrapPi(yst(3) - s.y(3));
+        s.y = start + sg * (s.y - start);
+      }
+      if (k == N - 1) last = s;
+    } else {
+      s = last;
+    }
+    if (!hold) return;
+    if (k == k0) {
+      blend = 0.6 * options.hold;
+      for (int c = 0; c < 6 + nu; ++c) {
+        const double d = std::abs(c == 3 ? wrapPi(yst(c) - s.y(c)) : yst(c) - s.y(c));
+        const double amax = 0.5 * (c < 3   ? options.torso_max_acceleration
+                                   : c < 6 ? options.torso_max_angular_acceleration
+                                           : options.max_acceleration);
+        blend = std::max(blend, std::sqrt(5.78 * d / amax));
+        if (c >= 6) {
+          blend = std::max(blend, 1.875 * d / (0.5 * robot.velocity_bound[ub[c - 6]]));
+        }
+      }
+      const int need = static_cast<int>(std::ceil((t0 + blend + 0.4 * options.hold) / dt)) + 1;
+      total = std::max(N, need);
+    }
+    const double t = k * dt;
+    if (t <= t0) return;
+    const double x = std::min(1.0, (t - t0) / blend), sg = x * x * x * (10 - 15 * x + 6 * x * x);
+    VecX target = yst;
+    target(3) = s.y(3) + wrapPi(yst(3) - s.y(3));  // the standing yaw, unwrapped next to this sample's
+    s.y = (1 - sg) * s.y + sg * target;
+  };
+
+  // The output tables grow a row at a time; their capacity (untouched, so not resident) is reserved
+  // for an extension of up to a quarter of the clip or 10 s, so the extension found at k0 does not
+  // move them (a copy of the whole trajectory at the IK's peak otherwise).
   out.q = Table(m.nq);
   out.v = Table(m.nv);
   out.a = Table(m.nv);
-  out.q.resizeRows(N);
-  out.v.resizeRows(N);
-  out.a.resizeRows(N);
+  const int capacity = N + std::max(N / 4, static_cast<int>(std::ceil(10.0 / dt)));
+  for (Table* t : {&out.q, &out.v, &out.a}) t->reserve(capacity);
+  if (!summary) out.status.reserve(static_cast<size_t>(N)), out.torso_target.reserve(static_cast<size_t>(N));
+  std::optional<IkSummaryAccumulator> acc;
+  if (summary) acc.emplace(robot);
+
+  // 4–6 per output sample k, once samples up to k + L are made: the smoothing over the ring, the base
+  // from the smoothed angles, the legs from double support, and the re-evaluation of the output (its
+  // own CCLIK for the capsules, its own Data and landmark frame: the producer's are in use).
+  DoubleSupport ds(robot, robot.standing_q);
+  Cclik clearance(robot, options);
+  Data data(m), data_eval(m);
+  LandmarkFrame frame_eval;
+  const int hand_frame[2] = {robot.taskFrame("r_hand"), robot.taskFrame("l_hand")};
+  const int hand_lm[2] = {static_cast<int>(Landmark::RHand), static_cast<int>(Landmark::LHand)};
+  auto sample = [&](int i) -> const VecX& { return slot(i).y; };
   VecX ysk, ydk, yddk;
-  for (int k = 0; k < N; ++k) {
-    smoothSample(kernel, y, k, ysk, ydk, yddk);
+  int made = 0;  // samples produced
+  for (int k = 0; k < total; ++k) {
+    while (made < total && made <= k + L) produce(made++);
+    smoothSampleOf(kernel, total, k, sample, ysk, ydk, yddk);
+    Slot& s = slot(k);
     const Vec3 ypr = ysk.segment<3>(3), dypr = ydk.segment<3>(3), ddypr = yddk.segment<3>(3);
     const double cpsi = std::cos(ypr(0)), spsi = std::sin(ypr(0)), cth = std::cos(ypr(1)), sth = std::sin(ypr(1));
     const Vec3 e1 = Vec3::UnitZ(), e2(-spsi, cpsi, 0), e3(cpsi * cth, spsi * cth, -sth);
@@ -164,9 +197,11 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
     const Vec3 wd =
         ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) + dypr(2) * wzy.cross(e3);
     const Pose X(zyxRotation(ypr), ysk.head<3>());
+    out.q.resizeRows(k + 1);
+    out.v.resizeRows(k + 1);
+    out.a.resizeRows(k + 1);
     Eigen::Map<VecX> q = out.q[k];
-    q = raw[k];
-    raw[k] = VecX();
+    q = s.raw;
     for (int c = 0; c < nu; ++c) q(m.jointQ(ub[c])) = ysk(6 + c);
     ds.solve(X, q);
     const Pose Xq = basePose(q);  // = X for square legs
@@ -184,70 +219,78 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
     }
     ds.velocities(q, vB, v);
     ds.accelerations(q, v, aB, a, data);
-  }
-  std::vector<VecX>().swap(raw);
-  std::vector<VecX>().swap(y);
 
-  // 6. Re-evaluate the output.
-  const int hand_frame[2] = {robot.taskFrame("r_hand"), robot.taskFrame("l_hand")};
-  const int hand_lm[2] = {static_cast<int>(Landmark::RHand), static_cast<int>(Landmark::LHand)};
-  for (int k = 0; k < N; ++k) {
-    IkFrameStatus& s = out.status[k];
-    interp.at(k * dt, frame);
-    s.min_capsule_distance =
-        ik.capsuleClearance(out.q[k], nullptr, &s.min_capsule_pair);  // runs forwardKinematics on ik's Data
-    ds.soleErrors(out.q[k], s.foot_position_error, s.foot_rotation_error);
-    forwardKinematics(m, data, out.q[k]);
-    const Pose X_WB = basePose(out.q[k]);
-    const Pose X_ref = options.tasks_relative_to_pelvis ? out.torso_target[k] : X_WB;
-    s.converged = true;
+    IkFrameStatus& st = s.status;
+    interp.at(k * dt, frame_eval);
+    st.min_capsule_distance = clearance.capsuleClearance(q, nullptr, &st.min_capsule_pair);
+    ds.soleErrors(q, st.foot_position_error, st.foot_rotation_error);
+    forwardKinematics(m, data_eval, q);
+    const Pose X_WB = basePose(q);
+    const Pose X_ref = options.tasks_relative_to_pelvis ? s.torso_target : X_WB;
+    st.converged = true;
     for (int h = 0; h < 2; ++h) {
-      s.hand_error[h] = s.hand_error_local[h] = -1;
-      if (hand_frame[h] < 0 || !frame.valid[hand_lm[h]]) continue;
-      const Vec3 p = framePlacement(m, data, hand_frame[h]).p;
-      s.hand_error[h] = (p - frame.p[hand_lm[h]]).norm();
-      s.hand_error_local[h] = (X_WB.inverse().act(p) - X_ref.inverse().act(frame.p[hand_lm[h]])).norm();
-      if (s.hand_error_local[h] > options.converged_tolerance) s.converged = false;
+      st.hand_error[h] = st.hand_error_local[h] = -1;
+      if (hand_frame[h] < 0 || !frame_eval.valid[hand_lm[h]]) continue;
+      const Vec3 p = framePlacement(m, data_eval, hand_frame[h]).p;
+      st.hand_error[h] = (p - frame_eval.p[hand_lm[h]]).norm();
+      st.hand_error_local[h] = (X_WB.inverse().act(p) - X_ref.inverse().act(frame_eval.p[hand_lm[h]])).norm();
+      if (st.hand_error_local[h] > options.converged_tolerance) st.converged = false;
+    }
+    if (acc) {
+      acc->add(st, q, v);
+    } else {
+      out.status.push_back(st);
+      out.torso_target.push_back(s.torso_target);
     }
   }
+  if (acc) *summary = acc->finish();
   if (progress) progress(N, N);
   return out;
 }
 
-IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
-  const Model& m = robot.model;
-  IkSummary s;
-  s.samples = tr.size();
-  s.min_capsule_distance = std::numeric_limits<double>::infinity();
-  std::vector<double> he[2];
-  for (int k = 0; k < tr.size(); ++k) {
-    const IkFrameStatus& st = tr.status[k];
-    s.not_converged += st.converged ? 0 : 1;
-    for (int h = 0; h < 2; ++h)
-      if (st.hand_error[h] >= 0) he[h].push_back(st.hand_error[h]);
-    if (st.min_capsule_distance < s.min_capsule_distance) {
-      s.min_capsule_pair = st.min_capsule_pair;
-      s.min_capsule_sample = k;
-    }
-    s.min_capsule_distance = std::min(s.min_capsule_distance, st.min_capsule_distance);
-    s.max_foot_position_error = std::max(s.max_foot_position_error, st.foot_position_error);
-    s.max_foot_rotation_error = std::max(s.max_foot_rotation_error, st.foot_rotation_error);
-    s.torso_limited += (st.torso_orientation_limited || st.torso_position_limited || st.torso_height_limited) ? 1 : 0;
-    s.legs_unreachable += st.legs_unreachable ? 1 : 0;
-    s.torso_held += st.torso_held ? 1 : 0;
-    s.qp_fallback += st.qp_fallback ? 1 : 0;
-    for (int j = 0; j < m.nj; ++j) {
-      const double q = tr.q[k](m.jointQ(j));
-      if (m.bounded[j]) s.max_limit_violation = std::max({s.max_limit_violation, m.lower[j] - q, q - m.upper[j]});
-      if (m.velocity_limit[j] > 0)
-        s.max_velocity_ratio = std::max(s.max_velocity_ratio, std::abs(tr.v[k](m.jointV(j))) / m.velocity_limit[j]);
-    }
+IkSummaryAccumulator::IkSummaryAccumulator(const Robot& robot) : robot_(robot) {
+  s_.min_capsule_distance = std::numeric_limits<double>::infinity();
+}
+
+void IkSummaryAccumulator::add(const IkFrameStatus& st, const Eigen::Ref<const VecX>& q,
+                               const Eigen::Ref<const VecX>& v) {
+  const Model& m = robot_.model;
+  const int k = s_.samples++;
+  s_.not_converged += st.converged ? 0 : 1;
+  for (int h = 0; h < 2; ++h)
+    if (st.hand_error[h] >= 0) hand_error_[h].push_back(st.hand_error[h]);
+  if (st.min_capsule_distance < s_.min_capsule_distance) {
+    s_.min_capsule_pair = st.min_capsule_pair;
+    s_.min_capsule_sample = k;
   }
+  s_.min_capsule_distance = std::min(s_.min_capsule_distance, st.min_capsule_distance);
+  s_.max_foot_position_error = std::max(s_.max_foot_position_error, st.foot_position_error);
+  s_.max_foot_rotation_error = std::max(s_.max_foot_rotation_error, st.foot_rotation_error);
+  s_.torso_limited += (st.torso_orientation_limited || st.torso_position_limited || st.torso_height_limited) ? 1 : 0;
+  s_.legs_unreachable += st.legs_unreachable ? 1 : 0;
+  s_.torso_held += st.torso_held ? 1 : 0;
+  s_.qp_fallback += st.qp_fallback ? 1 : 0;
+  for (int j = 0; j < m.nj; ++j) {
+    const double qj = q(m.jointQ(j));
+    if (m.bounded[j]) s_.max_limit_violation = std::max({s_.max_limit_violation, m.lower[j] - qj, qj - m.upper[j]});
+    if (m.velocity_limit[j] > 0)
+      s_.max_velocity_ratio = std::max(s_.max_velocity_ratio, std::abs(v(m.jointV(j))) / m.velocity_limit[j]);
+  }
+}
+
+IkSummary IkSummaryAccumulator::finish() const {
+  IkSummary s = s_;
   for (int h = 0; h < 2; ++h) {
-    s.hand_error_median[h] = quantile(he[h], 0.5);
-    s.hand_error_p95[h] = quantile(he[h], 0.95);
+    s.hand_error_median[h] = quantile(hand_error_[h], 0.5);
+    s.hand_error_p95[h] = quantile(hand_error_[h], 0.95);
   }
   return s;
+}
+
+IkSummary summarize(const Robot& robot, const JointTrajectory& tr) {
+  IkSummaryAccumulator acc(robot);
+  for (int k = 0; k < tr.size(); ++k) acc.add(tr.status[static_cast<size_t>(k)], tr.q[k], tr.v[k]);
+  return acc.finish();
 }
 
 }  // namespace mrac::ik

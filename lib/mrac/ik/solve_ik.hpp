@@ -42,16 +42,6 @@ Ends resamplingEnds(const IkOptions& options);
 /// Progress of a long computation: `done` of `total` steps (called often; the callee throttles).
 using StepProgress = std::function<void(int done, int total)>;
 
-/// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
-/// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
-JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
-                        const StepProgress& progress = {});
-/// The same trajectory (bit for bit), with motion's own frames low-passed in place by the pre-filter
-/// (smoothLandmarksInPlace): they are the landmarks the IK tracked afterwards. No copy of the clip's
-/// landmarks (0.9 kB per control step at 120 Hz mocap and 200 Hz control; issue 18).
-JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options = {},
-                               const StepProgress& progress = {});
-
 struct IkSummary {
   int samples = 0;
   int not_converged = 0;
@@ -64,6 +54,40 @@ struct IkSummary {
   double max_limit_violation = 0;  // rad (m): how far any joint went past a position limit
   double max_velocity_ratio = 0;  // max |q̇_j| / velocity limit_j (≤ 1 honours the URDF)
   int torso_limited = 0, legs_unreachable = 0, torso_held = 0, qp_fallback = 0;  // samples
+};
+
+/// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
+/// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
+JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
+                        const StepProgress& progress = {}, IkSummary* summary = nullptr);
+/// The same trajectory (bit for bit), with motion's own frames low-passed in place by the pre-filter
+/// (smoothLandmarksInPlace): they are the landmarks the IK tracked afterwards. No copy of the clip's
+/// landmarks (0.9 kB per control step at 120 Hz mocap and 200 Hz control; issue 18).
+/// summary given: the per-sample status is summarised as the samples are made (IkSummaryAccumulator,
+/// the numbers summarize gives) and not kept (status and torso_target empty).
+///
+/// Streamed (issue 18): the CCLIK runs ahead of the output by the smoothing kernel's half width L, and
+/// only rings of the 2L + 1 samples the kernel reaches are held (raw q, the smoothed coordinates y, the
+/// status and torso target), not the whole clip's (0.6 kB per control step, 0.8 kB with the status).
+/// The start and hold blends are per sample (the hold's length and the extension that may follow are
+/// known at the hold's first sample, before the output reaches it).
+JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options = {},
+                               const StepProgress& progress = {}, IkSummary* summary = nullptr);
+
+/// The summary built a sample at a time (solveIk's streamed form; summarize is it over a trajectory):
+/// counts and maxima as they go, the hand errors kept for their median and 95th percentile (16 B per
+/// sample).
+class IkSummaryAccumulator {
+ public:
+  explicit IkSummaryAccumulator(const Robot& robot);
+  /// Sample k = the number added so far: its status and output q, v.
+  void add(const IkFrameStatus& status, const Eigen::Ref<const VecX>& q, const Eigen::Ref<const VecX>& v);
+  IkSummary finish() const;
+
+ private:
+  const Robot& robot_;
+  IkSummary s_;
+  std::vector<double> hand_error_[2];
 };
 
 IkSummary summarize(const Robot& robot, const JointTrajectory& trajectory);

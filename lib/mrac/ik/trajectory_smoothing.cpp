@@ -103,18 +103,7 @@ void StreamingSmoother::output() {
 }
 
 void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k, VecX& x_s, VecX& v_s, VecX& a_s) {
-  const int N = static_cast<int>(x.size());
-  const int L = kernel.halfWidth();
-  const int dim = static_cast<int>(x[k].size());
-  x_s = VecX::Zero(dim);
-  v_s = VecX::Zero(dim);
-  a_s = VecX::Zero(dim);
-  for (int j = -L; j <= L; ++j) {
-    const int i = std::min(N - 1, std::max(0, k - j));
-    x_s += kernel.weight(0, j) * x[i];
-    v_s += kernel.weight(1, j) * x[i];
-    a_s += kernel.weight(2, j) * x[i];
-  }
+  smoothSampleOf(kernel, static_cast<int>(x.size()), k, [&x](int i) -> const VecX& { return x[i]; }, x_s, v_s, a_s);
 }
 
 void smoothSamples(const BsplineKernel& kernel, const std::vector<VecX>& x, std::vector<VecX>& x_s,

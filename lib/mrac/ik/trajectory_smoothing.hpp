@@ -68,6 +68,25 @@ class StreamingSmoother {
 /// for k; resizes them: no allocation once they have the samples' size).
 void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k, VecX& x_s, VecX& v_s, VecX& a_s);
 
+/// The same over samples given by sample(i), i ∈ [0, N) (const VecX&): only i ∈ [k − L, k + L] ∩ [0, N)
+/// are asked for, so a ring of the 2L + 1 newest samples serves it (solveIk). smoothSample is this:
+/// the same sums in the same order, the same bits.
+template <typename Sample>
+void smoothSampleOf(const BsplineKernel& kernel, int N, int k, const Sample& sample, VecX& x_s, VecX& v_s,
+                    VecX& a_s) {
+  const int L = kernel.halfWidth();
+  const int dim = static_cast<int>(sample(k).size());
+  x_s = VecX::Zero(dim);
+  v_s = VecX::Zero(dim);
+  a_s = VecX::Zero(dim);
+  for (int j = -L; j <= L; ++j) {
+    const VecX& x = sample(k - j < 0 ? 0 : k - j > N - 1 ? N - 1 : k - j);
+    x_s += kernel.weight(0, j) * x;
+    v_s += kernel.weight(1, j) * x;
+    a_s += kernel.weight(2, j) * x;
+  }
+}
+
 /// Batch smoothing of samples x[0..N−1] (each of size dim): writes x_s, v_s, a_s (size N each).
 void smoothSamples(const BsplineKernel& kernel, const std::vector<VecX>& x, std::vector<VecX>& x_s,
                    std::vector<VecX>& v_s, std::vector<VecX>& a_s);

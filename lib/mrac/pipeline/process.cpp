@@ -210,9 +210,9 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks));
+    ik::IkSummary cut_summary;  // the clip's summary stays the whole clip's: the status not kept
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks), {}, &cut_summary);
     out.seconds_ik += since(t0);
-    releaseIkStatus(stop.trajectory);
     filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
     out.seconds_filter += stop.seconds_filter;
     if (!stop.report.lost) {
@@ -249,12 +249,14 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   ik::SteppingSchedule schedule;
   FeasibilityReport::Stepping stepping_figures;
   const ik::IkOptions ik_options = ikOptionsFor(robot, o, out.landmarks.tasks);
-  if (stepping)
+  if (stepping) {
     schedule = steppingIk(robot, out, ik_options, ik_progress, stepping_figures);
-  else  // the landmarks are low-passed in place (no copy of the clip's; they are released after the IK)
-    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress);
-  out.ik_summary = ik::summarize(robot, out.trajectory);
-  releaseIkStatus(out.trajectory);
+    out.ik_summary = ik::summarize(robot, out.trajectory);
+    releaseIkStatus(out.trajectory);
+  } else {  // the landmarks are low-passed in place (no copy of the clip's; they are released after the IK),
+            // the status summarised as it goes (not kept)
+    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress, &out.ik_summary);
+  }
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();
   out.actor = decimateLandmarks(out.landmarks, out.trajectory.lead_in);  // bounded: for the report's viewer
