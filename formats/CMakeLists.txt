@@ -13,6 +13,7 @@ set(MRAC_HDF5_VERSION "${HDF5_VERSION}" CACHE INTERNAL "HDF5 version found (mrac
 add_library(mrac_formats
   mrac/formats/sha256.cpp
   mrac/formats/atomic_file.cpp
+  mrac/formats/row_spill_file.cpp
   mrac/formats/regular_file.cpp
   mrac/formats/share_dir.cpp
   mrac/formats/hdf5_writer.cpp

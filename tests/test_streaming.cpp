@@ -18,6 +18,8 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/row_spill_file.hpp"
+#include "mrac/ik/solve_ik.hpp"
 #include "run_settings.hpp"
 #include "test_util.hpp"
 
@@ -130,6 +132,8 @@ void runOutputs(const Robot& robot, const SkeletonMotion& motion, const tool::Ru
   if (streamed) tool::streamRecord(po, paths.h5, robot, s);
   const ClipOutput out = processMotion(robot, motion, po);
   EXPECT_EQ(out.result.sink != nullptr, streamed);
+  EXPECT_EQ(out.trajectory.spill != nullptr, streamed);  // the IK's trajectory in its file, not in memory
+  if (streamed) EXPECT_EQ(out.trajectory.q.rows() + out.trajectory.v.rows() + out.trajectory.a.rows(), 0);
   if (streamed) {  // in memory: only what the page and robot.csv read
     EXPECT_EQ(out.result.reference_tau.rows(), 0);
     EXPECT_EQ(out.result.com.rows(), 0);
@@ -226,36 +230,104 @@ TEST(Streaming, TemporaryIsRemovedWhenTheRecordIsDiscardedOrAWriteFails) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const tool::ClipPaths paths = tool::clipPaths(dir.string(), "clip");
+  size_t spill_bytes = 0;  // the IK's trajectory, spilled beside the output
   {
     PipelineOptions po = tool::pipelineOptions(s);
     tool::streamRecord(po, paths.h5, robot, s);
     const ClipOutput out = processMotion(robot, motion, po);
     EXPECT_GT(out.result.steps(), 2 * kRecordChunk);  // appended in several chunks
     EXPECT_EQ(temporaries(dir).size(), 1u);
+    spill_bytes = sizeof(double) * out.trajectory.size() * (robot.model.nq + 2 * robot.model.nv);
   }
   EXPECT_TRUE(fs::is_empty(dir));
   // Full: a file-size limit makes the appends fail as on a full disk (SIGXFSZ ignored: EFBIG).
-  struct rlimit old {};
-  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
-  auto* previous = ::signal(SIGXFSZ, SIG_IGN);
-  struct rlimit small = old;
-  small.rlim_cur = 64 * 1024;
-  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  auto failure = [&](size_t limit) {
+    struct rlimit old {};
+    EXPECT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+    auto* previous = ::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit small = old;
+    small.rlim_cur = limit;
+    EXPECT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+    std::string msg;
+    try {
+      PipelineOptions po = tool::pipelineOptions(s);
+      tool::streamRecord(po, paths.h5, robot, s);
+      const ClipOutput out = processMotion(robot, motion, po);
+      tool::ClipInputs in;
+      in.clip_path = motion.source;
+      tool::writeClipOutputs(paths, robot, out, in, s, nullptr);
+    } catch (const formats::OutputError& e) {
+      msg = e.what();
+    }
+    ::setrlimit(RLIMIT_FSIZE, &old);
+    ::signal(SIGXFSZ, previous);
+    EXPECT_NE(msg.find("File too large"), std::string::npos) << msg;  // the system's reason
+    EXPECT_TRUE(fs::is_empty(dir)) << (temporaries(dir).empty() ? "" : temporaries(dir)[0]);
+    return msg;
+  };
+  // The IK's trajectory (the first file written) cannot be spilled: the folder and what was written.
+  const std::string spill = failure(64 * 1024);
+  EXPECT_EQ(spill.rfind(dir.string() + ": cannot write the IK's trajectory", 0), 0u) << spill;
+  // It can, the record's temporary cannot grow: the output named.
+  const std::string record = failure(spill_bytes + 64 * 1024);
+  EXPECT_EQ(record.rfind(paths.h5, 0), 0u) << record;
+  fs::remove_all(dir);
+}
+
+// The spill (formats::fileRowSpills): what is appended reads back to the bit, from any offset; it
+// leaves no file in its folder, even while open; a folder it cannot write in is an OutputError naming
+// it. ik::TrajectoryRows reads a spilled trajectory's samples as the tables' (blocks of 1,024).
+TEST(Streaming, SpillReadsBackWhatWasAppendedAndLeavesNoFile) {
+  const fs::path dir = fs::temp_directory_path() / ("mrac_test_spill_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto spills = formats::fileRowSpills(dir.string());
+  const std::shared_ptr<RowSpill> spill = spills();
+  EXPECT_TRUE(fs::is_empty(dir));
+  std::vector<double> x(5000);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.1 * i) * 1e3 + (i % 7 == 0 ? -0.0 : 1e-300 * i);
+  spill->append(x.data(), 3000);
+  spill->append(x.data() + 3000, 2000);
+  std::vector<double> y(1500);
+  spill->read(2500, y.data(), y.size());
+  EXPECT_EQ(std::memcmp(y.data(), x.data() + 2500, y.size() * sizeof(double)), 0);
+  EXPECT_THROW(spill->read(4000, y.data(), 1001), std::logic_error);
+
+  // A trajectory of 2,500 samples (3 blocks) as tables and spilled: the same rows.
+  ik::JointTrajectory t;
+  t.q = Table(3);
+  t.v = Table(2);
+  t.a = Table(2);
+  ik::JointTrajectory ts = t;
+  ts.spill = spills();
+  for (int k = 0; k < 2500; ++k) {
+    const VecX q = VecX::Constant(3, k + 0.25), v = VecX::Constant(2, -k - 0.5), a = VecX::Constant(2, k * 1e-3);
+    t.q.push_back(q);
+    t.v.push_back(v);
+    t.a.push_back(a);
+    std::vector<double> row(q.data(), q.data() + 3);
+    row.insert(row.end(), v.data(), v.data() + 2);
+    row.insert(row.end(), a.data(), a.data() + 2);
+    ts.spill->append(row.data(), row.size());
+  }
+  ts.spilled_samples = 2500;
+  EXPECT_EQ(ts.size(), 2500);
+  ik::TrajectoryRows rows(ts);
+  for (int k : {0, 1, 1023, 1024, 2499, 5, 2048, 1500}) {  // in order and back
+    const ik::TrajectoryRows::Row r = rows.at(k);
+    EXPECT_EQ(r.q, t.q[k]);
+    EXPECT_EQ(r.v, t.v[k]);
+    EXPECT_EQ(r.a, t.a[k]);
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+
   std::string msg;
   try {
-    PipelineOptions po = tool::pipelineOptions(s);
-    tool::streamRecord(po, paths.h5, robot, s);
-    const ClipOutput out = processMotion(robot, motion, po);
-    tool::ClipInputs in;
-    in.clip_path = motion.source;
-    tool::writeClipOutputs(paths, robot, out, in, s, nullptr);
+    formats::fileRowSpills((dir / "missing").string())();
   } catch (const formats::OutputError& e) {
     msg = e.what();
   }
-  ::setrlimit(RLIMIT_FSIZE, &old);
-  ::signal(SIGXFSZ, previous);
-  EXPECT_EQ(msg.rfind(paths.h5, 0), 0u) << msg;
-  EXPECT_NE(msg.find("File too large"), std::string::npos) << msg;  // the system's reason (EFBIG)
-  EXPECT_TRUE(fs::is_empty(dir)) << (temporaries(dir).empty() ? "" : temporaries(dir)[0]);
+  EXPECT_EQ(msg.rfind((dir / "missing").string() + ": cannot make a temporary file", 0), 0u) << msg;
+  EXPECT_NE(msg.find("No such file or directory"), std::string::npos) << msg;
   fs::remove_all(dir);
 }

@@ -21,6 +21,7 @@
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
 #include "mrac/formats/json_error_line.hpp"
+#include "mrac/formats/row_spill_file.hpp"
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/report_writer.hpp"
@@ -464,6 +465,8 @@ void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot,
   keep.a = !s.exports.empty();
   keep.tau = keep.a || s.csv_effort;
   o.record_sink = formats::hdf5RecordSinks(h5, robot, s.link_poses, keep);
+  // The IK's trajectory in an unnamed file beside the output (not in memory: 1 kB per control step).
+  o.trajectory_spill = formats::fileRowSpills(fs::path(h5).parent_path().string());
 }
 
 bool outputsMatch(const ClipPaths& p, const ClipInputs& in) {

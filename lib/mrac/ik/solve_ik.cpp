@@ -38,14 +38,14 @@ Ends resamplingEnds(const IkOptions& options) {
 }
 
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options,
-                        const StepProgress& progress, IkSummary* summary) {
+                        const StepProgress& progress, IkSummary* summary, std::shared_ptr<RowSpill> spill) {
   options.validate();
   LandmarkMotion filtered = motion;
-  return solveIkInPlace(robot, filtered, options, progress, summary);
+  return solveIkInPlace(robot, filtered, options, progress, summary, std::move(spill));
 }
 
 JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options,
-                               const StepProgress& progress, IkSummary* summary) {
+                               const StepProgress& progress, IkSummary* summary, std::shared_ptr<RowSpill> spill) {
   options.validate();
   const Model& m = robot.model;
   const double dt = 1.0 / options.rate;
@@ -163,12 +163,21 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
 
   // The output tables grow a row at a time; their capacity (untouched, so not resident) is reserved
   // for an extension of up to a quarter of the clip or 10 s, so the extension found at k0 does not
-  // move them (a copy of the whole trajectory at the IK's peak otherwise).
+  // move them (a copy of the whole trajectory at the IK's peak otherwise). Spilled: one block of
+  // samples [q v a] in memory, appended to the spill when full.
   out.q = Table(m.nq);
   out.v = Table(m.nv);
   out.a = Table(m.nv);
-  const int capacity = N + std::max(N / 4, static_cast<int>(std::ceil(10.0 / dt)));
-  for (Table* t : {&out.q, &out.v, &out.a}) t->reserve(capacity);
+  const int width = m.nq + 2 * m.nv;
+  std::vector<double> block;
+  VecX q_row(m.nq), v_row(m.nv), a_row(m.nv);
+  if (spill) {
+    block.reserve(static_cast<size_t>(TrajectoryRows::kBlock) * width);
+    out.spill = spill;
+  } else {
+    const int capacity = N + std::max(N / 4, static_cast<int>(std::ceil(10.0 / dt)));
+    for (Table* t : {&out.q, &out.v, &out.a}) t->reserve(capacity);
+  }
   if (!summary) out.status.reserve(static_cast<size_t>(N)), out.torso_target.reserve(static_cast<size_t>(N));
   std::optional<IkSummaryAccumulator> acc;
   if (summary) acc.emplace(robot);
@@ -197,10 +206,12 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
     const Vec3 wd =
         ddypr(0) * e1 + ddypr(1) * e2 + ddypr(2) * e3 + dypr(1) * dypr(0) * e1.cross(e2) + dypr(2) * wzy.cross(e3);
     const Pose X(zyxRotation(ypr), ysk.head<3>());
-    out.q.resizeRows(k + 1);
-    out.v.resizeRows(k + 1);
-    out.a.resizeRows(k + 1);
-    Eigen::Map<VecX> q = out.q[k];
+    if (!spill) {
+      out.q.resizeRows(k + 1);
+      out.v.resizeRows(k + 1);
+      out.a.resizeRows(k + 1);
+    }
+    Eigen::Map<VecX> q(spill ? q_row.data() : out.q[k].data(), m.nq);
     q = s.raw;
     for (int c = 0; c < nu; ++c) q(m.jointQ(ub[c])) = ysk(6 + c);
     ds.solve(X, q);
@@ -210,7 +221,7 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
     vB.tail<3>() = Xq.R.transpose() * ydk.head<3>();
     aB.head<3>() = Xq.R.transpose() * wd;
     aB.tail<3>() = Xq.R.transpose() * yddk.head<3>() - vB.head<3>().cross(vB.tail<3>());
-    Eigen::Map<VecX> v = out.v[k], a = out.a[k];
+    Eigen::Map<VecX> v(spill ? v_row.data() : out.v[k].data(), m.nv), a(spill ? a_row.data() : out.a[k].data(), m.nv);
     v.setZero();
     a.setZero();
     for (int c = 0; c < nu; ++c) {
@@ -242,10 +253,36 @@ JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const
       out.status.push_back(st);
       out.torso_target.push_back(s.torso_target);
     }
+    if (spill) {
+      block.insert(block.end(), q.data(), q.data() + m.nq);
+      block.insert(block.end(), v.data(), v.data() + m.nv);
+      block.insert(block.end(), a.data(), a.data() + m.nv);
+      if (block.size() == static_cast<size_t>(TrajectoryRows::kBlock) * width || k + 1 == total) {
+        spill->append(block.data(), block.size());
+        block.clear();
+      }
+      out.spilled_samples = k + 1;
+    }
   }
   if (acc) *summary = acc->finish();
   if (progress) progress(N, N);
   return out;
+}
+
+TrajectoryRows::TrajectoryRows(const JointTrajectory& t) : t_(t), nq_(t.q.cols), nv_(t.v.cols) {}
+
+TrajectoryRows::Row TrajectoryRows::at(int k) {
+  if (!t_.spill) return {t_.q[k], t_.v[k], t_.a[k]};
+  const int width = nq_ + 2 * nv_;
+  if (k < first_ || k >= first_ + count_) {
+    first_ = k - k % kBlock;
+    count_ = std::min(kBlock, t_.spilled_samples - first_);
+    block_.resize(static_cast<size_t>(count_) * width);
+    t_.spill->read(static_cast<size_t>(first_) * width, block_.data(), block_.size());
+  }
+  const double* row = block_.data() + static_cast<size_t>(k - first_) * width;
+  return {Eigen::Map<const VecX>(row, nq_), Eigen::Map<const VecX>(row + nq_, nv_),
+          Eigen::Map<const VecX>(row + nq_ + nv_, nv_)};
 }
 
 IkSummaryAccumulator::IkSummaryAccumulator(const Robot& robot) : robot_(robot) {

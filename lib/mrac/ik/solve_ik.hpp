@@ -15,6 +15,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "mrac/ik/cclik.hpp"
 #include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/mocap/landmarks.hpp"
+#include "mrac/row_spill.hpp"
 #include "mrac/table.hpp"
 
 namespace mrac::ik {
@@ -34,7 +36,29 @@ struct JointTrajectory {
   Table q, v, a;  // rows: samples; nq, nv, nv columns (v, a: base in body coordinates)
   std::vector<Pose> torso_target;  // the base pose the pelvis landmark asked for (before limits)
   std::vector<IkFrameStatus> status;  // per sample
-  int size() const { return static_cast<int>(q.size()); }
+  // Spilled (solveIk given a spill): q, v, a have their columns and no rows; sample k is the spill's
+  // row k, [q v a] (nq + 2 nv doubles). Read either form with TrajectoryRows.
+  std::shared_ptr<RowSpill> spill;
+  int spilled_samples = 0;
+  int size() const { return spill ? spilled_samples : static_cast<int>(q.size()); }
+};
+
+/// A trajectory's samples, from its tables or a block of kBlock samples of its spill at a time (in
+/// order is fastest: each block is read once; any order works). The maps are valid until the next at().
+class TrajectoryRows {
+ public:
+  static constexpr int kBlock = 1024;
+  explicit TrajectoryRows(const JointTrajectory& t);
+  struct Row {
+    Eigen::Map<const VecX> q, v, a;
+  };
+  Row at(int k);
+
+ private:
+  const JointTrajectory& t_;
+  int nq_, nv_;
+  std::vector<double> block_;  // samples [first_, first_ + count_) of the spill
+  int first_ = 0, count_ = 0;
 };
 
 /// How step 1 begins and ends the resampled landmarks (lead-in with its ramp, lead-out, return, hold).
@@ -59,7 +83,8 @@ struct IkSummary {
 /// Runs the whole pipeline. Throws std::invalid_argument for bad options or an empty motion.
 /// `progress`, when set, is told of the CCLIK steps (the bulk of the time), and of the end.
 JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const IkOptions& options = {},
-                        const StepProgress& progress = {}, IkSummary* summary = nullptr);
+                        const StepProgress& progress = {}, IkSummary* summary = nullptr,
+                        std::shared_ptr<RowSpill> spill = nullptr);
 /// The same trajectory (bit for bit), with motion's own frames low-passed in place by the pre-filter
 /// (smoothLandmarksInPlace): they are the landmarks the IK tracked afterwards. No copy of the clip's
 /// landmarks (0.9 kB per control step at 120 Hz mocap and 200 Hz control; issue 18).
@@ -71,8 +96,11 @@ JointTrajectory solveIk(const Robot& robot, const LandmarkMotion& motion, const 
 /// status and torso target), not the whole clip's (0.6 kB per control step, 0.8 kB with the status).
 /// The start and hold blends are per sample (the hold's length and the extension that may follow are
 /// known at the hold's first sample, before the output reaches it).
+/// spill given: the samples go to it as they are made, kBlock at a time (the trajectory is spilled:
+/// no q, v, a rows in memory, 1 kB per control step less for the rest of the pipeline; issue 18).
 JointTrajectory solveIkInPlace(const Robot& robot, LandmarkMotion& motion, const IkOptions& options = {},
-                               const StepProgress& progress = {}, IkSummary* summary = nullptr);
+                               const StepProgress& progress = {}, IkSummary* summary = nullptr,
+                               std::shared_ptr<RowSpill> spill = nullptr);
 
 /// The summary built a sample at a time (solveIk's streamed form; summarize is it over a trajectory):
 /// counts and maxima as they go, the hand errors kept for their median and 95th percentile (16 B per

@@ -46,7 +46,11 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
   fo.dt = 1.0 / ref.rate;
   fo.reference_torques = true;  // recorded for the reference replay (mrac verify)
   MracFilter filter(robot, fo);
-  filter.reset(ref.q[0], ref.v[0]);
+  ik::TrajectoryRows rows(ref);
+  {
+    const ik::TrajectoryRows::Row r0 = rows.at(0);
+    filter.reset(r0.q, r0.v);
+  }
   std::optional<ClipRecorder> rec;
   if (o.record_sink)  // streamed (issue 18): the rows to the sink a chunk at a time, the report as they go
     rec.emplace(robot, ref.rate, ref.size(), record_reference, o.record_sink(), fo.support_margin, o.feasibility);
@@ -62,14 +66,15 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
   };
   for (int k = 0; k < ref.size(); ++k) {
     if (preview) filter.setTorsoPreview(preview->p[k], preview->v[k], preview->a[k]);
-    const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
+    const ik::TrajectoryRows::Row row = rows.at(k);
+    const FilterStep& st = filter.step(row.q, row.v, row.a);
     if (st.lost) {  // the output ends here: nothing past this step is balanced
       lost_at = k;
       lost_reason = st.lost_reason;
       break;
     }
     keep(k, st);
-    rec->record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
+    rec->record(k / ref.rate, st, row.q, row.v, row.a);
     if (o.progress) o.progress("filter", k + 1, ref.size());
   }
   if (o.progress) o.progress("filter", ref.size(), ref.size());
@@ -84,7 +89,8 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
     // The reference past the lost step still counts for the reference statistics, against both supports,
     // and for what it asks of the joints (the lost filter goes on computing the reference's ZMP and torques).
     for (int k = lost_at; k < ref.size(); ++k) {
-      const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);  // lost_at again: the same reference
+      const ik::TrajectoryRows::Row row = rows.at(k);
+      const FilterStep& st = filter.step(row.q, row.v, row.a);  // lost_at again: the same reference
       keep(k, st);
       const ZmpResult& z = st.zmp_reference;
       const Vec2 p = z.p.head<2>();
@@ -110,6 +116,7 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
                      ik::JointTrajectory* adopt) {
   if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
   const bool plan = o.preview != PreviewMode::Off;
+  if (adopt && adopt->spill) adopt = nullptr;  // spilled: nothing to move, the record keeps its reference q
   std::vector<Vec2> zmp;
   std::vector<char> supported;
   runFilter(robot, ref, o, nullptr, out, adopt == nullptr, plan ? &zmp : nullptr, &supported);
@@ -118,7 +125,9 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     FilterOptions fo = o.filter;
     fo.dt = 1.0 / ref.rate;
     MracFilter probe(robot, fo);  // the support and the ground the filter has at the first reference state
-    probe.reset(ref.q[0], ref.v[0]);
+    ik::TrajectoryRows rows(ref);
+    const ik::TrajectoryRows::Row r0 = rows.at(0);
+    probe.reset(r0.q, r0.v);
     const TorsoPreview preview =
         planTorsoPreview(robot, zmp, supported, probe.supportShrunk(), probe.groundHeight(), fo.dt, o.preview_options);
     std::vector<Vec2>().swap(zmp);
@@ -211,7 +220,8 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
     ik::IkSummary cut_summary;  // the clip's summary stays the whole clip's: the status not kept
-    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks), {}, &cut_summary);
+    stop.trajectory = ik::solveIk(robot, cut, ikOptionsFor(robot, o, cut.tasks), {}, &cut_summary,
+                                  o.trajectory_spill ? o.trajectory_spill() : nullptr);
     out.seconds_ik += since(t0);
     filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
     out.seconds_filter += stop.seconds_filter;
@@ -255,7 +265,8 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
     releaseIkStatus(out.trajectory);
   } else {  // the landmarks are low-passed in place (no copy of the clip's; they are released after the IK),
             // the status summarised as it goes (not kept)
-    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress, &out.ik_summary);
+    out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress, &out.ik_summary,
+                                        o.trajectory_spill ? o.trajectory_spill() : nullptr);
   }
   out.seconds_ik = since(t0);
   const size_t clip_frames = out.landmarks.frames.size();

@@ -46,6 +46,11 @@ struct PipelineOptions {
   // accumulated chunk by chunk (the same bits as assessFeasibility). Not in stepping mode (--tasks
   // stepping records in memory).
   std::function<std::shared_ptr<RecordSink>()> record_sink;
+  // When set, the IK's trajectory goes to a spill it makes (one per IK run: mrac run's unnamed temporary
+  // file beside the output, issue 18) instead of memory, and each filter run reads it back in blocks
+  // (ik::TrajectoryRows). The record keeps its reference q itself (the page reads it). Not in stepping
+  // mode.
+  std::function<std::shared_ptr<RowSpill>()> trajectory_spill;
   // Upper-body mode (retarget.tasks, docs/mocap.md "Task modes"): the torso is the IK's to place, so it
   // balances (com_gain) and moves calmly: its follower's bounds replace ik's. Whole-body mode uses ik's.
   struct UpperBody {
@@ -61,8 +66,9 @@ struct ClipOutput {
                              // released once the IK has them: 0.9 kB per control step)
   ik::JointTrajectory trajectory;  // the IK reference the filter balanced; processMotion keeps its rate,
                                    // lead-in and names only: its q, v, a become result.reference_q, v, a
-                                   // (moved, not copied), its status and torso targets go once ik_summary
-                                   // has them (docs/performance.md "Memory per control step")
+                                   // (moved, not copied) or are in its spill (trajectory_spill), its status
+                                   // and torso targets are summarised as they are made (ik_summary)
+                                   // (docs/performance.md "Memory per control step")
   ik::IkSummary ik_summary;
   LandmarkTrack actor;  // the retargeted landmarks, decimated (the report's viewer draws the actor)
   ClipResult result;
