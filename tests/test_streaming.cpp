@@ -12,12 +12,14 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/row_spill_file.hpp"
 #include "mrac/ik/solve_ik.hpp"
 #include "run_settings.hpp"
@@ -138,7 +140,8 @@ void runOutputs(const Robot& robot, const SkeletonMotion& motion, const tool::Ru
     EXPECT_EQ(out.result.reference_tau.rows(), 0);
     EXPECT_EQ(out.result.com.rows(), 0);
     EXPECT_EQ(out.result.q.rows(), out.result.steps());
-    EXPECT_EQ(out.result.tau.rows(), s.csv_effort ? out.result.steps() : 0);
+    EXPECT_EQ(out.result.v.rows(), 0);  // robot.csv reads the .h5 back
+    EXPECT_EQ(out.result.tau.rows(), 0);
     // One temporary: the kept run's; those of the runs discarded (the first run of a clip the preview
     // balances, the stops tried before the loss) went with their records.
     const std::vector<std::string> t = temporaries(dir);
@@ -330,4 +333,38 @@ TEST(Streaming, SpillReadsBackWhatWasAppendedAndLeavesNoFile) {
   EXPECT_EQ(msg.rfind((dir / "missing").string() + ": cannot make a temporary file", 0), 0u) << msg;
   EXPECT_NE(msg.find("No such file or directory"), std::string::npos) << msg;
   fs::remove_all(dir);
+}
+
+// robot.csv from a finished output (a streamed record keeps no v): the .h5's tables are checked as
+// they are read, a block at a time; a table shorter than `time` is refused naming the file and the
+// dataset (the same CSV as from the record in memory: the Streaming.*Outputs tests above).
+TEST(Streaming, RobotCsvFromAnOutputRefusesATruncatedTable) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const Model& m = robot.model;
+  const fs::path path = fs::temp_directory_path() / ("mrac_test_csv_blocks_" + std::to_string(::getpid()) + ".h5");
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  auto put = [&](const char* name, hsize_t rows, hsize_t cols) {
+    std::vector<double> x(rows * cols);
+    for (size_t i = 0; i < x.size(); ++i) x[i] = 0.001 * static_cast<double>(i + 1);
+    const hsize_t dims[2] = {rows, cols};
+    const hid_t s = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+    const hid_t d = H5Dcreate2(f, name, H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data());
+    H5Dclose(d);
+    H5Sclose(s);
+  };
+  put("time", 3000, 1);
+  put("q", 3000, m.nq);
+  put("v", 2000, m.nv);  // truncated
+  H5Fclose(f);
+  std::ostringstream csv;
+  std::string msg;
+  try {
+    formats::writeRobotCsvFromOutput(csv, m, path.string(), 200.0, FeasibilityReport(), {});
+  } catch (const std::runtime_error& e) {
+    msg = e.what();
+  }
+  EXPECT_EQ(msg.rfind(path.string() + ": dataset 'v' has 2000 rows, expected 3000", 0), 0u) << msg;
+  fs::remove(path);
 }

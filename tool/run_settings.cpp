@@ -444,8 +444,11 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
     for (const auto& [format, file] : p.exports) formats::writeExport(format, file, robot, s.robot, s.urdf, m);
   }
   formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v, nullptr, {}, &out.actor);
-  formats::writeRobotCsvFile(p.csv, robot.model, out.result, out.report, {s.csv_effort, s.csv_base});
   const ClipResult& r = out.result;
+  if (r.v.rows() == r.steps() && (!s.csv_effort || r.tau.rows() == r.steps()))
+    formats::writeRobotCsvFile(p.csv, robot.model, r, out.report, {s.csv_effort, s.csv_base});
+  else  // streamed without v (and tau): from the .h5 just written, a block at a time, the same characters
+    formats::writeRobotCsvFileFromOutput(p.csv, robot.model, p.h5, r.rate, out.report, {s.csv_effort, s.csv_base});
   const bool small = r.steps() / r.rate < 60.0;
   if (s.json_trajectory == "yes" || (s.json_trajectory == "auto" && small)) {
     if (r.a.rows() == r.steps() && r.tau.rows() == r.steps())
@@ -459,11 +462,10 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
 
 void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot, const RunSettings& s) {
   if (s.verify) return;
-  // The exports read a and tau, robot.csv's effort columns tau; the trajectory JSON reads them back
-  // from the .h5 (writeClipOutputs: an output under 60 s, or --json-trajectory yes).
+  // The exports read v, a and tau; robot.csv and the trajectory JSON read the .h5 back
+  // (writeClipOutputs: the JSON for an output under 60 s, or --json-trajectory yes).
   formats::StreamKeep keep;
-  keep.a = !s.exports.empty();
-  keep.tau = keep.a || s.csv_effort;
+  keep.v = keep.a = keep.tau = !s.exports.empty();
   o.record_sink = formats::hdf5RecordSinks(h5, robot, s.link_poses, keep);
   // The IK's trajectory in an unnamed file beside the output (not in memory: 1 kB per control step).
   o.trajectory_spill = formats::fileRowSpills(fs::path(h5).parent_path().string());

@@ -117,8 +117,9 @@ ClipPaths clipPaths(const std::string& out_dir, const std::string& name, const s
 
 /// Streams the record of `motion` to the temporary of `h5` (PipelineOptions::record_sink, issue 18)
 /// unless the settings need the whole record in memory: --verify (the replays read every table).
-/// What the other outputs read is kept (formats::StreamKeep: a and tau for the exports, tau for
-/// --csv-effort); the trajectory JSON, when written, reads a and tau back from the finished .h5.
+/// What the other outputs read is kept (formats::StreamKeep: v, a and tau for the exports); robot.csv
+/// and the trajectory JSON, when written, read the finished .h5 back. The IK's trajectory is spilled
+/// to an unnamed file in the output's folder (PipelineOptions::trajectory_spill).
 void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot, const RunSettings& s);
 
 struct ClipInputs {

@@ -294,6 +294,60 @@ struct File {
 
 }  // namespace
 
+struct ClipOutputBlocks::Impl {
+  Hdf5QuietErrors quiet;  // before f: HDF5 quiet until the file is closed
+  File f;
+  int steps = 0;
+  mutable std::map<std::string, int> checked;  // tables whose shape was checked: their columns
+};
+
+ClipOutputBlocks::ClipOutputBlocks(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  File& f = impl_->f;
+  f.path = path;
+  if (const std::string why = notRegularFileReason(path); !why.empty()) f.fail(why);
+  f.id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f.id < 0) f.fail("cannot open as HDF5");
+  const File::Dataset d(f, "time");
+  impl_->steps = static_cast<int>(f.shape(d, "time", 1, -1, "").rows);
+}
+
+ClipOutputBlocks::~ClipOutputBlocks() = default;
+
+int ClipOutputBlocks::steps() const { return impl_->steps; }
+
+void ClipOutputBlocks::read(const std::string& name, int cols, int first, int n, Table& t) const {
+  const File& f = impl_->f;
+  const File::Dataset d(f, name);
+  if (!impl_->checked.count(name)) {
+    f.shape(d, name, cols, impl_->steps, "time");
+    impl_->checked[name] = cols;
+  } else if (impl_->checked[name] != cols) {
+    f.fail("dataset " + quoted(name) + " read with " + std::to_string(cols) + " columns, it has " +
+           std::to_string(impl_->checked[name]));
+  }
+  if (first < 0 || n < 0 || first + n > impl_->steps)
+    f.fail("rows " + std::to_string(first) + " to " + std::to_string(first + n) + " of " + quoted(name) +
+           ": past its " + std::to_string(impl_->steps) + " rows");
+  t = Table(cols);
+  t.resizeRows(n);
+  if (n == 0) return;
+  const hid_t file_space = H5Dget_space(d.id);
+  if (file_space < 0) f.fail("cannot read dataset " + quoted(name));
+  hsize_t dims[2];
+  const int rank = H5Sget_simple_extent_ndims(file_space);
+  const hsize_t offset[2] = {static_cast<hsize_t>(first), 0};
+  const hsize_t count[2] = {static_cast<hsize_t>(n), static_cast<hsize_t>(cols)};
+  dims[0] = count[0];
+  dims[1] = count[1];
+  const hid_t mem = H5Screate_simple(rank, dims, nullptr);
+  const bool ok = H5Sselect_hyperslab(file_space, H5S_SELECT_SET, offset, nullptr, count, nullptr) >= 0 &&
+                  H5Dread(d.id, H5T_NATIVE_DOUBLE, mem, file_space, H5P_DEFAULT, t.data.data()) >= 0;
+  H5Sclose(mem);
+  H5Sclose(file_space);
+  if (!ok) f.fail("cannot read rows " + std::to_string(first) + " to " + std::to_string(first + n) + " of dataset " +
+                  quoted(name));
+}
+
 ClipFile readClipOutput(const std::string& path) {
   const Hdf5QuietErrors quiet;  // before f: HDF5 quiet until the file is closed, the caller's handler back then
   File f;

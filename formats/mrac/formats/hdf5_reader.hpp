@@ -2,6 +2,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -34,5 +35,25 @@ struct LinkPoses {
   Table position, orientation;
 };
 LinkPoses readLinkPoses(const std::string& path);
+
+/// The per-step tables of an output read a block of rows at a time (issue 18: robot.csv written from
+/// the finished .h5 instead of a record held whole). Each table's shape is checked when it is first
+/// read (its columns as expected, as many rows as `time`). Throws std::runtime_error naming the file
+/// and the dataset.
+class ClipOutputBlocks {
+ public:
+  explicit ClipOutputBlocks(const std::string& path);
+  ~ClipOutputBlocks();
+  ClipOutputBlocks(const ClipOutputBlocks&) = delete;
+  ClipOutputBlocks& operator=(const ClipOutputBlocks&) = delete;
+  /// The rows of `time`.
+  int steps() const;
+  /// Rows [first, first + n) of dataset `name`, `cols` columns, into t (n rows).
+  void read(const std::string& name, int cols, int first, int n, Table& t) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace mrac::formats

@@ -538,11 +538,11 @@ class Hdf5Stream final : public RecordSink {
     steps_ += rows.steps();
   }
   bool keeps(const ClipResult& r, const Table& t) const override {
-    for (const Table* k : {&r.time, &r.q, &r.v, &r.zmp_reference, &r.zmp_output, &r.torso_desired, &r.torso_modified,
+    for (const Table* k : {&r.time, &r.q, &r.zmp_reference, &r.zmp_output, &r.torso_desired, &r.torso_modified,
                            &r.delta, &r.preview, &r.foot_force[0], &r.foot_force[1], &r.foot_zmp[0], &r.foot_zmp[1],
                            &r.mode, &r.support_count, &r.support_shrunk_count, &r.reference_q})
       if (&t == k) return true;
-    return (keep_.a && &t == &r.a) || (keep_.tau && &t == &r.tau);
+    return (keep_.v && &t == &r.v) || (keep_.a && &t == &r.a) || (keep_.tau && &t == &r.tau);
   }
   const std::string& path() const { return path_; }
 

@@ -37,11 +37,11 @@ void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& re
                const verify::Verification* verification = nullptr,
                const verify::ClosedLoopResult* closed_loop = nullptr);
 
-/// What a streamed record keeps in memory besides the report page's and robot.csv's tables (time, q, v,
-/// the ZMPs, torso poses and delta, preview, feet forces and ZMPs, mode, support, reference q): a for
-/// the exports, tau for those and robot.csv's effort columns (the trajectory JSON reads the .h5 back).
+/// What a streamed record keeps in memory besides the report page's tables (time, q, the ZMPs, torso
+/// poses and delta, preview, feet forces and ZMPs, mode, support, reference q): v, a and tau for the
+/// exports (robot.csv and the trajectory JSON read the finished .h5 back).
 struct StreamKeep {
-  bool a = false, tau = false;
+  bool v = false, a = false, tau = false;
 };
 
 /// PipelineOptions::record_sink for the output `path` (issue 18, docs/formats.md "Streamed writing"):

@@ -1,8 +1,10 @@
 #include "mrac/formats/robot_csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 
 #include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/hdf5_reader.hpp"
 
 namespace mrac::formats {
 
@@ -10,13 +12,11 @@ namespace {
 // `x` as the stream writes it with precision 9 (printf's %.9g; std::to_chars gives the same
 // characters, without the locale and the stream's state, about ten times faster).
 char* put(char* p, char* end, double x) { return std::to_chars(p, end, x, std::chars_format::general, 9).ptr; }
-}  // namespace
 
 // The header says what the rows are and whether they are safe to play to the end (docs/formats.md).
-void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
-                   const RobotCsvOptions& s) {
+void header(std::ostream& o, const Model& m, double rate, const FeasibilityReport& rep, const RobotCsvOptions& s) {
   o.precision(9);
-  o << "# mrac " << MRAC_VERSION << " robot trajectory, robot " << m.name << ", " << r.rate
+  o << "# mrac " << MRAC_VERSION << " robot trajectory, robot " << m.name << ", " << rate
     << " Hz, joints in URDF order (docs/formats.md)\n";
   o << "# units: time s; joint positions rad (m for prismatic joints); velocities rad/s (m/s)";
   if (s.effort) o << "; efforts N m (N)";
@@ -44,21 +44,49 @@ void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const F
     for (int j : m.source_joint_order) o << "," << m.joint_name[m.bodyOfJoint(j)] << "_effort";
   if (s.base) o << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
   o << "\n";
+}
+
+// Rows of time, q, v (and tau with effort), all of the same length.
+void rows(std::ostream& o, const Model& m, const Table& time, const Table& q, const Table& v, const Table& tau,
+          const RobotCsvOptions& s) {
   // The rows, one at a time: at most 1 + 3 nj + 7 numbers of at most 16 characters and a comma each.
   const size_t nj = m.source_joint_order.size();
   std::string line(32 * (1 + 3 * nj + 7), '\0');
   char* const begin = line.data();
   char* const end = begin + line.size();
-  for (int i = 0; i < r.steps() && o; ++i) {
-    char* p = put(begin, end, r.time(i, 0));
-    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.q(i, m.jointQ(j)));
-    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.v(i, m.jointV(j)));
+  for (int i = 0; i < time.rows() && o; ++i) {
+    char* p = put(begin, end, time(i, 0));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, q(i, m.jointQ(j)));
+    for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, v(i, m.jointV(j)));
     if (s.effort)
-      for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, r.tau(i, m.jointV(j)));
+      for (int j : m.source_joint_order) *p++ = ',', p = put(p, end, tau(i, m.jointV(j)));
     if (s.base)  // q = [p_WB (3), quaternion w x y z (4), joints] (docs/notation.md)
-      for (int c = 0; c < 7; ++c) *p++ = ',', p = put(p, end, r.q(i, c));
+      for (int c = 0; c < 7; ++c) *p++ = ',', p = put(p, end, q(i, c));
     *p++ = '\n';
     o.write(begin, p - begin);
+  }
+}
+}  // namespace
+
+void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
+                   const RobotCsvOptions& s) {
+  header(o, m, r.rate, rep, s);
+  rows(o, m, r.time, r.q, r.v, r.tau, s);
+}
+
+void writeRobotCsvFromOutput(std::ostream& o, const Model& m, const std::string& h5, double rate,
+                             const FeasibilityReport& rep, const RobotCsvOptions& s) {
+  const ClipOutputBlocks file(h5);
+  header(o, m, rate, rep, s);
+  constexpr int kBlock = 1024;
+  Table time, q, v, tau;
+  for (int first = 0; first < file.steps() && o; first += kBlock) {
+    const int n = std::min(kBlock, file.steps() - first);
+    file.read("time", 1, first, n, time);
+    file.read("q", m.nq, first, n, q);
+    file.read("v", m.nv, first, n, v);
+    if (s.effort) file.read("tau", m.nv, first, n, tau);
+    rows(o, m, time, q, v, tau, s);
   }
 }
 
@@ -66,6 +94,13 @@ void writeRobotCsvFile(const std::string& path, const Model& m, const ClipResult
                        const RobotCsvOptions& opt) {
   AtomicTextFile f(path);
   writeRobotCsv(f.stream(), m, r, rep, opt);
+  f.commit();
+}
+
+void writeRobotCsvFileFromOutput(const std::string& path, const Model& m, const std::string& h5, double rate,
+                                 const FeasibilityReport& rep, const RobotCsvOptions& opt) {
+  AtomicTextFile f(path);
+  writeRobotCsvFromOutput(f.stream(), m, h5, rate, rep, opt);
   f.commit();
 }
 

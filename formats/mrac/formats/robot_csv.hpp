@@ -22,5 +22,12 @@ void writeRobotCsv(std::ostream& o, const Model& m, const ClipResult& r, const F
 /// The same written to `path` atomically (temporary, then rename), streamed. Throws OutputError.
 void writeRobotCsvFile(const std::string& path, const Model& m, const ClipResult& r, const FeasibilityReport& rep,
                        const RobotCsvOptions& opt);
+/// The same CSV (the same characters) from a finished output `h5` of control rate `rate`: its time, q,
+/// v (and tau with effort) read a block of 1,024 rows at a time (a streamed record does not keep v
+/// and tau in memory: issue 18). Throws std::runtime_error naming the .h5 when it cannot be read.
+void writeRobotCsvFromOutput(std::ostream& o, const Model& m, const std::string& h5, double rate,
+                             const FeasibilityReport& rep, const RobotCsvOptions& opt);
+void writeRobotCsvFileFromOutput(const std::string& path, const Model& m, const std::string& h5, double rate,
+                                 const FeasibilityReport& rep, const RobotCsvOptions& opt);
 
 }  // namespace mrac::formats

@@ -423,15 +423,17 @@ ZmpResult MracFilter::limitSynchronisation(StepContext& c, VecX& alpha) {
   if (z0.supported && support_shrunk_.signedDistance(z0.p.head<2>()) <= kInsideTol) {
     Vec6 u_s = toStance(u);
     Vec6 f_acc = z0.f_net;
-    const Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_);
     std::array<int, 6> order = {3, 4, 5, 0, 1, 2};
-    std::array<double, 6> urgency;
-    for (int j = 0; j < 6; ++j)
-      urgency[j] = (std::abs(d_s(j)) + dd_s(j) * dd_s(j) / (2.0 * syncAccel(j))) /
-                   (j < 3 ? opt_.max_torso_rotation : opt_.max_torso_offset);
-    if (opt_.friction > 0)  // insertion sort, stable and without allocation (std::stable_sort's buffer)
+    if (opt_.friction > 0) {  // the yaw limit: most urgent first
+      const Vec6 d_s = toStance(delta_), dd_s = toStance(delta_dot_);
+      std::array<double, 6> urgency;
+      for (int j = 0; j < 6; ++j)
+        urgency[j] = (std::abs(d_s(j)) + dd_s(j) * dd_s(j) / (2.0 * syncAccel(j))) /
+                     (j < 3 ? opt_.max_torso_rotation : opt_.max_torso_offset);
+      // Insertion sort: stable and without allocation (std::stable_sort's buffer allocates).
       for (int a = 1; a < 6; ++a)
         for (int b = a; b > 0 && urgency[order[b]] > urgency[order[b - 1]]; --b) std::swap(order[b], order[b - 1]);
+    }
     for (int j : order) {
       if (u_s(j) == 0.0) continue;
       Vec6 e_s = Vec6::Zero();
