@@ -12,14 +12,14 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/report_writer.hpp"
-#include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/robot_csv.hpp"
+#include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/row_spill_file.hpp"
 #include "mrac/ik/solve_ik.hpp"
 #include "run_settings.hpp"

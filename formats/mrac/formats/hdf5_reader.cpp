@@ -344,8 +344,9 @@ void ClipOutputBlocks::read(const std::string& name, int cols, int first, int n,
                   H5Dread(d.id, H5T_NATIVE_DOUBLE, mem, file_space, H5P_DEFAULT, t.data.data()) >= 0;
   H5Sclose(mem);
   H5Sclose(file_space);
-  if (!ok) f.fail("cannot read rows " + std::to_string(first) + " to " + std::to_string(first + n) + " of dataset " +
-                  quoted(name));
+  if (!ok)
+    f.fail("cannot read rows " + std::to_string(first) + " to " + std::to_string(first + n) + " of dataset " +
+           quoted(name));
 }
 
 ClipFile readClipOutput(const std::string& path) {

@@ -103,7 +103,8 @@ void StreamingSmoother::output() {
 }
 
 void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k, VecX& x_s, VecX& v_s, VecX& a_s) {
-  smoothSampleOf(kernel, static_cast<int>(x.size()), k, [&x](int i) -> const VecX& { return x[i]; }, x_s, v_s, a_s);
+  smoothSampleOf(
+      kernel, static_cast<int>(x.size()), k, [&x](int i) -> const VecX& { return x[i]; }, x_s, v_s, a_s);
 }
 
 void smoothSamples(const BsplineKernel& kernel, const std::vector<VecX>& x, std::vector<VecX>& x_s,

@@ -72,8 +72,7 @@ void smoothSample(const BsplineKernel& kernel, const std::vector<VecX>& x, int k
 /// are asked for, so a ring of the 2L + 1 newest samples serves it (solveIk). smoothSample is this:
 /// the same sums in the same order, the same bits.
 template <typename Sample>
-void smoothSampleOf(const BsplineKernel& kernel, int N, int k, const Sample& sample, VecX& x_s, VecX& v_s,
-                    VecX& a_s) {
+void smoothSampleOf(const BsplineKernel& kernel, int N, int k, const Sample& sample, VecX& x_s, VecX& v_s, VecX& a_s) {
   const int L = kernel.halfWidth();
   const int dim = static_cast<int>(sample(k).size());
   x_s = VecX::Zero(dim);
