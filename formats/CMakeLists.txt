@@ -22,6 +22,7 @@ add_library(mrac_formats
   mrac/formats/report_reader.cpp
   mrac/formats/robot_csv.cpp
   mrac/formats/html_report.cpp
+  mrac/formats/page_record.cpp
   mrac/formats/robot_snapshots.cpp
   mrac/formats/clip_reader.cpp
   mrac/formats/urdf_reader.cpp

@@ -26,7 +26,10 @@ while IFS='|' read -r clip robot flags; do
   b=$(basename "$h" .h5)
   r=$(/usr/bin/python3 scripts/compare_outputs.py "$tmp/old-$i/$b.h5" "$h" | tr '\n' ' ')
   cmp -s "$tmp/old-$i/$b.robot.csv" "$tmp/new-$i/$b.robot.csv" && csv=same || csv=DIFF
-  echo "$i $clip $robot $flags: $r csv $csv"
+  # The page: its mrac version line aside (informative: a build may draw a long output differently).
+  cmp -s <(grep -v 'mrac [0-9]' "$tmp/old-$i/$b.html") <(grep -v 'mrac [0-9]' "$tmp/new-$i/$b.html") && page=same ||
+    page=differs
+  echo "$i $clip $robot $flags: $r csv $csv page $page"
   case "$r $csv" in SAME*" csv same"|SAME*same) ;; *) bad=1 ;; esac
 done <<'RUNS'
 cmu-bvh/13_26.bvh|h1|--tasks upper-body

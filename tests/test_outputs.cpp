@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -15,9 +16,12 @@
 #include "mrac/formats/hdf5_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/html_report.hpp"
+#include "mrac/formats/page_record.hpp"
 #include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/robot_snapshots.hpp"
+#include "mrac/formats/robot_viewer.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "mrac/kinematics.hpp"
 #include "mrac/pipeline/clip_report.hpp"
@@ -813,6 +817,59 @@ TEST(Outputs, LongClipPlotsAreBoundedAndKeepTheirPeaks) {
   }
   // Twice the clip, about the same page (the snapshots and the number labels differ a little).
   EXPECT_LT(static_cast<double>(page[1]), 1.15 * static_cast<double>(page[0])) << page[0] << " vs " << page[1];
+}
+
+// Issue 18: the page of a long record draws a selection of its rows (formats::pageRecord), bounded
+// whatever the length; in each bucket of steps every plotted series keeps its smallest and largest
+// value, a gap (NaN) keeps the steps around it, and the viewer's and the snapshots' steps are there.
+TEST(Outputs, PageRowsOfALongRecordKeepEachBucketsExtremes) {
+  ClipResult r = runClip(1.0, 60.0);
+  const int n = r.steps();
+  ASSERT_GT(n, formats::kPageAllSteps);
+  r.torso_desired.data[4001 * r.torso_desired.cols + 1] -= 2.0;  // a one-step dip
+  for (int k = 7000; k < 7010; ++k) r.zmp_output.data[k * 3 + 0] = NAN;  // a gap
+  const formats::PageRecord p = formats::pageRecord(r);
+  EXPECT_EQ(p.steps, n);
+  ASSERT_EQ(p.rows.steps(), static_cast<int>(p.step.size()));
+  EXPECT_LT(p.rows.steps(), n / 2) << "a selection";
+  EXPECT_TRUE(std::is_sorted(p.step.begin(), p.step.end()));
+  for (int i = 0; i < p.rows.steps(); ++i) {  // each row the record's at its step
+    ASSERT_EQ(p.rows.time(i, 0), r.time(p.step[i], 0));
+    ASSERT_EQ(p.rows.q[i], r.q[p.step[i]]);
+    const VecX a = p.rows.support[i], b = r.support[p.step[i]];  // NaN padded: compared bit for bit
+    ASSERT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * a.size()), 0);
+  }
+  const int bucket = (n + formats::kPageBuckets - 1) / formats::kPageBuckets;
+  struct Plotted {
+    const Table *whole, *kept;
+    int col;
+  };
+  const Plotted series[] = {{&r.zmp_output, &p.rows.zmp_output, 0},
+                            {&r.zmp_output, &p.rows.zmp_output, 1},
+                            {&r.torso_desired, &p.rows.torso_desired, 1},
+                            {&r.delta, &p.rows.delta, 3},
+                            {&r.delta, &p.rows.delta, 4},
+                            {&r.foot_force[0], &p.rows.foot_force[0], 2}};
+  for (const auto& [whole, kept, c] : series) {
+    std::map<int, std::pair<double, double>> a, b;  // bucket → (min, max) of the finite values
+    auto add = [](std::map<int, std::pair<double, double>>& m, int bk, double x) {
+      if (!std::isfinite(x)) return;
+      auto [it, fresh] = m.emplace(bk, std::pair{x, x});
+      if (!fresh) it->second = {std::min(it->second.first, x), std::max(it->second.second, x)};
+    };
+    for (int k = 0; k < n; ++k) add(a, k / bucket, (*whole)(k, c));
+    for (int i = 0; i < kept->rows(); ++i) add(b, p.step[i] / bucket, (*kept)(i, c));
+    EXPECT_TRUE(a == b) << "column " << c;
+  }
+  auto has = [&](int k) { return std::binary_search(p.step.begin(), p.step.end(), k); };
+  EXPECT_TRUE(has(4001));
+  EXPECT_TRUE(has(6999) && has(7000) && has(7009) && has(7010)) << "the gap's ends";
+  for (int k : formats::viewerSteps(n, r.rate)) EXPECT_TRUE(has(k)) << k;
+  ASSERT_FALSE(p.snapshot_times.empty());
+  EXPECT_TRUE(p.snapshot_times == formats::defaultSnapshotTimes(r));
+  // Twice the record, about as many rows (bounded by the buckets, not the length).
+  const formats::PageRecord twice = formats::pageRecord(runClip(1.0, 120.0));
+  EXPECT_LT(twice.rows.steps(), 1.3 * p.rows.steps()) << p.rows.steps() << " rows for " << n << " steps";
 }
 
 // The trajectory JSON is streamed, not built as a document: its text is still the document's dump

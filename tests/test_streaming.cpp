@@ -17,11 +17,14 @@
 
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
+#include "mrac/formats/page_record.hpp"
 #include "mrac/formats/report_writer.hpp"
 #include "mrac/formats/robot_csv.hpp"
 #include "mrac/formats/robot_loader.hpp"
 #include "mrac/formats/row_spill_file.hpp"
+#include "mrac/ik/landmark_resampling.hpp"
 #include "mrac/ik/solve_ik.hpp"
+#include "mrac/mocap/retarget.hpp"
 #include "run_settings.hpp"
 #include "test_util.hpp"
 
@@ -136,12 +139,10 @@ void runOutputs(const Robot& robot, const SkeletonMotion& motion, const tool::Ru
   EXPECT_EQ(out.result.sink != nullptr, streamed);
   EXPECT_EQ(out.trajectory.spill != nullptr, streamed);  // the IK's trajectory in its file, not in memory
   if (streamed) EXPECT_EQ(out.trajectory.q.rows() + out.trajectory.v.rows() + out.trajectory.a.rows(), 0);
-  if (streamed) {  // in memory: only what the page and robot.csv read
-    EXPECT_EQ(out.result.reference_tau.rows(), 0);
-    EXPECT_EQ(out.result.com.rows(), 0);
-    EXPECT_EQ(out.result.q.rows(), out.result.steps());
-    EXPECT_EQ(out.result.v.rows(), 0);  // robot.csv reads the .h5 back
-    EXPECT_EQ(out.result.tau.rows(), 0);
+  if (streamed) {  // in memory: the time only (the page and robot.csv read the .h5 back)
+    EXPECT_GT(out.result.steps(), 0);
+    ClipResult r = out.result;
+    r.forEachTable([&](const Table& t) { EXPECT_TRUE(&t == &r.time || t.rows() == 0) << t.rows() << " rows kept"; });
     // One temporary: the kept run's; those of the runs discarded (the first run of a clip the preview
     // balances, the stops tried before the loss) went with their records.
     const std::vector<std::string> t = temporaries(dir);
@@ -200,6 +201,139 @@ TEST(Streaming, DemoClipOutputsAreTheWholeRecords) {
   s.link_poses = true;  // links/ streamed too; robot.csv with the torques and the base (tau kept)
   s.csv_effort = s.csv_base = true;
   expectSameOutputs(robot, motion, s, "demo_links");
+}
+
+// The landmarks made as the IK asks for them (retarget on demand) are the clip's frames bit for bit,
+// in any order asked, low-passed, cut to a prefix and low-passed, and through the IK.
+TEST(Streaming, LandmarksMadeOnDemandAreTheClipsFrames) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  const SkeletonMotion motion = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh", tool::clipReadOptions(s));
+  const LandmarkMotion whole = retarget(motion, robot), lazy = retarget(motion, robot, {}, true);
+  ASSERT_TRUE(lazy.frames.empty());
+  ASSERT_NE(lazy.frame_source, nullptr);
+  ASSERT_EQ(lazy.frameCount(), static_cast<int>(whole.frames.size()));
+  const int n = lazy.frameCount();
+  auto same = [](const LandmarkFrame& a, const LandmarkFrame& b) {
+    return std::memcmp(a.p.data(), b.p.data(), sizeof a.p) == 0 &&
+           std::memcmp(a.R.data(), b.R.data(), sizeof a.R) == 0 && a.valid == b.valid;
+  };
+  auto expectSame = [&](const LandmarkMotion& a, const LandmarkMotion& b, const std::string& what) {
+    ASSERT_EQ(a.frameCount(), b.frameCount()) << what;
+    const int m = a.frameCount();
+    std::vector<int> order;  // backwards, jumping about, then forwards
+    for (int i = m - 1; i >= 0; i -= 7) order.push_back(i);
+    for (int i = 0; i < 50; ++i) order.push_back((i * 7919) % m);
+    for (int i = 0; i < m; ++i) order.push_back(i);
+    int differ = 0;
+    for (int i : order) differ += !same(a.frame(i), b.frame(i));
+    EXPECT_EQ(differ, 0) << what;
+  };
+  expectSame(whole, lazy, "raw");
+  EXPECT_EQ(lazy.actor_contacts.phases[0].size(), whole.actor_contacts.phases[0].size());
+  EXPECT_TRUE(lazy.actor_foot_yaw[1] == whole.actor_foot_yaw[1]);
+  LandmarkMotion a = whole, b = lazy;
+  ik::smoothLandmarksInPlace(a, 0.03);
+  ik::smoothLandmarksInPlace(b, 0.03);
+  expectSame(a, b, "low-passed");
+  expectSame(lazy, whole, "the source itself is not low-passed");
+  a = whole, b = lazy;
+  a.keepFirst(n / 3), b.keepFirst(n / 3);
+  ik::smoothLandmarksInPlace(a, 0.05);
+  ik::smoothLandmarksInPlace(b, 0.05);
+  expectSame(a, b, "a prefix low-passed");
+  EXPECT_THROW(ik::smoothLandmarksInPlace(b, 0.05), std::logic_error);
+  // Through the IK: the same trajectory, to the bit.
+  const ik::IkOptions o = tool::pipelineOptions(s).ik;
+  a = whole, b = lazy;
+  const ik::JointTrajectory ta = ik::solveIkInPlace(robot, a, o), tb = ik::solveIkInPlace(robot, b, o);
+  ASSERT_EQ(ta.q.rows(), tb.q.rows());
+  EXPECT_TRUE(ta.q.data == tb.q.data && ta.a.data == tb.a.data);
+}
+
+// The clip's frames spilled as they are read (ClipReadOptions::frame_spill): BVH and AMC a block at a
+// time while reading, C3D once read. The same frames to the bit, in any order read back, and so the
+// same landmarks; no file left behind.
+TEST(Streaming, ClipFramesSpilledAreTheClipsFrames) {
+  const fs::path dir = fs::temp_directory_path() / ("mrac_test_frames_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<std::string> clips = {MRAC_DATA_DIR "/demo_reach_wave.bvh"};
+  if (const std::string corpus = test::corpusDir(); !corpus.empty()) {  // the AMC and the C3D readers too
+    clips.push_back(corpus + "/mocap/cmu-asfamc/131_04-dance.amc");
+    clips.push_back(corpus + "/mocap/cmu-c3d/cmu_dribble_shoot_basketball.c3d");
+  }
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  for (const std::string& clip : clips) {
+    formats::ClipReadOptions o;
+    const SkeletonMotion held = formats::readClip(clip, o);
+    o.frame_spill = formats::fileRowSpills(dir.string(), "the clip's frames");
+    const SkeletonMotion spilled = formats::readClip(clip, o);
+    EXPECT_TRUE(fs::is_empty(dir)) << clip;
+    ASSERT_EQ(spilled.num_frames, held.num_frames) << clip;
+    // Spilled: the whole blocks read (BVH, AMC), or every frame (C3D); at most a block in memory.
+    EXPECT_GE(spilled.spilled_frames, held.num_frames - held.num_frames % SkeletonMotion::kMotionBlock) << clip;
+    EXPECT_GT(spilled.spilled_frames, 0) << clip;
+    EXPECT_LE(spilled.rotations.size(), SkeletonMotion::kMotionBlock * held.joints.size()) << clip;
+    validateSkeletonMotion(spilled);
+    int differ = 0;
+    for (int f : {held.num_frames - 1, 0, held.num_frames / 2, 1})  // back and forth across the blocks
+      for (int j = 0; j < held.jointCount(); ++j)
+        differ += held.rotation(f, j).coeffs() != spilled.rotation(f, j).coeffs() ||
+                  held.localTranslation(f, j) != spilled.localTranslation(f, j);
+    for (int f = 0; f < held.num_frames; ++f)
+      for (int j = 0; j < held.jointCount(); ++j)
+        differ += held.rotation(f, j).coeffs() != spilled.rotation(f, j).coeffs() ||
+                  held.localTranslation(f, j) != spilled.localTranslation(f, j);
+    EXPECT_EQ(differ, 0) << clip;
+    const LandmarkMotion a = retarget(held, robot), b = retarget(spilled, robot);
+    ASSERT_EQ(a.frames.size(), b.frames.size());
+    for (size_t f = 0; f < a.frames.size(); ++f)
+      ASSERT_EQ(std::memcmp(a.frames[f].p.data(), b.frames[f].p.data(), sizeof a.frames[f].p), 0) << clip << " " << f;
+  }
+  // A full disk while the frames are spilled (a file-size limit, as in the test above): an OutputError
+  // naming the folder, what the file holds and the system's reason; nothing left.
+  struct rlimit old {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  auto* previous = ::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 64 * 1024;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string msg;
+  try {
+    formats::ClipReadOptions o;
+    o.frame_spill = formats::fileRowSpills(dir.string(), "the clip's frames");
+    (void)formats::readClip(clips[0], o);
+  } catch (const formats::OutputError& e) {
+    msg = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  ::signal(SIGXFSZ, previous);
+  EXPECT_EQ(msg.rfind(dir.string() + ": cannot write the clip's frames", 0), 0u) << msg;
+  EXPECT_NE(msg.find("File too large"), std::string::npos) << msg;
+  EXPECT_TRUE(fs::is_empty(dir));
+  fs::remove_all(dir);
+}
+
+// A clip longer than kPageAllSteps: the page draws a selection of the rows (page_record.hpp), the same
+// selected from the record in memory and read from the streamed .h5. The demo clip played forwards and
+// backwards, 44 s.
+TEST(Streaming, LongClipPageIsTheSameFromTheOutput) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  const SkeletonMotion once = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh", tool::clipReadOptions(s));
+  SkeletonMotion motion = once;
+  const int n = once.num_frames, period = 2 * (n - 1), frames = 2 * period + 1;
+  motion.rotations.clear(), motion.translations.clear();
+  for (int i = 0; i < frames; ++i) {
+    const int k = i % period, f = k < n ? k : period - k;
+    for (int j = 0; j < once.jointCount(); ++j) motion.rotations.push_back(once.rotation(f, j));
+    for (int t = 0; t < once.num_tracks; ++t) motion.translations.push_back(once.translations[f * once.num_tracks + t]);
+  }
+  motion.num_frames = frames;
+  s.json_trajectory = "no";
+  const nlohmann::json report = expectSameOutputs(robot, motion, s, "long");
+  EXPECT_GT(report["steps"].get<int>(), formats::kPageAllSteps);
 }
 
 // CMU 13_26 at 1.5x with the paper's modification: the filter alone loses balance at 2.265 s, the

@@ -33,6 +33,7 @@
 #include "mrac/formats/regular_file.hpp"
 #include "mrac/formats/report_reader.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/row_spill_file.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
@@ -354,7 +355,9 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           rec.status = "skipped";
           ++skipped;
         } else {
-          const SkeletonMotion motion = formats::readClip(job.path, clipReadOptions(s));
+          formats::ClipReadOptions ro = clipReadOptions(s);  // the frames to an unnamed file (issue 18)
+          ro.frame_spill = formats::fileRowSpills(fs::path(paths.h5).parent_path().string(), "the clip's frames");
+          const SkeletonMotion motion = formats::readClip(job.path, ro);
           checkClipWorkload(motion, s);  // its work under its ceilings (else the clip fails, the batch goes on)
           PipelineOptions po = popt;
           streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary (issue 18)

@@ -9,6 +9,7 @@
 #include "mrac/formats/clip_reader.hpp"
 #include "mrac/formats/hdf5_writer.hpp"
 #include "mrac/formats/robot_loader.hpp"
+#include "mrac/formats/row_spill_file.hpp"
 #include "mrac/formats/sha256.hpp"
 #include "mujoco_log.hpp"
 #include "run_settings.hpp"
@@ -46,11 +47,18 @@ int run_run(CLI::App* sub, RunOptions& o) {
     resolveRobotDefaults(o.settings, robot);
     loadSkeletonMap(o.settings);
     loadBodyModel(o.settings);
-    motion = formats::readClip(o.clip, clipReadOptions(s));
+    formats::ClipReadOptions ro = clipReadOptions(s);
+    // The frames to an unnamed file as they are read (issue 18), in the output's folder or, not made
+    // yet, the nearest folder above it that is.
+    ro.frame_spill = formats::fileRowSpills(existingFolderOf(dir), "the clip's frames");
+    motion = formats::readClip(o.clip, ro);
     in.clip_path = o.clip;
     in.clip_sha256 = formats::sha256File(o.clip);
     in.params_json = settingsJson(s);
     in.params_sha256 = formats::sha256Hex(in.params_json);
+  } catch (const formats::OutputError& e) {  // the clip's frames cannot be spilled (a full disk): not the input
+    std::cerr << "mrac run: " << e.what() << "\n";
+    return kOutput;
   } catch (const std::exception& e) {
     std::cerr << "mrac run: " << e.what() << "\n";
     return kBadInput;
@@ -73,8 +81,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
     PipelineOptions po = pipelineOptions(s);
     streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary as it is made (issue 18)
     const ClipOutput out = processMotion(robot, motion, po);
-    std::vector<Eigen::Quaterniond>().swap(motion.rotations);  // the frames are not needed past the pipeline
-    std::vector<Vec3>().swap(motion.translations);
+    motion.releaseFrames();  // the frames are not needed past the pipeline
     std::optional<verify::Verification> v;
     if (s.verify) {
       keepMujocoLogIn(dir);  // MUJOCO_LOG.TXT beside the outputs, not in the current folder

@@ -356,6 +356,15 @@ PipelineOptions pipelineOptions(const RunSettings& s) {
   return o;
 }
 
+std::string existingFolderOf(const std::string& dir) {
+  std::error_code ec;
+  for (fs::path p = fs::absolute(dir.empty() ? "." : dir, ec).lexically_normal(); !p.empty(); p = p.parent_path()) {
+    if (fs::is_directory(p, ec)) return p.string();
+    if (p == p.parent_path()) break;
+  }
+  return ".";
+}
+
 formats::ClipReadOptions clipReadOptions(const RunSettings& s) {
   formats::ClipReadOptions ro;
   ro.asf = s.asf;
@@ -443,8 +452,11 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
     }
     for (const auto& [format, file] : p.exports) formats::writeExport(format, file, robot, s.robot, s.urdf, m);
   }
-  formats::writeHtmlReport(p.html, robot, out.result, out.report, name, v, nullptr, {}, &out.actor);
   const ClipResult& r = out.result;
+  if (r.sink)  // streamed: the page's rows from the .h5 just written (page_record.hpp), the same page
+    formats::writeHtmlReportFromOutput(p.html, robot, p.h5, r, out.report, name, &out.actor);
+  else
+    formats::writeHtmlReport(p.html, robot, r, out.report, name, v, nullptr, {}, &out.actor);
   if (r.v.rows() == r.steps() && (!s.csv_effort || r.tau.rows() == r.steps()))
     formats::writeRobotCsvFile(p.csv, robot.model, r, out.report, {s.csv_effort, s.csv_base});
   else  // streamed without v (and tau): from the .h5 just written, a block at a time, the same characters
@@ -462,10 +474,10 @@ void writeClipOutputs(const ClipPaths& p, const Robot& robot, const ClipOutput& 
 
 void streamRecord(PipelineOptions& o, const std::string& h5, const Robot& robot, const RunSettings& s) {
   if (s.verify) return;
-  // The exports read v, a and tau; robot.csv and the trajectory JSON read the .h5 back
+  // The exports read q, v, a and tau; the page, robot.csv and the trajectory JSON read the .h5 back
   // (writeClipOutputs: the JSON for an output under 60 s, or --json-trajectory yes).
   formats::StreamKeep keep;
-  keep.v = keep.a = keep.tau = !s.exports.empty();
+  keep.q = keep.v = keep.a = keep.tau = !s.exports.empty();
   o.record_sink = formats::hdf5RecordSinks(h5, robot, s.link_poses, keep);
   // The IK's trajectory in an unnamed file beside the output (not in memory: 1 kB per control step).
   o.trajectory_spill = formats::fileRowSpills(fs::path(h5).parent_path().string());
@@ -506,8 +518,10 @@ void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
                            " (plus the lead-in, the lead-out and the return to standing) at --rate " +
                            boundText(s.rate) + " Hz makes " + std::to_string(steps) + " control steps";
   if (steps > kMaxControlSteps)
-    throw std::invalid_argument(made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
-                                " (about 3.7 kB of memory each): raise --speed, lower --rate, or cut the clip");
+    throw std::invalid_argument(
+        made + ", over the ceiling of " + std::to_string(kMaxControlSteps) +
+        " (each about 5.5 kB of disk in the output's folder, and with --verify or --tasks stepping 3.7 kB of memory): "
+        "raise --speed, lower --rate, or cut the clip");
   if (s.landmark_smoothing > 0 && motion.rate > 0) {
     const double window =
         std::min<double>(motion.num_frames, 2 * std::ceil(3 * s.landmark_smoothing * motion.rate * s.speed) + 1);

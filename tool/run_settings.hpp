@@ -106,6 +106,8 @@ std::string settingsJson(const RunSettings& s);
 PipelineOptions pipelineOptions(const RunSettings& s);
 /// How to read clips with these settings.
 formats::ClipReadOptions clipReadOptions(const RunSettings& s);
+/// `dir` when it is a folder, else the nearest folder above it (".": none named).
+std::string existingFolderOf(const std::string& dir);
 
 struct ClipPaths {
   std::string h5, report, html, csv, json;

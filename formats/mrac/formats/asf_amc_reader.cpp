@@ -390,6 +390,7 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
   Built built = build(sk, opt);
   SkeletonMotion& m = built.motion;
   m.source = source;
+  m.spill = opt.spill;  // a block of frames at a time there (issue 18), else every frame here
   const double mpu = m.units.metres_per_unit;
   LineReader r(in, source);
   bool degrees = sk.degrees;
@@ -437,7 +438,7 @@ SkeletonMotion readAmc(const AsfSkeleton& sk, std::istream& in, const std::strin
           t(d.axis) += root_values[k];
       }
       m.rotation(f, 0) = (O * M).normalized();
-      m.translations[static_cast<size_t>(f)] = t * mpu;
+      m.translation(f, 0) = t * mpu;
       for (size_t b = 0; b < nb; ++b) {
         const AsfBone& B = sk.bones[b];
         if (B.dofs.empty()) continue;

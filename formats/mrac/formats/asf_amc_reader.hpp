@@ -73,6 +73,7 @@ struct AsfAmcReadOptions {
   long max_frames = 10'000'000;  // a longer AMC is refused
   long long max_motion_bytes = 1LL << 30;  // frames × (joints + 1) × 32 bytes: a longer AMC is refused
                                            // when it reaches this (1 GiB), never an out-of-memory kill
+  std::shared_ptr<RowSpill> spill;  // set: the frames go there as they are read (SkeletonMotion::spill)
 };
 
 AsfSkeleton readAsf(std::istream& in, const std::string& source);

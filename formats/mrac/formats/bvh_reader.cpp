@@ -427,7 +427,10 @@ class BvhParser {
 
     keep = static_cast<size_t>(declared - opt.skip_frames);
 
-    const size_t reserve = size_hint >= 0 ? keep : std::min<size_t>(keep, 1u << 16);
+    m.spill = opt.spill;  // a block of frames at a time there (issue 18), else every frame here
+    const size_t reserve = opt.spill        ? std::min<size_t>(keep, SkeletonMotion::kMotionBlock)
+                           : size_hint >= 0 ? keep
+                                            : std::min<size_t>(keep, 1u << 16);
     m.rotations.reserve(reserve * m.joints.size());
     m.translations.reserve(reserve * static_cast<size_t>(m.num_tracks));
   }
@@ -478,8 +481,7 @@ class BvhParser {
           m.rotation(f, static_cast<int>(j)) = q.normalized();
         }
         if (P.n_pos > 0) {
-          Vec3& t3 = m.translations[static_cast<size_t>(f) * static_cast<size_t>(m.num_tracks) +
-                                    static_cast<size_t>(m.joints[j].track)];
+          Vec3& t3 = m.translation(f, m.joints[j].track);
           for (int c = 0; c < P.n_pos; ++c)
             t3(P.pos_axis[c]) = v[static_cast<size_t>(P.pos_col[c])] * m.units.metres_per_unit;
         }

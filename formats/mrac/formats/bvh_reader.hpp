@@ -31,6 +31,7 @@ struct BvhReadOptions {
   long max_frames = 10'000'000;  // a larger declared frame count is refused before allocating
   long long max_motion_bytes = 1LL << 30;  // frames × (joints + translated joints) × 32 bytes: more is refused
                                            // before allocating (1 GiB: an hour at 120 Hz of 270 joints)
+  std::shared_ptr<RowSpill> spill;  // set: the frames go there as they are read (SkeletonMotion::spill)
 };
 
 /// Reads a BVH stream. `source` names it in messages; `size_hint` (bytes left in the stream, -1 when

@@ -31,6 +31,13 @@ void skipLeadingFrames(SkeletonMotion& m, int skip) {
         "skip_frames " + std::to_string(skip) + " drops every one of the " + std::to_string(m.num_frames) + " frames");
   m.keepFrames(skip, m.num_frames - skip);
 }
+
+// The readers that make their frames whole (C3D, SMPL): spilled once read.
+void spillAll(SkeletonMotion& m, const ClipReadOptions& o) {
+  if (!o.frame_spill) return;
+  m.spill = o.frame_spill();
+  m.spillFrames();
+}
 }  // namespace
 
 const std::vector<ClipFormat>& clipFormats() {
@@ -93,6 +100,7 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     BvhReadOptions b;
     b.metres_per_unit = o.metres_per_unit;
     b.skip_frames = o.skip_frames;
+    if (o.frame_spill) b.spill = o.frame_spill();
     return readBvhFile(path, b);
   }
   if (e == ".amc") {
@@ -100,6 +108,7 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     a.metres_per_unit = o.metres_per_unit;
     a.skip_frames = o.skip_frames;
     a.rate = o.amc_rate;
+    if (o.frame_spill) a.spill = o.frame_spill();
     const std::string asf = o.asf.empty() ? asfFor(path) : o.asf;
     if (const std::string why = notRegularFileReason(asf); !why.empty()) throw std::runtime_error(asf + ": " + why);
     return readAsfAmcFiles(asf, path, a);
@@ -109,6 +118,7 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     c.metres_per_unit = o.metres_per_unit;
     SkeletonMotion m = markerSkeleton(readC3dFile(path, c));
     skipLeadingFrames(m, o.skip_frames);
+    spillAll(m, o);
     return m;
   }
   if (e == ".npz") {
@@ -124,6 +134,7 @@ SkeletonMotion readClip(const std::string& path, const ClipReadOptions& o) {
     }
     SkeletonMotion m = readSmplMotionFile(path, *model, o.metres_per_unit);
     skipLeadingFrames(m, o.skip_frames);
+    spillAll(m, o);
     return m;
   }
   throw std::runtime_error(path + ": not a mocap clip mrac reads (expected .bvh, .amc, .c3d or .npz)");

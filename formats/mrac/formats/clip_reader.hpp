@@ -4,6 +4,7 @@
 // user's body model, smpl_reader.hpp).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +22,9 @@ struct ClipReadOptions {
   double amc_rate = 120.0;  // AMC files carry no rate
   std::string body_model;  // the SMPL-family model .npz of .npz motions (--body-model)
   std::shared_ptr<const SmplModel> body_model_loaded;  // that model read once (else read per clip)
+  /// Set: the frames go to a spill as they are read (BVH, AMC) or once read (C3D, SMPL), not in
+  /// memory (issue 18: SkeletonMotion::spill; formats::fileRowSpills).
+  std::function<std::shared_ptr<RowSpill>()> frame_spill;
 };
 
 /// An input format readClip takes (mrac formats lists them; docs/mocap.md describes them).

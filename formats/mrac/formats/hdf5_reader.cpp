@@ -315,6 +315,8 @@ ClipOutputBlocks::~ClipOutputBlocks() = default;
 
 int ClipOutputBlocks::steps() const { return impl_->steps; }
 
+bool ClipOutputBlocks::has(const std::string& name) const { return impl_->f.has(name); }
+
 void ClipOutputBlocks::read(const std::string& name, int cols, int first, int n, Table& t) const {
   const File& f = impl_->f;
   const File::Dataset d(f, name);

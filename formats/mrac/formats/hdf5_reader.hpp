@@ -48,6 +48,8 @@ class ClipOutputBlocks {
   ClipOutputBlocks& operator=(const ClipOutputBlocks&) = delete;
   /// The rows of `time`.
   int steps() const;
+  /// Whether dataset `name` ("torso/preview") is in the file.
+  bool has(const std::string& name) const;
   /// Rows [first, first + n) of dataset `name`, `cols` columns, into t (n rows).
   void read(const std::string& name, int cols, int first, int n, Table& t) const;
 

@@ -538,11 +538,9 @@ class Hdf5Stream final : public RecordSink {
     steps_ += rows.steps();
   }
   bool keeps(const ClipResult& r, const Table& t) const override {
-    for (const Table* k : {&r.time, &r.q, &r.zmp_reference, &r.zmp_output, &r.torso_desired, &r.torso_modified,
-                           &r.delta, &r.preview, &r.foot_force[0], &r.foot_force[1], &r.foot_zmp[0], &r.foot_zmp[1],
-                           &r.mode, &r.support_count, &r.support_shrunk_count, &r.reference_q})
-      if (&t == k) return true;
-    return (keep_.v && &t == &r.v) || (keep_.a && &t == &r.a) || (keep_.tau && &t == &r.tau);
+    // time: the steps (and the snapshots' times); the page and robot.csv read the finished .h5.
+    return &t == &r.time || (keep_.q && &t == &r.q) || (keep_.v && &t == &r.v) || (keep_.a && &t == &r.a) ||
+           (keep_.tau && &t == &r.tau);
   }
   const std::string& path() const { return path_; }
 

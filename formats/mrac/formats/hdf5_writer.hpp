@@ -41,7 +41,7 @@ void writeHdf5(const std::string& path, const Robot& robot, const ClipResult& re
 /// poses and delta, preview, feet forces and ZMPs, mode, support, reference q): v, a and tau for the
 /// exports (robot.csv and the trajectory JSON read the finished .h5 back).
 struct StreamKeep {
-  bool v = false, a = false, tau = false;
+  bool q = false, v = false, a = false, tau = false;
 };
 
 /// PipelineOptions::record_sink for the output `path` (issue 18, docs/formats.md "Streamed writing"):

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "mrac/formats/atomic_file.hpp"
+#include "mrac/formats/page_record.hpp"
 #include "mrac/formats/robot_snapshots.hpp"
 #include "mrac/formats/robot_viewer.hpp"
 #include "mrac/formats/svg_common.hpp"
@@ -575,7 +576,8 @@ void closedLoopSection(std::ostream& o, const ClipResult& r, const verify::Close
 static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r, const FeasibilityReport& rep,
                         const std::string& clip, const verify::Verification* ver,
                         const verify::ClosedLoopResult* closed_loop, std::vector<Figure>* figures,
-                        const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr) {
+                        const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr,
+                        const std::vector<int>* step = nullptr, int steps = 0) {
   const Col t = column(r.time, 0);
   auto fig = [&](const std::string& id, const std::string& svg) {
     if (figures) figures->push_back({id, svg});
@@ -628,7 +630,7 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
   o << "</table>\n";
   if (!figures && r.steps() > 0) {  // the robot in motion (robot_viewer.hpp): the page only, not a figure
     o << "<h2>The robot in motion</h2>\n";
-    writeRobotViewer(o, robot, r, actor);
+    writeRobotViewer(o, robot, r, actor, {}, step, steps);
   }
 
   const Marks marks = timeMarks(r, rep);
@@ -763,11 +765,24 @@ static void buildReport(std::ostream& o, const Robot& robot, const ClipResult& r
   o << "</table>\n</body></html>\n";
 }
 
+namespace {
+// The page of `r` drawn from its page rows (page_record.hpp), or from every row: a short record, or
+// one with a verification (its series are the whole record's).
+template <typename Build>
+void fromPageRows(const ClipResult& r, bool verified, const std::vector<double>& snapshot_times, Build&& build) {
+  if (verified || r.steps() <= kPageAllSteps) return build(r, nullptr, 0, snapshot_times);
+  const PageRecord p = pageRecord(r, snapshot_times);
+  build(p.rows, &p.step, p.steps, p.snapshot_times);
+}
+}  // namespace
+
 std::string htmlReport(const Robot& robot, const ClipResult& r, const FeasibilityReport& rep, const std::string& clip,
                        const verify::Verification* verification, const verify::ClosedLoopResult* closed_loop,
                        const std::vector<double>& snapshot_times, const LandmarkTrack* actor) {
   std::ostringstream o;
-  buildReport(o, robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times, actor);
+  fromPageRows(r, verification || closed_loop, snapshot_times, [&](const ClipResult& rows, auto step, int n, auto& t) {
+    buildReport(o, robot, rows, rep, clip, verification, closed_loop, nullptr, t, actor, step, n);
+  });
   return o.str();
 }
 
@@ -776,7 +791,19 @@ void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResu
                      const verify::ClosedLoopResult* closed_loop, const std::vector<double>& snapshot_times,
                      const LandmarkTrack* actor) {
   AtomicTextFile f(path);
-  buildReport(f.stream(), robot, r, rep, clip, verification, closed_loop, nullptr, snapshot_times, actor);
+  fromPageRows(r, verification || closed_loop, snapshot_times, [&](const ClipResult& rows, auto step, int n, auto& t) {
+    buildReport(f.stream(), robot, rows, rep, clip, verification, closed_loop, nullptr, t, actor, step, n);
+  });
+  f.commit();
+}
+
+void writeHtmlReportFromOutput(const std::string& path, const Robot& robot, const std::string& h5,
+                               const ClipResult& scalars, const FeasibilityReport& rep, const std::string& clip,
+                               const LandmarkTrack* actor) {
+  const PageRecord p = pageRecordFromOutput(h5, scalars, robot.model.nq);
+  AtomicTextFile f(path);
+  buildReport(f.stream(), robot, p.rows, rep, clip, nullptr, nullptr, nullptr, p.snapshot_times, actor,
+              p.everyRow() ? nullptr : &p.step, p.steps);
   f.commit();
 }
 
@@ -787,7 +814,9 @@ std::vector<std::pair<std::string, std::string>> reportFigures(const Robot& robo
                                                                const std::vector<double>& snapshot_times) {
   std::vector<Figure> figs;
   std::ostringstream page;
-  buildReport(page, robot, r, rep, "", verification, closed_loop, &figs, snapshot_times);
+  fromPageRows(r, verification || closed_loop, snapshot_times, [&](const ClipResult& rows, auto step, int n, auto& t) {
+    buildReport(page, robot, rows, rep, "", verification, closed_loop, &figs, t, nullptr, step, n);
+  });
   std::vector<std::pair<std::string, std::string>> out;
   for (auto& f : figs) out.emplace_back(f.id, standaloneSvg(f.svg));
   return out;

@@ -34,6 +34,12 @@ void writeHtmlReport(const std::string& path, const Robot& robot, const ClipResu
                      const verify::Verification* verification = nullptr,
                      const verify::ClosedLoopResult* closed_loop = nullptr,
                      const std::vector<double>& snapshot_times = {}, const LandmarkTrack* actor = nullptr);
+/// The page of `mrac run`'s streamed output (issue 18): drawn from the finished `h5` (page_record.hpp:
+/// its rows read a block at a time, a bounded selection kept), the same page as writeHtmlReport of the
+/// record read back whole. `scalars`: the record's rate, lead_in and clip_end.
+void writeHtmlReportFromOutput(const std::string& path, const Robot& robot, const std::string& h5,
+                               const ClipResult& scalars, const FeasibilityReport& report, const std::string& clip_name,
+                               const LandmarkTrack* actor = nullptr);
 /// The report's plots as standalone SVG documents (id, SVG): zmp_top, zmp_x, zmp_y, torso_x, torso_y,
 /// torso_delta_shift, torso_delta_rotation, foot_zmp_x, foot_zmp_y, foot_forces, snapshots (the robot at
 /// `snapshot_times`, robot_snapshots.hpp; empty: its defaults), with a verification sim_filtered_cop_{x,y},

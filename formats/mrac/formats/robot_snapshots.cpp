@@ -114,8 +114,11 @@ struct Extent {
   }
 };
 
-int nearestStep(const ClipResult& r, double t) {
+}  // namespace
+
+int nearestRecordedStep(const ClipResult& r, double t) {
   const int n = r.steps();
+  if (n == 0) throw SnapshotError("no recorded steps to draw");
   const double t_first = r.time(0, 0), t_last = r.time(n - 1, 0);
   const double half = n > 1 ? 0.5 * (t_last - t_first) / (n - 1) : 0.0;
   if (!std::isfinite(t) || t < t_first - half - 1e-9 || t > t_last + half + 1e-9)
@@ -128,6 +131,9 @@ int nearestStep(const ClipResult& r, double t) {
   if (k > 0 && t - r.time(k - 1, 0) <= r.time(k, 0) - t) --k;
   return k;
 }
+
+namespace {
+int nearestStep(const ClipResult& r, double t) { return nearestRecordedStep(r, t); }
 
 // The filter moved the torso at some step: each snapshot then says by how much.
 bool modifiedLabels(const ClipResult& r) {
@@ -157,25 +163,38 @@ std::string pathOf(const std::vector<Segment>& sticks, bool far, const std::func
 
 }  // namespace
 
-std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count) {
+void SnapshotSpan::add(double t, bool has_delta, double dx, double dy, bool has_mode, double mode) {
+  const int i = rows_++;
+  bool largest = false;
+  if (has_delta) {
+    const double s = std::hypot(dx, dy);
+    if (s > best_) {
+      best_ = s, k_max_ = i, largest = true;
+      t_ks_ = prev_nonzero_ ? run_start_t_ : t;  // back over the rows before it that modify or synchronise
+      t_ke_ = t;
+      extending_ = has_mode;  // forward over those after it
+    }
+  }
+  if (!largest && extending_) {
+    if (has_mode && mode != 0)
+      t_ke_ = t;
+    else
+      extending_ = false;
+  }
+  const bool nonzero = has_mode && mode != 0;
+  if (nonzero && !prev_nonzero_) run_start_t_ = t;
+  prev_nonzero_ = nonzero;
+}
+
+std::vector<double> SnapshotSpan::times(const ClipResult& r, int count) const {
   const int n = r.steps();
   if (n == 0 || count < 1) return {};
-  int k_max = -1;
-  double best = 0;
-  for (int i = 0; i < r.delta.rows() && i < n; ++i) {
-    const double s = std::hypot(r.delta(i, 3), r.delta(i, 4));
-    if (s > best) best = s, k_max = i;
-  }
   const double t_first = r.time(0, 0), t_last = r.time(n - 1, 0);
   double t0 = std::clamp(t_first + r.lead_in, t_first, t_last), t1 = t_last;
-  if (k_max >= 0 && best > 1e-9) {
-    const bool has_mode = r.mode.rows() == n;
-    int ks = k_max, ke = k_max;  // the modification and synchronisation episode around the largest shift
-    while (has_mode && ks > 0 && r.mode(ks - 1, 0) != 0) --ks;
-    while (has_mode && ke + 1 < n && r.mode(ke + 1, 0) != 0) ++ke;
-    const double pad = std::max(0.25, 0.1 * (r.time(ke, 0) - r.time(ks, 0)));
-    t0 = std::max(t_first, r.time(ks, 0) - pad);
-    t1 = std::min(t_last, r.time(ke, 0) + pad);
+  if (k_max_ >= 0 && best_ > 1e-9) {  // the episode around the largest shift, padded
+    const double pad = std::max(0.25, 0.1 * (t_ke_ - t_ks_));
+    t0 = std::max(t_first, t_ks_ - pad);
+    t1 = std::min(t_last, t_ke_ + pad);
   }
   std::vector<double> times;
   for (int i = 0; i < count; ++i) {
@@ -184,6 +203,19 @@ std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count) {
   }
   times.erase(std::unique(times.begin(), times.end()), times.end());
   return times;
+}
+
+std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count) {
+  const int n = r.steps();
+  if (n == 0 || count < 1) return {};
+  SnapshotSpan span;
+  const bool has_mode = r.mode.rows() == n;
+  for (int i = 0; i < n; ++i) {
+    const bool has_delta = i < r.delta.rows();
+    span.add(r.time(i, 0), has_delta, has_delta ? r.delta(i, 3) : 0.0, has_delta ? r.delta(i, 4) : 0.0, has_mode,
+             has_mode ? r.mode(i, 0) : 0.0);
+  }
+  return span.times(r, count);
 }
 
 std::vector<double> parseSnapshotTimes(const std::string& spec, int max_count, const std::string& why) {

@@ -51,6 +51,28 @@ class SnapshotError : public std::invalid_argument {
 /// never moved the torso: evenly spaced over the clip after the lead-in. Each time is a step's time.
 std::vector<double> defaultSnapshotTimes(const ClipResult& r, int count = 8);
 
+/// defaultSnapshotTimes' statistics of a record gathered a row at a time (issue 18: the page of a long
+/// output finds them in one pass over its .h5): the largest horizontal torso shift and the modification
+/// and synchronisation episode around it.
+class SnapshotSpan {
+ public:
+  /// The next row (from the first): its time; the torso shift δx, δy (has_delta false: none recorded);
+  /// the mode (has_mode false: none recorded).
+  void add(double t, bool has_delta, double dx, double dy, bool has_mode, double mode);
+  /// `count` times at the nearest steps of `r` (its time column, every step; and lead_in), as
+  /// defaultSnapshotTimes of the record the rows came from.
+  std::vector<double> times(const ClipResult& r, int count = 8) const;
+
+ private:
+  int rows_ = 0, k_max_ = -1;
+  double best_ = 0, t_ks_ = 0, t_ke_ = 0, run_start_t_ = 0;
+  bool prev_nonzero_ = false, extending_ = false;
+};
+
+/// The step of `r` nearest to time t (the snapshots' rule). Throws SnapshotError for a time outside the
+/// recorded steps (more than half a step before the first or after the last) or an empty record.
+int nearestRecordedStep(const ClipResult& r, double t);
+
 /// "26,26.25,26.5" (a list) or "26:29.5:8" (T0:T1:N, N evenly spaced times from T0 to T1), at most
 /// `max_count` times (`why`: the reason, in the message of a spec past it).
 /// Throws SnapshotError saying what is wrong.

@@ -145,18 +145,37 @@ const char* kScript = R"JS(
 
 }  // namespace
 
+std::vector<int> viewerSteps(int T, double rate, const ViewerOptions& opt, double* stride_out) {
+  if (T <= 0) return {};
+  const double stride =
+      std::max({1.0, rate / opt.max_fps, opt.max_frames > 1 ? (T - 1) / static_cast<double>(opt.max_frames - 1) : T});
+  const int n = static_cast<int>(std::floor((T - 1) / stride + 1e-9)) + 1;
+  std::vector<int> steps;
+  for (int k = 0; k < n; ++k) steps.push_back(std::min(T - 1, static_cast<int>(std::lround(k * stride))));
+  if (stride_out) *stride_out = stride;
+  return steps;
+}
+
 void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, const LandmarkTrack* actor,
-                      const ViewerOptions& opt) {
+                      const ViewerOptions& opt, const std::vector<int>* step_of_row, int steps) {
   const Model& m = robot.model;
-  const int T = r.steps();
-  if (T == 0) return;
+  const int rows = r.steps(), T = step_of_row ? steps : rows;
+  if (T == 0 || rows == 0) return;
   if (r.q.cols != m.nq)
     throw std::invalid_argument("the viewer: q has " + std::to_string(r.q.cols) + " columns, " + m.name + " " +
                                 std::to_string(m.nq));
-  // The frames: every `stride` steps, at most max_frames of them and max_fps a second.
-  const double stride =
-      std::max({1.0, r.rate / opt.max_fps, opt.max_frames > 1 ? (T - 1) / static_cast<double>(opt.max_frames - 1) : T});
-  const int n = static_cast<int>(std::floor((T - 1) / stride + 1e-9)) + 1;
+  // The frames: every `stride` steps, at most max_frames of them and max_fps a second; each the row of
+  // its step.
+  double stride = 1;
+  const std::vector<int> frame_steps = viewerSteps(T, r.rate, opt, &stride);
+  const int n = static_cast<int>(frame_steps.size());
+  auto rowOf = [&](int s) {
+    if (!step_of_row) return s;
+    const auto it = std::lower_bound(step_of_row->begin(), step_of_row->end(), s);
+    if (it == step_of_row->end() || *it != s)
+      throw std::invalid_argument("the viewer: step " + std::to_string(s) + " is not among the rows given");
+    return static_cast<int>(it - step_of_row->begin());
+  };
   // The points: the bodies' joint origins, the task frames, the sole corners.
   std::vector<int> edges;
   for (int b = 1; b < m.nb; ++b) edges.insert(edges.end(), {m.parent[b], b});
@@ -179,7 +198,7 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
   double height = 0, floor = 0;
   Vec3 centre = Vec3::Zero();
   for (int k = 0; k < n; ++k) {
-    const int i = std::min(T - 1, static_cast<int>(std::lround(k * stride)));
+    const int i = rowOf(frame_steps[static_cast<size_t>(k)]);
     time.push_back(r.time(i, 0));
     forwardKinematics(m, data, r.q[i]);
     auto put = [&](const Vec3& p) {
@@ -196,7 +215,7 @@ void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, 
       for (size_t v = 0; v + 2 < pos.size(); v += 3) height = std::max(height, pos[v + 2] / 1000.0 - floor);
     zmp.insert(zmp.end(), {mm(r.zmp_output(i, 0)), mm(r.zmp_output(i, 1))});
     zmp_ref.insert(zmp_ref.end(), {mm(r.zmp_reference(i, 0)), mm(r.zmp_reference(i, 1))});
-    const int count = r.support_count.rows() == T ? static_cast<int>(r.support_count(i, 0)) : 0;
+    const int count = r.support_count.rows() == rows ? static_cast<int>(r.support_count(i, 0)) : 0;
     if (count < 3) {
       support_index.push_back(-1);
       continue;

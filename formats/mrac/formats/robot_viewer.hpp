@@ -23,6 +23,7 @@
 #pragma once
 
 #include <ostream>
+#include <vector>
 
 #include "mrac/mocap/landmarks.hpp"
 #include "mrac/pipeline/clip_result.hpp"
@@ -38,8 +39,15 @@ struct ViewerOptions {
 /// The viewer's section (heading, canvas, controls, caption, data and script) for `r` on `robot`;
 /// `actor` (may be null or empty: then the robot alone) on the same time axis. Nothing for an empty
 /// result. Throws std::invalid_argument for a q that does not fit the robot.
+/// `step` (may be null: row i is step i) gives the output's step of each row of `r` when `r` holds a
+/// selection of an output of `steps` steps (the report page's rows, page_record.hpp): its rows must
+/// include viewerSteps(steps, r.rate, options).
 void writeRobotViewer(std::ostream& o, const Robot& robot, const ClipResult& r, const LandmarkTrack* actor,
-                      const ViewerOptions& options = {});
+                      const ViewerOptions& options = {}, const std::vector<int>* step = nullptr, int steps = 0);
+
+/// The steps the viewer draws of an output of `steps` steps at `rate` Hz (every `stride`-th, rounded):
+/// at most max_frames of them and max_fps a second. `stride` (may be null): the steps between frames.
+std::vector<int> viewerSteps(int steps, double rate, const ViewerOptions& options = {}, double* stride = nullptr);
 
 /// The page's Content-Security-Policy <meta>: nothing fetched (default-src 'none'), the inline style
 /// and script allowed.

@@ -15,7 +15,8 @@ namespace mrac::formats {
 namespace {
 class FileRowSpill : public RowSpill {
  public:
-  explicit FileRowSpill(const std::string& folder) : folder_(folder.empty() ? "." : folder) {
+  FileRowSpill(const std::string& folder, const std::string& what)
+      : folder_(folder.empty() ? "." : folder), what_(what) {
 #ifdef O_TMPFILE
     fd_ = ::open(folder_.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
 #endif
@@ -24,7 +25,7 @@ class FileRowSpill : public RowSpill {
       std::vector<char> buf(name.begin(), name.end());
       buf.push_back('\0');
       fd_ = ::mkostemp(buf.data(), O_CLOEXEC);
-      if (fd_ < 0) fail("cannot make a temporary file for the IK's trajectory");
+      if (fd_ < 0) fail("cannot make a temporary file for " + what_);
       ::unlink(buf.data());
     }
   }
@@ -35,48 +36,43 @@ class FileRowSpill : public RowSpill {
   FileRowSpill& operator=(const FileRowSpill&) = delete;
 
   void append(const double* x, size_t n) override {
-    const char* p = reinterpret_cast<const char*>(x);
-    size_t left = n * sizeof(double);
-    off_t at = static_cast<off_t>(size_ * sizeof(double));
-    while (left > 0) {
-      const ssize_t w = ::pwrite(fd_, p, left, at);
-      if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) fail("cannot write the IK's trajectory to its temporary file");
-      p += w;
-      at += w;
-      left -= static_cast<size_t>(w);
-    }
+    transfer(const_cast<double*>(x), n, size_, true);
     size_ += n;
   }
-
   void read(size_t offset, double* x, size_t n) const override {
     if (offset + n > size_) throw std::logic_error("RowSpill::read past what was appended");
+    transfer(x, n, offset, false);
+  }
+
+ private:
+  // n doubles at `offset` (in doubles) of the file written from x, or read into it.
+  void transfer(double* x, size_t n, size_t offset, bool write) const {
     char* p = reinterpret_cast<char*>(x);
     size_t left = n * sizeof(double);
     off_t at = static_cast<off_t>(offset * sizeof(double));
     while (left > 0) {
-      const ssize_t r = ::pread(fd_, p, left, at);
-      if (r < 0 && errno == EINTR) continue;
-      if (r <= 0) fail("cannot read the IK's trajectory back from its temporary file");
-      p += r;
-      at += r;
-      left -= static_cast<size_t>(r);
+      const ssize_t k = write ? ::pwrite(fd_, p, left, at) : ::pread(fd_, p, left, at);
+      if (k < 0 && errno == EINTR) continue;
+      if (k <= 0)
+        fail(write ? "cannot write " + what_ + " to its temporary file"
+                   : "cannot read " + what_ + " back from its temporary file");
+      p += k;
+      at += k;
+      left -= static_cast<size_t>(k);
     }
   }
-
- private:
-  [[noreturn]] void fail(const char* what) const {
+  [[noreturn]] void fail(const std::string& what) const {
     const int e = errno;
     throw OutputError(folder_ + ": " + what + ": " + (e ? std::strerror(e) : "end of file"));
   }
-  std::string folder_;
+  std::string folder_, what_;
   int fd_ = -1;
   size_t size_ = 0;  // doubles appended
 };
 }  // namespace
 
-std::function<std::shared_ptr<RowSpill>()> fileRowSpills(const std::string& folder) {
-  return [folder]() -> std::shared_ptr<RowSpill> { return std::make_shared<FileRowSpill>(folder); };
+std::function<std::shared_ptr<RowSpill>()> fileRowSpills(const std::string& folder, const std::string& what) {
+  return [folder, what]() -> std::shared_ptr<RowSpill> { return std::make_shared<FileRowSpill>(folder, what); };
 }
 
 }  // namespace mrac::formats

@@ -13,7 +13,8 @@ namespace mrac::formats {
 /// behind however the process ends; where the file system has none, a file made with mkstemp and
 /// unlinked at once, the same). The file is read and written with pread/pwrite (the page cache holds
 /// it, not the process). Errors (the folder not writable, a full disk) throw OutputError naming the
-/// folder and the system's reason.
-std::function<std::shared_ptr<RowSpill>()> fileRowSpills(const std::string& folder);
+/// folder, `what` the file holds ("the IK's trajectory", "the clip's frames") and the system's reason.
+std::function<std::shared_ptr<RowSpill>()> fileRowSpills(const std::string& folder,
+                                                         const std::string& what = "the IK's trajectory");
 
 }  // namespace mrac::formats

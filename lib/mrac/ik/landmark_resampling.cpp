@@ -26,10 +26,10 @@ LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const L
 
 LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const LandmarkFrame& start, const Ends& e)
     : motion_(motion), start_(start), lead_in_(std::max(0.0, e.lead_in)), lead_out_(std::max(0.0, e.lead_out)) {
-  if (motion.frames.empty()) throw std::invalid_argument(motion.source + ": landmark motion has no frames");
+  if (motion.frameCount() == 0) throw std::invalid_argument(motion.source + ": landmark motion has no frames");
   if (!(motion.rate > 0)) throw std::invalid_argument(motion.source + ": landmark motion rate must be positive");
-  clip_ = (motion.frames.size() - 1) / motion.rate;
-  ramp_ = motion.frames.size() >= 2 ? std::clamp(e.ramp, 0.0, lead_in_) : 0.0;
+  clip_ = (motion.frameCount() - 1) / motion.rate;
+  ramp_ = motion.frameCount() >= 2 ? std::clamp(e.ramp, 0.0, lead_in_) : 0.0;
   if (e.return_to_start) {
     leadOutAt(clip_ + lead_out_, end_);
     double need = 0;
@@ -45,15 +45,16 @@ LandmarkInterpolator::LandmarkInterpolator(const LandmarkMotion& motion, const L
 }
 
 void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
-  const auto& F = motion_.frames;
-  const int n = static_cast<int>(F.size());
+  const int n = motion_.frameCount();
   const double u = std::min(std::max(tau * motion_.rate, 0.0), static_cast<double>(n - 1));
   int i = std::min(static_cast<int>(std::floor(u)), std::max(0, n - 2));
   const double s = n == 1 ? 0.0 : u - i;
   const int i1 = std::min(i + 1, n - 1);
+  const LandmarkFrame& a = motion_.frame(i);
+  const LandmarkFrame& b = motion_.frame(i1);
+  const LandmarkFrame* before = i > 0 ? &motion_.frame(i - 1) : nullptr;
+  const LandmarkFrame* after = i + 2 < n ? &motion_.frame(i + 2) : nullptr;
   for (int l = 0; l < kLandmarkCount; ++l) {
-    const LandmarkFrame& a = F[i];
-    const LandmarkFrame& b = F[i1];
     out.valid[l] = a.valid[l] && b.valid[l];
     if (!out.valid[l]) {
       out.p[l] = a.p[l];
@@ -62,8 +63,8 @@ void LandmarkInterpolator::clipAt(double tau, LandmarkFrame& out) const {
     }
     const Vec3& P1 = a.p[l];
     const Vec3& P2 = b.p[l];
-    const Vec3 P0 = (i > 0 && F[i - 1].valid[l]) ? F[i - 1].p[l] : Vec3(2 * P1 - P2);
-    const Vec3 P3 = (i + 2 < n && F[i + 2].valid[l]) ? F[i + 2].p[l] : Vec3(2 * P2 - P1);
+    const Vec3 P0 = (before && before->valid[l]) ? before->p[l] : Vec3(2 * P1 - P2);
+    const Vec3 P3 = (after && after->valid[l]) ? after->p[l] : Vec3(2 * P2 - P1);
     const double s2 = s * s, s3 = s2 * s;
     out.p[l] = 0.5 * (2 * P1 + (P2 - P0) * s + (2 * P0 - 5 * P1 + 4 * P2 - P3) * s2 + (3 * P1 - P0 - 3 * P2 + P3) * s3);
     out.R[l] = slerp(a.R[l], b.R[l], s);
@@ -79,15 +80,14 @@ double decay(double u) {
 }  // namespace
 
 void LandmarkInterpolator::leadOutAt(double tau, LandmarkFrame& out) const {
-  const auto& F = motion_.frames;
-  const int n = static_cast<int>(F.size());
+  const int n = motion_.frameCount();
   if (n < 2 || lead_out_ <= 0) {
     clipAt(clip_, out);
     return;
   }
   const double phi = lead_out_ * decay((tau - clip_) / lead_out_);
-  const LandmarkFrame& a = F[n - 2];
-  const LandmarkFrame& b = F[n - 1];
+  const LandmarkFrame& a = motion_.frame(n - 2);
+  const LandmarkFrame& b = motion_.frame(n - 1);
   for (int l = 0; l < kLandmarkCount; ++l) {
     out.valid[l] = b.valid[l];
     out.p[l] = b.p[l];
@@ -99,8 +99,8 @@ void LandmarkInterpolator::leadOutAt(double tau, LandmarkFrame& out) const {
 }
 
 void LandmarkInterpolator::rampAt(double tau, LandmarkFrame& out) const {  // τ ∈ [−T_r, 0]
-  const LandmarkFrame& a = motion_.frames[0];
-  const LandmarkFrame& b = motion_.frames[1];
+  const LandmarkFrame& a = motion_.frame(0);
+  const LandmarkFrame& b = motion_.frame(1);
   const double phi = ramp_ * decay(-tau / ramp_);
   for (int l = 0; l < kLandmarkCount; ++l) {
     out.valid[l] = a.valid[l];
@@ -126,7 +126,7 @@ void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
     }
     return;
   }
-  if (tau > clip_ && lead_out_ > 0 && motion_.frames.size() >= 2) {
+  if (tau > clip_ && lead_out_ > 0 && motion_.frameCount() >= 2) {
     leadOutAt(tau, out);
     return;
   }
@@ -149,36 +149,24 @@ void LandmarkInterpolator::at(double t, LandmarkFrame& out) const {
 }
 
 void smoothLandmarksInPlace(LandmarkMotion& motion, double sigma) {
-  const int n = static_cast<int>(motion.frames.size());
-  const double sf = sigma * motion.rate;  // σ in frames
-  if (!(sf > 0.1) || n < 2) return;
-  const int half = static_cast<int>(std::ceil(3 * sf));
-  std::vector<double> w(static_cast<size_t>(2 * half + 1));
-  for (int d = -half; d <= half; ++d) w[static_cast<size_t>(d + half)] = std::exp(-0.5 * d * d / (sf * sf));
+  const int n = motion.frameCount();
+  const std::vector<double> w = lowPassWeights(sigma * motion.rate);  // σ in frames
+  if (w.empty() || n < 2) return;
+  if (motion.frame_source) {  // frames made on demand: low-passed as they are made
+    motion.frame_source = motion.frame_source->lowPassed(w);
+    return;
+  }
+  const int half = static_cast<int>(w.size() / 2);
   // The input frames i − half .. i, kept before frame i is overwritten (frames past i are still the
   // input): a ring of half + 1 frames whatever the clip's length.
   const int ring_size = std::min(n, half + 1);
   std::vector<LandmarkFrame> ring(static_cast<size_t>(ring_size));
-  auto input = [&](int j) -> const LandmarkFrame& { return ring[static_cast<size_t>(j % ring_size)]; };
   for (int i = 0; i < n; ++i) {
     ring[static_cast<size_t>(i % ring_size)] = motion.frames[static_cast<size_t>(i)];
-    const LandmarkFrame& a = input(i);
-    LandmarkFrame& o = motion.frames[static_cast<size_t>(i)];
-    for (int l = 0; l < kLandmarkCount; ++l) {
-      if (!a.valid[l]) continue;
-      Vec3 p = Vec3::Zero(), r = Vec3::Zero();
-      double W = 0;
-      for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j) {
-        const LandmarkFrame& b = j <= i ? input(j) : motion.frames[static_cast<size_t>(j)];
-        if (!b.valid[l]) continue;
-        const double wj = w[static_cast<size_t>(j - i + half)];
-        p += wj * b.p[l];
-        r += wj * log3(a.R[l].transpose() * b.R[l]);
-        W += wj;
-      }
-      o.p[l] = p / W;
-      o.R[l] = a.R[l] * exp3(r / W);
-    }
+    auto input = [&](int j) -> const LandmarkFrame& {
+      return j <= i ? ring[static_cast<size_t>(j % ring_size)] : motion.frames[static_cast<size_t>(j)];
+    };
+    lowPassFrame(input, n, i, w, motion.frames[static_cast<size_t>(i)]);
   }
 }
 

@@ -79,7 +79,8 @@ class LandmarkInterpolator {
 /// The landmark motion low-passed by a Gaussian of `sigma` seconds (above). sigma ≤ 0 copies.
 LandmarkMotion smoothLandmarks(const LandmarkMotion& motion, double sigma);
 /// The same low-pass, on motion's own frames (the same numbers, bit for bit): no copy of the clip,
-/// only a ring of the ⌈3σ·rate⌉ + 1 input frames the Gaussian still reaches back to (issue 18).
+/// only a ring of the ⌈3σ·rate⌉ + 1 input frames the Gaussian still reaches back to (issue 18). Frames
+/// made on demand (motion.frame_source) are low-passed as they are made (lowPassFrame, the same numbers).
 void smoothLandmarksInPlace(LandmarkMotion& motion, double sigma);
 
 /// The landmarks the robot's task frames show at configuration q (positions and orientations of

@@ -5,7 +5,9 @@
 // centred on the origin; lengths already scaled from the human to the robot (metres).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -58,9 +60,27 @@ const char* taskModeName(TaskMode m);  // "whole-body", "upper-body", "auto", "s
 /// Parses "whole-body" | "upper-body" | "auto" | "stepping"; false for anything else.
 bool parseTaskMode(const std::string& text, TaskMode& out);
 
+/// A clip's landmark frames made as they are asked for (issue 18: the landmarks of a long clip not held
+/// whole; retarget.hpp's retarget(..., on_demand)): a window of the frames around the last ones asked
+/// for is kept, any other is made again.
+class LandmarkFrameSource {
+ public:
+  virtual ~LandmarkFrameSource() = default;
+  virtual int size() const = 0;
+  /// Frame i (0 ≤ i < size()). The reference stays valid while the frames asked for after it are
+  /// within kLandmarkWindow frames of it.
+  virtual const LandmarkFrame& frame(int i) const = 0;
+  /// The same frames low-passed (lowPassFrame over the whole source, `w` its weights), a new source.
+  virtual std::shared_ptr<const LandmarkFrameSource> lowPassed(const std::vector<double>& w) const = 0;
+  /// Its first n frames (n ≤ size(); a low-pass then reaches only those), a new source.
+  virtual std::shared_ptr<const LandmarkFrameSource> prefix(int n) const = 0;
+};
+constexpr int kLandmarkWindow = 64;
+
 struct LandmarkMotion {
   double rate = 0.0;  // frames per second
-  std::vector<LandmarkFrame> frames;
+  std::vector<LandmarkFrame> frames;  // the frames, or (empty) made by `frame_source`
+  std::shared_ptr<const LandmarkFrameSource> frame_source;  // null: the frames are `frames`
   std::string source;  // clip file
   TaskMode tasks = TaskMode::WholeBody;  // the mode the landmarks were made in (never Auto)
   TaskMode tasks_requested = TaskMode::WholeBody;
@@ -74,7 +94,45 @@ struct LandmarkMotion {
   // normalised human world (the robot's in whole-body mode), unwrapped [rad] (footsteps.hpp).
   std::array<std::vector<double>, 2> actor_foot_yaw;
   ContactSchedule actor_contacts;  // when the actor's feet stand and swing (contact_phases.hpp), per frame
+
+  int frameCount() const { return frame_source ? frame_source->size() : static_cast<int>(frames.size()); }
+  /// Frame i, from `frames` or made by `frame_source` (LandmarkFrameSource::frame: how long it stays).
+  const LandmarkFrame& frame(int i) const {
+    return frame_source ? frame_source->frame(i) : frames[static_cast<size_t>(i)];
+  }
+  /// Keeps the first n frames.
+  void keepFirst(int n);
+  /// The frames and the source released (the rest stays).
+  void releaseFrames();
 };
+
+/// The Gaussian low-pass of landmark frames (ik/landmark_resampling.hpp, smoothLandmarks): its weights
+/// for σ of `sigma_frames` frames, w[d + half] for d = −half … half (half = ⌈3σ⌉); empty when σ ≤ 0.1
+/// frame (no low-pass).
+std::vector<double> lowPassWeights(double sigma_frames);
+/// Frame i of n low-passed with weights w from its input frames input(j) (j = i − half … i + half
+/// within the clip), into `out` (out.valid and the invalid landmarks: frame i's).
+template <typename Input>
+void lowPassFrame(Input&& input, int n, int i, const std::vector<double>& w, LandmarkFrame& out) {
+  const int half = static_cast<int>(w.size() / 2);
+  const LandmarkFrame& a = input(i);
+  if (&out != &a) out = a;
+  for (int l = 0; l < kLandmarkCount; ++l) {
+    if (!a.valid[l]) continue;
+    Vec3 p = Vec3::Zero(), r = Vec3::Zero();
+    double W = 0;
+    for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j) {
+      const LandmarkFrame& b = input(j);
+      if (!b.valid[l]) continue;
+      const double wj = w[static_cast<size_t>(j - i + half)];
+      p += wj * b.p[l];
+      r += wj * log3(a.R[l].transpose() * b.R[l]);
+      W += wj;
+    }
+    out.p[l] = p / W;
+    out.R[l] = a.R[l] * exp3(r / W);
+  }
+}
 
 /// The landmarks' positions kept for a picture of the actor (the report's viewer, formats/robot_viewer):
 /// every `stride`-th frame of a LandmarkMotion, frame k at output time start + k / rate. Bounded: at most

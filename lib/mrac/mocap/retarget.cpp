@@ -220,8 +220,7 @@ int detectClipStart(const SkeletonMotion& m, const std::array<int, kLandmarkCoun
 RetargetModel makeRetargetModel(const SkeletonMotion& m, const Robot& robot, const RetargetOptions& opt) {
   auto fail = [&](const std::string& what) { throw MocapError(m.source, 0, "retargeting: " + what); };
   if (m.joints.empty() || m.num_frames <= 0) fail("the clip has no frames");
-  if (m.rotations.size() != static_cast<size_t>(m.num_frames) * m.joints.size() ||
-      m.translations.size() != static_cast<size_t>(m.num_frames) * static_cast<size_t>(m.num_tracks))
+  if (!m.framesConsistent())
     fail("the skeleton motion's arrays do not match its frame and joint counts (validateSkeletonMotion)");
   for (size_t j = 0; j < m.joints.size(); ++j)
     if (m.joints[j].parent >= static_cast<int>(j) || (j > 0 && m.joints[j].parent < 0) ||
@@ -595,8 +594,68 @@ std::array<int, 2> toeJoints(const SkeletonMotion& m, const RetargetModel& M) {
 }
 }  // namespace
 
-LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options) {
-  const RetargetModel model = makeRetargetModel(motion, robot, options);
+namespace {
+// What the frames made on demand share: the clip (the caller keeps it) and its retargeting.
+struct RetargetShared {
+  const SkeletonMotion& motion;
+  RetargetModel model;
+};
+
+// retarget()'s frames made as they are asked for: retargetFrame of the clip's frame first_frame + i,
+// low-passed (lowPassFrame) when `w` is not empty. Two rings: the raw frames (wide enough for the
+// low-pass' window: every raw frame is made once when the frames are asked for in order) and the
+// frames given out (kLandmarkWindow of them).
+class RetargetedFrames final : public LandmarkFrameSource {
+ public:
+  RetargetedFrames(std::shared_ptr<const RetargetShared> shared, int n, std::vector<double> w)
+      : s_(std::move(shared)), n_(n), w_(std::move(w)), data_(s_->motion),
+        raw_(static_cast<size_t>(std::max<size_t>(kLandmarkWindow, w_.size() + 1))),
+        out_(w_.empty() ? 0 : static_cast<size_t>(kLandmarkWindow)) {}
+  int size() const override { return n_; }
+  const LandmarkFrame& frame(int i) const override {
+    assert(i >= 0 && i < n_);
+    if (w_.empty()) return raw(i);
+    Slot& o = out_[static_cast<size_t>(i) % out_.size()];
+    if (o.index != i) {
+      lowPassFrame([this](int j) -> const LandmarkFrame& { return raw(j); }, n_, i, w_, o.frame);
+      o.index = i;
+    }
+    return o.frame;
+  }
+  std::shared_ptr<const LandmarkFrameSource> lowPassed(const std::vector<double>& w) const override {
+    if (!w_.empty()) throw std::logic_error("the landmarks made on demand are low-passed once");
+    return std::make_shared<RetargetedFrames>(s_, n_, w);
+  }
+  std::shared_ptr<const LandmarkFrameSource> prefix(int n) const override {
+    return std::make_shared<RetargetedFrames>(s_, std::clamp(n, 0, n_), w_);
+  }
+
+ private:
+  struct Slot {
+    int index = -1;
+    LandmarkFrame frame;
+  };
+  const LandmarkFrame& raw(int j) const {
+    Slot& r = raw_[static_cast<size_t>(j) % raw_.size()];
+    if (r.index != j) {
+      retargetFrame(s_->model, data_, s_->motion, s_->model.first_frame + j, r.frame);
+      r.index = j;
+    }
+    return r.frame;
+  }
+  std::shared_ptr<const RetargetShared> s_;
+  int n_;
+  std::vector<double> w_;
+  mutable RetargetData data_;
+  mutable std::vector<Slot> raw_, out_;
+};
+}  // namespace
+
+LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options,
+                        bool on_demand) {
+  const auto shared =
+      std::make_shared<const RetargetShared>(RetargetShared{motion, makeRetargetModel(motion, robot, options)});
+  const RetargetModel& model = shared->model;
   RetargetData data(motion);
   LandmarkMotion out;
   out.rate = motion.rate;
@@ -609,21 +668,27 @@ LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const 
   out.actor_turn = model.actor_turn;
   out.leg_scale = model.leg_scale;
   for (int s = 0; s < 2; ++s) out.robot_leg_length[s] = model.robot_thigh[s] + model.robot_shank[s];
-  out.frames.resize(static_cast<size_t>(motion.num_frames - model.first_frame));
+  const int n = motion.num_frames - model.first_frame;
+  const bool made = on_demand && model.tasks != TaskMode::Stepping;  // stepping plans over the whole clip
+  if (!made) out.frames.resize(static_cast<size_t>(n));
   const std::array<int, 2> toe = toeJoints(motion, model);
   std::array<FootTrack, 2> feet;
   for (FootTrack& t : feet) {
-    t.heel.reserve(out.frames.size());
-    t.toe.reserve(out.frames.size());
+    t.heel.reserve(static_cast<size_t>(n));
+    t.toe.reserve(static_cast<size_t>(n));
   }
   for (int f = model.first_frame; f < motion.num_frames; ++f) {
-    retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);
+    if (made)
+      skeletonForwardKinematics(motion, f, data.X);  // the feet only (the frames are made when asked for)
+    else
+      retargetFrame(model, data, motion, f, out.frames[static_cast<size_t>(f - model.first_frame)]);
     for (int s = 0; s < 2; ++s) {  // data.X: the skeleton's placements at f (retargetFrame's FK)
       feet[s].heel.push_back(
           model.N.act(data.X[static_cast<size_t>(model.joint[static_cast<size_t>(idx(kAnkle[s]))])].p));
       feet[s].toe.push_back(model.N.act(data.X[static_cast<size_t>(toe[static_cast<size_t>(s)])].p));
     }
   }
+  if (made) out.frame_source = std::make_shared<RetargetedFrames>(shared, n, std::vector<double>());
   out.actor_contacts = detectContacts(feet, motion.rate, options.contacts);
   for (int s = 0; s < 2; ++s) {
     std::vector<double>& yaw = out.actor_foot_yaw[s];

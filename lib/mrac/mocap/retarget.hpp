@@ -162,6 +162,10 @@ void retargetFrame(const RetargetModel& model, RetargetData& data, const Skeleto
 /// the heel (the ankle joint) and the toe (of the joints below the ankle, the one farthest from it in the
 /// rest pose: a toe joint or end site; the ankle itself when there is none), in the normalised human
 /// world (z up, metres, human scale), over the frames kept (from first_frame).
-LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {});
+/// `on_demand` (issue 18): the frames are not made here but as they are asked for
+/// (LandmarkMotion::frame_source: the same frames; `motion` must then outlive the result and its
+/// copies); not for the stepping mode, whose planning reads the whole clip.
+LandmarkMotion retarget(const SkeletonMotion& motion, const Robot& robot, const RetargetOptions& options = {},
+                        bool on_demand = false);
 
 }  // namespace mrac

@@ -1,5 +1,6 @@
 #include "mrac/mocap/skeleton_motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mrac {
@@ -25,13 +26,77 @@ int SkeletonMotion::jointIndex(const std::string& name) const {
 }
 
 int SkeletonMotion::addFrame() {
+  if (spill && static_cast<int>(rotations.size() / std::max<size_t>(joints.size(), 1)) >= kMotionBlock) spillFrames();
   rotations.resize(rotations.size() + joints.size(), Eigen::Quaterniond::Identity());
   for (const auto& j : joints)
     if (j.track >= 0) translations.push_back(j.offset);
   return num_frames++;
 }
 
+void SkeletonMotion::spillFrames() {
+  if (!spill) throw std::logic_error(source + ": spillFrames without a spill");
+  const size_t nj = joints.size(), nt = static_cast<size_t>(num_tracks), width = 4 * nj + 3 * nt;
+  const int n = num_frames - spilled_frames;
+  if (n <= 0) return;
+  // Frames are spilled in blocks that start at multiples of kMotionBlock (spilledBlock reads them so).
+  if (spilled_frames % kMotionBlock != 0 && n > 0)
+    throw std::logic_error(source + ": frames spilled after a part block");
+  std::vector<double> row(width * static_cast<size_t>(n));
+  for (int f = 0; f < n; ++f) {
+    double* x = row.data() + static_cast<size_t>(f) * width;
+    for (size_t j = 0; j < nj; ++j) {
+      const Eigen::Quaterniond& q = rotations[static_cast<size_t>(f) * nj + j];
+      x[4 * j] = q.w(), x[4 * j + 1] = q.x(), x[4 * j + 2] = q.y(), x[4 * j + 3] = q.z();
+    }
+    for (size_t t = 0; t < nt; ++t)
+      for (int c = 0; c < 3; ++c)
+        x[4 * nj + 3 * t + static_cast<size_t>(c)] = translations[static_cast<size_t>(f) * nt + t](c);
+  }
+  spill->append(row.data(), row.size());
+  spilled_frames = num_frames;
+  rotations.clear();
+  translations.clear();
+}
+
+const SkeletonMotion::Block& SkeletonMotion::spilledBlock(int frame) const {
+  const int first = frame - frame % kMotionBlock;
+  if (block_.first == first) return block_;
+  const size_t nj = joints.size(), nt = static_cast<size_t>(num_tracks), width = 4 * nj + 3 * nt;
+  const int n = std::min(kMotionBlock, spilled_frames - first);
+  std::vector<double> row(width * static_cast<size_t>(n));
+  spill->read(static_cast<size_t>(first) * width, row.data(), row.size());
+  block_.first = -1;  // until read whole
+  block_.rotations.resize(static_cast<size_t>(n) * nj);
+  block_.translations.resize(static_cast<size_t>(n) * nt);
+  for (int f = 0; f < n; ++f) {
+    const double* x = row.data() + static_cast<size_t>(f) * width;
+    for (size_t j = 0; j < nj; ++j)
+      block_.rotations[static_cast<size_t>(f) * nj + j] =
+          Eigen::Quaterniond(x[4 * j], x[4 * j + 1], x[4 * j + 2], x[4 * j + 3]);
+    for (size_t t = 0; t < nt; ++t)
+      block_.translations[static_cast<size_t>(f) * nt + t] =
+          Vec3(x[4 * nj + 3 * t], x[4 * nj + 3 * t + 1], x[4 * nj + 3 * t + 2]);
+  }
+  block_.first = first;
+  return block_;
+}
+
+void SkeletonMotion::releaseFrames() {
+  std::vector<Eigen::Quaterniond>().swap(rotations);
+  std::vector<Vec3>().swap(translations);
+  block_ = Block();
+  spill.reset();
+  spilled_frames = 0;
+}
+
+bool SkeletonMotion::framesConsistent() const {
+  const size_t held = static_cast<size_t>(num_frames - spilled_frames);
+  return spilled_frames >= 0 && spilled_frames <= num_frames && (spilled_frames == 0 || spill) &&
+         rotations.size() == held * joints.size() && translations.size() == held * static_cast<size_t>(num_tracks);
+}
+
 void SkeletonMotion::keepFrames(int first, int count) {
+  if (spilled_frames > 0) throw std::logic_error(source + ": keepFrames of a spilled motion");
   if (first < 0 || count < 0 || first + count > num_frames)
     throw MocapError(source, 0,
                      "frames [" + std::to_string(first) + ", " + std::to_string(first + count) +
@@ -67,19 +132,20 @@ void validateSkeletonMotion(const SkeletonMotion& m) {
     if (m.joints[j].end_site && children[j] > 0) fail("end site '" + m.joints[j].name + "' has children");
   if (tracks != m.num_tracks)
     fail("num_tracks is " + std::to_string(m.num_tracks) + ", the joints have " + std::to_string(tracks));
-  if (m.rotations.size() != static_cast<size_t>(m.num_frames) * m.joints.size())
-    fail("expected " + std::to_string(m.num_frames) + " x " + std::to_string(m.joints.size()) + " rotations, got " +
-         std::to_string(m.rotations.size()));
-  if (m.translations.size() != static_cast<size_t>(m.num_frames) * static_cast<size_t>(m.num_tracks))
-    fail("expected " + std::to_string(m.num_frames) + " x " + std::to_string(m.num_tracks) + " translations, got " +
-         std::to_string(m.translations.size()));
-  for (size_t k = 0; k < m.rotations.size(); ++k)
-    if (!m.rotations[k].coeffs().allFinite() || std::abs(m.rotations[k].squaredNorm() - 1.0) > 1e-9)
-      fail("frame " + std::to_string(k / m.joints.size()) + ", joint '" + m.joints[k % m.joints.size()].name +
-           "': rotation is not a unit quaternion");
-  for (size_t k = 0; k < m.translations.size(); ++k)
-    if (!m.translations[k].allFinite())
-      fail("frame " + std::to_string(k / static_cast<size_t>(m.num_tracks)) + ": translation is not finite");
+  if (!m.framesConsistent())
+    fail("expected " + std::to_string(m.num_frames) + " frames of " + std::to_string(m.joints.size()) +
+         " rotations and " + std::to_string(m.num_tracks) + " translations, got " + std::to_string(m.spilled_frames) +
+         " spilled and " + std::to_string(m.rotations.size()) + " rotations, " + std::to_string(m.translations.size()) +
+         " translations in memory");
+  for (int f = 0; f < m.num_frames; ++f)
+    for (int j = 0; j < m.jointCount(); ++j) {
+      const Eigen::Quaterniond& q = m.rotation(f, j);
+      if (!q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 1e-9)
+        fail("frame " + std::to_string(f) + ", joint '" + m.joints[static_cast<size_t>(j)].name +
+             "': rotation is not a unit quaternion");
+      if (m.joints[static_cast<size_t>(j)].track >= 0 && !m.localTranslation(f, j).allFinite())
+        fail("frame " + std::to_string(f) + ": translation is not finite");
+    }
 }
 
 Eigen::Quaterniond eulerToQuaternion(const std::array<int, 3>& axes, const Vec3& angles) {

@@ -13,10 +13,13 @@
 #pragma once
 
 #include <array>
+#include <cassert>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "mrac/row_spill.hpp"
 #include "mrac/spatial.hpp"
 
 namespace mrac {
@@ -66,29 +69,69 @@ struct SkeletonMotion {
   std::vector<SkeletonJoint> joints;
   int num_tracks = 0;  // joints with an animated translation
   int num_frames = 0;
-  std::vector<Eigen::Quaterniond> rotations;  // num_frames × joints, frame-major: R_parent,j (unit)
-  std::vector<Vec3> translations;  // num_frames × num_tracks, frame-major, metres
+  // The frames in memory: frame f (≥ spilled_frames) at f − spilled_frames.
+  std::vector<Eigen::Quaterniond> rotations;  // frames × joints, frame-major: R_parent,j (unit)
+  std::vector<Vec3> translations;  // frames × num_tracks, frame-major, metres
+  // Spilled (issue 18: a long clip's frames not held in memory): frames [0, spilled_frames) are in
+  // `spill`, a row each of 4·joints + 3·num_tracks doubles (each rotation's w x y z, then the
+  // translations); addFrame moves the frames there a block of kMotionBlock at a time once `spill` is
+  // set, spillFrames all of them. Read back a block at a time (a const motion is read by one thread).
+  std::shared_ptr<RowSpill> spill;
+  int spilled_frames = 0;
+  static constexpr int kMotionBlock = 1024;
 
   int jointCount() const { return static_cast<int>(joints.size()); }
   /// Index of the joint named exactly `name`, -1 when absent.
   int jointIndex(const std::string& name) const;
+  /// The reference stays valid until a frame of another block (kMotionBlock frames) is read.
   const Eigen::Quaterniond& rotation(int frame, int joint) const {
-    return rotations[static_cast<size_t>(frame) * joints.size() + static_cast<size_t>(joint)];
+    if (frame < spilled_frames) return spilledBlock(frame).rotations[blockIndex(frame, joints.size(), joint)];
+    return rotations[static_cast<size_t>(frame - spilled_frames) * joints.size() + static_cast<size_t>(joint)];
   }
+  /// Of a frame in memory (frame ≥ spilled_frames: the reader's).
   Eigen::Quaterniond& rotation(int frame, int joint) {
-    return rotations[static_cast<size_t>(frame) * joints.size() + static_cast<size_t>(joint)];
+    assert(frame >= spilled_frames);
+    return rotations[static_cast<size_t>(frame - spilled_frames) * joints.size() + static_cast<size_t>(joint)];
   }
   /// The joint's translation from its parent at `frame` (the animated one, else the rest offset).
   Vec3 localTranslation(int frame, int joint) const {
     const int t = joints[static_cast<size_t>(joint)].track;
-    return t < 0 ? joints[static_cast<size_t>(joint)].offset
-                 : translations[static_cast<size_t>(frame) * static_cast<size_t>(num_tracks) + static_cast<size_t>(t)];
+    if (t < 0) return joints[static_cast<size_t>(joint)].offset;
+    if (frame < spilled_frames)
+      return spilledBlock(frame).translations[blockIndex(frame, static_cast<size_t>(num_tracks), t)];
+    return translations[static_cast<size_t>(frame - spilled_frames) * static_cast<size_t>(num_tracks) +
+                        static_cast<size_t>(t)];
   }
   Vec3 rootTranslation(int frame) const { return localTranslation(frame, 0); }
-  /// Appends one frame (identity rotations, rest translations) and returns its index.
+  /// Animated translation `track` of a frame in memory (frame ≥ spilled_frames: the reader's).
+  Vec3& translation(int frame, int track) {
+    assert(frame >= spilled_frames);
+    return translations[static_cast<size_t>(frame - spilled_frames) * static_cast<size_t>(num_tracks) +
+                        static_cast<size_t>(track)];
+  }
+  /// Appends one frame (identity rotations, rest translations) and returns its index; with `spill`,
+  /// first moves a full block of the frames in memory there.
   int addFrame();
-  /// Keeps frames [first, first + count) only.
+  /// Moves every frame in memory to `spill` (set). Throws what the spill throws.
+  void spillFrames();
+  /// Keeps frames [first, first + count) only (of a motion not spilled: std::logic_error otherwise).
   void keepFrames(int first, int count);
+  /// The frames released (the skeleton stays; num_frames too).
+  void releaseFrames();
+  /// Whether the frames held (in memory and spilled) are num_frames × joints and × num_tracks.
+  bool framesConsistent() const;
+
+ private:
+  struct Block {
+    int first = -1;
+    std::vector<Eigen::Quaterniond> rotations;
+    std::vector<Vec3> translations;
+  };
+  mutable Block block_;
+  const Block& spilledBlock(int frame) const;
+  static size_t blockIndex(int frame, size_t per_frame, int k) {
+    return static_cast<size_t>(frame % kMotionBlock) * per_frame + static_cast<size_t>(k);
+  }
 };
 
 /// Checks the invariants (parents before children, one root, end sites are leaves, sizes consistent,

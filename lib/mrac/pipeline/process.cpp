@@ -203,20 +203,20 @@ void releaseIkStatus(ik::JointTrajectory& t) {
 // to standing, hold) and the filter. The first cut whose output keeps its balance replaces the output;
 // the report stays the clip's (markStopped). The IK and the filter are causal, so up to the cut
 // (less the landmark smoothing's reach, 3σ) the new output is the old one.
-// The landmarks are made again from the motion (processMotion does not keep them past the IK; the
-// retargeting is deterministic and a small part of the time), and each cut shortens them in place
-// (each is a prefix of the one before).
+// The landmarks are made again from the motion as the IK asks for them (retarget on demand: neither
+// processMotion nor the cuts hold a clip's landmarks; the retargeting is deterministic and a small
+// part of the time), each cut the first frames of the clip's.
 void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& o, ClipOutput& out) {
   const FeasibilityReport lost = out.report;
   const double lead = out.trajectory.lead_in;
   const auto t_retarget = std::chrono::steady_clock::now();
-  LandmarkMotion cut = retarget(motion, robot, o.retarget);
+  LandmarkMotion cut = retarget(motion, robot, o.retarget, true);  // made as the IK asks for them
   cut.rate *= playbackSpeed(o, cut.leg_scale);
   out.seconds_retarget += since(t_retarget);
   for (double back : {0.5, 1.0, 2.0, 4.0, 8.0}) {
     const double until = std::max(lead, lost.lost_at - back);
     const size_t frames = static_cast<size_t>(std::floor((until - lead) * cut.rate + 1e-9)) + 1;
-    cut.frames.resize(std::min(cut.frames.size(), std::max<size_t>(frames, 2)));
+    cut.keepFirst(static_cast<int>(std::min<size_t>(cut.frameCount(), std::max<size_t>(frames, 2))));
     ClipOutput stop;
     const auto t0 = std::chrono::steady_clock::now();
     ik::IkSummary cut_summary;  // the clip's summary stays the whole clip's: the status not kept
@@ -226,7 +226,7 @@ void stopBeforeLoss(const Robot& robot, const SkeletonMotion& motion, const Pipe
     filterReference(robot, stop.trajectory, o, stop, &stop.trajectory);
     out.seconds_filter += stop.seconds_filter;
     if (!stop.report.lost) {
-      markStopped(stop.report, lost, lead + (cut.frames.size() - 1) / cut.rate);
+      markStopped(stop.report, lost, lead + (cut.frameCount() - 1) / cut.rate);
       out.trajectory = std::move(stop.trajectory);
       out.result = std::move(stop.result);
       out.report = std::move(stop.report);
@@ -248,7 +248,9 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
   if (!(o.speed > 0)) throw std::invalid_argument("speed must be positive");
   ClipOutput out;
   auto t0 = std::chrono::steady_clock::now();
-  out.landmarks = retarget(motion, robot, o.retarget);
+  // The landmarks made as the IK asks for them (the clip's are not held: 1.4 kB a frame), except for
+  // the stepping mode (its planning reads them whole).
+  out.landmarks = retarget(motion, robot, o.retarget, true);
   const double playback = playbackSpeed(o, out.landmarks.leg_scale);
   out.landmarks.rate *= playback;  // the same frames, played faster or slower
   out.seconds_retarget = since(t0);
@@ -263,15 +265,15 @@ ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const
     schedule = steppingIk(robot, out, ik_options, ik_progress, stepping_figures);
     out.ik_summary = ik::summarize(robot, out.trajectory);
     releaseIkStatus(out.trajectory);
-  } else {  // the landmarks are low-passed in place (no copy of the clip's; they are released after the IK),
-            // the status summarised as it goes (not kept)
+  } else {  // the landmarks made and low-passed as the IK asks for them (the clip's not held), the
+            // status summarised as it goes (not kept)
     out.trajectory = ik::solveIkInPlace(robot, out.landmarks, ik_options, ik_progress, &out.ik_summary,
                                         o.trajectory_spill ? o.trajectory_spill() : nullptr);
   }
   out.seconds_ik = since(t0);
-  const size_t clip_frames = out.landmarks.frames.size();
+  const size_t clip_frames = static_cast<size_t>(out.landmarks.frameCount());
   out.actor = decimateLandmarks(out.landmarks, out.trajectory.lead_in);  // bounded: for the report's viewer
-  std::vector<LandmarkFrame>().swap(out.landmarks.frames);  // the IK is done with them
+  out.landmarks.releaseFrames();  // the IK is done with them
   if (stepping)
     filterStepping(robot, out.trajectory, schedule, o, stepping_figures, out, &out.trajectory);
   else
