@@ -5,7 +5,7 @@
 # wall time, the control steps (from mrac's own summary line), and a least-squares line through
 # (steps, peak): the bytes per control step and the fixed part.
 # Usage: scripts/memory_bench.sh [BUILD_DIR]   (default build; needs the target mrac; MRAC=PATH: another binary)
-# MINUTES="1 10" by default (MINUTES="1 10 60": an hour at 200 Hz needs ~1.1 GB and about a minute today).
+# MINUTES="1 10" by default (MINUTES="1 10 60": an hour at 200 Hz peaked at 78 MB in about a minute, 2026-12-25).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}

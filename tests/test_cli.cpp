@@ -1444,14 +1444,24 @@ TEST(Cli, FullDiskIsAnOutputErrorWithNoTemporaries) {
   EXPECT_NE(log.find("cannot write in the output folder: File too large"), std::string::npos) << log;
   expectNoTemporaries(dir / "q");
   // A really full file system where one can be mounted (root, in a private mount namespace that ends
-  // with the shell): a 300 kB tmpfs, ENOSPC.
+  // with the shell): a 300 kB tmpfs. The clips are refused before the work (the disk they need is more
+  // than is free), the batch going on; with the check off (MRAC_SKIP_DISK_CHECK=1) the writes fail with
+  // ENOSPC.
   const fs::path mnt = dir / "mnt";
   fs::create_directories(mnt);
   if (shell("unshare -m true") == 0) {
-    const int rc = shell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + bin +
-                             "batch " + (dir / "in").string() + " -o " + (mnt / "o").string() +
-                             "; echo rc=\\$?; ls -a " + (mnt / "o").string() + "; }\"",
-                         &log);
+    auto full = [&](const std::string& env, const std::string& out) {
+      return shell("unshare -m sh -c \"mount -t tmpfs -o size=300k tmpfs " + mnt.string() + " && { " + env + bin +
+                       "batch " + (dir / "in").string() + " -o " + (mnt / out).string() + "; echo rc=\\$?; ls -a " +
+                       (mnt / out).string() + "; }\"",
+                   &log);
+    };
+    EXPECT_EQ(full("", "checked"), 0) << log;
+    EXPECT_NE(log.find("rc=7"), std::string::npos) << log;  // clips failed
+    EXPECT_NE(log.find("/mnt/checked: 0 MB free, "), std::string::npos) << log;
+    EXPECT_NE(log.find("in/b.bvh needs about "), std::string::npos) << log;
+    EXPECT_EQ(log.find(".h5"), std::string::npos) << log;
+    const int rc = full("MRAC_SKIP_DISK_CHECK=1 ", "o");
     EXPECT_EQ(rc, 0) << log;
     EXPECT_NE(log.find("rc=4"), std::string::npos) << log;
     EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;

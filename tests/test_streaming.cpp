@@ -315,6 +315,36 @@ TEST(Streaming, ClipFramesSpilledAreTheClipsFrames) {
   fs::remove_all(dir);
 }
 
+// The disk a run takes, estimated before the work (tool::clipDiskNeed), against what the demo clip's
+// run writes (the outputs, and while it runs the IK's trajectory and the clip's frames spilled); a
+// folder with less free space than that is refused before the work with what is free and needed.
+TEST(Streaming, DiskNeedIsEstimatedAndCheckedBeforeTheWork) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  tool::RunSettings s;
+  const SkeletonMotion motion = formats::readClip(MRAC_DATA_DIR "/demo_reach_wave.bvh", tool::clipReadOptions(s));
+  const fs::path dir = fs::temp_directory_path() / ("mrac_test_disk_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  runOutputs(robot, motion, s, dir, true);
+  double written = 0;
+  for (const auto& e : fs::directory_iterator(dir)) written += static_cast<double>(fs::file_size(e.path()));
+  const double steps = static_cast<double>(tool::controlSteps(motion, s));
+  written += steps * 8 * (robot.model.nq + 2 * robot.model.nv);  // the spills, gone once the run ends
+  written += 8.0 * (4 * motion.jointCount() + 3 * motion.num_tracks) * motion.num_frames;
+  const double need = tool::clipDiskNeed(motion, robot, s);
+  EXPECT_GT(need, written);
+  EXPECT_LT(need, 1.25 * written + 2e6) << written;
+  EXPECT_NO_THROW(tool::checkFreeSpace(dir.string(), 1.0, "this run"));
+  try {
+    tool::checkFreeSpace(dir.string(), 1e18, "this run");
+    ADD_FAILURE() << "no error";
+  } catch (const formats::OutputError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(dir.string() + ": ", 0), 0u) << m;
+    EXPECT_NE(m.find(" free, this run needs about 1000000000.0 GB"), std::string::npos) << m;
+  }
+  fs::remove_all(dir);
+}
+
 // A clip longer than kPageAllSteps: the page draws a selection of the rows (page_record.hpp), the same
 // selected from the record in memory and read from the streamed .h5. The demo clip played forwards and
 // backwards, 44 s.

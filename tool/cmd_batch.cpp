@@ -359,6 +359,11 @@ int run_batch(CLI::App* sub, BatchOptions& o) {
           ro.frame_spill = formats::fileRowSpills(fs::path(paths.h5).parent_path().string(), "the clip's frames");
           const SkeletonMotion motion = formats::readClip(job.path, ro);
           checkClipWorkload(motion, s);  // its work under its ceilings (else the clip fails, the batch goes on)
+          try {  // its disk (else the clip fails and the batch goes on: a shorter clip may still fit)
+            checkFreeSpace(fs::path(paths.h5).parent_path().string(), clipDiskNeed(motion, robot, s), job.path);
+          } catch (const formats::OutputError& e) {
+            throw std::runtime_error(e.what());
+          }
           PipelineOptions po = popt;
           streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary (issue 18)
           const ClipOutput out = processMotion(robot, motion, po);

@@ -77,6 +77,7 @@ int run_run(CLI::App* sub, RunOptions& o) {
       throw formats::OutputError(busy);
     std::error_code ec;
     fs::create_directories(dir, ec);
+    checkFreeSpace(existingFolderOf(dir), clipDiskNeed(motion, robot, s), "the run of " + o.clip);
     const ClipPaths paths = clipPaths(dir, name, s.exports);
     PipelineOptions po = pipelineOptions(s);
     streamRecord(po, paths.h5, robot, s);  // the record to the .h5's temporary as it is made (issue 18)

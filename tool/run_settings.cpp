@@ -1,5 +1,6 @@
 #include "run_settings.hpp"
 
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -543,6 +544,31 @@ void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s) {
                                   boundText(kMaxSimulationSteps) +
                                   ": raise --sim-timestep, raise --speed, or cut the clip");
   }
+}
+
+double clipDiskNeed(const SkeletonMotion& motion, const Robot& robot, const RunSettings& s) {
+  const double steps = static_cast<double>(controlSteps(motion, s));
+  const double nq = robot.model.nq, nv = robot.model.nv, nj = nv - 6;
+  const double h5 = 8 * (2 * (nq + 3 * nv) + 140 + (s.link_poses ? 7.0 * robot.model.nb : 0.0));
+  const double csv = 13 * (1 + 2 * nj + (s.csv_effort ? nj : 0) + (s.csv_base ? 13 : 0));
+  const double trajectory = 8 * (nq + 2 * nv);
+  const double frames = 8 * (4.0 * motion.jointCount() + 3.0 * motion.num_tracks) * motion.num_frames;
+  return steps * (h5 + csv + trajectory) + frames + 2e6;  // the page (under 1 MB), the report and the rest
+}
+
+void checkFreeSpace(const std::string& folder, double need, const std::string& what) {
+  if (const char* skip = std::getenv("MRAC_SKIP_DISK_CHECK"); skip && std::string(skip) == "1") return;
+  struct statvfs v {};
+  if (::statvfs(folder.c_str(), &v) != 0) return;
+  const double free = static_cast<double>(v.f_bavail) * static_cast<double>(v.f_frsize);
+  if (free >= need) return;
+  auto size = [](double b) {
+    char t[64];
+    std::snprintf(t, sizeof t, b >= 1e9 ? "%.1f GB" : "%.0f MB", b >= 1e9 ? b / 1e9 : b / 1e6);
+    return std::string(t);
+  };
+  throw formats::OutputError(folder + ": " + size(free) + " free, " + what + " needs about " + size(need) +
+                             ": free some space or write the outputs elsewhere (-o)");
 }
 
 int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning) {

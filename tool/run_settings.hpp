@@ -94,6 +94,16 @@ long controlSteps(const SkeletonMotion& motion, const RunSettings& s);
 /// simulation steps) pass their ceiling, naming the clip, its duration and the flags that make the
 /// count. Throws std::invalid_argument (a usage error).
 void checkClipWorkload(const SkeletonMotion& motion, const RunSettings& s);
+/// The disk a clip's run takes in its output folder, bytes, estimated from its control steps and the
+/// robot: the .h5 (q, v, a, τ and the reference's, the other 140 doubles a step, the links' poses with
+/// --link-poses), robot.csv (about 13 characters a value), the page (a few MB at most) and, while the
+/// clip runs, the IK's trajectory (nq + 2 nv doubles a step) and the clip's frames spilled.
+double clipDiskNeed(const SkeletonMotion& motion, const Robot& robot, const RunSettings& s);
+/// Throws formats::OutputError when `folder`'s file system has less than `need` bytes free for this
+/// user (statvfs), naming the folder, what is free and what `what` needs: refused before the work, not
+/// an hour into it. Nothing when the free space cannot be read, or with MRAC_SKIP_DISK_CHECK=1 in the
+/// environment (a compressing file system, where the outputs take less than they hold).
+void checkFreeSpace(const std::string& folder, double need, const std::string& what);
 /// The clips `batch` processes at once: `requested`, capped at the machine's cores (with a warning in
 /// `warning`) unless `over_cores`, and never more than the clips.
 int batchJobs(int requested, bool over_cores, size_t clips, std::string* warning);
