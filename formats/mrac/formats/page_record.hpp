@@ -30,8 +30,8 @@ struct PageRecord {
   ClipResult rows;
   std::vector<int> step;  // the output's step of each row, increasing
   int steps = 0;  // the output's steps
-  /// The snapshots' times (each a kept row's time) when the rows are a selection; empty when every row
-  /// is kept (the page's defaults then apply to the rows as to the record).
+  /// The snapshots' times (each a kept row's time) when the rows are a selection; when every row is
+  /// kept, the times given (empty: the page's defaults then apply to the rows as to the record).
   std::vector<double> snapshot_times;
   bool everyRow() const { return static_cast<int>(step.size()) == steps; }
 };
