@@ -638,6 +638,46 @@ TEST(TorsoPreview, SolvesThePendulumAndMatchesItsBoundedSolution) {
   EXPECT_THROW(planTorsoPreview(r, z, sup, box(), 0.0, 0.0, po), std::invalid_argument);
 }
 
+// The plan from per-step corrections (stepping: each step on its own support). A reference ZMP held at
+// the middle while the support switches from one sole's box to another's, 0.3 m ahead (a step), then
+// back: zmpCorrection against each step's support, then the plan, puts the pendulum's ZMP on each
+// step's own target; the torso starts moving towards the new support about T before the switch. The
+// per-step plan with one support throughout is the fixed-support plan to the bit.
+TEST(TorsoPreview, PerStepSupportsPutThePendulumsZmpInEachStepsSupport) {
+  const Robot& r = asimo();
+  const double dt = 0.005;
+  const int n = 1200, k1 = 400, k2 = 800;  // the second support from 2 s to 4 s
+  const Vec2 shift(0.3, 0.0);
+  std::vector<Vec2> z(n, Vec2(0.15, 0.0));
+  ZmpPreviewOptions po;
+  const ConvexPolygon a = box().shrunk(po.margin);
+  Vec2 v[4];
+  for (int i = 0; i < 4; ++i) v[i] = box().vertex(i) + shift;
+  const ConvexPolygon b = ConvexPolygon::hull(v, 4).shrunk(po.margin);
+  auto target = [&](int k) -> const ConvexPolygon& { return k >= k1 && k < k2 ? b : a; };
+  std::vector<Vec2> d(n);
+  for (int k = 0; k < n; ++k) d[k] = zmpCorrection(target(k), z[k], true);
+  EXPECT_NEAR(d[0].x(), -0.06, 1e-12);  // onto the first box's front edge (0.1 − 0.01 margin)
+  EXPECT_NEAR(d[k1].x(), 0.06, 1e-12);  // onto the second box's back edge (0.2 + 0.01)
+  EXPECT_EQ(zmpCorrection(a, z[0], false), Vec2::Zero());  // in flight: none
+  const TorsoPreview p = planTorsoPreview(r, d, 0.0, dt, po);
+  const double T2 = p.com_height / po.gravity, T = std::sqrt(T2);
+  double worst = 0;
+  for (int k = 0; k < n; ++k) {
+    const Vec2 zmp = z[k] + p.rho * (p.p[k].head<2>() - T2 * p.a[k].head<2>());
+    worst = std::max(worst, target(k).signedDistance(zmp));
+  }
+  std::printf("per-step supports: the pendulum's ZMP inside each step's target to %.2e m (offset up to %.1f cm)\n",
+              worst, 100 * p.max_offset);
+  EXPECT_LT(worst, 1e-9);
+  const int ahead = k1 - static_cast<int>(T / dt);
+  EXPECT_GT(p.v[ahead].x(), 0.0);  // moving towards the second support before it is the support
+  const TorsoPreview fixed = planTorsoPreview(r, z, std::vector<char>(n, 1), box(), 0.0, dt, po);
+  for (int k = 0; k < n; ++k) d[k] = zmpCorrection(a, z[k], true);
+  const TorsoPreview same = planTorsoPreview(r, d, 0.0, dt, po);
+  for (int k = 0; k < n; ++k) ASSERT_EQ(same.p[k], fixed.p[k]) << k;
+}
+
 // ρ, the CoM's displacement per torso displacement with the soles fixed, by finite differences of the
 // double-support solve, against the linearisation from the CoM Jacobian and the legs' rate matrix
 // (q̇_legs = L v_B): ∂c/∂p_B = J_c,base + J_c,legs L, its linear-velocity columns.

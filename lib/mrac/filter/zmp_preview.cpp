@@ -34,17 +34,30 @@ double comPerTorsoDisplacement(const Robot& robot) {
   return rho > 0.05 && rho <= 1.5 ? rho : 1.0;
 }
 
+Vec2 zmpCorrection(const ConvexPolygon& target, const Vec2& zmp, bool supported) {
+  if (!supported || !zmp.allFinite() || target.signedDistance(zmp) <= 0) return Vec2::Zero();
+  return target.project(zmp) - zmp;
+}
+
 TorsoPreview planTorsoPreview(const Robot& robot, const std::vector<Vec2>& zmp, const std::vector<char>& supported,
                               const ConvexPolygon& support_shrunk, double ground_z, double dt,
                               const ZmpPreviewOptions& options) {
   if (zmp.size() != supported.size())
     throw std::invalid_argument("planTorsoPreview: " + std::to_string(zmp.size()) + " ZMPs but " +
                                 std::to_string(supported.size()) + " support flags");
-  if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("planTorsoPreview: dt must be positive");
   if (!(options.margin >= 0) || !std::isfinite(options.margin))
     throw std::invalid_argument("planTorsoPreview: the margin must be non-negative");
+  const ConvexPolygon target = support_shrunk.shrunk(options.margin);
+  std::vector<Vec2> d(zmp.size());
+  for (size_t k = 0; k < zmp.size(); ++k) d[k] = zmpCorrection(target, zmp[k], supported[k] != 0);
+  return planTorsoPreview(robot, d, ground_z, dt, options);
+}
+
+TorsoPreview planTorsoPreview(const Robot& robot, const std::vector<Vec2>& d, double ground_z, double dt,
+                              const ZmpPreviewOptions& options) {
+  if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("planTorsoPreview: dt must be positive");
   TorsoPreview out;
-  const int n = static_cast<int>(zmp.size());
+  const int n = static_cast<int>(d.size());
   out.p.assign(n, Vec3::Zero());
   out.v.assign(n, Vec3::Zero());
   out.a.assign(n, Vec3::Zero());
@@ -53,13 +66,8 @@ TorsoPreview planTorsoPreview(const Robot& robot, const std::vector<Vec2>& zmp, 
   out.com_height = centerOfMass(robot.model, data, robot.standing_q).z() - ground_z;
   out.rho = comPerTorsoDisplacement(robot);
   if (!(out.com_height > 0)) return out;  // nothing to stand on: no preview
-
-  const ConvexPolygon target = support_shrunk.shrunk(options.margin);
-  std::vector<Vec2> d(n, Vec2::Zero());
   for (int k = 0; k < n; ++k) {
-    if (!supported[k] || !zmp[k].allFinite()) continue;
-    if (target.signedDistance(zmp[k]) <= 0) continue;
-    d[k] = target.project(zmp[k]) - zmp[k];
+    if (d[k].isZero(0)) continue;
     out.max_correction = std::max(out.max_correction, d[k].norm());
     ++out.steps_corrected;
   }

@@ -58,4 +58,13 @@ TorsoPreview planTorsoPreview(const Robot& robot, const std::vector<Vec2>& zmp, 
                               const ConvexPolygon& support_shrunk, double ground_z, double dt,
                               const ZmpPreviewOptions& options = {});
 
+/// d_k for one step: the ZMP `zmp` projected onto `target` (the step's support shrunk by the filter's
+/// margin and then the preview's), minus the ZMP; 0 inside, in flight or for a non-finite ZMP.
+Vec2 zmpCorrection(const ConvexPolygon& target, const Vec2& zmp, bool supported);
+
+/// The preview for the ZMP corrections d (one per step, zmpCorrection's; each step may have its own
+/// support, as a stepping clip's): the same plan as planTorsoPreview from there on.
+TorsoPreview planTorsoPreview(const Robot& robot, const std::vector<Vec2>& correction, double ground_z, double dt,
+                              const ZmpPreviewOptions& options = {});
+
 }  // namespace mrac

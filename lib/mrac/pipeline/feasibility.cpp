@@ -98,7 +98,8 @@ void markLost(FeasibilityReport& rep, double lost_at, const std::string& reason)
                          " (the reference ZMP is outside the support for " + fmt(rep.reference_time_outside_true) +
                          " s, outside the support shrunk by " + fmt(100 * rep.support_margin, 1) + " cm for " +
                          fmt(rep.reference_time_outside) + " s, up to " + lengthText(rep.reference_max_excursion) +
-                         " beyond it: this motion cannot be balanced standing in place)");
+                         (rep.stepping.used ? " beyond it: this motion cannot be balanced on these footholds)"
+                                            : " beyond it: this motion cannot be balanced standing in place)"));
   // What the reference breaks whatever the filter does (it moves only the torso): the torque limits of
   // joints off the legs. The legs' reference torques depend on a ground wrench the filter changes.
   size_t n = 0;

@@ -42,13 +42,14 @@ double stanceDrift(const Robot& robot, const ClipResult& r, const ik::SteppingSc
   return drift;
 }
 
-void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::SteppingSchedule& schedule,
-                    const PipelineOptions& o, const FeasibilityReport::Stepping& figures, ClipOutput& out,
-                    ik::JointTrajectory* adopt) {
-  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
-  if (schedule.size() != ref.size())
-    throw std::invalid_argument("the stepping schedule has " + std::to_string(schedule.size()) +
-                                " samples for a reference of " + std::to_string(ref.size()));
+namespace {
+// One run of the filter over a stepping reference, each step on its own support (with the torso
+// preview when given): out.result with the stance per step, out.report with the reference past a
+// loss (record_reference false: the reference's q, v, a are not copied in). correction: d_k of every step
+// (zmp_preview.hpp) against that step's shrunk support, for planning a preview.
+void runStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::SteppingSchedule& schedule,
+                 const PipelineOptions& o, const TorsoPreview* preview, bool record_reference, ClipOutput& out,
+                 std::vector<Vec2>* correction) {
   const auto t0 = std::chrono::steady_clock::now();
   FilterOptions fo = o.filter;
   fo.dt = 1.0 / ref.rate;
@@ -56,13 +57,25 @@ void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik
   fo.optimise_staggered = true;
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
-  ClipRecorder rec(robot, ref.rate, ref.size(), adopt == nullptr);
+  ClipRecorder rec(robot, ref.rate, ref.size(), record_reference);
   auto feet = [&](int k) {
     const bool stance[2] = {schedule.stance[0][k] != 0, schedule.stance[1][k] != 0};
     const Pose sole[2] = {schedule.sole[0][k], schedule.sole[1][k]};
     const Vec6 tw[2] = {schedule.sole_velocity[0][k], schedule.sole_velocity[1][k]};
     const Vec6 ac[2] = {schedule.sole_acceleration[0][k], schedule.sole_acceleration[1][k]};
     filter.setFeet(stance, sole, tw, ac);
+    if (preview) filter.setTorsoPreview(preview->p[k], preview->v[k], preview->a[k]);
+  };
+  if (correction) correction->assign(ref.size(), Vec2::Zero());
+  auto keep = [&](int k, const FilterStep& st) {
+    if (!correction) return;
+    const ZmpResult& z = st.zmp_reference;
+    Vec2 d = zmpCorrection(filter.supportShrunk().shrunk(o.preview_options.margin), z.p.head<2>(), z.supported);
+    // No more than the torso's offset limit: a larger correction (the reference ZMP metres off where its
+    // vertical force nears 0) cannot be made, and planned in full it would pull the torso past the limit
+    // long before it.
+    if (d.norm() > fo.max_torso_offset) d *= fo.max_torso_offset / d.norm();
+    (*correction)[k] = d;
   };
   int lost_at = -1;
   std::string lost_reason;
@@ -74,6 +87,7 @@ void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik
       lost_reason = st.lost_reason;
       break;
     }
+    keep(k, st);
     rec.record(k / ref.rate, st, ref.q[k], ref.v[k], ref.a[k]);
     if (o.progress) o.progress("filter", k + 1, ref.size());
   }
@@ -89,23 +103,78 @@ void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik
   out.report = assessFeasibility(robot, r, fo.support_margin, o.feasibility);
   FeasibilityReport& rep = out.report;
   rep.reference_duration = ref.size() / ref.rate;
-  rep.preview_mode = previewModeName(PreviewMode::Off);
   if (lost_at >= 0) {
     for (int k = lost_at; k < ref.size(); ++k) {  // the reference past the loss, on its own supports
       feet(k);
       const FilterStep& st = filter.step(ref.q[k], ref.v[k], ref.a[k]);
+      keep(k, st);
       const ZmpResult& z = st.zmp_reference;
       addReferenceStep(rep, z.supported, st.reference_distance,
                        z.supported ? filter.support().signedDistance(z.p.head<2>()) : INFINITY, fo.dt);
       addReferenceTorques(rep, robot.model, st.tau_reference);
     }
+    rep.stepping.used = true;  // the loss's wording (the footholds' supports, not standing in place)
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
+  if (preview) {
+    rep.preview_used = true;
+    rep.preview_max_offset = preview->max_offset;
+    rep.preview_max_correction = preview->max_correction;
+    rep.preview_com_height = preview->com_height;
+    rep.preview_rho = preview->rho;
+  }
+}
+}  // namespace
+
+void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::SteppingSchedule& schedule,
+                    const PipelineOptions& o, const FeasibilityReport::Stepping& figures, ClipOutput& out,
+                    ik::JointTrajectory* adopt) {
+  if (ref.size() == 0) throw std::invalid_argument("the reference trajectory is empty");
+  if (schedule.size() != ref.size())
+    throw std::invalid_argument("the stepping schedule has " + std::to_string(schedule.size()) +
+                                " samples for a reference of " + std::to_string(ref.size()));
+  const bool plan = o.preview != PreviewMode::Off;
+  std::vector<Vec2> correction;
+  runStepping(robot, ref, schedule, o, nullptr, adopt == nullptr, out, plan ? &correction : nullptr);
+  // The torso preview over the stepping supports (gait initiation: a clip that starts mid-walk asks
+  // the standing robot for the actor's speed within the lead-in): planned as filterTrajectory's, the
+  // correction of each step against that step's support; kept when it balances, or when both lose
+  // balance and it loses later.
+  if (plan && (o.preview == PreviewMode::On || out.report.lost || out.report.foot_unloaded_time > 0)) {
+    FilterOptions fo = o.filter;
+    fo.dt = 1.0 / ref.rate;
+    MracFilter probe(robot, fo);  // the ground the filter has at the first reference state
+    probe.reset(ref.q[0], ref.v[0]);
+    const TorsoPreview preview = planTorsoPreview(robot, correction, probe.groundHeight(), fo.dt, o.preview_options);
+    ClipOutput second;
+    runStepping(robot, ref, schedule, o, &preview, adopt == nullptr, second, nullptr);
+    out.seconds_filter += second.seconds_filter;
+    const FeasibilityReport& a = out.report;
+    const FeasibilityReport& b = second.report;
+    const bool better = o.preview == PreviewMode::On ||
+                        (!b.lost && (a.lost || b.foot_unloaded_time < a.foot_unloaded_time)) ||
+                        (a.lost && b.lost && b.lost_at > a.lost_at);
+    if (better) {
+      const FeasibilityReport first = std::move(out.report);
+      out.result = std::move(second.result);
+      out.report = std::move(second.report);
+      if (first.lost) {
+        out.report.preview_lost_without_at = first.lost_at;
+        out.report.preview_lost_without_reason = first.lost_reason;
+      } else {
+        out.report.preview_unloaded_without = first.foot_unloaded_time;
+      }
+      if (!out.report.lost) markPreviewed(out.report);
+    }
+  }
+  out.report.preview_mode = previewModeName(o.preview);
+  ClipResult& r = out.result;
+  FeasibilityReport& rep = out.report;
   rep.stepping = figures;
   rep.stepping.max_stance_drift = stanceDrift(robot, r, schedule);
   for (int k = 0; k < r.steps(); ++k) {
     const int n = schedule.stance[0][k] + schedule.stance[1][k];
-    (n == 2 ? rep.stepping.double_support_time : rep.stepping.single_support_time) += n > 0 ? fo.dt : 0.0;
+    (n == 2 ? rep.stepping.double_support_time : rep.stepping.single_support_time) += n > 0 ? 1.0 / ref.rate : 0.0;
   }
   if (adopt && r.reference_tau.rows() == r.steps()) {
     r.reference_q = std::move(adopt->q);

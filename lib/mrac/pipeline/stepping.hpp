@@ -18,8 +18,9 @@ ik::SteppingSchedule steppingIk(const Robot& robot, ClipOutput& out, const ik::I
 
 /// The filter over a stepping reference, each step on its own support: out.result (with the stance per
 /// step), out.report (its stepping figures: `figures` with the output's stance drift and support times).
-/// No torso preview and no stop before a loss (the output ends at the lost step). adopt: as
-/// filterTrajectory's (the reference's tables moved into the record).
+/// The torso preview as options.preview asks (auto: planned when the filter without it loses balance or
+/// unloads a foot), its ZMP corrections against each step's own support; no stop before a loss (the
+/// output ends at the lost step). adopt: as filterTrajectory's (the reference's tables moved in).
 void filterStepping(const Robot& robot, const ik::JointTrajectory& reference, const ik::SteppingSchedule& schedule,
                     const PipelineOptions& options, const FeasibilityReport::Stepping& figures, ClipOutput& out,
                     ik::JointTrajectory* adopt);
