@@ -25,6 +25,7 @@
 #include "test_util.hpp"
 #if MRAC_TEST_WITH_MUJOCO
 #include "mrac/formats/mjcf_writer.hpp"
+#include "mrac/verify/replay.hpp"
 #include "mujoco_util.hpp"
 #endif
 
@@ -261,6 +262,56 @@ TEST(Stepping, SyntheticWalkKeepsItsFootholdsAndItsZmpInTheCurrentSupport) {
   EXPECT_GT(rep.reference_time_outside, 0) << "the reference must leave the support for the filter to matter";
   EXPECT_NE(rep.verdict, Verdict::Infeasible) << (rep.reasons.empty() ? "" : rep.reasons.front());
 }
+
+#if MRAC_TEST_WITH_MUJOCO
+// Issue 12 item 6: the synthetic walk's filtered output replayed in MuJoCo (real contacts, the joints
+// driven by PD plus the output torques, the base free) with its stance schedule goes through the whole
+// clip: every landing, no fall, standing feet not sliding. Replayed as a standing clip (no schedule:
+// both feet judged throughout) the same motion tips at the first lift-off, earlier: the schedule is
+// what the verdict reads. Known open (docs/stepping.md "Measured"): each landing takes 0.2-0.25 s to
+// come flat (a sole corner more than 1 mm up), so the verdict is "tips", not yet "walks the clip". The
+// unfiltered reference, replayed the same way, is reported beside it.
+TEST(Stepping, SyntheticWalkWalksInMuJoCo) {
+  const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
+  const SyntheticWalk w = makeWalk(robot, 0.6, 0.4, 0.08);
+  ClipOutput out;
+  out.landmarks = w.lm;
+  FeasibilityReport::Stepping figures;
+  const ik::SteppingSchedule sched = steppingIk(robot, out, ik::IkOptions(), {}, figures);
+  filterStepping(robot, out.trajectory, sched, PipelineOptions(), figures, out, nullptr);
+  const ClipResult& r = out.result;
+  ASSERT_FALSE(out.report.lost);
+  const formats::RobotFiles files = formats::readRobotFiles(MRAC_MODELS_DIR "/asimo", "");
+  formats::MjcfOptions mo;
+  mo.joint_limits = true;
+  mo.floor = true;
+  mo.soles = formats::mjcfSoles(files.config);
+  const std::string mjcf = formats::writeMjcf(formats::configuredDescription(files.urdf, files.config), mo);
+  const verify::ReplayOptions ro;
+  const verify::ReplayResult walk = verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau, &r.stance}, ro);
+  const verify::ReplayResult standing = verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau}, ro);
+  const verify::ReplayResult ref =
+      verify::replay(robot, mjcf, {r.rate, &r.reference_q, &r.reference_v, &r.reference_tau, &r.stance}, ro);
+  for (const auto& [name, p] : {std::pair<const char*, const verify::ReplayResult*>{"filtered", &walk},
+                                {"filtered, no schedule", &standing},
+                                {"reference", &ref}})
+    std::printf("%s: %s, %d of %d steps, %d landings, slip right %.2f left %.2f cm: %s\n", name,
+                verify::replayVerdictName(p->verdict), p->steps, p->trajectory_steps, p->landings, 100 * p->max_slip[0],
+                100 * p->max_slip[1], p->reasons.empty() ? "" : p->reasons.front().c_str());
+  EXPECT_TRUE(walk.stepping);
+  EXPECT_NE(walk.verdict, verify::ReplayVerdict::Falls) << (walk.reasons.empty() ? "" : walk.reasons.front());
+  EXPECT_EQ(walk.steps, r.steps()) << "the whole clip";
+  EXPECT_EQ(walk.landings, w.swings[0] + w.swings[1]);
+  EXPECT_LT(walk.slide_time, 0.0) << "a standing foot slid";
+  for (int s = 0; s < 2; ++s) EXPECT_LT(walk.max_slip[s], ro.slip_limit);
+  EXPECT_FALSE(standing.stepping);
+  EXPECT_EQ(standing.landings, 0);
+  EXPECT_EQ(standing.verdict, verify::ReplayVerdict::Tips) << "a lifted foot is not flat";
+  EXPECT_GE(standing.tip_time, 0.0);
+  if (walk.tip_time >= 0) EXPECT_LT(standing.tip_time, walk.tip_time) << "judged before the first landing";
+  EXPECT_THROW(verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau, &r.foot_force[0]}, ro), std::invalid_argument);
+}
+#endif
 
 // DoubleSupport with moving soles: the leg rates it gives (and the accelerations) are the derivatives of
 // the leg angles it solves for soles moving along a known path (central differences).

@@ -127,11 +127,13 @@ verify::Verification verifyClip(const std::string& robot_arg, const std::string&
     if (!s.sim_step_check) return at(o.timestep);
     return verify::replayWithStepCheck(at, o.timestep, seconds, kMaxSimulationSteps);
   };
-  v.filtered = replay({r.rate, &r.q, &r.v, &r.tau});
+  // A stepping output replays with its stance schedule: only standing feet are judged (walks, slides, falls).
+  const Table* stance = r.stance.rows() == r.steps() && r.steps() > 0 ? &r.stance : nullptr;
+  v.filtered = replay({r.rate, &r.q, &r.v, &r.tau, stance});
   v.filtered_agreement = verify::copAgreement(v.filtered.series, r.zmp_output);
   if (r.reference_q.rows() == r.steps()) {
     v.has_reference = true;
-    v.reference = replay({r.rate, &r.reference_q, &r.reference_v, &r.reference_tau});
+    v.reference = replay({r.rate, &r.reference_q, &r.reference_v, &r.reference_tau, stance});
     v.reference_agreement = verify::copAgreement(v.reference.series, r.zmp_reference);
   }
   return v;

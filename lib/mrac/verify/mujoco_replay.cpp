@@ -209,8 +209,26 @@ void startAt(const Model& model, Simulation& sim, const double* q0) {
 // updates the summary, and says whether the robot has fallen (or MuJoCo diverged).
 class StepMeter {
  public:
-  StepMeter(const Simulation& sim, const ReplayOptions& opt, ReplayResult& res) : sim_(sim), opt_(opt), res_(res) {
+  StepMeter(const Simulation& sim, const ReplayOptions& opt, ReplayResult& res, const Table* stance)
+      : sim_(sim), opt_(opt), res_(res), stance_(stance) {
     res_.min_total_normal_force = INFINITY;
+    res_.stepping = stance_ != nullptr;
+    for (int s = 0; s < 2; ++s) anchor_[s] = sim_.sole0[s];
+  }
+
+  // Stepping: whether foot s stands at step k (time t), and from where its slip is measured: a stance
+  // that began after the start is re-anchored at the foot's position until landing_grace has passed.
+  void stance(int k, double t) {
+    for (int s = 0; s < 2; ++s) {
+      const bool stands = stance_ == nullptr || (*stance_)(k, s) != 0;
+      if (stands && !standing_[s] && k > 0) {
+        stance_from_[s] = t;
+        ++res_.landings;
+      }
+      standing_[s] = stands;
+      checked_[s] = stands && (k == 0 || stance_ == nullptr || t - stance_from_[s] >= opt_.landing_grace - 1e-12);
+      if (stands && !checked_[s]) anchor_[s] = sim_.soleCentre(s);
+    }
   }
 
   void before() {
@@ -220,7 +238,7 @@ class StepMeter {
     z_sim_ = d->xpos[3 * sim_.L.base_body + 2];
     p_sim_ = Vec3(d->xpos[3 * sim_.L.base_body], d->xpos[3 * sim_.L.base_body + 1], z_sim_);
     for (int s = 0; s < 2; ++s) {
-      slip_[s] = sim_.soleCentre(s) - sim_.sole0[s];
+      slip_[s] = checked_[s] ? Vec2(sim_.soleCentre(s) - anchor_[s]) : Vec2(Vec2::Zero());
       corner_lift_[s].clear();
       for (int g : sim_.L.corner_geoms[s]) corner_lift_[s].push_back(d->geom_xpos[3 * g + 2] - m->geom_size[3 * g]);
     }
@@ -273,7 +291,7 @@ class StepMeter {
       S.corners[s].append(static_cast<double>(n));
       S.slip[s].append(slip_[s].norm());
       res_.max_slip[s] = std::max(res_.max_slip[s], slip_[s].norm());
-      if (n < res_.corners_per_foot[s]) {
+      if (n < res_.corners_per_foot[s] && checked_[s]) {  // a standing foot not flat (a swing foot is off)
         res_.not_flat_time[s] += period;
         not_flat_run_[s] += period;
         if (not_flat_run_[s] >= opt_.tip_time - 1e-12 && res_.tip_time < 0)
@@ -317,6 +335,10 @@ class StepMeter {
   std::vector<double> corner_lift_[2];
   double step_lift_[2] = {0, 0};
   double not_flat_run_[2] = {0, 0};
+  const Table* stance_;  // null: both feet stand throughout
+  bool standing_[2] = {true, true}, checked_[2] = {true, true};
+  double stance_from_[2] = {0, 0};
+  Vec2 anchor_[2];  // where a standing foot's slip is measured from
 };
 
 // The verdict and its sentences from the summary figures. `z_ref_last`: the reference pelvis height
@@ -337,18 +359,22 @@ void judge(ReplayResult& res, const ReplayOptions& opt, double weight, double z_
   } else if (res.slide_time >= 0) {
     res.verdict = ReplayVerdict::Slides;
   }
+  const std::string standing = res.stepping ? "a standing foot" : "a foot";
   if (res.tip_time >= 0)
-    res.reasons.push_back("a foot tips at t = " + fmt(res.tip_time) + " s (a sole corner more than " +
+    res.reasons.push_back(standing + " tips at t = " + fmt(res.tip_time) + " s (a sole corner more than " +
                           fmt(1000 * opt.lift_tolerance, 1) + " mm above the floor; right " +
                           fmt(res.not_flat_time[0], 2) + " s, left " + fmt(res.not_flat_time[1], 2) + " s not flat)");
   if (res.slide_time >= 0)
-    res.reasons.push_back("a foot slides at t = " + fmt(res.slide_time) + " s (largest slip right " +
+    res.reasons.push_back(standing + " slides at t = " + fmt(res.slide_time) + " s (largest slip right " +
                           fmt(100 * res.max_slip[0], 1) + " cm, left " + fmt(100 * res.max_slip[1], 1) + " cm, limit " +
                           fmt(100 * opt.slip_limit, 1) + " cm)");
   if (res.verdict == ReplayVerdict::Stands)
-    res.reasons.push_back("stands: feet flat, slip under " + fmt(100 * opt.slip_limit, 1) + " cm (right " +
-                          fmt(100 * res.max_slip[0], 2) + ", left " + fmt(100 * res.max_slip[1], 2) +
-                          " cm), pelvis within " + fmt(res.max_base_error, 3) + " rad of its reference");
+    res.reasons.push_back(
+        (res.stepping && res.landings > 0
+             ? "walks the clip (" + std::to_string(res.landings) + " landings): standing feet flat, slip under "
+             : std::string("stands: feet flat, slip under ")) +
+        fmt(100 * opt.slip_limit, 1) + " cm (right " + fmt(100 * res.max_slip[0], 2) + ", left " +
+        fmt(100 * res.max_slip[1], 2) + " cm), pelvis within " + fmt(res.max_base_error, 3) + " rad of its reference");
   if (res.saturated_time > 0)
     res.reasons.push_back("joint torques saturated at their URDF limits for " + fmt(res.saturated_time, 2) + " s");
   if (res.max_total_normal_force > 3 * weight)
@@ -367,6 +393,11 @@ void checkReplayInput(const Model& model, const ReplayInput& in, const ReplayOpt
                                 ", nv " + std::to_string(model.nv) + ")");
   if (!(in.rate > 0) || !(opt.timestep > 0) || !(opt.pd_bandwidth > 0) || opt.settle < 0)
     throw std::invalid_argument("replay: rate, timestep and PD bandwidth must be positive, settle >= 0");
+  if (in.stance && (in.stance->cols != 2 || in.stance->rows() != T))
+    throw std::invalid_argument("replay: the stance table has " + std::to_string(in.stance->rows()) + " x " +
+                                std::to_string(in.stance->cols) + " entries for " + std::to_string(T) +
+                                " steps x 2 feet");
+  if (!(opt.landing_grace >= 0)) throw std::invalid_argument("replay: landing_grace must be >= 0");
 }
 
 // The joint PD of the position-controlled robot: gains scaled by each joint's inertia at the first
@@ -470,7 +501,7 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
   torque_use = 0;
   saturated = false;
 
-  StepMeter meter(sim, opt, res);
+  StepMeter meter(sim, opt, res, in.stance);
   double sq_track = 0;
   int n_track = 0;
   for (int k = 0; k < T; ++k) {
@@ -493,6 +524,7 @@ ReplayResult replay(const Robot& robot, const std::string& mjcf, const ReplayInp
         sq_track += e * e;
         ++n_track;
       }
+      meter.stance(k, t);
       meter.before();
       mj_step2(m, d);  // constraint forces for the state at t, then the integration
       if (meter.after(t, period, k, R_ref, qref_k(2), track)) break;
@@ -649,7 +681,7 @@ ClosedLoopResult closedLoopReplay(const Robot& robot, const std::string& mjcf, c
     for (int i = 0; i < sim.nsub; ++i) mj_step(m, d);
   }
 
-  StepMeter meter(sim, so, res);
+  StepMeter meter(sim, so, res, nullptr);  // both feet stand throughout (no stepping closed loop)
   double sq_track = 0;
   int n_track = 0;
   for (int n = 0; n < N && stop_reason.empty(); ++n) {

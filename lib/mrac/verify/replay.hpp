@@ -43,6 +43,9 @@ struct ReplayOptions {
   double slip_limit = 0.01;  // horizontal sole displacement beyond this slides [m]
   double fall_height = 0.15;  // pelvis this far below its reference height: fallen [m]
   double fall_tilt = 0.5;  // pelvis orientation this far from its reference: fallen [rad]
+  // Stepping (ReplayInput::stance): a foot that lands is checked from this long after its stance
+  // begins, its slip measured from where it is then (the landing itself may settle by a few mm).
+  double landing_grace = 0.05;  // [s]
 };
 
 /// The trajectory to replay, at the output rate (row k at time k / rate).
@@ -51,6 +54,10 @@ struct ReplayInput {
   const Table* q = nullptr;  // T × nq
   const Table* v = nullptr;  // T × nv
   const Table* tau = nullptr;  // T × nv (the first six columns are ignored: the base is not actuated)
+  // T × 2 (right, left), stepping outputs (support/stance): 1 where the foot stands. Then only standing
+  // feet are checked for tipping and sliding, each from where it stands after landing_grace, and the
+  // verdict says "walks the clip"; null: both feet stand throughout, their slip from the start.
+  const Table* stance = nullptr;
 };
 
 /// The MuJoCo geom of corner k of a sole (formats::writeMjcf writes them, replay finds them).
@@ -90,6 +97,8 @@ struct ReplayResult {
   double max_torque_use = 0, saturated_time = 0;  // saturated_time: some joint at its limit [s]
   double min_total_normal_force = 0, max_total_normal_force = 0;
   double wall_seconds = 0;
+  bool stepping = false;  // replayed with a stance schedule (ReplayInput::stance)
+  int landings = 0;  // stepping: stances begun after the start (feet that landed)
   ReplayOptions options;
   // Every simulation step tried for this verdict, coarsest first (step_check.hpp); empty when not checked.
   struct StepTrial {
