@@ -307,6 +307,65 @@ TEST(ForceDistribution, SingleFootZmpIsClampedToItsSole) {
   EXPECT_LT(err, 1e-9);
 }
 
+// The least foot share (stepping: a landed foot kept loaded): the net ZMP on the right sole 4 cm from its
+// outer edge, the split giving the left foot nothing; raised to 10 %: the left foot carries 10 % of the
+// vertical force, the foot ZMPs on their soles and collinear with the net ZMP, the wrenches summing to
+// the net one exactly. The net ZMP 2 mm from the right sole's outer edge: only as much as the sole allows
+// (less than 10 %, more than 0). Nothing with share 0, a foot off the ground, or a foot already loaded.
+TEST(ForceDistribution, MinimumShareKeepsTheNetWrenchAndBothFeetLoaded) {
+  FootContact feet[2];
+  feetOf(asimo(), 0.0, feet);
+  const ConvexPolygon& right = feet[0].sole_polygon;
+  double y_min = INFINITY, y_max = -INFINITY;
+  for (int i = 0; i < right.size(); ++i) {
+    y_min = std::min(y_min, right.vertex(i).y());
+    y_max = std::max(y_max, right.vertex(i).y());
+  }
+  const double x = right.centroid().x();
+  for (const bool full : {true, false}) {
+    const Vec3 p(x, y_min + (full ? 0.04 : 0.002), 0.0);  // on the right sole, 4 cm or 2 mm from its outer edge
+    const Vec6 f_net = wrenchAtWorldOrigin(p, Vec3(5, -8, 520), Vec3(0, 0, 0.4));
+    Distribution d;
+    distributeGeometric(f_net, p, feet, d);
+    ASSERT_LT(d.foot[1].force.z(), 1e-9) << "the paper's split leaves the left foot unloaded";
+    keepMinimumShare(f_net, p, feet, 0.1, d);
+    const double share = d.foot[1].force.z() / 520.0;
+    const Vec2 a = d.foot[0].zmp.head<2>() - p.head<2>(), b = d.foot[1].zmp.head<2>() - p.head<2>();
+    std::printf("net ZMP %.3f m inside the right sole: left share %.3f, wrench sum error %.2e\n",
+                -right.signedDistance(p.head<2>()), share, (sumWrenches(d) - f_net).norm());
+    EXPECT_TRUE(d.share_raised);
+    EXPECT_LT((sumWrenches(d) - f_net).norm(), 1e-9);
+    for (int s = 0; s < 2; ++s) EXPECT_LE(feet[s].sole_polygon.signedDistance(d.foot[s].zmp.head<2>()), 1e-9) << s;
+    EXPECT_NEAR(a.x() * b.y() - a.y() * b.x(), 0.0, 1e-12) << "collinear";
+    EXPECT_LE(a.dot(b), 0.0) << "the net ZMP between the foot ZMPs";
+    if (full)
+      EXPECT_NEAR(share, 0.1, 1e-9);
+    else {
+      EXPECT_GT(share, 0.0);
+      EXPECT_LT(share, 0.1);  // the right sole's outer edge limits it
+    }
+  }
+  const Vec3 p(x, y_min + 0.04, 0.0);
+  const Vec6 f_net = wrenchAtWorldOrigin(p, Vec3(5, -8, 520), Vec3(0, 0, 0.4));
+  Distribution d, d0;
+  distributeGeometric(f_net, p, feet, d0);
+  d = d0;
+  keepMinimumShare(f_net, p, feet, 0.0, d);
+  EXPECT_FALSE(d.share_raised);
+  EXPECT_EQ(d.foot[1].force, d0.foot[1].force);
+  FootContact one[2] = {feet[0], feet[1]};
+  one[1].in_contact = false;
+  keepMinimumShare(f_net, p, one, 0.1, d);
+  EXPECT_FALSE(d.share_raised);
+  const Vec3 mid = 0.5 * (feet[0].sole.p + feet[1].sole.p);  // between the soles: both loaded already
+  const Vec6 f_mid = wrenchAtWorldOrigin(mid, Vec3(0, 0, 520), Vec3::Zero());
+  distributeGeometric(f_mid, mid, feet, d);
+  d0 = d;
+  keepMinimumShare(f_mid, mid, feet, 0.1, d);
+  EXPECT_FALSE(d.share_raised);
+  EXPECT_EQ(d.foot[0].force, d0.foot[0].force);
+}
+
 // ---- 6. After a lost step the reference is counted against both the true and the shrunk support.
 
 // The synthetic reference at 1.2x through a filter whose offset guard loses it early, at the first

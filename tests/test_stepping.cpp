@@ -265,12 +265,13 @@ TEST(Stepping, SyntheticWalkKeepsItsFootholdsAndItsZmpInTheCurrentSupport) {
 
 #if MRAC_TEST_WITH_MUJOCO
 // Issue 12 item 6: the synthetic walk's filtered output replayed in MuJoCo (real contacts, the joints
-// driven by PD plus the output torques, the base free) with its stance schedule goes through the whole
-// clip: every landing, no fall, standing feet not sliding. Replayed as a standing clip (no schedule:
-// both feet judged throughout) the same motion tips at the first lift-off, earlier: the schedule is
-// what the verdict reads. Known open (docs/stepping.md "Measured"): each landing takes 0.2-0.25 s to
-// come flat (a sole corner more than 1 mm up), so the verdict is "tips", not yet "walks the clip". The
-// unfiltered reference, replayed the same way, is reported beside it.
+// driven by PD plus the output torques, the base free) with its stance schedule walks the whole clip:
+// every landing, standing feet flat (no corner 1 mm up for 20 ms) and not sliding, the pelvis with its
+// reference. The least foot share in double support (keepMinimumShare) is what keeps a landed foot on
+// the floor: with the paper's split it stands unloaded for 0.2 s after each landing and hovers, its
+// corners off the floor (the reference's torques, split that way, tip). Replayed as a standing clip (no
+// schedule: both feet judged throughout) the same output tips at its first lift-off: the schedule is
+// what the verdict reads.
 TEST(Stepping, SyntheticWalkWalksInMuJoCo) {
   const Robot robot = formats::loadRobot(MRAC_MODELS_DIR "/asimo");
   const SyntheticWalk w = makeWalk(robot, 0.6, 0.4, 0.08);
@@ -299,7 +300,9 @@ TEST(Stepping, SyntheticWalkWalksInMuJoCo) {
                 verify::replayVerdictName(p->verdict), p->steps, p->trajectory_steps, p->landings, 100 * p->max_slip[0],
                 100 * p->max_slip[1], p->reasons.empty() ? "" : p->reasons.front().c_str());
   EXPECT_TRUE(walk.stepping);
-  EXPECT_NE(walk.verdict, verify::ReplayVerdict::Falls) << (walk.reasons.empty() ? "" : walk.reasons.front());
+  EXPECT_EQ(walk.verdict, verify::ReplayVerdict::Stands) << (walk.reasons.empty() ? "" : walk.reasons.front());
+  ASSERT_FALSE(walk.reasons.empty());
+  EXPECT_EQ(walk.reasons.front().rfind("walks the clip", 0), 0u) << walk.reasons.front();
   EXPECT_EQ(walk.steps, r.steps()) << "the whole clip";
   EXPECT_EQ(walk.landings, w.swings[0] + w.swings[1]);
   EXPECT_LT(walk.slide_time, 0.0) << "a standing foot slid";
@@ -308,7 +311,9 @@ TEST(Stepping, SyntheticWalkWalksInMuJoCo) {
   EXPECT_EQ(standing.landings, 0);
   EXPECT_EQ(standing.verdict, verify::ReplayVerdict::Tips) << "a lifted foot is not flat";
   EXPECT_GE(standing.tip_time, 0.0);
-  if (walk.tip_time >= 0) EXPECT_LT(standing.tip_time, walk.tip_time) << "judged before the first landing";
+  int lift = 0;  // the first step with a foot in the air
+  while (lift < r.steps() && r.stance(lift, 0) > 0.5 && r.stance(lift, 1) > 0.5) ++lift;
+  EXPECT_NEAR(standing.tip_time, lift / r.rate, 0.1) << "at the first lift-off";
   EXPECT_THROW(verify::replay(robot, mjcf, {r.rate, &r.q, &r.v, &r.tau, &r.foot_force[0]}, ro), std::invalid_argument);
 }
 #endif

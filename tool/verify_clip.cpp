@@ -190,7 +190,9 @@ verify::ClosedLoopResult closedLoopClip(const std::string&, const std::string&, 
 
 std::string verificationLine(const verify::Verification& v) {
   auto one = [](const verify::ReplayResult& r) {
-    std::string s = verify::replayVerdictName(r.verdict);
+    const bool walks = r.verdict == verify::ReplayVerdict::Stands && r.stepping && r.landings > 0;
+    std::string s = walks ? "walks the clip (" + std::to_string(r.landings) + " landings)"
+                          : std::string(verify::replayVerdictName(r.verdict));
     if (!r.reasons.empty() && r.verdict != verify::ReplayVerdict::Stands) s += " (" + r.reasons.front() + ")";
     return s;
   };

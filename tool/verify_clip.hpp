@@ -40,7 +40,8 @@ bool verifyAvailable();
 verify::Verification verifyClip(const std::string& robot_arg, const std::string& urdf, const Robot& robot,
                                 const ClipResult& result, const VerifySettings& s, double friction);
 
-/// One line for the terminal: "MuJoCo: filtered stands, reference tips at t = ..."
+/// One line for the terminal: "MuJoCo: filtered stands, reference tips at t = ..." (a stepping output that
+/// stands after a landing: "walks the clip (N landings)")
 std::string verificationLine(const verify::Verification& v);
 
 /// What the filtered replay covered, for the terminal and the report (`verify.scope`): the seconds

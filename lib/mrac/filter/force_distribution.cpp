@@ -57,6 +57,34 @@ void splitByDistance(const Vec6& f_net, const Vec3& p, const FootContact feet[2]
   footFromEta(f_net, n_z, feet[1], foot_zmp[1], 1.0 - etaR, out.foot[1]);
 }
 
+void keepMinimumShare(const Vec6& f_net, const Vec3& p, const FootContact feet[2], double share, Distribution& out) {
+  out.share_raised = false;
+  if (!(share > 0) || !feet[0].in_contact || !feet[1].in_contact) return;
+  const double total = out.foot[0].force.z() + out.foot[1].force.z();
+  if (!(total > 0)) return;
+  const int b = out.foot[0].force.z() <= out.foot[1].force.z() ? 0 : 1, a = 1 - b;
+  if (out.foot[b].force.z() >= share * total) return;
+  const Vec2 p2 = p.head<2>();
+  const Vec2 pb = feet[b].sole_polygon.project(p2);
+  if ((pb - p2).norm() < 1e-9 || !feet[a].sole_polygon.contains(p2, 1e-9)) return;
+  double lambda = share / (1 - share);
+  if (!feet[a].sole_polygon.contains(p2 + lambda * (p2 - pb), 1e-9)) {
+    double lo = 0, hi = lambda;  // on sole A at lo, off at hi: the interval of λ on sole A is convex
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (feet[a].sole_polygon.contains(p2 + mid * (p2 - pb), 1e-9) ? lo : hi) = mid;
+    }
+    lambda = lo;
+  }
+  const double eta_b = lambda / (1 + lambda);
+  if (eta_b * total <= out.foot[b].force.z()) return;
+  const Vec2 pa = p2 + lambda * (p2 - pb);
+  const double n_z = verticalMomentAbout(f_net, p);
+  footFromEta(f_net, n_z, feet[a], Vec3(pa.x(), pa.y(), p.z()), 1 - eta_b, out.foot[a]);
+  footFromEta(f_net, n_z, feet[b], Vec3(pb.x(), pb.y(), p.z()), eta_b, out.foot[b]);
+  out.share_raised = true;
+}
+
 bool feetSideBySide(const FootContact feet[2], double tol, double yaw_tol) {
   const Mat3 H = headingFrame(feet);
   const Vec3 d = H.transpose() * (feet[1].ankle.p - feet[0].ankle.p);

@@ -47,6 +47,8 @@ struct Distribution {
   // The vertical moment shared between the feet within their friction (yaw_friction.hpp
   // assignYawMoment), the tangential forces no longer η f_net.
   bool yaw_assigned = false;
+  // Both feet standing, one below the least share and raised to it (keepMinimumShare; stepping).
+  bool share_raised = false;
 };
 
 /// The vertical moment of a net wrench (about the world origin) about the point p on the ground.
@@ -63,5 +65,14 @@ bool feetSideBySide(const FootContact feet[2], double tol = 0.01, double yaw_tol
 /// The geometric solution (40, 41), with single-foot and clamping fallbacks: every foot ZMP is on its
 /// sole (projected onto it when the equations or the net ZMP put it outside).
 void distributeGeometric(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], Distribution& out);
+
+/// Both feet standing and one carrying less than `share` of the load (η < share, beyond the paper: a foot
+/// that stands unloaded hovers, its corners off the floor; stepping after a landing): the split made
+/// again so that it carries `share`, or as much of it as the other sole allows, the net wrench exact.
+/// The light foot B's ZMP is the point of its sole nearest the net ZMP p, the other's on the line from it
+/// through p, p_A = p + λ (p − p_B), λ = η_B / (1 − η_B) (η by distance, eq. 33–35), with λ reduced by
+/// bisection until p_A is on sole A. Nothing when share ≤ 0, a foot is off the ground, the light foot
+/// already carries `share`, p is on sole B or off sole A. Sets out.share_raised when it acts.
+void keepMinimumShare(const Vec6& f_net, const Vec3& p_zmp, const FootContact feet[2], double share, Distribution& out);
 
 }  // namespace mrac

@@ -61,6 +61,8 @@ void validateFilterOptions(const Robot& robot, const FilterOptions& o) {
     fail("min_normal_force = " + num(o.min_normal_force) + " N must be non-negative and finite");
   if (o.max_modification_iterations < 0) fail("max_modification_iterations must be non-negative");
   if (o.optimiser_max_iterations < 0) fail("optimiser_max_iterations must be non-negative");
+  if (!(o.min_foot_share >= 0 && o.min_foot_share < 0.5))
+    fail("min_foot_share = " + num(o.min_foot_share) + " must be in [0, 0.5)");
   for (int j = 0; j < 6; ++j)
     if (!(o.sync_accel(j) > 0) || !std::isfinite(o.sync_accel(j)))
       fail("sync_accel(" + std::to_string(j) + ") = " + num(o.sync_accel(j)) + " must be positive and finite");
@@ -593,6 +595,7 @@ void MracFilter::distribute(const ZmpResult& z) {
       o.distribution.status = DistributionStatus::OptimiserFailed;
     }
   }
+  if (both) keepMinimumShare(z.f_net, z.p, feet_, opt_.min_foot_share, o.distribution);
   o.distribution.yaw_assigned = false;
   if (opt_.friction > 0 && both)
     assignYawMoment(z.f_net, z.p, foot_rect_, pyramidFriction(opt_.friction), feet_, o.distribution);

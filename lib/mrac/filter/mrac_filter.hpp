@@ -52,6 +52,9 @@ struct FilterOptions {
   // Stepping: in double support with the feet not side by side, always the general (Ipopt) split, not
   // only where the geometric one clamps (docs/stepping.md).
   bool optimise_staggered = false;
+  // Stepping: the least share of the load on each of two standing feet (keepMinimumShare; 0: the paper's
+  // split, which leaves a foot unloaded when the ZMP is on the other sole).
+  double min_foot_share = 0;
   int optimiser_max_iterations = 200;  // Ipopt's limit; on failure the step falls back to the geometric
                                        // split with status optimiser_failed (tests force it with 0)
   Vec6 sync_accel =

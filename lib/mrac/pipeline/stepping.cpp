@@ -43,6 +43,11 @@ double stanceDrift(const Robot& robot, const ClipResult& r, const ik::SteppingSc
 }
 
 namespace {
+// The least share of the load on each standing foot in double support (keepMinimumShare): a landed foot
+// the paper's split leaves unloaded (the ZMP still on the other sole) hovers in a replay, its corners off
+// the floor, for the 0.2 s until the ZMP reaches it (docs/stepping.md).
+constexpr double kSteppingMinFootShare = 0.1;
+
 // One run of the filter over a stepping reference, each step on its own support (with the torso
 // preview when given): out.result with the stance per step, out.report with the reference past a
 // loss (record_reference false: the reference's q, v, a are not copied in). correction: d_k of every step
@@ -55,6 +60,7 @@ void runStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::S
   fo.dt = 1.0 / ref.rate;
   fo.reference_torques = true;
   fo.optimise_staggered = true;
+  fo.min_foot_share = kSteppingMinFootShare;
   MracFilter filter(robot, fo);
   filter.reset(ref.q[0], ref.v[0]);
   ClipRecorder rec(robot, ref.rate, ref.size(), record_reference);
