@@ -109,6 +109,22 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
   }
 }
 
+}  // namespace
+
+void keepPreviewedRun(ClipOutput& out, ClipOutput& previewed) {
+  const FeasibilityReport first = std::move(out.report);
+  out.result = std::move(previewed.result);
+  out.report = std::move(previewed.report);
+  if (first.lost) {
+    out.report.preview_lost_without_at = first.lost_at;
+    out.report.preview_lost_without_reason = first.lost_reason;
+  } else {
+    out.report.preview_unloaded_without = first.foot_unloaded_time;
+  }
+  if (!out.report.lost) markPreviewed(out.report);
+}
+
+namespace {
 // filterTrajectory: the filter over ref, and with the torso preview as o.preview asks (auto: planned
 // from the first run's reference ZMP when that run lost balance or left a foot unloaded, kept when the
 // second run balances, and unloads a foot for less time when the first balanced).
@@ -141,17 +157,8 @@ void filterReference(const Robot& robot, const ik::JointTrajectory& ref, const P
     if (o.preview == PreviewMode::On ||
         (!second.report.lost &&
          (out.report.lost || second.report.foot_unloaded_time < out.report.foot_unloaded_time))) {
-      const FeasibilityReport first = std::move(out.report);
-      out.result = std::move(second.result);
-      out.report = std::move(second.report);
-      out.report.preview_mode = previewModeName(o.preview);
-      if (first.lost) {
-        out.report.preview_lost_without_at = first.lost_at;
-        out.report.preview_lost_without_reason = first.lost_reason;
-      } else {
-        out.report.preview_unloaded_without = first.foot_unloaded_time;
-      }
-      if (!out.report.lost) markPreviewed(out.report);
+      out.report.preview_mode = second.report.preview_mode = previewModeName(o.preview);
+      keepPreviewedRun(out, second);
     } else {
       second = ClipOutput();
       runFilter(robot, ref, o, nullptr, out, adopt == nullptr, nullptr, nullptr);

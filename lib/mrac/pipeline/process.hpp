@@ -87,6 +87,11 @@ ik::IkOptions ikOptionsFor(const Robot& robot, const PipelineOptions& o, TaskMod
 /// froude_timing.
 double playbackSpeed(const PipelineOptions& o, double leg_scale);
 
+/// The run with the torso preview kept over the run without it (filterTrajectory, filterStepping): its
+/// result and report moved into `out`, with the first run's loss (preview_lost_without_at, _reason) or
+/// unloading (preview_unloaded_without) recorded, marked previewed when it balances.
+void keepPreviewedRun(ClipOutput& out, ClipOutput& previewed);
+
 /// Throws std::invalid_argument for bad options, MocapError for an unusable motion.
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& options);
 

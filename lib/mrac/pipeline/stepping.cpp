@@ -160,18 +160,7 @@ void filterStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik
     const bool better = o.preview == PreviewMode::On ||
                         (!b.lost && (a.lost || b.foot_unloaded_time < a.foot_unloaded_time)) ||
                         (a.lost && b.lost && b.lost_at > a.lost_at);
-    if (better) {
-      const FeasibilityReport first = std::move(out.report);
-      out.result = std::move(second.result);
-      out.report = std::move(second.report);
-      if (first.lost) {
-        out.report.preview_lost_without_at = first.lost_at;
-        out.report.preview_lost_without_reason = first.lost_reason;
-      } else {
-        out.report.preview_unloaded_without = first.foot_unloaded_time;
-      }
-      if (!out.report.lost) markPreviewed(out.report);
-    }
+    if (better) keepPreviewedRun(out, second);
   }
   out.report.preview_mode = previewModeName(o.preview);
   ClipResult& r = out.result;
