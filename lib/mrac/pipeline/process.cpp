@@ -100,16 +100,18 @@ void runFilter(const Robot& robot, const ik::JointTrajectory& ref, const Pipelin
     }
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
-  if (preview) {
-    rep.preview_used = true;
-    rep.preview_max_offset = preview->max_offset;
-    rep.preview_max_correction = preview->max_correction;
-    rep.preview_com_height = preview->com_height;
-    rep.preview_rho = preview->rho;
-  }
+  if (preview) recordPreview(rep, *preview);
 }
 
 }  // namespace
+
+void recordPreview(FeasibilityReport& rep, const TorsoPreview& preview) {
+  rep.preview_used = true;
+  rep.preview_max_offset = preview.max_offset;
+  rep.preview_max_correction = preview.max_correction;
+  rep.preview_com_height = preview.com_height;
+  rep.preview_rho = preview.rho;
+}
 
 void keepPreviewedRun(ClipOutput& out, ClipOutput& previewed) {
   const FeasibilityReport first = std::move(out.report);

@@ -91,6 +91,9 @@ double playbackSpeed(const PipelineOptions& o, double leg_scale);
 /// result and report moved into `out`, with the first run's loss (preview_lost_without_at, _reason) or
 /// unloading (preview_unloaded_without) recorded, marked previewed when it balances.
 void keepPreviewedRun(ClipOutput& out, ClipOutput& previewed);
+/// The preview's figures in a report of a run made with it (preview_used, its offset, correction,
+/// pendulum height and ρ).
+void recordPreview(FeasibilityReport& report, const TorsoPreview& preview);
 
 /// Throws std::invalid_argument for bad options, MocapError for an unusable motion.
 ClipOutput processMotion(const Robot& robot, const SkeletonMotion& motion, const PipelineOptions& options);

@@ -122,13 +122,7 @@ void runStepping(const Robot& robot, const ik::JointTrajectory& ref, const ik::S
     rep.stepping.used = true;  // the loss's wording (the footholds' supports, not standing in place)
     markLost(rep, lost_at / ref.rate, lost_reason);
   }
-  if (preview) {
-    rep.preview_used = true;
-    rep.preview_max_offset = preview->max_offset;
-    rep.preview_max_correction = preview->max_correction;
-    rep.preview_com_height = preview->com_height;
-    rep.preview_rho = preview->rho;
-  }
+  if (preview) recordPreview(rep, *preview);
 }
 }  // namespace
 
