@@ -437,8 +437,8 @@ TEST(Stepping, CorpusWalksKeepTheirFootholdsWhileTheyBalance) {
       // The preview (gait initiation's part of it: the lead-in asks the standing robot for the actor's
       // speed) keeps each walk balanced for longer than the filter alone: the pipeline keeps it.
       EXPECT_TRUE(rep.preview_used) << rb.name << " " << file << ": the preview did not lose balance later";
-      // The target is 1 mm; TALOS on 07_05, balanced for longer with the preview (1.9 s of
-      // output, 8 landings), reaches 1.15 mm: known open (docs/stepping.md "Measured"), held here below 1.5 mm.
+      // The target is 1 mm; TALOS on 07_05, balanced for longer with the preview (1.95 s of
+      // output), reaches 1.15 mm: known open (docs/stepping.md "Measured"), held here below 1.5 mm.
       if (rep.stepping.max_stance_drift >= 1e-3)
         std::printf("  stance drift %.2f mm: above the 1 mm target (known open)\n",
                     1e3 * rep.stepping.max_stance_drift);
